@@ -1,0 +1,19 @@
+"""symswim: relative equilibria and dynamics of magnetic micro-swimmers in Stokes flow.
+
+The specification is the paper "Relative Equilibria of Magnetic Micro-Swimmers"
+(Rüegg-Reymond & Lessinnes); see the README for a tour.
+"""
+
+from .chart import Chart
+from .equilibria import (Equilibrium, EquilibriumBatch, EquilibriumSet, solve, solve_batch)
+from .errors import AsymmetryWarning, InputError, SolverError, SymswimError
+from .invariants import Invariants, invariants
+from .swimmer import Scaling, Swimmer, load_swimmer, swimmer_names
+
+__all__ = [
+    "Chart", "Equilibrium", "EquilibriumBatch", "EquilibriumSet", "solve", "solve_batch",
+    "AsymmetryWarning", "InputError", "SolverError", "SymswimError", "Invariants", "invariants",
+    "Scaling", "Swimmer", "load_swimmer", "swimmer_names",
+]
+
+__version__ = "0.1.0"

@@ -1,0 +1,141 @@
+"""The analytic chart of the relative equilibria, built symbolically in CasADi.
+
+For a swimmer with invariants ``sigma_i, beta_i, eta_i`` (see :mod:`symswim.invariants`) every
+relative equilibrium is ``(theta, phi)`` in ``(-pi, pi] x [0, pi]`` with (paper section 3.1)
+
+* ``e3 = cos(theta) eta1 + sin(theta) eta2``,
+* ``B = cos(phi) beta0 + sin(phi) b(theta)``, ``b = w (cos(theta)/sigma1 beta1 +
+  sin(theta)/sigma2 beta2)``, ``w(theta) = (cos^2/sigma1^2 + sin^2/sigma2^2)^(-1/2)``,
+* ``Ma = sin(phi) w(theta)`` and ``cos psi = e3 . B``.
+
+Derived here as CasADi expressions: the stability matrix ``A = P [B]x - Ma [e3]x`` (the
+linearisation of ``dQ/dt = [Ma e3 - P B]x Q`` under ``Q -> (I + [delta]x) Q``), its
+characteristic-polynomial (Routh–Hurwitz) coefficients, the body velocities
+``omega = Ma e3`` and ``v = Ma Ch e3`` with ``Ch = M12 M22^-1``, the axial velocity
+``v_ax = Ma e3 . Ch e3``, the pitch ``2 pi e3 . Ch e3`` and radius ``|e3 x Ch e3|`` of the
+helical path, the Jacobian of ``(theta, phi) -> (Ma, cos psi)`` (zero at folds), and, for the
+root finder, the equation for ``theta`` at fixed ``(Ma, cos psi)``.
+
+That equation (our derivation; the paper's printed version has a spurious factor
+``1/(sigma1 sigma2)`` on its first term). With ``sin(phi) = Ma/w`` and
+``cos(phi) = s sqrt(1 - Ma^2/w^2)``, ``s = +-1``, the psi condition reads
+``f_s(theta) = Ma K(theta) + s sqrt(1 - Ma^2 W(theta)) L(theta) - cos psi = 0`` with
+``W = 1/w^2``, ``L = e3 . beta0 = c01 cos/sigma1 + c02 sin/sigma2`` and
+``K = (e3 . b)/w = c11 (cos^2/sigma1^2 - sin^2/sigma2^2) + c12 cos sin/(sigma1 sigma2)``.
+The product ``T = f_+ f_- = (Ma K - cos psi)^2 - (1 - Ma^2 W) L^2`` is a trigonometric
+polynomial of degree 4 in ``theta`` that contains only even harmonics, i.e. a polynomial of
+degree 4 in ``zeta = exp(2 i theta)``: its roots give ``theta`` and its twin ``theta + pi``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+
+from .invariants import Invariants, invariants
+from .swimmer import Swimmer
+from .symbolic import charpoly_coefficients, hat, vectorised_call
+
+__all__ = ["Chart"]
+
+
+class Chart:
+    """Symbolic chart of the relative equilibria of one swimmer, frozen into CasADi Functions.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+
+    Attributes
+    ----------
+    swimmer, invariants
+    chart : casadi.Function
+        ``(theta, phi) -> (Ma, cos_psi, e3, B)``.
+    stability : casadi.Function
+        ``(theta, phi) -> (A, a2, a1, a0)``.
+    velocity : casadi.Function
+        ``(theta, phi) -> (v_ax, pitch, radius, v, omega)`` (body frame ``v``, ``omega``).
+    fold : casadi.Function
+        ``(theta, phi) -> det d(Ma, cos psi)/d(theta, phi)``.
+    residual : casadi.Function
+        ``(Ma, cos_psi, e3, B) -> r`` (6-vector): ``Ma e3 - P B``, ``e3 . B - cos psi``,
+        ``|e3|^2 - 1``, ``|B|^2 - 1``. Independent of the chart (the original conditions).
+    theta_poly : casadi.Function
+        ``(theta, Ma, cos_psi) -> (T, dT/dtheta)``.
+    theta_factor : casadi.Function
+        ``(theta, Ma, cos_psi, s) -> (f_s, df_s/dtheta, Ma^2 W, cos phi, sin phi)``.
+    """
+
+    def __init__(self, swimmer: Swimmer):
+        self.swimmer = swimmer
+        inv = invariants(swimmer)
+        self.invariants: Invariants = inv
+        s1, s2 = inv.sigma1, inv.sigma2
+        beta = [ca.DM(inv.beta[:, i]) for i in range(3)]
+        eta = [ca.DM(inv.eta[:, i]) for i in range(3)]
+        P = ca.DM(swimmer.P)
+        Ch = ca.DM(swimmer.chirality)
+
+        th, ph = ca.SX.sym("theta"), ca.SX.sym("phi")
+        c, s = ca.cos(th), ca.sin(th)
+        W = c**2 / s1**2 + s**2 / s2**2
+        w = 1 / ca.sqrt(W)
+        e3 = c * eta[1] + s * eta[2]
+        b = w * (c / s1 * beta[1] + s / s2 * beta[2])
+        B = ca.cos(ph) * beta[0] + ca.sin(ph) * b
+        Ma = ca.sin(ph) * w
+        cos_psi = ca.dot(e3, B)
+        self.chart = ca.Function("chart", [th, ph], [Ma, cos_psi, e3, B],
+                                 ["theta", "phi"], ["Ma", "cos_psi", "e3", "B"])
+
+        A = P @ hat(B) - Ma * hat(e3)
+        a2, a1, a0 = charpoly_coefficients(A)
+        self.stability = ca.Function("stability", [th, ph], [A, a2, a1, a0],
+                                     ["theta", "phi"], ["A", "a2", "a1", "a0"])
+
+        g = Ch @ e3
+        v_ax = Ma * ca.dot(e3, g)
+        pitch = 2 * math.pi * ca.dot(e3, g)
+        radius = ca.norm_2(ca.cross(e3, g))
+        self.velocity = ca.Function("velocity", [th, ph], [v_ax, pitch, radius, Ma * g, Ma * e3],
+                                    ["theta", "phi"], ["v_ax", "pitch", "radius", "v", "omega"])
+
+        J = ca.jacobian(ca.vertcat(Ma, cos_psi), ca.vertcat(th, ph))
+        self.fold = ca.Function("fold", [th, ph], [ca.det(J)], ["theta", "phi"], ["detJ"])
+
+        Ma_s, cp_s, sg = ca.SX.sym("Ma"), ca.SX.sym("cos_psi"), ca.SX.sym("s")
+        e3_s, B_s = ca.SX.sym("e3", 3), ca.SX.sym("B", 3)
+        r = ca.vertcat(Ma_s * e3_s - P @ B_s, ca.dot(e3_s, B_s) - cp_s,
+                       ca.dot(e3_s, e3_s) - 1, ca.dot(B_s, B_s) - 1)
+        self.residual = ca.Function("residual", [Ma_s, cp_s, e3_s, B_s], [r],
+                                    ["Ma", "cos_psi", "e3", "B"], ["r"])
+
+        # The theta equation at fixed (Ma, cos psi), from the same vectors as the chart.
+        L = ca.dot(e3, beta[0])
+        K = ca.dot(e3, b) / w
+        X = Ma_s * K - cp_s
+        T = X**2 - (1 - Ma_s**2 * W) * L**2
+        self.theta_poly = ca.Function("theta_poly", [th, Ma_s, cp_s], [T, ca.jacobian(T, th)],
+                                      ["theta", "Ma", "cos_psi"], ["T", "dT"])
+        cphi = sg * ca.sqrt(ca.fmax(1 - Ma_s**2 * W, 0))
+        f = X + cphi * L
+        self.theta_factor = ca.Function(
+            "theta_factor", [th, Ma_s, cp_s, sg],
+            [f, ca.jacobian(f, th), Ma_s**2 * W, cphi, Ma_s * ca.sqrt(W)],
+            ["theta", "Ma", "cos_psi", "s"], ["f", "df", "Ma2W", "cos_phi", "sin_phi"])
+
+    # -- numeric conveniences (element-wise over arrays) ----------------------------------
+    def evaluate(self, name: str, *args):
+        """Evaluate the Function ``name`` element-wise over broadcast numpy arrays."""
+        return vectorised_call(getattr(self, name), *args)
+
+    @staticmethod
+    def twin(theta, phi):
+        """Chart coordinates of the symmetric twin (paper section 3.2):
+        ``(theta + pi, pi - phi)`` with ``theta`` wrapped to ``(-pi, pi]``."""
+        theta = np.asarray(theta, dtype=float)
+        t = np.mod(theta + 2 * math.pi, 2 * math.pi) - math.pi  # theta + pi wrapped
+        t = np.where(t <= -math.pi, t + 2 * math.pi, t)
+        return t, math.pi - np.asarray(phi, dtype=float)

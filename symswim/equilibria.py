@@ -1,0 +1,524 @@
+"""Every relative equilibrium of a swimmer at given ``(Ma, cos psi)``, with its stability.
+
+Method (see :mod:`symswim.chart` for the derivation). At fixed ``(Ma, cos psi)`` the angle
+``theta`` of an equilibrium is a root of ``T(theta) = f_+(theta) f_-(theta)``, a polynomial of
+degree 4 in ``zeta = exp(2 i theta)``. Its coefficients are obtained exactly from five samples
+of ``T`` (discrete Fourier transform), its roots as eigenvalues of the companion matrix,
+batched over all points at once. Roots near the unit circle are polished by Newton's method on
+``T``; each root gives ``theta`` and ``theta + pi``, and for each of these both signs
+``s = sign(cos phi)`` are tried: the factor ``f_s`` is polished by Newton's method and the
+candidate kept if ``|f_s| <= tol`` (``tol`` on ``cos psi``, default ``1e-11``) and
+``Ma^2 W <= 1``. Candidates closer than ``1e-7`` in ``(theta, phi)`` are merged. No root is
+missed because the polynomial's roots are all found at once; only within about ``tol`` of a fold
+(where two roots merge) is the count ambiguous.
+
+Degenerate cases, handled explicitly:
+
+* ``Ma > sigma1``: no equilibrium (``Ma^2 W >= Ma^2 / sigma1^2 > 1``).
+* ``Ma = 0``: the field is static and the equilibria are not isolated (``B = +-m``, any
+  rotation about ``B``); the result holds the limits ``Ma -> 0+`` of the isolated branches
+  (``phi = 0`` or ``pi``) and is flagged ``degenerate``.
+* Small ``Ma``: the polynomial's leading coefficient (``~ Ma^2``) is negligible, two roots go to
+  ``0`` and infinity and the reduced quadratic is solved instead (then polished on ``T``).
+* ``L(theta) = 0`` (``theta = theta0``, ``theta0 + pi``): ``cos phi`` is not fixed by the psi
+  equation and both signs are equilibria; this is a double root of ``T`` but simple roots of
+  ``f_+`` and ``f_-``, so both are found by the sign loop.
+* ``c01 = 0`` or ``c02 = 0`` (mirror-symmetric swimmers) and ``psi = pi/2``: no special
+  treatment is needed beyond the above; they are in the tests.
+* ``|cos psi| = 1``: the field does not rotate; the orientation about ``e3`` is then not fixed
+  and the result is flagged ``degenerate``.
+* Folds: double roots of ``f_s``, found by the same procedure and merged.
+
+Index and stability come from the eigenvalues of ``A`` (index = number of eigenvalues with
+negative real part; stable iff index 3).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Sequence
+
+import numpy as np
+
+from .chart import Chart
+from .errors import InputError
+from .swimmer import Swimmer
+from .symbolic import rot_to_quat
+
+__all__ = ["Equilibrium", "EquilibriumSet", "EquilibriumBatch", "solve", "solve_batch",
+           "equilibria_at", "stability_index", "eigen_index", "routh_index", "MAX_EQUILIBRIA",
+           "DEFAULT_TOL", "MARGINAL"]
+
+#: At most 8 relative equilibria at any ``(Ma, cos psi)`` (degree-4 trigonometric polynomial).
+MAX_EQUILIBRIA = 8
+#: Default acceptance tolerance on the ``cos psi`` equation.
+DEFAULT_TOL = 1e-11
+_MERGE = 1e-7
+_NEWTON_STEPS = 6
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Equilibrium:
+    """One relative equilibrium.
+
+    Attributes
+    ----------
+    theta, phi : float
+        Chart coordinates, ``theta`` in ``(-pi, pi]``, ``phi`` in ``[0, pi]``.
+    Ma, cos_psi : float
+        The parameters (recomputed from the chart at ``(theta, phi)``).
+    e3, B : ndarray (3,)
+        Lab axis ``e3`` and field direction ``B`` in the body frame.
+    eigenvalues : ndarray (3,) complex
+        Eigenvalues of ``A = P [B]x - Ma [e3]x``, sorted by real part.
+    charpoly : tuple of 3 floats
+        ``(a2, a1, a0)`` of ``det(sI - A)``.
+    index : int
+        Number of eigenvalues with negative real part (marginal ones, ``|Re| <=
+        MARGINAL |A|_F``, excluded).
+    stable : bool
+        ``index == 3``.
+    v_ax, pitch, radius : float
+        Axial velocity (units ``m B/(eta l^2)``), pitch and radius of the helical path (units
+        ``l``).
+    twin : int
+        Position of the symmetric twin in the parent :class:`EquilibriumSet`.
+    rotation : ndarray (3, 3)
+        ``Q`` of the paper (``Q e_z = e3``, ``Q (sin psi, 0, cos psi) = B``): maps
+        magnetic-frame components to body-frame components; the body-to-lab rotation at time
+        ``t`` is ``R3(Ma t) Q^T``.
+    quaternion : ndarray (4,)
+        ``(q1, q2, q3, q4)``, ``q4 >= 0`` scalar part, with ``Q = Q(q)`` of eq. (paramQ).
+    residual : float
+        Largest absolute residual of the six equilibrium conditions.
+    """
+
+    theta: float
+    phi: float
+    Ma: float
+    cos_psi: float
+    e3: np.ndarray
+    B: np.ndarray
+    eigenvalues: np.ndarray
+    charpoly: tuple
+    index: int
+    stable: bool
+    v_ax: float
+    pitch: float
+    radius: float
+    twin: int
+    rotation: np.ndarray
+    quaternion: np.ndarray
+    residual: float
+
+    def as_dict(self) -> dict:
+        """JSON-ready dictionary (contract keys of ``symswim equilibria --json``)."""
+        return {
+            "theta": self.theta, "phi": self.phi, "e3": self.e3.tolist(), "B": self.B.tolist(),
+            "index": self.index, "stable": self.stable,
+            "eigenvalues_real": self.eigenvalues.real.tolist(),
+            "eigenvalues_imag": self.eigenvalues.imag.tolist(),
+            "v_ax": self.v_ax, "pitch": self.pitch, "radius": self.radius, "twin": self.twin,
+            "quaternion": self.quaternion.tolist(), "charpoly": list(self.charpoly),
+            "residual": self.residual,
+        }
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class EquilibriumSet:
+    """All relative equilibria at one ``(Ma, cos psi)``.
+
+    ``equilibria`` are sorted by ``(theta, phi)``; ``degenerate`` flags the parameter values at
+    which the equilibria are not isolated (``Ma = 0``, ``|cos psi| = 1``), explained in
+    ``message``.
+    """
+
+    swimmer: Swimmer
+    Ma: float
+    cos_psi: float
+    equilibria: tuple
+    degenerate: bool = False
+    message: str = ""
+
+    @property
+    def count(self) -> int:
+        return len(self.equilibria)
+
+    @property
+    def stable_count(self) -> int:
+        return sum(e.stable for e in self.equilibria)
+
+    @property
+    def stable(self) -> tuple:
+        """The stable equilibria."""
+        return tuple(e for e in self.equilibria if e.stable)
+
+    def __iter__(self):
+        return iter(self.equilibria)
+
+    def __len__(self):
+        return len(self.equilibria)
+
+    def __getitem__(self, i):
+        return self.equilibria[i]
+
+    def as_dict(self) -> dict:
+        return {
+            "swimmer": self.swimmer.name, "magnetisation": self.swimmer.magnetisation.tolist(),
+            "Ma": self.Ma, "cos_psi": self.cos_psi, "count": self.count,
+            "stable_count": self.stable_count, "degenerate": self.degenerate,
+            "message": self.message, "equilibria": [e.as_dict() for e in self.equilibria],
+        }
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class EquilibriumBatch:
+    """Equilibria at many parameter points, as padded arrays.
+
+    For input arrays of broadcast shape ``S``: ``count``, ``stable_count`` and ``degenerate``
+    have shape ``S``; ``theta``, ``phi``, ``index``, ``stable``, ``v_ax`` have shape
+    ``S + (8,)`` with slot ``k < count`` filled (sorted by ``(theta, phi)``), the rest NaN
+    (``index`` -1, ``stable`` False); ``eigenvalues`` has shape ``S + (8, 3)``.
+    """
+
+    Ma: np.ndarray
+    cos_psi: np.ndarray
+    count: np.ndarray
+    stable_count: np.ndarray
+    degenerate: np.ndarray
+    theta: np.ndarray
+    phi: np.ndarray
+    index: np.ndarray
+    stable: np.ndarray
+    v_ax: np.ndarray
+    eigenvalues: np.ndarray
+
+
+def _validate_parameters(Ma, cos_psi):
+    Ma = np.asarray(Ma, dtype=float)
+    cos_psi = np.asarray(cos_psi, dtype=float)
+    if not (np.all(np.isfinite(Ma)) and np.all(np.isfinite(cos_psi))):
+        raise InputError("Ma and cos psi must be finite")
+    if np.any(Ma < 0):
+        raise InputError("Ma must be >= 0 (reverse the field's sense of rotation instead)")
+    if np.any(np.abs(cos_psi) > 1):
+        raise InputError("cos psi must lie in [-1, 1]")
+    try:
+        Ma, cos_psi = np.broadcast_arrays(Ma, cos_psi)
+    except ValueError:
+        raise InputError(f"Ma and cos psi have incompatible shapes {Ma.shape}, {cos_psi.shape}") \
+            from None
+    return Ma, cos_psi
+
+
+def _wrap(theta):
+    t = np.mod(theta + math.pi, 2 * math.pi) - math.pi
+    return np.where(t <= -math.pi, t + 2 * math.pi, t)
+
+
+def _newton(fn_name, chart, theta, args, *, steps=_NEWTON_STEPS, guard=None):
+    """Vectorised Newton iteration on ``theta`` for a chart function returning ``(f, df, ...)``.
+
+    Steps are clipped to 1e-3 so that a root is never traded for a distant one; points whose
+    step fell below round-off leave the active set.
+    """
+    theta = np.array(theta, dtype=float)
+    active = np.arange(theta.size)
+    for _ in range(steps):
+        if active.size == 0:
+            break
+        out = chart.evaluate(fn_name, theta[active], *(a[active] for a in args))
+        f, df = out[0], out[1]
+        usable = np.abs(df) > 0
+        if guard is not None:
+            usable &= guard(out)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = np.where(usable, f / df, 0.0)
+        step = np.clip(np.nan_to_num(step), -1e-3, 1e-3)
+        theta[active] -= step
+        active = active[np.abs(step) > 1e-14 * (1 + np.abs(theta[active]))]
+    return theta
+
+
+def _roots_theta(chart: Chart, Ma, cp):
+    """Candidate roots ``theta`` in ``(-pi/2, pi/2]`` (N, 4) of ``T`` (NaN where none).
+
+    ``theta + pi`` is a root too. Newton-polished on ``T``.
+    """
+    n = Ma.size
+    t = 2 * math.pi * np.arange(5) / 5  # samples of 2 theta
+    T, _ = chart.evaluate("theta_poly", (t / 2)[None, :], Ma[:, None], cp[:, None])
+    F = np.fft.fft(T, axis=1) / 5  # F[:, k] = coefficient of exp(i k t), k = 0, 1, 2, -2, -1
+    coef = np.stack([F[:, 2], F[:, 1], F[:, 0], F[:, 4], F[:, 3]], axis=1)  # zeta^4 .. zeta^0
+    scale = np.max(np.abs(coef), axis=1)
+    roots = np.full((n, 4), np.nan + 0j)
+    nz = scale > 0
+    lead = np.zeros(n, dtype=bool)
+    lead[nz] = np.abs(coef[nz, 0]) > 1e-10 * scale[nz]
+    if np.any(lead):
+        c = coef[lead] / coef[lead, :1]
+        comp = np.zeros((c.shape[0], 4, 4), dtype=complex)
+        comp[:, 0, :] = -c[:, 1:]
+        comp[:, 1, 0] = comp[:, 2, 1] = comp[:, 3, 2] = 1
+        roots[lead] = np.linalg.eigvals(comp)
+    quad = nz & ~lead
+    quad[quad] = np.abs(coef[quad, 1]) > 1e-10 * scale[quad]
+    if np.any(quad):  # c1 zeta^2 + c0 zeta + c_-1 (the roots near 0 and infinity dropped)
+        a, b, cc = coef[quad, 1], coef[quad, 2], coef[quad, 3]
+        disc = np.sqrt(b * b - 4 * a * cc)
+        roots[quad, 0] = (-b + disc) / (2 * a)
+        roots[quad, 1] = (-b - disc) / (2 * a)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        near = np.abs(np.log(np.abs(roots))) < 1e-4
+    theta = np.where(near, np.angle(roots) / 2, np.nan)
+    ok = np.isfinite(theta)
+    if np.any(ok):
+        Mr = np.broadcast_to(Ma[:, None], theta.shape)[ok]
+        cr = np.broadcast_to(cp[:, None], theta.shape)[ok]
+        theta[ok] = _newton("theta_poly", chart, theta[ok], (Mr.copy(), cr.copy()))
+    return theta
+
+
+def _solve_flat(chart: Chart, Ma, cp, tol):
+    """Core of :func:`solve_batch` on flat arrays: padded ``theta, phi`` (N, 8) and counts."""
+    n = Ma.size
+    sigma1 = chart.invariants.sigma1
+    theta = np.full((n, MAX_EQUILIBRIA), np.nan)
+    phi = np.full((n, MAX_EQUILIBRIA), np.nan)
+    count = np.zeros(n, dtype=int)
+    live = np.flatnonzero(Ma <= sigma1 * (1 + 1e-12))
+    if live.size == 0:
+        return theta, phi, count
+    Ml, cl = Ma[live], cp[live]
+    roots = _roots_theta(chart, Ml, cl)  # (n', 4); each root stands for the pair theta, +pi
+    th = np.repeat(roots, 2, axis=1)  # slots (root, s) with s = +1, -1
+    sg = np.tile([1.0, -1.0], (live.size, 4))
+    Mb = np.broadcast_to(Ml[:, None], th.shape)
+    cb = np.broadcast_to(cl[:, None], th.shape)
+    ok = np.isfinite(th)
+    f0 = chart.evaluate("theta_factor", th[ok], Mb[ok], cb[ok], sg[ok])[0]
+    ok[ok] = np.abs(f0) < 1e-6  # the wrong sign is off by 2 |cos phi L|; keep it only if small
+    args = (np.ascontiguousarray(Mb[ok]), np.ascontiguousarray(cb[ok]), sg[ok])
+    t_ok = _newton("theta_factor", chart, th[ok], args, guard=lambda out: out[2] < 1 - 1e-10)
+    f, _, Ma2W, cphi, sphi = chart.evaluate("theta_factor", t_ok, *args)
+    accept = (np.abs(f) <= tol) & (Ma2W <= 1 + 1e-12)
+    th_acc = np.full(th.shape, np.nan)
+    ph_acc = np.full(th.shape, np.nan)
+    th_acc[ok] = np.where(accept, t_ok, np.nan)
+    ph_acc[ok] = np.where(accept, np.arctan2(np.minimum(sphi, 1.0), cphi), np.nan)
+    # Each slot stands for a twin pair {(theta, phi), (theta + pi, pi - phi)}: write it with
+    # theta in (-pi/2, pi/2] (shifting theta by an odd multiple of pi maps phi to pi - phi)
+    # and merge duplicates pairwise, across the seam theta = +-pi/2 too.
+    kk = np.ceil((th_acc - math.pi / 2) / math.pi)
+    th_acc = th_acc - kk * math.pi
+    ph_acc = np.where(np.mod(kk, 2) == 1, math.pi - ph_acc, ph_acc)
+    valid = np.isfinite(th_acc)
+    k = int(valid.sum(axis=1).max()) if valid.size else 0
+    if k == 0:
+        return theta, phi, count
+    pack = np.argsort(~valid, axis=1, kind="stable")[:, :k]
+    th_acc = np.take_along_axis(th_acc, pack, axis=1)
+    ph_acc = np.take_along_axis(ph_acc, pack, axis=1)
+    dth = np.abs(th_acc[:, :, None] - th_acc[:, None, :])
+    dph = np.abs(ph_acc[:, :, None] - ph_acc[:, None, :])
+    dph_seam = np.abs(ph_acc[:, :, None] + ph_acc[:, None, :] - math.pi)
+    same = ((dth < _MERGE) & (dph < _MERGE)) | ((math.pi - dth < _MERGE) & (dph_seam < _MERGE))
+    earlier = np.tril(np.ones((k, k), dtype=bool), -1)
+    dup = np.any(same & earlier[None], axis=2)
+    keep = np.isfinite(th_acc) & ~dup
+    th_pair = np.where(keep, th_acc, np.nan)
+    ph_pair = np.where(keep, ph_acc, np.nan)
+    tw_t, tw_p = Chart.twin(th_pair, ph_pair)
+    th_all = np.concatenate([th_pair, tw_t], axis=1)
+    ph_all = np.concatenate([ph_pair, tw_p], axis=1)
+    valid = np.isfinite(th_all)
+    order = np.lexsort((np.where(valid, ph_all, np.inf), np.where(valid, th_all, np.inf)),
+                       axis=1)
+    th_all = np.take_along_axis(th_all, order, axis=1)
+    ph_all = np.take_along_axis(ph_all, order, axis=1)
+    cnt = valid.sum(axis=1)
+    if np.any(cnt > MAX_EQUILIBRIA):  # impossible for a degree-4 trigonometric polynomial
+        raise RuntimeError("more than 8 equilibria found; please report this swimmer")
+    m = min(th_all.shape[1], MAX_EQUILIBRIA)
+    theta[live, :m] = th_all[:, :m]
+    phi[live, :m] = ph_all[:, :m]
+    count[live] = cnt
+    return theta, phi, count
+
+
+def _eigen(chart: Chart, theta, phi):
+    A, a2, a1, a0 = chart.evaluate("stability", theta, phi)
+    ev = np.linalg.eigvals(A) if A.size else np.zeros(theta.shape + (3,), dtype=complex)
+    order = np.argsort(ev.real, axis=-1, kind="stable")
+    ev = np.take_along_axis(ev, order, axis=-1)
+    return ev, (a2, a1, a0), A
+
+
+#: Eigenvalues with ``|Re| <= MARGINAL * |A|_F`` are marginal: not counted in the index.
+MARGINAL = 1e-10
+
+
+def eigen_index(eigenvalues, A):
+    """Index (number of eigenvalues with negative real part, marginal ones excluded)."""
+    scale = np.linalg.norm(A, axis=(-2, -1))[..., None]
+    return np.sum(eigenvalues.real < -MARGINAL * scale, axis=-1)
+
+
+def stability_index(A, a2, a1, a0):
+    """Index of each ``A`` (vectorised): Routh–Hurwitz where it is clear-cut, else eigenvalues.
+
+    Agrees with :func:`eigen_index`: near a bifurcation (a Routh entry within ``MARGINAL``
+    of zero, relative to ``|A|_F``) the eigenvalues decide.
+    """
+    index = routh_index(a2, a1, a0)
+    s = np.linalg.norm(A, axis=(-2, -1))
+    tol = 1e2 * MARGINAL
+    with np.errstate(divide="ignore", invalid="ignore"):
+        marginal = ((np.abs(a2) <= tol * s) | (np.abs(a0) <= tol * s**3)
+                    | (np.abs(a2 * a1 - a0) <= tol * s**3) | ~np.isfinite(index + s))
+    if np.any(marginal):
+        ev = np.linalg.eigvals(A[marginal])
+        index = np.where(marginal, 0, index)
+        index[marginal] = eigen_index(ev, A[marginal])
+    return index
+
+
+def routh_index(a2, a1, a0):
+    """Number of roots with negative real part of ``s^3 + a2 s^2 + a1 s + a0`` (vectorised).
+
+    From the sign changes of the Routh column ``1, a2, (a2 a1 - a0)/a2, a0`` (generic case:
+    no zero entry; on the boundaries, which have measure zero, a zero counts as positive).
+    """
+    a2, a1, a0 = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (a2, a1, a0)))
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+        r3 = a1 - a0 / np.where(a2 == 0, 1e-300, a2)
+    col = np.stack([np.ones_like(a2), a2, r3, a0], axis=-1)
+    neg = col < 0
+    changes = np.sum(neg[..., 1:] != neg[..., :-1], axis=-1)
+    return 3 - changes
+
+
+def solve_batch(swimmer_or_chart, Ma, cos_psi, *, tol: float = DEFAULT_TOL,
+                eigenvalues: bool = False) -> EquilibriumBatch:
+    """All equilibria at every point of broadcast arrays ``Ma``, ``cos_psi`` (vectorised).
+
+    Parameters
+    ----------
+    swimmer_or_chart : Swimmer or Chart
+        Pass a :class:`~symswim.chart.Chart` to reuse its compiled functions.
+    Ma, cos_psi : array_like
+        Mason numbers (``>= 0``) and cosines of the cone angle (in ``[-1, 1]``).
+    tol : float
+        Acceptance tolerance on the ``cos psi`` equation.
+    eigenvalues : bool
+        Also compute the eigenvalues of ``A`` (else NaN); the index always comes from the
+        Routh–Hurwitz coefficients, which is faster and agrees with the eigenvalues off the
+        bifurcation curves.
+    """
+    chart = _as_chart(swimmer_or_chart)
+    Ma, cos_psi = _validate_parameters(Ma, cos_psi)
+    shape = Ma.shape
+    th, ph, cnt = _solve_flat(chart, Ma.reshape(-1), cos_psi.reshape(-1), tol)
+    valid = np.isfinite(th)
+    ev = np.full(th.shape + (3,), np.nan + 0j)
+    vax = np.full(th.shape, np.nan)
+    index = np.full(th.shape, -1)
+    if np.any(valid):
+        tv, pv = th[valid], ph[valid]
+        A, a2, a1, a0 = chart.evaluate("stability", tv, pv)
+        index[valid] = stability_index(A, a2, a1, a0)
+        if eigenvalues:
+            e = np.linalg.eigvals(A)
+            ev[valid] = np.take_along_axis(e, np.argsort(e.real, axis=-1, kind="stable"), -1)
+        vax[valid] = chart.evaluate("velocity", tv, pv)[0]
+    stable = index == 3
+    degenerate = (Ma.reshape(-1) == 0) | (np.abs(cos_psi.reshape(-1)) == 1)
+    return EquilibriumBatch(
+        Ma=Ma, cos_psi=cos_psi, count=cnt.reshape(shape),
+        stable_count=stable.sum(axis=1).reshape(shape), degenerate=degenerate.reshape(shape),
+        theta=th.reshape(shape + (MAX_EQUILIBRIA,)), phi=ph.reshape(shape + (MAX_EQUILIBRIA,)),
+        index=index.reshape(shape + (MAX_EQUILIBRIA,)),
+        stable=stable.reshape(shape + (MAX_EQUILIBRIA,)),
+        v_ax=vax.reshape(shape + (MAX_EQUILIBRIA,)),
+        eigenvalues=ev.reshape(shape + (MAX_EQUILIBRIA, 3)),
+    )
+
+
+def _as_chart(obj) -> Chart:
+    if isinstance(obj, Chart):
+        return obj
+    if isinstance(obj, Swimmer):
+        return Chart(obj)
+    raise InputError(f"expected a Swimmer or a Chart, got {type(obj).__name__}")
+
+
+def equilibria_at(chart: Chart, theta: Sequence[float], phi: Sequence[float]) -> list:
+    """Full :class:`Equilibrium` records at chart points (twins unresolved, ``twin=-1``)."""
+    theta = np.asarray(theta, dtype=float).reshape(-1)
+    phi = np.asarray(phi, dtype=float).reshape(-1)
+    if theta.size == 0:
+        return []
+    Ma, cp, e3, B = chart.evaluate("chart", theta, phi)
+    ev, (a2, a1, a0), A = _eigen(chart, theta, phi)
+    idx = eigen_index(ev, A)
+    v_ax, pitch, radius, _, _ = chart.evaluate("velocity", theta, phi)
+    out = []
+    for k in range(theta.size):
+        Q = _rotation(e3[k], B[k], cp[k])
+        out.append(Equilibrium(
+            theta=float(theta[k]), phi=float(phi[k]), Ma=float(Ma[k]), cos_psi=float(cp[k]),
+            e3=e3[k], B=B[k], eigenvalues=ev[k], charpoly=(float(a2[k]), float(a1[k]),
+                                                             float(a0[k])),
+            index=int(idx[k]), stable=bool(idx[k] == 3),
+            v_ax=float(v_ax[k]), pitch=float(pitch[k]), radius=float(radius[k]), twin=-1,
+            rotation=Q, quaternion=rot_to_quat(Q), residual=float("nan")))
+    return out
+
+
+def _rotation(e3, B, cos_psi):
+    """``Q`` with ``Q e_z = e3`` and ``Q (sin psi, 0, cos psi) = B`` (see :class:`Equilibrium`)."""
+    x = B - cos_psi * e3
+    nx = np.linalg.norm(x)
+    if nx < 1e-12:  # field along the axis: any x direction orthogonal to e3
+        x = np.cross(e3, [1.0, 0.0, 0.0] if abs(e3[0]) < 0.9 else [0.0, 1.0, 0.0])
+        nx = np.linalg.norm(x)
+    x = x / nx
+    z = e3 / np.linalg.norm(e3)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+def solve(swimmer_or_chart, Ma: float, cos_psi: float, *, tol: float = DEFAULT_TOL
+          ) -> EquilibriumSet:
+    """Every relative equilibrium at one ``(Ma, cos psi)``, with stability, velocity, twin.
+
+    The equilibria are exact roots of the chart's theta equation (see the module docstring);
+    each carries the residual of the six original conditions at the requested parameters.
+    """
+    chart = _as_chart(swimmer_or_chart)
+    Ma_a, cp_a = _validate_parameters(Ma, cos_psi)
+    if Ma_a.shape != ():
+        raise InputError("solve takes scalar Ma and cos psi; use solve_batch for arrays")
+    Ma, cos_psi = float(Ma_a), float(cp_a)
+    th, ph, cnt = _solve_flat(chart, np.array([Ma]), np.array([cos_psi]), tol)
+    th, ph = th[0, : cnt[0]], ph[0, : cnt[0]]
+    eqs = equilibria_at(chart, th, ph)
+    twin_t, twin_p = Chart.twin(th, ph)
+    records = []
+    for k, e in enumerate(eqs):
+        d = np.abs(_wrap(th - twin_t[k])) + np.abs(ph - twin_p[k])
+        j = int(np.argmin(d)) if d.size else -1
+        res = np.asarray(chart.residual(Ma, cos_psi, e.e3, e.B)).reshape(-1)
+        records.append(dataclasses.replace(
+            e, twin=j if d[j] < 1e-6 else -1, residual=float(np.max(np.abs(res)))))
+    message, degenerate = "", False
+    if Ma == 0.0:
+        degenerate = True
+        message = ("Ma = 0: the field is static and equilibria are not isolated (B = +-m, any "
+                   "rotation about B); listed are the limits Ma -> 0+ of the isolated branches")
+    elif abs(cos_psi) == 1.0:
+        degenerate = True
+        message = ("|cos psi| = 1: the field does not rotate; the orientation about e3 is not "
+                   "fixed by the equilibrium conditions")
+    return EquilibriumSet(swimmer=chart.swimmer, Ma=Ma, cos_psi=cos_psi, equilibria=tuple(records),
+                          degenerate=degenerate, message=message)

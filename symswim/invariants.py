@@ -1,0 +1,116 @@
+"""Invariants of a swimmer: the singular value decomposition of ``P = M22 [m]x``.
+
+``P`` has rank 2 (``P m = 0``, ``M22`` positive definite), with singular values
+``sigma1 >= sigma2 > 0``, right-singular vectors ``beta0 = m, beta1, beta2`` and left-singular
+vectors ``eta0 = M22^-1 m / |M22^-1 m|, eta1, eta2`` (``P beta_i = sigma_i eta_i``).
+
+Sign convention (the SVD fixes each pair ``(beta_i, eta_i)`` only up to a common sign):
+
+* ``beta2 = beta0 x beta1``, so ``(beta0, beta1, beta2)`` is right-handed; then
+  ``(eta0, eta1, eta2)`` is right-handed too (``det`` is continuous in ``M22`` and equals 1
+  for ``M22 = I``; checked in the tests);
+* the sign of ``beta1`` is chosen so that ``c01 > 0``, or ``c02 > 0`` where ``c01`` vanishes
+  (to ``1e-12 sigma1``).
+
+Changing either choice maps ``theta`` to ``theta + pi`` or ``-theta`` in the chart and flips
+the signs of some of ``c01, c02, c12``; the paper's table "Key material parameters" mixes
+conventions (some rows have a left-handed ``beta`` basis), so compare with it up to these signs.
+
+``theta0`` is the angle in ``(-pi/2, pi/2]`` where ``L(theta) = e3 . beta0`` vanishes,
+``tan theta0 = -c01 sigma2 / (c02 sigma1)`` (``theta0 = pi/2`` when ``c02 = 0``);
+``L`` vanishes at ``theta0`` and ``theta0 + pi``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from .swimmer import Swimmer
+
+__all__ = ["Invariants", "invariants"]
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Invariants:
+    """SVD invariants of ``P = M22 [m]x`` (see the module docstring for the conventions).
+
+    Attributes
+    ----------
+    sigma1, sigma2 : float
+        Non-zero singular values, ``sigma1 >= sigma2 > 0``; ``sigma1`` is the largest Mason
+        number with any relative equilibrium.
+    beta, eta : ndarray (3, 3)
+        Columns ``beta0, beta1, beta2`` and ``eta0, eta1, eta2`` (body frame).
+    c01, c02, c11, c12 : float
+        ``c01 = beta0 . P beta1``, ``c02 = beta0 . P beta2``, ``c11 = beta1 . P beta1
+        = -beta2 . P beta2``, ``c12 = beta1 . (P + P^T) beta2``.
+    theta0 : float
+        Zero of ``e3 . beta0`` in ``(-pi/2, pi/2]``.
+    rho : float
+        ``sqrt(1 - (beta0 . eta0)^2)``: the half-width of the interval ``I`` of ``cos psi``
+        with equilibria as ``Ma -> 0`` (paper section 4.5), equal to
+        ``sqrt((c01/sigma1)^2 + (c02/sigma2)^2)``.
+    """
+
+    sigma1: float
+    sigma2: float
+    beta: np.ndarray
+    eta: np.ndarray
+    c01: float
+    c02: float
+    c11: float
+    c12: float
+    theta0: float
+    rho: float
+
+    def as_dict(self) -> dict:
+        """Plain-Python dictionary (for JSON)."""
+        return {
+            "sigma1": self.sigma1, "sigma2": self.sigma2, "c01": self.c01, "c02": self.c02,
+            "c11": self.c11, "c12": self.c12, "theta0": self.theta0, "rho": self.rho,
+            "beta": self.beta.T.tolist(), "eta": self.eta.T.tolist(),
+        }
+
+
+def invariants(swimmer: Swimmer) -> Invariants:
+    """Compute the :class:`Invariants` of a swimmer."""
+    P = swimmer.P
+    m = swimmer.magnetisation
+    _, S, Vt = np.linalg.svd(P)
+    sigma1, sigma2 = float(S[0]), float(S[1])
+    b1 = Vt[0] - (Vt[0] @ m) * m  # exact orthogonality to m
+    b1 /= np.linalg.norm(b1)
+    for _ in range(2):
+        b2 = np.cross(m, b1)
+        c01 = float(m @ P @ b1)
+        c02 = float(m @ P @ b2)
+        if abs(c01) > 1e-12 * sigma1:
+            flip = c01 < 0
+        elif abs(c02) > 1e-12 * sigma1:
+            flip = c02 < 0
+        else:
+            flip = b1[np.argmax(np.abs(b1))] < 0
+        if not flip:
+            break
+        b1 = -b1
+    e1 = P @ b1 / sigma1
+    e2 = P @ b2 / sigma2
+    e0 = np.linalg.solve(swimmer.M22, m)
+    e0 /= np.linalg.norm(e0)
+    c11 = float(b1 @ P @ b1)
+    c12 = float(b1 @ (P + P.T) @ b2)
+    theta0 = math.atan2(-c01 * sigma2, c02 * sigma1)
+    if theta0 <= -math.pi / 2:
+        theta0 += math.pi
+    elif theta0 > math.pi / 2:
+        theta0 -= math.pi
+    rho = math.sqrt(max(0.0, 1.0 - float(m @ e0) ** 2))
+    beta = np.column_stack([m, b1, b2])
+    eta = np.column_stack([e0, e1, e2])
+    for a in (beta, eta):
+        a.flags.writeable = False
+    return Invariants(sigma1=sigma1, sigma2=sigma2, beta=beta, eta=eta, c01=c01, c02=c02,
+                      c11=c11, c12=c12, theta0=theta0, rho=rho)

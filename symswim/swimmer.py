@@ -1,0 +1,389 @@
+"""The swimmer: mobility blocks and magnetisation, loading, validation and units.
+
+Conventions (the paper's, section 2):
+
+* Body frame. All blocks are constant in the body frame; the magnetisation ``m`` is a unit
+  vector in that frame.
+* Mobility. ``[v; omega] = M [f; tau]`` with ``M = [[M11, M12], [M12^T, M22]]``; with no force
+  and the magnetic torque ``tau = m x B`` this gives ``v = M12 (m x B)``, ``omega = M22 (m x B)``.
+* Drag input. From drag blocks ``D = [[D11, D12], [D12^T, D22]]`` the mobility is
+  ``M = (D^-1 + D^-T)/2``, exactly as the paper does for its slightly asymmetric data.
+* Scaling. Lengths by ``l``, time by ``t_c = eta l^3 / (m B)``, so the Mason number is
+  ``Ma = alpha t_c`` and velocities are in units ``m B / (eta l^2)``; drag blocks are in units
+  ``eta l``, ``eta l^2``, ``eta l^3`` and mobility blocks in the inverse units.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+import warnings
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any, Mapping
+
+import numpy as np
+
+from .errors import AsymmetryWarning, InputError
+
+__all__ = [
+    "Swimmer",
+    "Scaling",
+    "load_swimmer",
+    "swimmer_names",
+    "SYMMETRY_ROUNDOFF",
+    "SYMMETRY_TOLERANCE",
+]
+
+#: Relative asymmetry ``|X - X^T| / |X|`` (max norms) below which a matrix is taken as
+#: symmetric up to round-off and symmetrised silently.
+SYMMETRY_ROUNDOFF = 1e-10
+#: Relative asymmetry up to which a matrix is symmetrised with an :class:`AsymmetryWarning`
+#: (silently if the swimmer file says ``symmetrise = true``); beyond it the input is rejected.
+SYMMETRY_TOLERANCE = 1e-2
+
+_BLOCK_NAMES_DRAG = ("D11", "D12", "D22")
+_BLOCK_NAMES_MOB = ("M11", "M12", "M22")
+
+
+def _matrix(value: Any, what: str) -> np.ndarray:
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{what} must be a 3x3 array of numbers") from None
+    if a.shape != (3, 3):
+        raise InputError(f"{what} must be 3x3, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise InputError(f"{what} has non-finite entries")
+    return a
+
+
+def _unit_vector(value: Any, what: str) -> np.ndarray:
+    try:
+        a = np.array(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InputError(f"{what} must be 3 numbers") from None
+    if a.shape != (3,):
+        raise InputError(f"{what} must have 3 components, got {a.size}")
+    if not np.all(np.isfinite(a)):
+        raise InputError(f"{what} has non-finite components")
+    n = float(np.linalg.norm(a))
+    if n < 1e-12:
+        raise InputError(f"{what} is zero; a direction is needed")
+    return a / n
+
+
+def _asymmetry(a: np.ndarray) -> float:
+    scale = float(np.max(np.abs(a)))
+    return 0.0 if scale == 0.0 else float(np.max(np.abs(a - a.T))) / scale
+
+
+def _check_symmetric(a: np.ndarray, what: str, *, quiet: bool) -> None:
+    asym = _asymmetry(a)
+    if asym > SYMMETRY_TOLERANCE:
+        raise InputError(
+            f"{what} is not symmetric (relative asymmetry {asym:.2e} > {SYMMETRY_TOLERANCE:g})"
+        )
+    if asym > SYMMETRY_ROUNDOFF and not quiet:
+        warnings.warn(
+            f"{what} is asymmetric by {asym:.2e} (relative); symmetrised",
+            AsymmetryWarning,
+            stacklevel=4,
+        )
+
+
+def _check_positive_definite(a: np.ndarray, what: str) -> None:
+    ev = np.linalg.eigvalsh((a + a.T) / 2)
+    if ev[0] <= 1e-14 * max(abs(ev[-1]), 1e-300):
+        raise InputError(f"{what} is not positive definite (smallest eigenvalue {ev[0]:.3e})")
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Swimmer:
+    """A rigid magnetic swimmer: non-dimensional mobility blocks and unit magnetisation.
+
+    Build one with :meth:`from_drag`, :meth:`from_mobility` or :func:`load_swimmer`; the
+    constructor expects already validated data.
+
+    Attributes
+    ----------
+    name, source : str
+        Identification and provenance of the data.
+    M12, M22 : ndarray (3, 3)
+        Coupling and rotational mobility blocks (body frame, non-dimensional); ``M22`` is
+        symmetric positive definite.
+    M11 : ndarray (3, 3) or None
+        Translational block, if known (it does not enter the equilibria).
+    magnetisation : ndarray (3,)
+        Unit magnetic moment direction ``m`` in the body frame.
+    magnetisations : mapping
+        Named alternative magnetisations (unit vectors) shipped with the data.
+    drag : tuple of ndarray or None
+        The drag blocks ``(D11, D12, D22)`` as given, if the swimmer was built from drag.
+    metadata : mapping
+        Other tables of the file (``geometry``, ``scales``, ...), kept for reference.
+    """
+
+    name: str
+    source: str
+    M12: np.ndarray
+    M22: np.ndarray
+    magnetisation: np.ndarray
+    M11: np.ndarray | None = None
+    magnetisations: Mapping[str, np.ndarray] = dataclasses.field(
+        default_factory=lambda: MappingProxyType({})
+    )
+    drag: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+    metadata: Mapping[str, Any] = dataclasses.field(default_factory=lambda: MappingProxyType({}))
+
+    def __post_init__(self):
+        for field in ("M12", "M22", "magnetisation", "M11"):
+            v = getattr(self, field)
+            if v is not None:
+                v = np.array(v, dtype=float)
+                v.flags.writeable = False
+                object.__setattr__(self, field, v)
+
+    # -- constructors -------------------------------------------------------------------
+    @classmethod
+    def from_drag(cls, D11, D12, D22, magnetisation, *, name="swimmer", source="",
+                  symmetrise=False, magnetisations=None, metadata=None) -> "Swimmer":
+        """Swimmer from non-dimensional drag blocks; ``M = (D^-1 + D^-T)/2``.
+
+        ``D11`` and ``D22`` must be symmetric up to :data:`SYMMETRY_TOLERANCE` (an
+        :class:`AsymmetryWarning` is issued above round-off unless ``symmetrise`` is true) and
+        the symmetrised 6x6 drag matrix positive definite.
+        """
+        D11 = _matrix(D11, "D11")
+        D12 = _matrix(D12, "D12")
+        D22 = _matrix(D22, "D22")
+        _check_symmetric(D11, "D11", quiet=symmetrise)
+        _check_symmetric(D22, "D22", quiet=symmetrise)
+        D = np.block([[D11, D12], [D12.T, D22]])
+        _check_positive_definite(D, "the drag matrix D")
+        Dinv = np.linalg.inv(D)
+        M = (Dinv + Dinv.T) / 2
+        return cls._build(M[:3, :3], M[:3, 3:], M[3:, 3:], magnetisation, name=name,
+                          source=source, magnetisations=magnetisations, metadata=metadata,
+                          drag=(D11, D12, D22))
+
+    @classmethod
+    def from_mobility(cls, M12, M22, magnetisation, *, M11=None, name="swimmer", source="",
+                      symmetrise=False, magnetisations=None, metadata=None) -> "Swimmer":
+        """Swimmer from non-dimensional mobility blocks (``M11`` optional)."""
+        M12 = _matrix(M12, "M12")
+        M22 = _matrix(M22, "M22")
+        _check_symmetric(M22, "M22", quiet=symmetrise)
+        M22 = (M22 + M22.T) / 2
+        _check_positive_definite(M22, "the rotational mobility M22")
+        if M11 is not None:
+            M11 = _matrix(M11, "M11")
+            _check_symmetric(M11, "M11", quiet=symmetrise)
+            M11 = (M11 + M11.T) / 2
+            _check_positive_definite(np.block([[M11, M12], [M12.T, M22]]), "the mobility matrix M")
+        return cls._build(M11, M12, M22, magnetisation, name=name, source=source,
+                          magnetisations=magnetisations, metadata=metadata, drag=None)
+
+    @classmethod
+    def _build(cls, M11, M12, M22, magnetisation, *, name, source, magnetisations, metadata,
+               drag):
+        m = _unit_vector(magnetisation, "the magnetisation")
+        alts = {}
+        for key, vec in (magnetisations or {}).items():
+            alts[str(key)] = _unit_vector(vec, f"magnetisation {key!r}")
+        return cls(name=str(name), source=str(source), M11=M11, M12=M12, M22=M22,
+                   magnetisation=m, magnetisations=MappingProxyType(alts), drag=drag,
+                   metadata=MappingProxyType(dict(metadata or {})))
+
+    # -- derived ------------------------------------------------------------------------
+    def with_magnetisation(self, magnetisation) -> "Swimmer":
+        """The same body with another magnetisation: a vector, or the name of an alternative."""
+        if isinstance(magnetisation, str):
+            if magnetisation not in self.magnetisations:
+                known = ", ".join(self.magnetisations) or "none"
+                raise InputError(
+                    f"swimmer {self.name!r} has no magnetisation named {magnetisation!r} "
+                    f"(known: {known})"
+                )
+            m = self.magnetisations[magnetisation]
+        else:
+            m = _unit_vector(magnetisation, "the magnetisation")
+        return dataclasses.replace(self, magnetisation=m)
+
+    @property
+    def P(self) -> np.ndarray:
+        """``P = M22 [m]x``: body angular velocity per unit field, ``omega = P B``."""
+        m = self.magnetisation
+        hat = np.array([[0.0, -m[2], m[1]], [m[2], 0.0, -m[0]], [-m[1], m[0], 0.0]])
+        return self.M22 @ hat
+
+    @property
+    def chirality(self) -> np.ndarray:
+        """Chirality matrix ``Ch = M12 M22^-1`` (paper section 3.4): ``v = Ch omega``."""
+        return self.M12 @ np.linalg.inv(self.M22)
+
+    def __repr__(self):
+        m = ", ".join(f"{x:.4f}" for x in self.magnetisation)
+        return f"Swimmer(name={self.name!r}, magnetisation=[{m}])"
+
+
+def swimmer_names() -> list[str]:
+    """Names of the swimmers shipped in ``problems/swimmers``."""
+    from . import problems
+
+    return problems.swimmer_names()
+
+
+def load_swimmer(spec: str | Path, *, magnetisation=None) -> Swimmer:
+    """Load a swimmer by shipped name (see :func:`swimmer_names`) or from a TOML file.
+
+    Parameters
+    ----------
+    spec : str or Path
+        A shipped name such as ``"A"`` or a path to a file in the format of
+        ``problems/swimmers/A.toml``.
+    magnetisation : sequence of 3 floats or str, optional
+        Overrides the file's magnetisation (a vector, normalised, or a name from the file's
+        ``[magnetisations]`` table).
+    """
+    from . import problems
+
+    resource = problems.swimmer_file(str(spec))
+    if resource is not None:
+        text = resource.read_text(encoding="utf-8")
+        where = f"shipped swimmer {spec!r}"
+    else:
+        path = Path(spec)
+        if not path.is_file():
+            names = ", ".join(problems.swimmer_names())
+            raise InputError(f"no swimmer file {str(spec)!r} and no shipped swimmer of that name "
+                             f"(shipped: {names})")
+        try:
+            text = path.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise InputError(f"cannot read {str(path)!r}: {exc.strerror}") from None
+        where = str(path)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{where}: not valid TOML ({exc})") from None
+    sw = swimmer_from_dict(data, where=where)
+    if magnetisation is not None:
+        sw = sw.with_magnetisation(magnetisation)
+    return sw
+
+
+_KNOWN_KEYS = {"name", "source", "magnetisation", "magnetisations", "drag", "mobility",
+               "symmetrise", "geometry", "scales", "hydro"}
+
+
+def swimmer_from_dict(data: Mapping[str, Any], *, where: str = "swimmer data") -> Swimmer:
+    """Swimmer from the parsed contents of a swimmer TOML file."""
+    unknown = set(data) - _KNOWN_KEYS
+    if unknown:
+        raise InputError(f"{where}: unknown key(s) {', '.join(sorted(unknown))}")
+    if "magnetisation" not in data:
+        raise InputError(f"{where}: missing 'magnetisation'")
+    has_drag, has_mob = "drag" in data, "mobility" in data
+    if has_drag == has_mob:
+        raise InputError(f"{where}: give exactly one of the tables [drag] or [mobility]")
+    symmetrise = data.get("symmetrise", False)
+    if not isinstance(symmetrise, bool):
+        raise InputError(f"{where}: 'symmetrise' must be true or false")
+    common = dict(
+        name=data.get("name", Path(where).stem),
+        source=data.get("source", ""),
+        symmetrise=symmetrise,
+        magnetisations=data.get("magnetisations"),
+        metadata={k: data[k] for k in ("geometry", "scales", "hydro") if k in data},
+    )
+    try:
+        if has_drag:
+            blocks = data["drag"]
+            _require(blocks, _BLOCK_NAMES_DRAG, where, "drag")
+            return Swimmer.from_drag(blocks["D11"], blocks["D12"], blocks["D22"],
+                                     data["magnetisation"], **common)
+        blocks = data["mobility"]
+        _require(blocks, ("M12", "M22"), where, "mobility", optional=("M11",))
+        return Swimmer.from_mobility(blocks["M12"], blocks["M22"], data["magnetisation"],
+                                     M11=blocks.get("M11"), **common)
+    except InputError as exc:
+        raise InputError(f"{where}: {exc}") from None
+
+
+def _require(table, names, where, what, optional=()):
+    if not isinstance(table, Mapping):
+        raise InputError(f"{where}: [{what}] must be a table")
+    missing = [n for n in names if n not in table]
+    if missing:
+        raise InputError(f"{where}: [{what}] lacks {', '.join(missing)}")
+    extra = set(table) - set(names) - set(optional)
+    if extra:
+        raise InputError(f"{where}: [{what}] has unknown key(s) {', '.join(sorted(extra))}")
+
+
+@dataclasses.dataclass(frozen=True)
+class Scaling:
+    """Conversion between physical units (SI) and the paper's non-dimensional scaling.
+
+    Parameters
+    ----------
+    length : float
+        Characteristic length ``l`` [m].
+    viscosity : float
+        Dynamic viscosity ``eta`` [Pa s].
+    moment : float
+        Magnitude ``m`` of the magnetic moment [A m^2].
+    field : float
+        Magnitude ``B`` of the field [T].
+    """
+
+    length: float
+    viscosity: float
+    moment: float
+    field: float
+
+    def __post_init__(self):
+        for name in ("length", "viscosity", "moment", "field"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise InputError(f"Scaling.{name} must be a positive finite number, got {v!r}")
+
+    @property
+    def time(self) -> float:
+        """``t_c = eta l^3 / (m B)`` [s]."""
+        return self.viscosity * self.length**3 / (self.moment * self.field)
+
+    @property
+    def velocity(self) -> float:
+        """Unit of velocity ``l / t_c = m B / (eta l^2)`` [m/s]."""
+        return self.length / self.time
+
+    def mason(self, angular_velocity):
+        """Mason number ``Ma = alpha eta l^3 / (m B)`` of a field rotating at ``alpha`` [rad/s]."""
+        return np.asarray(angular_velocity) * self.time
+
+    def angular_velocity(self, mason):
+        """Field rotation rate ``alpha`` [rad/s] for a Mason number."""
+        return np.asarray(mason) / self.time
+
+    def to_physical_velocity(self, v):
+        """Dimensional velocity [m/s] from a non-dimensional one."""
+        return np.asarray(v) * self.velocity
+
+    def to_scaled_velocity(self, v):
+        """Non-dimensional velocity from a dimensional one [m/s]."""
+        return np.asarray(v) / self.velocity
+
+    def scale_drag(self, D11, D12, D22):
+        """Non-dimensional drag blocks from dimensional ones (SI)."""
+        eta, ell = self.viscosity, self.length
+        return (np.asarray(D11) / (eta * ell), np.asarray(D12) / (eta * ell**2),
+                np.asarray(D22) / (eta * ell**3))
+
+    def unscale_drag(self, D11, D12, D22):
+        """Dimensional drag blocks (SI) from non-dimensional ones."""
+        eta, ell = self.viscosity, self.length
+        return (np.asarray(D11) * eta * ell, np.asarray(D12) * eta * ell**2,
+                np.asarray(D22) * eta * ell**3)

@@ -1,0 +1,141 @@
+"""CasADi building blocks shared by the symbolic models.
+
+Every function here accepts CasADi symbols (``SX``/``MX``) or numbers; vectors are column
+vectors. Quaternions are ``(q1, q2, q3, q4)`` with ``q4`` the scalar part (paper section 4.2).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+__all__ = ["hat", "quat_to_rot", "rot_to_quat", "charpoly_coefficients", "vectorised_call"]
+
+
+def hat(v):
+    """Cross-product matrix ``[v]x`` with ``[v]x w = v x w``."""
+    return ca.vertcat(
+        ca.horzcat(0, -v[2], v[1]),
+        ca.horzcat(v[2], 0, -v[0]),
+        ca.horzcat(-v[1], v[0], 0),
+    )
+
+
+def quat_to_rot(q):
+    """Rotation matrix ``Q(q)`` of the paper's equation (paramQ); independent of ``|q|``."""
+    q1, q2, q3, q4 = q[0], q[1], q[2], q[3]
+    n2 = q1**2 + q2**2 + q3**2 + q4**2
+    return ca.vertcat(
+        ca.horzcat(q1**2 - q2**2 - q3**2 + q4**2, 2 * (q1 * q2 - q3 * q4), 2 * (q1 * q3 + q2 * q4)),
+        ca.horzcat(2 * (q1 * q2 + q3 * q4), -q1**2 + q2**2 - q3**2 + q4**2, 2 * (q2 * q3 - q1 * q4)),
+        ca.horzcat(2 * (q1 * q3 - q2 * q4), 2 * (q2 * q3 + q1 * q4), -q1**2 - q2**2 + q3**2 + q4**2),
+    ) / n2
+
+
+def rot_to_quat(R) -> np.ndarray:
+    """Unit quaternion ``q`` (``q4 >= 0``) with ``quat_to_rot(q) = R`` for a numeric rotation."""
+    R = np.asarray(R, dtype=float)
+    tr = np.trace(R)
+    # Shepperd's method: pivot on the largest of 4 q_i^2 candidates.
+    cands = np.array([1 + 2 * R[0, 0] - tr, 1 + 2 * R[1, 1] - tr, 1 + 2 * R[2, 2] - tr, 1 + tr])
+    k = int(np.argmax(cands))
+    q = np.empty(4)
+    s = 2.0 * np.sqrt(max(cands[k], 0.0))
+    if k == 3:
+        q[3] = s / 4
+        q[0] = (R[2, 1] - R[1, 2]) / s
+        q[1] = (R[0, 2] - R[2, 0]) / s
+        q[2] = (R[1, 0] - R[0, 1]) / s
+    elif k == 0:
+        q[0] = s / 4
+        q[1] = (R[0, 1] + R[1, 0]) / s
+        q[2] = (R[0, 2] + R[2, 0]) / s
+        q[3] = (R[2, 1] - R[1, 2]) / s
+    elif k == 1:
+        q[1] = s / 4
+        q[0] = (R[0, 1] + R[1, 0]) / s
+        q[2] = (R[1, 2] + R[2, 1]) / s
+        q[3] = (R[0, 2] - R[2, 0]) / s
+    else:
+        q[2] = s / 4
+        q[0] = (R[0, 2] + R[2, 0]) / s
+        q[1] = (R[1, 2] + R[2, 1]) / s
+        q[3] = (R[1, 0] - R[0, 1]) / s
+    q /= np.linalg.norm(q)
+    return -q if q[3] < 0 else q
+
+
+def charpoly_coefficients(A):
+    """``(a2, a1, a0)`` with ``det(s I - A) = s^3 + a2 s^2 + a1 s + a0`` for a 3x3 ``A``.
+
+    ``a2 = -tr A``, ``a1`` = sum of the principal 2x2 minors, ``a0 = -det A``. Routh–Hurwitz:
+    all eigenvalues have negative real part iff ``a2 > 0``, ``a0 > 0`` and ``a2 a1 > a0``.
+    """
+    a2 = -(A[0, 0] + A[1, 1] + A[2, 2])
+    a1 = (A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0] + A[0, 0] * A[2, 2] - A[0, 2] * A[2, 0]
+          + A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1])
+    a0 = -ca.det(A)
+    return a2, a1, a0
+
+
+_CHUNK = 4096
+_MAP_CACHE: dict = {}
+
+
+def _mapped(fn: ca.Function, n: int) -> ca.Function:
+    key = (id(fn), n)
+    entry = _MAP_CACHE.get(key)
+    if entry is None or entry[1] is not fn:
+        if len(_MAP_CACHE) > 256:
+            _MAP_CACHE.clear()
+        entry = (fn.map(n, "serial") if n > 1 else fn, fn)  # fn kept alive: its id stays unique
+        _MAP_CACHE[key] = entry
+    return entry[0]
+
+
+def vectorised_call(fn: ca.Function, *args):
+    """Evaluate a CasADi ``Function`` of scalar inputs element-wise over numpy arrays.
+
+    The inputs are broadcast against each other; each output comes back with the broadcast
+    shape followed by the output's own shape (dropped where it is 1x1, ``(3,)`` for a column
+    3-vector, ``(r, c)`` otherwise). Evaluated by ``fn.map`` over chunks of points through
+    CasADi's zero-copy buffer interface; no Python loop over the points.
+    """
+    arrays = np.broadcast_arrays(*[np.asarray(a, dtype=float) for a in args])
+    shape = arrays[0].shape
+    n = int(np.prod(shape)) if shape else 1
+    numel = [fn.numel_out(i) for i in range(fn.n_out())]
+    chunk = n if n <= _CHUNK else _CHUNK
+    n_pad = -(-n // chunk) * chunk if n else 0
+    ins = []
+    for a in arrays:
+        flat = np.empty(n_pad)
+        flat[:n] = a.reshape(-1)
+        flat[n:] = flat[0] if n else 0.0
+        ins.append(flat)
+    outs = [np.empty(n_pad * k) for k in numel]
+    if n:
+        mapped = _mapped(fn, chunk)
+        for start in range(0, n_pad, chunk):
+            buf, evaluate = mapped.buffer()
+            for i, a in enumerate(ins):
+                buf.set_arg(i, memoryview(a[start:start + chunk]))
+            for i, (o, k) in enumerate(zip(outs, numel)):
+                buf.set_res(i, memoryview(o[start * k:(start + chunk) * k]))
+            evaluate()
+    result = []
+    for i, o in enumerate(outs):
+        rows, cols = fn.size_out(i)
+        # eval-major blocks, each column-major: entry (r, j) of eval k at k rows cols + j rows + r
+        o = o[: n * rows * cols].reshape(n, cols, rows).transpose(0, 2, 1)
+        result.append(o.reshape(shape + _out_shape(fn, i)))
+    return tuple(result)
+
+
+def _out_shape(fn, i):
+    rows, cols = fn.size_out(i)
+    if rows == 1 and cols == 1:
+        return ()
+    if cols == 1:
+        return (rows,)
+    return (rows, cols)

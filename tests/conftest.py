@@ -1,0 +1,34 @@
+"""Shared fixtures: the shipped swimmers (loaded by name, like users do) and random swimmers."""
+
+import numpy as np
+import pytest
+
+import symswim
+
+SHIPPED = ["A", "B", "meshkati2014", "morozov2017-90", "morozov2017-122.7"]
+
+
+@pytest.fixture(scope="session")
+def charts():
+    """One compiled chart per shipped swimmer, by name."""
+    return {name: symswim.Chart(symswim.load_swimmer(name)) for name in SHIPPED}
+
+
+def random_swimmer(rng, *, symmetric=False, anisotropy=1.0):
+    """A random swimmer with positive definite M22 (condition number up to ~ 1e2).
+
+    ``symmetric``: diagonal M22 and m in a coordinate plane, so that c02 = 0 (like Morozov's
+    clusters).
+    """
+    if symmetric:
+        M22 = np.diag(rng.uniform(0.05, 1.0, 3) ** anisotropy)
+        m = np.zeros(3)
+        i, j = rng.choice(3, 2, replace=False)
+        m[i], m[j] = rng.normal(size=2)
+    else:
+        L = np.tril(rng.normal(size=(3, 3)))
+        L[np.diag_indices(3)] = np.abs(L[np.diag_indices(3)]) + 0.1
+        M22 = L @ L.T * rng.uniform(0.01, 1.0)
+        m = rng.normal(size=3)
+    M12 = rng.normal(size=(3, 3)) * 0.05
+    return symswim.Swimmer.from_mobility(M12, M22, m, name="random")
