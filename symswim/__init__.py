@@ -5,7 +5,7 @@ The specification is the paper "Relative Equilibria of Magnetic Micro-Swimmers"
 """
 
 from .chart import Chart
-from .equilibria import (Equilibrium, EquilibriumBatch, EquilibriumSet, solve, solve_batch)
+from .equilibria import Equilibrium, EquilibriumBatch, EquilibriumSet, solve, solve_batch
 from .errors import AsymmetryWarning, InputError, SolverError, SymswimError
 from .invariants import Invariants, invariants
 from .swimmer import Scaling, Swimmer, load_swimmer, swimmer_names

@@ -136,7 +136,8 @@ def _cmd_swimmers(args):
         _print_json({"swimmers": rows})
         return
     for r in rows:
-        alts = f"  (magnetisations: {', '.join(r['magnetisations'])})" if r["magnetisations"] else ""
+        alts = r["magnetisations"]
+        alts = f"  (magnetisations: {', '.join(alts)})" if alts else ""
         print(f"{r['name']:<20} {r['source'][:70]}...{alts}")
 
 

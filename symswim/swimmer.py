@@ -17,13 +17,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 import warnings
+from collections.abc import Mapping
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
+import tomllib
 
 from .errors import AsymmetryWarning, InputError
 
@@ -148,7 +149,7 @@ class Swimmer:
     # -- constructors -------------------------------------------------------------------
     @classmethod
     def from_drag(cls, D11, D12, D22, magnetisation, *, name="swimmer", source="",
-                  symmetrise=False, magnetisations=None, metadata=None) -> "Swimmer":
+                  symmetrise=False, magnetisations=None, metadata=None) -> Swimmer:
         """Swimmer from non-dimensional drag blocks; ``M = (D^-1 + D^-T)/2``.
 
         ``D11`` and ``D22`` must be symmetric up to :data:`SYMMETRY_TOLERANCE` (an
@@ -170,7 +171,7 @@ class Swimmer:
 
     @classmethod
     def from_mobility(cls, M12, M22, magnetisation, *, M11=None, name="swimmer", source="",
-                      symmetrise=False, magnetisations=None, metadata=None) -> "Swimmer":
+                      symmetrise=False, magnetisations=None, metadata=None) -> Swimmer:
         """Swimmer from non-dimensional mobility blocks (``M11`` optional)."""
         M12 = _matrix(M12, "M12")
         M22 = _matrix(M22, "M22")
@@ -197,7 +198,7 @@ class Swimmer:
                    metadata=MappingProxyType(dict(metadata or {})))
 
     # -- derived ------------------------------------------------------------------------
-    def with_magnetisation(self, magnetisation) -> "Swimmer":
+    def with_magnetisation(self, magnetisation) -> Swimmer:
         """The same body with another magnetisation: a vector, or the name of an alternative."""
         if isinstance(magnetisation, str):
             if magnetisation not in self.magnetisations:

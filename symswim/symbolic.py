@@ -26,9 +26,12 @@ def quat_to_rot(q):
     q1, q2, q3, q4 = q[0], q[1], q[2], q[3]
     n2 = q1**2 + q2**2 + q3**2 + q4**2
     return ca.vertcat(
-        ca.horzcat(q1**2 - q2**2 - q3**2 + q4**2, 2 * (q1 * q2 - q3 * q4), 2 * (q1 * q3 + q2 * q4)),
-        ca.horzcat(2 * (q1 * q2 + q3 * q4), -q1**2 + q2**2 - q3**2 + q4**2, 2 * (q2 * q3 - q1 * q4)),
-        ca.horzcat(2 * (q1 * q3 - q2 * q4), 2 * (q2 * q3 + q1 * q4), -q1**2 - q2**2 + q3**2 + q4**2),
+        ca.horzcat(q1**2 - q2**2 - q3**2 + q4**2, 2 * (q1 * q2 - q3 * q4),
+                   2 * (q1 * q3 + q2 * q4)),
+        ca.horzcat(2 * (q1 * q2 + q3 * q4), -q1**2 + q2**2 - q3**2 + q4**2,
+                   2 * (q2 * q3 - q1 * q4)),
+        ca.horzcat(2 * (q1 * q3 - q2 * q4), 2 * (q2 * q3 + q1 * q4),
+                   -q1**2 - q2**2 + q3**2 + q4**2),
     ) / n2
 
 

@@ -5,12 +5,11 @@ import math
 
 import numpy as np
 import pytest
+from conftest import SHIPPED, random_swimmer
 from scipy.linalg import expm
 
 import symswim
 from symswim.symbolic import quat_to_rot
-
-from conftest import SHIPPED, random_swimmer
 
 
 def _hat(v):

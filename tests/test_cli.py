@@ -103,11 +103,14 @@ def test_bad_file_is_a_clean_error(capsys, tmp_path):
     assert code == 2 and "positive definite" in err and err.count("\n") == 1
 
 
-def test_module_entry_point_runs_in_a_subprocess():
+def test_installed_package_runs_in_a_subprocess(tmp_path):
+    # run outside the source tree, so that the installed package (and its shipped swimmer
+    # files) is what is imported
     p = subprocess.run([sys.executable, "-m", "symswim", "equilibria", "A", "--Ma=0.015",
-                        "--cos-psi=0.01", "--json"], capture_output=True, text=True, timeout=120)
+                        "--cos-psi=0.01", "--json"], capture_output=True, text=True, timeout=120,
+                       cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     assert json.loads(p.stdout)["count"] == 8
     p = subprocess.run([sys.executable, "-m", "symswim", "equilibria", "A", "--Ma=-1",
-                        "--cos-psi=0"], capture_output=True, text=True, timeout=120)
+                        "--cos-psi=0"], capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert p.returncode == 2 and p.stderr.count("\n") == 1

@@ -5,15 +5,14 @@ import math
 
 import numpy as np
 import pytest
+from bruteforce import brute_force_equilibria
+from conftest import random_swimmer
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import symswim
 from symswim import solve, solve_batch
 from symswim.equilibria import eigen_index, routh_index
-
-from bruteforce import brute_force_equilibria
-from conftest import random_swimmer
 
 
 def check_set(res, tol=1e-10):

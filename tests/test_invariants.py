@@ -4,11 +4,10 @@ import math
 
 import numpy as np
 import pytest
+from conftest import SHIPPED, random_swimmer
 
 import symswim
 from symswim import Swimmer, invariants, load_swimmer
-
-from conftest import SHIPPED, random_swimmer
 
 
 @pytest.mark.parametrize("seed", range(40))

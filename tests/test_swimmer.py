@@ -5,12 +5,11 @@ import warnings
 
 import numpy as np
 import pytest
+from conftest import SHIPPED
 
 import symswim
 from symswim import AsymmetryWarning, InputError, Scaling, Swimmer, load_swimmer
 from symswim.swimmer import swimmer_from_dict
-
-from conftest import SHIPPED
 
 SPD = np.diag([1.0, 2.0, 3.0])
 
