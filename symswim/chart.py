@@ -38,7 +38,117 @@ from .invariants import Invariants, invariants
 from .swimmer import Swimmer
 from .symbolic import charpoly_coefficients, hat, vectorised_call
 
-__all__ = ["Chart"]
+__all__ = ["Chart", "TrigPoly", "ThetaEquation"]
+
+
+class TrigPoly:
+    """Real trigonometric polynomial ``p(x) = a0 + sum_k (a_k cos kx + b_k sin kx)``."""
+
+    def __init__(self, a, b):
+        self.a = np.asarray(a, dtype=float)
+        self.b = np.asarray(b, dtype=float)
+
+    @classmethod
+    def from_samples(cls, values, degree):
+        """Exact coefficients from ``N > 2 degree`` equispaced samples on ``[0, 2 pi)``."""
+        values = np.asarray(values, dtype=float)
+        n = values.size
+        if n <= 2 * degree:
+            raise ValueError("need more than 2 * degree samples")
+        F = np.fft.rfft(values) / n
+        a = np.zeros(degree + 1)
+        b = np.zeros(degree + 1)
+        a[0] = F[0].real
+        a[1:] = 2 * F[1: degree + 1].real
+        b[1:] = -2 * F[1: degree + 1].imag
+        return cls(a, b)
+
+    def __call__(self, x, derivative=False):
+        x = np.asarray(x, dtype=float)
+        val = np.full(x.shape, self.a[0])
+        der = np.zeros(x.shape)
+        for k in range(1, self.a.size):
+            if self.a[k] == 0.0 and self.b[k] == 0.0:
+                continue
+            ck, sk = np.cos(k * x), np.sin(k * x)
+            val += self.a[k] * ck + self.b[k] * sk
+            if derivative:
+                der += k * (self.b[k] * ck - self.a[k] * sk)
+        return (val, der) if derivative else val
+
+
+class ThetaEquation:
+    """The theta equation at fixed ``(Ma, cos psi)`` as exact trigonometric polynomials.
+
+    ``K``, ``W``, ``L`` (harmonics 0..2 of theta), ``U = K^2 + W L^2`` and ``L2 = L^2``
+    (harmonics 0, 2, 4) are obtained by sampling the chart's symbolic expressions and a
+    discrete Fourier transform, which is exact for trigonometric polynomials. Then
+    ``T = Ma^2 U - 2 Ma cos(psi) K + cos(psi)^2 - L2`` and
+    ``f_s = Ma K + s sqrt(1 - Ma^2 W) L - cos psi``; the tests compare both with the CasADi
+    Functions ``theta_poly`` and ``theta_factor``.
+    """
+
+    def __init__(self, K, W, L, U, L2):
+        self.K, self.W, self.L, self.U, self.L2 = K, W, L, U, L2
+
+    @classmethod
+    def from_chart(cls, chart):
+        n = 16
+        x = 2 * math.pi * np.arange(n) / n
+        K, W, L = (np.asarray(v).reshape(-1) for v in chart.theta_parts.map(n)(x[None, :]))
+        return cls(TrigPoly.from_samples(K, 2), TrigPoly.from_samples(W, 2),
+                   TrigPoly.from_samples(L, 2), TrigPoly.from_samples(K**2 + W * L**2, 4),
+                   TrigPoly.from_samples(L**2, 4))
+
+    def harmonics(self, Ma, cos_psi):
+        """Coefficients ``(A0, A1, B1, A2, B2)`` of ``T`` in ``t = 2 theta`` (arrays)."""
+        Ma = np.asarray(Ma, dtype=float)
+        c = np.asarray(cos_psi, dtype=float)
+        M2, Mc = Ma**2, -2 * Ma * c
+        U, K, L2 = self.U, self.K, self.L2
+        A0 = M2 * U.a[0] + Mc * K.a[0] + c**2 - L2.a[0]
+        A1 = M2 * U.a[2] + Mc * K.a[2] - L2.a[2]
+        B1 = M2 * U.b[2] + Mc * K.b[2] - L2.b[2]
+        A2 = M2 * U.a[4] - L2.a[4]
+        B2 = M2 * U.b[4] - L2.b[4]
+        return A0, A1, B1, A2, B2
+
+    def T(self, theta, Ma, cos_psi):
+        """``(T, dT/dtheta)``."""
+        U, dU = self.U(theta, True)
+        K, dK = self.K(theta, True)
+        L2, dL2 = self.L2(theta, True)
+        return (Ma**2 * U - 2 * Ma * cos_psi * K + cos_psi**2 - L2,
+                Ma**2 * dU - 2 * Ma * cos_psi * dK - dL2)
+
+    def chart(self, theta, phi):
+        """``(Ma, cos psi, J)`` of the chart at ``(theta, phi)``; ``J`` (..., 2, 2) is the
+        Jacobian ``d(Ma, cos psi)/d(theta, phi)`` (as ``Chart.chart`` and ``Chart.fold``)."""
+        K, dK = self.K(theta, True)
+        W, dW = self.W(theta, True)
+        L, dL = self.L(theta, True)
+        sp, cph = np.sin(phi), np.cos(phi)
+        w = 1 / np.sqrt(W)
+        dw = -0.5 * dW * w**3
+        Ma = sp * w
+        cp = cph * L + sp * K * w
+        J = np.stack([np.stack([sp * dw, cph * w], axis=-1),
+                      np.stack([cph * dL + sp * (dK * w + K * dw), -sp * L + cph * K * w],
+                               axis=-1)], axis=-2)
+        return Ma, cp, J
+
+    def factor(self, theta, Ma, cos_psi, s):
+        """``(f_s, df_s/dtheta, Ma^2 W, cos phi, sin phi)`` as in ``Chart.theta_factor``."""
+        K, dK = self.K(theta, True)
+        W, dW = self.W(theta, True)
+        L, dL = self.L(theta, True)
+        Ma2W = Ma**2 * W
+        r = np.sqrt(np.maximum(1 - Ma2W, 0.0))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dr = np.where(r > 0, -Ma**2 * dW / (2 * r), 0.0)
+        f = Ma * K + s * r * L - cos_psi
+        df = Ma * dK + s * (r * dL + dr * L)
+        return f, df, Ma2W, s * r, Ma * np.sqrt(W)
 
 
 class Chart:
@@ -66,6 +176,11 @@ class Chart:
         ``(theta, Ma, cos_psi) -> (T, dT/dtheta)``.
     theta_factor : casadi.Function
         ``(theta, Ma, cos_psi, s) -> (f_s, df_s/dtheta, Ma^2 W, cos phi, sin phi)``.
+    theta_parts : casadi.Function
+        ``theta -> (K, W, L)``.
+    theta_equation : ThetaEquation
+        The same theta equation as exact trigonometric polynomials (coefficients sampled from
+        ``theta_parts``), evaluated with numpy on the hot path of the batched solver.
     """
 
     def __init__(self, swimmer: Swimmer):
@@ -119,6 +234,8 @@ class Chart:
         T = X**2 - (1 - Ma_s**2 * W) * L**2
         self.theta_poly = ca.Function("theta_poly", [th, Ma_s, cp_s], [T, ca.jacobian(T, th)],
                                       ["theta", "Ma", "cos_psi"], ["T", "dT"])
+        self.theta_parts = ca.Function("theta_parts", [th], [K, W, L], ["theta"], ["K", "W", "L"])
+        self.theta_equation = ThetaEquation.from_chart(self)
         cphi = sg * ca.sqrt(ca.fmax(1 - Ma_s**2 * W, 0))
         f = X + cphi * L
         self.theta_factor = ca.Function(

@@ -55,7 +55,7 @@ MAX_EQUILIBRIA = 8
 #: Default acceptance tolerance on the ``cos psi`` equation.
 DEFAULT_TOL = 1e-11
 _MERGE = 1e-7
-_NEWTON_STEPS = 6
+_NEWTON_STEPS = 40  # an upper bound: converged points leave the active set (double roots converge linearly)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -217,8 +217,8 @@ def _wrap(theta):
     return np.where(t <= -math.pi, t + 2 * math.pi, t)
 
 
-def _newton(fn_name, chart, theta, args, *, steps=_NEWTON_STEPS, guard=None):
-    """Vectorised Newton iteration on ``theta`` for a chart function returning ``(f, df, ...)``.
+def _newton(fn, theta, args, *, steps=_NEWTON_STEPS, guard=None):
+    """Vectorised Newton iteration on ``theta`` for ``fn(theta, *args) -> (f, df, ...)``.
 
     Steps are clipped to 1e-3 so that a root is never traded for a distant one; points whose
     step fell below round-off leave the active set.
@@ -228,7 +228,7 @@ def _newton(fn_name, chart, theta, args, *, steps=_NEWTON_STEPS, guard=None):
     for _ in range(steps):
         if active.size == 0:
             break
-        out = chart.evaluate(fn_name, theta[active], *(a[active] for a in args))
+        out = fn(theta[active], *(a[active] for a in args))
         f, df = out[0], out[1]
         usable = np.abs(df) > 0
         if guard is not None:
@@ -242,46 +242,88 @@ def _newton(fn_name, chart, theta, args, *, steps=_NEWTON_STEPS, guard=None):
 
 
 def _roots_theta(chart: Chart, Ma, cp):
-    """Candidate roots ``theta`` in ``(-pi/2, pi/2]`` (N, 4) of ``T`` (NaN where none).
+    """Candidate roots ``theta`` (N, 4) of ``T`` (NaN where none), Newton-polished on ``T``.
 
-    ``theta + pi`` is a root too. Newton-polished on ``T``.
+    ``T`` is a trigonometric polynomial of degree 2 in ``t = 2 theta``; with
+    ``x = tan((t - o)/2)`` it becomes a real quartic in ``x`` (times ``(1 + x^2)^-2``), whose
+    leading coefficient is ``T`` at ``t = o + pi``. The offset ``o`` in ``{0, pi/2, pi, 3pi/2}``
+    is chosen per point to make that coefficient largest, so no root hides at infinity. The
+    real roots come from the eigenvalues of the companion matrices of all points at once.
+    Each root ``theta`` (taken in ``(-pi/2, pi/2]``) stands for ``theta + pi`` too.
     """
+    eq = chart.theta_equation
     n = Ma.size
-    t = 2 * math.pi * np.arange(5) / 5  # samples of 2 theta
-    T, _ = chart.evaluate("theta_poly", (t / 2)[None, :], Ma[:, None], cp[:, None])
-    F = np.fft.fft(T, axis=1) / 5  # F[:, k] = coefficient of exp(i k t), k = 0, 1, 2, -2, -1
-    coef = np.stack([F[:, 2], F[:, 1], F[:, 0], F[:, 4], F[:, 3]], axis=1)  # zeta^4 .. zeta^0
-    scale = np.max(np.abs(coef), axis=1)
-    roots = np.full((n, 4), np.nan + 0j)
-    nz = scale > 0
-    lead = np.zeros(n, dtype=bool)
-    lead[nz] = np.abs(coef[nz, 0]) > 1e-10 * scale[nz]
-    if np.any(lead):
-        c = coef[lead] / coef[lead, :1]
-        comp = np.zeros((c.shape[0], 4, 4), dtype=complex)
-        comp[:, 0, :] = -c[:, 1:]
+    A0, A1, B1, A2, B2 = eq.harmonics(Ma, cp)
+    C1, C2 = A1 - 1j * B1, A2 - 1j * B2  # T = Re(A0 + C1 e^{it} + C2 e^{2it})
+    offsets = np.array([0.0, 0.5, 1.0, 1.5]) * math.pi
+    lead = np.abs(A0[:, None] + (C1[:, None] * np.exp(1j * (offsets + math.pi))).real
+                  + (C2[:, None] * np.exp(2j * (offsets + math.pi))).real)
+    o = offsets[np.argmax(lead, axis=1)]
+    C1, C2 = C1 * np.exp(1j * o), C2 * np.exp(2j * o)
+    A1, B1, A2, B2 = C1.real, -C1.imag, C2.real, -C2.imag
+    poly = np.stack([A0 - A1 + A2, 2 * B1 - 4 * B2, 2 * A0 - 6 * A2, 2 * B1 + 4 * B2,
+                     A0 + A1 + A2], axis=1)  # x^4 .. x^0
+    scale = np.max(np.abs(poly), axis=1)
+    theta = np.full((n, 4), np.nan)
+    good = (scale > 0) & (np.abs(poly[:, 0]) > 1e-13 * scale)  # else T == 0 (degenerate)
+    if np.any(good):
+        p = poly[good] / poly[good, :1]
+        comp = np.zeros((p.shape[0], 4, 4))
+        comp[:, 0, :] = -p[:, 1:]
         comp[:, 1, 0] = comp[:, 2, 1] = comp[:, 3, 2] = 1
-        roots[lead] = np.linalg.eigvals(comp)
-    quad = nz & ~lead
-    quad[quad] = np.abs(coef[quad, 1]) > 1e-10 * scale[quad]
-    if np.any(quad):  # c1 zeta^2 + c0 zeta + c_-1 (the roots near 0 and infinity dropped)
-        a, b, cc = coef[quad, 1], coef[quad, 2], coef[quad, 3]
-        disc = np.sqrt(b * b - 4 * a * cc)
-        roots[quad, 0] = (-b + disc) / (2 * a)
-        roots[quad, 1] = (-b - disc) / (2 * a)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        near = np.abs(np.log(np.abs(roots))) < 1e-4
-    theta = np.where(near, np.angle(roots) / 2, np.nan)
+        x = np.linalg.eigvals(comp)
+        real = np.abs(x.imag) <= 1e-5 * (1 + np.abs(x))
+        t = o[good, None] + 2 * np.arctan(x.real)
+        th = np.where(real, t / 2, np.nan)
+        theta[good] = th - np.ceil((th - math.pi / 2) / math.pi) * math.pi
     ok = np.isfinite(theta)
     if np.any(ok):
         Mr = np.broadcast_to(Ma[:, None], theta.shape)[ok]
         cr = np.broadcast_to(cp[:, None], theta.shape)[ok]
-        theta[ok] = _newton("theta_poly", chart, theta[ok], (Mr.copy(), cr.copy()))
+        theta[ok] = _newton(eq.T, theta[ok], (Mr, cr))
     return theta
+
+
+def _chart_residual(Ma_c, cp_c, Ma, cp, sigma1):
+    return np.maximum(np.abs(Ma_c - Ma) / sigma1, np.abs(cp_c - cp))
+
+
+def _polish_chart(eq, theta, phi, Ma, cp, sigma1, steps=3):
+    """Newton's method on the chart itself, ``(Ma, cos psi)(theta, phi) = (Ma, cp)``.
+
+    Its Jacobian is singular only at folds, so this restores full accuracy where the factor
+    ``f_s`` has a square-root singularity (``phi`` near ``pi/2``). A step is kept only where it
+    lowers the residual. Returns ``theta, phi`` and the residual (``Ma`` relative to
+    ``sigma1``, ``cos psi`` absolute).
+    """
+    Ma_c, cp_c, J = eq.chart(theta, phi)
+    res = _chart_residual(Ma_c, cp_c, Ma, cp, sigma1)
+    for _ in range(steps):
+        r = np.stack([Ma_c - Ma, cp_c - cp], axis=-1)
+        det = J[..., 0, 0] * J[..., 1, 1] - J[..., 0, 1] * J[..., 1, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dth = (J[..., 1, 1] * r[..., 0] - J[..., 0, 1] * r[..., 1]) / det
+            dph = (-J[..., 1, 0] * r[..., 0] + J[..., 0, 0] * r[..., 1]) / det
+        good = np.isfinite(dth) & np.isfinite(dph) & (np.abs(dth) + np.abs(dph) < 1e-3)
+        th_new = np.where(good, theta - np.nan_to_num(dth), theta)
+        ph_new = np.clip(np.where(good, phi - np.nan_to_num(dph), phi), 0.0, math.pi)
+        Ma_n, cp_n, J_n = eq.chart(th_new, ph_new)
+        res_n = _chart_residual(Ma_n, cp_n, Ma, cp, sigma1)
+        better = good & (res_n < res)
+        theta = np.where(better, th_new, theta)
+        phi = np.where(better, ph_new, phi)
+        res = np.where(better, res_n, res)
+        Ma_c = np.where(better, Ma_n, Ma_c)
+        cp_c = np.where(better, cp_n, cp_c)
+        J = np.where(better[..., None, None], J_n, J)
+        if not np.any(better):
+            break
+    return theta, phi, res
 
 
 def _solve_flat(chart: Chart, Ma, cp, tol):
     """Core of :func:`solve_batch` on flat arrays: padded ``theta, phi`` (N, 8) and counts."""
+    eq = chart.theta_equation
     n = Ma.size
     sigma1 = chart.invariants.sigma1
     theta = np.full((n, MAX_EQUILIBRIA), np.nan)
@@ -297,16 +339,23 @@ def _solve_flat(chart: Chart, Ma, cp, tol):
     Mb = np.broadcast_to(Ml[:, None], th.shape)
     cb = np.broadcast_to(cl[:, None], th.shape)
     ok = np.isfinite(th)
-    f0 = chart.evaluate("theta_factor", th[ok], Mb[ok], cb[ok], sg[ok])[0]
-    ok[ok] = np.abs(f0) < 1e-6  # the wrong sign is off by 2 |cos phi L|; keep it only if small
-    args = (np.ascontiguousarray(Mb[ok]), np.ascontiguousarray(cb[ok]), sg[ok])
-    t_ok = _newton("theta_factor", chart, th[ok], args, guard=lambda out: out[2] < 1 - 1e-10)
-    f, _, Ma2W, cphi, sphi = chart.evaluate("theta_factor", t_ok, *args)
-    accept = (np.abs(f) <= tol) & (Ma2W <= 1 + 1e-12)
+    f0 = eq.factor(th[ok], Mb[ok], cb[ok], sg[ok])[0]
+    fa = np.full(th.shape, np.inf)
+    fa[ok] = np.abs(f0)
+    f_other = fa.reshape(-1, 4, 2)[:, :, ::-1].reshape(th.shape)
+    # the wrong sign is off by |f_+ - f_-| = 2 |cos phi L|: try a sign where it is the smaller
+    # residual of the two, or where both are small (L ~ 0: both signs may be equilibria)
+    ok &= (fa <= f_other) | (fa < 1e-4)
+    args = (Mb[ok], cb[ok], sg[ok])
+    t_ok = _newton(eq.factor, th[ok], args, guard=lambda out: out[2] <= 1 + 1e-12)
+    _, _, _, cphi, sphi = eq.factor(t_ok, *args)
+    p_ok = np.arctan2(np.minimum(sphi, 1.0), cphi)
+    t_ok, p_ok, res = _polish_chart(eq, t_ok, p_ok, args[0], args[1], sigma1)
+    accept = res <= tol  # (theta, phi) is a chart point: Ma <= w(theta) holds by construction
     th_acc = np.full(th.shape, np.nan)
     ph_acc = np.full(th.shape, np.nan)
     th_acc[ok] = np.where(accept, t_ok, np.nan)
-    ph_acc[ok] = np.where(accept, np.arctan2(np.minimum(sphi, 1.0), cphi), np.nan)
+    ph_acc[ok] = np.where(accept, p_ok, np.nan)
     # Each slot stands for a twin pair {(theta, phi), (theta + pi, pi - phi)}: write it with
     # theta in (-pi/2, pi/2] (shifting theta by an odd multiple of pi maps phi to pi - phi)
     # and merge duplicates pairwise, across the seam theta = +-pi/2 too.

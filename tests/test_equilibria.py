@@ -245,3 +245,24 @@ def test_routh_hurwitz_index_agrees_with_the_eigenvalues():
     p = np.array([np.poly(a) for a in A])
     ev = np.linalg.eigvals(A)
     assert np.array_equal(routh_index(p[:, 1], p[:, 2], p[:, 3]), eigen_index(ev, A))
+
+
+@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=swimmer_seeds, symmetric=st.booleans(), theta=st.floats(-math.pi, math.pi),
+       phi=st.floats(0.0, math.pi))
+def test_no_chart_point_is_ever_missed(seed, symmetric, theta, phi):
+    # every (theta, phi) is an equilibrium at (Ma, cos psi) = chart(theta, phi): the solver,
+    # asked at those parameters, must return it (completeness, independent of brute force)
+    sw = random_swimmer(np.random.default_rng(seed), symmetric=symmetric)
+    chart = symswim.Chart(sw)
+    Ma, cp, _, _ = (float(np.asarray(x).ravel()[0]) for x in chart.chart(theta, phi))
+    res = solve(chart, Ma, cp)
+    check_set(res)
+    th = np.array([e.theta for e in res])
+    ph = np.array([e.phi for e in res])
+    dth = np.abs(np.angle(np.exp(1j * (th - theta))))
+    if Ma == 0.0:  # phi in {0, pi}: static field, equilibria not isolated
+        assert res.degenerate
+        return
+    assert res.count > 0
+    assert np.min(dth + np.abs(ph - phi)) < 1e-6, (theta, phi, list(zip(th, ph)))
