@@ -55,7 +55,8 @@ MAX_EQUILIBRIA = 8
 #: Default acceptance tolerance on the ``cos psi`` equation.
 DEFAULT_TOL = 1e-11
 _MERGE = 1e-7
-_NEWTON_STEPS = 40  # an upper bound: converged points leave the active set (double roots converge linearly)
+#: Newton steps at most; converged points leave the active set (double roots converge linearly)
+_NEWTON_STEPS = 40
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
