@@ -1,0 +1,81 @@
+"""Core commands: ``swimmers``, ``invariants``, ``equilibria``."""
+
+from __future__ import annotations
+
+from ._common import add_json, add_swimmer, finite_float, load, print_json
+
+__all__ = ["register"]
+
+
+def register(sub):
+    p = sub.add_parser("swimmers", help="list the shipped swimmers")
+    add_json(p)
+    p.set_defaults(run=_swimmers)
+
+    p = sub.add_parser("invariants", help="SVD invariants of P = M22 [m]x")
+    add_swimmer(p)
+    add_json(p)
+    p.set_defaults(run=_invariants)
+
+    p = sub.add_parser("equilibria", help="every relative equilibrium at (Ma, cos psi)")
+    add_swimmer(p)
+    p.add_argument("--Ma", type=finite_float, required=True, help="Mason number (>= 0)")
+    p.add_argument("--cos-psi", type=finite_float, required=True, dest="cos_psi",
+                   help="cosine of the cone angle psi, in [-1, 1]")
+    add_json(p)
+    p.set_defaults(run=_equilibria)
+
+
+def _swimmers(args):
+    from ..swimmer import load_swimmer, swimmer_names
+
+    rows = []
+    for name in swimmer_names():
+        sw = load_swimmer(name)
+        rows.append({"name": name, "magnetisation": sw.magnetisation.tolist(),
+                     "magnetisations": sorted(sw.magnetisations),
+                     "source": " ".join(sw.source.split())})
+    if args.json:
+        print_json({"swimmers": rows})
+        return
+    for r in rows:
+        alts = r["magnetisations"]
+        alts = f"  (magnetisations: {', '.join(alts)})" if alts else ""
+        print(f"{r['name']:<20} {r['source'][:70]}...{alts}")
+
+
+def _invariants(args):
+    from ..invariants import invariants
+
+    sw = load(args)
+    inv = invariants(sw)
+    if args.json:
+        d = inv.as_dict()
+        d.update(swimmer=sw.name, magnetisation=sw.magnetisation.tolist())
+        print_json(d)
+        return
+    print(f"swimmer {sw.name}, m = [{', '.join(f'{x:.4f}' for x in sw.magnetisation)}]")
+    for key in ("sigma1", "sigma2", "c01", "c02", "c11", "c12", "theta0", "rho"):
+        print(f"  {key:<7} = {getattr(inv, key): .6g}")
+    print("  (beta2 = beta0 x beta1 right-handed; sign of beta1 such that c01 > 0)")
+
+
+def _equilibria(args):
+    from ..equilibria import solve
+
+    sw = load(args)
+    res = solve(sw, args.Ma, args.cos_psi)
+    if args.json:
+        print_json(res.as_dict())
+        return
+    print(f"swimmer {sw.name}: Ma = {res.Ma:g}, cos psi = {res.cos_psi:g}: "
+          f"{res.count} equilibria, {res.stable_count} stable")
+    if res.message:
+        print(f"  note: {res.message}")
+    if res.count:
+        print(f"  {'#':>2} {'theta':>9} {'phi':>8} {'index':>5} {'stable':>6} {'v_ax':>12} "
+              f"{'pitch':>10} {'radius':>9} {'twin':>4}  max Re(eig)")
+    for k, e in enumerate(res):
+        print(f"  {k:>2} {e.theta:9.5f} {e.phi:8.5f} {e.index:5d} {str(e.stable):>6} "
+              f"{e.v_ax:12.4e} {e.pitch:10.4e} {e.radius:9.4e} {e.twin:4d}  "
+              f"{e.eigenvalues.real.max(): .3e}")
