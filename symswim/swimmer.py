@@ -228,6 +228,73 @@ class Swimmer:
         m = ", ".join(f"{x:.4f}" for x in self.magnetisation)
         return f"Swimmer(name={self.name!r}, magnetisation=[{m}])"
 
+    def to_toml(self) -> str:
+        """The swimmer as a TOML file (the format of ``problems/swimmers``), lossless: floats
+        are written with ``repr``. Drag-built swimmers keep their ``[drag]`` blocks."""
+        data: dict[str, Any] = {"name": self.name, "source": self.source,
+                                "magnetisation": self.magnetisation.tolist()}
+        if self.drag is not None:
+            data["symmetrise"] = True
+        if self.magnetisations:
+            data["magnetisations"] = {k: v.tolist() for k, v in self.magnetisations.items()}
+        for key, value in self.metadata.items():
+            data[key] = value
+        if self.drag is not None:
+            data["drag"] = {n: b.tolist() for n, b in zip(_BLOCK_NAMES_DRAG, self.drag)}
+        else:
+            blocks = {"M12": self.M12.tolist(), "M22": self.M22.tolist()}
+            if self.M11 is not None:
+                blocks["M11"] = self.M11.tolist()
+            data["mobility"] = blocks
+        return _dump_toml(data)
+
+    def save(self, path) -> Path:
+        """Write :meth:`to_toml` to ``path`` atomically (no partial file on failure)."""
+        path = Path(path)
+        text = self.to_toml()
+        tmp = path.with_name(f".{path.name}.tmp")
+        try:
+            tmp.write_text(text, encoding="utf-8")
+            tmp.replace(path)
+        except OSError as exc:
+            tmp.unlink(missing_ok=True)
+            raise InputError(f"cannot write {str(path)!r}: {exc.strerror}") from None
+        return path
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, (float, np.floating)):
+        v = float(v)
+        if not math.isfinite(v):
+            raise InputError("cannot write a non-finite number to TOML")
+        return repr(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise InputError(f"cannot write {type(v).__name__} to TOML")
+
+
+def _dump_toml(data: Mapping[str, Any]) -> str:
+    lines, tables = [], []
+    for k, v in data.items():
+        if isinstance(v, Mapping):
+            tables.append((k, v))
+        else:
+            lines.append(f"{k} = {_toml_value(v)}")
+    for name, table in tables:
+        lines.append("")
+        lines.append(f"[{name}]")
+        for k, v in table.items():
+            if isinstance(v, Mapping):
+                raise InputError("nested tables are not supported in swimmer files")
+            lines.append(f"{k} = {_toml_value(v)}")
+    return "\n".join(lines) + "\n"
+
 
 def swimmer_names() -> list[str]:
     """Names of the swimmers shipped in ``problems/swimmers``."""

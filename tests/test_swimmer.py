@@ -149,3 +149,24 @@ def test_scaling_round_trips_and_matches_the_paper_definitions():
     assert all(np.allclose(a, b) for a, b in zip(D, back))
     with pytest.raises(InputError):
         Scaling(length=-1, viscosity=1, moment=1, field=1)
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_toml_round_trip(name, tmp_path):
+    sw = load_swimmer(name)
+    path = sw.save(tmp_path / f"{name}.toml")
+    back = load_swimmer(path)
+    assert back.name == sw.name and back.source == sw.source
+    for a, b in [(sw.M12, back.M12), (sw.M22, back.M22), (sw.magnetisation, back.magnetisation)]:
+        assert np.allclose(a, b, rtol=0, atol=1e-15)
+    assert set(back.magnetisations) == set(sw.magnetisations)
+    assert (back.drag is None) == (sw.drag is None)
+    assert dict(back.metadata) == dict(sw.metadata)
+
+
+def test_B_table_magnetisation_reproduces_the_table_row():
+    # the shipped reconstruction `table` of B's magnetisation (see B.toml)
+    inv = symswim.invariants(load_swimmer("B", magnetisation="table"))
+    assert np.isclose(inv.sigma1, 0.9244, atol=1e-4) and np.isclose(inv.sigma2, 0.0497, atol=1e-4)
+    assert np.isclose(abs(inv.c01), 0.3243, atol=1e-4) and np.isclose(abs(inv.c12), 0.8160,
+                                                                       atol=2e-4)
