@@ -450,7 +450,7 @@ def routh_index(a2, a1, a0):
 
 
 def solve_batch(swimmer_or_chart, Ma, cos_psi, *, tol: float = DEFAULT_TOL,
-                eigenvalues: bool = False) -> EquilibriumBatch:
+                eigenvalues: bool = False, velocity: bool = True) -> EquilibriumBatch:
     """All equilibria at every point of broadcast arrays ``Ma``, ``cos_psi`` (vectorised).
 
     Parameters
@@ -465,6 +465,8 @@ def solve_batch(swimmer_or_chart, Ma, cos_psi, *, tol: float = DEFAULT_TOL,
         Also compute the eigenvalues of ``A`` (else NaN); the index always comes from the
         Routh–Hurwitz coefficients, which is faster and agrees with the eigenvalues off the
         bifurcation curves.
+    velocity : bool
+        Compute ``v_ax`` (else NaN); regime diagrams do not need it.
     """
     chart = _as_chart(swimmer_or_chart)
     Ma, cos_psi = _validate_parameters(Ma, cos_psi)
@@ -481,7 +483,8 @@ def solve_batch(swimmer_or_chart, Ma, cos_psi, *, tol: float = DEFAULT_TOL,
         if eigenvalues:
             e = np.linalg.eigvals(A)
             ev[valid] = np.take_along_axis(e, np.argsort(e.real, axis=-1, kind="stable"), -1)
-        vax[valid] = chart.evaluate("velocity", tv, pv)[0]
+        if velocity:
+            vax[valid] = chart.evaluate("velocity", tv, pv)[0]
     stable = index == 3
     degenerate = (Ma.reshape(-1) == 0) | (np.abs(cos_psi.reshape(-1)) == 1)
     return EquilibriumBatch(

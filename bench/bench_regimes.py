@@ -1,0 +1,46 @@
+"""Benchmark (issue 3): a 300 x 300 regime diagram against numpy's batched ``eigvals`` on the
+same number of 8 x 8 companion matrices (the cost of solving a degree-8 polynomial per point).
+
+Run ``python bench/bench_regimes.py``; best of 5 for each, printed with their ratio (target
+<= 1.5), plus the time to trace the exact fold and Hopf curves.
+"""
+
+import time
+
+import numpy as np
+
+import symswim
+from symswim.regimes import boundaries, regime_diagram
+
+
+def best_of(k, fn):
+    best = np.inf
+    for _ in range(k):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def main(n=300):
+    rng = np.random.default_rng(0)
+    coeffs = rng.normal(size=(n * n, 8))
+    comp = np.zeros((n * n, 8, 8))
+    comp[:, 0, :] = -coeffs
+    comp[:, np.arange(1, 8), np.arange(7)] = 1.0
+    t_eig = best_of(5, lambda: np.linalg.eigvals(comp))
+    print(f"numpy eigvals of {n * n} 8x8 companion matrices: {t_eig:.3f} s")
+    for name, mag in [("A", None), ("B", "table"), ("meshkati2014", None)]:
+        chart = symswim.Chart(symswim.load_swimmer(name, magnetisation=mag))
+        s1 = chart.invariants.sigma1
+        Ma = np.linspace(0, 1.05 * s1, n)
+        cp = np.linspace(-1, 1, n) * min(1.0, chart.invariants.rho + 0.3)
+        regime_diagram(chart, Ma[:10], cp[:10])  # warm-up
+        t = best_of(5, lambda c=chart, a=Ma, b=cp: regime_diagram(c, a, b))
+        t_b = best_of(1, lambda c=chart: boundaries(c))
+        print(f"swimmer {name:<14} {n}x{n} regime diagram: {t:.3f} s, ratio to eigvals "
+              f"{t / t_eig:.2f} (target <= 1.5); exact fold+Hopf curves: {t_b:.2f} s")
+
+
+if __name__ == "__main__":
+    main()

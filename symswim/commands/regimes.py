@@ -1,0 +1,130 @@
+"""Commands ``regimes`` (regime diagram, exact boundaries) and ``chart`` ((theta, phi) charts)."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+from ._common import add_json, add_swimmer, finite_float, load, positive_int, print_json
+
+__all__ = ["register"]
+
+
+def register(sub):
+    p = sub.add_parser("regimes", help="regime diagram over (Ma, cos psi), fold and Hopf curves")
+    add_swimmer(p)
+    p.add_argument("--Ma-range", nargs=2, type=finite_float, metavar=("LO", "HI"),
+                   dest="Ma_range", help="Mason number range (default: 0 to 1.05 sigma1)")
+    p.add_argument("--cos-psi-range", nargs=2, type=finite_float, metavar=("LO", "HI"),
+                   dest="cos_psi_range",
+                   help="cos psi range (default: the range with equilibria, padded 10%%)")
+    p.add_argument("--n-Ma", type=positive_int, default=300, dest="n_Ma", metavar="N")
+    p.add_argument("--n-cos-psi", type=positive_int, default=300, dest="n_cos_psi", metavar="M")
+    p.add_argument("--npz", metavar="FILE", help="write Ma, cos_psi, count, stable_count")
+    p.add_argument("--plot", metavar="FILE", help="write the figure (png, pdf, svg, ...)")
+    p.add_argument("--no-curves", action="store_true",
+                   help="skip tracing the exact fold and Hopf curves")
+    p.add_argument("--mark", nargs=2, type=finite_float, action="append", default=[],
+                   metavar=("MA", "COS_PSI"), help="mark a parameter point (repeatable)")
+    add_json(p)
+    p.set_defaults(run=_regimes)
+
+    p = sub.add_parser("chart", help="(theta, phi) charts: level sets, stability, axial velocity")
+    add_swimmer(p)
+    p.add_argument("--Ma", type=finite_float, required=True)
+    p.add_argument("--cos-psi", type=finite_float, required=True, dest="cos_psi")
+    p.add_argument("--plot", metavar="FILE", required=True, help="write the figure")
+    p.set_defaults(run=_chart)
+
+
+def _check_range(rng, what):
+    from ..errors import InputError
+
+    if rng is not None and not rng[0] < rng[1]:
+        raise InputError(f"{what} must have LO < HI, got {rng[0]:g} {rng[1]:g}")
+
+
+def _regimes(args):
+    import numpy as np
+
+    from ..chart import Chart
+    from ..errors import InputError
+    from ..regimes import boundaries, equilibrium_range, regime_diagram
+
+    sw = load(args)
+    _check_range(args.Ma_range, "--Ma-range")
+    _check_range(args.cos_psi_range, "--cos-psi-range")
+    if args.Ma_range is not None and args.Ma_range[0] < 0:
+        raise InputError("--Ma-range must have LO >= 0")
+    if args.cos_psi_range is not None and (args.cos_psi_range[0] < -1 or args.cos_psi_range[1] > 1):
+        raise InputError("--cos-psi-range must lie in [-1, 1]")
+    chart = Chart(sw)
+    ext = equilibrium_range(chart)
+    Ma_lo, Ma_hi = args.Ma_range or (0.0, 1.05 * ext.Ma_max)
+    if args.cos_psi_range is None:
+        pad = 0.1 * (ext.cos_psi_max - ext.cos_psi_min)
+        cp_lo, cp_hi = max(-1.0, ext.cos_psi_min - pad), min(1.0, ext.cos_psi_max + pad)
+    else:
+        cp_lo, cp_hi = args.cos_psi_range
+    Ma = np.linspace(Ma_lo, Ma_hi, args.n_Ma)
+    cp = np.linspace(cp_lo, cp_hi, args.n_cos_psi)
+    diagram = regime_diagram(chart, Ma, cp)
+    bounds = None if args.no_curves else boundaries(chart)
+    if args.npz:
+        _save_npz(args.npz, Ma=diagram.Ma, cos_psi=diagram.cos_psi, count=diagram.count,
+                  stable_count=diagram.stable_count)
+    if args.plot:
+        from ..plotting.regimes import plot_regime_diagram
+
+        plot_regime_diagram(diagram, args.plot, bounds=bounds, marks=args.mark)
+    summary = {
+        "swimmer": sw.name, "magnetisation": sw.magnetisation.tolist(),
+        "Ma_max": ext.Ma_max, "cos_psi_min": ext.cos_psi_min, "cos_psi_max": ext.cos_psi_max,
+        "grid": {"Ma": [Ma_lo, Ma_hi, args.n_Ma], "cos_psi": [cp_lo, cp_hi, args.n_cos_psi]},
+        "regimes": diagram.regimes,
+        "folds": None if bounds is None else len(bounds.folds),
+        "hopf_curves": None if bounds is None else len(bounds.hopfs),
+    }
+    if args.json:
+        print_json(summary)
+        return
+    print(f"swimmer {sw.name}: equilibria for Ma <= {ext.Ma_max:.6g} and cos psi in "
+          f"[{ext.cos_psi_min:.6g}, {ext.cos_psi_max:.6g}]")
+    print(f"grid {args.n_Ma} x {args.n_cos_psi}: regimes (stable/total: grid points) "
+          + ", ".join(f"{k}: {v}" for k, v in diagram.regimes.items()))
+    if bounds is not None:
+        print(f"{len(bounds.folds)} fold curve pieces, {len(bounds.hopfs)} Hopf curve pieces")
+    for f in (args.npz, args.plot):
+        if f:
+            print(f"wrote {f}")
+
+
+def _save_npz(path, **arrays):
+    import numpy as np
+
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", suffix=".npz")
+    os.close(fd)
+    try:
+        np.savez(tmp, **arrays)
+        os.replace(tmp, path)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        from ..errors import InputError
+
+        raise InputError(f"cannot write {str(path)!r}: {exc.strerror}") from None
+
+
+def _chart(args):
+    from ..chart import Chart
+    from ..equilibria import solve
+    from ..plotting.regimes import plot_chart_panels
+    from ..regimes import boundaries
+
+    sw = load(args)
+    chart = Chart(sw)
+    res = solve(chart, args.Ma, args.cos_psi)  # validates the parameters
+    plot_chart_panels(chart, boundaries(chart), res.Ma, res.cos_psi, args.plot)
+    print(f"swimmer {sw.name}: {res.count} equilibria ({res.stable_count} stable) at "
+          f"Ma = {res.Ma:g}, cos psi = {res.cos_psi:g}; wrote {args.plot}")

@@ -1,0 +1,271 @@
+"""Figures of regimes and charts: regime diagrams with exact fold and Hopf curves, the
+``(theta, phi)`` charts (level sets, stability index, axial velocity), the surface of equilibria
+and its self-intersections (paper sections 3.1–3.6, 4.1, appendix B)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .style import COLORS, REGIME_COLORS, pyplot, save
+
+__all__ = ["plot_regime_diagram", "plot_level_sets", "plot_stability_chart", "plot_vax_chart",
+           "plot_surface", "plot_self_intersections", "plot_chart_panels"]
+
+INDEX_COLORS = ["#d7191c", "#fdae61", "#abd9e9", "#1a9641"]  # index 0, 1, 2, 3 (stable)
+
+
+def _regime_colour(label):
+    return REGIME_COLORS.get(label, "#cccccc")
+
+
+def _draw_curves(ax, curves, *, chart_coords, color, label, lw=1.2, ls="-"):
+    first = True
+    for c in curves:
+        x, y = (c.theta, c.phi) if chart_coords else (c.Ma, c.cos_psi)
+        if chart_coords:  # break at the theta seam
+            jumps = np.flatnonzero(np.abs(np.diff(x)) > math.pi)
+            xs, ys = np.split(x, jumps + 1), np.split(y, jumps + 1)
+        else:
+            xs, ys = [x], [y]
+        for xx, yy in zip(xs, ys):
+            ax.plot(xx, yy, color=color, lw=lw, ls=ls, label=label if first else None)
+            first = False
+
+
+def plot_regime_diagram(diagram, path=None, *, bounds=None, marks=(), title=None, ax=None):
+    """Regime diagram: filled regions labelled ``stable/total``, fold curves (black) and Hopf
+    curves (blue) overlaid exactly, optional marked parameter points (crosses)."""
+    plt = pyplot()
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    own = ax is None
+    if own:
+        fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    else:
+        fig = ax.figure
+    labels = diagram.labels
+    present = sorted(set(labels.ravel()), key=lambda s: (int(s.split("/")[1]), s))
+    code = {lab: k for k, lab in enumerate(present)}
+    Z = np.vectorize(code.get)(labels)
+    cmap = ListedColormap([_regime_colour(lab) for lab in present])
+    Ma, cp = diagram.Ma, diagram.cos_psi
+    ax.pcolormesh(Ma, cp, Z, cmap=cmap, vmin=-0.5, vmax=len(present) - 0.5, shading="nearest",
+                  rasterized=True)
+    if bounds is not None:
+        _draw_curves(ax, bounds.folds, chart_coords=False, color=COLORS["fold"], label="fold")
+        _draw_curves(ax, bounds.hopfs, chart_coords=False, color=COLORS["hopf"], label="Hopf")
+    for m in marks:
+        ax.plot(m[0], m[1], "x", color="k", ms=9, mew=2)
+    ax.set_xlim(Ma[0], Ma[-1])
+    ax.set_ylim(cp[0], cp[-1])
+    ax.set_xlabel(r"Mason number $\mathrm{Ma}$")
+    ax.set_ylabel(r"$\cos\psi$")
+    handles = [Patch(facecolor=_regime_colour(lab), edgecolor="0.4", label=lab)
+               for lab in present]
+    handles += ax.get_legend_handles_labels()[0]
+    ax.legend(handles=handles, title="stable/total", loc="upper left", fontsize=8,
+              title_fontsize=8, bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
+    ax.set_title(title or f"Regimes of swimmer {diagram.swimmer_name}")
+    if own and path is not None:
+        return save(fig, path)
+    return fig
+
+
+def _chart_grid(chart, n_theta=361, n_phi=181):
+    th = np.linspace(-math.pi, math.pi, n_theta)
+    ph = np.linspace(0, math.pi, n_phi)
+    T, P = np.meshgrid(th, ph)
+    return T, P
+
+
+def _finish_chart_axes(ax):
+    ax.set_xlim(-math.pi, math.pi)
+    ax.set_ylim(0, math.pi)
+    ax.set_xticks([-math.pi, -math.pi / 2, 0, math.pi / 2, math.pi],
+                  [r"$-\pi$", r"$-\pi/2$", "0", r"$\pi/2$", r"$\pi$"])
+    ax.set_yticks([0, math.pi / 4, math.pi / 2, 3 * math.pi / 4, math.pi],
+                  ["0", r"$\pi/4$", r"$\pi/2$", r"$3\pi/4$", r"$\pi$"])
+    ax.set_xlabel(r"$\theta$")
+    ax.set_ylabel(r"$\phi$")
+
+
+def plot_level_sets(chart, Ma, cos_psi, path=None, *, equilibria=None, ax=None, levels=12):
+    """Level sets of ``Ma`` (solid) and ``cos psi`` (dashed) over the chart, the pair
+    ``(Ma, cos psi)`` highlighted in bold and their intersections marked as the equilibria
+    (filled green: stable; open red: unstable)."""
+    plt = pyplot()
+    from ..equilibria import solve
+
+    own = ax is None
+    if own:
+        fig, ax = plt.subplots(figsize=(7, 4.2))
+    else:
+        fig = ax.figure
+    T, P = _chart_grid(chart)
+    M, C, _, _ = chart.evaluate("chart", T, P)
+    ax.contour(T, P, M, levels=levels, colors="0.35", linewidths=0.6, linestyles="solid")
+    ax.contour(T, P, C, levels=levels, colors="0.55", linewidths=0.6, linestyles="dashed")
+    ax.contour(T, P, M, levels=[Ma], colors=COLORS["highlight"], linewidths=2.2)
+    ax.contour(T, P, C, levels=[cos_psi], colors=COLORS["hopf"], linewidths=2.2,
+               linestyles="dashed")
+    res = equilibria if equilibria is not None else solve(chart, Ma, cos_psi)
+    for e in res:
+        if e.stable:
+            ax.plot(e.theta, e.phi, "o", color=COLORS["stable"], ms=8, mec="k", zorder=5)
+        else:
+            ax.plot(e.theta, e.phi, "o", mfc="white", mec=COLORS["unstable"], mew=2, ms=8,
+                    zorder=5)
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color="0.35", lw=0.8, label=r"$\mathrm{Ma}$ levels"),
+               Line2D([], [], color="0.55", lw=0.8, ls="--", label=r"$\cos\psi$ levels"),
+               Line2D([], [], color=COLORS["highlight"], lw=2, label=f"Ma = {Ma:g}"),
+               Line2D([], [], color=COLORS["hopf"], lw=2, ls="--", label=f"cos psi = {cos_psi:g}"),
+               Line2D([], [], ls="", marker="o", color=COLORS["stable"], mec="k",
+                      label="stable equilibrium"),
+               Line2D([], [], ls="", marker="o", mfc="white", mec=COLORS["unstable"], mew=2,
+                      label="unstable equilibrium")]
+    ax.legend(handles=handles, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14),
+              ncol=3)
+    _finish_chart_axes(ax)
+    ax.set_title(f"Swimmer {chart.swimmer.name}: {res.count} equilibria, "
+                 f"{res.stable_count} stable")
+    if own and path is not None:
+        return save(fig, path)
+    return fig
+
+
+def plot_stability_chart(chart, bounds, path=None, *, ax=None):
+    """Stability index over the chart with the fold (black) and Hopf (blue) curves."""
+    plt = pyplot()
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    from ..equilibria import stability_index
+
+    own = ax is None
+    if own:
+        fig, ax = plt.subplots(figsize=(7, 4.2))
+    else:
+        fig = ax.figure
+    T, P = _chart_grid(chart)
+    A, a2, a1, a0 = chart.evaluate("stability", T, P)
+    idx = stability_index(A, a2, a1, a0)
+    ax.pcolormesh(T, P, idx, cmap=ListedColormap(INDEX_COLORS), vmin=-0.5, vmax=3.5,
+                  shading="nearest", rasterized=True)
+    _draw_curves(ax, bounds.folds, chart_coords=True, color=COLORS["fold"], label="fold", lw=1.5)
+    _draw_curves(ax, bounds.hopfs, chart_coords=True, color=COLORS["hopf"], label="Hopf", lw=1.5)
+    handles = [Patch(facecolor=c, label=f"index {k}" + (" (stable)" if k == 3 else ""))
+               for k, c in enumerate(INDEX_COLORS)]
+    handles += ax.get_legend_handles_labels()[0]
+    ax.legend(handles=handles, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14),
+              ncol=3)
+    _finish_chart_axes(ax)
+    ax.set_title(f"Stability index, swimmer {chart.swimmer.name}")
+    if own and path is not None:
+        return save(fig, path)
+    return fig
+
+
+def plot_vax_chart(chart, path=None, *, highlight=None, ax=None, levels=10):
+    """Axial velocity over the chart (colour), level sets of ``Ma`` and ``cos psi``, the
+    unstable region shaded grey; ``highlight=(Ma, cos psi)`` draws that pair in bold."""
+    plt = pyplot()
+    from ..equilibria import stability_index
+
+    own = ax is None
+    if own:
+        fig, ax = plt.subplots(figsize=(7.4, 4.2))
+    else:
+        fig = ax.figure
+    T, P = _chart_grid(chart)
+    M, C, _, _ = chart.evaluate("chart", T, P)
+    v = chart.evaluate("velocity", T, P)[0]
+    A, a2, a1, a0 = chart.evaluate("stability", T, P)
+    stable = stability_index(A, a2, a1, a0) == 3
+    vmax = np.max(np.abs(v))
+    im = ax.pcolormesh(T, P, v, cmap="RdBu_r", vmin=-vmax, vmax=vmax, shading="nearest",
+                       rasterized=True)
+    ax.contourf(T, P, (~stable).astype(float), levels=[0.5, 1.5], colors=["0.5"], alpha=0.55)
+    ax.contour(T, P, M, levels=levels, colors="k", linewidths=0.5, linestyles="solid")
+    ax.contour(T, P, C, levels=levels, colors="k", linewidths=0.5, linestyles="dashed")
+    if highlight is not None:
+        ax.contour(T, P, M, levels=[highlight[0]], colors="k", linewidths=2.2)
+        ax.contour(T, P, C, levels=[highlight[1]], colors="k", linewidths=2.2,
+                   linestyles="dashed")
+    fig.colorbar(im, ax=ax, label=r"$v_\mathrm{ax}$  [$m B/(\eta \ell^2)$]")
+    _finish_chart_axes(ax)
+    ax.set_title(f"Axial velocity, swimmer {chart.swimmer.name} (grey: unstable)")
+    if own and path is not None:
+        return save(fig, path)
+    return fig
+
+
+def plot_chart_panels(chart, bounds, Ma, cos_psi, path):
+    """The three charts of a swimmer side by side (level sets, stability, axial velocity)."""
+    plt = pyplot()
+    fig, axes = plt.subplots(1, 3, figsize=(20, 4.6))
+    plot_level_sets(chart, Ma, cos_psi, ax=axes[0])
+    plot_stability_chart(chart, bounds, ax=axes[1])
+    plot_vax_chart(chart, highlight=(Ma, cos_psi), ax=axes[2])
+    return save(fig, path)
+
+
+def plot_surface(surf, path, *, title=None):
+    """The surface S in (Ma, cos psi, phi) coloured by stability index: the whole surface, its
+    projection on the (Ma, cos psi) plane, and the two halves S1 and S2."""
+    plt = pyplot()
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    cmap = ListedColormap(INDEX_COLORS)
+    fig = plt.figure(figsize=(13, 10))
+    facec = cmap(surf.index / 3.0)
+    panels = [("S", np.ones_like(surf.half, dtype=bool), (25, -60)),
+              ("S, seen from below (stable sheets)", np.ones_like(surf.half, dtype=bool),
+               (-90, -90)),
+              ("S1", surf.half == 1, (25, -60)), ("S2", surf.half == 2, (25, -60))]
+    for k, (name, mask, view) in enumerate(panels):
+        ax = fig.add_subplot(2, 2, k + 1, projection="3d")
+        fc = facec.copy()
+        fc[~mask] = (0, 0, 0, 0)
+        ax.plot_surface(surf.Ma, surf.cos_psi, surf.phi, facecolors=fc, rstride=1, cstride=1,
+                        linewidth=0, antialiased=False, shade=False)
+        ax.view_init(*view)
+        ax.set_xlabel(r"$\mathrm{Ma}$")
+        ax.set_ylabel(r"$\cos\psi$")
+        ax.set_zlabel(r"$\phi$")
+        ax.set_title(name)
+    handles = [Patch(facecolor=c, label=f"index {k}" + (" (stable)" if k == 3 else ""))
+               for k, c in enumerate(INDEX_COLORS)]
+    fig.legend(handles=handles, loc="lower center", ncol=4)
+    fig.suptitle(title or "Surface of relative equilibria")
+    return save(fig, path)
+
+
+def plot_self_intersections(chart, families, path):
+    """The self-intersection curves of appendix B in the (theta, phi) plane (each point and its
+    partner) and projected on (Ma, cos psi)."""
+    plt = pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.6))
+    colors = {"a": COLORS["selfint"], "b": COLORS["highlight"], "c": COLORS["fold"],
+              "d": COLORS["neutral"]}
+    for fam in families:
+        if fam.theta.size == 0:
+            continue
+        th = np.mod(fam.theta + math.pi, 2 * math.pi) - math.pi
+        axes[0].plot(th, fam.phi, ".", ms=2, color=colors[fam.family],
+                     label=f"({fam.family}) {fam.formula.split(',')[0]}")
+        M, C, _, _ = chart.evaluate("chart", fam.theta, fam.phi)
+        axes[1].plot(M, C, ".", ms=2, color=colors[fam.family], label=f"({fam.family})")
+    _finish_chart_axes(axes[0])
+    axes[0].legend(fontsize=7, markerscale=4, loc="upper right")
+    axes[0].set_title("Self-intersections of S in the chart")
+    axes[1].set_xlabel(r"$\mathrm{Ma}$")
+    axes[1].set_ylabel(r"$\cos\psi$")
+    axes[1].legend(fontsize=7, markerscale=4)
+    axes[1].set_title("... and their images in the parameter plane")
+    return save(fig, path)
