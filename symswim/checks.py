@@ -1,0 +1,441 @@
+"""Derivation checks of the paper's equations and data (``symswim check``).
+
+Every equation of the paper that symswim relies on is re-derived and verified here, and every
+datum of its appendix is checked against its own tables. Each check returns a :class:`Check`
+with ``status`` ``"verified"`` or ``"erratum"`` (the paper is wrong; ``detail`` gives the
+corrected form and the evidence).
+
+How identities are verified. CasADi builds the expressions symbolically, but it cannot prove a
+trigonometric or polynomial identity by simplification; algebraic identities (polynomial in
+their arguments, such as the bialternate product's determinant) are therefore verified by
+evaluating the symbolic expression at many random points, which proves a polynomial identity with
+probability one (Schwartz–Zippel); the others are verified numerically at many random points to
+a stated tolerance, against an independent computation (finite differences, direct definitions,
+the original equations).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Callable
+
+import numpy as np
+
+__all__ = ["Check", "CHECKS", "run_checks", "register"]
+
+
+@dataclasses.dataclass(frozen=True)
+class Check:
+    """One derivation check: ``id``, the paper's ``equation`` label or section, ``status``
+    (``"verified"`` or ``"erratum"``) and ``detail`` (evidence; for an erratum the correction)."""
+
+    id: str
+    equation: str
+    status: str
+    detail: str
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+CHECKS: dict[str, tuple[str, Callable]] = {}
+
+
+def register(check_id: str, equation: str):
+    """Decorator adding a check ``fn(ctx) -> (status, detail)`` to :data:`CHECKS`."""
+
+    def deco(fn):
+        CHECKS[check_id] = (equation, fn)
+        return fn
+
+    return deco
+
+
+class _Context:
+    """Swimmers and charts shared by the checks (built once)."""
+
+    def __init__(self, quick: bool):
+        from .chart import Chart
+        from .swimmer import load_swimmer
+
+        self.quick = quick
+        self.n = 200 if quick else 2000
+        self.rng = np.random.default_rng(20261212)
+        self.swimmers = {
+            "A": load_swimmer("A"),
+            "B": load_swimmer("B"),
+            "B(table)": load_swimmer("B", magnetisation="table"),
+            "meshkati2014": load_swimmer("meshkati2014"),
+            "morozov2017-90": load_swimmer("morozov2017-90"),
+            "morozov2017-122.7": load_swimmer("morozov2017-122.7"),
+        }
+        self.charts = {k: Chart(v) for k, v in self.swimmers.items()}
+
+    def points(self, n=None):
+        n = n or self.n
+        return self.rng.uniform(-math.pi, math.pi, n), self.rng.uniform(0.0, math.pi, n)
+
+
+def _hat(v):
+    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+
+
+def _fmt(x):
+    return f"{x:.1e}"
+
+
+# -- section 3.1: the chart -------------------------------------------------------------------
+@register("svd-invariants", "eq. (singvecttheory), c coefficients (sec. 3.1)")
+def _svd(ctx):
+    worst, handed = 0.0, []
+    for name, sw in ctx.swimmers.items():
+        inv = ctx.charts[name].invariants
+        P = sw.P
+        s = np.array([0.0, inv.sigma1, inv.sigma2])
+        worst = max(worst, np.max(np.abs(P @ inv.beta - inv.eta * s)),
+                    np.max(np.abs(P.T @ inv.eta - inv.beta * s)),
+                    abs(inv.c11 + inv.beta[:, 2] @ P @ inv.beta[:, 2]))
+        handed.append(np.linalg.det(inv.eta))
+    ok = worst < 1e-14 and np.allclose(handed, 1)
+    return ("verified" if ok else "erratum",
+            f"P beta_i = sigma_i eta_i, P^T eta_i = sigma_i beta_i, eta0 = M22^-1 m/|.|, and "
+            f"c11 = beta1.P beta1 = -beta2.P beta2 (tr P = 0) hold to {_fmt(worst)} for the 6 "
+            f"shipped swimmers; with beta2 = beta0 x beta1 the eta basis is right-handed too "
+            f"(det = {min(handed):.12f})")
+
+
+@register("chart-equilibrium-conditions", "eqs. (e3 param), (B param), (param a psi)")
+def _chart_conditions(ctx):
+    worst = 0.0
+    for name, chart in ctx.charts.items():
+        th, ph = ctx.points()
+        Ma, cp, e3, B = chart.evaluate("chart", th, ph)
+        P = ctx.swimmers[name].P
+        r = np.concatenate([np.abs(Ma[:, None] * e3 - B @ P.T).ravel(),
+                            np.abs(np.sum(e3 * B, axis=1) - cp),
+                            np.abs(np.sum(e3 * e3, axis=1) - 1), np.abs(np.sum(B * B, axis=1) - 1)])
+        worst = max(worst, float(r.max()))
+        inv = chart.invariants
+        c, s = np.cos(th), np.sin(th)
+        w = (c**2 / inv.sigma1**2 + s**2 / inv.sigma2**2) ** -0.5
+        cp_paper = (np.cos(ph) * (inv.c01 * c / inv.sigma1 + inv.c02 * s / inv.sigma2)
+                    + np.sin(ph) * w * (inv.c11 * (c**2 / inv.sigma1**2 - s**2 / inv.sigma2**2)
+                                        + inv.c12 * c * s / (inv.sigma1 * inv.sigma2)))
+        worst = max(worst, float(np.max(np.abs(cp - cp_paper))),
+                    float(np.max(np.abs(Ma - np.sin(ph) * w))))
+    return ("verified" if worst < 1e-13 else "erratum",
+            f"at {ctx.n} random (theta, phi) per swimmer the chart satisfies the six equilibrium "
+            f"conditions (eq. equilibrium conditions) and the paper's closed forms for Ma and "
+            f"cos psi to {_fmt(worst)}")
+
+
+@register("theta-polynomial", "sec. 3.5, degree-4 trigonometric polynomial in theta")
+def _theta_poly(ctx):
+    worst_ours, worst_printed = 0.0, 0.0
+    for chart in ctx.charts.values():
+        inv = chart.invariants
+        th, ph = ctx.points()
+        Ma, cp, _, _ = chart.evaluate("chart", th, ph)
+        c, s = np.cos(th), np.sin(th)
+        s1, s2 = inv.sigma1, inv.sigma2
+        K = inv.c11 * (c**2 / s1**2 - s**2 / s2**2) + inv.c12 * c * s / (s1 * s2)
+        W = c**2 / s1**2 + s**2 / s2**2
+        L = inv.c01 * c / s1 + inv.c02 * s / s2
+        scale = np.max(cp**2) + 1e-300
+        ours = (Ma * K - cp) ** 2 + (Ma**2 * W - 1) * L**2
+        printed = (Ma / (s1 * s2) * K - cp) ** 2 + (Ma**2 * W - 1) * L**2
+        worst_ours = max(worst_ours, float(np.max(np.abs(ours)) / scale))
+        worst_printed = max(worst_printed, float(np.max(np.abs(printed)) / scale))
+    ok = worst_ours < 1e-12 and worst_printed > 1e-3
+    return ("erratum" if ok else "verified",
+            "the printed polynomial has a spurious factor 1/(sigma1 sigma2) in its first term; "
+            "correct: (Ma K(theta) - cos psi)^2 + (Ma^2 W(theta) - 1) L(theta)^2 = 0 with "
+            "K = c11 (cos^2/sigma1^2 - sin^2/sigma2^2) + c12 cos sin/(sigma1 sigma2), "
+            "W = cos^2/sigma1^2 + sin^2/sigma2^2, L = c01 cos/sigma1 + c02 sin/sigma2 "
+            "(substitute sin(phi) = Ma/w(theta) in eq. param psi). On chart points the corrected "
+            f"form vanishes to {_fmt(worst_ours)} (relative), the printed one is off by up to "
+            f"{_fmt(worst_printed)}. It contains only the harmonics 0, 2, 4 of theta: a quartic "
+            "in exp(2 i theta), so theta and theta + pi (twins) are roots together")
+
+
+@register("twin-symmetry", "sec. 3.2, eq. (symeq); sec. 3.3 opposite eigenvalues")
+def _twins(ctx):
+    from .chart import Chart
+
+    worst = 0.0
+    for chart in ctx.charts.values():
+        th, ph = ctx.points()
+        tt, tp = Chart.twin(th, ph)
+        a = chart.evaluate("chart", th, ph)
+        b = chart.evaluate("chart", tt, tp)
+        A1 = chart.evaluate("stability", th, ph)[0]
+        A2 = chart.evaluate("stability", tt, tp)[0]
+        v1 = chart.evaluate("velocity", th, ph)[0]
+        v2 = chart.evaluate("velocity", tt, tp)[0]
+        worst = max(worst, float(np.max(np.abs(a[0] - b[0]))), float(np.max(np.abs(a[1] - b[1]))),
+                    float(np.max(np.abs(a[2] + b[2]))), float(np.max(np.abs(a[3] + b[3]))),
+                    float(np.max(np.abs(A1 + A2))), float(np.max(np.abs(v1 - v2))))
+    return ("verified" if worst < 1e-12 else "erratum",
+            "(theta + pi, pi - phi) has the same (Ma, cos psi), e3 -> -e3, B -> -B, A -> -A (so "
+            f"opposite eigenvalues and at most one stable twin) and the same v_ax; max deviation "
+            f"{_fmt(worst)}")
+
+
+# -- section 3.3: stability ---------------------------------------------------------------------
+@register("stability-matrix", "eq. (StabMat)")
+def _stabmat(ctx):
+    worst = 0.0
+    for name, chart in ctx.charts.items():
+        P = ctx.swimmers[name].P
+        th, ph = ctx.points(20 if ctx.quick else 100)
+        for t, p in zip(th, ph):
+            Ma, cp, e3, B = (np.asarray(x, dtype=float).ravel() for x in chart.chart(t, p))
+            Ma, cp = float(Ma[0]), float(cp[0])
+            if abs(cp) > 0.999:
+                continue
+            x = (B - cp * e3) / np.linalg.norm(B - cp * e3)
+            Q = np.column_stack([x, np.cross(e3, x), e3])
+            sp = math.sqrt(1 - cp**2)
+
+            def u(Qm):
+                return Ma * Qm @ [0, 0, 1] - P @ (Qm @ [sp, 0, cp])
+
+            h = 1e-6
+            cols = []
+            for ej in np.eye(3):
+                Rp = _rodrigues(h * ej)
+                Rm = _rodrigues(-h * ej)
+                cols.append((u(Rp @ Q) - u(Rm @ Q)) / (2 * h))
+            Afd = np.column_stack(cols)
+            A = np.asarray(chart.stability(t, p)[0], dtype=float)
+            worst = max(worst, float(np.max(np.abs(A - Afd)) / (np.max(np.abs(A)) + Ma)))
+    return ("verified" if worst < 1e-7 else "erratum",
+            "A = P [B]x - Ma [e3]x equals the central-difference linearisation of "
+            "dQ/dt = [Ma e3 - P B]x Q under Q -> exp([delta]x) Q at random chart points "
+            f"(relative error {_fmt(worst)}, h = 1e-6)")
+
+
+def _rodrigues(v):
+    th = np.linalg.norm(v)
+    K = _hat(v / th)
+    return np.eye(3) + math.sin(th) * K + (1 - math.cos(th)) * K @ K
+
+
+@register("bialternate-product", "sec. 3.3.2, 2 A (.) I")
+def _bialt(ctx):
+    from .regimes import bialternate_product
+
+    worst_e, worst_d = 0.0, 0.0
+    for _ in range(ctx.n):
+        A = ctx.rng.normal(size=(3, 3))
+        lam = np.linalg.eigvals(A)
+        sums = np.sort_complex(np.array([lam[0] + lam[1], lam[0] + lam[2], lam[1] + lam[2]]))
+        got = np.sort_complex(np.linalg.eigvals(bialternate_product(A)))
+        worst_e = max(worst_e, float(np.max(np.abs(got - sums))))
+        _, a2, a1, a0 = np.poly(A)
+        worst_d = max(worst_d, abs(np.linalg.det(bialternate_product(A)) - (a0 - a1 * a2)))
+    return ("verified" if worst_e < 1e-9 and worst_d < 1e-9 else "erratum",
+            "the printed 3x3 bialternate product has the pairwise sums of the eigenvalues of A as "
+            f"eigenvalues ({ctx.n} random A, error {_fmt(worst_e)}), and det(2A (.) I) = "
+            "a0 - a1 a2 for det(sI - A) = s^3 + a2 s^2 + a1 s + a0, a polynomial identity "
+            f"(Schwartz-Zippel; error {_fmt(worst_d)}): Hopf points are a2 a1 = a0 with a1 > 0; "
+            "a1 < 0 there is the opposite real pair the paper removes in post-processing")
+
+
+@register("folds", "eq. (JacobianFold), sec. 3.3.1")
+def _folds(ctx):
+    from .regimes import boundaries
+
+    worst, n = 0.0, 0
+    for name in ("A", "B(table)", "meshkati2014"):
+        chart = ctx.charts[name]
+        b = boundaries(chart, n_theta=181 if ctx.quick else 361, n_phi=91 if ctx.quick else 181)
+        for c in b.folds:
+            A = chart.evaluate("stability", c.theta, c.phi)[0]
+            ev = np.linalg.eigvals(A)
+            rel = np.min(np.abs(ev), axis=1) / np.linalg.norm(A, axis=(1, 2))
+            worst = max(worst, float(rel.max()))
+            n += len(rel)
+    return ("verified" if worst < 1e-8 else "erratum",
+            f"on {n} traced fold points (zero set of det d(Ma, cos psi)/d(theta, phi)) A has a zero "
+            f"eigenvalue (|lambda|_min/|A| <= {_fmt(worst)}): det J = 0 and det A = 0 coincide")
+
+
+# -- section 3.4: trajectories ------------------------------------------------------------------
+@register("velocity-pitch-radius", "eqs. (heltheo), (vomst), (ax vel), (vax)")
+def _velocity(ctx):
+    worst = 0.0
+    for name, chart in ctx.charts.items():
+        sw = ctx.swimmers[name]
+        th, ph = ctx.points()
+        ph = np.clip(ph, 0.05, math.pi - 0.05)
+        Ma, cp, e3, B = chart.evaluate("chart", th, ph)
+        v_ax, pitch, radius, v, om = chart.evaluate("velocity", th, ph)
+        tau = np.cross(sw.magnetisation, B)
+        vd, od = tau @ sw.M12.T, tau @ sw.M22.T
+        o2 = np.sum(od**2, axis=1)
+        worst = max(worst, float(np.max(np.abs(v - vd))), float(np.max(np.abs(om - od))),
+                    float(np.max(np.abs(v_ax - np.sum(vd * e3, axis=1)))),
+                    float(np.max(np.abs(pitch - 2 * math.pi * np.sum(od * vd, axis=1) / o2)
+                                 / (np.abs(pitch) + 1e-3))),
+                    float(np.max(np.abs(radius - np.linalg.norm(np.cross(od, vd), axis=1) / o2))))
+    return ("verified" if worst < 1e-10 else "erratum",
+            "at equilibrium omega = M22 (m x B) = Ma e3 and v = M12 (m x B) = Ma Ch e3 with "
+            "Ch = M12 M22^-1; v_ax = Ma e3.Ch e3, pitch = 2 pi e3.Ch e3, radius = |e3 x Ch e3| "
+            f"agree with the definitions (Crenshaw) to {_fmt(worst)}")
+
+
+# -- section 3.5 and appendix B: the surface ------------------------------------------------------
+@register("self-intersections", "appendix B, eqs. (inters theta=-theta) .. (inters phi=pi/2)")
+def _selfint(ctx):
+    from .regimes import self_intersections
+
+    worst = 0.0
+    for chart in ctx.charts.values():
+        for fam in self_intersections(chart, n=100 if ctx.quick else 400):
+            worst = max(worst, fam.mismatch)
+    return ("verified" if worst < 1e-12 else "erratum",
+            "the four families hold on every shipped swimmer (max |Sigma(theta, phi) - "
+            f"Sigma(partner, phi)| = {_fmt(worst)}) and are the only ones: equal Ma at equal phi "
+            "requires W(theta) = W(theta'), i.e. cos^2 theta = cos^2 theta' (sigma1 != sigma2). "
+            "theta0 = arctan(-c01 sigma2/(c02 sigma1)) is where e3.beta0 = 0")
+
+
+@register("interval-I", "sec. 4.5, interval I and its footnote")
+def _interval(ctx):
+    from .equilibria import solve
+
+    out = {}
+    for name in ("A", "B", "B(table)"):
+        chart = ctx.charts[name]
+        inv = chart.invariants
+        rho = math.sqrt(1 - float(inv.beta[:, 0] @ inv.eta[:, 0]) ** 2)
+        small = inv.sigma1 * 1e-6
+        inside = solve(chart, small, 0.999 * rho).count > 0
+        outside = solve(chart, small, 1.001 * rho).count == 0
+        out[name] = (rho, inside and outside)
+    ok = all(v[1] for v in out.values())
+    detail = ("as Ma -> 0 equilibria exist exactly for |cos psi| < sqrt(1 - (beta0.eta0)^2) = "
+              "sqrt((c01/sigma1)^2 + (c02/sigma2)^2): " + ", ".join(
+                  f"{k}: {v[0]:.4f}" for k, v in out.items())
+              + ". The footnote's 0.08 for A agrees; its 0.3 for B holds only for a "
+              "magnetisation consistent with the table (B(table)), not for the listed one")
+    return ("verified" if ok else "erratum", detail)
+
+
+# -- section 4.2: quaternions ---------------------------------------------------------------------
+@register("quaternion-form", "eqs. (quaternion form), (paramQ), (ode quat corrected)")
+def _quaternion(ctx):
+    from .symbolic import quat_to_rot
+
+    worst, worst_norm = 0.0, 0.0
+    for _ in range(ctx.n // 10):
+        q = ctx.rng.normal(size=4)
+        u = ctx.rng.normal(size=3)
+        q1, q2, q3, q4 = q
+        F = np.array([[q4, -q3, q2, -q1], [q3, q4, -q1, -q2], [-q2, q1, q4, -q3]])
+        qdot = 0.5 * F.T @ u
+        h = 1e-6
+        Qp = np.asarray(quat_to_rot(q + h * qdot), dtype=float)
+        Qm = np.asarray(quat_to_rot(q - h * qdot), dtype=float)
+        Q = np.asarray(quat_to_rot(q), dtype=float)
+        Qdot = (Qp - Qm) / (2 * h)
+        worst = max(worst, float(np.max(np.abs(Qdot - _hat(u) @ Q))))
+        worst_norm = max(worst_norm, abs(float(q @ qdot)))
+    return ("verified" if worst < 1e-7 and worst_norm < 1e-12 else "erratum",
+            "Q(q) of eq. (paramQ) is the rotation of the unit quaternion q/|q| (q4 scalar); "
+            "q' = 1/2 F(q)^T u gives dQ/dt = [u]x Q (finite differences, error "
+            f"{_fmt(worst)}) and keeps |q| (q.q' = 0 to {_fmt(worst_norm)}); the term "
+            "-1/2 (|q|^2 - 1) q of eq. (ode quat corrected) is radial, so it leaves Q(q) and "
+            "its dynamics unchanged and drives |q| to 1: d|q|^2/dt = -(|q|^2 - 1)|q|^2")
+
+
+# -- appendix A: the data against the table ---------------------------------------------------------
+_TABLE = {  # the paper's table "Key material parameters": sigma1, sigma2, c01, c02, c11, c12
+    "A": (0.0333, 0.0241, -0.0027, -3.6064e-4, 1.6878e-5, 0.0091),
+    "B": (0.9244, 0.0497, 0.3243, 4.7998e-5, -1.7003e-5, 0.8160),
+}
+
+
+@register("table-material-parameters-B", "appendix A, table 'Key material parameters', row B")
+def _table_B(ctx):
+    inv = ctx.charts["B"].invariants
+    invt = ctx.charts["B(table)"].invariants
+    m = ctx.swimmers["B(table)"].magnetisation
+    ok_listed = abs(inv.sigma1 - 0.9244) < 1e-3
+    return ("verified" if ok_listed else "erratum",
+            f"the appendix's magnetisation (0, 0.1736, 0.9848) gives sigma1 = {inv.sigma1:.4f}, "
+            f"|c01| = {abs(inv.c01):.4f}, |c12| = {abs(inv.c12):.4f}, against the table's 0.9244, "
+            f"0.3243, 0.8160 (sigma2 = {inv.sigma2:.4f} agrees: it does not depend on m much). "
+            f"A magnetisation consistent with the table is m = ({m[0]:.5f}, {m[1]:.5f}, "
+            f"{m[2]:.5f}) (or -m, or (0.63218, 0.67346, 0.38314) up to sign): sigma1 = "
+            f"{invt.sigma1:.4f}, sigma2 = {invt.sigma2:.4f}, |c01| = {abs(invt.c01):.4f}, |c12| = "
+            f"{abs(invt.c12):.4f}; with it the paper's B statements hold (sec. 4.1: Ma <= 0.9244, "
+            "regime 2/4 at (0.2198, -0.3989), 0/4 wings)")
+
+
+@register("table-material-parameters-signs", "appendix A, table 'Key material parameters'")
+def _table_signs(ctx):
+    from .invariants import invariants
+    from .swimmer import load_swimmer
+
+    rows = [("morozov2017-90", "m2", -0.0278), ("morozov2017-90", "mstar", -0.0156),
+            ("morozov2017-122.7", "mstar", -0.0442)]
+    flipped = [np.sign(invariants(load_swimmer(n, magnetisation=m)).c12) == -np.sign(c)
+               for n, m, c in rows]
+    return ("erratum" if all(flipped) else "verified",
+            "rows m = (1,0,1)/sqrt2 and m* of the 90 deg cluster and m* of the 122.7 deg cluster "
+            "print c12 with the sign of a left-handed beta basis (c12 is invariant under the only "
+            "right-handed sign change, beta1, beta2 -> -beta1, -beta2), contrary to sec. 3.1; "
+            "with right-handed bases they read c12 = +0.0278, +0.0155, +0.0442. All other rows "
+            "agree with the data within the rounding of the printed inputs, up to SVD signs "
+            "(tests/test_invariants.py)")
+
+
+@register("existence-range-A", "sec. 4.1, swimmer A")
+def _range_A(ctx):
+    from .regimes import equilibrium_range
+
+    ext = equilibrium_range(ctx.charts["A"])
+    ok = (round(ext.Ma_max, 4) == 0.0333 and round(ext.cos_psi_min, 4) == -0.1669
+          and round(ext.cos_psi_max, 4) == 0.1736)
+    return ("verified" if ok else "erratum",
+            f"equilibria exist for Ma <= sigma1 = {ext.Ma_max:.5f} and cos psi in "
+            f"[{ext.cos_psi_min:.5f}, {ext.cos_psi_max:.5f}] (paper: 0.0333, [-0.1669, 0.1736])")
+
+
+@register("existence-range-B", "sec. 4.1, swimmer B")
+def _range_B(ctx):
+    from .regimes import equilibrium_range
+
+    ext = equilibrium_range(ctx.charts["B(table)"])
+    ext_l = equilibrium_range(ctx.charts["B"])
+    ok = abs(ext.Ma_max - 0.9244) < 2e-4 and abs(ext.cos_psi_max - 0.9048) < 1e-3 \
+        and abs(ext.cos_psi_min + 0.9049) < 1e-3
+    return ("verified" if ok else "erratum",
+            f"with the table-consistent magnetisation: Ma <= {ext.Ma_max:.4f}, cos psi in "
+            f"[{ext.cos_psi_min:.4f}, {ext.cos_psi_max:.4f}] (paper: 0.9244, [-0.9049, 0.9048]; "
+            "the last digit depends on the reconstructed m). With the listed magnetisation: "
+            f"Ma <= {ext_l.Ma_max:.4f}, cos psi in [{ext_l.cos_psi_min:.4f}, "
+            f"{ext_l.cos_psi_max:.4f}]: the paper's figures of B use the table's magnetisation")
+
+
+def run_checks(*, quick: bool = False, only=None, progress=None) -> list:
+    """Run the registered checks (all, or the ids in ``only``); returns a list of :class:`Check`.
+
+    A check that raises is reported with status ``"failed"`` and the exception in ``detail``.
+    """
+    ctx = _Context(quick)
+    out = []
+    for cid, (equation, fn) in CHECKS.items():
+        if only and cid not in only:
+            continue
+        try:
+            status, detail = fn(ctx)
+        except Exception as exc:  # a broken check must be visible, not fatal
+            status, detail = "failed", f"{type(exc).__name__}: {exc}"
+        out.append(Check(id=cid, equation=equation, status=status, detail=detail))
+        if progress is not None:
+            progress.advance(1)
+    return out

@@ -1,0 +1,57 @@
+"""Commands ``reproduce`` (the paper's figures, tables, checks and report) and ``check``."""
+
+from __future__ import annotations
+
+from ._common import add_json, print_json
+
+__all__ = ["register"]
+
+
+def register(sub):
+    p = sub.add_parser("reproduce", help="the paper's figures and tables, checks, REPORT.md")
+    p.add_argument("--out", default="results", metavar="DIR", help="output folder (results/)")
+    p.add_argument("--only", nargs="+", metavar="NAME", help="run only these items")
+    p.add_argument("--quick", action="store_true", help="reduced resolution (for tests)")
+    p.add_argument("--list", action="store_true", help="list the items and exit")
+    p.set_defaults(run=_reproduce)
+
+    p = sub.add_parser("check", help="derivation checks of the paper's equations and data")
+    p.add_argument("--quick", action="store_true")
+    add_json(p)
+    p.set_defaults(run=_check)
+
+
+def _reproduce(args):
+    from ..progress import Progress
+    from ..reproduce import ITEMS, reproduce
+
+    if args.list:
+        for name, (title, _) in ITEMS.items():
+            print(f"{name:<28} {title}")
+        print(f"{'checks':<28} derivation checks of the paper's equations and data")
+        return 0
+    n = len(args.only) if args.only else len(ITEMS) + 1
+    with Progress(n, "reproduce") as bar:
+        res = reproduce(args.out, only=args.only, quick=args.quick, progress=bar)
+    for r in res.items:
+        status = "ok" if r.ok else "FAILED"
+        print(f"{status:>6} {r.seconds:7.1f} s  {r.name}: " +
+              (", ".join(str(p) for p in r.outputs) if r.ok else r.message.splitlines()[0]))
+    if res.checks:
+        errata = [c.id for c in res.checks if c.status == "erratum"]
+        print(f"checks: {len(res.checks)} ({len(errata)} errata: {', '.join(errata)})")
+    if not args.only:
+        print(f"wrote {res.out / 'REPORT.md'} ({len(res.claims)} claims) in {res.seconds:.1f} s")
+    return 0 if res.ok else 1
+
+
+def _check(args):
+    from ..checks import run_checks
+
+    checks = run_checks(quick=args.quick)
+    if args.json:
+        print_json([c.as_dict() for c in checks])
+    else:
+        for c in checks:
+            print(f"{c.status:>8}  {c.id}  ({c.equation})\n          {c.detail}")
+    return 0 if all(c.status != "failed" for c in checks) else 1

@@ -1,0 +1,431 @@
+"""``symswim reproduce``: the paper's figures and tables, its derivation checks, and a report.
+
+Each reproducible item is a function registered with :func:`item`; it writes its files into the
+output folder and may add :class:`Claim` rows (a quantitative statement of the paper, the value
+symswim finds, whether they agree and why not) to the report. :func:`reproduce` runs the items,
+the derivation checks of :mod:`symswim.checks`, and writes ``REPORT.md`` and
+``derivation_checks.json``. ``quick=True`` lowers every resolution (for the tests).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import tempfile
+import time
+import traceback
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+__all__ = ["Claim", "ItemResult", "ReproduceResult", "ITEMS", "item", "reproduce"]
+
+
+@dataclasses.dataclass(frozen=True)
+class Claim:
+    """A quantitative claim of the paper and symswim's value for it."""
+
+    section: str
+    quantity: str
+    paper: str
+    symswim: str
+    agree: bool
+    reason: str = ""
+
+
+@dataclasses.dataclass(frozen=True)
+class ItemResult:
+    name: str
+    title: str
+    outputs: tuple
+    seconds: float
+    ok: bool
+    message: str = ""
+
+
+@dataclasses.dataclass(frozen=True)
+class ReproduceResult:
+    out: Path
+    items: tuple
+    claims: tuple
+    checks: tuple
+    seconds: float
+
+    @property
+    def ok(self) -> bool:
+        return all(r.ok for r in self.items)
+
+
+ITEMS: dict[str, tuple[str, Callable]] = {}
+
+
+def item(name: str, title: str):
+    """Register ``fn(ctx) -> list of paths`` as the reproducible item ``name``."""
+
+    def deco(fn):
+        ITEMS[name] = (title, fn)
+        return fn
+
+    return deco
+
+
+class Context:
+    """Shared state of a run: output folder, resolution, charts, collected claims."""
+
+    def __init__(self, out: Path, quick: bool):
+        self.out = out
+        self.quick = quick
+        self.claims: list[Claim] = []
+        self._charts: dict = {}
+        self._bounds: dict = {}
+
+    def chart(self, name, magnetisation=None):
+        from .chart import Chart
+        from .swimmer import load_swimmer
+
+        key = (name, str(magnetisation))
+        if key not in self._charts:
+            self._charts[key] = Chart(load_swimmer(name, magnetisation=magnetisation))
+        return self._charts[key]
+
+    def bounds(self, name, magnetisation=None):
+        from .regimes import boundaries
+
+        key = (name, str(magnetisation))
+        if key not in self._bounds:
+            n = (181, 91) if self.quick else (721, 361)
+            self._bounds[key] = boundaries(self.chart(name, magnetisation), n_theta=n[0],
+                                           n_phi=n[1])
+        return self._bounds[key]
+
+    def grid(self, n):
+        return max(30, n // 5) if self.quick else n
+
+    def path(self, name) -> Path:
+        return self.out / name
+
+    def claim(self, section, quantity, paper, ours, agree, reason=""):
+        self.claims.append(Claim(section, quantity, str(paper), str(ours), bool(agree), reason))
+
+
+# -- the items ------------------------------------------------------------------------------
+#: the swimmers of the paper's figures: (name, magnetisation, label)
+B_TABLE = ("B", "table")
+
+
+def _regime_grid(ctx, chart, pad=0.08):
+    from .regimes import equilibrium_range
+
+    ext = equilibrium_range(chart)
+    span = ext.cos_psi_max - ext.cos_psi_min
+    n = ctx.grid(300)
+    Ma = np.linspace(0, 1.05 * ext.Ma_max, n)
+    cp = np.linspace(max(-1, ext.cos_psi_min - pad * span), min(1, ext.cos_psi_max + pad * span), n)
+    return Ma, cp, ext
+
+
+@item("regimes", "Regime diagrams of swimmers A and B (paper fig. 'Experimental regimes')")
+def _item_regimes(ctx):
+    from .plotting.regimes import plot_regime_diagram
+    from .regimes import regime_diagram
+
+    outs = []
+    for (name, mag), mark, label in (((("A", None)), (0.015, 0.01), "A"),
+                                     (B_TABLE, (0.2198, -0.3989), "B")):
+        chart = ctx.chart(name, mag)
+        Ma, cp, ext = _regime_grid(ctx, chart)
+        diagram = regime_diagram(chart, Ma, cp)
+        outs.append(plot_regime_diagram(diagram, ctx.path(f"regimes_{label}.png"),
+                                        bounds=ctx.bounds(name, mag), marks=[mark],
+                                        title=f"Regimes of swimmer {label}"))
+        present = set(diagram.regimes)
+        at = regime_diagram(chart, np.array([mark[0]]), np.array([mark[1]])).labels[0, 0]
+        if label == "A":
+            ctx.claim("4.1", "regimes of A", "0/0, 1/4, 2/4, 2/8; no 0/4",
+                      ", ".join(sorted(present)), present == {"0/0", "1/4", "2/4", "2/8"})
+            ctx.claim("4, 4.4", "A at (Ma, cos psi) = (0.015, 0.01)", "8 equilibria, 2 stable",
+                      at, at == "2/8")
+            ctx.claim("4.1", "range of A: Ma max, cos psi", "0.0333, [-0.1669, 0.1736]",
+                      f"{ext.Ma_max:.4f}, [{ext.cos_psi_min:.4f}, {ext.cos_psi_max:.4f}]",
+                      round(ext.Ma_max, 4) == 0.0333 and round(ext.cos_psi_min, 4) == -0.1669
+                      and round(ext.cos_psi_max, 4) == 0.1736)
+        else:
+            ctx.claim("4.1", "regimes of B (table magnetisation)",
+                      "0/0, 1/4, 2/4, 2/8, 0/4 (0/4 on the wings at large |cos psi|)",
+                      ", ".join(sorted(present)), {"0/0", "1/4", "2/4", "0/4"} <= present,
+                      "a 1/8 sliver also occurs where a Hopf curve meets the fold of the 2/8 "
+                      "triangle" if "1/8" in present else "")
+            ctx.claim("4.4", "B at (0.2198, -0.3989)", "regime 2/4", at, at == "2/4",
+                      "with the magnetisation consistent with the table; the listed one has "
+                      "sigma1 = 0.1986 < 0.2198 and no equilibrium there")
+            ctx.claim("4.1", "range of B: Ma max, cos psi", "0.9244, [-0.9049, 0.9048]",
+                      f"{ext.Ma_max:.4f}, [{ext.cos_psi_min:.4f}, {ext.cos_psi_max:.4f}]",
+                      abs(ext.Ma_max - 0.9244) < 2e-4 and abs(ext.cos_psi_min + 0.9049) < 1e-3
+                      and abs(ext.cos_psi_max - 0.9048) < 1e-3,
+                      "last digit of cos psi: within the uncertainty of the reconstructed m")
+        counts = set(np.unique(diagram.count))
+        ctx.claim("3.5", f"number of equilibria ({label})", "almost always 0, 4 or 8",
+                  ", ".join(map(str, sorted(counts))), counts <= {0, 4, 8},
+                  "6 can occur only on fold curves (measure zero)")
+        ctx.claim("1, 3.6", f"at most two stable equilibria ({label})", "<= 2",
+                  str(int(diagram.stable_count.max())), diagram.stable_count.max() <= 2)
+    return outs
+
+
+@item("charts", "Charts in (theta, phi): level sets, stability index, axial velocity (A, B)")
+def _item_charts(ctx):
+    from .plotting.regimes import plot_level_sets, plot_stability_chart, plot_vax_chart
+
+    A = ctx.chart("A")
+    B = ctx.chart(*B_TABLE)
+    outs = [plot_level_sets(A, 0.015, 0.01, ctx.path("contours_Ma_cospsi_A.png")),
+            plot_stability_chart(A, ctx.bounds("A"), ctx.path("stability_index_A.png")),
+            plot_stability_chart(B, ctx.bounds(*B_TABLE), ctx.path("stability_index_B.png")),
+            plot_vax_chart(A, ctx.path("axial_velocity_A.png")),
+            plot_vax_chart(B, ctx.path("axial_velocity_B.png"), highlight=(0.2198, -0.3989))]
+    from .equilibria import stability_index
+
+    worst = 0.0
+    for chart in (A, B):
+        T, P = np.meshgrid(np.linspace(-math.pi, math.pi, ctx.grid(361)),
+                           np.linspace(0, math.pi, ctx.grid(181)))
+        idx = stability_index(*chart.evaluate("stability", T, P))
+        worst = max(worst, float(np.max(np.where(idx == 3, P, 0.0))))
+    ctx.claim("4.1", "stable equilibria only for phi < pi/2 (A and B)", "phi < pi/2",
+              f"max phi of a stable chart point: {worst:.4f}", worst < math.pi / 2)
+    return outs
+
+
+@item("surfaces", "The surface S of equilibria and its halves (A, B; paper figs. of S)")
+def _item_surfaces(ctx):
+    from .plotting.regimes import plot_surface
+    from .regimes import surface
+
+    n = (ctx.grid(181), ctx.grid(91))
+    return [plot_surface(surface(ctx.chart("A"), n_theta=n[0], n_phi=n[1]),
+                         ctx.path("surface_A.png"), title="Surface S of swimmer A"),
+            plot_surface(surface(ctx.chart(*B_TABLE), n_theta=n[0], n_phi=n[1]),
+                         ctx.path("surface_B.png"), title="Surface S of swimmer B")]
+
+
+@item("self-intersections", "Self-intersections of S and sections at constant Ma (appendix B)")
+def _item_selfint(ctx):
+    from .plotting.regimes import plot_self_intersections
+    from .regimes import self_intersections
+
+    A = ctx.chart("A")
+    fams = self_intersections(A, n=ctx.grid(400))
+    outs = [plot_self_intersections(A, fams, ctx.path("self_intersections_A.png"))]
+    outs.append(_plot_sections(ctx, A, (0.003, 0.0069, 0.012), ctx.path("sections_A.png")))
+    ctx.claim("app. B", "self-intersection formulas of S (A)", "families (a)-(d)",
+              "max mismatch " + f"{max(f.mismatch for f in fams):.1e}",
+              max(f.mismatch for f in fams) < 1e-12)
+    return outs
+
+
+def _plot_sections(ctx, chart, levels, path):
+    from .plotting.style import pyplot, save
+
+    plt = pyplot()
+    fig, axes = plt.subplots(1, len(levels), figsize=(5 * len(levels), 4))
+    T, P = np.meshgrid(np.linspace(-math.pi, math.pi, ctx.grid(721)),
+                       np.linspace(0, math.pi / 2, ctx.grid(361)))
+    M, C, _, _ = chart.evaluate("chart", T, P)
+    for ax, level in zip(axes, levels):
+        cs = ax.contour(T, P, M, levels=[level])
+        for seg in cs.allsegs[0]:
+            th, ph = seg[:, 0], seg[:, 1]
+            _, cp, _, _ = chart.evaluate("chart", th, ph)
+            ax.plot(cp, ph, color="k", lw=1.2)
+        cs.remove()
+        ax.set_xlabel(r"$\cos\psi$")
+        ax.set_ylabel(r"$\phi$")
+        ax.set_title(f"section of S at Ma = {level:g} (phi < pi/2)")
+    return save(fig, path)
+
+
+@item("clusters", "Three-bead clusters: regime diagrams and v_ax charts (paper section 5)")
+def _item_clusters(ctx):
+    from .plotting.regimes import plot_regime_diagram, plot_vax_chart
+    from .regimes import regime_diagram
+
+    cases = [("meshkati2014", None, (0.06, -0.05), "meshkati2014"),
+             ("morozov2017-90", "m1", (0.0754, 0.0823), "morozov90_m1"),
+             ("morozov2017-90", "m3", (0.0743, 0.0708), "morozov90_m3"),
+             ("morozov2017-90", "m2", (0.0728, 0.0880), "morozov90_m2"),
+             ("morozov2017-90", "mstar", (0.0675, 0.0912), "morozov90_mstar"),
+             ("morozov2017-122.7", "m3", (0.0933, 0.1338), "morozov122_m3"),
+             ("morozov2017-122.7", "mstar", (0.0768, 0.1450), "morozov122_mstar")]
+    outs = []
+    for name, mag, hl, label in cases:
+        chart = ctx.chart(name, mag)
+        Ma, cp, _ = _regime_grid(ctx, chart)
+        d = regime_diagram(chart, Ma, cp)
+        outs.append(plot_regime_diagram(d, ctx.path(f"regimes_{label}.png"),
+                                        bounds=ctx.bounds(name, mag), marks=[hl],
+                                        title=f"Regimes, {label}"))
+        outs.append(plot_vax_chart(chart, ctx.path(f"axial_velocity_{label}.png"),
+                                   highlight=hl))
+    return outs
+
+
+@item("table-material-parameters", "Table 'Key material parameters' (appendix A)")
+def _item_table(ctx):
+    from .invariants import invariants
+    from .swimmer import load_swimmer
+
+    paper = {
+        ("A", None): (0.0333, 0.0241, -0.0027, -3.6064e-4, 1.6878e-5, 0.0091, -1.3871),
+        ("B", None): (0.9244, 0.0497, 0.3243, 4.7998e-5, -1.7003e-5, 0.8160, -1.5680),
+        ("meshkati2014", None): (0.1858, 0.1274, -0.0377, 0.0095, -0.0012, 0.0549, 1.2170),
+        ("morozov2017-90", "m1"): (0.1761, 0.1190, 0.0363, 0.0, 0.0, 0.0533, 1.5708),
+        ("morozov2017-90", "m3"): (0.1735, 0.1271, 0.0397, -0.0105, -0.0014, 0.0422, 1.2253),
+        ("morozov2017-90", "m2"): (0.1698, 0.1360, 0.0448, 0.0, 0.0, -0.0278, -1.5708),
+        ("morozov2017-90", "mstar"): (0.1575, 0.1360, -0.0431, 0.0, 0.0, -0.0156, 1.5708),
+        ("morozov2017-122.7", "m3"): (0.2177, 0.1148, 0.0853, -0.0026, -7.1608e-4, 0.0854,
+                                      1.5122),
+        ("morozov2017-122.7", "mstar"): (0.1792, 0.1172, -0.0779, 0.0, 0.0, -0.0442, 1.5708),
+    }
+    keys = ["sigma1", "sigma2", "c01", "c02", "c11", "c12", "theta0"]
+    lines = ["| swimmer | m | source | " + " | ".join(keys) + " |",
+             "|" + "---|" * (3 + len(keys))]
+    rows_csv = ["swimmer,magnetisation,source," + ",".join(keys)]
+    for (name, mag), values in paper.items():
+        sw = load_swimmer(name, magnetisation=mag)
+        inv = invariants(sw)
+        ours = [getattr(inv, k) for k in keys]
+        m = "(" + ", ".join(f"{x:.4f}" for x in sw.magnetisation) + ")"
+        for src, vals in (("paper", values), ("symswim", ours)):
+            lines.append(f"| {name} | {mag or 'listed'} {m} | {src} | "
+                         + " | ".join(f"{v:.4g}" for v in vals) + " |")
+            rows_csv.append(f"{name},{mag or 'listed'},{src}," + ",".join(repr(float(v))
+                                                                         for v in vals))
+        # 4 printed decimals in and out: agreement within 1.5e-4 (the thorough check, with
+        # the inputs perturbed within their rounding, is tests/test_invariants.py)
+        agree = all(abs(a - b) <= 1.5e-4 for a, b in
+                    ((inv.sigma1, values[0]), (inv.sigma2, values[1]),
+                     (abs(inv.c01), abs(values[2])), (abs(inv.c12), abs(values[5]))))
+        reason = ""
+        if name == "B":
+            reason = ("the listed magnetisation contradicts the table; m = (0.63218, -0.68851, "
+                      "0.35538) reproduces it (see checks)")
+        elif name.startswith("morozov") and mag in ("m2", "mstar") and \
+                np.sign(inv.c12) != np.sign(values[5]):
+            reason = "c12 sign: the paper's row uses a left-handed beta basis"
+        ctx.claim("app. A", f"invariants, {name} {mag or ''}".strip(),
+                  f"sigma1 {values[0]}, sigma2 {values[1]}, abs(c01) {abs(values[2])}, "
+                  f"abs(c12) {abs(values[5])}",
+                  f"{inv.sigma1:.4f}, {inv.sigma2:.4f}, {abs(inv.c01):.4f}, {abs(inv.c12):.4f}",
+                  agree, reason)
+        inv_I = math.sqrt(1 - float(inv.beta[:, 0] @ inv.eta[:, 0]) ** 2)
+        if name in ("A", "B"):
+            tm = invariants(load_swimmer("B", magnetisation="table")) if name == "B" else inv
+            val = math.sqrt(1 - float(tm.beta[:, 0] @ tm.eta[:, 0]) ** 2)
+            ctx.claim("4.5 (footnote)", f"half-width of I, swimmer {name}",
+                      "~0.08" if name == "A" else "~0.3", f"{val:.4f}",
+                      abs(val - (0.08 if name == "A" else 0.3)) < 0.06,
+                      "" if name == "A" else f"table magnetisation; the listed one gives "
+                                             f"{inv_I:.4f}")
+    md = ctx.path("table_material_parameters.md")
+    _atomic_write(md, "# Key material parameters: paper vs symswim\n\n"
+                  "Signs of c01, c02, c12 and theta0 depend on the SVD sign convention "
+                  "(symswim: right-handed bases, c01 > 0).\n\n" + "\n".join(lines) + "\n")
+    csv = ctx.path("table_material_parameters.csv")
+    _atomic_write(csv, "\n".join(rows_csv) + "\n")
+    return [md, csv]
+
+
+def _atomic_write(path: Path, text: str):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    with os.fdopen(fd, "w", encoding="utf-8") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+# -- the run ------------------------------------------------------------------------------------
+def reproduce(out="results", *, only=None, quick: bool = False, progress=None,
+              checks: bool = True) -> ReproduceResult:
+    """Run the items (all, or those named in ``only``) and the derivation checks; write the
+    report. Returns a :class:`ReproduceResult`; an item that fails is recorded, not fatal."""
+    from .checks import CHECKS, run_checks
+    from .errors import InputError
+
+    out = Path(out)
+    names = list(ITEMS) if not only else list(only)
+    unknown = [n for n in names if n not in ITEMS and n != "checks"]
+    if unknown:
+        raise InputError(f"unknown item(s) {', '.join(unknown)}; known: "
+                         f"{', '.join(list(ITEMS) + ['checks'])}")
+    out.mkdir(parents=True, exist_ok=True)
+    ctx = Context(out, quick)
+    start = time.perf_counter()
+    results = []
+    for name in names:
+        if name == "checks":
+            continue
+        title, fn = ITEMS[name]
+        t = time.perf_counter()
+        try:
+            outputs = tuple(Path(p) for p in fn(ctx))
+            results.append(ItemResult(name, title, outputs, time.perf_counter() - t, True))
+        except Exception as exc:  # recorded in the report, never a silent success
+            results.append(ItemResult(name, title, (), time.perf_counter() - t, False,
+                                      f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"))
+        if progress is not None:
+            progress.advance(1)
+    check_list = ()
+    if checks and (not only or "checks" in names):
+        t = time.perf_counter()
+        check_list = tuple(run_checks(quick=quick))
+        path = out / "derivation_checks.json"
+        _atomic_write(path, json.dumps([c.as_dict() for c in check_list], indent=2) + "\n")
+        results.append(ItemResult("checks", f"Derivation checks ({len(CHECKS)} checks)",
+                                  (path,), time.perf_counter() - t,
+                                  all(c.status != "failed" for c in check_list),
+                                  "; ".join(c.id for c in check_list if c.status == "failed")))
+        if progress is not None:
+            progress.advance(1)
+    res = ReproduceResult(out=out, items=tuple(results), claims=tuple(ctx.claims),
+                          checks=check_list, seconds=time.perf_counter() - start)
+    if not only:
+        _atomic_write(out / "REPORT.md", _report(res, quick))
+    return res
+
+
+def _cell(text) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def _report(res: ReproduceResult, quick: bool) -> str:
+    from . import __version__
+
+    lines = ["# symswim reproduction report", "",
+             f"Generated by `symswim reproduce{' --quick' if quick else ''}` (symswim "
+             f"{__version__}) in {res.seconds:.1f} s. The specification is the draft paper "
+             "*Relative Equilibria of Magnetic Micro-Swimmers*; where it is wrong, the reason is "
+             "given below and in `derivation_checks.json`.", "",
+             "Swimmer B: the appendix lists the magnetisation (0, 0.1736, 0.9848), which "
+             "contradicts the paper's own table of invariants and its B figures; B's figures and "
+             "claims here use m = (0.63218, -0.68851, 0.35538), which reproduces the table "
+             "(`--magnetisation=table`).", "",
+             "## Quantitative claims of the paper", "",
+             "| section | quantity | paper | symswim | agree | reason for a difference |",
+             "|---|---|---|---|---|---|"]
+    for c in res.claims:
+        lines.append(f"| {_cell(c.section)} | {_cell(c.quantity)} | {_cell(c.paper)} | "
+                     f"{_cell(c.symswim)} | {'yes' if c.agree else '**no**'} | "
+                     f"{_cell(c.reason)} |")
+    lines += ["", "## Derivation checks", "", "| id | equation | status | detail |",
+              "|---|---|---|---|"]
+    for c in res.checks:
+        lines.append(f"| {c.id} | {_cell(c.equation)} | {c.status} | {_cell(c.detail)} |")
+    lines += ["", "## Items", "", "| item | files | seconds | status |", "|---|---|---|---|"]
+    for r in res.items:
+        files = ", ".join(f"[{p.name}]({p.name})" for p in r.outputs)
+        status = "ok" if r.ok else "FAILED: " + r.message.splitlines()[0]
+        lines.append(f"| {_cell(r.title)} | {files} | {r.seconds:.1f} | {_cell(status)} |")
+    return "\n".join(lines) + "\n"

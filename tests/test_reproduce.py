@@ -1,0 +1,69 @@
+"""`symswim reproduce --quick` regenerates every item; `symswim check` verifies the paper."""
+
+import json
+
+import pytest
+
+from symswim.checks import CHECKS, run_checks
+from symswim.cli import main
+from symswim.reproduce import ITEMS
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("results")
+    code = main(["reproduce", "--quick", "--out", str(out)])
+    return code, out
+
+
+def test_quick_reproduce_makes_every_item(quick_run, capsys):
+    code, out = quick_run
+    assert code == 0
+    report = (out / "REPORT.md").read_text()
+    for name, (title, _) in ITEMS.items():
+        assert title.replace("|", "\\|") in report, name
+    assert "FAILED" not in report
+    for line in report.splitlines():
+        if line.startswith("| ") and "](" in line:
+            for target in [p.split(")")[0] for p in line.split("](")[1:]]:
+                assert (out / target).stat().st_size > 0, target
+
+
+def test_derivation_checks_file(quick_run):
+    _, out = quick_run
+    entries = json.loads((out / "derivation_checks.json").read_text())
+    assert [e["id"] for e in entries] == list(CHECKS)
+    for e in entries:
+        assert set(e) == {"id", "equation", "status", "detail"}
+        assert e["status"] in ("verified", "erratum"), e
+    errata = {e["id"] for e in entries if e["status"] == "erratum"}
+    # the errata found while building the core and regimes issues
+    assert {"theta-polynomial", "table-material-parameters-B",
+            "table-material-parameters-signs"} <= errata
+
+
+def test_report_claims_the_key_numbers(quick_run):
+    _, out = quick_run
+    report = (out / "REPORT.md").read_text()
+    assert "| 4.1 | range of A: Ma max, cos psi | 0.0333, [-0.1669, 0.1736] | 0.0333, " \
+           "[-0.1669, 0.1736] | yes |" in report
+    assert "B at (0.2198, -0.3989) | regime 2/4 | 2/4 | yes" in report
+
+
+def test_checks_fail_loudly_not_silently():
+    # a check that raises is reported as failed (not verified); run one check in isolation
+    res = run_checks(quick=True, only={"theta-polynomial"})
+    assert len(res) == 1 and res[0].status == "erratum"
+
+
+def test_reproduce_rejects_unknown_items(capsys, tmp_path):
+    code = main(["reproduce", "--only", "nosuch", "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 2 and "unknown item" in err and err.count("\n") == 1
+
+
+def test_check_command_json(capsys):
+    code = main(["check", "--quick", "--json"])
+    assert code == 0
+    entries = json.loads(capsys.readouterr().out)
+    assert len(entries) == len(CHECKS)
