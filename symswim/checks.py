@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -198,7 +198,7 @@ def _stabmat(ctx):
             Q = np.column_stack([x, np.cross(e3, x), e3])
             sp = math.sqrt(1 - cp**2)
 
-            def u(Qm):
+            def u(Qm, Ma=Ma, P=P, sp=sp, cp=cp):
                 return Ma * Qm @ [0, 0, 1] - P @ (Qm @ [sp, 0, cp])
 
             h = 1e-6
@@ -258,7 +258,8 @@ def _folds(ctx):
             worst = max(worst, float(rel.max()))
             n += len(rel)
     return ("verified" if worst < 1e-8 else "erratum",
-            f"on {n} traced fold points (zero set of det d(Ma, cos psi)/d(theta, phi)) A has a zero "
+            f"on {n} traced fold points (zero set of det d(Ma, cos psi)/d(theta, phi)) A has a "
+            "zero "
             f"eigenvalue (|lambda|_min/|A| <= {_fmt(worst)}): det J = 0 and det A = 0 coincide")
 
 
@@ -351,7 +352,7 @@ def _quaternion(ctx):
             "its dynamics unchanged and drives |q| to 1: d|q|^2/dt = -(|q|^2 - 1)|q|^2")
 
 
-# -- appendix A: the data against the table ---------------------------------------------------------
+# -- appendix A: the data against the table -------------------------------------------------
 _TABLE = {  # the paper's table "Key material parameters": sigma1, sigma2, c01, c02, c11, c12
     "A": (0.0333, 0.0241, -0.0027, -3.6064e-4, 1.6878e-5, 0.0091),
     "B": (0.9244, 0.0497, 0.3243, 4.7998e-5, -1.7003e-5, 0.8160),
