@@ -1,0 +1,1080 @@
+"""Design problems solved with Ipopt: fastest stable driving, optimal magnetisation, and the
+joint design of driving and magnetisation with a stability margin.
+
+Conventions (body frame, the paper's scaling; see :mod:`symswim.chart`):
+
+* ``v_ax = Ma e3 . Ch e3 = e3 . M12 (m x B)`` is the axial velocity (units ``m B/(eta l^2)``),
+  its sign fixed by the lab axis ``e3`` of the field's rotation.
+* A relative equilibrium is *stable with margin* ``delta >= 0`` when every eigenvalue of
+  ``A = P [B]x - Ma [e3]x`` has real part ``<= -delta`` (units of the scaled time ``1/t_c``).
+  As a smooth constraint: the shifted polynomial
+  ``det(sI - A - delta I) = s^3 + b2 s^2 + b1 s + b0`` with ``b2 = a2 - 3 delta``,
+  ``b1 = a1 - 2 a2 delta + 3 delta^2``, ``b0 = a0 - a1 delta + a2 delta^2 - delta^3`` satisfies
+  the closed Routh–Hurwitz conditions ``b2 >= 0``, ``b0 >= 0``, ``b2 b1 - b0 >= 0`` (CasADi's
+  symbolic ``eig`` fails on complex pairs, the Hopf case). Every optimum is checked again with
+  numpy eigenvalues and the six original equilibrium equations.
+
+Problems
+--------
+:func:`optimal_driving`
+    Fixed swimmer and magnetisation: maximise ``v_ax`` (or ``-v_ax``, or ``|v_ax|``) over the
+    chart ``(theta, phi)`` subject to the margin, optional bounds on ``Ma`` and ``cos psi`` or a
+    fixed ``cos psi`` (an equality constraint). Multi-start Ipopt from the best points of a
+    dense grid search of the same problem plus seeded random points; the result lists every
+    distinct local optimum and the grid's best value, and is never worse than the grid.
+:func:`optimal_magnetisation`
+    The paper's section 3.8: ``n*`` maximising ``f(n) = |n . M22 M12 n| / |M22 n|``, the upper
+    bound ``v_ax* = f(n*)``, the circle ``m ⟂ n*`` of magnetisations reaching it with
+    ``B = n* x m``, ``e3 = M22 n*/|M22 n*|``, ``Ma* = |M22 n*|``, and the points of that
+    circle where ``A`` has a purely imaginary pair (Hopf).
+:func:`optimal_design`
+    Maximise ``v_ax`` over ``(m, B, e3, Ma)`` with the implicit equilibrium equations
+    ``Ma e3 = M22 (m x B)``, ``|m| = |B| = |e3| = 1`` (the chart depends on ``m`` and cannot
+    be used) and the margin; :func:`pareto` traces ``v_ax*(delta)``.
+:func:`level_set`, :func:`vax_curves`
+    The curves ``v_ax(Ma)`` at fixed ``cos psi``, traced exactly along the level set of
+    ``cos psi`` in the chart (closed form in ``phi`` for each ``theta``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+import weakref
+from collections.abc import Sequence
+
+import casadi as ca
+import numpy as np
+
+from .chart import Chart
+from .errors import InputError
+from .invariants import invariants
+from .swimmer import Swimmer
+from .symbolic import charpoly_coefficients, hat
+
+__all__ = [
+    "DrivingProblem", "Optimum", "DrivingResult", "optimal_driving", "grid_search",
+    "MagnetisationCandidate", "MagnetisationResult", "optimal_magnetisation",
+    "DesignOptimum", "DesignResult", "optimal_design", "pareto",
+    "PsiComparison", "compare_psi", "level_set", "VaxCurve", "vax_curves",
+    "shifted_routh", "check_equilibrium", "IPOPT_OPTIONS",
+]
+
+#: Quiet Ipopt (bundled with CasADi) with tight tolerances on scaled quantities.
+IPOPT_OPTIONS = {
+    "print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.tol": 1e-10,
+    "ipopt.constr_viol_tol": 1e-10, "ipopt.acceptable_tol": 1e-8, "ipopt.max_iter": 300,
+}
+#: Tolerance of the eigenvalue check of a margin, relative to the scale ``|A| ~ sigma1``.
+MARGIN_TOL = 1e-6
+#: Largest residual of the six equilibrium equations accepted in the check.
+RESIDUAL_TOL = 1e-9
+
+
+# ----------------------------------------------------------------------------------------
+# shared helpers
+# ----------------------------------------------------------------------------------------
+def shifted_routh(a2, a1, a0, delta):
+    """Routh–Hurwitz quantities of ``A + delta I`` from the coefficients of ``A``.
+
+    Returns ``(b2, b0, b2 b1 - b0)`` with ``det(sI - A - delta I) = s^3 + b2 s^2 + b1 s + b0``;
+    all ``>= 0`` (with ``b2 > 0``) iff every eigenvalue of ``A`` has real part ``<= -delta``.
+    Works on numbers, numpy arrays and CasADi symbols.
+    """
+    b2 = a2 - 3 * delta
+    b1 = a1 - 2 * a2 * delta + 3 * delta**2
+    b0 = a0 - a1 * delta + a2 * delta**2 - delta**3
+    return b2, b0, b2 * b1 - b0
+
+
+def _hat_np(v):
+    v = np.asarray(v, dtype=float)
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def check_equilibrium(M22, m, Ma, cos_psi, e3, B):
+    """Independent numpy check of an equilibrium: residual and eigenvalues.
+
+    Parameters
+    ----------
+    M22 : ndarray (3, 3)
+        Rotational mobility (body frame).
+    m, e3, B : array_like (3,)
+        Unit magnetisation, lab axis and field (body frame).
+    Ma, cos_psi : float
+
+    Returns
+    -------
+    residual : float
+        Largest absolute value of the six equations ``Ma e3 - M22 (m x B)``,
+        ``e3 . B - cos psi``, ``|e3|^2 - 1``, ``|B|^2 - 1`` (and ``|m|^2 - 1``).
+    eigenvalues : ndarray (3,) complex
+        Eigenvalues of ``A = M22 [m]x [B]x - Ma [e3]x`` (numpy), sorted by real part.
+    """
+    m, e3, B = (np.asarray(x, dtype=float) for x in (m, e3, B))
+    r = np.concatenate([Ma * e3 - M22 @ np.cross(m, B), [e3 @ B - cos_psi, e3 @ e3 - 1,
+                                                         B @ B - 1, m @ m - 1]])
+    A = M22 @ _hat_np(m) @ _hat_np(B) - Ma * _hat_np(e3)
+    ev = np.linalg.eigvals(A)
+    return float(np.max(np.abs(r))), ev[np.argsort(ev.real, kind="stable")]
+
+
+def _wrap(theta):
+    t = np.mod(np.asarray(theta, dtype=float) + math.pi, 2 * math.pi) - math.pi
+    return np.where(t <= -math.pi, t + 2 * math.pi, t)
+
+
+def _status(solver):
+    st = solver.stats()
+    return bool(st.get("success", False)), str(st.get("return_status", "unknown")), \
+        int(st.get("iter_count", -1))
+
+
+# ----------------------------------------------------------------------------------------
+# optimal driving at fixed magnetisation
+# ----------------------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True)
+class DrivingProblem:
+    """Optimal driving of one swimmer: what is maximised and under which constraints.
+
+    Attributes
+    ----------
+    margin : float
+        Stability margin ``delta >= 0``: every eigenvalue of ``A`` must have real part
+        ``<= -delta`` (units ``1/t_c``).
+    cos_psi : float or None
+        Fixed ``cos psi`` (e.g. ``0`` for ``psi = pi/2``); ``None`` leaves psi free.
+    cos_psi_bounds : (float, float)
+        Bounds on ``cos psi`` when it is free.
+    Ma_bounds : (float, float)
+        Bounds on the Mason number (e.g. a coil's limit as the upper one).
+    sign : int
+        ``+1`` maximise ``v_ax``, ``-1`` minimise it (fastest along ``-e3``), ``0`` maximise
+        ``|v_ax|`` (both are solved, the better is reported).
+    """
+
+    margin: float = 0.0
+    cos_psi: float | None = None
+    cos_psi_bounds: tuple = (-1.0, 1.0)
+    Ma_bounds: tuple = (0.0, math.inf)
+    sign: int = 0
+
+    def __post_init__(self):
+        if not (math.isfinite(self.margin) and self.margin >= 0):
+            raise InputError(f"the margin must be a finite number >= 0, got {self.margin}")
+        if self.cos_psi is not None and not (-1.0 <= self.cos_psi <= 1.0):
+            raise InputError(f"cos psi must be in [-1, 1], got {self.cos_psi}")
+        lo, hi = (float(x) for x in self.cos_psi_bounds)
+        if not (-1.0 <= lo <= hi <= 1.0):
+            raise InputError(f"cos psi bounds must satisfy -1 <= lo <= hi <= 1, got {lo}, {hi}")
+        mlo, mhi = (float(x) for x in self.Ma_bounds)
+        if not (0.0 <= mlo <= mhi) or math.isnan(mhi):
+            raise InputError(f"Ma bounds must satisfy 0 <= lo <= hi, got {mlo}, {mhi}")
+        if self.sign not in (-1, 0, 1):
+            raise InputError(f"sign must be -1, 0 or +1, got {self.sign}")
+        object.__setattr__(self, "cos_psi_bounds", (lo, hi))
+        object.__setattr__(self, "Ma_bounds", (mlo, mhi))
+
+    @property
+    def psi_bounds_effective(self):
+        if self.cos_psi is not None:
+            return (self.cos_psi, self.cos_psi)
+        return self.cos_psi_bounds
+
+    def as_dict(self):
+        return {"margin": self.margin, "cos_psi": self.cos_psi,
+                "cos_psi_bounds": list(self.cos_psi_bounds), "Ma_bounds": list(self.Ma_bounds),
+                "sign": self.sign}
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Optimum:
+    """One verified local optimum of the driving problem.
+
+    Attributes
+    ----------
+    theta, phi : float
+        Chart coordinates (``theta`` wrapped to ``(-pi, pi]``).
+    Ma, cos_psi : float
+        Driving parameters.
+    e3, B : ndarray (3,)
+        Body-frame lab axis and field.
+    v_ax : float
+        Axial velocity (units ``m B/(eta l^2)``).
+    eigenvalues : ndarray (3,) complex
+        numpy eigenvalues of ``A``, sorted by real part.
+    margin_achieved : float
+        ``-max Re(eigenvalues)``.
+    residual : float
+        Largest residual of the six equilibrium equations (numpy).
+    sign : int
+        The sign of ``v_ax`` that was maximised.
+    status : str
+        Ipopt's return status (``"grid"`` for a grid point kept because no solve beat it).
+    iterations : int
+        Ipopt iterations.
+    """
+
+    theta: float
+    phi: float
+    Ma: float
+    cos_psi: float
+    e3: np.ndarray
+    B: np.ndarray
+    v_ax: float
+    eigenvalues: np.ndarray
+    margin_achieved: float
+    residual: float
+    sign: int
+    status: str
+    iterations: int
+
+    def as_dict(self) -> dict:
+        return {"theta": self.theta, "phi": self.phi, "Ma": self.Ma, "cos_psi": self.cos_psi,
+                "psi": math.acos(max(-1.0, min(1.0, self.cos_psi))),
+                "e3": self.e3.tolist(), "B": self.B.tolist(), "v_ax": self.v_ax,
+                "eigenvalues_real": self.eigenvalues.real.tolist(),
+                "eigenvalues_imag": self.eigenvalues.imag.tolist(),
+                "margin_achieved": self.margin_achieved, "residual": self.residual,
+                "sign": self.sign, "status": self.status, "iterations": self.iterations}
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class DrivingResult:
+    """Result of :func:`optimal_driving`.
+
+    Attributes
+    ----------
+    success : bool
+        A verified optimum exists (converged Ipopt solve, residual and margin checked with
+        numpy).
+    message : str
+        Human-readable outcome; on failure the solvers' statuses.
+    stats : dict
+        ``solves``, ``converged``, ``iterations`` (total), ``seconds``, ``grid_points``,
+        ``statuses`` (count per Ipopt status).
+    problem : DrivingProblem
+    swimmer : str
+        Name of the swimmer; ``magnetisation`` its unit magnetisation.
+    magnetisation : ndarray (3,)
+    best : Optimum or None
+        The best optimum (largest ``sign v_ax``, or ``|v_ax|`` for ``sign = 0``).
+    optima : tuple of Optimum
+        Every distinct verified local optimum, best first.
+    grid_v_ax : float
+        Best objective value (signed ``v_ax`` of the best grid point) of the grid search of
+        the same problem, NaN if the grid has no feasible point.
+    """
+
+    success: bool
+    message: str
+    stats: dict
+    problem: DrivingProblem
+    swimmer: str
+    magnetisation: np.ndarray
+    best: Optimum | None
+    optima: tuple
+    grid_v_ax: float
+
+    def __getattr__(self, name):  # convenience: result.v_ax, result.Ma, ... of the best
+        if name in {f.name for f in dataclasses.fields(Optimum)}:
+            best = self.__dict__.get("best")
+            if best is None:
+                raise AttributeError(f"no optimum ({self.message})")
+            return getattr(best, name)
+        raise AttributeError(name)
+
+    def as_dict(self) -> dict:
+        d = {"success": self.success, "message": self.message, "swimmer": self.swimmer,
+             "magnetisation": self.magnetisation.tolist(), "margin": self.problem.margin,
+             "problem": self.problem.as_dict(), "grid_v_ax": self.grid_v_ax,
+             "stats": self.stats}
+        if self.best is not None:
+            d.update(self.best.as_dict())
+        d["optima"] = [o.as_dict() for o in self.optima]
+        return d
+
+
+_SOLVERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _driving_solver(chart: Chart):
+    """Ipopt solver on the chart; parameters ``p = (delta, sign, v_scale)``.
+
+    ``g = (b2/s, b0/s^3, (b2 b1 - b0)/s^3, Ma, cos psi)`` with ``s = sigma1`` the scale of
+    ``A``; the bounds on ``g`` carry the margin (lower bounds 0) and the bounds on ``Ma`` and
+    ``cos psi`` (equal bounds for a fixed ``cos psi``).
+    """
+    solver = _SOLVERS.get(chart)
+    if solver is not None:
+        return solver
+    s = chart.invariants.sigma1
+    x = ca.SX.sym("x", 2)
+    p = ca.SX.sym("p", 3)
+    Ma, cp, _, _ = chart.chart(x[0], x[1])
+    _, a2, a1, a0 = chart.stability(x[0], x[1])
+    v_ax = chart.velocity(x[0], x[1])[0]
+    r2, r0, r1 = shifted_routh(a2, a1, a0, p[0])
+    g = ca.vertcat(r2 / s, r0 / s**3, r1 / s**3, Ma, cp)
+    nlp = {"x": x, "p": p, "f": -p[1] * v_ax / p[2], "g": g}
+    solver = ca.nlpsol("driving", "ipopt", nlp, IPOPT_OPTIONS)
+    _SOLVERS[chart] = solver
+    return solver
+
+
+def _grid_points(chart: Chart, problem: DrivingProblem, n_theta: int, n_phi: int):
+    """Chart points of the grid search: a (theta, phi) grid, or for a fixed ``cos psi`` the
+    exact level set sampled at ``n_theta * 8`` values of theta."""
+    if problem.cos_psi is None:
+        th = np.linspace(-math.pi, math.pi, n_theta, endpoint=False) + math.pi / n_theta
+        ph = np.linspace(0.0, math.pi, n_phi)
+        T, F = np.meshgrid(th, ph, indexing="ij")
+        return T.reshape(-1), F.reshape(-1)
+    th = np.linspace(-math.pi, math.pi, 8 * n_theta, endpoint=False)
+    phi = level_set(chart, problem.cos_psi, th)
+    T = np.repeat(th[:, None], 2, axis=1)
+    ok = np.isfinite(phi)
+    return T[ok], phi[ok]
+
+
+def grid_search(chart: Chart, problem: DrivingProblem, *, n_theta: int = 361,
+                n_phi: int = 181):
+    """Dense grid search of the driving problem (also the multi-start's seed points).
+
+    Returns ``(theta, phi, v_ax, feasible)`` over the grid points: the (theta, phi) grid
+    (``n_theta x n_phi``), or for a fixed ``cos psi`` the exact level set of ``cos psi`` at
+    ``8 n_theta`` values of theta. Feasibility: numpy eigenvalues with real part
+    ``<= -margin``, and the bounds on ``Ma`` and ``cos psi``.
+    """
+    th, ph = _grid_points(chart, problem, n_theta, n_phi)
+    if th.size == 0:
+        return th, ph, th.copy(), np.zeros(0, bool)
+    Ma, cp, _, _ = chart.evaluate("chart", th, ph)
+    A = chart.evaluate("stability", th, ph)[0]
+    v = chart.evaluate("velocity", th, ph)[0]
+    ev = np.linalg.eigvals(A)
+    lo, hi = problem.psi_bounds_effective
+    tol = 1e-9
+    feas = ((ev.real.max(axis=-1) <= -problem.margin) & (Ma >= problem.Ma_bounds[0])
+            & (Ma <= problem.Ma_bounds[1]) & (cp >= lo - tol) & (cp <= hi + tol))
+    return th, ph, v, feas
+
+
+def _verify_point(chart: Chart, theta, phi, problem: DrivingProblem, sign, status, iters):
+    Ma, cp, e3, B = (np.asarray(x, dtype=float).reshape(-1) for x in chart.chart(theta, phi))
+    Ma, cp = float(Ma[0]), float(cp[0])
+    v_ax = float(np.asarray(chart.velocity(theta, phi)[0]).reshape(-1)[0])
+    res, ev = check_equilibrium(chart.swimmer.M22, chart.swimmer.magnetisation, Ma, cp, e3, B)
+    r_chart = float(np.max(np.abs(np.asarray(chart.residual(Ma, cp, e3, B)))))
+    res = max(res, r_chart)
+    s = chart.invariants.sigma1
+    margin = float(-ev.real.max())
+    lo, hi = problem.psi_bounds_effective
+    ok = (res <= RESIDUAL_TOL and margin >= problem.margin - MARGIN_TOL * s
+          and problem.Ma_bounds[0] - 1e-9 <= Ma <= problem.Ma_bounds[1] + 1e-9
+          and lo - 1e-8 <= cp <= hi + 1e-8)
+    opt = Optimum(theta=float(_wrap(theta)), phi=float(phi), Ma=Ma, cos_psi=cp, e3=e3, B=B,
+                  v_ax=v_ax, eigenvalues=ev, margin_achieved=margin, residual=res,
+                  sign=int(sign), status=status, iterations=int(iters))
+    return ok, opt
+
+
+def _distinct(optima, key, scale, *, same=1e-5):
+    """Distinct optima, best first (``key`` larger is better)."""
+    out = []
+    for o in sorted(optima, key=key, reverse=True):
+        if all(abs(key(o) - key(q)) > same * scale or _far(o, q) for q in out):
+            out.append(o)
+    return tuple(out)
+
+
+def _far(o, q, tol=1e-4):
+    if isinstance(o, Optimum):
+        return abs(float(_wrap(o.theta - q.theta))) + abs(o.phi - q.phi) > tol
+    d = min(np.linalg.norm(o.magnetisation - q.magnetisation),
+            np.linalg.norm(o.magnetisation + q.magnetisation))
+    return d + abs(o.cos_psi - q.cos_psi) > tol
+
+
+def _as_chart(obj) -> Chart:
+    if isinstance(obj, Chart):
+        return obj
+    if isinstance(obj, Swimmer):
+        return Chart(obj)
+    raise InputError(f"expected a Swimmer or a Chart, got {type(obj).__name__}")
+
+
+#: Margins added (relative to ``sigma1``) when a converged point fails the eigenvalue check,
+#: e.g. at a Bogdanov–Takens corner (double zero eigenvalue) where eigenvalues move like the
+#: square root of the constraint violation.
+_TIGHTEN = (1e-7, 1e-6, 1e-5, 1e-4)
+
+
+def _solve_driving(solver, chart, problem, sg, v_scale, x0, lbg, ubg):
+    """One Ipopt solve from ``x0`` and its verification; retried with a slightly larger
+    margin when the converged point fails the eigenvalue check. Returns
+    ``(Optimum or None, status, iterations, converged)``."""
+    s1 = chart.invariants.sigma1
+    iters, status, conv = 0, "not run", False
+    for extra in (0.0,) + _TIGHTEN:
+        sol = solver(x0=list(x0), p=[problem.margin + extra * s1, sg, v_scale],
+                     lbx=[-4 * math.pi, 0.0], ubx=[4 * math.pi, math.pi], lbg=lbg, ubg=ubg)
+        ok, status, it = _status(solver)
+        iters += max(it, 0)
+        if not ok:
+            return None, status, iters, conv
+        conv = True
+        xs = np.asarray(sol["x"], dtype=float).reshape(-1)
+        label = status if extra == 0 else f"{status} (margin +{extra:g} sigma1)"
+        good, opt = _verify_point(chart, xs[0], xs[1], problem, sg, label, iters)
+        if good:
+            return opt, status, iters, conv
+        x0 = xs
+    return None, "converged but failed the eigenvalue check", iters, conv
+
+
+
+def optimal_driving(swimmer_or_chart, *, margin: float = 0.0, cos_psi: float | None = None,
+                    cos_psi_bounds=(-1.0, 1.0), Ma_bounds=(0.0, math.inf), sign: int = 0,
+                    n_starts: int = 8, n_random: int = 8, seed: int = 0,
+                    grid: tuple = (361, 181)) -> DrivingResult:
+    """Fastest relative equilibrium that is stable with margin ``delta`` (paper sec. 3.7).
+
+    Parameters
+    ----------
+    swimmer_or_chart : Swimmer or Chart
+        Pass a :class:`Chart` to reuse its compiled functions (and the cached Ipopt solver).
+    margin : float
+        ``delta >= 0``: every eigenvalue of ``A`` with real part ``<= -delta`` (``1/t_c``).
+    cos_psi : float or None
+        Fixed ``cos psi`` (``0`` is the usual ``psi = pi/2``); ``None`` leaves it free.
+    cos_psi_bounds : (float, float)
+        Bounds on a free ``cos psi``.
+    Ma_bounds : (float, float)
+        Bounds on ``Ma``.
+    sign : {+1, -1, 0}
+        Maximise ``v_ax``, ``-v_ax``, or ``|v_ax|``.
+    n_starts : int
+        Ipopt starts from the best feasible points of the grid search (per sign), chosen
+        at least ``0.05`` apart in the chart.
+    n_random : int
+        Additional random starts (per sign), reproducible from ``seed``.
+    seed : int
+        Seed of ``numpy.random.default_rng``.
+    grid : (int, int)
+        ``(n_theta, n_phi)`` of the grid search (see :func:`grid_search`).
+
+    Returns
+    -------
+    DrivingResult
+        ``success=False`` with the solvers' statuses when no verified optimum exists (e.g. a
+        margin that no equilibrium reaches); never a fake optimum.
+    """
+    t0 = time.perf_counter()
+    chart = _as_chart(swimmer_or_chart)
+    problem = DrivingProblem(margin=margin, cos_psi=cos_psi, cos_psi_bounds=cos_psi_bounds,
+                             Ma_bounds=Ma_bounds, sign=sign)
+    solver = _driving_solver(chart)
+    th_g, ph_g, v_g, feas = grid_search(chart, problem, n_theta=grid[0], n_phi=grid[1])
+    s1 = chart.invariants.sigma1
+    v_scale = float(np.nanmax(np.abs(v_g))) if v_g.size else 0.0
+    if not v_scale > 0:
+        v_scale = s1 * float(np.linalg.norm(chart.swimmer.chirality, 2)) or 1.0
+    rng = np.random.default_rng(seed)
+    lo, hi = problem.psi_bounds_effective
+    lbg = [0.0, 0.0, 0.0, problem.Ma_bounds[0], lo]
+    ubg = [ca.inf, ca.inf, ca.inf, min(problem.Ma_bounds[1], 1e300), hi]
+    signs = (1, -1) if sign == 0 else (sign,)
+    found, statuses, iters, solves, converged = [], {}, 0, 0, 0
+    grid_best = {}
+    for sg in signs:
+        order = np.argsort(-sg * v_g[feas]) if np.any(feas) else np.zeros(0, int)
+        ft, fp = th_g[feas][order], ph_g[feas][order]
+        starts = []
+        for t, f in zip(ft, fp):
+            if all(abs(float(_wrap(t - a))) + abs(f - b) > 0.05 for a, b in starts):
+                starts.append((t, f))
+            if len(starts) >= n_starts:
+                break
+        if ft.size:
+            grid_best[sg] = (ft[0], fp[0], sg * float(v_g[feas][order][0]))
+        for _ in range(n_random):
+            starts.append((rng.uniform(-math.pi, math.pi), rng.uniform(0.0, math.pi)))
+        for t, f in starts:
+            opt, status, it, ok = _solve_driving(solver, chart, problem, sg, v_scale, (t, f),
+                                                 lbg, ubg)
+            solves += 1
+            iters += it
+            statuses[status] = statuses.get(status, 0) + 1
+            converged += ok
+            if opt is not None:
+                found.append(opt)
+    # Never worse than the grid: a feasible grid point better than every solve is kept.
+    for sg, (t, f, val) in grid_best.items():
+        best_sg = max((sg * o.v_ax for o in found if o.sign == sg), default=-math.inf)
+        if val > best_sg:
+            good, opt = _verify_point(chart, t, f, problem, sg, "grid", 0)
+            if good:
+                found.append(opt)
+
+    def key(o):
+        return o.sign * o.v_ax
+
+    # optima that do not move in the requested direction (e.g. Ma -> 0) are not optima
+    optima = _distinct([o for o in found if key(o) > 1e-8 * v_scale], key, v_scale)
+    if sign == 0:
+        optima = tuple(sorted(optima, key=lambda o: abs(o.v_ax), reverse=True))
+    if grid_best:
+        gsg = max(grid_best, key=lambda k: grid_best[k][2])
+        grid_v = gsg * grid_best[gsg][2]
+    else:
+        grid_v = math.nan
+    stats = {"solves": solves, "converged": converged, "iterations": iters,
+             "seconds": time.perf_counter() - t0, "grid_points": int(th_g.size),
+             "grid_feasible": int(np.sum(feas)), "statuses": statuses}
+    sw = chart.swimmer
+    if optima:
+        best = optima[0]
+        msg = (f"{len(optima)} distinct local optim{'um' if len(optima) == 1 else 'a'}; best "
+               f"v_ax = {best.v_ax:.6g} at Ma = {best.Ma:.6g}, cos psi = {best.cos_psi:.6g}")
+        return DrivingResult(True, msg, stats, problem, sw.name, sw.magnetisation, best,
+                             optima, grid_v)
+    st = ", ".join(f"{k} x{v}" for k, v in sorted(statuses.items()))
+    want = {1: "v_ax > 0", -1: "v_ax < 0", 0: "v_ax != 0"}[sign]
+    msg = (f"no relative equilibrium with {want} is stable with margin {problem.margin:g} "
+           f"within the constraints (grid: {int(np.sum(feas))} feasible of {th_g.size} "
+           f"points; Ipopt: {st})")
+    return DrivingResult(False, msg, stats, problem, sw.name, sw.magnetisation, None, (),
+                         grid_v)
+
+
+# ----------------------------------------------------------------------------------------
+# level sets of cos psi and v_ax(Ma) curves
+# ----------------------------------------------------------------------------------------
+def level_set(chart: Chart, cos_psi: float, theta) -> np.ndarray:
+    """``phi`` values on the level set ``cos psi(theta, phi) = cos_psi``, exactly.
+
+    On the chart ``cos psi = L cos(phi) + K w sin(phi) = R cos(phi - alpha)`` with
+    ``R = hypot(L, K w)``, ``alpha = atan2(K w, L)`` (see :mod:`symswim.chart`), so
+    ``phi = alpha +- arccos(cos_psi / R)`` taken in ``[0, pi]``.
+
+    Returns
+    -------
+    ndarray (len(theta), 2)
+        The two branches (``+`` then ``-``), NaN where the branch is not in ``[0, pi]`` or
+        ``|cos_psi| > R``.
+    """
+    theta = np.asarray(theta, dtype=float).reshape(-1)
+    K, W, L = chart.evaluate("theta_parts", theta)
+    Kw = K / np.sqrt(W)
+    R = np.hypot(L, Kw)
+    alpha = np.arctan2(Kw, L)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        d = np.arccos(np.clip(cos_psi / R, -1.0, 1.0))
+    out = np.full((theta.size, 2), np.nan)
+    ok = np.abs(cos_psi) <= R
+    for j, sgn in enumerate((1.0, -1.0)):
+        phi = np.mod(alpha + sgn * d, 2 * math.pi)
+        phi = np.where(phi > math.pi + 1e-12, np.nan, np.minimum(phi, math.pi))
+        out[:, j] = np.where(ok, phi, np.nan)
+    return out
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class VaxCurve:
+    """``v_ax`` along the level set of one ``cos psi`` (two chart branches).
+
+    ``theta``, ``phi``, ``Ma``, ``v_ax``, ``stable`` have shape ``(n, 2)`` (NaN / False off the
+    level set); consecutive samples of a branch are joined in plots unless ``phi`` jumps.
+    """
+
+    cos_psi: float
+    theta: np.ndarray
+    phi: np.ndarray
+    Ma: np.ndarray
+    v_ax: np.ndarray
+    stable: np.ndarray
+
+
+def vax_curves(chart: Chart, cos_psis: Sequence[float], *, n_theta: int = 4001,
+               margin: float = 0.0) -> tuple:
+    """The curves ``v_ax(Ma)`` at fixed ``cos psi``, exactly along the level sets.
+
+    Stability (margin ``delta``) from numpy eigenvalues at each sample.
+    """
+    th = np.linspace(-math.pi, math.pi, n_theta)
+    out = []
+    for c in cos_psis:
+        phi = level_set(chart, float(c), th)
+        T = np.repeat(th[:, None], 2, axis=1)
+        ok = np.isfinite(phi)
+        Ma = np.full(phi.shape, np.nan)
+        v = np.full(phi.shape, np.nan)
+        st = np.zeros(phi.shape, bool)
+        if np.any(ok):
+            Ma[ok] = chart.evaluate("chart", T[ok], phi[ok])[0]
+            v[ok] = chart.evaluate("velocity", T[ok], phi[ok])[0]
+            A = chart.evaluate("stability", T[ok], phi[ok])[0]
+            st[ok] = np.linalg.eigvals(A).real.max(axis=-1) < -margin
+        out.append(VaxCurve(float(c), T, phi, Ma, v, st))
+    return tuple(out)
+
+
+# ----------------------------------------------------------------------------------------
+# optimal magnetisation (paper section 3.8)
+# ----------------------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True, eq=False)
+class MagnetisationCandidate:
+    """A magnetisation ``m ⟂ n*`` reaching ``v_ax*`` where ``A`` has a purely imaginary pair.
+
+    Attributes
+    ----------
+    magnetisation : ndarray (3,)
+        ``m`` (body frame, unit).
+    x : float
+        Angle on the circle ``m(x) = cos x u1 + sin x u2`` (``u1, u2`` orthonormal, ``⟂ n*``).
+    e3, B : ndarray (3,)
+        The optimal equilibrium, the one of the twin pair whose real eigenvalue is ``<= 0``.
+    Ma, cos_psi, psi : float
+        Its driving parameters (``psi`` in radians).
+    eigenvalues : ndarray (3,) complex
+    sigma1 : float
+        ``sigma1`` of ``P = M22 [m]x`` (``Ma <= sigma1`` always; here ``Ma* = |M22 n*|``).
+    stable_v_ax : float
+        Best ``v_ax`` over *stable* equilibria of the swimmer magnetised with ``m``
+        (:func:`optimal_driving`, margin 0, psi free, same sign as ``v_ax*``); NaN if not
+        computed or no stable equilibrium.
+    stable_driving : DrivingResult or None
+    """
+
+    magnetisation: np.ndarray
+    x: float
+    e3: np.ndarray
+    B: np.ndarray
+    Ma: float
+    cos_psi: float
+    psi: float
+    eigenvalues: np.ndarray
+    sigma1: float
+    stable_v_ax: float
+    stable_driving: DrivingResult | None
+
+    def as_dict(self):
+        return {"magnetisation": self.magnetisation.tolist(), "x": self.x,
+                "e3": self.e3.tolist(), "B": self.B.tolist(), "Ma": self.Ma,
+                "cos_psi": self.cos_psi, "psi": self.psi,
+                "eigenvalues_real": self.eigenvalues.real.tolist(),
+                "eigenvalues_imag": self.eigenvalues.imag.tolist(), "sigma1": self.sigma1,
+                "stable_v_ax": self.stable_v_ax,
+                "stable_Ma": (self.stable_driving.best.Ma if self.stable_driving is not None
+                              and self.stable_driving.success else None),
+                "stable_cos_psi": (self.stable_driving.best.cos_psi
+                                   if self.stable_driving is not None
+                                   and self.stable_driving.success else None)}
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class MagnetisationResult:
+    """Result of :func:`optimal_magnetisation`.
+
+    Attributes
+    ----------
+    success, message, stats
+    n_star : ndarray (3,)
+        Maximiser of ``f(n) = |n . M22 M12 n| / |M22 n|`` on the unit sphere (up to sign).
+    v_ax : float
+        ``v_ax* = n* . M22 M12 n* / |M22 n*|`` (signed, for ``e3 = M22 n*/|M22 n*|``): the
+        upper bound on ``|v_ax|`` over every magnetisation and driving.
+    Ma : float
+        ``Ma* = |M22 n*|``.
+    circle : (ndarray, ndarray)
+        Orthonormal ``u1, u2`` spanning the plane ``⟂ n*`` of the optimal magnetisations.
+    candidates : tuple of MagnetisationCandidate
+        Points of the circle with a Hopf pair, best first (by ``stable_v_ax``, then
+        ``|cos psi|``).
+    best : MagnetisationCandidate or None
+        ``candidates[0]``: the choice ``m*``.
+    robust : MagnetisationCandidate or None
+        The point of the circle (scan) whose optimal equilibrium has the largest margin, if
+        that margin is positive: then ``v_ax*`` is reached on a strictly stable equilibrium,
+        which the paper's section 3.8 does not anticipate ("neutrally stable at best").
+    """
+
+    success: bool
+    message: str
+    stats: dict
+    swimmer: str
+    n_star: np.ndarray
+    v_ax: float
+    Ma: float
+    circle: tuple
+    candidates: tuple
+    best: MagnetisationCandidate | None
+    robust: MagnetisationCandidate | None = None
+
+    def as_dict(self) -> dict:
+        b = self.best
+        return {"success": self.success, "message": self.message, "swimmer": self.swimmer,
+                "n_star": self.n_star.tolist(), "v_ax": self.v_ax, "Ma": self.Ma,
+                "magnetisation": None if b is None else b.magnetisation.tolist(),
+                "cos_psi": None if b is None else b.cos_psi,
+                "psi": None if b is None else b.psi,
+                "e3": None if b is None else b.e3.tolist(),
+                "B": None if b is None else b.B.tolist(),
+                "circle": [u.tolist() for u in self.circle],
+                "candidates": [c.as_dict() for c in self.candidates],
+                "robust": None if self.robust is None else self.robust.as_dict(),
+                "stats": self.stats}
+
+
+def _f_of_n(S, M22, n):
+    """Signed ``n . S n / |M22 n|`` for unit vectors ``n`` (..., 3)."""
+    return np.einsum("...i,ij,...j->...", n, S, n) / np.linalg.norm(n @ M22.T, axis=-1)
+
+
+def _maximise_f(S, M22, n_grid=(181, 361)):
+    """``n*`` maximising ``|n . S n| / |M22 n|``: a spherical grid, then Ipopt on the sphere."""
+    t = np.linspace(0.0, math.pi, n_grid[0])
+    p = np.linspace(-math.pi, math.pi, n_grid[1])
+    T, F = np.meshgrid(t, p, indexing="ij")
+    n = np.stack([np.sin(T) * np.cos(F), np.sin(T) * np.sin(F), np.cos(T)], -1)
+    f = _f_of_n(S, M22, n)
+    k = np.unravel_index(np.argmax(np.abs(f)), f.shape)
+    n0, sg = n[k], float(np.sign(f[k]))
+    x = ca.SX.sym("n", 3)
+    fx = ca.dot(x, ca.DM(S) @ x) / ca.norm_2(ca.DM(M22) @ x)
+    solver = ca.nlpsol("nstar", "ipopt", {"x": x, "f": -sg * fx / abs(f[k]),
+                                            "g": ca.dot(x, x) - 1}, IPOPT_OPTIONS)
+    sol = solver(x0=n0, lbg=0, ubg=0)
+    ok, status, _ = _status(solver)
+    ns = np.asarray(sol["x"], dtype=float).reshape(-1)
+    ns /= np.linalg.norm(ns)
+    if not ok or abs(_f_of_n(S, M22, ns)) < abs(f[k]):
+        ns, status = n0, f"grid ({status})"
+    # fix the sign of n*: largest component positive (n* and -n* are equivalent)
+    if ns[np.argmax(np.abs(ns))] < 0:
+        ns = -ns
+    return ns, status
+
+
+def optimal_magnetisation(swimmer: Swimmer, *, n_circle: int = 3600, stable_check: bool = True,
+                          seed: int = 0) -> MagnetisationResult:
+    """The paper's optimal magnetisation (section 3.8) for the shape of ``swimmer``.
+
+    Only ``M12`` and ``M22`` are used (the swimmer's own magnetisation is ignored).
+
+    Method: ``n*`` maximises ``f(n) = |n . S n| / |M22 n|``, ``S = sym(M22 M12)``
+    (``v_ax = (m x B) . M22 M12 (m x B) / |M22 (m x B)|``, with ``m x B = sin(phi) n`` and
+    ``sin(phi) = 1`` at best); ``v_ax* = f(n*)`` bounds ``|v_ax|`` for every magnetisation. For
+    each ``m(x)`` on the circle ``⟂ n*``, the equilibrium ``B = n* x m``,
+    ``e3 = M22 n*/|M22 n*|``, ``Ma* = |M22 n*|`` reaches it, with
+    ``A(x) = M22 [m]x [n* x m]x - [M22 n*]x``. Hopf points are the zeros of
+    ``h(x) = a2 a1 - a0`` with ``a1 > 0``, located by a scan of ``n_circle`` points and
+    bisection. Of each twin pair ``+-(B, e3)`` (opposite ``A``) the one whose real eigenvalue is
+    ``<= 0`` is kept. With ``stable_check``, :func:`optimal_driving` (margin 0, psi free) on
+    each candidate gives the best ``v_ax`` actually reached on *stable* equilibria, which
+    orders the candidates (the paper leaves the choice open).
+    """
+    t0 = time.perf_counter()
+    M22, M12 = swimmer.M22, swimmer.M12
+    S = M22 @ M12
+    S = 0.5 * (S + S.T)
+    ns, status = _maximise_f(S, M22)
+    Mn = M22 @ ns
+    Ma = float(np.linalg.norm(Mn))
+    e3 = Mn / Ma
+    v_star = float(ns @ S @ ns / Ma)
+    u1 = np.cross(ns, np.eye(3)[int(np.argmin(np.abs(ns)))])
+    u1 /= np.linalg.norm(u1)
+    u2 = np.cross(ns, u1)
+
+    def A_of(x):
+        m = math.cos(x) * u1 + math.sin(x) * u2
+        B = np.cross(ns, m)
+        return m, B, M22 @ _hat_np(m) @ _hat_np(B) - _hat_np(Mn)
+
+    def h_of(x):
+        A = A_of(x)[2]
+        a2 = -np.trace(A)
+        a1 = 0.5 * (np.trace(A) ** 2 - np.trace(A @ A))
+        return a2 * a1 + np.linalg.det(A), a1
+
+    xs = np.linspace(0.0, 2 * math.pi, n_circle, endpoint=False)
+    h = np.array([h_of(x)[0] for x in xs])
+    scale = max(float(np.max(np.abs(h))), 1e-300)
+    roots = []
+    for i in range(n_circle):
+        xa, xb = xs[i], xs[i] + 2 * math.pi / n_circle
+        ha, hb = h[i], h[(i + 1) % n_circle]
+        if abs(ha) <= 1e-13 * scale:
+            roots.append(xa)
+            continue
+        if ha * hb < 0:
+            for _ in range(60):
+                xm = 0.5 * (xa + xb)
+                hm = h_of(xm)[0]
+                if hm * ha <= 0:
+                    xb = xm
+                else:
+                    xa, ha = xm, hm
+            roots.append(0.5 * (xa + xb))
+    def candidate(x, drive):
+        m, B, A = A_of(x)
+        ev = np.linalg.eigvals(A)
+        # of the twins +-(B, e3) (opposite A, same v_ax) keep the one with the larger margin
+        e, b, Am = (e3, B, A) if ev.real.max() <= (-ev).real.max() else (-e3, -B, -A)
+        ev = np.linalg.eigvals(Am)
+        ev = ev[np.argsort(ev.real, kind="stable")]
+        cp = float(e @ b)
+        sig1 = invariants(swimmer.with_magnetisation(m)).sigma1
+        drv, vst = None, math.nan
+        if drive:
+            drv = optimal_driving(swimmer.with_magnetisation(m), sign=1 if v_star >= 0 else -1,
+                                  seed=seed)
+            vst = drv.best.v_ax if drv.success else math.nan
+        return MagnetisationCandidate(m, float(np.mod(x, 2 * math.pi)), e, b, Ma, cp,
+                                      math.acos(max(-1.0, min(1.0, cp))), ev, sig1, vst, drv)
+
+    cands = [candidate(x, stable_check) for x in roots if h_of(x)[1] > 0]  # a1 > 0: Hopf
+    # the most robust point of the circle: largest margin of the better twin
+    margins = []
+    for x in xs:
+        ev = np.linalg.eigvals(A_of(x)[2]).real
+        margins.append(max(-ev.max(), ev.min()))
+    k = int(np.argmax(margins))
+    robust = candidate(xs[k], False) if margins[k] > 0 else None
+    def rank(c):  # best stable |v_ax| (to 1e-6 relative), then the smallest |cos psi|
+        v = abs(c.stable_v_ax) / abs(v_star) if math.isfinite(c.stable_v_ax) else -1.0
+        return (-round(v, 6), round(abs(c.cos_psi), 9), c.x)
+
+    cands.sort(key=rank)
+    stats = {"seconds": time.perf_counter() - t0, "n_star_status": status,
+             "hopf_points": len(cands), "max_margin_on_circle": float(max(margins))}
+    best = cands[0] if cands else None
+    if best is None:
+        msg = ("no magnetisation on the optimal circle has a Hopf pair; v_ax* is an upper "
+               "bound that is not approached by stable equilibria")
+    else:
+        msg = (f"v_ax* = {v_star:.6g} at Ma* = {Ma:.6g}; {len(cands)} Hopf magnetisation(s) "
+               f"on the circle; chosen m* = {np.round(best.magnetisation, 4).tolist()}")
+    return MagnetisationResult(best is not None, msg, stats, swimmer.name, ns, v_star, Ma,
+                               (u1, u2), tuple(cands), best, robust)
+
+
+# ----------------------------------------------------------------------------------------
+# joint design over (m, B, e3, Ma)
+# ----------------------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True, eq=False)
+class DesignOptimum:
+    """A verified local optimum of the joint design (fields as in :class:`Optimum`, plus the
+    magnetisation; no chart coordinates since the chart depends on ``m``)."""
+
+    magnetisation: np.ndarray
+    Ma: float
+    cos_psi: float
+    e3: np.ndarray
+    B: np.ndarray
+    v_ax: float
+    eigenvalues: np.ndarray
+    margin_achieved: float
+    residual: float
+    status: str
+    iterations: int
+
+    def as_dict(self):
+        return {"magnetisation": self.magnetisation.tolist(), "Ma": self.Ma,
+                "cos_psi": self.cos_psi, "psi": math.acos(max(-1.0, min(1.0, self.cos_psi))),
+                "e3": self.e3.tolist(), "B": self.B.tolist(), "v_ax": self.v_ax,
+                "eigenvalues_real": self.eigenvalues.real.tolist(),
+                "eigenvalues_imag": self.eigenvalues.imag.tolist(),
+                "margin_achieved": self.margin_achieved, "residual": self.residual,
+                "status": self.status, "iterations": self.iterations}
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class DesignResult:
+    """Result of :func:`optimal_design` at one margin (``best`` maximises ``|v_ax|``)."""
+
+    success: bool
+    message: str
+    stats: dict
+    swimmer: str
+    margin: float
+    best: DesignOptimum | None
+    optima: tuple
+
+    def as_dict(self):
+        d = {"success": self.success, "message": self.message, "swimmer": self.swimmer,
+             "margin": self.margin, "stats": self.stats}
+        if self.best is not None:
+            d.update(self.best.as_dict())
+        d["optima"] = [o.as_dict() for o in self.optima]
+        return d
+
+
+_DESIGN_SOLVERS: dict = {}
+
+
+def _design_solver(M12, M22):
+    key = (M12.tobytes(), M22.tobytes())
+    solver = _DESIGN_SOLVERS.get(key)
+    if solver is not None:
+        return solver
+    s = float(np.linalg.eigvalsh(M22).max())
+    x = ca.SX.sym("x", 10)
+    m, B, e3, Ma = x[0:3], x[3:6], x[6:9], x[9]
+    p = ca.SX.sym("p", 2)  # delta, v_scale
+    tau = ca.cross(m, B)
+    M22d, M12d = ca.DM(M22), ca.DM(M12)
+    v_ax = ca.dot(e3, M12d @ tau)
+    A = M22d @ hat(m) @ hat(B) - Ma * hat(e3)
+    a2, a1, a0 = charpoly_coefficients(A)
+    r2, r0, r1 = shifted_routh(a2, a1, a0, p[0])
+    g = ca.vertcat((Ma * e3 - M22d @ tau) / s, ca.dot(m, m) - 1, ca.dot(B, B) - 1,
+                   ca.dot(e3, e3) - 1, r2 / s, r0 / s**3, r1 / s**3, ca.dot(e3, B))
+    solver = ca.nlpsol("design", "ipopt", {"x": x, "p": p, "f": -v_ax / p[1], "g": g},
+                       IPOPT_OPTIONS)
+    if len(_DESIGN_SOLVERS) > 16:
+        _DESIGN_SOLVERS.clear()
+    _DESIGN_SOLVERS[key] = solver
+    return solver
+
+
+def _design_start(M22, m, B):
+    m = m / np.linalg.norm(m)
+    B = B / np.linalg.norm(B)
+    w = M22 @ np.cross(m, B)
+    Ma = float(np.linalg.norm(w))
+    e3 = w / Ma if Ma > 0 else np.cross(m, [1.0, 0, 0])
+    return np.concatenate([m, B, e3, [Ma]])
+
+
+def optimal_design(swimmer: Swimmer, *, margin: float = 0.0, cos_psi_bounds=(-1.0, 1.0),
+                   Ma_bounds=(0.0, math.inf), n_random: int = 24, seed: int = 0,
+                   starts: Sequence = ()) -> DesignResult:
+    """Maximise ``v_ax`` over the magnetisation and the driving together, with a margin.
+
+    Unknowns ``(m, B, e3, Ma)`` (body frame), equality constraints
+    ``Ma e3 = M22 (m x B)``, ``|m| = |B| = |e3| = 1``; ``cos psi = e3 . B`` within
+    ``cos_psi_bounds``; ``Ma`` within ``Ma_bounds``; objective ``v_ax = e3 . M12 (m x B)``
+    (equal to ``Chart.velocity`` for the swimmer magnetised with ``m``); margin ``delta`` by
+    the shifted Routh–Hurwitz conditions. Both signs are solved (``-v_ax`` as ``v_ax`` of the
+    swimmer with ``-M12``) and ``best`` has the largest ``|v_ax|``; the twin ``(-B, -e3)`` of
+    an equilibrium has the same ``v_ax`` and the opposite ``A``, and ``(-m, -B)`` is the same
+    equilibrium, so optima are compared up to these symmetries.
+
+    Starts: ``starts`` (sequence of ``(m, B)``), the optimal-magnetisation equilibrium, and
+    ``n_random`` random ``(m, B)`` from ``seed``.
+    """
+    t0 = time.perf_counter()
+    if not (math.isfinite(margin) and margin >= 0):
+        raise InputError(f"the margin must be a finite number >= 0, got {margin}")
+    M12, M22 = np.asarray(swimmer.M12, float), np.asarray(swimmer.M22, float)
+    rng = np.random.default_rng(seed)
+    S = M22 @ M12
+    S = 0.5 * (S + S.T)
+    ns, _ = _maximise_f(S, M22)
+    v_scale = abs(float(ns @ S @ ns / np.linalg.norm(M22 @ ns)))
+    u = np.cross(ns, np.eye(3)[int(np.argmin(np.abs(ns)))])
+    u /= np.linalg.norm(u)
+    base = [(u, np.cross(ns, u)), (np.cross(ns, u), np.cross(ns, np.cross(ns, u)))]
+    base += [(np.asarray(a, float), np.asarray(b, float)) for a, b in starts]
+    rnd = [(rng.normal(size=3), rng.normal(size=3)) for _ in range(n_random)]
+    lbg = [0.0] * 6 + [0.0, 0.0, 0.0, float(cos_psi_bounds[0])]
+    ubg = [0.0] * 6 + [ca.inf, ca.inf, ca.inf, float(cos_psi_bounds[1])]
+    lbx = [-2.0] * 9 + [float(Ma_bounds[0])]
+    ubx = [2.0] * 9 + [min(float(Ma_bounds[1]), 1e300)]
+    found, statuses, iters, solves = [], {}, 0, 0
+    for sg in (1, -1):
+        solver = _design_solver(sg * M12, M22)
+        for m0, B0 in base + rnd:
+            x0 = _design_start(M22, m0, B0)
+            sol = solver(x0=x0, p=[margin, v_scale], lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+            ok, status, it = _status(solver)
+            solves += 1
+            iters += max(it, 0)
+            statuses[status] = statuses.get(status, 0) + 1
+            if not ok:
+                continue
+            xs = np.asarray(sol["x"], dtype=float).reshape(-1)
+            m, B, e3, Ma = xs[0:3], xs[3:6], xs[6:9], float(xs[9])
+            cp = float(e3 @ B)
+            res, ev = check_equilibrium(M22, m, Ma, cp, e3, B)
+            marg = float(-ev.real.max())
+            s = float(np.linalg.eigvalsh(M22).max())
+            if res <= RESIDUAL_TOL and marg >= margin - MARGIN_TOL * s:
+                v = float(e3 @ M12 @ np.cross(m, B))
+                found.append(DesignOptimum(m / np.linalg.norm(m), Ma, cp, e3, B, v, ev, marg,
+                                           res, status, it))
+    optima = _distinct(found, lambda o: abs(o.v_ax), v_scale, same=1e-6)
+    stats = {"solves": solves, "iterations": iters, "seconds": time.perf_counter() - t0,
+             "statuses": statuses, "upper_bound": v_scale}
+    if optima:
+        b = optima[0]
+        msg = (f"{len(optima)} distinct local optima; best v_ax = {b.v_ax:.6g} "
+               f"(upper bound f(n*) = {v_scale:.6g}) at Ma = {b.Ma:.6g}, "
+               f"cos psi = {b.cos_psi:.6g}")
+        return DesignResult(True, msg, stats, swimmer.name, float(margin), b, optima)
+    st = ", ".join(f"{k} x{v}" for k, v in sorted(statuses.items()))
+    return DesignResult(False, f"no design stable with margin {margin:g} found (Ipopt: {st})",
+                        stats, swimmer.name, float(margin), None, ())
+
+
+def pareto(swimmer: Swimmer, margins: Sequence[float], *, seed: int = 0, n_random: int = 12,
+           progress: bool | None = None, **kw) -> tuple:
+    """``v_ax*(delta)`` of the joint design for each margin (warm-started from the previous
+    optimum); a tuple of :class:`DesignResult` in the order of ``margins``."""
+    from .progress import Progress
+
+    out, prev = [], []
+    with Progress(len(margins), "pareto", enabled=progress) as bar:
+        for d in margins:
+            r = optimal_design(swimmer, margin=float(d), seed=seed, n_random=n_random,
+                               starts=prev, **kw)
+            out.append(r)
+            if r.success:
+                prev = [(o.magnetisation, o.B) for o in r.optima[:4]]
+            bar.advance()
+    return tuple(out)
+
+
+# ----------------------------------------------------------------------------------------
+# section 5: psi free versus psi = pi/2
+# ----------------------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True, eq=False)
+class PsiComparison:
+    """Best stable ``v_ax`` of one sign with psi free and with ``cos psi = 0``.
+
+    ``gain = free.v_ax / fixed.v_ax - 1`` (NaN when either failed).
+    """
+
+    swimmer: str
+    magnetisation: np.ndarray
+    sign: int
+    free: DrivingResult
+    fixed: DrivingResult
+    gain: float
+
+    def as_dict(self):
+        def pick(r):
+            return ({"v_ax": r.best.v_ax, "Ma": r.best.Ma, "cos_psi": r.best.cos_psi}
+                    if r.success else {"v_ax": None, "message": r.message})
+        return {"swimmer": self.swimmer, "magnetisation": self.magnetisation.tolist(),
+                "sign": self.sign, "psi_free": pick(self.free), "psi_half_pi": pick(self.fixed),
+                "gain": self.gain}
+
+
+def compare_psi(swimmer_or_chart, *, margin: float = 0.0, signs=(1, -1), seed: int = 0,
+                **kw) -> tuple:
+    """For each sign of ``v_ax``: the best stable ``v_ax`` with psi free versus psi = pi/2."""
+    chart = _as_chart(swimmer_or_chart)
+    out = []
+    for sg in signs:
+        free = optimal_driving(chart, margin=margin, sign=sg, seed=seed, **kw)
+        fixed = optimal_driving(chart, margin=margin, sign=sg, cos_psi=0.0, seed=seed, **kw)
+        gain = (free.best.v_ax / fixed.best.v_ax - 1.0 if free.success and fixed.success
+                else math.nan)
+        out.append(PsiComparison(chart.swimmer.name, chart.swimmer.magnetisation, sg, free,
+                                 fixed, gain))
+    return tuple(out)
