@@ -1,0 +1,1007 @@
+"""Reduced dynamics of a magnetic swimmer: the quaternion ODE, batched integration, the
+lab-frame path, classification of end states and basins of attraction.
+
+Model (paper sections 2.7 and 4.2, checked here rather than copied)
+-------------------------------------------------------------------
+``Q`` maps magnetic-frame components to body components (``Q = R^T R3(phi_B)``, ``R`` the
+body-to-lab rotation, ``phi_B`` the angle of the field about ``e_z``, ``dphi_B/dt = Ma``). Then
+
+* ``dQ/dt = [u]x Q`` with ``u = Ma e3 - P B``, ``e3 = Q e_z``, ``B = Q b(psi)``,
+  ``b = (sin psi, 0, cos psi)``, ``P = M22 [m]x`` (paper eq. ode Q closed);
+* with ``Q = Q(q)`` of eq. (paramQ), ``q = (q1, q2, q3, q4)``, ``q4`` scalar, this is
+  ``dq/dt = 1/2 F(q)^T u - 1/2 (|q|^2 - 1) q`` (eq. ode quat corrected). ``1/2 F^T u`` is the
+  quaternion product ``1/2 (u, 0) * q``; since ``F q = 0`` it leaves ``|q|`` unchanged and the
+  last term makes ``|q| = 1`` attracting with rate 1;
+* the lab velocity is ``dx/dt = R v = R3(phi_B) Q^T v``, ``v = M12 [m]x B`` (the paper's
+  eq. (ode x) prints ``R3 Q`` instead of ``R3 Q^T``: with ``Q`` it is not the helix of
+  section 3.6, see the tests).
+
+``Ma`` and ``cos psi`` may vary in time (the field then turns at the instantaneous rate
+``Ma(t)``; ``phi_B = int Ma dt`` is integrated as an extra state), either as callables or as a
+:class:`PiecewiseConstant` control held at its last value.
+
+Integration
+-----------
+A vectorised Dormand–Prince 5(4) method with the error control of ``scipy``'s ``RK45``
+(RMS norm of the error scaled by ``atol + rtol max(|y|, |y_new|)``, safety 0.9, step factor
+in ``[0.2, 10]``) runs the whole batch at once, each trajectory with its own step size;
+finished trajectories leave the working set. ``bench/bench_dynamics.py`` compares it with
+``scipy.integrate.solve_ivp`` one trajectory at a time and with a CasADi integrator.
+
+Classification
+--------------
+Orientations are compared sign-free: ``d(q, q') = min(|q - q'|, |q + q'|)`` for unit
+quaternions (``d ~ rotation angle / 2`` for small angles). A trajectory has *converged* to
+stable equilibrium ``k`` when both its final orientation and its orientation a window
+``window`` earlier are within ``tol`` of equilibrium ``k`` (and of no other); otherwise it is
+*unconverged* (label ``-1``): still travelling, near an unstable equilibrium (a slow passage
+along a heteroclinic connection), or on a periodic orbit. Equilibria are indexed as in
+``symswim.solve(swimmer, Ma, cos_psi).stable`` at the final parameters.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import casadi as ca
+import numpy as np
+
+from .errors import InputError
+from .swimmer import Swimmer
+from .symbolic import quat_to_rot
+
+__all__ = ["Dynamics", "quaternion_rhs", "lab_velocity", "PiecewiseConstant", "BatchResult",
+           "integrate", "Simulation", "simulate", "random_quaternions", "quaternion_distance",
+           "Classification", "classify", "BasinResult", "basins", "wilson_interval",
+           "DEFAULT_RTOL", "DEFAULT_ATOL", "DEFAULT_TOL"]
+
+#: Default relative and absolute tolerances of the integrator.
+DEFAULT_RTOL = 1e-6
+DEFAULT_ATOL = 1e-9
+#: Default classification tolerance on the sign-free quaternion distance.
+DEFAULT_TOL = 1e-2
+
+# Dormand–Prince 5(4) tableau (as in scipy.integrate.RK45).
+_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0])
+_A = [
+    [],
+    [1 / 5],
+    [3 / 40, 9 / 40],
+    [44 / 45, -56 / 15, 32 / 9],
+    [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729],
+    [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
+]
+_B = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
+_E = np.array([-71 / 57600, 0.0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
+_SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
+
+
+# ---------------------------------------------------------------------------------------------
+# The model
+# ---------------------------------------------------------------------------------------------
+
+class Dynamics:
+    """The reduced dynamics of one swimmer, frozen into CasADi Functions and numpy kernels.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+
+    Attributes
+    ----------
+    swimmer : Swimmer
+    norm_gain : float
+        Gain ``k`` of the norm-restoring term ``-k/2 (|q|^2 - 1) q`` of the CasADi functions
+        (``k = 1`` in the paper's eq. ode quat corrected). The orientation ``Q(q(t))`` does not
+        depend on ``k`` (``q = |q| p`` gives ``p' = 1/2 F(p)^T u`` for every ``k``); ``k`` only
+        sets the rate ``k`` at which ``|q| -> 1`` (the extra Jacobian eigenvalue ``-k``).
+    sigma1 : float
+        Largest singular value of ``P``.
+    rhs : casadi.Function
+        ``(q[4], Ma, cos_psi) -> dq``: the quaternion ODE with the norm-restoring term.
+    lab_velocity : casadi.Function
+        ``(q[4], cos_psi, phase) -> dx``: lab-frame velocity ``R3(phase) Q(q)^T v`` (units
+        ``m B/(eta l^2)``); ``phase`` is the field angle about ``e_z`` (``Ma t`` for constant
+        ``Ma``).
+    full_rhs : casadi.Function
+        ``(y[8], Ma, cos_psi) -> dy`` for ``y = (q, x, phase)``, ``dphase/dt = Ma``.
+    """
+
+    def __init__(self, swimmer: Swimmer, *, norm_gain: float = 1.0):
+        if not isinstance(swimmer, Swimmer):
+            raise InputError(f"expected a Swimmer, got {type(swimmer).__name__}")
+        norm_gain = float(norm_gain)
+        if not (math.isfinite(norm_gain) and norm_gain >= 0):
+            raise InputError(f"norm_gain must be finite and >= 0, got {norm_gain}")
+        self.swimmer = swimmer
+        self.norm_gain = norm_gain
+        self._P = np.array(swimmer.P, dtype=float)
+        self._C = np.array(swimmer.M12 @ _hat_np(swimmer.magnetisation), dtype=float)
+        #: largest singular value of P: the rates of the orientation dynamics are <= Ma + sigma1
+        self.sigma1 = float(np.linalg.norm(self._P, 2))
+
+        q = ca.SX.sym("q", 4)
+        Ma, cp, phase = ca.SX.sym("Ma"), ca.SX.sym("cos_psi"), ca.SX.sym("phase")
+        sp = ca.sqrt(ca.fmax(1 - cp**2, 0))
+        Q = quat_to_rot(q)
+        e3 = Q[:, 2]
+        B = Q @ ca.vertcat(sp, 0, cp)
+        u = Ma * e3 - ca.DM(self._P) @ B
+        F = ca.vertcat(ca.horzcat(q[3], -q[2], q[1], -q[0]),
+                       ca.horzcat(q[2], q[3], -q[0], -q[1]),
+                       ca.horzcat(-q[1], q[0], q[3], -q[2]))
+        dq = 0.5 * F.T @ u - 0.5 * norm_gain * (ca.dot(q, q) - 1) * q
+        self.rhs = ca.Function("quaternion_rhs", [q, Ma, cp], [dq],
+                               ["q", "Ma", "cos_psi"], ["dq"])
+        v = ca.DM(self._C) @ B
+        R3 = ca.vertcat(ca.horzcat(ca.cos(phase), -ca.sin(phase), 0),
+                        ca.horzcat(ca.sin(phase), ca.cos(phase), 0),
+                        ca.horzcat(0, 0, 1))
+        dx = R3 @ Q.T @ v
+        self.lab_velocity = ca.Function("lab_velocity", [q, cp, phase], [dx],
+                                        ["q", "cos_psi", "phase"], ["dx"])
+        y = ca.SX.sym("y", 8)
+        dy = ca.vertcat(self.rhs(y[:4], Ma, cp), self.lab_velocity(y[:4], cp, y[7]), Ma)
+        self.full_rhs = ca.Function("rhs", [y, Ma, cp], [dy], ["y", "Ma", "cos_psi"], ["dy"])
+
+    # -- numpy kernels (vectorised over the last axis) ----------------------------------------
+
+    def rhs_numpy(self, q, Ma, cos_psi, *, norm_gain=None):
+        """``dq/dt`` for ``q`` of shape ``(4, N)`` and ``Ma``, ``cos_psi`` scalars or ``(N,)``
+        (``norm_gain`` default :attr:`norm_gain`)."""
+        k = self.norm_gain if norm_gain is None else float(norm_gain)
+        return self._rhs(np.asarray(q, dtype=float), Ma, cos_psi, position=False, gain=k)[0]
+
+    def lab_velocity_numpy(self, q, cos_psi, phase):
+        """Lab velocity ``(3, N)`` for ``q`` ``(4, N)``; see :attr:`lab_velocity`."""
+        q = np.asarray(q, dtype=float)
+        return self._rhs(q, 0.0, cos_psi, position=True, phase=phase, gain=0.0)[1]
+
+    def _rhs(self, q, Ma, cp, *, position, phase=None, gain):
+        q1, q2, q3, q4 = q[0], q[1], q[2], q[3]
+        s11, s22, s33, s44 = q1 * q1, q2 * q2, q3 * q3, q4 * q4
+        n2 = s11 + s22 + s33 + s44
+        inv = 1.0 / n2
+        q12, q13, q14 = q1 * q2, q1 * q3, q1 * q4
+        q23, q24, q34 = q2 * q3, q2 * q4, q3 * q4
+        # columns 0 and 2 of Q(q)
+        c00 = (s11 - s22 - s33 + s44) * inv
+        c10 = 2 * (q12 + q34) * inv
+        c20 = 2 * (q13 - q24) * inv
+        c02 = 2 * (q13 + q24) * inv
+        c12 = 2 * (q23 - q14) * inv
+        c22 = (s33 + s44 - s11 - s22) * inv
+        sp = np.sqrt(np.maximum(1.0 - cp * cp, 0.0))
+        b0 = sp * c00 + cp * c02
+        b1 = sp * c10 + cp * c12
+        b2 = sp * c20 + cp * c22
+        P = self._P
+        u0 = Ma * c02 - (P[0, 0] * b0 + P[0, 1] * b1 + P[0, 2] * b2)
+        u1 = Ma * c12 - (P[1, 0] * b0 + P[1, 1] * b1 + P[1, 2] * b2)
+        u2 = Ma * c22 - (P[2, 0] * b0 + P[2, 1] * b1 + P[2, 2] * b2)
+        r = 0.5 * gain * (n2 - 1.0)
+        dq = np.empty((4,) + np.shape(q1))
+        dq[0] = 0.5 * (q4 * u0 + q3 * u1 - q2 * u2) - r * q1
+        dq[1] = 0.5 * (q4 * u1 - q3 * u0 + q1 * u2) - r * q2
+        dq[2] = 0.5 * (q2 * u0 - q1 * u1 + q4 * u2) - r * q3
+        dq[3] = -0.5 * (q1 * u0 + q2 * u1 + q3 * u2) - r * q4
+        if not position:
+            return dq, None
+        C = self._C
+        v0 = C[0, 0] * b0 + C[0, 1] * b1 + C[0, 2] * b2
+        v1 = C[1, 0] * b0 + C[1, 1] * b1 + C[1, 2] * b2
+        v2 = C[2, 0] * b0 + C[2, 1] * b1 + C[2, 2] * b2
+        c01 = 2 * (q12 - q34) * inv
+        c11 = (s22 + s44 - s11 - s33) * inv
+        c21 = 2 * (q23 + q14) * inv
+        w0 = c00 * v0 + c10 * v1 + c20 * v2   # Q^T v: magnetic-frame components
+        w1 = c01 * v0 + c11 * v1 + c21 * v2
+        w2 = c02 * v0 + c12 * v1 + c22 * v2
+        cph, sph = np.cos(phase), np.sin(phase)
+        dx = np.empty((3,) + np.shape(q1))
+        dx[0] = cph * w0 - sph * w1
+        dx[1] = sph * w0 + cph * w1
+        dx[2] = w2
+        return dq, dx
+
+    def _state_rhs(self, y, Ma, cp, position, gain):
+        """RHS of the integrator's state: ``q`` (4 rows), then ``x`` and ``phase`` if
+        ``position``."""
+        if not position:
+            return self._rhs(y, Ma, cp, position=False, gain=gain)[0]
+        dq, dx = self._rhs(y[:4], Ma, cp, position=True, phase=y[7], gain=gain)
+        out = np.empty_like(y)
+        out[:4] = dq
+        out[4:7] = dx
+        out[7] = Ma
+        return out
+
+
+def _hat_np(v):
+    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]], dtype=float)
+
+
+_DYN_CACHE: dict = {}
+
+
+def _as_dynamics(sw) -> Dynamics:
+    if isinstance(sw, Dynamics):
+        return sw
+    key = id(sw)
+    entry = _DYN_CACHE.get(key)
+    if entry is None or entry[0] is not sw:
+        if len(_DYN_CACHE) > 32:
+            _DYN_CACHE.clear()
+        entry = (sw, Dynamics(sw))
+        _DYN_CACHE[key] = entry
+    return entry[1]
+
+
+def quaternion_rhs(swimmer) -> ca.Function:
+    """CasADi Function ``(q[4], Ma, cos_psi) -> dq/dt`` of the reduced dynamics (eq. ode quat
+    corrected, with ``Q = Q(q)`` of eq. paramQ). Accepts SX/MX symbols (collocation) and
+    numbers; ``Ma``, ``cos_psi`` are inputs, so time-varying controls work."""
+    return _as_dynamics(swimmer).rhs
+
+
+def lab_velocity(swimmer) -> ca.Function:
+    """CasADi Function ``(q[4], cos_psi, phase) -> dx/dt`` in the lab frame (see
+    :class:`Dynamics`)."""
+    return _as_dynamics(swimmer).lab_velocity
+
+
+# ---------------------------------------------------------------------------------------------
+# Controls
+# ---------------------------------------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class PiecewiseConstant:
+    """A piecewise-constant control ``(Ma, cos psi)`` on the time grid ``t``.
+
+    ``t`` has ``K + 1`` increasing boundaries, ``Ma`` and ``cos_psi`` ``K`` values each;
+    value ``k`` holds on ``[t[k], t[k+1])``. Before ``t[0]`` the first value holds, after
+    ``t[K]`` the last one (the control is held at its end).
+    """
+
+    t: np.ndarray
+    Ma: np.ndarray
+    cos_psi: np.ndarray
+
+    def __post_init__(self):
+        t = np.asarray(self.t, dtype=float).reshape(-1)
+        Ma = np.asarray(self.Ma, dtype=float).reshape(-1)
+        cp = np.asarray(self.cos_psi, dtype=float).reshape(-1)
+        if t.size < 2 or Ma.size != t.size - 1 or cp.size != t.size - 1:
+            raise InputError("PiecewiseConstant needs K+1 boundaries and K values of Ma, cos psi")
+        if not (np.all(np.isfinite(t)) and np.all(np.diff(t) > 0)):
+            raise InputError("PiecewiseConstant boundaries must be finite and increasing")
+        _check_params(Ma, cp)
+        object.__setattr__(self, "t", t)
+        object.__setattr__(self, "Ma", Ma)
+        object.__setattr__(self, "cos_psi", cp)
+
+    def __call__(self, t):
+        """``(Ma, cos_psi)`` at times ``t`` (vectorised)."""
+        k = np.clip(np.searchsorted(self.t, np.asarray(t, dtype=float), side="right") - 1,
+                    0, self.Ma.size - 1)
+        return self.Ma[k], self.cos_psi[k]
+
+    @property
+    def final(self):
+        """The value held at the end, ``(Ma, cos_psi)``."""
+        return float(self.Ma[-1]), float(self.cos_psi[-1])
+
+
+def _check_params(Ma, cp):
+    Ma, cp = np.asarray(Ma, dtype=float), np.asarray(cp, dtype=float)
+    if not (np.all(np.isfinite(Ma)) and np.all(np.isfinite(cp))):
+        raise InputError("Ma and cos psi must be finite")
+    if np.any(Ma < 0):
+        raise InputError("Ma must be >= 0 (reverse the field's sense of rotation instead)")
+    if np.any(np.abs(cp) > 1):
+        raise InputError("cos psi must lie in [-1, 1]")
+
+
+class _Control:
+    """Internal view of (Ma, cos psi): constants, a piecewise-constant control, or callables.
+
+    ``segments(t0, t1)`` yields ``(a, b, params)`` where ``params`` is ``(Ma, cp)`` (constant
+    on ``[a, b]``) or a callable ``t -> (Ma, cp)``."""
+
+    def __init__(self, Ma, cos_psi):
+        self.pwc = None
+        self.fn = None
+        if isinstance(Ma, PiecewiseConstant):
+            if cos_psi is not None:
+                raise InputError("pass cos_psi=None with a PiecewiseConstant control")
+            self.pwc = Ma
+        elif callable(Ma) or callable(cos_psi):
+            fMa = Ma if callable(Ma) else (lambda t, v=float(Ma): np.full(np.shape(t), v))
+            fcp = cos_psi if callable(cos_psi) else (
+                lambda t, v=float(cos_psi): np.full(np.shape(t), v))
+
+            def fn(t):
+                a = np.asarray(fMa(t), dtype=float)
+                c = np.asarray(fcp(t), dtype=float)
+                _check_params(a, c)
+                return a, c
+
+            self.fn = fn
+        else:
+            if cos_psi is None:
+                raise InputError("cos_psi is required")
+            _check_params(Ma, cos_psi)
+            self.const = (np.asarray(Ma, dtype=float), np.asarray(cos_psi, dtype=float))
+
+    def breakpoints(self, t0, t1):
+        if self.pwc is None:
+            return []
+        return [float(b) for b in self.pwc.t if t0 < b < t1]
+
+    def params_on(self, a, b):
+        if self.pwc is not None:
+            Ma, cp = self.pwc(0.5 * (a + b))
+            return float(Ma), float(cp)
+        if self.fn is not None:
+            return self.fn
+        return self.const
+
+    def final(self, t_end):
+        if self.pwc is not None:
+            Ma, cp = self.pwc(t_end)
+            return float(Ma), float(cp)
+        if self.fn is not None:
+            Ma, cp = self.fn(np.array([t_end]))
+            return float(Ma[0]), float(cp[0])
+        Ma, cp = self.const
+        if Ma.ndim or cp.ndim:
+            return None
+        return float(Ma), float(cp)
+
+
+# ---------------------------------------------------------------------------------------------
+# Batched Dormand–Prince integration
+# ---------------------------------------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class BatchResult:
+    """Trajectories of a batch of initial orientations.
+
+    Attributes
+    ----------
+    success : ndarray (N,) bool
+        Each trajectory reached ``t_end`` (else it stopped at the step limit or a step-size
+        underflow; its last state is kept).
+    message : str
+    t : ndarray (T,)
+        Output times (``t_eval``, always ending with ``t_end``).
+    q : ndarray (N, T, 4)
+        Quaternions at ``t`` (not renormalised; ``|q| -> 1`` by the norm-restoring term).
+    x : ndarray (N, T, 3) or None
+        Lab-frame positions (units ``l``), if ``position``.
+    phase : ndarray (N, T) or None
+        Field angle about ``e_z`` (``int Ma dt``), if ``position``.
+    q_final, x_final : ndarray (N, 4), (N, 3) or None
+        States at ``t_end``; ``q_final`` normalised with ``q4 >= 0``.
+    stats : dict
+        ``nfev``, ``nsteps``, ``nrejected`` (arrays (N,)), ``rtol``, ``atol``.
+    t_end : float
+    """
+
+    success: np.ndarray
+    message: str
+    t: np.ndarray
+    q: np.ndarray
+    x: np.ndarray | None
+    phase: np.ndarray | None
+    q_final: np.ndarray
+    x_final: np.ndarray | None
+    stats: dict
+    t_end: float
+
+
+def _rms(a):
+    return np.sqrt(np.mean(a * a, axis=0))
+
+
+def _eval(fun, y, t, params):
+    if callable(params):
+        Ma, cp = params(t)
+    else:
+        Ma, cp = params
+    return fun(y, Ma, cp)
+
+
+def _take(params, idx):
+    if callable(params):
+        return params
+    Ma, cp = params
+    return (Ma[idx] if np.ndim(Ma) else Ma, cp[idx] if np.ndim(cp) else cp)
+
+
+def _initial_step(fun, y, f, t, params, rtol, atol, t_span):
+    """Hairer's starting step (as scipy's ``select_initial_step``), vectorised."""
+    scale = atol + np.abs(y) * rtol
+    d0, d1 = _rms(y / scale), _rms(f / scale)
+    h0 = np.where((d0 < 1e-5) | (d1 < 1e-5), 1e-6, 0.01 * d0 / np.maximum(d1, 1e-300))
+    h0 = np.minimum(h0, t_span)
+    f1 = _eval(fun, y + h0 * f, t + h0, params)
+    d2 = _rms((f1 - f) / scale) / h0
+    dm = np.maximum(d1, d2)
+    h1 = np.where(dm <= 1e-15, np.maximum(1e-6, h0 * 1e-3),
+                  (0.01 / np.maximum(dm, 1e-300)) ** (1 / 5))
+    return np.minimum(np.minimum(100 * h0, h1), t_span)
+
+
+def _dopri_segment(fun, y, t0, t1, h, params, rtol, atol, max_steps, stats, alive,
+                   progress_cb):
+    """Advance every trajectory of ``y`` (shape ``(n, N)``) from ``t0`` to ``t1``.
+
+    ``h`` (N,) holds the proposed step sizes (updated in place); ``alive`` (N,) is cleared for
+    trajectories that fail. Returns the states at ``t1`` (failed ones: their last state).
+    """
+    N = y.shape[1]
+    out = y.copy()
+    idx = np.flatnonzero(alive)
+    if idx.size == 0 or t1 <= t0:
+        return out
+    yw = y[:, idx].copy()
+    pw = _take(params, idx)
+    tw = np.full(idx.size, float(t0))
+    f = _eval(fun, yw, tw, pw)
+    stats["nfev"][idx] += 1
+    hw = h[idx].copy()
+    fresh = ~np.isfinite(hw) | (hw <= 0)
+    if np.any(fresh):
+        hw[fresh] = _initial_step(fun, yw[:, fresh], f[:, fresh], tw[fresh], _take(pw, fresh),
+                                  rtol, atol, t1 - t0)
+        stats["nfev"][idx[fresh]] += 1
+    rejected_last = np.zeros(idx.size, dtype=bool)
+    nsteps = np.zeros(idx.size, dtype=np.int64)
+    K = np.empty((7,) + yw.shape)
+    span = t1 - t0
+    while idx.size:
+        remaining = t1 - tw
+        hs = np.minimum(hw, remaining)
+        clipped = hw >= remaining
+        K[0] = f
+        for s in range(1, 6):
+            dy = _A[s][0] * K[0]
+            for j in range(1, s):
+                dy = dy + _A[s][j] * K[j]
+            K[s] = _eval(fun, yw + hs * dy, tw + _C[s] * hs, pw)
+        dy = _B[0] * K[0]
+        for j in range(2, 6):
+            dy = dy + _B[j] * K[j]
+        y_new = yw + hs * dy
+        t_new = np.where(clipped, t1, tw + hs)
+        K[6] = _eval(fun, y_new, t_new, pw)
+        err = _E[0] * K[0]
+        for j in range(2, 7):
+            err = err + _E[j] * K[j]
+        err = hs * err
+        scale = atol + rtol * np.maximum(np.abs(yw), np.abs(y_new))
+        en = _rms(err / scale)
+        stats["nfev"][idx] += 6
+        nsteps += 1
+        accept = en < 1
+        with np.errstate(divide="ignore"):
+            factor = np.where(en == 0, _MAX_FACTOR,
+                              np.minimum(_MAX_FACTOR, _SAFETY * en ** -0.2))
+        # accepted: next step; capped at 1 right after a rejection (as scipy)
+        fa = np.where(rejected_last, np.minimum(1.0, factor), factor)
+        h_acc = np.where(clipped & (fa >= _MAX_FACTOR), np.maximum(hw, hs * fa), hs * fa)
+        h_rej = hs * np.maximum(_MIN_FACTOR, factor)
+        hw = np.where(accept, h_acc, h_rej)
+        rejected_last = ~accept
+        yw = np.where(accept, y_new, yw)
+        f = np.where(accept, K[6], f)
+        t_prev = tw
+        tw = np.where(accept, t_new, tw)
+        stats["nsteps"][idx] += accept
+        stats["nrejected"][idx] += ~accept
+        bad = (~np.all(np.isfinite(yw), axis=0)) | (hw < 10 * np.finfo(float).eps
+                                                      * np.maximum(np.abs(tw), 1.0))
+        bad |= nsteps >= max_steps
+        done = (accept & clipped) | bad
+        if progress_cb is not None:
+            progress_cb(float(np.sum(tw - t_prev)) / span / N)
+        if np.any(done):
+            out[:, idx[done]] = yw[:, done]
+            h[idx[done]] = hw[done]
+            if np.any(bad):
+                alive[idx[bad & ~(accept & clipped)]] = False
+            keep = ~done
+            idx, yw, f, tw, hw = idx[keep], yw[:, keep], f[:, keep], tw[keep], hw[keep]
+            rejected_last, nsteps = rejected_last[keep], nsteps[keep]
+            pw = _take(pw, keep)
+            K = np.empty((7,) + yw.shape)
+    return out
+
+
+def _normalise_q(q):
+    q = np.asarray(q, dtype=float)
+    n = np.linalg.norm(q, axis=-1, keepdims=True)
+    q = q / n
+    return np.where(q[..., 3:4] < 0, -q, q)
+
+
+def integrate(swimmer, q0, *, Ma, cos_psi=None, t_end: float, t_eval=None, x0=None,
+              position: bool = True, rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
+              max_steps: int = 1_000_000, norm_gain: float | None = None,
+              progress=None, progress_units: float | None = None) -> BatchResult:
+    """Integrate the quaternion ODE (and the lab position) for a batch of initial orientations.
+
+    Parameters
+    ----------
+    swimmer : Swimmer or Dynamics
+    q0 : array_like (N, 4) or (4,)
+        Initial quaternions ``(q1, q2, q3, q4)`` (``q4`` scalar); normalised first.
+    Ma, cos_psi : float, array (N,), callables ``t -> value`` (vectorised over an array of
+        times), or ``Ma=PiecewiseConstant(...)`` with ``cos_psi=None``.
+    t_end : float
+        Final time (units ``t_c = eta l^3/(m B)``), > 0; integration starts at ``t = 0``.
+    t_eval : array_like, optional
+        Output times in ``[0, t_end]`` (``t_end`` is appended if missing); the integrator
+        lands exactly on them (no interpolation).
+    x0 : array_like (N, 3) or (3,), optional
+        Initial lab positions (default 0). The field angle starts at 0 (``B`` in the
+        ``(e_x, e_z)`` plane at ``t = 0``).
+    position : bool
+        Also integrate the lab position (three extra states and the field angle).
+    rtol, atol : float
+        Tolerances of the error control (scipy's RMS norm, per trajectory).
+    max_steps : int
+        Per trajectory and per output interval.
+    norm_gain : float, optional
+        Gain ``k`` of the norm-restoring term (see :class:`Dynamics`). Default ``sigma1``
+        (the fastest rate of the orientation dynamics, ``<< 1`` for slow swimmers): with the
+        paper's ``k = 1`` the radial mode ``-k`` is the stiffest of the system and limits
+        the explicit step size (18 times more steps for swimmer A, see
+        ``bench/bench_dynamics.py``), while ``Q(q(t))`` is exactly the same for every ``k``.
+    progress : symswim.progress.Progress, optional
+        Advanced in proportion to the integration time done, by ``progress_units`` in all
+        (default ``progress.total``).
+
+    Returns
+    -------
+    BatchResult
+    """
+    dyn = _as_dynamics(swimmer)
+    gain = min(1.0, dyn.sigma1) if norm_gain is None else float(norm_gain)
+    if not (math.isfinite(gain) and gain >= 0):
+        raise InputError(f"norm_gain must be finite and >= 0, got {gain}")
+    q0 = np.atleast_2d(np.asarray(q0, dtype=float))
+    if q0.ndim != 2 or q0.shape[1] != 4 or q0.shape[0] < 1:
+        raise InputError(f"q0 must have shape (4,) or (N, 4), got {np.shape(q0)}")
+    nq = np.linalg.norm(q0, axis=1)
+    if not np.all(np.isfinite(q0)) or np.any(nq == 0):
+        raise InputError("q0 must be finite and non-zero")
+    t_end = float(t_end)
+    if not (math.isfinite(t_end) and t_end > 0):
+        raise InputError(f"t_end must be finite and > 0, got {t_end}")
+    if not (rtol > 0 and atol > 0 and math.isfinite(rtol) and math.isfinite(atol)):
+        raise InputError("rtol and atol must be finite and > 0")
+    N = q0.shape[0]
+    control = _Control(Ma, cos_psi)
+    if not callable(control.params_on(0, 1)) and control.pwc is None:
+        for v in control.const:
+            if v.ndim and v.shape != (N,):
+                raise InputError(f"array Ma / cos psi must have shape ({N},)")
+    if t_eval is None:
+        t_out = np.array([t_end])
+    else:
+        t_out = np.unique(np.asarray(t_eval, dtype=float).reshape(-1))
+        if t_out.size and (not np.all(np.isfinite(t_out)) or t_out[0] < 0
+                           or t_out[-1] > t_end):
+            raise InputError("t_eval must lie in [0, t_end]")
+        if t_out.size == 0 or t_out[-1] < t_end:
+            t_out = np.append(t_out, t_end)
+    nstate = 8 if position else 4
+
+    def fun(y, Ma, cp):
+        return dyn._state_rhs(y, Ma, cp, position, gain)
+
+    y = np.zeros((nstate, N))
+    y[:4] = (q0 / nq[:, None]).T
+    if position and x0 is not None:
+        y[4:7] = np.broadcast_to(np.asarray(x0, dtype=float), (N, 3)).T
+    # integration nodes: output times and control breakpoints
+    nodes = np.unique(np.concatenate([[0.0], t_out, control.breakpoints(0.0, t_end)]))
+    record = {float(t): k for k, t in enumerate(t_out)}
+    Y = np.empty((t_out.size, nstate, N))
+    if 0.0 in record:
+        Y[record[0.0]] = y
+    h = np.full(N, np.nan)
+    alive = np.ones(N, dtype=bool)
+    stats = {"nfev": np.zeros(N, np.int64), "nsteps": np.zeros(N, np.int64),
+             "nrejected": np.zeros(N, np.int64)}
+    cb = None
+    if progress is not None:
+        units = float(progress.total if progress_units is None else progress_units)
+
+        def cb(frac):
+            progress.advance(frac * units)
+
+    with np.errstate(over="ignore", invalid="ignore"):
+        for a, b in zip(nodes[:-1], nodes[1:]):
+            params = control.params_on(a, b)
+            if not callable(params) and control.pwc is not None:
+                params = (np.float64(params[0]), np.float64(params[1]))
+            seg_cb = None if cb is None else (lambda fr, w=(b - a) / t_end: cb(fr * w))
+            y = _dopri_segment(fun, y, a, b, h, params, rtol, atol, max_steps, stats, alive,
+                               seg_cb)
+            if float(b) in record:
+                Y[record[float(b)]] = y
+    q = np.transpose(Y[:, :4, :], (2, 0, 1))
+    x = np.transpose(Y[:, 4:7, :], (2, 0, 1)) if position else None
+    phase = Y[:, 7, :].T if position else None
+    nfail = int(np.sum(~alive))
+    message = ("reached t_end" if nfail == 0 else
+               f"{nfail} of {N} trajectories stopped early (step limit or step-size underflow)")
+    stats.update(rtol=rtol, atol=atol, norm_gain=gain)
+    res = BatchResult(success=alive, message=message, t=t_out, q=q, x=x, phase=phase,
+                      q_final=_normalise_q(q[:, -1]), x_final=None if x is None else x[:, -1],
+                      stats=stats, t_end=t_end)
+    return res
+
+
+# ---------------------------------------------------------------------------------------------
+# Classification
+# ---------------------------------------------------------------------------------------------
+
+def quaternion_distance(q, p):
+    """Sign-free distance ``min(|q - p|, |q + p|)`` between unit quaternions (broadcast over
+    leading axes; inputs normalised first). ``2 asin(d/2) = rotation angle / 2``."""
+    q = np.asarray(q, dtype=float)
+    p = np.asarray(p, dtype=float)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    p = p / np.linalg.norm(p, axis=-1, keepdims=True)
+    return np.minimum(np.linalg.norm(q - p, axis=-1), np.linalg.norm(q + p, axis=-1))
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Classification:
+    """End states of a batch of trajectories.
+
+    Attributes
+    ----------
+    labels : ndarray (N,) int
+        Index of the stable equilibrium reached (order of ``solve(...).stable``) or ``-1``
+        (unconverged).
+    distance : ndarray (N, S)
+        Sign-free distance of the final orientation to each stable equilibrium.
+    nearest : ndarray (N,) int
+        Index of the nearest equilibrium of any stability (order of ``solve(...)``), ``-1`` if
+        there are none; a diagnostic for unconverged trajectories.
+    nearest_distance : ndarray (N,)
+    tol, window : float
+        The criterion: within ``tol`` of the same stable equilibrium at ``t_end - window`` and
+        at ``t_end``.
+    """
+
+    labels: np.ndarray
+    distance: np.ndarray
+    nearest: np.ndarray
+    nearest_distance: np.ndarray
+    tol: float
+    window: float
+
+
+def classify(q_final, q_before, equilibria, *, tol: float = DEFAULT_TOL,
+             window: float = float("nan")) -> Classification:
+    """Classify end states against the stable equilibria of ``equilibria``.
+
+    Parameters
+    ----------
+    q_final, q_before : array_like (N, 4)
+        Orientations at ``t_end`` and at ``t_end - window``.
+    equilibria : EquilibriumSet
+        From ``symswim.solve`` at the final parameters.
+    tol : float
+        Tolerance on the sign-free quaternion distance.
+    """
+    qf = np.atleast_2d(np.asarray(q_final, dtype=float))
+    qb = np.atleast_2d(np.asarray(q_before, dtype=float))
+    stable = [e.quaternion for e in equilibria.stable]
+    allq = [e.quaternion for e in equilibria]
+    n = qf.shape[0]
+    if stable:
+        S = np.array(stable)
+        df = quaternion_distance(qf[:, None, :], S[None])
+        db = quaternion_distance(qb[:, None, :], S[None])
+        close = (df < tol) & (db < tol)
+        labels = np.where(close.sum(axis=1) == 1, np.argmax(close, axis=1), -1)
+    else:
+        df = np.zeros((n, 0))
+        labels = np.full(n, -1)
+    if allq:
+        dall = quaternion_distance(qf[:, None, :], np.array(allq)[None])
+        nearest = np.argmin(dall, axis=1)
+        nd = dall[np.arange(n), nearest]
+    else:
+        nearest, nd = np.full(n, -1), np.full(n, np.nan)
+    ok = np.all(np.isfinite(qf), axis=1) & np.all(np.isfinite(qb), axis=1)
+    labels = np.where(ok, labels, -1)
+    return Classification(labels=labels, distance=df, nearest=nearest, nearest_distance=nd,
+                          tol=float(tol), window=float(window))
+
+
+def _window(t_end, window):
+    if window is None:
+        window = 0.1 * t_end
+    window = float(window)
+    if not (0 <= window < t_end):
+        raise InputError(f"window must lie in [0, t_end), got {window}")
+    return window
+
+
+# ---------------------------------------------------------------------------------------------
+# Single simulation
+# ---------------------------------------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Simulation:
+    """One trajectory, its end state and its classification.
+
+    Attributes
+    ----------
+    success : bool
+        Reached ``t_end``.
+    message : str
+    t : ndarray (T,)
+    q : ndarray (T, 4)
+        Unit quaternions (``Q(q)`` maps magnetic to body components), not sign-normalised.
+    x : ndarray (T, 3)
+        Lab-frame position (units ``l``; ``e_z`` the field's rotation axis).
+    t_end : float
+    q_final : ndarray (4,)
+        Normalised, ``q4 >= 0``.
+    x_final : ndarray (3,)
+    converged_to : int or None
+        Index into ``equilibria.stable`` or ``None`` (see :func:`classify`).
+    distance : float
+        Distance to the nearest stable equilibrium (NaN if none).
+    equilibria : EquilibriumSet
+        At the final parameters.
+    stats : dict
+    """
+
+    success: bool
+    message: str
+    t: np.ndarray
+    q: np.ndarray
+    x: np.ndarray
+    t_end: float
+    q_final: np.ndarray
+    x_final: np.ndarray
+    converged_to: int | None
+    distance: float
+    equilibria: object
+    stats: dict
+
+    def as_dict(self) -> dict:
+        """JSON-ready (contract keys of ``symswim simulate --json``)."""
+        return {
+            "swimmer": self.equilibria.swimmer.name, "Ma": self.equilibria.Ma,
+            "cos_psi": self.equilibria.cos_psi, "t_end": self.t_end,
+            "q_final": self.q_final.tolist(), "x_final": self.x_final.tolist(),
+            "converged_to": self.converged_to, "distance": self.distance,
+            "stable_equilibria": [e.quaternion.tolist() for e in self.equilibria.stable],
+            "success": self.success, "message": self.message,
+            "nfev": int(self.stats["nfev"].sum()), "nsteps": int(self.stats["nsteps"].sum()),
+        }
+
+
+def _final_equilibria(swimmer, control, t_end):
+    from .equilibria import solve
+
+    fin = control.final(t_end)
+    if fin is None:
+        raise InputError("classification needs scalar final Ma and cos psi")
+    return solve(swimmer, fin[0], fin[1])
+
+
+def simulate(swimmer: Swimmer, q0, *, Ma, cos_psi=None, t_end: float, n_out: int = 501,
+             x0=None, rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
+             tol: float = DEFAULT_TOL, window: float | None = None,
+             progress=None) -> Simulation:
+    """Integrate one trajectory from ``q0`` with its lab path, and classify its end state.
+
+    ``Ma``, ``cos_psi`` as in :func:`integrate`; the end state is compared with the stable
+    equilibria at the final parameters (window default ``0.1 t_end``). Output at ``n_out``
+    equally spaced times plus ``t_end - window``.
+    """
+    q0 = np.asarray(q0, dtype=float)
+    if q0.shape != (4,):
+        raise InputError(f"q0 must have 4 components, got shape {q0.shape}")
+    t_end = float(t_end)
+    if not (math.isfinite(t_end) and t_end > 0):
+        raise InputError(f"t_end must be finite and > 0, got {t_end}")
+    window = _window(t_end, window)
+    control = _Control(Ma, cos_psi)
+    t_eval = np.union1d(np.linspace(0, t_end, max(int(n_out), 2)), [t_end - window])
+    res = integrate(swimmer, q0, Ma=Ma, cos_psi=cos_psi, t_end=t_end, t_eval=t_eval, x0=x0,
+                    rtol=rtol, atol=atol, progress=progress)
+    eqs = _final_equilibria(swimmer, control, t_end)
+    k = int(np.searchsorted(res.t, t_end - window))
+    cls = classify(res.q_final, res.q[:, k], eqs, tol=tol, window=window)
+    label = int(cls.labels[0])
+    dist = float(cls.distance[0].min()) if cls.distance.shape[1] else float("nan")
+    return Simulation(success=bool(res.success[0]), message=res.message, t=res.t,
+                      q=res.q[0], x=res.x[0], t_end=t_end, q_final=res.q_final[0],
+                      x_final=res.x_final[0], converged_to=None if label < 0 else label,
+                      distance=dist, equilibria=eqs, stats=res.stats)
+
+
+# ---------------------------------------------------------------------------------------------
+# Basins of attraction
+# ---------------------------------------------------------------------------------------------
+
+def random_quaternions(n: int, *, seed=None) -> np.ndarray:
+    """``n`` uniformly distributed unit quaternions (Haar measure on SO(3)), shape ``(n, 4)``,
+    ``q4 >= 0``: normalised standard Gaussian 4-vectors from ``numpy.random.default_rng(seed)``.
+    """
+    rng = np.random.default_rng(seed)
+    return _normalise_q(rng.standard_normal((int(n), 4)))
+
+
+def wilson_interval(k, n, *, z: float = 1.959963984540054):
+    """Wilson score interval ``(low, high)`` for a proportion ``k/n`` (default 95%)."""
+    k = np.asarray(k, dtype=float)
+    n = float(n)
+    p = k / n
+    den = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / den
+    half = z / den * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    lo = np.where(k == 0, 0.0, np.clip(centre - half, 0, 1))
+    hi = np.where(k == n, 1.0, np.clip(centre + half, 0, 1))
+    return lo, hi
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class BasinResult:
+    """Basins of attraction estimated from uniformly random initial orientations.
+
+    Attributes
+    ----------
+    n, seed : int
+    fractions : ndarray (S,)
+        Fraction of trajectories reaching each stable equilibrium (order of
+        ``equilibria.stable``).
+    counts : ndarray (S,) int
+    ci_low, ci_high : ndarray (S,)
+        95% Wilson score intervals of the fractions.
+    unconverged : float
+        Fraction of unconverged trajectories (``unconverged_count`` of them).
+    unconverged_count : int
+    unconverged_ci : tuple (low, high)
+    labels : ndarray (N,) int
+    q0, q_final : ndarray (N, 4)
+    classification : Classification
+    equilibria : EquilibriumSet
+    t_end, tol, window : float
+    success : bool
+        Every trajectory reached ``t_end``.
+    message : str
+    stats : dict
+    trajectories : BatchResult or None
+        Dense trajectories of the first ``n_plot`` initial orientations (for the phase
+        portrait).
+    """
+
+    n: int
+    seed: int | None
+    fractions: np.ndarray
+    counts: np.ndarray
+    ci_low: np.ndarray
+    ci_high: np.ndarray
+    unconverged: float
+    unconverged_count: int
+    unconverged_ci: tuple
+    labels: np.ndarray
+    q0: np.ndarray
+    q_final: np.ndarray
+    classification: Classification
+    equilibria: object
+    t_end: float
+    tol: float
+    window: float
+    success: bool
+    message: str
+    stats: dict
+    trajectories: BatchResult | None
+
+    def as_dict(self) -> dict:
+        """JSON-ready (contract keys of ``symswim basins --json``)."""
+        return {
+            "swimmer": self.equilibria.swimmer.name, "Ma": self.equilibria.Ma,
+            "cos_psi": self.equilibria.cos_psi, "n": self.n, "seed": self.seed,
+            "t_end": self.t_end, "tol": self.tol, "window": self.window,
+            "fractions": self.fractions.tolist(), "counts": self.counts.tolist(),
+            "ci_low": self.ci_low.tolist(), "ci_high": self.ci_high.tolist(),
+            "unconverged": self.unconverged, "unconverged_count": self.unconverged_count,
+            "unconverged_ci": list(self.unconverged_ci),
+            "stable_equilibria": [e.quaternion.tolist() for e in self.equilibria.stable],
+            "success": self.success, "message": self.message,
+        }
+
+
+def basins(swimmer: Swimmer, *, Ma: float, cos_psi: float, n: int, seed=None,
+           t_end: float = 5000.0, tol: float = DEFAULT_TOL, window: float | None = None,
+           rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, n_plot: int = 0,
+           n_out: int | None = None, q0=None, progress=None) -> BasinResult:
+    """Fractions of uniformly random orientations attracted by each stable equilibrium.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    Ma, cos_psi : float
+        Constant driving.
+    n : int
+        Number of initial orientations (ignored if ``q0`` is given).
+    seed : int, optional
+        Seed of :func:`random_quaternions` (reproducible).
+    t_end, tol, window : float
+        Integration time and the classification criterion of :func:`classify` (window
+        default ``0.1 t_end``).
+    rtol, atol : float
+        Integrator tolerances.
+    n_plot, n_out : int
+        Also return dense trajectories (``n_out`` equally spaced times, default about 5 per
+        unit of ``1/(Ma + sigma1)``, between 400 and 3000) of the first ``n_plot``
+        orientations.
+    q0 : array_like (N, 4), optional
+        Explicit initial orientations instead of random ones.
+    progress : Progress, optional
+    """
+    if q0 is None:
+        if int(n) < 1:
+            raise InputError("n must be >= 1")
+        q0 = random_quaternions(int(n), seed=seed)
+    else:
+        q0 = np.atleast_2d(np.asarray(q0, dtype=float))
+    n = q0.shape[0]
+    t_end = float(t_end)
+    if not (math.isfinite(t_end) and t_end > 0):
+        raise InputError(f"t_end must be finite and > 0, got {t_end}")
+    window = _window(t_end, window)
+    _check_params(Ma, cos_psi)
+    from .equilibria import solve
+
+    eqs = solve(swimmer, float(Ma), float(cos_psi))
+    dyn = _as_dynamics(swimmer)
+    n_plot = min(int(n_plot), n)
+    # progress: the plotted trajectories cost about half as much per trajectory (no window)
+    units = None if progress is None else progress.total / (1.0 + 0.5 * n_plot / n)
+    res = integrate(dyn, q0, Ma=Ma, cos_psi=cos_psi, t_end=t_end, t_eval=[t_end - window],
+                    position=False, rtol=rtol, atol=atol, progress=progress,
+                    progress_units=units)
+    cls = classify(res.q_final, res.q[:, 0], eqs, tol=tol, window=window)
+    S = len(eqs.stable)
+    counts = np.array([int(np.sum(cls.labels == k)) for k in range(S)], dtype=int)
+    unc = int(np.sum(cls.labels < 0))
+    lo, hi = wilson_interval(counts, n)
+    ulo, uhi = wilson_interval(unc, n)
+    traj = None
+    if n_plot:
+        if n_out is None:
+            n_out = int(np.clip(5 * t_end * (float(Ma) + dyn.sigma1), 400, 3000))
+        t_eval = np.linspace(0.0, t_end, max(int(n_out), 2))
+        traj = integrate(dyn, q0[:n_plot], Ma=Ma, cos_psi=cos_psi, t_end=t_end, t_eval=t_eval,
+                         position=False, rtol=rtol, atol=atol,
+                         progress=progress,
+                         progress_units=None if units is None else 0.5 * units * n_plot / n)
+    nfail = int(np.sum(~res.success))
+    msg = res.message
+    if eqs.degenerate:
+        msg += f"; {eqs.message}"
+    return BasinResult(n=n, seed=seed, fractions=counts / n, counts=counts,
+                       ci_low=np.atleast_1d(lo), ci_high=np.atleast_1d(hi),
+                       unconverged=unc / n, unconverged_count=unc,
+                       unconverged_ci=(float(ulo), float(uhi)), labels=cls.labels, q0=q0,
+                       q_final=res.q_final, classification=cls, equilibria=eqs, t_end=t_end,
+                       tol=float(tol), window=window, success=nfail == 0, message=msg,
+                       stats=res.stats, trajectories=traj)
+

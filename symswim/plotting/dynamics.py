@@ -1,0 +1,179 @@
+"""Figures of the dynamics: phase portraits (paper figure "Phase portrait"), basin fractions,
+and single trajectories with their lab-frame path.
+
+Phase portraits show unit quaternions by their vector part ``(q1, q2, q3)`` in the unit ball,
+with the sign fixed by ``q4 >= 0`` (antipodal points of the boundary sphere are the same
+orientation; a trajectory crossing ``q4 = 0`` jumps to the antipode and its line is broken
+there). Trajectories are coloured by the stable equilibrium they reach (grey: unconverged);
+stable equilibria are drawn as green discs, unstable ones as red crosses.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .style import COLORS, pyplot, save
+
+__all__ = ["BASIN_COLORS", "phase_portrait", "plot_basins", "plot_trajectory"]
+
+#: Colours of the basins of stable equilibria 0, 1, 2, ... (unconverged: grey).
+BASIN_COLORS = ["#2c7bb6", "#ff7f00", "#7b3294", "#a6611a", "#018571", "#e7298a"]
+
+
+def _vector_part(q):
+    """Vector part with ``q4 >= 0``, ``NaN`` rows inserted where the sign flips."""
+    q = np.asarray(q, dtype=float)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    sign = np.where(q[:, 3] < 0, -1.0, 1.0)
+    v = q[:, :3] * sign[:, None]
+    flips = np.flatnonzero(sign[1:] != sign[:-1]) + 1
+    if flips.size:
+        v = np.insert(v, flips, np.nan, axis=0)
+    return v
+
+
+def _label_color(k):
+    return COLORS["neutral"] if k < 0 else BASIN_COLORS[k % len(BASIN_COLORS)]
+
+
+def _ball(ax):
+    u = np.linspace(0, 2 * np.pi, 41)
+    w = np.linspace(0, np.pi, 21)
+    ax.plot_wireframe(np.outer(np.cos(u), np.sin(w)), np.outer(np.sin(u), np.sin(w)),
+                      np.outer(np.ones_like(u), np.cos(w)), color="0.85", linewidth=0.3,
+                      rstride=2, cstride=2)
+    ax.set_xlim(-1, 1)
+    ax.set_ylim(-1, 1)
+    ax.set_zlim(-1, 1)
+    ax.set_box_aspect((1, 1, 1))
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+        axis.set_ticks([-1, 0, 1])
+        axis.pane.set_alpha(0.0)
+    ax.set_xlabel("$q_1$")
+    ax.set_ylabel("$q_2$")
+    ax.zaxis.set_rotate_label(False)
+    ax.set_zlabel("$q_3$", rotation=0)
+
+
+def _draw_portrait(ax, q_traj, labels, equilibria, *, elev, azim, linewidth=0.6):
+    _ball(ax)
+    for qt, k in zip(q_traj, labels):
+        v = _vector_part(qt)
+        ax.plot(v[:, 0], v[:, 1], v[:, 2], color=_label_color(int(k)), linewidth=linewidth,
+                alpha=0.7)
+    for e in equilibria:
+        q = e.quaternion
+        if e.stable:
+            ax.scatter(*q[:3], s=60, color=COLORS["stable"], edgecolor="k", depthshade=False,
+                       zorder=10)
+        else:
+            ax.scatter(*q[:3], s=60, color=COLORS["unstable"], marker="x", depthshade=False,
+                       zorder=10, linewidths=2)
+    ax.view_init(elev=elev, azim=azim)
+
+
+def phase_portrait(result, path=None, *, views=((25, -60), (25, 60)), title=None):
+    """Phase portrait of a :class:`~symswim.dynamics.BasinResult` with dense trajectories
+    (``basins(..., n_plot=K)``), from two viewpoints, and the basin fractions.
+
+    Returns the figure, or the saved path if ``path`` is given.
+    """
+    traj = result.trajectories
+    if traj is None:
+        raise ValueError("the basin result holds no trajectories: use basins(..., n_plot=K)")
+    plt = pyplot()
+    fig = plt.figure(figsize=(15, 5.2))
+    k_plot = traj.q.shape[0]
+    labels = result.labels[:k_plot]
+    eqs = result.equilibria
+    for i, (elev, azim) in enumerate(views):
+        ax = fig.add_subplot(1, 3, i + 1, projection="3d")
+        _draw_portrait(ax, traj.q, labels, eqs, elev=elev, azim=azim)
+        ax.set_title(f"view (elev {elev}°, azim {azim}°)", fontsize=10)
+    ax = fig.add_subplot(1, 3, 3)
+    _draw_fractions(ax, result)
+    sw = eqs.swimmer.name
+    fig.suptitle(title or (f"swimmer {sw}: Ma = {eqs.Ma:g}, cos psi = {eqs.cos_psi:g}; "
+                           f"{k_plot} of {result.n} trajectories to t = {result.t_end:g}, "
+                           "vector part of q with $q_4 \\geq 0$"), fontsize=11)
+    _legend(fig, eqs)
+    if path is None:
+        return fig
+    return save(fig, path)
+
+
+def _legend(fig, eqs):
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color=_label_color(k), label=f"reaches stable #{k}")
+               for k in range(len(eqs.stable))]
+    handles.append(Line2D([], [], color=COLORS["neutral"], label="unconverged"))
+    handles.append(Line2D([], [], marker="o", color=COLORS["stable"], markeredgecolor="k",
+                          linestyle="", label="stable equilibrium"))
+    handles.append(Line2D([], [], marker="x", color=COLORS["unstable"], linestyle="",
+                          label="unstable equilibrium"))
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=9,
+               frameon=False, bbox_to_anchor=(0.5, -0.02))
+
+
+def _draw_fractions(ax, result):
+    S = len(result.fractions)
+    x = np.arange(S + 1)
+    frac = np.append(result.fractions, result.unconverged)
+    lo = np.append(result.ci_low, result.unconverged_ci[0])
+    hi = np.append(result.ci_high, result.unconverged_ci[1])
+    colors = [_label_color(k) for k in range(S)] + [COLORS["neutral"]]
+    ax.bar(x, frac, color=colors, yerr=np.vstack([frac - lo, hi - frac]), capsize=4)
+    for xi, f in zip(x, frac):
+        ax.text(xi, f + 0.02, f"{f:.3f}", ha="center", fontsize=9)
+    ax.set_xticks(x, [f"stable #{k}" for k in range(S)] + ["unconverged"])
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("fraction of initial orientations")
+    ax.set_title(f"basins (n = {result.n}, 95% Wilson intervals)", fontsize=10)
+
+
+def plot_basins(result, path=None):
+    """Bar chart of the basin fractions of a :class:`~symswim.dynamics.BasinResult`."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(5, 4))
+    _draw_fractions(ax, result)
+    eqs = result.equilibria
+    fig.suptitle(f"swimmer {eqs.swimmer.name}: Ma = {eqs.Ma:g}, cos psi = {eqs.cos_psi:g}",
+                 fontsize=11)
+    if path is None:
+        return fig
+    return save(fig, path)
+
+
+def plot_trajectory(sim, path=None):
+    """A :class:`~symswim.dynamics.Simulation`: quaternion components against time, the
+    orientation in the unit ball, and the lab-frame path (``e_z`` the field's axis)."""
+    plt = pyplot()
+    fig = plt.figure(figsize=(15, 4.8))
+    ax = fig.add_subplot(1, 3, 1)
+    for i in range(4):
+        ax.plot(sim.t, sim.q[:, i], label=f"$q_{i + 1}$")
+    ax.set_xlabel("time $t$ ($t_c$)")
+    ax.set_ylabel("quaternion components")
+    ax.legend(fontsize=9)
+    ax.set_title("orientation", fontsize=10)
+    ax = fig.add_subplot(1, 3, 2, projection="3d")
+    k = -1 if sim.converged_to is None else sim.converged_to
+    _draw_portrait(ax, [sim.q], [k], sim.equilibria, elev=25, azim=-60, linewidth=1.2)
+    ax.set_title("vector part of q ($q_4 \\geq 0$)", fontsize=10)
+    ax = fig.add_subplot(1, 3, 3, projection="3d")
+    x = sim.x
+    ax.plot(x[:, 0], x[:, 1], x[:, 2], color=_label_color(k), linewidth=1.0)
+    ax.scatter(*x[0], color="k", s=15, label="start")
+    ax.set_xlabel("$x_1$ ($l$)")
+    ax.set_ylabel("$x_2$ ($l$)")
+    ax.set_zlabel("$x_3$ ($l$)")
+    ax.set_title("lab-frame path", fontsize=10)
+    eqs = sim.equilibria
+    state = ("unconverged" if sim.converged_to is None
+             else f"reaches stable #{sim.converged_to}")
+    fig.suptitle(f"swimmer {eqs.swimmer.name}: Ma = {eqs.Ma:g}, cos psi = {eqs.cos_psi:g}, "
+                 f"t_end = {sim.t_end:g}: {state}", fontsize=11)
+    if path is None:
+        return fig
+    return save(fig, path)
