@@ -4,6 +4,7 @@ The specification is the paper "Relative Equilibria of Magnetic Micro-Swimmers"
 (Rüegg-Reymond & Lessinnes); see the README for a tour.
 """
 
+from . import dynamics, optimise, regimes
 from .chart import Chart
 from .equilibria import Equilibrium, EquilibriumBatch, EquilibriumSet, solve, solve_batch
 from .errors import AsymmetryWarning, InputError, SolverError, SymswimError
@@ -11,7 +12,7 @@ from .invariants import Invariants, invariants
 from .swimmer import Scaling, Swimmer, load_swimmer, swimmer_names
 
 __all__ = [
-    "Chart", "Equilibrium", "EquilibriumBatch", "EquilibriumSet", "solve", "solve_batch",
+    "dynamics", "optimise", "regimes", "Chart", "Equilibrium", "EquilibriumBatch", "EquilibriumSet", "solve", "solve_batch",
     "AsymmetryWarning", "InputError", "SolverError", "SymswimError", "Invariants", "invariants",
     "Scaling", "Swimmer", "load_swimmer", "swimmer_names",
 ]

@@ -338,6 +338,148 @@ def _item_table(ctx):
     return [md, csv]
 
 
+@item("vax-curves",
+      "v_ax against Ma for several psi (optimal magnetisations, clusters; sec. 4.4, 5)")
+def _item_vax_curves(ctx):
+    from .optimise import optimal_magnetisation
+    from .plotting.optimise import plot_vax_vs_Ma
+
+    n_theta = 801 if ctx.quick else 4001
+    outs = []
+    cps = (-0.15, -0.1, -0.05, 0.0, 0.05, 0.1, 0.15)
+    for name, label in (("A", "A"), ("B", "B")):
+        res = optimal_magnetisation(ctx.chart(name).swimmer, stable_check=not ctx.quick)
+        if res.best is None:
+            raise RuntimeError(f"no optimal magnetisation for {name}: {res.message}")
+        chart = ctx.chart(name, list(res.best.magnetisation))
+        outs.append(plot_vax_vs_Ma(chart, cps, ctx.path(f"vax_vs_Ma_optimal_m_{label}.png"),
+                                   n_theta=n_theta,
+                                   optima=[(res.Ma, abs(res.v_ax), "v_ax*")],
+                                   title=f"Shape of swimmer {label}, optimal magnetisation"))
+    cases = [("meshkati2014", None, "meshkati2014"), ("morozov2017-90", "m1", "morozov90_m1"),
+             ("morozov2017-90", "m3", "morozov90_m3"), ("morozov2017-90", "m2", "morozov90_m2"),
+             ("morozov2017-90", "mstar", "morozov90_mstar"),
+             ("morozov2017-122.7", "m3", "morozov122_m3"),
+             ("morozov2017-122.7", "mstar", "morozov122_mstar")]
+    for name, mag, label in cases:
+        outs.append(plot_vax_vs_Ma(ctx.chart(name, mag), cps, ctx.path(f"vax_vs_Ma_{label}.png"),
+                                   n_theta=n_theta, title=f"v_ax against Ma, {label}"))
+    return outs
+
+
+@item("optimal-magnetisation", "Table 'Optimal magnetisation' (sec. 4.4) and the Pareto curve")
+def _item_optimal_m(ctx):
+    from .optimise import optimal_magnetisation, pareto
+    from .plotting.optimise import plot_pareto
+
+    paper = {"A": ((-0.9833, 0.0, -0.1819), 9.7261e-4, 0.0333, 1.5708),
+             "B": ((0.0, 0.9955, -0.0949), 0.0223, 0.9880, 1.5708)}
+    lines = ["| shape | source | m* | v_ax* | Ma* | psi* (rad) |", "|---|---|---|---|---|---|"]
+    for name, (m_p, v_p, Ma_p, psi_p) in paper.items():
+        res = optimal_magnetisation(ctx.chart(name).swimmer, stable_check=not ctx.quick)
+        b = res.best
+        lines.append(f"| {name} | paper | ({', '.join(f'{x:.4f}' for x in m_p)}) | {v_p:.5g} | "
+                     f"{Ma_p:.4f} | {psi_p:.4f} |")
+        m = b.magnetisation if b is not None else np.full(3, np.nan)
+        psi = b.psi if b is not None else float("nan")
+        lines.append(f"| {name} | symswim | ({', '.join(f'{x:.4f}' for x in m)}) | "
+                     f"{abs(res.v_ax):.5g} | {res.Ma:.4f} | {psi:.4f} |")
+        sm = min(np.linalg.norm(m - np.array(m_p)), np.linalg.norm(m + np.array(m_p)))
+        ctx.claim("4.4", f"optimal magnetisation, shape {name}: m*",
+                  str(m_p), "(" + ", ".join(f"{x:.4f}" for x in m) + ")", sm < 2e-4)
+        rel = abs(abs(res.v_ax) - v_p) / v_p
+        ctx.claim("4.4", f"optimal magnetisation, shape {name}: v_ax*", f"{v_p:.5g}",
+                  f"{abs(res.v_ax):.5g}", rel < (5e-4 if name == "A" else 5e-3),
+                  "4th digit: the printed drag data give 9.7219e-4 (rounding them moves v_ax* by "
+                  "5e-8 only); the paper must have used other data" if name == "A" and rel >= 5e-4
+                  else "")
+        ctx.claim("4.4", f"optimal magnetisation, shape {name}: Ma*", f"{Ma_p:.4f}",
+                  f"{res.Ma:.4f}", round(res.Ma, 4) == Ma_p,
+                  "" if round(res.Ma, 4) == Ma_p else
+                  f"Ma* = |M22 n*| = sigma1(m*) = {res.Ma:.5f}; the printed value exceeds sigma1, "
+                  "impossible for an equilibrium")
+    md = ctx.path("table_optimal_magnetisation.md")
+    _atomic_write(md, "# Optimal magnetisation: paper vs symswim\n\n" + "\n".join(lines) + "\n")
+    outs = [md]
+    margins = np.linspace(0, 0.01, 4 if ctx.quick else 11)
+    sw = ctx.chart("A").swimmer
+    outs.append(plot_pareto(pareto(sw, margins), ctx.path("pareto_A.png"),
+                            title="Shape of A: fastest stable v_ax against the margin"))
+    return outs
+
+
+@item("section5-comparisons", "Best stable v_ax with psi free vs psi = pi/2 (section 5)")
+def _item_section5(ctx):
+    from .optimise import compare_psi
+
+    paper = {("morozov2017-90", "m1"): 26, ("morozov2017-90", "m3"): 13}
+    lines = ["| swimmer | m | sign | psi free: v_ax (Ma, cos psi) | psi = pi/2: v_ax (Ma) "
+             "| gain |",
+             "|---|---|---|---|---|---|"]
+    cases = [("meshkati2014", None), ("morozov2017-90", "m1"), ("morozov2017-90", "m3"),
+             ("morozov2017-90", "m2"), ("morozov2017-90", "mstar"), ("morozov2017-122.7", "m3"),
+             ("morozov2017-122.7", "mstar")]
+    best122 = {}
+    def cell(r, with_cos=True):
+        if not r.success:
+            return "no stable equilibrium"
+        b = r.best
+        return (f"{b.v_ax:.4e} ({b.Ma:.4f}, {b.cos_psi:.4f})" if with_cos
+                else f"{b.v_ax:.4e} ({b.Ma:.4f})")
+
+    for name, mag in cases:
+        comps = [c for c in compare_psi(ctx.chart(name, mag), seed=0)]
+        for c in comps:
+            lines.append(f"| {name} | {mag or ''} | {c.sign:+d} | {cell(c.free)} | "
+                         f"{cell(c.fixed, False)} | {100 * c.gain:.1f}% |")
+            if name.startswith("morozov2017-122.7") and c.free.success:
+                best122[(mag, c.sign)] = c
+        comps = [c for c in comps if c.free.success and c.fixed.success]
+        if (name, mag) in paper and comps:
+            c = max(comps, key=lambda c: abs(c.free.v_ax))
+            gain = 100 * c.gain
+            ctx.claim("5", f"{name} {mag}: gain of psi free over psi = pi/2",
+                      f"{paper[(name, mag)]}%", f"{gain:.1f}% (optimum at Ma = {c.free.Ma:.4f}, "
+                      f"cos psi = {c.free.cos_psi:.4f})", abs(gain - paper[(name, mag)]) < 2,
+                      "" if abs(gain - paper[(name, mag)]) < 2 else
+                      "the psi-free optimum agrees with the paper, but no equilibrium on the "
+                      "cos psi = 0 level set reaches the paper's implied reference speed: the "
+                      "best there (stable or not) is lower, so the paper's reference is wrong")
+    if best122:
+        vs = max(abs(c.free.v_ax) for k, c in best122.items() if k[0] == "mstar")
+        v3 = max(abs(c.free.v_ax) for k, c in best122.items() if k[0] == "m3")
+        ctx.claim("5", "122.7 deg cluster: largest v_ax (mstar, cos psi = 0)", "0.0025",
+                  f"{vs:.5f}", round(vs, 4) == 0.0025)
+        ctx.claim("5", "122.7 deg cluster: m3 only ~2% below mstar", "2%",
+                  f"{100 * (1 - v3 / vs):.1f}%", abs(100 * (1 - v3 / vs) - 2) < 1)
+    md = ctx.path("table_section5.md")
+    _atomic_write(md, "# Section 5: best stable axial speed, psi free vs psi = pi/2\n\n"
+                  + "\n".join(lines) + "\n")
+    return [md]
+
+
+@item("phase-portraits",
+      "Phase portraits and basins (sec. 4.4: A at (0.015, 0.01), B at (0.2198, -0.3989))")
+def _item_portraits(ctx):
+    from .dynamics import basins
+    from .plotting.dynamics import phase_portrait
+
+    outs = []
+    n = 400 if ctx.quick else 4000
+    for (name, mag), (Ma, cp), t_end, label in (((("A", None)), (0.015, 0.01), 5000.0, "A"),
+                                                 (B_TABLE, (0.2198, -0.3989), 2000.0, "B")):
+        sw = ctx.chart(name, mag).swimmer
+        res = basins(sw, Ma=Ma, cos_psi=cp, n=n, seed=0, t_end=t_end,
+                     n_plot=40 if ctx.quick else 150)
+        outs.append(phase_portrait(res, ctx.path(f"phase_portrait_{label}.png"),
+                                   title=f"Swimmer {label} at Ma = {Ma}, cos psi = {cp}"))
+        reached = 1 - res.unconverged
+        ctx.claim("4.4", f"{label}: trajectories end at one of the two stable equilibria",
+                  "all or almost all", f"{100 * reached:.2f}% of {n} (basins "
+                  + ", ".join(f"{f:.3f}" for f in res.fractions) + ")", reached > 0.98)
+    return outs
+
+
 def _atomic_write(path: Path, text: str):
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
