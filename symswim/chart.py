@@ -34,11 +34,22 @@ import math
 import casadi as ca
 import numpy as np
 
+from .errors import InputError
 from .invariants import Invariants, invariants
 from .swimmer import Swimmer
 from .symbolic import charpoly_coefficients, hat, vectorised_call
 
-__all__ = ["Chart", "TrigPoly", "ThetaEquation"]
+__all__ = ["Chart", "TrigPoly", "ThetaEquation", "as_chart"]
+
+
+def as_chart(obj) -> Chart:
+    """``obj`` if it is a :class:`Chart`, the chart of ``obj`` if it is a
+    :class:`~symswim.swimmer.Swimmer`; anything else is an :class:`InputError`."""
+    if isinstance(obj, Chart):
+        return obj
+    if isinstance(obj, Swimmer):
+        return Chart(obj)
+    raise InputError(f"expected a Swimmer or a Chart, got {type(obj).__name__}")
 
 
 class TrigPoly:

@@ -41,7 +41,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .chart import Chart
+from .chart import Chart, as_chart
 from .errors import InputError
 from .swimmer import Swimmer
 from .symbolic import rot_to_quat
@@ -468,7 +468,7 @@ def solve_batch(swimmer_or_chart, Ma, cos_psi, *, tol: float = DEFAULT_TOL,
     velocity : bool
         Compute ``v_ax`` (else NaN); regime diagrams do not need it.
     """
-    chart = _as_chart(swimmer_or_chart)
+    chart = as_chart(swimmer_or_chart)
     Ma, cos_psi = _validate_parameters(Ma, cos_psi)
     shape = Ma.shape
     th, ph, cnt = _solve_flat(chart, Ma.reshape(-1), cos_psi.reshape(-1), tol)
@@ -497,13 +497,6 @@ def solve_batch(swimmer_or_chart, Ma, cos_psi, *, tol: float = DEFAULT_TOL,
         eigenvalues=ev.reshape(shape + (MAX_EQUILIBRIA, 3)),
     )
 
-
-def _as_chart(obj) -> Chart:
-    if isinstance(obj, Chart):
-        return obj
-    if isinstance(obj, Swimmer):
-        return Chart(obj)
-    raise InputError(f"expected a Swimmer or a Chart, got {type(obj).__name__}")
 
 
 def equilibria_at(chart: Chart, theta: Sequence[float], phi: Sequence[float]) -> list:
@@ -548,7 +541,7 @@ def solve(swimmer_or_chart, Ma: float, cos_psi: float, *, tol: float = DEFAULT_T
     The equilibria are exact roots of the chart's theta equation (see the module docstring);
     each carries the residual of the six original conditions at the requested parameters.
     """
-    chart = _as_chart(swimmer_or_chart)
+    chart = as_chart(swimmer_or_chart)
     Ma_a, cp_a = _validate_parameters(Ma, cos_psi)
     if Ma_a.shape != ():
         raise InputError("solve takes scalar Ma and cos psi; use solve_batch for arrays")

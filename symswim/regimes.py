@@ -33,10 +33,9 @@ import math
 import casadi as ca
 import numpy as np
 
-from .chart import Chart
+from .chart import Chart, as_chart
 from .equilibria import solve_batch
 from .errors import InputError
-from .swimmer import Swimmer
 
 __all__ = [
     "RegimeDiagram", "Curve", "Boundaries", "Surface", "SelfIntersection", "EquilibriumRange",
@@ -60,13 +59,6 @@ def bialternate_product(A):
                      [a[2, 1], a[2, 2] + a[0, 0], a[0, 1]],
                      [-a[2, 0], a[1, 0], a[1, 1] + a[2, 2]]])
 
-
-def _as_chart(obj) -> Chart:
-    if isinstance(obj, Chart):
-        return obj
-    if isinstance(obj, Swimmer):
-        return Chart(obj)
-    raise InputError(f"expected a Swimmer or a Chart, got {type(obj).__name__}")
 
 
 # -- regime diagram ------------------------------------------------------------------------
@@ -118,7 +110,7 @@ def regime_diagram(swimmer_or_chart, Ma, cos_psi) -> RegimeDiagram:
     eigenvalue; the diagram shows the limit ``Ma -> 0+`` there (computed at
     ``Ma = 1e-6 sigma1``), which is what a user approaching ``Ma = 0`` sees.
     """
-    chart = _as_chart(swimmer_or_chart)
+    chart = as_chart(swimmer_or_chart)
     Ma = np.asarray(Ma, dtype=float)
     cos_psi = np.asarray(cos_psi, dtype=float)
     if Ma.ndim != 1 or cos_psi.ndim != 1 or Ma.size == 0 or cos_psi.size == 0:
@@ -235,7 +227,7 @@ def boundaries(swimmer_or_chart, *, n_theta: int = 721, n_phi: int = 361,
         ``phi`` is sampled in ``[phi_margin, pi - phi_margin]`` (at ``phi = 0, pi`` the chart
         collapses to ``Ma = 0``).
     """
-    chart = _as_chart(swimmer_or_chart)
+    chart = as_chart(swimmer_or_chart)
     fns = _defining_functions(chart)
     return Boundaries(folds=_trace(chart, fns["fold"], "fold", n_theta, n_phi, phi_margin),
                       hopfs=_trace(chart, fns["hopf"], "hopf", n_theta, n_phi, phi_margin))
@@ -258,7 +250,7 @@ class EquilibriumRange:
 def equilibrium_range(swimmer_or_chart, *, n: int = 181) -> EquilibriumRange:
     """Exact extent of the set of parameters with equilibria (grid search + Newton on the
     gradient of ``cos psi(theta, phi)``)."""
-    chart = _as_chart(swimmer_or_chart)
+    chart = as_chart(swimmer_or_chart)
     th, ph = ca.SX.sym("theta"), ca.SX.sym("phi")
     _, cp, _, _ = chart.chart(th, ph)
     x = ca.vertcat(th, ph)
@@ -311,7 +303,7 @@ def surface(swimmer_or_chart, *, n_theta: int = 181, n_phi: int = 91) -> Surface
     half of the columns and ``S2`` the second)."""
     from .equilibria import stability_index
 
-    chart = _as_chart(swimmer_or_chart)
+    chart = as_chart(swimmer_or_chart)
     th0 = chart.invariants.theta0
     th = np.linspace(th0 - math.pi, th0 + math.pi, n_theta)
     ph = np.linspace(0, math.pi, n_phi)
@@ -349,7 +341,7 @@ def self_intersections(swimmer_or_chart, *, n: int = 400) -> tuple:
     ``d``: ``phi = pi/2``, any ``theta``, partner ``theta + pi``.
     (``arccot`` with values in ``(0, pi)``.)
     """
-    chart = _as_chart(swimmer_or_chart)
+    chart = as_chart(swimmer_or_chart)
     inv = chart.invariants
     s1, s2 = inv.sigma1, inv.sigma2
     th = np.linspace(-math.pi, math.pi, n, endpoint=False) + math.pi / n
