@@ -1,0 +1,141 @@
+"""``symswim periodic``: branches of periodic orbits from Hopf points (collocation,
+pseudo-arclength continuation, Floquet multipliers), or attracting orbits from simulation."""
+
+from __future__ import annotations
+
+from ._common import add_json, add_swimmer, finite_float, load, positive_int, print_json
+
+__all__ = ["register"]
+
+
+def register(sub):
+    p = sub.add_parser("periodic", help="periodic orbits: from Hopf points with continuation, "
+                                        "or from simulation; Floquet stability")
+    add_swimmer(p)
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--from-hopf", action="store_true", dest="from_hopf",
+                     help="start branches at the swimmer's Hopf points")
+    src.add_argument("--from-simulation", action="store_true", dest="from_simulation",
+                     help="find attracting orbits at --Ma, --cos-psi by simulation, then refine")
+    p.add_argument("--continue", dest="parameter", choices=("Ma", "cos_psi", "period"),
+                   default="Ma", help="continuation parameter (period: the paper's "
+                                      "constant-period curves; default Ma)")
+    p.add_argument("--n-steps", type=positive_int, default=20, dest="n_steps",
+                   help="orbits per branch (default 20)")
+    p.add_argument("--per-curve", type=positive_int, default=1, dest="per_curve",
+                   help="starting vertices per Hopf curve (default 1: the middle)")
+    p.add_argument("--curve", type=int, action="append", default=None,
+                   help="use only this Hopf curve (index in `symswim regimes`; repeatable)")
+    p.add_argument("--T-max-factor", type=finite_float, default=20.0, dest="T_max_factor",
+                   help="stop a branch when the period exceeds this multiple of its start "
+                        "(default 20)")
+    p.add_argument("--n-intervals", type=positive_int, default=40, dest="n_intervals",
+                   help="collocation intervals (default 40)")
+    p.add_argument("--degree", type=positive_int, default=4,
+                   help="collocation points per interval (default 4)")
+    p.add_argument("--Ma", type=finite_float, default=None, help="Mason number (simulation)")
+    p.add_argument("--cos-psi", type=finite_float, default=None, dest="cos_psi",
+                   help="cosine of the cone angle (simulation)")
+    p.add_argument("--n", type=positive_int, default=4,
+                   help="random initial orientations (simulation, default 4)")
+    p.add_argument("--seed", type=int, default=0, help="seed (simulation)")
+    p.add_argument("--plot", metavar="FILE", help="write the foil figure (format from suffix)")
+    p.add_argument("--progress", action="store_true", default=None,
+                   help="show the progress bar even when stderr is not a terminal")
+    add_json(p)
+    p.set_defaults(run=_periodic)
+
+
+def _periodic(args):
+    from .. import periodic as pe
+    from ..errors import InputError, SolverError
+    from ..progress import Progress
+
+    sw = load(args)
+    if args.T_max_factor <= 1:
+        raise InputError(f"--T-max-factor must be > 1, got {args.T_max_factor}")
+    if args.n_intervals < 4:
+        raise InputError("--n-intervals must be >= 4")
+    branches = []
+    if args.from_simulation:
+        if args.Ma is None or args.cos_psi is None:
+            raise InputError("--from-simulation needs --Ma and --cos-psi")
+        if args.Ma < 0 or abs(args.cos_psi) > 1:
+            raise InputError("need Ma >= 0 and cos psi in [-1, 1]")
+        orbits = pe.orbit_from_simulation(sw, Ma=args.Ma, cos_psi=args.cos_psi, n=args.n,
+                                          seed=args.seed, n_intervals=args.n_intervals,
+                                          degree=args.degree)
+        orbits = [o for o in orbits if o.success]
+        if not orbits:
+            raise SolverError("no periodic orbit found: the trajectories settled on "
+                              "equilibria or did not close within the window")
+        records = [dict(o.as_dict(), branch=None) for o in orbits]
+    else:
+        if args.Ma is not None or args.cos_psi is not None:
+            raise InputError("--Ma/--cos-psi go with --from-simulation")
+        from ..chart import Chart
+        from ..regimes import boundaries
+
+        chart = Chart(sw)
+        bounds = boundaries(chart)
+        if args.curve is not None:
+            bad = [c for c in args.curve if not 0 <= c < len(bounds.hopfs)]
+            if bad:
+                raise InputError(f"--curve {bad[0]}: the swimmer has {len(bounds.hopfs)} Hopf "
+                                 f"curves (0..{len(bounds.hopfs) - 1})")
+        hps = pe.hopf_points(sw, per_curve=args.per_curve, curves=args.curve, bounds=bounds,
+                             chart=chart)
+        if not hps:
+            raise SolverError(f"swimmer {sw.name} has no Hopf points")
+        with Progress(len(hps) * args.n_steps, "periodic", enabled=args.progress) as bar:
+            for hp in hps:
+                br = pe.continue_branch(sw, hp, parameter=args.parameter,
+                                        n_steps=args.n_steps,
+                                        T_max=args.T_max_factor * hp.period,
+                                        n_intervals=args.n_intervals, degree=args.degree,
+                                        progress=bar)
+                branches.append(br)
+        if not any(b.orbits for b in branches):
+            raise SolverError("every branch failed at its first step: "
+                              + "; ".join(b.message for b in branches))
+        records = [dict(o.as_dict(), branch=i) for i, b in enumerate(branches)
+                   for o in b.orbits]
+    if args.plot:
+        from ..plotting.periodic import plot_foil
+
+        if branches:
+            plot_foil(branches, args.plot, bounds=bounds,
+                      title=f"periodic orbits of swimmer {sw.name} ({args.parameter})")
+        else:
+            from ..plotting.periodic import plot_orbit
+
+            plot_orbit(orbits[0], args.plot)
+    if args.json:
+        print_json({"orbits": records,
+                    "branches": [_branch_record(i, b) for i, b in enumerate(branches)]})
+        return
+    print(f"swimmer {sw.name}: {len(records)} periodic orbits "
+          f"({sum(r['stable'] for r in records)} stable)")
+    for i, b in enumerate(branches):
+        hp = b.start
+        ns = sum(o.stable for o in b.orbits)
+        print(f"  branch {i}: Hopf curve {hp.curve} at Ma = {hp.Ma:.5g}, cos psi = "
+              f"{hp.cos_psi:.5g} (T0 = {hp.period:.4g}, regimes {'|'.join(hp.regimes)}): "
+              f"{len(b.orbits)} orbits, {ns} stable; {b.message}")
+        for ev in b.events:
+            o = b.orbits[ev["index"]]
+            print(f"    {ev['kind']} near Ma = {o.Ma:.5g}, cos psi = {o.cos_psi:.5g}")
+    if not branches:
+        for r in records:
+            mods = ", ".join(f"{m:.4g}" for m in r["nontrivial_multipliers_abs"])
+            print(f"  T = {r['period']:.6g}, |nontrivial multipliers| = {mods}, "
+                  f"{'stable' if r['stable'] else 'unstable'}")
+
+
+def _branch_record(i, b):
+    hp = b.start
+    return {"index": i, "success": b.success, "message": b.message, "parameter": b.parameter,
+            "n_orbits": len(b.orbits), "events": list(b.events), "stats": b.stats,
+            "hopf": {"curve": hp.curve, "Ma": hp.Ma, "cos_psi": hp.cos_psi,
+                     "omega": hp.omega, "period": hp.period,
+                     "real_eigenvalue": hp.real_eigenvalue, "regimes": list(hp.regimes)}}
