@@ -480,6 +480,44 @@ def _item_portraits(ctx):
     return outs
 
 
+@item("foils", "Foils of periodic orbits from the Hopf curves (sec. 4.3; A and B)")
+def _item_foils(ctx):
+    from .periodic import foil, hopf_points
+    from .plotting.periodic import plot_foil
+    from .regimes import regime_diagram
+
+    outs = []
+    for (name, mag), label, border in (((("A", None)), "A", "2/4"), (B_TABLE, "B", None)):
+        chart = ctx.chart(name, mag)
+        sw = chart.swimmer
+        bounds = ctx.bounds(name, mag)
+        starts = hopf_points(sw, per_curve=1, bounds=bounds, chart=chart)
+        curves = sorted({hp.curve for hp in starts if hp.real_eigenvalue < 0
+                         and (border is None or border in hp.regimes)})
+        foils = [foil(sw, c, n_points=2 if ctx.quick else 5, n_steps=8 if ctx.quick else 40,
+                      bounds=bounds, chart=chart) for c in curves]
+        Ma, cp, _ = _regime_grid(ctx, chart)
+        plot_foil(foils, ctx.path(f"foils_{label}.png"), diagram=regime_diagram(chart, Ma, cp),
+                  bounds=bounds, title=f"Periodic orbits from the Hopf curves, swimmer {label}")
+        outs.append(ctx.path(f"foils_{label}.png"))
+        by_regime = {}
+        for f, c in zip(foils, curves):
+            key = next(hp.regimes for hp in starts if hp.curve == c)
+            orbits = [o for br in f.branches for o in br.orbits]
+            n_st = sum(o.stable for o in orbits)
+            by_regime.setdefault("0/4" if "0/4" in key else "2/4" if "2/4" in key else "other",
+                                 []).append((n_st, len(orbits)))
+        for reg, vals in by_regime.items():
+            n_st, n = sum(v[0] for v in vals), sum(v[1] for v in vals)
+            if reg == "2/4":
+                ctx.claim("4.3", f"{label}: orbits born on the Hopf curve bordering 2/4",
+                          "all unstable", f"{n_st} stable of {n}", n_st == 0)
+            elif reg == "0/4":
+                ctx.claim("4.3", f"{label}: foil of the Hopf curve bordering 0/4",
+                          "some orbits stable", f"{n_st} stable of {n}", n_st > 0)
+    return outs
+
+
 def _atomic_write(path: Path, text: str):
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
