@@ -1,0 +1,110 @@
+"""``symswim transition``: design a minimum-time (or minimum-effort) switch between the two
+stable branches at a bistable ``(Ma, cos psi)`` and verify it by simulation."""
+
+from __future__ import annotations
+
+from ._common import add_json, add_swimmer, finite_float, load, positive_int, print_json
+
+__all__ = ["register"]
+
+
+def _pair(text, what):
+    from ..errors import InputError
+
+    parts = text.split(",")
+    try:
+        lo, hi = (float(x) for x in parts)
+    except ValueError:
+        raise InputError(f"{what} must be LO,HI, got {text!r}") from None
+    return lo, hi
+
+
+def register(sub):
+    p = sub.add_parser("transition",
+                       help="optimal control from one stable branch to the other (OCP)")
+    add_swimmer(p)
+    p.add_argument("--Ma", type=finite_float, required=True,
+                   help="Mason number of the bistable operating point")
+    p.add_argument("--cos-psi", type=finite_float, required=True, dest="cos_psi",
+                   help="cos psi of the bistable operating point")
+    p.add_argument("--to", choices=("faster", "slower"), required=True,
+                   help="target: the stable equilibrium with the larger (smaller) |v_ax|")
+    p.add_argument("--Ma-bounds", dest="Ma_bounds", metavar="LO,HI",
+                   help="bounds on Ma(t) (default 0,sigma1)")
+    p.add_argument("--cos-psi-bounds", dest="cos_psi_bounds", metavar="LO,HI",
+                   help="bounds on cos psi(t) (default -1,1); e.g. --cos-psi-bounds=-0.16,0.16")
+    p.add_argument("--N", type=positive_int, default=50, help="control intervals (default 50)")
+    p.add_argument("--degree", type=positive_int, default=3,
+                   help="collocation degree (default 3)")
+    p.add_argument("--scheme", choices=("radau", "legendre"), default="radau")
+    p.add_argument("--objective", choices=("time", "effort"), default="time",
+                   help="minimum time, or minimum control variation at fixed --T")
+    p.add_argument("--T", type=finite_float, default=None,
+                   help="duration of the control action for --objective effort (units t_c)")
+    p.add_argument("--slew", metavar="DMA,DCOS",
+                   help="bounds on |dMa/dt| and |dcos psi/dt| (per t_c)")
+    p.add_argument("--settle", type=finite_float, default=None,
+                   help="settling time allowed after T to enter the certified region "
+                        "(default 3 time constants of the target)")
+    p.add_argument("--baselines", action="store_true",
+                   help="also time the paper's handling paths and jump-and-dwell (slower)")
+    p.add_argument("--plot", metavar="FILE", help="write a figure (format from the suffix)")
+    add_json(p)
+    p.set_defaults(run=_transition)
+
+
+def _transition(args):
+    from .. import transition as tr
+    from ..errors import InputError, SolverError
+
+    sw = load(args)
+    Mb = None if args.Ma_bounds is None else _pair(args.Ma_bounds, "--Ma-bounds")
+    Cb = None if args.cos_psi_bounds is None else _pair(args.cos_psi_bounds, "--cos-psi-bounds")
+    slew = None if args.slew is None else _pair(args.slew, "--slew")
+    if args.objective == "effort" and args.T is None:
+        raise InputError("--objective effort needs --T")
+    res = tr.design_transition(sw, Ma=args.Ma, cos_psi=args.cos_psi, to=args.to,
+                               Ma_bounds=Mb, cos_psi_bounds=Cb, N=args.N, degree=args.degree,
+                               scheme=args.scheme, objective=args.objective, T=args.T,
+                               slew=slew, settle=args.settle)
+    out = res.as_dict()
+    bls = {}
+    if args.baselines:
+        bls = tr.baselines(sw, res.endpoints, Ma_bounds=res.options["Ma_bounds"],
+                           cos_psi_bounds=res.options["cos_psi_bounds"])
+        out["baselines"] = {k: {"T": b.T, "success": b.success, "side": b.side,
+                                "ratio": res.T / b.T if b.success else None}
+                            for k, b in bls.items()}
+    if args.plot and res.control is not None:
+        import numpy as np
+
+        from ..plotting.transition import plot_transition
+        from ..regimes import boundaries, regime_diagram
+
+        (m0, m1), (c0, c1) = res.options["Ma_bounds"], res.options["cos_psi_bounds"]
+        dm, dc = 0.05 * (m1 - m0), 0.05 * (c1 - c0)
+        diag = regime_diagram(sw, np.linspace(max(m0 - dm, 0), m1 + dm, 160),
+                              np.linspace(max(c0 - dc, -1), min(c1 + dc, 1), 160))
+        designs = {"OCP": res.control}
+        designs.update({k: b.control for k, b in bls.items() if b.success})
+        plot_transition(sw, designs, args.plot, ends=res.endpoints, diagram=diag,
+                        bounds=boundaries(sw))
+    if args.json:
+        print_json(out)
+    else:
+        e = res.endpoints
+        print(f"swimmer {sw.name}: Ma = {e.Ma:g}, cos psi = {e.cos_psi:g}, to the {e.to} "
+              f"branch (v_ax {e.source.v_ax:.4e} -> {e.target.v_ax:.4e})")
+        print(f"  {res.message}")
+        print(f"  T = {res.T:.6g} t_c on N = {res.stats['N']} intervals "
+              f"(initial guess: {res.stats['init']})")
+        v = res.verification
+        if v is not None:
+            print(f"  verification (Dormand-Prince, then hold for {v.t_end - res.T:.4g}): "
+                  f"{v.message}; settled q = [{', '.join(f'{x:.5f}' for x in v.q_final)}], "
+                  f"v_ax = {v.v_ax_final:.4e}")
+        for k, b in bls.items():
+            r = f"{res.T / b.T:.3f}" if b.success else "-"
+            print(f"  baseline {k:9s} T = {b.T:.5g}  OCP/baseline = {r}")
+    if not res.success:
+        raise SolverError(f"transition not designed: {res.message}")

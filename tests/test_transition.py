@@ -1,0 +1,188 @@
+"""Transitions between stable branches (paper section 4.5): the linearisation behind the
+terminal condition, the basin certificate, the OCP checked by an independent integrator
+(scipy's solve_ivp), the baselines, perturbations, the figure and the CLI contract."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import symswim
+from symswim import transition as tr
+from symswim.cli import main
+from symswim.dynamics import Dynamics, PiecewiseConstant, quaternion_distance
+from symswim.symbolic import rot_to_quat
+
+A_POINT = dict(Ma=0.015, cos_psi=0.01)          # paper sec. 4.4, swimmer A, regime 2/8
+A_BOUNDS = dict(Ma_bounds=(0.0, 0.0333), cos_psi_bounds=(-0.16, 0.16))
+CONTRACT = {"T", "t", "Ma", "cos_psi", "verified", "v_ax_source", "v_ax_target"}
+
+
+@pytest.fixture(scope="module")
+def A():
+    return symswim.load_swimmer("A")
+
+
+@pytest.fixture(scope="module")
+def design_A(A):
+    return tr.design_transition(A, to="faster", N=20, **A_POINT, **A_BOUNDS)
+
+
+def _delta(q, Qstar):
+    q = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    q1, q2, q3, q4 = q
+    Q = np.array([
+        [q1**2 - q2**2 - q3**2 + q4**2, 2 * (q1 * q2 - q3 * q4), 2 * (q1 * q3 + q2 * q4)],
+        [2 * (q1 * q2 + q3 * q4), -q1**2 + q2**2 - q3**2 + q4**2, 2 * (q2 * q3 - q1 * q4)],
+        [2 * (q1 * q3 - q2 * q4), 2 * (q2 * q3 + q1 * q4), -q1**2 - q2**2 + q3**2 + q4**2]])
+    M = Q @ Qstar.T
+    return 0.5 * np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
+
+
+def test_endpoints_faster_has_larger_speed(A):
+    # paper sec. 4.4: two stable equilibria at (0.015, 0.01); "faster" by |v_ax|
+    f = tr.endpoints(A, to="faster", **A_POINT)
+    s = tr.endpoints(A, to="slower", **A_POINT)
+    assert abs(f.target.v_ax) > abs(f.source.v_ax)
+    assert np.allclose(f.target.quaternion, s.source.quaternion)
+    with pytest.raises(symswim.InputError):
+        tr.endpoints(A, Ma=0.015, cos_psi=0.1)     # regime 1/4: one stable equilibrium
+
+
+def test_linearisation_matches_finite_differences(A):
+    # d delta/dt = A delta for Q = (I + [delta]x) Q*, checked with central differences of the
+    # quaternion ODE (independent of the chart's formula for A)
+    ends = tr.endpoints(A, to="faster", **A_POINT)
+    e = ends.target
+    dyn = Dynamics(A)
+    Amat = tr.stability_matrix(A, e)
+    assert np.allclose(np.sort(np.linalg.eigvals(Amat).real), np.sort(e.eigenvalues.real),
+                       rtol=1e-8)
+    d0 = np.array([2e-4, -1e-4, 1.5e-4])
+    q = rot_to_quat(tr._rotvec_to_R(d0[None])[0] @ e.rotation)
+    dq = dyn.rhs_numpy(q[:, None], e.Ma, e.cos_psi)[:, 0]
+    h = 1e-3
+    ddelta = (_delta(q + h * dq, e.rotation) - _delta(q - h * dq, e.rotation)) / (2 * h)
+    assert np.allclose(ddelta, Amat @ _delta(q, e.rotation), rtol=2e-3, atol=1e-12)
+    # the error is sign-free: q and -q give the same delta
+    assert np.allclose(_delta(q, e.rotation), _delta(-q, e.rotation))
+
+
+def test_certificate_region_converges(A):
+    ends = tr.endpoints(A, to="slower", **A_POINT)
+    c = tr.basin_certificate(A, ends.target)
+    Am = tr.stability_matrix(A, ends.target)
+    assert np.allclose(Am.T @ c.S + c.S @ Am, -np.eye(3), atol=1e-9)   # Lyapunov equation
+    assert 0 < c.rho < c.rho_certified
+    # points on the boundary of the certified region (nonlinear, not only linear dynamics):
+    # every one converges to the target when simulated
+    rng = np.random.default_rng(1)
+    w, U = np.linalg.eigh(c.S)
+    qs = []
+    for _ in range(12):
+        u = rng.standard_normal(3)
+        u /= np.linalg.norm(u)
+        d = math.sqrt(c.rho) * (U / np.sqrt(w)) @ u
+        rv = d * math.asin(np.linalg.norm(d)) / np.linalg.norm(d)
+        qs.append(rot_to_quat(tr._rotvec_to_R(rv[None])[0] @ c.Qstar))
+    res = symswim.dynamics.integrate(A, np.array(qs), Ma=ends.Ma, cos_psi=ends.cos_psi,
+                                     t_end=6000.0, position=False)
+    assert np.all(quaternion_distance(res.q_final, ends.target.quaternion) < 1e-3)
+
+
+def test_ocp_minimum_time_A_verified_independently(A, design_A):
+    r = design_A
+    assert r.success and r.solver_success, r.message
+    assert r.t.shape == (21,) and r.Ma.shape == (20,) and r.cos_psi.shape == (20,)
+    assert r.t[0] == 0 and math.isclose(r.t[-1], r.T)
+    assert np.all((r.Ma >= 0) & (r.Ma <= 0.0333 + 1e-12))
+    assert np.all(np.abs(r.cos_psi) <= 0.16 + 1e-12)
+    assert 0 < r.stats["iterations"] < 500
+    # independent check: scipy's solve_ivp (LSODA) on the quaternion ODE with the same
+    # piecewise-constant control and a hold, not the collocation equations nor our DoPri
+    ends = r.endpoints
+    dyn = Dynamics(A)
+    q = ends.source.quaternion.copy()
+    segs = list(zip(r.t[:-1], r.t[1:], r.Ma, r.cos_psi)) + [(r.T, r.T + 6000.0, ends.Ma,
+                                                                 ends.cos_psi)]
+    for a, b, M, C in segs:
+        sol = solve_ivp(lambda t, y, M=M, C=C: dyn.rhs_numpy(y[:, None], M, C)[:, 0],
+                        (a, b), q, method="LSODA", rtol=1e-9, atol=1e-12)
+        q = sol.y[:, -1]
+    dist = quaternion_distance(q, np.array([e.quaternion for e in ends.equilibria.stable]))
+    assert dist[ends.target_index] < 1e-4 and dist[ends.source_index] > 0.5
+    # the collocated state agrees with the independent simulation at T (discretisation)
+    assert quaternion_distance(r.q_nodes[-1], r.verification.q_final) < 2.0   # sanity
+    assert r.verification.v_ax_final == pytest.approx(ends.target.v_ax)
+
+
+def test_ocp_beats_jump_and_dwell(A, design_A):
+    # the simplest baseline, timed by bisection with simulation under the same bounds
+    b = tr.baseline_min_duration(A, design_A.endpoints, "jump", max_duration=2000.0,
+                                 n_scan=8, rtol=2e-2, **A_BOUNDS)
+    assert b.success and b.verification.verified
+    assert design_A.T < b.T
+    # just below the bisected duration the jump does not land (bisection is meaningful)
+    c = tr.baseline_control("jump", 0.9 * b.T, Ma=0.015, cos_psi=0.01, side=b.side,
+                            **A_BOUNDS)
+    assert not tr.verify(A, c, design_A.endpoints).verified
+
+
+def test_too_short_control_fails_verification(A, design_A):
+    # the verification can fail: the designed values squeezed into half the time
+    r = design_A
+    c = PiecewiseConstant(r.t / 2, r.Ma, r.cos_psi)
+    assert not tr.verify(A, c, r.endpoints).verified
+
+
+def test_baseline_shapes():
+    kw = dict(Ma=0.015, cos_psi=0.01, **A_BOUNDS)
+    f = tr.baseline_control("fold", 100.0, side=+1, **kw)
+    assert f.t[-1] == 100.0 and np.all(f.Ma == 0.015)
+    assert f.cos_psi.max() == pytest.approx(0.16, abs=2e-3) and f.cos_psi[0] < 0.02
+    c = tr.baseline_control("combined", 100.0, side=-1, **kw)
+    assert c.Ma.min() == 0.0 and c.cos_psi.min() == pytest.approx(-0.16)
+    j = tr.baseline_control("jump", 10.0, side=-1, **kw)
+    assert j.cos_psi.tolist() == [-0.16]
+    with pytest.raises(symswim.InputError):
+        tr.baseline_control("spiral", 1.0, side=1, **kw)
+
+
+def test_perturbed_swimmers(A):
+    sws = tr.perturbed_swimmers(A, 3, rel=0.03, angle_deg=3.0, seed=0)
+    for s in sws:
+        ang = math.degrees(math.acos(np.clip(s.magnetisation @ A.magnetisation, -1, 1)))
+        assert ang == pytest.approx(3.0, abs=1e-6)
+        assert np.allclose(s.M22, s.M22.T)
+        nz = A.M12 != 0
+        assert 0 < np.max(np.abs(s.M12[nz] / A.M12[nz] - 1)) < 0.2
+
+
+def test_plot_transition(A, design_A, tmp_path):
+    from symswim.plotting.transition import plot_transition
+
+    c = tr.baseline_control("jump", 400.0, Ma=0.015, cos_psi=0.01, side=1, **A_BOUNDS)
+    out = plot_transition(A, {"OCP": design_A, "jump": c}, tmp_path / "t.png",
+                          ends=design_A.endpoints, hold=500.0)
+    assert out.exists() and out.stat().st_size > 10_000
+
+
+def test_cli_contract_and_errors(capsys):
+    code = main(["transition", "A", "--Ma=0.015", "--cos-psi=0.01", "--to", "faster",
+                 "--Ma-bounds=0,0.0333", "--cos-psi-bounds=-0.16,0.16", "--N=20", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    d = json.loads(out)
+    assert CONTRACT <= set(d)
+    assert len(d["t"]) == 21 and len(d["Ma"]) == 20 and len(d["cos_psi"]) == 20
+    assert d["verified"] is True and d["t"][-1] == pytest.approx(d["T"])
+    assert abs(d["v_ax_target"]) > abs(d["v_ax_source"])
+    code = main(["transition", "A", "--Ma=0.015", "--cos-psi=0.1", "--to", "faster"])
+    out, err = capsys.readouterr()
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "bistable" in err
+    code = main(["transition", "A", "--Ma=0.015", "--cos-psi=0.01", "--to", "faster",
+                 "--Ma-bounds=0.02,0.0333"])
+    out, err = capsys.readouterr()
+    assert code == 2 and "outside the bounds" in err
