@@ -1,0 +1,176 @@
+"""``symswim hydro helix|beads|mesh``: drag matrices from a shape, written as a swimmer file."""
+
+from __future__ import annotations
+
+from ._common import add_json, finite_float, parse_vector, positive_int, print_json
+
+__all__ = ["register"]
+
+JSON_KEYS = ("D11", "D12", "D22", "error_estimate", "centroid")
+
+
+def register(sub):
+    p = sub.add_parser("hydro", help="Stokes drag matrix of a shape (helix, beads, mesh) -> "
+                                     "swimmer file")
+    kinds = p.add_subparsers(dest="shape_kind", metavar="SHAPE")
+
+    h = kinds.add_parser("helix", help="capped helical rod of the paper's appendix A")
+    h.add_argument("--helix-radius", type=finite_float, required=True, dest="helix_radius")
+    h.add_argument("--pitch", type=finite_float, required=True)
+    h.add_argument("--arc-length", type=finite_float, required=True, dest="arc_length",
+                   help="arc length of the centreline (caps excluded)")
+    h.add_argument("--section-radius", type=finite_float, required=True, dest="section_radius")
+    _common(h)
+
+    b = kinds.add_parser("beads", help="rigid cluster of spheres (touching allowed)")
+    b.add_argument("--centres", help="bead centres 'x,y,z;x,y,z;...'")
+    b.add_argument("--radii", help="bead radii 'r1,r2,...' (one value: all equal)")
+    b.add_argument("--file", help="text file with one bead per line: x y z r")
+    b.add_argument("--three-bead", type=finite_float, metavar="ANGLE", dest="three_bead",
+                   help="three touching beads with this vertex angle [deg] (radius from "
+                        "--radii, default 1)")
+    _common(b)
+
+    m = kinds.add_parser("mesh", help="closed triangulated surface (STL ascii/binary, OBJ)")
+    m.add_argument("path", metavar="FILE", help="FILE.stl or FILE.obj")
+    m.add_argument("--scale", type=finite_float, default=1.0,
+                   help="multiply the mesh coordinates by this factor (default 1)")
+    _common(m)
+    p.set_defaults(run=_run)
+
+
+def _common(p):
+    p.add_argument("--magnetisation", metavar="X,Y,Z",
+                   help="body-frame magnetisation direction of the swimmer file (default "
+                        "1,0,0)")
+    p.add_argument("--out", metavar="FILE.toml", help="write a swimmer file")
+    p.add_argument("--name", help="swimmer name in the file (default: the file's stem)")
+    p.add_argument("--tolerance", type=finite_float, default=0.01,
+                   help="target estimated relative error (default 0.01); panels are doubled "
+                        "until it is met")
+    p.add_argument("--panels", type=positive_int, default=1200,
+                   help="panels of the finer of the two solves to start with (default 1200)")
+    p.add_argument("--max-panels", type=positive_int, default=4000, dest="max_panels",
+                   help="largest number of panels tried (default 4000; memory ~ 72 N^2 bytes)")
+    p.add_argument("--reference-point", metavar="X,Y,Z", dest="reference_point",
+                   help="reference point of the torques (default: the volume centroid)")
+    add_json(p)
+
+
+def _shape(args):
+    from pathlib import Path
+
+    from ..errors import InputError
+    from ..shapes import Beads, Helix, read_mesh
+
+    if args.shape_kind == "helix":
+        return Helix(args.helix_radius, args.pitch, args.arc_length, args.section_radius)
+    if args.shape_kind == "beads":
+        if args.three_bead is not None:
+            r = parse_vector(args.radii, 1, "--radii")[0] if args.radii else 1.0
+            return Beads.three_bead(args.three_bead, r)
+        if args.file:
+            try:
+                text = Path(args.file).read_text(encoding="utf-8")
+                rows = [ln.split() for ln in text.splitlines()
+                        if ln.strip() and not ln.lstrip().startswith("#")]
+                vals = [[float(x) for x in r] for r in rows]
+            except OSError as exc:
+                raise InputError(f"cannot read {args.file!r}: {exc.strerror}") from None
+            except ValueError:
+                raise InputError(f"{args.file}: each line must be 'x y z r'") from None
+            if not vals or any(len(v) != 4 for v in vals):
+                raise InputError(f"{args.file}: each line must be 'x y z r'")
+            return Beads([v[:3] for v in vals], [v[3] for v in vals])
+        if not args.centres or not args.radii:
+            raise InputError("give --centres and --radii, --file, or --three-bead")
+        centres = [parse_vector(c, 3, "each bead centre") for c in args.centres.split(";")]
+        radii = parse_vector(args.radii, len(args.radii.split(",")), "--radii")
+        return Beads(centres, radii)
+    mesh = read_mesh(args.path)
+    if args.scale != 1.0:
+        if not args.scale > 0:
+            raise InputError("--scale must be positive")
+        from ..shapes import TriangleMesh
+
+        mesh = TriangleMesh(mesh.vertices * args.scale, mesh.faces, name=mesh.name)
+    return mesh
+
+
+def _run(args):
+    from pathlib import Path
+
+    from ..errors import InputError, SolverError
+    from ..hydro import resistance_to_tolerance
+    from ..progress import Progress
+
+    if args.shape_kind is None:
+        raise InputError("hydro needs a shape: helix, beads or mesh")
+    shape = _shape(args)
+    m = parse_vector(args.magnetisation, 3, "--magnetisation") if args.magnetisation \
+        else [1.0, 0.0, 0.0]
+    ref = parse_vector(args.reference_point, 3, "--reference-point") \
+        if args.reference_point else None
+    if args.max_panels < args.panels:
+        raise InputError("--max-panels must be at least --panels")
+    with Progress(1.0, "hydro") as bar:
+        res = resistance_to_tolerance(shape, tolerance=args.tolerance, panels=args.panels,
+                                      max_panels=args.max_panels, reference_point=ref,
+                                      progress=lambda f: bar.advance(f - bar.done))
+    if not res.success:
+        raise SolverError(res.message)
+    if args.out:
+        sw = to_swimmer(res, shape, m, name=args.name or Path(args.out).stem)
+        sw.save(args.out)
+    if args.json:
+        d = {k: v for k, v in res.as_dict().items()}
+        d["file"] = args.out
+        print_json(d)
+        return
+    _print_human(res, args.out)
+
+
+def to_swimmer(res, shape, magnetisation, *, name):
+    """The :class:`~symswim.swimmer.Swimmer` of a resistance result (metadata: geometry and
+    the solver's error estimate)."""
+    from ..swimmer import Swimmer
+
+    geometry = dict(shape.geometry())
+    if geometry.get("kind") == "beads":  # flat lists only (one level of tables)
+        geometry["centres"] = [x for c in geometry["centres"] for x in c]
+    hydro = {"method": res.stats["method"], "error_estimate": res.error_estimate,
+             "error_D11": res.block_errors["D11"], "error_D12": res.block_errors["D12"],
+             "error_D22": res.block_errors["D22"],
+             "reference_point": res.reference_point.tolist(),
+             "centroid": res.centroid.tolist(), "volume": res.volume,
+             "panels": [lv["n_panels"] for lv in res.levels]}
+    source = (f"symswim hydro {geometry['kind']}: Stokes drag (eta = 1, input length unit) about "
+              f"the {_where(res)}"
+              f", estimated relative error {res.error_estimate:.1e}")
+    return Swimmer.from_drag(res.D11, res.D12, res.D22, magnetisation, name=name,
+                             source=source, symmetrise=True,
+                             metadata={"geometry": geometry, "hydro": hydro})
+
+
+def _print_human(res, out):
+    import numpy as np
+
+    with np.printoptions(precision=5, suppress=True, linewidth=100):
+        print(f"drag matrix about {np.array2string(res.reference_point, precision=5)} "
+              f"(volume centroid {np.array2string(res.centroid, precision=5)})")
+        for name in ("D11", "D12", "D22"):
+            print(f"{name} =\n{getattr(res, name)}")
+    errs = res.block_errors
+    print(f"estimated relative error {res.error_estimate:.2e} (D11 {errs['D11']:.1e}, "
+          f"D12 {errs['D12']:.1e}, D22 {errs['D22']:.1e}); panels "
+          f"{[lv['n_panels'] for lv in res.levels]}, {res.stats['seconds']:.1f} s")
+    if out:
+        print(f"wrote {out}")
+
+
+def _where(res):
+    import numpy as np
+
+    if np.allclose(res.reference_point, res.centroid, rtol=0, atol=1e-12):
+        return "volume centroid"
+    return f"point {res.reference_point.tolist()}"

@@ -1,0 +1,737 @@
+"""Stokes resistance (drag) matrices of rigid bodies from their shape, reference points and frames.
+
+Method
+------
+A first-kind boundary-integral (single-layer) formulation, the classical method of Youngren &
+Acrivos (J. Fluid Mech. 69, 377, 1975) and Pozrikidis (*Boundary Integral and Singularity Methods
+for Linearized Viscous Flow*, 1992, ch. 4): a rigid body moving with velocity ``U`` and angular
+velocity ``Omega`` about a point ``x0`` in unbounded fluid (viscosity ``eta = 1``) satisfies
+
+    U + Omega x (x - x0) = int_S G(x - y) f(y) dA(y),   G(r) = (I / |r| + r r^T / |r|^3) / (8 pi),
+
+for ``x`` on the surface, ``f`` the traction the body exerts on the fluid. Discretisation:
+
+* the surface is a set of curved six-node triangles (:mod:`symswim.shapes`; exact nodes for
+  parametric shapes), ``f`` is constant on each panel;
+* the equation is imposed in a Galerkin-like sense with one-point outer quadrature (collocation
+  at the panel centres ``x_i`` times the panel area ``A_i``); the matrix ``S_ij = A_i int_{T_j}
+  G(x_i - y) dA`` approximates the symmetric positive definite Galerkin matrix, so it is
+  symmetrised and factorised by Cholesky;
+* inner integrals: the self panel by the Duffy transformation about ``x_i`` (three sub-
+  triangles, Gauss-Legendre in both directions: the 1/r singularity is cancelled by the
+  Jacobian), neighbouring panels by adaptive subdivision until every piece is at least
+  ``near`` times its size away from ``x_i``, all others by a 2 x 2 collapsed Gauss rule;
+* the drag ``D = R^T W S^-1 W R`` (``R`` the rigid-motion matrix, ``W`` the panel areas) is
+  symmetric positive definite by construction.
+
+The discretisation error decreases like ``h^2`` (``h`` the mean panel size; measured in the tests
+and in ``bench/bench_hydro.py``). Every result solves at two panel sizes ``h1 > h2`` and returns
+the Richardson extrapolation ``D = D2 + (D2 - D1) / ((h1/h2)^2 - 1)`` with the size of that
+correction as the error estimate (a conservative estimate: the extrapolated value is usually an
+order of magnitude closer to the limit).
+
+Conventions
+-----------
+Drag blocks (the paper's ``D``): the force and torque (about the reference point ``x0``) the
+body exerts on the fluid are ``F = D11 U + D12 Omega``, ``tau = D12^T U + D22 Omega``; units
+``eta l``, ``eta l^2``, ``eta l^3`` with ``l`` the input length unit. Mobility blocks are those
+of ``M = D^-1``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Mapping
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from .errors import InputError, SolverError
+from .shapes import Surface, p2_basis, triangle_rule
+
+__all__ = [
+    "Resistance",
+    "resistance",
+    "resistance_to_tolerance",
+    "solve_surface",
+    "hat",
+    "shift_drag",
+    "shift_mobility",
+    "rotate_blocks",
+    "centre_of_mobility",
+    "mobility_blocks",
+    "drag_blocks",
+    "optimal_speed_bound",
+    "DesignSweep",
+    "design_sweep",
+    "relative_frobenius",
+    "sphere_reference",
+    "prolate_spheroid_reference",
+    "touching_spheres_reference",
+]
+
+_EIGHT_PI = 8.0 * math.pi
+
+
+# -- small linear algebra -------------------------------------------------------------------------
+def hat(v) -> np.ndarray:
+    """``[v]x``, the matrix with ``[v]x w = v x w``."""
+    v = np.asarray(v, dtype=float)
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def relative_frobenius(a, b) -> float:
+    """``|a - b|_F / |b|_F``."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return float(np.linalg.norm(a - b) / np.linalg.norm(b))
+
+
+def shift_drag(D11, D12, D22, r):
+    """Drag blocks about the point ``x0 + r`` from those about ``x0``.
+
+    With ``U_x0 = U' + [r]x Omega`` (rigid motion) and ``tau' = tau - r x F``:
+    ``D11' = D11``, ``D12' = D12 + D11 [r]x``,
+    ``D22' = D22 + D12^T [r]x - [r]x D12 - [r]x D11 [r]x``.
+    """
+    D11, D12, D22 = (np.asarray(x, float) for x in (D11, D12, D22))
+    X = hat(r)
+    return D11.copy(), D12 + D11 @ X, D22 + D12.T @ X - X @ D12 - X @ D11 @ X
+
+
+def shift_mobility(M11, M12, M22, r):
+    """Mobility blocks about ``x0 + r`` from those about ``x0``: ``M22' = M22``,
+    ``M12' = M12 - [r]x M22``, ``M11' = M11 + M12 [r]x - [r]x M12^T - [r]x M22 [r]x``
+    (``M11`` may be ``None``)."""
+    M12, M22 = np.asarray(M12, float), np.asarray(M22, float)
+    X = hat(r)
+    M12n = M12 - X @ M22
+    M11n = None
+    if M11 is not None:
+        M11n = np.asarray(M11, float) + M12 @ X - X @ M12.T - X @ M22 @ X
+    return M11n, M12n, M22.copy()
+
+
+def rotate_blocks(B11, B12, B22, Q):
+    """Blocks (drag or mobility) in new axes whose unit vectors are the columns of ``Q`` (old
+    components). Vectors transform as ``v' = Q^T v``; the coupling block, which links a vector to
+    a pseudo-vector, picks up ``det Q`` for improper ``Q`` (reflections)."""
+    Q = np.asarray(Q, float)
+    if not np.allclose(Q.T @ Q, np.eye(3), atol=1e-10):
+        raise InputError("the axes must be orthonormal")
+    s = float(np.sign(np.linalg.det(Q)))
+    out11 = None if B11 is None else Q.T @ np.asarray(B11, float) @ Q
+    return out11, s * (Q.T @ np.asarray(B12, float) @ Q), Q.T @ np.asarray(B22, float) @ Q
+
+
+def centre_of_mobility(M12, M22) -> np.ndarray:
+    """The shift ``r`` making ``M12 - [r]x M22`` symmetric (centre of mobility, Morozov et al.
+    2017's convention), by solving the three linear equations for its antisymmetric part."""
+    M12, M22 = np.asarray(M12, float), np.asarray(M22, float)
+
+    def axial(A):
+        return 0.5 * np.array([A[2, 1] - A[1, 2], A[0, 2] - A[2, 0], A[1, 0] - A[0, 1]])
+
+    J = np.column_stack([axial(hat(e) @ M22) for e in np.eye(3)])
+    return np.linalg.solve(J, axial(M12))
+
+
+def mobility_blocks(D11, D12, D22):
+    """``(M11, M12, M22)`` of ``M = (D^-1 + D^-T)/2``."""
+    D = np.block([[np.asarray(D11, float), np.asarray(D12, float)],
+                  [np.asarray(D12, float).T, np.asarray(D22, float)]])
+    Mi = np.linalg.inv(D)
+    Mi = (Mi + Mi.T) / 2
+    return Mi[:3, :3], Mi[:3, 3:], Mi[3:, 3:]
+
+
+def drag_blocks(M11, M12, M22):
+    """``(D11, D12, D22)`` of ``D = M^-1`` (symmetrised)."""
+    return mobility_blocks(M11, M12, M22)
+
+
+def optimal_speed_bound(M12, M22, *, n_grid: int = 60):
+    """``f(n*) = max_n |n . M22 M12 n| / |M22 n|`` over unit ``n`` (paper section 3.8: the upper
+    bound of the axial speed over all magnetisations), by a dense search over the sphere and
+    Newton-free local refinement (golden shrinking of a patch). Returns ``(f, n_star)``."""
+    A = np.asarray(M22, float) @ np.asarray(M12, float)
+    M22 = np.asarray(M22, float)
+
+    def f(n):
+        num = np.abs(np.einsum("...i,ij,...j->...", n, A, n))
+        return num / np.linalg.norm(n @ M22.T, axis=-1)
+
+    th, ph = np.meshgrid(np.linspace(0, np.pi, n_grid), np.linspace(0, 2 * np.pi, 2 * n_grid),
+                         indexing="ij")
+    n = np.stack([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)], -1)
+    vals = f(n)
+    k = np.unravel_index(np.argmax(vals), vals.shape)
+    best = n[k]
+    step = np.pi / n_grid
+    for _ in range(60):
+        e1 = np.cross(best, [1.0, 0, 0] if abs(best[0]) < 0.9 else [0, 1.0, 0])
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(best, e1)
+        a, b = np.meshgrid(np.linspace(-step, step, 7), np.linspace(-step, step, 7))
+        cand = best + a[..., None] * e1 + b[..., None] * e2
+        cand /= np.linalg.norm(cand, axis=-1, keepdims=True)
+        v = f(cand)
+        j = np.unravel_index(np.argmax(v), v.shape)
+        best = cand[j]
+        step /= 2
+    return float(f(best)), best
+
+
+# -- results ------------------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True, eq=False)
+class Resistance:
+    """The drag matrix of a rigid body with its error estimate.
+
+    Attributes
+    ----------
+    success : bool
+        False if the solver could not produce a trustworthy result (``message`` says why).
+    message : str
+    D11, D12, D22 : ndarray (3, 3)
+        Drag blocks about ``reference_point`` (Richardson-extrapolated), units ``eta l^k``.
+    error_estimate : float
+        Estimated relative error: the largest of the estimated relative Frobenius errors of
+        ``D11`` and ``D22`` and of the error of ``D12`` relative to ``sqrt(|D11| |D22|)``.
+    block_errors : mapping
+        Estimated relative Frobenius errors ``D11``, ``D12``, ``D22`` of each block and
+        ``D12_scaled`` (the ``D12`` error relative to ``sqrt(|D11| |D22|)``).
+    reference_point, centroid : ndarray (3,)
+        The point the torques and angular velocities refer to; the volume centroid.
+    volume, area : float
+    levels : tuple of mapping
+        Per resolution: ``n_panels``, ``h``, ``D11``, ``D12``, ``D22``, ``seconds``.
+    stats : mapping
+        ``method``, ``seconds``, ``rate`` and other details.
+    """
+
+    success: bool
+    message: str
+    D11: np.ndarray
+    D12: np.ndarray
+    D22: np.ndarray
+    error_estimate: float
+    block_errors: Mapping[str, float]
+    reference_point: np.ndarray
+    centroid: np.ndarray
+    volume: float
+    area: float
+    levels: tuple
+    stats: Mapping[str, Any]
+
+    @property
+    def D(self) -> np.ndarray:
+        return np.block([[self.D11, self.D12], [self.D12.T, self.D22]])
+
+    def mobility(self):
+        """``(M11, M12, M22)`` of ``M = D^-1``."""
+        return mobility_blocks(self.D11, self.D12, self.D22)
+
+    def about(self, point) -> Resistance:
+        """The same result about another reference point (error estimates recomputed for the
+        shifted blocks from the two levels)."""
+        point = np.asarray(point, float)
+        r = point - self.reference_point
+        D = shift_drag(self.D11, self.D12, self.D22, r)
+        levels = []
+        for lv in self.levels:
+            b = shift_drag(lv["D11"], lv["D12"], lv["D22"], r)
+            levels.append(MappingProxyType({**lv, "D11": b[0], "D12": b[1], "D22": b[2]}))
+        errs = dict(self.block_errors)
+        if len(levels) >= 2:
+            errs = _block_errors(D, levels[-1])
+        return dataclasses.replace(self, D11=D[0], D12=D[1], D22=D[2], reference_point=point,
+                                   levels=tuple(levels), block_errors=MappingProxyType(errs),
+                                   error_estimate=_scalar_error(errs))
+
+    def as_dict(self) -> dict:
+        return {"success": self.success, "message": self.message, "D11": self.D11.tolist(),
+                "D12": self.D12.tolist(), "D22": self.D22.tolist(),
+                "error_estimate": self.error_estimate, "block_errors": dict(self.block_errors),
+                "reference_point": self.reference_point.tolist(),
+                "centroid": self.centroid.tolist(), "volume": self.volume, "area": self.area,
+                "levels": [{"n_panels": lv["n_panels"], "h": lv["h"], "seconds": lv["seconds"]}
+                           for lv in self.levels],
+                "stats": dict(self.stats)}
+
+
+def _block_errors(D, fine):
+    """Relative Frobenius differences of the blocks of ``D`` to those of ``fine``; ``D12`` also
+    scaled by ``sqrt(|D11| |D22|)`` (``D12_scaled``: meaningful when ``D12`` vanishes)."""
+    out = {}
+    for k, name in enumerate(("D11", "D12", "D22")):
+        diff = float(np.linalg.norm(D[k] - fine[name]))
+        den = float(np.linalg.norm(D[k]))
+        out[name] = diff / den if den > 0 else (0.0 if diff == 0 else math.inf)
+    scale = math.sqrt(float(np.linalg.norm(D[0]) * np.linalg.norm(D[2])))
+    out["D12_scaled"] = float(np.linalg.norm(D[1] - fine["D12"])) / scale
+    return out
+
+
+def _scalar_error(errs):
+    return max(errs["D11"], errs["D22"], errs["D12_scaled"])
+
+
+# -- assembly -----------------------------------------------------------------------------------
+def _kernel_sum(r, w):
+    """``sum_q w_q G(r_q)`` without the 1/(8 pi): ``r`` (..., q, 3), ``w`` (..., q) ->
+    (..., 3, 3)."""
+    d2 = (r * r).sum(axis=-1)
+    inv = 1.0 / np.sqrt(d2)
+    w1 = w * inv
+    w3 = w1 * inv * inv
+    out = np.matmul((w3[..., None] * r).swapaxes(-1, -2), r)
+    tr = w1.sum(axis=-1)
+    out[..., 0, 0] += tr
+    out[..., 1, 1] += tr
+    out[..., 2, 2] += tr
+    return out
+
+
+def _self_rule(n):
+    """Duffy rule about the reference centroid: points (Q,) ``xi, eta`` and weights."""
+    g, gw = np.polynomial.legendre.leggauss(n)
+    g, gw = (g + 1) / 2, gw / 2
+    u, t = np.meshgrid(g, g, indexing="ij")
+    wu, wt = np.meshgrid(gw, gw, indexing="ij")
+    p = np.array([1 / 3, 1 / 3])
+    verts = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    xs, ws = [], []
+    for k in range(3):
+        a, b = verts[k] - p, verts[(k + 1) % 3] - p
+        det = abs(a[0] * b[1] - a[1] * b[0])
+        d = (1 - t)[..., None] * a + t[..., None] * b
+        xs.append(p + u[..., None] * d)
+        ws.append(wu * wt * u * det)
+    x = np.concatenate([x.reshape(-1, 2) for x in xs])
+    return x[:, 0], x[:, 1], np.concatenate([w.ravel() for w in ws])
+
+
+def _eval_sub(nodes, ref):
+    """P2 map of panels ``nodes`` (M, 6, 3) at per-panel reference points ``ref`` (M, q, 2):
+    points (M, q, 3) and surface Jacobians (M, q)."""
+    N, dxi, deta = p2_basis(ref[..., 0], ref[..., 1])
+    x = np.matmul(N, nodes)
+    t1 = np.matmul(dxi, nodes)
+    t2 = np.matmul(deta, nodes)
+    return x, np.linalg.norm(np.cross(t1, t2), axis=-1)
+
+
+def _adaptive_pairs(nodes, targets, pair_i, pair_j, *, near, max_level=10, base_n=3):
+    """``int_{T_j} G(x_i - y) dA`` (without 1/(8 pi)) for the pairs ``(i, j)`` by adaptive
+    subdivision of the reference triangle; returns (P, 3, 3)."""
+    bxi, beta, bw = triangle_rule(base_n)
+    base = np.stack([bxi, beta], -1)  # (q, 2), reference-triangle rule, sum w = 1/2
+    out = np.zeros((len(pair_i), 3, 3))
+    pid = np.arange(len(pair_i))
+    corners = np.broadcast_to(np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]),
+                              (len(pair_i), 3, 2)).copy()
+    for level in range(max_level + 1):
+        if pid.size == 0:
+            break
+        nd = nodes[pair_j[pid]]
+        cen = corners.mean(axis=1, keepdims=True)
+        pts, _ = _eval_sub(nd, np.concatenate([cen, corners], axis=1))
+        size = np.linalg.norm(pts[:, 1:] - pts[:, :1], axis=-1).max(axis=1)
+        dist = np.linalg.norm(pts[:, 0] - targets[pair_i[pid]], axis=-1)
+        accept = (dist > near * size) | (level == max_level)
+        if np.any(accept):
+            c = corners[accept]
+            e1, e2 = c[:, 1] - c[:, 0], c[:, 2] - c[:, 0]
+            det = np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+            ref = c[:, None, 0] + base[None, :, :1] * e1[:, None] + base[None, :, 1:] * e2[:, None]
+            x, jac = _eval_sub(nd[accept], ref)
+            r = targets[pair_i[pid[accept]]][:, None, :] - x
+            contrib = _kernel_sum(r, bw[None, :] * det[:, None] * jac)
+            np.add.at(out, pid[accept], contrib)
+        rej = ~accept
+        if not np.any(rej):
+            break
+        c = corners[rej]
+        m01, m12, m20 = (c[:, 0] + c[:, 1]) / 2, (c[:, 1] + c[:, 2]) / 2, (c[:, 2] + c[:, 0]) / 2
+        kids = [np.stack(k, axis=1) for k in ((c[:, 0], m01, m20), (m01, c[:, 1], m12),
+                                              (m20, m12, c[:, 2]), (m01, m12, m20))]
+        corners = np.concatenate(kids)
+        pid = np.tile(pid[rej], 4)
+    return out
+
+
+def assemble(surface: Surface, *, near: float = 1.5, self_order: int = 8, far_order: int = 2,
+             chunk: int = 256, base_n: int = 2, pair_factor: float = 0.5):
+    """The Galerkin-like single-layer matrix ``S`` (3K x 3K, symmetrised), panel areas,
+    collocation points, and assembly statistics."""
+    nodes = surface.nodes
+    K = surface.n_panels
+    x = surface.collocation_points
+    areas = surface.areas
+    sizes = surface.sizes
+    xq, _, wq = surface.quadrature(far_order)
+    G = np.empty((K, 3, K, 3))
+    for i0 in range(0, K, chunk):
+        i1 = min(K, i0 + chunk)
+        r = x[i0:i1, None, None, :] - xq[None, :, :, :]
+        blk = _kernel_sum(r, np.broadcast_to(wq, (i1 - i0,) + wq.shape))
+        G[i0:i1] = blk.transpose(0, 2, 1, 3)
+    # near pairs: distance from x_i to the centre of panel j below (near + 1) * size_j
+    pi_list, pj_list = [], []
+    for i0 in range(0, K, chunk):
+        i1 = min(K, i0 + chunk)
+        d = np.linalg.norm(x[i0:i1, None, :] - x[None, :, :], axis=-1)
+        ii, jj = np.nonzero(d < (near + pair_factor) * sizes[None, :])
+        ii = ii + i0
+        keep = ii != jj
+        pi_list.append(ii[keep])
+        pj_list.append(jj[keep])
+    pi_, pj_ = np.concatenate(pi_list), np.concatenate(pj_list)
+    if pi_.size:
+        G[pi_, :, pj_, :] = _adaptive_pairs(nodes, x, pi_, pj_, near=near, base_n=base_n)
+    # self panels: Duffy about the collocation point
+    sxi, seta, sw = _self_rule(self_order)
+    ys, t1, t2 = surface.evaluate(sxi, seta)
+    jac = np.linalg.norm(np.cross(t1, t2), axis=-1)
+    selfblk = _kernel_sum(x[:, None, :] - ys, sw[None, :] * jac)
+    idx = np.arange(K)
+    G[idx, :, idx, :] = selfblk
+    S = G.reshape(3 * K, 3 * K)
+    S /= _EIGHT_PI
+    S *= np.repeat(areas, 3)[:, None]
+    # symmetrise in place (S <- (S + S^T)/2) block by block to avoid a second full copy
+    n = 3 * K
+    for a0 in range(0, n, 1024):
+        a1 = min(n, a0 + 1024)
+        for b0 in range(a0, n, 1024):
+            b1 = min(n, b0 + 1024)
+            avg = 0.5 * (S[a0:a1, b0:b1] + S[b0:b1, a0:a1].T)
+            S[a0:a1, b0:b1] = avg
+            S[b0:b1, a0:a1] = avg.T
+    return S, areas, x, {"near_pairs": int(pi_.size)}
+
+
+def _forward_substitution(L, B, block=512):
+    """``L^-1 B`` for lower-triangular ``L`` (blocked, BLAS-3)."""
+    Y = np.array(B, dtype=float)
+    n = L.shape[0]
+    for k0 in range(0, n, block):
+        k1 = min(n, k0 + block)
+        Y[k0:k1] = np.linalg.solve(L[k0:k1, k0:k1], Y[k0:k1])
+        if k1 < n:
+            Y[k1:] -= L[k1:, k0:k1] @ Y[k0:k1]
+    return Y
+
+
+def solve_surface(surface: Surface, reference_point, *, near: float = 1.5, **kw) -> dict:
+    """The 6x6 drag matrix of one discretised surface about ``reference_point``.
+
+    Returns a mapping with ``D`` (6, 6), ``n_panels``, ``h``, ``seconds``, ``factorisation``.
+    """
+    t0 = time.perf_counter()
+    S, areas, x, info = assemble(surface, near=near, **kw)
+    x0 = np.asarray(reference_point, float)
+    K = surface.n_panels
+    R = np.zeros((K, 3, 6))
+    R[:, :, :3] = np.eye(3)
+    d = x - x0
+    # u = U + Omega x d = U - [d]x Omega
+    R[:, 0, 4], R[:, 0, 5] = d[:, 2], -d[:, 1]
+    R[:, 1, 3], R[:, 1, 5] = -d[:, 2], d[:, 0]
+    R[:, 2, 3], R[:, 2, 4] = d[:, 1], -d[:, 0]
+    WR = (R * areas[:, None, None]).reshape(3 * K, 6)
+    # The single layer has the null space {f = n} (int G n dA = 0 on a closed surface); rigid
+    # motions are orthogonal to it and n carries no force or torque, so deflate it with a
+    # rank-one term: S + c v v^T, v_i = A_i n_i.
+    _, nrm, _ = surface.quadrature(1)
+    v = (nrm[:, 0, :] * areas[:, None]).reshape(-1)
+    c = float(np.trace(S)) / float(v @ v) / 3.0
+    S += c * np.outer(v, v)
+    try:
+        L = np.linalg.cholesky(S)
+    except np.linalg.LinAlgError:
+        L = None
+    if L is not None:
+        del S
+        Y = _forward_substitution(L, WR)
+        D = Y.T @ Y
+        how = "cholesky"
+    else:
+        F = np.linalg.solve(S, WR)
+        D = WR.T @ F
+        D = (D + D.T) / 2
+        how = "lu (the symmetrised matrix was not numerically positive definite)"
+    return {"D": D, "n_panels": K, "h": surface.h, "seconds": time.perf_counter() - t0,
+            "factorisation": how, **info}
+
+
+# -- the driver -----------------------------------------------------------------------------------
+def resistance(shape, *, panels: int = 1600, ratio: float = 2.0, reference_point=None,
+               rate: float = 2.0, near: float = 1.5, progress=None) -> Resistance:
+    """Drag matrix of ``shape`` (see :mod:`symswim.shapes`) with a Richardson error estimate.
+
+    Parameters
+    ----------
+    shape
+        A :class:`~symswim.shapes.Helix`, :class:`~symswim.shapes.Beads`,
+        :class:`~symswim.shapes.Sphere`, :class:`~symswim.shapes.Spheroid` or
+        :class:`~symswim.shapes.TriangleMesh` (anything with ``surface(h)`` and ``area``).
+    panels : int
+        Target number of panels of the finer of the two solves (cost ~ panels^3; 1600 takes a
+        few seconds, 3000 about 15 s on two cores).
+    ratio : float
+        Ratio of the panel numbers of the fine and coarse solves (panel sizes in ratio
+        ``sqrt(ratio)``). For meshes the levels are 4-fold subdivisions.
+    reference_point : array-like (3,) or None
+        The point torques refer to; default the volume centroid.
+    rate : float
+        Assumed order of convergence in ``h`` (2, see the module docstring).
+    near : float
+        Adaptive quadrature threshold (distance / piece size).
+    progress : callable or None
+        Called with the fraction of work done after each solve.
+
+    Returns
+    -------
+    Resistance
+    """
+    if not (isinstance(panels, (int, np.integer)) and panels >= 8):
+        raise InputError(f"panels must be an integer >= 8, got {panels!r}")
+    if not (ratio > 1.2):
+        raise InputError(f"ratio must exceed 1.2, got {ratio!r}")
+    t0 = time.perf_counter()
+    area = float(shape.area)
+    h_fine = math.sqrt(area / panels)
+    surfaces = _level_surfaces(shape, h_fine, ratio, panels)
+    vol, cen = surfaces[-1].moments()
+    if vol <= 0:
+        raise InputError("the surface encloses no volume (orientation?)")
+    if hasattr(shape, "centroid") and not callable(shape.centroid):
+        cen = np.asarray(shape.centroid, float)
+        vol = float(shape.volume)
+    x0 = cen if reference_point is None else np.asarray(reference_point, float).reshape(3)
+    work = [s.n_panels**3 for s in surfaces]
+    done = 0.0
+    levels = []
+    for s in surfaces:
+        out = solve_surface(s, x0, near=near)
+        D = out["D"]
+        levels.append(MappingProxyType({"n_panels": out["n_panels"], "h": out["h"],
+                                        "D11": D[:3, :3], "D12": D[:3, 3:], "D22": D[3:, 3:],
+                                        "seconds": out["seconds"],
+                                        "factorisation": out["factorisation"]}))
+        done += s.n_panels**3
+        if progress is not None:
+            progress(done / sum(work))
+    c, f = levels[0], levels[1]
+    q = (c["h"] / f["h"]) ** rate - 1.0
+    ext = tuple(f[k] + (f[k] - c[k]) / q for k in ("D11", "D12", "D22"))
+    errs = _block_errors(ext, f)
+    est = _scalar_error(errs)
+    Dfull = np.block([[ext[0], ext[1]], [ext[1].T, ext[2]]])
+    ok = bool(np.all(np.linalg.eigvalsh((Dfull + Dfull.T) / 2) > 0))
+    msg = "" if ok else "the extrapolated drag matrix is not positive definite"
+    if ok and est > 0.2:
+        ok, msg = False, f"not resolved: estimated relative error {est:.2g} (raise panels)"
+    stats = {"method": "single-layer BIM, constant tractions, P2 panels, Galerkin-symmetrised "
+                       "collocation, Richardson in h",
+             "rate": rate, "seconds": time.perf_counter() - t0,
+             "factorisation": levels[-1]["factorisation"],
+             "exact_geometry": bool(surfaces[-1].exact_geometry)}
+    return Resistance(success=ok, message=msg, D11=ext[0], D12=ext[1], D22=ext[2],
+                      error_estimate=est, block_errors=MappingProxyType(errs),
+                      reference_point=x0, centroid=np.asarray(cen, float), volume=float(vol),
+                      area=area, levels=tuple(levels), stats=MappingProxyType(stats))
+
+
+def resistance_to_tolerance(shape, *, tolerance: float = 0.01, panels: int = 1200,
+                            max_panels: int = 4000, **kw) -> Resistance:
+    """:func:`resistance` with ``panels`` doubled until ``error_estimate <= tolerance`` or
+    ``max_panels`` is reached (then ``success`` is False and ``message`` says so)."""
+    if not (tolerance > 0):
+        raise InputError(f"the tolerance must be positive, got {tolerance!r}")
+    n = int(panels)
+    while True:
+        res = resistance(shape, panels=n, **kw)
+        if res.error_estimate <= tolerance:
+            return res
+        if n >= max_panels:
+            return dataclasses.replace(
+                res, success=False,
+                message=f"estimated error {res.error_estimate:.2g} above the tolerance "
+                        f"{tolerance:g} at {res.levels[-1]['n_panels']} panels (max_panels)")
+        n = min(2 * n, int(max_panels))
+
+
+def _level_surfaces(shape, h_fine, ratio, panels):
+    from .shapes import TriangleMesh, _subdivide
+
+    if isinstance(shape, TriangleMesh):
+        base = shape.flat_surface()
+        levels = [base]
+        while levels[-1].n_panels * 4 <= panels * 1.05:
+            levels.append(_subdivide(levels[-1]))
+        if len(levels) < 2:
+            raise InputError(f"the mesh has {base.n_panels} facets; the error estimate needs a "
+                             f"4-fold subdivision, so panels must be at least "
+                             f"{4 * base.n_panels} (or give a coarser mesh)")
+        return levels[-2:]
+    fine = shape.surface(h_fine)
+    # adjust h so the fine level has about `panels` panels
+    for _ in range(3):
+        h_fine *= math.sqrt(fine.n_panels / panels)
+        fine = shape.surface(h_fine)
+    coarse = shape.surface(h_fine * math.sqrt(ratio))
+    if coarse.n_panels >= fine.n_panels:
+        raise SolverError("could not build two distinct resolutions of the shape")
+    return [coarse, fine]
+
+
+# -- analytic references --------------------------------------------------------------------------
+def sphere_reference(a: float = 1.0):
+    """Sphere of radius ``a`` (Stokes 1851; Kirchhoff): ``D11 = 6 pi a I``, ``D12 = 0``,
+    ``D22 = 8 pi a^3 I`` (eta = 1)."""
+    return 6 * math.pi * a * np.eye(3), np.zeros((3, 3)), 8 * math.pi * a**3 * np.eye(3)
+
+
+def prolate_spheroid_reference(a: float, b: float):
+    """Prolate spheroid (semi-axes ``a > b``, axis along ``x``) about its centre, eta = 1.
+
+    Closed forms (Chwang & Wu, J. Fluid Mech. 67, 787, 1975; Kim & Karrila, *Microhydrodynamics*,
+    1991, sec. 3.3) with ``e = sqrt(1 - b^2/a^2)``, ``Le = ln((1 + e)/(1 - e))``:
+    ``F_axial = 16 pi a e^3 / ((1 + e^2) Le - 2 e)``,
+    ``F_trans = 32 pi a e^3 / (2 e + (3 e^2 - 1) Le)``,
+    ``T_axial = 32 pi a^3 e^3 (1 - e^2) / (3 (2 e - (1 - e^2) Le))``,
+    ``T_trans = 32 pi a^3 e^3 (2 - e^2) / (3 ((1 + e^2) Le - 2 e))``.
+    """
+    e = math.sqrt(1 - (b / a) ** 2)
+    Le = math.log((1 + e) / (1 - e))
+    fa = 16 * math.pi * a * e**3 / ((1 + e * e) * Le - 2 * e)
+    ft = 32 * math.pi * a * e**3 / (2 * e + (3 * e * e - 1) * Le)
+    ta = 32 * math.pi * a**3 * e**3 * (1 - e * e) / (3 * (2 * e - (1 - e * e) * Le))
+    tt = 32 * math.pi * a**3 * e**3 * (2 - e * e) / (3 * ((1 + e * e) * Le - 2 * e))
+    return np.diag([fa, ft, ft]), np.zeros((3, 3)), np.diag([ta, tt, tt])
+
+
+def touching_spheres_reference(a: float = 1.0):
+    """Two touching spheres of radius ``a``, line of centres along ``x``, about the contact point
+    (eta = 1): the published exact coefficients, per sphere and relative to an isolated sphere.
+
+    * translation along the line of centres: ``F = 2 * 6 pi a * 0.6451`` (Stimson & Jeffery,
+      Proc. R. Soc. A 111, 110, 1926; Cooley & O'Neill, Proc. Camb. Phil. Soc. 66, 407, 1969);
+    * translation broadside: ``F = 2 * 6 pi a * 0.7244`` (Goldman, Cox & Brenner, Chem. Eng.
+      Sci. 21, 1151, 1966; Nir & Acrivos, J. Fluid Mech. 59, 209, 1973);
+    * rotation about the line of centres: ``T = 2 * 8 pi a^3 * (3/4) zeta(3)`` with
+      ``(3/4) zeta(3) = 0.9015`` (Takagi, J. Phys. Soc. Japan 36, 875, 1974).
+
+    Returns a mapping ``{"F_parallel", "F_perpendicular", "T_axial"}``.
+    """
+    zeta3 = 1.2020569031595942
+    return {"F_parallel": 2 * 6 * math.pi * a * 0.6451,
+            "F_perpendicular": 2 * 6 * math.pi * a * 0.7244,
+            "T_axial": 2 * 8 * math.pi * a**3 * 0.75 * zeta3}
+
+
+# -- design sweeps ------------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True, eq=False)
+class DesignSweep:
+    """Optimal-magnetisation speed bound ``f(n*)`` over a grid of helix designs.
+
+    Attributes
+    ----------
+    success : bool
+        True if every design point was solved (invalid geometries are NaN, not failures).
+    message : str
+    pitch, helix_radius : ndarray (n_P,), (n_R,)
+        Grid axes.
+    arc_length : ndarray (n_R, n_P)
+        Centreline length giving the fixed ``volume`` at each point.
+    speed : ndarray (n_R, n_P)
+        ``f(n*)`` (paper section 3.8), in units ``m B / (eta l^2)`` of the input length ``l``;
+        NaN where the helix would touch itself.
+    n_star : ndarray (n_R, n_P, 3)
+    error_estimate : ndarray (n_R, n_P)
+    volume, section_radius : float
+    stats : mapping
+    """
+
+    success: bool
+    message: str
+    pitch: np.ndarray
+    helix_radius: np.ndarray
+    arc_length: np.ndarray
+    speed: np.ndarray
+    n_star: np.ndarray
+    error_estimate: np.ndarray
+    volume: float
+    section_radius: float
+    stats: Mapping[str, Any]
+
+    @property
+    def best(self) -> dict:
+        """The grid point of the largest speed bound."""
+        k = np.unravel_index(np.nanargmax(self.speed), self.speed.shape)
+        return {"helix_radius": float(self.helix_radius[k[0]]), "pitch": float(self.pitch[k[1]]),
+                "arc_length": float(self.arc_length[k]), "speed": float(self.speed[k])}
+
+
+def _design_point(args):
+    from .shapes import Helix
+
+    R, P, L, a, panels = args
+    try:
+        shape = Helix(R, P, L, a)
+    except InputError:
+        return math.nan, np.full(3, math.nan), math.nan
+    res = resistance(shape, panels=panels)
+    M11, M12, M22 = res.mobility()
+    f, n = optimal_speed_bound(M12, M22)
+    return f, n, res.error_estimate
+
+
+def design_sweep(*, volume: float, section_radius: float, pitch, helix_radius,
+                 panels: int = 600, workers: int = 1, progress: bool | None = None) -> DesignSweep:
+    """Speed bound ``f(n*)`` of capped helical rods of fixed ``volume`` and ``section_radius``
+    over a grid of ``pitch`` x ``helix_radius`` (the arc length follows from the volume).
+
+    Points are independent; ``workers > 1`` runs them in that many processes. ``progress``
+    shows a bar on stderr (``None``: only on a terminal).
+    """
+    from .progress import Progress
+
+    P = np.asarray(pitch, float).ravel()
+    Rr = np.asarray(helix_radius, float).ravel()
+    a = float(section_radius)
+    L = (float(volume) - 4 / 3 * math.pi * a**3) / (math.pi * a * a)
+    if not L > 0:
+        raise InputError("the volume is smaller than a sphere of the section radius")
+    jobs = [(float(r), float(p), L, a, int(panels)) for r in Rr for p in P]
+    t0 = time.perf_counter()
+    results = []
+    with Progress(len(jobs), "design sweep", enabled=progress) as bar:
+        if workers > 1:
+            import concurrent.futures as cf
+            import multiprocessing as mp
+
+            with cf.ProcessPoolExecutor(max_workers=workers,
+                                        mp_context=mp.get_context("spawn")) as ex:
+                for out in ex.map(_design_point, jobs):
+                    results.append(out)
+                    bar.advance()
+        else:
+            for job in jobs:
+                results.append(_design_point(job))
+                bar.advance()
+    shape = (Rr.size, P.size)
+    speed = np.array([r[0] for r in results]).reshape(shape)
+    n_star = np.array([r[1] for r in results]).reshape(shape + (3,))
+    err = np.array([r[2] for r in results]).reshape(shape)
+    ok = bool(np.any(np.isfinite(speed)))
+    return DesignSweep(success=ok, message="" if ok else "no valid design in the grid",
+                       pitch=P, helix_radius=Rr, arc_length=np.full(shape, L), speed=speed,
+                       n_star=n_star, error_estimate=err, volume=float(volume),
+                       section_radius=a,
+                       stats=MappingProxyType({"seconds": time.perf_counter() - t0,
+                                               "points": len(jobs), "workers": workers}))

@@ -1,0 +1,156 @@
+"""Drawing a swimmer's shape (from its ``[geometry]``) with its magnetisation arrow."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from . import style
+
+__all__ = ["plot_shape", "plot_design_sweep", "plot_angle_sweep"]
+
+
+def _shape_and_m(obj):
+    from ..shapes import shape_from_geometry
+
+    m = None
+    if hasattr(obj, "surface") and hasattr(obj, "area"):
+        return obj, None
+    if hasattr(obj, "metadata"):  # a Swimmer
+        m = np.asarray(obj.magnetisation, float)
+        geometry = obj.metadata.get("geometry")
+        if geometry is None:
+            from ..errors import InputError
+
+            raise InputError(f"swimmer {obj.name!r} has no [geometry] table to draw")
+        return shape_from_geometry(geometry), m
+    if isinstance(obj, Mapping):
+        return shape_from_geometry(obj), None
+    from ..errors import InputError
+
+    raise InputError("plot_shape needs a Swimmer, a geometry mapping or a shape")
+
+
+def plot_shape(obj, path=None, *, magnetisation=None, panels: int = 1500, ax=None,
+               title: str | None = None, elev: float = 20.0, azim: float = -60.0):
+    """Draw the body of a swimmer, a ``[geometry]`` mapping or a shape, with the magnetisation
+    as an arrow from the volume centroid (body frame, the appendix's axes).
+
+    Parameters
+    ----------
+    obj : Swimmer, mapping or shape
+        A :class:`~symswim.swimmer.Swimmer` with a ``geometry`` table (kinds helix, beads,
+        sphere, spheroid), such a table, or a shape of :mod:`symswim.shapes`.
+    path : str or Path, optional
+        Where to save the figure (format from the suffix); nothing is written otherwise.
+    magnetisation : array-like (3,), optional
+        Overrides the swimmer's magnetisation (a swimmer's own is used by default).
+    panels : int
+        Approximate number of surface panels drawn.
+
+    Returns
+    -------
+    matplotlib Figure
+    """
+    plt = style.pyplot()
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    shape, m = _shape_and_m(obj)
+    if magnetisation is not None:
+        m = np.asarray(magnetisation, float)
+    h = float(np.sqrt(shape.area / panels))
+    surf = shape.surface(h)
+    corners = surf.nodes[:, :3, :]
+    n = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+    light = np.array([0.4, -0.5, 0.77])
+    light /= np.linalg.norm(light)
+    shade = 0.35 + 0.65 * np.clip(n @ light, 0, 1)
+    base = np.array([0.70, 0.72, 0.78])
+    colours = np.clip(shade[:, None] * base[None, :], 0, 1)
+    if ax is None:
+        fig = plt.figure(figsize=(5.0, 5.0))
+        ax = fig.add_subplot(projection="3d")
+    else:
+        fig = ax.figure
+    coll = Poly3DCollection(corners, facecolors=colours, edgecolors="none", linewidths=0)
+    ax.add_collection3d(coll)
+    lo, hi = corners.reshape(-1, 3).min(axis=0), corners.reshape(-1, 3).max(axis=0)
+    centre = (lo + hi) / 2
+    span = float((hi - lo).max())
+    for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre):
+        setter(c - span / 2, c + span / 2)
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_xlabel("$x$")
+    ax.set_ylabel("$y$")
+    ax.set_zlabel("$z$ (helix axis)" if getattr(shape, "pitch", None) is not None else "$z$")
+    ax.view_init(elev=elev, azim=azim)
+    if m is not None:
+        m = m / np.linalg.norm(m)
+        c = surf.centroid
+        L = 0.6 * span
+        ax.quiver(*c, *(L * m), color=style.COLORS["unstable"], linewidth=2.5,
+                  arrow_length_ratio=0.18)
+        ax.text(*(c + 1.08 * L * m), r"$\mathbf{m}$", color=style.COLORS["unstable"],
+                fontsize=12)
+    if title is not None:
+        ax.set_title(title)
+    elif hasattr(obj, "name"):
+        ax.set_title(f"swimmer {obj.name}")
+    if path is not None:
+        style.save(fig, path)
+    return fig
+
+
+def plot_design_sweep(sweep, path=None, *, reference=None):
+    """Map of the speed bound ``f(n*)`` of a :class:`~symswim.hydro.DesignSweep` over
+    (pitch, helix radius), the best design starred; ``reference`` = ``(pitch, radius, label)``
+    marks a given design (e.g. swimmer A)."""
+    plt = style.pyplot()
+    fig, ax = plt.subplots(figsize=(6.0, 4.6))
+    P, R = np.meshgrid(sweep.pitch, sweep.helix_radius)
+    levels = 14
+    cs = ax.contourf(P, R, sweep.speed, levels=levels, cmap="viridis")
+    ax.contour(P, R, sweep.speed, levels=cs.levels, colors="k", linewidths=0.3)
+    bad = ~np.isfinite(sweep.speed)
+    if np.any(bad):
+        ax.scatter(P[bad], R[bad], marker="x", color=style.COLORS["unstable"], s=18,
+                   label="rod touches itself")
+    best = sweep.best
+    ax.plot(best["pitch"], best["helix_radius"], marker="*", ms=16,
+            color=style.COLORS["highlight"], mec="k", ls="none",
+            label=f"best: f(n*) = {best['speed']:.4f}")
+    if reference is not None:
+        ax.plot(reference[0], reference[1], marker="o", ms=8, color="w", mec="k", ls="none",
+                label=reference[2])
+    cb = fig.colorbar(cs, ax=ax)
+    cb.set_label(r"speed bound $f(\mathbf{n}^\star)$  [$mB/(\eta\,\ell^2)$]")
+    ax.set_xlabel(r"pitch $P$ [$\ell$]")
+    ax.set_ylabel(r"helix radius $R$ [$\ell$]")
+    ax.set_title(f"capped helical rods, volume {sweep.volume:.4g}, "
+                 f"section radius {sweep.section_radius:.4g}")
+    ax.legend(loc="best", fontsize=8)
+    if path is not None:
+        style.save(fig, path)
+    return fig
+
+
+def plot_angle_sweep(angles, speeds, path=None, *, mark=None):
+    """Speed bound ``f(n*)`` of the three-bead cluster against its vertex angle [deg]."""
+    plt = style.pyplot()
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    ax.plot(angles, speeds, "o-", color=style.COLORS["hopf"], ms=4)
+    k = int(np.nanargmax(speeds))
+    ax.axvline(angles[k], color=style.COLORS["neutral"], ls=":",
+               label=f"grid maximum {angles[k]:.1f}°")
+    if mark is not None:
+        ax.axvline(mark, color=style.COLORS["unstable"], ls="--",
+                   label=f"Morozov et al. {mark}°")
+    ax.set_xlabel("vertex angle [deg]")
+    ax.set_ylabel(r"$f(\mathbf{n}^\star)$  [$mB/(\eta R_b^2)$]")
+    ax.set_title("three touching beads: optimal-magnetisation speed bound")
+    ax.legend(fontsize=8)
+    if path is not None:
+        style.save(fig, path)
+    return fig
