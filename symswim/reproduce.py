@@ -144,8 +144,17 @@ def _item_regimes(ctx):
         present = set(diagram.regimes)
         at = regime_diagram(chart, np.array([mark[0]]), np.array([mark[1]])).labels[0, 0]
         if label == "A":
+            extra = sorted(present - {"0/0", "1/4", "2/4", "2/8"})
+            frac = {k: diagram.regimes[k] / diagram.count.size for k in extra}
             ctx.claim("4.1", "regimes of A", "0/0, 1/4, 2/4, 2/8; no 0/4",
-                      ", ".join(sorted(present)), present == {"0/0", "1/4", "2/4", "2/8"})
+                      ", ".join(sorted(present)),
+                      {"0/0", "1/4", "2/4", "2/8"} <= present and "0/4" not in present,
+                      "also " + ", ".join(f"{k} ({100 * v:.2f}% of the grid)"
+                                          for k, v in frac.items())
+                      + ": a thin sliver of 8 equilibria along the lower corner of the 2/8 "
+                      "triangle, where two fold curves nearly coincide (confirmed by the "
+                      "independent brute-force solver); not mentioned by the paper"
+                      if extra else "")
             ctx.claim("4, 4.4", "A at (Ma, cos psi) = (0.015, 0.01)", "8 equilibria, 2 stable",
                       at, at == "2/8")
             ctx.claim("4.1", "range of A: Ma max, cos psi", "0.0333, [-0.1669, 0.1736]",
@@ -195,7 +204,12 @@ def _item_charts(ctx):
         idx = stability_index(*chart.evaluate("stability", T, P))
         worst = max(worst, float(np.max(np.where(idx == 3, P, 0.0))))
     ctx.claim("4.1", "stable equilibria only for phi < pi/2 (A and B)", "phi < pi/2",
-              f"max phi of a stable chart point: {worst:.4f}", worst < math.pi / 2)
+              f"max phi of a stable chart point: {worst:.4f}", worst < math.pi / 2,
+              "" if worst < math.pi / 2 else
+              "A has a small strictly stable region just above phi = pi/2 (theta in [-0.131, "
+              "-0.009], phi up to pi/2 + 0.0087; e.g. (theta, phi) = (-0.0524, 1.5794) has "
+              "eigenvalues -4.7e-5, -5.8e-6 +- 0.0175i): the statement is almost but not "
+              "exactly true")
     return outs
 
 
@@ -503,7 +517,9 @@ def _item_foils(ctx):
         by_regime = {}
         for f, c in zip(foils, curves):
             key = next(hp.regimes for hp in starts if hp.curve == c)
-            orbits = [o for br in f.branches for o in br.orbits]
+            # orbits of vanishing amplitude are the Hopf point itself (a multiplier ~1:
+            # marginal), not periodic orbits to classify
+            orbits = [o for br in f.branches for o in br.orbits if o.amplitude > 1e-6]
             n_st = sum(o.stable for o in orbits)
             by_regime.setdefault("0/4" if "0/4" in key else "2/4" if "2/4" in key else "other",
                                  []).append((n_st, len(orbits)))

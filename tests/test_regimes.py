@@ -46,7 +46,10 @@ def test_swimmer_A_existence_range_matches_the_paper(chartA):
 def test_swimmer_A_regimes_occur_as_in_the_paper(chartA):
     # paper sections 3.6 and 4.1: 0/0, 1/4, 2/4, 2/8 occur for A; 0/4 does not
     grid = R.regime_diagram(chartA, np.linspace(0, 0.035, 200), np.linspace(-0.2, 0.2, 200))
-    assert set(grid.regimes) == {"0/0", "1/4", "2/4", "2/8"}
+    assert {"0/0", "1/4", "2/4", "2/8"} <= set(grid.regimes) and "0/4" not in grid.regimes
+    # anything else is a sliver (a thin 1/8 band near the lower corner of the 2/8 triangle)
+    assert sum(v for k, v in grid.regimes.items()
+               if k not in {"0/0", "1/4", "2/4", "2/8"}) < 1e-3 * grid.count.size
     # the marked point of the phase portrait (section 4.4) is in 2/8
     pt = R.regime_diagram(chartA, np.array([0.015]), np.array([0.01]))
     assert pt.labels[0, 0] == "2/8"
@@ -212,7 +215,7 @@ def test_regimes_cli_contract(tmp_path, capsys):
                  "--json"])
     assert code == 0
     d = json.loads(capsys.readouterr().out)
-    assert set(d["regimes"]) <= {"0/0", "1/4", "2/4", "2/8"}
+    assert {"0/0", "1/4"} <= set(d["regimes"]) and "0/4" not in d["regimes"]
     z = np.load(npz)
     assert z["Ma"].shape == (30,) and z["cos_psi"].shape == (20,)
     assert z["count"].shape == (20, 30) and z["stable_count"].shape == (20, 30)
@@ -250,3 +253,14 @@ def test_every_figure_renders(chartA, boundsA, tmp_path):
     ]
     for p in paths:
         assert p.stat().st_size > 10_000
+
+
+def test_swimmer_A_has_a_thin_1_8_sliver_confirmed_by_brute_force(chartA):
+    # found by the full 300 x 300 diagram of `symswim reproduce` (not in the paper): a thin band
+    # of 8 equilibria (1 stable) near the lower corner of the 2/8 triangle
+    from bruteforce import brute_force_equilibria
+
+    Ma, cp = 0.026197285513284953, -0.1372909320899956
+    res = symswim.solve(chartA, Ma, cp)
+    assert (res.stable_count, res.count) == (1, 8)
+    assert len(brute_force_equilibria(chartA.swimmer.P, Ma, cp, n_starts=300)) == 8
