@@ -1,36 +1,75 @@
 """Benchmark of ``symswim.transition``: minimum-time OCP for swimmer A at the paper's point
 (Ma = 0.015, cos psi = 0.01, Ma in [0, 0.0333], cos psi in [-0.16, 0.16]) for N = 50, 100, 200
 intervals (solve time, Ipopt iterations, T, verification), then the success rate of the N = 50
-design on perturbed swimmers. Run: ``python bench/bench_transition.py [--quick]``."""
+design on perturbed swimmers (M12, M22 entries x (1 + 3% N(0, 1)), m turned by 3 degrees).
 
-import sys
+Run: ``python bench/bench_transition.py [--quick] [--both] [--robust] [--budget SECONDS]``
+
+``--both`` also times the transition to the slower branch; ``--robust`` adds the
+multi-scenario design (4 scenarios, several minutes on 2 cores) and its success rate on the
+same fresh perturbed swimmers. The sweep stops starting new solves once ``--budget`` (default
+240 s) is spent, so the default run takes a few minutes.
+"""
+
+import argparse
 import time
 
 import symswim
 from symswim import transition as tr
 
+POINT = dict(Ma=0.015, cos_psi=0.01)
+KW = dict(**POINT, Ma_bounds=(0, 0.0333), cos_psi_bounds=(-0.16, 0.16))
 
-def main(quick=False):
+
+def _line(to, N, r, wall):
+    v = r.verification.verified if r.verification else None
+    return (f"A to {to:7s} N = {N:4d}: T = {r.T:9.3f}  Ipopt {r.stats['iterations']:4d} it "
+            f"{r.stats['solve_time']:7.2f} s (wall incl. guess+verification {wall:6.1f} s)  "
+            f"verified = {v}  [{r.stats['return_status']}]")
+
+
+def _rob(label, sw, control, to, n):
+    t0 = time.perf_counter()
+    rb = tr.robustness(sw, control, **POINT, to=to, n=n, rel=0.03, angle_deg=3.0, seed=0)
+    print(f"robustness of the {label} design (to {to}): {rb.successes}/{rb.n_bistable} "
+          f"bistable perturbed swimmers land (rate {rb.rate:.2f}, 95% CI "
+          f"{rb.ci[0]:.2f}-{rb.ci[1]:.2f}; {time.perf_counter() - t0:.1f} s)", flush=True)
+    return rb
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="N = 50 only, 10 perturbed swimmers")
+    ap.add_argument("--both", action="store_true", help="also the transition to the slower")
+    ap.add_argument("--robust", action="store_true", help="also the multi-scenario design")
+    ap.add_argument("--budget", type=float, default=240.0, help="seconds (default 240)")
+    a = ap.parse_args(argv)
+    t_start = time.perf_counter()
     sw = symswim.load_swimmer("A")
-    kw = dict(Ma=0.015, cos_psi=0.01, Ma_bounds=(0, 0.0333), cos_psi_bounds=(-0.16, 0.16))
-    first = None
-    for to in ("faster", "slower"):
-        for N in ((50,) if quick else (50, 100, 200)):
+    first = {}
+    for to in (("faster", "slower") if a.both else ("faster",)):
+        for N in ((50,) if a.quick else (50, 100, 200)):
+            if time.perf_counter() - t_start > a.budget:
+                print(f"A to {to:7s} N = {N:4d}: skipped (budget of {a.budget:g} s spent)")
+                continue
             t0 = time.perf_counter()
-            r = tr.design_transition(sw, to=to, N=N, **kw)
-            wall = time.perf_counter() - t0
-            print(f"A to {to:7s} N = {N:4d}: T = {r.T:9.3f}  Ipopt {r.stats['iterations']:4d} it "
-                  f"{r.stats['solve_time']:7.2f} s (wall incl. guess+verification {wall:6.1f} s)"
-                  f"  verified = {r.verification.verified if r.verification else None}"
-                  f"  [{r.stats['return_status']}]", flush=True)
-            if first is None:
-                first = r
-    rb = tr.robustness(sw, first.control, Ma=0.015, cos_psi=0.01, to="faster",
-                       n=10 if quick else 30, rel=0.03, angle_deg=3.0, seed=0)
-    print(f"robustness (M12, M22 entries x (1 + 3% N(0,1)), m turned 3 deg): "
-          f"{rb.successes}/{rb.n_bistable} bistable swimmers land (rate {rb.rate:.2f}, "
-          f"95% CI {rb.ci[0]:.2f}-{rb.ci[1]:.2f})", flush=True)
+            r = tr.design_transition(sw, to=to, N=N, **KW)
+            print(_line(to, N, r, time.perf_counter() - t0), flush=True)
+            first.setdefault(to, r)
+    n = 10 if a.quick else 30
+    r = first["faster"]
+    _rob("nominal N = 50", sw, r.control, "faster", n)
+    if a.robust:
+        sc = tr.perturbed_swimmers(sw, 4, rel=0.03, angle_deg=3.0, seed=123,
+                                   bistable_at=(POINT["Ma"], POINT["cos_psi"]))
+        t0 = time.perf_counter()
+        rr = tr.design_transition(sw, to="faster", N=50, scenarios=sc, **KW)
+        print(f"robust design (nominal + {len(sc)} scenarios): T = {rr.T:.3f}, "
+              f"{rr.message} (wall {time.perf_counter() - t0:.1f} s)", flush=True)
+        if rr.control is not None:
+            _rob("robust", sw, rr.control, "faster", n)
+    print(f"total {time.perf_counter() - t_start:.1f} s")
 
 
 if __name__ == "__main__":
-    main(quick="--quick" in sys.argv)
+    main()

@@ -12,7 +12,8 @@ from .invariants import Invariants, invariants
 from .swimmer import Scaling, Swimmer, load_swimmer, swimmer_names
 
 __all__ = [
-    "dynamics", "optimise", "regimes", "Chart", "Equilibrium", "EquilibriumBatch", "EquilibriumSet", "solve", "solve_batch",
+    "dynamics", "optimise", "regimes", "Chart", "Equilibrium", "EquilibriumBatch",
+    "EquilibriumSet", "solve", "solve_batch",
     "AsymmetryWarning", "InputError", "SolverError", "SymswimError", "Invariants", "invariants",
     "Scaling", "Swimmer", "load_swimmer", "swimmer_names",
 ]

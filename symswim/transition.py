@@ -35,6 +35,24 @@ certified region within ``settle``. This is a margin against the separatrix (a s
 basin boundary never arrives), and it lets ``T`` be much shorter than the time to reach the
 ellipsoid itself, which the slow eigenvalues (``~2e-3`` for A) would make long.
 
+Homotopy and mesh
+-----------------
+The initial guess is a baseline that lands (default jump-and-dwell; ``init="combined"`` etc.)
+at 1.3 times its shortest landing duration, with the state guess from its simulation. Stage 1
+keeps ``T`` at the guess's duration and minimises the control variation (``homotopy="effort"``)
+or, for sensitive swimmers, first tracks the guess control (``homotopy="track"``, a proximal
+step that only restores the collocation's feasibility near a guess that lands; the default
+settling phase is then lengthened until the simulated guess ends inside the certified
+region); the last stage minimises ``T``. ``substeps`` collocation elements per control
+interval resolve fast tumbling without refining the control (swimmer B: rates up to ~0.5,
+an oscillation period ~30 at the target, ``T`` ~ 75).
+
+Robust design
+-------------
+``scenarios=[...]`` (e.g. :func:`perturbed_swimmers` with ``bistable_at``) adds one copy of
+the state, the collocation equations and the terminal condition per scenario, all driven by
+the same control; :func:`robustness` measures the success rate on fresh perturbed swimmers.
+
 Verification
 ------------
 The designed piecewise-constant control, followed by a hold at ``(Ma0, cos psi0)``, is
@@ -65,7 +83,8 @@ from .swimmer import Swimmer
 __all__ = ["Endpoints", "endpoints", "Certificate", "basin_certificate", "stability_matrix",
            "TransitionResult", "design_transition", "Verification", "verify",
            "baseline_control", "BaselineResult", "baseline_min_duration", "baselines",
-           "BASELINES", "perturbed_swimmers", "RobustnessResult", "robustness",
+           "BASELINES", "in_certified_region", "perturbed_swimmers", "RobustnessResult",
+           "robustness",
            "v_ax_history"]
 
 #: The paper's strategies and the simplest one.
@@ -538,6 +557,7 @@ class TransitionResult:
             "message": self.message, "settle": self.settle,
             "solve_time": self.stats["solve_time"], "iterations": self.stats["iterations"],
             "return_status": self.stats["return_status"], "N": self.stats["N"],
+            "substeps": self.stats.get("substeps", 1), "init": self.stats.get("init"),
             "objective": self.stats["objective"],
         }
 
@@ -562,16 +582,26 @@ def _colloc(degree, scheme):
 
 
 def _initial_guess(swimmer, ends, Ma_b, cp_b, N, settle, T_hint=None, init=None):
-    """Control guess on N intervals and its duration: the fastest jump-and-dwell that reaches
-    the certified region within ``settle`` (falls back to the fastest that lands)."""
-    if init is not None:
+    """Control guess on N intervals and its duration: by default the fastest jump-and-dwell
+    that lands, dwelling 1.3 times longer; ``init`` a baseline name: that baseline at 1.3
+    times its shortest landing duration (sampled at the interval midpoints)."""
+    if init is not None and not isinstance(init, str):
         return init
-    bl = baseline_min_duration(swimmer, ends, "jump", Ma_bounds=Ma_b, cos_psi_bounds=cp_b,
+    kind = "jump" if init is None else init
+    if kind not in BASELINES:
+        raise InputError(f"init must be one of {', '.join(BASELINES)} or (T0, Ma, cos_psi, "
+                         f"label), got {init!r}")
+    bl = baseline_min_duration(swimmer, ends, kind, Ma_bounds=Ma_b, cos_psi_bounds=cp_b,
                                max_duration=40 * settle / 3, n_scan=10, rtol=2e-2)
     if not bl.success:
         T0 = settle if T_hint is None else T_hint
         return T0, np.full(N, ends.Ma), np.full(N, ends.cos_psi), "constant"
     T0 = 1.3 * bl.T if T_hint is None else float(T_hint)
+    if kind != "jump":
+        c = baseline_control(kind, T0, Ma=ends.Ma, cos_psi=ends.cos_psi, Ma_bounds=Ma_b,
+                             cos_psi_bounds=cp_b, side=bl.side)
+        Mag, cpg = c((np.arange(N) + 0.5) * T0 / N)
+        return T0, np.asarray(Mag, float), np.asarray(cpg, float), f"{kind} ({bl.T:.4g})"
     cside = bl.control.cos_psi[0]
     # dwell at the bound for bl.T*1.3 (or the fixed T), then back
     Mag = np.full(N, ends.Ma)
@@ -580,11 +610,50 @@ def _initial_guess(swimmer, ends, Ma_b, cp_b, N, settle, T_hint=None, init=None)
     return T0, Mag, cpg, f"jump-and-dwell ({bl.T:.4g})"
 
 
+def _quat_R(q):
+    q1, q2, q3, q4 = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    return np.array([
+        [q1**2 - q2**2 - q3**2 + q4**2, 2 * (q1 * q2 - q3 * q4), 2 * (q1 * q3 + q2 * q4)],
+        [2 * (q1 * q2 + q3 * q4), -q1**2 + q2**2 - q3**2 + q4**2, 2 * (q2 * q3 - q1 * q4)],
+        [2 * (q1 * q3 - q2 * q4), 2 * (q2 * q3 + q1 * q4), -q1**2 - q2**2 + q3**2 + q4**2]])
+
+
+def in_certified_region(cert: Certificate, q, *, fraction: float = 1.0) -> bool:
+    """Whether ``q`` (either sign) lies in ``{V <= fraction rho}`` of ``cert`` (and within
+    its angle bound)."""
+    q = np.asarray(q, dtype=float)
+    d = _vee_skew(_quat_R(q) @ cert.Qstar.T)
+    c = float(q @ cert.q_star) ** 2 / float(q @ q)
+    return bool(d @ cert.S @ d <= fraction * cert.rho
+                and c >= math.cos(min(2 * cert.max_angle, math.pi / 2) / 2) ** 2)
+
+
+def _settle_for_guess(swimmers, ends_all, certs, T0, Mag, cpg, settle, factors=(1, 1.5, 2.25,
+                                                                                3.375)):
+    """Shortest ``factor * settle`` after which the guess control (simulated) has brought every
+    scenario into 80 % of its certified region: the default settling phase is lengthened so
+    that the initial guess is (nearly) feasible for the terminal condition."""
+    from .dynamics import PiecewiseConstant, integrate
+
+    N = len(Mag)
+    tev = [T0 + f * settle for f in factors]
+    ok = np.ones(len(factors), dtype=bool)
+    for s, e, c in zip(swimmers, ends_all, certs):
+        full = _with_hold(PiecewiseConstant(np.linspace(0, T0, N + 1), Mag, cpg), e,
+                          factors[-1] * settle)
+        r = integrate(s, e.source.quaternion, Ma=full, cos_psi=None, t_end=tev[-1],
+                      t_eval=tev, position=False, rtol=1e-8, atol=1e-10)
+        ok &= [in_certified_region(c, q, fraction=0.8) for q in r.q[0]]
+    k = int(np.argmax(ok)) if ok.any() else 0
+    return float(factors[k] * settle)
+
+
 def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = "faster",
                       Ma_bounds=None, cos_psi_bounds=None, N: int = 50, degree: int = 3,
                       scheme: str = "radau", objective: str = "time", T: float | None = None,
                       slew=None, settle: float | None = None, n_settle: int | None = None,
                       scenarios=None, init=None, T_max: float | None = None,
+                      substeps: int = 1, homotopy: str = "effort",
                       regularisation: float = 1e-3, max_iter: int = 1000,
                       verify_hold: float | None = None) -> TransitionResult:
     """Design a transition between the stable branches at ``(Ma, cos_psi)`` by direct
@@ -601,6 +670,10 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
         Box on the control (default ``[0, sigma1]``, ``[-1, 1]``).
     N : int
         Control intervals (the control is constant on each, of length ``T/N``).
+    substeps : int
+        Collocation elements per control interval (the state mesh is ``N * substeps``
+        elements on ``[0, T]``): resolves fast tumbling (large ``Ma``) without refining the
+        control.
     degree, scheme : int, {"radau", "legendre"}
         Collocation polynomial in each interval.
     objective : {"time", "effort"}
@@ -614,14 +687,23 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
     settle : float, optional
         Settling phase after ``T`` at ``(Ma, cos_psi)``, collocated on ``n_settle`` intervals
         (default: about ``settle |lambda|_max / 2``, 20 to 400), at whose end the state must
-        lie in the certified region (default 3 time constants of the target's slowest
-        eigenvalue).
+        lie in the certified region. Default 3 time constants of the target's slowest
+        eigenvalue; with ``homotopy="track"`` lengthened (x1.5, up to x3.4) until the
+        simulated initial guess ends in 80 % of the certified region (so that the guess the
+        first stage tracks is nearly feasible).
     scenarios : list of Swimmer, optional
         Robust design: the control must work for each (the nominal swimmer is added first).
-    init : (T0, Ma (N,), cos_psi (N,), label), optional
-        Initial guess; default the fastest jump-and-dwell baseline (simulated for the state).
+    init : str or (T0, Ma (N,), cos_psi (N,), label), optional
+        Initial guess of the control (the state guess is its simulation): a baseline name
+        (``"jump"``, default, ``"combined"``, ...: 1.3 times its shortest landing duration) or
+        explicit values.
     T_max : float, optional
         Upper bound on ``T`` (default 50 time constants).
+    homotopy : {"effort", "track"}
+        First stage at the guess's duration: minimum control variation (``"effort"``), or
+        a proximal stage that tracks the guess control (``"track"``: restores the
+        collocation's feasibility near a guess that lands, for sensitive swimmers such as B),
+        followed directly by the minimum-time stage (or the minimum-variation one).
     regularisation : float
         Weight of the control variation added to ``T / T0`` in the minimum-time objective
         (damps chattering on singular arcs).
@@ -629,22 +711,25 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
     Returns
     -------
     TransitionResult
-        ``success = False`` with Ipopt's statuses if a stage fails: if the minimum-time stage
-        fails after the minimum-effort stage converged, the stage-1 design (at the initial
-        guess's duration) is kept; otherwise the last iterate.
+        ``success = False`` with Ipopt's statuses if a stage fails: the minimum-time stage
+        is retried once with 10 times the regularisation; if it fails again after the first
+        stage converged, the stage-1 design (at the initial guess's duration) is kept;
+        otherwise the last iterate.
     """
     import casadi as ca
 
     from .dynamics import PiecewiseConstant, integrate, quaternion_rhs
     from .symbolic import quat_to_rot
 
+    if homotopy not in ("effort", "track"):
+        raise InputError(f"homotopy must be 'effort' or 'track', got {homotopy!r}")
     if objective not in ("time", "effort"):
         raise InputError(f"objective must be 'time' or 'effort', got {objective!r}")
     if scheme not in ("radau", "legendre"):
         raise InputError(f"scheme must be 'radau' or 'legendre', got {scheme!r}")
     N, degree = int(N), int(degree)
-    if N < 1 or not 1 <= degree <= 9:
-        raise InputError("need N >= 1 and 1 <= degree <= 9")
+    if N < 1 or not 1 <= degree <= 9 or int(substeps) < 1:
+        raise InputError("need N >= 1, substeps >= 1 and 1 <= degree <= 9")
     if objective == "effort" and (T is None or not T > 0):
         raise InputError("objective 'effort' needs a fixed T > 0")
     Ma_b, cp_b = _bounds(Ma_bounds, cos_psi_bounds, swimmer)
@@ -655,12 +740,15 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
     ends = ends_all[0]
     certs = [basin_certificate(s, e.target) for s, e in zip(swimmers, ends_all)]
     lam = min(abs(np.real(e.target.eigenvalues)).min() for e in ends_all)
+    auto_settle = settle is None
     settle = 3.0 / lam if settle is None else float(settle)
     T_max = 50.0 / lam if T_max is None else float(T_max)
 
     T0, Mag, cpg, init_label = _initial_guess(swimmer, ends, Ma_b, cp_b, N, settle,
                                               T_hint=T if objective == "effort" else None,
                                               init=init)
+    if auto_settle and homotopy == "track":
+        settle = _settle_for_guess(swimmers, ends_all, certs, T0, Mag, cpg, settle)
     tau, Cc, Dc = _colloc(degree, scheme)
     t_start = time.perf_counter()
     Tref = float(T0)
@@ -668,9 +756,11 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
         w = max(float(np.max(np.abs(e.target.eigenvalues))) for e in ends_all)
         n_settle = int(np.clip(math.ceil(settle * w / 2.0), 20, 400))
     h_s = settle / n_settle
-    K = N + n_settle
+    ns = int(substeps)
+    NE = N * ns          # collocation elements of the control phase
+    K = NE + n_settle
     # initial state guess: simulate the guess control and the settling phase
-    t_nodes = np.concatenate([np.linspace(0, T0, N + 1),
+    t_nodes = np.concatenate([np.linspace(0, T0, NE + 1),
                               T0 + h_s * np.arange(1, n_settle + 1)])
     t_col = (t_nodes[:-1, None] + np.diff(t_nodes)[:, None] * tau[None, 1:]).reshape(-1)
     tev = np.unique(np.concatenate([t_nodes, t_col]))
@@ -687,7 +777,7 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
     rhs = [quaternion_rhs(s) for s in swimmers]
     dM, dC = Ma_b[1] - Ma_b[0], cp_b[1] - cp_b[0]
 
-    def build(free_T, w_reg):
+    def build(free_T, w_reg, track=False):
         opti = ca.Opti()
         v = {"Ts": opti.variable() if free_T else None}
         Tvar = Tref * v["Ts"] if free_T else Tref
@@ -708,8 +798,8 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
             X = v[f"X{i}"] = opti.variable(4, K + 1)
             opti.subject_to(X[:, 0] == e.source.quaternion)
             for k in range(K):
-                if k < N:
-                    hk, uM, uC = Tvar / N, v["UM"][k], v["UC"][k]
+                if k < NE:
+                    hk, uM, uC = Tvar / NE, v["UM"][k // ns], v["UC"][k // ns]
                 else:
                     hk, uM, uC = h_s, Ma, cos_psi
                 Xc = v[f"C{i}_{k}"] = opti.variable(4, degree)
@@ -724,16 +814,25 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
             opti.subject_to(ca.bilin(ca.DM(cert.S), dlt, dlt) <= cert.rho)
             opti.subject_to(ca.dot(qT, ca.DM(cert.q_star)) ** 2 / ca.dot(qT, qT)
                             >= math.cos(min(2 * cert.max_angle, math.pi / 2) / 2) ** 2)
-        opti.minimize((v["Ts"] if free_T else 0) + w_reg * jumps)
+        obj = (v["Ts"] if free_T else 0) + w_reg * jumps
+        if track:   # proximal homotopy step: stay near the (near-feasible) guess control
+            obj = obj + 1e2 * (ca.sumsqr((v["UM"] - Mag) / dM) + ca.sumsqr((v["UC"] - cpg) / dC))
+        opti.minimize(obj)
         opti.solver("ipopt", dict(_IPOPT), {"max_iter": int(max_iter), "tol": 1e-8})
         return opti, v, Tvar
 
     # stage 1: minimum effort at the guess's duration (a homotopy step from the guess, which
     # is near-feasible); stage 2: minimum time warm-started from stage 1
-    stages = [(False, 1.0)] + ([(True, regularisation)] if objective == "time" else [])
+    stages = [(False, 1.0, False)]
+    if homotopy == "track":
+        stages = [(False, 1e-2, True)] + (stages if objective == "effort" else [])
+    if objective == "time":
+        stages.append((True, regularisation, False))
     iters, statuses = 0, []
-    for free_T, w_reg in stages:
-        opti, v, Tvar = build(free_T, w_reg)
+    retried = False
+    while stages:
+        free_T, w_reg, track = stages.pop(0)
+        opti, v, Tvar = build(free_T, w_reg, track)
         for name, var in v.items():
             if var is not None and name in guess:
                 opti.set_initial(var, guess[name])
@@ -748,6 +847,12 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
                 if var is not None}
         vals["Ts"] = float(vals["Ts"]) if free_T else 1.0
         Tval = Tref * vals["Ts"]
+        if not solver_ok and free_T and not retried and len(statuses) > 1:
+            # one retry of the minimum-time stage from the last converged stage, with 10x
+            # the regularisation (damps the chattering that stalls it on sensitive swimmers)
+            retried = True
+            stages.insert(0, (True, 10.0 * w_reg, False))
+            continue
         if not solver_ok:
             if len(statuses) > 1:   # keep the converged stage-1 design, report the failure
                 vals = {k: guess[k] for k in vals}
@@ -756,7 +861,7 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
         guess.update(vals)
     Mv = np.clip(vals["UM"].reshape(-1), Ma_b[0], Ma_b[1])
     Cv = np.clip(vals["UC"].reshape(-1), cp_b[0], cp_b[1])
-    qn = vals["X0"].T[: N + 1]
+    qn = vals["X0"].T[: NE + 1: ns]
     status = " / ".join(statuses)
     solve_time = time.perf_counter() - t_start
     t = np.linspace(0.0, Tval, N + 1)
@@ -779,7 +884,8 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
         Ma=Mv, cos_psi=Cv, control=ctrl, verification=ver, scenario_verifications=vers,
         endpoints=ends, certificate=certs[0], settle=settle, q_nodes=qn,
         stats={"solve_time": solve_time, "iterations": iters, "return_status": status,
-               "N": N, "degree": degree, "scheme": scheme, "objective": objective,
+               "N": N, "substeps": ns, "degree": degree, "scheme": scheme,
+               "objective": objective,
                "n_scenarios": len(swimmers), "init": init_label, "T_init": float(T0)},
         options={"Ma_bounds": Ma_b, "cos_psi_bounds": cp_b, "slew": slew,
                  "n_settle": n_settle, "regularisation": regularisation})
@@ -790,11 +896,27 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
 # ---------------------------------------------------------------------------------------------
 
 def perturbed_swimmers(swimmer: Swimmer, n: int, *, rel: float = 0.03,
-                       angle_deg: float = 3.0, seed=None) -> list:
+                       angle_deg: float = 3.0, seed=None, bistable_at=None) -> list:
     """``n`` swimmers with ``M12``, ``M22`` multiplied entrywise by ``1 + rel * xi``
     (``xi`` standard normal; ``M22`` re-symmetrised, ``rel`` is the relative standard deviation
     of each entry) and the magnetisation turned by ``angle_deg`` (exactly) about a random axis
-    perpendicular to it."""
+    perpendicular to it.
+
+    ``bistable_at = (Ma, cos_psi)``: draw until ``n`` swimmers bistable there are found (for
+    the scenarios of a robust design; at most ``20 n`` draws)."""
+    if bistable_at is not None:
+        out, k = [], 0
+        rng_seed = np.random.SeedSequence(seed)
+        while len(out) < int(n) and k < 20 * int(n):
+            s = perturbed_swimmers(swimmer, 1, rel=rel, angle_deg=angle_deg,
+                                   seed=rng_seed.spawn(1)[0])[0]
+            k += 1
+            try:
+                endpoints(s, Ma=bistable_at[0], cos_psi=bistable_at[1])
+            except InputError:
+                continue
+            out.append(s)
+        return out
     rng = np.random.default_rng(seed)
     M12 = np.asarray(swimmer.M12, dtype=float)
     M22 = np.asarray(swimmer.M22, dtype=float)

@@ -186,3 +186,48 @@ def test_cli_contract_and_errors(capsys):
                  "--Ma-bounds=0.02,0.0333"])
     out, err = capsys.readouterr()
     assert code == 2 and "outside the bounds" in err
+
+
+def test_perturbed_swimmers_bistable_filter(A):
+    sws = tr.perturbed_swimmers(A, 2, rel=0.03, angle_deg=3.0, seed=5, bistable_at=(0.015, 0.01))
+    assert len(sws) == 2
+    for s in sws:
+        assert len(tr.endpoints(s, **A_POINT).equilibria.stable) == 2
+
+
+def test_ocp_substeps_and_tracking_homotopy(A):
+    # a finer state mesh (2 collocation elements per control interval) and the proximal first
+    # stage (used for swimmer B) give a verified design with the same contract shapes
+    r = tr.design_transition(A, to="faster", N=8, substeps=2, homotopy="track", **A_POINT,
+                             **A_BOUNDS)
+    assert r.success, r.message
+    assert r.t.shape == (9,) and r.Ma.shape == (8,) and r.q_nodes.shape == (9, 4)
+    assert r.stats["substeps"] == 2
+    with pytest.raises(symswim.InputError):
+        tr.design_transition(A, to="faster", homotopy="magic", **A_POINT, **A_BOUNDS)
+    with pytest.raises(symswim.InputError):
+        tr.design_transition(A, to="faster", init="spiral", **A_POINT, **A_BOUNDS)
+
+
+def test_plot_handling_paths(A, tmp_path):
+    from symswim.plotting.transition import plot_handling_paths
+    from symswim.regimes import regime_diagram
+
+    diag = regime_diagram(A, np.linspace(0, 0.035, 40), np.linspace(-0.17, 0.17, 40))
+    out = plot_handling_paths(A, 0.015, 0.01, tmp_path / "h.png", Ma_bounds=(0, 0.0333),
+                              cos_psi_bounds=(-0.16, 0.16), kinds=("fold",),
+                              durations={"fold": 1500.0}, diagram=diag,
+                              hold=2000.0)
+    assert out.exists() and out.stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_robust_design_two_scenarios(A):
+    # one control for the nominal swimmer and a perturbed one: verified on both
+    sc = tr.perturbed_swimmers(A, 1, rel=0.03, angle_deg=3.0, seed=11, bistable_at=(0.015, 0.01))
+    r = tr.design_transition(A, to="faster", N=15, scenarios=sc, **A_POINT, **A_BOUNDS)
+    assert r.stats["n_scenarios"] == 2 and len(r.scenario_verifications) == 2
+    assert r.success, r.message
+    assert all(v.verified for v in r.scenario_verifications)
+    rb = tr.robustness(A, r.control, **A_POINT, to="faster", swimmers=[A] + sc)
+    assert rb.n_bistable == 2 and rb.successes == 2

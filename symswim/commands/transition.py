@@ -37,6 +37,13 @@ def register(sub):
     p.add_argument("--degree", type=positive_int, default=3,
                    help="collocation degree (default 3)")
     p.add_argument("--scheme", choices=("radau", "legendre"), default="radau")
+    p.add_argument("--substeps", type=positive_int, default=1,
+                   help="collocation elements per control interval (default 1; e.g. 2 for B)")
+    p.add_argument("--init", choices=("jump", "fold", "low-Ma", "combined"), default="jump",
+                   help="baseline used as the initial guess (default jump)")
+    p.add_argument("--homotopy", choices=("effort", "track"), default="effort",
+                   help="first stage: minimum variation at the guess's duration, or tracking "
+                        "the guess (more robust for sensitive swimmers such as B)")
     p.add_argument("--objective", choices=("time", "effort"), default="time",
                    help="minimum time, or minimum control variation at fixed --T")
     p.add_argument("--T", type=finite_float, default=None,
@@ -66,7 +73,8 @@ def _transition(args):
     res = tr.design_transition(sw, Ma=args.Ma, cos_psi=args.cos_psi, to=args.to,
                                Ma_bounds=Mb, cos_psi_bounds=Cb, N=args.N, degree=args.degree,
                                scheme=args.scheme, objective=args.objective, T=args.T,
-                               slew=slew, settle=args.settle)
+                               slew=slew, settle=args.settle, substeps=args.substeps,
+                               init=args.init, homotopy=args.homotopy)
     out = res.as_dict()
     bls = {}
     if args.baselines:

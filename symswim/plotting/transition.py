@@ -8,10 +8,10 @@ import numpy as np
 
 from .style import COLORS, pyplot, save
 
-__all__ = ["plot_transition", "PATH_COLORS"]
+__all__ = ["plot_transition", "plot_handling_paths", "PATH_COLORS"]
 
 #: Line colours of the designs (OCP first, then the baselines of ``symswim.transition``).
-PATH_COLORS = {"OCP": COLORS["highlight"], "fold": "#2c7bb6", "low-Ma": "#7b3294",
+PATH_COLORS = {"OCP": COLORS["highlight"], "fold": "#e7298a", "low-Ma": "#7b3294",
                "combined": "#008080", "jump": "#7f7f7f"}
 
 
@@ -77,7 +77,11 @@ def plot_transition(swimmer, designs, path=None, *, ends=None, diagram=None, bou
             ax.axvline(T, color=col, lw=0.8, ls=":")
         pM = np.concatenate([[ends.Ma], c.Ma, [ends.Ma]])
         pC = np.concatenate([[ends.cos_psi], c.cos_psi, [ends.cos_psi]])
-        axR.plot(pM, pC, "-o", color=col, lw=lw, ms=2.5, label=label)
+        # OCP: a marker per interval; baselines (fine ramps): lines, dashed so that coinciding
+        # legs (fold / combined on the cos psi bound) stay visible
+        style = {"marker": "o", "ms": 3} if label == "OCP" else \
+            {"dashes": (4, 2 + 2 * len(label) % 5)}
+        axR.plot(pM, pC, color=col, lw=lw, label=label, **style)
     for v, lab in ((ends.source.v_ax, "source"), (ends.target.v_ax, "target")):
         axV.axhline(v, color=COLORS["stable"], lw=0.8, ls="--")
         axV.annotate(lab, (0, v), xytext=(2, 2), textcoords="offset points", fontsize=8,
@@ -86,7 +90,7 @@ def plot_transition(swimmer, designs, path=None, *, ends=None, diagram=None, bou
     axC.set_ylabel(r"$\cos\psi(t)$")
     axV.set_ylabel(r"$v_{ax}(t) = e_z\cdot\dot x$  [$mB/(\eta\ell^2)$]")
     axV.set_xlabel(r"time $t$  [$t_c = \eta\ell^3/(mB)$]  (dotted: end of the control)")
-    axM.legend(fontsize=8, loc="best")
+    axM.legend(fontsize=8, loc="upper right")
     for ax in (axM, axC, axV):
         ax.grid(alpha=0.3)
     axR.set_title("paths over the regime diagram")
@@ -108,6 +112,107 @@ def plot_transition(swimmer, designs, path=None, *, ends=None, diagram=None, bou
     name = getattr(swimmer, "name", "")
     fig.suptitle(title or f"Transition of swimmer {name} to the {ends.to} branch at "
                  f"Ma = {ends.Ma:g}, cos psi = {ends.cos_psi:g}")
+    if path is not None:
+        return save(fig, path)
+    return fig
+
+
+def _regime_backdrop(swimmer, ends, Ma_bounds, cos_psi_bounds, n=160):
+    from ..regimes import boundaries, regime_diagram
+
+    (m0, m1), (c0, c1) = Ma_bounds, cos_psi_bounds
+    dm, dc = 0.05 * (m1 - m0), 0.05 * (c1 - c0)
+    diag = regime_diagram(swimmer, np.linspace(max(m0 - dm, 0.0), m1 + dm, n),
+                          np.linspace(max(c0 - dc, -1.0), min(c1 + dc, 1.0), n))
+    return diag, boundaries(swimmer)
+
+
+def plot_handling_paths(swimmer, Ma, cos_psi, path=None, *, Ma_bounds, cos_psi_bounds,
+                        to="faster", kinds=("fold", "low-Ma", "combined"), durations=None,
+                        sides=None, diagram=None, bounds=None, hold=None, title=None):
+    """The paper's figure of handling paths (section 4.5): each of ``kinds`` drawn over the
+    regime diagram (top row, arrows give the direction of travel) with the simulated axial
+    velocity along it (bottom row), from the source branch at ``(Ma, cos_psi)``.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    Ma, cos_psi : float
+        The bistable point (start and end of every path).
+    Ma_bounds, cos_psi_bounds : (lo, hi)
+        Extent of the paths (``low-Ma`` and ``combined`` go down to ``Ma_bounds[0]``, every
+        path goes out to a ``cos psi`` bound).
+    to : {"faster", "slower"}
+        The target branch (the source is the other one).
+    durations : dict, optional
+        ``{kind: duration}``; default a slow path (10 time constants of the slowest stable
+        eigenvalue, the paper's "slowly"). A ``{kind: BaselineResult}`` (from
+        :func:`symswim.transition.baselines`) is accepted too: its duration and side are used.
+    sides : dict, optional
+        ``{kind: +1 or -1}`` (the ``cos psi`` bound); default the first side that lands.
+    diagram, bounds : RegimeDiagram, Boundaries, optional
+        Computed on the bounds' box if not given.
+    """
+    from ..plotting.regimes import plot_regime_diagram
+    from ..transition import _hold_time, baseline_control, endpoints, v_ax_history, verify
+
+    plt = pyplot()
+    ends = endpoints(swimmer, Ma=Ma, cos_psi=cos_psi, to=to)
+    Mb, Cb = tuple(map(float, Ma_bounds)), tuple(map(float, cos_psi_bounds))
+    if diagram is None:
+        diagram, b = _regime_backdrop(swimmer, ends, Mb, Cb)
+        bounds = b if bounds is None else bounds
+    tau = _hold_time(ends) / 12.0
+    hold = 8.0 * tau if hold is None else float(hold)
+    durations = dict(durations or {})
+    sides = dict(sides or {})
+    fig, axs = plt.subplots(2, len(kinds), figsize=(4.6 * len(kinds), 7.6),
+                            constrained_layout=True, squeeze=False,
+                            gridspec_kw={"height_ratios": [1.35, 1.0]})
+    letters = "abcdefgh"
+    for j, kind in enumerate(kinds):
+        d = durations.get(kind, 10.0 * tau)
+        side = sides.get(kind)
+        if hasattr(d, "side"):       # a BaselineResult
+            side = d.side if side is None else side
+            d = d.T
+        d = float(d)
+        trial = [side] if side else [+1, -1]
+        for sd in trial:
+            c = baseline_control(kind, d, Ma=Ma, cos_psi=cos_psi, Ma_bounds=Mb,
+                                 cos_psi_bounds=Cb, side=sd)
+            ok = verify(swimmer, c, ends).verified
+            if ok:
+                break
+        axR, axV = axs[0, j], axs[1, j]
+        plot_regime_diagram(diagram, bounds=bounds, ax=axR, marks=[(Ma, cos_psi)])
+        if j < len(kinds) - 1 and axR.get_legend() is not None:
+            axR.get_legend().remove()
+        col = PATH_COLORS.get(kind, COLORS["neutral"])
+        pM = np.concatenate([[Ma], c.Ma, [Ma]])
+        pC = np.concatenate([[cos_psi], c.cos_psi, [cos_psi]])
+        axR.plot(pM, pC, "-", color=col, lw=2.2)
+        for k in np.linspace(0, pM.size - 2, 9).astype(int)[1:-1]:
+            if (pM[k + 1], pC[k + 1]) != (pM[k], pC[k]):
+                axR.annotate("", xy=(pM[k + 1], pC[k + 1]), xytext=(pM[k], pC[k]),
+                             arrowprops=dict(arrowstyle="-|>", color=col, lw=1.5))
+        axR.set_title(f"({letters[j]}) {kind} path, {'lands' if ok else 'does not land'}",
+                      fontsize=10)
+        t, _, v = v_ax_history(swimmer, c, ends, hold=hold)
+        axV.plot(t, v, color=col, lw=1.6)
+        axV.axvline(d, color=col, lw=0.8, ls=":")
+        for vv, lab in ((ends.source.v_ax, "source"), (ends.target.v_ax, "target")):
+            axV.axhline(vv, color=COLORS["stable"], lw=0.8, ls="--")
+            axV.annotate(lab, (0, vv), xytext=(2, 2), textcoords="offset points",
+                         fontsize=8, color=COLORS["stable"])
+        axV.set_xlabel(r"time $t$  [$t_c$]  (dotted: end of the path)")
+        if j == 0:
+            axV.set_ylabel(r"$v_{ax}(t) = e_z\cdot\dot x$")
+        axV.set_title(f"duration {d:.4g}", fontsize=9)
+        axV.grid(alpha=0.3)
+    name = getattr(swimmer, "name", "")
+    fig.suptitle(title or f"Handling paths of swimmer {name} to the {to} branch at "
+                 f"Ma = {Ma:g}, cos psi = {cos_psi:g} (paper sec. 4.5)")
     if path is not None:
         return save(fig, path)
     return fig
