@@ -585,6 +585,44 @@ def _item_drag(ctx):
     return [md]
 
 
+@item("transitions", "Handling paths (sec. 4.5) and optimal transitions between the branches of A")
+def _item_transitions(ctx):
+    from .plotting.transition import plot_handling_paths, plot_transition
+    from .regimes import regime_diagram
+    from .transition import baselines, design_transition, endpoints
+
+    chart = ctx.chart("A")
+    sw = chart.swimmer
+    Ma, cp = 0.015, 0.01
+    Mb, cb = (0.0, 0.0333), (-0.16, 0.16)
+    diagram = regime_diagram(chart, np.linspace(0, 0.035, ctx.grid(200)),
+                             np.linspace(-0.18, 0.18, ctx.grid(200)))
+    outs = [ctx.path("handling_paths_A.png")]
+    plot_handling_paths(sw, Ma, cp, outs[0], Ma_bounds=Mb, cos_psi_bounds=cb, diagram=diagram,
+                        bounds=ctx.bounds("A"))
+    for to in (("faster",) if ctx.quick else ("faster", "slower")):
+        res = design_transition(sw, Ma=Ma, cos_psi=cp, to=to, Ma_bounds=Mb, cos_psi_bounds=cb,
+                                N=20 if ctx.quick else 50)
+        ends = endpoints(sw, Ma=Ma, cos_psi=cp, to=to)
+        base = baselines(sw, ends, Ma_bounds=Mb, cos_psi_bounds=cb)
+        designs = {"OCP": res}
+        designs.update({k: b for k, b in base.items() if b.success})
+        path = ctx.path(f"transition_A_{to}.png")
+        plot_transition(sw, designs, path, ends=ends, diagram=diagram, bounds=ctx.bounds("A"),
+                        title=f"Swimmer A at (0.015, 0.01): to the {to} branch")
+        outs.append(path)
+        T = float(res.t[-1])
+        ratios = {k: T / b.T for k, b in base.items() if b.success}
+        ctx.claim("4.5", f"A, switching to the {to} branch: the paper's strategies vs symswim's "
+                  "minimum-time design", "slow hand-made paths (fold, low-Ma, combined)",
+                  f"OCP T = {T:.1f} (verified: {res.success}); OCP/baseline "
+                  + ", ".join(f"{k} {v:.2f}" for k, v in ratios.items()),
+                  res.success and all(v < 1 for v in ratios.values()),
+                  "beyond the paper: every baseline is timed at its own shortest landing "
+                  "duration (bisection with simulation)")
+    return outs
+
+
 def _atomic_write(path: Path, text: str):
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
