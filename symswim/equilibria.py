@@ -42,7 +42,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from .chart import Chart, as_chart
-from .errors import InputError
+from .errors import InputError, SolverError
 from .swimmer import Swimmer
 from .symbolic import rot_to_quat
 
@@ -373,10 +373,21 @@ def _solve_flat(chart: Chart, Ma, cp, tol):
     dth = np.abs(th_acc[:, :, None] - th_acc[:, None, :])
     dph = np.abs(ph_acc[:, :, None] - ph_acc[:, None, :])
     dph_seam = np.abs(ph_acc[:, :, None] + ph_acc[:, None, :] - math.pi)
-    same = ((dth < _MERGE) & (dph < _MERGE)) | ((math.pi - dth < _MERGE) & (dph_seam < _MERGE))
     earlier = np.tril(np.ones((k, k), dtype=bool), -1)
-    dup = np.any(same & earlier[None], axis=2)
-    keep = np.isfinite(th_acc) & ~dup
+    finite = np.isfinite(th_acc)
+    keep = np.zeros_like(finite)
+    todo = np.ones(len(th_acc), dtype=bool)
+    # Merge near-duplicates; where more than 4 twin pairs (8 equilibria, the maximum of a
+    # degree-4 trigonometric polynomial) would remain, the copies of one root near a
+    # degenerate point (a fold meeting phi = pi/2) were polished less accurately: merge those
+    # rows again with a coarser tolerance.
+    for merge in (_MERGE, 1e-6, 1e-5, 1e-4, 1e-3):
+        same = (((dth < merge) & (dph < merge)) | ((math.pi - dth < merge) & (dph_seam < merge)))
+        dup = np.any(same & earlier[None], axis=2)
+        keep[todo] = (finite & ~dup)[todo]
+        todo &= keep.sum(axis=1) > MAX_EQUILIBRIA // 2
+        if not np.any(todo):
+            break
     th_pair = np.where(keep, th_acc, np.nan)
     ph_pair = np.where(keep, ph_acc, np.nan)
     tw_t, tw_p = Chart.twin(th_pair, ph_pair)
@@ -389,7 +400,7 @@ def _solve_flat(chart: Chart, Ma, cp, tol):
     ph_all = np.take_along_axis(ph_all, order, axis=1)
     cnt = valid.sum(axis=1)
     if np.any(cnt > MAX_EQUILIBRIA):  # impossible for a degree-4 trigonometric polynomial
-        raise RuntimeError("more than 8 equilibria found; please report this swimmer")
+        raise SolverError("more than 8 equilibria found; please report this swimmer")
     m = min(th_all.shape[1], MAX_EQUILIBRIA)
     theta[live, :m] = th_all[:, :m]
     phi[live, :m] = ph_all[:, :m]

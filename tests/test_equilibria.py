@@ -15,6 +15,14 @@ from symswim import solve, solve_batch
 from symswim.equilibria import eigen_index, routh_index
 
 
+def _same_multiset(a, b, atol):
+    """Equal as multisets of complex numbers (sorting is fragile when real parts are ~0)."""
+    import itertools
+
+    return any(np.allclose(a, np.asarray(b)[list(p)], atol=atol)
+               for p in itertools.permutations(range(len(b))))
+
+
 def check_set(res, tol=1e-10):
     """Properties every result must have."""
     assert res.count % 2 == 0 and res.count <= 8
@@ -24,8 +32,7 @@ def check_set(res, tol=1e-10):
         assert abs(e.Ma - res.Ma) <= tol and abs(e.cos_psi - res.cos_psi) <= tol
         tw = res[e.twin]
         assert tw.twin == k and e.twin != k
-        assert np.allclose(np.sort_complex(e.eigenvalues), np.sort_complex(-tw.eigenvalues),
-                           atol=1e-12)
+        assert _same_multiset(e.eigenvalues, -tw.eigenvalues, atol=1e-12)
         assert not (e.stable and tw.stable)
         assert math.isclose(e.v_ax, tw.v_ax, abs_tol=1e-14)
         Q = e.rotation
@@ -37,12 +44,12 @@ def check_set(res, tol=1e-10):
         assert np.allclose(np.asarray(symswim.symbolic.quat_to_rot(e.quaternion)), Q, atol=1e-12)
 
 
-def matches_brute_force(res, sw, **kw):
+def matches_brute_force(res, sw, tol=1e-7, **kw):
     bf = brute_force_equilibria(sw.P, res.Ma, res.cos_psi, **kw)
     ours = np.array([np.concatenate([e.e3, e.B]) for e in res]).reshape(-1, 6)
     assert len(bf) == len(ours), (res.Ma, res.cos_psi, len(bf), len(ours))
     for x in bf:
-        assert np.min(np.max(np.abs(ours - x), axis=1)) < 1e-7
+        assert np.min(np.max(np.abs(ours - x), axis=1)) < tol
 
 
 def test_swimmer_A_at_the_papers_point_has_8_equilibria_2_stable():
@@ -266,3 +273,14 @@ def test_no_chart_point_is_ever_missed(seed, symmetric, theta, phi):
         return
     assert res.count > 0
     assert np.min(dth + np.abs(ph - phi)) < 1e-6, (theta, phi, list(zip(th, ph)))
+
+
+def test_near_duplicate_roots_near_a_degenerate_point_are_merged():
+    # reported by the identification work: a fold meets phi = pi/2 here and two copies of one
+    # root were polished only to 1.6e-7 in phi (more than the default merge tolerance), which
+    # gave 10 "equilibria"; the brute-force solver finds 8
+    sw = random_swimmer(np.random.default_rng(37))
+    Ma, cp = 0.010097123823799264, -0.05758646616541352
+    res = solve(sw, Ma, cp)
+    check_set(res)
+    matches_brute_force(res, sw, tol=1e-6, n_starts=400)  # degenerate point: ~1e-7 accurate
