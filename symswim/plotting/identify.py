@@ -1,0 +1,99 @@
+"""Figures of the identification: step-out data with the fit, and the set of magnetisations of
+swimmer B consistent with the paper's table."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import style
+
+__all__ = ["plot_stepout_fit", "plot_magnetisation_set"]
+
+
+def plot_stepout_fit(result, path, *, truth=None, n: int = 241):
+    """Measured step-out points (error bars: the stated noise), the fitted step-out curve and
+    those of the other local minima inside the confidence region; ``truth`` (a Swimmer) adds
+    the true curve for synthetic data."""
+    from ..identify import canonical_swimmer, stepout_curve
+
+    plt = style.pyplot()
+    obs = result.observations
+    lo, hi = float(np.min(obs.cos_psi)), float(np.max(obs.cos_psi))
+    pad = 0.08 * (hi - lo)
+    c = np.linspace(max(-0.999, lo - pad), min(0.999, hi + pad), n)
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    if truth is not None:
+        ax.plot(c, stepout_curve(truth, c).Ma, color=style.COLORS["neutral"], lw=3, alpha=0.5,
+                label="true step-out curve")
+    fit = stepout_curve(result.swimmer, c)
+    ax.plot(c, fit.Ma, color=style.COLORS["stable"], lw=1.6, label="fit")
+    for k, alt in enumerate(result.stats.get("alternatives", [])):
+        sw = canonical_swimmer(alt["params"]) if "params" in alt else None
+        if sw is not None:
+            ax.plot(c, stepout_curve(sw, c).Ma, color=style.COLORS["hopf"], lw=1, ls="--",
+                    label="other minimum" if k == 0 else None)
+    ax.errorbar(obs.cos_psi, obs.Ma, yerr=result.noise * obs.Ma, fmt="o", ms=3.5,
+                color=style.COLORS["fold"], capsize=2, label="data")
+    e = result.estimates
+    ax.set_title(f"sigma1 = {e['sigma1'].value:.4g} ± {e['sigma1'].std:.2g}, "
+                 f"sigma2 = {e['sigma2'].value:.4g} ± {e['sigma2'].std:.2g}", fontsize=10)
+    ax.set_xlabel(r"$\cos\psi$")
+    ax.set_ylabel(r"step-out Mason number $\mathrm{Ma}_{so}$")
+    ax.legend(fontsize=8, loc="lower center")
+    ax.grid(alpha=0.3)
+    return style.save(fig, path)
+
+
+def plot_magnetisation_set(mset, path, *, marks=None):
+    """The consistent magnetisations of :func:`symswim.identify.consistent_magnetisations` in
+    polar angle / azimuth about the near-symmetry axis of ``M22``; ``marks`` maps labels to
+    extra unit vectors (e.g. the listed magnetisation)."""
+    plt = style.pyplot()
+    axis = mset.axis
+    e1 = np.cross([0.0, 1.0, 0.0], axis) if abs(axis[1]) < 0.9 else np.cross([1.0, 0, 0], axis)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.2),
+                                 gridspec_kw={"width_ratios": [2.2, 1]})
+
+    def angles(m):
+        m = np.atleast_2d(m)
+        ref = mset.components[0]["center"] if mset.components else axis
+        u = ref - (ref @ axis) * axis
+        u = u / np.linalg.norm(u) if np.linalg.norm(u) > 0 else e1 / np.linalg.norm(e1)
+        v = np.cross(axis, u)
+        return (np.degrees(np.arctan2(m @ v, m @ u)),
+                np.degrees(np.arccos(np.clip(m @ axis, -1, 1))))
+
+    for comp in mset.components:
+        az, pol = angles(comp["center"])
+        col = style.COLORS["stable"] if comp["c11_sign"] < 0 else style.COLORS["unstable"]
+        a1.plot(az, pol, "o", color=col, ms=6)
+    if mset.points.size:
+        az, pol = angles(mset.points)
+        a1.plot(az, pol, ".", color=style.COLORS["fold"], ms=1)
+    for k, (label, vec) in enumerate((marks or {}).items()):
+        vec = np.asarray(vec, dtype=float)
+        az, pol = angles(vec / np.linalg.norm(vec))
+        a1.plot(az, pol, "*", ms=11, color=[style.COLORS["hopf"], style.COLORS["highlight"],
+                                              style.COLORS["selfint"]][k % 3], label=label)
+    a1.plot([], [], "o", color=style.COLORS["stable"], label="consistent, c11 < 0")
+    a1.plot([], [], "o", color=style.COLORS["unstable"], label="consistent, c11 > 0")
+    a1.set_xlim(-180, 180)
+    a1.set_ylim(0, 180)
+    a1.set_xlabel("azimuth about the axis of M22 (deg)")
+    a1.set_ylabel("angle between m and the axis (deg)")
+    a1.set_title(f"{len(mset.components)} components; M22 axisymmetric to "
+                 f"{mset.anisotropy:.2%}", fontsize=10)
+    a1.legend(fontsize=7, loc="center right")
+    a1.grid(alpha=0.3)
+    if mset.components:
+        comp = mset.components[0]
+        ctr = comp["center"]
+        near = mset.points[mset.points @ ctr > np.cos(np.radians(3 * comp["extent_deg"] + 0.05))]
+        az, pol = angles(near)
+        a2.plot(az, pol, ".", color=style.COLORS["fold"], ms=3)
+        a2.set_xlabel("azimuth (deg)")
+        a2.set_ylabel("polar angle (deg)")
+        a2.set_title("zoom on one component (grid points)", fontsize=10)
+        a2.grid(alpha=0.3)
+    fig.tight_layout()
+    return style.save(fig, path)
