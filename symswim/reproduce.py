@@ -623,6 +623,42 @@ def _item_transitions(ctx):
     return outs
 
 
+@item("identification", "Identification: B's consistent magnetisations, a step-out fit of A")
+def _item_identify(ctx):
+    from .identify import consistent_magnetisations, identify, read_observations
+    from .plotting.identify import plot_magnetisation_set, plot_stepout_fit
+    from .swimmer import load_swimmer
+
+    outs = []
+    mset = consistent_magnetisations(load_swimmer("B"))
+    outs.append(ctx.path("B_consistent_magnetisations.png"))
+    plot_magnetisation_set(mset, outs[-1])
+    ctx.claim("app. A", "magnetisations of B consistent with the table and the drag matrix",
+              "(0, 0.1736, 0.9848) listed", f"{len(mset.components)} patches (e.g. "
+              + "(" + ", ".join(f"{x:.4f}" for x in mset.components[0]["center"]) + "))"
+              if mset.components else "none", False,
+              "the listed m is inconsistent; the consistent set is small patches on two cones "
+              "about M22's near-symmetry axis (drag rounding included)")
+    from importlib import resources
+
+    data = resources.files("symswim.problems") / "data"
+    with resources.as_file(data / "stepout_A.csv") as so:
+        obs = read_observations(so)
+        res = identify(obs, profile=not ctx.quick, n_starts=2 if ctx.quick else 4)
+    truth = ctx.chart("A").swimmer
+    outs.append(ctx.path("identify_stepout_A.png"))
+    plot_stepout_fit(res, outs[-1], truth=truth)
+    s1 = ctx.chart("A").invariants.sigma1
+    est = res.estimates.get("sigma1") if res.success else None
+    if est is not None:
+        lo, hi = ((est.lower, est.upper) if np.isfinite(est.lower)
+                  else (est.value - 2 * est.std, est.value + 2 * est.std))
+        ctx.claim("conclusions", "sigma1 inferred from step-out data (A, 1% noise)",
+                  "proposed as future work", f"{est.value:.5f} (true {s1:.5f}; 95% interval "
+                  f"[{lo:.5f}, {hi:.5f}])", lo <= s1 <= hi)
+    return outs
+
+
 def _atomic_write(path: Path, text: str):
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
