@@ -65,7 +65,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .chart import Chart
+from .chart import Chart, as_chart
 from .equilibria import solve, solve_batch, stability_index
 from .errors import InputError
 from .swimmer import Swimmer
@@ -301,13 +301,6 @@ class StepoutCurve:
     swimmer_name: str
 
 
-def _as_chart(obj) -> Chart:
-    if isinstance(obj, Chart):
-        return obj
-    if isinstance(obj, Swimmer):
-        return Chart(obj)
-    raise InputError(f"expected a Swimmer or a Chart, got {type(obj).__name__}")
-
 
 _NEWTON_CACHE: dict = {}
 
@@ -388,7 +381,7 @@ def stepout_curve(swimmer_or_chart, cos_psi, *, bounds=None, n_theta: int = 361,
     """
     from .regimes import boundaries
 
-    chart = _as_chart(swimmer_or_chart)
+    chart = as_chart(swimmer_or_chart)
     c = np.atleast_1d(np.asarray(cos_psi, dtype=float))
     if c.ndim != 1 or not np.all(np.isfinite(c)) or np.any(np.abs(c) > 1):
         raise InputError("cos psi must be finite values in [-1, 1]")
@@ -448,7 +441,7 @@ def speed_curves(swimmer_or_chart, cos_psi, *, n: int = 1441) -> tuple:
     ``|c| <= R`` and ``phi`` is in ``[0, pi]``. Returns a tuple of :class:`SpeedCurve` (two
     branches per ``cos psi``).
     """
-    chart = _as_chart(swimmer_or_chart)
+    chart = as_chart(swimmer_or_chart)
     cs = np.atleast_1d(np.asarray(cos_psi, dtype=float))
     th = np.linspace(-math.pi, math.pi, n)
     K, W, L = (np.asarray(v) for v in chart.evaluate("theta_parts", th))

@@ -47,7 +47,7 @@ from collections.abc import Sequence
 import casadi as ca
 import numpy as np
 
-from .chart import Chart
+from .chart import Chart, as_chart
 from .errors import InputError
 from .invariants import invariants
 from .swimmer import Swimmer
@@ -397,13 +397,6 @@ def _far(o, q, tol=1e-4):
     return d + abs(o.cos_psi - q.cos_psi) > tol
 
 
-def _as_chart(obj) -> Chart:
-    if isinstance(obj, Chart):
-        return obj
-    if isinstance(obj, Swimmer):
-        return Chart(obj)
-    raise InputError(f"expected a Swimmer or a Chart, got {type(obj).__name__}")
-
 
 #: Margins added (relative to ``sigma1``) when a converged point fails the eigenvalue check,
 #: e.g. at a Bogdanov–Takens corner (double zero eigenvalue) where eigenvalues move like the
@@ -472,7 +465,7 @@ def optimal_driving(swimmer_or_chart, *, margin: float = 0.0, cos_psi: float | N
         margin that no equilibrium reaches); never a fake optimum.
     """
     t0 = time.perf_counter()
-    chart = _as_chart(swimmer_or_chart)
+    chart = as_chart(swimmer_or_chart)
     problem = DrivingProblem(margin=margin, cos_psi=cos_psi, cos_psi_bounds=cos_psi_bounds,
                              Ma_bounds=Ma_bounds, sign=sign)
     solver = _driving_solver(chart)
@@ -1068,7 +1061,7 @@ class PsiComparison:
 def compare_psi(swimmer_or_chart, *, margin: float = 0.0, signs=(1, -1), seed: int = 0,
                 **kw) -> tuple:
     """For each sign of ``v_ax``: the best stable ``v_ax`` with psi free versus psi = pi/2."""
-    chart = _as_chart(swimmer_or_chart)
+    chart = as_chart(swimmer_or_chart)
     out = []
     for sg in signs:
         free = optimal_driving(chart, margin=margin, sign=sg, seed=seed, **kw)
