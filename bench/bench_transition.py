@@ -6,9 +6,10 @@ design on perturbed swimmers (M12, M22 entries x (1 + 3% N(0, 1)), m turned by 3
 Run: ``python bench/bench_transition.py [--quick] [--both] [--robust] [--budget SECONDS]``
 
 ``--both`` also times the transition to the slower branch; ``--robust`` adds the
-multi-scenario design (4 scenarios, several minutes on 2 cores) and its success rate on the
-same fresh perturbed swimmers. The sweep stops starting new solves once ``--budget`` (default
-240 s) is spent, so the default run takes a few minutes.
+multi-scenario design (nominal + 3 scenarios, N = 30, bisection on a fixed T: about 1-2 min
+per direction on 2 cores) and its success rate on the same fresh perturbed swimmers. The
+sweep stops starting new solves once ``--budget`` (default 240 s) is spent, so the default
+run takes a few minutes.
 """
 
 import argparse
@@ -57,17 +58,23 @@ def main(argv=None):
             print(_line(to, N, r, time.perf_counter() - t0), flush=True)
             first.setdefault(to, r)
     n = 10 if a.quick else 30
-    r = first["faster"]
-    _rob("nominal N = 50", sw, r.control, "faster", n)
+    for to, r in first.items():
+        _rob(f"nominal N = {r.stats['N']}", sw, r.control, to, n)
     if a.robust:
-        sc = tr.perturbed_swimmers(sw, 4, rel=0.03, angle_deg=3.0, seed=123,
+        sc = tr.perturbed_swimmers(sw, 3, rel=0.03, angle_deg=3.0, seed=123,
                                    bistable_at=(POINT["Ma"], POINT["cos_psi"]))
-        t0 = time.perf_counter()
-        rr = tr.design_transition(sw, to="faster", N=50, scenarios=sc, **KW)
-        print(f"robust design (nominal + {len(sc)} scenarios): T = {rr.T:.3f}, "
-              f"{rr.message} (wall {time.perf_counter() - t0:.1f} s)", flush=True)
-        if rr.control is not None:
-            _rob("robust", sw, rr.control, "faster", n)
+        for to in first:
+            t0 = time.perf_counter()
+            rr = tr.design_transition(sw, to=to, N=30, scenarios=sc, **KW)
+            probes = ", ".join(f"{T:.0f}{'+' if ok else '-'}" for T, ok, _, _ in
+                               rr.stats["probes"])
+            print(f"robust design to {to} (nominal + {len(sc)} scenarios, N = 30, bisection "
+                  f"on T): T = {rr.T:.3f} (nominal optimum {rr.stats['T_nominal']:.3f}, "
+                  f"lower bracket {rr.stats['T_lower']:.3f}), success = {rr.success}, "
+                  f"Ipopt {rr.stats['iterations']} it {rr.stats['solve_time']:.1f} s, wall "
+                  f"{time.perf_counter() - t0:.1f} s; probes {probes}", flush=True)
+            if rr.control is not None:
+                _rob("robust", sw, rr.control, to, n)
     print(f"total {time.perf_counter() - t_start:.1f} s")
 
 

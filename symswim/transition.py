@@ -52,6 +52,20 @@ Robust design
 ``scenarios=[...]`` (e.g. :func:`perturbed_swimmers` with ``bistable_at``) adds one copy of
 the state, the collocation equations and the terminal condition per scenario, all driven by
 the same control; :func:`robustness` measures the success rate on fresh perturbed swimmers.
+The free-``T`` problem over several scenarios stalls (Ipopt's iteration limit), so by default
+a robust minimum-time design is found by bisection on a *fixed* ``T``
+(:func:`design_robust_transition`): minimum-variation solves, each warm-started from the last
+converged one, between the nominal optimum and a jump-and-dwell that lands for every
+scenario; the returned design is the shortest Ipopt-converged one verified on every
+scenario. A probe that fails may be a convergence failure rather than infeasibility, so the
+``T`` found is an upper bound of the robust optimum.
+
+Automatic retries
+-----------------
+:func:`design_transition_auto` (the CLI's default) retries a failed design with the tracking
+homotopy, ``combined`` (then ``jump``) guesses at 1.3, 1.0, 1.6 times their shortest landing
+duration and ``substeps`` from the fastest rate (:func:`auto_substeps`); this designs both of
+swimmer B's transitions with the CLI's defaults.
 
 Verification
 ------------
@@ -81,7 +95,9 @@ from .errors import InputError, SolverError
 from .swimmer import Swimmer
 
 __all__ = ["Endpoints", "endpoints", "Certificate", "basin_certificate", "stability_matrix",
-           "TransitionResult", "design_transition", "Verification", "verify",
+           "TransitionResult", "design_transition", "design_robust_transition",
+           "design_transition_auto", "auto_substeps", "Verification",
+           "verify",
            "baseline_control", "BaselineResult", "baseline_min_duration", "baselines",
            "BASELINES", "in_certified_region", "perturbed_swimmers", "RobustnessResult",
            "robustness",
@@ -581,6 +597,25 @@ def _colloc(degree, scheme):
     return tau, C, D
 
 
+_BASELINE_CACHE: dict = {}
+
+
+def _guess_baseline(swimmer, ends, kind, Ma_b, cp_b, max_duration):
+    """:func:`baseline_min_duration` for the initial guess, memoised per swimmer object and
+    operating point (retries and bisection probes reuse it; B's costs ~1 min)."""
+    key = (id(swimmer), ends.Ma, ends.cos_psi, ends.to, kind, tuple(Ma_b), tuple(cp_b),
+           round(float(max_duration), 6))
+    hit = _BASELINE_CACHE.get(key)
+    if hit is not None and hit[0] is swimmer:
+        return hit[1]
+    bl = baseline_min_duration(swimmer, ends, kind, Ma_bounds=Ma_b, cos_psi_bounds=cp_b,
+                               max_duration=max_duration, n_scan=10, rtol=2e-2)
+    if len(_BASELINE_CACHE) > 64:
+        _BASELINE_CACHE.clear()
+    _BASELINE_CACHE[key] = (swimmer, bl)
+    return bl
+
+
 def _initial_guess(swimmer, ends, Ma_b, cp_b, N, settle, T_hint=None, init=None):
     """Control guess on N intervals and its duration: by default the fastest jump-and-dwell
     that lands, dwelling 1.3 times longer; ``init`` a baseline name: that baseline at 1.3
@@ -591,8 +626,7 @@ def _initial_guess(swimmer, ends, Ma_b, cp_b, N, settle, T_hint=None, init=None)
     if kind not in BASELINES:
         raise InputError(f"init must be one of {', '.join(BASELINES)} or (T0, Ma, cos_psi, "
                          f"label), got {init!r}")
-    bl = baseline_min_duration(swimmer, ends, kind, Ma_bounds=Ma_b, cos_psi_bounds=cp_b,
-                               max_duration=40 * settle / 3, n_scan=10, rtol=2e-2)
+    bl = _guess_baseline(swimmer, ends, kind, Ma_b, cp_b, 40 * settle / 3)
     if not bl.success:
         T0 = settle if T_hint is None else T_hint
         return T0, np.full(N, ends.Ma), np.full(N, ends.cos_psi), "constant"
@@ -655,7 +689,8 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
                       scenarios=None, init=None, T_max: float | None = None,
                       substeps: int = 1, homotopy: str = "effort",
                       regularisation: float = 1e-3, max_iter: int = 1000,
-                      verify_hold: float | None = None) -> TransitionResult:
+                      verify_hold: float | None = None,
+                      robust_time: str = "bisect") -> TransitionResult:
     """Design a transition between the stable branches at ``(Ma, cos_psi)`` by direct
     collocation (CasADi Opti + Ipopt).
 
@@ -707,6 +742,11 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
     regularisation : float
         Weight of the control variation added to ``T / T0`` in the minimum-time objective
         (damps chattering on singular arcs).
+    robust_time : {"bisect", "direct"}
+        With ``scenarios`` and ``objective="time"``: ``"bisect"`` (default) shrinks a fixed
+        ``T`` by bisection on the feasibility of minimum-variation solves
+        (:func:`design_robust_transition`; every returned design is Ipopt-converged);
+        ``"direct"`` solves the free-``T`` problem over all scenarios at once (often stalls).
 
     Returns
     -------
@@ -723,6 +763,15 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
 
     if homotopy not in ("effort", "track"):
         raise InputError(f"homotopy must be 'effort' or 'track', got {homotopy!r}")
+    if robust_time not in ("bisect", "direct"):
+        raise InputError(f"robust_time must be 'bisect' or 'direct', got {robust_time!r}")
+    if scenarios and objective == "time" and robust_time == "bisect":
+        return design_robust_transition(
+            swimmer, scenarios=scenarios, Ma=Ma, cos_psi=cos_psi, to=to, Ma_bounds=Ma_bounds,
+            cos_psi_bounds=cos_psi_bounds, N=N, degree=degree, scheme=scheme, slew=slew,
+            settle=settle, n_settle=n_settle, init=init, T_max=T_max, substeps=substeps,
+            homotopy=homotopy, regularisation=regularisation, max_iter=max_iter,
+            verify_hold=verify_hold)
     if objective not in ("time", "effort"):
         raise InputError(f"objective must be 'time' or 'effort', got {objective!r}")
     if scheme not in ("radau", "legendre"):
@@ -889,6 +938,185 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
                "n_scenarios": len(swimmers), "init": init_label, "T_init": float(T0)},
         options={"Ma_bounds": Ma_b, "cos_psi_bounds": cp_b, "slew": slew,
                  "n_settle": n_settle, "regularisation": regularisation})
+
+
+def auto_substeps(ends: Endpoints, T0: float, N: int, *, per_element: float = 2.5,
+                  max_substeps: int = 4) -> int:
+    """Collocation elements per control interval so that the fastest rate at the operating
+    point (largest ``|eigenvalue|`` of either stable equilibrium) times an element's length
+    at duration ``T0`` is at most ``per_element`` (swimmer A: 1; B: 2 at the guess for the
+    transition to the faster branch, 1 to the slower, whose shorter optimum needs 3, the
+    retry in :func:`design_transition_auto`)."""
+    w = max(float(np.max(np.abs(e.eigenvalues))) for e in ends.equilibria.stable)
+    return int(np.clip(math.ceil(w * float(T0) / int(N) / per_element - 1e-9), 1,
+                       max_substeps))
+
+
+def design_transition_auto(swimmer: Swimmer, *, Ma: float, cos_psi: float,
+                           to: str = "faster", Ma_bounds=None, cos_psi_bounds=None,
+                           N: int = 50, init=None, homotopy: str = "effort",
+                           substeps: int = 1, kinds=("combined", "jump"),
+                           factors=(1.3, 1.0, 1.6), max_attempts: int = 6,
+                           **kw) -> TransitionResult:
+    """:func:`design_transition` with automatic retries (the CLI's default).
+
+    First the given settings; if that design fails (Ipopt or the verification), retries
+    with ``homotopy="track"``, the guess a baseline of ``kinds`` (``combined`` first: it
+    lands for both of B's directions) at ``factors`` times its bisected shortest landing
+    duration, and ``substeps`` raised to :func:`auto_substeps` of that duration (then to
+    ``max(that + 1, 3)`` if it fails), up to ``max_attempts`` solves in total. Returns the first
+    successful design, else the first attempt; ``stats["attempts"]`` lists
+    ``(init, T_guess, substeps, homotopy, success, seconds)``."""
+    t0 = time.perf_counter()
+    common = dict(Ma=Ma, cos_psi=cos_psi, to=to, Ma_bounds=Ma_bounds,
+                  cos_psi_bounds=cos_psi_bounds, N=N, **kw)
+    first = design_transition(swimmer, init=init, homotopy=homotopy, substeps=substeps,
+                              **common)
+    attempts = [(first.stats.get("init"), first.stats.get("T_init"), int(substeps), homotopy,
+                 bool(first.success), time.perf_counter() - t0)]
+    best = first
+    explicit = init is not None and not isinstance(init, str)
+    if not first.success and not kw.get("scenarios") and kw.get("objective", "time") == "time" \
+            and not explicit:
+        ends = first.endpoints
+        Ma_b, cp_b = first.options["Ma_bounds"], first.options["cos_psi_bounds"]
+        lam = float(abs(np.real(ends.target.eigenvalues)).min())
+        settle0 = 3.0 / lam if kw.get("settle") is None else float(kw["settle"])
+        plan = []
+        for kind in dict.fromkeys(kinds):
+            bl = _guess_baseline(swimmer, ends, kind, Ma_b, cp_b, 40 * settle0 / 3)
+            if not bl.success:
+                continue
+            for f in factors:
+                T0 = f * bl.T
+                ss = max(int(substeps), auto_substeps(ends, T0, N))
+                plan += [(kind, bl, T0, ss), (kind, bl, T0, max(ss + 1, 3))]
+        for kind, bl, T0, ss in plan[: max(0, max_attempts - 1)]:
+            ts = time.perf_counter()
+            if kind == "jump":
+                Mg = np.full(N, ends.Ma)
+                Cg = np.where(np.arange(N) < max(1, int(round(N * min(1.0, bl.T / T0)))),
+                              bl.control.cos_psi[0], ends.cos_psi)
+            else:
+                c = baseline_control(kind, T0, Ma=ends.Ma, cos_psi=ends.cos_psi,
+                                     Ma_bounds=Ma_b, cos_psi_bounds=cp_b, side=bl.side)
+                Mg, Cg = (np.asarray(x, float) for x in c((np.arange(N) + 0.5) * T0 / N))
+            label = f"{kind} ({bl.T:.4g}) x {T0 / bl.T:.2g}"
+            r = design_transition(swimmer, init=(T0, Mg, Cg, label), homotopy="track",
+                                  substeps=ss, **common)
+            attempts.append((label, float(T0), ss, "track", bool(r.success),
+                             time.perf_counter() - ts))
+            if r.success:
+                best = r
+                break
+    stats = dict(best.stats, attempts=attempts, wall_time=time.perf_counter() - t0)
+    msg = best.message if len(attempts) == 1 else (
+        f"{best.message} [attempt {len(attempts) if best.success else 1} of "
+        f"{len(attempts)}: {best.stats.get('init')}, substeps {best.stats['substeps']}]")
+    return dataclasses.replace(best, stats=stats, message=msg)
+
+
+def _resample(Mv, Cv, N):
+    """Piecewise-constant values on ``len(Mv)`` equal intervals resampled onto ``N``."""
+    Mv, Cv = np.asarray(Mv, float), np.asarray(Cv, float)
+    idx = np.minimum(((np.arange(N) + 0.5) * len(Mv) / N).astype(int), len(Mv) - 1)
+    return Mv[idx], Cv[idx]
+
+
+def design_robust_transition(swimmer: Swimmer, *, scenarios, Ma: float, cos_psi: float,
+                             to: str = "faster", Ma_bounds=None, cos_psi_bounds=None,
+                             N: int = 40, rtol: float = 0.02, max_solves: int = 8,
+                             probe_iter: int = 300, T_hi: float | None = None,
+                             init=None, max_iter: int = 1000, **kw) -> TransitionResult:
+    """Robust near-minimum-time design: bisection on a fixed ``T``.
+
+    The free-``T`` problem over several scenarios tends to stall (chattering, a degenerate
+    time direction); fixed-``T`` minimum-variation problems (``objective="effort"``) converge.
+    So: (1) the nominal minimum-time design gives a lower bracket ``T_lo`` (a robust design
+    also steers the nominal swimmer; its ``T`` is at least the nominal optimum, locally);
+    (2) a fixed-``T`` solve over all scenarios at ``T_hi`` (default: the initial guess's
+    duration, 1.3 times the shortest landing jump-and-dwell; lengthened x1.3 up to 3 times
+    if it fails) gives a feasible design; (3) bisection on ``[T_lo, T_hi]``, each probe
+    warm-started from the closest feasible design (its control values time-scaled), keeps the
+    shortest ``T`` whose solve converged *and* verified on every scenario, until
+    ``(T_hi - T_lo) <= rtol T_hi`` or ``max_solves`` probes. Probes stop after
+    ``probe_iter`` Ipopt iterations (an infeasible ``T`` would otherwise run to
+    ``max_iter``).
+
+    Returns the accepted design (``success`` as in :func:`design_transition`);
+    ``stats`` gains ``probes`` (list of ``(T, success, iterations, seconds)``),
+    ``solve_time`` (sum of all Ipopt stages including the nominal one), ``iterations``
+    (sum), ``T_lower`` (the final lower bracket) and ``method = "bisect"``."""
+    t_start = time.perf_counter()
+    common = dict(Ma=Ma, cos_psi=cos_psi, to=to, Ma_bounds=Ma_bounds,
+                  cos_psi_bounds=cos_psi_bounds, N=N, verify_hold=kw.pop("verify_hold", None),
+                  **kw)
+    nom = design_transition(swimmer, objective="time", init=init, max_iter=max_iter, **common)
+    solve_time, iters = nom.stats["solve_time"], nom.stats["iterations"]
+    probes = []
+    lo = nom.T if nom.solver_success else 0.0
+    hi = float(nom.stats["T_init"]) if T_hi is None else float(T_hi)
+    warm = (nom.Ma, nom.cos_psi) if nom.control is not None else None
+    best = None
+
+    def probe(T, cap):
+        nonlocal solve_time, iters
+        t0 = time.perf_counter()
+        guess = (T, *_resample(*warm, N), "warm") if warm is not None else init
+        r = design_transition(swimmer, scenarios=scenarios, objective="effort", T=T,
+                              init=guess, max_iter=cap, **common)
+        solve_time += r.stats["solve_time"]
+        iters += r.stats["iterations"]
+        probes.append((float(T), bool(r.success), r.stats["iterations"],
+                       time.perf_counter() - t0))
+        return r
+
+    first_guess = init
+    if T_hi is None and init is None:
+        # upper bracket: jump-and-dwell held for the whole of T_hi = 1.3 x the longest
+        # shortest landing jump over all scenarios (the guess then lands for each of them)
+        ends0 = nom.endpoints
+        Ma_b, cp_b = nom.options["Ma_bounds"], nom.options["cos_psi_bounds"]
+        bls = []
+        for s in [swimmer] + list(scenarios):
+            e = endpoints(s, Ma=Ma, cos_psi=cos_psi, to=to)
+            lam = abs(np.real(e.target.eigenvalues)).min()
+            bls.append(_guess_baseline(s, e, "jump", Ma_b, cp_b, 40.0 / lam))
+        ok = [b for b in bls if b.success]
+        if ok:
+            hi = 1.3 * max(b.T for b in ok)
+            side = bls[0].side if bls[0].success else ok[0].side
+            first_guess = (hi, np.full(N, ends0.Ma),
+                           np.full(N, cp_b[1] if side > 0 else cp_b[0]),
+                           f"jump-and-dwell over the scenarios ({hi / 1.3:.4g})")
+    for _ in range(4):   # a feasible upper bracket
+        if first_guess is not None and not isinstance(first_guess, str):
+            warm_save, init_save = warm, init
+            warm, init = None, (hi, *first_guess[1:])
+            r = probe(hi, max_iter)
+            warm, init = warm_save, init_save
+        else:
+            r = probe(hi, max_iter)
+        if r.success:
+            best, warm = r, (r.Ma, r.cos_psi)
+            break
+        lo, hi = max(lo, hi), 1.3 * hi
+    while best is not None and len(probes) < max_solves and hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        r = probe(mid, probe_iter)
+        if r.success:
+            best, warm, hi = r, (r.Ma, r.cos_psi), mid
+        else:
+            lo = mid
+    if best is None:
+        best = r
+    stats = dict(best.stats, solve_time=solve_time, iterations=iters, probes=probes,
+                 T_lower=float(lo), T_nominal=float(nom.T), objective="time",
+                 method="bisect", wall_time=time.perf_counter() - t_start)
+    msg = (f"robust bisection: T = {best.T:.4g} in [{lo:.4g}, {best.T:.4g}] after "
+           f"{len(probes)} fixed-T solves ({iters} Ipopt iterations, {solve_time:.1f} s); "
+           f"accepted solve: {best.message}")
+    return dataclasses.replace(best, stats=stats, message=msg)
 
 
 # ---------------------------------------------------------------------------------------------

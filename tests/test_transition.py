@@ -223,11 +223,36 @@ def test_plot_handling_paths(A, tmp_path):
 
 @pytest.mark.slow
 def test_robust_design_two_scenarios(A):
-    # one control for the nominal swimmer and a perturbed one: verified on both
+    # one control for the nominal swimmer and a perturbed one, by bisection on a fixed T:
+    # every accepted solve is Ipopt-converged and verified on both swimmers
     sc = tr.perturbed_swimmers(A, 1, rel=0.03, angle_deg=3.0, seed=11, bistable_at=(0.015, 0.01))
     r = tr.design_transition(A, to="faster", N=15, scenarios=sc, **A_POINT, **A_BOUNDS)
     assert r.stats["n_scenarios"] == 2 and len(r.scenario_verifications) == 2
-    assert r.success, r.message
+    assert r.success and r.solver_success, r.message
+    assert r.stats["method"] == "bisect" and "Solve_Succeeded" in r.stats["return_status"]
     assert all(v.verified for v in r.scenario_verifications)
+    # bracketed: not shorter than the nominal optimum, the lower bracket failed or is nominal
+    assert r.stats["T_nominal"] * 0.999 <= r.stats["T_lower"] <= r.T
+    ok = [p for p in r.stats["probes"] if p[1]]
+    assert ok and min(p[0] for p in ok) == pytest.approx(r.T)
     rb = tr.robustness(A, r.control, **A_POINT, to="faster", swimmers=[A] + sc)
     assert rb.n_bistable == 2 and rb.successes == 2
+
+
+def test_auto_substeps_and_resample(A):
+    ends = tr.endpoints(A, to="faster", **A_POINT)
+    assert tr.auto_substeps(ends, 300.0, 50) == 1          # A: slow rates
+    assert tr.auto_substeps(ends, 1e5, 10) == 4            # capped
+    M, C = tr._resample([1.0, 2.0], [3.0, 4.0], 4)
+    assert M.tolist() == [1, 1, 2, 2] and C.tolist() == [3, 3, 4, 4]
+
+
+def test_design_transition_auto_retries(A):
+    # a first attempt that succeeds is returned as is; a failing one (max_iter = 2) triggers
+    # the retries (tracking homotopy, baseline guesses), all recorded in stats["attempts"]
+    r = tr.design_transition_auto(A, to="faster", N=8, **A_POINT, **A_BOUNDS)
+    assert r.success and len(r.stats["attempts"]) == 1
+    f = tr.design_transition_auto(A, to="faster", N=8, max_iter=2, max_attempts=2, **A_POINT,
+                                  **A_BOUNDS)
+    assert not f.success and len(f.stats["attempts"]) == 2
+    assert f.stats["attempts"][1][3] == "track" and "combined" in f.stats["attempts"][1][0]

@@ -53,6 +53,10 @@ def register(sub):
     p.add_argument("--settle", type=finite_float, default=None,
                    help="settling time allowed after T to enter the certified region "
                         "(default 3 time constants of the target)")
+    p.add_argument("--no-retry", dest="retry", action="store_false",
+                   help="do not retry a failed design (default: retry with the tracking "
+                        "homotopy, combined/jump guesses at 1.3, 1.0, 1.6 times their "
+                        "shortest landing duration and substeps from the fastest rate)")
     p.add_argument("--baselines", action="store_true",
                    help="also time the paper's handling paths and jump-and-dwell (slower)")
     p.add_argument("--plot", metavar="FILE", help="write a figure (format from the suffix)")
@@ -70,12 +74,18 @@ def _transition(args):
     slew = None if args.slew is None else _pair(args.slew, "--slew")
     if args.objective == "effort" and args.T is None:
         raise InputError("--objective effort needs --T")
-    res = tr.design_transition(sw, Ma=args.Ma, cos_psi=args.cos_psi, to=args.to,
+    design = tr.design_transition_auto if args.retry else tr.design_transition
+    res = design(sw, Ma=args.Ma, cos_psi=args.cos_psi, to=args.to,
                                Ma_bounds=Mb, cos_psi_bounds=Cb, N=args.N, degree=args.degree,
                                scheme=args.scheme, objective=args.objective, T=args.T,
                                slew=slew, settle=args.settle, substeps=args.substeps,
                                init=args.init, homotopy=args.homotopy)
+    if args.retry:
+        out_attempts = res.stats.get("attempts", [])
     out = res.as_dict()
+    if args.retry:
+        out["attempts"] = [{"init": a[0], "T_guess": a[1], "substeps": a[2], "homotopy": a[3],
+                            "success": a[4], "seconds": a[5]} for a in out_attempts]
     bls = {}
     if args.baselines:
         bls = tr.baselines(sw, res.endpoints, Ma_bounds=res.options["Ma_bounds"],
