@@ -37,15 +37,10 @@ def _draw_curves(ax, curves, *, chart_coords, color, label, lw=1.2, ls="-"):
 def plot_regime_diagram(diagram, path=None, *, bounds=None, marks=(), title=None, ax=None):
     """Regime diagram: filled regions labelled ``stable/total``, fold curves (black) and Hopf
     curves (blue) overlaid exactly, optional marked parameter points (crosses)."""
-    plt = pyplot()
     from matplotlib.colors import ListedColormap
     from matplotlib.patches import Patch
 
-    own = ax is None
-    if own:
-        fig, ax = plt.subplots(figsize=(6.4, 4.8))
-    else:
-        fig = ax.figure
+    fig, ax, own = _axes(ax, (6.4, 4.8))
     labels = diagram.labels
     present = sorted(set(labels.ravel()), key=lambda s: (int(s.split("/")[1]), s))
     code = {lab: k for k, lab in enumerate(present)}
@@ -74,6 +69,20 @@ def plot_regime_diagram(diagram, path=None, *, bounds=None, marks=(), title=None
     return fig
 
 
+def _axes(ax, figsize):
+    """``(fig, ax, own)``: a new figure and axes if ``ax`` is None, else ``ax``'s."""
+    if ax is None:
+        fig, ax = pyplot().subplots(figsize=figsize)
+        return fig, ax, True
+    return ax.figure, ax, False
+
+
+def _index_on(chart, T, P):
+    from ..equilibria import stability_index
+
+    return stability_index(*chart.evaluate("stability", T, P))
+
+
 def _chart_grid(chart, n_theta=361, n_phi=181):
     th = np.linspace(-math.pi, math.pi, n_theta)
     ph = np.linspace(0, math.pi, n_phi)
@@ -96,14 +105,9 @@ def plot_level_sets(chart, Ma, cos_psi, path=None, *, equilibria=None, ax=None, 
     """Level sets of ``Ma`` (solid) and ``cos psi`` (dashed) over the chart, the pair
     ``(Ma, cos psi)`` highlighted in bold and their intersections marked as the equilibria
     (filled green: stable; open red: unstable)."""
-    plt = pyplot()
     from ..equilibria import solve
 
-    own = ax is None
-    if own:
-        fig, ax = plt.subplots(figsize=(7, 4.2))
-    else:
-        fig = ax.figure
+    fig, ax, own = _axes(ax, (7, 4.2))
     T, P = _chart_grid(chart)
     M, C, _, _ = chart.evaluate("chart", T, P)
     ax.contour(T, P, M, levels=levels, colors="0.35", linewidths=0.6, linestyles="solid")
@@ -140,20 +144,12 @@ def plot_level_sets(chart, Ma, cos_psi, path=None, *, equilibria=None, ax=None, 
 
 def plot_stability_chart(chart, bounds, path=None, *, ax=None):
     """Stability index over the chart with the fold (black) and Hopf (blue) curves."""
-    plt = pyplot()
     from matplotlib.colors import ListedColormap
     from matplotlib.patches import Patch
 
-    from ..equilibria import stability_index
-
-    own = ax is None
-    if own:
-        fig, ax = plt.subplots(figsize=(7, 4.2))
-    else:
-        fig = ax.figure
+    fig, ax, own = _axes(ax, (7, 4.2))
     T, P = _chart_grid(chart)
-    A, a2, a1, a0 = chart.evaluate("stability", T, P)
-    idx = stability_index(A, a2, a1, a0)
+    idx = _index_on(chart, T, P)
     ax.pcolormesh(T, P, idx, cmap=ListedColormap(INDEX_COLORS), vmin=-0.5, vmax=3.5,
                   shading="nearest", rasterized=True)
     _draw_curves(ax, bounds.folds, chart_coords=True, color=COLORS["fold"], label="fold", lw=1.5)
@@ -173,19 +169,11 @@ def plot_stability_chart(chart, bounds, path=None, *, ax=None):
 def plot_vax_chart(chart, path=None, *, highlight=None, ax=None, levels=10):
     """Axial velocity over the chart (colour), level sets of ``Ma`` and ``cos psi``, the
     unstable region shaded grey; ``highlight=(Ma, cos psi)`` draws that pair in bold."""
-    plt = pyplot()
-    from ..equilibria import stability_index
-
-    own = ax is None
-    if own:
-        fig, ax = plt.subplots(figsize=(7.4, 4.2))
-    else:
-        fig = ax.figure
+    fig, ax, own = _axes(ax, (7.4, 4.2))
     T, P = _chart_grid(chart)
     M, C, _, _ = chart.evaluate("chart", T, P)
     v = chart.evaluate("velocity", T, P)[0]
-    A, a2, a1, a0 = chart.evaluate("stability", T, P)
-    stable = stability_index(A, a2, a1, a0) == 3
+    stable = _index_on(chart, T, P) == 3
     vmax = np.max(np.abs(v))
     im = ax.pcolormesh(T, P, v, cmap="RdBu_r", vmin=-vmax, vmax=vmax, shading="nearest",
                        rasterized=True)
