@@ -21,15 +21,7 @@ from conftest import random_swimmer  # noqa: E402
 
 from symswim import identify as idf  # noqa: E402
 
-
-def synthetic(sw, n, noise, rng):
-    cg = np.linspace(-0.999, 0.999, 400)
-    so = idf.stepout_curve(sw, cg)
-    ok = np.isfinite(so.Ma)
-    c = np.linspace(cg[ok].min(), cg[ok].max(), n + 2)[1:-1]
-    so = idf.stepout_curve(sw, c)
-    m = np.isfinite(so.Ma)
-    return idf.Observations(cos_psi=c[m], Ma=so.Ma[m] * (1 + noise * rng.normal(size=m.sum())))
+synthetic = idf.synthetic_stepout  # exact forward map + Gaussian relative noise
 
 
 def main():

@@ -76,6 +76,7 @@ __all__ = [
     "IdentifyResult", "MagnetisationSet", "stepout_curve", "speed_curves", "stable_speeds",
     "canonical_parameters", "canonical_swimmer", "read_observations", "identify",
     "consistent_magnetisations", "invariants_batch", "PAPER_TABLE_B", "check_paper_B",
+    "synthetic_stepout",
 ]
 
 #: The paper's table "Key material parameters", row swimmer B (appendix A), as printed.
@@ -526,6 +527,19 @@ def _read_csv(path, columns, what):
     if not rows:
         raise InputError(f"{what} file {str(path)!r} has a header but no data")
     return np.array(rows).T
+
+
+def synthetic_stepout(swimmer_or_chart, n: int, noise: float, rng) -> Observations:
+    """Synthetic step-out data: the exact step-out Mason numbers (:func:`stepout_curve`) at
+    ``n`` values of ``cos psi`` spread over the range with a stable equilibrium, with Gaussian
+    relative noise of standard deviation ``noise``; ``rng`` a numpy Generator."""
+    cg = np.linspace(-0.999, 0.999, 400)
+    so = stepout_curve(swimmer_or_chart, cg)
+    ok = np.isfinite(so.Ma)
+    c = np.linspace(cg[ok].min(), cg[ok].max(), n + 2)[1:-1]
+    so = stepout_curve(swimmer_or_chart, c)
+    m = np.isfinite(so.Ma)
+    return Observations(cos_psi=c[m], Ma=so.Ma[m] * (1 + noise * rng.normal(size=m.sum())))
 
 
 def read_observations(stepout, speeds=None) -> Observations:

@@ -12,17 +12,7 @@ from symswim import identify as idf
 from symswim.cli import main
 from symswim.errors import InputError
 
-
-def _synthetic(sw, n, noise, rng):
-    """Exact step-out values (this module's forward map) at n cos psi over the stable range,
-    with Gaussian relative noise."""
-    cg = np.linspace(-0.999, 0.999, 400)
-    so = idf.stepout_curve(sw, cg)
-    ok = np.isfinite(so.Ma)
-    c = np.linspace(cg[ok].min(), cg[ok].max(), n + 2)[1:-1]
-    so = idf.stepout_curve(sw, c)
-    m = np.isfinite(so.Ma)
-    return idf.Observations(cos_psi=c[m], Ma=so.Ma[m] * (1 + noise * rng.normal(size=m.sum())))
+_synthetic = idf.synthetic_stepout  # exact forward map + Gaussian relative noise
 
 
 def _write(path, header, rows):

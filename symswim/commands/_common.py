@@ -12,8 +12,8 @@ import numpy as np
 
 from ..errors import SymswimError
 
-__all__ = ["finite_float", "positive_int", "add_swimmer", "add_json", "load", "print_json",
-           "jsonable", "parse_vector"]
+__all__ = ["finite_float", "positive_int", "nonneg_int", "add_swimmer", "add_json", "load",
+           "print_json", "jsonable", "parse_vector"]
 
 
 def finite_float(text: str) -> float:
@@ -27,15 +27,24 @@ def finite_float(text: str) -> float:
     return v
 
 
-def positive_int(text: str) -> int:
-    """argparse type: an integer >= 1."""
+def _int_at_least(text: str, lowest: int) -> int:
     try:
         v = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1: {text!r}")
+    if v < lowest:
+        raise argparse.ArgumentTypeError(f"must be >= {lowest}: {text!r}")
     return v
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    return _int_at_least(text, 1)
+
+
+def nonneg_int(text: str) -> int:
+    """argparse type: an integer >= 0 (seeds, counts that may be zero)."""
+    return _int_at_least(text, 0)
 
 
 def add_swimmer(p):

@@ -7,21 +7,10 @@ from __future__ import annotations
 import math
 
 from ..errors import InputError, SolverError
-from ._common import add_json, add_swimmer, finite_float, load, positive_int, print_json
+from ._common import add_json, add_swimmer, finite_float, load, nonneg_int, positive_int, print_json
 
 __all__ = ["register"]
 
-
-def _nonneg_int(text):
-    import argparse
-
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0: {text!r}")
-    return v
 
 
 def register(sub):
@@ -46,8 +35,8 @@ def register(sub):
                    help="lower bound on the Mason number")
     d.add_argument("--sign", choices=["+", "-", "any"], default="any",
                    help="direction wanted: v_ax > 0 (+), v_ax < 0 (-), or largest |v_ax|")
-    d.add_argument("--seed", type=_nonneg_int, default=0, help="seed of the random starts")
-    d.add_argument("--starts", type=_nonneg_int, default=8,
+    d.add_argument("--seed", type=nonneg_int, default=0, help="seed of the random starts")
+    d.add_argument("--starts", type=nonneg_int, default=8,
                    help="random Ipopt starts per sign (besides the grid's best points)")
     add_json(d)
     d.set_defaults(run=_driving)
@@ -65,7 +54,7 @@ def register(sub):
     add_swimmer(s)
     s.add_argument("--margins", type=finite_float, nargs="+", default=[0.0],
                    metavar="D", help="stability margins delta >= 0 (the Pareto curve)")
-    s.add_argument("--seed", type=_nonneg_int, default=0, help="seed of the random starts")
+    s.add_argument("--seed", type=nonneg_int, default=0, help="seed of the random starts")
     s.add_argument("--starts", type=positive_int, default=24, help="random starts per margin")
     s.add_argument("--plot", metavar="FILE.png", default=None,
                    help="write the Pareto curve v_ax*(delta) to this figure")
