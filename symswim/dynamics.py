@@ -55,6 +55,7 @@ import casadi as ca
 import numpy as np
 
 from .errors import InputError
+from .linalg import hat
 from .swimmer import Swimmer
 from .symbolic import quat_to_rot
 
@@ -133,7 +134,7 @@ class Dynamics:
         self.swimmer = swimmer
         self.norm_gain = norm_gain
         self._P = np.array(swimmer.P, dtype=float)
-        self._C = np.array(swimmer.M12 @ _hat_np(swimmer.magnetisation), dtype=float)
+        self._C = np.array(swimmer.M12 @ hat(swimmer.magnetisation), dtype=float)
         #: largest singular value of P: the rates of the orientation dynamics are <= Ma + sigma1
         self.sigma1 = float(np.linalg.norm(self._P, 2))
         self.loads, self._K, self._H, self._up, self.needs_phase = _load_terms(swimmer, loads)
@@ -273,10 +274,6 @@ class Dynamics:
         out[4:7] = dx
         out[7] = Ma
         return out
-
-
-def _hat_np(v):
-    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]], dtype=float)
 
 
 def _load_terms(swimmer, loads):

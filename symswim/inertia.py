@@ -29,22 +29,11 @@ import math
 import numpy as np
 
 from .errors import InputError, SolverError
+from .linalg import quat_to_rot as quat_to_rot_np
 from .swimmer import Swimmer
 
 __all__ = ["InertialModel", "InertialRun", "simulate_inertial", "Convergence", "convergence",
            "stokes_number", "layer_time"]
-
-
-def _hat(v):
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-
-
-def _Q(q):
-    q1, q2, q3, q4 = q / np.linalg.norm(q)
-    return np.array([
-        [q1 * q1 - q2 * q2 - q3 * q3 + q4 * q4, 2 * (q1 * q2 - q3 * q4), 2 * (q1 * q3 + q2 * q4)],
-        [2 * (q1 * q2 + q3 * q4), -q1 * q1 + q2 * q2 - q3 * q3 + q4 * q4, 2 * (q2 * q3 - q1 * q4)],
-        [2 * (q1 * q3 - q2 * q4), 2 * (q2 * q3 + q1 * q4), -q1 * q1 - q2 * q2 + q3 * q3 + q4 * q4]])
 
 
 def stokes_number(*, density, volume, length, moment, field, viscosity=1.0016e-3):
@@ -105,7 +94,7 @@ class InertialModel:
         D = self._D
         q, p, L = y[:4], y[8:11], y[11:14]
         phase = y[7]
-        Q = _Q(q)
+        Q = quat_to_rot_np(q)
         e3 = Q[:, 2]
         sp = math.sqrt(max(1 - cos_psi**2, 0.0))
         B = Q @ np.array([sp, 0.0, cos_psi])

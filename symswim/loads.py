@@ -54,6 +54,7 @@ import numpy as np
 
 from .equilibria import EquilibriumCollection
 from .errors import InputError, SolverError
+from .linalg import hat
 from .swimmer import Swimmer
 from .symbolic import rot_to_quat
 
@@ -81,14 +82,6 @@ def _vec3(value, what, *, unit=False):
             raise InputError(f"{what} is zero; a direction is needed")
         a = a / n
     return a
-
-
-def _hat(v):
-    v = np.asarray(v, dtype=float)
-    z = np.zeros(v.shape[:-1])
-    return np.stack([np.stack([z, -v[..., 2], v[..., 1]], -1),
-                     np.stack([v[..., 2], z, -v[..., 0]], -1),
-                     np.stack([-v[..., 1], v[..., 0], z], -1)], -2)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -219,11 +212,11 @@ def gravity_matrices(swimmer: Swimmer, loads: Loads):
     a = loads.gamma * loads.arm
     M12 = np.asarray(swimmer.M12, dtype=float)
     M22 = np.asarray(swimmer.M22, dtype=float)
-    K = f * M12.T + M22 @ _hat(a)
+    K = f * M12.T + M22 @ hat(a)
     if swimmer.M11 is None:
-        H = np.full((3, 3), np.nan) if f != 0 else M12 @ _hat(a)
+        H = np.full((3, 3), np.nan) if f != 0 else M12 @ hat(a)
     else:
-        H = f * np.asarray(swimmer.M11, dtype=float) + M12 @ _hat(a)
+        H = f * np.asarray(swimmer.M11, dtype=float) + M12 @ hat(a)
     return K, H
 
 
@@ -402,7 +395,7 @@ def _candidates(swimmer, K, sigma, Ma, cp):
     u1 = np.cross(ahat, ref)
     u1 /= np.linalg.norm(u1, axis=-1, keepdims=True)
     u2 = np.cross(ahat, u1)
-    G = np.einsum("nji,jk->nik", W, _hat(m))            # e3 . (W e3 x m) = e3^T W^T [m]x e3
+    G = np.einsum("nji,jk->nik", W, hat(m))            # e3 . (W e3 x m) = e3^T W^T [m]x e3
     S = np.einsum("nji,njk->nik", W, W)                  # |w|^2
     mm = np.broadcast_to(np.outer(m, m), (n, 3, 3))
     I3 = np.broadcast_to(np.eye(3), (n, 3, 3))
@@ -526,7 +519,7 @@ def _solve_flat(swimmer, loads, Ma, cp, tol):
 
 def _stability(P, AM, e3, B):
     """Eigenvalues of ``A_g = P [B]x - A_M [e3]x`` (batched (..., 3, 3))."""
-    A = P @ _hat(B) - AM @ _hat(e3)
+    A = P @ hat(B) - AM @ hat(e3)
     ev = np.linalg.eigvals(A)
     order = np.argsort(ev.real, axis=-1, kind="stable")
     return A, np.take_along_axis(ev, order, -1)
@@ -577,7 +570,7 @@ def solve_loaded(swimmer: Swimmer, Ma: float, cos_psi: float, loads: Loads = NEU
     E3, BB, RES, cnt, AM = _solve_flat(swimmer, loads, np.array([Ma]), np.array([cos_psi]), tol)
     P = np.asarray(swimmer.P, dtype=float)
     _, H = gravity_matrices(swimmer, loads)
-    C = np.asarray(swimmer.M12) @ _hat(np.asarray(swimmer.magnetisation))
+    C = np.asarray(swimmer.M12) @ hat(np.asarray(swimmer.magnetisation))
     tracked = None
     if track:
         tracked = continuation(swimmer, Ma, cos_psi, loads, n_steps=n_steps)
@@ -587,7 +580,7 @@ def solve_loaded(swimmer: Swimmer, Ma: float, cos_psi: float, loads: Loads = NEU
         _, ev = _stability(P, AM[0], e3, B)
         from .equilibria import MARGINAL
 
-        scale = np.linalg.norm(P @ _hat(B) - AM[0] @ _hat(e3))
+        scale = np.linalg.norm(P @ hat(B) - AM[0] @ hat(e3))
         idx = int(np.sum(ev.real < -MARGINAL * scale))
         v = C @ B + loads.sigma * (H @ e3)
         v_ax = float(e3 @ v)
@@ -651,7 +644,7 @@ def solve_loaded_batch(swimmer: Swimmer, Ma, cos_psi, loads: Loads = NEUTRAL, *,
     E3, BB, RES, cnt, AM = _solve_flat(swimmer, loads, Mf, cf, tol)
     P = np.asarray(swimmer.P, dtype=float)
     _, H = gravity_matrices(swimmer, loads)
-    C = np.asarray(swimmer.M12) @ _hat(np.asarray(swimmer.magnetisation))
+    C = np.asarray(swimmer.M12) @ hat(np.asarray(swimmer.magnetisation))
     valid = np.isfinite(E3[..., 0])
     index = np.full(E3.shape[:2], -1)
     vax = np.full(E3.shape[:2], np.nan)
@@ -707,7 +700,7 @@ def continuation(swimmer: Swimmer, Ma: float, cos_psi: float, loads: Loads, *,
     _check_vertical(loads)
     neutral = solve(swimmer, Ma, cos_psi)
     P = np.asarray(swimmer.P, dtype=float)
-    C = np.asarray(swimmer.M12) @ _hat(np.asarray(swimmer.magnetisation))
+    C = np.asarray(swimmer.M12) @ hat(np.asarray(swimmer.magnetisation))
     out = []
     for k, e in enumerate(neutral):
         s, ds = 0.0, 1.0 / n_steps
@@ -742,7 +735,7 @@ def continuation(swimmer: Swimmer, Ma: float, cos_psi: float, loads: Loads, *,
             K, H = gravity_matrices(swimmer, ld)
             AM = _AM(np.array([Ma]), K, ld.sigma)[0]
             V.append(float(e3_ @ (C @ B_ + ld.sigma * H @ e3_)))
-            ev = np.linalg.eigvals(P @ _hat(B_) - AM @ _hat(e3_))
+            ev = np.linalg.eigvals(P @ hat(B_) - AM @ hat(e3_))
             ST.append(bool(np.all(ev.real < 0)))
         out.append(Branch(neutral=k, gamma=np.array(G), e3=np.array(E), B=np.array(BBs),
                           v_ax=np.array(V), stable=np.array(ST), complete=complete))

@@ -38,6 +38,7 @@ import numpy as np
 
 from .dynamics import quaternion_distance, random_quaternions
 from .errors import InputError
+from .linalg import hat
 from .swimmer import Swimmer
 
 __all__ = ["mobility_matrix", "shift_mobility", "centre_of_mobility", "ito_drift",
@@ -60,10 +61,6 @@ DEFAULT_CHUNK = 4096
 # Mobility algebra
 # ---------------------------------------------------------------------------------------------
 
-def _hat(v):
-    v = np.asarray(v, dtype=float)
-    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]], dtype=float)
-
 
 def mobility_matrix(swimmer: Swimmer) -> np.ndarray:
     """The 6x6 mobility ``[[M11, M12], [M12^T, M22]]`` (body frame, non-dimensional, about the
@@ -82,7 +79,7 @@ def shift_mobility(M, r) -> np.ndarray:
     ``M11_P = M11 + M12 [r]x - [r]x M12^T - [r]x M22 [r]x``.
     """
     M = np.asarray(M, dtype=float)
-    H = _hat(r)
+    H = hat(r)
     M11, M12, M22 = M[:3, :3], M[:3, 3:], M[3:, 3:]
     M12p = M12 - H @ M22
     M11p = M11 + M12 @ H - H @ M12.T - H @ M22 @ H
@@ -272,12 +269,12 @@ class Model:
         self.M22 = np.array(swimmer.M22, dtype=float)
         self.M = None if swimmer.M11 is None else mobility_matrix(swimmer)
         self.c0 = 2.0 * _axial(self.M12)
-        self._Cm = self.M12 @ _hat(self.m)   # v = M12 (m x B) = Cm B
-        self._Pm = self.M22 @ _hat(self.m)   # omega = P B
+        self._Cm = self.M12 @ hat(self.m)   # v = M12 (m x B) = Cm B
+        self._Pm = self.M22 @ hat(self.m)   # omega = P B
         full = self.M if self.M is not None else self.M22
         self.noise_factor = (np.zeros_like(full) if math.isinf(xi)
                              else np.linalg.cholesky(2.0 * full / xi))
-        self.sigma1 = float(np.linalg.norm(self.M22 @ _hat(self.m), 2))
+        self.sigma1 = float(np.linalg.norm(self.M22 @ hat(self.m), 2))
 
     def drift(self, q, cos_psi):
         """Body-frame ``(V, Omega)`` (each (3, N)) and ``Q(q)`` rows for unit ``q`` (4, N)."""

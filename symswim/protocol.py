@@ -52,6 +52,8 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError, SolverError
+from .linalg import hat
+from .linalg import quat_to_rot as quat_to_rot_np
 
 __all__ = ["HEADER", "Protocol", "read_protocol", "constant",
            "field_factors", "from_schedule", "from_transition", "Playback", "play", "final_driving"]
@@ -407,7 +409,7 @@ def _player(swimmer):
     from .symbolic import quat_to_rot
 
     P = ca.DM(np.asarray(swimmer.P, dtype=float))
-    C = ca.DM(np.asarray(swimmer.M12 @ _hat(swimmer.magnetisation), dtype=float))
+    C = ca.DM(np.asarray(swimmer.M12 @ hat(swimmer.magnetisation), dtype=float))
     p = ca.SX.sym("p", 4)      # quaternion of S = R^T (lab -> body)
     x = ca.SX.sym("x", 3)      # lab position, units l
     u = ca.SX.sym("u", 7)      # (|b|, psi, phi) at tau_k, their slopes, tau_k
@@ -433,21 +435,9 @@ def _player(swimmer):
     return dae
 
 
-def _hat(v):
-    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]], dtype=float)
-
-
 def _rz(phi):
     c, s = math.cos(phi), math.sin(phi)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def _rot(q):
-    q1, q2, q3, q4 = np.asarray(q, dtype=float) / np.linalg.norm(q)
-    return np.array([
-        [q1**2 - q2**2 - q3**2 + q4**2, 2 * (q1 * q2 - q3 * q4), 2 * (q1 * q3 + q2 * q4)],
-        [2 * (q1 * q2 + q3 * q4), -q1**2 + q2**2 - q3**2 + q4**2, 2 * (q2 * q3 - q1 * q4)],
-        [2 * (q1 * q3 - q2 * q4), 2 * (q2 * q3 + q1 * q4), -q1**2 - q2**2 + q3**2 + q4**2]])
 
 
 def play(protocol: Protocol, swimmer, *, q0=None, rtol: float = 1e-9, atol: float = 1e-11,
@@ -501,7 +491,7 @@ def play(protocol: Protocol, swimmer, *, q0=None, rtol: float = 1e-9, atol: floa
     slope = np.diff(polar, axis=0) / dt[:, None]  # linear in (|B|, psi, phi) between samples
     U = np.column_stack([polar[:-1], slope, tau[:-1]]).T
     # S0 = R0^T = Q0 R3(-phi0)
-    S0 = _rot(q0) @ _rz(-phi[0])
+    S0 = quat_to_rot_np(q0) @ _rz(-phi[0])
     p0 = rot_to_quat(S0)
     dae = _player(swimmer)
     # output on a refined grid: >= 32 points per field turn (at most 16 per sample)
@@ -525,7 +515,7 @@ def play(protocol: Protocol, swimmer, *, q0=None, rtol: float = 1e-9, atol: floa
     phi_all = np.interp(tau_all, tau, phi)  # linear between samples, as in the ODE
     qs = np.empty((tau_all.size, 4))
     for k in range(tau_all.size):
-        Q = _rot(X[k, :4]) @ _rz(phi_all[k])
+        Q = quat_to_rot_np(X[k, :4]) @ _rz(phi_all[k])
         qs[k] = rot_to_quat(Q)
     t_all = protocol.t[0] + tau_all * sc.time
     x_m = X[:, 4:] * ph.length

@@ -16,6 +16,7 @@ from symswim import noise as nz
 from symswim import solve
 from symswim.dynamics import integrate, quaternion_distance
 from symswim.errors import InputError
+from symswim.linalg import hat
 from symswim.swimmer import Swimmer, load_swimmer
 
 # Every statistical test below compares with a reference at a stated false-alarm rate
@@ -45,7 +46,7 @@ def test_quaternion_kernels_match_scipy_rotations():
                            atol=1e-14)
         # J = int_0^1 exp(s [phi]x) ds by 20-point Gauss-Legendre (smooth integrand)
         xg, wg = np.polynomial.legendre.leggauss(20)
-        J = sum(0.5 * w * expm(0.5 * (xs + 1) * nz._hat(phi)) for xs, w in zip(xg, wg))
+        J = sum(0.5 * w * expm(0.5 * (xs + 1) * hat(phi)) for xs, w in zip(xg, wg))
         v = rng.standard_normal(3)
         assert np.allclose(nz._left_jacobian_apply(phi[:, None], v[:, None])[:, 0], J @ v,
                            atol=1e-12)
