@@ -923,7 +923,9 @@ def simulate(swimmer: Swimmer, q0, *, Ma, cos_psi=None, t_end: float, n_out: int
         raise InputError(f"t_end must be finite and > 0, got {t_end}")
     window = _window(t_end, window)
     control = _Control(Ma, cos_psi)
-    t_eval = np.union1d(np.linspace(0, t_end, max(int(n_out), 2)), [t_end - window])
+    if not (isinstance(n_out, (int, np.integer)) and n_out >= 2):
+        raise InputError(f"n_out must be an integer >= 2, got {n_out!r}")
+    t_eval = np.union1d(np.linspace(0, t_end, int(n_out)), [t_end - window])
     res = integrate(swimmer, q0, Ma=Ma, cos_psi=cos_psi, t_end=t_end, t_eval=t_eval, x0=x0,
                     rtol=rtol, atol=atol, progress=progress, loads=loads)
     eqs = _final_equilibria(swimmer, control, t_end, loads)
@@ -946,6 +948,8 @@ def random_quaternions(n: int, *, seed=None) -> np.ndarray:
     """``n`` uniformly distributed unit quaternions (Haar measure on SO(3)), shape ``(n, 4)``,
     ``q4 >= 0``: normalised standard Gaussian 4-vectors from ``numpy.random.default_rng(seed)``.
     """
+    if not (isinstance(n, (int, np.integer)) and n >= 0):
+        raise InputError(f"n must be an integer >= 0, got {n!r}")
     rng = np.random.default_rng(seed)
     return _normalise_q(rng.standard_normal((int(n), 4)))
 

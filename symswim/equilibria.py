@@ -212,6 +212,11 @@ class EquilibriumBatch:
     continuum: np.ndarray | None = None
 
 
+def _check_tol(tol):
+    if not (isinstance(tol, (int, float, np.floating)) and math.isfinite(tol) and tol > 0):
+        raise InputError(f"tol must be a finite number > 0, got {tol!r}")
+
+
 def _validate_parameters(Ma, cos_psi):
     Ma = np.asarray(Ma, dtype=float)
     cos_psi = np.asarray(cos_psi, dtype=float)
@@ -505,6 +510,7 @@ def solve_batch(swimmer_or_chart, Ma, cos_psi, *, tol: float = DEFAULT_TOL,
         Compute ``v_ax`` (else NaN); regime diagrams do not need it.
     """
     chart = as_chart(swimmer_or_chart)
+    _check_tol(tol)
     Ma, cos_psi = _validate_parameters(Ma, cos_psi)
     shape = Ma.shape
     th, ph, cnt, continuum = _solve_flat(chart, Ma.reshape(-1), cos_psi.reshape(-1), tol)
@@ -579,6 +585,7 @@ def solve(swimmer_or_chart, Ma: float, cos_psi: float, *, tol: float = DEFAULT_T
     each carries the residual of the six original conditions at the requested parameters.
     """
     chart = as_chart(swimmer_or_chart)
+    _check_tol(tol)
     Ma_a, cp_a = _validate_parameters(Ma, cos_psi)
     if Ma_a.shape != ():
         raise InputError("solve takes scalar Ma and cos psi; use solve_batch for arrays")

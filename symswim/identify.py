@@ -564,6 +564,9 @@ def read_observations(stepout, speeds=None) -> Observations:
 
 
 def _validate(obs: Observations):
+    if not isinstance(obs, Observations):
+        raise InputError(f"expected Observations (see read_observations), got "
+                         f"{type(obs).__name__}")
     arrays = {"cos psi": obs.cos_psi, "Ma": obs.Ma}
     if obs.has_speeds:
         arrays.update({"speed cos psi": obs.speed_cos_psi, "speed Ma": obs.speed_Ma,

@@ -28,6 +28,7 @@ import math
 
 import numpy as np
 
+from .errors import InputError
 from .swimmer import Swimmer
 
 __all__ = ["Invariants", "invariants"]
@@ -85,6 +86,8 @@ class Invariants:
 
 def invariants(swimmer: Swimmer) -> Invariants:
     """Compute the :class:`Invariants` of a swimmer."""
+    if not isinstance(swimmer, Swimmer):
+        raise InputError(f"expected a Swimmer, got {type(swimmer).__name__}")
     P = swimmer.P
     m = swimmer.magnetisation
     _, S, Vt = np.linalg.svd(P)

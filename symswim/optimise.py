@@ -591,6 +591,9 @@ def vax_curves(chart: Chart, cos_psis: Sequence[float], *, n_theta: int = 4001,
 
     Stability (margin ``delta``) from numpy eigenvalues at each sample.
     """
+    cos_psis = np.asarray(cos_psis, dtype=float).reshape(-1)
+    if not np.all(np.abs(cos_psis) <= 1):
+        raise InputError(f"cos psi must lie in [-1, 1], got {cos_psis.tolist()}")
     th = np.linspace(-math.pi, math.pi, n_theta)
     out = []
     for c in cos_psis:
@@ -738,6 +741,8 @@ def optimal_magnetisation(swimmer: Swimmer, *, n_circle: int = 3600, stable_chec
     M22, M12 = swimmer.M22, swimmer.M12
     S = M22 @ M12
     S = 0.5 * (S + S.T)
+    if not (isinstance(n_circle, (int, np.integer)) and n_circle >= 8):
+        raise InputError(f"n_circle must be an integer >= 8, got {n_circle!r}")
     bound = speed_bound(M12, M22)
     ns, status = bound.n_star, bound.status
     circle = _OptimalCircle(M22, ns)

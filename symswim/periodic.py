@@ -544,6 +544,8 @@ def hopf_points(swimmer, *, per_curve: int = 1, curves=None, bounds=None, chart=
     from .chart import Chart
     from .equilibria import equilibria_at, solve
 
+    if not (isinstance(per_curve, (int, np.integer)) and per_curve >= 1):
+        raise InputError(f"per_curve must be an integer >= 1, got {per_curve!r}")
     chart = chart if chart is not None else Chart(swimmer)
     bounds = bounds if bounds is not None else rg.boundaries(chart)
     sigma1 = float(np.linalg.norm(np.asarray(swimmer.P, dtype=float), 2))

@@ -52,6 +52,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError, SolverError
+from .limits import check_memory
 from .linalg import hat
 from .linalg import quat_to_rot as quat_to_rot_np
 
@@ -247,7 +248,11 @@ def from_schedule(physical, *, t, Ma, cos_psi, field: float, sample_rate: float,
     omega = Ma * beta / sc.time                          # rad/s per interval
     phase_b = phase0 + np.concatenate([[0.0], np.cumsum(Ma * np.diff(s_b))])
     T = float(tb[-1])
-    n = int(math.floor(T * sample_rate * (1 + 1e-12)))
+    n_float = math.floor(T * sample_rate * (1 + 1e-12))
+    # t, B and the interpolation indices: about 80 bytes per sample (twice that while writing)
+    check_memory(160.0 * n_float, f"a protocol of {n_float:.3g} samples",
+                 "the duration or the sample rate")
+    n = int(n_float)
     ts = np.arange(n + 1) / sample_rate
     if ts[-1] < T * (1 - 1e-12):
         ts = np.append(ts, T)

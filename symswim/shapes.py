@@ -376,7 +376,11 @@ class Beads:
         """Three touching equal beads, the two outer ones at ``angle_deg`` about the middle one
         (Meshkati & Fu 2014; Morozov et al. 2017): middle bead at the origin, the outer ones in
         the ``x, y`` plane symmetric about the ``x`` axis."""
-        t = math.radians(float(angle_deg)) / 2
+        angle_deg = float(angle_deg)
+        if not 60.0 <= angle_deg <= 180.0:
+            raise InputError(f"the three-bead vertex angle must lie in [60, 180] degrees (below "
+                             f"60 the outer beads overlap), got {angle_deg:g}")
+        t = math.radians(angle_deg) / 2
         d = 2 * radius
         return cls(centres=((0.0, 0.0, 0.0), (d * math.cos(t), d * math.sin(t), 0.0),
                             (d * math.cos(t), -d * math.sin(t), 0.0)),

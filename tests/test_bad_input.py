@@ -46,7 +46,27 @@ def files(tmp_path_factory):
                                     .replace("[0, 0, 1]\n[mobility]", "[true, 0, 1]\n"
                                              "[mobility]"))
     (d / "swdir").mkdir()
+    shipped_A = (files_root() / "swimmers" / "A.toml").read_text()
+    (d / "phys.toml").write_text(shipped_A + '\n[physical]\nlength = "5 um"\nmoment = 1e-12\n'
+                                 'viscosity = 1e-3\n')
+    (d / "neglen.toml").write_text(shipped_A + "\n[physical]\nlength = -5e-6\nmoment = 1e-12\n")
+    (d / "wrongdim.toml").write_text(shipped_A + '\n[physical]\nlength = "5 mT"\n'
+                                     'moment = 1e-12\n')
+    (d / "norate.toml").write_text('name = "r"\nsource = "test"\nfield_max = "1 mT"\n'
+                                   'frequency_max = "10 Hz"\n')
+    (d / "header.csv").write_text("Ma,cos_psi\n")
+    (d / "ab.csv").write_text("a,b\n1,2,3\n")
+    (d / "broken.toml").write_text("nonsense = [\n")
+    (d / "group_missing.toml").write_text('[[swimmer]]\nfile = "nonexistent"\n')
+    (d / "group_one.toml").write_text('[[swimmer]]\nfile = "A"\n')
+    (d / "nofamily.toml").write_text('name = "x"\n')
     return d
+
+
+def files_root():
+    from importlib.resources import files
+
+    return files("symswim.problems")
 
 
 def _iso(m22_line):
@@ -110,6 +130,177 @@ CASES = [
       "--plot", "{d}/p.xyz"], "figure format"),
     (["hydro", "helix", "--helix-radius=0.7158", "--pitch=1.3789", "--arc-length=7.0566",
       "--section-radius=0.3343", "--panels=200000", "--max-panels=200000"], "--max-panels"),
+
+    # --- round 2: parameters and options of every command (issue 13's table, extended) ---
+    # the driving: Ma, cos psi, the field and frequency with units
+    (["equilibria", "A", "--Ma=-1", "--cos-psi=0"], "Ma must be >= 0"),
+    (["equilibria", "A", "--Ma=nan", "--cos-psi=0"], "not a finite number"),
+    (["equilibria", "A", "--Ma=0.01", "--cos-psi=1.5"], "cos psi must lie in [-1, 1]"),
+    (["equilibria", "A", "--Ma=0.01", "--cos-psi=inf"], "not a finite number"),
+    (["equilibria", "A", "--Ma=0.01"], "required: --cos-psi"),
+    (["equilibria", "A", "--field=1e-3", "--frequency=10", "--cos-psi=0"], "no [physical] table"),
+    (["equilibria", "{d}/phys.toml", "--field=2parsec", "--frequency=80Hz", "--cos-psi=0"],
+     "is not a field"),
+    (["equilibria", "{d}/phys.toml", "--field=2mT", "--frequency=80mT", "--cos-psi=0"],
+     "is not a frequency"),
+    (["equilibria", "{d}/phys.toml", "--field=-2mT", "--frequency=80Hz", "--cos-psi=0"],
+     "field must be positive"),
+    (["equilibria", "{d}/phys.toml", "--field=2mT", "--cos-psi=0"], "go together"),
+    (["equilibria", "{d}/phys.toml", "--field=2mT", "--frequency=80Hz", "--Ma=0.01",
+      "--cos-psi=0"], "not all three"),
+    # the swimmer and its magnetisation
+    (["equilibria", "A", "--Ma=0.01", "--cos-psi=0", "--magnetisation=0,0,0"],
+     "magnetisation is zero"),
+    (["equilibria", "A", "--Ma=0.01", "--cos-psi=0", "--magnetisation=1,2"], "X,Y,Z or a name"),
+    (["equilibria", "nonexistent", "--Ma=0.01", "--cos-psi=0"], "no swimmer file"),
+    (["equilibria", "{d}/broken.toml", "--Ma=0.01", "--cos-psi=0"], "not valid TOML"),
+    (["equilibria", "{d}/neglen.toml", "--Ma=0.01", "--cos-psi=0"], "length must be positive"),
+    (["equilibria", "{d}/wrongdim.toml", "--Ma=0.01", "--cos-psi=0"], "is not a length"),
+    # gravity and buoyancy options (loads)
+    (["equilibria", "A", "--Ma=0.01", "--cos-psi=0", "--gamma=-1"], "--gamma must be >= 0"),
+    (["equilibria", "A", "--Ma=0.01", "--cos-psi=0", "--eps-b=-1"], "must be > -1"),
+    (["equilibria", "A", "--Ma=0.01", "--cos-psi=0", "--com-offset=1,2"],
+     "3 comma-separated numbers"),
+    (["equilibria", "A", "--Ma=0.01", "--cos-psi=0", "--gravity=nan,0,0"],
+     "3 comma-separated numbers"),
+    # simulate: start, tolerances, windows, Langevin noise
+    (["simulate", "A", "--Ma=0.015", "--cos-psi=0.01", "--q0=0,0,0,0", "--t-end=10"],
+     "must not be zero"),
+    (["simulate", "A", "--Ma=0.015", "--cos-psi=0.01", "--q0=1,0,0", "--t-end=10"],
+     "4 comma-separated numbers"),
+    (["simulate", "A", "--Ma=0.015", "--cos-psi=0.01", "--q0=1,0,0,0", "--t-end=-5"],
+     "t_end must be finite and > 0"),
+    (["simulate", "A", "--Ma=0.015", "--cos-psi=0.01", "--q0=1,0,0,0", "--t-end=10",
+      "--rtol=0"], "--rtol must be > 0"),
+    (["simulate", "A", "--Ma=0.015", "--cos-psi=0.01", "--q0=1,0,0,0", "--t-end=10",
+      "--rtol=2"], "must be < 1"),
+    (["simulate", "A", "--Ma=0.015", "--cos-psi=0.01", "--q0=1,0,0,0", "--t-end=10",
+      "--atol=-1"], "--atol must be > 0"),
+    (["simulate", "A", "--Ma=0.015", "--cos-psi=0.01", "--q0=1,0,0,0", "--t-end=10",
+      "--window=-1"], "window must lie in [0, t_end)"),
+    (["simulate", "A", "--Ma=0.015", "--cos-psi=0.01", "--q0=1,0,0,0", "--t-end=10",
+      "--langevin=-1"], "--langevin must be > 0"),
+    (["simulate", "A", "--Ma=0.015", "--cos-psi=0.01", "--langevin=10", "--seed=-3"],
+     "must be >= 0"),
+    # basins
+    (["basins", "A", "--Ma=0.015", "--cos-psi=0.01", "--n=0"], "must be >= 1"),
+    (["basins", "A", "--Ma=0.015", "--cos-psi=0.01", "--n=10", "--t-end=0"],
+     "t_end must be finite and > 0"),
+    (["basins", "A", "--Ma=0.015", "--cos-psi=0.01", "--n=10", "--rtol=1"], "must be < 1"),
+    # noise (Langevin dynamics)
+    (["noise", "A", "--Ma=0.015", "--cos-psi=0.01", "--langevin=0"], "--langevin must be > 0"),
+    (["noise", "A", "--Ma=0.015", "--cos-psi=0.01", "--langevin=100", "--dt=0"],
+     "--dt must be > 0"),
+    (["noise", "A", "--Ma=0.015", "--cos-psi=0.01", "--langevin=100", "--t-end=10",
+      "--burn-in=20"], "--burn-in must lie in [0, t_end)"),
+    (["noise", "A", "--Ma=0.015", "--cos-psi=0.01", "--langevin=100", "--core-radius=-1"],
+     "--core-radius must lie in (0, 1.5)"),
+    (["noise", "A", "--Ma=0.015", "--cos-psi=0.01", "--langevin=100", "--n=100000000",
+      "--t-end=1e9"], "memory bound"),
+    (["noise", "A", "--Ma=0.015", "--cos-psi=0.01", "--langevin=100", "--plot={d}/x.foo"],
+     "figure format"),
+    # protocols, rigs and units
+    (["protocol", "constant", "A", "--field=1mT", "--frequency=1Hz", "--cos-psi=0",
+      "--duration=1s", "--out={d}/p.csv"], "no [physical] table"),
+    (["protocol", "constant", "{d}/phys.toml", "--field=1mT", "--frequency=-1Hz", "--cos-psi=0",
+      "--duration=1s", "--out={d}/p.csv"], "frequency must be non-negative"),
+    (["protocol", "constant", "{d}/phys.toml", "--field=1mT", "--frequency=1Hz", "--cos-psi=0",
+      "--duration=-1s", "--out={d}/p.csv"], "time must be positive"),
+    (["protocol", "constant", "{d}/phys.toml", "--field=1mT", "--frequency=1Hz", "--cos-psi=2",
+      "--duration=1s", "--out={d}/p.csv"], "cos psi must lie in [-1, 1]"),
+    (["protocol", "constant", "{d}/phys.toml", "--field=1mT", "--frequency=1Hz", "--cos-psi=0",
+      "--duration=1e9s", "--sample-rate=1e9Hz", "--out={d}/p.csv"],
+     "lower the duration or the sample rate"),
+    (["protocol", "constant", "{d}/phys.toml", "--field=1mT", "--frequency=1Hz", "--cos-psi=0",
+      "--duration=1s", "--rig=nonexistent", "--out={d}/p.csv"], "no rig file"),
+    (["protocol", "constant", "{d}/phys.toml", "--field=1mT", "--frequency=1Hz", "--cos-psi=0",
+      "--duration=1s", "--rig={d}/norate.toml", "--out={d}/p.csv"], "lacks sample_rate"),
+    (["protocol", "constant", "{d}/phys.toml", "--field=100mT", "--frequency=1Hz",
+      "--cos-psi=0", "--duration=1s", "--rig=helmholtz-12mT", "--out={d}/p.csv"],
+     "exceeds rig"),
+    (["protocol", "constant", "{d}/phys.toml", "--field=1mT", "--frequency=1Hz", "--cos-psi=0",
+      "--duration=1s", "--out={d}"], "it is a folder"),
+    (["protocol", "simulate", "{d}/nonexistent.csv", "A"], "cannot read"),
+    (["protocol", "simulate", "{d}/ab.csv", "A"], "expected the header"),
+    # rig-limited design
+    (["optimise", "driving", "A", "--field-max=1e-3"], "needs both --field-max and"),
+    (["optimise", "driving", "{d}/phys.toml", "--field-max=1Hz", "--frequency-max=1Hz"],
+     "is not a field"),
+    (["optimise", "driving", "{d}/phys.toml", "--rig=helmholtz-12mT", "--field=100mT"],
+     "does not combine"),
+    (["optimise", "driving", "A", "--margin=-1"], "--margin must be >= 0"),
+    (["optimise", "driving", "A", "--Ma-min=0.1", "--Ma-max=0.01"], "0 <= lo <= hi"),
+    (["optimise", "driving", "A", "--cos-psi=3"], "cos psi must be in [-1, 1]"),
+    (["optimise", "design", "A", "--margins=abc"], "not a number"),
+    # chart, regimes
+    (["chart", "A", "--Ma=0.015", "--cos-psi=2", "--plot={d}/c.png"],
+     "cos psi must lie in [-1, 1]"),
+    (["regimes", "A", "--Ma-range", "0.1", "0.01"], "LO < HI"),
+    (["regimes", "A", "--cos-psi-range", "-2", "1"], "must lie in [-1, 1]"),
+    (["regimes", "A", "--n-Ma=1"], "must be >= 2"),
+    (["regimes", "A", "--mark", "0.1", "5"], "cos psi in [-1, 1]"),
+    # periodic orbits
+    (["periodic", "A", "--from-hopf", "--n-intervals=1"], "--n-intervals must be >= 4"),
+    (["periodic", "A", "--from-hopf", "--T-max-factor=-1"], "--T-max-factor must be > 1"),
+    (["periodic", "A", "--from-simulation", "--Ma=0.015"], "needs --Ma and --cos-psi"),
+    (["periodic", "A", "--from-hopf", "--curve=99"], "Hopf curves"),
+    # hydrodynamics from geometry
+    (["hydro", "helix", "--helix-radius=-1", "--pitch=1", "--arc-length=7",
+      "--section-radius=0.3"], "helix radius must be positive"),
+    (["hydro", "helix", "--helix-radius=0.7", "--pitch=1", "--arc-length=7",
+      "--section-radius=5"], "self-intersects"),
+    (["hydro", "helix", "--helix-radius=0.7", "--pitch=1", "--arc-length=7",
+      "--section-radius=0.3", "--tolerance=0"], "tolerance must be positive"),
+    (["hydro", "helix", "--helix-radius=0.7", "--pitch=1", "--arc-length=7",
+      "--section-radius=0.3", "--magnetisation=0,0,0"], "must not be zero"),
+    (["hydro", "helix", "--helix-radius=0.7", "--pitch=1", "--arc-length=7",
+      "--section-radius=0.3", "--name="], "--name must not be empty"),
+    (["hydro", "helix", "--helix-radius=0.7", "--pitch=1", "--arc-length=7",
+      "--section-radius=0.3", "--viscosity=-1"], "viscosity must be positive"),
+    (["hydro", "beads", "--centres=0,0,0", "--radii=1,2"], "1 bead centres but 2 radii"),
+    (["hydro", "beads", "--centres=0,0,0;0,0,1", "--radii=1,1"], "overlap"),
+    (["hydro", "beads", "--three-bead=500"], "[60, 180] degrees"),
+    # identification from data
+    (["identify", "--stepout", "{d}/nonexistent.csv"], "cannot read step-out file"),
+    (["identify", "--stepout", "{d}/ab.csv"], "needs the header columns"),
+    (["identify", "--stepout", "{d}/header.csv"], "has a header but no data"),
+    (["identify", "--stepout", "{d}/header.csv", "--confidence=1.5"], "must lie in (0, 1)"),
+    # sweeps
+    (["sweep", "{d}/nonexistent.toml", "--out", "{d}/o"], "sweep spec not found"),
+    (["sweep", "{d}/broken.toml", "--out", "{d}/o"], "invalid TOML"),
+    (["sweep", "{d}/nofamily.toml", "--out", "{d}/o"], "no family"),
+    (["sweep", "{d}/nofamily.toml", "--out", "{d}/o", "--workers=0"], "must be >= 1"),
+    (["sweep", "--report", "{d}/nonexistent"], "not a folder"),
+    # reproduce
+    (["reproduce", "--only", "nonexistent"], "unknown item(s) nonexistent"),
+    # transitions and feedback
+    (["transition", "A", "--Ma=0.015", "--cos-psi=0.01", "--to", "faster", "--N=0"],
+     "must be >= 1"),
+    (["transition", "A", "--Ma=0.015", "--cos-psi=0.01", "--to", "faster",
+      "--Ma-bounds=0.1,0.01"], "bad bounds"),
+    (["transition", "A", "--Ma=0.015", "--cos-psi=0.01", "--to", "faster",
+      "--objective=effort", "--T=-1"], "needs a fixed T > 0"),
+    (["transition", "A", "--Ma=0.015", "--cos-psi=0.01", "--to", "faster", "--feedback",
+      "--sample=0"], "--sample must be > 0"),
+    (["transition", "A", "--Ma=0.015", "--cos-psi=0.01", "--to", "faster", "--feedback",
+      "--sample=10", "--delay=-1"], "--delay must be >= 0"),
+    (["transition", "A", "--Ma=0.015", "--cos-psi=0.01", "--to", "faster", "--feedback",
+      "--sample=10", "--noise=-1"], "--noise must be in [0, 1] rad"),
+    (["transition", "A", "--Ma=0.015", "--cos-psi=0.01", "--to", "faster", "--feedback",
+      "--sample=10", "--perturb=0.1"], "--perturb must be"),
+    (["transition", "A", "--Ma=0.015", "--cos-psi=0.01", "--to", "faster", "--sample=10"],
+     "--sample needs --feedback"),
+    (["transition", "A", "--Ma=0.015", "--cos-psi=0.01", "--to", "faster",
+      "--protocol={d}/p.csv"], "--protocol needs --field"),
+    # groups of swimmers
+    (["group", "map", "{d}/group_missing.toml"], "no swimmer file"),
+    (["group", "map", "{d}/broken.toml"], "not valid TOML"),
+    (["group", "optimise", "{d}/group_one.toml", "--signs=+,-"], "comma-separated signs"),
+    (["group", "steer", "{d}/group_one.toml", "--targets=nan"], "comma-separated numbers"),
+    (["group", "steer", "{d}/group_one.toml", "--targets=1", "--tol=-1"], "--tol must be > 0"),
+    # the explorer (refused before the server starts)
+    (["explore", "A", "--port=99999"], "must be in [0, 65535]"),
+    (["explore", "nonexistent"], "no swimmer file"),
 ]
 
 
@@ -195,3 +386,102 @@ def test_warnings_are_one_line(tmp_path):
     assert p.returncode == 0
     assert p.stderr.count("\n") == 1 and p.stderr.startswith("symswim: warning: ")
     assert "symmetrised" in p.stderr
+
+
+# --- the Python API: the same promise as documented exceptions (InputError, a ValueError) ---
+
+def _api_cases():
+    from symswim import dynamics, optimise, periodic, regimes
+    from symswim import identify as idf
+    from symswim import inertia, linalg, loads, noise, protocol, rig, shapes, tomlio, units
+    from symswim.chart import Chart
+    from symswim.group import load_group
+    from symswim.hydro import resistance
+    from symswim.invariants import invariants
+    from symswim.swimmer import Physical, Swimmer
+    from symswim.transition import endpoints
+
+    A = symswim.load_swimmer("A")
+    eye, zero = np.eye(3), np.zeros((3, 3))
+    return [
+        ("unknown swimmer", lambda: symswim.load_swimmer("nonexistent"), "no swimmer file"),
+        ("zero magnetisation", lambda: symswim.load_swimmer("A", magnetisation=[0, 0, 0]),
+         "magnetisation is zero"),
+        ("NaN magnetisation", lambda: symswim.load_swimmer("A", magnetisation=[np.nan, 0, 0]),
+         "non-finite"),
+        ("NaN mobility", lambda: Swimmer.from_mobility(np.full((3, 3), np.nan), eye, [1, 0, 0]),
+         "non-finite"),
+        ("wrong shape", lambda: Swimmer.from_mobility(np.zeros((2, 3)), eye, [1, 0, 0]),
+         "must be 3x3"),
+        ("not positive definite", lambda: Swimmer.from_mobility(zero, -eye, [1, 0, 0]),
+         "not positive definite"),
+        ("magnetisation of 2", lambda: Swimmer.from_mobility(zero, eye, [1, 0]),
+         "3 components"),
+        ("singular drag", lambda: Swimmer.from_drag(zero, zero, zero, [1, 0, 0]),
+         "not positive definite"),
+        ("solve NaN Ma", lambda: symswim.solve(A, float("nan"), 0.0), "must be finite"),
+        ("solve Ma < 0", lambda: symswim.solve(A, -1.0, 0.0), "Ma must be >= 0"),
+        ("solve |cos psi| > 1", lambda: symswim.solve(A, 0.01, 1.5), "[-1, 1]"),
+        ("solve a name", lambda: symswim.solve("A", 0.01, 0.0), "expected a Swimmer or a Chart"),
+        ("solve tol < 0", lambda: symswim.solve(A, 0.01, 0.0, tol=-1), "tol must be"),
+        ("solve_batch shapes", lambda: symswim.solve_batch(A, [0.01, 0.02], [0, 0.1, 0.2]),
+         "incompatible shapes"),
+        ("Chart of a number", lambda: Chart(3), "expected a Swimmer"),
+        ("invariants of a name", lambda: invariants("A"), "expected a Swimmer"),
+        ("empty regime grid", lambda: regimes.regime_diagram(A, [], [0.0]), "non-empty"),
+        ("NaN regime grid", lambda: regimes.regime_diagram(A, [np.nan, 0.1], [0, 0.1]),
+         "must be finite"),
+        ("integrate q0 = 0", lambda: dynamics.integrate(A, [0, 0, 0, 0], Ma=0.01, cos_psi=0,
+                                                        t_end=1), "non-zero"),
+        ("integrate t_end < 0", lambda: dynamics.integrate(A, [0, 0, 0, 1], Ma=0.01, cos_psi=0,
+                                                           t_end=-1), "t_end must be"),
+        ("integrate q0 of 3", lambda: dynamics.integrate(A, [0, 0, 1], Ma=0.01, cos_psi=0,
+                                                         t_end=1), "shape (4,)"),
+        ("simulate n_out = 0", lambda: dynamics.simulate(A, [0, 0, 0, 1], Ma=0.01, cos_psi=0,
+                                                         t_end=1, n_out=0), "n_out"),
+        ("basins n = 0", lambda: dynamics.basins(A, Ma=0.01, cos_psi=0, n=0), "n must be"),
+        ("random quaternions n < 0", lambda: dynamics.random_quaternions(-1), "n must be"),
+        ("driving margin < 0", lambda: optimise.optimal_driving(A, margin=-1), "margin"),
+        ("driving cos psi > 1", lambda: optimise.optimal_driving(A, cos_psi=2.0), "[-1, 1]"),
+        ("magnetisation circle", lambda: optimise.optimal_magnetisation(A, n_circle=0),
+         "n_circle"),
+        ("v_ax curve cos psi > 1", lambda: optimise.vax_curves(Chart(A), [3.0]), "[-1, 1]"),
+        ("three beads at 10 deg", lambda: shapes.Beads.three_bead(10), "[60, 180]"),
+        ("helix radius < 0", lambda: shapes.Helix(helix_radius=-1, pitch=1, arc_length=7,
+                                                  section_radius=0.3), "helix radius"),
+        ("hydro panels = 0", lambda: resistance(shapes.Beads.three_bead(90), panels=0),
+         "panels must be"),
+        ("Langevin xi < 0", lambda: noise.langevin(A, Ma=0.01, cos_psi=0, xi=-1, n=10,
+                                                   t_end=1), "xi must be > 0"),
+        ("missing protocol", lambda: protocol.read_protocol("/nonexistent.csv"), "cannot read"),
+        ("unit of the wrong kind", lambda: units.parse_quantity("5 parsec", "field"),
+         "is not a field"),
+        ("negative field", lambda: units.parse_quantity("-5 mT", "field"), "must be positive"),
+        ("unknown rig", lambda: rig.load_rig("nonexistent"), "no rig file"),
+        ("gamma < 0", lambda: loads.Loads(gamma=-1), "gamma must be"),
+        ("length < 0", lambda: Physical(length=-1, moment=1e-12), "length must be positive"),
+        ("zero vector", lambda: linalg.unit([0, 0, 0]), "must not be zero"),
+        ("Hopf points per curve 0", lambda: periodic.hopf_points(A, per_curve=0), "per_curve"),
+        ("identify without data", lambda: idf.identify(None), "expected Observations"),
+        ("Stokes number density < 0", lambda: inertia.stokes_number(
+            density=-1, volume=1, length=1, moment=1, field=1), "density must be"),
+        ("transition at no bistable point", lambda: endpoints(A, Ma=0.05, cos_psi=0.01,
+                                                              to="faster"), "bistable"),
+        ("transition to sideways", lambda: endpoints(A, Ma=0.015, cos_psi=0.01, to="sideways"),
+         "'faster' or 'slower'"),
+        ("missing group", lambda: load_group("/nonexistent.toml"), "no group file"),
+        ("broken TOML", lambda: tomlio.loads("x = ["), "not valid TOML"),
+    ]
+
+
+_API = _api_cases()
+
+
+@pytest.mark.parametrize("call, fragment", [c[1:] for c in _API], ids=[c[0] for c in _API])
+def test_api_bad_input_raises_the_documented_error(call, fragment):
+    """Every API row raises :class:`InputError` (a ``ValueError``), one line, never a raw
+    numpy/CasADi error or a silent result."""
+    with pytest.raises(symswim.InputError) as e:
+        call()
+    msg = str(e.value)
+    assert "\n" not in msg and fragment in msg, msg

@@ -44,6 +44,11 @@ def positive_int(text: str) -> int:
     return _int_at_least(text, 1)
 
 
+def grid_int(text: str) -> int:
+    """argparse type: a number of grid points, an integer >= 2 (a grid spans its range)."""
+    return _int_at_least(text, 2)
+
+
 def nonneg_int(text: str) -> int:
     """argparse type: an integer >= 0 (seeds, counts that may be zero)."""
     return _int_at_least(text, 0)

@@ -80,6 +80,8 @@ def _options(args):
     for k in ("rtol", "atol", "tol"):
         if not opts[k] > 0:
             raise InputError(f"--{k} must be > 0, got {opts[k]}")
+    if not opts["rtol"] < 1:
+        raise InputError(f"--rtol is a relative tolerance and must be < 1, got {opts['rtol']}")
     return opts
 
 

@@ -138,13 +138,16 @@ def _run(args):
 
     from ..errors import InputError, SolverError
     from ..hydro import resistance_to_tolerance
+    from ..linalg import unit
     from ..progress import Progress
 
     if args.shape_kind is None:
         raise InputError("hydro needs a shape: helix, beads or mesh")
     shape = _shape(args)
-    m = parse_vector(args.magnetisation, 3, "--magnetisation") if args.magnetisation \
-        else [1.0, 0.0, 0.0]
+    m = unit(parse_vector(args.magnetisation, 3, "--magnetisation"), "--magnetisation") \
+        if args.magnetisation else [1.0, 0.0, 0.0]
+    if args.name is not None and not args.name.strip():
+        raise InputError("--name must not be empty")
     ref = parse_vector(args.reference_point, 3, "--reference-point") \
         if args.reference_point else None
     if args.max_panels < args.panels:

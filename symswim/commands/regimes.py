@@ -9,8 +9,8 @@ from ._common import (
     add_json,
     add_swimmer,
     finite_float,
+    grid_int,
     load,
-    positive_int,
     print_json,
     resolve_mason,
 )
@@ -27,10 +27,10 @@ def register(sub):
     p.add_argument("--cos-psi-range", nargs=2, type=finite_float, metavar=("LO", "HI"),
                    dest="cos_psi_range",
                    help="cos psi range (default: the range with equilibria, padded 10%%)")
-    p.add_argument("--n-Ma", type=positive_int, default=300, dest="n_Ma", metavar="N",
-                   help="grid points in Ma (default 300)")
-    p.add_argument("--n-cos-psi", type=positive_int, default=300, dest="n_cos_psi", metavar="M",
-                   help="grid points in cos psi (default 300)")
+    p.add_argument("--n-Ma", type=grid_int, default=300, dest="n_Ma", metavar="N",
+                   help="grid points in Ma, >= 2 (default 300)")
+    p.add_argument("--n-cos-psi", type=grid_int, default=300, dest="n_cos_psi", metavar="M",
+                   help="grid points in cos psi, >= 2 (default 300)")
     p.add_argument("--npz", metavar="FILE.npz",
                    help="write the arrays Ma, cos_psi, count, stable_count (overwritten if it "
                         "exists)")
@@ -44,7 +44,8 @@ def register(sub):
     c.add_argument("--no-curves", action="store_true",
                    help="do not trace the exact fold and Hopf curves, not even for --plot")
     p.add_argument("--mark", nargs=2, type=finite_float, action="append", default=[],
-                   metavar=("MA", "COS_PSI"), help="mark a parameter point (repeatable)")
+                   metavar=("MA", "COS_PSI"),
+                   help="mark a parameter point, Ma >= 0 and cos psi in [-1, 1] (repeatable)")
     add_loads(p)
     add_json(p)
     p.set_defaults(run=_regimes)
@@ -80,6 +81,9 @@ def _regimes(args):
         raise InputError("--Ma-range must have LO >= 0")
     if args.cos_psi_range is not None and (args.cos_psi_range[0] < -1 or args.cos_psi_range[1] > 1):
         raise InputError("--cos-psi-range must lie in [-1, 1]")
+    for m_Ma, m_cp in args.mark:
+        if m_Ma < 0 or abs(m_cp) > 1:
+            raise InputError(f"--mark {m_Ma:g} {m_cp:g}: needs Ma >= 0 and cos psi in [-1, 1]")
     chart = Chart(sw)
     ext = equilibrium_range(chart)
     Ma_lo, Ma_hi = args.Ma_range or (0.0, 1.05 * ext.Ma_max)
