@@ -79,15 +79,30 @@ def _strict_warnings() -> bool:
         and warnings.filters[0][1] is None and warnings.filters[0][2] is Warning
 
 
+def _write_deferred(args):
+    """The writes a command queued with ``commands._common.defer``, after its output; an
+    ``OSError`` (disk full, a folder removed meanwhile) becomes one line and exit 2."""
+    for write in args.__dict__.pop("_deferred", []):
+        sys.stdout.flush()
+        try:
+            write()
+        except OSError as exc:
+            raise SymswimError(f"could not write an output file ({exc}); the results were "
+                               "printed above") from None
+
+
 def _run(args):
     """Run the command; Python warnings raised on the way (numpy overflow, CasADi notes) are
     gathered into one line on stderr after a successful run (an error is the one line
     otherwise)."""
     if _strict_warnings():
-        return args.run(args)
+        code = args.run(args)
+        _write_deferred(args)
+        return code
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("default")
         code = args.run(args)
+        _write_deferred(args)
     if caught:
         first = " ".join(str(caught[0].message).split())
         more = f" (and {len(caught) - 1} more warning{'s' if len(caught) > 2 else ''})" \

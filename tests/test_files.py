@@ -110,3 +110,22 @@ def test_an_input_named_like_an_output_is_not_checked_as_one():
 
     args = build_parser().parse_args(["protocol", "simulate", "/proc/none.csv", "A"])
     check_outputs(args)  # /proc accepts no new file: would raise if checked as an output
+
+
+def test_a_failing_plot_does_not_lose_the_printed_result(tmp_path, capsys, monkeypatch):
+    """Issue 13: the figure is written after the result is printed (``commands._common.defer``),
+    so a write that fails late (disk full) costs one error line, not the ``--json`` output."""
+    import json
+
+    import symswim.plotting.dynamics as pd
+
+    def disk_full(*a, **k):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(pd, "plot_trajectory", disk_full)
+    code = main(["simulate", "A", "--Ma=0.015", "--cos-psi=0.01", "--q0=0,0,0,1", "--t-end=5",
+                 "--json", "--plot", str(tmp_path / "t.png")])
+    out, err = capsys.readouterr()
+    assert code == 2 and err.count("\n") == 1 and "No space left" in err, err
+    assert "printed above" in err
+    assert json.loads(out)["q_final"]  # the result was printed before the write failed

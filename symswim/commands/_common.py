@@ -13,9 +13,9 @@ import numpy as np
 
 from ..errors import SymswimError
 
-__all__ = ["finite_float", "positive_int", "nonneg_int", "add_swimmer", "add_json", "load",
-           "print_json", "jsonable", "parse_vector", "quantity", "add_driving", "resolve_mason",
-           "resolve_driving", "Driving"]
+__all__ = ["finite_float", "positive_int", "nonneg_int", "grid_int", "add_swimmer", "add_json",
+           "load", "print_json", "defer", "jsonable", "parse_vector", "quantity", "add_driving",
+           "resolve_mason", "resolve_driving", "Driving"]
 
 
 def finite_float(text: str) -> float:
@@ -121,6 +121,14 @@ def jsonable(obj):
     if isinstance(obj, np.bool_):
         return bool(obj)
     return obj
+
+
+def defer(args, write) -> None:
+    """Queue ``write()`` (a figure, an ``.npz``, a file) to run after the command has printed
+    its result: a write that fails then costs one error line, never the printed result.
+    ``symswim.cli`` runs the queue in order (issue 13: a failing ``--plot`` used to stop the
+    ``--json`` output)."""
+    args.__dict__.setdefault("_deferred", []).append(write)
 
 
 def print_json(obj):

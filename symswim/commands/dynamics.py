@@ -8,6 +8,7 @@ from ._common import (
     add_driving,
     add_json,
     add_swimmer,
+    defer,
     finite_float,
     load,
     nonneg_int,
@@ -144,7 +145,7 @@ def _simulate(args):
     if args.plot:
         from ..plotting.dynamics import plot_trajectory
 
-        plot_trajectory(sim, args.plot)
+        defer(args, lambda: plot_trajectory(sim, args.plot))
     i = int(np.searchsorted(sim.t, sim.t_end - opts_window(sim, args)))
     mean_v = (sim.x[-1] - sim.x[i]) / max(sim.t[-1] - sim.t[i], 1e-300)
     if args.json:
@@ -206,7 +207,7 @@ def _basins(args):
     if args.plot:
         from ..plotting.dynamics import phase_portrait
 
-        phase_portrait(res, args.plot)
+        defer(args, lambda: phase_portrait(res, args.plot))
     sc = driving.scaling(sw)
     if args.json:
         d = res.as_dict()

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ._common import add_json, finite_float, nonneg_int, positive_int, print_json, quantity
+from ._common import add_json, defer, finite_float, nonneg_int, positive_int, print_json, quantity
 
 __all__ = ["register"]
 
@@ -65,7 +65,7 @@ def _identify(args):
     if args.plot:
         from ..plotting.identify import plot_stepout_fit
 
-        plot_stepout_fit(res, args.plot)
+        defer(args, lambda: plot_stepout_fit(res, args.plot))
     si = {}
     if physical is not None:
         from ..lab import si_identification

@@ -9,6 +9,7 @@ import math
 from ._common import (
     add_json,
     add_swimmer,
+    defer,
     finite_float,
     load,
     nonneg_int,
@@ -114,7 +115,7 @@ def _noise(args):
     if args.plot:
         from ..plotting.noise import plot_noisy_portrait
 
-        plot_noisy_portrait(res, args.plot, n_plot=min(args.n, 40))
+        defer(args, lambda: plot_noisy_portrait(res, args.plot, n_plot=min(args.n, 40)))
     if args.json:
         print_json(res.as_dict(states=args.states))
         return
@@ -168,7 +169,7 @@ def run_simulate_langevin(args):
     if args.plot:
         from ..plotting.noise import plot_noisy_portrait
 
-        plot_noisy_portrait(res, args.plot, n_plot=1)
+        defer(args, lambda: plot_noisy_portrait(res, args.plot, n_plot=1))
     if args.json:
         print_json(d)
         return

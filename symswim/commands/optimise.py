@@ -10,6 +10,7 @@ from ..errors import InputError, SolverError
 from ._common import (
     add_json,
     add_swimmer,
+    defer,
     finite_float,
     load,
     nonneg_int,
@@ -243,7 +244,8 @@ def _design(args):
     if args.plot:
         from ..plotting.optimise import plot_pareto
 
-        plot_pareto(results, args.plot, title=f"joint design, swimmer shape {sw.name}")
+        defer(args, lambda: plot_pareto(results, args.plot,
+                                        title=f"joint design, swimmer shape {sw.name}"))
     failed = [r for r in results if not r.success]
     if args.json:
         print_json({"swimmer": sw.name, "designs": [r.as_dict() for r in results]})

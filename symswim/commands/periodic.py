@@ -7,6 +7,7 @@ from ._common import (
     add_driving,
     add_json,
     add_swimmer,
+    defer,
     finite_float,
     load,
     nonneg_int,
@@ -117,12 +118,12 @@ def _periodic(args):
         from ..plotting.periodic import plot_foil
 
         if branches:
-            plot_foil(branches, args.plot, bounds=bounds,
-                      title=f"periodic orbits of swimmer {sw.name} ({args.parameter})")
+            title = f"periodic orbits of swimmer {sw.name} ({args.parameter})"
+            defer(args, lambda: plot_foil(branches, args.plot, bounds=bounds, title=title))
         else:
             from ..plotting.periodic import plot_orbit
 
-            plot_orbit(orbits[0], args.plot)
+            defer(args, lambda: plot_orbit(orbits[0], args.plot))
     sc = driving.scaling(sw)
     if sc is not None:
         from ..lab import si_orbit

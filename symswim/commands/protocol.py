@@ -3,7 +3,7 @@ protocol (CSV ``t_s,Bx_T,By_T,Bz_T``), and play any protocol file on a swimmer."
 
 from __future__ import annotations
 
-from ._common import add_json, finite_float, load, parse_vector, print_json, quantity
+from ._common import add_json, defer, finite_float, load, parse_vector, print_json, quantity
 
 __all__ = ["register", "add_sampling", "sample_rate_and_rig", "check_rig", "slew_warnings"]
 
@@ -148,7 +148,8 @@ def _simulate(args):
     if args.plot:
         from ..plotting.protocol import plot_playback
 
-        plot_playback(res, args.plot, title=f"{args.protocol} on swimmer {sw.name}")
+        title = f"{args.protocol} on swimmer {sw.name}"
+        defer(args, lambda: plot_playback(res, args.plot, title=title))
     if args.json:
         print_json(res.as_dict())
         return

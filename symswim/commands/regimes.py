@@ -8,6 +8,7 @@ from ._common import (
     add_driving,
     add_json,
     add_swimmer,
+    defer,
     finite_float,
     grid_int,
     load,
@@ -101,12 +102,13 @@ def _regimes(args):
     # the exact curves cost more than the diagram: trace them only where they are used
     bounds = boundaries(chart) if (args.curves or (args.plot and not args.no_curves)) else None
     if args.npz:
-        _save_npz(args.npz, Ma=diagram.Ma, cos_psi=diagram.cos_psi, count=diagram.count,
-                  stable_count=diagram.stable_count)
+        defer(args, lambda: _save_npz(args.npz, Ma=diagram.Ma, cos_psi=diagram.cos_psi,
+                                      count=diagram.count, stable_count=diagram.stable_count))
     if args.plot:
         from ..plotting.regimes import plot_regime_diagram
 
-        plot_regime_diagram(diagram, args.plot, bounds=bounds, marks=args.mark)
+        defer(args, lambda: plot_regime_diagram(diagram, args.plot, bounds=bounds,
+                                                marks=args.mark))
     summary = {
         "swimmer": sw.name, "magnetisation": sw.magnetisation.tolist(),
         "Ma_max": ext.Ma_max, "cos_psi_min": ext.cos_psi_min, "cos_psi_max": ext.cos_psi_max,
