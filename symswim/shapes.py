@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
+from .files import atomic_write_bytes, atomic_write_text
 
 __all__ = [
     "Surface",
@@ -775,8 +776,8 @@ def write_stl(path, vertices, faces, *, binary=False) -> Path:
         rec = np.zeros(len(f), dtype=np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)),
                                                ("a", "<u2")]))
         rec["n"], rec["v"] = n, tri
-        path.write_bytes(b"symswim".ljust(80, b" ") + struct.pack("<I", len(f)) + rec.tobytes())
-        return path
+        return atomic_write_bytes(path, b"symswim".ljust(80, b" ") + struct.pack("<I", len(f))
+                                  + rec.tobytes())
     lines = ["solid symswim"]
     for k in range(len(f)):
         lines.append(f"  facet normal {n[k, 0]:.9e} {n[k, 1]:.9e} {n[k, 2]:.9e}")
@@ -786,8 +787,7 @@ def write_stl(path, vertices, faces, *, binary=False) -> Path:
         lines.append("    endloop")
         lines.append("  endfacet")
     lines.append("endsolid symswim")
-    path.write_text("\n".join(lines) + "\n", encoding="ascii")
-    return path
+    return atomic_write_text(path, "\n".join(lines) + "\n")
 
 
 def write_obj(path, vertices, faces) -> Path:
@@ -795,8 +795,7 @@ def write_obj(path, vertices, faces) -> Path:
     path = Path(path)
     lines = [f"v {p[0]:.12e} {p[1]:.12e} {p[2]:.12e}" for p in np.asarray(vertices, float)]
     lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in np.asarray(faces, int)]
-    path.write_text("\n".join(lines) + "\n", encoding="ascii")
-    return path
+    return atomic_write_text(path, "\n".join(lines) + "\n")
 
 
 def icosphere(level: int = 2, radius: float = 1.0):

@@ -391,9 +391,22 @@ def test_warnings_are_one_line(tmp_path):
 # --- the Python API: the same promise as documented exceptions (InputError, a ValueError) ---
 
 def _api_cases():
-    from symswim import dynamics, optimise, periodic, regimes
+    from symswim import (
+        dynamics,
+        inertia,
+        linalg,
+        loads,
+        noise,
+        optimise,
+        periodic,
+        protocol,
+        regimes,
+        rig,
+        shapes,
+        tomlio,
+        units,
+    )
     from symswim import identify as idf
-    from symswim import inertia, linalg, loads, noise, protocol, rig, shapes, tomlio, units
     from symswim.chart import Chart
     from symswim.group import load_group
     from symswim.hydro import resistance

@@ -129,3 +129,64 @@ def test_a_failing_plot_does_not_lose_the_printed_result(tmp_path, capsys, monke
     assert code == 2 and err.count("\n") == 1 and "No space left" in err, err
     assert "printed above" in err
     assert json.loads(out)["q_final"]  # the result was printed before the write failed
+
+
+def _phys_A(tmp_path):
+    from importlib.resources import files
+
+    text = (files("symswim.problems") / "swimmers" / "A.toml").read_text()
+    f = tmp_path / "physA.toml"
+    f.write_text(text + '\n[physical]\nlength = "5 um"\nmoment = 1e-12\n')
+    return f
+
+
+_WRITERS = {
+    "regimes --npz": (["regimes", "A", "--n-Ma=8", "--n-cos-psi=6", "--npz", "{o}"], "r.npz"),
+    "regimes --plot": (["regimes", "A", "--n-Ma=8", "--n-cos-psi=6", "--no-curves",
+                        "--plot", "{o}"], "r.png"),
+    "simulate --plot": (["simulate", "A", "--Ma=0.015", "--cos-psi=0.01", "--q0=0,0,0,1",
+                         "--t-end=5", "--plot", "{o}"], "s.svg"),
+    "protocol --out": (["protocol", "constant", "{phys}", "--field=1mT", "--frequency=1Hz",
+                        "--cos-psi=0", "--duration=0.5s", "--sample-rate=100Hz", "--out", "{o}"],
+                       "p.csv"),
+    "hydro --out": (["hydro", "beads", "--three-bead=90", "--panels=200", "--max-panels=400",
+                     "--tolerance=10", "--out", "{o}"], "b.toml"),
+}
+
+
+@pytest.mark.parametrize("name", list(_WRITERS))
+def test_every_writer_replaces_a_symlinked_output_without_touching_its_target(
+        tmp_path, capsys, name):
+    """An output path that is itself a symlink (and symlinks at the temporary names of earlier
+    versions) are never written through: the link is replaced by the new file, its target and
+    everything else outside the output stay as they were, and no temporary is left."""
+    argv, fname = _WRITERS[name]
+    victim = tmp_path / "victim.txt"
+    victim.write_text("precious")
+    out = tmp_path / "out"
+    out.mkdir()
+    target = out / fname
+    stem, suffix = target.stem, target.suffix
+    _plant(out, [fname, f".{fname}.tmp", f".{stem}.tmp{suffix}"], victim)
+    argv = [a.format(o=target, phys=_phys_A(tmp_path)) for a in argv]
+    code = main(argv)
+    assert code == 0, capsys.readouterr().err
+    assert victim.read_text() == "precious"
+    assert target.is_file() and not target.is_symlink() and target.stat().st_size > 0
+    stray = [p.name for p in out.iterdir() if p.name.startswith(".") and not p.is_symlink()]
+    assert stray == []
+
+
+def test_mesh_writers_are_atomic(tmp_path):
+    """``shapes.write_obj``/``write_stl`` go through the atomic writer as well."""
+    from symswim.shapes import read_mesh, write_obj, write_stl
+
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1.0]])
+    f = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    victim = tmp_path / "victim.txt"
+    victim.write_text("precious")
+    for name, writer in (("m.obj", write_obj), ("m.stl", write_stl)):
+        (tmp_path / name).symlink_to(victim)
+        writer(tmp_path / name, v, f)
+        assert victim.read_text() == "precious" and not (tmp_path / name).is_symlink()
+        assert read_mesh(tmp_path / name).faces.shape == (4, 3)
