@@ -667,9 +667,13 @@ def _atomic_write(path: Path, text: str):
 
 # -- the run ------------------------------------------------------------------------------------
 def reproduce(out="results", *, only=None, quick: bool = False, progress=None,
-              checks: bool = True) -> ReproduceResult:
+              checks: bool = True, jobs: int = 1) -> ReproduceResult:
     """Run the items (all, or those named in ``only``) and the derivation checks; write the
-    report. Returns a :class:`ReproduceResult`; an item that fails is recorded, not fatal."""
+    report. Returns a :class:`ReproduceResult`; an item that fails is recorded, not fatal.
+
+    ``jobs > 1`` runs the items in that many worker processes (each builds its own charts; the
+    items are independent and write different files); the report lists them in their usual
+    order either way, and every number in it is the same as with ``jobs = 1``."""
     from .checks import CHECKS, run_checks
     from .errors import InputError
 
@@ -684,12 +688,46 @@ def reproduce(out="results", *, only=None, quick: bool = False, progress=None,
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InputError(f"cannot create {str(out)!r}: {exc.strerror or exc}") from None
+    if not (isinstance(jobs, int) and jobs >= 1):
+        raise InputError(f"jobs must be an integer >= 1, got {jobs!r}")
     ctx = Context(out, quick)
     start = time.perf_counter()
+    todo = [n for n in names if n != "checks"]
+    with_checks = checks and (not only or "checks" in names)
+    check_list = ()
+    if jobs > 1 and len(todo) + with_checks > 1:
+        results, claims, timed = _run_items_parallel(out, quick, todo, progress, jobs,
+                                                     with_checks)
+        ctx.claims.extend(claims)
+        if with_checks:
+            check_list, seconds = timed
+    else:
+        with _figures(quick):
+            results = _run_items(ctx, todo, progress)
+        if with_checks:
+            t = time.perf_counter()
+            check_list = tuple(run_checks(quick=quick))
+            seconds = time.perf_counter() - t
+    if with_checks:
+        path = out / "derivation_checks.json"
+        _atomic_write(path, json.dumps([c.as_dict() for c in check_list], indent=2) + "\n")
+        results.append(ItemResult("checks", f"Derivation checks ({len(CHECKS)} checks)",
+                                  (path,), seconds,
+                                  all(c.status != "failed" for c in check_list),
+                                  "; ".join(c.id for c in check_list if c.status == "failed")))
+        if progress is not None:
+            progress.advance(1)
+    res = ReproduceResult(out=out, items=tuple(results), claims=tuple(ctx.claims),
+                          checks=check_list, seconds=time.perf_counter() - start)
+    if not only:
+        _atomic_write(out / "REPORT.md", _report(res, quick))
+    return res
+
+
+def _run_items(ctx, names, progress) -> list:
+    """Run the named items in order; an item that fails is recorded with its traceback."""
     results = []
     for name in names:
-        if name == "checks":
-            continue
         title, fn = ITEMS[name]
         t = time.perf_counter()
         try:
@@ -700,23 +738,72 @@ def reproduce(out="results", *, only=None, quick: bool = False, progress=None,
                                       f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"))
         if progress is not None:
             progress.advance(1)
-    check_list = ()
-    if checks and (not only or "checks" in names):
-        t = time.perf_counter()
-        check_list = tuple(run_checks(quick=quick))
-        path = out / "derivation_checks.json"
-        _atomic_write(path, json.dumps([c.as_dict() for c in check_list], indent=2) + "\n")
-        results.append(ItemResult("checks", f"Derivation checks ({len(CHECKS)} checks)",
-                                  (path,), time.perf_counter() - t,
-                                  all(c.status != "failed" for c in check_list),
-                                  "; ".join(c.id for c in check_list if c.status == "failed")))
-        if progress is not None:
-            progress.advance(1)
-    res = ReproduceResult(out=out, items=tuple(results), claims=tuple(ctx.claims),
-                          checks=check_list, seconds=time.perf_counter() - start)
-    if not only:
-        _atomic_write(out / "REPORT.md", _report(res, quick))
-    return res
+    return results
+
+
+def _item_in_worker(out, quick, name):
+    """One item in a worker process: ``(ItemResult, claims)``."""
+    ctx = Context(Path(out), quick)
+    with _figures(quick):
+        (res,) = _run_items(ctx, [name], None)
+    return res, ctx.claims
+
+
+def _checks_in_worker(quick):
+    from .checks import run_checks
+
+    t = time.perf_counter()
+    return tuple(run_checks(quick=quick)), time.perf_counter() - t
+
+
+#: Items known to take longest, started first so that the pool ends evenly.
+_LONG_FIRST = ("transitions", "checks", "drag-from-geometry", "optimal-magnetisation",
+               "section5-comparisons", "phase-portraits", "gravity")
+
+
+def _run_items_parallel(out, quick, names, progress, jobs, with_checks):
+    """The items (and the checks) on a pool of ``jobs`` fresh (spawned) processes; results in
+    ``names``' order. Spawned, not forked: CasADi's and BLAS's threads do not survive a fork.
+    Returns ``(results, claims, (checks, seconds) or None)``."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    order = sorted(names + ["checks"] * with_checks,
+                   key=lambda n: _LONG_FIRST.index(n) if n in _LONG_FIRST else len(_LONG_FIRST))
+    done = {}
+    pool = ProcessPoolExecutor(max_workers=min(jobs, len(order)),
+                               mp_context=multiprocessing.get_context("spawn"))
+    try:
+        futures = {(pool.submit(_checks_in_worker, quick) if n == "checks" else
+                    pool.submit(_item_in_worker, str(out), quick, n)): n for n in order}
+        for fut in as_completed(futures):
+            name = futures[fut]
+            try:
+                done[name] = fut.result()
+            except BrokenProcessPool as exc:  # a worker died (killed, out of memory)
+                if name == "checks":
+                    from .errors import SolverError
+
+                    raise SolverError(f"the derivation checks' worker died: {exc}") from None
+                done[name] = (ItemResult(name, ITEMS[name][0], (), 0.0, False,
+                                         f"worker process died: {exc}"), [])
+            if progress is not None:
+                progress.advance(1)
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+    results = [done[n][0] for n in names]
+    claims = [c for n in names for c in done[n][1]]
+    return results, claims, done.get("checks")
+
+
+def _figures(quick: bool):
+    """Draft figures (low dpi, no tight box) for ``--quick``; full quality otherwise."""
+    import contextlib
+
+    from .plotting.style import draft
+
+    return draft() if quick else contextlib.nullcontext()
 
 
 def _rel(path: Path, out: Path) -> str:

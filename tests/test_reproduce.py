@@ -87,3 +87,23 @@ def test_check_command_json(capsys, monkeypatch):
     entries = json.loads(capsys.readouterr().out)
     assert [e["id"] for e in entries] == list(keep)
     assert all(set(e) == {"id", "equation", "status", "detail"} for e in entries)
+
+
+def test_parallel_items_give_the_serial_claims(tmp_path):
+    """``--jobs 2`` runs the items in spawned workers: the same claims, in the same order, as
+    one process (two cheap items)."""
+    from symswim.reproduce import reproduce
+
+    names = ["table-material-parameters", "self-intersections"]
+    one = reproduce(tmp_path / "one", only=names, quick=True, jobs=1)
+    two = reproduce(tmp_path / "two", only=names, quick=True, jobs=2)
+    assert [r.name for r in two.items] == names and two.ok
+    assert one.claims == two.claims and len(one.claims) > 0
+    for r in two.items:
+        assert all(p.exists() and p.stat().st_size > 0 for p in r.outputs)
+
+
+def test_reproduce_jobs_is_checked(tmp_path, capsys):
+    code = main(["reproduce", "--quick", "--jobs=0", "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 2 and "--jobs" in err and err.count("\n") == 1

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ._common import add_json, print_json
+from ._common import add_json, positive_int, print_json
 
 __all__ = ["register"]
 
@@ -15,6 +15,9 @@ def register(sub):
     p.add_argument("--only", nargs="+", metavar="NAME", help="run only these items")
     p.add_argument("--quick", action="store_true",
                    help="reduced resolution: a coarse run in under a minute (for tests)")
+    p.add_argument("--jobs", type=positive_int, default=None, metavar="N",
+                   help="run the items in N worker processes (default: one per available core;"
+                        " the report is the same for any N)")
     p.add_argument("--list", action="store_true", help="list the items and exit")
     p.set_defaults(run=_reproduce, output_kinds={"out": "dir"})
 
@@ -38,7 +41,8 @@ def _reproduce(args):
         return 0
     n = len(args.only) if args.only else len(ITEMS) + 1
     with Progress(n, "reproduce") as bar:
-        res = reproduce(args.out, only=args.only, quick=args.quick, progress=bar)
+        res = reproduce(args.out, only=args.only, quick=args.quick, progress=bar,
+                        jobs=args.jobs or _cores())
     for r in res.items:
         status = "ok" if r.ok else "FAILED"
         print(f"{status:>6} {r.seconds:7.1f} s  {r.name}: " +
@@ -49,6 +53,15 @@ def _reproduce(args):
     if not args.only:
         print(f"wrote {res.out / 'REPORT.md'} ({len(res.claims)} claims) in {res.seconds:.1f} s")
     return 0 if res.ok else 1
+
+
+def _cores() -> int:
+    import os
+
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
 
 
 def _check(args):

@@ -6,9 +6,13 @@ bifurcations in blue; folds are black.
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 
-__all__ = ["COLORS", "pyplot", "save", "REGIME_COLORS"]
+__all__ = ["COLORS", "pyplot", "save", "draft", "REGIME_COLORS"]
+
+#: Rendering of :func:`save` inside :func:`draft`: ``None`` (full quality) or the dpi.
+_DRAFT_DPI = None
 
 COLORS = {
     "stable": "#1a9641",
@@ -47,15 +51,31 @@ def pyplot():
     return plt
 
 
+@contextlib.contextmanager
+def draft(dpi: int = 50):
+    """Figures saved inside this context are drafts: rendered at ``dpi`` and without the
+    tight bounding box (one draw instead of two). ``symswim reproduce --quick`` uses it: the
+    figures are there to be checked for existence, not looked at; half its time was rendering.
+    """
+    global _DRAFT_DPI
+    old, _DRAFT_DPI = _DRAFT_DPI, int(dpi)
+    try:
+        yield
+    finally:
+        _DRAFT_DPI = old
+
+
 def save(fig, path, *, dpi=200):
     """Save ``fig`` to ``path`` (format from the suffix) atomically and close it."""
     from ..files import atomic_path
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    tight = {"bbox_inches": "tight"} if _DRAFT_DPI is None else {}
+    dpi = dpi if _DRAFT_DPI is None else min(dpi, _DRAFT_DPI)
     try:
         with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format=path.suffix.lstrip(".") or None)
+            fig.savefig(tmp, dpi=dpi, format=path.suffix.lstrip(".") or None, **tight)
     finally:
         pyplot().close(fig)
     return path
