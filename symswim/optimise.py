@@ -50,7 +50,7 @@ from . import linalg
 from .bound import speed_bound
 from .cache import ObjectCache
 from .chart import Chart, as_chart
-from .equilibria import check_equilibrium
+from .equilibria import Equilibrium, check_equilibrium, equilibria_at
 from .errors import InputError
 from .invariants import invariants
 from .nlp import ipopt_options
@@ -158,26 +158,21 @@ class DrivingProblem:
                 "sign": self.sign}
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
 class Optimum:
-    """One verified local optimum of the driving problem.
+    """One verified local optimum of the driving problem: the relative equilibrium it sits
+    on, and how it was found.
 
     Attributes
     ----------
-    theta, phi : float
-        Chart coordinates (``theta`` wrapped to ``(-pi, pi]``).
-    Ma, cos_psi : float
-        Driving parameters.
-    e3, B : ndarray (3,)
-        Body-frame lab axis and field.
-    v_ax : float
-        Axial velocity (units ``m B/(eta l^2)``).
-    eigenvalues : ndarray (3,) complex
-        numpy eigenvalues of ``A``, sorted by real part.
+    equilibrium : Equilibrium
+        The equilibrium at the optimum (``theta`` wrapped to ``(-pi, pi]``; its ``residual``
+        is the verification's, below). Its fields are also readable on the optimum itself:
+        ``theta``, ``phi``, ``Ma``, ``cos_psi``, ``e3``, ``B``, ``v_ax``, ``eigenvalues``.
     margin_achieved : float
-        ``-max Re(eigenvalues)``.
+        ``-max Re(eigenvalues)`` of numpy's eigenvalues of ``A``.
     residual : float
-        Largest residual of the six equilibrium equations (numpy).
+        Largest residual of the six equilibrium equations (numpy) and of the chart's.
     sign : int
         The sign of ``v_ax`` that was maximised.
     status : str
@@ -186,19 +181,22 @@ class Optimum:
         Ipopt iterations.
     """
 
-    theta: float
-    phi: float
-    Ma: float
-    cos_psi: float
-    e3: np.ndarray
-    B: np.ndarray
-    v_ax: float
-    eigenvalues: np.ndarray
+    equilibrium: Equilibrium
     margin_achieved: float
     residual: float
     sign: int
     status: str
     iterations: int
+
+    theta = property(lambda self: self.equilibrium.theta, doc="Chart coordinate theta.")
+    phi = property(lambda self: self.equilibrium.phi, doc="Chart coordinate phi.")
+    Ma = property(lambda self: self.equilibrium.Ma, doc="Mason number of the driving.")
+    cos_psi = property(lambda self: self.equilibrium.cos_psi, doc="cos psi of the driving.")
+    e3 = property(lambda self: self.equilibrium.e3, doc="Body-frame lab axis.")
+    B = property(lambda self: self.equilibrium.B, doc="Body-frame field direction.")
+    v_ax = property(lambda self: self.equilibrium.v_ax, doc="Axial velocity.")
+    eigenvalues = property(lambda self: self.equilibrium.eigenvalues,
+                           doc="Eigenvalues of A, sorted by real part.")
 
     def as_dict(self) -> dict:
         return {"theta": self.theta, "phi": self.phi, "Ma": self.Ma, "cos_psi": self.cos_psi,
@@ -208,6 +206,10 @@ class Optimum:
                 "eigenvalues_imag": self.eigenvalues.imag.tolist(),
                 "margin_achieved": self.margin_achieved, "residual": self.residual,
                 "sign": self.sign, "status": self.status, "iterations": self.iterations}
+
+
+_OPTIMUM_NAMES = frozenset({"theta", "phi", "Ma", "cos_psi", "e3", "B", "v_ax", "eigenvalues",
+                            "margin_achieved", "residual", "sign", "status", "iterations"})
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -248,7 +250,7 @@ class DrivingResult:
     grid_v_ax: float
 
     def __getattr__(self, name):  # convenience: result.v_ax, result.Ma, ... of the best
-        if name in {f.name for f in dataclasses.fields(Optimum)}:
+        if name in _OPTIMUM_NAMES:
             best = self.__dict__.get("best")
             if best is None:
                 raise AttributeError(f"no optimum ({self.message})")
@@ -335,9 +337,8 @@ def grid_search(chart: Chart, problem: DrivingProblem, *, n_theta: int = 361,
 
 
 def _verify_point(chart: Chart, theta, phi, problem: DrivingProblem, sign, status, iters):
-    Ma, cp, e3, B = (np.asarray(x, dtype=float).reshape(-1) for x in chart.chart(theta, phi))
-    Ma, cp = float(Ma[0]), float(cp[0])
-    v_ax = float(np.asarray(chart.velocity(theta, phi)[0]).reshape(-1)[0])
+    eq = equilibria_at(chart, [float(_wrap(theta))], [float(phi)])[0]
+    Ma, cp, e3, B = eq.Ma, eq.cos_psi, eq.e3, eq.B
     res, ev = check_equilibrium(chart.swimmer.M22, chart.swimmer.magnetisation, Ma, cp, e3, B)
     r_chart = float(np.max(np.abs(np.asarray(chart.residual(Ma, cp, e3, B)))))
     res = max(res, r_chart)
@@ -347,9 +348,9 @@ def _verify_point(chart: Chart, theta, phi, problem: DrivingProblem, sign, statu
     ok = (res <= RESIDUAL_TOL and margin >= problem.margin - MARGIN_TOL * s
           and problem.Ma_bounds[0] - 1e-9 <= Ma <= problem.Ma_bounds[1] + 1e-9
           and lo - 1e-8 <= cp <= hi + 1e-8)
-    opt = Optimum(theta=float(_wrap(theta)), phi=float(phi), Ma=Ma, cos_psi=cp, e3=e3, B=B,
-                  v_ax=v_ax, eigenvalues=ev, margin_achieved=margin, residual=res,
-                  sign=int(sign), status=status, iterations=int(iters))
+    opt = Optimum(equilibrium=dataclasses.replace(eq, eigenvalues=ev, residual=res),
+                  margin_achieved=margin, residual=res, sign=int(sign), status=status,
+                  iterations=int(iters))
     return ok, opt
 
 

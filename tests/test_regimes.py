@@ -228,7 +228,7 @@ def test_regimes_cli_contract(tmp_path, capsys):
 @pytest.mark.parametrize("argv, fragment", [
     (["regimes", "A", "--Ma-range", "0.1", "0.01"], "LO < HI"),
     (["regimes", "A", "--cos-psi-range", "-2", "0.5"], "[-1, 1]"),
-    (["regimes", "A", "--n-Ma", "0"], "must be >= 1"),
+    (["regimes", "A", "--n-Ma", "0"], "must be >= 2"),
     (["chart", "A", "--Ma=0.01", "--cos-psi=3", "--plot", "x.png"], "cos psi"),
 ])
 def test_regimes_cli_errors(argv, fragment, capsys, tmp_path, monkeypatch):

@@ -377,7 +377,7 @@ def test_report_writes_the_atlas(tmp_path, capsys):
     top = (tmp_path / "atlas" / "top_designs.md").read_text()
     ok = [r for r in rows if r["family"] == "cluster" and not r["error"]]
     assert len(ok) == 2 and all(r["design_id"] in top for r in ok)
-    assert "1 x InputError: beads" in top  # the 40-degree chain overlaps: listed as an error
+    assert "1 x InputError: the three-bead vertex angle" in top  # 40 degrees overlaps: an error
     lines = (tmp_path / "atlas" / "summary.csv").read_text().splitlines()
     assert len(lines) == 1 + len(rows) and lines[0].startswith("design_id,family")
 
