@@ -648,7 +648,60 @@ def integrate(swimmer, q0, *, Ma, cos_psi=None, t_end: float, t_eval=None, x0=No
     Returns
     -------
     BatchResult
+
+    Examples
+    --------
+    Two starts of swimmer A at the paper's marked point, with an output at ``t = 50``:
+
+    >>> from symswim import load_swimmer
+    >>> r = integrate(load_swimmer("A"), [[0, 0, 0, 1], [1, 0, 0, 0]], Ma=0.015,
+    ...               cos_psi=0.01, t_end=100.0, t_eval=[50.0])
+    >>> r.t.tolist(), r.q.shape, r.x_final.shape, bool(r.success.all())
+    ([50.0, 100.0], (2, 2, 4), (2, 3), True)
     """
+    run = _check_integrate(swimmer, q0, Ma=Ma, cos_psi=cos_psi, t_end=t_end, t_eval=t_eval,
+                           rtol=rtol, atol=atol, norm_gain=norm_gain, loads=loads)
+    internal = position or run.dyn.needs_phase   # the field angle drives the orientation
+    y = np.zeros((8 if internal else 4, run.N))
+    y[:4] = run.q0.T
+    if internal and x0 is not None:
+        y[4:7] = np.broadcast_to(np.asarray(x0, dtype=float), (run.N, 3)).T
+    march = _march(run, y, internal=internal, max_steps=max_steps,
+                   progress=_progress_callback(progress, progress_units))
+    Y = march.Y
+    q = np.transpose(Y[:, :4, :], (2, 0, 1))
+    x = np.transpose(Y[:, 4:7, :], (2, 0, 1)) if position else None
+    phase = Y[:, 7, :].T if position else None
+    N, alive = run.N, march.alive
+    nfail = int(np.sum(~alive))
+    message = ("reached t_end" if nfail == 0 else
+               f"{nfail} of {N} trajectories stopped early (step limit or step-size underflow)")
+    stats = dict(march.stats, rtol=run.rtol, atol=run.atol, norm_gain=run.gain)
+    return BatchResult(success=alive, message=message, t=run.t_out, q=q, x=x, phase=phase,
+                       q_final=_normalise_q(q[:, -1]),
+                       x_final=None if x is None else x[:, -1], stats=stats, t_end=run.t_end)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _Run:
+    """Checked inputs of :func:`integrate`: the dynamics and its norm gain, the ``N`` unit
+    initial quaternions, the control, the output times ``t_out`` (ending at ``t_end``) and
+    the tolerances."""
+
+    dyn: Dynamics
+    gain: float
+    q0: np.ndarray
+    N: int
+    control: _Control
+    t_end: float
+    t_out: np.ndarray
+    rtol: float
+    atol: float
+
+
+def _check_integrate(swimmer, q0, *, Ma, cos_psi, t_end, t_eval, rtol, atol, norm_gain,
+                     loads) -> _Run:
+    """Validate the arguments of :func:`integrate` (:class:`InputError` on the first bad one)."""
     dyn = _as_dynamics(swimmer, loads)
     gain = min(1.0, dyn.sigma1) if norm_gain is None else float(norm_gain)
     if not (math.isfinite(gain) and gain >= 0):
@@ -670,63 +723,74 @@ def integrate(swimmer, q0, *, Ma, cos_psi=None, t_end: float, t_eval=None, x0=No
         for v in control.const:
             if v.ndim and v.shape != (N,):
                 raise InputError(f"array Ma / cos psi must have shape ({N},)")
+    return _Run(dyn=dyn, gain=gain, q0=q0 / nq[:, None], N=N, control=control, t_end=t_end,
+                t_out=_output_times(t_eval, t_end), rtol=rtol, atol=atol)
+
+
+def _output_times(t_eval, t_end: float) -> np.ndarray:
+    """Sorted distinct output times in ``[0, t_end]``, ending with ``t_end``."""
     if t_eval is None:
-        t_out = np.array([t_end])
-    else:
-        t_out = np.unique(np.asarray(t_eval, dtype=float).reshape(-1))
-        if t_out.size and (not np.all(np.isfinite(t_out)) or t_out[0] < 0
-                           or t_out[-1] > t_end):
-            raise InputError("t_eval must lie in [0, t_end]")
-        if t_out.size == 0 or t_out[-1] < t_end:
-            t_out = np.append(t_out, t_end)
-    internal = position or dyn.needs_phase   # the field angle drives the orientation
-    nstate = 8 if internal else 4
+        return np.array([t_end])
+    t_out = np.unique(np.asarray(t_eval, dtype=float).reshape(-1))
+    if t_out.size and (not np.all(np.isfinite(t_out)) or t_out[0] < 0 or t_out[-1] > t_end):
+        raise InputError("t_eval must lie in [0, t_end]")
+    if t_out.size == 0 or t_out[-1] < t_end:
+        t_out = np.append(t_out, t_end)
+    return t_out
+
+
+def _progress_callback(progress, units):
+    """``frac -> progress.advance(frac * units)`` (``units`` default ``progress.total``), or
+    ``None`` without a progress object."""
+    if progress is None:
+        return None
+    units = float(progress.total if units is None else units)
+
+    def cb(frac):
+        progress.advance(frac * units)
+
+    return cb
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _March:
+    """States ``Y`` (T, nstate, N) at the output times, the trajectories still ``alive`` and
+    the step counters (``nfev``, ``nsteps``, ``nrejected``, each (N,))."""
+
+    Y: np.ndarray
+    alive: np.ndarray
+    stats: dict
+
+
+def _march(run: _Run, y, *, internal: bool, max_steps: int, progress) -> _March:
+    """Integrate from ``y`` at ``t = 0`` node to node (output times and control breakpoints),
+    recording the state at every output time."""
+    dyn, gain, N, t_end, control = run.dyn, run.gain, run.N, run.t_end, run.control
 
     def fun(y, Ma, cp):
         return dyn._state_rhs(y, Ma, cp, internal, gain)
 
-    y = np.zeros((nstate, N))
-    y[:4] = (q0 / nq[:, None]).T
-    if internal and x0 is not None:
-        y[4:7] = np.broadcast_to(np.asarray(x0, dtype=float), (N, 3)).T
-    # integration nodes: output times and control breakpoints
-    nodes = np.unique(np.concatenate([[0.0], t_out, control.breakpoints(0.0, t_end)]))
-    record = {float(t): k for k, t in enumerate(t_out)}
-    Y = np.empty((t_out.size, nstate, N))
+    nodes = np.unique(np.concatenate([[0.0], run.t_out, control.breakpoints(0.0, t_end)]))
+    record = {float(t): k for k, t in enumerate(run.t_out)}
+    Y = np.empty((run.t_out.size,) + y.shape)
     if 0.0 in record:
         Y[record[0.0]] = y
     h = np.full(N, np.nan)
     alive = np.ones(N, dtype=bool)
     stats = {"nfev": np.zeros(N, np.int64), "nsteps": np.zeros(N, np.int64),
              "nrejected": np.zeros(N, np.int64)}
-    cb = None
-    if progress is not None:
-        units = float(progress.total if progress_units is None else progress_units)
-
-        def cb(frac):
-            progress.advance(frac * units)
-
     with np.errstate(over="ignore", invalid="ignore"):
         for a, b in zip(nodes[:-1], nodes[1:]):
             params = control.params_on(a, b)
             if not callable(params) and control.pwc is not None:
                 params = (np.float64(params[0]), np.float64(params[1]))
-            seg_cb = None if cb is None else (lambda fr, w=(b - a) / t_end: cb(fr * w))
-            y = _dopri_segment(fun, y, a, b, h, params, rtol, atol, max_steps, stats, alive,
-                               seg_cb)
+            seg_cb = None if progress is None else (
+                lambda fr, w=(b - a) / t_end: progress(fr * w))
+            y = _dopri_segment(fun, y, a, b, h, params, run.rtol, run.atol, max_steps, stats,
+                               alive, seg_cb)
             if float(b) in record:
                 Y[record[float(b)]] = y
-    q = np.transpose(Y[:, :4, :], (2, 0, 1))
-    x = np.transpose(Y[:, 4:7, :], (2, 0, 1)) if position else None
-    phase = Y[:, 7, :].T if position else None
-    nfail = int(np.sum(~alive))
-    message = ("reached t_end" if nfail == 0 else
-               f"{nfail} of {N} trajectories stopped early (step limit or step-size underflow)")
-    stats.update(rtol=rtol, atol=atol, norm_gain=gain)
-    res = BatchResult(success=alive, message=message, t=t_out, q=q, x=x, phase=phase,
-                      q_final=_normalise_q(q[:, -1]), x_final=None if x is None else x[:, -1],
-                      stats=stats, t_end=t_end)
-    return res
+    return _March(Y=Y, alive=alive, stats=stats)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -620,13 +620,83 @@ def langevin(swimmer: Swimmer, *, Ma: float, cos_psi: float, xi: float, n: int,
     Returns
     -------
     LangevinResult
+
+    Examples
+    --------
+    Swimmer A at the paper's marked point, a short cold run (``xi = 1000``) from random starts:
+
+    >>> from symswim import load_swimmer
+    >>> r = langevin(load_swimmer("A"), Ma=0.015, cos_psi=0.01, xi=1000.0, n=8, t_end=20.0)
+    >>> r.success, r.n, r.q_final.shape, len(r.branches)
+    (True, 8, (8, 4), 2)
     """
+    plan = _plan(swimmer, Ma=Ma, cos_psi=cos_psi, xi=xi, n=n, t_end=t_end, dt=dt, q0=q0,
+                 burn_in=burn_in, n_out=n_out, chunk=chunk, field=field, position=position)
+    core = _core_sets(swimmer, plan, use=field and cores, core_radius=core_radius)
+    n, chunk = plan.n, plan.chunk
+    n_chunks = -(-n // chunk)
+    children = np.random.SeedSequence(seed).spawn(n_chunks + 1)
+    q0 = plan.q0
+    if q0 is None:
+        q0 = random_quaternions(n, seed=np.random.default_rng(children[-1]))
+    q0 = q0 / np.linalg.norm(q0, axis=1, keepdims=True)
+    tally = _Tally.empty(n, core.count)
+    dense = _DenseOutput.empty(plan) if plan.n_out else None
+    for c in range(n_chunks):
+        _run_chunk(plan, core, slice(c * chunk, min(n, (c + 1) * chunk)),
+                   np.random.default_rng(children[c]), q0, tally, dense, progress)
+    return _langevin_result(plan, core, tally, dense, seed=seed, n_chunks=n_chunks)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _Plan:
+    """Validated inputs of :func:`langevin` and its time grid (``nsteps`` steps of ``h``;
+    statistics from step ``k_burn`` on, over the time ``span``)."""
+
+    model: Model
+    Ma: float
+    cos_psi: float
+    n: int
+    t_end: float
+    q0: np.ndarray | None
+    n_out: int
+    chunk: int
+    position: bool
+    nsteps: int
+    h: float
+    k_burn: int
+    burn_in: float
+    span: float
+
+
+def _plan(swimmer, *, Ma, cos_psi, xi, n, t_end, dt, q0, burn_in, n_out, chunk, field,
+          position) -> _Plan:
+    """Check the arguments of :func:`langevin` (in the order the errors have always come) and
+    split ``[0, t_end]`` into whole steps."""
     from .dynamics import _check_params
 
     _check_params(Ma, cos_psi)
     Ma, cos_psi = float(Ma), float(cos_psi)
     xi = _check_scalar(xi, "the Langevin number xi", low=0, low_open=True, allow_inf=True)
     t_end = _check_scalar(t_end, "t_end", low=0, low_open=True)
+    n, q0, n_out, chunk = _check_batch(n, q0, n_out, chunk)
+    model = Model(swimmer, xi, field=field)
+    dt = _check_scalar(default_dt(model, Ma) if dt is None else dt, "dt", low=0, low_open=True)
+    nsteps = max(1, int(math.ceil(t_end / dt - 1e-9)))
+    if nsteps > 50_000_000:
+        raise InputError(f"t_end/dt = {nsteps} steps is too many (at most 5e7)")
+    h = t_end / nsteps
+    burn_in = 0.1 * t_end if burn_in is None else _check_scalar(burn_in, "burn_in", low=0)
+    if burn_in >= t_end:
+        raise InputError(f"burn_in must be < t_end, got {burn_in}")
+    k_burn = int(round(burn_in / h))
+    return _Plan(model=model, Ma=Ma, cos_psi=cos_psi, n=n, t_end=t_end, q0=q0, n_out=n_out,
+                 chunk=chunk, position=bool(position), nsteps=nsteps, h=h, k_burn=k_burn,
+                 burn_in=k_burn * h, span=(nsteps - k_burn) * h)
+
+
+def _check_batch(n, q0, n_out, chunk):
+    """``(n, q0, n_out, chunk)`` checked: ``q0`` ``None`` or ``(n, 4)`` (one row repeated)."""
     try:
         n = int(n)
     except (TypeError, ValueError):
@@ -648,29 +718,35 @@ def langevin(swimmer: Swimmer, *, Ma: float, cos_psi: float, xi: float, n: int,
     chunk = int(chunk)
     if chunk < 1:
         raise InputError(f"chunk must be >= 1, got {chunk}")
-    model = Model(swimmer, xi, field=field)
-    if dt is None:
-        dt = default_dt(model, Ma)
-    dt = _check_scalar(dt, "dt", low=0, low_open=True)
-    nsteps = max(1, int(math.ceil(t_end / dt - 1e-9)))
-    if nsteps > 50_000_000:
-        raise InputError(f"t_end/dt = {nsteps} steps is too many (at most 5e7)")
-    h = t_end / nsteps
-    burn_in = 0.1 * t_end if burn_in is None else _check_scalar(burn_in, "burn_in", low=0)
-    if burn_in >= t_end:
-        raise InputError(f"burn_in must be < t_end, got {burn_in}")
-    k_burn = int(round(burn_in / h))
-    burn_in = k_burn * h
-    span = (nsteps - k_burn) * h
+    return n, q0, n_out, chunk
 
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _Cores:
+    """Core sets of the switching statistics: balls of sign-free quaternion distance
+    ``radius`` around the stable equilibria (none if tracking is off or there is none)."""
+
+    equilibria: object
+    quaternions: np.ndarray
+    v_ax: np.ndarray
+    radius: float
+
+    @property
+    def count(self) -> int:
+        return self.quaternions.shape[0]
+
+
+def _core_sets(swimmer, plan: _Plan, *, use: bool, core_radius) -> _Cores:
+    """The stable equilibria at the plan's driving and the core radius (see :func:`langevin`);
+    a static field along ``e_z`` (``Ma = 0``, ``|cos psi| = 1``) has a circle of them: none."""
     eqs = None
     stable_q = np.zeros((0, 4))
     v_det = np.zeros(0)
     radius = float("nan")
-    if field and cores and not (Ma == 0 and abs(cos_psi) == 1):
+    if use and not (plan.Ma == 0 and abs(plan.cos_psi) == 1):
         from .equilibria import solve
 
-        eqs = solve(swimmer, Ma, cos_psi)
+        eqs = solve(swimmer, plan.Ma, plan.cos_psi)
         stable_q = np.array([e.quaternion for e in eqs.stable]).reshape(-1, 4)
         v_det = np.array([e.v_ax for e in eqs.stable])
         if stable_q.shape[0]:
@@ -681,123 +757,168 @@ def langevin(swimmer: Swimmer, *, Ma: float, cos_psi: float, xi: float, n: int,
             radius = min(0.15, 0.4 * dmin) if core_radius is None else float(core_radius)
             if not (0 < radius < 1.5):
                 raise InputError(f"core_radius must lie in (0, 1.5), got {radius}")
-    S = stable_q.shape[0]
+    return _Cores(equilibria=eqs, quaternions=stable_q, v_ax=v_det, radius=radius)
 
-    ss = np.random.SeedSequence(seed)
-    n_chunks = -(-n // chunk)
-    children = ss.spawn(n_chunks + 1)
-    if q0 is None:
-        q0 = random_quaternions(n, seed=np.random.default_rng(children[-1]))
-    q0 = q0 / np.linalg.norm(q0, axis=1, keepdims=True)
 
-    q_final = np.empty((n, 4))
-    x_final = np.empty((n, 3))
-    v_acc = np.zeros(n)
-    w_acc = np.zeros(n)
-    sin_acc = np.zeros(n)
-    z_burn = np.zeros(n)
-    labels = np.full(n, -1)
-    exposure = np.zeros((n, max(S, 1)))
-    vz_state = np.zeros((n, max(S, 1)))
-    counts = np.zeros((n, max(S, 1)), dtype=np.int64)
-    out_steps = None
-    t_out = q_out = x_out = None
-    if n_out:
-        out_steps = np.unique(np.round(np.linspace(0, nsteps, n_out)).astype(int))
-        t_out = out_steps * h
-        q_out = np.empty((n, out_steps.size, 4))
-        x_out = np.empty((n, out_steps.size, 3)) if position else None
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _Tally:
+    """Per-trajectory sums, filled in place chunk by chunk: time integrals (after burn-in) of
+    the axial velocity ``v``, rotation rate ``w`` and ``sin theta``; the height at burn-in;
+    per branch the exposure, the velocity integral and the escapes (``counts``)."""
+
+    q_final: np.ndarray
+    x_final: np.ndarray
+    v: np.ndarray
+    w: np.ndarray
+    sin: np.ndarray
+    z_burn: np.ndarray
+    labels: np.ndarray
+    finite: np.ndarray
+    exposure: np.ndarray
+    v_branch: np.ndarray
+    counts: np.ndarray
+
+    @classmethod
+    def empty(cls, n: int, S: int) -> _Tally:
+        S = max(S, 1)
+        return cls(q_final=np.empty((n, 4)), x_final=np.empty((n, 3)), v=np.zeros(n),
+                   w=np.zeros(n), sin=np.zeros(n), z_burn=np.zeros(n), labels=np.full(n, -1),
+                   finite=np.ones(n, dtype=bool), exposure=np.zeros((n, S)),
+                   v_branch=np.zeros((n, S)), counts=np.zeros((n, S), dtype=np.int64))
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _DenseOutput:
+    """Stored states at the steps ``steps`` (times ``t``); ``x`` is ``None`` without the
+    position."""
+
+    steps: np.ndarray
+    t: np.ndarray
+    q: np.ndarray
+    x: np.ndarray | None
+
+    @classmethod
+    def empty(cls, plan: _Plan) -> _DenseOutput:
+        steps = np.unique(np.round(np.linspace(0, plan.nsteps, plan.n_out)).astype(int))
+        return cls(steps=steps, t=steps * plan.h, q=np.empty((plan.n, steps.size, 4)),
+                   x=np.empty((plan.n, steps.size, 3)) if plan.position else None)
+
+    def store(self, sl, i, q, x):
+        self.q[sl, i] = q.T
+        if self.x is not None:
+            self.x[sl, i] = x.T
+
+
+def _run_chunk(plan: _Plan, core: _Cores, sl: slice, rng, q0, tally: _Tally,
+               dense: _DenseOutput | None, progress):
+    """Advance the trajectories ``sl`` from ``q0[sl]`` to ``t_end``, adding to ``tally``."""
+    model, h, nsteps, k_burn = plan.model, plan.h, plan.nsteps, plan.k_burn
+    Ma, cos_psi = plan.Ma, plan.cos_psi
+    N = sl.stop - sl.start
+    q = q0[sl].T.copy()
+    x = np.zeros((3, N)) if plan.position else None
+    ph = np.zeros(N)
+    lab = np.full(N, -1)
+    oi = 0
+    if dense is not None and dense.steps[0] == 0:
+        dense.store(sl, 0, q, np.zeros((3, N)))
+        oi = 1
+    report = max(1, nsteps // 200)
     total_units = None if progress is None else float(progress.total)
-    finite = np.ones(n, dtype=bool)
-    stable_T = stable_q.T if S else None
+    stable_T = core.quaternions.T if core.count else None
+    for k in range(nsteps):
+        Z = rng.standard_normal((model.n_noise, N))
+        q, x, ph, vm, wz = model.step(q, x, ph, h, Z, Ma, cos_psi)
+        after = k >= k_burn
+        if after:
+            tally.v[sl] += vm[2] * h
+            tally.w[sl] += wz * h
+            c22 = q[2] * q[2] + q[3] * q[3] - q[0] * q[0] - q[1] * q[1]
+            tally.sin[sl] += np.sqrt(np.maximum(1.0 - c22 * c22, 0.0)) * h
+        if k + 1 == k_burn and x is not None:
+            tally.z_burn[sl] = x[2]
+        if stable_T is not None:
+            lab = _track_cores(q, lab, stable_T, core.radius, vm[2] if after else None, h,
+                               tally, sl.start)
+        if dense is not None and oi < dense.steps.size and k + 1 == dense.steps[oi]:
+            dense.store(sl, oi, q, x)
+            oi += 1
+        if progress is not None and (k + 1) % report == 0:
+            progress.advance(total_units * report / nsteps * N / plan.n)
+    if progress is not None:
+        progress.advance(total_units * (nsteps % report) / nsteps * N / plan.n)
+    tally.finite[sl] = np.all(np.isfinite(q), axis=0)
+    tally.q_final[sl] = q.T
+    tally.x_final[sl] = x.T if x is not None else np.nan
+    tally.labels[sl] = lab
 
-    for c in range(n_chunks):
-        sl = slice(c * chunk, min(n, (c + 1) * chunk))
-        N = sl.stop - sl.start
-        rng = np.random.default_rng(children[c])
-        q = q0[sl].T.copy()
-        x = np.zeros((3, N)) if position else None
-        ph = np.zeros(N)
-        lab = np.full(N, -1)
-        if out_steps is not None and out_steps[0] == 0:
-            q_out[sl, 0] = q.T
-            if x_out is not None:
-                x_out[sl, 0] = 0.0
-        oi = 1 if (out_steps is not None and out_steps[0] == 0) else 0
-        report = max(1, nsteps // 200)
-        for k in range(nsteps):
-            Z = rng.standard_normal((model.n_noise, N))
-            q, x, ph, vm, wz = model.step(q, x, ph, h, Z, Ma, cos_psi)
-            after = k >= k_burn
-            if after:
-                v_acc[sl] += vm[2] * h
-                w_acc[sl] += wz * h
-                c22 = q[2] * q[2] + q[3] * q[3] - q[0] * q[0] - q[1] * q[1]
-                sin_acc[sl] += np.sqrt(np.maximum(1.0 - c22 * c22, 0.0)) * h
-            if k + 1 == k_burn and x is not None:
-                z_burn[sl] = x[2]
-            if S:
-                # sign-free distance to each core: |q.s| large <=> close
-                dots = np.abs(stable_T.T @ q)  # (S, N)
-                dist = np.sqrt(np.maximum(2.0 - 2.0 * dots, 0.0))
-                inside = dist < radius
-                hit = np.any(inside, axis=0)
-                new = np.where(hit, np.argmax(inside, axis=0), lab)
-                if after:
-                    moved = hit & (lab >= 0) & (new != lab)
-                    if np.any(moved):
-                        np.add.at(counts, (np.flatnonzero(moved) + sl.start, lab[moved]), 1)
-                    assigned = new >= 0
-                    idx = np.flatnonzero(assigned) + sl.start
-                    exposure[idx, new[assigned]] += h
-                    vz_state[idx, new[assigned]] += vm[2, assigned] * h
-                lab = new
-            if out_steps is not None and oi < out_steps.size and k + 1 == out_steps[oi]:
-                q_out[sl, oi] = q.T
-                if x_out is not None:
-                    x_out[sl, oi] = x.T
-                oi += 1
-            if progress is not None and (k + 1) % report == 0:
-                progress.advance(total_units * report / nsteps * N / n)
-        if progress is not None:
-            progress.advance(total_units * (nsteps % report) / nsteps * N / n)
-        finite[sl] = np.all(np.isfinite(q), axis=0)
-        q_final[sl] = q.T
-        x_final[sl] = x.T if x is not None else np.nan
-        labels[sl] = lab
-    if k_burn == 0:
-        z_burn[:] = 0.0
-    v_ax = v_acc / span
-    mean_v, ci = _mean_ci(v_ax)
-    rot, rot_ci = _mean_ci(w_acc / span)
-    sp_, sp_ci = _mean_ci(sin_acc / span)
-    v_disp = (x_final[:, 2] - z_burn) / span if position else np.full(n, np.nan)
+
+def _track_cores(q, lab, stable_T, radius, vz, h, tally: _Tally, offset: int):
+    """New branch labels of the quaternions ``q`` (4, N) (the core entered, else the old
+    label); with ``vz`` (after burn-in) add the escapes, exposure and velocity to ``tally``
+    (rows ``offset + j``)."""
+    # sign-free distance to each core: |q.s| large <=> close
+    dots = np.abs(stable_T.T @ q)  # (S, N)
+    dist = np.sqrt(np.maximum(2.0 - 2.0 * dots, 0.0))
+    inside = dist < radius
+    hit = np.any(inside, axis=0)
+    new = np.where(hit, np.argmax(inside, axis=0), lab)
+    if vz is not None:
+        moved = hit & (lab >= 0) & (new != lab)
+        if np.any(moved):
+            np.add.at(tally.counts, (np.flatnonzero(moved) + offset, lab[moved]), 1)
+        assigned = new >= 0
+        idx = np.flatnonzero(assigned) + offset
+        tally.exposure[idx, new[assigned]] += h
+        tally.v_branch[idx, new[assigned]] += vz[assigned] * h
+    return new
+
+
+def _branches(core: _Cores, tally: _Tally, span: float) -> tuple:
+    """One :class:`Branch` per core: escape rate, first-passage time, time fraction, speed."""
     branches = []
-    for s in range(S):
-        cnt = int(counts[:, s].sum())
-        T = float(exposure[:, s].sum())
+    for s in range(core.count):
+        cnt = int(tally.counts[:, s].sum())
+        T = float(tally.exposure[:, s].sum())
         rate = cnt / T if T > 0 else float("nan")
         lo, hi = rate_interval(cnt, T)
-        frac, fci = _mean_ci(exposure[:, s] / span)
+        frac, fci = _mean_ci(tally.exposure[:, s] / span)
         branches.append(Branch(
-            index=s, quaternion=stable_q[s], v_ax_deterministic=float(v_det[s]), rate=rate,
-            rate_ci=(lo, hi), mfpt=1.0 / rate if rate > 0 else float("inf"),
+            index=s, quaternion=core.quaternions[s], v_ax_deterministic=float(core.v_ax[s]),
+            rate=rate, rate_ci=(lo, hi), mfpt=1.0 / rate if rate > 0 else float("inf"),
             mfpt_ci=(1.0 / hi if hi > 0 else float("inf"), 1.0 / lo if lo > 0 else float("inf")),
             count=cnt, exposure=T, fraction=frac, fraction_ci=fci,
-            v_ax=float(vz_state[:, s].sum() / T) if T > 0 else float("nan")))
-    fast = int(np.argmax(v_det)) if S else None
-    nbad = int(np.sum(~finite))
+            v_ax=float(tally.v_branch[:, s].sum() / T) if T > 0 else float("nan")))
+    return tuple(branches)
+
+
+def _langevin_result(plan: _Plan, core: _Cores, tally: _Tally, dense: _DenseOutput | None,
+                     *, seed, n_chunks: int) -> LangevinResult:
+    """The ensemble statistics of a finished run."""
+    n, span = plan.n, plan.span
+    if plan.k_burn == 0:
+        tally.z_burn[:] = 0.0
+    v_ax = tally.v / span
+    mean_v, ci = _mean_ci(v_ax)
+    rot, rot_ci = _mean_ci(tally.w / span)
+    sp_, sp_ci = _mean_ci(tally.sin / span)
+    v_disp = ((tally.x_final[:, 2] - tally.z_burn) / span if plan.position
+              else np.full(n, np.nan))
+    branches = _branches(core, tally, span)
+    fast = int(np.argmax(core.v_ax)) if core.count else None
+    nbad = int(np.sum(~tally.finite))
     msg = "reached t_end" if nbad == 0 else f"{nbad} of {n} trajectories became non-finite"
     return LangevinResult(
-        success=nbad == 0, message=msg, langevin=xi, Ma=Ma, cos_psi=cos_psi, n=n,
-        t_end=t_end, dt=h, burn_in=burn_in, seed=seed, q_final=_normalise_q(q_final),
-        x_final=x_final, v_ax=v_ax, mean_v_ax=mean_v, mean_v_ax_ci=ci,
-        v_ax_displacement=v_disp, branches=tuple(branches), fast=fast,
-        fraction_fast=None if fast is None else branches[fast].fraction,
+        success=nbad == 0, message=msg, langevin=plan.model.xi, Ma=plan.Ma,
+        cos_psi=plan.cos_psi, n=n, t_end=plan.t_end, dt=plan.h, burn_in=plan.burn_in,
+        seed=seed, q_final=_normalise_q(tally.q_final), x_final=tally.x_final, v_ax=v_ax,
+        mean_v_ax=mean_v, mean_v_ax_ci=ci, v_ax_displacement=v_disp, branches=branches,
+        fast=fast, fraction_fast=None if fast is None else branches[fast].fraction,
         rotation_rate=rot, rotation_rate_ci=rot_ci, sin_precession=sp_,
-        sin_precession_ci=sp_ci, core_radius=radius, labels=labels, t=t_out, q=q_out,
-        x=x_out, equilibria=eqs,
-        stats={"steps": nsteps, "chunks": n_chunks, "chunk": chunk})
+        sin_precession_ci=sp_ci, core_radius=core.radius, labels=tally.labels,
+        t=None if dense is None else dense.t, q=None if dense is None else dense.q,
+        x=None if dense is None else dense.x, equilibria=core.equilibria,
+        stats={"steps": plan.nsteps, "chunks": n_chunks, "chunk": plan.chunk})
 
 
 # ---------------------------------------------------------------------------------------------
