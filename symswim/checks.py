@@ -31,7 +31,14 @@ __all__ = ["Check", "CHECKS", "run_checks", "register", "PAPER_TABLE_B", "PAPER_
 @dataclasses.dataclass(frozen=True)
 class Check:
     """One derivation check: ``id``, the paper's ``equation`` label or section, ``status``
-    (``"verified"`` or ``"erratum"``) and ``detail`` (evidence; for an erratum the correction)."""
+    (``"verified"`` or ``"erratum"``) and ``detail`` (evidence; for an erratum the correction).
+
+    Examples
+    --------
+    >>> c = Check(id="demo", equation="eq. (1)", status="verified", detail="holds to 1e-15")
+    >>> c.as_dict()["status"]
+    'verified'
+    """
 
     id: str
     equation: str
@@ -46,7 +53,17 @@ CHECKS: dict[str, tuple[str, Callable]] = {}
 
 
 def register(check_id: str, equation: str):
-    """Decorator adding a check ``fn(ctx) -> (status, detail)`` to :data:`CHECKS`."""
+    """Decorator adding a check ``fn(ctx) -> (status, detail)`` to :data:`CHECKS`.
+
+    Examples
+    --------
+    >>> @register("demo-identity", "sec. 0")
+    ... def _demo(ctx):
+    ...     return "verified", "1 + 1 = 2"
+    >>> CHECKS["demo-identity"][0]
+    'sec. 0'
+    >>> del CHECKS["demo-identity"]   # keep the registry of the paper's checks clean
+    """
 
     def deco(fn):
         CHECKS[check_id] = (equation, fn)
@@ -547,6 +564,11 @@ def run_checks(*, quick: bool = False, only=None, progress=None) -> list:
     """Run the registered checks (all, or the ids in ``only``); returns a list of :class:`Check`.
 
     A check that raises is reported with status ``"failed"`` and the exception in ``detail``.
+
+    Examples
+    --------
+    >>> [(c.id, c.status) for c in run_checks(quick=True, only={"svd-invariants"})]
+    [('svd-invariants', 'verified')]
     """
     ctx = _Context(quick)
     out = []
@@ -600,6 +622,17 @@ class MagnetisationSet:
     shape : str
         ``"points"`` if every component is smaller than 1 degree, else ``"curves"``.
     message : str
+
+    Examples
+    --------
+    Built by :func:`consistent_magnetisations`; an empty set looks like this:
+
+    >>> import numpy as np
+    >>> s = MagnetisationSet(points=np.zeros((0, 3)), components=(), tolerances={},
+    ...                      axis=np.array([0.0, 0.0, 1.0]), anisotropy=0.0, shape="empty",
+    ...                      message="no magnetisation reproduces sigma1 and sigma2")
+    >>> s.shape, s.points.shape
+    ('empty', (0, 3))
     """
 
     points: np.ndarray
@@ -649,6 +682,21 @@ def consistent_magnetisations(swimmer, table=None, rounding=None, *,
         Must carry its drag blocks (``swimmer.drag``), e.g. ``load_swimmer("B")``.
     table, rounding : dict, optional
         Default :data:`PAPER_TABLE_B` and its rounding.
+
+    Returns
+    -------
+    MagnetisationSet
+
+    Examples
+    --------
+    Swimmer B's table row on a coarse azimuth grid (the reproduction uses the default):
+
+    >>> from symswim import load_swimmer
+    >>> s = consistent_magnetisations(load_swimmer("B"), n_azimuth=120, n_polar=5)
+    >>> s.message  # doctest: +ELLIPSIS
+    '16 components (points); M22 is axisymmetric to 0.24% about [0.0, -0.0204, 0.9998]'
+    >>> sum(c["signs_match_table"] for c in s.components)   # none has the table's signs
+    0
     """
     from .errors import InputError
     from .identify import invariants_batch
@@ -657,107 +705,145 @@ def consistent_magnetisations(swimmer, table=None, rounding=None, *,
         raise InputError("the swimmer has no drag matrix; consistent_magnetisations needs one")
     table = dict(PAPER_TABLE_B if table is None else table)
     rounding = dict(PAPER_TABLE_B_ROUNDING if rounding is None else rounding)
-    M22 = _drag_M22(swimmer.drag)
-    ev, V = np.linalg.eigh(M22)
-    gaps = [ev[1] - ev[0], ev[2] - ev[1]]
-    iso = 2 if gaps[1] > gaps[0] else 0
-    axis = V[:, iso]
-    pair = [k for k in range(3) if k != iso]
-    e1, e2 = V[:, pair[0]], np.cross(axis, V[:, pair[0]])
-    anis = float(abs(ev[pair[1]] - ev[pair[0]]) / np.mean(ev[pair]))
-
-    def sphere_pts(pol, az):
-        return (np.cos(pol)[..., None] * axis + np.sin(pol)[..., None]
-                * (np.cos(az)[..., None] * e1 + np.sin(az)[..., None] * e2))
-
-    def sphere(pol, az):
-        P, A = np.meshgrid(pol, az, indexing="ij")
-        return (np.cos(P)[..., None] * axis + np.sin(P)[..., None]
-                * (np.cos(A)[..., None] * e1 + np.sin(A)[..., None] * e2))
-
-    # polar band from sigma1, sigma2 (loose), on a coarse grid
-    pol = np.linspace(0, math.pi, 2001)
-    az = np.linspace(0, 2 * math.pi, 73)[:-1]
-    inv = invariants_batch(M22, sphere(pol, az))
-    err = _table_errors(inv, table)
-    loose = (np.abs(err["sigma1"]) < 5e-3) & (np.abs(err["sigma2"]) < 5e-3)
-    rows = np.flatnonzero(loose.any(axis=1))
-    if rows.size == 0:
-        return MagnetisationSet(np.zeros((0, 3)), (), {}, axis, anis, "empty",
-                                "no magnetisation reproduces sigma1 and sigma2")
-    d1 = inv["sigma1"] - table["sigma1"]  # (polar, azimuth)
-    sc = np.flatnonzero(np.any(np.sign(d1[:-1]) != np.sign(d1[1:]), axis=1))
-    bands = [np.array([k]) for k in sc]
-    merged = []
-    for b in bands:  # one bracket per root of sigma1(polar) = table value
-        if merged and b[0] - merged[-1][-1] <= 6:
-            merged[-1] = np.append(merged[-1], b)
-        else:
-            merged.append(b)
-    bands = [np.arange(b[0] - 2, b[-1] + 4) for b in merged]
-    pts = []
+    frame = _SphereFrame.of(_drag_M22(swimmer.drag))
+    brackets = _sigma1_brackets(frame, table)
+    if brackets is None:
+        return MagnetisationSet(np.zeros((0, 3)), (), {}, frame.axis, frame.anisotropy,
+                                "empty", "no magnetisation reproduces sigma1 and sigma2")
     ag = np.linspace(-math.pi, math.pi, n_azimuth, endpoint=False)
-    for band in bands:
-        # on each cone: the polar angle where sigma1 matches, for every azimuth (bisection)
-        lo = np.full(ag.size, pol[max(band[0], 0)])
-        hi = np.full(ag.size, pol[min(band[-1], pol.size - 1)])
-
-        def f(p):
-            return (invariants_batch(M22, sphere_pts(p, ag))["sigma1"] - table["sigma1"])
-
-        flo, fhi = f(lo), f(hi)
-        bracketed = np.sign(flo) != np.sign(fhi)
-        for _ in range(50):
-            mid = 0.5 * (lo + hi)
-            fm = f(mid)
-            left = np.sign(fm) == np.sign(flo)
-            lo, flo = np.where(left, mid, lo), np.where(left, fm, flo)
-            hi = np.where(left, hi, mid)
-        pc = 0.5 * (lo + hi)
-        mcurve = sphere_pts(pc, ag)
-        e = _table_errors(invariants_batch(M22, mcurve), table)
-        keep = bracketed & np.all([np.abs(e[k]) < 100 * max(rounding[k], 1e-3 * abs(table[k]))
-                                   for k in _SIGN_FREE], axis=0)
-        if not keep.any():
-            continue
-        # a band around the curve: polar offsets covering 3x the sigma1 rounding, azimuths
-        # subdivided 8 times between the curve's samples
-        dp = 1e-6
-        slope = np.abs((invariants_batch(M22, sphere_pts(pc[keep] + dp, ag[keep]))["sigma1"]
-                    - invariants_batch(M22, sphere_pts(pc[keep] - dp, ag[keep]))["sigma1"])
-                   / (2 * dp))
-        width = 6 * max(rounding["sigma1"], 1e-6) / np.maximum(slope, 1e-12)
-        off = np.linspace(-1, 1, n_polar)
-        sub = (np.arange(8) - 3.5) / 8 * (2 * math.pi / n_azimuth)
-        P = pc[keep][:, None, None] + width[:, None, None] * off[None, None, :]
-        A = ag[keep][:, None, None] + sub[None, :, None] + 0 * off[None, None, :]
-        P = P + 0 * A
-        pts.append(sphere_pts(P.reshape(-1), A.reshape(-1)))
+    pts = [p for lo, hi in brackets
+           if (p := _band_points(frame, table, rounding, lo, hi, ag, n_polar)) is not None]
     m = np.concatenate(pts) if pts else np.zeros((0, 3))
-    iv = invariants_batch(M22, m)
-    # tolerances: table rounding + first-order worst case of the drag rounding
-    tol = {k: float(rounding[k]) for k in _SIGN_FREE}
-    if drag_rounding > 0 and m.shape[0]:
-        ref = m[np.argmin(sum(np.abs(_table_errors(iv, table)[k]) / max(rounding[k], 1e-12)
-                              for k in _SIGN_FREE))]
-        base = invariants_batch(M22, ref)
-        sens = {k: 0.0 for k in _SIGN_FREE}
-        for j in range(27):
-            d = np.zeros(27)
-            d[j] = drag_rounding
-            pert = invariants_batch(_drag_M22(swimmer.drag, d), ref)
-            for k in _SIGN_FREE:
-                sens[k] += abs(abs(float(pert[k])) - abs(float(base[k])))
-        tol = {k: tol[k] + sens[k] for k in _SIGN_FREE}
+    iv = invariants_batch(frame.M22, m)
+    tol = _tolerances(swimmer.drag, m, iv, table, rounding, drag_rounding)
     e = _table_errors(iv, table)
     inside = np.all([np.abs(e[k]) <= tol[k] for k in _SIGN_FREE], axis=0)
     m, iv = m[inside], {k: v[inside] for k, v in iv.items()}
-    comps = _components(m, iv, axis, e1, e2, table)
+    comps = _components(m, iv, frame.axis, frame.e1, frame.e2, table)
     shape = "points" if all(c["extent_deg"] < 1.0 for c in comps) else "curves"
-    msg = (f"{len(comps)} components ({shape}); M22 is axisymmetric to {anis:.2%} about "
-           f"{np.round(axis, 4).tolist()}")
-    return MagnetisationSet(points=m, components=tuple(comps), tolerances=tol, axis=axis,
-                            anisotropy=anis, shape=shape, message=msg)
+    msg = (f"{len(comps)} components ({shape}); M22 is axisymmetric to "
+           f"{frame.anisotropy:.2%} about {np.round(frame.axis, 4).tolist()}")
+    return MagnetisationSet(points=m, components=tuple(comps), tolerances=tol,
+                            axis=frame.axis, anisotropy=frame.anisotropy, shape=shape,
+                            message=msg)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _SphereFrame:
+    """Polar coordinates on the unit sphere about the near-symmetry ``axis`` of ``M22`` (the
+    eigenvector whose eigenvalue is isolated), azimuth from ``e1`` towards ``e2``;
+    ``anisotropy`` the relative gap of the two close eigenvalues."""
+
+    M22: np.ndarray
+    axis: np.ndarray
+    e1: np.ndarray
+    e2: np.ndarray
+    anisotropy: float
+
+    @classmethod
+    def of(cls, M22) -> _SphereFrame:
+        ev, V = np.linalg.eigh(M22)
+        gaps = [ev[1] - ev[0], ev[2] - ev[1]]
+        iso = 2 if gaps[1] > gaps[0] else 0
+        axis = V[:, iso]
+        pair = [k for k in range(3) if k != iso]
+        return cls(M22=M22, axis=axis, e1=V[:, pair[0]], e2=np.cross(axis, V[:, pair[0]]),
+                   anisotropy=float(abs(ev[pair[1]] - ev[pair[0]]) / np.mean(ev[pair])))
+
+    def points(self, pol, az):
+        """Unit vectors at the polar angles ``pol`` and azimuths ``az`` (broadcast)."""
+        return (np.cos(pol)[..., None] * self.axis + np.sin(pol)[..., None]
+                * (np.cos(az)[..., None] * self.e1 + np.sin(az)[..., None] * self.e2))
+
+    def grid(self, pol, az):
+        """Unit vectors on the grid ``pol x az`` (shape (len(pol), len(az), 3))."""
+        P, A = np.meshgrid(pol, az, indexing="ij")
+        return self.points(P, A)
+
+
+def _sigma1_brackets(frame: _SphereFrame, table) -> list | None:
+    """Polar intervals ``(lo, hi)``, one per cone where ``sigma1`` takes its table value, from
+    a coarse grid; ``None`` if no grid point reproduces ``sigma1`` and ``sigma2`` loosely."""
+    from .identify import invariants_batch
+
+    pol = np.linspace(0, math.pi, 2001)
+    az = np.linspace(0, 2 * math.pi, 73)[:-1]
+    inv = invariants_batch(frame.M22, frame.grid(pol, az))
+    err = _table_errors(inv, table)
+    loose = (np.abs(err["sigma1"]) < 5e-3) & (np.abs(err["sigma2"]) < 5e-3)
+    if not loose.any():
+        return None
+    d1 = inv["sigma1"] - table["sigma1"]  # (polar, azimuth)
+    sc = np.flatnonzero(np.any(np.sign(d1[:-1]) != np.sign(d1[1:]), axis=1))
+    merged = []
+    for k in sc:  # one bracket per root of sigma1(polar) = table value
+        if merged and k - merged[-1][-1] <= 6:
+            merged[-1].append(k)
+        else:
+            merged.append([k])
+    return [(pol[max(b[0] - 2, 0)], pol[min(b[-1] + 3, pol.size - 1)]) for b in merged]
+
+
+def _band_points(frame: _SphereFrame, table, rounding, lo, hi, ag, n_polar):
+    """Sample points of the band around the curve ``sigma1 = table`` on the cone bracketed by
+    the polar angles ``[lo, hi]``, where the other quantities are near the table (else
+    ``None``)."""
+    from .identify import invariants_batch
+
+    M22 = frame.M22
+    lo, hi = np.full(ag.size, lo), np.full(ag.size, hi)
+
+    def f(p):
+        return (invariants_batch(M22, frame.points(p, ag))["sigma1"] - table["sigma1"])
+
+    flo, fhi = f(lo), f(hi)
+    bracketed = np.sign(flo) != np.sign(fhi)
+    for _ in range(50):   # the polar angle where sigma1 matches, per azimuth (bisection)
+        mid = 0.5 * (lo + hi)
+        fm = f(mid)
+        left = np.sign(fm) == np.sign(flo)
+        lo, flo = np.where(left, mid, lo), np.where(left, fm, flo)
+        hi = np.where(left, hi, mid)
+    pc = 0.5 * (lo + hi)
+    e = _table_errors(invariants_batch(M22, frame.points(pc, ag)), table)
+    keep = bracketed & np.all([np.abs(e[k]) < 100 * max(rounding[k], 1e-3 * abs(table[k]))
+                               for k in _SIGN_FREE], axis=0)
+    if not keep.any():
+        return None
+    # polar offsets covering 3x the sigma1 rounding, azimuths subdivided 8 times between the
+    # curve's samples
+    dp = 1e-6
+    slope = np.abs((invariants_batch(M22, frame.points(pc[keep] + dp, ag[keep]))["sigma1"]
+                    - invariants_batch(M22, frame.points(pc[keep] - dp, ag[keep]))["sigma1"])
+                   / (2 * dp))
+    width = 6 * max(rounding["sigma1"], 1e-6) / np.maximum(slope, 1e-12)
+    off = np.linspace(-1, 1, n_polar)
+    sub = (np.arange(8) - 3.5) / 8 * (2 * math.pi / ag.size)
+    P = pc[keep][:, None, None] + width[:, None, None] * off[None, None, :]
+    A = ag[keep][:, None, None] + sub[None, :, None] + 0 * off[None, None, :]
+    P = P + 0 * A
+    return frame.points(P.reshape(-1), A.reshape(-1))
+
+
+def _tolerances(drag, m, iv, table, rounding, drag_rounding) -> dict:
+    """Half-width per quantity: the table rounding plus the first-order worst case of rounding
+    each of the 27 printed drag entries by ``drag_rounding``, at the best point of ``m``."""
+    from .identify import invariants_batch
+
+    tol = {k: float(rounding[k]) for k in _SIGN_FREE}
+    if not (drag_rounding > 0 and m.shape[0]):
+        return tol
+    ref = m[np.argmin(sum(np.abs(_table_errors(iv, table)[k]) / max(rounding[k], 1e-12)
+                          for k in _SIGN_FREE))]
+    base = invariants_batch(_drag_M22(drag), ref)
+    sens = {k: 0.0 for k in _SIGN_FREE}
+    for j in range(27):
+        d = np.zeros(27)
+        d[j] = drag_rounding
+        pert = invariants_batch(_drag_M22(drag, d), ref)
+        for k in _SIGN_FREE:
+            sens[k] += abs(abs(float(pert[k])) - abs(float(base[k])))
+    return {k: tol[k] + sens[k] for k in _SIGN_FREE}
 
 
 def _components(m, iv, axis, e1, e2, table, link_deg=0.5):
@@ -808,6 +894,16 @@ def check_paper_B(m, swimmer=None, *, n_grid: int = 121) -> dict:
     = (0.2198, -0.3989)`` (paper: 2/4), ``regimes`` (labels on an ``n_grid`` square grid over
     ``Ma`` in ``(0, sigma1)``, ``cos psi`` in ``[-1, 1]``) and ``has_0_4`` (paper: the regime
     0/4 exists).
+
+    Examples
+    --------
+    Swimmer B's shipped magnetisation on a coarse 5 x 5 grid (its ``sigma1`` is far from the
+    paper's 0.9244):
+
+    >>> from symswim import load_swimmer
+    >>> d = check_paper_B(load_swimmer("B").magnetisation, n_grid=5)
+    >>> round(d["sigma1"], 4), d["regime_at_marked_point"], d["has_0_4"]
+    (0.1986, '0/0', False)
     """
     from .chart import Chart
     from .equilibria import solve

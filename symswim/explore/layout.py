@@ -28,7 +28,13 @@ _WIDTHS = {"#": 30, "stable": 70, "index": 45, "eigenvalues": 300}
 
 
 def table_columns(names):
-    """Bokeh table columns for ``names`` (in order)."""
+    """Bokeh table columns for ``names`` (in order).
+
+    Examples
+    --------
+    >>> [(c.field, c.width) for c in table_columns(["#", "v_ax"])]
+    [('#', 30), ('v_ax', 95)]
+    """
     return [TableColumn(field=n, title=n, width=_WIDTHS.get(n, 95)) for n in names]
 
 #: Basin colours (those of :mod:`symswim.plotting.dynamics`, repeated here so that the page
@@ -39,12 +45,25 @@ _TOOLS = "pan,wheel_zoom,box_zoom,reset,save"
 
 
 def regime_colour(label: str) -> str:
-    """Fill colour of a regime label ``"stable/total"`` (as in the matplotlib figures)."""
+    """Fill colour of a regime label ``"stable/total"`` (as in the matplotlib figures).
+
+    Examples
+    --------
+    >>> regime_colour("2/4"), regime_colour("no such regime")
+    ('#1a9641', '#cccccc')
+    """
     return REGIME_COLORS.get(label, "#cccccc")
 
 
 def legend_html(labels) -> str:
-    """HTML legend of the regimes present and of the curves and marks on the diagram."""
+    """HTML legend of the regimes present and of the curves and marks on the diagram.
+
+    Examples
+    --------
+    >>> html = legend_html(["1/4", "2/4"])
+    >>> html.startswith('<div class="regime-legend"'), html.count('data-regime=')
+    (True, 2)
+    """
     items = [f'<span class="regime" data-regime="{lab}" style="display:inline-block;'
              f'margin-right:8px"><span style="display:inline-block;width:12px;height:12px;'
              f'border:1px solid #666;background:{regime_colour(lab)};vertical-align:middle">'
@@ -70,10 +89,35 @@ def _fig(name, title, x_label, y_label, *, width, height, tools=_TOOLS, **kw):
 
 
 class Page:
-    """Widgets, sources and figures of one session's page (see the module docstring)."""
+    """Widgets, sources and figures of one session's page (see the module docstring).
+
+    Parameters
+    ----------
+    swimmer_options : list of str
+        Entries of the swimmer menu.
+    swimmer_value : str
+        The one selected first.
+
+    Examples
+    --------
+    >>> page = Page(["A", "B"], "A")
+    >>> page.swimmer_select.value, page.diagram.name, page.Ma.label, page.show.label
+    ('A', 'regime-diagram', 'Ma', 'Show')
+    """
 
     def __init__(self, swimmer_options: list, swimmer_value: str):
-        # -- swimmer, magnetisation ------------------------------------------------------
+        self._build_swimmer_inputs(swimmer_options, swimmer_value)
+        self._build_job_inputs()
+        self._build_answers()
+        self._build_diagram()
+        self._build_chart()
+        self._build_path()
+        self._build_basin_portrait()
+        self._build_transition()
+        self._assemble()
+
+    def _build_swimmer_inputs(self, swimmer_options: list, swimmer_value: str):
+        """The swimmer, its magnetisation direction and the point (Ma, cos psi)."""
         self.swimmer_select = pn.widgets.Select(label="Swimmer", options=swimmer_options,
                                                 value=swimmer_value, width=280)
         self.upload = pn.widgets.FileInput(accept=".toml", multiple=False, width=280,
@@ -92,7 +136,9 @@ class Page:
         self.show = pn.widgets.Button(label="Show", color="primary", width=280)
         self.field = pn.widgets.TextInput(label="field magnitude B (physical units)",
                                           value="5mT", width=280, visible=False)
-        # -- long computations -----------------------------------------------------------
+
+    def _build_job_inputs(self):
+        """Buttons and options of the long computations, their progress."""
         self.basins = pn.widgets.Button(label="Basin portrait", width=280)
         self.n_basins = pn.widgets.IntInput(label="random orientations", value=200, start=1,
                                             width=135)
@@ -105,7 +151,9 @@ class Page:
         self.progress = pn.indicators.Progress(label="progress", value=0, max=100, width=280,
                                                active=False, visible=False)
         self.jobs = pn.pane.Markdown("", width=280, styles={"font-size": "12px"})
-        # -- messages and answers ----------------------------------------------------------
+
+    def _build_answers(self):
+        """The message line, the answer text and the equilibria table."""
         self.message = pn.pane.HTML("", width=900, margin=(0, 10))
         self.answer = pn.pane.Markdown("Click on the regime diagram, or type Ma and cos psi "
                                        "and press Show.", width=900)
@@ -119,7 +167,8 @@ class Page:
         self.transition_text = pn.pane.Markdown("", width=900)
         self.legend = pn.pane.HTML(legend_html([]), width=900)
 
-        # -- regime diagram ----------------------------------------------------------------
+    def _build_diagram(self):
+        """The regime diagram over (Ma, cos psi) with fold and Hopf curves."""
         self.regime_source = ColumnDataSource(
             {"image": [], "x": [], "y": [], "dw": [], "dh": []}, name="regime-source")
         self.fold_source = ColumnDataSource({"xs": [], "ys": []}, name="fold-source")
@@ -146,7 +195,8 @@ class Page:
         d.add_layout(self.frequency_axis, "above")
         self.diagram = d
 
-        # -- chart (theta, phi) ------------------------------------------------------------
+    def _build_chart(self):
+        """Equilibria in the chart (theta, phi) over the stability index."""
         self.chart_fold = ColumnDataSource({"xs": [], "ys": []})
         self.chart_hopf = ColumnDataSource({"xs": [], "ys": []})
         self.eq_source = ColumnDataSource({"theta": [], "phi": [], "color": [], "label": [],
@@ -167,7 +217,8 @@ class Page:
                text_font_size="11px")
         self.chart = c
 
-        # -- helical path of the chosen equilibrium ----------------------------------------
+    def _build_path(self):
+        """Side and top views of the chosen equilibrium's path."""
         self.path_source = ColumnDataSource({"x": [], "y": [], "z": []}, name="path-source")
         side = _fig("path-side", "Path of the chosen equilibrium", "x", "z",
                     width=440, height=300, match_aspect=False)
@@ -177,7 +228,8 @@ class Page:
         top.line("x", "y", source=self.path_source, line_width=2, color="#2c7bb6")
         self.path_side, self.path_top = side, top
 
-        # -- basin portrait ----------------------------------------------------------------
+    def _build_basin_portrait(self):
+        """The basin portrait in the (q1, q2) plane."""
         self.basin_lines = ColumnDataSource({"xs": [], "ys": [], "color": []})
         self.basin_eqs = ColumnDataSource({"x": [], "y": [], "color": [], "line": [],
                                            "marker": []})
@@ -190,7 +242,8 @@ class Page:
                   fill_color="color", line_color="line", line_width=2)
         self.basin_fig = b
 
-        # -- transition --------------------------------------------------------------------
+    def _build_transition(self):
+        """Ma(t), cos psi(t) and v_ax(t) of the optimal transition."""
         self.trans_control = ColumnDataSource({"t": [], "Ma": [], "cos_psi": []})
         self.trans_vax = ColumnDataSource({"t": [], "v_ax": []})
         ma = _fig("transition-Ma", "Optimal transition: Ma(t)", "t", "Ma", width=300,
@@ -211,7 +264,8 @@ class Page:
             va.add_layout(sp)
         self.trans_figs = (ma, cp, va)
 
-        # -- assembly ----------------------------------------------------------------------
+    def _assemble(self):
+        """Lay the widgets and figures out: side bar and main column."""
         side_bar = pn.Column(
             pn.pane.Markdown("## symswim explore"),
             self.swimmer_select,
