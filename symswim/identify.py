@@ -933,6 +933,45 @@ def _linear_h(q, Bs, Ma, v):
     return np.linalg.lstsq(X, v[ok], rcond=None)[0]
 
 
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _Data:
+    """Scaled observations of a fit: step-out points ``c`` (cos psi), ``y = Ma_so / s`` with
+    standard deviations ``sd``; speeds at ``csp``, ``Msp = Ma / s``, ``vsp = v_ax / vs`` with
+    ``sdsp`` (empty arrays without speeds); ``vs`` the speed scale."""
+
+    c: np.ndarray
+    y: np.ndarray
+    sd: np.ndarray
+    csp: np.ndarray
+    Msp: np.ndarray
+    vsp: np.ndarray
+    sdsp: np.ndarray
+    vs: float
+
+    @property
+    def has_speeds(self) -> bool:
+        return self.csp.size > 0
+
+
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
+class _LocalFit:
+    """One local fit from one start (scaled canonical parameters ``q``, chirality block ``h``):
+    the branch points ``Bso`` and step-out ``kinds`` of the step-out data it used (``use``),
+    the speed branch points ``Bsp``, its chi-square ``cost``, outer and Ipopt iterations and
+    whether the branch assignment settled (``converged``)."""
+
+    q: np.ndarray
+    h: np.ndarray
+    Bso: np.ndarray
+    Bsp: np.ndarray
+    kinds: np.ndarray
+    cost: float
+    outer: int
+    iters: int
+    converged: bool
+    use: np.ndarray
+
+
 def _fit_from(q0, data, **kw):
     """Ipopt with the outer branch-assignment loop, from canonical parameters ``q0``
     (``None`` if the start or an iterate is not a valid swimmer)."""
@@ -944,7 +983,8 @@ def _fit_from(q0, data, **kw):
 
 
 def _fit_from_unsafe(q0, data, *, max_outer=8, n_theta=241, n_phi=121, h0=None):
-    c, y, sd, csp, Msp, vsp, sdsp, vs = data
+    c, y, sd, csp, Msp, vsp, sdsp, vs = (data.c, data.y, data.sd, data.csp, data.Msp,
+                                         data.vsp, data.sdsp, data.vs)
     fit_h = csp.size > 0
     h = np.zeros(3) if h0 is None else np.asarray(h0, dtype=float)
     q = np.asarray(q0, dtype=float)
@@ -980,13 +1020,10 @@ def _fit_from_unsafe(q0, data, *, max_outer=8, n_theta=241, n_phi=121, h0=None):
                 np.abs(Bchk @ np.ones(3)), np.abs(Bsp_fit @ np.ones(3)), atol=1e-5)
         q, h = qn, hn
         if agree and sp_agree and ok:
-            return dict(q=q, h=h, Bso=Bso, Bsp=Bsp_fit, kinds=np.asarray(so[0]), cost=cost,
-                        outer=outer, iters=iters, converged=True, use=use)
-    if not (agree and ok):
-        return dict(q=q, h=h, Bso=Bso, Bsp=Bsp_fit, kinds=np.asarray(so[0]), cost=cost,
-                    outer=max_outer, iters=iters, converged=False, use=use)
-    return dict(q=q, h=h, Bso=Bso, Bsp=Bsp_fit, kinds=np.asarray(so[0]), cost=cost,
-                outer=max_outer, iters=iters, converged=True, use=use)
+            return _LocalFit(q=q, h=h, Bso=Bso, Bsp=Bsp_fit, kinds=np.asarray(so[0]),
+                             cost=cost, outer=outer, iters=iters, converged=True, use=use)
+    return _LocalFit(q=q, h=h, Bso=Bso, Bsp=Bsp_fit, kinds=np.asarray(so[0]), cost=cost,
+                     outer=max_outer, iters=iters, converged=bool(agree and ok), use=use)
 
 
 def _wilson_hilferty_z(chi2, dof):
@@ -1058,20 +1095,38 @@ def identify(observations: Observations, *, noise: float = 0.01,
         leaves observations outside its stable range, or when the data are inconsistent with
         every swimmer at the stated noise (chi-square deviate above 5).
     """
-    from .progress import Progress
-
     t0 = time.perf_counter()
     obs = observations
+    _check_identify(obs, noise=noise, confidence=confidence, uncertainty=uncertainty)
+    s = float(np.max(obs.Ma))
+    data, speed_noise = _scaled_data(obs, s=s, noise=noise, speed_noise=speed_noise)
+    best, fits = _multistart(data, s=s, n_screen=n_screen, n_starts=n_starts, seed=seed,
+                             initial=initial, progress=progress)
+    delta = _chi2_1_quantile(confidence)
+    has_sp = data.has_speeds
+    fit = _Fit(best=best, obs=obs, data=data, s=s, vs=data.vs, noise=noise,
+               speed_noise=speed_noise, has_sp=has_sp,
+               names=tuple(_DERIVED) + (("h11", "h12", "h22") if has_sp else ()))
+    return _finish(fit, threshold=threshold, uncertainty=uncertainty, n_boot=n_boot, seed=seed,
+                   t0=t0, n_starts=n_starts, profile=profile, profile_delta=delta,
+                   alts=_alternatives(best, fits, delta))
+
+
+def _check_identify(obs, *, noise, confidence, uncertainty):
+    """The checks of :func:`identify` that come before the (expensive) multi-start."""
     _validate(obs)
     if not (math.isfinite(noise) and noise > 0):
         raise InputError(f"noise must be a positive relative standard deviation, got {noise}")
-    if not 0 < confidence < 1:  # before the (expensive) multi-start
+    if not 0 < confidence < 1:
         raise InputError("confidence must lie in (0, 1)")
     if uncertainty not in ("gauss-newton", "bootstrap"):
         raise InputError(f"unknown uncertainty method {uncertainty!r}")
-    s = float(np.max(obs.Ma))
+
+
+def _scaled_data(obs, *, s, noise, speed_noise):
+    """The observations scaled by the Mason scale ``s`` and the largest speed, and the speed
+    noise (default ``noise max|v_ax|``)."""
     c, y = obs.cos_psi, obs.Ma / s
-    sd = noise * y
     has_sp = obs.has_speeds
     vmax = float(np.max(np.abs(obs.speed_v_ax))) if has_sp else 1.0
     vs = vmax if vmax > 0 else 1.0
@@ -1079,28 +1134,43 @@ def identify(observations: Observations, *, noise: float = 0.01,
         speed_noise = noise * vmax if has_sp else 0.0
     if has_sp and not (math.isfinite(speed_noise) and speed_noise > 0):
         raise InputError("speed_noise must be positive")
-    csp, Msp, vsp = obs.speed_cos_psi, obs.speed_Ma / s, obs.speed_v_ax / vs
-    sdsp = np.full(csp.size, speed_noise / vs)
-    data = (c, y, sd, csp, Msp, vsp, sdsp, vs)
+    csp = obs.speed_cos_psi
+    data = _Data(c=c, y=y, sd=noise * y, csp=csp, Msp=obs.speed_Ma / s,
+                 vsp=obs.speed_v_ax / vs, sdsp=np.full(csp.size, speed_noise / vs), vs=vs)
+    return data, speed_noise
+
+
+def _random_starts(rng, n):
+    """``n`` random canonical parameters (scaled): ``lambda1`` log-uniform in ``[0.8, 4]``,
+    ``lambda2/lambda1`` in ``[0.02, 1]``, ``b`` normal of size up to ``lambda1``."""
+    cands = []
+    for _ in range(n):
+        l1 = math.exp(rng.uniform(math.log(0.8), math.log(4.0)))
+        l2 = l1 * math.exp(rng.uniform(math.log(0.02), 0.0))
+        b = rng.normal(size=2) * l1 * rng.uniform(0.05, 1.0)
+        cands.append(_canonicalise([l1, l2, b[0], b[1]]))
+    return cands
+
+
+def _multistart(data: _Data, *, s, n_screen, n_starts, seed, initial, progress):
+    """The best local fit (converged first, then the smallest chi-square) and every local fit:
+    screen random starts with the coarse forward map, run Ipopt from the best; a second,
+    larger round only when the first found no acceptable fit."""
+    from .progress import Progress
 
     rng = np.random.default_rng(seed)
     best = None
     fits = []
-    dof = c.size + csp.size - (7 if has_sp else 4)
+    dof = data.c.size + data.csp.size - (7 if data.has_speeds else 4)
     rounds = ((n_screen, n_starts), (3 * n_screen, 2 * n_starts))
     for rnd, (n_scr, n_st) in enumerate(rounds):
-        if rnd and best is not None and _wilson_hilferty_z(best["cost"], dof) <= 5:
-            break  # a second, larger round only when the first found no acceptable fit
-        cands = []
-        for _ in range(n_scr):
-            l1 = math.exp(rng.uniform(math.log(0.8), math.log(4.0)))
-            l2 = l1 * math.exp(rng.uniform(math.log(0.02), 0.0))
-            b = rng.normal(size=2) * l1 * rng.uniform(0.05, 1.0)
-            cands.append(_canonicalise([l1, l2, b[0], b[1]]))
+        if rnd and best is not None and _wilson_hilferty_z(best.cost, dof) <= 5:
+            break
+        cands = _random_starts(rng, n_scr)
         with Progress(n_scr + n_st, "identify", enabled=progress) as bar:
             costs = []
             for qc in cands:
-                costs.append(_screen_cost(qc, c, y, sd))
+                costs.append(_screen_cost(qc, data.c, data.y, data.sd))
                 bar.advance()
             order = np.argsort(costs)
             starts = [cands[k] for k in order[:n_st]]
@@ -1112,32 +1182,33 @@ def identify(observations: Observations, *, noise: float = 0.01,
                 if fit is None:
                     continue
                 fits.append(fit)
-                key = (not fit["converged"], fit["cost"])
-                if best is None or key < (not best["converged"], best["cost"]):
+                if best is None or (not fit.converged, fit.cost) < (not best.converged,
+                                                                    best.cost):
                     best = fit
     if best is None:
         raise InputError("no starting point of the multi-start reproduces the data: every "
                          "candidate swimmer leaves most observations without a stable "
                          "equilibrium (are the Mason numbers step-out values?)")
-    delta = _chi2_1_quantile(confidence)
-    # other local minima inside the confidence region: distinct components of the set
+    return best, fits
+
+
+def _alternatives(best: _LocalFit, fits, delta) -> list:
+    """Other converged local minima inside the confidence region (``chi2 <= chi2_min +
+    delta``) whose derived quantities differ from the best's and from each other's: distinct
+    components of the confidence set."""
     alts = []
-    d_best = _derived(best["q"])
+    d_best = _derived(best.q)
     for fit in fits:
-        if fit is best or not fit["converged"] or fit["cost"] > best["cost"] + delta:
+        if fit is best or not fit.converged or fit.cost > best.cost + delta:
             continue
-        d = _derived(fit["q"])
+        d = _derived(fit.q)
         if np.all(np.abs(d[:7] - d_best[:7]) <= 1e-3 * np.abs(d_best[:7]) + 1e-9):
             continue
-        if any(np.all(np.abs(d[:7] - _derived(a["q"])[:7]) <= 1e-3 * np.abs(d[:7]) + 1e-9)
+        if any(np.all(np.abs(d[:7] - _derived(a.q)[:7]) <= 1e-3 * np.abs(d[:7]) + 1e-9)
                for a in alts):
             continue
         alts.append(fit)
-    has_sp = data[3].size > 0
-    fit = _Fit(best=best, obs=obs, data=data, s=s, vs=vs, noise=noise, speed_noise=speed_noise,
-               has_sp=has_sp, names=tuple(_DERIVED) + (("h11", "h12", "h22") if has_sp else ()))
-    return _finish(fit, threshold=threshold, uncertainty=uncertainty, n_boot=n_boot, seed=seed,
-                   t0=t0, n_starts=n_starts, profile=profile, profile_delta=delta, alts=alts)
+    return alts
 
 
 def _derived_full(theta, s, vs, has_sp):
@@ -1163,9 +1234,9 @@ def _derived_full(theta, s, vs, has_sp):
 class _Fit:
     """What the last steps of :func:`identify` share: the best fit and its data."""
 
-    best: dict
+    best: _LocalFit
     obs: Observations
-    data: tuple
+    data: _Data
     s: float  # Mason scale of the data
     vs: float  # speed scale
     noise: float
@@ -1175,7 +1246,7 @@ class _Fit:
 
     @property
     def theta(self) -> np.ndarray:
-        q, h = self.best["q"], self.best["h"]
+        q, h = self.best.q, self.best.h
         return np.concatenate([q, h]) if self.has_sp else q.copy()
 
     def derived(self, theta) -> np.ndarray:
@@ -1209,46 +1280,47 @@ def _finish(fit: _Fit, *, threshold, uncertainty, n_boot, seed, t0, n_starts, pr
     ident = _identifiability(fit, cv, estimates, intervals, approx, alts,
                              threshold=threshold, profile=profile, profile_delta=profile_delta)
     success, message, z = _verdict(fit, cv)
-    s, q, h = fit.s, fit.best["q"], fit.best["h"]
+    s, q, h = fit.s, fit.best.q, fit.best.h
     params = q * s
     Hblock = (np.array([[h[0], h[1]], [h[1], h[2]]]) * fit.vs / s) if fit.has_sp else None
     stats = {"chi2": cv.chi2, "dof": cv.dof,
              "chi2_per_dof": cv.chi2 / cv.dof if cv.dof > 0 else math.nan,
-             "chi2_z": z, "starts": n_starts, "outer_iterations": fit.best["outer"],
-             "ipopt_iterations": fit.best["iters"], "time_s": time.perf_counter() - t0,
+             "chi2_z": z, "starts": n_starts, "outer_iterations": fit.best.outer,
+             "ipopt_iterations": fit.best.iters, "time_s": time.perf_counter() - t0,
              "method": cv.method, "n_stepout": int(fit.obs.Ma.size),
              "n_speeds": int(fit.obs.speed_v_ax.size),
-             "alternatives": [{"chi2": float(a["cost"]), "params": (a["q"] * s).tolist(),
+             "alternatives": [{"chi2": float(a.cost), "params": (a.q * s).tolist(),
                                **{n: float(v * (1 if n == "rho" else s)) for n, v in
-                                  zip(_DERIVED[:7], _derived(a["q"])[:7])}} for a in alts]}
+                                  zip(_DERIVED[:7], _derived(a.q)[:7])}} for a in alts]}
     return IdentifyResult(success=success, message=message, stats=stats, params=params,
                           params_cov=cv.cov[:4, :4] * s**2, chirality_block=Hblock,
                           estimates=estimates, identifiability=ident,
                           swimmer=canonical_swimmer(params, Hblock),
                           predicted_Ma=cv.pred[:cv.nso] * s,
                           predicted_v_ax=cv.pred[cv.nso:] * fit.vs,
-                          kinds=np.asarray(list(fit.best["kinds"])), observations=fit.obs,
+                          kinds=np.asarray(list(fit.best.kinds)), observations=fit.obs,
                           noise=fit.noise, speed_noise=float(fit.speed_noise))
 
 
 def _covariance(fit: _Fit, *, uncertainty, n_boot, seed) -> _Covariance:
     """Chi-square, Fisher information and the linearised (or bootstrap) covariance."""
     best, data = fit.best, fit.data
-    c, y, sd, csp, Msp, vsp, sdsp, _ = data
-    use = best["use"]
+    c, y, sd, csp, Msp, vsp, sdsp = (data.c, data.y, data.sd, data.csp, data.Msp, data.vsp,
+                                     data.sdsp)
+    use = best.use
     c, y, sd = c[use], y[use], sd[use]  # observations the fit could assign (all, on success)
-    nso = len(best["kinds"])
+    nso = len(best.kinds)
     n_par = 7 if fit.has_sp else 4
-    all_kinds = list(best["kinds"]) + ["speed"] * len(best["Bsp"])
+    all_kinds = list(best.kinds) + ["speed"] * len(best.Bsp)
     if fit.has_sp:
-        nsp = len(best["Bsp"])
-        Bs = np.vstack([best["Bso"], best["Bsp"]])
+        nsp = len(best.Bsp)
+        Bs = np.vstack([best.Bso, best.Bsp])
         cs = np.concatenate([c, csp[:nsp]])
         Mos = np.concatenate([np.zeros(nso), Msp[:nsp]])
         yobs, sds = np.concatenate([y, vsp]), np.concatenate([sd, sdsp])
     else:
-        Bs, cs, Mos, yobs, sds = best["Bso"], c, np.zeros(nso), y, sd
-    pred, J = _sensitivities(all_kinds, best["q"], best["h"], Bs, cs, Mos)
+        Bs, cs, Mos, yobs, sds = best.Bso, c, np.zeros(nso), y, sd
+    pred, J = _sensitivities(all_kinds, best.q, best.h, Bs, cs, Mos)
     J = J[:, :n_par]
     r = (pred - yobs) / sds
     Jw = J / sds[:, None]
@@ -1330,7 +1402,7 @@ def _identifiability(fit: _Fit, cv: _Covariance, estimates, intervals, approx, a
     """Which quantities the data determine, the weak directions and the notes."""
     # the other minima of the confidence set, as derived quantities: a linearised interval
     # that does not reach them does not describe the confidence set (a sloppy problem)
-    D_alts = [fit.derived(np.concatenate([a["q"], a["h"]]) if fit.has_sp else a["q"])
+    D_alts = [fit.derived(np.concatenate([a.q, a.h]) if fit.has_sp else a.q)
               for a in alts]
     k_lin = math.sqrt(profile_delta)
     det, und, lin_off = [], [], []
@@ -1352,7 +1424,7 @@ def _identifiability(fit: _Fit, cv: _Covariance, estimates, intervals, approx, a
         (det if ok else und).append(n)
     notes = []
     pcov = cv.cov[:4, :4] * fit.s**2
-    l1, l2 = fit.best["q"][:2] * fit.s
+    l1, l2 = fit.best.q[:2] * fit.s
     if abs(l1 - l2) < 2 * math.sqrt(max(pcov[0, 0] + pcov[1, 1] - 2 * pcov[0, 1], 0.0)):
         notes.append("lambda1 = lambda2 within the uncertainty: M22 restricted to the plane "
                      "orthogonal to m is isotropic, so the direction of b in that plane "
@@ -1382,13 +1454,13 @@ def _identifiability(fit: _Fit, cv: _Covariance, estimates, intervals, approx, a
 
 def _verdict(fit: _Fit, cv: _Covariance):
     """``success, message`` and the chi-square z score of the best fit."""
-    use = fit.best["use"]
+    use = fit.best.use
     z = _wilson_hilferty_z(cv.chi2, cv.dof) if cv.dof > 0 else 0.0
     if not np.all(use):
         return False, (f"the best fit leaves {int((~use).sum())} observations (cos psi = "
-                       f"{', '.join(f'{x:.4g}' for x in fit.data[0][~use])}) without a stable "
+                       f"{', '.join(f'{x:.4g}' for x in fit.data.c[~use])}) without a stable "
                        "equilibrium: no swimmer found is consistent with all the data"), max(z, 0)
-    if not fit.best["converged"] and z <= 5:
+    if not fit.best.converged and z <= 5:
         return False, ("the fit did not converge to a point consistent with the exact step-out "
                        "map (branch assignment did not settle)"), z
     if z > 5:
@@ -1401,22 +1473,22 @@ def _verdict(fit: _Fit, cv: _Covariance):
 
 def _bootstrap(best, obs, data, s, vs, noise, speed_noise, n_boot, seed):
     """Parametric bootstrap: refits of synthetic data drawn around the fitted predictions."""
-    c, y, sd, csp, Msp, vsp, sdsp, _ = data
+    c, csp, Msp, sdsp = data.c, data.csp, data.Msp, data.sdsp
     has_sp = csp.size > 0
     rng = np.random.default_rng(seed + 1)
-    nso = len(best["kinds"])
-    pred, _ = _sensitivities(list(best["kinds"]) + ["speed"] * len(best["Bsp"]), best["q"],
-                             best["h"], np.vstack([best["Bso"], best["Bsp"]]),
+    nso = len(best.kinds)
+    pred, _ = _sensitivities(list(best.kinds) + ["speed"] * len(best.Bsp), best.q,
+                             best.h, np.vstack([best.Bso, best.Bsp]),
                              np.concatenate([c, csp]), np.concatenate([np.zeros(nso), Msp]))
     out = []
     for _ in range(n_boot):
         yb = pred[:nso] * (1 + noise * rng.normal(size=nso))
         vb = pred[nso:] + sdsp * rng.normal(size=csp.size)
-        datab = (c, yb, noise * yb, csp, Msp, vb, sdsp, vs)
-        fit = _fit_from(best["q"], datab, max_outer=4, h0=best["h"] if has_sp else None)
-        if fit is None or not fit["converged"]:
+        datab = dataclasses.replace(data, y=yb, sd=noise * yb, vsp=vb)
+        fit = _fit_from(best.q, datab, max_outer=4, h0=best.h if has_sp else None)
+        if fit is None or not fit.converged:
             continue
-        out.append(np.concatenate([fit["q"], fit["h"]]) if has_sp else fit["q"])
+        out.append(np.concatenate([fit.q, fit.h]) if has_sp else fit.q)
     return out
 
 
@@ -1451,8 +1523,9 @@ def _profile_exprs():
 
 def _profile_intervals(best, data, chi2_min, delta):
     """Profile-likelihood intervals (see :class:`Estimate`)."""
-    c, y, sd, csp, Msp, vsp, sdsp, vs = data
-    use = best["use"]
+    c, y, sd, csp, Msp, vsp, sdsp = (data.c, data.y, data.sd, data.csp, data.Msp, data.vsp,
+                                     data.sdsp)
+    use = best.use
     c, y, sd = c[use], y[use], sd[use]
     fit_h = csp.size > 0
     fmax = chi2_min + delta
@@ -1460,9 +1533,9 @@ def _profile_intervals(best, data, chi2_min, delta):
     for name, (fn, post) in _profile_exprs().items():
         ends = []
         for sign in (1, -1):
-            q, h = best["q"], best["h"]
-            so = (list(best["kinds"]), best["Bso"], c, y, sd)
-            sp = (best["Bsp"], csp, Msp, vsp, sdsp) if fit_h else (
+            q, h = best.q, best.h
+            so = (list(best.kinds), best.Bso, c, y, sd)
+            sp = (best.Bsp, csp, Msp, vsp, sdsp) if fit_h else (
                 np.zeros((0, 3)), np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0))
             val, good = math.nan, False
             for _ in range(3):

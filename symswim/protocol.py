@@ -461,69 +461,21 @@ def play(protocol: Protocol, swimmer, *, q0=None, rtol: float = 1e-9, atol: floa
     window : float, optional
         The end state must also be within ``tol`` this long [s] before the end (default 10 %
         of the duration); the speed is averaged over the same window.
-    """
-    import casadi as ca
 
+    Returns
+    -------
+    Playback
+    """
     from .dynamics import classify
     from .equilibria import solve
-    from .symbolic import rot_to_quat
 
     ph = swimmer.physical
     if ph is None:
         raise InputError(f"swimmer {swimmer.name!r} has no [physical] table (length, moment): "
                          "a protocol in SI units cannot be played on it")
-    if q0 is None and "q0" in protocol.metadata:
-        try:
-            q0 = [float(v) for v in protocol.metadata["q0"].split(",")]
-        except ValueError:
-            raise InputError("the protocol's q0 metadata is not 4 numbers") from None
-    q0 = np.array([0.0, 0.0, 0.0, 1.0] if q0 is None else q0, dtype=float).reshape(-1)
-    if q0.shape != (4,) or not np.all(np.isfinite(q0)) or np.linalg.norm(q0) < 1e-12:
-        raise InputError("q0 must be 4 finite numbers, not all zero")
-    q0 = q0 / np.linalg.norm(q0)
-    mag = protocol.magnitude
-    B0 = float(np.max(mag))
-    if not B0 > 0:
-        raise InputError("the protocol's field is zero throughout")
-    sc = ph.scaling(B0)
-    tau = (protocol.t - protocol.t[0]) / sc.time
-    phi = protocol.phase
-    with np.errstate(invalid="ignore", divide="ignore"):
-        psi = np.arccos(np.clip(protocol.B[:, 2] / mag, -1, 1))
-    psi = np.where(mag > 0, psi, 0.0)
-    polar = np.column_stack([mag / B0, psi, phi])
-    dt = np.diff(tau)
-    slope = np.diff(polar, axis=0) / dt[:, None]  # linear in (|B|, psi, phi) between samples
-    U = np.column_stack([polar[:-1], slope, tau[:-1]]).T
-    # S0 = R0^T = Q0 R3(-phi0)
-    S0 = quat_to_rot_np(q0) @ _rz(-phi[0])
-    p0 = rot_to_quat(S0)
-    dae = _player(swimmer)
-    # output on a refined grid: >= 32 points per field turn (at most 16 per sample)
-    dphi = np.abs(np.diff(phi))
-    r = int(np.clip(math.ceil(float(np.max(dphi, initial=0.0)) / (2 * math.pi / 32)), 1, 16))
-    if r > 1:
-        frac = np.arange(1, r + 1) / r
-        tau_out = (tau[:-1, None] + dt[:, None] * frac[None, :]).reshape(-1)
-        U = np.repeat(U, r, axis=1)
-    else:
-        tau_out = tau[1:]
-    F = ca.integrator("protocol", "cvodes", dae, 0.0, tau_out,
-                      {"abstol": atol, "reltol": rtol, "max_num_steps": 100000})
-    try:
-        out = F(x0=np.concatenate([p0, np.zeros(3)]), u=U)
-    except RuntimeError as exc:
-        raise SolverError(f"the integration of the protocol failed: {str(exc).splitlines()[0]}"
-                          ) from None
-    X = np.column_stack([np.concatenate([p0, np.zeros(3)]), np.asarray(out["xf"])]).T
-    tau_all = np.concatenate([[tau[0]], tau_out])
-    phi_all = np.interp(tau_all, tau, phi)  # linear between samples, as in the ODE
-    qs = np.empty((tau_all.size, 4))
-    for k in range(tau_all.size):
-        Q = quat_to_rot_np(X[k, :4]) @ _rz(phi_all[k])
-        qs[k] = rot_to_quat(Q)
-    t_all = protocol.t[0] + tau_all * sc.time
-    x_m = X[:, 4:] * ph.length
+    q0 = _start_quaternion(protocol, q0)
+    track = _integrate_protocol(protocol, swimmer, q0, rtol=rtol, atol=atol)
+    t_all, qs, x_m = track.t_s, track.q, track.x_m
     Bf, ff, cpf, Maf = final_driving(protocol, ph)
     eqs = solve(swimmer, Maf, cpf)
     T = protocol.duration
@@ -540,5 +492,77 @@ def play(protocol: Protocol, swimmer, *, q0=None, rtol: float = 1e-9, atol: floa
     conv = None if label < 0 else label
     msg = (f"settled on stable equilibrium #{conv}" if conv is not None
            else "did not settle on a stable equilibrium within the tolerance")
-    return Playback(True, msg, t_all, qs, x_m, qs[-1], x_m[-1], Maf, cpf, Bf, ff,
-                    conv, dist, speed, eqs, win, int(protocol.t.size))
+    return Playback(success=True, message=msg, t_s=t_all, q=qs, x_m=x_m, q_final=qs[-1],
+                    x_final_m=x_m[-1], Ma=Maf, cos_psi=cpf, field_T=Bf, frequency_Hz=ff,
+                    converged_to=conv, distance=dist, speed_m_per_s=speed, equilibria=eqs,
+                    window_s=win, samples=int(protocol.t.size))
+
+
+def _start_quaternion(protocol: Protocol, q0) -> np.ndarray:
+    """The unit start quaternion: ``q0``, else the file's ``q0`` metadata, else identity."""
+    if q0 is None and "q0" in protocol.metadata:
+        try:
+            q0 = [float(v) for v in protocol.metadata["q0"].split(",")]
+        except ValueError:
+            raise InputError("the protocol's q0 metadata is not 4 numbers") from None
+    q0 = np.array([0.0, 0.0, 0.0, 1.0] if q0 is None else q0, dtype=float).reshape(-1)
+    if q0.shape != (4,) or not np.all(np.isfinite(q0)) or np.linalg.norm(q0) < 1e-12:
+        raise InputError("q0 must be 4 finite numbers, not all zero")
+    return q0 / np.linalg.norm(q0)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _Track:
+    """A played protocol: times [s], quaternions ``Q = R^T R3(phi)`` and lab positions [m]."""
+
+    t_s: np.ndarray
+    q: np.ndarray
+    x_m: np.ndarray
+
+
+def _integrate_protocol(protocol: Protocol, swimmer, q0, *, rtol, atol) -> _Track:
+    """Integrate the lab-frame dynamics (CVODES) with ``(|B|, psi, phi)`` linear between
+    samples, on a grid of at least 32 outputs per field turn (at most 16 per sample)."""
+    import casadi as ca
+
+    from .symbolic import rot_to_quat
+
+    ph = swimmer.physical
+    mag = protocol.magnitude
+    B0 = float(np.max(mag))
+    if not B0 > 0:
+        raise InputError("the protocol's field is zero throughout")
+    sc = ph.scaling(B0)
+    tau = (protocol.t - protocol.t[0]) / sc.time
+    phi = protocol.phase
+    with np.errstate(invalid="ignore", divide="ignore"):
+        psi = np.arccos(np.clip(protocol.B[:, 2] / mag, -1, 1))
+    psi = np.where(mag > 0, psi, 0.0)
+    polar = np.column_stack([mag / B0, psi, phi])
+    dt = np.diff(tau)
+    slope = np.diff(polar, axis=0) / dt[:, None]  # linear in (|B|, psi, phi) between samples
+    U = np.column_stack([polar[:-1], slope, tau[:-1]]).T
+    # S0 = R0^T = Q0 R3(-phi0)
+    p0 = rot_to_quat(quat_to_rot_np(q0) @ _rz(-phi[0]))
+    dphi = np.abs(np.diff(phi))
+    r = int(np.clip(math.ceil(float(np.max(dphi, initial=0.0)) / (2 * math.pi / 32)), 1, 16))
+    if r > 1:
+        frac = np.arange(1, r + 1) / r
+        tau_out = (tau[:-1, None] + dt[:, None] * frac[None, :]).reshape(-1)
+        U = np.repeat(U, r, axis=1)
+    else:
+        tau_out = tau[1:]
+    F = ca.integrator("protocol", "cvodes", _player(swimmer), 0.0, tau_out,
+                      {"abstol": atol, "reltol": rtol, "max_num_steps": 100000})
+    try:
+        out = F(x0=np.concatenate([p0, np.zeros(3)]), u=U)
+    except RuntimeError as exc:
+        raise SolverError(f"the integration of the protocol failed: {str(exc).splitlines()[0]}"
+                          ) from None
+    X = np.column_stack([np.concatenate([p0, np.zeros(3)]), np.asarray(out["xf"])]).T
+    tau_all = np.concatenate([[tau[0]], tau_out])
+    phi_all = np.interp(tau_all, tau, phi)  # linear between samples, as in the ODE
+    qs = np.empty((tau_all.size, 4))
+    for k in range(tau_all.size):
+        qs[k] = rot_to_quat(quat_to_rot_np(X[k, :4]) @ _rz(phi_all[k]))
+    return _Track(t_s=protocol.t[0] + tau_all * sc.time, q=qs, x_m=X[:, 4:] * ph.length)

@@ -3,6 +3,8 @@ pseudo-arclength continuation, Floquet multipliers), or attracting orbits from s
 
 from __future__ import annotations
 
+import dataclasses
+
 from ._common import (
     add_driving,
     add_json,
@@ -58,85 +60,115 @@ def register(sub):
     p.set_defaults(run=_periodic)
 
 
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _Found:
+    """What one run found: JSON-ready ``records`` of the orbits, the continued ``branches``
+    (empty from simulation) with the Hopf ``bounds`` they started from, or the refined
+    ``orbits`` of the simulation."""
+
+    records: list
+    branches: list = dataclasses.field(default_factory=list)
+    bounds: object = None
+    orbits: list = dataclasses.field(default_factory=list)
+
+
 def _periodic(args):
-    from .. import periodic as pe
-    from ..errors import InputError, SolverError
-    from ..progress import Progress
+    from ..errors import InputError
 
     sw = load(args)
     if args.T_max_factor <= 1:
         raise InputError(f"--T-max-factor must be > 1, got {args.T_max_factor}")
     if args.n_intervals < 4:
         raise InputError("--n-intervals must be >= 4")
-    branches = []
     driving = resolve_driving(args, sw)
     args.Ma = driving.Ma
-    if args.from_simulation:
-        if args.Ma is None or args.cos_psi is None:
-            raise InputError("--from-simulation needs --Ma and --cos-psi")
-        if args.Ma < 0 or abs(args.cos_psi) > 1:
-            raise InputError("need Ma >= 0 and cos psi in [-1, 1]")
-        orbits = pe.orbit_from_simulation(sw, Ma=args.Ma, cos_psi=args.cos_psi, n=args.n,
-                                          seed=args.seed, n_intervals=args.n_intervals,
-                                          degree=args.degree)
-        orbits = [o for o in orbits if o.success]
-        if not orbits:
-            raise SolverError("no periodic orbit found: the trajectories settled on "
-                              "equilibria or did not close within the window")
-        records = [dict(o.as_dict(), branch=None) for o in orbits]
-    else:
-        if args.Ma is not None or args.cos_psi is not None:
-            raise InputError("--Ma/--cos-psi go with --from-simulation")
-        from ..chart import Chart
-        from ..regimes import boundaries
-
-        chart = Chart(sw)
-        bounds = boundaries(chart)
-        if args.curve is not None:
-            bad = [c for c in args.curve if not 0 <= c < len(bounds.hopfs)]
-            if bad:
-                raise InputError(f"--curve {bad[0]}: the swimmer has {len(bounds.hopfs)} Hopf "
-                                 f"curves (0..{len(bounds.hopfs) - 1})")
-        hps = pe.hopf_points(sw, per_curve=args.per_curve, curves=args.curve, bounds=bounds,
-                             chart=chart)
-        if not hps:
-            raise SolverError(f"swimmer {sw.name} has no Hopf points")
-        with Progress(len(hps) * args.n_steps, "periodic", enabled=args.progress) as bar:
-            for hp in hps:
-                br = pe.continue_branch(sw, hp, parameter=args.parameter,
-                                        n_steps=args.n_steps,
-                                        T_max=args.T_max_factor * hp.period,
-                                        n_intervals=args.n_intervals, degree=args.degree,
-                                        progress=bar)
-                branches.append(br)
-        if not any(b.orbits for b in branches):
-            raise SolverError("every branch failed at its first step: "
-                              + "; ".join(b.message for b in branches))
-        records = [dict(o.as_dict(), branch=i) for i, b in enumerate(branches)
-                   for o in b.orbits]
+    found = _from_simulation(args, sw) if args.from_simulation else _from_hopf(args, sw)
     if args.plot:
-        from ..plotting.periodic import plot_foil
-
-        if branches:
-            title = f"periodic orbits of swimmer {sw.name} ({args.parameter})"
-            defer(args, lambda: plot_foil(branches, args.plot, bounds=bounds, title=title))
-        else:
-            from ..plotting.periodic import plot_orbit
-
-            defer(args, lambda: plot_orbit(orbits[0], args.plot))
+        _queue_plot(args, sw, found)
     sc = driving.scaling(sw)
     if sc is not None:
         from ..lab import si_orbit
 
-        for r in records:
+        for r in found.records:
             r.update(si_orbit(r, sc))
-        records_si = True
-    else:
-        records_si = False
     if args.json:
-        print_json({"orbits": records,
-                    "branches": [_branch_record(i, b) for i, b in enumerate(branches)]})
+        print_json({"orbits": found.records,
+                    "branches": [_branch_record(i, b) for i, b in enumerate(found.branches)]})
         return
+    _print_text(sw, found, sc)
+
+
+def _from_simulation(args, sw) -> _Found:
+    """Attracting orbits at ``--Ma``, ``--cos-psi`` from random starts, refined."""
+    from .. import periodic as pe
+    from ..errors import InputError, SolverError
+
+    if args.Ma is None or args.cos_psi is None:
+        raise InputError("--from-simulation needs --Ma and --cos-psi")
+    if args.Ma < 0 or abs(args.cos_psi) > 1:
+        raise InputError("need Ma >= 0 and cos psi in [-1, 1]")
+    orbits = pe.orbit_from_simulation(sw, Ma=args.Ma, cos_psi=args.cos_psi, n=args.n,
+                                      seed=args.seed, n_intervals=args.n_intervals,
+                                      degree=args.degree)
+    orbits = [o for o in orbits if o.success]
+    if not orbits:
+        raise SolverError("no periodic orbit found: the trajectories settled on "
+                          "equilibria or did not close within the window")
+    return _Found(records=[dict(o.as_dict(), branch=None) for o in orbits], orbits=orbits)
+
+
+def _from_hopf(args, sw) -> _Found:
+    """Branches continued from the Hopf points of the chosen curves."""
+    from .. import periodic as pe
+    from ..chart import Chart
+    from ..errors import InputError, SolverError
+    from ..progress import Progress
+    from ..regimes import boundaries
+
+    if args.Ma is not None or args.cos_psi is not None:
+        raise InputError("--Ma/--cos-psi go with --from-simulation")
+    chart = Chart(sw)
+    bounds = boundaries(chart)
+    if args.curve is not None:
+        bad = [c for c in args.curve if not 0 <= c < len(bounds.hopfs)]
+        if bad:
+            raise InputError(f"--curve {bad[0]}: the swimmer has {len(bounds.hopfs)} Hopf "
+                             f"curves (0..{len(bounds.hopfs) - 1})")
+    hps = pe.hopf_points(sw, per_curve=args.per_curve, curves=args.curve, bounds=bounds,
+                         chart=chart)
+    if not hps:
+        raise SolverError(f"swimmer {sw.name} has no Hopf points")
+    branches = []
+    with Progress(len(hps) * args.n_steps, "periodic", enabled=args.progress) as bar:
+        for hp in hps:
+            branches.append(pe.continue_branch(
+                sw, hp, parameter=args.parameter, n_steps=args.n_steps,
+                T_max=args.T_max_factor * hp.period, n_intervals=args.n_intervals,
+                degree=args.degree, progress=bar))
+    if not any(b.orbits for b in branches):
+        raise SolverError("every branch failed at its first step: "
+                          + "; ".join(b.message for b in branches))
+    records = [dict(o.as_dict(), branch=i) for i, b in enumerate(branches) for o in b.orbits]
+    return _Found(records=records, branches=branches, bounds=bounds)
+
+
+def _queue_plot(args, sw, found: _Found):
+    """The foil figure of the branches, or the first orbit found by simulation."""
+    if found.branches:
+        from ..plotting.periodic import plot_foil
+
+        title = f"periodic orbits of swimmer {sw.name} ({args.parameter})"
+        defer(args, lambda: plot_foil(found.branches, args.plot, bounds=found.bounds,
+                                      title=title))
+    else:
+        from ..plotting.periodic import plot_orbit
+
+        defer(args, lambda: plot_orbit(found.orbits[0], args.plot))
+
+
+def _print_text(sw, found: _Found, sc):
+    """The human-readable summary (``sc`` the physical scaling or ``None``)."""
+    records, branches = found.records, found.branches
     print(f"swimmer {sw.name}: {len(records)} periodic orbits "
           f"({sum(r['stable'] for r in records)} stable)")
     for i, b in enumerate(branches):
@@ -153,7 +185,7 @@ def _periodic(args):
             mods = ", ".join(f"{m:.4g}" for m in r["nontrivial_multipliers_abs"])
             print(f"  T = {r['period']:.6g}, |nontrivial multipliers| = {mods}, "
                   f"{'stable' if r['stable'] else 'unstable'}")
-    if records_si:
+    if sc is not None:
         from ..units import format_quantity as fq
 
         print(f"  at {fq(sc.field, 'field')}: periods "
