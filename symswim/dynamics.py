@@ -123,6 +123,13 @@ class Dynamics:
         ``Ma``).
     full_rhs : casadi.Function
         ``(y[8], Ma, cos_psi) -> dy`` for ``y = (q, x, phase)``, ``dphase/dt = Ma``.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> d = Dynamics(load_swimmer("A"))
+    >>> round(d.sigma1, 4), d.needs_phase, d.loads is None
+    (0.0333, False, True)
     """
 
     def __init__(self, swimmer: Swimmer, *, norm_gain: float = 1.0, loads=None):
@@ -318,13 +325,31 @@ def _as_dynamics(sw, loads=None) -> Dynamics:
 def quaternion_rhs(swimmer) -> ca.Function:
     """CasADi Function ``(q[4], Ma, cos_psi) -> dq/dt`` of the reduced dynamics (eq. ode quat
     corrected, with ``Q = Q(q)`` of eq. paramQ). Accepts SX/MX symbols (collocation) and
-    numbers; ``Ma``, ``cos_psi`` are inputs, so time-varying controls work."""
+    numbers; ``Ma``, ``cos_psi`` are inputs, so time-varying controls work.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from symswim import load_swimmer
+    >>> f = quaternion_rhs(load_swimmer("A"))
+    >>> np.asarray(f([0, 0, 0, 1], 0.015, 0.01)).ravel().round(6).tolist()
+    [0.001507, -0.00021, -0.004329, -0.0]
+    """
     return _as_dynamics(swimmer).rhs
 
 
 def lab_velocity(swimmer) -> ca.Function:
     """CasADi Function ``(q[4], cos_psi, phase) -> dx/dt`` in the lab frame (see
-    :class:`Dynamics`)."""
+    :class:`Dynamics`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from symswim import load_swimmer
+    >>> v = lab_velocity(load_swimmer("A"))
+    >>> np.asarray(v([0, 0, 0, 1], 0.01, 0.0)).ravel().round(6).tolist()
+    [-0.000553, 1e-06, 0.000622]
+    """
     return _as_dynamics(swimmer).lab_velocity
 
 
@@ -339,6 +364,13 @@ class PiecewiseConstant:
     ``t`` has ``K + 1`` increasing boundaries, ``Ma`` and ``cos_psi`` ``K`` values each;
     value ``k`` holds on ``[t[k], t[k+1])``. Before ``t[0]`` the first value holds, after
     ``t[K]`` the last one (the control is held at its end).
+
+    Examples
+    --------
+    >>> u = PiecewiseConstant(t=[0, 10, 20], Ma=[0.01, 0.02], cos_psi=[0.0, 0.5])
+    >>> Ma, cp = u([5.0, 15.0, 25.0])     # held at its last value after t = 20
+    >>> Ma.tolist(), cp.tolist(), u.final
+    ([0.01, 0.02, 0.02], [0.0, 0.5, 0.5], (0.02, 0.5))
     """
 
     t: np.ndarray
@@ -464,6 +496,15 @@ class BatchResult:
     stats : dict
         ``nfev``, ``nsteps``, ``nrejected`` (arrays (N,)), ``rtol``, ``atol``.
     t_end : float
+
+    Examples
+    --------
+    Returned by :func:`integrate`:
+
+    >>> from symswim import load_swimmer
+    >>> r = integrate(load_swimmer("A"), [0, 0, 0, 1], Ma=0.015, cos_psi=0.01, t_end=10.0)
+    >>> r.t.tolist(), r.q.shape, r.message
+    ([10.0], (1, 1, 4), 'reached t_end')
     """
 
     success: np.ndarray
@@ -799,7 +840,17 @@ def _march(run: _Run, y, *, internal: bool, max_steps: int, progress) -> _March:
 
 def quaternion_distance(q, p):
     """Sign-free distance ``min(|q - p|, |q + p|)`` between unit quaternions (broadcast over
-    leading axes; inputs normalised first). ``2 asin(d/2) = rotation angle / 2``."""
+    leading axes; inputs normalised first). ``2 asin(d/2) = rotation angle / 2``.
+
+    Examples
+    --------
+    ``q`` and ``-q`` are one orientation; a half turn about ``e1`` is at distance ``sqrt 2``:
+
+    >>> float(quaternion_distance([0, 0, 0, 1], [0, 0, 0, -1]))
+    0.0
+    >>> round(float(quaternion_distance([0, 0, 0, 1], [1, 0, 0, 0])), 6)
+    1.414214
+    """
     q = np.asarray(q, dtype=float)
     p = np.asarray(p, dtype=float)
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)
@@ -825,6 +876,17 @@ class Classification:
     tol, window : float
         The criterion: within ``tol`` of the same stable equilibrium at ``t_end - window`` and
         at ``t_end``.
+
+    Examples
+    --------
+    Returned by :func:`classify`:
+
+    >>> import numpy as np
+    >>> from symswim import load_swimmer, solve
+    >>> eqs = solve(load_swimmer("A"), 0.015, 0.01)
+    >>> c = classify(np.array([[0.0, 0.0, 0.0, 1.0]]), np.array([[0.0, 0.0, 0.0, 1.0]]), eqs)
+    >>> c.labels.tolist(), c.distance.shape
+    ([-1], (1, 2))
     """
 
     labels: np.ndarray
@@ -847,6 +909,18 @@ def classify(q_final, q_before, equilibria, *, tol: float = DEFAULT_TOL,
         From ``symswim.solve`` at the final parameters.
     tol : float
         Tolerance on the sign-free quaternion distance.
+
+    Examples
+    --------
+    A stable equilibrium of swimmer A, seen at both times, is classified as itself:
+
+    >>> import numpy as np
+    >>> from symswim import load_swimmer, solve
+    >>> eqs = solve(load_swimmer("A"), 0.015, 0.01)
+    >>> q = np.array([eqs.stable[1].quaternion])
+    >>> c = classify(q, q, eqs)
+    >>> c.labels.tolist(), round(float(c.distance[0, 1]), 12)
+    ([1], 0.0)
     """
     qf = np.atleast_2d(np.asarray(q_final, dtype=float))
     qb = np.atleast_2d(np.asarray(q_before, dtype=float))
@@ -914,6 +988,16 @@ class Simulation:
         gravity is not along ``e_z``).
     stats : dict
     loads : Loads or None
+
+    Examples
+    --------
+    Returned by :func:`simulate`:
+
+    >>> from symswim import load_swimmer
+    >>> s = simulate(load_swimmer("A"), [0, 0, 0, 1], Ma=0.015, cos_psi=0.01, t_end=10.0,
+    ...              n_out=3)
+    >>> float(s.t[0]), float(s.t[-1]), s.x.shape[1], s.as_dict()["t_end"]
+    (0.0, 10.0, 3, 10.0)
     """
 
     success: bool
@@ -978,6 +1062,17 @@ def simulate(swimmer: Swimmer, q0, *, Ma, cos_psi=None, t_end: float, n_out: int
     equally spaced times plus ``t_end - window``. ``loads``: gravity and buoyancy
     (:class:`symswim.loads.Loads`); the equilibria are then those of
     :func:`symswim.loads.solve_loaded` (none if gravity is not along ``e_z``).
+
+    Examples
+    --------
+    Started on the first stable equilibrium of swimmer A at the marked point, it stays there:
+
+    >>> from symswim import load_swimmer, solve
+    >>> A = load_swimmer("A")
+    >>> eq = solve(A, 0.015, 0.01).stable[0]
+    >>> s = simulate(A, eq.quaternion, Ma=0.015, cos_psi=0.01, t_end=200.0, n_out=11)
+    >>> s.success, s.converged_to, s.q.shape
+    (True, 0, (11, 4))
     """
     q0 = np.asarray(q0, dtype=float)
     if q0.shape != (4,):
@@ -1011,6 +1106,13 @@ def simulate(swimmer: Swimmer, q0, *, Ma, cos_psi=None, t_end: float, n_out: int
 def random_quaternions(n: int, *, seed=None) -> np.ndarray:
     """``n`` uniformly distributed unit quaternions (Haar measure on SO(3)), shape ``(n, 4)``,
     ``q4 >= 0``: normalised standard Gaussian 4-vectors from ``numpy.random.default_rng(seed)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> q = random_quaternions(3, seed=0)
+    >>> q.shape, np.allclose(np.linalg.norm(q, axis=1), 1)
+    ((3, 4), True)
     """
     if not (isinstance(n, (int, np.integer)) and n >= 0):
         raise InputError(f"n must be an integer >= 0, got {n!r}")
@@ -1019,7 +1121,14 @@ def random_quaternions(n: int, *, seed=None) -> np.ndarray:
 
 
 def wilson_interval(k, n, *, z: float = 1.959963984540054):
-    """Wilson score interval ``(low, high)`` for a proportion ``k/n`` (default 95%)."""
+    """Wilson score interval ``(low, high)`` for a proportion ``k/n`` (default 95%).
+
+    Examples
+    --------
+    >>> lo, hi = wilson_interval(3, 10)
+    >>> round(float(lo), 4), round(float(hi), 4)
+    (0.1078, 0.6032)
+    """
     k = np.asarray(k, dtype=float)
     n = float(n)
     p = k / n
@@ -1060,6 +1169,15 @@ class BasinResult:
     trajectories : BatchResult or None
         Dense trajectories of the first ``n_plot`` initial orientations (for the phase
         portrait).
+
+    Examples
+    --------
+    Returned by :func:`basins`; fractions, unconverged fraction and counts agree:
+
+    >>> from symswim import load_swimmer
+    >>> b = basins(load_swimmer("A"), Ma=0.015, cos_psi=0.01, n=8, seed=0, t_end=2000.0)
+    >>> int(b.counts.sum()) + b.unconverged_count == b.n
+    True
     """
 
     n: int
@@ -1128,6 +1246,15 @@ def basins(swimmer: Swimmer, *, Ma: float, cos_psi: float, n: int, seed=None,
     progress : Progress, optional
     loads : symswim.loads.Loads, optional
         Gravity and buoyancy along ``e_z`` (basins need relative equilibria).
+
+    Examples
+    --------
+    Eight random starts of swimmer A at the paper's marked point:
+
+    >>> from symswim import load_swimmer
+    >>> b = basins(load_swimmer("A"), Ma=0.015, cos_psi=0.01, n=8, seed=0, t_end=2000.0)
+    >>> b.n, b.fractions.shape, round(float(b.fractions.sum() + b.unconverged), 12)
+    (8, (2,), 1.0)
     """
     if q0 is None:
         if int(n) < 1:
