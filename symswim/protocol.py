@@ -75,6 +75,12 @@ class Protocol:
         Lab-frame field [T] (``z`` the rotation axis).
     metadata : dict
         ``# key = value`` comments of the file (strings).
+
+    Examples
+    --------
+    >>> p = Protocol(t=[0.0, 0.1], B=[[5e-3, 0.0, 0.0], [0.0, 5e-3, 0.0]])
+    >>> p.duration, p.magnitude.tolist(), p.to_csv().splitlines()[0]
+    (0.1, [0.005, 0.005], 't_s,Bx_T,By_T,Bz_T')
     """
 
     t: np.ndarray
@@ -134,7 +140,20 @@ class Protocol:
 
 
 def read_protocol(path) -> Protocol:
-    """Read a protocol CSV (header ``t_s,Bx_T,By_T,Bz_T``; ``#`` comments before it)."""
+    """Read a protocol CSV (header ``t_s,Bx_T,By_T,Bz_T``; ``#`` comments before it).
+
+    Examples
+    --------
+    A protocol round-trips through its file without loss:
+
+    >>> import os, tempfile
+    >>> import numpy as np
+    >>> p = Protocol(t=[0.0, 0.1], B=[[5e-3, 0.0, 0.0], [0.0, 5e-3, 0.0]], metadata={"a": "1"})
+    >>> path = p.save(os.path.join(tempfile.mkdtemp(), "p.csv"))
+    >>> back = read_protocol(path)
+    >>> bool(np.array_equal(back.B, p.B)), back.metadata
+    (True, {'a': '1'})
+    """
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -195,7 +214,19 @@ def _check_rate(sample_rate):
 
 def field_factors(physical, Ma, *, field: float, frequency_max: float | None) -> np.ndarray:
     """``b_k = min(1, Ma_c / Ma_k)``: the field (in units of ``field``) that keeps every
-    interval's frequency at or below ``frequency_max`` (all ones without a limit)."""
+    interval's frequency at or below ``frequency_max`` (all ones without a limit).
+
+    Examples
+    --------
+    With the frequency capped at that of ``Ma = 0.015``, the interval at ``Ma = 0.03`` runs at
+    half the field:
+
+    >>> from symswim.swimmer import Physical
+    >>> ph = Physical(length=2e-5, moment=1e-12)
+    >>> f_max = ph.frequency(5e-3, 0.015)
+    >>> field_factors(ph, [0.01, 0.03], field=5e-3, frequency_max=f_max).round(12).tolist()
+    [1.0, 0.5]
+    """
     Ma = np.asarray(Ma, dtype=float)
     if frequency_max is None:
         return np.ones_like(Ma)
@@ -230,6 +261,17 @@ def from_schedule(physical, *, t, Ma, cos_psi, field: float, sample_rate: float,
         by ``1 / b_k``: in the time ``s = int |B| dt |m| / (eta l^3)`` the dynamics are those
         of the schedule (docs/units.md), so the same non-dimensional trajectory is followed
         within the limit. The phase turned per interval, ``Ma_k (t_k+1 - t_k)``, is unchanged.
+
+    Examples
+    --------
+    Two intervals of 50 ``t_c`` each, sampled at 100 Hz:
+
+    >>> from symswim.swimmer import Physical
+    >>> ph = Physical(length=2e-5, moment=1e-12)
+    >>> p = from_schedule(ph, t=[0, 50, 100], Ma=[0.01, 0.02], cos_psi=[0.0, 0.5], field=5e-3,
+    ...                   sample_rate=100)
+    >>> round(p.duration / ph.scaling(5e-3).time, 9), p.t.size
+    (100.0, 18)
     """
     _check_rate(sample_rate)
     sc = physical.scaling(field)
@@ -272,7 +314,18 @@ def from_schedule(physical, *, t, Ma, cos_psi, field: float, sample_rate: float,
 def constant(physical, *, field: float, frequency: float, cos_psi: float, duration: float,
              sample_rate: float, metadata=None) -> Protocol:
     """A constant driving: ``field`` [T] rotating at ``frequency`` [Hz] on the cone
-    ``cos psi`` for ``duration`` [s]."""
+    ``cos psi`` for ``duration`` [s].
+
+    Examples
+    --------
+    Illustrative physical data (``l = 20 um``, ``|m| = 1e-12 A m^2``, water) at 5 mT:
+
+    >>> from symswim.swimmer import Physical
+    >>> ph = Physical(length=2e-5, moment=1e-12)
+    >>> p = constant(ph, field=5e-3, frequency=1.5, cos_psi=0.01, duration=2.0, sample_rate=200)
+    >>> p.t.size, p.duration, p.metadata["Ma"]  # doctest: +ELLIPSIS
+    (401, 2.0, '0.0151...')
+    """
     if not (math.isfinite(duration) and duration > 0):
         raise InputError(f"the duration must be positive, got {duration!r}")
     Ma = physical.mason(field, frequency)
@@ -290,7 +343,26 @@ def from_transition(result, physical, *, field: float, sample_rate: float, hold:
     its control ``(result.t, result.Ma, result.cos_psi)`` at ``field`` [T], then ``hold``
     seconds at the operating point ``(Ma0, cos psi0)``. ``q0`` (the source equilibrium) is
     written to the metadata. ``frequency_max``: see :func:`from_schedule` (the field is
-    reduced where the frequency would exceed it; the hold keeps its length in seconds)."""
+    reduced where the frequency would exceed it; the hold keeps its length in seconds).
+
+    Examples
+    --------
+    Any object with the control ``t, Ma, cos_psi`` and the ``endpoints`` of a transition
+    works; here a hand-made two-interval control from swimmer A's marked point (a designed
+    one, from :func:`~symswim.transition.design_transition`, takes seconds):
+
+    >>> from types import SimpleNamespace
+    >>> from symswim import load_swimmer
+    >>> from symswim.swimmer import Physical
+    >>> from symswim.transition import endpoints
+    >>> ph = Physical(length=2e-5, moment=1e-12)
+    >>> ends = endpoints(load_swimmer("A"), Ma=0.015, cos_psi=0.01, to="faster")
+    >>> control = SimpleNamespace(t=[0.0, 40.0, 80.0], Ma=[0.03, 0.015], cos_psi=[0.3, 0.01],
+    ...                           endpoints=ends)
+    >>> p = from_transition(control, ph, field=5e-3, sample_rate=1000, hold=0.1)
+    >>> p.metadata["to"], p.metadata["hold_s"], len(p.metadata["q0"].split(","))
+    ('faster', '0.1', 4)
+    """
     if not (math.isfinite(hold) and hold >= 0):
         raise InputError(f"the hold must be >= 0 s, got {hold!r}")
     t = np.asarray(result.t, dtype=float)
@@ -347,6 +419,18 @@ class Playback:
     equilibria : EquilibriumSet
         At the final driving.
     window_s : float
+
+    Examples
+    --------
+    Returned by :func:`play`; its JSON keys:
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.swimmer import Physical
+    >>> ph = Physical(length=2e-5, moment=1e-12)
+    >>> p = constant(ph, field=5e-3, frequency=1.5, cos_psi=0.01, duration=0.5, sample_rate=200)
+    >>> r = play(p, load_swimmer("A").with_physical(ph))
+    >>> sorted(k for k in r.as_dict() if k.endswith("_m_per_s") or k == "q_final")
+    ['q_final', 'speed_m_per_s']
     """
 
     success: bool
@@ -385,7 +469,17 @@ class Playback:
 def final_driving(protocol: Protocol, physical, *, window: int | None = None):
     """``(field_T, frequency_Hz, cos_psi, Ma)`` of the last samples: the mean ``|B|`` and
     ``cos psi`` and the slope of the unwrapped phase (least squares) over the last
-    ``window`` samples (default: the last 5 %, at least 3)."""
+    ``window`` samples (default: the last 5 %, at least 3).
+
+    Examples
+    --------
+    >>> from symswim.swimmer import Physical
+    >>> ph = Physical(length=2e-5, moment=1e-12)
+    >>> p = constant(ph, field=5e-3, frequency=1.5, cos_psi=0.01, duration=2.0, sample_rate=200)
+    >>> B, f, cp, Ma = final_driving(p, ph)
+    >>> round(B, 9), round(f, 9), round(cp, 9)
+    (0.005, 1.5, 0.01)
+    """
     n = protocol.t.size
     w = max(3, n // 20) if window is None else max(2, int(window))
     w = min(w, n)
@@ -465,6 +559,21 @@ def play(protocol: Protocol, swimmer, *, q0=None, rtol: float = 1e-9, atol: floa
     Returns
     -------
     Playback
+
+    Examples
+    --------
+    Started on a stable equilibrium of swimmer A at its own driving, the swimmer stays there:
+
+    >>> from symswim import load_swimmer, solve
+    >>> from symswim.swimmer import Physical
+    >>> ph = Physical(length=2e-5, moment=1e-12)
+    >>> A = load_swimmer("A").with_physical(ph)
+    >>> eq = solve(A, 0.015, 0.01).stable[0]
+    >>> p = constant(ph, field=5e-3, frequency=ph.frequency(5e-3, 0.015), cos_psi=0.01,
+    ...              duration=2.0, sample_rate=200)
+    >>> r = play(p, A, q0=eq.quaternion)
+    >>> r.converged_to, r.message
+    (0, 'settled on stable equilibrium #0')
     """
     from .dynamics import classify
     from .equilibria import solve
