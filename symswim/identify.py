@@ -94,6 +94,18 @@ def canonical_parameters(swimmer: Swimmer) -> np.ndarray:
     In the right-handed frame ``(m, u1, u2)`` where ``M22`` restricted to the plane orthogonal
     to ``m`` is ``diag(lambda1, lambda2)`` (``lambda1 >= lambda2``) and ``b = (m . M22 u1,
     m . M22 u2)`` with ``b1 >= 0`` (see the module docstring).
+
+    Examples
+    --------
+    Swimmer A's ``P`` modulo rotations; its canonical swimmer has the same invariants:
+
+    >>> from symswim import invariants, load_swimmer
+    >>> A = load_swimmer("A")
+    >>> p = canonical_parameters(A)
+    >>> p.round(6).tolist()
+    [0.033195, 0.024108, 0.002681, 0.000366]
+    >>> round(invariants(canonical_swimmer(p)).sigma1, 6), round(invariants(A).sigma1, 6)
+    (0.033304, 0.033304)
     """
     m = swimmer.magnetisation
     t = np.eye(3)[int(np.argmin(np.abs(m)))]
@@ -152,7 +164,14 @@ def _P_of(p):
 def canonical_swimmer(params, chirality_block=None, *, name="identified") -> Swimmer:
     """A swimmer (canonical frame, ``m = (1, 0, 0)``) with the given ``(lambda1, lambda2, b1,
     b2)``; ``chirality_block`` ``H`` (2x2, symmetric) is the chirality on ``range(P)`` in the
-    basis ``(n1, n2)`` of :func:`_plane_basis` (``Ch = N H N^T``, zero elsewhere)."""
+    basis ``(n1, n2)`` of :func:`_plane_basis` (``Ch = N H N^T``, zero elsewhere).
+
+    Examples
+    --------
+    >>> s = canonical_swimmer([2.0, 1.0, 0.5, 0.0])
+    >>> s.magnetisation.tolist(), s.name
+    ([1.0, 0.0, 0.0], 'identified')
+    """
     p = np.asarray(params, dtype=float)
     M22 = _canonical_M22(p)
     if chirality_block is None:
@@ -183,6 +202,17 @@ def invariants_batch(M22, m) -> dict:
     M22 : array (3, 3)
     m : array (..., 3)
         Magnetisations (normalised here).
+
+    Examples
+    --------
+    The same values as :func:`symswim.invariants`, for a batch of magnetisations:
+
+    >>> import numpy as np
+    >>> from symswim import invariants, load_swimmer
+    >>> A = load_swimmer("A")
+    >>> inv = invariants_batch(A.M22, np.array([A.magnetisation, [0.0, 0.0, 1.0]]))
+    >>> inv["sigma1"].shape, round(float(inv["sigma1"][0]), 6), round(invariants(A).sigma1, 6)
+    ((2,), 0.033304, 0.033304)
     """
     m = np.asarray(m, dtype=float)
     m = m / np.linalg.norm(m, axis=-1, keepdims=True)
@@ -284,6 +314,15 @@ class StepoutCurve:
     B : ndarray (n, 3)
         Unit field in the body frame at the step-out point.
     swimmer_name : str
+
+    Examples
+    --------
+    Returned by :func:`stepout_curve`:
+
+    >>> from symswim import load_swimmer
+    >>> c = stepout_curve(load_swimmer("A"), [0.0], n_theta=91, n_phi=46)
+    >>> c.kind.tolist(), c.B.shape, c.swimmer_name
+    (['fold'], (1, 3), 'A')
     """
 
     cos_psi: np.ndarray
@@ -370,6 +409,16 @@ def stepout_curve(swimmer_or_chart, cos_psi, *, bounds=None, n_theta: int = 361,
         Precomputed fold and Hopf curves (else traced with ``n_theta x n_phi``).
     rel_below : float
         A candidate counts if an equilibrium is stable at ``Ma (1 - rel_below)``.
+
+    Examples
+    --------
+    Swimmer A loses its last stable equilibrium at a fold, at ``Ma = sigma1`` for ``cos psi =
+    0``; a coarse grid for the fold curves suffices here:
+
+    >>> from symswim import load_swimmer
+    >>> c = stepout_curve(load_swimmer("A"), [-0.1, 0.0, 0.1], n_theta=91, n_phi=46)
+    >>> c.Ma.round(6).tolist(), c.kind.tolist()
+    ([0.032165, 0.033303, 0.032195], ['fold', 'fold', 'fold'])
     """
     from .regimes import boundaries
 
@@ -413,6 +462,15 @@ class SpeedCurve:
 
     ``theta, phi, Ma, v_ax`` are arrays along the branch (NaN separates pieces), ``stable`` a
     boolean array (index 3), ``branch`` is ``+1`` or ``-1`` (``phi = delta +- arccos(c/R)``).
+
+    Examples
+    --------
+    Returned by :func:`speed_curves`:
+
+    >>> from symswim import load_swimmer
+    >>> c = speed_curves(load_swimmer("A"), [0.01], n=181)[0]
+    >>> c.cos_psi, c.branch, c.Ma.shape, c.stable.dtype.name
+    (0.01, 1, (181,), 'bool')
     """
 
     cos_psi: float
@@ -432,6 +490,15 @@ def speed_curves(swimmer_or_chart, cos_psi, *, n: int = 1441) -> tuple:
     ``theta`` (``n`` samples) the level set has ``phi = delta +- arccos(c/R)`` where
     ``|c| <= R`` and ``phi`` is in ``[0, pi]``. Returns a tuple of :class:`SpeedCurve` (two
     branches per ``cos psi``).
+
+    Examples
+    --------
+    Two branches of the level set per ``cos psi``:
+
+    >>> from symswim import load_swimmer
+    >>> curves = speed_curves(load_swimmer("A"), [0.01, 0.5], n=181)
+    >>> [(c.cos_psi, c.branch) for c in curves]
+    [(0.01, 1), (0.01, -1), (0.5, 1), (0.5, -1)]
     """
     chart = as_chart(swimmer_or_chart)
     cs = np.atleast_1d(np.asarray(cos_psi, dtype=float))
@@ -460,7 +527,16 @@ def speed_curves(swimmer_or_chart, cos_psi, *, n: int = 1441) -> tuple:
 
 
 def stable_speeds(swimmer_or_chart, Ma: float, cos_psi: float) -> np.ndarray:
-    """``v_ax`` of the stable equilibria at ``(Ma, cos psi)`` (exact, via :func:`solve`)."""
+    """``v_ax`` of the stable equilibria at ``(Ma, cos psi)`` (exact, via :func:`solve`).
+
+    Examples
+    --------
+    Swimmer A is bistable at the paper's marked point:
+
+    >>> from symswim import load_swimmer
+    >>> stable_speeds(load_swimmer("A"), 0.015, 0.01).round(6).tolist()
+    [0.000142, 0.000418]
+    """
     res = solve(swimmer_or_chart, Ma, cos_psi)
     return np.array([e.v_ax for e in res.stable])
 
@@ -471,7 +547,14 @@ def stable_speeds(swimmer_or_chart, Ma: float, cos_psi: float) -> np.ndarray:
 @dataclasses.dataclass(frozen=True, eq=False)
 class Observations:
     """Measured step-out points ``(cos_psi, Ma)`` and optional speeds
-    ``(speed_cos_psi, speed_Ma, speed_v_ax)`` (non-dimensional, paper's scaling)."""
+    ``(speed_cos_psi, speed_Ma, speed_v_ax)`` (non-dimensional, paper's scaling).
+
+    Examples
+    --------
+    >>> obs = Observations(cos_psi=[-0.1, 0.0, 0.1], Ma=[0.0322, 0.0333, 0.0322])
+    >>> obs.Ma.shape, obs.has_speeds
+    ((3,), False)
+    """
 
     cos_psi: np.ndarray
     Ma: np.ndarray
@@ -539,22 +622,52 @@ def _read_csv(path, columns, what):
     return csv_floats(path, what, rows, [header.index(col) for col in columns]).T
 
 
-def synthetic_stepout(swimmer_or_chart, n: int, noise: float, rng) -> Observations:
+def synthetic_stepout(swimmer_or_chart, n: int, noise: float, rng, *,
+                      bounds=None) -> Observations:
     """Synthetic step-out data: the exact step-out Mason numbers (:func:`stepout_curve`) at
     ``n`` values of ``cos psi`` spread over the range with a stable equilibrium, with Gaussian
-    relative noise of standard deviation ``noise``; ``rng`` a numpy Generator."""
+    relative noise of standard deviation ``noise``; ``rng`` a numpy Generator; ``bounds`` the
+    fold and Hopf curves, as in :func:`stepout_curve`.
+
+    Examples
+    --------
+    Six exact (noise-free) step-out points of swimmer A, from fold curves traced on a coarse
+    grid:
+
+    >>> import numpy as np
+    >>> from symswim import load_swimmer
+    >>> from symswim.chart import Chart
+    >>> from symswim.regimes import boundaries
+    >>> chart = Chart(load_swimmer("A"))
+    >>> bounds = boundaries(chart, n_theta=91, n_phi=46)
+    >>> obs = synthetic_stepout(chart, 6, 0.0, np.random.default_rng(0), bounds=bounds)
+    >>> obs.Ma.size, round(float(obs.Ma.max()), 4)
+    (6, 0.0333)
+    """
     cg = np.linspace(-0.999, 0.999, 400)
-    so = stepout_curve(swimmer_or_chart, cg)
+    so = stepout_curve(swimmer_or_chart, cg, bounds=bounds)
     ok = np.isfinite(so.Ma)
     c = np.linspace(cg[ok].min(), cg[ok].max(), n + 2)[1:-1]
-    so = stepout_curve(swimmer_or_chart, c)
+    so = stepout_curve(swimmer_or_chart, c, bounds=bounds)
     m = np.isfinite(so.Ma)
     return Observations(cos_psi=c[m], Ma=so.Ma[m] * (1 + noise * rng.normal(size=m.sum())))
 
 
 def read_observations(stepout, speeds=None) -> Observations:
     """Read the CSV files: ``stepout`` with columns ``cos_psi,Ma``; ``speeds`` (optional) with
-    ``cos_psi,Ma,v_ax``. Lines starting with ``#`` are comments."""
+    ``cos_psi,Ma,v_ax``. Lines starting with ``#`` are comments.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> path = os.path.join(tempfile.mkdtemp(), "stepout.csv")
+    >>> with open(path, "w") as f:
+    ...     print("# swimmer A", "cos_psi,Ma", "-0.1,0.0322", "0.0,0.0333", "0.1,0.0322",
+    ...           sep=chr(10), file=f)
+    >>> obs = read_observations(path)
+    >>> obs.cos_psi.tolist(), obs.has_speeds
+    ([-0.1, 0.0, 0.1], False)
+    """
     c, Ma = _read_csv(stepout, ("cos_psi", "Ma"), "step-out")
     obs = dict(cos_psi=c, Ma=Ma)
     if speeds is not None:
@@ -608,6 +721,12 @@ class Estimate:
     ``chi2 <= chi2_min + delta``, ``delta = 3.84`` for 95% on one quantity; ``inf`` if the
     set reaches the bound on the parameters, NaN if not computed). Along sloppy directions the
     chi-square valley is curved and only the profile interval is trustworthy.
+
+    Examples
+    --------
+    >>> e = Estimate(value=0.0333, std=0.0002, lower=0.0329, upper=0.0337)
+    >>> e.covers(0.0335), e.as_dict()["interval"]
+    (True, [0.0329, 0.0337])
     """
 
     value: float
@@ -643,6 +762,17 @@ class Identifiability:
         What no step-out or speed data can determine (independent of the data).
     notes : tuple of str
         Data-dependent remarks (near-degenerate sets, bistable speed points, ...).
+
+    Examples
+    --------
+    Part of an :class:`IdentifyResult`; built here by hand:
+
+    >>> import numpy as np
+    >>> i = Identifiability(determined=("sigma1",), undetermined=("sigma2",), threshold=0.25,
+    ...                     fisher_eigenvalues=np.array([1e-3, 1e4]), weak_directions=(),
+    ...                     structural=(), notes=())
+    >>> i.as_dict()["determined"]
+    ['sigma1']
     """
 
     determined: tuple
@@ -695,6 +825,19 @@ class IdentifyResult:
         Relative standard deviation of the step-out Mason numbers assumed.
     speed_noise : float
         Absolute standard deviation of ``v_ax`` assumed.
+
+    Examples
+    --------
+    Returned by :func:`identify` (see there); its JSON:
+
+    >>> from symswim import load_swimmer
+    >>> so = stepout_curve(load_swimmer("A"), [-0.1, -0.05, 0.0, 0.05, 0.1], n_theta=91,
+    ...                    n_phi=46)
+    >>> r = identify(Observations(cos_psi=so.cos_psi, Ma=so.Ma), n_starts=1, n_screen=4,
+    ...              profile=False)
+    >>> d = r.as_dict()
+    >>> round(d["sigma1"], 4), d["success"], "identifiability" in d
+    (0.0333, True, True)
     """
 
     success: bool
@@ -1094,6 +1237,18 @@ def identify(observations: Observations, *, noise: float = 0.01,
         ``success`` is False (with a message) when Ipopt did not converge, when the best fit
         leaves observations outside its stable range, or when the data are inconsistent with
         every swimmer at the stated noise (chi-square deviate above 5).
+
+    Examples
+    --------
+    Exact step-out points of swimmer A near ``cos psi = 0`` determine its ``sigma1``:
+
+    >>> from symswim import load_swimmer
+    >>> so = stepout_curve(load_swimmer("A"), [-0.1, -0.05, 0.0, 0.05, 0.1], n_theta=91,
+    ...                    n_phi=46)
+    >>> r = identify(Observations(cos_psi=so.cos_psi, Ma=so.Ma), n_starts=1, n_screen=4,
+    ...              profile=False)
+    >>> r.success, round(r.estimates["sigma1"].value, 4), "sigma1" in r.identifiability.determined
+    (True, 0.0333, True)
     """
     t0 = time.perf_counter()
     obs = observations
@@ -1275,7 +1430,9 @@ def _finish(fit: _Fit, *, threshold, uncertainty, n_boot, seed, t0, n_starts, pr
     """Uncertainties, identifiability and verdict of the best fit, in named steps."""
     cv = _covariance(fit, uncertainty=uncertainty, n_boot=n_boot, seed=seed)
     intervals, approx = (_profiles(fit, cv, profile_delta, alts) if profile else ({}, []))
-    estimates = {n: Estimate(float(v), float(sdv), *intervals.get(n, (math.nan, math.nan)))
+    nan2 = (math.nan, math.nan)
+    estimates = {n: Estimate(value=float(v), std=float(sdv), lower=intervals.get(n, nan2)[0],
+                             upper=intervals.get(n, nan2)[1])
                  for n, v, sdv in zip(fit.names, cv.D0, cv.std)}
     ident = _identifiability(fit, cv, estimates, intervals, approx, alts,
                              threshold=threshold, profile=profile, profile_delta=profile_delta)
