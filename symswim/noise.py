@@ -64,7 +64,14 @@ DEFAULT_CHUNK = 4096
 
 def mobility_matrix(swimmer: Swimmer) -> np.ndarray:
     """The 6x6 mobility ``[[M11, M12], [M12^T, M22]]`` (body frame, non-dimensional, about the
-    swimmer's reference point); :class:`InputError` if ``M11`` is unknown."""
+    swimmer's reference point); :class:`InputError` if ``M11`` is unknown.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> mobility_matrix(load_swimmer("A")).shape
+    (6, 6)
+    """
     if swimmer.M11 is None:
         raise InputError(f"swimmer {swimmer.name!r} has no translational mobility M11")
     return np.block([[swimmer.M11, swimmer.M12], [swimmer.M12.T, swimmer.M22]])
@@ -77,6 +84,16 @@ def shift_mobility(M, r) -> np.ndarray:
     A force at ``P`` exerts the torque ``T_O = T_P + r x F`` about ``O`` and ``P`` moves with
     ``V_P = V_O - r x Omega``; hence ``M12_P = M12 - [r]x M22``, ``M22_P = M22`` and
     ``M11_P = M11 + M12 [r]x - [r]x M12^T - [r]x M22 [r]x``.
+
+    Examples
+    --------
+    A sphere described about a point off its centre gains a translation-rotation coupling:
+
+    >>> import numpy as np
+    >>> M = mobility_matrix(sphere_swimmer(radius=1.0))
+    >>> Ms = shift_mobility(M, [0.0, 0.0, 1.0])
+    >>> bool(np.allclose(M[:3, 3:], 0)), bool(np.allclose(Ms[:3, 3:], 0))
+    (True, False)
     """
     M = np.asarray(M, dtype=float)
     H = hat(r)
@@ -93,6 +110,14 @@ def centre_of_mobility(M) -> np.ndarray:
     ``axial(M12 - [r]x M22) = 0`` is linear in ``r``: ``axial([r]x M22) = (tr(M22) I - M22)
     r / 2``, so ``r = 2 (tr(M22) I - M22)^{-1} axial(M12)`` (``axial(A)`` the vector of the
     antisymmetric part, ``(A - A^T)/2 = [axial]x``).
+
+    Examples
+    --------
+    Shifting a sphere's reference point by ``e_z`` puts its centre at ``-e_z``:
+
+    >>> M = shift_mobility(mobility_matrix(sphere_swimmer()), [0.0, 0.0, 1.0])
+    >>> centre_of_mobility(M).round(12).tolist()
+    [0.0, 0.0, -1.0]
     """
     M = np.asarray(M, dtype=float)
     M12, M22 = M[:3, 3:], M[3:, 3:]
@@ -106,7 +131,16 @@ def _axial(A):
 
 def ito_drift(M) -> np.ndarray:
     """Body-frame vector ``c0`` with ``c0_i = eps_ijk (M12^T)_jk = 2 axial(M12)``: the Ito
-    drift of the reference point is ``R c0 / xi`` (zero at the centre of mobility)."""
+    drift of the reference point is ``R c0 / xi`` (zero at the centre of mobility).
+
+    Examples
+    --------
+    Zero about a sphere's centre, not about another point:
+
+    >>> M = mobility_matrix(sphere_swimmer())
+    >>> ito_drift(M).tolist(), ito_drift(shift_mobility(M, [0.0, 0.0, 1.0])).round(6).tolist()
+    ([0.0, 0.0, 0.0], [0.0, 0.0, -0.079577])
+    """
     M = np.asarray(M, dtype=float)
     return 2.0 * _axial(M[:3, 3:])
 
@@ -115,13 +149,29 @@ def long_time_diffusivity(M, xi: float) -> float:
     """Long-time translational diffusivity ``D = tr(M11_C) / (3 xi)`` of a free body, with
     ``M11_C`` the translational mobility about the centre of mobility ``C``: ``x_C`` is a
     martingale with quadratic variation ``2 R M11_C R^T dt / xi``, so ``E|x_C(t) - x_C(0)|^2 =
-    6 D t`` exactly; every other body point differs from ``C`` by a bounded vector."""
+    6 D t`` exactly; every other body point differs from ``C`` by a bounded vector.
+
+    Examples
+    --------
+    A unit sphere: ``D = 1 / (6 pi xi)`` (Stokes–Einstein):
+
+    >>> import math
+    >>> M = mobility_matrix(sphere_swimmer(radius=1.0))
+    >>> round(long_time_diffusivity(M, 10.0) * 6 * math.pi * 10.0, 12)
+    1.0
+    """
     Mc = shift_mobility(M, centre_of_mobility(M))
     return float(np.trace(Mc[:3, :3]) / (3.0 * xi))
 
 
 def langevin_function(xi):
-    """``L(xi) = coth(xi) - 1/xi`` (series near 0): the mean of ``m . B`` in a static field."""
+    """``L(xi) = coth(xi) - 1/xi`` (series near 0): the mean of ``m . B`` in a static field.
+
+    Examples
+    --------
+    >>> langevin_function([0.0, 1.0, 100.0]).round(6).tolist()
+    [0.0, 0.313035, 0.99]
+    """
     xi = np.asarray(xi, dtype=float)
     small = np.abs(xi) < 1e-3
     safe = np.where(small, 1.0, xi)
@@ -138,6 +188,14 @@ def prolate_spheroid_mobility(a: float, b: float) -> tuple[np.ndarray, np.ndarra
     ((2a^2 - b^2) S - 2a)``, ``32 pi (a^2 - b^2) / ((2a^2 - 3b^2) S + 2a)``; rotation about the
     axis ``32 pi (a^2 - b^2) b^2 / (3 (2a - b^2 S))``, across it ``32 pi (a^4 - b^4) / (3 ((2a^2
     - b^2) S - 2a))``. Both tend to the sphere's ``6 pi a``, ``8 pi a^3`` as ``b -> a``.
+
+    Examples
+    --------
+    Axial mobilities exceed the transverse ones:
+
+    >>> M11, M22 = prolate_spheroid_mobility(2.0, 1.0)
+    >>> M11.diagonal().round(6).tolist(), M22.diagonal().round(6).tolist()
+    ([0.038474, 0.038474, 0.044065], [0.013219, 0.013219, 0.024662])
     """
     a, b = float(a), float(b)
     if not (a > b > 0):
@@ -155,7 +213,15 @@ def sphere_swimmer(*, radius: float = 1.0, magnetisation=(1.0, 0.0, 0.0), offset
                    name: str = "sphere") -> Swimmer:
     """A magnetic sphere (Stokes: ``M11 = I/(6 pi a)``, ``M22 = I/(8 pi a^3)``, no coupling),
     optionally described about a reference point ``offset`` (body frame) away from its
-    centre, which creates translation–rotation coupling (:func:`shift_mobility`)."""
+    centre, which creates translation–rotation coupling (:func:`shift_mobility`).
+
+    Examples
+    --------
+    >>> import math
+    >>> s = sphere_swimmer(radius=1.0)
+    >>> round(float(s.M11[0, 0]) * 6 * math.pi, 12), round(float(s.M22[0, 0]) * 8 * math.pi, 12)
+    (1.0, 1.0)
+    """
     a = float(radius)
     M = np.zeros((6, 6))
     M[:3, :3] = np.eye(3) / (6 * math.pi * a)
@@ -253,6 +319,13 @@ class Model:
         infinite.
     c0 : ndarray (3,)
         :func:`ito_drift` (body frame).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> m = Model(load_swimmer("A"), 100.0)
+    >>> m.n_noise, m.noise_factor.shape, round(m.sigma1, 4)
+    (6, (6, 6), 0.0333)
     """
 
     def __init__(self, swimmer: Swimmer, xi: float, *, field: bool = True):
@@ -371,7 +444,14 @@ class Model:
 def default_dt(model: Model, Ma: float) -> float:
     """Default step: ``0.02 / (Ma + sigma1)`` (deterministic rotation per step <= 0.02 rad),
     and at most ``0.0025 xi / lambda_max(M22)`` (rotational noise variance per step <=
-    0.005 rad^2; see the step-size study in ``docs/noise.md``)."""
+    0.005 rad^2; see the step-size study in ``docs/noise.md``).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> round(default_dt(Model(load_swimmer("A"), 100.0), 0.015), 4)
+    0.414
+    """
     lam = float(np.linalg.eigvalsh(model.M22)[-1])
     h = 0.02 / (float(Ma) + (model.sigma1 if model.field else 0.0) + 1e-300)
     if not math.isinf(model.xi):
@@ -385,7 +465,17 @@ def default_dt(model: Model, Ma: float) -> float:
 
 def rate_interval(count, exposure, *, level: float = 0.95):
     """Exact (Garwood) interval of a Poisson rate with ``count`` events in ``exposure``:
-    ``[chi2(a/2, 2k) / 2T, chi2(1 - a/2, 2k + 2) / 2T]`` (lower bound 0 if ``k = 0``)."""
+    ``[chi2(a/2, 2k) / 2T, chi2(1 - a/2, 2k + 2) / 2T]`` (lower bound 0 if ``k = 0``).
+
+    Examples
+    --------
+    10 events in 100 time units, and none:
+
+    >>> [round(x, 6) for x in rate_interval(10, 100.0)]
+    [0.047954, 0.183904]
+    >>> [round(x, 6) for x in rate_interval(0, 100.0)]
+    [0.0, 0.036889]
+    """
     # chi2.ppf(p, 2k) / 2 = gammaincinv(k, p)
     from scipy.special import gammaincinv
 
@@ -439,6 +529,16 @@ class Branch:
         Long-run fraction of time on this branch (mean over trajectories, t interval).
     v_ax : float
         Mean axial velocity while assigned to this branch.
+
+    Examples
+    --------
+    One entry of :attr:`LangevinResult.branches`:
+
+    >>> from symswim import load_swimmer
+    >>> r = langevin(load_swimmer("A"), Ma=0.015, cos_psi=0.01, xi=1000.0, n=8, t_end=20.0)
+    >>> b = r.branches[0]
+    >>> b.index, b.quaternion.shape, sorted(b.as_dict())[:3]
+    (0, (4,), ['count', 'exposure', 'fraction'])
     """
 
     index: int
@@ -510,6 +610,16 @@ class LangevinResult:
     equilibria : EquilibriumSet or None
     stats : dict
         ``steps`` per trajectory, ``chunks``, ``chunk``.
+
+    Examples
+    --------
+    Returned by :func:`langevin`; its JSON (the contract keys of ``symswim noise --json``):
+
+    >>> from symswim import load_swimmer
+    >>> r = langevin(load_swimmer("A"), Ma=0.015, cos_psi=0.01, xi=1000.0, n=8, t_end=20.0)
+    >>> d = r.as_dict()
+    >>> [k in d for k in ("langevin", "n", "t_end", "mean_v_ax", "switching", "fraction_fast")]
+    [True, True, True, True, True, True]
     """
 
     success: bool
@@ -942,6 +1052,16 @@ class WeakOrder:
         ``E f_h - E f = C h^p``, so differences scale as ``h^p``).
     richardson : ndarray (L-1,)
         ``2 E f_h - E f_{2h}`` (first-order Richardson extrapolation).
+
+    Examples
+    --------
+    Returned by :func:`weak_order`:
+
+    >>> from symswim import load_swimmer
+    >>> w = weak_order(load_swimmer("A"), Ma=0.015, cos_psi=0.01, xi=100.0, q0=[0, 0, 0, 1],
+    ...                t_end=8.0, dt_min=0.5, levels=3, n=200)
+    >>> w.dt.tolist(), w.diff.shape, w.richardson.shape
+    ([0.5, 1.0, 2.0], (2,), (2,))
     """
 
     dt: np.ndarray
@@ -959,7 +1079,19 @@ def weak_order(swimmer: Swimmer, *, Ma: float, cos_psi: float, xi: float, q0, t_
     ``l = 0..levels-1``, all driven by the same Brownian path (the normals of a step ``2h``
     are ``(Z_1 + Z_2)/sqrt 2`` of its two half steps), so the differences have small
     variance. ``observable(q)`` maps unit quaternions (4, N) to (N,) (default ``m . B``,
-    the cosine between the moment and the field)."""
+    the cosine between the moment and the field).
+
+    Examples
+    --------
+    Steps 0.5, 1 and 2 on one Brownian path (a small run: the measured order is noisy):
+
+    >>> import math
+    >>> from symswim import load_swimmer
+    >>> w = weak_order(load_swimmer("A"), Ma=0.015, cos_psi=0.01, xi=100.0, q0=[0, 0, 0, 1],
+    ...                t_end=8.0, dt_min=0.5, levels=3, n=200)
+    >>> w.mean.shape, math.isfinite(w.order)
+    ((3,), True)
+    """
     model = Model(swimmer, xi)
     K = 2 ** (levels - 1)
     nblock = int(round(t_end / (dt_min * K)))
@@ -1037,6 +1169,16 @@ class XiStudy:
         ``barrier_se``, ``prefactor``, ``xi_used``.
     relaxation : ndarray (S,)
         Slowest deterministic relaxation rate ``|Re lambda|_min`` of each stable branch.
+
+    Examples
+    --------
+    Returned by :func:`xi_study`; its JSON form round-trips (without the runs):
+
+    >>> from symswim import load_swimmer
+    >>> s = xi_study(load_swimmer("A"), Ma=0.015, cos_psi=0.01, xis=[100.0], n=8, t_end=40.0)
+    >>> back = XiStudy.from_dict(s.as_dict())
+    >>> back.xi.tolist(), back.results, back.table().splitlines()[0][:20]
+    ([inf, 100.0], (None, None), '| xi | n x t_end | m')
     """
 
     swimmer: str
@@ -1153,7 +1295,16 @@ def arrhenius_fit(xi, rates, counts, relaxation: float, *, branch: int = 0,
     ``k < rare * relaxation`` (escape rare against the relaxation within the branch).
 
     Returns a dict with ``branch``, ``barrier``, ``barrier_se``, ``prefactor``, ``xi_used``
-    (NaN values if fewer than two points qualify)."""
+    (NaN values if fewer than two points qualify).
+
+    Examples
+    --------
+    Rates falling tenfold per 10 units of ``xi``: the barrier is ``ln(10) / 10``:
+
+    >>> fit = arrhenius_fit([10, 20, 30], [1e-2, 1e-3, 1e-4], [100, 50, 20], relaxation=1.0)
+    >>> round(fit["barrier"], 6), round(fit["prefactor"], 6), fit["xi_used"]
+    (0.230259, 0.1, [10.0, 20.0, 30.0])
+    """
     xi = np.asarray(xi, dtype=float)
     rates = np.asarray(rates, dtype=float)
     counts = np.asarray(counts)
@@ -1182,7 +1333,18 @@ def xi_study(swimmer: Swimmer, *, Ma: float, cos_psi: float, xis, n: int, t_end,
     """Run :func:`langevin` at each Langevin number of ``xis`` (``t_end`` a number or one per
     ``xi``), half of the trajectories started on each stable branch (bistable points only);
     the run at ``xi`` uses the seed ``100003 seed + round(1000 log10 xi) + 50000``.
-    See :class:`XiStudy`."""
+    See :class:`XiStudy`.
+
+    Examples
+    --------
+    The deterministic limit and two Langevin numbers at swimmer A's bistable marked point:
+
+    >>> from symswim import load_swimmer
+    >>> s = xi_study(load_swimmer("A"), Ma=0.015, cos_psi=0.01, xis=[30.0, 100.0], n=8,
+    ...              t_end=40.0)
+    >>> s.xi.tolist(), s.fast, s.rates.shape
+    ([inf, 30.0, 100.0], 1, (3, 2))
+    """
     from .equilibria import solve
 
     eqs = solve(swimmer, float(Ma), float(cos_psi))
@@ -1255,7 +1417,16 @@ def xi_study(swimmer: Swimmer, *, Ma: float, cos_psi: float, xis, n: int, t_end,
 def stepout_mason(swimmer: Swimmer, cos_psi: float, *, hi: float | None = None,
                   tol: float = 1e-6) -> float:
     """Largest ``Ma`` with a stable equilibrium at ``cos_psi`` (bisection on
-    ``solve(...).stable_count``, starting below ``sigma1``, which bounds every equilibrium)."""
+    ``solve(...).stable_count``, starting below ``sigma1``, which bounds every equilibrium).
+
+    Examples
+    --------
+    At ``cos psi = 0`` swimmer A steps out at ``Ma = sigma1``:
+
+    >>> from symswim import load_swimmer
+    >>> round(stepout_mason(load_swimmer("A"), 0.0, tol=1e-4), 4)
+    0.0333
+    """
     from .equilibria import solve
 
     lo = 0.0
@@ -1276,7 +1447,15 @@ def helix_comparison(swimmer: Swimmer, *, xis, ratios, n: int, t_end: float,
     """Forced rotation rate, precession angle and speed against ``Ma / Ma_stepout`` for each
     ``xi`` (the observables of Tripathi et al. 2025), from uniformly random starts with a
     burn-in of ``0.3 t_end``. Returns one dict per ``xi`` (``rotation`` is the mean
-    rotation rate divided by ``Ma``)."""
+    rotation rate divided by ``Ma``).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> rows = helix_comparison(load_swimmer("A"), xis=[100.0], ratios=[0.5], n=8, t_end=40.0)
+    >>> len(rows), rows[0]["ratio"], round(rows[0]["Ma_stepout"], 4)
+    (1, [0.5], 0.0333)
+    """
     ma_so = stepout_mason(swimmer, cos_psi)
     rows = []
     for j, xi in enumerate(xis):
@@ -1338,6 +1517,19 @@ class SizeLimit:
         speed on it ``>= (1 - speed_fraction)`` times the deterministic one; ``T`` [K].
     xi_speed, xi_escape : float
         ``xi`` needed by each criterion separately.
+
+    Examples
+    --------
+    Returned by :func:`smallest_size` (see there):
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.rig import Rig
+    >>> from symswim.swimmer import Physical
+    >>> study = xi_study(load_swimmer("A"), Ma=0.015, cos_psi=0.01, xis=[3.0], n=8, t_end=30.0)
+    >>> rig = Rig(field_max=12e-3, frequency_max=100.0, sample_rate=1e3)
+    >>> lim = smallest_size(study, Physical(length=2e-6, moment=4e-14), rig, operation_time=1.0)
+    >>> lim.frequency <= 100.0 * (1 + 1e-12), lim.operation_time
+    (True, 1.0)
     """
 
     field: float
@@ -1365,6 +1557,22 @@ def smallest_size(study: XiStudy, physical, rig, *, operation_time: float,
     ``xi`` from which on every larger one meets it); the escape criterion ``k_fast(xi) t_c
     < 1 / t_op`` uses the 95 % upper bound of the measured rates where it suffices, otherwise
     the Arrhenius fit of the fast branch (extrapolation, stated in ``criterion``).
+
+    Examples
+    --------
+    The operating field is the rig's largest at which ``Ma = 0.015`` stays below its 100 Hz:
+
+    >>> import math
+    >>> from symswim import load_swimmer
+    >>> from symswim.rig import Rig
+    >>> from symswim.swimmer import Physical
+    >>> study = xi_study(load_swimmer("A"), Ma=0.015, cos_psi=0.01, xis=[3.0], n=8, t_end=30.0)
+    >>> ph = Physical(length=2e-6, moment=4e-14)
+    >>> rig = Rig(field_max=12e-3, frequency_max=100.0, sample_rate=1e3)
+    >>> lim = smallest_size(study, ph, rig, operation_time=1.0)
+    >>> mu = 4e-14 / (2e-6) ** 3
+    >>> math.isclose(lim.field, 2 * math.pi * 100.0 * ph.viscosity / (mu * 0.015))
+    True
     """
     mu = physical.moment / physical.length**3
     eta = physical.viscosity

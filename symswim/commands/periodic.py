@@ -22,6 +22,17 @@ __all__ = ["register"]
 
 
 def register(sub):
+    """Add the ``periodic`` command to the subparsers ``sub`` of the ``symswim`` parser.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> sub = argparse.ArgumentParser(prog="symswim").add_subparsers()
+    >>> register(sub)
+    >>> args = sub.choices["periodic"].parse_args(["A", "--from-hopf"])
+    >>> args.from_hopf, args.parameter, args.n_steps, args.degree
+    (True, 'Ma', 20, 4)
+    """
     p = sub.add_parser("periodic", help="periodic orbits: from Hopf points with continuation, "
                                         "or from simulation; Floquet stability")
     add_swimmer(p)
