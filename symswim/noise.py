@@ -1354,7 +1354,6 @@ def xi_study(swimmer: Swimmer, *, Ma: float, cos_psi: float, xis, n: int, t_end,
                          f"{len(stable)} stable equilibria")
     v_det = np.array([e.v_ax for e in stable])
     fast = int(np.argmax(v_det))
-    slow = 1 - fast
     relax = np.array([float(np.min(np.abs(np.real(e.eigenvalues)))) for e in stable])
     xis = [float(x) for x in xis]
     if include_deterministic and math.inf not in xis:
@@ -1362,22 +1361,13 @@ def xi_study(swimmer: Swimmer, *, Ma: float, cos_psi: float, xis, n: int, t_end,
     t_ends = np.broadcast_to(np.asarray(t_end, dtype=float),
                              (len([x for x in xis if math.isfinite(x)]),))
     q0 = np.array([stable[k % 2].quaternion for k in range(n)])
-    K = len(xis)
-    out = dict(mean=np.full(K, np.nan), mci=np.full((K, 2), np.nan), rates=np.zeros((K, 2)),
-               rci=np.zeros((K, 2, 2)), counts=np.zeros((K, 2), dtype=int),
-               vb=np.full((K, 2), np.nan), ff=np.full(K, np.nan), ffci=np.full((K, 2), np.nan),
-               vl=np.full(K, np.nan), vlci=np.full((K, 2), np.nan))
+    rows = _StudyRows.empty(len(xis))
     results = []
     j = 0
     for k, xi in enumerate(xis):
         if math.isinf(xi):
             results.append(None)
-            out["mean"][k] = v_det.mean()
-            out["mci"][k] = (v_det.mean(), v_det.mean())
-            out["vb"][k] = v_det
-            # no switching: once on the fast branch the swimmer keeps its speed
-            out["vl"][k] = v_det[fast]
-            out["vlci"][k] = (v_det[fast], v_det[fast])
+            rows.deterministic(k, v_det, fast)
             continue
         # the seed depends on xi itself, so adding a point leaves the others unchanged
         r = langevin(swimmer, Ma=Ma, cos_psi=cos_psi, xi=xi, n=n, t_end=float(t_ends[j]),
@@ -1385,33 +1375,70 @@ def xi_study(swimmer: Swimmer, *, Ma: float, cos_psi: float, xis, n: int, t_end,
                      burn_in=0.0, progress=progress)
         j += 1
         results.append(r)
-        out["mean"][k] = r.mean_v_ax
-        out["mci"][k] = r.mean_v_ax_ci
+        rows.measured(k, r, fast)
+    xi_arr = np.array(xis)
+    arr = tuple(arrhenius_fit(xi_arr, rows.rates[:, b], rows.counts[:, b], relax[b],
+                              branch=b) for b in range(2))
+    return XiStudy(swimmer=swimmer.name, Ma=float(Ma), cos_psi=float(cos_psi), xi=xi_arr,
+                   results=tuple(results), v_det=v_det, fast=fast, arrhenius=arr,
+                   relaxation=relax,
+                   **{f.name: getattr(rows, f.name) for f in dataclasses.fields(rows)})
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _StudyRows:
+    """The per-``xi`` columns of an :class:`XiStudy` (same names), filled row by row in
+    place."""
+
+    mean_v_ax: np.ndarray
+    mean_v_ax_ci: np.ndarray
+    rates: np.ndarray
+    rates_ci: np.ndarray
+    counts: np.ndarray
+    v_branch: np.ndarray
+    fraction_fast: np.ndarray
+    fraction_fast_ci: np.ndarray
+    v_long: np.ndarray
+    v_long_ci: np.ndarray
+
+    @classmethod
+    def empty(cls, K: int) -> _StudyRows:
+        return cls(mean_v_ax=np.full(K, np.nan), mean_v_ax_ci=np.full((K, 2), np.nan),
+                   rates=np.zeros((K, 2)), rates_ci=np.zeros((K, 2, 2)),
+                   counts=np.zeros((K, 2), dtype=int), v_branch=np.full((K, 2), np.nan),
+                   fraction_fast=np.full(K, np.nan), fraction_fast_ci=np.full((K, 2), np.nan),
+                   v_long=np.full(K, np.nan), v_long_ci=np.full((K, 2), np.nan))
+
+    def deterministic(self, k: int, v_det, fast: int):
+        """Row ``k`` in the deterministic limit (no switching: once on the fast branch the
+        swimmer keeps its speed)."""
+        self.mean_v_ax[k] = v_det.mean()
+        self.mean_v_ax_ci[k] = (v_det.mean(), v_det.mean())
+        self.v_branch[k] = v_det
+        self.v_long[k] = v_det[fast]
+        self.v_long_ci[k] = (v_det[fast], v_det[fast])
+
+    def measured(self, k: int, r: LangevinResult, fast: int):
+        """Row ``k`` from the run ``r``: rates per branch, and the long-run fraction on the fast
+        branch from the two-state balance (interval from the rate intervals' extremes)."""
+        slow = 1 - fast
+        self.mean_v_ax[k] = r.mean_v_ax
+        self.mean_v_ax_ci[k] = r.mean_v_ax_ci
         for b in r.branches:
-            out["rates"][k, b.index] = b.rate
-            out["rci"][k, b.index] = b.rate_ci
-            out["counts"][k, b.index] = b.count
-            out["vb"][k, b.index] = b.v_ax
-        ks, kf = out["rates"][k, slow], out["rates"][k, fast]
-        (ksl, ksh), (kfl, kfh) = out["rci"][k, slow], out["rci"][k, fast]
+            self.rates[k, b.index] = b.rate
+            self.rates_ci[k, b.index] = b.rate_ci
+            self.counts[k, b.index] = b.count
+            self.v_branch[k, b.index] = b.v_ax
+        ks, kf = self.rates[k, slow], self.rates[k, fast]
+        (ksl, ksh), (kfl, kfh) = self.rates_ci[k, slow], self.rates_ci[k, fast]
         if ks + kf > 0:
             pf = ks / (ks + kf)
             lo = ksl / (ksl + kfh) if ksl + kfh > 0 else 0.0
             hi = ksh / (ksh + kfl) if ksh + kfl > 0 else 1.0
-            out["ff"][k], out["ffci"][k] = pf, (lo, hi)
-            vf, vs = out["vb"][k, fast], out["vb"][k, slow]
-            out["vl"][k] = pf * vf + (1 - pf) * vs
-            ends = sorted([lo * vf + (1 - lo) * vs, hi * vf + (1 - hi) * vs])
-            out["vlci"][k] = ends
-    xi_arr = np.array(xis)
-    arr = tuple(arrhenius_fit(xi_arr, out["rates"][:, b], out["counts"][:, b], relax[b],
-                              branch=b) for b in range(2))
-    return XiStudy(swimmer=swimmer.name, Ma=float(Ma), cos_psi=float(cos_psi), xi=xi_arr,
-                   results=tuple(results), v_det=v_det, fast=fast, mean_v_ax=out["mean"],
-                   mean_v_ax_ci=out["mci"], rates=out["rates"], rates_ci=out["rci"],
-                   counts=out["counts"], v_branch=out["vb"], fraction_fast=out["ff"],
-                   fraction_fast_ci=out["ffci"], v_long=out["vl"], v_long_ci=out["vlci"],
-                   arrhenius=arr, relaxation=relax)
+            self.fraction_fast[k], self.fraction_fast_ci[k] = pf, (lo, hi)
+            vf, vs = self.v_branch[k, fast], self.v_branch[k, slow]
+            self.v_long[k] = pf * vf + (1 - pf) * vs
+            self.v_long_ci[k] = sorted([lo * vf + (1 - lo) * vs, hi * vf + (1 - hi) * vs])
 
 
 def stepout_mason(swimmer: Swimmer, cos_psi: float, *, hi: float | None = None,
