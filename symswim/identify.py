@@ -933,12 +933,55 @@ def _sensitivities(kinds, q, h, Bs, cs, Mos):
     return np.array(ys), np.array(J).reshape(len(ys), 7)
 
 
-def _solve_nlp(q0, h0, so, sp, fit_h, profile=None):
-    """One Ipopt solve. ``so = (kinds, B0, c, y, sd)`` step-out rows, ``sp = (B0, c, Ma, v,
-    sd)`` speed rows (scaled units). Returns ``(q, h, B_so, B_sp, cost, ok, iters)``."""
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _StepoutRows:
+    """Step-out rows of one NLP (scaled units): the bifurcation ``kinds``, the body-frame
+    fields ``B`` (start values), ``cos psi`` values ``c``, ``y = Ma_so / s`` and ``sd``."""
+
+    kinds: list
+    B: np.ndarray
+    c: np.ndarray
+    y: np.ndarray
+    sd: np.ndarray
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _SpeedRows:
+    """Speed rows of one NLP (scaled units): start fields ``B``, ``c``, ``Ma``, ``v``, ``sd``."""
+
+    B: np.ndarray
+    c: np.ndarray
+    Ma: np.ndarray
+    v: np.ndarray
+    sd: np.ndarray
+
+    @classmethod
+    def empty(cls) -> _SpeedRows:
+        return cls(B=np.zeros((0, 3)), c=np.zeros(0), Ma=np.zeros(0), v=np.zeros(0),
+                   sd=np.zeros(0))
+
+
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
+class _NLPSolution:
+    """One Ipopt solve: parameters ``q``, ``h``, the fields of the step-out and speed rows,
+    the objective (the chi-square; in a profile solve, the chi-square at the extreme), whether
+    it counts as solved (``ok``) and the Ipopt iterations."""
+
+    q: np.ndarray
+    h: np.ndarray
+    Bso: np.ndarray
+    Bsp: np.ndarray
+    cost: float
+    ok: bool
+    iters: int
+
+
+def _solve_nlp(q0, h0, so: _StepoutRows, sp: _SpeedRows, fit_h, profile=None) -> _NLPSolution:
+    """One Ipopt solve on the step-out rows ``so`` and the speed rows ``sp``; with ``profile
+    = (expression, sign, fmax)`` the extreme of the expression subject to ``chi2 <= fmax``."""
     model = _model()
-    kinds, Bso0, cso, yso, sdso = so
-    Bsp0, csp, Msp, vsp, sdsp = sp
+    kinds, Bso0, cso, yso, sdso = so.kinds, so.B, so.c, so.y, so.sd
+    Bsp0, csp, Msp, vsp, sdsp = sp.B, sp.c, sp.Ma, sp.v, sp.sd
     nso, nsp = len(kinds), len(csp)
     q = ca.SX.sym("q", 4)
     h = ca.SX.sym("h", 3) if fit_h else ca.DM(h0)
@@ -990,10 +1033,13 @@ def _solve_nlp(q0, h0, so, sp, fit_h, profile=None):
         f_fn = ca.Function("f", [x], [f])
         fval = float(f_fn(sol["x"]))
         ok = gmax < 1e-8 and fval <= profile[2] * (1 + 1e-6) + 1e-9
-        return qv_h_B(xv, Bs.numel(), fit_h, h0, nso) + (fval, ok, int(st["iter_count"]))
+        qp, hp, Bso, Bsp = qv_h_B(xv, Bs.numel(), fit_h, h0, nso)
+        return _NLPSolution(q=qp, h=hp, Bso=Bso, Bsp=Bsp, cost=fval, ok=ok,
+                            iters=int(st["iter_count"]))
     ok = bool(st["success"]) or (gmax < 1e-8 and st["return_status"] in (
         "Solved_To_Acceptable_Level", "Maximum_Iterations_Exceeded"))
-    return qv, hv, Bv[:nso], Bv[nso:], float(sol["f"]), ok, int(st["iter_count"])
+    return _NLPSolution(q=qv, h=hv, Bso=Bv[:nso], Bsp=Bv[nso:], cost=float(sol["f"]), ok=ok,
+                        iters=int(st["iter_count"]))
 
 
 _QBOUND = 50.0  # bound on the scaled canonical parameters (|q| <= 50 max Ma)
@@ -1138,18 +1184,21 @@ def _fit_from_unsafe(q0, data, *, max_outer=8, n_theta=241, n_phi=121, h0=None):
         use = np.isfinite(fw.Ma)
         if use.sum() < 4:
             return None
-        so = (list(fw.kind[use]), fw.B[use], c[use], y[use], sd[use])
+        so = _StepoutRows(kinds=list(fw.kind[use]), B=fw.B[use], c=c[use], y=y[use],
+                          sd=sd[use])
         if fit_h:
             Bsp, _ = _assign_speeds(chart, q, h, csp, Msp, vsp, vs)
             if outer == 1 and h0 is None:
                 h = _linear_h(q, Bsp, Msp, vsp)
                 Bsp, _ = _assign_speeds(chart, q, h, csp, Msp, vsp, vs)
             okp = np.all(np.isfinite(Bsp), axis=1)
-            sp = (Bsp[okp], csp[okp], Msp[okp], vsp[okp], sdsp[okp])
+            sp = _SpeedRows(B=Bsp[okp], c=csp[okp], Ma=Msp[okp], v=vsp[okp], sd=sdsp[okp])
         else:
             okp = np.zeros(0, dtype=bool)
-            sp = (np.zeros((0, 3)), np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0))
-        qn, hn, Bso, Bsp_fit, cost, ok, it = _solve_nlp(q, h, so, sp, fit_h)
+            sp = _SpeedRows.empty()
+        sol = _solve_nlp(q, h, so, sp, fit_h)
+        qn, hn, Bso, Bsp_fit, cost, ok, it = (sol.q, sol.h, sol.Bso, sol.Bsp, sol.cost, sol.ok,
+                                              sol.iters)
         iters += it
         qn = _canonicalise(qn) if np.allclose(qn, _canonicalise(qn)) else qn
         # the assigned branches must still give the step-out at the new point
@@ -1163,9 +1212,9 @@ def _fit_from_unsafe(q0, data, *, max_outer=8, n_theta=241, n_phi=121, h0=None):
                 np.abs(Bchk @ np.ones(3)), np.abs(Bsp_fit @ np.ones(3)), atol=1e-5)
         q, h = qn, hn
         if agree and sp_agree and ok:
-            return _LocalFit(q=q, h=h, Bso=Bso, Bsp=Bsp_fit, kinds=np.asarray(so[0]),
+            return _LocalFit(q=q, h=h, Bso=Bso, Bsp=Bsp_fit, kinds=np.asarray(so.kinds),
                              cost=cost, outer=outer, iters=iters, converged=True, use=use)
-    return _LocalFit(q=q, h=h, Bso=Bso, Bsp=Bsp_fit, kinds=np.asarray(so[0]), cost=cost,
+    return _LocalFit(q=q, h=h, Bso=Bso, Bsp=Bsp_fit, kinds=np.asarray(so.kinds), cost=cost,
                      outer=max_outer, iters=iters, converged=bool(agree and ok), use=use)
 
 
@@ -1679,47 +1728,20 @@ def _profile_exprs():
 
 
 def _profile_intervals(best, data, chi2_min, delta):
-    """Profile-likelihood intervals (see :class:`Estimate`)."""
-    c, y, sd, csp, Msp, vsp, sdsp = (data.c, data.y, data.sd, data.csp, data.Msp, data.vsp,
-                                     data.sdsp)
+    """Profile-likelihood intervals (see :class:`Estimate`) and the names of the approximate
+    ones (an end where Ipopt failed or the step-out branch changed)."""
     use = best.use
-    c, y, sd = c[use], y[use], sd[use]
-    fit_h = csp.size > 0
+    rows = _StepoutRows(kinds=list(best.kinds), B=best.Bso, c=data.c[use], y=data.y[use],
+                        sd=data.sd[use])
+    fit_h = data.csp.size > 0
+    sp = (_SpeedRows(B=best.Bsp, c=data.csp, Ma=data.Msp, v=data.vsp, sd=data.sdsp) if fit_h
+          else _SpeedRows.empty())
     fmax = chi2_min + delta
     out, approx = {}, []
     for name, (fn, post) in _profile_exprs().items():
         ends = []
         for sign in (1, -1):
-            q, h = best.q, best.h
-            so = (list(best.kinds), best.Bso, c, y, sd)
-            sp = (best.Bsp, csp, Msp, vsp, sdsp) if fit_h else (
-                np.zeros((0, 3)), np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0))
-            val, good = math.nan, False
-            for _ in range(3):
-                try:
-                    qn, hn, Bso, Bsp, fval, ok, _ = _solve_nlp(q, h, so, sp, fit_h,
-                                                               profile=(fn, sign, fmax))
-                    chart = Chart(canonical_swimmer(qn)) if ok else None
-                except (InputError, np.linalg.LinAlgError, RuntimeError):
-                    ok = False
-                if not ok:
-                    break
-                val = float(fn(qn, hn))
-                if np.max(np.abs(qn)) > 0.99 * _QBOUND:
-                    val, good = sign * math.inf, True
-                    break
-                Ms = np.array([float(_model().stab(qn, b)[3]) for b in Bso])
-                try:
-                    if _is_stepout(chart, c, Ms):
-                        good = True
-                        break
-                    fw = stepout_curve(chart, c, n_theta=241, n_phi=121)
-                except RuntimeError:  # the solver's internal check on a degenerate iterate
-                    break
-                if not np.all(np.isfinite(fw.Ma)):
-                    break
-                q, h = qn, hn
-                so = (list(fw.kind), fw.B, c, y, sd)
+            val, good = _profile_end(best, rows, sp, fit_h, (fn, sign, fmax))
             if not good:
                 approx.append(name)
             ends.append(val)
@@ -1730,6 +1752,42 @@ def _profile_intervals(best, data, chi2_min, delta):
             lo, hi = (0.0 if lo <= 0 <= hi else min(abs(lo), abs(hi))), max(abs(lo), abs(hi))
         out[name] = (lo, hi)
     return out, sorted(set(approx))
+
+
+def _profile_end(best, so: _StepoutRows, sp: _SpeedRows, fit_h, profile):
+    """One end ``(value, good)`` of a profile interval, ``profile = (expression, sign,
+    fmax)``: up to three solves, re-assigning the step-out branches after each; ``good`` is
+    false when Ipopt failed or the branches did not settle (NaN value on failure, ``+-inf``
+    when the set reaches the bound on the parameters)."""
+    fn, sign, _ = profile
+    c = so.c
+    q, h = best.q, best.h
+    val, good = math.nan, False
+    for _ in range(3):
+        try:
+            sol = _solve_nlp(q, h, so, sp, fit_h, profile=profile)
+            ok = sol.ok
+            chart = Chart(canonical_swimmer(sol.q)) if ok else None
+        except (InputError, np.linalg.LinAlgError, RuntimeError):
+            ok = False
+        if not ok:
+            break
+        qn, hn = sol.q, sol.h
+        val = float(fn(qn, hn))
+        if np.max(np.abs(qn)) > 0.99 * _QBOUND:
+            return sign * math.inf, True
+        Ms = np.array([float(_model().stab(qn, b)[3]) for b in sol.Bso])
+        try:
+            if _is_stepout(chart, c, Ms):
+                return val, True
+            fw = stepout_curve(chart, c, n_theta=241, n_phi=121)
+        except RuntimeError:  # the solver's internal check on a degenerate iterate
+            break
+        if not np.all(np.isfinite(fw.Ma)):
+            break
+        q, h = qn, hn
+        so = dataclasses.replace(so, kinds=list(fw.kind), B=fw.B)
+    return val, good
 
 
 def _nanmin(a, b):

@@ -338,3 +338,22 @@ def test_linearised_interval_is_not_called_determined_where_the_problem_is_slopp
     assert "sigma2" in res.identifiability.undetermined
     assert "sigma1" in res.identifiability.determined  # sharply determined (sec. 3.7 bound)
     assert any("do not reach the other local minima" in n for n in res.identifiability.notes)
+
+
+def test_synthetic_stepout_uses_the_given_bounds(monkeypatch):
+    """With ``bounds`` the fold and Hopf curves are not traced again: the points are the
+    step-out map of those bounds (noise 0)."""
+    import symswim.regimes as rg
+    from symswim.chart import Chart
+
+    chart = Chart(symswim.load_swimmer("A"))
+    bounds = rg.boundaries(chart, n_theta=91, n_phi=46)
+
+    def no_tracing(*args, **kwargs):
+        raise AssertionError("boundaries traced although bounds were given")
+
+    monkeypatch.setattr(rg, "boundaries", no_tracing)
+    obs = idf.synthetic_stepout(chart, 4, 0.0, np.random.default_rng(0), bounds=bounds)
+    assert obs.Ma.size == 4
+    ref = idf.stepout_curve(chart, obs.cos_psi, bounds=bounds)
+    np.testing.assert_array_equal(obs.Ma, ref.Ma)
