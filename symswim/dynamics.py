@@ -123,6 +123,13 @@ class Dynamics:
         ``Ma``).
     full_rhs : casadi.Function
         ``(y[8], Ma, cos_psi) -> dy`` for ``y = (q, x, phase)``, ``dphase/dt = Ma``.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> d = Dynamics(load_swimmer("A"))
+    >>> round(d.sigma1, 4), d.needs_phase, d.loads is None
+    (0.0333, False, True)
     """
 
     def __init__(self, swimmer: Swimmer, *, norm_gain: float = 1.0, loads=None):
@@ -318,13 +325,31 @@ def _as_dynamics(sw, loads=None) -> Dynamics:
 def quaternion_rhs(swimmer) -> ca.Function:
     """CasADi Function ``(q[4], Ma, cos_psi) -> dq/dt`` of the reduced dynamics (eq. ode quat
     corrected, with ``Q = Q(q)`` of eq. paramQ). Accepts SX/MX symbols (collocation) and
-    numbers; ``Ma``, ``cos_psi`` are inputs, so time-varying controls work."""
+    numbers; ``Ma``, ``cos_psi`` are inputs, so time-varying controls work.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from symswim import load_swimmer
+    >>> f = quaternion_rhs(load_swimmer("A"))
+    >>> np.asarray(f([0, 0, 0, 1], 0.015, 0.01)).ravel().round(6).tolist()
+    [0.001507, -0.00021, -0.004329, -0.0]
+    """
     return _as_dynamics(swimmer).rhs
 
 
 def lab_velocity(swimmer) -> ca.Function:
     """CasADi Function ``(q[4], cos_psi, phase) -> dx/dt`` in the lab frame (see
-    :class:`Dynamics`)."""
+    :class:`Dynamics`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from symswim import load_swimmer
+    >>> v = lab_velocity(load_swimmer("A"))
+    >>> np.asarray(v([0, 0, 0, 1], 0.01, 0.0)).ravel().round(6).tolist()
+    [-0.000553, 1e-06, 0.000622]
+    """
     return _as_dynamics(swimmer).lab_velocity
 
 
@@ -339,6 +364,13 @@ class PiecewiseConstant:
     ``t`` has ``K + 1`` increasing boundaries, ``Ma`` and ``cos_psi`` ``K`` values each;
     value ``k`` holds on ``[t[k], t[k+1])``. Before ``t[0]`` the first value holds, after
     ``t[K]`` the last one (the control is held at its end).
+
+    Examples
+    --------
+    >>> u = PiecewiseConstant(t=[0, 10, 20], Ma=[0.01, 0.02], cos_psi=[0.0, 0.5])
+    >>> Ma, cp = u([5.0, 15.0, 25.0])     # held at its last value after t = 20
+    >>> Ma.tolist(), cp.tolist(), u.final
+    ([0.01, 0.02, 0.02], [0.0, 0.5, 0.5], (0.02, 0.5))
     """
 
     t: np.ndarray
@@ -464,6 +496,15 @@ class BatchResult:
     stats : dict
         ``nfev``, ``nsteps``, ``nrejected`` (arrays (N,)), ``rtol``, ``atol``.
     t_end : float
+
+    Examples
+    --------
+    Returned by :func:`integrate`:
+
+    >>> from symswim import load_swimmer
+    >>> r = integrate(load_swimmer("A"), [0, 0, 0, 1], Ma=0.015, cos_psi=0.01, t_end=10.0)
+    >>> r.t.tolist(), r.q.shape, r.message
+    ([10.0], (1, 1, 4), 'reached t_end')
     """
 
     success: np.ndarray
@@ -648,7 +689,60 @@ def integrate(swimmer, q0, *, Ma, cos_psi=None, t_end: float, t_eval=None, x0=No
     Returns
     -------
     BatchResult
+
+    Examples
+    --------
+    Two starts of swimmer A at the paper's marked point, with an output at ``t = 50``:
+
+    >>> from symswim import load_swimmer
+    >>> r = integrate(load_swimmer("A"), [[0, 0, 0, 1], [1, 0, 0, 0]], Ma=0.015,
+    ...               cos_psi=0.01, t_end=100.0, t_eval=[50.0])
+    >>> r.t.tolist(), r.q.shape, r.x_final.shape, bool(r.success.all())
+    ([50.0, 100.0], (2, 2, 4), (2, 3), True)
     """
+    run = _check_integrate(swimmer, q0, Ma=Ma, cos_psi=cos_psi, t_end=t_end, t_eval=t_eval,
+                           rtol=rtol, atol=atol, norm_gain=norm_gain, loads=loads)
+    internal = position or run.dyn.needs_phase   # the field angle drives the orientation
+    y = np.zeros((8 if internal else 4, run.N))
+    y[:4] = run.q0.T
+    if internal and x0 is not None:
+        y[4:7] = np.broadcast_to(np.asarray(x0, dtype=float), (run.N, 3)).T
+    march = _march(run, y, internal=internal, max_steps=max_steps,
+                   progress=_progress_callback(progress, progress_units))
+    Y = march.Y
+    q = np.transpose(Y[:, :4, :], (2, 0, 1))
+    x = np.transpose(Y[:, 4:7, :], (2, 0, 1)) if position else None
+    phase = Y[:, 7, :].T if position else None
+    N, alive = run.N, march.alive
+    nfail = int(np.sum(~alive))
+    message = ("reached t_end" if nfail == 0 else
+               f"{nfail} of {N} trajectories stopped early (step limit or step-size underflow)")
+    stats = dict(march.stats, rtol=run.rtol, atol=run.atol, norm_gain=run.gain)
+    return BatchResult(success=alive, message=message, t=run.t_out, q=q, x=x, phase=phase,
+                       q_final=_normalise_q(q[:, -1]),
+                       x_final=None if x is None else x[:, -1], stats=stats, t_end=run.t_end)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _Run:
+    """Checked inputs of :func:`integrate`: the dynamics and its norm gain, the ``N`` unit
+    initial quaternions, the control, the output times ``t_out`` (ending at ``t_end``) and
+    the tolerances."""
+
+    dyn: Dynamics
+    gain: float
+    q0: np.ndarray
+    N: int
+    control: _Control
+    t_end: float
+    t_out: np.ndarray
+    rtol: float
+    atol: float
+
+
+def _check_integrate(swimmer, q0, *, Ma, cos_psi, t_end, t_eval, rtol, atol, norm_gain,
+                     loads) -> _Run:
+    """Validate the arguments of :func:`integrate` (:class:`InputError` on the first bad one)."""
     dyn = _as_dynamics(swimmer, loads)
     gain = min(1.0, dyn.sigma1) if norm_gain is None else float(norm_gain)
     if not (math.isfinite(gain) and gain >= 0):
@@ -670,63 +764,74 @@ def integrate(swimmer, q0, *, Ma, cos_psi=None, t_end: float, t_eval=None, x0=No
         for v in control.const:
             if v.ndim and v.shape != (N,):
                 raise InputError(f"array Ma / cos psi must have shape ({N},)")
+    return _Run(dyn=dyn, gain=gain, q0=q0 / nq[:, None], N=N, control=control, t_end=t_end,
+                t_out=_output_times(t_eval, t_end), rtol=rtol, atol=atol)
+
+
+def _output_times(t_eval, t_end: float) -> np.ndarray:
+    """Sorted distinct output times in ``[0, t_end]``, ending with ``t_end``."""
     if t_eval is None:
-        t_out = np.array([t_end])
-    else:
-        t_out = np.unique(np.asarray(t_eval, dtype=float).reshape(-1))
-        if t_out.size and (not np.all(np.isfinite(t_out)) or t_out[0] < 0
-                           or t_out[-1] > t_end):
-            raise InputError("t_eval must lie in [0, t_end]")
-        if t_out.size == 0 or t_out[-1] < t_end:
-            t_out = np.append(t_out, t_end)
-    internal = position or dyn.needs_phase   # the field angle drives the orientation
-    nstate = 8 if internal else 4
+        return np.array([t_end])
+    t_out = np.unique(np.asarray(t_eval, dtype=float).reshape(-1))
+    if t_out.size and (not np.all(np.isfinite(t_out)) or t_out[0] < 0 or t_out[-1] > t_end):
+        raise InputError("t_eval must lie in [0, t_end]")
+    if t_out.size == 0 or t_out[-1] < t_end:
+        t_out = np.append(t_out, t_end)
+    return t_out
+
+
+def _progress_callback(progress, units):
+    """``frac -> progress.advance(frac * units)`` (``units`` default ``progress.total``), or
+    ``None`` without a progress object."""
+    if progress is None:
+        return None
+    units = float(progress.total if units is None else units)
+
+    def cb(frac):
+        progress.advance(frac * units)
+
+    return cb
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _March:
+    """States ``Y`` (T, nstate, N) at the output times, the trajectories still ``alive`` and
+    the step counters (``nfev``, ``nsteps``, ``nrejected``, each (N,))."""
+
+    Y: np.ndarray
+    alive: np.ndarray
+    stats: dict
+
+
+def _march(run: _Run, y, *, internal: bool, max_steps: int, progress) -> _March:
+    """Integrate from ``y`` at ``t = 0`` node to node (output times and control breakpoints),
+    recording the state at every output time."""
+    dyn, gain, N, t_end, control = run.dyn, run.gain, run.N, run.t_end, run.control
 
     def fun(y, Ma, cp):
         return dyn._state_rhs(y, Ma, cp, internal, gain)
 
-    y = np.zeros((nstate, N))
-    y[:4] = (q0 / nq[:, None]).T
-    if internal and x0 is not None:
-        y[4:7] = np.broadcast_to(np.asarray(x0, dtype=float), (N, 3)).T
-    # integration nodes: output times and control breakpoints
-    nodes = np.unique(np.concatenate([[0.0], t_out, control.breakpoints(0.0, t_end)]))
-    record = {float(t): k for k, t in enumerate(t_out)}
-    Y = np.empty((t_out.size, nstate, N))
+    nodes = np.unique(np.concatenate([[0.0], run.t_out, control.breakpoints(0.0, t_end)]))
+    record = {float(t): k for k, t in enumerate(run.t_out)}
+    Y = np.empty((run.t_out.size,) + y.shape)
     if 0.0 in record:
         Y[record[0.0]] = y
     h = np.full(N, np.nan)
     alive = np.ones(N, dtype=bool)
     stats = {"nfev": np.zeros(N, np.int64), "nsteps": np.zeros(N, np.int64),
              "nrejected": np.zeros(N, np.int64)}
-    cb = None
-    if progress is not None:
-        units = float(progress.total if progress_units is None else progress_units)
-
-        def cb(frac):
-            progress.advance(frac * units)
-
     with np.errstate(over="ignore", invalid="ignore"):
         for a, b in zip(nodes[:-1], nodes[1:]):
             params = control.params_on(a, b)
             if not callable(params) and control.pwc is not None:
                 params = (np.float64(params[0]), np.float64(params[1]))
-            seg_cb = None if cb is None else (lambda fr, w=(b - a) / t_end: cb(fr * w))
-            y = _dopri_segment(fun, y, a, b, h, params, rtol, atol, max_steps, stats, alive,
-                               seg_cb)
+            seg_cb = None if progress is None else (
+                lambda fr, w=(b - a) / t_end: progress(fr * w))
+            y = _dopri_segment(fun, y, a, b, h, params, run.rtol, run.atol, max_steps, stats,
+                               alive, seg_cb)
             if float(b) in record:
                 Y[record[float(b)]] = y
-    q = np.transpose(Y[:, :4, :], (2, 0, 1))
-    x = np.transpose(Y[:, 4:7, :], (2, 0, 1)) if position else None
-    phase = Y[:, 7, :].T if position else None
-    nfail = int(np.sum(~alive))
-    message = ("reached t_end" if nfail == 0 else
-               f"{nfail} of {N} trajectories stopped early (step limit or step-size underflow)")
-    stats.update(rtol=rtol, atol=atol, norm_gain=gain)
-    res = BatchResult(success=alive, message=message, t=t_out, q=q, x=x, phase=phase,
-                      q_final=_normalise_q(q[:, -1]), x_final=None if x is None else x[:, -1],
-                      stats=stats, t_end=t_end)
-    return res
+    return _March(Y=Y, alive=alive, stats=stats)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -735,7 +840,17 @@ def integrate(swimmer, q0, *, Ma, cos_psi=None, t_end: float, t_eval=None, x0=No
 
 def quaternion_distance(q, p):
     """Sign-free distance ``min(|q - p|, |q + p|)`` between unit quaternions (broadcast over
-    leading axes; inputs normalised first). ``2 asin(d/2) = rotation angle / 2``."""
+    leading axes; inputs normalised first). ``2 asin(d/2) = rotation angle / 2``.
+
+    Examples
+    --------
+    ``q`` and ``-q`` are one orientation; a half turn about ``e1`` is at distance ``sqrt 2``:
+
+    >>> float(quaternion_distance([0, 0, 0, 1], [0, 0, 0, -1]))
+    0.0
+    >>> round(float(quaternion_distance([0, 0, 0, 1], [1, 0, 0, 0])), 6)
+    1.414214
+    """
     q = np.asarray(q, dtype=float)
     p = np.asarray(p, dtype=float)
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)
@@ -761,6 +876,17 @@ class Classification:
     tol, window : float
         The criterion: within ``tol`` of the same stable equilibrium at ``t_end - window`` and
         at ``t_end``.
+
+    Examples
+    --------
+    Returned by :func:`classify`:
+
+    >>> import numpy as np
+    >>> from symswim import load_swimmer, solve
+    >>> eqs = solve(load_swimmer("A"), 0.015, 0.01)
+    >>> c = classify(np.array([[0.0, 0.0, 0.0, 1.0]]), np.array([[0.0, 0.0, 0.0, 1.0]]), eqs)
+    >>> c.labels.tolist(), c.distance.shape
+    ([-1], (1, 2))
     """
 
     labels: np.ndarray
@@ -783,6 +909,18 @@ def classify(q_final, q_before, equilibria, *, tol: float = DEFAULT_TOL,
         From ``symswim.solve`` at the final parameters.
     tol : float
         Tolerance on the sign-free quaternion distance.
+
+    Examples
+    --------
+    A stable equilibrium of swimmer A, seen at both times, is classified as itself:
+
+    >>> import numpy as np
+    >>> from symswim import load_swimmer, solve
+    >>> eqs = solve(load_swimmer("A"), 0.015, 0.01)
+    >>> q = np.array([eqs.stable[1].quaternion])
+    >>> c = classify(q, q, eqs)
+    >>> c.labels.tolist(), round(float(c.distance[0, 1]), 12)
+    ([1], 0.0)
     """
     qf = np.atleast_2d(np.asarray(q_final, dtype=float))
     qb = np.atleast_2d(np.asarray(q_before, dtype=float))
@@ -850,6 +988,16 @@ class Simulation:
         gravity is not along ``e_z``).
     stats : dict
     loads : Loads or None
+
+    Examples
+    --------
+    Returned by :func:`simulate`:
+
+    >>> from symswim import load_swimmer
+    >>> s = simulate(load_swimmer("A"), [0, 0, 0, 1], Ma=0.015, cos_psi=0.01, t_end=10.0,
+    ...              n_out=3)
+    >>> float(s.t[0]), float(s.t[-1]), s.x.shape[1], s.as_dict()["t_end"]
+    (0.0, 10.0, 3, 10.0)
     """
 
     success: bool
@@ -914,6 +1062,17 @@ def simulate(swimmer: Swimmer, q0, *, Ma, cos_psi=None, t_end: float, n_out: int
     equally spaced times plus ``t_end - window``. ``loads``: gravity and buoyancy
     (:class:`symswim.loads.Loads`); the equilibria are then those of
     :func:`symswim.loads.solve_loaded` (none if gravity is not along ``e_z``).
+
+    Examples
+    --------
+    Started on the first stable equilibrium of swimmer A at the marked point, it stays there:
+
+    >>> from symswim import load_swimmer, solve
+    >>> A = load_swimmer("A")
+    >>> eq = solve(A, 0.015, 0.01).stable[0]
+    >>> s = simulate(A, eq.quaternion, Ma=0.015, cos_psi=0.01, t_end=200.0, n_out=11)
+    >>> s.success, s.converged_to, s.q.shape
+    (True, 0, (11, 4))
     """
     q0 = np.asarray(q0, dtype=float)
     if q0.shape != (4,):
@@ -947,6 +1106,13 @@ def simulate(swimmer: Swimmer, q0, *, Ma, cos_psi=None, t_end: float, n_out: int
 def random_quaternions(n: int, *, seed=None) -> np.ndarray:
     """``n`` uniformly distributed unit quaternions (Haar measure on SO(3)), shape ``(n, 4)``,
     ``q4 >= 0``: normalised standard Gaussian 4-vectors from ``numpy.random.default_rng(seed)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> q = random_quaternions(3, seed=0)
+    >>> q.shape, np.allclose(np.linalg.norm(q, axis=1), 1)
+    ((3, 4), True)
     """
     if not (isinstance(n, (int, np.integer)) and n >= 0):
         raise InputError(f"n must be an integer >= 0, got {n!r}")
@@ -955,7 +1121,14 @@ def random_quaternions(n: int, *, seed=None) -> np.ndarray:
 
 
 def wilson_interval(k, n, *, z: float = 1.959963984540054):
-    """Wilson score interval ``(low, high)`` for a proportion ``k/n`` (default 95%)."""
+    """Wilson score interval ``(low, high)`` for a proportion ``k/n`` (default 95%).
+
+    Examples
+    --------
+    >>> lo, hi = wilson_interval(3, 10)
+    >>> round(float(lo), 4), round(float(hi), 4)
+    (0.1078, 0.6032)
+    """
     k = np.asarray(k, dtype=float)
     n = float(n)
     p = k / n
@@ -996,6 +1169,15 @@ class BasinResult:
     trajectories : BatchResult or None
         Dense trajectories of the first ``n_plot`` initial orientations (for the phase
         portrait).
+
+    Examples
+    --------
+    Returned by :func:`basins`; fractions, unconverged fraction and counts agree:
+
+    >>> from symswim import load_swimmer
+    >>> b = basins(load_swimmer("A"), Ma=0.015, cos_psi=0.01, n=8, seed=0, t_end=2000.0)
+    >>> int(b.counts.sum()) + b.unconverged_count == b.n
+    True
     """
 
     n: int
@@ -1064,6 +1246,15 @@ def basins(swimmer: Swimmer, *, Ma: float, cos_psi: float, n: int, seed=None,
     progress : Progress, optional
     loads : symswim.loads.Loads, optional
         Gravity and buoyancy along ``e_z`` (basins need relative equilibria).
+
+    Examples
+    --------
+    Eight random starts of swimmer A at the paper's marked point:
+
+    >>> from symswim import load_swimmer
+    >>> b = basins(load_swimmer("A"), Ma=0.015, cos_psi=0.01, n=8, seed=0, t_end=2000.0)
+    >>> b.n, b.fractions.shape, round(float(b.fractions.sum() + b.unconverged), 12)
+    (8, (2,), 1.0)
     """
     if q0 is None:
         if int(n) < 1:

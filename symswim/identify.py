@@ -94,6 +94,18 @@ def canonical_parameters(swimmer: Swimmer) -> np.ndarray:
     In the right-handed frame ``(m, u1, u2)`` where ``M22`` restricted to the plane orthogonal
     to ``m`` is ``diag(lambda1, lambda2)`` (``lambda1 >= lambda2``) and ``b = (m . M22 u1,
     m . M22 u2)`` with ``b1 >= 0`` (see the module docstring).
+
+    Examples
+    --------
+    Swimmer A's ``P`` modulo rotations; its canonical swimmer has the same invariants:
+
+    >>> from symswim import invariants, load_swimmer
+    >>> A = load_swimmer("A")
+    >>> p = canonical_parameters(A)
+    >>> p.round(6).tolist()
+    [0.033195, 0.024108, 0.002681, 0.000366]
+    >>> round(invariants(canonical_swimmer(p)).sigma1, 6), round(invariants(A).sigma1, 6)
+    (0.033304, 0.033304)
     """
     m = swimmer.magnetisation
     t = np.eye(3)[int(np.argmin(np.abs(m)))]
@@ -152,7 +164,14 @@ def _P_of(p):
 def canonical_swimmer(params, chirality_block=None, *, name="identified") -> Swimmer:
     """A swimmer (canonical frame, ``m = (1, 0, 0)``) with the given ``(lambda1, lambda2, b1,
     b2)``; ``chirality_block`` ``H`` (2x2, symmetric) is the chirality on ``range(P)`` in the
-    basis ``(n1, n2)`` of :func:`_plane_basis` (``Ch = N H N^T``, zero elsewhere)."""
+    basis ``(n1, n2)`` of :func:`_plane_basis` (``Ch = N H N^T``, zero elsewhere).
+
+    Examples
+    --------
+    >>> s = canonical_swimmer([2.0, 1.0, 0.5, 0.0])
+    >>> s.magnetisation.tolist(), s.name
+    ([1.0, 0.0, 0.0], 'identified')
+    """
     p = np.asarray(params, dtype=float)
     M22 = _canonical_M22(p)
     if chirality_block is None:
@@ -183,6 +202,17 @@ def invariants_batch(M22, m) -> dict:
     M22 : array (3, 3)
     m : array (..., 3)
         Magnetisations (normalised here).
+
+    Examples
+    --------
+    The same values as :func:`symswim.invariants`, for a batch of magnetisations:
+
+    >>> import numpy as np
+    >>> from symswim import invariants, load_swimmer
+    >>> A = load_swimmer("A")
+    >>> inv = invariants_batch(A.M22, np.array([A.magnetisation, [0.0, 0.0, 1.0]]))
+    >>> inv["sigma1"].shape, round(float(inv["sigma1"][0]), 6), round(invariants(A).sigma1, 6)
+    ((2,), 0.033304, 0.033304)
     """
     m = np.asarray(m, dtype=float)
     m = m / np.linalg.norm(m, axis=-1, keepdims=True)
@@ -284,6 +314,15 @@ class StepoutCurve:
     B : ndarray (n, 3)
         Unit field in the body frame at the step-out point.
     swimmer_name : str
+
+    Examples
+    --------
+    Returned by :func:`stepout_curve`:
+
+    >>> from symswim import load_swimmer
+    >>> c = stepout_curve(load_swimmer("A"), [0.0], n_theta=91, n_phi=46)
+    >>> c.kind.tolist(), c.B.shape, c.swimmer_name
+    (['fold'], (1, 3), 'A')
     """
 
     cos_psi: np.ndarray
@@ -370,6 +409,16 @@ def stepout_curve(swimmer_or_chart, cos_psi, *, bounds=None, n_theta: int = 361,
         Precomputed fold and Hopf curves (else traced with ``n_theta x n_phi``).
     rel_below : float
         A candidate counts if an equilibrium is stable at ``Ma (1 - rel_below)``.
+
+    Examples
+    --------
+    Swimmer A loses its last stable equilibrium at a fold, at ``Ma = sigma1`` for ``cos psi =
+    0``; a coarse grid for the fold curves suffices here:
+
+    >>> from symswim import load_swimmer
+    >>> c = stepout_curve(load_swimmer("A"), [-0.1, 0.0, 0.1], n_theta=91, n_phi=46)
+    >>> c.Ma.round(6).tolist(), c.kind.tolist()
+    ([0.032165, 0.033303, 0.032195], ['fold', 'fold', 'fold'])
     """
     from .regimes import boundaries
 
@@ -413,6 +462,15 @@ class SpeedCurve:
 
     ``theta, phi, Ma, v_ax`` are arrays along the branch (NaN separates pieces), ``stable`` a
     boolean array (index 3), ``branch`` is ``+1`` or ``-1`` (``phi = delta +- arccos(c/R)``).
+
+    Examples
+    --------
+    Returned by :func:`speed_curves`:
+
+    >>> from symswim import load_swimmer
+    >>> c = speed_curves(load_swimmer("A"), [0.01], n=181)[0]
+    >>> c.cos_psi, c.branch, c.Ma.shape, c.stable.dtype.name
+    (0.01, 1, (181,), 'bool')
     """
 
     cos_psi: float
@@ -432,6 +490,15 @@ def speed_curves(swimmer_or_chart, cos_psi, *, n: int = 1441) -> tuple:
     ``theta`` (``n`` samples) the level set has ``phi = delta +- arccos(c/R)`` where
     ``|c| <= R`` and ``phi`` is in ``[0, pi]``. Returns a tuple of :class:`SpeedCurve` (two
     branches per ``cos psi``).
+
+    Examples
+    --------
+    Two branches of the level set per ``cos psi``:
+
+    >>> from symswim import load_swimmer
+    >>> curves = speed_curves(load_swimmer("A"), [0.01, 0.5], n=181)
+    >>> [(c.cos_psi, c.branch) for c in curves]
+    [(0.01, 1), (0.01, -1), (0.5, 1), (0.5, -1)]
     """
     chart = as_chart(swimmer_or_chart)
     cs = np.atleast_1d(np.asarray(cos_psi, dtype=float))
@@ -460,7 +527,16 @@ def speed_curves(swimmer_or_chart, cos_psi, *, n: int = 1441) -> tuple:
 
 
 def stable_speeds(swimmer_or_chart, Ma: float, cos_psi: float) -> np.ndarray:
-    """``v_ax`` of the stable equilibria at ``(Ma, cos psi)`` (exact, via :func:`solve`)."""
+    """``v_ax`` of the stable equilibria at ``(Ma, cos psi)`` (exact, via :func:`solve`).
+
+    Examples
+    --------
+    Swimmer A is bistable at the paper's marked point:
+
+    >>> from symswim import load_swimmer
+    >>> stable_speeds(load_swimmer("A"), 0.015, 0.01).round(6).tolist()
+    [0.000142, 0.000418]
+    """
     res = solve(swimmer_or_chart, Ma, cos_psi)
     return np.array([e.v_ax for e in res.stable])
 
@@ -471,7 +547,14 @@ def stable_speeds(swimmer_or_chart, Ma: float, cos_psi: float) -> np.ndarray:
 @dataclasses.dataclass(frozen=True, eq=False)
 class Observations:
     """Measured step-out points ``(cos_psi, Ma)`` and optional speeds
-    ``(speed_cos_psi, speed_Ma, speed_v_ax)`` (non-dimensional, paper's scaling)."""
+    ``(speed_cos_psi, speed_Ma, speed_v_ax)`` (non-dimensional, paper's scaling).
+
+    Examples
+    --------
+    >>> obs = Observations(cos_psi=[-0.1, 0.0, 0.1], Ma=[0.0322, 0.0333, 0.0322])
+    >>> obs.Ma.shape, obs.has_speeds
+    ((3,), False)
+    """
 
     cos_psi: np.ndarray
     Ma: np.ndarray
@@ -539,22 +622,52 @@ def _read_csv(path, columns, what):
     return csv_floats(path, what, rows, [header.index(col) for col in columns]).T
 
 
-def synthetic_stepout(swimmer_or_chart, n: int, noise: float, rng) -> Observations:
+def synthetic_stepout(swimmer_or_chart, n: int, noise: float, rng, *,
+                      bounds=None) -> Observations:
     """Synthetic step-out data: the exact step-out Mason numbers (:func:`stepout_curve`) at
     ``n`` values of ``cos psi`` spread over the range with a stable equilibrium, with Gaussian
-    relative noise of standard deviation ``noise``; ``rng`` a numpy Generator."""
+    relative noise of standard deviation ``noise``; ``rng`` a numpy Generator; ``bounds`` the
+    fold and Hopf curves, as in :func:`stepout_curve`.
+
+    Examples
+    --------
+    Six exact (noise-free) step-out points of swimmer A, from fold curves traced on a coarse
+    grid:
+
+    >>> import numpy as np
+    >>> from symswim import load_swimmer
+    >>> from symswim.chart import Chart
+    >>> from symswim.regimes import boundaries
+    >>> chart = Chart(load_swimmer("A"))
+    >>> bounds = boundaries(chart, n_theta=91, n_phi=46)
+    >>> obs = synthetic_stepout(chart, 6, 0.0, np.random.default_rng(0), bounds=bounds)
+    >>> obs.Ma.size, round(float(obs.Ma.max()), 4)
+    (6, 0.0333)
+    """
     cg = np.linspace(-0.999, 0.999, 400)
-    so = stepout_curve(swimmer_or_chart, cg)
+    so = stepout_curve(swimmer_or_chart, cg, bounds=bounds)
     ok = np.isfinite(so.Ma)
     c = np.linspace(cg[ok].min(), cg[ok].max(), n + 2)[1:-1]
-    so = stepout_curve(swimmer_or_chart, c)
+    so = stepout_curve(swimmer_or_chart, c, bounds=bounds)
     m = np.isfinite(so.Ma)
     return Observations(cos_psi=c[m], Ma=so.Ma[m] * (1 + noise * rng.normal(size=m.sum())))
 
 
 def read_observations(stepout, speeds=None) -> Observations:
     """Read the CSV files: ``stepout`` with columns ``cos_psi,Ma``; ``speeds`` (optional) with
-    ``cos_psi,Ma,v_ax``. Lines starting with ``#`` are comments."""
+    ``cos_psi,Ma,v_ax``. Lines starting with ``#`` are comments.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> path = os.path.join(tempfile.mkdtemp(), "stepout.csv")
+    >>> with open(path, "w") as f:
+    ...     print("# swimmer A", "cos_psi,Ma", "-0.1,0.0322", "0.0,0.0333", "0.1,0.0322",
+    ...           sep=chr(10), file=f)
+    >>> obs = read_observations(path)
+    >>> obs.cos_psi.tolist(), obs.has_speeds
+    ([-0.1, 0.0, 0.1], False)
+    """
     c, Ma = _read_csv(stepout, ("cos_psi", "Ma"), "step-out")
     obs = dict(cos_psi=c, Ma=Ma)
     if speeds is not None:
@@ -608,6 +721,12 @@ class Estimate:
     ``chi2 <= chi2_min + delta``, ``delta = 3.84`` for 95% on one quantity; ``inf`` if the
     set reaches the bound on the parameters, NaN if not computed). Along sloppy directions the
     chi-square valley is curved and only the profile interval is trustworthy.
+
+    Examples
+    --------
+    >>> e = Estimate(value=0.0333, std=0.0002, lower=0.0329, upper=0.0337)
+    >>> e.covers(0.0335), e.as_dict()["interval"]
+    (True, [0.0329, 0.0337])
     """
 
     value: float
@@ -643,6 +762,17 @@ class Identifiability:
         What no step-out or speed data can determine (independent of the data).
     notes : tuple of str
         Data-dependent remarks (near-degenerate sets, bistable speed points, ...).
+
+    Examples
+    --------
+    Part of an :class:`IdentifyResult`; built here by hand:
+
+    >>> import numpy as np
+    >>> i = Identifiability(determined=("sigma1",), undetermined=("sigma2",), threshold=0.25,
+    ...                     fisher_eigenvalues=np.array([1e-3, 1e4]), weak_directions=(),
+    ...                     structural=(), notes=())
+    >>> i.as_dict()["determined"]
+    ['sigma1']
     """
 
     determined: tuple
@@ -695,6 +825,19 @@ class IdentifyResult:
         Relative standard deviation of the step-out Mason numbers assumed.
     speed_noise : float
         Absolute standard deviation of ``v_ax`` assumed.
+
+    Examples
+    --------
+    Returned by :func:`identify` (see there); its JSON:
+
+    >>> from symswim import load_swimmer
+    >>> so = stepout_curve(load_swimmer("A"), [-0.1, -0.05, 0.0, 0.05, 0.1], n_theta=91,
+    ...                    n_phi=46)
+    >>> r = identify(Observations(cos_psi=so.cos_psi, Ma=so.Ma), n_starts=1, n_screen=4,
+    ...              profile=False)
+    >>> d = r.as_dict()
+    >>> round(d["sigma1"], 4), d["success"], "identifiability" in d
+    (0.0333, True, True)
     """
 
     success: bool
@@ -790,12 +933,55 @@ def _sensitivities(kinds, q, h, Bs, cs, Mos):
     return np.array(ys), np.array(J).reshape(len(ys), 7)
 
 
-def _solve_nlp(q0, h0, so, sp, fit_h, profile=None):
-    """One Ipopt solve. ``so = (kinds, B0, c, y, sd)`` step-out rows, ``sp = (B0, c, Ma, v,
-    sd)`` speed rows (scaled units). Returns ``(q, h, B_so, B_sp, cost, ok, iters)``."""
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _StepoutRows:
+    """Step-out rows of one NLP (scaled units): the bifurcation ``kinds``, the body-frame
+    fields ``B`` (start values), ``cos psi`` values ``c``, ``y = Ma_so / s`` and ``sd``."""
+
+    kinds: list
+    B: np.ndarray
+    c: np.ndarray
+    y: np.ndarray
+    sd: np.ndarray
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _SpeedRows:
+    """Speed rows of one NLP (scaled units): start fields ``B``, ``c``, ``Ma``, ``v``, ``sd``."""
+
+    B: np.ndarray
+    c: np.ndarray
+    Ma: np.ndarray
+    v: np.ndarray
+    sd: np.ndarray
+
+    @classmethod
+    def empty(cls) -> _SpeedRows:
+        return cls(B=np.zeros((0, 3)), c=np.zeros(0), Ma=np.zeros(0), v=np.zeros(0),
+                   sd=np.zeros(0))
+
+
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
+class _NLPSolution:
+    """One Ipopt solve: parameters ``q``, ``h``, the fields of the step-out and speed rows,
+    the objective (the chi-square; in a profile solve, the chi-square at the extreme), whether
+    it counts as solved (``ok``) and the Ipopt iterations."""
+
+    q: np.ndarray
+    h: np.ndarray
+    Bso: np.ndarray
+    Bsp: np.ndarray
+    cost: float
+    ok: bool
+    iters: int
+
+
+def _solve_nlp(q0, h0, so: _StepoutRows, sp: _SpeedRows, fit_h, profile=None) -> _NLPSolution:
+    """One Ipopt solve on the step-out rows ``so`` and the speed rows ``sp``; with ``profile
+    = (expression, sign, fmax)`` the extreme of the expression subject to ``chi2 <= fmax``."""
     model = _model()
-    kinds, Bso0, cso, yso, sdso = so
-    Bsp0, csp, Msp, vsp, sdsp = sp
+    kinds, Bso0, cso, yso, sdso = so.kinds, so.B, so.c, so.y, so.sd
+    Bsp0, csp, Msp, vsp, sdsp = sp.B, sp.c, sp.Ma, sp.v, sp.sd
     nso, nsp = len(kinds), len(csp)
     q = ca.SX.sym("q", 4)
     h = ca.SX.sym("h", 3) if fit_h else ca.DM(h0)
@@ -847,10 +1033,13 @@ def _solve_nlp(q0, h0, so, sp, fit_h, profile=None):
         f_fn = ca.Function("f", [x], [f])
         fval = float(f_fn(sol["x"]))
         ok = gmax < 1e-8 and fval <= profile[2] * (1 + 1e-6) + 1e-9
-        return qv_h_B(xv, Bs.numel(), fit_h, h0, nso) + (fval, ok, int(st["iter_count"]))
+        qp, hp, Bso, Bsp = qv_h_B(xv, Bs.numel(), fit_h, h0, nso)
+        return _NLPSolution(q=qp, h=hp, Bso=Bso, Bsp=Bsp, cost=fval, ok=ok,
+                            iters=int(st["iter_count"]))
     ok = bool(st["success"]) or (gmax < 1e-8 and st["return_status"] in (
         "Solved_To_Acceptable_Level", "Maximum_Iterations_Exceeded"))
-    return qv, hv, Bv[:nso], Bv[nso:], float(sol["f"]), ok, int(st["iter_count"])
+    return _NLPSolution(q=qv, h=hv, Bso=Bv[:nso], Bsp=Bv[nso:], cost=float(sol["f"]), ok=ok,
+                        iters=int(st["iter_count"]))
 
 
 _QBOUND = 50.0  # bound on the scaled canonical parameters (|q| <= 50 max Ma)
@@ -933,6 +1122,45 @@ def _linear_h(q, Bs, Ma, v):
     return np.linalg.lstsq(X, v[ok], rcond=None)[0]
 
 
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _Data:
+    """Scaled observations of a fit: step-out points ``c`` (cos psi), ``y = Ma_so / s`` with
+    standard deviations ``sd``; speeds at ``csp``, ``Msp = Ma / s``, ``vsp = v_ax / vs`` with
+    ``sdsp`` (empty arrays without speeds); ``vs`` the speed scale."""
+
+    c: np.ndarray
+    y: np.ndarray
+    sd: np.ndarray
+    csp: np.ndarray
+    Msp: np.ndarray
+    vsp: np.ndarray
+    sdsp: np.ndarray
+    vs: float
+
+    @property
+    def has_speeds(self) -> bool:
+        return self.csp.size > 0
+
+
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
+class _LocalFit:
+    """One local fit from one start (scaled canonical parameters ``q``, chirality block ``h``):
+    the branch points ``Bso`` and step-out ``kinds`` of the step-out data it used (``use``),
+    the speed branch points ``Bsp``, its chi-square ``cost``, outer and Ipopt iterations and
+    whether the branch assignment settled (``converged``)."""
+
+    q: np.ndarray
+    h: np.ndarray
+    Bso: np.ndarray
+    Bsp: np.ndarray
+    kinds: np.ndarray
+    cost: float
+    outer: int
+    iters: int
+    converged: bool
+    use: np.ndarray
+
+
 def _fit_from(q0, data, **kw):
     """Ipopt with the outer branch-assignment loop, from canonical parameters ``q0``
     (``None`` if the start or an iterate is not a valid swimmer)."""
@@ -944,7 +1172,8 @@ def _fit_from(q0, data, **kw):
 
 
 def _fit_from_unsafe(q0, data, *, max_outer=8, n_theta=241, n_phi=121, h0=None):
-    c, y, sd, csp, Msp, vsp, sdsp, vs = data
+    c, y, sd, csp, Msp, vsp, sdsp, vs = (data.c, data.y, data.sd, data.csp, data.Msp,
+                                         data.vsp, data.sdsp, data.vs)
     fit_h = csp.size > 0
     h = np.zeros(3) if h0 is None else np.asarray(h0, dtype=float)
     q = np.asarray(q0, dtype=float)
@@ -955,18 +1184,21 @@ def _fit_from_unsafe(q0, data, *, max_outer=8, n_theta=241, n_phi=121, h0=None):
         use = np.isfinite(fw.Ma)
         if use.sum() < 4:
             return None
-        so = (list(fw.kind[use]), fw.B[use], c[use], y[use], sd[use])
+        so = _StepoutRows(kinds=list(fw.kind[use]), B=fw.B[use], c=c[use], y=y[use],
+                          sd=sd[use])
         if fit_h:
             Bsp, _ = _assign_speeds(chart, q, h, csp, Msp, vsp, vs)
             if outer == 1 and h0 is None:
                 h = _linear_h(q, Bsp, Msp, vsp)
                 Bsp, _ = _assign_speeds(chart, q, h, csp, Msp, vsp, vs)
             okp = np.all(np.isfinite(Bsp), axis=1)
-            sp = (Bsp[okp], csp[okp], Msp[okp], vsp[okp], sdsp[okp])
+            sp = _SpeedRows(B=Bsp[okp], c=csp[okp], Ma=Msp[okp], v=vsp[okp], sd=sdsp[okp])
         else:
             okp = np.zeros(0, dtype=bool)
-            sp = (np.zeros((0, 3)), np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0))
-        qn, hn, Bso, Bsp_fit, cost, ok, it = _solve_nlp(q, h, so, sp, fit_h)
+            sp = _SpeedRows.empty()
+        sol = _solve_nlp(q, h, so, sp, fit_h)
+        qn, hn, Bso, Bsp_fit, cost, ok, it = (sol.q, sol.h, sol.Bso, sol.Bsp, sol.cost, sol.ok,
+                                              sol.iters)
         iters += it
         qn = _canonicalise(qn) if np.allclose(qn, _canonicalise(qn)) else qn
         # the assigned branches must still give the step-out at the new point
@@ -980,13 +1212,10 @@ def _fit_from_unsafe(q0, data, *, max_outer=8, n_theta=241, n_phi=121, h0=None):
                 np.abs(Bchk @ np.ones(3)), np.abs(Bsp_fit @ np.ones(3)), atol=1e-5)
         q, h = qn, hn
         if agree and sp_agree and ok:
-            return dict(q=q, h=h, Bso=Bso, Bsp=Bsp_fit, kinds=np.asarray(so[0]), cost=cost,
-                        outer=outer, iters=iters, converged=True, use=use)
-    if not (agree and ok):
-        return dict(q=q, h=h, Bso=Bso, Bsp=Bsp_fit, kinds=np.asarray(so[0]), cost=cost,
-                    outer=max_outer, iters=iters, converged=False, use=use)
-    return dict(q=q, h=h, Bso=Bso, Bsp=Bsp_fit, kinds=np.asarray(so[0]), cost=cost,
-                outer=max_outer, iters=iters, converged=True, use=use)
+            return _LocalFit(q=q, h=h, Bso=Bso, Bsp=Bsp_fit, kinds=np.asarray(so.kinds),
+                             cost=cost, outer=outer, iters=iters, converged=True, use=use)
+    return _LocalFit(q=q, h=h, Bso=Bso, Bsp=Bsp_fit, kinds=np.asarray(so.kinds), cost=cost,
+                     outer=max_outer, iters=iters, converged=bool(agree and ok), use=use)
 
 
 def _wilson_hilferty_z(chi2, dof):
@@ -1057,21 +1286,51 @@ def identify(observations: Observations, *, noise: float = 0.01,
         ``success`` is False (with a message) when Ipopt did not converge, when the best fit
         leaves observations outside its stable range, or when the data are inconsistent with
         every swimmer at the stated noise (chi-square deviate above 5).
-    """
-    from .progress import Progress
 
+    Examples
+    --------
+    Exact step-out points of swimmer A near ``cos psi = 0`` determine its ``sigma1``:
+
+    >>> from symswim import load_swimmer
+    >>> so = stepout_curve(load_swimmer("A"), [-0.1, -0.05, 0.0, 0.05, 0.1], n_theta=91,
+    ...                    n_phi=46)
+    >>> r = identify(Observations(cos_psi=so.cos_psi, Ma=so.Ma), n_starts=1, n_screen=4,
+    ...              profile=False)
+    >>> r.success, round(r.estimates["sigma1"].value, 4), "sigma1" in r.identifiability.determined
+    (True, 0.0333, True)
+    """
     t0 = time.perf_counter()
     obs = observations
+    _check_identify(obs, noise=noise, confidence=confidence, uncertainty=uncertainty)
+    s = float(np.max(obs.Ma))
+    data, speed_noise = _scaled_data(obs, s=s, noise=noise, speed_noise=speed_noise)
+    best, fits = _multistart(data, s=s, n_screen=n_screen, n_starts=n_starts, seed=seed,
+                             initial=initial, progress=progress)
+    delta = _chi2_1_quantile(confidence)
+    has_sp = data.has_speeds
+    fit = _Fit(best=best, obs=obs, data=data, s=s, vs=data.vs, noise=noise,
+               speed_noise=speed_noise, has_sp=has_sp,
+               names=tuple(_DERIVED) + (("h11", "h12", "h22") if has_sp else ()))
+    return _finish(fit, threshold=threshold, uncertainty=uncertainty, n_boot=n_boot, seed=seed,
+                   t0=t0, n_starts=n_starts, profile=profile, profile_delta=delta,
+                   alts=_alternatives(best, fits, delta))
+
+
+def _check_identify(obs, *, noise, confidence, uncertainty):
+    """The checks of :func:`identify` that come before the (expensive) multi-start."""
     _validate(obs)
     if not (math.isfinite(noise) and noise > 0):
         raise InputError(f"noise must be a positive relative standard deviation, got {noise}")
-    if not 0 < confidence < 1:  # before the (expensive) multi-start
+    if not 0 < confidence < 1:
         raise InputError("confidence must lie in (0, 1)")
     if uncertainty not in ("gauss-newton", "bootstrap"):
         raise InputError(f"unknown uncertainty method {uncertainty!r}")
-    s = float(np.max(obs.Ma))
+
+
+def _scaled_data(obs, *, s, noise, speed_noise):
+    """The observations scaled by the Mason scale ``s`` and the largest speed, and the speed
+    noise (default ``noise max|v_ax|``)."""
     c, y = obs.cos_psi, obs.Ma / s
-    sd = noise * y
     has_sp = obs.has_speeds
     vmax = float(np.max(np.abs(obs.speed_v_ax))) if has_sp else 1.0
     vs = vmax if vmax > 0 else 1.0
@@ -1079,28 +1338,43 @@ def identify(observations: Observations, *, noise: float = 0.01,
         speed_noise = noise * vmax if has_sp else 0.0
     if has_sp and not (math.isfinite(speed_noise) and speed_noise > 0):
         raise InputError("speed_noise must be positive")
-    csp, Msp, vsp = obs.speed_cos_psi, obs.speed_Ma / s, obs.speed_v_ax / vs
-    sdsp = np.full(csp.size, speed_noise / vs)
-    data = (c, y, sd, csp, Msp, vsp, sdsp, vs)
+    csp = obs.speed_cos_psi
+    data = _Data(c=c, y=y, sd=noise * y, csp=csp, Msp=obs.speed_Ma / s,
+                 vsp=obs.speed_v_ax / vs, sdsp=np.full(csp.size, speed_noise / vs), vs=vs)
+    return data, speed_noise
+
+
+def _random_starts(rng, n):
+    """``n`` random canonical parameters (scaled): ``lambda1`` log-uniform in ``[0.8, 4]``,
+    ``lambda2/lambda1`` in ``[0.02, 1]``, ``b`` normal of size up to ``lambda1``."""
+    cands = []
+    for _ in range(n):
+        l1 = math.exp(rng.uniform(math.log(0.8), math.log(4.0)))
+        l2 = l1 * math.exp(rng.uniform(math.log(0.02), 0.0))
+        b = rng.normal(size=2) * l1 * rng.uniform(0.05, 1.0)
+        cands.append(_canonicalise([l1, l2, b[0], b[1]]))
+    return cands
+
+
+def _multistart(data: _Data, *, s, n_screen, n_starts, seed, initial, progress):
+    """The best local fit (converged first, then the smallest chi-square) and every local fit:
+    screen random starts with the coarse forward map, run Ipopt from the best; a second,
+    larger round only when the first found no acceptable fit."""
+    from .progress import Progress
 
     rng = np.random.default_rng(seed)
     best = None
     fits = []
-    dof = c.size + csp.size - (7 if has_sp else 4)
+    dof = data.c.size + data.csp.size - (7 if data.has_speeds else 4)
     rounds = ((n_screen, n_starts), (3 * n_screen, 2 * n_starts))
     for rnd, (n_scr, n_st) in enumerate(rounds):
-        if rnd and best is not None and _wilson_hilferty_z(best["cost"], dof) <= 5:
-            break  # a second, larger round only when the first found no acceptable fit
-        cands = []
-        for _ in range(n_scr):
-            l1 = math.exp(rng.uniform(math.log(0.8), math.log(4.0)))
-            l2 = l1 * math.exp(rng.uniform(math.log(0.02), 0.0))
-            b = rng.normal(size=2) * l1 * rng.uniform(0.05, 1.0)
-            cands.append(_canonicalise([l1, l2, b[0], b[1]]))
+        if rnd and best is not None and _wilson_hilferty_z(best.cost, dof) <= 5:
+            break
+        cands = _random_starts(rng, n_scr)
         with Progress(n_scr + n_st, "identify", enabled=progress) as bar:
             costs = []
             for qc in cands:
-                costs.append(_screen_cost(qc, c, y, sd))
+                costs.append(_screen_cost(qc, data.c, data.y, data.sd))
                 bar.advance()
             order = np.argsort(costs)
             starts = [cands[k] for k in order[:n_st]]
@@ -1112,32 +1386,33 @@ def identify(observations: Observations, *, noise: float = 0.01,
                 if fit is None:
                     continue
                 fits.append(fit)
-                key = (not fit["converged"], fit["cost"])
-                if best is None or key < (not best["converged"], best["cost"]):
+                if best is None or (not fit.converged, fit.cost) < (not best.converged,
+                                                                    best.cost):
                     best = fit
     if best is None:
         raise InputError("no starting point of the multi-start reproduces the data: every "
                          "candidate swimmer leaves most observations without a stable "
                          "equilibrium (are the Mason numbers step-out values?)")
-    delta = _chi2_1_quantile(confidence)
-    # other local minima inside the confidence region: distinct components of the set
+    return best, fits
+
+
+def _alternatives(best: _LocalFit, fits, delta) -> list:
+    """Other converged local minima inside the confidence region (``chi2 <= chi2_min +
+    delta``) whose derived quantities differ from the best's and from each other's: distinct
+    components of the confidence set."""
     alts = []
-    d_best = _derived(best["q"])
+    d_best = _derived(best.q)
     for fit in fits:
-        if fit is best or not fit["converged"] or fit["cost"] > best["cost"] + delta:
+        if fit is best or not fit.converged or fit.cost > best.cost + delta:
             continue
-        d = _derived(fit["q"])
+        d = _derived(fit.q)
         if np.all(np.abs(d[:7] - d_best[:7]) <= 1e-3 * np.abs(d_best[:7]) + 1e-9):
             continue
-        if any(np.all(np.abs(d[:7] - _derived(a["q"])[:7]) <= 1e-3 * np.abs(d[:7]) + 1e-9)
+        if any(np.all(np.abs(d[:7] - _derived(a.q)[:7]) <= 1e-3 * np.abs(d[:7]) + 1e-9)
                for a in alts):
             continue
         alts.append(fit)
-    has_sp = data[3].size > 0
-    fit = _Fit(best=best, obs=obs, data=data, s=s, vs=vs, noise=noise, speed_noise=speed_noise,
-               has_sp=has_sp, names=tuple(_DERIVED) + (("h11", "h12", "h22") if has_sp else ()))
-    return _finish(fit, threshold=threshold, uncertainty=uncertainty, n_boot=n_boot, seed=seed,
-                   t0=t0, n_starts=n_starts, profile=profile, profile_delta=delta, alts=alts)
+    return alts
 
 
 def _derived_full(theta, s, vs, has_sp):
@@ -1163,9 +1438,9 @@ def _derived_full(theta, s, vs, has_sp):
 class _Fit:
     """What the last steps of :func:`identify` share: the best fit and its data."""
 
-    best: dict
+    best: _LocalFit
     obs: Observations
-    data: tuple
+    data: _Data
     s: float  # Mason scale of the data
     vs: float  # speed scale
     noise: float
@@ -1175,7 +1450,7 @@ class _Fit:
 
     @property
     def theta(self) -> np.ndarray:
-        q, h = self.best["q"], self.best["h"]
+        q, h = self.best.q, self.best.h
         return np.concatenate([q, h]) if self.has_sp else q.copy()
 
     def derived(self, theta) -> np.ndarray:
@@ -1204,51 +1479,54 @@ def _finish(fit: _Fit, *, threshold, uncertainty, n_boot, seed, t0, n_starts, pr
     """Uncertainties, identifiability and verdict of the best fit, in named steps."""
     cv = _covariance(fit, uncertainty=uncertainty, n_boot=n_boot, seed=seed)
     intervals, approx = (_profiles(fit, cv, profile_delta, alts) if profile else ({}, []))
-    estimates = {n: Estimate(float(v), float(sdv), *intervals.get(n, (math.nan, math.nan)))
+    nan2 = (math.nan, math.nan)
+    estimates = {n: Estimate(value=float(v), std=float(sdv), lower=intervals.get(n, nan2)[0],
+                             upper=intervals.get(n, nan2)[1])
                  for n, v, sdv in zip(fit.names, cv.D0, cv.std)}
     ident = _identifiability(fit, cv, estimates, intervals, approx, alts,
                              threshold=threshold, profile=profile, profile_delta=profile_delta)
     success, message, z = _verdict(fit, cv)
-    s, q, h = fit.s, fit.best["q"], fit.best["h"]
+    s, q, h = fit.s, fit.best.q, fit.best.h
     params = q * s
     Hblock = (np.array([[h[0], h[1]], [h[1], h[2]]]) * fit.vs / s) if fit.has_sp else None
     stats = {"chi2": cv.chi2, "dof": cv.dof,
              "chi2_per_dof": cv.chi2 / cv.dof if cv.dof > 0 else math.nan,
-             "chi2_z": z, "starts": n_starts, "outer_iterations": fit.best["outer"],
-             "ipopt_iterations": fit.best["iters"], "time_s": time.perf_counter() - t0,
+             "chi2_z": z, "starts": n_starts, "outer_iterations": fit.best.outer,
+             "ipopt_iterations": fit.best.iters, "time_s": time.perf_counter() - t0,
              "method": cv.method, "n_stepout": int(fit.obs.Ma.size),
              "n_speeds": int(fit.obs.speed_v_ax.size),
-             "alternatives": [{"chi2": float(a["cost"]), "params": (a["q"] * s).tolist(),
+             "alternatives": [{"chi2": float(a.cost), "params": (a.q * s).tolist(),
                                **{n: float(v * (1 if n == "rho" else s)) for n, v in
-                                  zip(_DERIVED[:7], _derived(a["q"])[:7])}} for a in alts]}
+                                  zip(_DERIVED[:7], _derived(a.q)[:7])}} for a in alts]}
     return IdentifyResult(success=success, message=message, stats=stats, params=params,
                           params_cov=cv.cov[:4, :4] * s**2, chirality_block=Hblock,
                           estimates=estimates, identifiability=ident,
                           swimmer=canonical_swimmer(params, Hblock),
                           predicted_Ma=cv.pred[:cv.nso] * s,
                           predicted_v_ax=cv.pred[cv.nso:] * fit.vs,
-                          kinds=np.asarray(list(fit.best["kinds"])), observations=fit.obs,
+                          kinds=np.asarray(list(fit.best.kinds)), observations=fit.obs,
                           noise=fit.noise, speed_noise=float(fit.speed_noise))
 
 
 def _covariance(fit: _Fit, *, uncertainty, n_boot, seed) -> _Covariance:
     """Chi-square, Fisher information and the linearised (or bootstrap) covariance."""
     best, data = fit.best, fit.data
-    c, y, sd, csp, Msp, vsp, sdsp, _ = data
-    use = best["use"]
+    c, y, sd, csp, Msp, vsp, sdsp = (data.c, data.y, data.sd, data.csp, data.Msp, data.vsp,
+                                     data.sdsp)
+    use = best.use
     c, y, sd = c[use], y[use], sd[use]  # observations the fit could assign (all, on success)
-    nso = len(best["kinds"])
+    nso = len(best.kinds)
     n_par = 7 if fit.has_sp else 4
-    all_kinds = list(best["kinds"]) + ["speed"] * len(best["Bsp"])
+    all_kinds = list(best.kinds) + ["speed"] * len(best.Bsp)
     if fit.has_sp:
-        nsp = len(best["Bsp"])
-        Bs = np.vstack([best["Bso"], best["Bsp"]])
+        nsp = len(best.Bsp)
+        Bs = np.vstack([best.Bso, best.Bsp])
         cs = np.concatenate([c, csp[:nsp]])
         Mos = np.concatenate([np.zeros(nso), Msp[:nsp]])
         yobs, sds = np.concatenate([y, vsp]), np.concatenate([sd, sdsp])
     else:
-        Bs, cs, Mos, yobs, sds = best["Bso"], c, np.zeros(nso), y, sd
-    pred, J = _sensitivities(all_kinds, best["q"], best["h"], Bs, cs, Mos)
+        Bs, cs, Mos, yobs, sds = best.Bso, c, np.zeros(nso), y, sd
+    pred, J = _sensitivities(all_kinds, best.q, best.h, Bs, cs, Mos)
     J = J[:, :n_par]
     r = (pred - yobs) / sds
     Jw = J / sds[:, None]
@@ -1330,7 +1608,7 @@ def _identifiability(fit: _Fit, cv: _Covariance, estimates, intervals, approx, a
     """Which quantities the data determine, the weak directions and the notes."""
     # the other minima of the confidence set, as derived quantities: a linearised interval
     # that does not reach them does not describe the confidence set (a sloppy problem)
-    D_alts = [fit.derived(np.concatenate([a["q"], a["h"]]) if fit.has_sp else a["q"])
+    D_alts = [fit.derived(np.concatenate([a.q, a.h]) if fit.has_sp else a.q)
               for a in alts]
     k_lin = math.sqrt(profile_delta)
     det, und, lin_off = [], [], []
@@ -1352,7 +1630,7 @@ def _identifiability(fit: _Fit, cv: _Covariance, estimates, intervals, approx, a
         (det if ok else und).append(n)
     notes = []
     pcov = cv.cov[:4, :4] * fit.s**2
-    l1, l2 = fit.best["q"][:2] * fit.s
+    l1, l2 = fit.best.q[:2] * fit.s
     if abs(l1 - l2) < 2 * math.sqrt(max(pcov[0, 0] + pcov[1, 1] - 2 * pcov[0, 1], 0.0)):
         notes.append("lambda1 = lambda2 within the uncertainty: M22 restricted to the plane "
                      "orthogonal to m is isotropic, so the direction of b in that plane "
@@ -1382,13 +1660,13 @@ def _identifiability(fit: _Fit, cv: _Covariance, estimates, intervals, approx, a
 
 def _verdict(fit: _Fit, cv: _Covariance):
     """``success, message`` and the chi-square z score of the best fit."""
-    use = fit.best["use"]
+    use = fit.best.use
     z = _wilson_hilferty_z(cv.chi2, cv.dof) if cv.dof > 0 else 0.0
     if not np.all(use):
         return False, (f"the best fit leaves {int((~use).sum())} observations (cos psi = "
-                       f"{', '.join(f'{x:.4g}' for x in fit.data[0][~use])}) without a stable "
+                       f"{', '.join(f'{x:.4g}' for x in fit.data.c[~use])}) without a stable "
                        "equilibrium: no swimmer found is consistent with all the data"), max(z, 0)
-    if not fit.best["converged"] and z <= 5:
+    if not fit.best.converged and z <= 5:
         return False, ("the fit did not converge to a point consistent with the exact step-out "
                        "map (branch assignment did not settle)"), z
     if z > 5:
@@ -1401,22 +1679,22 @@ def _verdict(fit: _Fit, cv: _Covariance):
 
 def _bootstrap(best, obs, data, s, vs, noise, speed_noise, n_boot, seed):
     """Parametric bootstrap: refits of synthetic data drawn around the fitted predictions."""
-    c, y, sd, csp, Msp, vsp, sdsp, _ = data
+    c, csp, Msp, sdsp = data.c, data.csp, data.Msp, data.sdsp
     has_sp = csp.size > 0
     rng = np.random.default_rng(seed + 1)
-    nso = len(best["kinds"])
-    pred, _ = _sensitivities(list(best["kinds"]) + ["speed"] * len(best["Bsp"]), best["q"],
-                             best["h"], np.vstack([best["Bso"], best["Bsp"]]),
+    nso = len(best.kinds)
+    pred, _ = _sensitivities(list(best.kinds) + ["speed"] * len(best.Bsp), best.q,
+                             best.h, np.vstack([best.Bso, best.Bsp]),
                              np.concatenate([c, csp]), np.concatenate([np.zeros(nso), Msp]))
     out = []
     for _ in range(n_boot):
         yb = pred[:nso] * (1 + noise * rng.normal(size=nso))
         vb = pred[nso:] + sdsp * rng.normal(size=csp.size)
-        datab = (c, yb, noise * yb, csp, Msp, vb, sdsp, vs)
-        fit = _fit_from(best["q"], datab, max_outer=4, h0=best["h"] if has_sp else None)
-        if fit is None or not fit["converged"]:
+        datab = dataclasses.replace(data, y=yb, sd=noise * yb, vsp=vb)
+        fit = _fit_from(best.q, datab, max_outer=4, h0=best.h if has_sp else None)
+        if fit is None or not fit.converged:
             continue
-        out.append(np.concatenate([fit["q"], fit["h"]]) if has_sp else fit["q"])
+        out.append(np.concatenate([fit.q, fit.h]) if has_sp else fit.q)
     return out
 
 
@@ -1450,46 +1728,20 @@ def _profile_exprs():
 
 
 def _profile_intervals(best, data, chi2_min, delta):
-    """Profile-likelihood intervals (see :class:`Estimate`)."""
-    c, y, sd, csp, Msp, vsp, sdsp, vs = data
-    use = best["use"]
-    c, y, sd = c[use], y[use], sd[use]
-    fit_h = csp.size > 0
+    """Profile-likelihood intervals (see :class:`Estimate`) and the names of the approximate
+    ones (an end where Ipopt failed or the step-out branch changed)."""
+    use = best.use
+    rows = _StepoutRows(kinds=list(best.kinds), B=best.Bso, c=data.c[use], y=data.y[use],
+                        sd=data.sd[use])
+    fit_h = data.csp.size > 0
+    sp = (_SpeedRows(B=best.Bsp, c=data.csp, Ma=data.Msp, v=data.vsp, sd=data.sdsp) if fit_h
+          else _SpeedRows.empty())
     fmax = chi2_min + delta
     out, approx = {}, []
     for name, (fn, post) in _profile_exprs().items():
         ends = []
         for sign in (1, -1):
-            q, h = best["q"], best["h"]
-            so = (list(best["kinds"]), best["Bso"], c, y, sd)
-            sp = (best["Bsp"], csp, Msp, vsp, sdsp) if fit_h else (
-                np.zeros((0, 3)), np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0))
-            val, good = math.nan, False
-            for _ in range(3):
-                try:
-                    qn, hn, Bso, Bsp, fval, ok, _ = _solve_nlp(q, h, so, sp, fit_h,
-                                                               profile=(fn, sign, fmax))
-                    chart = Chart(canonical_swimmer(qn)) if ok else None
-                except (InputError, np.linalg.LinAlgError, RuntimeError):
-                    ok = False
-                if not ok:
-                    break
-                val = float(fn(qn, hn))
-                if np.max(np.abs(qn)) > 0.99 * _QBOUND:
-                    val, good = sign * math.inf, True
-                    break
-                Ms = np.array([float(_model().stab(qn, b)[3]) for b in Bso])
-                try:
-                    if _is_stepout(chart, c, Ms):
-                        good = True
-                        break
-                    fw = stepout_curve(chart, c, n_theta=241, n_phi=121)
-                except RuntimeError:  # the solver's internal check on a degenerate iterate
-                    break
-                if not np.all(np.isfinite(fw.Ma)):
-                    break
-                q, h = qn, hn
-                so = (list(fw.kind), fw.B, c, y, sd)
+            val, good = _profile_end(best, rows, sp, fit_h, (fn, sign, fmax))
             if not good:
                 approx.append(name)
             ends.append(val)
@@ -1500,6 +1752,42 @@ def _profile_intervals(best, data, chi2_min, delta):
             lo, hi = (0.0 if lo <= 0 <= hi else min(abs(lo), abs(hi))), max(abs(lo), abs(hi))
         out[name] = (lo, hi)
     return out, sorted(set(approx))
+
+
+def _profile_end(best, so: _StepoutRows, sp: _SpeedRows, fit_h, profile):
+    """One end ``(value, good)`` of a profile interval, ``profile = (expression, sign,
+    fmax)``: up to three solves, re-assigning the step-out branches after each; ``good`` is
+    false when Ipopt failed or the branches did not settle (NaN value on failure, ``+-inf``
+    when the set reaches the bound on the parameters)."""
+    fn, sign, _ = profile
+    c = so.c
+    q, h = best.q, best.h
+    val, good = math.nan, False
+    for _ in range(3):
+        try:
+            sol = _solve_nlp(q, h, so, sp, fit_h, profile=profile)
+            ok = sol.ok
+            chart = Chart(canonical_swimmer(sol.q)) if ok else None
+        except (InputError, np.linalg.LinAlgError, RuntimeError):
+            ok = False
+        if not ok:
+            break
+        qn, hn = sol.q, sol.h
+        val = float(fn(qn, hn))
+        if np.max(np.abs(qn)) > 0.99 * _QBOUND:
+            return sign * math.inf, True
+        Ms = np.array([float(_model().stab(qn, b)[3]) for b in sol.Bso])
+        try:
+            if _is_stepout(chart, c, Ms):
+                return val, True
+            fw = stepout_curve(chart, c, n_theta=241, n_phi=121)
+        except RuntimeError:  # the solver's internal check on a degenerate iterate
+            break
+        if not np.all(np.isfinite(fw.Ma)):
+            break
+        q, h = qn, hn
+        so = dataclasses.replace(so, kinds=list(fw.kind), B=fw.B)
+    return val, good
 
 
 def _nanmin(a, b):

@@ -64,7 +64,14 @@ DEFAULT_CHUNK = 4096
 
 def mobility_matrix(swimmer: Swimmer) -> np.ndarray:
     """The 6x6 mobility ``[[M11, M12], [M12^T, M22]]`` (body frame, non-dimensional, about the
-    swimmer's reference point); :class:`InputError` if ``M11`` is unknown."""
+    swimmer's reference point); :class:`InputError` if ``M11`` is unknown.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> mobility_matrix(load_swimmer("A")).shape
+    (6, 6)
+    """
     if swimmer.M11 is None:
         raise InputError(f"swimmer {swimmer.name!r} has no translational mobility M11")
     return np.block([[swimmer.M11, swimmer.M12], [swimmer.M12.T, swimmer.M22]])
@@ -77,6 +84,16 @@ def shift_mobility(M, r) -> np.ndarray:
     A force at ``P`` exerts the torque ``T_O = T_P + r x F`` about ``O`` and ``P`` moves with
     ``V_P = V_O - r x Omega``; hence ``M12_P = M12 - [r]x M22``, ``M22_P = M22`` and
     ``M11_P = M11 + M12 [r]x - [r]x M12^T - [r]x M22 [r]x``.
+
+    Examples
+    --------
+    A sphere described about a point off its centre gains a translation-rotation coupling:
+
+    >>> import numpy as np
+    >>> M = mobility_matrix(sphere_swimmer(radius=1.0))
+    >>> Ms = shift_mobility(M, [0.0, 0.0, 1.0])
+    >>> bool(np.allclose(M[:3, 3:], 0)), bool(np.allclose(Ms[:3, 3:], 0))
+    (True, False)
     """
     M = np.asarray(M, dtype=float)
     H = hat(r)
@@ -93,6 +110,14 @@ def centre_of_mobility(M) -> np.ndarray:
     ``axial(M12 - [r]x M22) = 0`` is linear in ``r``: ``axial([r]x M22) = (tr(M22) I - M22)
     r / 2``, so ``r = 2 (tr(M22) I - M22)^{-1} axial(M12)`` (``axial(A)`` the vector of the
     antisymmetric part, ``(A - A^T)/2 = [axial]x``).
+
+    Examples
+    --------
+    Shifting a sphere's reference point by ``e_z`` puts its centre at ``-e_z``:
+
+    >>> M = shift_mobility(mobility_matrix(sphere_swimmer()), [0.0, 0.0, 1.0])
+    >>> centre_of_mobility(M).round(12).tolist()
+    [0.0, 0.0, -1.0]
     """
     M = np.asarray(M, dtype=float)
     M12, M22 = M[:3, 3:], M[3:, 3:]
@@ -106,7 +131,16 @@ def _axial(A):
 
 def ito_drift(M) -> np.ndarray:
     """Body-frame vector ``c0`` with ``c0_i = eps_ijk (M12^T)_jk = 2 axial(M12)``: the Ito
-    drift of the reference point is ``R c0 / xi`` (zero at the centre of mobility)."""
+    drift of the reference point is ``R c0 / xi`` (zero at the centre of mobility).
+
+    Examples
+    --------
+    Zero about a sphere's centre, not about another point:
+
+    >>> M = mobility_matrix(sphere_swimmer())
+    >>> ito_drift(M).tolist(), ito_drift(shift_mobility(M, [0.0, 0.0, 1.0])).round(6).tolist()
+    ([0.0, 0.0, 0.0], [0.0, 0.0, -0.079577])
+    """
     M = np.asarray(M, dtype=float)
     return 2.0 * _axial(M[:3, 3:])
 
@@ -115,13 +149,29 @@ def long_time_diffusivity(M, xi: float) -> float:
     """Long-time translational diffusivity ``D = tr(M11_C) / (3 xi)`` of a free body, with
     ``M11_C`` the translational mobility about the centre of mobility ``C``: ``x_C`` is a
     martingale with quadratic variation ``2 R M11_C R^T dt / xi``, so ``E|x_C(t) - x_C(0)|^2 =
-    6 D t`` exactly; every other body point differs from ``C`` by a bounded vector."""
+    6 D t`` exactly; every other body point differs from ``C`` by a bounded vector.
+
+    Examples
+    --------
+    A unit sphere: ``D = 1 / (6 pi xi)`` (Stokes–Einstein):
+
+    >>> import math
+    >>> M = mobility_matrix(sphere_swimmer(radius=1.0))
+    >>> round(long_time_diffusivity(M, 10.0) * 6 * math.pi * 10.0, 12)
+    1.0
+    """
     Mc = shift_mobility(M, centre_of_mobility(M))
     return float(np.trace(Mc[:3, :3]) / (3.0 * xi))
 
 
 def langevin_function(xi):
-    """``L(xi) = coth(xi) - 1/xi`` (series near 0): the mean of ``m . B`` in a static field."""
+    """``L(xi) = coth(xi) - 1/xi`` (series near 0): the mean of ``m . B`` in a static field.
+
+    Examples
+    --------
+    >>> langevin_function([0.0, 1.0, 100.0]).round(6).tolist()
+    [0.0, 0.313035, 0.99]
+    """
     xi = np.asarray(xi, dtype=float)
     small = np.abs(xi) < 1e-3
     safe = np.where(small, 1.0, xi)
@@ -138,6 +188,14 @@ def prolate_spheroid_mobility(a: float, b: float) -> tuple[np.ndarray, np.ndarra
     ((2a^2 - b^2) S - 2a)``, ``32 pi (a^2 - b^2) / ((2a^2 - 3b^2) S + 2a)``; rotation about the
     axis ``32 pi (a^2 - b^2) b^2 / (3 (2a - b^2 S))``, across it ``32 pi (a^4 - b^4) / (3 ((2a^2
     - b^2) S - 2a))``. Both tend to the sphere's ``6 pi a``, ``8 pi a^3`` as ``b -> a``.
+
+    Examples
+    --------
+    Axial mobilities exceed the transverse ones:
+
+    >>> M11, M22 = prolate_spheroid_mobility(2.0, 1.0)
+    >>> M11.diagonal().round(6).tolist(), M22.diagonal().round(6).tolist()
+    ([0.038474, 0.038474, 0.044065], [0.013219, 0.013219, 0.024662])
     """
     a, b = float(a), float(b)
     if not (a > b > 0):
@@ -155,7 +213,15 @@ def sphere_swimmer(*, radius: float = 1.0, magnetisation=(1.0, 0.0, 0.0), offset
                    name: str = "sphere") -> Swimmer:
     """A magnetic sphere (Stokes: ``M11 = I/(6 pi a)``, ``M22 = I/(8 pi a^3)``, no coupling),
     optionally described about a reference point ``offset`` (body frame) away from its
-    centre, which creates translation–rotation coupling (:func:`shift_mobility`)."""
+    centre, which creates translation–rotation coupling (:func:`shift_mobility`).
+
+    Examples
+    --------
+    >>> import math
+    >>> s = sphere_swimmer(radius=1.0)
+    >>> round(float(s.M11[0, 0]) * 6 * math.pi, 12), round(float(s.M22[0, 0]) * 8 * math.pi, 12)
+    (1.0, 1.0)
+    """
     a = float(radius)
     M = np.zeros((6, 6))
     M[:3, :3] = np.eye(3) / (6 * math.pi * a)
@@ -253,6 +319,13 @@ class Model:
         infinite.
     c0 : ndarray (3,)
         :func:`ito_drift` (body frame).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> m = Model(load_swimmer("A"), 100.0)
+    >>> m.n_noise, m.noise_factor.shape, round(m.sigma1, 4)
+    (6, (6, 6), 0.0333)
     """
 
     def __init__(self, swimmer: Swimmer, xi: float, *, field: bool = True):
@@ -371,7 +444,14 @@ class Model:
 def default_dt(model: Model, Ma: float) -> float:
     """Default step: ``0.02 / (Ma + sigma1)`` (deterministic rotation per step <= 0.02 rad),
     and at most ``0.0025 xi / lambda_max(M22)`` (rotational noise variance per step <=
-    0.005 rad^2; see the step-size study in ``docs/noise.md``)."""
+    0.005 rad^2; see the step-size study in ``docs/noise.md``).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> round(default_dt(Model(load_swimmer("A"), 100.0), 0.015), 4)
+    0.414
+    """
     lam = float(np.linalg.eigvalsh(model.M22)[-1])
     h = 0.02 / (float(Ma) + (model.sigma1 if model.field else 0.0) + 1e-300)
     if not math.isinf(model.xi):
@@ -385,7 +465,17 @@ def default_dt(model: Model, Ma: float) -> float:
 
 def rate_interval(count, exposure, *, level: float = 0.95):
     """Exact (Garwood) interval of a Poisson rate with ``count`` events in ``exposure``:
-    ``[chi2(a/2, 2k) / 2T, chi2(1 - a/2, 2k + 2) / 2T]`` (lower bound 0 if ``k = 0``)."""
+    ``[chi2(a/2, 2k) / 2T, chi2(1 - a/2, 2k + 2) / 2T]`` (lower bound 0 if ``k = 0``).
+
+    Examples
+    --------
+    10 events in 100 time units, and none:
+
+    >>> [round(x, 6) for x in rate_interval(10, 100.0)]
+    [0.047954, 0.183904]
+    >>> [round(x, 6) for x in rate_interval(0, 100.0)]
+    [0.0, 0.036889]
+    """
     # chi2.ppf(p, 2k) / 2 = gammaincinv(k, p)
     from scipy.special import gammaincinv
 
@@ -439,6 +529,16 @@ class Branch:
         Long-run fraction of time on this branch (mean over trajectories, t interval).
     v_ax : float
         Mean axial velocity while assigned to this branch.
+
+    Examples
+    --------
+    One entry of :attr:`LangevinResult.branches`:
+
+    >>> from symswim import load_swimmer
+    >>> r = langevin(load_swimmer("A"), Ma=0.015, cos_psi=0.01, xi=1000.0, n=8, t_end=20.0)
+    >>> b = r.branches[0]
+    >>> b.index, b.quaternion.shape, sorted(b.as_dict())[:3]
+    (0, (4,), ['count', 'exposure', 'fraction'])
     """
 
     index: int
@@ -510,6 +610,16 @@ class LangevinResult:
     equilibria : EquilibriumSet or None
     stats : dict
         ``steps`` per trajectory, ``chunks``, ``chunk``.
+
+    Examples
+    --------
+    Returned by :func:`langevin`; its JSON (the contract keys of ``symswim noise --json``):
+
+    >>> from symswim import load_swimmer
+    >>> r = langevin(load_swimmer("A"), Ma=0.015, cos_psi=0.01, xi=1000.0, n=8, t_end=20.0)
+    >>> d = r.as_dict()
+    >>> [k in d for k in ("langevin", "n", "t_end", "mean_v_ax", "switching", "fraction_fast")]
+    [True, True, True, True, True, True]
     """
 
     success: bool
@@ -620,13 +730,83 @@ def langevin(swimmer: Swimmer, *, Ma: float, cos_psi: float, xi: float, n: int,
     Returns
     -------
     LangevinResult
+
+    Examples
+    --------
+    Swimmer A at the paper's marked point, a short cold run (``xi = 1000``) from random starts:
+
+    >>> from symswim import load_swimmer
+    >>> r = langevin(load_swimmer("A"), Ma=0.015, cos_psi=0.01, xi=1000.0, n=8, t_end=20.0)
+    >>> r.success, r.n, r.q_final.shape, len(r.branches)
+    (True, 8, (8, 4), 2)
     """
+    plan = _plan(swimmer, Ma=Ma, cos_psi=cos_psi, xi=xi, n=n, t_end=t_end, dt=dt, q0=q0,
+                 burn_in=burn_in, n_out=n_out, chunk=chunk, field=field, position=position)
+    core = _core_sets(swimmer, plan, use=field and cores, core_radius=core_radius)
+    n, chunk = plan.n, plan.chunk
+    n_chunks = -(-n // chunk)
+    children = np.random.SeedSequence(seed).spawn(n_chunks + 1)
+    q0 = plan.q0
+    if q0 is None:
+        q0 = random_quaternions(n, seed=np.random.default_rng(children[-1]))
+    q0 = q0 / np.linalg.norm(q0, axis=1, keepdims=True)
+    tally = _Tally.empty(n, core.count)
+    dense = _DenseOutput.empty(plan) if plan.n_out else None
+    for c in range(n_chunks):
+        _run_chunk(plan, core, slice(c * chunk, min(n, (c + 1) * chunk)),
+                   np.random.default_rng(children[c]), q0, tally, dense, progress)
+    return _langevin_result(plan, core, tally, dense, seed=seed, n_chunks=n_chunks)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _Plan:
+    """Validated inputs of :func:`langevin` and its time grid (``nsteps`` steps of ``h``;
+    statistics from step ``k_burn`` on, over the time ``span``)."""
+
+    model: Model
+    Ma: float
+    cos_psi: float
+    n: int
+    t_end: float
+    q0: np.ndarray | None
+    n_out: int
+    chunk: int
+    position: bool
+    nsteps: int
+    h: float
+    k_burn: int
+    burn_in: float
+    span: float
+
+
+def _plan(swimmer, *, Ma, cos_psi, xi, n, t_end, dt, q0, burn_in, n_out, chunk, field,
+          position) -> _Plan:
+    """Check the arguments of :func:`langevin` (in the order the errors have always come) and
+    split ``[0, t_end]`` into whole steps."""
     from .dynamics import _check_params
 
     _check_params(Ma, cos_psi)
     Ma, cos_psi = float(Ma), float(cos_psi)
     xi = _check_scalar(xi, "the Langevin number xi", low=0, low_open=True, allow_inf=True)
     t_end = _check_scalar(t_end, "t_end", low=0, low_open=True)
+    n, q0, n_out, chunk = _check_batch(n, q0, n_out, chunk)
+    model = Model(swimmer, xi, field=field)
+    dt = _check_scalar(default_dt(model, Ma) if dt is None else dt, "dt", low=0, low_open=True)
+    nsteps = max(1, int(math.ceil(t_end / dt - 1e-9)))
+    if nsteps > 50_000_000:
+        raise InputError(f"t_end/dt = {nsteps} steps is too many (at most 5e7)")
+    h = t_end / nsteps
+    burn_in = 0.1 * t_end if burn_in is None else _check_scalar(burn_in, "burn_in", low=0)
+    if burn_in >= t_end:
+        raise InputError(f"burn_in must be < t_end, got {burn_in}")
+    k_burn = int(round(burn_in / h))
+    return _Plan(model=model, Ma=Ma, cos_psi=cos_psi, n=n, t_end=t_end, q0=q0, n_out=n_out,
+                 chunk=chunk, position=bool(position), nsteps=nsteps, h=h, k_burn=k_burn,
+                 burn_in=k_burn * h, span=(nsteps - k_burn) * h)
+
+
+def _check_batch(n, q0, n_out, chunk):
+    """``(n, q0, n_out, chunk)`` checked: ``q0`` ``None`` or ``(n, 4)`` (one row repeated)."""
     try:
         n = int(n)
     except (TypeError, ValueError):
@@ -648,29 +828,35 @@ def langevin(swimmer: Swimmer, *, Ma: float, cos_psi: float, xi: float, n: int,
     chunk = int(chunk)
     if chunk < 1:
         raise InputError(f"chunk must be >= 1, got {chunk}")
-    model = Model(swimmer, xi, field=field)
-    if dt is None:
-        dt = default_dt(model, Ma)
-    dt = _check_scalar(dt, "dt", low=0, low_open=True)
-    nsteps = max(1, int(math.ceil(t_end / dt - 1e-9)))
-    if nsteps > 50_000_000:
-        raise InputError(f"t_end/dt = {nsteps} steps is too many (at most 5e7)")
-    h = t_end / nsteps
-    burn_in = 0.1 * t_end if burn_in is None else _check_scalar(burn_in, "burn_in", low=0)
-    if burn_in >= t_end:
-        raise InputError(f"burn_in must be < t_end, got {burn_in}")
-    k_burn = int(round(burn_in / h))
-    burn_in = k_burn * h
-    span = (nsteps - k_burn) * h
+    return n, q0, n_out, chunk
 
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _Cores:
+    """Core sets of the switching statistics: balls of sign-free quaternion distance
+    ``radius`` around the stable equilibria (none if tracking is off or there is none)."""
+
+    equilibria: object
+    quaternions: np.ndarray
+    v_ax: np.ndarray
+    radius: float
+
+    @property
+    def count(self) -> int:
+        return self.quaternions.shape[0]
+
+
+def _core_sets(swimmer, plan: _Plan, *, use: bool, core_radius) -> _Cores:
+    """The stable equilibria at the plan's driving and the core radius (see :func:`langevin`);
+    a static field along ``e_z`` (``Ma = 0``, ``|cos psi| = 1``) has a circle of them: none."""
     eqs = None
     stable_q = np.zeros((0, 4))
     v_det = np.zeros(0)
     radius = float("nan")
-    if field and cores and not (Ma == 0 and abs(cos_psi) == 1):
+    if use and not (plan.Ma == 0 and abs(plan.cos_psi) == 1):
         from .equilibria import solve
 
-        eqs = solve(swimmer, Ma, cos_psi)
+        eqs = solve(swimmer, plan.Ma, plan.cos_psi)
         stable_q = np.array([e.quaternion for e in eqs.stable]).reshape(-1, 4)
         v_det = np.array([e.v_ax for e in eqs.stable])
         if stable_q.shape[0]:
@@ -681,123 +867,168 @@ def langevin(swimmer: Swimmer, *, Ma: float, cos_psi: float, xi: float, n: int,
             radius = min(0.15, 0.4 * dmin) if core_radius is None else float(core_radius)
             if not (0 < radius < 1.5):
                 raise InputError(f"core_radius must lie in (0, 1.5), got {radius}")
-    S = stable_q.shape[0]
+    return _Cores(equilibria=eqs, quaternions=stable_q, v_ax=v_det, radius=radius)
 
-    ss = np.random.SeedSequence(seed)
-    n_chunks = -(-n // chunk)
-    children = ss.spawn(n_chunks + 1)
-    if q0 is None:
-        q0 = random_quaternions(n, seed=np.random.default_rng(children[-1]))
-    q0 = q0 / np.linalg.norm(q0, axis=1, keepdims=True)
 
-    q_final = np.empty((n, 4))
-    x_final = np.empty((n, 3))
-    v_acc = np.zeros(n)
-    w_acc = np.zeros(n)
-    sin_acc = np.zeros(n)
-    z_burn = np.zeros(n)
-    labels = np.full(n, -1)
-    exposure = np.zeros((n, max(S, 1)))
-    vz_state = np.zeros((n, max(S, 1)))
-    counts = np.zeros((n, max(S, 1)), dtype=np.int64)
-    out_steps = None
-    t_out = q_out = x_out = None
-    if n_out:
-        out_steps = np.unique(np.round(np.linspace(0, nsteps, n_out)).astype(int))
-        t_out = out_steps * h
-        q_out = np.empty((n, out_steps.size, 4))
-        x_out = np.empty((n, out_steps.size, 3)) if position else None
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _Tally:
+    """Per-trajectory sums, filled in place chunk by chunk: time integrals (after burn-in) of
+    the axial velocity ``v``, rotation rate ``w`` and ``sin theta``; the height at burn-in;
+    per branch the exposure, the velocity integral and the escapes (``counts``)."""
+
+    q_final: np.ndarray
+    x_final: np.ndarray
+    v: np.ndarray
+    w: np.ndarray
+    sin: np.ndarray
+    z_burn: np.ndarray
+    labels: np.ndarray
+    finite: np.ndarray
+    exposure: np.ndarray
+    v_branch: np.ndarray
+    counts: np.ndarray
+
+    @classmethod
+    def empty(cls, n: int, S: int) -> _Tally:
+        S = max(S, 1)
+        return cls(q_final=np.empty((n, 4)), x_final=np.empty((n, 3)), v=np.zeros(n),
+                   w=np.zeros(n), sin=np.zeros(n), z_burn=np.zeros(n), labels=np.full(n, -1),
+                   finite=np.ones(n, dtype=bool), exposure=np.zeros((n, S)),
+                   v_branch=np.zeros((n, S)), counts=np.zeros((n, S), dtype=np.int64))
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _DenseOutput:
+    """Stored states at the steps ``steps`` (times ``t``); ``x`` is ``None`` without the
+    position."""
+
+    steps: np.ndarray
+    t: np.ndarray
+    q: np.ndarray
+    x: np.ndarray | None
+
+    @classmethod
+    def empty(cls, plan: _Plan) -> _DenseOutput:
+        steps = np.unique(np.round(np.linspace(0, plan.nsteps, plan.n_out)).astype(int))
+        return cls(steps=steps, t=steps * plan.h, q=np.empty((plan.n, steps.size, 4)),
+                   x=np.empty((plan.n, steps.size, 3)) if plan.position else None)
+
+    def store(self, sl, i, q, x):
+        self.q[sl, i] = q.T
+        if self.x is not None:
+            self.x[sl, i] = x.T
+
+
+def _run_chunk(plan: _Plan, core: _Cores, sl: slice, rng, q0, tally: _Tally,
+               dense: _DenseOutput | None, progress):
+    """Advance the trajectories ``sl`` from ``q0[sl]`` to ``t_end``, adding to ``tally``."""
+    model, h, nsteps, k_burn = plan.model, plan.h, plan.nsteps, plan.k_burn
+    Ma, cos_psi = plan.Ma, plan.cos_psi
+    N = sl.stop - sl.start
+    q = q0[sl].T.copy()
+    x = np.zeros((3, N)) if plan.position else None
+    ph = np.zeros(N)
+    lab = np.full(N, -1)
+    oi = 0
+    if dense is not None and dense.steps[0] == 0:
+        dense.store(sl, 0, q, np.zeros((3, N)))
+        oi = 1
+    report = max(1, nsteps // 200)
     total_units = None if progress is None else float(progress.total)
-    finite = np.ones(n, dtype=bool)
-    stable_T = stable_q.T if S else None
+    stable_T = core.quaternions.T if core.count else None
+    for k in range(nsteps):
+        Z = rng.standard_normal((model.n_noise, N))
+        q, x, ph, vm, wz = model.step(q, x, ph, h, Z, Ma, cos_psi)
+        after = k >= k_burn
+        if after:
+            tally.v[sl] += vm[2] * h
+            tally.w[sl] += wz * h
+            c22 = q[2] * q[2] + q[3] * q[3] - q[0] * q[0] - q[1] * q[1]
+            tally.sin[sl] += np.sqrt(np.maximum(1.0 - c22 * c22, 0.0)) * h
+        if k + 1 == k_burn and x is not None:
+            tally.z_burn[sl] = x[2]
+        if stable_T is not None:
+            lab = _track_cores(q, lab, stable_T, core.radius, vm[2] if after else None, h,
+                               tally, sl.start)
+        if dense is not None and oi < dense.steps.size and k + 1 == dense.steps[oi]:
+            dense.store(sl, oi, q, x)
+            oi += 1
+        if progress is not None and (k + 1) % report == 0:
+            progress.advance(total_units * report / nsteps * N / plan.n)
+    if progress is not None:
+        progress.advance(total_units * (nsteps % report) / nsteps * N / plan.n)
+    tally.finite[sl] = np.all(np.isfinite(q), axis=0)
+    tally.q_final[sl] = q.T
+    tally.x_final[sl] = x.T if x is not None else np.nan
+    tally.labels[sl] = lab
 
-    for c in range(n_chunks):
-        sl = slice(c * chunk, min(n, (c + 1) * chunk))
-        N = sl.stop - sl.start
-        rng = np.random.default_rng(children[c])
-        q = q0[sl].T.copy()
-        x = np.zeros((3, N)) if position else None
-        ph = np.zeros(N)
-        lab = np.full(N, -1)
-        if out_steps is not None and out_steps[0] == 0:
-            q_out[sl, 0] = q.T
-            if x_out is not None:
-                x_out[sl, 0] = 0.0
-        oi = 1 if (out_steps is not None and out_steps[0] == 0) else 0
-        report = max(1, nsteps // 200)
-        for k in range(nsteps):
-            Z = rng.standard_normal((model.n_noise, N))
-            q, x, ph, vm, wz = model.step(q, x, ph, h, Z, Ma, cos_psi)
-            after = k >= k_burn
-            if after:
-                v_acc[sl] += vm[2] * h
-                w_acc[sl] += wz * h
-                c22 = q[2] * q[2] + q[3] * q[3] - q[0] * q[0] - q[1] * q[1]
-                sin_acc[sl] += np.sqrt(np.maximum(1.0 - c22 * c22, 0.0)) * h
-            if k + 1 == k_burn and x is not None:
-                z_burn[sl] = x[2]
-            if S:
-                # sign-free distance to each core: |q.s| large <=> close
-                dots = np.abs(stable_T.T @ q)  # (S, N)
-                dist = np.sqrt(np.maximum(2.0 - 2.0 * dots, 0.0))
-                inside = dist < radius
-                hit = np.any(inside, axis=0)
-                new = np.where(hit, np.argmax(inside, axis=0), lab)
-                if after:
-                    moved = hit & (lab >= 0) & (new != lab)
-                    if np.any(moved):
-                        np.add.at(counts, (np.flatnonzero(moved) + sl.start, lab[moved]), 1)
-                    assigned = new >= 0
-                    idx = np.flatnonzero(assigned) + sl.start
-                    exposure[idx, new[assigned]] += h
-                    vz_state[idx, new[assigned]] += vm[2, assigned] * h
-                lab = new
-            if out_steps is not None and oi < out_steps.size and k + 1 == out_steps[oi]:
-                q_out[sl, oi] = q.T
-                if x_out is not None:
-                    x_out[sl, oi] = x.T
-                oi += 1
-            if progress is not None and (k + 1) % report == 0:
-                progress.advance(total_units * report / nsteps * N / n)
-        if progress is not None:
-            progress.advance(total_units * (nsteps % report) / nsteps * N / n)
-        finite[sl] = np.all(np.isfinite(q), axis=0)
-        q_final[sl] = q.T
-        x_final[sl] = x.T if x is not None else np.nan
-        labels[sl] = lab
-    if k_burn == 0:
-        z_burn[:] = 0.0
-    v_ax = v_acc / span
-    mean_v, ci = _mean_ci(v_ax)
-    rot, rot_ci = _mean_ci(w_acc / span)
-    sp_, sp_ci = _mean_ci(sin_acc / span)
-    v_disp = (x_final[:, 2] - z_burn) / span if position else np.full(n, np.nan)
+
+def _track_cores(q, lab, stable_T, radius, vz, h, tally: _Tally, offset: int):
+    """New branch labels of the quaternions ``q`` (4, N) (the core entered, else the old
+    label); with ``vz`` (after burn-in) add the escapes, exposure and velocity to ``tally``
+    (rows ``offset + j``)."""
+    # sign-free distance to each core: |q.s| large <=> close
+    dots = np.abs(stable_T.T @ q)  # (S, N)
+    dist = np.sqrt(np.maximum(2.0 - 2.0 * dots, 0.0))
+    inside = dist < radius
+    hit = np.any(inside, axis=0)
+    new = np.where(hit, np.argmax(inside, axis=0), lab)
+    if vz is not None:
+        moved = hit & (lab >= 0) & (new != lab)
+        if np.any(moved):
+            np.add.at(tally.counts, (np.flatnonzero(moved) + offset, lab[moved]), 1)
+        assigned = new >= 0
+        idx = np.flatnonzero(assigned) + offset
+        tally.exposure[idx, new[assigned]] += h
+        tally.v_branch[idx, new[assigned]] += vz[assigned] * h
+    return new
+
+
+def _branches(core: _Cores, tally: _Tally, span: float) -> tuple:
+    """One :class:`Branch` per core: escape rate, first-passage time, time fraction, speed."""
     branches = []
-    for s in range(S):
-        cnt = int(counts[:, s].sum())
-        T = float(exposure[:, s].sum())
+    for s in range(core.count):
+        cnt = int(tally.counts[:, s].sum())
+        T = float(tally.exposure[:, s].sum())
         rate = cnt / T if T > 0 else float("nan")
         lo, hi = rate_interval(cnt, T)
-        frac, fci = _mean_ci(exposure[:, s] / span)
+        frac, fci = _mean_ci(tally.exposure[:, s] / span)
         branches.append(Branch(
-            index=s, quaternion=stable_q[s], v_ax_deterministic=float(v_det[s]), rate=rate,
-            rate_ci=(lo, hi), mfpt=1.0 / rate if rate > 0 else float("inf"),
+            index=s, quaternion=core.quaternions[s], v_ax_deterministic=float(core.v_ax[s]),
+            rate=rate, rate_ci=(lo, hi), mfpt=1.0 / rate if rate > 0 else float("inf"),
             mfpt_ci=(1.0 / hi if hi > 0 else float("inf"), 1.0 / lo if lo > 0 else float("inf")),
             count=cnt, exposure=T, fraction=frac, fraction_ci=fci,
-            v_ax=float(vz_state[:, s].sum() / T) if T > 0 else float("nan")))
-    fast = int(np.argmax(v_det)) if S else None
-    nbad = int(np.sum(~finite))
+            v_ax=float(tally.v_branch[:, s].sum() / T) if T > 0 else float("nan")))
+    return tuple(branches)
+
+
+def _langevin_result(plan: _Plan, core: _Cores, tally: _Tally, dense: _DenseOutput | None,
+                     *, seed, n_chunks: int) -> LangevinResult:
+    """The ensemble statistics of a finished run."""
+    n, span = plan.n, plan.span
+    if plan.k_burn == 0:
+        tally.z_burn[:] = 0.0
+    v_ax = tally.v / span
+    mean_v, ci = _mean_ci(v_ax)
+    rot, rot_ci = _mean_ci(tally.w / span)
+    sp_, sp_ci = _mean_ci(tally.sin / span)
+    v_disp = ((tally.x_final[:, 2] - tally.z_burn) / span if plan.position
+              else np.full(n, np.nan))
+    branches = _branches(core, tally, span)
+    fast = int(np.argmax(core.v_ax)) if core.count else None
+    nbad = int(np.sum(~tally.finite))
     msg = "reached t_end" if nbad == 0 else f"{nbad} of {n} trajectories became non-finite"
     return LangevinResult(
-        success=nbad == 0, message=msg, langevin=xi, Ma=Ma, cos_psi=cos_psi, n=n,
-        t_end=t_end, dt=h, burn_in=burn_in, seed=seed, q_final=_normalise_q(q_final),
-        x_final=x_final, v_ax=v_ax, mean_v_ax=mean_v, mean_v_ax_ci=ci,
-        v_ax_displacement=v_disp, branches=tuple(branches), fast=fast,
-        fraction_fast=None if fast is None else branches[fast].fraction,
+        success=nbad == 0, message=msg, langevin=plan.model.xi, Ma=plan.Ma,
+        cos_psi=plan.cos_psi, n=n, t_end=plan.t_end, dt=plan.h, burn_in=plan.burn_in,
+        seed=seed, q_final=_normalise_q(tally.q_final), x_final=tally.x_final, v_ax=v_ax,
+        mean_v_ax=mean_v, mean_v_ax_ci=ci, v_ax_displacement=v_disp, branches=branches,
+        fast=fast, fraction_fast=None if fast is None else branches[fast].fraction,
         rotation_rate=rot, rotation_rate_ci=rot_ci, sin_precession=sp_,
-        sin_precession_ci=sp_ci, core_radius=radius, labels=labels, t=t_out, q=q_out,
-        x=x_out, equilibria=eqs,
-        stats={"steps": nsteps, "chunks": n_chunks, "chunk": chunk})
+        sin_precession_ci=sp_ci, core_radius=core.radius, labels=tally.labels,
+        t=None if dense is None else dense.t, q=None if dense is None else dense.q,
+        x=None if dense is None else dense.x, equilibria=core.equilibria,
+        stats={"steps": plan.nsteps, "chunks": n_chunks, "chunk": plan.chunk})
 
 
 # ---------------------------------------------------------------------------------------------
@@ -821,6 +1052,16 @@ class WeakOrder:
         ``E f_h - E f = C h^p``, so differences scale as ``h^p``).
     richardson : ndarray (L-1,)
         ``2 E f_h - E f_{2h}`` (first-order Richardson extrapolation).
+
+    Examples
+    --------
+    Returned by :func:`weak_order`:
+
+    >>> from symswim import load_swimmer
+    >>> w = weak_order(load_swimmer("A"), Ma=0.015, cos_psi=0.01, xi=100.0, q0=[0, 0, 0, 1],
+    ...                t_end=8.0, dt_min=0.5, levels=3, n=200)
+    >>> w.dt.tolist(), w.diff.shape, w.richardson.shape
+    ([0.5, 1.0, 2.0], (2,), (2,))
     """
 
     dt: np.ndarray
@@ -838,7 +1079,19 @@ def weak_order(swimmer: Swimmer, *, Ma: float, cos_psi: float, xi: float, q0, t_
     ``l = 0..levels-1``, all driven by the same Brownian path (the normals of a step ``2h``
     are ``(Z_1 + Z_2)/sqrt 2`` of its two half steps), so the differences have small
     variance. ``observable(q)`` maps unit quaternions (4, N) to (N,) (default ``m . B``,
-    the cosine between the moment and the field)."""
+    the cosine between the moment and the field).
+
+    Examples
+    --------
+    Steps 0.5, 1 and 2 on one Brownian path (a small run: the measured order is noisy):
+
+    >>> import math
+    >>> from symswim import load_swimmer
+    >>> w = weak_order(load_swimmer("A"), Ma=0.015, cos_psi=0.01, xi=100.0, q0=[0, 0, 0, 1],
+    ...                t_end=8.0, dt_min=0.5, levels=3, n=200)
+    >>> w.mean.shape, math.isfinite(w.order)
+    ((3,), True)
+    """
     model = Model(swimmer, xi)
     K = 2 ** (levels - 1)
     nblock = int(round(t_end / (dt_min * K)))
@@ -916,6 +1169,16 @@ class XiStudy:
         ``barrier_se``, ``prefactor``, ``xi_used``.
     relaxation : ndarray (S,)
         Slowest deterministic relaxation rate ``|Re lambda|_min`` of each stable branch.
+
+    Examples
+    --------
+    Returned by :func:`xi_study`; its JSON form round-trips (without the runs):
+
+    >>> from symswim import load_swimmer
+    >>> s = xi_study(load_swimmer("A"), Ma=0.015, cos_psi=0.01, xis=[100.0], n=8, t_end=40.0)
+    >>> back = XiStudy.from_dict(s.as_dict())
+    >>> back.xi.tolist(), back.results, back.table().splitlines()[0][:20]
+    ([inf, 100.0], (None, None), '| xi | n x t_end | m')
     """
 
     swimmer: str
@@ -1032,7 +1295,16 @@ def arrhenius_fit(xi, rates, counts, relaxation: float, *, branch: int = 0,
     ``k < rare * relaxation`` (escape rare against the relaxation within the branch).
 
     Returns a dict with ``branch``, ``barrier``, ``barrier_se``, ``prefactor``, ``xi_used``
-    (NaN values if fewer than two points qualify)."""
+    (NaN values if fewer than two points qualify).
+
+    Examples
+    --------
+    Rates falling tenfold per 10 units of ``xi``: the barrier is ``ln(10) / 10``:
+
+    >>> fit = arrhenius_fit([10, 20, 30], [1e-2, 1e-3, 1e-4], [100, 50, 20], relaxation=1.0)
+    >>> round(fit["barrier"], 6), round(fit["prefactor"], 6), fit["xi_used"]
+    (0.230259, 0.1, [10.0, 20.0, 30.0])
+    """
     xi = np.asarray(xi, dtype=float)
     rates = np.asarray(rates, dtype=float)
     counts = np.asarray(counts)
@@ -1061,7 +1333,18 @@ def xi_study(swimmer: Swimmer, *, Ma: float, cos_psi: float, xis, n: int, t_end,
     """Run :func:`langevin` at each Langevin number of ``xis`` (``t_end`` a number or one per
     ``xi``), half of the trajectories started on each stable branch (bistable points only);
     the run at ``xi`` uses the seed ``100003 seed + round(1000 log10 xi) + 50000``.
-    See :class:`XiStudy`."""
+    See :class:`XiStudy`.
+
+    Examples
+    --------
+    The deterministic limit and two Langevin numbers at swimmer A's bistable marked point:
+
+    >>> from symswim import load_swimmer
+    >>> s = xi_study(load_swimmer("A"), Ma=0.015, cos_psi=0.01, xis=[30.0, 100.0], n=8,
+    ...              t_end=40.0)
+    >>> s.xi.tolist(), s.fast, s.rates.shape
+    ([inf, 30.0, 100.0], 1, (3, 2))
+    """
     from .equilibria import solve
 
     eqs = solve(swimmer, float(Ma), float(cos_psi))
@@ -1071,7 +1354,6 @@ def xi_study(swimmer: Swimmer, *, Ma: float, cos_psi: float, xis, n: int, t_end,
                          f"{len(stable)} stable equilibria")
     v_det = np.array([e.v_ax for e in stable])
     fast = int(np.argmax(v_det))
-    slow = 1 - fast
     relax = np.array([float(np.min(np.abs(np.real(e.eigenvalues)))) for e in stable])
     xis = [float(x) for x in xis]
     if include_deterministic and math.inf not in xis:
@@ -1079,22 +1361,13 @@ def xi_study(swimmer: Swimmer, *, Ma: float, cos_psi: float, xis, n: int, t_end,
     t_ends = np.broadcast_to(np.asarray(t_end, dtype=float),
                              (len([x for x in xis if math.isfinite(x)]),))
     q0 = np.array([stable[k % 2].quaternion for k in range(n)])
-    K = len(xis)
-    out = dict(mean=np.full(K, np.nan), mci=np.full((K, 2), np.nan), rates=np.zeros((K, 2)),
-               rci=np.zeros((K, 2, 2)), counts=np.zeros((K, 2), dtype=int),
-               vb=np.full((K, 2), np.nan), ff=np.full(K, np.nan), ffci=np.full((K, 2), np.nan),
-               vl=np.full(K, np.nan), vlci=np.full((K, 2), np.nan))
+    rows = _StudyRows.empty(len(xis))
     results = []
     j = 0
     for k, xi in enumerate(xis):
         if math.isinf(xi):
             results.append(None)
-            out["mean"][k] = v_det.mean()
-            out["mci"][k] = (v_det.mean(), v_det.mean())
-            out["vb"][k] = v_det
-            # no switching: once on the fast branch the swimmer keeps its speed
-            out["vl"][k] = v_det[fast]
-            out["vlci"][k] = (v_det[fast], v_det[fast])
+            rows.deterministic(k, v_det, fast)
             continue
         # the seed depends on xi itself, so adding a point leaves the others unchanged
         r = langevin(swimmer, Ma=Ma, cos_psi=cos_psi, xi=xi, n=n, t_end=float(t_ends[j]),
@@ -1102,39 +1375,85 @@ def xi_study(swimmer: Swimmer, *, Ma: float, cos_psi: float, xis, n: int, t_end,
                      burn_in=0.0, progress=progress)
         j += 1
         results.append(r)
-        out["mean"][k] = r.mean_v_ax
-        out["mci"][k] = r.mean_v_ax_ci
+        rows.measured(k, r, fast)
+    xi_arr = np.array(xis)
+    arr = tuple(arrhenius_fit(xi_arr, rows.rates[:, b], rows.counts[:, b], relax[b],
+                              branch=b) for b in range(2))
+    return XiStudy(swimmer=swimmer.name, Ma=float(Ma), cos_psi=float(cos_psi), xi=xi_arr,
+                   results=tuple(results), v_det=v_det, fast=fast, arrhenius=arr,
+                   relaxation=relax,
+                   **{f.name: getattr(rows, f.name) for f in dataclasses.fields(rows)})
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _StudyRows:
+    """The per-``xi`` columns of an :class:`XiStudy` (same names), filled row by row in
+    place."""
+
+    mean_v_ax: np.ndarray
+    mean_v_ax_ci: np.ndarray
+    rates: np.ndarray
+    rates_ci: np.ndarray
+    counts: np.ndarray
+    v_branch: np.ndarray
+    fraction_fast: np.ndarray
+    fraction_fast_ci: np.ndarray
+    v_long: np.ndarray
+    v_long_ci: np.ndarray
+
+    @classmethod
+    def empty(cls, K: int) -> _StudyRows:
+        return cls(mean_v_ax=np.full(K, np.nan), mean_v_ax_ci=np.full((K, 2), np.nan),
+                   rates=np.zeros((K, 2)), rates_ci=np.zeros((K, 2, 2)),
+                   counts=np.zeros((K, 2), dtype=int), v_branch=np.full((K, 2), np.nan),
+                   fraction_fast=np.full(K, np.nan), fraction_fast_ci=np.full((K, 2), np.nan),
+                   v_long=np.full(K, np.nan), v_long_ci=np.full((K, 2), np.nan))
+
+    def deterministic(self, k: int, v_det, fast: int):
+        """Row ``k`` in the deterministic limit (no switching: once on the fast branch the
+        swimmer keeps its speed)."""
+        self.mean_v_ax[k] = v_det.mean()
+        self.mean_v_ax_ci[k] = (v_det.mean(), v_det.mean())
+        self.v_branch[k] = v_det
+        self.v_long[k] = v_det[fast]
+        self.v_long_ci[k] = (v_det[fast], v_det[fast])
+
+    def measured(self, k: int, r: LangevinResult, fast: int):
+        """Row ``k`` from the run ``r``: rates per branch, and the long-run fraction on the fast
+        branch from the two-state balance (interval from the rate intervals' extremes)."""
+        slow = 1 - fast
+        self.mean_v_ax[k] = r.mean_v_ax
+        self.mean_v_ax_ci[k] = r.mean_v_ax_ci
         for b in r.branches:
-            out["rates"][k, b.index] = b.rate
-            out["rci"][k, b.index] = b.rate_ci
-            out["counts"][k, b.index] = b.count
-            out["vb"][k, b.index] = b.v_ax
-        ks, kf = out["rates"][k, slow], out["rates"][k, fast]
-        (ksl, ksh), (kfl, kfh) = out["rci"][k, slow], out["rci"][k, fast]
+            self.rates[k, b.index] = b.rate
+            self.rates_ci[k, b.index] = b.rate_ci
+            self.counts[k, b.index] = b.count
+            self.v_branch[k, b.index] = b.v_ax
+        ks, kf = self.rates[k, slow], self.rates[k, fast]
+        (ksl, ksh), (kfl, kfh) = self.rates_ci[k, slow], self.rates_ci[k, fast]
         if ks + kf > 0:
             pf = ks / (ks + kf)
             lo = ksl / (ksl + kfh) if ksl + kfh > 0 else 0.0
             hi = ksh / (ksh + kfl) if ksh + kfl > 0 else 1.0
-            out["ff"][k], out["ffci"][k] = pf, (lo, hi)
-            vf, vs = out["vb"][k, fast], out["vb"][k, slow]
-            out["vl"][k] = pf * vf + (1 - pf) * vs
-            ends = sorted([lo * vf + (1 - lo) * vs, hi * vf + (1 - hi) * vs])
-            out["vlci"][k] = ends
-    xi_arr = np.array(xis)
-    arr = tuple(arrhenius_fit(xi_arr, out["rates"][:, b], out["counts"][:, b], relax[b],
-                              branch=b) for b in range(2))
-    return XiStudy(swimmer=swimmer.name, Ma=float(Ma), cos_psi=float(cos_psi), xi=xi_arr,
-                   results=tuple(results), v_det=v_det, fast=fast, mean_v_ax=out["mean"],
-                   mean_v_ax_ci=out["mci"], rates=out["rates"], rates_ci=out["rci"],
-                   counts=out["counts"], v_branch=out["vb"], fraction_fast=out["ff"],
-                   fraction_fast_ci=out["ffci"], v_long=out["vl"], v_long_ci=out["vlci"],
-                   arrhenius=arr, relaxation=relax)
+            self.fraction_fast[k], self.fraction_fast_ci[k] = pf, (lo, hi)
+            vf, vs = self.v_branch[k, fast], self.v_branch[k, slow]
+            self.v_long[k] = pf * vf + (1 - pf) * vs
+            self.v_long_ci[k] = sorted([lo * vf + (1 - lo) * vs, hi * vf + (1 - hi) * vs])
 
 
 def stepout_mason(swimmer: Swimmer, cos_psi: float, *, hi: float | None = None,
                   tol: float = 1e-6) -> float:
     """Largest ``Ma`` with a stable equilibrium at ``cos_psi`` (bisection on
-    ``solve(...).stable_count``, starting below ``sigma1``, which bounds every equilibrium)."""
+    ``solve(...).stable_count``, starting below ``sigma1``, which bounds every equilibrium).
+
+    Examples
+    --------
+    At ``cos psi = 0`` swimmer A steps out at ``Ma = sigma1``:
+
+    >>> from symswim import load_swimmer
+    >>> round(stepout_mason(load_swimmer("A"), 0.0, tol=1e-4), 4)
+    0.0333
+    """
     from .equilibria import solve
 
     lo = 0.0
@@ -1155,7 +1474,15 @@ def helix_comparison(swimmer: Swimmer, *, xis, ratios, n: int, t_end: float,
     """Forced rotation rate, precession angle and speed against ``Ma / Ma_stepout`` for each
     ``xi`` (the observables of Tripathi et al. 2025), from uniformly random starts with a
     burn-in of ``0.3 t_end``. Returns one dict per ``xi`` (``rotation`` is the mean
-    rotation rate divided by ``Ma``)."""
+    rotation rate divided by ``Ma``).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> rows = helix_comparison(load_swimmer("A"), xis=[100.0], ratios=[0.5], n=8, t_end=40.0)
+    >>> len(rows), rows[0]["ratio"], round(rows[0]["Ma_stepout"], 4)
+    (1, [0.5], 0.0333)
+    """
     ma_so = stepout_mason(swimmer, cos_psi)
     rows = []
     for j, xi in enumerate(xis):
@@ -1217,6 +1544,19 @@ class SizeLimit:
         speed on it ``>= (1 - speed_fraction)`` times the deterministic one; ``T`` [K].
     xi_speed, xi_escape : float
         ``xi`` needed by each criterion separately.
+
+    Examples
+    --------
+    Returned by :func:`smallest_size` (see there):
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.rig import Rig
+    >>> from symswim.swimmer import Physical
+    >>> study = xi_study(load_swimmer("A"), Ma=0.015, cos_psi=0.01, xis=[3.0], n=8, t_end=30.0)
+    >>> rig = Rig(field_max=12e-3, frequency_max=100.0, sample_rate=1e3)
+    >>> lim = smallest_size(study, Physical(length=2e-6, moment=4e-14), rig, operation_time=1.0)
+    >>> lim.frequency <= 100.0 * (1 + 1e-12), lim.operation_time
+    (True, 1.0)
     """
 
     field: float
@@ -1244,6 +1584,22 @@ def smallest_size(study: XiStudy, physical, rig, *, operation_time: float,
     ``xi`` from which on every larger one meets it); the escape criterion ``k_fast(xi) t_c
     < 1 / t_op`` uses the 95 % upper bound of the measured rates where it suffices, otherwise
     the Arrhenius fit of the fast branch (extrapolation, stated in ``criterion``).
+
+    Examples
+    --------
+    The operating field is the rig's largest at which ``Ma = 0.015`` stays below its 100 Hz:
+
+    >>> import math
+    >>> from symswim import load_swimmer
+    >>> from symswim.rig import Rig
+    >>> from symswim.swimmer import Physical
+    >>> study = xi_study(load_swimmer("A"), Ma=0.015, cos_psi=0.01, xis=[3.0], n=8, t_end=30.0)
+    >>> ph = Physical(length=2e-6, moment=4e-14)
+    >>> rig = Rig(field_max=12e-3, frequency_max=100.0, sample_rate=1e3)
+    >>> lim = smallest_size(study, ph, rig, operation_time=1.0)
+    >>> mu = 4e-14 / (2e-6) ** 3
+    >>> math.isclose(lim.field, 2 * math.pi * 100.0 * ph.viscosity / (mu * 0.015))
+    True
     """
     mu = physical.moment / physical.length**3
     eta = physical.viscosity

@@ -75,6 +75,12 @@ class Protocol:
         Lab-frame field [T] (``z`` the rotation axis).
     metadata : dict
         ``# key = value`` comments of the file (strings).
+
+    Examples
+    --------
+    >>> p = Protocol(t=[0.0, 0.1], B=[[5e-3, 0.0, 0.0], [0.0, 5e-3, 0.0]])
+    >>> p.duration, p.magnitude.tolist(), p.to_csv().splitlines()[0]
+    (0.1, [0.005, 0.005], 't_s,Bx_T,By_T,Bz_T')
     """
 
     t: np.ndarray
@@ -134,7 +140,20 @@ class Protocol:
 
 
 def read_protocol(path) -> Protocol:
-    """Read a protocol CSV (header ``t_s,Bx_T,By_T,Bz_T``; ``#`` comments before it)."""
+    """Read a protocol CSV (header ``t_s,Bx_T,By_T,Bz_T``; ``#`` comments before it).
+
+    Examples
+    --------
+    A protocol round-trips through its file without loss:
+
+    >>> import os, tempfile
+    >>> import numpy as np
+    >>> p = Protocol(t=[0.0, 0.1], B=[[5e-3, 0.0, 0.0], [0.0, 5e-3, 0.0]], metadata={"a": "1"})
+    >>> path = p.save(os.path.join(tempfile.mkdtemp(), "p.csv"))
+    >>> back = read_protocol(path)
+    >>> bool(np.array_equal(back.B, p.B)), back.metadata
+    (True, {'a': '1'})
+    """
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -195,7 +214,19 @@ def _check_rate(sample_rate):
 
 def field_factors(physical, Ma, *, field: float, frequency_max: float | None) -> np.ndarray:
     """``b_k = min(1, Ma_c / Ma_k)``: the field (in units of ``field``) that keeps every
-    interval's frequency at or below ``frequency_max`` (all ones without a limit)."""
+    interval's frequency at or below ``frequency_max`` (all ones without a limit).
+
+    Examples
+    --------
+    With the frequency capped at that of ``Ma = 0.015``, the interval at ``Ma = 0.03`` runs at
+    half the field:
+
+    >>> from symswim.swimmer import Physical
+    >>> ph = Physical(length=2e-5, moment=1e-12)
+    >>> f_max = ph.frequency(5e-3, 0.015)
+    >>> field_factors(ph, [0.01, 0.03], field=5e-3, frequency_max=f_max).round(12).tolist()
+    [1.0, 0.5]
+    """
     Ma = np.asarray(Ma, dtype=float)
     if frequency_max is None:
         return np.ones_like(Ma)
@@ -230,6 +261,17 @@ def from_schedule(physical, *, t, Ma, cos_psi, field: float, sample_rate: float,
         by ``1 / b_k``: in the time ``s = int |B| dt |m| / (eta l^3)`` the dynamics are those
         of the schedule (docs/units.md), so the same non-dimensional trajectory is followed
         within the limit. The phase turned per interval, ``Ma_k (t_k+1 - t_k)``, is unchanged.
+
+    Examples
+    --------
+    Two intervals of 50 ``t_c`` each, sampled at 100 Hz:
+
+    >>> from symswim.swimmer import Physical
+    >>> ph = Physical(length=2e-5, moment=1e-12)
+    >>> p = from_schedule(ph, t=[0, 50, 100], Ma=[0.01, 0.02], cos_psi=[0.0, 0.5], field=5e-3,
+    ...                   sample_rate=100)
+    >>> round(p.duration / ph.scaling(5e-3).time, 9), p.t.size
+    (100.0, 18)
     """
     _check_rate(sample_rate)
     sc = physical.scaling(field)
@@ -272,7 +314,18 @@ def from_schedule(physical, *, t, Ma, cos_psi, field: float, sample_rate: float,
 def constant(physical, *, field: float, frequency: float, cos_psi: float, duration: float,
              sample_rate: float, metadata=None) -> Protocol:
     """A constant driving: ``field`` [T] rotating at ``frequency`` [Hz] on the cone
-    ``cos psi`` for ``duration`` [s]."""
+    ``cos psi`` for ``duration`` [s].
+
+    Examples
+    --------
+    Illustrative physical data (``l = 20 um``, ``|m| = 1e-12 A m^2``, water) at 5 mT:
+
+    >>> from symswim.swimmer import Physical
+    >>> ph = Physical(length=2e-5, moment=1e-12)
+    >>> p = constant(ph, field=5e-3, frequency=1.5, cos_psi=0.01, duration=2.0, sample_rate=200)
+    >>> p.t.size, p.duration, p.metadata["Ma"]  # doctest: +ELLIPSIS
+    (401, 2.0, '0.0151...')
+    """
     if not (math.isfinite(duration) and duration > 0):
         raise InputError(f"the duration must be positive, got {duration!r}")
     Ma = physical.mason(field, frequency)
@@ -290,7 +343,26 @@ def from_transition(result, physical, *, field: float, sample_rate: float, hold:
     its control ``(result.t, result.Ma, result.cos_psi)`` at ``field`` [T], then ``hold``
     seconds at the operating point ``(Ma0, cos psi0)``. ``q0`` (the source equilibrium) is
     written to the metadata. ``frequency_max``: see :func:`from_schedule` (the field is
-    reduced where the frequency would exceed it; the hold keeps its length in seconds)."""
+    reduced where the frequency would exceed it; the hold keeps its length in seconds).
+
+    Examples
+    --------
+    Any object with the control ``t, Ma, cos_psi`` and the ``endpoints`` of a transition
+    works; here a hand-made two-interval control from swimmer A's marked point (a designed
+    one, from :func:`~symswim.transition.design_transition`, takes seconds):
+
+    >>> from types import SimpleNamespace
+    >>> from symswim import load_swimmer
+    >>> from symswim.swimmer import Physical
+    >>> from symswim.transition import endpoints
+    >>> ph = Physical(length=2e-5, moment=1e-12)
+    >>> ends = endpoints(load_swimmer("A"), Ma=0.015, cos_psi=0.01, to="faster")
+    >>> control = SimpleNamespace(t=[0.0, 40.0, 80.0], Ma=[0.03, 0.015], cos_psi=[0.3, 0.01],
+    ...                           endpoints=ends)
+    >>> p = from_transition(control, ph, field=5e-3, sample_rate=1000, hold=0.1)
+    >>> p.metadata["to"], p.metadata["hold_s"], len(p.metadata["q0"].split(","))
+    ('faster', '0.1', 4)
+    """
     if not (math.isfinite(hold) and hold >= 0):
         raise InputError(f"the hold must be >= 0 s, got {hold!r}")
     t = np.asarray(result.t, dtype=float)
@@ -347,6 +419,18 @@ class Playback:
     equilibria : EquilibriumSet
         At the final driving.
     window_s : float
+
+    Examples
+    --------
+    Returned by :func:`play`; its JSON keys:
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.swimmer import Physical
+    >>> ph = Physical(length=2e-5, moment=1e-12)
+    >>> p = constant(ph, field=5e-3, frequency=1.5, cos_psi=0.01, duration=0.5, sample_rate=200)
+    >>> r = play(p, load_swimmer("A").with_physical(ph))
+    >>> sorted(k for k in r.as_dict() if k.endswith("_m_per_s") or k == "q_final")
+    ['q_final', 'speed_m_per_s']
     """
 
     success: bool
@@ -385,7 +469,17 @@ class Playback:
 def final_driving(protocol: Protocol, physical, *, window: int | None = None):
     """``(field_T, frequency_Hz, cos_psi, Ma)`` of the last samples: the mean ``|B|`` and
     ``cos psi`` and the slope of the unwrapped phase (least squares) over the last
-    ``window`` samples (default: the last 5 %, at least 3)."""
+    ``window`` samples (default: the last 5 %, at least 3).
+
+    Examples
+    --------
+    >>> from symswim.swimmer import Physical
+    >>> ph = Physical(length=2e-5, moment=1e-12)
+    >>> p = constant(ph, field=5e-3, frequency=1.5, cos_psi=0.01, duration=2.0, sample_rate=200)
+    >>> B, f, cp, Ma = final_driving(p, ph)
+    >>> round(B, 9), round(f, 9), round(cp, 9)
+    (0.005, 1.5, 0.01)
+    """
     n = protocol.t.size
     w = max(3, n // 20) if window is None else max(2, int(window))
     w = min(w, n)
@@ -461,69 +555,36 @@ def play(protocol: Protocol, swimmer, *, q0=None, rtol: float = 1e-9, atol: floa
     window : float, optional
         The end state must also be within ``tol`` this long [s] before the end (default 10 %
         of the duration); the speed is averaged over the same window.
-    """
-    import casadi as ca
 
+    Returns
+    -------
+    Playback
+
+    Examples
+    --------
+    Started on a stable equilibrium of swimmer A at its own driving, the swimmer stays there:
+
+    >>> from symswim import load_swimmer, solve
+    >>> from symswim.swimmer import Physical
+    >>> ph = Physical(length=2e-5, moment=1e-12)
+    >>> A = load_swimmer("A").with_physical(ph)
+    >>> eq = solve(A, 0.015, 0.01).stable[0]
+    >>> p = constant(ph, field=5e-3, frequency=ph.frequency(5e-3, 0.015), cos_psi=0.01,
+    ...              duration=2.0, sample_rate=200)
+    >>> r = play(p, A, q0=eq.quaternion)
+    >>> r.converged_to, r.message
+    (0, 'settled on stable equilibrium #0')
+    """
     from .dynamics import classify
     from .equilibria import solve
-    from .symbolic import rot_to_quat
 
     ph = swimmer.physical
     if ph is None:
         raise InputError(f"swimmer {swimmer.name!r} has no [physical] table (length, moment): "
                          "a protocol in SI units cannot be played on it")
-    if q0 is None and "q0" in protocol.metadata:
-        try:
-            q0 = [float(v) for v in protocol.metadata["q0"].split(",")]
-        except ValueError:
-            raise InputError("the protocol's q0 metadata is not 4 numbers") from None
-    q0 = np.array([0.0, 0.0, 0.0, 1.0] if q0 is None else q0, dtype=float).reshape(-1)
-    if q0.shape != (4,) or not np.all(np.isfinite(q0)) or np.linalg.norm(q0) < 1e-12:
-        raise InputError("q0 must be 4 finite numbers, not all zero")
-    q0 = q0 / np.linalg.norm(q0)
-    mag = protocol.magnitude
-    B0 = float(np.max(mag))
-    if not B0 > 0:
-        raise InputError("the protocol's field is zero throughout")
-    sc = ph.scaling(B0)
-    tau = (protocol.t - protocol.t[0]) / sc.time
-    phi = protocol.phase
-    with np.errstate(invalid="ignore", divide="ignore"):
-        psi = np.arccos(np.clip(protocol.B[:, 2] / mag, -1, 1))
-    psi = np.where(mag > 0, psi, 0.0)
-    polar = np.column_stack([mag / B0, psi, phi])
-    dt = np.diff(tau)
-    slope = np.diff(polar, axis=0) / dt[:, None]  # linear in (|B|, psi, phi) between samples
-    U = np.column_stack([polar[:-1], slope, tau[:-1]]).T
-    # S0 = R0^T = Q0 R3(-phi0)
-    S0 = quat_to_rot_np(q0) @ _rz(-phi[0])
-    p0 = rot_to_quat(S0)
-    dae = _player(swimmer)
-    # output on a refined grid: >= 32 points per field turn (at most 16 per sample)
-    dphi = np.abs(np.diff(phi))
-    r = int(np.clip(math.ceil(float(np.max(dphi, initial=0.0)) / (2 * math.pi / 32)), 1, 16))
-    if r > 1:
-        frac = np.arange(1, r + 1) / r
-        tau_out = (tau[:-1, None] + dt[:, None] * frac[None, :]).reshape(-1)
-        U = np.repeat(U, r, axis=1)
-    else:
-        tau_out = tau[1:]
-    F = ca.integrator("protocol", "cvodes", dae, 0.0, tau_out,
-                      {"abstol": atol, "reltol": rtol, "max_num_steps": 100000})
-    try:
-        out = F(x0=np.concatenate([p0, np.zeros(3)]), u=U)
-    except RuntimeError as exc:
-        raise SolverError(f"the integration of the protocol failed: {str(exc).splitlines()[0]}"
-                          ) from None
-    X = np.column_stack([np.concatenate([p0, np.zeros(3)]), np.asarray(out["xf"])]).T
-    tau_all = np.concatenate([[tau[0]], tau_out])
-    phi_all = np.interp(tau_all, tau, phi)  # linear between samples, as in the ODE
-    qs = np.empty((tau_all.size, 4))
-    for k in range(tau_all.size):
-        Q = quat_to_rot_np(X[k, :4]) @ _rz(phi_all[k])
-        qs[k] = rot_to_quat(Q)
-    t_all = protocol.t[0] + tau_all * sc.time
-    x_m = X[:, 4:] * ph.length
+    q0 = _start_quaternion(protocol, q0)
+    track = _integrate_protocol(protocol, swimmer, q0, rtol=rtol, atol=atol)
+    t_all, qs, x_m = track.t_s, track.q, track.x_m
     Bf, ff, cpf, Maf = final_driving(protocol, ph)
     eqs = solve(swimmer, Maf, cpf)
     T = protocol.duration
@@ -540,5 +601,77 @@ def play(protocol: Protocol, swimmer, *, q0=None, rtol: float = 1e-9, atol: floa
     conv = None if label < 0 else label
     msg = (f"settled on stable equilibrium #{conv}" if conv is not None
            else "did not settle on a stable equilibrium within the tolerance")
-    return Playback(True, msg, t_all, qs, x_m, qs[-1], x_m[-1], Maf, cpf, Bf, ff,
-                    conv, dist, speed, eqs, win, int(protocol.t.size))
+    return Playback(success=True, message=msg, t_s=t_all, q=qs, x_m=x_m, q_final=qs[-1],
+                    x_final_m=x_m[-1], Ma=Maf, cos_psi=cpf, field_T=Bf, frequency_Hz=ff,
+                    converged_to=conv, distance=dist, speed_m_per_s=speed, equilibria=eqs,
+                    window_s=win, samples=int(protocol.t.size))
+
+
+def _start_quaternion(protocol: Protocol, q0) -> np.ndarray:
+    """The unit start quaternion: ``q0``, else the file's ``q0`` metadata, else identity."""
+    if q0 is None and "q0" in protocol.metadata:
+        try:
+            q0 = [float(v) for v in protocol.metadata["q0"].split(",")]
+        except ValueError:
+            raise InputError("the protocol's q0 metadata is not 4 numbers") from None
+    q0 = np.array([0.0, 0.0, 0.0, 1.0] if q0 is None else q0, dtype=float).reshape(-1)
+    if q0.shape != (4,) or not np.all(np.isfinite(q0)) or np.linalg.norm(q0) < 1e-12:
+        raise InputError("q0 must be 4 finite numbers, not all zero")
+    return q0 / np.linalg.norm(q0)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _Track:
+    """A played protocol: times [s], quaternions ``Q = R^T R3(phi)`` and lab positions [m]."""
+
+    t_s: np.ndarray
+    q: np.ndarray
+    x_m: np.ndarray
+
+
+def _integrate_protocol(protocol: Protocol, swimmer, q0, *, rtol, atol) -> _Track:
+    """Integrate the lab-frame dynamics (CVODES) with ``(|B|, psi, phi)`` linear between
+    samples, on a grid of at least 32 outputs per field turn (at most 16 per sample)."""
+    import casadi as ca
+
+    from .symbolic import rot_to_quat
+
+    ph = swimmer.physical
+    mag = protocol.magnitude
+    B0 = float(np.max(mag))
+    if not B0 > 0:
+        raise InputError("the protocol's field is zero throughout")
+    sc = ph.scaling(B0)
+    tau = (protocol.t - protocol.t[0]) / sc.time
+    phi = protocol.phase
+    with np.errstate(invalid="ignore", divide="ignore"):
+        psi = np.arccos(np.clip(protocol.B[:, 2] / mag, -1, 1))
+    psi = np.where(mag > 0, psi, 0.0)
+    polar = np.column_stack([mag / B0, psi, phi])
+    dt = np.diff(tau)
+    slope = np.diff(polar, axis=0) / dt[:, None]  # linear in (|B|, psi, phi) between samples
+    U = np.column_stack([polar[:-1], slope, tau[:-1]]).T
+    # S0 = R0^T = Q0 R3(-phi0)
+    p0 = rot_to_quat(quat_to_rot_np(q0) @ _rz(-phi[0]))
+    dphi = np.abs(np.diff(phi))
+    r = int(np.clip(math.ceil(float(np.max(dphi, initial=0.0)) / (2 * math.pi / 32)), 1, 16))
+    if r > 1:
+        frac = np.arange(1, r + 1) / r
+        tau_out = (tau[:-1, None] + dt[:, None] * frac[None, :]).reshape(-1)
+        U = np.repeat(U, r, axis=1)
+    else:
+        tau_out = tau[1:]
+    F = ca.integrator("protocol", "cvodes", _player(swimmer), 0.0, tau_out,
+                      {"abstol": atol, "reltol": rtol, "max_num_steps": 100000})
+    try:
+        out = F(x0=np.concatenate([p0, np.zeros(3)]), u=U)
+    except RuntimeError as exc:
+        raise SolverError(f"the integration of the protocol failed: {str(exc).splitlines()[0]}"
+                          ) from None
+    X = np.column_stack([np.concatenate([p0, np.zeros(3)]), np.asarray(out["xf"])]).T
+    tau_all = np.concatenate([[tau[0]], tau_out])
+    phi_all = np.interp(tau_all, tau, phi)  # linear between samples, as in the ODE
+    qs = np.empty((tau_all.size, 4))
+    for k in range(tau_all.size):
+        qs[k] = rot_to_quat(quat_to_rot_np(X[k, :4]) @ _rz(phi_all[k]))
+    return _Track(t_s=protocol.t[0] + tau_all * sc.time, q=qs, x_m=X[:, 4:] * ph.length)
