@@ -24,6 +24,7 @@ from types import MappingProxyType
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .errors import AsymmetryWarning, InputError
 
@@ -167,6 +168,18 @@ class Physical:
 
     Values are validated on construction: positive and finite (the centres: 3 finite
     numbers); a violation raises :class:`InputError` with one line.
+
+    Examples
+    --------
+    A 20 µm swimmer with a moment of 1e-12 A m^2 in water, driven by 5 mT at 20 Hz:
+
+    >>> p = Physical(length=20e-6, moment=1e-12)
+    >>> p.viscosity
+    0.0010016
+    >>> round(p.mason(5e-3, 20.0), 4)
+    0.2014
+    >>> round(p.frequency(5e-3, p.mason(5e-3, 20.0)), 6)
+    20.0
     """
 
     length: float
@@ -275,6 +288,23 @@ class Swimmer:
     physical : Physical or None
         Physical (SI) data from the optional ``[physical]`` table: length, moment, viscosity,
         ... (see :class:`Physical`); ``None`` for a purely non-dimensional swimmer.
+
+    Examples
+    --------
+    >>> sw = load_swimmer("A")
+    >>> sw
+    Swimmer(name='A', magnetisation=[0.6755, -0.7369, 0.0245])
+    >>> sw.M22.shape
+    (3, 3)
+
+    A toy swimmer from its mobility blocks (the magnetisation is normalised):
+
+    >>> import numpy as np
+    >>> toy = Swimmer.from_mobility(np.zeros((3, 3)), np.eye(3), [1, 1, 0], name="toy")
+    >>> toy
+    Swimmer(name='toy', magnetisation=[0.7071, 0.7071, 0.0000])
+    >>> toy.with_magnetisation([0, 0, 2]).magnetisation.tolist()
+    [0.0, 0.0, 1.0]
     """
 
     name: str
@@ -302,13 +332,44 @@ class Swimmer:
 
     # -- constructors -------------------------------------------------------------------
     @classmethod
-    def from_drag(cls, D11, D12, D22, magnetisation, *, name="swimmer", source="",
-                  symmetrise=False, magnetisations=None, metadata=None) -> Swimmer:
+    def from_drag(cls, D11: ArrayLike, D12: ArrayLike, D22: ArrayLike, magnetisation: ArrayLike,
+                  *, name: str = "swimmer", source: str = "", symmetrise: bool = False,
+                  magnetisations: Mapping[str, ArrayLike] | None = None,
+                  metadata: Mapping[str, Any] | None = None) -> Swimmer:
         """Swimmer from non-dimensional drag blocks; ``M = (D^-1 + D^-T)/2``.
 
         ``D11`` and ``D22`` must be symmetric up to :data:`SYMMETRY_TOLERANCE` (an
         :class:`AsymmetryWarning` is issued above round-off unless ``symmetrise`` is true) and
         the symmetrised 6x6 drag matrix positive definite.
+
+        Parameters
+        ----------
+        D11, D12, D22 : array_like (3, 3)
+            Non-dimensional drag blocks (units ``eta l``, ``eta l^2``, ``eta l^3``).
+        magnetisation : array_like (3,)
+            Magnetic moment direction in the body frame (normalised here).
+        name, source : str
+            Identification and provenance.
+        symmetrise : bool
+            Symmetrise ``D11`` and ``D22`` silently (no :class:`AsymmetryWarning`).
+        magnetisations : mapping of str to array_like, optional
+            Named alternative magnetisations.
+        metadata : mapping, optional
+            Other tables to keep (``geometry``, ``scales``, ...).
+
+        Returns
+        -------
+        Swimmer
+
+        Examples
+        --------
+        A sphere of radius 1/2 (``D11 = 3 pi``, ``D22 = pi``, no coupling):
+
+        >>> import numpy as np
+        >>> sw = Swimmer.from_drag(3 * np.pi * np.eye(3), np.zeros((3, 3)), np.pi * np.eye(3),
+        ...                        [0, 0, 1], name="sphere")
+        >>> round(float(sw.M22[0, 0] * np.pi), 12)
+        1.0
         """
         D11 = _matrix(D11, "D11")
         D12 = _matrix(D12, "D12")
@@ -324,9 +385,34 @@ class Swimmer:
                           drag=(D11, D12, D22))
 
     @classmethod
-    def from_mobility(cls, M12, M22, magnetisation, *, M11=None, name="swimmer", source="",
-                      symmetrise=False, magnetisations=None, metadata=None) -> Swimmer:
-        """Swimmer from non-dimensional mobility blocks (``M11`` optional)."""
+    def from_mobility(cls, M12: ArrayLike, M22: ArrayLike, magnetisation: ArrayLike, *,
+                      M11: ArrayLike | None = None, name: str = "swimmer", source: str = "",
+                      symmetrise: bool = False,
+                      magnetisations: Mapping[str, ArrayLike] | None = None,
+                      metadata: Mapping[str, Any] | None = None) -> Swimmer:
+        """Swimmer from non-dimensional mobility blocks (``M11`` optional).
+
+        Parameters
+        ----------
+        M12, M22 : array_like (3, 3)
+            Coupling and rotational mobility blocks; ``M22`` symmetric positive definite.
+        magnetisation : array_like (3,)
+            Magnetic moment direction in the body frame (normalised here).
+        M11 : array_like (3, 3), optional
+            Translational block; if given the whole 6x6 mobility must be positive definite.
+        name, source, symmetrise, magnetisations, metadata
+            As in :meth:`from_drag`.
+
+        Returns
+        -------
+        Swimmer
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> Swimmer.from_mobility(np.zeros((3, 3)), np.eye(3), [0, 3, 4]).magnetisation.tolist()
+        [0.0, 0.6, 0.8]
+        """
         M12 = _matrix(M12, "M12")
         M22 = _matrix(M22, "M22")
         _check_symmetric(M22, "M22", quiet=symmetrise)
@@ -352,7 +438,7 @@ class Swimmer:
                    metadata=MappingProxyType(dict(metadata or {})))
 
     # -- derived ------------------------------------------------------------------------
-    def with_magnetisation(self, magnetisation) -> Swimmer:
+    def with_magnetisation(self, magnetisation: ArrayLike | str) -> Swimmer:
         """The same body with another magnetisation: a vector, or the name of an alternative."""
         if isinstance(magnetisation, str):
             if magnetisation not in self.magnetisations:
@@ -410,7 +496,7 @@ class Swimmer:
             data["physical"] = self.physical.to_dict()
         return _dump_toml(data)
 
-    def save(self, path) -> Path:
+    def save(self, path: str | Path) -> Path:
         """Write :meth:`to_toml` to ``path`` atomically (see :mod:`symswim.files`: no partial
         file on failure, no planted symlink followed)."""
         from .files import atomic_write_text
@@ -425,13 +511,24 @@ def _dump_toml(data: Mapping[str, Any]) -> str:
 
 
 def swimmer_names() -> list[str]:
-    """Names of the swimmers shipped in ``problems/swimmers``."""
+    """Names of the swimmers shipped in ``problems/swimmers``.
+
+    Returns
+    -------
+    list of str
+        The names :func:`load_swimmer` accepts besides file paths, sorted.
+
+    Examples
+    --------
+    >>> swimmer_names()
+    ['A', 'B', 'meshkati2014', 'morozov2017-122.7', 'morozov2017-90']
+    """
     from . import problems
 
     return problems.swimmer_names()
 
 
-def load_swimmer(spec: str | Path, *, magnetisation=None) -> Swimmer:
+def load_swimmer(spec: str | Path, *, magnetisation: ArrayLike | str | None = None) -> Swimmer:
     """Load a swimmer by shipped name (see :func:`swimmer_names`) or from a TOML file.
 
     Parameters
@@ -442,6 +539,24 @@ def load_swimmer(spec: str | Path, *, magnetisation=None) -> Swimmer:
     magnetisation : sequence of 3 floats or str, optional
         Overrides the file's magnetisation (a vector, normalised, or a name from the file's
         ``[magnetisations]`` table).
+
+    Returns
+    -------
+    Swimmer
+        The validated swimmer (mobility from the file's ``[drag]`` or ``[mobility]`` table).
+
+    Raises
+    ------
+    InputError
+        Unknown name, unreadable or invalid file (one line naming the file and the problem).
+
+    Examples
+    --------
+    >>> load_swimmer("A")
+    Swimmer(name='A', magnetisation=[0.6755, -0.7369, 0.0245])
+    >>> sw = load_swimmer("B", magnetisation="consistent")
+    >>> sw.name, sorted(sw.magnetisations)
+    ('B', ['consistent', 'listed', 'table'])
     """
     from . import problems
 
@@ -482,7 +597,19 @@ _KNOWN_KEYS = {"name", "source", "magnetisation", "magnetisations", "drag", "mob
 
 
 def swimmer_from_dict(data: Mapping[str, Any], *, where: str = "swimmer data") -> Swimmer:
-    """Swimmer from the parsed contents of a swimmer TOML file."""
+    """Swimmer from the parsed contents of a swimmer TOML file.
+
+    Parameters
+    ----------
+    data : mapping
+        The parsed TOML (``name``, ``magnetisation`` and one of ``[drag]`` or ``[mobility]``).
+    where : str
+        Name of the source, used in error messages.
+
+    Returns
+    -------
+    Swimmer
+    """
     unknown = set(data) - _KNOWN_KEYS
     if unknown:
         raise InputError(f"{where}: unknown key(s) {', '.join(sorted(unknown))}")
@@ -545,6 +672,14 @@ class Scaling:
         Magnitude ``m`` of the magnetic moment [A m^2].
     field : float
         Magnitude ``B`` of the field [T].
+
+    Examples
+    --------
+    >>> s = Scaling(length=20e-6, viscosity=1e-3, moment=1e-12, field=5e-3)
+    >>> round(s.time, 6), round(s.velocity, 6)
+    (0.0016, 0.0125)
+    >>> round(float(s.mason(2 * 3.141592653589793 * 20)), 4)
+    0.2011
     """
 
     length: float
@@ -568,29 +703,31 @@ class Scaling:
         """Unit of velocity ``l / t_c = m B / (eta l^2)`` [m/s]."""
         return self.length / self.time
 
-    def mason(self, angular_velocity):
+    def mason(self, angular_velocity: ArrayLike) -> np.ndarray:
         """Mason number ``Ma = alpha eta l^3 / (m B)`` of a field rotating at ``alpha`` [rad/s]."""
         return np.asarray(angular_velocity) * self.time
 
-    def angular_velocity(self, mason):
+    def angular_velocity(self, mason: ArrayLike) -> np.ndarray:
         """Field rotation rate ``alpha`` [rad/s] for a Mason number."""
         return np.asarray(mason) / self.time
 
-    def to_physical_velocity(self, v):
+    def to_physical_velocity(self, v: ArrayLike) -> np.ndarray:
         """Dimensional velocity [m/s] from a non-dimensional one."""
         return np.asarray(v) * self.velocity
 
-    def to_scaled_velocity(self, v):
+    def to_scaled_velocity(self, v: ArrayLike) -> np.ndarray:
         """Non-dimensional velocity from a dimensional one [m/s]."""
         return np.asarray(v) / self.velocity
 
-    def scale_drag(self, D11, D12, D22):
+    def scale_drag(self, D11: ArrayLike, D12: ArrayLike, D22: ArrayLike
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Non-dimensional drag blocks from dimensional ones (SI)."""
         eta, ell = self.viscosity, self.length
         return (np.asarray(D11) / (eta * ell), np.asarray(D12) / (eta * ell**2),
                 np.asarray(D22) / (eta * ell**3))
 
-    def unscale_drag(self, D11, D12, D22):
+    def unscale_drag(self, D11: ArrayLike, D12: ArrayLike, D22: ArrayLike
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Dimensional drag blocks (SI) from non-dimensional ones."""
         eta, ell = self.viscosity, self.length
         return (np.asarray(D11) * eta * ell, np.asarray(D12) * eta * ell**2,
