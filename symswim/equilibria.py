@@ -38,8 +38,10 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .chart import Chart, as_chart
 from .errors import InputError, SolverError
@@ -96,6 +98,17 @@ class Equilibrium:
         ``(q1, q2, q3, q4)``, ``q4 >= 0`` scalar part, with ``Q = Q(q)`` of eq. (paramQ).
     residual : float
         Largest absolute residual of the six equilibrium conditions.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer, solve
+    >>> e = solve(load_swimmer("A"), 0.015, 0.01).stable[0]
+    >>> e.index, e.stable, e.twin
+    (3, True, 4)
+    >>> round(e.theta, 4), round(e.phi, 4), round(e.v_ax, 6)
+    (-2.588, 0.5279, 0.000142)
+    >>> e.residual < 1e-12
+    True
     """
 
     theta: float
@@ -116,7 +129,7 @@ class Equilibrium:
     quaternion: np.ndarray
     residual: float
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary (contract keys of ``symswim equilibria --json``)."""
         return {
             "theta": self.theta, "phi": self.phi, "e3": self.e3.tolist(), "B": self.B.tolist(),
@@ -131,16 +144,28 @@ class Equilibrium:
 
 class EquilibriumCollection:
     """What every set of equilibria offers (:class:`EquilibriumSet`, and
-    :class:`symswim.loads.LoadedSet` under gravity): counts, the stable ones, iteration."""
+    :class:`symswim.loads.LoadedSet` under gravity): counts, the stable ones, iteration.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer, solve
+    >>> eqs = solve(load_swimmer("A"), 0.015, 0.01)
+    >>> eqs.count, eqs.stable_count, len(eqs)
+    (8, 2, 8)
+    >>> [e.index for e in eqs][:4]
+    [3, 2, 1, 3]
+    """
 
     equilibria: tuple
 
     @property
     def count(self) -> int:
+        """Number of equilibria."""
         return len(self.equilibria)
 
     @property
     def stable_count(self) -> int:
+        """Number of stable equilibria (index 3)."""
         return sum(e.stable for e in self.equilibria)
 
     @property
@@ -166,6 +191,33 @@ class EquilibriumSet(EquilibriumCollection):
     which the equilibria are not isolated (``Ma = 0``, ``|cos psi| = 1``, or a continuum where
     the theta equation vanishes identically, e.g. ``M22 = I`` at ``cos psi = 0``), explained in
     ``message``; ``continuum`` is true in the last case (then no equilibrium is listed).
+
+    Attributes
+    ----------
+    swimmer : Swimmer
+        The swimmer solved for.
+    Ma, cos_psi : float
+        The requested parameters.
+    equilibria : tuple of Equilibrium
+        Sorted by ``(theta, phi)``.
+    degenerate : bool
+        The equilibria are not isolated (see above).
+    message : str
+        Explanation of ``degenerate`` (empty otherwise).
+    continuum : bool
+        A continuum of equilibria (not listed).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer, solve
+    >>> eqs = solve(load_swimmer("A"), 0.015, 0.01)
+    >>> eqs.count, eqs.stable_count, eqs.degenerate
+    (8, 2, False)
+    >>> d = eqs.as_dict()
+    >>> d["count"], sorted(d["equilibria"][0])[:4]
+    (8, ['B', 'charpoly', 'e3', 'eigenvalues_imag'])
+    >>> solve(load_swimmer("A"), 0.0, 0.5).degenerate
+    True
     """
 
     swimmer: Swimmer
@@ -176,7 +228,8 @@ class EquilibriumSet(EquilibriumCollection):
     message: str = ""
     continuum: bool = False
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary: the contract keys of ``symswim equilibria --json``."""
         return {
             "swimmer": self.swimmer.name, "magnetisation": self.swimmer.magnetisation.tolist(),
             "Ma": self.Ma, "cos_psi": self.cos_psi, "count": self.count,
@@ -196,6 +249,13 @@ class EquilibriumBatch:
     (``index`` -1, ``stable`` False); ``eigenvalues`` has shape ``S + (8, 3)``.
     ``continuum`` (shape ``S``) marks points with a continuum of equilibria (count 0 there;
     also flagged ``degenerate``).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer, solve_batch
+    >>> b = solve_batch(load_swimmer("A"), [0.005, 0.015, 0.03], 0.01)
+    >>> b.count.tolist(), b.stable_count.tolist(), b.theta.shape
+    ([4, 8, 4], [1, 2, 2], (3, 8))
     """
 
     Ma: np.ndarray
@@ -450,17 +510,57 @@ def _eigen(chart: Chart, theta, phi):
 MARGINAL = 1e-10
 
 
-def eigen_index(eigenvalues, A):
-    """Index (number of eigenvalues with negative real part, marginal ones excluded)."""
+def eigen_index(eigenvalues: ArrayLike, A: ArrayLike) -> np.ndarray:
+    """Index (number of eigenvalues with negative real part, marginal ones excluded).
+
+    Parameters
+    ----------
+    eigenvalues : array_like (..., 3)
+        Eigenvalues of each ``A``.
+    A : array_like (..., 3, 3)
+        The matrices (their Frobenius norm sets the marginal threshold :data:`MARGINAL`).
+
+    Returns
+    -------
+    ndarray of int, shape (...)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> A = np.diag([-1.0, -2.0, 1e-12])
+    >>> int(eigen_index(np.linalg.eigvals(A), A))
+    2
+    """
     scale = np.linalg.norm(A, axis=(-2, -1))[..., None]
     return np.sum(eigenvalues.real < -MARGINAL * scale, axis=-1)
 
 
-def stability_index(A, a2, a1, a0):
+def stability_index(A: ArrayLike, a2: ArrayLike, a1: ArrayLike, a0: ArrayLike) -> np.ndarray:
     """Index of each ``A`` (vectorised): Routh–Hurwitz where it is clear-cut, else eigenvalues.
 
     Agrees with :func:`eigen_index`: near a bifurcation (a Routh entry within ``MARGINAL``
     of zero, relative to ``|A|_F``) the eigenvalues decide.
+
+    Parameters
+    ----------
+    A : array_like (..., 3, 3)
+        The Jacobians.
+    a2, a1, a0 : array_like (...)
+        Coefficients of their characteristic polynomials ``s^3 + a2 s^2 + a1 s + a0``.
+
+    Returns
+    -------
+    ndarray of int, shape (...)
+        Number of eigenvalues with negative real part.
+
+    Examples
+    --------
+    ``diag(-1, -2, -3)`` has the characteristic polynomial ``(s + 1)(s + 2)(s + 3)``:
+
+    >>> import numpy as np
+    >>> A = np.diag([-1.0, -2.0, -3.0])[None]
+    >>> stability_index(A, np.array([6.0]), np.array([11.0]), np.array([6.0])).tolist()
+    [3]
     """
     index = routh_index(a2, a1, a0)
     s = np.linalg.norm(A, axis=(-2, -1))
@@ -475,11 +575,29 @@ def stability_index(A, a2, a1, a0):
     return index
 
 
-def routh_index(a2, a1, a0):
+def routh_index(a2: ArrayLike, a1: ArrayLike, a0: ArrayLike) -> np.ndarray:
     """Number of roots with negative real part of ``s^3 + a2 s^2 + a1 s + a0`` (vectorised).
 
     From the sign changes of the Routh column ``1, a2, (a2 a1 - a0)/a2, a0`` (generic case:
     no zero entry; on the boundaries, which have measure zero, a zero counts as positive).
+
+    Parameters
+    ----------
+    a2, a1, a0 : array_like
+        Coefficients (broadcast together).
+
+    Returns
+    -------
+    ndarray of int
+        The broadcast shape of the coefficients.
+
+    Examples
+    --------
+    ``s^3 + s^2 + 2 s + 1`` is Hurwitz; ``s^3 - s^2 + 2 s + 1`` has two roots in the right
+    half-plane:
+
+    >>> routh_index([1.0, -1.0], [2.0, 2.0], [1.0, 1.0]).tolist()
+    [3, 1]
     """
     a2, a1, a0 = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (a2, a1, a0)))
     with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
@@ -490,7 +608,8 @@ def routh_index(a2, a1, a0):
     return 3 - changes
 
 
-def solve_batch(swimmer_or_chart, Ma, cos_psi, *, tol: float = DEFAULT_TOL,
+def solve_batch(swimmer_or_chart: Swimmer | Chart, Ma: ArrayLike, cos_psi: ArrayLike, *,
+                tol: float = DEFAULT_TOL,
                 eigenvalues: bool = False, velocity: bool = True) -> EquilibriumBatch:
     """All equilibria at every point of broadcast arrays ``Ma``, ``cos_psi`` (vectorised).
 
@@ -508,6 +627,18 @@ def solve_batch(swimmer_or_chart, Ma, cos_psi, *, tol: float = DEFAULT_TOL,
         bifurcation curves.
     velocity : bool
         Compute ``v_ax`` (else NaN); regime diagrams do not need it.
+
+    Returns
+    -------
+    EquilibriumBatch
+        Counts and padded per-equilibrium arrays over the broadcast shape of the inputs.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> b = solve_batch(load_swimmer("A"), [[0.015], [0.03]], [0.01, 0.5])
+    >>> b.count.tolist(), b.stable_count.tolist()
+    ([[8, 0], [4, 0]], [[2, 0], [2, 0]])
     """
     chart = as_chart(swimmer_or_chart)
     _check_tol(tol)
@@ -542,8 +673,29 @@ def solve_batch(swimmer_or_chart, Ma, cos_psi, *, tol: float = DEFAULT_TOL,
 
 
 
-def equilibria_at(chart: Chart, theta: Sequence[float], phi: Sequence[float]) -> list:
-    """Full :class:`Equilibrium` records at chart points (twins unresolved, ``twin=-1``)."""
+def equilibria_at(chart: Chart, theta: Sequence[float], phi: Sequence[float]
+                  ) -> list[Equilibrium]:
+    """Full :class:`Equilibrium` records at chart points (twins unresolved, ``twin=-1``).
+
+    Parameters
+    ----------
+    chart : Chart
+        The swimmer's compiled chart.
+    theta, phi : sequence of float
+        Chart coordinates; each point is an equilibrium at the ``(Ma, cos psi)`` it maps to.
+
+    Returns
+    -------
+    list of Equilibrium
+        One per point (``residual`` NaN: no requested parameters to compare with).
+
+    Examples
+    --------
+    >>> from symswim import Chart, load_swimmer
+    >>> [e] = equilibria_at(Chart(load_swimmer("A")), [-2.587983698980903], [0.5279424656082918])
+    >>> round(e.Ma, 6), round(e.cos_psi, 6), e.stable, e.twin
+    (0.015, 0.01, True, -1)
+    """
     theta = np.asarray(theta, dtype=float).reshape(-1)
     phi = np.asarray(phi, dtype=float).reshape(-1)
     if theta.size == 0:
@@ -577,12 +729,48 @@ def _rotation(e3, B, cos_psi):
     return np.column_stack([x, np.cross(z, x), z])
 
 
-def solve(swimmer_or_chart, Ma: float, cos_psi: float, *, tol: float = DEFAULT_TOL
-          ) -> EquilibriumSet:
+def solve(swimmer_or_chart: Swimmer | Chart, Ma: float, cos_psi: float, *,
+          tol: float = DEFAULT_TOL) -> EquilibriumSet:
     """Every relative equilibrium at one ``(Ma, cos psi)``, with stability, velocity, twin.
 
     The equilibria are exact roots of the chart's theta equation (see the module docstring);
     each carries the residual of the six original conditions at the requested parameters.
+
+    Parameters
+    ----------
+    swimmer_or_chart : Swimmer or Chart
+        Pass a :class:`~symswim.chart.Chart` to reuse its compiled functions.
+    Ma : float
+        Mason number, ``>= 0``.
+    cos_psi : float
+        Cosine of the cone angle between the field and the rotation axis, in ``[-1, 1]``.
+    tol : float
+        Acceptance tolerance on the ``cos psi`` equation.
+
+    Returns
+    -------
+    EquilibriumSet
+        At most :data:`MAX_EQUILIBRIA` equilibria, sorted by ``(theta, phi)``.
+
+    Raises
+    ------
+    InputError
+        ``Ma < 0``, ``|cos psi| > 1``, non-finite or array parameters, bad ``tol``.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> sw = load_swimmer("A")
+    >>> eqs = solve(sw, 0.015, 0.01)
+    >>> eqs.count, eqs.stable_count
+    (8, 2)
+    >>> [round(e.v_ax, 6) for e in eqs.stable]
+    [0.000142, 0.000418]
+
+    Beyond the step-out number ``sigma1`` there is no equilibrium:
+
+    >>> solve(sw, 0.1, 0.0).count
+    0
     """
     chart = as_chart(swimmer_or_chart)
     _check_tol(tol)
@@ -620,7 +808,8 @@ def solve(swimmer_or_chart, Ma: float, cos_psi: float, *, tol: float = DEFAULT_T
                           degenerate=degenerate, message=message, continuum=bool(continuum[0]))
 
 
-def check_equilibrium(M22, m, Ma, cos_psi, e3, B):
+def check_equilibrium(M22: ArrayLike, m: ArrayLike, Ma: float, cos_psi: float, e3: ArrayLike,
+                      B: ArrayLike) -> tuple[float, np.ndarray]:
     """Independent numpy check of an equilibrium: residual and eigenvalues.
 
     Parameters
@@ -638,6 +827,16 @@ def check_equilibrium(M22, m, Ma, cos_psi, e3, B):
         ``e3 . B - cos psi``, ``|e3|^2 - 1``, ``|B|^2 - 1`` (and ``|m|^2 - 1``).
     eigenvalues : ndarray (3,) complex
         Eigenvalues of ``A = M22 [m]x [B]x - Ma [e3]x`` (numpy), sorted by real part.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from symswim import load_swimmer
+    >>> sw = load_swimmer("A")
+    >>> e = solve(sw, 0.015, 0.01).stable[0]
+    >>> res, ev = check_equilibrium(sw.M22, sw.magnetisation, e.Ma, e.cos_psi, e.e3, e.B)
+    >>> res < 1e-12, bool(np.allclose(ev, e.eigenvalues))
+    (True, True)
     """
     m, e3, B = (np.asarray(x, dtype=float) for x in (m, e3, B))
     r = np.concatenate([Ma * e3 - M22 @ np.cross(m, B), [e3 @ B - cos_psi, e3 @ e3 - 1,
