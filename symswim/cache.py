@@ -18,14 +18,50 @@ __all__ = ["ObjectCache"]
 
 
 class ObjectCache:
-    """``cache.get(obj, key, build)`` returns ``build()``, computed once per ``(obj, key)``."""
+    """``cache.get(obj, key, build)`` returns ``build()``, computed once per ``(obj, key)``.
+
+    Parameters
+    ----------
+    max_objects : int
+        Number of live objects kept; past it the cache is cleared and starts afresh.
+
+    Examples
+    --------
+    >>> class Thing:
+    ...     pass
+    >>> cache, thing, calls = ObjectCache(), Thing(), []
+    >>> cache.get(thing, "x", lambda: calls.append(1) or 42)
+    42
+    >>> cache.get(thing, "x", lambda: calls.append(1) or 43), len(calls), len(cache)
+    (42, 1, 1)
+    >>> del thing
+    >>> len(cache)
+    0
+    """
 
     def __init__(self, max_objects: int = 64):
         self._data: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
         self._max = int(max_objects)
         self._lock = threading.Lock()
 
-    def get(self, obj, key: Hashable, build: Callable[[], Any]):
+    def get(self, obj: Any, key: Hashable, build: Callable[[], Any]) -> Any:
+        """The value cached for ``(obj, key)``, built by ``build()`` on the first request.
+
+        Parameters
+        ----------
+        obj : object
+            A weakly referenceable object; its entries are forgotten with it.
+        key : hashable
+            The extra key.
+        build : callable
+            Called without arguments (outside the lock) when the value is missing; if two
+            threads build at once, the first stored value wins.
+
+        Returns
+        -------
+        object
+            The cached value.
+        """
         with self._lock:
             per = self._data.get(obj)
             if per is not None and key in per:
@@ -40,6 +76,7 @@ class ObjectCache:
             return per.setdefault(key, value)
 
     def clear(self) -> None:
+        """Forget every entry."""
         with self._lock:
             self._data.clear()
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import Any
 
 import numpy as np
 
@@ -60,6 +61,15 @@ class Invariants:
         ``theta``; where also ``cos psi`` does not (for example ``M22 = I``, where ``P`` is
         antisymmetric and every equilibrium has ``cos psi = 0``), the equilibria at a given
         ``(Ma, cos psi)`` form a continuum, which :func:`symswim.solve` reports.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> inv = invariants(load_swimmer("A"))
+    >>> round(inv.sigma1, 6), round(inv.sigma2, 6), round(inv.rho, 4)
+    (0.033304, 0.024111, 0.0819)
+    >>> sorted(inv.as_dict())[:4]
+    ['beta', 'c01', 'c02', 'c11']
     """
 
     sigma1: float
@@ -74,7 +84,7 @@ class Invariants:
     rho: float
     degenerate: bool = False
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         """Plain-Python dictionary (for JSON)."""
         return {
             "sigma1": self.sigma1, "sigma2": self.sigma2, "c01": self.c01, "c02": self.c02,
@@ -85,7 +95,37 @@ class Invariants:
 
 
 def invariants(swimmer: Swimmer) -> Invariants:
-    """Compute the :class:`Invariants` of a swimmer."""
+    """Compute the :class:`Invariants` of a swimmer.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+        Its rotational mobility ``M22`` and magnetisation ``m`` give ``P = M22 [m]x``.
+
+    Returns
+    -------
+    Invariants
+        Singular values and vectors of ``P`` with the sign conventions of the module docstring.
+
+    Raises
+    ------
+    InputError
+        ``swimmer`` is not a :class:`~symswim.swimmer.Swimmer`.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> inv = invariants(load_swimmer("A"))
+    >>> round(inv.sigma1, 6), round(inv.theta0, 4), inv.degenerate
+    (0.033304, -1.3871, False)
+
+    With ``M22 = I`` the two singular values coincide:
+
+    >>> import numpy as np
+    >>> from symswim import Swimmer
+    >>> invariants(Swimmer.from_mobility(np.zeros((3, 3)), np.eye(3), [0, 0, 1])).degenerate
+    True
+    """
     if not isinstance(swimmer, Swimmer):
         raise InputError(f"expected a Swimmer, got {type(swimmer).__name__}")
     P = swimmer.P

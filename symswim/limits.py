@@ -16,7 +16,23 @@ __all__ = ["memory_limit", "check_memory"]
 
 
 def memory_limit() -> float:
-    """Bytes a computation may use: ``SYMSWIM_MEMORY_LIMIT`` if set, else half the memory."""
+    """Bytes a computation may use: ``SYMSWIM_MEMORY_LIMIT`` if set, else half the memory.
+
+    Returns
+    -------
+    float
+        The limit in bytes.
+
+    Raises
+    ------
+    InputError
+        ``SYMSWIM_MEMORY_LIMIT`` is set but not a positive number.
+
+    Examples
+    --------
+    >>> memory_limit() > 0
+    True
+    """
     env = os.environ.get("SYMSWIM_MEMORY_LIMIT")
     if env:
         try:
@@ -38,6 +54,28 @@ def check_memory(need: float, what: str, option: str) -> None:
 
     ``what`` describes the request ("a regime grid of 300 x 300 points"), ``option`` names what
     lowers it ("--n-Ma / --n-cos-psi").
+
+    Parameters
+    ----------
+    need : float
+        Estimated bytes of the request.
+    what : str
+        What is requested (first words of the message).
+    option : str
+        The option or argument that lowers the request (end of the message).
+
+    Raises
+    ------
+    InputError
+        ``need`` exceeds :func:`memory_limit`.
+
+    Examples
+    --------
+    >>> check_memory(1e3, "a small grid", "--n-Ma")
+    >>> check_memory(1e30, "a regime grid of 1e15 points", "--n-Ma / --n-cos-psi")
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: a regime grid of 1e15 points needs about 1e+21 GB, more than ...
     """
     limit = memory_limit()
     if need > limit:

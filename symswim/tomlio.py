@@ -24,16 +24,68 @@ TOMLDecodeError = tomllib.TOMLDecodeError
 
 
 def loads(text: str, *, where: str = "TOML") -> dict:
-    """Parse ``text``; a syntax error is one line naming ``where``."""
+    """Parse ``text``; a syntax error is one line naming ``where``.
+
+    Parameters
+    ----------
+    text : str
+        TOML text.
+    where : str
+        Name of the source in the error message.
+
+    Returns
+    -------
+    dict
+        The parsed tables.
+
+    Raises
+    ------
+    InputError
+        ``text`` is not valid TOML.
+
+    Examples
+    --------
+    >>> loads('name = "A"')
+    {'name': 'A'}
+    >>> loads("a = ", where="f.toml")
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: f.toml: not valid TOML (...)
+    """
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{where}: not valid TOML ({exc})") from None
 
 
-def read(path, *, what: str = "file") -> dict:
+def read(path: str | Path, *, what: str = "file") -> dict:
     """Parse the TOML file ``path``; a missing, unreadable, non-UTF-8 or invalid file (or a
-    directory) is one line."""
+    directory) is one line.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    what : str
+        What the file is, in error messages ("sweep spec", "group file", ...).
+
+    Returns
+    -------
+    dict
+        The parsed tables.
+
+    Raises
+    ------
+    InputError
+        The file cannot be read or parsed.
+
+    Examples
+    --------
+    >>> read("no/such/file.toml", what="group file")
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: cannot read group file 'no/such/file.toml': No such file ...
+    """
     path = Path(path)
     if path.is_dir():
         raise InputError(f"{str(path)!r} is a directory, not a {what}")
@@ -66,7 +118,30 @@ def _plain(v, where="value"):
 
 
 def dumps(data: Mapping[str, Any]) -> str:
-    """TOML text of ``data`` (numpy arrays and scalars allowed; floats written losslessly)."""
+    """TOML text of ``data`` (numpy arrays and scalars allowed; floats written losslessly).
+
+    Parameters
+    ----------
+    data : mapping
+        Tables, lists, numbers (finite), strings and booleans; numpy arrays become lists.
+
+    Returns
+    -------
+    str
+        TOML text that :func:`loads` reads back to equal values.
+
+    Raises
+    ------
+    InputError
+        A non-finite number or a value TOML cannot hold.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> text = dumps({"name": "A", "magnetisation": np.array([0.6, 0.8, 0.0])})
+    >>> loads(text)
+    {'name': 'A', 'magnetisation': [0.6, 0.8, 0.0]}
+    """
     import tomli_w
 
     return tomli_w.dumps(_plain(data))
