@@ -28,6 +28,7 @@ import math
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .nlp import ipopt_options
 
@@ -39,7 +40,25 @@ _OPTIONS = ipopt_options(tol=1e-12, max_iter=200)
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class SpeedBound:
     """``f = f(n*)`` (signed: ``n* . S n* / |M22 n*|``; its modulus bounds ``|v_ax|``),
-    ``n_star`` (unit, largest component positive), ``status`` of the refinement."""
+    ``n_star`` (unit, largest component positive), ``status`` of the refinement.
+
+    Attributes
+    ----------
+    f : float
+        The signed bound (units of ``v_ax``).
+    n_star : ndarray (3,)
+        The maximising direction ``n*`` (body frame).
+    status : str
+        ``"stationary points"``, or ``"stationary points, polished"`` when Ipopt improved it.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> sw = load_swimmer("A")
+    >>> b = speed_bound(sw.M12, sw.M22)
+    >>> round(b.f, 7), b.status
+    (0.0009722, 'stationary points')
+    """
 
     f: float
     n_star: np.ndarray
@@ -64,7 +83,7 @@ def _f(S, M22, n):
     return np.einsum("...i,ij,...j->...", n, S, n) / np.linalg.norm(n @ M22.T, axis=-1)
 
 
-def speed_bound(M12, M22, *, n_scan: int = 4001) -> SpeedBound:
+def speed_bound(M12: ArrayLike, M22: ArrayLike, *, n_scan: int = 4001) -> SpeedBound:
     """The section-3.8 bound ``f(n*)`` and its direction ``n*`` (see the module docstring).
 
     Parameters
@@ -73,6 +92,23 @@ def speed_bound(M12, M22, *, n_scan: int = 4001) -> SpeedBound:
         Coupling and rotational mobility blocks (body frame, the paper's scaling).
     n_scan : int
         Points of the scan in ``t`` (graded: ``t = t_max sinh(a x) / sinh(a)``).
+
+    Returns
+    -------
+    SpeedBound
+        ``f(n*)``, ``n*`` and how it was found.
+
+    Examples
+    --------
+    Whatever the driving, swimmer A is not faster than its bound:
+
+    >>> from symswim import load_swimmer, solve
+    >>> sw = load_swimmer("A")
+    >>> bound = speed_bound(sw.M12, sw.M22)
+    >>> [round(float(x), 4) + 0.0 for x in bound.n_star]
+    [-0.182, 0.0, 0.9833]
+    >>> all(abs(e.v_ax) <= abs(bound.f) for e in solve(sw, 0.015, 0.01))
+    True
     """
     M12, M22 = np.asarray(M12, float), np.asarray(M22, float)
     S = M22 @ M12

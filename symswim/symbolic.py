@@ -6,16 +6,38 @@ vectors. Quaternions are ``(q1, q2, q3, q4)`` with ``q4`` the scalar part (paper
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .cache import ObjectCache
 
 __all__ = ["hat", "quat_to_rot", "rot_to_quat", "charpoly_coefficients", "vectorised_call"]
 
 
-def hat(v):
-    """Cross-product matrix ``[v]x`` with ``[v]x w = v x w``."""
+def hat(v: ca.SX | ca.MX | ca.DM | Sequence[float]) -> ca.SX | ca.MX | ca.DM:
+    """Cross-product matrix ``[v]x`` with ``[v]x w = v x w``.
+
+    Parameters
+    ----------
+    v : casadi SX, MX or DM (3,), or a sequence of 3 numbers
+        The vector.
+
+    Returns
+    -------
+    casadi matrix (3, 3)
+        Of the type of ``v`` (numbers give ``DM``).
+
+    Examples
+    --------
+    >>> x = ca.SX.sym("x", 3)
+    >>> hat(x).shape
+    (3, 3)
+    >>> np.array(hat(ca.DM([1, 2, 3]))).tolist()
+    [[0.0, -3.0, 2.0], [3.0, 0.0, -1.0], [-2.0, 1.0, 0.0]]
+    """
     return ca.vertcat(
         ca.horzcat(0, -v[2], v[1]),
         ca.horzcat(v[2], 0, -v[0]),
@@ -23,8 +45,25 @@ def hat(v):
     )
 
 
-def quat_to_rot(q):
-    """Rotation matrix ``Q(q)`` of the paper's equation (paramQ); independent of ``|q|``."""
+def quat_to_rot(q: ca.SX | ca.MX | ca.DM | Sequence[float]) -> ca.SX | ca.MX | ca.DM:
+    """Rotation matrix ``Q(q)`` of the paper's equation (paramQ); independent of ``|q|``.
+
+    Parameters
+    ----------
+    q : casadi SX, MX or DM (4,), or a sequence of 4 numbers
+        ``(q1, q2, q3, q4)``, ``q4`` the scalar part; any non-zero norm.
+
+    Returns
+    -------
+    casadi matrix (3, 3)
+
+    Examples
+    --------
+    A quarter turn about ``z``:
+
+    >>> np.array(quat_to_rot(ca.DM([0, 0, 1, 1]))).round(12).tolist()
+    [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
+    """
     q1, q2, q3, q4 = q[0], q[1], q[2], q[3]
     n2 = q1**2 + q2**2 + q3**2 + q4**2
     return ca.vertcat(
@@ -37,8 +76,26 @@ def quat_to_rot(q):
     ) / n2
 
 
-def rot_to_quat(R) -> np.ndarray:
-    """Unit quaternion ``q`` (``q4 >= 0``) with ``quat_to_rot(q) = R`` for a numeric rotation."""
+def rot_to_quat(R: ArrayLike) -> np.ndarray:
+    """Unit quaternion ``q`` (``q4 >= 0``) with ``quat_to_rot(q) = R`` for a numeric rotation.
+
+    Parameters
+    ----------
+    R : array_like (3, 3)
+        A rotation matrix.
+
+    Returns
+    -------
+    ndarray (4,)
+        ``(q1, q2, q3, q4)`` (Shepperd's method, stable for every rotation).
+
+    Examples
+    --------
+    A half turn about ``x``:
+
+    >>> rot_to_quat(np.diag([1.0, -1.0, -1.0])).tolist()
+    [1.0, 0.0, 0.0, 0.0]
+    """
     R = np.asarray(R, dtype=float)
     tr = np.trace(R)
     # Shepperd's method: pivot on the largest of 4 q_i^2 candidates.
@@ -70,11 +127,25 @@ def rot_to_quat(R) -> np.ndarray:
     return -q if q[3] < 0 else q
 
 
-def charpoly_coefficients(A):
+def charpoly_coefficients(A: ca.SX | ca.MX | ca.DM) -> tuple:
     """``(a2, a1, a0)`` with ``det(s I - A) = s^3 + a2 s^2 + a1 s + a0`` for a 3x3 ``A``.
 
     ``a2 = -tr A``, ``a1`` = sum of the principal 2x2 minors, ``a0 = -det A``. Routh–Hurwitz:
     all eigenvalues have negative real part iff ``a2 > 0``, ``a0 > 0`` and ``a2 a1 > a0``.
+
+    Parameters
+    ----------
+    A : casadi SX, MX or DM (3, 3)
+
+    Returns
+    -------
+    tuple of 3 casadi expressions
+        ``(a2, a1, a0)``, of the type of ``A``.
+
+    Examples
+    --------
+    >>> [float(c) for c in charpoly_coefficients(ca.DM(np.diag([-1.0, -2.0, -3.0])))]
+    [6.0, 11.0, 6.0]
     """
     a2 = -(A[0, 0] + A[1, 1] + A[2, 2])
     a1 = (A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0] + A[0, 0] * A[2, 2] - A[0, 2] * A[2, 0]
@@ -91,13 +162,33 @@ def _mapped(fn: ca.Function, n: int) -> ca.Function:
     return _MAP_CACHE.get(fn, n, lambda: fn.map(n, "serial") if n > 1 else fn)
 
 
-def vectorised_call(fn: ca.Function, *args):
+def vectorised_call(fn: ca.Function, *args: ArrayLike) -> tuple[np.ndarray, ...]:
     """Evaluate a CasADi ``Function`` of scalar inputs element-wise over numpy arrays.
 
     The inputs are broadcast against each other; each output comes back with the broadcast
     shape followed by the output's own shape (dropped where it is 1x1, ``(3,)`` for a column
     3-vector, ``(r, c)`` otherwise). Evaluated by ``fn.map`` over chunks of points through
     CasADi's zero-copy buffer interface; no Python loop over the points.
+
+    Parameters
+    ----------
+    fn : casadi.Function
+        A function of scalar inputs, one per array in ``args``.
+    *args : array_like
+        The inputs, broadcast against each other.
+
+    Returns
+    -------
+    tuple of ndarray
+        One array per output of ``fn``.
+
+    Examples
+    --------
+    >>> a, b = ca.SX.sym("a"), ca.SX.sym("b")
+    >>> fn = ca.Function("f", [a, b], [a * b, ca.vertcat(a, b, a + b)])
+    >>> prod, vec = vectorised_call(fn, np.arange(4.0), 2.0)
+    >>> prod.tolist(), vec.shape
+    ([0.0, 2.0, 4.0, 6.0], (4, 3))
     """
     arrays = np.broadcast_arrays(*[np.asarray(a, dtype=float) for a in args])
     shape = arrays[0].shape
