@@ -50,6 +50,12 @@ class Rig:
         Optional bounds on ``|d|B|/dt|`` [T/s] and ``|df/dt|`` [Hz/s].
     name, source : str
         Identification and provenance of the numbers.
+
+    Examples
+    --------
+    >>> rig = Rig(field_max=0.01, frequency_max=50.0, sample_rate=1000.0, name="bench")
+    >>> rig.dt, rig.to_dict()["field_max"]
+    (0.001, 0.01)
     """
 
     field_max: float
@@ -87,7 +93,32 @@ class Rig:
 
 
 def rig_from_dict(data: Mapping[str, Any], *, where: str = "rig data") -> Rig:
-    """Rig from the parsed contents of a rig TOML file (SI numbers or unit strings)."""
+    """Rig from the parsed contents of a rig TOML file (SI numbers or unit strings).
+
+    Parameters
+    ----------
+    data : mapping
+        ``field_max``, ``frequency_max``, ``sample_rate`` and optionally ``field_slew_max``,
+        ``frequency_slew_max``, ``name``, ``source``.
+    where : str
+        Name of the source in error messages (its stem is the default ``name``).
+
+    Returns
+    -------
+    Rig
+
+    Raises
+    ------
+    InputError
+        Unknown or missing keys, bad units or values.
+
+    Examples
+    --------
+    >>> rig_from_dict({"field_max": "10mT", "frequency_max": "50Hz", "sample_rate": "1kHz"},
+    ...               where="bench.toml")  # doctest: +NORMALIZE_WHITESPACE
+    Rig(field_max=0.01, frequency_max=50.0, sample_rate=1000.0, field_slew_max=None,
+        frequency_slew_max=None, name='bench', source='')
+    """
     from .units import parse_quantity
 
     if not isinstance(data, Mapping):
@@ -111,14 +142,45 @@ def rig_from_dict(data: Mapping[str, Any], *, where: str = "rig data") -> Rig:
 
 
 def rig_names() -> list[str]:
-    """Names of the rigs shipped in ``problems/rigs``."""
+    """Names of the rigs shipped in ``problems/rigs``.
+
+    Returns
+    -------
+    list of str
+
+    Examples
+    --------
+    >>> rig_names()
+    ['helmholtz-12mT']
+    """
     from . import problems
 
     return problems.rig_names()
 
 
 def load_rig(name_or_path: str | Path) -> Rig:
-    """Load a rig by shipped name (see :func:`rig_names`) or from a TOML file."""
+    """Load a rig by shipped name (see :func:`rig_names`) or from a TOML file.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A shipped name or the path of a rig TOML file (see :func:`rig_from_dict`).
+
+    Returns
+    -------
+    Rig
+
+    Raises
+    ------
+    InputError
+        No such rig or file, or invalid contents.
+
+    Examples
+    --------
+    >>> rig = load_rig("helmholtz-12mT")
+    >>> rig.field_max, rig.frequency_max, rig.sample_rate
+    (0.012, 100.0, 1000.0)
+    """
     from . import problems
     from .tomlio import loads, read
 

@@ -66,7 +66,7 @@ def _registry():
     return pint.UnitRegistry()
 
 
-def parse_quantity(text, dimension: str, *, allow_zero: bool = False) -> float:
+def parse_quantity(text: str | float, dimension: str, *, allow_zero: bool = False) -> float:
     """SI value of a quantity given as a unit string (or a bare number, taken in SI).
 
     Parameters
@@ -91,6 +91,19 @@ def parse_quantity(text, dimension: str, *, allow_zero: bool = False) -> float:
     ------
     InputError
         One line: unknown dimension or unit, wrong dimension, NaN/inf, negative (or zero).
+
+    Examples
+    --------
+    >>> parse_quantity("5mT", "field"), parse_quantity("20 Hz", "frequency")
+    (0.005, 20.0)
+    >>> parse_quantity("20um", "length"), parse_quantity(0.005, "field")
+    (2e-05, 0.005)
+    >>> round(parse_quantity("125.66 rad/s", "frequency"), 3)
+    19.999
+    >>> parse_quantity("5 Hz", "field")
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: '5 Hz' is not a field (expected a unit like 5mT; 'Hz' is 1 / [time])
     """
     if dimension not in DIMENSIONS:
         raise InputError(f"unknown dimension {dimension!r} (known: {', '.join(DIMENSIONS)})")
@@ -174,6 +187,31 @@ def format_quantity(value_SI: float, dimension: str, *, digits: int = 3) -> str:
     ``digits`` significant digits; NaN/inf are printed as such; dimensions without a natural
     prefix (moment, density, temperature, volume) keep their SI unit, in exponent notation if
     needed (``"1e-12 A m²"``).
+
+    Parameters
+    ----------
+    value_SI : float
+        The value in the SI unit of ``dimension``.
+    dimension : str
+        One of :data:`DIMENSIONS`.
+    digits : int
+        Significant digits.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    InputError
+        Unknown dimension.
+
+    Examples
+    --------
+    >>> format_quantity(1.2e-5, "speed"), format_quantity(0.005, "field")
+    ('12 µm/s', '5 mT')
+    >>> format_quantity(1.0016e-3, "viscosity"), format_quantity(1e-12, "moment")
+    ('1 mPa s', '1e-12 A m²')
     """
     if dimension not in DIMENSIONS:
         raise InputError(f"unknown dimension {dimension!r} (known: {', '.join(DIMENSIONS)})")
