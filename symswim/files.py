@@ -46,13 +46,44 @@ def _folder(path: Path) -> Path:
 
 
 @contextlib.contextmanager
-def atomic_path(path, *, suffix: str | None = None) -> Iterator[Path]:
+def atomic_path(path: str | Path, *, suffix: str | None = None) -> Iterator[Path]:
     """Context manager yielding a fresh temporary path next to ``path``; on a clean exit it
     replaces ``path`` atomically, on an exception it is removed.
 
     ``suffix`` (default: the target's) keeps writers that choose a format from the suffix
     (matplotlib, ``numpy.savez``) happy. Raises :class:`InputError` with one line when the
     folder does not accept the file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The target.
+    suffix : str, optional
+        Suffix of the temporary file (default: the target's).
+
+    Yields
+    ------
+    Path
+        The temporary file to write (already created, empty).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import numpy as np
+    >>> work = tempfile.TemporaryDirectory()
+    >>> folder = pathlib.Path(work.name)
+    >>> with atomic_path(folder / "grid.npz") as tmp:
+    ...     np.savez(tmp, x=np.arange(3))
+    >>> sorted(p.name for p in folder.iterdir())
+    ['grid.npz']
+    >>> try:
+    ...     with atomic_path(folder / "grid.npz") as tmp:
+    ...         raise RuntimeError("interrupted")
+    ... except RuntimeError:
+    ...     pass
+    >>> sorted(p.name for p in folder.iterdir()), len(np.load(folder / "grid.npz")["x"])
+    (['grid.npz'], 3)
+    >>> work.cleanup()
     """
     path = Path(path)
     folder = _folder(path)
@@ -76,16 +107,54 @@ def atomic_path(path, *, suffix: str | None = None) -> Iterator[Path]:
             tmp.unlink()
 
 
-def atomic_write_bytes(path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically (see :func:`atomic_path`)."""
+def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically (see :func:`atomic_path`).
+
+    Parameters
+    ----------
+    path : str or Path
+        The target (replaced if it exists; a symlink there is replaced, not followed).
+    data : bytes
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> with tempfile.TemporaryDirectory() as work:
+    ...     atomic_write_bytes(pathlib.Path(work) / "raw.bin", b"symswim").read_bytes()
+    b'symswim'
+    """
     path = Path(path)
     with atomic_path(path) as tmp:
         tmp.write_bytes(data)
     return path
 
 
-def atomic_write_text(path, text: str) -> Path:
-    """Write ``text`` (UTF-8) to ``path`` atomically (see :func:`atomic_path`)."""
+def atomic_write_text(path: str | Path, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically (see :func:`atomic_path`).
+
+    Parameters
+    ----------
+    path : str or Path
+        The target.
+    text : str
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> with tempfile.TemporaryDirectory() as work:
+    ...     atomic_write_text(pathlib.Path(work) / "A.toml", 'name = "A"').read_text()
+    'name = "A"'
+    """
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
@@ -102,7 +171,7 @@ def _probe_folder(folder: Path, what: str) -> None:
     os.unlink(tmp)
 
 
-def check_output(path, kind: str = "file", *, option: str = "") -> Path:
+def check_output(path: str | Path, kind: str = "file", *, option: str = "") -> Path:
     """Check, before any work, that ``path`` can be written; one-line :class:`InputError` if not.
 
     Parameters
@@ -115,6 +184,33 @@ def check_output(path, kind: str = "file", *, option: str = "") -> Path:
         if missing (its nearest existing ancestor must accept it), never an existing file.
     option : str
         The option's name, for the message (``--plot``).
+
+    Returns
+    -------
+    Path
+        ``path`` (nothing is written; a ``dir`` is not created yet).
+
+    Raises
+    ------
+    InputError
+        The path cannot be written, with the reason.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> work = tempfile.TemporaryDirectory()
+    >>> folder = pathlib.Path(work.name)
+    >>> check_output(folder / "regimes.png", "figure", option="--plot").name
+    'regimes.png'
+    >>> check_output(folder / "regimes.txt", "figure", option="--plot")
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: cannot write --plot '...regimes.txt': the suffix must name ... .txt
+    >>> check_output(folder / "missing" / "out.json", option="--out")
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: cannot write --out '...out.json': the folder ... does not exist
+    >>> work.cleanup()
     """
     path = Path(path)
     what = f"{option} {str(path)!r}".strip() if option else repr(str(path))
