@@ -32,10 +32,12 @@ import math
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .chart import Chart, as_chart
 from .equilibria import solve_batch
 from .errors import InputError
+from .swimmer import Swimmer
 
 __all__ = [
     "RegimeDiagram", "Curve", "Boundaries", "Surface", "SelfIntersection", "EquilibriumRange",
@@ -44,15 +46,44 @@ __all__ = [
 ]
 
 
-def regime_label(stable_count, count) -> str:
-    """``"stable/total"``, the paper's notation for a regime."""
+def regime_label(stable_count: int, count: int) -> str:
+    """``"stable/total"``, the paper's notation for a regime.
+
+    Parameters
+    ----------
+    stable_count, count : int
+        Numbers of stable and of all equilibria.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> regime_label(2, 8)
+    '2/8'
+    """
     return f"{int(stable_count)}/{int(count)}"
 
 
-def bialternate_product(A):
+def bialternate_product(A: ArrayLike) -> np.ndarray:
     """``2 A (.) I`` of a 3x3 matrix as printed in the paper (section 3.3.2).
 
     Its eigenvalues are the three pairwise sums of the eigenvalues of ``A`` (checked in the tests).
+
+    Parameters
+    ----------
+    A : array_like (3, 3)
+
+    Returns
+    -------
+    ndarray (3, 3)
+
+    Examples
+    --------
+    >>> A = np.diag([-1.0, -2.0, -3.0])
+    >>> np.sort(np.linalg.eigvals(bialternate_product(A))).tolist()
+    [-5.0, -4.0, -3.0]
     """
     a = A
     return np.array([[a[0, 0] + a[1, 1], a[1, 2], -a[0, 2]],
@@ -73,6 +104,15 @@ class RegimeDiagram:
     count, stable_count : ndarray (M, N) of int
         Row = cos psi, column = Ma (the contract of ``symswim regimes --npz``).
     swimmer_name : str
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> d = regime_diagram(load_swimmer("A"), [0.005, 0.015, 0.03], [-0.1, 0.0, 0.1])
+    >>> d.labels.tolist()
+    [['0/0', '1/4', '2/4'], ['1/4', '2/8', '2/4'], ['1/4', '1/4', '2/4']]
+    >>> d.regimes["1/4"], d.regimes["2/8"]
+    (4, 1)
     """
 
     Ma: np.ndarray
@@ -88,14 +128,15 @@ class RegimeDiagram:
                            self.count.astype(str))
 
     @property
-    def regimes(self) -> dict:
+    def regimes(self) -> dict[str, int]:
         """Regimes that occur, with their number of grid points, most frequent first."""
         labels, counts = np.unique(self.labels, return_counts=True)
         order = np.argsort(-counts)
         return {str(labels[k]): int(counts[k]) for k in order}
 
 
-def regime_diagram(swimmer_or_chart, Ma, cos_psi) -> RegimeDiagram:
+def regime_diagram(swimmer_or_chart: Swimmer | Chart, Ma: ArrayLike, cos_psi: ArrayLike
+                   ) -> RegimeDiagram:
     """Regime diagram on the grid ``Ma`` (N,) x ``cos_psi`` (M,) (vectorised).
 
     Parameters
@@ -104,11 +145,30 @@ def regime_diagram(swimmer_or_chart, Ma, cos_psi) -> RegimeDiagram:
     Ma, cos_psi : array_like, 1-d
         Grid values; ``Ma >= 0``, ``cos_psi`` in ``[-1, 1]``.
 
+    Returns
+    -------
+    RegimeDiagram
+        ``count`` and ``stable_count`` of shape ``(M, N)`` (row = cos psi).
+
+    Raises
+    ------
+    InputError
+        Empty or not 1-d grids, out-of-range values, a grid beyond the memory limit.
+
     Notes
     -----
     At ``Ma = 0`` (a static field) the equilibria are not isolated and ``A`` has a zero
     eigenvalue; the diagram shows the limit ``Ma -> 0+`` there (computed at
     ``Ma = 1e-6 sigma1``), which is what a user approaching ``Ma = 0`` sees.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> d = regime_diagram(load_swimmer("A"), [0.005, 0.015, 0.03], [-0.1, 0.0, 0.1])
+    >>> d.count.tolist()
+    [[0, 4, 4], [4, 8, 4], [4, 4, 4]]
+    >>> d.stable_count.tolist()
+    [[0, 1, 2], [1, 2, 2], [1, 1, 2]]
     """
     chart = as_chart(swimmer_or_chart)
     Ma = np.asarray(Ma, dtype=float)
@@ -149,6 +209,13 @@ class Curve:
     the vertices (in order along the curve); ``residual`` is the largest ``|g|`` of the
     defining function at the vertices (``g = det J`` for folds, ``a2 a1 - a0`` for Hopf) and
     ``omega`` (Hopf only) the imaginary part ``sqrt(a1)`` of the critical pair.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> hopf = boundaries(load_swimmer("A"), n_theta=181, n_phi=91).hopfs[0]
+    >>> hopf.kind, hopf.theta.shape == hopf.Ma.shape == hopf.omega.shape, hopf.residual < 1e-12
+    ('hopf', True, True)
     """
 
     kind: str
@@ -162,7 +229,15 @@ class Curve:
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class Boundaries:
-    """The fold and Hopf curves of a swimmer (tuples of :class:`Curve`)."""
+    """The fold and Hopf curves of a swimmer (tuples of :class:`Curve`).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> b = boundaries(load_swimmer("A"), n_theta=181, n_phi=91)
+    >>> len(b.folds), len(b.hopfs)
+    (6, 3)
+    """
 
     folds: tuple
     hopfs: tuple
@@ -234,7 +309,7 @@ def _trace(chart, fn, kind, n_theta, n_phi, phi_margin):
     return tuple(curves)
 
 
-def boundaries(swimmer_or_chart, *, n_theta: int = 721, n_phi: int = 361,
+def boundaries(swimmer_or_chart: Swimmer | Chart, *, n_theta: int = 721, n_phi: int = 361,
                phi_margin: float = 1e-3) -> Boundaries:
     """Fold and Hopf curves of a swimmer, traced in the chart (see the module docstring).
 
@@ -245,6 +320,22 @@ def boundaries(swimmer_or_chart, *, n_theta: int = 721, n_phi: int = 361,
     phi_margin : float
         ``phi`` is sampled in ``[phi_margin, pi - phi_margin]`` (at ``phi = 0, pi`` the chart
         collapses to ``Ma = 0``).
+
+    Returns
+    -------
+    Boundaries
+        ``folds`` and ``hopfs``, tuples of :class:`Curve`.
+
+    Examples
+    --------
+    A coarse sample (the default resolution takes a few seconds) finds the same curves:
+
+    >>> from symswim import load_swimmer
+    >>> b = boundaries(load_swimmer("A"), n_theta=181, n_phi=91)
+    >>> len(b.folds), len(b.hopfs)
+    (6, 3)
+    >>> max(c.residual for c in b.folds + b.hopfs) < 1e-12
+    True
     """
     chart = as_chart(swimmer_or_chart)
     fns = _defining_functions(chart)
@@ -257,7 +348,15 @@ def boundaries(swimmer_or_chart, *, n_theta: int = 721, n_phi: int = 361,
 class EquilibriumRange:
     """Where equilibria exist: ``Ma`` in ``[0, Ma_max]`` with ``Ma_max = sigma1``, and
     ``cos psi`` in ``[cos_psi_min, cos_psi_max]`` (extremes of ``cos psi`` over the chart,
-    attained at ``argmin``/``argmax`` = ``(theta, phi)``)."""
+    attained at ``argmin``/``argmax`` = ``(theta, phi)``).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> r = equilibrium_range(load_swimmer("A"))
+    >>> round(r.Ma_max, 6), round(r.cos_psi_min, 4), round(r.cos_psi_max, 4)
+    (0.033304, -0.1669, 0.1736)
+    """
 
     Ma_max: float
     cos_psi_min: float
@@ -266,9 +365,30 @@ class EquilibriumRange:
     argmax: tuple
 
 
-def equilibrium_range(swimmer_or_chart, *, n: int = 181) -> EquilibriumRange:
+def equilibrium_range(swimmer_or_chart: Swimmer | Chart, *, n: int = 181) -> EquilibriumRange:
     """Exact extent of the set of parameters with equilibria (grid search + Newton on the
-    gradient of ``cos psi(theta, phi)``)."""
+    gradient of ``cos psi(theta, phi)``).
+
+    Parameters
+    ----------
+    swimmer_or_chart : Swimmer or Chart
+    n : int
+        Grid points in ``phi`` (``2 n`` in ``theta``) of the starting search.
+
+    Returns
+    -------
+    EquilibriumRange
+
+    Examples
+    --------
+    No equilibrium of A beyond ``|cos psi|`` of about 0.17:
+
+    >>> from symswim import load_swimmer, solve
+    >>> sw = load_swimmer("A")
+    >>> r = equilibrium_range(sw)
+    >>> round(r.cos_psi_max, 4), solve(sw, 0.015, 0.2).count
+    (0.1736, 0)
+    """
     chart = as_chart(swimmer_or_chart)
     th, ph = ca.SX.sym("theta"), ca.SX.sym("phi")
     _, cp, _, _ = chart.chart(th, ph)
@@ -306,7 +426,15 @@ def equilibrium_range(swimmer_or_chart, *, n: int = 181) -> EquilibriumRange:
 @dataclasses.dataclass(frozen=True, eq=False)
 class Surface:
     """The surface ``S``: ``Sigma(theta, phi) = (Ma, cos psi, phi)`` on a grid, with the
-    stability index and the half (1 or 2) each point belongs to (split at ``theta0``)."""
+    stability index and the half (1 or 2) each point belongs to (split at ``theta0``).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> s = surface(load_swimmer("A"), n_theta=37, n_phi=19)
+    >>> s.Ma.shape, sorted(set(s.half.ravel().tolist()))
+    ((19, 37), [1, 2])
+    """
 
     theta: np.ndarray
     phi: np.ndarray
@@ -317,9 +445,30 @@ class Surface:
     theta0: float
 
 
-def surface(swimmer_or_chart, *, n_theta: int = 181, n_phi: int = 91) -> Surface:
+def surface(swimmer_or_chart: Swimmer | Chart, *, n_theta: int = 181, n_phi: int = 91
+            ) -> Surface:
     """Sample ``S`` on a ``theta`` grid starting at ``theta0 - pi`` (so that ``S1`` is the first
-    half of the columns and ``S2`` the second)."""
+    half of the columns and ``S2`` the second).
+
+    Parameters
+    ----------
+    swimmer_or_chart : Swimmer or Chart
+    n_theta, n_phi : int
+        Grid points in ``theta`` (over one period from ``theta0 - pi``) and ``phi`` in
+        ``[0, pi]``.
+
+    Returns
+    -------
+    Surface
+        Arrays of shape ``(n_phi, n_theta)``.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> s = surface(load_swimmer("A"), n_theta=37, n_phi=19)
+    >>> sorted(set(s.index.ravel().tolist())), round(s.theta0, 4)
+    ([0, 1, 2, 3], -1.3871)
+    """
     from .equilibria import stability_index
 
     chart = as_chart(swimmer_or_chart)
@@ -341,6 +490,13 @@ class SelfIntersection:
     ``theta``, ``phi``: points of the family; ``partner_theta``: the other chart point with the
     same image; ``mismatch``: the largest ``|Sigma(theta, phi) - Sigma(partner, phi)|`` found
     (round-off if the appendix formula is right).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> fam = self_intersections(load_swimmer("A"))[3]
+    >>> fam.family, fam.formula, fam.mismatch < 1e-12
+    ('d', 'phi = pi/2, any theta, partner theta + pi', True)
     """
 
     family: str
@@ -351,7 +507,8 @@ class SelfIntersection:
     mismatch: float
 
 
-def self_intersections(swimmer_or_chart, *, n: int = 400) -> tuple:
+def self_intersections(swimmer_or_chart: Swimmer | Chart, *, n: int = 400
+                       ) -> tuple[SelfIntersection, ...]:
     """The four families of appendix B, each verified on the surface.
 
     ``a``: ``phi = arccot(-c12 cos(theta) w / (c02 sigma1))``, partner ``-theta``;
@@ -359,6 +516,25 @@ def self_intersections(swimmer_or_chart, *, n: int = 400) -> tuple:
     ``c``: ``theta = theta0`` (and ``theta0 + pi``), any ``phi``, partner ``theta + pi``;
     ``d``: ``phi = pi/2``, any ``theta``, partner ``theta + pi``.
     (``arccot`` with values in ``(0, pi)``.)
+
+    Parameters
+    ----------
+    swimmer_or_chart : Swimmer or Chart
+    n : int
+        Points per family.
+
+    Returns
+    -------
+    tuple of 4 SelfIntersection
+        Families ``a`` to ``d`` (a family whose formula does not apply, ``c02 = 0`` for ``a`` or
+        ``c01 = 0`` for ``b``, is empty).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> fams = self_intersections(load_swimmer("A"))
+    >>> [f.family for f in fams], max(f.mismatch for f in fams) < 1e-12
+    (['a', 'b', 'c', 'd'], True)
     """
     chart = as_chart(swimmer_or_chart)
     inv = chart.invariants
