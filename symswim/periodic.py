@@ -61,14 +61,22 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .cache import ObjectCache
 from .dynamics import Dynamics, integrate, quaternion_distance
 from .errors import InputError
 from .swimmer import Swimmer
+
+if TYPE_CHECKING:  # annotations only: no import cycle, no start-up cost
+    from .chart import Chart
+    from .progress import Progress
+    from .regimes import Boundaries
 
 __all__ = ["Collocation", "PeriodicOrbit", "Branch", "HopfPoint", "Foil", "hopf_points",
            "orbit_near_hopf", "continue_branch", "refine_orbit", "orbit_from_simulation",
@@ -84,10 +92,31 @@ _PARAMS = ("Ma", "cos_psi", "period")
 # Quaternion helpers
 # ---------------------------------------------------------------------------------------------
 
-def quat_mul(a, b):
+def quat_mul(a: ArrayLike, b: ArrayLike) -> np.ndarray:
     """Hamilton product ``a * b`` of quaternions ``(x, y, z, w)`` (vector part first), so that
     ``Q(a * b) = Q(a) Q(b)`` for ``Q`` of the paper's eq. (paramQ). Broadcasts over leading
-    axes."""
+    axes.
+
+    Parameters
+    ----------
+    a, b : array_like (..., 4)
+        Quaternions (real or complex).
+
+    Returns
+    -------
+    ndarray (..., 4)
+
+    Examples
+    --------
+    Two quarter turns about ``z`` make a half turn (unnormalised quaternions):
+
+    >>> quat_mul([0.0, 0.0, 1.0, 1.0], [0.0, 0.0, 1.0, 1.0]).tolist()
+    [0.0, 0.0, 2.0, 0.0]
+    >>> from symswim.linalg import quat_to_rot
+    >>> a, b = np.array([0.1, 0.2, 0.3, 0.9]), np.array([-0.4, 0.1, 0.2, 0.8])
+    >>> bool(np.allclose(quat_to_rot(quat_mul(a, b)), quat_to_rot(a) @ quat_to_rot(b)))
+    True
+    """
     a, b = np.asarray(a, dtype=complex if np.iscomplexobj(a) or np.iscomplexobj(b) else float), \
         np.asarray(b)
     av, aw = a[..., :3], a[..., 3:]
@@ -97,9 +126,26 @@ def quat_mul(a, b):
     return np.concatenate([vec, sca[..., None]], axis=-1)
 
 
-def left_rotation_tangent(q, delta):
+def left_rotation_tangent(q: ArrayLike, delta: ArrayLike) -> np.ndarray:
     """``dq`` produced by the small left rotation ``Q -> (I + [delta]x) Q``:
-    ``1/2 (delta, 0) * q`` (``delta`` may be complex, shape (..., 3))."""
+    ``1/2 (delta, 0) * q`` (``delta`` may be complex, shape (..., 3)).
+
+    Parameters
+    ----------
+    q : array_like (..., 4)
+        The quaternion of ``Q``.
+    delta : array_like (..., 3)
+        The small rotation vector.
+
+    Returns
+    -------
+    ndarray (..., 4)
+
+    Examples
+    --------
+    >>> left_rotation_tangent([0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.2]).tolist()
+    [0.0, 0.0, 0.1, 0.0]
+    """
     delta = np.asarray(delta)
     d4 = np.concatenate([delta, np.zeros(delta.shape[:-1] + (1,))], axis=-1)
     return 0.5 * quat_mul(d4, np.asarray(q))
@@ -144,6 +190,22 @@ class PeriodicOrbit:
         Max-norm of the collocation residual.
     stats : dict
         ``newton_iterations``, ``n_intervals``, ``degree``, ``norm_gain``.
+
+    Examples
+    --------
+    The first orbit of the branch born on a Hopf curve of swimmer A (a coarse mesh and a
+    coarse curve sample keep the example fast; the period agrees with the default mesh to
+    the digits shown):
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.regimes import boundaries
+    >>> sw = load_swimmer("A")
+    >>> hopf = hopf_points(sw, bounds=boundaries(sw, n_theta=181, n_phi=91))[0]
+    >>> orbit = orbit_near_hopf(sw, hopf, n_intervals=10, degree=3)
+    >>> orbit.success, round(orbit.period, 1), orbit.stable, orbit.q.shape
+    (True, 481.4, False, (41, 4))
+    >>> [m["kind"] for m in orbit.as_dict()["floquet_multipliers"]]
+    ['nontrivial', 'trivial', 'nontrivial', 'radial']
     """
 
     success: bool
@@ -164,7 +226,7 @@ class PeriodicOrbit:
     residual: float
     stats: dict
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         """JSON-ready summary (the ``symswim periodic --json`` record of one orbit)."""
         kinds = _kinds(self.multipliers, self.trivial_multiplier, self.radial_multiplier)
         return {
@@ -199,6 +261,15 @@ class HopfPoint:
     ``vertex`` the vertex index; ``regimes`` the regime labels ``stable/total`` on the two
     sides of the curve (probed at ``+-`` a small step along the curve's normal in the
     ``(Ma, cos psi)`` plane).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> from symswim.regimes import boundaries
+    >>> sw = load_swimmer("A")
+    >>> hopf = hopf_points(sw, bounds=boundaries(sw, n_theta=181, n_phi=91))[0]
+    >>> round(hopf.Ma, 4), round(hopf.cos_psi, 4), round(hopf.period, 1), hopf.regimes
+    (0.031, -0.1266, 481.2, ('1/4', '2/4'))
     """
 
     Ma: float
@@ -236,6 +307,16 @@ class Branch:
     start : HopfPoint or PeriodicOrbit or None
     stats : dict
         ``steps``, ``rejected``, ``seconds``, ``seconds_per_step``.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> from symswim.regimes import boundaries
+    >>> sw = load_swimmer("A")
+    >>> hopf = hopf_points(sw, bounds=boundaries(sw, n_theta=181, n_phi=91))[0]
+    >>> br = continue_branch(sw, hopf, n_steps=3, n_intervals=10, degree=3)
+    >>> br.success, br.message, len(br.orbits), br.stats["steps"]
+    (True, 'completed 3 steps', 3, 3)
     """
 
     success: bool
@@ -249,14 +330,35 @@ class Branch:
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class Foil:
-    """Constant-period branches from points of one Hopf curve (the paper's foils)."""
+    """Constant-period branches from points of one Hopf curve (the paper's foils).
+
+    Attributes
+    ----------
+    curve : int
+        Index of the Hopf curve in ``boundaries(chart).hopfs``.
+    hopf : tuple of HopfPoint
+        The starting points.
+    branches : tuple of Branch
+        One constant-period branch per starting point.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> from symswim.regimes import boundaries
+    >>> sw = load_swimmer("A")
+    >>> f = foil(sw, 0, n_points=1, n_steps=2, bounds=boundaries(sw, n_theta=181, n_phi=91),
+    ...          n_intervals=10, degree=3)
+    >>> len(f.hopf), len(f.branches), len(f.orbits)
+    (1, 1, 2)
+    """
 
     curve: int
     hopf: tuple
     branches: tuple
 
     @property
-    def orbits(self):
+    def orbits(self) -> tuple[PeriodicOrbit, ...]:
+        """The orbits of all branches, in order."""
         return tuple(o for b in self.branches for o in b.orbits)
 
 
@@ -278,6 +380,18 @@ class Collocation:
         Gain ``k`` of the norm-restoring term (1 in the paper).
     tol : float
         Newton tolerance on the max-norm of the residual.
+    max_iter : int
+        Newton iterations at most.
+
+    Examples
+    --------
+    ``M = N (d + 1) + 1`` nodes; the unknowns are their 4 quaternion components, ``T``,
+    ``Ma``, ``cos psi`` and ``2 N`` partial sums (which keep the Jacobian sparse):
+
+    >>> from symswim import load_swimmer
+    >>> col = Collocation(load_swimmer("A"), n_intervals=10, degree=3)
+    >>> col.M, col.nz == 4 * col.M + 3 + 2 * 10, col.tau.shape
+    (41, True, (41,))
     """
 
     def __init__(self, swimmer: Swimmer, *, n_intervals: int = DEFAULT_INTERVALS,
@@ -488,9 +602,36 @@ class Collocation:
         return np.asarray(fun(self.tau), dtype=float).reshape(self.M, 4)
 
 
-def floquet(monodromy, q0, f0):
+def floquet(monodromy: ArrayLike, q0: ArrayLike, f0: ArrayLike
+            ) -> tuple[np.ndarray, complex, complex, np.ndarray]:
     """Floquet multipliers of a quaternion orbit through ``q0`` (``|q0| = 1``) with velocity
-    ``f0``: ``(all 4, trivial, radial, nontrivial 2)`` (see the module docstring)."""
+    ``f0``: ``(all 4, trivial, radial, nontrivial 2)`` (see the module docstring).
+
+    Parameters
+    ----------
+    monodromy : array_like (4, 4)
+        The monodromy matrix ``s dq(T)/dq(0)``.
+    q0 : array_like (4,)
+        The orbit's point at ``t = 0``.
+    f0 : array_like (4,)
+        The velocity ``f(q0)`` there.
+
+    Returns
+    -------
+    multipliers : ndarray (4,) complex
+        All eigenvalues of the monodromy, by decreasing modulus.
+    trivial, radial : complex
+        The multipliers along ``f0`` (phase, exactly 1) and ``q0`` (norm, ``exp(-k T)``).
+    nontrivial : ndarray (2,) complex
+        The multipliers on SO(3), by decreasing modulus.
+
+    Examples
+    --------
+    >>> mult, triv, rad, nontriv = floquet(np.diag([1.0, 0.5, 0.25, 0.1]), [0, 0, 0, 1],
+    ...                                    [1, 0, 0, 0])
+    >>> mult.real.tolist(), triv, rad, nontriv.real.tolist()
+    ([1.0, 0.5, 0.25, 0.1], (1+0j), (0.1+0j), [0.5, 0.25])
+    """
     Mono = np.asarray(monodromy, dtype=float)
     mult = np.linalg.eigvals(Mono)
     mult = mult[np.argsort(-np.abs(mult))]
@@ -523,12 +664,14 @@ def _collocation(swimmer, n_intervals, degree, norm_gain) -> Collocation:
 # Hopf points
 # ---------------------------------------------------------------------------------------------
 
-def hopf_points(swimmer, *, per_curve: int = 1, curves=None, bounds=None, chart=None,
-                omega_min: float = 0.0, probe: float = 1e-3) -> list:
+def hopf_points(swimmer: Swimmer, *, per_curve: int = 1, curves: Sequence[int] | None = None,
+                bounds: Boundaries | None = None, chart: Chart | None = None,
+                omega_min: float = 0.0, probe: float = 1e-3) -> list[HopfPoint]:
     """Starting points on the Hopf curves of ``boundaries(chart)``.
 
     Parameters
     ----------
+    swimmer : Swimmer
     per_curve : int
         Vertices taken per curve, evenly spaced in arclength of ``(Ma/sigma1, cos psi)``
         and away from the ends (``per_curve = 1``: the middle).
@@ -539,6 +682,24 @@ def hopf_points(swimmer, *, per_curve: int = 1, curves=None, bounds=None, chart=
     probe : float
         Relative step (in ``sigma1`` units for ``Ma``) to each side of the curve where the
         regime labels are read.
+    bounds : Boundaries, optional
+        The swimmer's fold and Hopf curves (default: :func:`symswim.regimes.boundaries` at
+        its default resolution, a few seconds).
+    chart : Chart, optional
+        The swimmer's chart, to reuse a compiled one.
+
+    Returns
+    -------
+    list of HopfPoint
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> from symswim.regimes import boundaries
+    >>> sw = load_swimmer("A")
+    >>> hps = hopf_points(sw, bounds=boundaries(sw, n_theta=181, n_phi=91))
+    >>> len(hps), [h.curve for h in hps], [round(h.period) for h in hps]
+    (3, [0, 1, 2], [481, 358, 499])
     """
     from . import regimes as rg
     from .chart import Chart
@@ -610,11 +771,40 @@ def _hopf_tangent(col: Collocation, hp: HopfPoint):
     return z_eq, t, W
 
 
-def orbit_near_hopf(swimmer, hopf: HopfPoint, *, amplitude: float = 1e-2,
-                    parameter: str = "Ma", n_intervals: int = DEFAULT_INTERVALS,
-                    degree: int = DEFAULT_DEGREE, norm_gain: float = 1.0) -> PeriodicOrbit:
+def orbit_near_hopf(swimmer: Swimmer | Collocation, hopf: HopfPoint, *,
+                    amplitude: float = 1e-2, parameter: str = "Ma",
+                    n_intervals: int = DEFAULT_INTERVALS, degree: int = DEFAULT_DEGREE,
+                    norm_gain: float = 1.0) -> PeriodicOrbit:
     """The first orbit of the branch born at ``hopf``: one predictor–corrector step of size
-    ``amplitude`` (``W`` norm ~ RMS quaternion deviation) along the linear orbit."""
+    ``amplitude`` (``W`` norm ~ RMS quaternion deviation) along the linear orbit.
+
+    Parameters
+    ----------
+    swimmer : Swimmer or Collocation
+    hopf : HopfPoint
+        From :func:`hopf_points`.
+    amplitude : float
+        Step length from the equilibrium.
+    parameter : {"Ma", "cos_psi", "period"}
+        As in :func:`continue_branch`.
+    n_intervals, degree, norm_gain
+        The mesh and the norm gain (see :class:`Collocation`).
+
+    Returns
+    -------
+    PeriodicOrbit
+        ``success`` false (with the message) if the corrector failed.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> from symswim.regimes import boundaries
+    >>> sw = load_swimmer("A")
+    >>> hopf = hopf_points(sw, bounds=boundaries(sw, n_theta=181, n_phi=91))[0]
+    >>> orbit = orbit_near_hopf(sw, hopf, n_intervals=10, degree=3)
+    >>> orbit.success, round(orbit.period, 1), round(orbit.amplitude, 3)
+    (True, 481.4, 0.012)
+    """
     br = continue_branch(swimmer, hopf, parameter=parameter, n_steps=1, h0=amplitude,
                          n_intervals=n_intervals, degree=degree, norm_gain=norm_gain)
     if not br.orbits:
@@ -640,12 +830,13 @@ def _frozen_value(col, z, freeze):
     return float(z[{"period": col.iT, "Ma": col.iMa, "cos_psi": col.icp}[freeze]])
 
 
-def continue_branch(swimmer, start, *, parameter: str = "Ma", n_steps: int = 50,
+def continue_branch(swimmer: Swimmer | Collocation, start: HopfPoint | PeriodicOrbit, *,
+                    parameter: str = "Ma", n_steps: int = 50,
                     h0: float = 1e-2, h_min: float = 1e-5, h_max: float = 0.05,
                     T_max: float | None = None, amplitude_min: float = 2e-3,
                     direction: int = 1, n_intervals: int = DEFAULT_INTERVALS,
                     degree: int = DEFAULT_DEGREE, norm_gain: float = 1.0,
-                    progress=None) -> Branch:
+                    progress: Progress | None = None) -> Branch:
     """Pseudo-arclength continuation of a branch of periodic orbits.
 
     Parameters
@@ -666,8 +857,29 @@ def continue_branch(swimmer, start, *, parameter: str = "Ma", n_steps: int = 50,
         Stop when the period exceeds it (default 20 times the starting period).
     amplitude_min : float
         After the first steps, stop when the amplitude falls below it (back at a Hopf point).
+    direction : {1, -1}
+        Orientation of the first tangent when starting from an orbit.
+    n_intervals, degree, norm_gain
+        The mesh and the norm gain (see :class:`Collocation`).
     progress : symswim.progress.Progress, optional
         Advanced by one per step.
+
+    Returns
+    -------
+    Branch
+        The orbits, the events between them and why the branch stopped.
+
+    Examples
+    --------
+    Three steps in ``Ma`` from a Hopf point of swimmer A (coarse mesh):
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.regimes import boundaries
+    >>> sw = load_swimmer("A")
+    >>> hopf = hopf_points(sw, bounds=boundaries(sw, n_theta=181, n_phi=91))[0]
+    >>> br = continue_branch(sw, hopf, n_steps=3, n_intervals=10, degree=3)
+    >>> br.message, [round(o.period) for o in br.orbits]
+    ('completed 3 steps', [481, 482, 483])
     """
     col = _collocation(swimmer, n_intervals, degree, norm_gain)
     freeze = _freeze_of(parameter)
@@ -809,11 +1021,48 @@ def _event(prev: PeriodicOrbit, cur: PeriodicOrbit):
 # Orbits away from Hopf points
 # ---------------------------------------------------------------------------------------------
 
-def refine_orbit(swimmer, t, q, *, Ma: float, cos_psi: float, period: float, sign: int = 1,
+def refine_orbit(swimmer: Swimmer | Collocation, t: ArrayLike, q: ArrayLike, *, Ma: float,
+                 cos_psi: float, period: float, sign: int = 1,
                  n_intervals: int = DEFAULT_INTERVALS, degree: int = DEFAULT_DEGREE,
                  norm_gain: float = 1.0) -> PeriodicOrbit:
     """Refine an approximate orbit (samples ``q`` at times ``t`` covering one period from
-    ``t[0]``) by collocation at fixed ``(Ma, cos_psi)``; the period is an unknown."""
+    ``t[0]``) by collocation at fixed ``(Ma, cos_psi)``; the period is an unknown.
+
+    Parameters
+    ----------
+    swimmer : Swimmer or Collocation
+    t : array_like (K,)
+        Sample times (increasing, covering ``[t[0], t[0] + period]``).
+    q : array_like (K, 4)
+        Quaternion samples.
+    Ma, cos_psi : float
+        The parameters (fixed).
+    period : float
+        First guess of the period.
+    sign : {1, -1}
+        ``q(T) = sign q(0)``.
+    n_intervals, degree, norm_gain
+        The mesh and the norm gain (see :class:`Collocation`).
+
+    Returns
+    -------
+    PeriodicOrbit
+        ``success`` false with the Newton status if the corrector failed.
+
+    Examples
+    --------
+    Refining an orbit from its own samples gives it back:
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.regimes import boundaries
+    >>> sw = load_swimmer("A")
+    >>> hopf = hopf_points(sw, bounds=boundaries(sw, n_theta=181, n_phi=91))[0]
+    >>> o = orbit_near_hopf(sw, hopf, n_intervals=10, degree=3)
+    >>> r = refine_orbit(sw, o.tau * o.period, o.q, Ma=o.Ma, cos_psi=o.cos_psi, period=o.period,
+    ...                  n_intervals=10, degree=3)
+    >>> r.success, r.message, abs(r.period - o.period) < 1e-6 * o.period
+    (True, 'converged', True)
+    """
     col = _collocation(swimmer, n_intervals, degree, norm_gain)
     t = np.asarray(t, dtype=float)
     q = np.asarray(q, dtype=float)
@@ -830,11 +1079,12 @@ def refine_orbit(swimmer, t, q, *, Ma: float, cos_psi: float, period: float, sig
     return col.orbit(z, sign, success=ok, message=msg, iterations=iters, residual=res)
 
 
-def orbit_from_simulation(swimmer, *, Ma: float, cos_psi: float, q0=None, n: int = 4,
-                          seed: int = 0, t_transient: float | None = None,
-                          window_periods: float = 3.0, tol: float = 1e-3,
-                          n_intervals: int = DEFAULT_INTERVALS, degree: int = DEFAULT_DEGREE,
-                          norm_gain: float = 1.0) -> list:
+def orbit_from_simulation(swimmer: Swimmer | Collocation, *, Ma: float, cos_psi: float,
+                          q0: ArrayLike | None = None, n: int = 4, seed: int = 0,
+                          t_transient: float | None = None, window_periods: float = 3.0,
+                          tol: float = 1e-3, n_intervals: int = DEFAULT_INTERVALS,
+                          degree: int = DEFAULT_DEGREE, norm_gain: float = 1.0
+                          ) -> list[PeriodicOrbit]:
     """Attracting periodic orbits found by simulation, then refined by collocation.
 
     ``n`` random orientations (or ``q0``, shape (n, 4)) are integrated over ``t_transient``
@@ -843,6 +1093,40 @@ def orbit_from_simulation(swimmer, *, Ma: float, cos_psi: float, q0=None, n: int
     quaternion distance, local minimum below ``50 tol``) gives the period and ``sign``.
     Trajectories that settle on an equilibrium are skipped. Distinct refined orbits are
     returned (a list of :class:`PeriodicOrbit`).
+
+    Parameters
+    ----------
+    swimmer : Swimmer or Collocation
+    Ma, cos_psi : float
+        The parameters.
+    q0 : array_like (n, 4), optional
+        Starting orientations (default ``n`` random ones from ``seed``).
+    n, seed : int
+        Number of random starts and their seed.
+    t_transient : float, optional
+        Integration time before the search for a return.
+    window_periods : float
+        Length of the search window (see above).
+    tol : float
+        Scale of the close-return test.
+    n_intervals, degree, norm_gain
+        The mesh and the norm gain (see :class:`Collocation`).
+
+    Returns
+    -------
+    list of PeriodicOrbit
+        Distinct orbits found (each refined; check ``success``).
+
+    Examples
+    --------
+    Beyond step-out (``Ma > sigma1``) swimmer A tumbles on an attracting orbit. Not run as a
+    doctest: the 12 001-sample high-accuracy integration takes about 15 s.
+
+    >>> from symswim import load_swimmer
+    >>> orbits = orbit_from_simulation(load_swimmer("A"), Ma=0.1, cos_psi=0.5, n=1,
+    ...                                n_intervals=10, degree=3)  # doctest: +SKIP
+    >>> [(o.success, round(o.period, 2), o.stable, o.sign) for o in orbits]  # doctest: +SKIP
+    [(True, 64.77, True, -1)]
     """
     from .dynamics import random_quaternions
 
@@ -893,12 +1177,46 @@ def _same_orbit(a: PeriodicOrbit, b: PeriodicOrbit) -> bool:
 # Foils
 # ---------------------------------------------------------------------------------------------
 
-def foil(swimmer, curve: int, *, n_points: int = 8, n_steps: int = 60, h_max: float = 0.05,
-         T_max_factor: float = 5.0, bounds=None, chart=None, omega_min: float = 0.0,
+def foil(swimmer: Swimmer, curve: int, *, n_points: int = 8, n_steps: int = 60,
+         h_max: float = 0.05, T_max_factor: float = 5.0, bounds: Boundaries | None = None,
+         chart: Chart | None = None, omega_min: float = 0.0,
          n_intervals: int = DEFAULT_INTERVALS, degree: int = DEFAULT_DEGREE,
-         progress=None) -> Foil:
+         progress: Progress | None = None) -> Foil:
     """The paper's foil of one Hopf curve: from ``n_points`` vertices, the constant-period
-    branches (``parameter="period"``)."""
+    branches (``parameter="period"``).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    curve : int
+        Index of the Hopf curve.
+    n_points : int
+        Starting vertices on it (see :func:`hopf_points`).
+    n_steps, h_max : int, float
+        Steps at most and largest step of each branch (see :func:`continue_branch`).
+    T_max_factor : float
+        Each branch stops when its period exceeds this multiple of the starting one.
+    bounds, chart, omega_min
+        As in :func:`hopf_points`.
+    n_intervals, degree
+        The mesh (see :class:`Collocation`).
+    progress : symswim.progress.Progress, optional
+        Advanced by one per branch.
+
+    Returns
+    -------
+    Foil
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> from symswim.regimes import boundaries
+    >>> sw = load_swimmer("A")
+    >>> f = foil(sw, 0, n_points=1, n_steps=2, bounds=boundaries(sw, n_theta=181, n_phi=91),
+    ...          n_intervals=10, degree=3)
+    >>> f.curve, [b.parameter for b in f.branches], [round(o.period) for o in f.orbits]
+    (0, ['period'], [481, 481])
+    """
     hps = hopf_points(swimmer, per_curve=n_points, curves=[curve], bounds=bounds, chart=chart,
                       omega_min=omega_min)
     branches = []
