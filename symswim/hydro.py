@@ -43,11 +43,12 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from types import MappingProxyType
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .errors import InputError, SolverError
 from .limits import check_memory
@@ -75,25 +76,71 @@ __all__ = [
 ]
 
 _EIGHT_PI = 8.0 * math.pi
+#: Three 3x3 blocks ``(B11, B12, B22)`` (drag or mobility)
+Blocks = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 # -- small linear algebra (hat, relative_frobenius: from symswim.linalg) ------------------------
-def shift_drag(D11, D12, D22, r):
+def shift_drag(D11: ArrayLike, D12: ArrayLike, D22: ArrayLike, r: ArrayLike) -> Blocks:
     """Drag blocks about the point ``x0 + r`` from those about ``x0``.
 
     With ``U_x0 = U' + [r]x Omega`` (rigid motion) and ``tau' = tau - r x F``:
     ``D11' = D11``, ``D12' = D12 + D11 [r]x``,
     ``D22' = D22 + D12^T [r]x - [r]x D12 - [r]x D11 [r]x``.
+
+    Parameters
+    ----------
+    D11, D12, D22 : array_like (3, 3)
+        Drag blocks about ``x0``.
+    r : array_like (3,)
+        The new reference point relative to ``x0``.
+
+    Returns
+    -------
+    tuple of 3 ndarray (3, 3)
+        ``(D11', D12', D22')``.
+
+    Examples
+    --------
+    A unit sphere seen from a point on its surface: coupling ``6 pi [r]x``, and the rotational
+    drag about a tangent axis grows by ``6 pi`` (parallel-axis theorem):
+
+    >>> D11, D12, D22 = sphere_reference(1.0)
+    >>> _, D12s, D22s = shift_drag(D11, D12, D22, [0.0, 0.0, 1.0])
+    >>> [round(float(x / np.pi), 12) for x in (D12s[1, 0], D22s[0, 0], D22s[2, 2])]
+    [6.0, 14.0, 8.0]
     """
     D11, D12, D22 = (np.asarray(x, float) for x in (D11, D12, D22))
     X = hat(r)
     return D11.copy(), D12 + D11 @ X, D22 + D12.T @ X - X @ D12 - X @ D11 @ X
 
 
-def shift_mobility(M11, M12, M22, r):
+def shift_mobility(M11: ArrayLike | None, M12: ArrayLike, M22: ArrayLike, r: ArrayLike
+                   ) -> tuple[np.ndarray | None, np.ndarray, np.ndarray]:
     """Mobility blocks about ``x0 + r`` from those about ``x0``: ``M22' = M22``,
     ``M12' = M12 - [r]x M22``, ``M11' = M11 + M12 [r]x - [r]x M12^T - [r]x M22 [r]x``
-    (``M11`` may be ``None``)."""
+    (``M11`` may be ``None``).
+
+    Parameters
+    ----------
+    M11 : array_like (3, 3) or None
+    M12, M22 : array_like (3, 3)
+        Mobility blocks about ``x0``.
+    r : array_like (3,)
+        The new reference point relative to ``x0``.
+
+    Returns
+    -------
+    tuple
+        ``(M11' or None, M12', M22')``.
+
+    Examples
+    --------
+    >>> M11, M12, M22 = mobility_blocks(*sphere_reference(1.0))
+    >>> _, M12s, _ = shift_mobility(None, M12, M22, [0.2, 0.0, 0.0])
+    >>> centre_of_mobility(M12s, M22).round(12).tolist()
+    [-0.2, 0.0, 0.0]
+    """
     M12, M22 = np.asarray(M12, float), np.asarray(M22, float)
     X = hat(r)
     M12n = M12 - X @ M22
@@ -103,10 +150,38 @@ def shift_mobility(M11, M12, M22, r):
     return M11n, M12n, M22.copy()
 
 
-def rotate_blocks(B11, B12, B22, Q):
+def rotate_blocks(B11: ArrayLike | None, B12: ArrayLike, B22: ArrayLike, Q: ArrayLike
+                  ) -> tuple[np.ndarray | None, np.ndarray, np.ndarray]:
     """Blocks (drag or mobility) in new axes whose unit vectors are the columns of ``Q`` (old
     components). Vectors transform as ``v' = Q^T v``; the coupling block, which links a vector to
-    a pseudo-vector, picks up ``det Q`` for improper ``Q`` (reflections)."""
+    a pseudo-vector, picks up ``det Q`` for improper ``Q`` (reflections).
+
+    Parameters
+    ----------
+    B11 : array_like (3, 3) or None
+    B12, B22 : array_like (3, 3)
+        The blocks in the old axes.
+    Q : array_like (3, 3)
+        Orthonormal; columns are the new axes.
+
+    Returns
+    -------
+    tuple
+        ``(B11' or None, B12', B22')``.
+
+    Raises
+    ------
+    InputError
+        ``Q`` is not orthonormal.
+
+    Examples
+    --------
+    New axes ``x' = y``, ``y' = -x``:
+
+    >>> Q = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    >>> rotate_blocks(np.diag([1.0, 2.0, 3.0]), np.zeros((3, 3)), np.eye(3), Q)[0].tolist()
+    [[2.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 3.0]]
+    """
     Q = np.asarray(Q, float)
     if not np.allclose(Q.T @ Q, np.eye(3), atol=1e-10):
         raise InputError("the axes must be orthonormal")
@@ -115,9 +190,29 @@ def rotate_blocks(B11, B12, B22, Q):
     return out11, s * (Q.T @ np.asarray(B12, float) @ Q), Q.T @ np.asarray(B22, float) @ Q
 
 
-def centre_of_mobility(M12, M22) -> np.ndarray:
+def centre_of_mobility(M12: ArrayLike, M22: ArrayLike) -> np.ndarray:
     """The shift ``r`` making ``M12 - [r]x M22`` symmetric (centre of mobility, Morozov et al.
-    2017's convention), by solving the three linear equations for its antisymmetric part."""
+    2017's convention), by solving the three linear equations for its antisymmetric part.
+
+    Parameters
+    ----------
+    M12, M22 : array_like (3, 3)
+        Mobility blocks about the current reference point.
+
+    Returns
+    -------
+    ndarray (3,)
+        ``r``, relative to the current reference point.
+
+    Examples
+    --------
+    A sphere's centre is its centre of mobility:
+
+    >>> M11, M12, M22 = mobility_blocks(*sphere_reference(1.0))
+    >>> _, M12s, _ = shift_mobility(M11, M12, M22, [0.0, 0.5, 0.0])
+    >>> centre_of_mobility(M12s, M22).round(12).tolist()
+    [0.0, -0.5, 0.0]
+    """
     M12, M22 = np.asarray(M12, float), np.asarray(M22, float)
 
     def axial(A):
@@ -127,8 +222,24 @@ def centre_of_mobility(M12, M22) -> np.ndarray:
     return np.linalg.solve(J, axial(M12))
 
 
-def mobility_blocks(D11, D12, D22):
-    """``(M11, M12, M22)`` of ``M = (D^-1 + D^-T)/2``."""
+def mobility_blocks(D11: ArrayLike, D12: ArrayLike, D22: ArrayLike) -> Blocks:
+    """``(M11, M12, M22)`` of ``M = (D^-1 + D^-T)/2``.
+
+    Parameters
+    ----------
+    D11, D12, D22 : array_like (3, 3)
+        Drag blocks.
+
+    Returns
+    -------
+    tuple of 3 ndarray (3, 3)
+
+    Examples
+    --------
+    >>> M11, M12, M22 = mobility_blocks(*sphere_reference(1.0))
+    >>> round(float(M11[0, 0] * 6 * np.pi), 12), round(float(M22[0, 0] * 8 * np.pi), 12)
+    (1.0, 1.0)
+    """
     D = np.block([[np.asarray(D11, float), np.asarray(D12, float)],
                   [np.asarray(D12, float).T, np.asarray(D22, float)]])
     Mi = np.linalg.inv(D)
@@ -136,8 +247,24 @@ def mobility_blocks(D11, D12, D22):
     return Mi[:3, :3], Mi[:3, 3:], Mi[3:, 3:]
 
 
-def drag_blocks(M11, M12, M22):
-    """``(D11, D12, D22)`` of ``D = M^-1`` (symmetrised)."""
+def drag_blocks(M11: ArrayLike, M12: ArrayLike, M22: ArrayLike) -> Blocks:
+    """``(D11, D12, D22)`` of ``D = M^-1`` (symmetrised).
+
+    Parameters
+    ----------
+    M11, M12, M22 : array_like (3, 3)
+        Mobility blocks (all three are needed).
+
+    Returns
+    -------
+    tuple of 3 ndarray (3, 3)
+
+    Examples
+    --------
+    >>> D = sphere_reference(1.0)
+    >>> all(np.allclose(a, b) for a, b in zip(drag_blocks(*mobility_blocks(*D)), D))
+    True
+    """
     return mobility_blocks(M11, M12, M22)
 
 
@@ -166,6 +293,10 @@ class Resistance:
         Per resolution: ``n_panels``, ``h``, ``D11``, ``D12``, ``D22``, ``seconds``.
     stats : mapping
         ``method``, ``seconds``, ``rate`` and other details.
+
+    Examples
+    --------
+    See :func:`resistance`.
     """
 
     success: bool
@@ -184,13 +315,14 @@ class Resistance:
 
     @property
     def D(self) -> np.ndarray:
+        """The 6x6 drag matrix ``[[D11, D12], [D12^T, D22]]``."""
         return np.block([[self.D11, self.D12], [self.D12.T, self.D22]])
 
-    def mobility(self):
+    def mobility(self) -> Blocks:
         """``(M11, M12, M22)`` of ``M = D^-1``."""
         return mobility_blocks(self.D11, self.D12, self.D22)
 
-    def about(self, point) -> Resistance:
+    def about(self, point: ArrayLike) -> Resistance:
         """The same result about another reference point (error estimates recomputed for the
         shifted blocks from the two levels)."""
         point = np.asarray(point, float)
@@ -207,7 +339,9 @@ class Resistance:
                                    levels=tuple(levels), block_errors=MappingProxyType(errs),
                                    error_estimate=_scalar_error(errs))
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary (the blocks as nested lists, the levels without their
+        blocks)."""
         return {"success": self.success, "message": self.message, "D11": self.D11.tolist(),
                 "D12": self.D12.tolist(), "D22": self.D22.tolist(),
                 "error_estimate": self.error_estimate, "block_errors": dict(self.block_errors),
@@ -382,10 +516,36 @@ def _forward_substitution(L, B, block=512):
     return Y
 
 
-def solve_surface(surface: Surface, reference_point, *, near: float = 1.5, **kw) -> dict:
+def solve_surface(surface: Surface, reference_point: ArrayLike, *, near: float = 1.5,
+                  **kw: Any) -> dict[str, Any]:
     """The 6x6 drag matrix of one discretised surface about ``reference_point``.
 
     Returns a mapping with ``D`` (6, 6), ``n_panels``, ``h``, ``seconds``, ``factorisation``.
+
+    Parameters
+    ----------
+    surface : Surface
+        A discretised surface (``shape.surface(h)``).
+    reference_point : array_like (3,)
+        The point torques refer to.
+    near : float
+        Adaptive quadrature threshold (distance / piece size).
+    **kw
+        Further quadrature options of :func:`assemble` (``self_order``, ``far_order``, ...).
+
+    Returns
+    -------
+    dict
+        ``D``, ``n_panels``, ``h``, ``seconds``, ``factorisation`` and the assembly details.
+
+    Examples
+    --------
+    One solve without extrapolation (compare :func:`resistance`):
+
+    >>> from symswim.shapes import Sphere
+    >>> out = solve_surface(Sphere(1.0).surface(1.0), [0.0, 0.0, 0.0])
+    >>> out["n_panels"], out["factorisation"], round(float(out["D"][0, 0] / (6 * np.pi)), 2)
+    (48, 'cholesky', 1.0)
     """
     t0 = time.perf_counter()
     S, areas, x, info = assemble(surface, near=near, **kw)
@@ -425,8 +585,9 @@ def solve_surface(surface: Surface, reference_point, *, near: float = 1.5, **kw)
 
 
 # -- the driver -----------------------------------------------------------------------------------
-def resistance(shape, *, panels: int = 1600, ratio: float = 2.0, reference_point=None,
-               rate: float = 2.0, near: float = 1.5, progress=None) -> Resistance:
+def resistance(shape: Any, *, panels: int = 1600, ratio: float = 2.0,
+               reference_point: ArrayLike | None = None, rate: float = 2.0, near: float = 1.5,
+               progress: Callable[[float], Any] | None = None) -> Resistance:
     """Drag matrix of ``shape`` (see :mod:`symswim.shapes`) with a Richardson error estimate.
 
     Parameters
@@ -453,6 +614,34 @@ def resistance(shape, *, panels: int = 1600, ratio: float = 2.0, reference_point
     Returns
     -------
     Resistance
+        ``success`` false with a message when the estimated error exceeds 0.2 or the
+        extrapolated matrix is not positive definite.
+
+    Raises
+    ------
+    InputError
+        Bad ``panels`` or ``ratio``, a shape outside the accepted size range, a bad reference
+        point, or a problem beyond the memory limit.
+
+    Examples
+    --------
+    A coarse unit sphere (60 panels; Stokes: ``D11 = 6 pi I``, ``D22 = 8 pi I``):
+
+    >>> from symswim.shapes import Sphere
+    >>> r = resistance(Sphere(1.0), panels=60)
+    >>> r.success, [lv["n_panels"] for lv in r.levels], round(r.error_estimate, 3)
+    (True, [48, 60], 0.013)
+    >>> round(float(r.D11[0, 0] / (6 * np.pi)), 3), round(float(r.D22[0, 0] / (8 * np.pi)), 2)
+    (1.001, 1.02)
+    >>> M11, M12, M22 = r.mobility()
+    >>> round(float(M22[0, 0] * 8 * np.pi), 2)
+    0.98
+
+    About a point on the surface (the shift is exact, the error estimate recomputed):
+
+    >>> shifted = r.about([0.0, 0.0, 1.0])
+    >>> round(float(shifted.D12[1, 0] / (6 * np.pi)), 2), shifted.reference_point.tolist()
+    (1.0, [0.0, 0.0, 1.0])
     """
     if not (isinstance(panels, (int, np.integer)) and panels >= 8):
         raise InputError(f"panels must be an integer >= 8, got {panels!r}")
@@ -517,10 +706,33 @@ def resistance(shape, *, panels: int = 1600, ratio: float = 2.0, reference_point
                       area=area, levels=tuple(levels), stats=MappingProxyType(stats))
 
 
-def resistance_to_tolerance(shape, *, tolerance: float = 0.01, panels: int = 1200,
-                            max_panels: int = 4000, **kw) -> Resistance:
+def resistance_to_tolerance(shape: Any, *, tolerance: float = 0.01, panels: int = 1200,
+                            max_panels: int = 4000, **kw: Any) -> Resistance:
     """:func:`resistance` with ``panels`` doubled until ``error_estimate <= tolerance`` or
-    ``max_panels`` is reached (then ``success`` is False and ``message`` says so)."""
+    ``max_panels`` is reached (then ``success`` is False and ``message`` says so).
+
+    Parameters
+    ----------
+    shape
+        As in :func:`resistance`.
+    tolerance : float
+        Target of ``error_estimate``.
+    panels, max_panels : int
+        First and largest panel number.
+    **kw
+        Further options of :func:`resistance`.
+
+    Returns
+    -------
+    Resistance
+
+    Examples
+    --------
+    >>> from symswim.shapes import Sphere
+    >>> r = resistance_to_tolerance(Sphere(1.0), tolerance=0.05, panels=60)
+    >>> r.success, r.error_estimate <= 0.05, r.levels[-1]["n_panels"]
+    (True, True, 60)
+    """
     if not (tolerance > 0):
         raise InputError(f"the tolerance must be positive, got {tolerance!r}")
     _check_memory(max(int(panels), int(max_panels)), "max_panels (--max-panels)")
@@ -572,13 +784,30 @@ def _level_surfaces(shape, h_fine, ratio, panels):
 
 
 # -- analytic references --------------------------------------------------------------------------
-def sphere_reference(a: float = 1.0):
+def sphere_reference(a: float = 1.0) -> Blocks:
     """Sphere of radius ``a`` (Stokes 1851; Kirchhoff): ``D11 = 6 pi a I``, ``D12 = 0``,
-    ``D22 = 8 pi a^3 I`` (eta = 1)."""
+    ``D22 = 8 pi a^3 I`` (eta = 1).
+
+    Parameters
+    ----------
+    a : float
+        The radius.
+
+    Returns
+    -------
+    tuple of 3 ndarray (3, 3)
+        ``(D11, D12, D22)`` about the centre.
+
+    Examples
+    --------
+    >>> D11, D12, D22 = sphere_reference(0.5)
+    >>> round(float(D11[0, 0] / np.pi), 12), round(float(D22[2, 2] / np.pi), 12)
+    (3.0, 1.0)
+    """
     return 6 * math.pi * a * np.eye(3), np.zeros((3, 3)), 8 * math.pi * a**3 * np.eye(3)
 
 
-def prolate_spheroid_reference(a: float, b: float):
+def prolate_spheroid_reference(a: float, b: float) -> Blocks:
     """Prolate spheroid (semi-axes ``a > b``, axis along ``x``) about its centre, eta = 1.
 
     Closed forms (Chwang & Wu, J. Fluid Mech. 67, 787, 1975; Kim & Karrila, *Microhydrodynamics*,
@@ -587,6 +816,24 @@ def prolate_spheroid_reference(a: float, b: float):
     ``F_trans = 32 pi a e^3 / (2 e + (3 e^2 - 1) Le)``,
     ``T_axial = 32 pi a^3 e^3 (1 - e^2) / (3 (2 e - (1 - e^2) Le))``,
     ``T_trans = 32 pi a^3 e^3 (2 - e^2) / (3 ((1 + e^2) Le - 2 e))``.
+
+    Parameters
+    ----------
+    a, b : float
+        Semi-axes, ``a > b``.
+
+    Returns
+    -------
+    tuple of 3 ndarray (3, 3)
+        Diagonal ``(D11, 0, D22)`` about the centre.
+
+    Examples
+    --------
+    Axial translation of a 2:1 spheroid meets less drag than broadside translation:
+
+    >>> D11, _, D22 = prolate_spheroid_reference(2.0, 1.0)
+    >>> np.diag(D11).round(4).tolist()
+    [22.6938, 25.9916, 25.9916]
     """
     e = math.sqrt(1 - (b / a) ** 2)
     Le = math.log((1 + e) / (1 - e))
@@ -597,7 +844,7 @@ def prolate_spheroid_reference(a: float, b: float):
     return np.diag([fa, ft, ft]), np.zeros((3, 3)), np.diag([ta, tt, tt])
 
 
-def touching_spheres_reference(a: float = 1.0):
+def touching_spheres_reference(a: float = 1.0) -> dict[str, float]:
     """Two touching spheres of radius ``a``, line of centres along ``x``, about the contact point
     (eta = 1): the published exact coefficients, per sphere and relative to an isolated sphere.
 
@@ -609,6 +856,23 @@ def touching_spheres_reference(a: float = 1.0):
       ``(3/4) zeta(3) = 0.9015`` (Takagi, J. Phys. Soc. Japan 36, 875, 1974).
 
     Returns a mapping ``{"F_parallel", "F_perpendicular", "T_axial"}``.
+
+    Parameters
+    ----------
+    a : float
+        The radius of each sphere.
+
+    Returns
+    -------
+    dict
+        ``F_parallel``, ``F_perpendicular`` (drag per unit speed) and ``T_axial`` (torque per
+        unit angular velocity).
+
+    Examples
+    --------
+    >>> ref = touching_spheres_reference(1.0)
+    >>> {k: round(v, 3) for k, v in ref.items()}
+    {'F_parallel': 24.32, 'F_perpendicular': 27.309, 'T_axial': 45.316}
     """
     zeta3 = 1.2020569031595942
     return {"F_parallel": 2 * 6 * math.pi * a * 0.6451,
@@ -637,6 +901,10 @@ class DesignSweep:
     error_estimate : ndarray (n_R, n_P)
     volume, section_radius : float
     stats : mapping
+
+    Examples
+    --------
+    See :func:`design_sweep`.
     """
 
     success: bool
@@ -675,13 +943,52 @@ def _design_point(args):
     return abs(b.f), b.n_star, res.error_estimate
 
 
-def design_sweep(*, volume: float, section_radius: float, pitch, helix_radius,
-                 panels: int = 600, workers: int = 1, progress: bool | None = None) -> DesignSweep:
+def design_sweep(*, volume: float, section_radius: float, pitch: ArrayLike,
+                 helix_radius: ArrayLike, panels: int = 600, workers: int = 1,
+                 progress: bool | None = None) -> DesignSweep:
     """Speed bound ``f(n*)`` of capped helical rods of fixed ``volume`` and ``section_radius``
     over a grid of ``pitch`` x ``helix_radius`` (the arc length follows from the volume).
 
     Points are independent; ``workers > 1`` runs them in that many processes. ``progress``
     shows a bar on stderr (``None``: only on a terminal).
+
+    Parameters
+    ----------
+    volume, section_radius : float
+        Volume of the rod (caps included) and radius of its cross-section.
+    pitch, helix_radius : array_like, 1-d
+        The grid axes.
+    panels : int
+        Panels of each :func:`resistance` solve.
+    workers : int
+        Processes.
+    progress : bool, optional
+        Show a progress bar (default: only on a terminal).
+
+    Returns
+    -------
+    DesignSweep
+        NaN at designs that would touch themselves.
+
+    Raises
+    ------
+    InputError
+        The volume is below that of a sphere of the section radius.
+
+    Examples
+    --------
+    Swimmer A's helix (appendix A geometry) and a tighter one of the same volume, which would
+    touch itself (coarse: 250 panels):
+
+    >>> from symswim.shapes import Helix
+    >>> geometry = dict(helix_radius=0.7158, pitch=1.3789, arc_length=7.0566,
+    ...                 section_radius=0.3343)
+    >>> sweep = design_sweep(volume=Helix(**geometry).volume, section_radius=0.3343,
+    ...                      pitch=[0.5, 1.3789], helix_radius=[0.7158], panels=250)
+    >>> sweep.success, sweep.speed.round(5).tolist()
+    (True, [[nan, 0.00096]])
+    >>> sweep.best["pitch"]
+    1.3789
     """
     from .progress import Progress
 
