@@ -22,9 +22,12 @@ from __future__ import annotations
 import dataclasses
 import math
 import struct
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .errors import InputError
 from .files import atomic_write_bytes, atomic_write_text
@@ -47,10 +50,28 @@ __all__ = [
 
 
 # -- reference element -----------------------------------------------------------------------
-def p2_basis(xi, eta):
+def p2_basis(xi: ArrayLike, eta: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Quadratic Lagrange basis on the reference triangle and its derivatives.
 
     Returns ``(N, dN_dxi, dN_deta)``, each of shape ``xi.shape + (6,)``.
+
+    Parameters
+    ----------
+    xi, eta : array_like
+        Reference coordinates (same shape).
+
+    Returns
+    -------
+    N, dN_dxi, dN_deta : ndarray (..., 6)
+        The six basis functions (node order of the module docstring) and their derivatives.
+
+    Examples
+    --------
+    A partition of unity, so the derivatives sum to zero:
+
+    >>> N, dxi, deta = p2_basis(0.25, 0.25)
+    >>> round(float(N.sum()), 12), round(float(dxi.sum()), 12), N.shape
+    (1.0, 0.0, (6,))
     """
     xi = np.asarray(xi, dtype=float)
     eta = np.asarray(eta, dtype=float)
@@ -64,10 +85,28 @@ def p2_basis(xi, eta):
     return N, dxi, deta
 
 
-def triangle_rule(n: int):
+def triangle_rule(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Collapsed (Duffy) Gauss-Legendre rule with ``n * n`` points on the reference triangle.
 
     Exact for polynomials of degree ``2 n - 1``. Returns ``(xi, eta, w)`` with ``sum(w) = 1/2``.
+
+    Parameters
+    ----------
+    n : int
+        Gauss points per direction.
+
+    Returns
+    -------
+    xi, eta, w : ndarray (n * n,)
+        Points and weights.
+
+    Examples
+    --------
+    The integral of ``xi eta`` over the reference triangle is ``1/24``:
+
+    >>> xi, eta, w = triangle_rule(3)
+    >>> round(float(w.sum()), 12), round(float(24 * (w * xi * eta).sum()), 12)
+    (0.5, 1.0)
     """
     g, gw = np.polynomial.legendre.leggauss(n)
     g = (g + 1) / 2
@@ -92,6 +131,13 @@ class Surface:
     exact_geometry : bool
         True if the nodes lie on the true surface of a parametric shape (geometric error
         O(h^3)); False for a faceted mesh (the facets are the body).
+
+    Examples
+    --------
+    >>> import math
+    >>> s = Sphere(1.0).surface(0.5)
+    >>> s.n_panels, round(s.area / (4 * math.pi), 4), round(s.volume / (4 / 3 * math.pi), 4)
+    (196, 0.9998, 0.9996)
     """
 
     nodes: np.ndarray
@@ -106,9 +152,11 @@ class Surface:
 
     @property
     def n_panels(self) -> int:
+        """Number of panels ``K``."""
         return int(self.nodes.shape[0])
 
-    def evaluate(self, xi, eta):
+    def evaluate(self, xi: ArrayLike, eta: ArrayLike
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Points and tangent vectors at reference coordinates ``(xi, eta)`` (1-D arrays).
 
         Returns ``(x, x_xi, x_eta)``, each of shape ``(K, len(xi), 3)``.
@@ -119,7 +167,7 @@ class Surface:
         t2 = np.matmul(deta, self.nodes)
         return x, t1, t2
 
-    def quadrature(self, n: int = 4):
+    def quadrature(self, n: int = 4) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Points ``(K, q, 3)``, outward unit normals ``(K, q, 3)`` and weights ``(K, q)`` of the
         ``n x n`` collapsed Gauss rule on every panel (weights include the surface Jacobian)."""
         xi, eta, w = triangle_rule(n)
@@ -142,6 +190,7 @@ class Surface:
 
     @property
     def area(self) -> float:
+        """Total area."""
         return float(self.areas.sum())
 
     @property
@@ -156,7 +205,7 @@ class Surface:
         """Mean panel size ``sqrt(area / K)``."""
         return math.sqrt(self.area / self.n_panels)
 
-    def moments(self):
+    def moments(self) -> tuple[float, np.ndarray]:
         """Enclosed volume and volume centroid by the divergence theorem.
 
         ``V = 1/3 int x . n dA``, ``V c_k = 1/2 int x_k^2 n_k dA``; the integrands are
@@ -169,13 +218,16 @@ class Surface:
 
     @property
     def volume(self) -> float:
+        """Enclosed volume (see :meth:`moments`)."""
         return self.moments()[0]
 
     @property
     def centroid(self) -> np.ndarray:
+        """Volume centroid (see :meth:`moments`)."""
         return self.moments()[1]
 
-    def transformed(self, rotation=None, translation=None) -> Surface:
+    def transformed(self, rotation: ArrayLike | None = None,
+                    translation: ArrayLike | None = None) -> Surface:
         """The surface moved rigidly: ``x -> rotation @ x + translation``."""
         nodes = self.nodes
         if rotation is not None:
@@ -188,6 +240,7 @@ class Surface:
         return Surface(nodes, exact_geometry=self.exact_geometry)
 
     def join(self, other: Surface) -> Surface:
+        """The panels of both surfaces (exact geometry only if both are)."""
         return Surface(np.concatenate([self.nodes, other.nodes]),
                        exact_geometry=self.exact_geometry and other.exact_geometry)
 
@@ -273,7 +326,20 @@ def _sphere_resolution(h, radius):
 
 @dataclasses.dataclass(frozen=True)
 class Sphere:
-    """A sphere of ``radius`` centred at ``centre``."""
+    """A sphere of ``radius`` centred at ``centre``.
+
+    Parameters
+    ----------
+    radius : float
+        Positive.
+    centre : tuple of 3 floats
+
+    Examples
+    --------
+    >>> s = Sphere(2.0, (0.0, 0.0, 1.0))
+    >>> round(s.area, 6), s.geometry()["kind"], s.surface(1.0).n_panels
+    (50.265482, 'sphere', 196)
+    """
 
     radius: float = 1.0
     centre: tuple = (0.0, 0.0, 0.0)
@@ -284,6 +350,7 @@ class Sphere:
 
     @property
     def area(self) -> float:
+        """``4 pi r^2``."""
         return 4 * math.pi * self.radius**2
 
     def surface(self, h: float) -> Surface:
@@ -292,13 +359,26 @@ class Sphere:
         nodes = _sphere_patch_nodes(nt, nph) * self.radius + np.array(self.centre)
         return Surface(_orient(nodes, np.array(self.centre)))
 
-    def geometry(self) -> dict:
+    def geometry(self) -> dict[str, Any]:
+        """The ``[geometry]`` table (see :func:`shape_from_geometry`)."""
         return {"kind": "sphere", "radius": self.radius, "centre": list(self.centre)}
 
 
 @dataclasses.dataclass(frozen=True)
 class Spheroid:
-    """Spheroid with semi-axis ``a`` along ``x`` and ``b`` along ``y`` and ``z``, centred at 0."""
+    """Spheroid with semi-axis ``a`` along ``x`` and ``b`` along ``y`` and ``z``, centred at 0.
+
+    Parameters
+    ----------
+    a, b : float
+        Semi-axes (prolate if ``a > b``, oblate if ``a < b``).
+
+    Examples
+    --------
+    >>> sp = Spheroid(2.0, 1.0)
+    >>> round(sp.area, 4), sp.surface(0.5).n_panels
+    (21.4784, 252)
+    """
 
     a: float = 2.0
     b: float = 1.0
@@ -309,6 +389,7 @@ class Spheroid:
 
     @property
     def area(self) -> float:
+        """Closed-form surface area."""
         a, b = self.a, self.b
         if abs(a - b) < 1e-12 * a:
             return 4 * math.pi * a * a
@@ -338,14 +419,33 @@ class Spheroid:
         back = front * np.array([-1.0, 1.0, 1.0])
         return Surface(_orient(np.concatenate([front, back]), np.zeros(3)))
 
-    def geometry(self) -> dict:
+    def geometry(self) -> dict[str, Any]:
+        """The ``[geometry]`` table (see :func:`shape_from_geometry`)."""
         return {"kind": "spheroid", "a": self.a, "b": self.b}
 
 
 @dataclasses.dataclass(frozen=True)
 class Beads:
     """A rigid cluster of spheres (``centres`` (n, 3), ``radii`` (n,)); touching is allowed,
-    overlap is not (the union's surface would not be the spheres')."""
+    overlap is not (the union's surface would not be the spheres').
+
+    Parameters
+    ----------
+    centres : sequence of 3 floats per bead
+    radii : sequence of floats, or one radius for all beads
+
+    Examples
+    --------
+    >>> b = Beads([[-1, 0, 0], [1, 0, 0]], [1])
+    >>> b.radii, b.geometry()["kind"]
+    ((1.0, 1.0), 'beads')
+    >>> Beads([[0, 0, 0], [1, 0, 0]], [1, 1])
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: beads 0 and 1 overlap (distance 1 < 2); touching is allowed, ...
+    >>> [round(c[1], 4) for c in Beads.three_bead(90.0, 0.5).centres]
+    [0.0, 0.7071, -0.7071]
+    """
 
     centres: tuple
     radii: tuple
@@ -389,6 +489,7 @@ class Beads:
 
     @property
     def area(self) -> float:
+        """Sum of the spheres' areas."""
         return float(sum(4 * math.pi * r * r for r in self.radii))
 
     def surface(self, h: float) -> Surface:
@@ -406,7 +507,8 @@ class Beads:
             parts.append(_orient(unit * ri + ci, ci))
         return Surface(np.concatenate(parts))
 
-    def geometry(self) -> dict:
+    def geometry(self) -> dict[str, Any]:
+        """The ``[geometry]`` table (see :func:`shape_from_geometry`)."""
         return {"kind": "beads", "centres": [list(x) for x in self.centres],
                 "radii": list(self.radii)}
 
@@ -436,6 +538,18 @@ class Helix:
         ``0 <= s <= s_max``; hemispherical caps of radius ``a`` close both ends.
     aspect : float
         Panel length along the centreline divided by the panel width around it (default 1.5).
+
+    Examples
+    --------
+    Swimmer A's helix (the geometry of ``A.toml``):
+
+    >>> h = Helix(helix_radius=0.7158, pitch=1.3789, arc_length=7.0566, section_radius=0.3343)
+    >>> round(h.volume, 4), round(h.area, 4), round(h.s_max, 4)
+    (2.634, 16.2265, 9.4253)
+    >>> Helix(helix_radius=1.0, pitch=0.5, arc_length=20, section_radius=0.4)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: the rod touches itself: ... (increase the pitch)
     """
 
     helix_radius: float
@@ -582,7 +696,8 @@ class Helix:
             parts.append(_orient(cap, x0))
         return Surface(np.concatenate(parts))
 
-    def geometry(self) -> dict:
+    def geometry(self) -> dict[str, Any]:
+        """The ``[geometry]`` table (see :func:`shape_from_geometry`)."""
         return {"kind": "helix", "helix_radius": self.helix_radius, "pitch": self.pitch,
                 "arc_length": self.arc_length, "section_radius": self.section_radius}
 
@@ -594,6 +709,24 @@ class TriangleMesh:
 
     On construction the mesh is checked to be closed (every edge in exactly two faces, with
     opposite orientations) and is oriented outward (positive enclosed volume).
+
+    Parameters
+    ----------
+    vertices : array_like (n, 3)
+    faces : array_like (k, 3) of int
+        Vertex indices of each triangle.
+    name : str
+
+    Examples
+    --------
+    >>> v, f = icosphere(1)
+    >>> mesh = TriangleMesh(v, f, name="ico")
+    >>> round(mesh.area, 4), mesh.flat_surface().n_panels, mesh.surface(0.3).n_panels
+    (11.6659, 80, 320)
+    >>> TriangleMesh(v, f[:-1])
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: mesh 'mesh' is not closed: 3 edges are not shared by ...
     """
 
     vertices: np.ndarray
@@ -639,11 +772,13 @@ class TriangleMesh:
 
     @property
     def area(self) -> float:
+        """Sum of the facet areas."""
         v, f = self.vertices, self.faces
         return float(np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]),
                                     axis=1).sum() / 2)
 
     def flat_surface(self) -> Surface:
+        """The facets as P2 triangles with mid-edge nodes at the edge midpoints."""
         v, f = self.vertices, self.faces
         c = v[f]  # (k, 3, 3)
         mids = np.stack([(c[:, 0] + c[:, 1]) / 2, (c[:, 1] + c[:, 2]) / 2,
@@ -660,7 +795,8 @@ class TriangleMesh:
             k += 1
         return s
 
-    def geometry(self) -> dict:
+    def geometry(self) -> dict[str, Any]:
+        """A description of the mesh (kind, name, number of faces)."""
         return {"kind": "mesh", "name": self.name, "n_faces": int(len(self.faces))}
 
 
@@ -679,11 +815,35 @@ def _subdivide(s: Surface) -> Surface:
     return Surface(x.reshape(-1, 6, 3), exact_geometry=s.exact_geometry)
 
 
-def read_mesh(path) -> TriangleMesh:
+def read_mesh(path: str | Path) -> TriangleMesh:
     """Read a closed triangulated surface from STL (ASCII or binary) or OBJ.
 
     OBJ polygons with more than three vertices are fan-triangulated; vertices of STL files are
     merged when they coincide to 1e-9 of the bounding box.
+
+    Parameters
+    ----------
+    path : str or Path
+        A ``.stl`` or ``.obj`` file.
+
+    Returns
+    -------
+    TriangleMesh
+        Named after the file's stem.
+
+    Raises
+    ------
+    InputError
+        Unreadable file, unknown suffix, malformed or open mesh.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> v, f = icosphere(1)
+    >>> with tempfile.TemporaryDirectory() as work:
+    ...     mesh = read_mesh(write_stl(pathlib.Path(work) / "ico.stl", v, f))
+    >>> mesh.name, mesh.vertices.shape, mesh.faces.shape
+    ('ico', (42, 3), (80, 3))
     """
     path = Path(path)
     try:
@@ -764,8 +924,33 @@ def _parse_stl(data, path):
     return pts[first], inv.reshape(-1, 3)
 
 
-def write_stl(path, vertices, faces, *, binary=False) -> Path:
-    """Write a triangle mesh as STL (ASCII by default)."""
+def write_stl(path: str | Path, vertices: ArrayLike, faces: ArrayLike, *,
+              binary: bool = False) -> Path:
+    """Write a triangle mesh as STL (ASCII by default).
+
+    Parameters
+    ----------
+    path : str or Path
+        The target (written atomically, see :mod:`symswim.files`).
+    vertices : array_like (n, 3)
+    faces : array_like (k, 3) of int
+    binary : bool
+        Binary STL (single precision) instead of ASCII.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> v, f = icosphere(0)
+    >>> with tempfile.TemporaryDirectory() as work:
+    ...     text = write_stl(pathlib.Path(work) / "ico.stl", v, f).read_text()
+    >>> text.splitlines()[0], text.count("facet normal")
+    ('solid symswim', 20)
+    """
     path = Path(path)
     v = np.asarray(vertices, dtype=float)
     f = np.asarray(faces, dtype=int)
@@ -790,16 +975,57 @@ def write_stl(path, vertices, faces, *, binary=False) -> Path:
     return atomic_write_text(path, "\n".join(lines) + "\n")
 
 
-def write_obj(path, vertices, faces) -> Path:
-    """Write a triangle mesh as OBJ."""
+def write_obj(path: str | Path, vertices: ArrayLike, faces: ArrayLike) -> Path:
+    """Write a triangle mesh as OBJ.
+
+    Parameters
+    ----------
+    path : str or Path
+        The target (written atomically).
+    vertices : array_like (n, 3)
+    faces : array_like (k, 3) of int
+        Zero-based (written one-based, as OBJ counts).
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> v, f = icosphere(1)
+    >>> with tempfile.TemporaryDirectory() as work:
+    ...     mesh = read_mesh(write_obj(pathlib.Path(work) / "ico.obj", v, f))
+    >>> bool(np.allclose(mesh.vertices, v)), mesh.faces.shape
+    (True, (80, 3))
+    """
     path = Path(path)
     lines = [f"v {p[0]:.12e} {p[1]:.12e} {p[2]:.12e}" for p in np.asarray(vertices, float)]
     lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in np.asarray(faces, int)]
     return atomic_write_text(path, "\n".join(lines) + "\n")
 
 
-def icosphere(level: int = 2, radius: float = 1.0):
-    """Vertices and faces of a subdivided icosahedron on a sphere (for test meshes)."""
+def icosphere(level: int = 2, radius: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices and faces of a subdivided icosahedron on a sphere (for test meshes).
+
+    Parameters
+    ----------
+    level : int
+        Subdivisions (each splits every face into four).
+    radius : float
+
+    Returns
+    -------
+    vertices : ndarray (n, 3)
+    faces : ndarray (20 * 4**level, 3) of int
+
+    Examples
+    --------
+    >>> v, f = icosphere(2)
+    >>> v.shape, f.shape
+    ((162, 3), (320, 3))
+    """
     t = (1 + math.sqrt(5)) / 2
     v = [(-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t), (0, -1, -t),
          (0, 1, -t), (t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1)]
@@ -827,9 +1053,32 @@ def icosphere(level: int = 2, radius: float = 1.0):
     return np.array(verts) * radius, np.array(faces)
 
 
-def shape_from_geometry(geometry) -> Helix | Beads | Sphere | Spheroid:
+def shape_from_geometry(geometry: Mapping[str, Any]) -> Helix | Beads | Sphere | Spheroid:
     """The shape described by a swimmer file's ``[geometry]`` table (kinds ``helix``,
-    ``beads`` with ``centres`` and ``radii``, ``sphere``, ``spheroid``)."""
+    ``beads`` with ``centres`` and ``radii``, ``sphere``, ``spheroid``).
+
+    Parameters
+    ----------
+    geometry : mapping
+        ``kind`` and the parameters of that kind (as written by the shapes' ``geometry()``).
+
+    Returns
+    -------
+    Helix, Beads, Sphere or Spheroid
+
+    Raises
+    ------
+    InputError
+        Unknown kind or a missing parameter.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> shape_from_geometry(load_swimmer("A").metadata["geometry"])
+    Helix(helix_radius=0.7158, pitch=1.3789, arc_length=7.0566, section_radius=0.3343, aspect=1.5)
+    >>> shape_from_geometry(Spheroid(3.0, 1.0).geometry())
+    Spheroid(a=3.0, b=1.0)
+    """
     g = dict(geometry)
     kind = g.get("kind")
     try:
