@@ -49,14 +49,19 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .equilibria import EquilibriumCollection
 from .errors import InputError, SolverError
 from .linalg import hat
 from .swimmer import Swimmer
 from .symbolic import rot_to_quat
+
+if TYPE_CHECKING:  # annotations only
+    from .regimes import RegimeDiagram
 
 __all__ = ["Loads", "NEUTRAL", "gravity_matrices", "LoadedEquilibrium", "LoadedSet",
            "LoadedBatch", "solve_loaded", "solve_loaded_batch", "continuation", "Branch",
@@ -102,6 +107,26 @@ class Loads:
     gravity : (3,) floats
         Direction of gravity in the lab frame, normalised (default straight down,
         ``-e_z``; ``e_z`` is the field's rotation axis).
+
+    Examples
+    --------
+    A swimmer twice as dense as the fluid, its centre of mass 0.05 l above the reference point
+    along the body's ``z`` axis:
+
+    >>> heavy = Loads(gamma=0.002, eps_b=-0.5, com_offset=(0.0, 0.0, 0.05))
+    >>> heavy.active, heavy.vertical, heavy.sigma, heavy.force_coefficient
+    (True, True, 1.0, -0.002)
+    >>> heavy.arm.tolist(), heavy.delta.tolist()
+    ([0.0, 0.0, -0.1], [0.0, 0.0, -0.05])
+    >>> NEUTRAL.active
+    False
+
+    From SI data (2000 kg/m^3 in water, 1000 µm^3, l = 20 µm, 1e-12 A m^2, 5 mT):
+
+    >>> L = Loads.from_physical(density=2000.0, fluid_density=1000.0, volume=1e-15,
+    ...                         length=20e-6, moment=1e-12, field=5e-3)
+    >>> round(L.gamma, 7), L.eps_b
+    (0.0392266, -0.5)
     """
 
     gamma: float = 0.0
@@ -162,22 +187,26 @@ class Loads:
         x g_hat`` about the centre of mass)."""
         return np.asarray(self.cov_offset) - np.asarray(self.com_offset)
 
-    def force(self, g_hat) -> np.ndarray:
+    def force(self, g_hat: ArrayLike) -> np.ndarray:
         """Gravity + buoyancy force for body-frame upward vectors ``g_hat`` (..., 3)."""
         return self.force_coefficient * np.asarray(g_hat, dtype=float)
 
-    def torque(self, g_hat) -> np.ndarray:
+    def torque(self, g_hat: ArrayLike) -> np.ndarray:
         """Their torque about the mobility's reference point (..., 3)."""
         return self.gamma * np.cross(self.arm, np.asarray(g_hat, dtype=float))
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
+        """The JSON keys ``gamma, eps_b, com_offset, cov_offset, gravity``."""
         return {"gamma": self.gamma, "eps_b": self.eps_b, "com_offset": list(self.com_offset),
                 "cov_offset": list(self.cov_offset), "gravity": list(self.gravity)}
 
     @classmethod
-    def from_physical(cls, *, density, fluid_density, volume, length, moment, field,
-                      com_offset=(0.0, 0.0, 0.0), cov_offset=(0.0, 0.0, 0.0),
-                      gravity=(0.0, 0.0, -1.0), g: float = STANDARD_GRAVITY) -> Loads:
+    def from_physical(cls, *, density: float, fluid_density: float, volume: float,
+                      length: float, moment: float, field: float,
+                      com_offset: ArrayLike = (0.0, 0.0, 0.0),
+                      cov_offset: ArrayLike = (0.0, 0.0, 0.0),
+                      gravity: ArrayLike = (0.0, 0.0, -1.0),
+                      g: float = STANDARD_GRAVITY) -> Loads:
         """Loads from SI data: densities [kg/m^3], volume [m^3], length ``l`` [m], moment
         [A m^2], field [T]; offsets in units of ``l``. ``eps_b = rho_f/rho_s - 1`` and
         ``gamma = rho_f V l g / (m B)``."""
@@ -195,19 +224,59 @@ class Loads:
 NEUTRAL = Loads()
 
 
-def paper_loads(loads: Loads, g_hat):
+def paper_loads(loads: Loads, g_hat: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """The paper's eq. (buoyancy loads) in its scaling, as printed: force ``gamma eps_b/(1 +
     eps_b) g_hat`` and torque ``gamma Delta x g_hat`` **about the centre of mass**, ``Delta``
     the centre of volume minus the centre of mass. Compare :meth:`Loads.torque` (about the
-    reference point): ``tau_O = tau_C + c x F``."""
+    reference point): ``tau_O = tau_C + c x F``.
+
+    Parameters
+    ----------
+    loads : Loads
+    g_hat : array_like (..., 3)
+        Upward unit vectors in the body frame.
+
+    Returns
+    -------
+    force, torque : ndarray (..., 3)
+
+    Examples
+    --------
+    >>> heavy = Loads(gamma=0.002, eps_b=-0.5, com_offset=(0.0, 0.0, 0.05))
+    >>> F, tau_C = paper_loads(heavy, [1.0, 0.0, 0.0])
+    >>> c = np.array(heavy.com_offset)
+    >>> bool(np.allclose(heavy.torque([1.0, 0.0, 0.0]), tau_C + np.cross(c, F)))
+    True
+    """
     g_hat = np.asarray(g_hat, dtype=float)
     return loads.force_coefficient * g_hat, loads.gamma * np.cross(loads.delta, g_hat)
 
 
-def gravity_matrices(swimmer: Swimmer, loads: Loads):
+def gravity_matrices(swimmer: Swimmer, loads: Loads) -> tuple[np.ndarray, np.ndarray]:
     """``(K, H)``: ``omega_g = K g_hat``, ``v_g = H g_hat`` (body frame, per unit upward
     vector). ``H`` is NaN if the swimmer has no ``M11`` and the force is non-zero (the
-    sedimentation velocity is then unknown)."""
+    sedimentation velocity is then unknown).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    loads : Loads
+
+    Returns
+    -------
+    K, H : ndarray (3, 3)
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> sw = load_swimmer("A")
+    >>> heavy = Loads(gamma=0.002, eps_b=-0.5, com_offset=(0.0, 0.0, 0.05))
+    >>> K, H = gravity_matrices(sw, heavy)
+    >>> K.shape, bool(np.isfinite(H).all())
+    ((3, 3), True)
+    >>> bool(np.all(gravity_matrices(sw, NEUTRAL)[0] == 0))
+    True
+    """
     f = loads.force_coefficient
     a = loads.gamma * loads.arm
     M12 = np.asarray(swimmer.M12, dtype=float)
@@ -252,6 +321,15 @@ class LoadedEquilibrium:
         Index of the neutral equilibrium this one continues (by continuation in gamma), or -1
         if it was born away from the neutral ones (set by :func:`solve_loaded` with
         ``track=True``; else -1).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> sw = load_swimmer("A")
+    >>> heavy = Loads(gamma=0.002, eps_b=-0.5, com_offset=(0.0, 0.0, 0.05))
+    >>> e = solve_loaded(sw, 0.015, 0.01, heavy).stable[0]
+    >>> e.index, e.residual < 1e-10, round(e.v_up, 6)
+    (3, True, 4.2e-05)
     """
 
     e3: np.ndarray
@@ -275,7 +353,9 @@ class LoadedEquilibrium:
     phi: float = math.nan
     twin: int = -1
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary: the keys of :meth:`Equilibrium.as_dict
+        <symswim.equilibria.Equilibrium.as_dict>` plus ``v_up`` and the balance residuals."""
         return {
             "theta": self.theta, "phi": self.phi, "e3": self.e3.tolist(), "B": self.B.tolist(),
             "index": self.index, "stable": self.stable,
@@ -291,7 +371,17 @@ class LoadedEquilibrium:
 @dataclasses.dataclass(frozen=True, eq=False)
 class LoadedSet(EquilibriumCollection):
     """All relative equilibria at one ``(Ma, cos psi)`` under vertical gravity; the same
-    interface as :class:`symswim.equilibria.EquilibriumSet` (``stable``, ``count``, ...)."""
+    interface as :class:`symswim.equilibria.EquilibriumSet` (``stable``, ``count``, ...).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> sw = load_swimmer("A")
+    >>> heavy = Loads(gamma=0.002, eps_b=-0.5, com_offset=(0.0, 0.0, 0.05))
+    >>> s = solve_loaded(sw, 0.015, 0.01, heavy)
+    >>> s.count, s.stable_count, s.as_dict()["gamma"]
+    (8, 2, 0.002)
+    """
 
     swimmer: Swimmer
     Ma: float
@@ -301,7 +391,9 @@ class LoadedSet(EquilibriumCollection):
     degenerate: bool = False
     message: str = ""
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
+        """The keys of :meth:`EquilibriumSet.as_dict
+        <symswim.equilibria.EquilibriumSet.as_dict>` plus those of :meth:`Loads.as_dict`."""
         d = {"swimmer": self.swimmer.name, "magnetisation": self.swimmer.magnetisation.tolist(),
              "Ma": self.Ma, "cos_psi": self.cos_psi, "count": self.count,
              "stable_count": self.stable_count, "degenerate": self.degenerate,
@@ -561,6 +653,43 @@ def solve_loaded(swimmer: Swimmer, Ma: float, cos_psi: float, loads: Loads = NEU
     ``<= tol``. With ``track=True`` each neutral equilibrium (``symswim.solve``) is continued
     in ``gamma`` from 0 (:func:`continuation`) and each equilibrium records the neutral one it
     continues (``neutral``, -1 if born away from them, e.g. at a fold in ``gamma``).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    Ma, cos_psi : float
+        The driving, as in :func:`symswim.solve`.
+    loads : Loads
+        Gravity along the rotation axis (``loads.vertical``); default none.
+    tol : float
+        Acceptance tolerance on the residual of the six equations.
+    track : bool
+        Continue the neutral equilibria in ``gamma`` to fill in ``neutral``.
+    n_steps : int
+        Continuation steps (with ``track``).
+
+    Returns
+    -------
+    LoadedSet
+
+    Raises
+    ------
+    InputError
+        Gravity not along the rotation axis, bad parameters.
+
+    Examples
+    --------
+    Without loads the neutral equilibria come back; a heavy swimmer climbs more slowly:
+
+    >>> from symswim import load_swimmer, solve
+    >>> sw = load_swimmer("A")
+    >>> [round(e.v_ax, 6) for e in solve_loaded(sw, 0.015, 0.01).stable]
+    [0.000142, 0.000418]
+    >>> [round(e.v_ax, 6) for e in solve(sw, 0.015, 0.01).stable]
+    [0.000142, 0.000418]
+    >>> heavy = Loads(gamma=0.002, eps_b=-0.5, com_offset=(0.0, 0.0, 0.05))
+    >>> [round(e.v_up, 6) for e in solve_loaded(sw, 0.015, 0.01, heavy).stable]
+    [4.2e-05, 0.000321]
     """
     _check_vertical(loads)
     Ma_a, cp_a = _validate(Ma, cos_psi)
@@ -617,7 +746,12 @@ class LoadedBatch:
     """Equilibria at many ``(Ma, cos psi)`` under one vertical load, as padded arrays (the
     layout of :class:`symswim.equilibria.EquilibriumBatch`): ``count``, ``stable_count`` of
     shape ``S``; ``index``, ``stable``, ``v_ax``, ``v_up``, ``residual`` of shape ``S + (8,)``;
-    ``e3``, ``B`` of shape ``S + (8, 3)``."""
+    ``e3``, ``B`` of shape ``S + (8, 3)``.
+
+    Examples
+    --------
+    See :func:`solve_loaded_batch`.
+    """
 
     Ma: np.ndarray
     cos_psi: np.ndarray
@@ -633,10 +767,34 @@ class LoadedBatch:
     max_real: np.ndarray
 
 
-def solve_loaded_batch(swimmer: Swimmer, Ma, cos_psi, loads: Loads = NEUTRAL, *,
-                       tol: float = _DEFAULT_TOL) -> LoadedBatch:
+def solve_loaded_batch(swimmer: Swimmer, Ma: ArrayLike, cos_psi: ArrayLike,
+                       loads: Loads = NEUTRAL, *, tol: float = _DEFAULT_TOL) -> LoadedBatch:
     """:func:`solve_loaded` on broadcast arrays (vectorised); ``max_real`` is the largest real
-    part of the eigenvalues of ``A_g`` (the stability margin is its negative)."""
+    part of the eigenvalues of ``A_g`` (the stability margin is its negative).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    Ma, cos_psi : array_like
+        Broadcast together.
+    loads : Loads
+        Vertical gravity; default none.
+    tol : float
+        Acceptance tolerance.
+
+    Returns
+    -------
+    LoadedBatch
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> sw = load_swimmer("A")
+    >>> heavy = Loads(gamma=0.002, eps_b=-0.5, com_offset=(0.0, 0.0, 0.05))
+    >>> b = solve_loaded_batch(sw, [0.005, 0.015, 0.03], 0.01, heavy)
+    >>> b.count.tolist(), b.stable_count.tolist(), b.v_up.shape
+    ([4, 8, 4], [1, 2, 2], (3, 8))
+    """
     _check_vertical(loads)
     Ma, cos_psi = _validate(Ma, cos_psi)
     shape = Ma.shape
@@ -679,7 +837,12 @@ class Branch:
 
     ``gamma`` (n,), ``e3``, ``B`` (n, 3), ``v_ax`` (n,), ``stable`` (n,); ``complete`` is
     true when the branch reached the final ``gamma`` (else it ended at a fold, where the
-    Newton corrector stopped converging even with halved steps)."""
+    Newton corrector stopped converging even with halved steps).
+
+    Examples
+    --------
+    See :func:`continuation`.
+    """
 
     neutral: int
     gamma: np.ndarray
@@ -691,10 +854,37 @@ class Branch:
 
 
 def continuation(swimmer: Swimmer, Ma: float, cos_psi: float, loads: Loads, *,
-                 n_steps: int = 40, tol: float = _DEFAULT_TOL) -> list:
+                 n_steps: int = 40, tol: float = _DEFAULT_TOL) -> list[Branch]:
     """Natural-parameter continuation of every neutral equilibrium (from the analytic chart,
     :func:`symswim.equilibria.solve`) in ``gamma`` from 0 to ``loads.gamma``, with the secant
-    predictor and Newton corrector; step halving down to ``1/(64 n_steps)`` near folds."""
+    predictor and Newton corrector; step halving down to ``1/(64 n_steps)`` near folds.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    Ma, cos_psi : float
+        The driving.
+    loads : Loads
+        The final loads (vertical gravity).
+    n_steps : int
+        Equal steps in ``gamma`` (before halving).
+    tol : float
+        Newton tolerance.
+
+    Returns
+    -------
+    list of Branch
+        One per neutral equilibrium, in the order of :func:`symswim.solve`.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> sw = load_swimmer("A")
+    >>> heavy = Loads(gamma=0.002, eps_b=-0.5, com_offset=(0.0, 0.0, 0.05))
+    >>> branches = continuation(sw, 0.015, 0.01, heavy)
+    >>> len(branches), all(b.complete for b in branches), len(branches[0].gamma)
+    (8, True, 41)
+    """
     from .equilibria import solve
 
     _check_vertical(loads)
@@ -745,10 +935,33 @@ def continuation(swimmer: Swimmer, Ma: float, cos_psi: float, loads: Loads, *,
 # ---------------------------------------------------------------------------------------
 # Regime diagrams and the fastest stable speed
 # ---------------------------------------------------------------------------------------
-def loaded_regime_diagram(swimmer: Swimmer, Ma, cos_psi, loads: Loads = NEUTRAL):
+def loaded_regime_diagram(swimmer: Swimmer, Ma: ArrayLike, cos_psi: ArrayLike,
+                          loads: Loads = NEUTRAL) -> RegimeDiagram:
     """:class:`symswim.regimes.RegimeDiagram` (row = cos psi) under vertical gravity. At
     ``Ma = 0`` the diagram shows ``Ma = 1e-6 sigma1`` (as
-    :func:`symswim.regimes.regime_diagram`)."""
+    :func:`symswim.regimes.regime_diagram`).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    Ma, cos_psi : array_like, 1-d
+        The grid.
+    loads : Loads
+        Vertical gravity; default none.
+
+    Returns
+    -------
+    RegimeDiagram
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> sw = load_swimmer("A")
+    >>> heavy = Loads(gamma=0.002, eps_b=-0.5, com_offset=(0.0, 0.0, 0.05))
+    >>> d = loaded_regime_diagram(sw, [0.005, 0.015, 0.03], [-0.1, 0.0, 0.1], heavy)
+    >>> d.labels.tolist()
+    [['0/0', '1/4', '2/4'], ['1/4', '2/8', '2/4'], ['1/4', '1/4', '2/4']]
+    """
     from .regimes import RegimeDiagram
 
     Ma = np.asarray(Ma, dtype=float)
@@ -770,7 +983,12 @@ class FastestStable:
     ``success`` false when there is no stable equilibrium (with the margin) at all; else the
     best one, which may move against the requested direction (``headway`` false: e.g. a heavy
     swimmer that can at best sink slowly). ``v_ax`` is along ``+e_z``, ``v_up`` along the
-    upward vertical."""
+    upward vertical.
+
+    Examples
+    --------
+    See :func:`fastest_stable`.
+    """
 
     success: bool
     message: str
@@ -784,7 +1002,9 @@ class FastestStable:
     evaluations: int
     headway: bool = True
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary (with the best equilibrium's orientation and eigenvalues and
+        the loads)."""
         d = {"success": self.success, "message": self.message, "headway": self.headway,
              "Ma": self.Ma,
              "cos_psi": self.cos_psi, "v_ax": self.v_ax, "v_up": self.v_up,
@@ -809,8 +1029,9 @@ def _best_on(swimmer, loads, Ma, cp, direction, margin):
 
 def fastest_stable(swimmer: Swimmer, loads: Loads = NEUTRAL, *, direction: int = 1,
                    margin: float = 0.0, cos_psi: float | None = 0.0,
-                   Ma_bounds=(0.0, math.inf), cos_psi_bounds=(-1.0, 1.0),
-                   grid=(121, 61), refine: int = 4) -> FastestStable:
+                   Ma_bounds: tuple[float, float] = (0.0, math.inf),
+                   cos_psi_bounds: tuple[float, float] = (-1.0, 1.0),
+                   grid: tuple[int, int] = (121, 61), refine: int = 4) -> FastestStable:
     """Fastest stable equilibrium moving along ``direction * e_z`` (``direction=+1`` is up
     for the default gravity; 0: largest ``|v_ax|``) with margin ``delta``.
 
@@ -819,6 +1040,47 @@ def fastest_stable(swimmer: Swimmer, loads: Loads = NEUTRAL, *, direction: int =
     ``cos psi`` (fixed, or ``grid[1]`` points in its bounds), then ``refine`` rounds of a
     local grid, 5 times finer each, around the best point: the optimum of the complete
     solver's stable branch, accurate to the final grid spacing (reported in ``message``).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    loads : Loads
+        Vertical gravity; default none.
+    direction : {1, -1, 0}
+        Along ``+e_z``, ``-e_z``, or either (largest ``|v_ax|``).
+    margin : float
+        Required stability margin (largest real part of the eigenvalues ``<= -margin``).
+    cos_psi : float or None
+        Fixed cone angle, or ``None`` to search ``cos_psi_bounds`` too.
+    Ma_bounds, cos_psi_bounds : tuple of 2 floats
+        The search box.
+    grid : tuple of 2 int
+        Points in ``Ma`` and (if free) ``cos psi``.
+    refine : int
+        Rounds of local refinement.
+
+    Returns
+    -------
+    FastestStable
+
+    Raises
+    ------
+    InputError
+        The ``Ma`` bounds leave no interval.
+
+    Examples
+    --------
+    At ``cos psi = 0`` (coarse grid), the heavy swimmer's best climbing speed is below the
+    neutral one:
+
+    >>> from symswim import load_swimmer
+    >>> sw = load_swimmer("A")
+    >>> heavy = Loads(gamma=0.002, eps_b=-0.5, com_offset=(0.0, 0.0, 0.05))
+    >>> best = fastest_stable(sw, heavy, grid=(41, 1), refine=2)
+    >>> best.success, best.headway, round(best.Ma, 4), round(best.v_up, 7)
+    (True, True, 0.0332, 0.0008405)
+    >>> round(fastest_stable(sw, grid=(41, 1), refine=2).v_up, 7)
+    0.0009381
     """
     s1 = float(np.linalg.norm(swimmer.P, 2))
     K, _ = gravity_matrices(swimmer, loads)
