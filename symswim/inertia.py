@@ -25,21 +25,60 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .errors import InputError, SolverError
 from .linalg import quat_to_rot as quat_to_rot_np
 from .swimmer import Swimmer
 
+if TYPE_CHECKING:  # annotations only
+    from .loads import Loads
+
 __all__ = ["InertialModel", "InertialRun", "simulate_inertial", "Convergence", "convergence",
            "stokes_number", "layer_time"]
 
 
-def stokes_number(*, density, volume, length, moment, field, viscosity=1.0016e-3):
+def stokes_number(*, density: float, volume: float, length: float, moment: float,
+                  field: float, viscosity: float = 1.0016e-3) -> float:
     """``St = eps/(1 + eps_b) = k m B / (eta^2 l^4)``, ``k = rho_s V`` (SI inputs: kg/m^3,
     m^3, m, A m^2, T, Pa s). The paper's time unit is ``t_c = eta l^3/(m B)``, so ``St`` is
-    the momentum relaxation time ``k/(eta l)`` over ``t_c``."""
+    the momentum relaxation time ``k/(eta l)`` over ``t_c``.
+
+    Parameters
+    ----------
+    density : float
+        Density of the swimmer [kg/m^3].
+    volume : float
+        Its volume [m^3].
+    length : float
+        The scaling length ``l`` [m].
+    moment : float
+        Magnitude of the magnetic moment [A m^2].
+    field : float
+        Field magnitude [T].
+    viscosity : float
+        [Pa s]; default water at 20 °C.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    InputError
+        A non-positive or non-finite input.
+
+    Examples
+    --------
+    A 20 µm swimmer of 1000 µm^3 at 2000 kg/m^3, 1e-12 A m^2 in 5 mT, in water:
+
+    >>> round(stokes_number(density=2000.0, volume=1e-15, length=20e-6, moment=1e-12,
+    ...                     field=5e-3), 4)
+    0.0623
+    """
     for name, v in (("density", density), ("volume", volume), ("length", length),
                     ("moment", moment), ("field", field), ("viscosity", viscosity)):
         if not (math.isfinite(float(v)) and float(v) > 0):
@@ -60,6 +99,13 @@ class InertialModel:
         Inertia tensor about the centre of mass in units ``k l^2`` (default identity: ``l``
         the radius of gyration, as for the paper's swimmers A and B, taken isotropic).
     loads : symswim.loads.Loads, optional
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> model = InertialModel(load_swimmer("A"), 1e-3)
+    >>> model.drag.shape, round(model.layer_rate(), 4)
+    ((6, 6), 20.2052)
     """
 
     swimmer: Swimmer
@@ -79,6 +125,7 @@ class InertialModel:
 
     @property
     def drag(self) -> np.ndarray:
+        """The 6x6 drag matrix ``M^-1`` about the reference point."""
         sw = self.swimmer
         return np.linalg.inv(np.block([[sw.M11, sw.M12], [sw.M12.T, sw.M22]]))
 
@@ -89,7 +136,9 @@ class InertialModel:
                                   [np.zeros((3, 3)), np.linalg.inv(self.inertia)]])
         return float(np.min(np.linalg.eigvals(G).real))
 
-    def rhs(self, t, y, Ma, cos_psi):
+    def rhs(self, t: float, y: np.ndarray, Ma: float, cos_psi: float) -> np.ndarray:
+        """Right-hand side of the 14 states ``(q, x, phase, p, L)`` (numpy; for
+        ``scipy.integrate.solve_ivp``)."""
         sw = self.swimmer
         D = self._D
         q, p, L = y[:4], y[8:11], y[11:14]
@@ -124,7 +173,7 @@ class InertialModel:
         dL = (tC / St) - np.cross(omega, L)
         return np.concatenate([dq, dx, [Ma], dp, dL])
 
-    def casadi_rhs(self):
+    def casadi_rhs(self) -> tuple[Any, Any, Any]:
         """The same right-hand side as :meth:`rhs` as a CasADi expression ``(y, p) -> dy`` with
         ``p = (Ma, cos_psi)`` (for CVODES with its exact Jacobian)."""
         import casadi as ca
@@ -182,7 +231,24 @@ class InertialModel:
 
 
 def layer_time(model: InertialModel) -> float:
-    """Duration of the initial layer: ``St / lambda_min(G)`` (one e-folding)."""
+    """Duration of the initial layer: ``St / lambda_min(G)`` (one e-folding).
+
+    Parameters
+    ----------
+    model : InertialModel
+
+    Returns
+    -------
+    float
+        In units ``t_c``.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> model = InertialModel(load_swimmer("A"), 1e-3)
+    >>> round(layer_time(model) / model.St, 5)
+    0.04949
+    """
     return model.St / model.layer_rate()
 
 
@@ -191,7 +257,12 @@ class InertialRun:
     """Full and reduced trajectories from the same orientation (the full one from rest).
 
     ``q_full``, ``q_reduced`` (T, 4) unit quaternions; ``x_full``, ``x_reduced`` (T, 3);
-    ``distance`` (T,) sign-free quaternion distance; ``position_error`` (T,)."""
+    ``distance`` (T,) sign-free quaternion distance; ``position_error`` (T,).
+
+    Examples
+    --------
+    See :func:`simulate_inertial`.
+    """
 
     success: bool
     message: str
@@ -207,14 +278,56 @@ class InertialRun:
     nfev: int
 
 
-def simulate_inertial(model: InertialModel, q0, *, Ma: float, cos_psi: float, t_end: float,
-                      t_eval=None, rtol: float = 1e-10, atol: float = 1e-12,
-                      method: str = "cvodes", reduced=None) -> InertialRun:
+def simulate_inertial(model: InertialModel, q0: ArrayLike, *, Ma: float, cos_psi: float,
+                      t_end: float, t_eval: ArrayLike | None = None, rtol: float = 1e-10,
+                      atol: float = 1e-12, method: str = "cvodes",
+                      reduced: Any = None) -> InertialRun:
     """Integrate the full model from rest (``p = L = 0``) with CVODES (BDF with the exact
     Jacobian, through CasADi: the momenta relax at rates ``~ 1/St``, a stiff system) and the
     reduced model with :func:`symswim.dynamics.integrate` (same loads), and compare.
     ``method="radau"`` uses ``scipy.integrate.solve_ivp`` on :meth:`InertialModel.rhs`
-    instead (the independent check of the tests; about 50 times slower)."""
+    instead (the independent check of the tests; about 50 times slower).
+
+    Parameters
+    ----------
+    model : InertialModel
+    q0 : array_like (4,)
+        Starting orientation (normalised here).
+    Ma, cos_psi : float
+        The driving.
+    t_end : float
+        Final time (units ``t_c``).
+    t_eval : array_like, optional
+        Output times (default 401 equal steps).
+    rtol, atol : float
+        Integrator tolerances.
+    method : {"cvodes", "radau"}
+    reduced : symswim.dynamics result, optional
+        A reduced trajectory already computed on ``t_eval`` (reused, as by
+        :func:`convergence`).
+
+    Returns
+    -------
+    InertialRun
+
+    Raises
+    ------
+    InputError
+        Unknown ``method``.
+    SolverError
+        The integration failed.
+
+    Examples
+    --------
+    At ``St = 1e-3`` the full model stays within ``~ St`` of the reduced one:
+
+    >>> from symswim import load_swimmer
+    >>> model = InertialModel(load_swimmer("A"), 1e-3)
+    >>> run = simulate_inertial(model, [0, 0, 0, 1.0], Ma=0.015, cos_psi=0.01, t_end=200.0,
+    ...                         t_eval=np.linspace(0, 200, 21))
+    >>> run.success, run.t.shape, bool(run.distance.max() < 1e-5)
+    (True, (21,), True)
+    """
     from . import dynamics as dy
 
     q0 = np.asarray(q0, dtype=float)
@@ -272,7 +385,12 @@ class Convergence:
     ``error`` (n,): max quaternion distance over ``t >= t_outer`` (after the initial layer);
     ``position_error`` (n,): at ``t_end``; ``order``, ``position_order``: least-squares slopes
     of ``log error`` against ``log St`` over the smallest ``fit`` values of ``St``;
-    ``runs``: the :class:`InertialRun` of each ``St``."""
+    ``runs``: the :class:`InertialRun` of each ``St``.
+
+    Examples
+    --------
+    See :func:`convergence`.
+    """
 
     St: np.ndarray
     error: np.ndarray
@@ -283,20 +401,62 @@ class Convergence:
     t_outer: float
     runs: tuple
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (without the runs)."""
         return {"St": self.St.tolist(), "error": self.error.tolist(),
                 "layer_error": self.layer_error.tolist(),
                 "position_error": self.position_error.tolist(), "order": self.order,
                 "position_order": self.position_order, "t_outer": self.t_outer}
 
 
-def convergence(swimmer: Swimmer, St_values, q0, *, Ma: float, cos_psi: float, t_end: float,
-                loads=None, inertia=None, t_outer: float | None = None, fit: int = 3,
+def convergence(swimmer: Swimmer, St_values: ArrayLike, q0: ArrayLike, *, Ma: float,
+                cos_psi: float, t_end: float, loads: Loads | None = None,
+                inertia: ArrayLike | None = None, t_outer: float | None = None, fit: int = 3,
                 n_out: int = 401) -> Convergence:
     """Run :func:`simulate_inertial` for each ``St`` and fit the order of convergence.
 
     ``t_outer`` (default ``20`` initial-layer times of the largest ``St``) separates the
-    initial layer from the outer region where the error is measured."""
+    initial layer from the outer region where the error is measured.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+        Needs ``M11``.
+    St_values : array_like
+        At least two positive Stokes numbers.
+    q0 : array_like (4,)
+        Starting orientation.
+    Ma, cos_psi, t_end : float
+        Driving and duration.
+    loads : symswim.loads.Loads, optional
+    inertia : array_like (3, 3), optional
+        As in :class:`InertialModel`.
+    t_outer : float, optional
+        Start of the outer region.
+    fit : int
+        The smallest ``fit`` values of ``St`` enter the order fits.
+    n_out : int
+        Equally spaced output times (log-spaced early times are added).
+
+    Returns
+    -------
+    Convergence
+
+    Raises
+    ------
+    InputError
+        Fewer than two positive ``St``, or ``t_outer`` outside ``(0, t_end)``.
+
+    Examples
+    --------
+    The reduced model is the ``St -> 0`` limit, first order in ``St``:
+
+    >>> from symswim import load_swimmer
+    >>> c = convergence(load_swimmer("A"), [4e-3, 2e-3, 1e-3], [0, 0, 0, 1.0], Ma=0.015,
+    ...                 cos_psi=0.01, t_end=200.0, n_out=21)
+    >>> round(c.order, 2), round(c.position_order, 2)
+    (1.0, 1.0)
+    """
     St_values = np.sort(np.asarray(St_values, dtype=float))[::-1]
     if St_values.size < 2 or np.any(St_values <= 0):
         raise InputError("give at least two positive Stokes numbers")
