@@ -39,6 +39,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
@@ -46,7 +49,12 @@ import numpy as np
 from .cache import ObjectCache
 from .chart import as_chart
 from .errors import InputError
-from .swimmer import Scaling
+from .swimmer import Physical, Scaling, Swimmer
+
+if TYPE_CHECKING:  # annotations only
+    from .chart import Chart
+    from .equilibria import EquilibriumSet
+    from .identify import Observations
 
 __all__ = ["si_driving", "si_equilibrium", "si_equilibria", "si_simulation", "si_transition",
            "si_orbit", "stepout_frequency", "RigOptimum", "fastest_driving", "BINDING_RTOL",
@@ -57,18 +65,65 @@ __all__ = ["si_driving", "si_equilibrium", "si_equilibria", "si_simulation", "si
 BINDING_RTOL = 1e-6
 
 
-def si_driving(Ma: float, scaling: Scaling) -> dict:
+def si_driving(Ma: float, scaling: Scaling) -> dict[str, float]:
     """SI keys of a driving ``Ma`` at the scaling's field: ``field_T``, ``frequency_Hz``,
-    ``period_s`` (one field turn), ``t_c_s``, ``velocity_unit_m_per_s``."""
+    ``period_s`` (one field turn), ``t_c_s``, ``velocity_unit_m_per_s``.
+
+    Parameters
+    ----------
+    Ma : float
+        Mason number.
+    scaling : Scaling
+        Physical scaling at the field in use.
+
+    Returns
+    -------
+    dict
+        Also ``length_m``, the unit of length.
+
+    Examples
+    --------
+    Swimmer A sized as the example ABF (10 µm long, step-out at 30 Hz in 2 mT; the numbers of
+    :func:`example_physical`, rounded):
+
+    >>> from symswim import Physical, load_swimmer
+    >>> sw = load_swimmer("A")
+    >>> physical = Physical(length=3.6535e-6, moment=1.3801e-13, viscosity=1e-3)
+    >>> scaling = physical.scaling(2e-3)
+    >>> d = si_driving(0.015, scaling)
+    >>> d["field_T"], round(d["frequency_Hz"], 3), round(d["t_c_s"] * 1e3, 4)
+    (0.002, 13.512, 0.1767)
+    """
     f = float(scaling.angular_velocity(Ma)) / (2 * math.pi)
     return {"field_T": scaling.field, "frequency_Hz": f,
             "period_s": (1.0 / f) if f > 0 else math.inf, "t_c_s": scaling.time,
             "velocity_unit_m_per_s": scaling.velocity, "length_m": scaling.length}
 
 
-def si_equilibrium(e, scaling: Scaling) -> dict:
+def si_equilibrium(e: Any, scaling: Scaling) -> dict[str, float]:
     """SI keys of an equilibrium (anything with ``v_ax``, ``pitch``, ``radius``):
-    ``speed_m_per_s`` (axial, signed), ``pitch_m``, ``radius_m``."""
+    ``speed_m_per_s`` (axial, signed), ``pitch_m``, ``radius_m``.
+
+    Parameters
+    ----------
+    e : Equilibrium or LoadedEquilibrium
+    scaling : Scaling
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> from symswim import solve
+    >>> from symswim import Physical, load_swimmer
+    >>> sw = load_swimmer("A")
+    >>> physical = Physical(length=3.6535e-6, moment=1.3801e-13, viscosity=1e-3)
+    >>> scaling = physical.scaling(2e-3)
+    >>> d = si_equilibrium(solve(sw, 0.015, 0.0).stable[0], scaling)
+    >>> round(d["speed_m_per_s"] * 1e6, 3), round(d["pitch_m"] * 1e6, 4)
+    (4.113, 0.3044)
+    """
     out = {"speed_m_per_s": float(scaling.to_physical_velocity(e.v_ax))}
     for key in ("pitch", "radius"):
         v = getattr(e, key, None)
@@ -77,10 +132,34 @@ def si_equilibrium(e, scaling: Scaling) -> dict:
     return out
 
 
-def stepout_frequency(swimmer_or_chart, cos_psi: float, scaling: Scaling) -> dict:
+def stepout_frequency(swimmer_or_chart: Swimmer | Chart, cos_psi: float, scaling: Scaling
+                      ) -> dict[str, float]:
     """Step-out at ``cos_psi``: ``stepout_Ma`` (largest Ma with a stable equilibrium, from
     :func:`symswim.identify.stepout_curve`) and ``stepout_frequency_Hz`` at the scaling's
-    field (NaN if no stable equilibrium exists)."""
+    field (NaN if no stable equilibrium exists).
+
+    Parameters
+    ----------
+    swimmer_or_chart : Swimmer or Chart
+    cos_psi : float
+    scaling : Scaling
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    The example scaling is built to step out at 30 Hz (here with its numbers rounded):
+
+    >>> from symswim import Physical, load_swimmer
+    >>> sw = load_swimmer("A")
+    >>> physical = Physical(length=3.6535e-6, moment=1.3801e-13, viscosity=1e-3)
+    >>> scaling = physical.scaling(2e-3)
+    >>> d = stepout_frequency(sw, 0.0, scaling)
+    >>> round(d["stepout_Ma"], 5), round(d["stepout_frequency_Hz"], 2)
+    (0.0333, 30.0)
+    """
     from .identify import stepout_curve
 
     so = stepout_curve(swimmer_or_chart, [cos_psi], n_theta=121, n_phi=61)
@@ -89,10 +168,34 @@ def stepout_frequency(swimmer_or_chart, cos_psi: float, scaling: Scaling) -> dic
             "stepout_frequency_Hz": float(scaling.angular_velocity(Ma)) / (2 * math.pi)}
 
 
-def si_equilibria(res, scaling: Scaling, *, stepout: bool = True) -> dict:
+def si_equilibria(res: EquilibriumSet, scaling: Scaling, *, stepout: bool = True
+                  ) -> dict[str, Any]:
     """``res.as_dict()`` of an :class:`~symswim.equilibria.EquilibriumSet` with SI keys: the
     driving's (:func:`si_driving`), the step-out frequency at its ``cos psi``, and each
-    equilibrium's ``speed_m_per_s``, ``pitch_m``, ``radius_m``."""
+    equilibrium's ``speed_m_per_s``, ``pitch_m``, ``radius_m``.
+
+    Parameters
+    ----------
+    res : EquilibriumSet
+    scaling : Scaling
+    stepout : bool
+        Add the step-out keys (a regime computation of its own).
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> from symswim import solve
+    >>> from symswim import Physical, load_swimmer
+    >>> sw = load_swimmer("A")
+    >>> physical = Physical(length=3.6535e-6, moment=1.3801e-13, viscosity=1e-3)
+    >>> scaling = physical.scaling(2e-3)
+    >>> d = si_equilibria(solve(sw, 0.015, 0.0), scaling)
+    >>> d["count"], round(d["frequency_Hz"], 3), "speed_m_per_s" in d["equilibria"][0]
+    (8, 13.512, True)
+    """
     d = res.as_dict()
     d.update(si_driving(res.Ma, scaling))
     if stepout:
@@ -102,9 +205,31 @@ def si_equilibria(res, scaling: Scaling, *, stepout: bool = True) -> dict:
     return d
 
 
-def si_simulation(sim, scaling: Scaling) -> dict:
+def si_simulation(sim: Any, scaling: Scaling) -> dict[str, Any]:
     """SI keys of a :class:`~symswim.dynamics.Simulation`: ``t_end_s``, ``x_final_m``, the
-    driving's keys and, if it converged, the equilibrium's ``speed_m_per_s``."""
+    driving's keys and, if it converged, the equilibrium's ``speed_m_per_s``.
+
+    Parameters
+    ----------
+    sim : symswim.dynamics.Simulation
+    scaling : Scaling
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> from symswim import dynamics
+    >>> from symswim import Physical, load_swimmer
+    >>> sw = load_swimmer("A")
+    >>> physical = Physical(length=3.6535e-6, moment=1.3801e-13, viscosity=1e-3)
+    >>> scaling = physical.scaling(2e-3)
+    >>> sim = dynamics.simulate(sw, [0, 0, 0, 1.0], Ma=0.015, cos_psi=0.0, t_end=2000.0)
+    >>> d = si_simulation(sim, scaling)
+    >>> sim.converged_to, round(d["t_end_s"], 4), round(d["speed_m_per_s"] * 1e6, 3)
+    (0, 0.3534, 4.113)
+    """
     d = si_driving(sim.equilibria.Ma, scaling)
     d["t_end_s"] = sim.t_end * scaling.time
     d["x_final_m"] = (np.asarray(sim.x_final) * scaling.length).tolist()
@@ -113,9 +238,36 @@ def si_simulation(sim, scaling: Scaling) -> dict:
     return d
 
 
-def si_transition(res, scaling: Scaling) -> dict:
+def si_transition(res: Any, scaling: Scaling) -> dict[str, Any]:
     """SI keys of a designed transition: ``T_s``, ``t_s`` (boundaries), ``frequency_Hz``
-    (per interval), ``field_T``, ``speed_source_m_per_s``, ``speed_target_m_per_s``."""
+    (per interval), ``field_T``, ``speed_source_m_per_s``, ``speed_target_m_per_s``.
+
+    Parameters
+    ----------
+    res : transition result
+        Anything with ``T``, ``t`` (interval boundaries) and ``Ma`` (per interval), and
+        optionally ``endpoints`` (``source``, ``target`` equilibria), as the results of
+        :mod:`symswim.transition`.
+    scaling : Scaling
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    A two-interval protocol (a stand-in for a designed transition, which takes seconds):
+
+    >>> from types import SimpleNamespace
+    >>> from symswim import Physical, load_swimmer
+    >>> sw = load_swimmer("A")
+    >>> physical = Physical(length=3.6535e-6, moment=1.3801e-13, viscosity=1e-3)
+    >>> scaling = physical.scaling(2e-3)
+    >>> res = SimpleNamespace(T=1200.0, t=[0.0, 600.0, 1200.0], Ma=[0.02, 0.01])
+    >>> d = si_transition(res, scaling)
+    >>> round(d["T_s"], 4), [round(f, 3) for f in d["frequency_Hz"]]
+    (0.212, [18.016, 9.008])
+    """
     d = {"field_T": scaling.field, "t_c_s": scaling.time,
          "velocity_unit_m_per_s": scaling.velocity}
     if getattr(res, "T", None) is not None and math.isfinite(res.T):
@@ -131,9 +283,31 @@ def si_transition(res, scaling: Scaling) -> dict:
     return d
 
 
-def si_orbit(orbit_dict: dict, scaling: Scaling) -> dict:
+def si_orbit(orbit_dict: Mapping[str, Any], scaling: Scaling) -> dict[str, float]:
     """SI keys of a periodic orbit's dictionary (``Ma``, ``period``): ``frequency_Hz`` of
-    the field, ``period_s`` of the orbit."""
+    the field, ``period_s`` of the orbit.
+
+    Parameters
+    ----------
+    orbit_dict : mapping
+        :meth:`symswim.periodic.PeriodicOrbit.as_dict` (or any mapping with ``Ma``,
+        ``period``).
+    scaling : Scaling
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> from symswim import Physical, load_swimmer
+    >>> sw = load_swimmer("A")
+    >>> physical = Physical(length=3.6535e-6, moment=1.3801e-13, viscosity=1e-3)
+    >>> scaling = physical.scaling(2e-3)
+    >>> d = si_orbit({"Ma": 0.03, "period": 481.4}, scaling)
+    >>> round(d["frequency_Hz"], 3), round(d["period_s"], 4)
+    (27.024, 0.0851)
+    """
     out = {}
     if orbit_dict.get("Ma") is not None:
         out["frequency_Hz"] = float(scaling.angular_velocity(orbit_dict["Ma"])) / (2 * math.pi)
@@ -171,7 +345,8 @@ def _column(header, a, names, what, path):
                      f"(got {','.join(header)})")
 
 
-def read_lab_observations(stepout, physical, speeds=None):
+def read_lab_observations(stepout: str | Path, physical: Physical,
+                          speeds: str | Path | None = None) -> Observations:
     """Step-out (and speed) data in lab units as non-dimensional
     :class:`~symswim.identify.Observations`.
 
@@ -183,6 +358,38 @@ def read_lab_observations(stepout, physical, speeds=None):
     The invariants the data determine in SI do not depend on ``|m|`` (a wrong moment rescales
     every ``Ma``, ``P`` and ``v_ax`` by the same factor, i.e. the time unit): see
     :func:`si_identification`.
+
+    Parameters
+    ----------
+    stepout : str or Path
+        The step-out CSV file (``#`` comment lines allowed).
+    physical : Physical
+        Length, moment and viscosity of the swimmer.
+    speeds : str or Path, optional
+        The speed CSV file.
+
+    Returns
+    -------
+    symswim.identify.Observations
+
+    Raises
+    ------
+    InputError
+        Unreadable file, a missing column, non-finite or non-positive values.
+
+    Examples
+    --------
+    Step-out at 30 Hz in 2 mT is ``Ma = sigma1`` for the example scaling of swimmer A:
+
+    >>> import pathlib, tempfile
+    >>> from symswim import load_swimmer
+    >>> physical = example_physical(load_swimmer("A"))
+    >>> with tempfile.TemporaryDirectory() as work:
+    ...     path = pathlib.Path(work) / "stepout.csv"
+    ...     _ = path.write_text("cos_psi,frequency_Hz,field_mT\\n0.0,30.0,2.0\\n0.5,25.0,2.0\\n")
+    ...     obs = read_lab_observations(path, physical)
+    >>> obs.Ma.round(5).tolist(), obs.cos_psi.tolist()
+    ([0.0333, 0.02775], [0.0, 0.5])
     """
     from .identify import Observations
 
@@ -212,12 +419,36 @@ def read_lab_observations(stepout, physical, speeds=None):
     return Observations(**obs)
 
 
-def si_identification(result, physical) -> dict:
+def si_identification(result: Any, physical: Physical) -> dict[str, float]:
     """SI meaning of identified invariants: ``sigma1``, ``sigma2`` of ``P = M22 [m]x`` times
     ``|m| / (eta l^3)`` are the largest and smallest body rotation rates per unit field
     [rad/(s T)]; ``sigma1 / (2 pi)`` of it is the largest step-out frequency per tesla
     (``f_so <= sigma1 |m| B / (2 pi eta l^3)``). Independent of the assumed ``|m|`` (see
-    :func:`read_lab_observations`)."""
+    :func:`read_lab_observations`).
+
+    Parameters
+    ----------
+    result : symswim.identify.IdentifyResult
+        Anything with ``estimates``, a mapping of names to
+        :class:`~symswim.identify.Estimate`.
+    physical : Physical
+
+    Returns
+    -------
+    dict
+        ``sigma1_rad_per_s_per_T``, its ``std``, the same for ``sigma2`` when estimated, and
+        ``max_stepout_frequency_Hz_per_mT``.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> from symswim import load_swimmer
+    >>> from symswim.identify import Estimate
+    >>> result = SimpleNamespace(estimates={"sigma1": Estimate(value=0.0333, std=0.001)})
+    >>> d = si_identification(result, example_physical(load_swimmer("A")))
+    >>> round(d["max_stepout_frequency_Hz_per_mT"], 2)
+    15.0
+    """
     k = physical.moment / (physical.viscosity * physical.length**3)
     out = {}
     for name in ("sigma1", "sigma2"):
@@ -261,6 +492,10 @@ class RigOptimum:
         Body-frame lab axis and unit field of the equilibrium.
     margin : float
     stats : dict
+
+    Examples
+    --------
+    See :func:`fastest_driving`.
     """
 
     success: bool
@@ -283,7 +518,8 @@ class RigOptimum:
     margin: float
     stats: dict
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary (the contract keys of ``optimise driving --field-max``)."""
         return {"success": self.success, "message": self.message, "field_T": self.field_T,
                 "frequency_Hz": self.frequency_Hz, "Ma": self.Ma, "cos_psi": self.cos_psi,
                 "theta": self.theta, "phi": self.phi, "v_ax": self.v_ax,
@@ -365,9 +601,10 @@ def _max_pitch(chart, *, Ma_c, margin, cos_psi, cos_psi_bounds, n_starts=8, grid
     return best
 
 
-def fastest_driving(swimmer_or_chart, *, field_max: float, frequency_max: float,
-                    margin: float = 0.0, cos_psi: float | None = 0.0,
-                    cos_psi_bounds=(-1.0, 1.0), physical=None, seed: int = 0,
+def fastest_driving(swimmer_or_chart: Swimmer | Chart, *, field_max: float,
+                    frequency_max: float, margin: float = 0.0, cos_psi: float | None = 0.0,
+                    cos_psi_bounds: tuple[float, float] = (-1.0, 1.0),
+                    physical: Physical | None = None, seed: int = 0,
                     n_random: int = 8) -> RigOptimum:
     """Fastest stable driving of a swimmer with physical data under rig limits.
 
@@ -383,12 +620,38 @@ def fastest_driving(swimmer_or_chart, *, field_max: float, frequency_max: float,
         Non-dimensional stability margin (every eigenvalue with ``Re <= -margin``, ``1/t_c``).
     cos_psi : float or None
         Fixed ``cos psi`` (default 0); ``None`` optimises psi within ``cos_psi_bounds``.
+    cos_psi_bounds : tuple of 2 floats
+        Bounds of a free ``cos psi``.
+    physical : Physical, optional
+        Overrides the swimmer's physical data.
+    seed, n_random : int
+        Random starts of the optimiser (:func:`symswim.optimise.optimal_driving`).
 
     Returns
     -------
     RigOptimum
         ``success=False`` (with the reason) when no stable equilibrium exists within the
         limits. See the module docstring for the derivation.
+
+    Raises
+    ------
+    InputError
+        No physical data, or non-positive limits.
+
+    Examples
+    --------
+    Swimmer A sized as the example ABF, on a rig of 2 mT: at 20 Hz the frequency binds (and
+    the field is lowered), at 100 Hz the field does:
+
+    >>> from symswim import load_swimmer
+    >>> sw = load_swimmer("A")
+    >>> sw = sw.with_physical(example_physical(sw))
+    >>> slow = fastest_driving(sw, field_max=2e-3, frequency_max=20.0)
+    >>> slow.binding, slow.case, round(slow.speed_m_per_s * 1e6, 2)
+    (('frequency',), 'full-frequency', 13.41)
+    >>> fast = fastest_driving(sw, field_max=2e-3, frequency_max=100.0)
+    >>> fast.binding, fast.case, round(fast.speed_m_per_s * 1e6, 2), round(fast.frequency_Hz, 2)
+    (('field',), 'full-field', 19.4, 29.87)
     """
     from .optimise import optimal_driving
 
@@ -460,21 +723,61 @@ EXAMPLE_BODY_LENGTH = 10e-6
 EXAMPLE_STEPOUT = (2e-3, 30.0)
 
 
-def axial_extent(geometry) -> float:
+def axial_extent(geometry: Mapping[str, Any]) -> float:
     """Length along the axis of a capped helical rod (``[geometry]`` of swimmer files, units
     ``l``): ``turns * pitch + 2 * section_radius``, ``turns = arc_length / sqrt((2 pi R)^2 +
-    pitch^2)``."""
+    pitch^2)``.
+
+    Parameters
+    ----------
+    geometry : mapping
+        ``helix_radius``, ``pitch``, ``arc_length``, ``section_radius``.
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> round(axial_extent(load_swimmer("A").metadata["geometry"]), 4)
+    2.7371
+    """
     R, p = float(geometry["helix_radius"]), float(geometry["pitch"])
     L, a = float(geometry["arc_length"]), float(geometry["section_radius"])
     return L / math.hypot(2 * math.pi * R, p) * p + 2 * a
 
 
-def example_physical(swimmer, *, body_length: float = EXAMPLE_BODY_LENGTH,
-                     stepout=EXAMPLE_STEPOUT, viscosity: float = 1e-3):
+def example_physical(swimmer: Swimmer, *, body_length: float = EXAMPLE_BODY_LENGTH,
+                     stepout: tuple[float, float] = EXAMPLE_STEPOUT,
+                     viscosity: float = 1e-3) -> Physical:
     """Physical data giving ``swimmer`` (a capped helix with a ``[geometry]`` table) the size
     and the step-out of the example ABF: ``l = body_length / axial_extent`` and ``|m|`` such
     that the step-out at ``cos psi = 0`` (:func:`symswim.identify.stepout_curve`) happens at
-    ``stepout = (B, f)``: ``|m| = 2 pi f eta l^3 / (Ma_so B)``."""
+    ``stepout = (B, f)``: ``|m| = 2 pi f eta l^3 / (Ma_so B)``.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+        With a helix ``[geometry]`` table.
+    body_length : float
+        Axial length of the body [m].
+    stepout : tuple of 2 floats
+        Step-out field [T] and frequency [Hz] at ``cos psi = 0``.
+    viscosity : float
+        [Pa s].
+
+    Returns
+    -------
+    Physical
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> ph = example_physical(load_swimmer("A"))
+    >>> round(ph.length * 1e6, 4), round(ph.moment * 1e13, 4)
+    (3.6535, 1.3801)
+    """
     from .identify import stepout_curve
     from .swimmer import Physical
 
