@@ -61,7 +61,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
 import casadi as ca
@@ -490,7 +490,7 @@ class Collocation:
         self.npar = npar
 
     # -- helpers ----------------------------------------------------------------------------
-    def weights(self, T_scale):
+    def weights(self, T_scale: float) -> np.ndarray:
         """Weights ``W`` of the continuation norm (profile RMS, ``T/T_scale``, ``Ma/sigma1``,
         ``cos psi``)."""
         W = np.full(self.nz, 1.0 / math.sqrt(self.M))
@@ -500,18 +500,21 @@ class Collocation:
         W[self.icp] = 1.0
         return W
 
-    def pack(self, q_nodes, T, Ma, cp):
+    def pack(self, q_nodes: ArrayLike, T: float, Ma: float, cp: float) -> np.ndarray:
+        """The unknowns ``z`` from node quaternions ``(M, 4)``, period and parameters (the
+        partial sums zero)."""
         z = np.zeros(self.nz)
         z[: 4 * self.M] = np.asarray(q_nodes, dtype=float).reshape(-1)   # node-major
         z[self.iT], z[self.iMa], z[self.icp] = T, Ma, cp
         return z
 
-    def unpack(self, z):
+    def unpack(self, z: ArrayLike) -> tuple[np.ndarray, float, float, float]:
+        """``(q at the nodes (M, 4), T, Ma, cos psi)`` from ``z``."""
         z = np.asarray(z, dtype=float).reshape(-1)
         return (z[: 4 * self.M].reshape(self.M, 4), float(z[self.iT]), float(z[self.iMa]),
                 float(z[self.icp]))
 
-    def reference(self, z):
+    def reference(self, z: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """``(q_ref at collocation points, weighted derivative)`` for the phase condition."""
         X = self.unpack(z)[0]
         d, N = self.d, self.N
@@ -524,7 +527,11 @@ class Collocation:
             dr[j * d: (j + 1) * d] = der * (h * self.quad_w)[:, None]
         return xr, dr
 
-    def params(self, *, sign, freeze, freeze_value, ref_z, z_pred, arc_w):
+    def params(self, *, sign: int, freeze: str, freeze_value: float, ref_z: np.ndarray,
+               z_pred: np.ndarray, arc_w: np.ndarray) -> np.ndarray:
+        """The parameter vector of the corrector: boundary sign, which quantity is frozen
+        (``"period"``, ``"Ma"``, ``"cos_psi"``) and its value, the phase reference from
+        ``ref_z``, the predictor ``z_pred`` and the arclength row ``arc_w``."""
         sel = np.zeros(3)
         sel[{"period": 0, "Ma": 1, "cos_psi": 2}[freeze]] = 1.0
         xr, dr = self.reference(ref_z)
@@ -532,7 +539,7 @@ class Collocation:
                                xr.reshape(-1),
                                dr.reshape(-1), z_pred[: self.ncore], arc_w[: self.ncore]])
 
-    def correct(self, z0, p):
+    def correct(self, z0: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, bool, int, float]:
         """Newton from ``z0``; returns ``(z, success, iterations, residual)``."""
         z = np.asarray(self._rf(z0, p)).reshape(-1)
         st = self._rf.stats()
@@ -543,13 +550,13 @@ class Collocation:
         self.last_status = st.get("return_status", "")
         return z, ok, int(st.get("iter_count", -1)), res
 
-    def tangent(self, z, p):
+    def tangent(self, z: np.ndarray, p: np.ndarray) -> np.ndarray:
         """Tangent ``t`` of the solution curve at ``z`` with ``<W^2 t_prev, t> = 1``, where
         ``W^2 t_prev`` is the arclength row of ``p`` (the last row of the Jacobian)."""
         return np.asarray(self._tangent(z, p)).reshape(-1)
 
     # -- Floquet ----------------------------------------------------------------------------
-    def monodromy(self, z, sign):
+    def monodromy(self, z: np.ndarray, sign: int) -> np.ndarray:
         """Monodromy matrix ``s dq(T)/dq(0)`` of the discretised orbit ``z`` (4 x 4)."""
         X, T, Ma, cp = self.unpack(z)
         d, N = self.d, self.N
@@ -573,8 +580,9 @@ class Collocation:
             Mono = Phi @ Mono
         return sign * Mono
 
-    def orbit(self, z, sign, *, success=True, message="converged", iterations=0,
-              residual=float("nan")) -> PeriodicOrbit:
+    def orbit(self, z: np.ndarray, sign: int, *, success: bool = True,
+              message: str = "converged", iterations: int = 0,
+              residual: float = float("nan")) -> PeriodicOrbit:
         """Wrap a solution vector into a :class:`PeriodicOrbit` (with Floquet analysis)."""
         X, T, Ma, cp = self.unpack(z)
         q0 = X[0] / np.linalg.norm(X[0])
@@ -597,7 +605,7 @@ class Collocation:
         wts = np.tile(h * self.quad_w, self.N)
         return (wts[:, None] * X[self.col_idx]).sum(axis=0)
 
-    def profile(self, fun):
+    def profile(self, fun: Callable[[np.ndarray], ArrayLike]) -> np.ndarray:
         """Node values ``fun(tau)`` (``(K,) -> (K, 4)``) as the ``q`` part of ``z``."""
         return np.asarray(fun(self.tau), dtype=float).reshape(self.M, 4)
 

@@ -597,12 +597,13 @@ class Helix:
     def curvature(self) -> float:
         return self.helix_radius / self.speed**2
 
-    def centreline(self, s):
+    def centreline(self, s: ArrayLike) -> np.ndarray:
+        """Centreline points ``c(s)`` (``s.shape + (3,)``)."""
         s = np.asarray(s, dtype=float)
         R, c = self.helix_radius, self.c
         return np.stack([R * np.cos(s), R * np.sin(s), c * s], axis=-1)
 
-    def frame(self, s):
+    def frame(self, s: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Frenet frame ``(T, N, B)`` of the centreline at ``s`` (each ``s.shape + (3,)``)."""
         s = np.asarray(s, dtype=float)
         R, c, w = self.helix_radius, self.c, self.speed
