@@ -296,7 +296,17 @@ class Resistance:
 
     Examples
     --------
-    See :func:`resistance`.
+    A coarse unit sphere (see :func:`resistance`), its mobility and its drag about a point on
+    its surface (the shift is exact, the error estimate recomputed):
+
+    >>> from symswim.shapes import Sphere
+    >>> r = resistance(Sphere(1.0), panels=60)
+    >>> M11, M12, M22 = r.mobility()
+    >>> round(float(M22[0, 0] * 8 * np.pi), 2)
+    0.98
+    >>> shifted = r.about([0.0, 0.0, 1.0])
+    >>> round(float(shifted.D12[1, 0] / (6 * np.pi)), 2), shifted.reference_point.tolist()
+    (1.0, [0.0, 0.0, 1.0])
     """
 
     success: bool
@@ -588,40 +598,30 @@ def solve_surface(surface: Surface, reference_point: ArrayLike, *, near: float =
 def resistance(shape: Any, *, panels: int = 1600, ratio: float = 2.0,
                reference_point: ArrayLike | None = None, rate: float = 2.0, near: float = 1.5,
                progress: Callable[[float], Any] | None = None) -> Resistance:
-    """Drag matrix of ``shape`` (see :mod:`symswim.shapes`) with a Richardson error estimate.
+    """Drag matrix of ``shape`` with a Richardson error estimate.
 
     Parameters
     ----------
     shape
-        A :class:`~symswim.shapes.Helix`, :class:`~symswim.shapes.Beads`,
-        :class:`~symswim.shapes.Sphere`, :class:`~symswim.shapes.Spheroid` or
-        :class:`~symswim.shapes.TriangleMesh` (anything with ``surface(h)`` and ``area``).
+        A shape of :mod:`symswim.shapes` (anything with ``surface(h)`` and ``area``).
     panels : int
         Target number of panels of the finer of the two solves (cost ~ panels^3; 1600 takes a
         few seconds, 3000 about 15 s on two cores).
     ratio : float
-        Ratio of the panel numbers of the fine and coarse solves (panel sizes in ratio
-        ``sqrt(ratio)``). For meshes the levels are 4-fold subdivisions.
+        Panel numbers of the fine over the coarse solve (meshes: 4-fold subdivisions).
     reference_point : array-like (3,) or None
-        The point torques refer to; default the volume centroid.
-    rate : float
-        Assumed order of convergence in ``h`` (2, see the module docstring).
-    near : float
-        Adaptive quadrature threshold (distance / piece size).
+        The point torques refer to (default the volume centroid).
+    rate, near : float
+        Assumed order of convergence in ``h`` (2, see the module docstring); adaptive
+        quadrature threshold (distance / piece size).
     progress : callable or None
         Called with the fraction of work done after each solve.
 
     Returns
     -------
     Resistance
-        ``success`` false with a message when the estimated error exceeds 0.2 or the
-        extrapolated matrix is not positive definite.
-
-    Raises
-    ------
-    InputError
-        Bad ``panels`` or ``ratio``, a shape outside the accepted size range, a bad reference
-        point, or a problem beyond the memory limit.
+        ``success`` false (with the reason) if the estimated error exceeds 0.2 or ``D`` is not
+        positive definite; bad arguments raise :class:`InputError`.
 
     Examples
     --------
@@ -633,15 +633,6 @@ def resistance(shape: Any, *, panels: int = 1600, ratio: float = 2.0,
     (True, [48, 60], 0.013)
     >>> round(float(r.D11[0, 0] / (6 * np.pi)), 3), round(float(r.D22[0, 0] / (8 * np.pi)), 2)
     (1.001, 1.02)
-    >>> M11, M12, M22 = r.mobility()
-    >>> round(float(M22[0, 0] * 8 * np.pi), 2)
-    0.98
-
-    About a point on the surface (the shift is exact, the error estimate recomputed):
-
-    >>> shifted = r.about([0.0, 0.0, 1.0])
-    >>> round(float(shifted.D12[1, 0] / (6 * np.pi)), 2), shifted.reference_point.tolist()
-    (1.0, [0.0, 0.0, 1.0])
     """
     if not (isinstance(panels, (int, np.integer)) and panels >= 8):
         raise InputError(f"panels must be an integer >= 8, got {panels!r}")

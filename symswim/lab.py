@@ -495,7 +495,17 @@ class RigOptimum:
 
     Examples
     --------
-    See :func:`fastest_driving`.
+    Swimmer A sized as the example ABF on a rig of 2 mT and 100 Hz: the field binds, the
+    frequency stays below its limit (see :func:`fastest_driving`):
+
+    >>> from symswim import load_swimmer
+    >>> sw = load_swimmer("A")
+    >>> fast = fastest_driving(sw.with_physical(example_physical(sw)), field_max=2e-3,
+    ...                        frequency_max=100.0)
+    >>> fast.binding, fast.case, round(fast.speed_m_per_s * 1e6, 2), round(fast.frequency_Hz, 2)
+    (('field',), 'full-field', 19.4, 29.87)
+    >>> sorted(fast.as_dict())[:4]
+    ['B', 'Ma', 'Ma_c', 'binding']
     """
 
     success: bool
@@ -618,10 +628,8 @@ def fastest_driving(swimmer_or_chart: Swimmer | Chart, *, field_max: float,
         Largest rotation frequency [Hz].
     margin : float
         Non-dimensional stability margin (every eigenvalue with ``Re <= -margin``, ``1/t_c``).
-    cos_psi : float or None
+    cos_psi, cos_psi_bounds : float or None, tuple of 2 floats
         Fixed ``cos psi`` (default 0); ``None`` optimises psi within ``cos_psi_bounds``.
-    cos_psi_bounds : tuple of 2 floats
-        Bounds of a free ``cos psi``.
     physical : Physical, optional
         Overrides the swimmer's physical data.
     seed, n_random : int
@@ -631,27 +639,20 @@ def fastest_driving(swimmer_or_chart: Swimmer | Chart, *, field_max: float,
     -------
     RigOptimum
         ``success=False`` (with the reason) when no stable equilibrium exists within the
-        limits. See the module docstring for the derivation.
-
-    Raises
-    ------
-    InputError
-        No physical data, or non-positive limits.
+        limits (derivation: the module docstring); no physical data or non-positive limits
+        raise :class:`InputError`.
 
     Examples
     --------
-    Swimmer A sized as the example ABF, on a rig of 2 mT: at 20 Hz the frequency binds (and
-    the field is lowered), at 100 Hz the field does:
+    Swimmer A sized as the example ABF, on a rig of 2 mT and 20 Hz: the frequency binds and
+    the field is lowered (at 100 Hz the field binds, see :class:`RigOptimum`):
 
     >>> from symswim import load_swimmer
     >>> sw = load_swimmer("A")
-    >>> sw = sw.with_physical(example_physical(sw))
-    >>> slow = fastest_driving(sw, field_max=2e-3, frequency_max=20.0)
+    >>> slow = fastest_driving(sw.with_physical(example_physical(sw)), field_max=2e-3,
+    ...                        frequency_max=20.0)
     >>> slow.binding, slow.case, round(slow.speed_m_per_s * 1e6, 2)
     (('frequency',), 'full-frequency', 13.41)
-    >>> fast = fastest_driving(sw, field_max=2e-3, frequency_max=100.0)
-    >>> fast.binding, fast.case, round(fast.speed_m_per_s * 1e6, 2), round(fast.frequency_Hz, 2)
-    (('field',), 'full-field', 19.4, 29.87)
     """
     from .optimise import optimal_driving
 
