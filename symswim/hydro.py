@@ -612,8 +612,7 @@ def resistance(shape: Any, *, panels: int = 1600, ratio: float = 2.0,
     reference_point : array-like (3,) or None
         The point torques refer to (default the volume centroid).
     rate, near : float
-        Assumed order of convergence in ``h`` (2, see the module docstring); adaptive
-        quadrature threshold (distance / piece size).
+        Order of convergence in ``h`` (2); adaptive quadrature threshold (distance / size).
     progress : callable or None
         Called with the fraction of work done after each solve.
 
