@@ -518,18 +518,19 @@ def _section5(ctx):
     for mag, paper in (("m1", 26.0), ("m3", 13.0)):
         comps = [c for c in compare_psi(Chart(load_swimmer("morozov2017-90", magnetisation=mag)),
                                         seed=0) if c.free.success and c.fixed.success]
-        c = max(comps, key=lambda c: abs(c.free.v_ax))
+        c = max(comps, key=lambda c: abs(c.free.best.v_ax))
         out[mag] = (100 * c.gain, paper, c)
     g1, p1, c1 = out["m1"]
     g3, p3, c3 = out["m3"]
     ok = abs(g1 - p1) < 2 and abs(g3 - p3) < 2
+    f1, f3 = c1.free.best, c3.free.best
     return ("verified" if ok else "erratum",
-            f"90 deg cluster, m1 = (0,1,1)/sqrt2: best stable |v_ax| {abs(c1.free.v_ax):.4e} at "
-            f"Ma = {c1.free.Ma:.4f}, cos psi = {c1.free.cos_psi:+.4f} (paper 0.1433, -+0.1432: "
-            f"agrees), {g1:.1f}% above the best at psi = pi/2 ({abs(c1.fixed.v_ax):.4e}), not "
+            f"90 deg cluster, m1 = (0,1,1)/sqrt2: best stable |v_ax| {abs(f1.v_ax):.4e} at "
+            f"Ma = {f1.Ma:.4f}, cos psi = {f1.cos_psi:+.4f} (paper 0.1433, -+0.1432: "
+            f"agrees), {g1:.1f}% above the best at psi = pi/2 ({abs(c1.fixed.best.v_ax):.4e}), not "
             f"{p1:.0f}%: no equilibrium on the level set cos psi = 0, stable or not, reaches the "
             f"speed the paper's 26% implies. m3 = (1,1,sqrt2)/2: {g3:.1f}% (paper {p3:.0f}%) at "
-            f"Ma = {c3.free.Ma:.4f}, cos psi = {c3.free.cos_psi:+.4f} (paper 0.1525, -0.0836; "
+            f"Ma = {f3.Ma:.4f}, cos psi = {f3.cos_psi:+.4f} (paper 0.1525, -0.0836; "
             "the paper read its optimum off a finite set of psi curves)")
 
 

@@ -672,7 +672,7 @@ def fastest_driving(swimmer_or_chart: Swimmer | Chart, *, field_max: float,
                         Ma_bounds=(0.0, Ma_c), sign=0, seed=seed, n_random=n_random)
     cand_a = None
     if a.success:
-        cand_a = (U_max * abs(a.v_ax), a.best)
+        cand_a = (U_max * abs(a.best.v_ax), a.best)
     # case B: full frequency, reduced field B = B_max Ma_c / Ma, Ma >= Ma_c
     bsol = _max_pitch(chart, Ma_c=Ma_c, margin=margin, cos_psi=cos_psi,
                       cos_psi_bounds=cos_psi_bounds)

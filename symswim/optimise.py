@@ -208,10 +208,6 @@ class Optimum:
                 "sign": self.sign, "status": self.status, "iterations": self.iterations}
 
 
-_OPTIMUM_NAMES = frozenset({"theta", "phi", "Ma", "cos_psi", "e3", "B", "v_ax", "eigenvalues",
-                            "margin_achieved", "residual", "sign", "status", "iterations"})
-
-
 @dataclasses.dataclass(frozen=True, eq=False)
 class DrivingResult:
     """Result of :func:`optimal_driving`.
@@ -227,8 +223,9 @@ class DrivingResult:
         ``solves``, ``converged``, ``iterations`` (total), ``seconds``, ``grid_points``,
         ``statuses`` (count per Ipopt status).
     problem : DrivingProblem
-    swimmer : str
-        Name of the swimmer; ``magnetisation`` its unit magnetisation.
+    swimmer : Swimmer
+        The swimmer (its name is the JSON key ``swimmer``); ``magnetisation`` its unit
+        magnetisation.
     magnetisation : ndarray (3,)
     best : Optimum or None
         The best optimum (largest ``sign v_ax``, or ``|v_ax|`` for ``sign = 0``).
@@ -243,22 +240,14 @@ class DrivingResult:
     message: str
     stats: dict
     problem: DrivingProblem
-    swimmer: str
+    swimmer: Swimmer
     magnetisation: np.ndarray
     best: Optimum | None
     optima: tuple
     grid_v_ax: float
 
-    def __getattr__(self, name):  # convenience: result.v_ax, result.Ma, ... of the best
-        if name in _OPTIMUM_NAMES:
-            best = self.__dict__.get("best")
-            if best is None:
-                raise AttributeError(f"no optimum ({self.message})")
-            return getattr(best, name)
-        raise AttributeError(name)
-
     def as_dict(self) -> dict:
-        d = {"success": self.success, "message": self.message, "swimmer": self.swimmer,
+        d = {"success": self.success, "message": self.message, "swimmer": self.swimmer.name,
              "magnetisation": self.magnetisation.tolist(), "margin": self.problem.margin,
              "problem": self.problem.as_dict(), "grid_v_ax": self.grid_v_ax,
              "stats": self.stats}
@@ -527,14 +516,14 @@ def _driving_result(chart, problem, found, grid_best, v_scale, stats) -> Driving
         best = optima[0]
         msg = (f"{len(optima)} distinct local optim{'um' if len(optima) == 1 else 'a'}; best "
                f"v_ax = {best.v_ax:.6g} at Ma = {best.Ma:.6g}, cos psi = {best.cos_psi:.6g}")
-        return DrivingResult(True, msg, stats, problem, sw.name, sw.magnetisation, best,
+        return DrivingResult(True, msg, stats, problem, sw, sw.magnetisation, best,
                              optima, grid_v)
     st = ", ".join(f"{k} x{v}" for k, v in sorted(stats["statuses"].items()))
     want = {1: "v_ax > 0", -1: "v_ax < 0", 0: "v_ax != 0"}[sign]
     n_feas, n_grid = stats["grid_feasible"], stats["grid_points"]
     msg = (f"no relative equilibrium with {want} is stable with margin {problem.margin:g} "
            f"within the constraints (grid: {n_feas} feasible of {n_grid} points; Ipopt: {st})")
-    return DrivingResult(False, msg, stats, problem, sw.name, sw.magnetisation, None, (),
+    return DrivingResult(False, msg, stats, problem, sw, sw.magnetisation, None, (),
                          grid_v)
 
 
@@ -696,7 +685,7 @@ class MagnetisationResult:
     success: bool
     message: str
     stats: dict
-    swimmer: str
+    swimmer: Swimmer
     n_star: np.ndarray
     v_ax: float
     Ma: float
@@ -707,7 +696,7 @@ class MagnetisationResult:
 
     def as_dict(self) -> dict:
         b = self.best
-        return {"success": self.success, "message": self.message, "swimmer": self.swimmer,
+        return {"success": self.success, "message": self.message, "swimmer": self.swimmer.name,
                 "n_star": self.n_star.tolist(), "v_ax": self.v_ax, "Ma": self.Ma,
                 "magnetisation": None if b is None else b.magnetisation.tolist(),
                 "cos_psi": None if b is None else b.cos_psi,
@@ -772,7 +761,7 @@ def optimal_magnetisation(swimmer: Swimmer, *, n_circle: int = 3600, stable_chec
         msg = (f"v_ax* = {v_star:.6g} at Ma* = {circle.Ma:.6g}; {len(cands)} Hopf "
                f"magnetisation(s) on the circle; chosen m* = "
                f"{np.round(best.magnetisation, 4).tolist()}")
-    return MagnetisationResult(best is not None, msg, stats, swimmer.name, ns, v_star,
+    return MagnetisationResult(best is not None, msg, stats, swimmer, ns, v_star,
                                circle.Ma, (circle.u1, circle.u2), tuple(cands), best, robust)
 
 
@@ -886,13 +875,13 @@ class DesignResult:
     success: bool
     message: str
     stats: dict
-    swimmer: str
+    swimmer: Swimmer
     margin: float
     best: DesignOptimum | None
     optima: tuple
 
     def as_dict(self):
-        d = {"success": self.success, "message": self.message, "swimmer": self.swimmer,
+        d = {"success": self.success, "message": self.message, "swimmer": self.swimmer.name,
              "margin": self.margin, "stats": self.stats}
         if self.best is not None:
             d.update(self.best.as_dict())
@@ -1002,10 +991,10 @@ def optimal_design(swimmer: Swimmer, *, margin: float = 0.0, cos_psi_bounds=(-1.
         msg = (f"{len(optima)} distinct local optima; best v_ax = {b.v_ax:.6g} "
                f"(upper bound f(n*) = {v_scale:.6g}) at Ma = {b.Ma:.6g}, "
                f"cos psi = {b.cos_psi:.6g}")
-        return DesignResult(True, msg, stats, swimmer.name, float(margin), b, optima)
+        return DesignResult(True, msg, stats, swimmer, float(margin), b, optima)
     st = ", ".join(f"{k} x{v}" for k, v in sorted(statuses.items()))
     return DesignResult(False, f"no design stable with margin {margin:g} found (Ipopt: {st})",
-                        stats, swimmer.name, float(margin), None, ())
+                        stats, swimmer, float(margin), None, ())
 
 
 def pareto(swimmer: Swimmer, margins: Sequence[float], *, seed: int = 0, n_random: int = 12,
@@ -1036,7 +1025,7 @@ class PsiComparison:
     ``gain = free.v_ax / fixed.v_ax - 1`` (NaN when either failed).
     """
 
-    swimmer: str
+    swimmer: Swimmer
     magnetisation: np.ndarray
     sign: int
     free: DrivingResult
@@ -1047,7 +1036,7 @@ class PsiComparison:
         def pick(r):
             return ({"v_ax": r.best.v_ax, "Ma": r.best.Ma, "cos_psi": r.best.cos_psi}
                     if r.success else {"v_ax": None, "message": r.message})
-        return {"swimmer": self.swimmer, "magnetisation": self.magnetisation.tolist(),
+        return {"swimmer": self.swimmer.name, "magnetisation": self.magnetisation.tolist(),
                 "sign": self.sign, "psi_free": pick(self.free), "psi_half_pi": pick(self.fixed),
                 "gain": self.gain}
 
@@ -1062,6 +1051,6 @@ def compare_psi(swimmer_or_chart, *, margin: float = 0.0, signs=(1, -1), seed: i
         fixed = optimal_driving(chart, margin=margin, sign=sg, cos_psi=0.0, seed=seed, **kw)
         gain = (free.best.v_ax / fixed.best.v_ax - 1.0 if free.success and fixed.success
                 else math.nan)
-        out.append(PsiComparison(chart.swimmer.name, chart.swimmer.magnetisation, sg, free,
+        out.append(PsiComparison(chart.swimmer, chart.swimmer.magnetisation, sg, free,
                                  fixed, gain))
     return tuple(out)

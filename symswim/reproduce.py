@@ -450,18 +450,18 @@ def _item_section5(ctx):
                 best122[(mag, c.sign)] = c
         comps = [c for c in comps if c.free.success and c.fixed.success]
         if (name, mag) in paper and comps:
-            c = max(comps, key=lambda c: abs(c.free.v_ax))
-            gain = 100 * c.gain
+            c = max(comps, key=lambda c: abs(c.free.best.v_ax))
+            gain, fb = 100 * c.gain, c.free.best
             ctx.claim("5", f"{name} {mag}: gain of psi free over psi = pi/2",
-                      f"{paper[(name, mag)]}%", f"{gain:.1f}% (optimum at Ma = {c.free.Ma:.4f}, "
-                      f"cos psi = {c.free.cos_psi:.4f})", abs(gain - paper[(name, mag)]) < 2,
+                      f"{paper[(name, mag)]}%", f"{gain:.1f}% (optimum at Ma = {fb.Ma:.4f}, "
+                      f"cos psi = {fb.cos_psi:.4f})", abs(gain - paper[(name, mag)]) < 2,
                       "" if abs(gain - paper[(name, mag)]) < 2 else
                       "the psi-free optimum agrees with the paper, but no equilibrium on the "
                       "cos psi = 0 level set reaches the paper's implied reference speed: the "
                       "best there (stable or not) is lower, so the paper's reference is wrong")
     if best122:
-        vs = max(abs(c.free.v_ax) for k, c in best122.items() if k[0] == "mstar")
-        v3 = max(abs(c.free.v_ax) for k, c in best122.items() if k[0] == "m3")
+        vs = max(abs(c.free.best.v_ax) for k, c in best122.items() if k[0] == "mstar")
+        v3 = max(abs(c.free.best.v_ax) for k, c in best122.items() if k[0] == "m3")
         ctx.claim("5", "122.7 deg cluster: largest v_ax (mstar, cos psi = 0)", "0.0025",
                   f"{vs:.5f}", round(vs, 4) == 0.0025)
         ctx.claim("5", "122.7 deg cluster: m3 only ~2% below mstar", "2%",

@@ -150,8 +150,7 @@ def test_unreachable_margin_is_a_clean_failure(chart_A):
     res = optimal_driving(chart_A, margin=10 * chart_A.invariants.sigma1, n_random=2)
     assert not res.success and res.best is None and res.optima == ()
     assert "margin" in res.message and "Ipopt" in res.message
-    with pytest.raises(AttributeError):
-        _ = res.v_ax
+    assert not hasattr(res, "v_ax")  # no forwarding (issue 14): the optimum is res.best
 
 
 def test_bad_options_rejected(chart_A):

@@ -128,9 +128,9 @@ def test_loose_limit_is_the_unconstrained_optimum(chart_a):
 
     free = optimal_driving(chart_a, cos_psi=0.0)
     res = fastest_driving(chart_a, field_max=B_MAX, frequency_max=100.0)
-    assert res.Ma == pytest.approx(free.Ma, rel=1e-6)
+    assert res.Ma == pytest.approx(free.best.Ma, rel=1e-6)
     assert res.speed_m_per_s == pytest.approx(
-        abs(free.v_ax) * PHYS.scaling(B_MAX).velocity, rel=1e-6)
+        abs(free.best.v_ax) * PHYS.scaling(B_MAX).velocity, rel=1e-6)
 
 
 def test_optimise_driving_cli_rig_keys(capsys, tmp_path):
