@@ -214,9 +214,12 @@ def design(workers=2, out=Path("results/hydro")):
 
     a = A_GEOM["section_radius"]
     vol = Helix(**A_GEOM).volume
-    sw = hydro.design_sweep(volume=vol, section_radius=a, pitch=np.linspace(0.8, 4.0, 9),
-                            helix_radius=np.linspace(0.2, 1.2, 9), panels=700,
-                            workers=workers, progress=True)
+    from symswim.progress import Progress
+
+    with Progress(1.0, "design sweep", enabled=True) as bar:
+        sw = hydro.design_sweep(volume=vol, section_radius=a, pitch=np.linspace(0.8, 4.0, 9),
+                                helix_radius=np.linspace(0.2, 1.2, 9), panels=700,
+                                workers=workers, progress=bar)
     print(f"  {sw.stats['points']} points in {sw.stats['seconds']:.1f} s ({workers} workers); "
           f"max est. error {np.nanmax(sw.error_estimate):.1e}")
     print(f"  best {sw.best}")

@@ -43,7 +43,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from types import MappingProxyType
 from typing import Any
 
@@ -53,6 +53,7 @@ from numpy.typing import ArrayLike
 from .errors import InputError, SolverError
 from .limits import check_memory
 from .linalg import hat, relative_frobenius
+from .progress import part, scaled
 from .shapes import Surface, p2_basis, triangle_rule
 
 __all__ = [
@@ -597,7 +598,7 @@ def solve_surface(surface: Surface, reference_point: ArrayLike, *, near: float =
 # -- the driver -----------------------------------------------------------------------------------
 def resistance(shape: Any, *, panels: int = 1600, ratio: float = 2.0,
                reference_point: ArrayLike | None = None, rate: float = 2.0, near: float = 1.5,
-               progress: Callable[[float], Any] | None = None) -> Resistance:
+               progress=None) -> Resistance:
     """Drag matrix of ``shape`` with a Richardson error estimate.
 
     Parameters
@@ -613,8 +614,8 @@ def resistance(shape: Any, *, panels: int = 1600, ratio: float = 2.0,
         The point torques refer to (default the volume centroid).
     rate, near : float
         Order of convergence in ``h`` (2); adaptive quadrature threshold (distance / size).
-    progress : callable or None
-        Called with the fraction of work done after each solve.
+    progress : Progress or None
+        Advanced by its ``total`` over the call, in proportion to the work of each solve.
 
     Returns
     -------
@@ -663,7 +664,7 @@ def resistance(shape: Any, *, panels: int = 1600, ratio: float = 2.0,
                          "from the shape (shift the drag with shift_drag instead)")
     _check_memory(max(s.n_panels for s in surfaces), "panels")
     work = [s.n_panels**3 for s in surfaces]
-    done = 0.0
+    bar = scaled(progress, sum(work))
     levels = []
     for s in surfaces:
         out = solve_surface(s, x0, near=near)
@@ -672,9 +673,7 @@ def resistance(shape: Any, *, panels: int = 1600, ratio: float = 2.0,
                                         "D11": D[:3, :3], "D12": D[:3, 3:], "D22": D[3:, 3:],
                                         "seconds": out["seconds"],
                                         "factorisation": out["factorisation"]}))
-        done += s.n_panels**3
-        if progress is not None:
-            progress(done / sum(work))
+        bar.advance(s.n_panels**3)
     c, f = levels[0], levels[1]
     q = (c["h"] / f["h"]) ** rate - 1.0
     ext = tuple(f[k] + (f[k] - c[k]) / q for k in ("D11", "D12", "D22"))
@@ -726,10 +725,18 @@ def resistance_to_tolerance(shape: Any, *, tolerance: float = 0.01, panels: int 
     if not (tolerance > 0):
         raise InputError(f"the tolerance must be positive, got {tolerance!r}")
     _check_memory(max(int(panels), int(max_panels)), "max_panels (--max-panels)")
+    progress = kw.pop("progress", None)
+    plan = [int(panels)]
+    while plan[-1] < max_panels:
+        plan.append(min(2 * plan[-1], int(max_panels)))
+    work = [k**3 for k in plan]  # the dense solve's cost; a progress bar ends at the last
     n = int(panels)
     while True:
-        res = resistance(shape, panels=n, **kw)
+        share = work[plan.index(n)] / sum(work) if n in plan else 0.0
+        res = resistance(shape, panels=n, progress=part(progress, share), **kw)
         if res.error_estimate <= tolerance:
+            if progress is not None:
+                progress.advance(progress.total)  # done (later levels were not needed)
             return res
         if n >= max_panels:
             return dataclasses.replace(
@@ -935,7 +942,7 @@ def _design_point(args):
 
 def design_sweep(*, volume: float, section_radius: float, pitch: ArrayLike,
                  helix_radius: ArrayLike, panels: int = 600, workers: int = 1,
-                 progress: bool | None = None) -> DesignSweep:
+                 progress=None) -> DesignSweep:
     """Speed bound ``f(n*)`` of capped helical rods of fixed ``volume`` and ``section_radius``
     over a grid of ``pitch`` x ``helix_radius`` (the arc length follows from the volume).
 
@@ -952,8 +959,8 @@ def design_sweep(*, volume: float, section_radius: float, pitch: ArrayLike,
         Panels of each :func:`resistance` solve.
     workers : int
         Processes.
-    progress : bool, optional
-        Show a progress bar (default: only on a terminal).
+    progress : Progress or None
+        Advanced by its ``total`` over the sweep (``None``: silent).
 
     Returns
     -------
@@ -980,7 +987,6 @@ def design_sweep(*, volume: float, section_radius: float, pitch: ArrayLike,
     >>> sweep.best["pitch"]
     1.3789
     """
-    from .progress import Progress
 
     P = np.asarray(pitch, float).ravel()
     Rr = np.asarray(helix_radius, float).ravel()
@@ -991,20 +997,20 @@ def design_sweep(*, volume: float, section_radius: float, pitch: ArrayLike,
     jobs = [(float(r), float(p), L, a, int(panels)) for r in Rr for p in P]
     t0 = time.perf_counter()
     results = []
-    with Progress(len(jobs), "design sweep", enabled=progress) as bar:
-        if workers > 1:
-            import concurrent.futures as cf
-            import multiprocessing as mp
+    bar = scaled(progress, len(jobs))
+    if workers > 1:
+        import concurrent.futures as cf
+        import multiprocessing as mp
 
-            with cf.ProcessPoolExecutor(max_workers=workers,
-                                        mp_context=mp.get_context("spawn")) as ex:
-                for out in ex.map(_design_point, jobs):
-                    results.append(out)
-                    bar.advance()
-        else:
-            for job in jobs:
-                results.append(_design_point(job))
+        with cf.ProcessPoolExecutor(max_workers=workers,
+                                    mp_context=mp.get_context("spawn")) as ex:
+            for out in ex.map(_design_point, jobs):
+                results.append(out)
                 bar.advance()
+    else:
+        for job in jobs:
+            results.append(_design_point(job))
+            bar.advance()
     shape = (Rr.size, P.size)
     speed = np.array([r[0] for r in results]).reshape(shape)
     n_star = np.array([r[1] for r in results]).reshape(shape + (3,))

@@ -1247,7 +1247,7 @@ _STRUCTURAL_SPEED = (
 def identify(observations: Observations, *, noise: float = 0.01,
              speed_noise: float | None = None, n_starts: int = 4, n_screen: int = 24,
              seed: int = 0, uncertainty: str = "gauss-newton", n_boot: int = 50,
-             threshold: float = 0.25, initial=None, progress: bool | None = None,
+             threshold: float = 0.25, initial=None, progress=None,
              profile: bool = True, confidence: float = 0.95) -> IdentifyResult:
     """Estimate a swimmer's ``P`` (and chirality block) from step-out (and speed) data.
 
@@ -1360,7 +1360,7 @@ def _multistart(data: _Data, *, s, n_screen, n_starts, seed, initial, progress):
     """The best local fit (converged first, then the smallest chi-square) and every local fit:
     screen random starts with the coarse forward map, run Ipopt from the best; a second,
     larger round only when the first found no acceptable fit."""
-    from .progress import Progress
+    from .progress import scaled
 
     rng = np.random.default_rng(seed)
     best = None
@@ -1371,24 +1371,24 @@ def _multistart(data: _Data, *, s, n_screen, n_starts, seed, initial, progress):
         if rnd and best is not None and _wilson_hilferty_z(best.cost, dof) <= 5:
             break
         cands = _random_starts(rng, n_scr)
-        with Progress(n_scr + n_st, "identify", enabled=progress) as bar:
-            costs = []
-            for qc in cands:
-                costs.append(_screen_cost(qc, data.c, data.y, data.sd))
-                bar.advance()
-            order = np.argsort(costs)
-            starts = [cands[k] for k in order[:n_st]]
-            if initial is not None and rnd == 0:
-                starts.insert(0, _canonicalise(np.asarray(initial, dtype=float) / s))
-            for q0 in starts:
-                fit = _fit_from(q0, data)
-                bar.advance()
-                if fit is None:
-                    continue
-                fits.append(fit)
-                if best is None or (not fit.converged, fit.cost) < (not best.converged,
-                                                                    best.cost):
-                    best = fit
+        bar = scaled(progress, n_scr + n_st)  # the first round is the whole bar
+        costs = []
+        for qc in cands:
+            costs.append(_screen_cost(qc, data.c, data.y, data.sd))
+            bar.advance()
+        order = np.argsort(costs)
+        starts = [cands[k] for k in order[:n_st]]
+        if initial is not None and rnd == 0:
+            starts.insert(0, _canonicalise(np.asarray(initial, dtype=float) / s))
+        for q0 in starts:
+            fit = _fit_from(q0, data)
+            bar.advance()
+            if fit is None:
+                continue
+            fits.append(fit)
+            if best is None or (not fit.converged, fit.cost) < (not best.converged,
+                                                                best.cost):
+                best = fit
     if best is None:
         raise InputError("no starting point of the multi-start reproduces the data: every "
                          "candidate swimmer leaves most observations without a stable "

@@ -998,20 +998,21 @@ def optimal_design(swimmer: Swimmer, *, margin: float = 0.0, cos_psi_bounds=(-1.
 
 
 def pareto(swimmer: Swimmer, margins: Sequence[float], *, seed: int = 0, n_random: int = 12,
-           progress: bool | None = None, **kw) -> tuple:
+           progress=None, **kw) -> tuple:
     """``v_ax*(delta)`` of the joint design for each margin (warm-started from the previous
-    optimum); a tuple of :class:`DesignResult` in the order of ``margins``."""
-    from .progress import Progress
+    optimum); a tuple of :class:`DesignResult` in the order of ``margins``. ``progress``: a
+    :class:`~symswim.progress.Progress` (advanced by its total) or ``None``."""
+    from .progress import scaled
 
     out, prev = [], []
-    with Progress(len(margins), "pareto", enabled=progress) as bar:
-        for d in margins:
-            r = optimal_design(swimmer, margin=float(d), seed=seed, n_random=n_random,
-                               starts=prev, **kw)
-            out.append(r)
-            if r.success:
-                prev = [(o.magnetisation, o.B) for o in r.optima[:4]]
-            bar.advance()
+    bar = scaled(progress, len(margins))
+    for d in margins:
+        r = optimal_design(swimmer, margin=float(d), seed=seed, n_random=n_random,
+                           starts=prev, **kw)
+        out.append(r)
+        if r.success:
+            prev = [(o.magnetisation, o.B) for o in r.optima[:4]]
+        bar.advance()
     return tuple(out)
 
 

@@ -13,7 +13,7 @@ import sys
 import time
 from typing import TextIO
 
-__all__ = ["Progress"]
+__all__ = ["Progress", "scaled", "part"]
 
 
 class Progress:
@@ -84,3 +84,65 @@ class Progress:
     def __exit__(self, *exc):
         self._draw(final=True)
         return False
+
+
+class _Scaled:
+    """``advance(k)`` moves ``progress`` by ``k / units`` of its ``total``."""
+
+    def __init__(self, progress, units: float) -> None:
+        self._progress = progress
+        self._factor = float(progress.total) / max(float(units), 1e-300)
+
+    def advance(self, amount: float = 1.0) -> None:
+        self._progress.advance(amount * self._factor)
+
+
+class _Silent:
+    def advance(self, amount: float = 1.0) -> None:
+        pass
+
+
+def scaled(progress, units: float):
+    """The one progress protocol of symswim's library functions: ``progress`` is ``None``
+    (silent) or an object with ``total`` and ``advance(amount)`` (a :class:`Progress`), and a
+    call advances it by its whole ``total``. This adapter lets a function count in its own
+    ``units`` of work.
+
+    Examples
+    --------
+    >>> import io
+    >>> bar = Progress(10, "work", enabled=True, stream=io.StringIO())
+    >>> step = scaled(bar, units=4)
+    >>> for _ in range(2):
+    ...     step.advance()
+    >>> bar.done
+    5.0
+    >>> scaled(None, 4).advance()   # silent
+    """
+    return _Silent() if progress is None else _Scaled(progress, units)
+
+
+class _Part:
+    """A share of another progress object: ``total`` is the share, ``advance`` passes on."""
+
+    def __init__(self, progress, share: float) -> None:
+        self._progress = progress
+        self.total = float(progress.total) * float(share)
+
+    def advance(self, amount: float = 1.0) -> None:
+        self._progress.advance(amount)
+
+
+def part(progress, share: float):
+    """``share`` (0..1) of ``progress``, to hand to a sub-call that advances its whole total
+    (``None`` stays ``None``).
+
+    Examples
+    --------
+    >>> import io
+    >>> bar = Progress(10, "work", enabled=True, stream=io.StringIO())
+    >>> scaled(part(bar, 0.5), units=2).advance(2)
+    >>> bar.done
+    5.0
+    """
+    return None if progress is None else _Part(progress, share)

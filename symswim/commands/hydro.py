@@ -160,7 +160,7 @@ def _run(args):
     with Progress(1.0, "hydro") as bar:
         res = resistance_to_tolerance(shape, tolerance=args.tolerance, panels=args.panels,
                                       max_panels=args.max_panels, reference_point=ref,
-                                      progress=lambda f: bar.advance(f - bar.done))
+                                      progress=bar)
     if not res.success:
         raise SolverError(res.message)
     physical = physical_from_args(args, res)

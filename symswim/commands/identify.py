@@ -57,9 +57,12 @@ def _identify(args):
         from ..lab import read_lab_observations
 
         obs = read_lab_observations(args.stepout, physical, args.speeds)
-    res = identify(obs, noise=args.noise, speed_noise=args.speed_noise, n_starts=args.starts,
-                   seed=args.seed, uncertainty=args.uncertainty, confidence=args.confidence,
-                   profile=args.profile)
+    from ..progress import Progress
+
+    with Progress(1.0, "identify") as bar:
+        res = identify(obs, noise=args.noise, speed_noise=args.speed_noise, n_starts=args.starts,
+                       seed=args.seed, uncertainty=args.uncertainty, confidence=args.confidence,
+                       profile=args.profile, progress=bar)
     if not res.success:
         raise SolverError(res.message)
     if args.plot:

@@ -240,7 +240,10 @@ def _design(args):
     sw = load(args)
     if any(d < 0 for d in args.margins):
         raise InputError("--margins must be >= 0")
-    results = pareto(sw, args.margins, seed=args.seed, n_random=args.starts)
+    from ..progress import Progress
+
+    with Progress(len(args.margins), "pareto") as bar:
+        results = pareto(sw, args.margins, seed=args.seed, n_random=args.starts, progress=bar)
     if args.plot:
         from ..plotting.optimise import plot_pareto
 
