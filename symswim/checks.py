@@ -600,7 +600,7 @@ PAPER_TABLE_B_ROUNDING = {"sigma1": 5e-5, "sigma2": 5e-5, "c01": 5e-5, "c02": 5e
 _SIGN_FREE = ("sigma1", "sigma2", "c01", "c02", "c11", "c12")
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
 class MagnetisationSet:
     """Magnetisations ``m`` consistent with printed invariants and a printed drag matrix.
 
@@ -709,8 +709,9 @@ def consistent_magnetisations(swimmer, table=None, rounding=None, *,
     frame = _SphereFrame.of(_drag_M22(swimmer.drag))
     brackets = _sigma1_brackets(frame, table)
     if brackets is None:
-        return MagnetisationSet(np.zeros((0, 3)), (), {}, frame.axis, frame.anisotropy,
-                                "empty", "no magnetisation reproduces sigma1 and sigma2")
+        return MagnetisationSet(points=np.zeros((0, 3)), components=(), tolerances={},
+                                axis=frame.axis, anisotropy=frame.anisotropy, shape="empty",
+                                message="no magnetisation reproduces sigma1 and sigma2")
     ag = np.linspace(-math.pi, math.pi, n_azimuth, endpoint=False)
     pts = [p for lo, hi in brackets
            if (p := _band_points(frame, table, rounding, lo, hi, ag, n_polar)) is not None]

@@ -465,7 +465,7 @@ def si_identification(result: Any, physical: Physical) -> dict[str, float]:
 # ----------------------------------------------------------------------------------------
 # fastest driving under rig limits
 # ----------------------------------------------------------------------------------------
-@dataclasses.dataclass(frozen=True, eq=False)
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
 class RigOptimum:
     """Fastest stable driving under a field limit and a frequency limit.
 
@@ -686,10 +686,13 @@ def fastest_driving(swimmer_or_chart: Swimmer | Chart, *, field_max: float,
     }
     if cand_a is None and cand_b is None:
         nan = math.nan
-        return RigOptimum(False, "no stable equilibrium within the rig's limits "
-                          f"(Ma_c = {Ma_c:.4g}; {a.message})", nan, nan, nan, nan, nan, nan,
-                          nan, nan, (), Ma_c, "", candidates, np.full(3, np.nan),
-                          np.full(3, np.nan), np.full(3, np.nan), margin, stats)
+        return RigOptimum(success=False,
+                          message=f"no stable equilibrium within the rig's limits "
+                                  f"(Ma_c = {Ma_c:.4g}; {a.message})",
+                          field_T=nan, frequency_Hz=nan, Ma=nan, cos_psi=nan, theta=nan, phi=nan,
+                          v_ax=nan, speed_m_per_s=nan, binding=(), Ma_c=Ma_c, case="",
+                          candidates=candidates, eigenvalues=np.full(3, np.nan),
+                          e3=np.full(3, np.nan), B=np.full(3, np.nan), margin=margin, stats=stats)
     if cand_b is None or (cand_a is not None and cand_a[0] >= cand_b[0]):
         o = cand_a[1]
         case, Ma, cp, th, phi_, v, ev = ("full-field", o.Ma, o.cos_psi, o.theta, o.phi, o.v_ax,
@@ -707,8 +710,10 @@ def fastest_driving(swimmer_or_chart: Swimmer | Chart, *, field_max: float,
     msg = (f"fastest stable driving: {speed:.4g} m/s at B = {B:.4g} T, f = {f:.4g} Hz "
            f"(Ma = {Ma:.5g}, cos psi = {cp:.4g}); binding: {', '.join(binding) or 'none'}")
     _, _, e3, Bb = (np.asarray(x, dtype=float).reshape(-1) for x in chart.chart(th, phi_))
-    return RigOptimum(True, msg, B, f, Ma, cp, th, phi_, v, speed, binding, Ma_c, case,
-                      candidates, ev, e3, Bb, margin, stats)
+    return RigOptimum(success=True, message=msg, field_T=B, frequency_Hz=f, Ma=Ma, cos_psi=cp,
+                      theta=th, phi=phi_, v_ax=v, speed_m_per_s=speed, binding=binding, Ma_c=Ma_c,
+                      case=case, candidates=candidates, eigenvalues=ev, e3=e3, B=Bb, margin=margin,
+                      stats=stats)
 
 
 # ----------------------------------------------------------------------------------------

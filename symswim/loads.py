@@ -975,7 +975,7 @@ def loaded_regime_diagram(swimmer: Swimmer, Ma: ArrayLike, cos_psi: ArrayLike,
                          swimmer_name=swimmer.name)
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
 class FastestStable:
     """The fastest stable relative equilibrium in a given direction (grid search refined by
     a local search on the same complete solver).
@@ -1109,9 +1109,12 @@ def fastest_stable(swimmer: Swimmer, loads: Loads = NEUTRAL, *, direction: int =
         Ma = np.clip(best[0] + dM * np.arange(-10, 11), max(lo, 1e-6 * s1), hi)
         cp = np.clip(best[1] + dc * np.arange(-10, 11), cl, ch) if free else cp
     if best is None or not np.isfinite(best_val):
-        return FastestStable(False, f"no stable equilibrium with margin {margin:g} in the "
-                             "bounds", math.nan, math.nan, math.nan, math.nan, math.nan, None,
-                             loads, evals, False)
+        return FastestStable(success=False,
+                             message=f"no stable equilibrium with margin {margin:g} in the "
+                                     "bounds",
+                             Ma=math.nan, cos_psi=math.nan, v_ax=math.nan, v_up=math.nan,
+                             margin=math.nan, equilibrium=None, loads=loads, evaluations=evals,
+                             headway=False)
     res = solve_loaded(swimmer, best[0], best[1], loads)
     cand = [e for e in res.stable if -e.eigenvalues.real.max() >= margin]
     key = (lambda e: direction * e.v_ax) if direction else (lambda e: abs(e.v_ax))
@@ -1122,8 +1125,9 @@ def fastest_stable(swimmer: Swimmer, loads: Loads = NEUTRAL, *, direction: int =
     headway = bool(key(e) > 0)
     if not headway:
         msg = "no stable equilibrium moves in the requested direction; the best: " + msg
-    return FastestStable(True, msg, best[0], best[1], e.v_ax, loads.sigma * e.v_ax,
-                         float(-e.eigenvalues.real.max()), e, loads, evals, headway)
+    return FastestStable(success=True, message=msg, Ma=best[0], cos_psi=best[1], v_ax=e.v_ax,
+                         v_up=loads.sigma * e.v_ax, margin=float(-e.eigenvalues.real.max()),
+                         equilibrium=e, loads=loads, evaluations=evals, headway=headway)
 
 
 # ---------------------------------------------------------------------------------------

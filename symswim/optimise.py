@@ -208,7 +208,7 @@ class Optimum:
                 "sign": self.sign, "status": self.status, "iterations": self.iterations}
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
 class DrivingResult:
     """Result of :func:`optimal_driving`.
 
@@ -516,15 +516,16 @@ def _driving_result(chart, problem, found, grid_best, v_scale, stats) -> Driving
         best = optima[0]
         msg = (f"{len(optima)} distinct local optim{'um' if len(optima) == 1 else 'a'}; best "
                f"v_ax = {best.v_ax:.6g} at Ma = {best.Ma:.6g}, cos psi = {best.cos_psi:.6g}")
-        return DrivingResult(True, msg, stats, problem, sw, sw.magnetisation, best,
-                             optima, grid_v)
+        return DrivingResult(success=True, message=msg, stats=stats, problem=problem, swimmer=sw,
+                             magnetisation=sw.magnetisation, best=best, optima=optima,
+                             grid_v_ax=grid_v)
     st = ", ".join(f"{k} x{v}" for k, v in sorted(stats["statuses"].items()))
     want = {1: "v_ax > 0", -1: "v_ax < 0", 0: "v_ax != 0"}[sign]
     n_feas, n_grid = stats["grid_feasible"], stats["grid_points"]
     msg = (f"no relative equilibrium with {want} is stable with margin {problem.margin:g} "
            f"within the constraints (grid: {n_feas} feasible of {n_grid} points; Ipopt: {st})")
-    return DrivingResult(False, msg, stats, problem, sw, sw.magnetisation, None, (),
-                         grid_v)
+    return DrivingResult(success=False, message=msg, stats=stats, problem=problem, swimmer=sw,
+                         magnetisation=sw.magnetisation, best=None, optima=(), grid_v_ax=grid_v)
 
 
 # ----------------------------------------------------------------------------------------
@@ -559,7 +560,7 @@ def level_set(chart: Chart, cos_psi: float, theta) -> np.ndarray:
     return out
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
 class VaxCurve:
     """``v_ax`` along the level set of one ``cos psi`` (two chart branches).
 
@@ -598,14 +599,14 @@ def vax_curves(chart: Chart, cos_psis: Sequence[float], *, n_theta: int = 4001,
             v[ok] = chart.evaluate("velocity", T[ok], phi[ok])[0]
             A = chart.evaluate("stability", T[ok], phi[ok])[0]
             st[ok] = np.linalg.eigvals(A).real.max(axis=-1) < -margin
-        out.append(VaxCurve(float(c), T, phi, Ma, v, st))
+        out.append(VaxCurve(cos_psi=float(c), theta=T, phi=phi, Ma=Ma, v_ax=v, stable=st))
     return tuple(out)
 
 
 # ----------------------------------------------------------------------------------------
 # optimal magnetisation (paper section 3.8)
 # ----------------------------------------------------------------------------------------
-@dataclasses.dataclass(frozen=True, eq=False)
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
 class MagnetisationCandidate:
     """A magnetisation ``m ⟂ n*`` reaching ``v_ax*`` where ``A`` has a purely imaginary pair.
 
@@ -655,7 +656,7 @@ class MagnetisationCandidate:
                                    and self.stable_driving.success else None)}
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
 class MagnetisationResult:
     """Result of :func:`optimal_magnetisation`.
 
@@ -761,8 +762,9 @@ def optimal_magnetisation(swimmer: Swimmer, *, n_circle: int = 3600, stable_chec
         msg = (f"v_ax* = {v_star:.6g} at Ma* = {circle.Ma:.6g}; {len(cands)} Hopf "
                f"magnetisation(s) on the circle; chosen m* = "
                f"{np.round(best.magnetisation, 4).tolist()}")
-    return MagnetisationResult(best is not None, msg, stats, swimmer, ns, v_star,
-                               circle.Ma, (circle.u1, circle.u2), tuple(cands), best, robust)
+    return MagnetisationResult(success=best is not None, message=msg, stats=stats, swimmer=swimmer,
+                               n_star=ns, v_ax=v_star, Ma=circle.Ma, circle=(circle.u1, circle.u2),
+                               candidates=tuple(cands), best=best, robust=robust)
 
 
 class _OptimalCircle:
@@ -834,14 +836,16 @@ class _OptimalCircle:
             drv = optimal_driving(swimmer.with_magnetisation(m), sign=1 if v_star >= 0 else -1,
                                   seed=seed)
             vst = drv.best.v_ax if drv.success else math.nan
-        return MagnetisationCandidate(m, float(np.mod(x, 2 * math.pi)), e, b, self.Ma, cp,
-                                      math.acos(max(-1.0, min(1.0, cp))), ev, sig1, vst, drv)
+        return MagnetisationCandidate(magnetisation=m, x=float(np.mod(x, 2 * math.pi)), e3=e, B=b,
+                                      Ma=self.Ma, cos_psi=cp,
+                                      psi=math.acos(max(-1.0, min(1.0, cp))), eigenvalues=ev,
+                                      sigma1=sig1, stable_v_ax=vst, stable_driving=drv)
 
 
 # ----------------------------------------------------------------------------------------
 # joint design over (m, B, e3, Ma)
 # ----------------------------------------------------------------------------------------
-@dataclasses.dataclass(frozen=True, eq=False)
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
 class DesignOptimum:
     """A verified local optimum of the joint design (fields as in :class:`Optimum`, plus the
     magnetisation; no chart coordinates since the chart depends on ``m``)."""
@@ -868,7 +872,7 @@ class DesignOptimum:
                 "status": self.status, "iterations": self.iterations}
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
 class DesignResult:
     """Result of :func:`optimal_design` at one margin (``best`` maximises ``|v_ax|``)."""
 
@@ -981,8 +985,10 @@ def optimal_design(swimmer: Swimmer, *, margin: float = 0.0, cos_psi_bounds=(-1.
             s = float(np.linalg.eigvalsh(M22).max())
             if res <= RESIDUAL_TOL and marg >= margin - MARGIN_TOL * s:
                 v = float(e3 @ M12 @ np.cross(m, B))
-                found.append(DesignOptimum(m / np.linalg.norm(m), Ma, cp, e3, B, v, ev, marg,
-                                           res, status, it))
+                found.append(DesignOptimum(magnetisation=m / np.linalg.norm(m), Ma=Ma, cos_psi=cp,
+                                           e3=e3, B=B, v_ax=v, eigenvalues=ev,
+                                           margin_achieved=marg, residual=res, status=status,
+                                           iterations=it))
     optima = _distinct(found, lambda o: abs(o.v_ax), v_scale, same=1e-6)
     stats = {"solves": solves, "iterations": iters, "seconds": time.perf_counter() - t0,
              "statuses": statuses, "upper_bound": v_scale}
@@ -991,10 +997,12 @@ def optimal_design(swimmer: Swimmer, *, margin: float = 0.0, cos_psi_bounds=(-1.
         msg = (f"{len(optima)} distinct local optima; best v_ax = {b.v_ax:.6g} "
                f"(upper bound f(n*) = {v_scale:.6g}) at Ma = {b.Ma:.6g}, "
                f"cos psi = {b.cos_psi:.6g}")
-        return DesignResult(True, msg, stats, swimmer, float(margin), b, optima)
+        return DesignResult(success=True, message=msg, stats=stats, swimmer=swimmer,
+                            margin=float(margin), best=b, optima=optima)
     st = ", ".join(f"{k} x{v}" for k, v in sorted(statuses.items()))
-    return DesignResult(False, f"no design stable with margin {margin:g} found (Ipopt: {st})",
-                        stats, swimmer, float(margin), None, ())
+    return DesignResult(success=False,
+                        message=f"no design stable with margin {margin:g} found (Ipopt: {st})",
+                        stats=stats, swimmer=swimmer, margin=float(margin), best=None, optima=())
 
 
 def pareto(swimmer: Swimmer, margins: Sequence[float], *, seed: int = 0, n_random: int = 12,
@@ -1019,7 +1027,7 @@ def pareto(swimmer: Swimmer, margins: Sequence[float], *, seed: int = 0, n_rando
 # ----------------------------------------------------------------------------------------
 # section 5: psi free versus psi = pi/2
 # ----------------------------------------------------------------------------------------
-@dataclasses.dataclass(frozen=True, eq=False)
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
 class PsiComparison:
     """Best stable ``v_ax`` of one sign with psi free and with ``cos psi = 0``.
 
@@ -1052,6 +1060,6 @@ def compare_psi(swimmer_or_chart, *, margin: float = 0.0, signs=(1, -1), seed: i
         fixed = optimal_driving(chart, margin=margin, sign=sg, cos_psi=0.0, seed=seed, **kw)
         gain = (free.best.v_ax / fixed.best.v_ax - 1.0 if free.success and fixed.success
                 else math.nan)
-        out.append(PsiComparison(chart.swimmer, chart.swimmer.magnetisation, sg, free,
-                                 fixed, gain))
+        out.append(PsiComparison(swimmer=chart.swimmer, magnetisation=chart.swimmer.magnetisation,
+                                 sign=sg, free=free, fixed=fixed, gain=gain))
     return tuple(out)

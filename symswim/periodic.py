@@ -155,7 +155,7 @@ def left_rotation_tangent(q: ArrayLike, delta: ArrayLike) -> np.ndarray:
 # Results
 # ---------------------------------------------------------------------------------------------
 
-@dataclasses.dataclass(frozen=True, eq=False)
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
 class PeriodicOrbit:
     """One periodic orbit of the quaternion ODE at ``(Ma, cos_psi)``.
 
@@ -817,10 +817,12 @@ def orbit_near_hopf(swimmer: Swimmer | Collocation, hopf: HopfPoint, *,
                          n_intervals=n_intervals, degree=degree, norm_gain=norm_gain)
     if not br.orbits:
         raise_msg = br.message
-        return PeriodicOrbit(False, raise_msg, hopf.Ma, hopf.cos_psi, hopf.period, 1,
-                             np.zeros(0), np.zeros((0, 4)), hopf.q_eq, np.full(4, np.nan),
-                             complex("nan"), complex("nan"), np.full(2, np.nan), False,
-                             float("nan"), float("nan"), {})
+        return PeriodicOrbit(success=False, message=raise_msg, Ma=hopf.Ma, cos_psi=hopf.cos_psi,
+                             period=hopf.period, sign=1, tau=np.zeros(0), q=np.zeros((0, 4)),
+                             q0=hopf.q_eq, multipliers=np.full(4, np.nan),
+                             trivial_multiplier=complex("nan"), radial_multiplier=complex("nan"),
+                             nontrivial_multipliers=np.full(2, np.nan), stable=False,
+                             amplitude=float("nan"), residual=float("nan"), stats={})
     return br.orbits[0]
 
 

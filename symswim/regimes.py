@@ -483,7 +483,7 @@ def surface(swimmer_or_chart: Swimmer | Chart, *, n_theta: int = 181, n_phi: int
     return Surface(theta=T, phi=P, Ma=Ma, cos_psi=cp, index=index, half=half, theta0=th0)
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
 class SelfIntersection:
     """One family of self-intersections of ``S`` (appendix B).
 
@@ -563,10 +563,12 @@ def self_intersections(swimmer_or_chart: Swimmer | Chart, *, n: int = 400
     out = []
     for fam, formula, t, p, tp in fams:
         if t.size == 0:
-            out.append(SelfIntersection(fam, formula, t, p, tp, 0.0))
+            out.append(SelfIntersection(family=fam, formula=formula, theta=t, phi=p,
+                                        partner_theta=tp, mismatch=0.0))
             continue
         M1, c1, _, _ = chart.evaluate("chart", t, p)
         M2, c2, _, _ = chart.evaluate("chart", tp, p)
         mismatch = float(np.max(np.maximum(np.abs(M1 - M2) / s1, np.abs(c1 - c2))))
-        out.append(SelfIntersection(fam, formula, t, p, tp, mismatch))
+        out.append(SelfIntersection(family=fam, formula=formula, theta=t, phi=p, partner_theta=tp,
+                                    mismatch=mismatch))
     return tuple(out)

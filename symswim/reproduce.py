@@ -24,7 +24,7 @@ from .files import atomic_write_text, check_output
 __all__ = ["Claim", "ItemResult", "ReproduceResult", "ITEMS", "item", "reproduce"]
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class Claim:
     """A quantitative claim of the paper and symswim's value for it."""
 
@@ -36,7 +36,7 @@ class Claim:
     reason: str = ""
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class ItemResult:
     name: str
     title: str
@@ -108,7 +108,8 @@ class Context:
         return self.out / name
 
     def claim(self, section, quantity, paper, ours, agree, reason=""):
-        self.claims.append(Claim(section, quantity, str(paper), str(ours), bool(agree), reason))
+        self.claims.append(Claim(section=section, quantity=quantity, paper=str(paper),
+                                 symswim=str(ours), agree=bool(agree), reason=reason))
 
 
 # -- the items ------------------------------------------------------------------------------
@@ -711,10 +712,11 @@ def reproduce(out="results", *, only=None, quick: bool = False, progress=None,
     if with_checks:
         path = out / "derivation_checks.json"
         _atomic_write(path, json.dumps([c.as_dict() for c in check_list], indent=2) + "\n")
-        results.append(ItemResult("checks", f"Derivation checks ({len(CHECKS)} checks)",
-                                  (path,), seconds,
-                                  all(c.status != "failed" for c in check_list),
-                                  "; ".join(c.id for c in check_list if c.status == "failed")))
+        results.append(ItemResult(name="checks", title=f"Derivation checks ({len(CHECKS)} checks)",
+                                  outputs=(path,), seconds=seconds,
+                                  ok=all(c.status != "failed" for c in check_list),
+                                  message="; ".join(c.id for c in check_list
+                                                    if c.status == "failed")))
         if progress is not None:
             progress.advance(1)
     res = ReproduceResult(out=out, items=tuple(results), claims=tuple(ctx.claims),
@@ -732,10 +734,13 @@ def _run_items(ctx, names, progress) -> list:
         t = time.perf_counter()
         try:
             outputs = tuple(Path(p) for p in fn(ctx))
-            results.append(ItemResult(name, title, outputs, time.perf_counter() - t, True))
+            results.append(ItemResult(name=name, title=title, outputs=outputs,
+                                      seconds=time.perf_counter() - t, ok=True))
         except Exception as exc:  # recorded in the report, never a silent success
-            results.append(ItemResult(name, title, (), time.perf_counter() - t, False,
-                                      f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"))
+            results.append(ItemResult(name=name, title=title, outputs=(),
+                                      seconds=time.perf_counter() - t, ok=False,
+                                      message=f"{type(exc).__name__}: {exc}\n"
+                                              f"{traceback.format_exc()}"))
         if progress is not None:
             progress.advance(1)
     return results
@@ -786,8 +791,8 @@ def _run_items_parallel(out, quick, names, progress, jobs, with_checks):
                     from .errors import SolverError
 
                     raise SolverError(f"the derivation checks' worker died: {exc}") from None
-                done[name] = (ItemResult(name, ITEMS[name][0], (), 0.0, False,
-                                         f"worker process died: {exc}"), [])
+                done[name] = (ItemResult(name=name, title=ITEMS[name][0], outputs=(), seconds=0.0,
+                                         ok=False, message=f"worker process died: {exc}"), [])
             if progress is not None:
                 progress.advance(1)
     finally:

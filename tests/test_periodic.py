@@ -154,9 +154,11 @@ def test_constant_period_branch_keeps_period_and_stops_cleanly(B, hopf_B):
 def test_event_detection_on_synthetic_multipliers():
     def fake(mults):
         m = np.asarray(mults, dtype=complex)
-        return pe.PeriodicOrbit(True, "", 0.1, 0.0, 1.0, 1, np.zeros(1), np.zeros((1, 4)),
-                                np.array([0, 0, 0, 1.0]), m, 1, 0, m, bool(np.all(abs(m) < 1)),
-                                0.1, 0.0, {})
+        return pe.PeriodicOrbit(success=True, message="", Ma=0.1, cos_psi=0.0, period=1.0, sign=1,
+                                tau=np.zeros(1), q=np.zeros((1, 4)), q0=np.array([0, 0, 0, 1.0]),
+                                multipliers=m, trivial_multiplier=1, radial_multiplier=0,
+                                nontrivial_multipliers=m, stable=bool(np.all(abs(m) < 1)),
+                                amplitude=0.1, residual=0.0, stats={})
     assert pe._event(fake([0.9, 0.5]), fake([1.1, 0.5])) == "fold_of_cycles"
     assert pe._event(fake([-0.9, 0.5]), fake([-1.1, 0.5])) == "period_doubling"
     assert pe._event(fake([0.9 + 0.1j, 0.9 - 0.1j]), fake([1.0 + 0.1j, 1.0 - 0.1j])) \
