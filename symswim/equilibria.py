@@ -50,7 +50,8 @@ from .swimmer import Swimmer
 from .symbolic import rot_to_quat
 
 __all__ = ["Equilibrium", "EquilibriumSet", "EquilibriumCollection", "EquilibriumBatch",
-           "solve", "solve_batch", "equilibria_at", "stability_index", "eigen_index",
+           "solve", "solve_batch", "equilibria_at", "equilibrium_from_vectors", "stability_index",
+           "eigen_index",
            "routh_index", "MAX_EQUILIBRIA", "DEFAULT_TOL", "MARGINAL", "check_equilibrium"]
 
 #: At most 8 relative equilibria at any ``(Ma, cos psi)`` (degree-4 trigonometric polynomial).
@@ -715,6 +716,64 @@ def equilibria_at(chart: Chart, theta: Sequence[float], phi: Sequence[float]
             v_ax=float(v_ax[k]), pitch=float(pitch[k]), radius=float(radius[k]), twin=-1,
             rotation=Q, quaternion=rot_to_quat(Q), residual=float("nan")))
     return out
+
+
+def equilibrium_from_vectors(swimmer: Swimmer, e3: ArrayLike, B: ArrayLike, *,
+                             residual: float = float("nan")) -> Equilibrium:
+    """The :class:`Equilibrium` with lab axis ``e3`` and field ``B`` (body frame) of a
+    swimmer, in numpy (no chart to build): its chart coordinates by inverting the chart map
+    (``theta = atan2(e3 . eta2, e3 . eta1)``, ``phi = atan2(B . b(theta), B . beta0)``),
+    ``Ma = sin(phi) w(theta)``, stability and velocities as in :mod:`symswim.chart`. For a
+    point computed elsewhere (the joint design, where the magnetisation is a variable); it is
+    an equilibrium only if ``(e3, B)`` is one (``residual`` records the caller's check).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    e3, B : array_like (3,)
+        Unit vectors; ``Ma e3 = P B`` for an equilibrium.
+    residual : float
+        Stored as the equilibrium's residual.
+
+    Returns
+    -------
+    Equilibrium
+        With ``twin = -1`` (no parent set).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer, solve
+    >>> sw = load_swimmer("A")
+    >>> e = solve(sw, 0.015, 0.01).equilibria[0]
+    >>> f = equilibrium_from_vectors(sw, e.e3, e.B)
+    >>> bool(abs(f.theta - e.theta) < 1e-9 and abs(f.Ma - 0.015) < 1e-9), f.stable == e.stable
+    (True, True)
+    """
+    from .invariants import invariants
+
+    e3 = np.asarray(e3, dtype=float).reshape(3)
+    B = np.asarray(B, dtype=float).reshape(3)
+    inv = invariants(swimmer)
+    beta, eta, s1, s2 = inv.beta, inv.eta, inv.sigma1, inv.sigma2
+    theta = math.atan2(float(e3 @ eta[:, 2]), float(e3 @ eta[:, 1]))
+    c, s = math.cos(theta), math.sin(theta)
+    w = 1.0 / math.sqrt(c * c / s1**2 + s * s / s2**2)
+    b = w * (c / s1 * beta[:, 1] + s / s2 * beta[:, 2])
+    phi = math.atan2(float(B @ b), float(B @ beta[:, 0]))
+    Ma, cp = math.sin(phi) * w, float(e3 @ B)
+    A = np.asarray(swimmer.P, dtype=float) @ hat(B) - Ma * hat(e3)
+    ev = np.linalg.eigvals(A)
+    ev = ev[np.argsort(ev.real, kind="stable")]
+    _, a2, a1, a0 = np.poly(A).real
+    index = int(eigen_index(ev[None, :], A[None, :, :])[0])
+    g = np.asarray(swimmer.chirality, dtype=float) @ e3
+    Q = _rotation(e3, B, cp)
+    return Equilibrium(theta=theta, phi=phi, Ma=Ma, cos_psi=cp, e3=e3, B=B, eigenvalues=ev,
+                       charpoly=(float(a2), float(a1), float(a0)), index=index,
+                       stable=index == 3, v_ax=Ma * float(e3 @ g),
+                       pitch=2 * math.pi * float(e3 @ g),
+                       radius=float(np.linalg.norm(np.cross(e3, g))), twin=-1, rotation=Q,
+                       quaternion=rot_to_quat(Q), residual=float(residual))
 
 
 def _rotation(e3, B, cos_psi):

@@ -50,7 +50,7 @@ from . import linalg
 from .bound import speed_bound
 from .cache import ObjectCache
 from .chart import Chart, as_chart
-from .equilibria import Equilibrium, check_equilibrium, equilibria_at
+from .equilibria import Equilibrium, check_equilibrium, equilibria_at, equilibrium_from_vectors
 from .errors import InputError
 from .invariants import invariants
 from .nlp import ipopt_options
@@ -847,20 +847,26 @@ class _OptimalCircle:
 # ----------------------------------------------------------------------------------------
 @dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
 class DesignOptimum:
-    """A verified local optimum of the joint design (fields as in :class:`Optimum`, plus the
-    magnetisation; no chart coordinates since the chart depends on ``m``)."""
+    """A verified local optimum of the joint design: the magnetisation and the equilibrium of
+    the swimmer with that magnetisation (fields as in :class:`Optimum`; ``Ma``, ``cos_psi``,
+    ``e3``, ``B``, ``v_ax``, ``eigenvalues`` read through to ``equilibrium``, whose chart
+    coordinates are those of the chart of ``m``, found by
+    :func:`~symswim.equilibria.equilibrium_from_vectors`)."""
 
     magnetisation: np.ndarray
-    Ma: float
-    cos_psi: float
-    e3: np.ndarray
-    B: np.ndarray
-    v_ax: float
-    eigenvalues: np.ndarray
+    equilibrium: Equilibrium
     margin_achieved: float
     residual: float
     status: str
     iterations: int
+
+    Ma = property(lambda self: self.equilibrium.Ma, doc="Mason number of the driving.")
+    cos_psi = property(lambda self: self.equilibrium.cos_psi, doc="cos psi of the driving.")
+    e3 = property(lambda self: self.equilibrium.e3, doc="Body-frame lab axis.")
+    B = property(lambda self: self.equilibrium.B, doc="Body-frame field direction.")
+    v_ax = property(lambda self: self.equilibrium.v_ax, doc="Axial velocity.")
+    eigenvalues = property(lambda self: self.equilibrium.eigenvalues,
+                           doc="Eigenvalues of A, sorted by real part.")
 
     def as_dict(self):
         return {"magnetisation": self.magnetisation.tolist(), "Ma": self.Ma,
@@ -985,8 +991,13 @@ def optimal_design(swimmer: Swimmer, *, margin: float = 0.0, cos_psi_bounds=(-1.
             s = float(np.linalg.eigvalsh(M22).max())
             if res <= RESIDUAL_TOL and marg >= margin - MARGIN_TOL * s:
                 v = float(e3 @ M12 @ np.cross(m, B))
-                found.append(DesignOptimum(magnetisation=m / np.linalg.norm(m), Ma=Ma, cos_psi=cp,
-                                           e3=e3, B=B, v_ax=v, eigenvalues=ev,
+                m = m / np.linalg.norm(m)
+                eq = equilibrium_from_vectors(swimmer.with_magnetisation(m), e3, B,
+                                              residual=res)
+                # the solver's Ma and v_ax (equal to the chart's to its tolerance) and numpy's
+                # eigenvalues of the verification
+                eq = dataclasses.replace(eq, Ma=Ma, v_ax=v, eigenvalues=ev)
+                found.append(DesignOptimum(magnetisation=m, equilibrium=eq,
                                            margin_achieved=marg, residual=res, status=status,
                                            iterations=it))
     optima = _distinct(found, lambda o: abs(o.v_ax), v_scale, same=1e-6)

@@ -320,3 +320,27 @@ def test_regular_swimmers_never_flagged_continuum(charts):
         cp = rng.uniform(-1, 1, 2000)
         assert not np.any(symswim.solve_batch(chart, Ma, cp).continuum), name
         assert not chart.invariants.degenerate
+
+
+def test_equilibrium_from_vectors_inverts_the_chart():
+    """``equilibrium_from_vectors`` (numpy, the chart map inverted by hand) rebuilds every
+    field of the equilibria that ``solve`` finds through the CasADi chart, on random
+    swimmers and points."""
+    from symswim.equilibria import equilibrium_from_vectors
+
+    rng = np.random.default_rng(11)
+    checked = 0
+    for _ in range(6):
+        sw = random_swimmer(rng)
+        s1 = symswim.invariants(sw).sigma1
+        for Ma, cp in zip(rng.uniform(0.05, 0.95, 4) * s1, rng.uniform(-0.6, 0.6, 4)):
+            for e in solve(sw, Ma, cp):
+                f = equilibrium_from_vectors(sw, e.e3, e.B)
+                assert f.index == e.index and f.stable == e.stable
+                for k in ("theta", "phi", "Ma", "cos_psi", "v_ax", "pitch", "radius"):
+                    assert getattr(f, k) == pytest.approx(getattr(e, k), abs=1e-9), k
+                np.testing.assert_allclose(f.eigenvalues, e.eigenvalues, atol=1e-9 * s1)
+                np.testing.assert_allclose(f.charpoly, e.charpoly, atol=1e-9)
+                np.testing.assert_allclose(f.rotation, e.rotation, atol=1e-9)
+                checked += 1
+    assert checked > 20

@@ -242,6 +242,14 @@ def test_design_reaches_upper_bound_and_beats_fixed_m():
         # the same point seen through the chart of the swimmer magnetised with m
         e = symswim.solve(sw.with_magnetisation(o.magnetisation), o.Ma, o.cos_psi)
         assert min(abs(q.v_ax - o.v_ax) for q in e) < 1e-9
+        # and the optimum's own equilibrium sits at chart coordinates of that chart
+        ch = symswim.Chart(sw.with_magnetisation(o.magnetisation))
+        Ma_c, cp_c, e3_c, B_c = (np.asarray(x, float).reshape(-1)
+                                 for x in ch.chart(o.equilibrium.theta, o.equilibrium.phi))
+        assert float(Ma_c[0]) == pytest.approx(o.Ma, abs=1e-8)
+        np.testing.assert_allclose(e3_c, o.e3, atol=1e-8)
+        np.testing.assert_allclose(B_c, o.B, atol=1e-8)
+        assert o.equilibrium.stable
     bad = optimal_design(sw, margin=1.0, n_random=2)
     assert not bad.success and "margin" in bad.message
 
