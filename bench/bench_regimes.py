@@ -2,10 +2,16 @@
 same number of 8 x 8 companion matrices (the cost of solving a degree-8 polynomial per point).
 
 Run ``python bench/bench_regimes.py``; best of 5 for each, printed with their ratio (target
-<= 1.5), plus the time to trace the exact fold and Hopf curves.
+<= 1.5), plus the time to trace the exact fold and Hopf curves, and (issue 14) the command
+``symswim regimes A --npz`` end to end in a fresh process (interpreter, imports, chart build,
+diagram, file) against the same floor.
 """
 
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -42,5 +48,20 @@ def main(n=300):
               f"{t / t_eig:.2f} (target <= 1.5); exact fold+Hopf curves: {t_b:.2f} s")
 
 
+def end_to_end(t_eig, k=3):
+    """``symswim regimes A --npz`` in a fresh process, best of ``k``."""
+    root = Path(__file__).resolve().parents[1]
+    with tempfile.TemporaryDirectory() as d:
+        cmd = [sys.executable, "-m", "symswim", "regimes", "A", "--npz", f"{d}/r.npz"]
+        t = best_of(k, lambda: subprocess.run(cmd, check=True, cwd=root, capture_output=True))
+    print(f"symswim regimes A --npz (300x300) end to end: {t:.3f} s, ratio to eigvals "
+          f"{t / t_eig:.2f} (target <= 1.5)")
+
+
 if __name__ == "__main__":
     main()
+    rng = np.random.default_rng(0)
+    comp = np.zeros((90000, 8, 8))
+    comp[:, 0, :] = -rng.normal(size=(90000, 8))
+    comp[:, np.arange(1, 8), np.arange(7)] = 1.0
+    end_to_end(best_of(5, lambda: np.linalg.eigvals(comp)))

@@ -130,9 +130,12 @@ class RegimeDiagram:
     @property
     def regimes(self) -> dict[str, int]:
         """Regimes that occur, with their number of grid points, most frequent first."""
-        labels, counts = np.unique(self.labels, return_counts=True)
-        order = np.argsort(-counts)
-        return {str(labels[k]): int(counts[k]) for k in order}
+        # on integer codes (string arrays of a 300 x 300 grid cost 0.3 s to sort)
+        code = self.stable_count.astype(np.int64) * 1000 + self.count.astype(np.int64)
+        codes, counts = np.unique(code.ravel(), return_counts=True)
+        order = np.lexsort((codes, -counts))  # most frequent first, ties in label order
+        return {regime_label(int(codes[k]) // 1000, int(codes[k]) % 1000): int(counts[k])
+                for k in order}
 
 
 def regime_diagram(swimmer_or_chart: Swimmer | Chart, Ma: ArrayLike, cos_psi: ArrayLike
