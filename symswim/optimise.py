@@ -158,8 +158,20 @@ class DrivingProblem:
                 "sign": self.sign}
 
 
+class _AtEquilibrium:
+    """The driving and the state of an optimum, read through to its ``equilibrium``."""
+
+    Ma = property(lambda self: self.equilibrium.Ma, doc="Mason number of the driving.")
+    cos_psi = property(lambda self: self.equilibrium.cos_psi, doc="cos psi of the driving.")
+    e3 = property(lambda self: self.equilibrium.e3, doc="Body-frame lab axis.")
+    B = property(lambda self: self.equilibrium.B, doc="Body-frame field direction.")
+    v_ax = property(lambda self: self.equilibrium.v_ax, doc="Axial velocity.")
+    eigenvalues = property(lambda self: self.equilibrium.eigenvalues,
+                           doc="Eigenvalues of A, sorted by real part.")
+
+
 @dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
-class Optimum:
+class Optimum(_AtEquilibrium):
     """One verified local optimum of the driving problem: the relative equilibrium it sits
     on, and how it was found.
 
@@ -190,13 +202,6 @@ class Optimum:
 
     theta = property(lambda self: self.equilibrium.theta, doc="Chart coordinate theta.")
     phi = property(lambda self: self.equilibrium.phi, doc="Chart coordinate phi.")
-    Ma = property(lambda self: self.equilibrium.Ma, doc="Mason number of the driving.")
-    cos_psi = property(lambda self: self.equilibrium.cos_psi, doc="cos psi of the driving.")
-    e3 = property(lambda self: self.equilibrium.e3, doc="Body-frame lab axis.")
-    B = property(lambda self: self.equilibrium.B, doc="Body-frame field direction.")
-    v_ax = property(lambda self: self.equilibrium.v_ax, doc="Axial velocity.")
-    eigenvalues = property(lambda self: self.equilibrium.eigenvalues,
-                           doc="Eigenvalues of A, sorted by real part.")
 
     def as_dict(self) -> dict:
         return {"theta": self.theta, "phi": self.phi, "Ma": self.Ma, "cos_psi": self.cos_psi,
@@ -846,7 +851,7 @@ class _OptimalCircle:
 # joint design over (m, B, e3, Ma)
 # ----------------------------------------------------------------------------------------
 @dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
-class DesignOptimum:
+class DesignOptimum(_AtEquilibrium):
     """A verified local optimum of the joint design: the magnetisation and the equilibrium of
     the swimmer with that magnetisation (fields as in :class:`Optimum`; ``Ma``, ``cos_psi``,
     ``e3``, ``B``, ``v_ax``, ``eigenvalues`` read through to ``equilibrium``, whose chart
@@ -860,13 +865,6 @@ class DesignOptimum:
     status: str
     iterations: int
 
-    Ma = property(lambda self: self.equilibrium.Ma, doc="Mason number of the driving.")
-    cos_psi = property(lambda self: self.equilibrium.cos_psi, doc="cos psi of the driving.")
-    e3 = property(lambda self: self.equilibrium.e3, doc="Body-frame lab axis.")
-    B = property(lambda self: self.equilibrium.B, doc="Body-frame field direction.")
-    v_ax = property(lambda self: self.equilibrium.v_ax, doc="Axial velocity.")
-    eigenvalues = property(lambda self: self.equilibrium.eigenvalues,
-                           doc="Eigenvalues of A, sorted by real part.")
 
     def as_dict(self):
         return {"magnetisation": self.magnetisation.tolist(), "Ma": self.Ma,
