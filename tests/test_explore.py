@@ -38,9 +38,15 @@ CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic",
                  "--no-first-run", "--disable-background-networking",
                  "--disable-component-update", "--disable-sync"]
-needs_chromium = pytest.mark.skipif(
+_has_chromium = pytest.mark.skipif(
     not os.path.exists(CHROMIUM),
     reason=f"Debian's chromium is not installed at {CHROMIUM} (.ci/run installs it with apt-get)")
+
+
+def needs_chromium(test):
+    """A browser test: needs Debian's chromium, and is ``slow`` (a server and a browser start;
+    the inner loop ``-m "not slow"`` leaves them to CI)."""
+    return pytest.mark.slow(_has_chromium(test))
 
 #: Bad swimmer files: each must give the same one-line message on the page as on the CLI.
 BAD_FILES = {

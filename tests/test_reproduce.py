@@ -44,6 +44,7 @@ def test_derivation_checks_file(quick_run):
             "table-material-parameters-signs"} <= errata
 
 
+@pytest.mark.slow  # uses the quick reproduce run
 def test_report_claims_the_key_numbers(quick_run):
     _, out = quick_run
     report = (out / "REPORT.md").read_text()
