@@ -83,6 +83,15 @@ def shifted_routh(a2, a1, a0, delta):
     Returns ``(b2, b0, b2 b1 - b0)`` with ``det(sI - A - delta I) = s^3 + b2 s^2 + b1 s + b0``;
     all ``>= 0`` (with ``b2 > 0``) iff every eigenvalue of ``A`` has real part ``<= -delta``.
     Works on numbers, numpy arrays and CasADi symbols.
+
+    Examples
+    --------
+    The Routh–Hurwitz test of ``A + delta I`` from the characteristic polynomial
+    ``s^3 + a2 s^2 + a1 s + a0`` of ``A``: all three positive means every eigenvalue has real
+    part below ``-delta``. For ``(s + 1)^3`` and ``delta = 0``:
+
+    >>> shifted_routh(3.0, 3.0, 1.0, 0.0)
+    (3.0, 1.0, 8.0)
     """
     b2 = a2 - 3 * delta
     b1 = a1 - 2 * a2 * delta + 3 * delta**2
@@ -122,6 +131,12 @@ class DrivingProblem:
     sign : int
         ``+1`` maximise ``v_ax``, ``-1`` minimise it (fastest along ``-e3``), ``0`` maximise
         ``|v_ax|`` (both are solved, the better is reported).
+
+    Examples
+    --------
+    >>> p = DrivingProblem(margin=1e-3, cos_psi=0.0)
+    >>> p.margin, p.cos_psi_bounds, p.Ma_bounds, p.sign
+    (0.001, (-1.0, 1.0), (0.0, inf), 0)
     """
 
     margin: float = 0.0
@@ -191,6 +206,13 @@ class Optimum(_AtEquilibrium):
         Ipopt's return status (``"grid"`` for a grid point kept because no solve beat it).
     iterations : int
         Ipopt iterations.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> o = optimal_driving(load_swimmer("A"), cos_psi=0.0, n_random=1).best
+    >>> o.Ma == o.equilibrium.Ma, round(o.margin_achieved, 6), o.status
+    (True, 0.001288, 'Solve_Succeeded')
     """
 
     equilibrium: Equilibrium
@@ -239,6 +261,13 @@ class DrivingResult:
     grid_v_ax : float
         Best objective value (signed ``v_ax`` of the best grid point) of the grid search of
         the same problem, NaN if the grid has no feasible point.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> res = optimal_driving(load_swimmer("A"), cos_psi=0.0, n_random=1)
+    >>> res.swimmer.name, res.as_dict()["swimmer"], len(res.optima) >= 1
+    ('A', 'A', True)
     """
 
     success: bool
@@ -431,6 +460,16 @@ def optimal_driving(swimmer_or_chart, *, margin: float = 0.0, cos_psi: float | N
     DrivingResult
         ``success=False`` with the solvers' statuses when no verified optimum exists (e.g. a
         margin that no equilibrium reaches); never a fake optimum.
+
+    Examples
+    --------
+    Swimmer A's fastest stable swimming at ``psi = pi/2`` (paper section 4.4):
+
+    >>> from symswim import load_swimmer
+    >>> res = optimal_driving(load_swimmer("A"), cos_psi=0.0, n_random=1)
+    >>> b = res.best
+    >>> res.success, round(b.Ma, 4), round(b.v_ax * 1e4, 4), b.equilibrium.stable
+    (True, 0.0332, 9.3812, True)
     """
     t0 = time.perf_counter()
     chart = as_chart(swimmer_or_chart)
@@ -548,6 +587,17 @@ def level_set(chart: Chart, cos_psi: float, theta) -> np.ndarray:
     ndarray (len(theta), 2)
         The two branches (``+`` then ``-``), NaN where the branch is not in ``[0, pi]`` or
         ``|cos_psi| > R``.
+
+    Examples
+    --------
+    ``phi(theta)`` on the level set ``cos psi = 0`` of swimmer A (two branches, NaN where a
+    branch does not exist):
+
+    >>> import numpy as np
+    >>> from symswim import Chart, load_swimmer
+    >>> phi = level_set(Chart(load_swimmer("A")), 0.0, np.linspace(-3, 3, 5))
+    >>> np.round(phi, 4).tolist()
+    [[nan, 0.999], [nan, 2.7089], [1.5771, nan], [2.3043, nan], [nan, 2.1586]]
     """
     theta = np.asarray(theta, dtype=float).reshape(-1)
     K, W, L = chart.evaluate("theta_parts", theta)
@@ -586,6 +636,14 @@ def vax_curves(chart: Chart, cos_psis: Sequence[float], *, n_theta: int = 4001,
     """The curves ``v_ax(Ma)`` at fixed ``cos psi``, exactly along the level sets.
 
     Stability (margin ``delta``) from numpy eigenvalues at each sample.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from symswim import Chart, load_swimmer
+    >>> (curve,) = vax_curves(Chart(load_swimmer("A")), [0.0], n_theta=201)
+    >>> curve.Ma.shape, round(float(np.nanmax(curve.v_ax)) * 1e4, 4)
+    ((201, 2), 9.3682)
     """
     cos_psis = np.asarray(cos_psis, dtype=float).reshape(-1)
     if not np.all(np.abs(cos_psis) <= 1):
@@ -732,6 +790,17 @@ def optimal_magnetisation(swimmer: Swimmer, *, n_circle: int = 3600, stable_chec
     ``<= 0`` is kept. With ``stable_check``, :func:`optimal_driving` (margin 0, psi free) on
     each candidate gives the best ``v_ax`` actually reached on *stable* equilibria, which
     orders the candidates (the paper leaves the choice open).
+
+    Examples
+    --------
+    The paper's table "Optimal magnetisation" for swimmer A (section 4.4):
+
+    >>> from symswim import load_swimmer
+    >>> res = optimal_magnetisation(load_swimmer("A"), stable_check=False, n_circle=360)
+    >>> [round(float(x), 4) for x in res.best.magnetisation], round(res.v_ax * 1e4, 4)
+    ([-0.9833, 0.0, -0.182], 9.7219)
+    >>> round(res.Ma, 4)
+    0.0333
     """
     t0 = time.perf_counter()
     M22, M12 = swimmer.M22, swimmer.M12
@@ -950,6 +1019,13 @@ def optimal_design(swimmer: Swimmer, *, margin: float = 0.0, cos_psi_bounds=(-1.
 
     Starts: ``starts`` (sequence of ``(m, B)``), the optimal-magnetisation equilibrium, and
     ``n_random`` random ``(m, B)`` from ``seed``.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> d = optimal_design(load_swimmer("A"), n_random=0)
+    >>> d.success, round(abs(d.best.v_ax) * 1e4, 4)   # the bound f(n*), reached
+    (True, 9.7219)
     """
     t0 = time.perf_counter()
     if not (math.isfinite(margin) and margin >= 0):
@@ -1018,7 +1094,15 @@ def pareto(swimmer: Swimmer, margins: Sequence[float], *, seed: int = 0, n_rando
            progress=None, **kw) -> tuple:
     """``v_ax*(delta)`` of the joint design for each margin (warm-started from the previous
     optimum); a tuple of :class:`DesignResult` in the order of ``margins``. ``progress``: a
-    :class:`~symswim.progress.Progress` (advanced by its total) or ``None``."""
+    :class:`~symswim.progress.Progress` (advanced by its total) or ``None``.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> front = pareto(load_swimmer("A"), [0.0, 1e-3], n_random=0)
+    >>> [round(abs(r.best.v_ax) * 1e4, 4) for r in front]
+    [9.7219, 9.6921]
+    """
     from .progress import scaled
 
     out, prev = [], []
@@ -1061,7 +1145,15 @@ class PsiComparison:
 
 def compare_psi(swimmer_or_chart, *, margin: float = 0.0, signs=(1, -1), seed: int = 0,
                 **kw) -> tuple:
-    """For each sign of ``v_ax``: the best stable ``v_ax`` with psi free versus psi = pi/2."""
+    """For each sign of ``v_ax``: the best stable ``v_ax`` with psi free versus psi = pi/2.
+
+    Examples
+    --------
+    >>> from symswim import Chart, load_swimmer
+    >>> (c,) = compare_psi(Chart(load_swimmer("A")), signs=(1,), n_random=0)
+    >>> round(100 * c.gain, 2)
+    2.72
+    """
     chart = as_chart(swimmer_or_chart)
     out = []
     for sg in signs:
