@@ -1,10 +1,12 @@
 """Benchmarks of symswim.sweep: drag cost vs accuracy, per-design cost, Dask's per-task
-overhead, the speed-up from 1 to 2 workers, a sweep on a scheduler and workers started as
+overhead, the per-design cost with a chart and solver built per swimmer versus the per-process
+parametric ones, the speed-up from 1 to 2 workers, a sweep on a scheduler and workers started as
 separate processes on 127.0.0.1, and the estimate for 10^6 designs on a 100-node cluster.
 Prints its numbers (the machine is shared: every timing is under contention).
 
-    PYTHONPATH=$PWD python bench/bench_sweep.py [hydro] [design] [overhead] [speedup]
-                                                [speedup-shapes] [cluster] [estimate=DIR]
+    PYTHONPATH=$PWD python bench/bench_sweep.py [hydro] [design] [parametric] [overhead]
+                                                [speedup] [speedup-shapes] [cluster]
+                                                [estimate=DIR]
 """
 
 from __future__ import annotations
@@ -90,6 +92,72 @@ def design_cost():
         for _ in range(50):
             fn()
         print(f"  {label}: {(time.perf_counter() - t) / 50 * 1e3:.2f} ms")
+
+
+def parametric_cost(n_shapes=8, n_random=40):
+    """Per-design CPU before/after the parametric chart: every design evaluated twice in
+    this process, with a ``Chart`` (CasADi Functions and an Ipopt solver built for each
+    swimmer, the old path) and with the per-process ``ParametricChart`` and solver, in
+    alternation; the drag solves are cached first, so the difference is the CasADi work."""
+    from symswim.chart import Chart, ParametricChart
+
+    print("== per-design cost: Chart per swimmer (before) vs parametric chart (after) ==")
+    spec = sweep.load_spec(ROOT / "problems/sweeps/atlas.toml")
+    ds = sweep.expand(spec)
+    hel = [d for d in ds if d["family"] == "helix"][::43][:n_shapes // 2]
+    clu = [d for d in ds if d["family"] == "cluster"][::29][:n_shapes // 2]
+    rnd = sweep.expand(sweep.parse_spec({"random": {"count": n_random, "seed": 9}}))
+    sweep.warm_up()
+    drag_cpu = []
+    for d in hel + clu:
+        c = time.process_time()
+        sweep._drag(d)
+        drag_cpu.append(time.process_time() - c)
+    print(f"  drag solves (cached for both paths): mean {np.mean(drag_cpu):.3f} CPU s")
+    for label, group in (("atlas helix", hel), ("atlas chain", clu), ("random matrix", rnd)):
+        cpu = {"Chart": [], "ParametricChart": []}
+        worst = 0.0
+        for d in group:
+            rows = {}
+            for cls in (Chart, ParametricChart):
+                sweep._chart = cls
+                c = time.process_time()
+                rows[cls.__name__] = sweep.evaluate_design(d)
+                cpu[cls.__name__].append(time.process_time() - c)
+            a, b = rows["Chart"], rows["ParametricChart"]
+            for k in ("v_ax_best", "bound_v_ax", "Ma_stepout", "linear_dev"):
+                if a.get(k) is not None and b.get(k) is not None and a[k] != 0:
+                    worst = max(worst, abs(a[k] - b[k]) / abs(a[k]))
+        before, after = np.mean(cpu["Chart"]), np.mean(cpu["ParametricChart"])
+        print(f"  {label:13s} ({len(group):2d}): CPU per design {before * 1e3:7.1f} ms -> "
+              f"{after * 1e3:7.1f} ms (saved {(before - after) * 1e3:6.1f} ms, "
+              f"{(1 - after / before) * 100:4.1f} %); largest relative difference of "
+              f"v_ax_best, bound, step-out, linearity: {worst:.1e}")
+    sweep._chart = ParametricChart
+    t = time.perf_counter()
+    for _ in range(20):
+        Chart(_swimmer_A())
+    t_chart = (time.perf_counter() - t) / 20
+    t = time.perf_counter()
+    for _ in range(20):
+        ParametricChart(_swimmer_A())
+    t_par = (time.perf_counter() - t) / 20
+    from symswim.optimise import _build_driving_solver
+    ch = Chart(_swimmer_A())
+    t = time.perf_counter()
+    for _ in range(10):
+        _build_driving_solver(ch)
+    t_sol = (time.perf_counter() - t) / 10
+    print(f"  building: Chart {t_chart * 1e3:.1f} ms, its Ipopt solver {t_sol * 1e3:.1f} ms; "
+          f"ParametricChart {t_par * 1e3:.2f} ms (the Functions and solver exist once per "
+          "process)")
+    print(f"  load average now: {os.getloadavg()}")
+
+
+def _swimmer_A():
+    from symswim.swimmer import load_swimmer
+
+    return load_swimmer("A")
 
 
 def _noop(x):
@@ -213,6 +281,8 @@ if __name__ == "__main__":
             hydro_cost()
         elif a == "design":
             design_cost()
+        elif a == "parametric":
+            parametric_cost()
         elif a == "overhead":
             overhead()
         elif a == "speedup":

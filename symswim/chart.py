@@ -30,6 +30,7 @@ degree 4 in ``zeta = exp(2 i theta)``: its roots give ``theta`` and its twin ``t
 from __future__ import annotations
 
 import math
+import threading
 
 import casadi as ca
 import numpy as np
@@ -39,7 +40,8 @@ from .invariants import Invariants, invariants
 from .swimmer import Swimmer
 from .symbolic import charpoly_coefficients, hat, vectorised_call
 
-__all__ = ["Chart", "TrigPoly", "ThetaEquation", "as_chart"]
+__all__ = ["Chart", "TrigPoly", "ThetaEquation", "as_chart", "ParametricChart", "chart_parameters",
+           "parametric_functions", "N_CHART_PARAMETERS"]
 
 
 def as_chart(obj) -> Chart:
@@ -162,6 +164,67 @@ class ThetaEquation:
         return f, df, Ma2W, s * r, Ma * np.sqrt(W)
 
 
+def _chart_functions(s1, s2, beta, eta, P, Ch, params=()) -> dict:
+    """The chart's CasADi Functions from its numbers ``sigma1, sigma2``, the columns of
+    ``beta`` and ``eta``, ``P`` and ``Ch``: numeric constants (:class:`Chart`, one swimmer baked
+    in) or slices of a parameter symbol (:class:`ParametricChart`; ``params = (p,)`` is then
+    appended to every Function's inputs)."""
+    extra, extra_names = list(params), [f"p{i}" if i else "p" for i in range(len(params))]
+
+    def fn(name, ins, outs, in_names, out_names):
+        return ca.Function(name, ins + extra, outs, in_names + extra_names, out_names)
+
+    th, ph = ca.SX.sym("theta"), ca.SX.sym("phi")
+    c, s = ca.cos(th), ca.sin(th)
+    W = c**2 / s1**2 + s**2 / s2**2
+    w = 1 / ca.sqrt(W)
+    e3 = c * eta[1] + s * eta[2]
+    b = w * (c / s1 * beta[1] + s / s2 * beta[2])
+    B = ca.cos(ph) * beta[0] + ca.sin(ph) * b
+    Ma = ca.sin(ph) * w
+    cos_psi = ca.dot(e3, B)
+    out = {"chart": fn("chart", [th, ph], [Ma, cos_psi, e3, B], ["theta", "phi"],
+                       ["Ma", "cos_psi", "e3", "B"])}
+
+    A = P @ hat(B) - Ma * hat(e3)
+    a2, a1, a0 = charpoly_coefficients(A)
+    out["stability"] = fn("stability", [th, ph], [A, a2, a1, a0], ["theta", "phi"],
+                          ["A", "a2", "a1", "a0"])
+
+    g = Ch @ e3
+    v_ax = Ma * ca.dot(e3, g)
+    pitch = 2 * math.pi * ca.dot(e3, g)
+    radius = ca.norm_2(ca.cross(e3, g))
+    out["velocity"] = fn("velocity", [th, ph], [v_ax, pitch, radius, Ma * g, Ma * e3],
+                         ["theta", "phi"], ["v_ax", "pitch", "radius", "v", "omega"])
+
+    J = ca.jacobian(ca.vertcat(Ma, cos_psi), ca.vertcat(th, ph))
+    out["fold"] = fn("fold", [th, ph], [ca.det(J)], ["theta", "phi"], ["detJ"])
+
+    Ma_s, cp_s, sg = ca.SX.sym("Ma"), ca.SX.sym("cos_psi"), ca.SX.sym("s")
+    e3_s, B_s = ca.SX.sym("e3", 3), ca.SX.sym("B", 3)
+    r = ca.vertcat(Ma_s * e3_s - P @ B_s, ca.dot(e3_s, B_s) - cp_s,
+                   ca.dot(e3_s, e3_s) - 1, ca.dot(B_s, B_s) - 1)
+    out["residual"] = fn("residual", [Ma_s, cp_s, e3_s, B_s], [r],
+                         ["Ma", "cos_psi", "e3", "B"], ["r"])
+
+    # The theta equation at fixed (Ma, cos psi), from the same vectors as the chart.
+    L = ca.dot(e3, beta[0])
+    K = ca.dot(e3, b) / w
+    X = Ma_s * K - cp_s
+    T = X**2 - (1 - Ma_s**2 * W) * L**2
+    out["theta_poly"] = fn("theta_poly", [th, Ma_s, cp_s], [T, ca.jacobian(T, th)],
+                           ["theta", "Ma", "cos_psi"], ["T", "dT"])
+    out["theta_parts"] = fn("theta_parts", [th], [K, W, L], ["theta"], ["K", "W", "L"])
+    cphi = sg * ca.sqrt(ca.fmax(1 - Ma_s**2 * W, 0))
+    f = X + cphi * L
+    out["theta_factor"] = fn(
+        "theta_factor", [th, Ma_s, cp_s, sg],
+        [f, ca.jacobian(f, th), Ma_s**2 * W, cphi, Ma_s * ca.sqrt(W)],
+        ["theta", "Ma", "cos_psi", "s"], ["f", "df", "Ma2W", "cos_phi", "sin_phi"])
+    return out
+
+
 class Chart:
     """Symbolic chart of the relative equilibria of one swimmer, frozen into CasADi Functions.
 
@@ -198,61 +261,13 @@ class Chart:
         self.swimmer = swimmer
         inv = invariants(swimmer)
         self.invariants: Invariants = inv
-        s1, s2 = inv.sigma1, inv.sigma2
         beta = [ca.DM(inv.beta[:, i]) for i in range(3)]
         eta = [ca.DM(inv.eta[:, i]) for i in range(3)]
-        P = ca.DM(swimmer.P)
-        Ch = ca.DM(swimmer.chirality)
-
-        th, ph = ca.SX.sym("theta"), ca.SX.sym("phi")
-        c, s = ca.cos(th), ca.sin(th)
-        W = c**2 / s1**2 + s**2 / s2**2
-        w = 1 / ca.sqrt(W)
-        e3 = c * eta[1] + s * eta[2]
-        b = w * (c / s1 * beta[1] + s / s2 * beta[2])
-        B = ca.cos(ph) * beta[0] + ca.sin(ph) * b
-        Ma = ca.sin(ph) * w
-        cos_psi = ca.dot(e3, B)
-        self.chart = ca.Function("chart", [th, ph], [Ma, cos_psi, e3, B],
-                                 ["theta", "phi"], ["Ma", "cos_psi", "e3", "B"])
-
-        A = P @ hat(B) - Ma * hat(e3)
-        a2, a1, a0 = charpoly_coefficients(A)
-        self.stability = ca.Function("stability", [th, ph], [A, a2, a1, a0],
-                                     ["theta", "phi"], ["A", "a2", "a1", "a0"])
-
-        g = Ch @ e3
-        v_ax = Ma * ca.dot(e3, g)
-        pitch = 2 * math.pi * ca.dot(e3, g)
-        radius = ca.norm_2(ca.cross(e3, g))
-        self.velocity = ca.Function("velocity", [th, ph], [v_ax, pitch, radius, Ma * g, Ma * e3],
-                                    ["theta", "phi"], ["v_ax", "pitch", "radius", "v", "omega"])
-
-        J = ca.jacobian(ca.vertcat(Ma, cos_psi), ca.vertcat(th, ph))
-        self.fold = ca.Function("fold", [th, ph], [ca.det(J)], ["theta", "phi"], ["detJ"])
-
-        Ma_s, cp_s, sg = ca.SX.sym("Ma"), ca.SX.sym("cos_psi"), ca.SX.sym("s")
-        e3_s, B_s = ca.SX.sym("e3", 3), ca.SX.sym("B", 3)
-        r = ca.vertcat(Ma_s * e3_s - P @ B_s, ca.dot(e3_s, B_s) - cp_s,
-                       ca.dot(e3_s, e3_s) - 1, ca.dot(B_s, B_s) - 1)
-        self.residual = ca.Function("residual", [Ma_s, cp_s, e3_s, B_s], [r],
-                                    ["Ma", "cos_psi", "e3", "B"], ["r"])
-
-        # The theta equation at fixed (Ma, cos psi), from the same vectors as the chart.
-        L = ca.dot(e3, beta[0])
-        K = ca.dot(e3, b) / w
-        X = Ma_s * K - cp_s
-        T = X**2 - (1 - Ma_s**2 * W) * L**2
-        self.theta_poly = ca.Function("theta_poly", [th, Ma_s, cp_s], [T, ca.jacobian(T, th)],
-                                      ["theta", "Ma", "cos_psi"], ["T", "dT"])
-        self.theta_parts = ca.Function("theta_parts", [th], [K, W, L], ["theta"], ["K", "W", "L"])
+        fns = _chart_functions(inv.sigma1, inv.sigma2, beta, eta, ca.DM(swimmer.P),
+                               ca.DM(swimmer.chirality))
+        for name, fn in fns.items():
+            setattr(self, name, fn)
         self.theta_equation = ThetaEquation.from_chart(self)
-        cphi = sg * ca.sqrt(ca.fmax(1 - Ma_s**2 * W, 0))
-        f = X + cphi * L
-        self.theta_factor = ca.Function(
-            "theta_factor", [th, Ma_s, cp_s, sg],
-            [f, ca.jacobian(f, th), Ma_s**2 * W, cphi, Ma_s * ca.sqrt(W)],
-            ["theta", "Ma", "cos_psi", "s"], ["f", "df", "Ma2W", "cos_phi", "sin_phi"])
 
     # -- numeric conveniences (element-wise over arrays) ----------------------------------
     def evaluate(self, name: str, *args):
@@ -267,3 +282,137 @@ class Chart:
         t = np.mod(theta + 2 * math.pi, 2 * math.pi) - math.pi  # theta + pi wrapped
         t = np.where(t <= -math.pi, t + 2 * math.pi, t)
         return t, math.pi - np.asarray(phi, dtype=float)
+
+
+# -------------------------------------------------------------------------------------------
+# the parametric chart: one set of CasADi Functions per process, the swimmer as a parameter
+# -------------------------------------------------------------------------------------------
+#: Length of the chart's parameter vector (:func:`chart_parameters`).
+N_CHART_PARAMETERS = 38
+
+_FAMILY: dict = {}
+_FAMILY_LOCK = threading.Lock()
+
+
+def chart_parameters(swimmer: Swimmer, inv: Invariants | None = None) -> np.ndarray:
+    """The numbers a chart depends on, as one vector (the parameter ``p`` of
+    :func:`parametric_functions`): ``sigma1, sigma2``, the columns of ``beta`` and of ``eta``
+    (the invariants of ``P = M22 [m]x``, paper sec. 3), then ``P`` and ``Ch = M12 M22^-1``
+    column-major; 38 numbers, computed with numpy from ``M12``, ``M22`` and ``m``."""
+    inv = invariants(swimmer) if inv is None else inv
+    return np.concatenate([[inv.sigma1, inv.sigma2], np.asarray(inv.beta).reshape(-1, order="F"),
+                           np.asarray(inv.eta).reshape(-1, order="F"),
+                           np.asarray(swimmer.P, float).reshape(-1, order="F"),
+                           np.asarray(swimmer.chirality, float).reshape(-1, order="F")])
+
+
+def parametric_functions() -> dict:
+    """The chart's CasADi Functions with the swimmer's numbers as a last input ``p``
+    (:func:`chart_parameters`): built once per process on first use (module state, never
+    pickled), shared by every :class:`ParametricChart`. Same names, inputs and outputs as the
+    attributes of :class:`Chart`, plus ``p``."""
+    fam = _FAMILY.get("functions")
+    if fam is None:
+        with _FAMILY_LOCK:
+            fam = _FAMILY.get("functions")
+            if fam is None:
+                p = ca.SX.sym("p", N_CHART_PARAMETERS)
+                beta = [p[2 + 3 * i: 5 + 3 * i] for i in range(3)]
+                eta = [p[11 + 3 * i: 14 + 3 * i] for i in range(3)]
+                fam = _FAMILY["functions"] = _chart_functions(
+                    p[0], p[1], beta, eta, ca.reshape(p[20:29], 3, 3),
+                    ca.reshape(p[29:38], 3, 3), params=(p,))
+    return fam
+
+
+def _mapped_with_parameter(fn: ca.Function, n: int) -> ca.Function:
+    """``fn`` mapped over ``n`` points with its last input (the parameter) shared."""
+    key = (fn.name(), n)
+    m = _FAMILY.get(key)
+    if m is None:
+        if len(_FAMILY) > 256:
+            for k in [k for k in _FAMILY if k != "functions"]:
+                _FAMILY.pop(k, None)
+        n_in = fn.n_in()
+        m = _FAMILY[key] = fn.map(n, [False] * (n_in - 1) + [True], [False] * fn.n_out())
+    return m
+
+
+def _vectorised_with_parameter(fn: ca.Function, p: np.ndarray, *args):
+    """As :func:`symswim.symbolic.vectorised_call` for a Function whose last input is the
+    chart parameter ``p`` (the same for every point)."""
+    arrays = np.broadcast_arrays(*[np.asarray(a, dtype=float) for a in args])
+    shape = arrays[0].shape
+    n = int(np.prod(shape)) if shape else 1
+    numel = [fn.numel_out(i) for i in range(fn.n_out())]
+    chunk = min(n, 4096) or 1
+    n_pad = -(-n // chunk) * chunk if n else 0
+    ins = []
+    for a in arrays:
+        flat = np.empty(n_pad)
+        flat[:n] = a.reshape(-1)
+        flat[n:] = flat[0] if n else 0.0
+        ins.append(flat)
+    outs = [np.empty(n_pad * k) for k in numel]
+    if n:
+        mapped = _mapped_with_parameter(fn, chunk)
+        pp = np.ascontiguousarray(p, dtype=float)
+        for start in range(0, n_pad, chunk):
+            buf, evaluate = mapped.buffer()
+            for i, a in enumerate(ins):
+                buf.set_arg(i, memoryview(a[start:start + chunk]))
+            buf.set_arg(len(ins), memoryview(pp))
+            for i, (o, k) in enumerate(zip(outs, numel)):
+                buf.set_res(i, memoryview(o[start * k:(start + chunk) * k]))
+            evaluate()
+    result = []
+    for i, o in enumerate(outs):
+        rows, cols = fn.size_out(i)
+        o = o[: n * rows * cols].reshape(n, cols, rows).transpose(0, 2, 1)
+        out_shape = () if rows == cols == 1 else (rows,) if cols == 1 else (rows, cols)
+        result.append(o.reshape(shape + out_shape))
+    return tuple(result)
+
+
+class _Bound:
+    """A parametric chart Function with the parameter fixed: called like the Function of a
+    :class:`Chart` (numbers or CasADi symbols; symbols give expressions with the numbers as
+    constants), and ``map(n)`` as ``Function.map``."""
+
+    def __init__(self, fn: ca.Function, p: np.ndarray):
+        self.fn, self.p = fn, ca.DM(p)
+
+    def __call__(self, *args):
+        return self.fn(*args, self.p)
+
+    def map(self, n, *_):
+        mapped = _mapped_with_parameter(self.fn, int(n))
+        return lambda *args: mapped(*args, self.p)
+
+    def __getattr__(self, name):  # n_in, n_out, size_out, name, ... of the Function
+        return getattr(self.fn, name)
+
+
+class ParametricChart(Chart):
+    """The chart of one swimmer on the per-process :func:`parametric_functions`: no CasADi
+    graph is built for it (a ``Chart`` builds and compiles its own); its numbers
+    (:func:`chart_parameters`) are the Functions' last input.
+
+    Same attributes and methods as :class:`Chart` (it is one, for :func:`as_chart` and every
+    function taking a chart); ``chart.chart(theta, phi)`` and friends take the same inputs.
+    ``parameters`` is the vector ``p``. :func:`symswim.optimise.optimal_driving` on a
+    parametric chart uses one Ipopt solver per process with ``p`` among its parameters.
+    """
+
+    def __init__(self, swimmer: Swimmer):
+        self.swimmer = swimmer
+        inv = invariants(swimmer)
+        self.invariants: Invariants = inv
+        self.parameters = chart_parameters(swimmer, inv)
+        for name, fn in parametric_functions().items():
+            setattr(self, name, _Bound(fn, self.parameters))
+        self.theta_equation = ThetaEquation.from_chart(self)
+
+    def evaluate(self, name: str, *args):
+        """Evaluate the Function ``name`` element-wise over broadcast numpy arrays."""
+        return _vectorised_with_parameter(parametric_functions()[name], self.parameters, *args)

@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import threading
 import time
 from collections.abc import Sequence
 
@@ -49,7 +50,7 @@ import numpy as np
 from . import linalg
 from .bound import speed_bound
 from .cache import ObjectCache
-from .chart import Chart, as_chart
+from .chart import N_CHART_PARAMETERS, Chart, ParametricChart, as_chart, parametric_functions
 from .equilibria import check_equilibrium
 from .errors import InputError
 from .invariants import invariants
@@ -62,7 +63,7 @@ __all__ = [
     "MagnetisationCandidate", "MagnetisationResult", "optimal_magnetisation",
     "DesignOptimum", "DesignResult", "optimal_design", "pareto",
     "PsiComparison", "compare_psi", "level_set", "VaxCurve", "vax_curves",
-    "shifted_routh", "IPOPT_OPTIONS",
+    "shifted_routh", "IPOPT_OPTIONS", "parametric_driving_solver",
 ]
 
 #: Quiet Ipopt (bundled with CasADi) with tight tolerances on scaled quantities.
@@ -274,26 +275,83 @@ def _driving_solver(chart: Chart):
 
     ``g = (b2/s, b0/s^3, (b2 b1 - b0)/s^3, Ma, cos psi)`` with ``s = sigma1`` the scale of
     ``A``; the bounds on ``g`` carry the margin (lower bounds 0) and the bounds on ``Ma`` and
-    ``cos psi`` (equal bounds for a fixed ``cos psi``).
+    ``cos psi`` (equal bounds for a fixed ``cos psi``). For a
+    :class:`~symswim.chart.ParametricChart` the per-process solver of
+    :func:`parametric_driving_solver` with the chart's numbers appended to ``p``.
     """
+    if isinstance(chart, ParametricChart):
+        return _BoundSolver(parametric_driving_solver(), chart.parameters)
     return _SOLVERS.get(chart, "driving", lambda: _build_driving_solver(chart))
+
+
+def _driving_nlp(chart_fn, stability_fn, velocity_fn, s, x, p, *, per_Ma: bool = False):
+    """Objective and constraints of the driving NLP from the chart Functions (called on
+    ``x``); ``p = (delta, sign, scale)``, ``s`` the scale of ``A``."""
+    Ma, cp, _, _ = chart_fn(x[0], x[1])
+    _, a2, a1, a0 = stability_fn(x[0], x[1])
+    v_ax = velocity_fn(x[0], x[1])[0]
+    r2, r0, r1 = shifted_routh(a2, a1, a0, p[0])
+    g = ca.vertcat(r2 / s, r0 / s**3, r1 / s**3, Ma, cp)
+    obj = v_ax / Ma if per_Ma else v_ax
+    return -p[1] * obj / p[2], g
 
 
 def _build_driving_solver(chart: Chart, *, per_Ma: bool = False, name: str = "driving"):
     """The chart NLP of the driving problems: maximise ``sign v_ax`` (or ``sign v_ax / Ma``,
     the pitch per turn, with ``per_Ma``) subject to the shifted Routh margin and bounds on
     ``Ma``, ``cos psi``; ``p = (delta, sign, scale)``."""
-    s = chart.invariants.sigma1
     x = ca.SX.sym("x", 2)
     p = ca.SX.sym("p", 3)
-    Ma, cp, _, _ = chart.chart(x[0], x[1])
-    _, a2, a1, a0 = chart.stability(x[0], x[1])
-    v_ax = chart.velocity(x[0], x[1])[0]
-    r2, r0, r1 = shifted_routh(a2, a1, a0, p[0])
-    g = ca.vertcat(r2 / s, r0 / s**3, r1 / s**3, Ma, cp)
-    obj = v_ax / Ma if per_Ma else v_ax
-    nlp = {"x": x, "p": p, "f": -p[1] * obj / p[2], "g": g}
-    return ca.nlpsol(name, "ipopt", nlp, IPOPT_OPTIONS)
+    f, g = _driving_nlp(chart.chart, chart.stability, chart.velocity, chart.invariants.sigma1,
+                        x, p, per_Ma=per_Ma)
+    return ca.nlpsol(name, "ipopt", {"x": x, "p": p, "f": f, "g": g}, IPOPT_OPTIONS)
+
+
+_PARAMETRIC_SOLVERS: dict = {}
+_PARAMETRIC_LOCK = threading.Lock()
+
+
+def parametric_driving_solver(*, per_Ma: bool = False):
+    """The driving NLP of :func:`_build_driving_solver` with the chart as a parameter: ``p =
+    (delta, sign, scale, c)`` with ``c`` the 38 numbers of
+    :func:`symswim.chart.chart_parameters`. Built once per process on first use (module
+    state, never pickled); every :class:`~symswim.chart.ParametricChart` of that process uses
+    it, through :class:`_BoundSolver` (which serialises the solves of concurrent threads)."""
+    key = "per_Ma" if per_Ma else "driving"
+    with _PARAMETRIC_LOCK:
+        solver = _PARAMETRIC_SOLVERS.get(key)
+        if solver is None:
+            fam = parametric_functions()
+            x = ca.SX.sym("x", 2)
+            p = ca.SX.sym("p", 3 + N_CHART_PARAMETERS)
+            c = p[3:]
+
+            def bound(fn):
+                return lambda *a: fn(*a, c)
+            f, g = _driving_nlp(bound(fam["chart"]), bound(fam["stability"]),
+                                bound(fam["velocity"]), c[0], x, p, per_Ma=per_Ma)
+            solver = _PARAMETRIC_SOLVERS[key] = ca.nlpsol(
+                f"{key}_parametric", "ipopt", {"x": x, "p": p, "f": f, "g": g}, IPOPT_OPTIONS)
+    return solver
+
+
+class _BoundSolver:
+    """The per-process parametric solver with one chart's numbers appended to the parameter
+    ``p`` of every call; ``stats()`` are those of this object's last solve (the shared solver
+    is locked for the solve and the copy of its statistics)."""
+
+    def __init__(self, solver, params):
+        self.solver, self.params = solver, [float(v) for v in params]
+        self._stats: dict = {}
+
+    def __call__(self, *, p, **kw):
+        with _PARAMETRIC_LOCK:
+            sol = self.solver(p=[float(v) for v in p] + self.params, **kw)
+            self._stats = self.solver.stats()
+        return sol
+
+    def stats(self):
+        return self._stats
 
 
 def _grid_points(chart: Chart, problem: DrivingProblem, n_theta: int, n_phi: int):

@@ -60,7 +60,13 @@ __all__ = [
 ]
 
 #: Version of the evaluation: part of every design_id (bump when the meaning of a row changes).
+#: The ``random`` family keeps 2 (its rows are versioned by :data:`CONJECTURE_VERSION`).
 EVAL_VERSION = 2
+
+#: Version of the evaluation of shape designs (helix, cluster, mesh): 3 since their ``n*`` is
+#: :func:`symswim.bound.speed_bound` (all stationary points; version 2 used a grid and a
+#: pattern search that can miss narrow peaks) and the charts are parametric.
+SHAPE_EVAL_VERSION = 3
 
 #: Version of the conjecture test of the ``random`` family (part of those design ids).
 CONJECTURE_VERSION = 2
@@ -340,7 +346,7 @@ def design_id(design: Mapping[str, Any]) -> str:
     significant digits, keys sorted, ``design_id`` itself and the mesh path excluded; a mesh
     enters by the digest of its file), first 16 hex digits."""
     d = {k: v for k, v in design.items() if k not in ("design_id", "mesh")}
-    d["eval_version"] = EVAL_VERSION
+    d["eval_version"] = EVAL_VERSION if d.get("family") == "random" else SHAPE_EVAL_VERSION
     text = json.dumps(_canon(d), sort_keys=True, separators=(",", ":"))
     return hashlib.sha1(text.encode()).hexdigest()[:16]
 
@@ -406,9 +412,19 @@ def expand(spec: SweepSpec) -> list[dict]:
 # -------------------------------------------------------------------------------------------
 # the per-process cache (never pickled: module state of the worker process)
 # -------------------------------------------------------------------------------------------
-#: Per-process cache: ``("drag", shape key) -> Resistance``, ``("chart", key) -> Chart``.
+#: Per-process cache: ``("drag", shape key) -> Resistance``.
 _CACHE: dict = {}
 _CACHE_LIMIT = 64
+
+
+def _chart(swimmer):
+    """The chart of ``swimmer`` on the per-process parametric CasADi Functions and Ipopt
+    solver (:class:`~symswim.chart.ParametricChart`): no CasADi graph or solver is built per
+    design, only the 38 numbers of :func:`~symswim.chart.chart_parameters` (a
+    :class:`~symswim.chart.Chart` would build and compile its own, ~11 ms idle)."""
+    from .chart import ParametricChart
+
+    return ParametricChart(swimmer)
 
 
 def _cached(key, build):
@@ -602,13 +618,12 @@ def affine_linearity(chart, sign, *, n: int = 24) -> float:
 
 
 def _row_chart(c, i):
-    from .chart import Chart
     from .hydro import mobility_blocks
     from .swimmer import Swimmer
 
     D = np.reshape(c["drag"][i], (6, 6))
     _, M12, M22 = mobility_blocks(D[:3, :3], D[:3, 3:], D[3:, 3:])
-    return Chart(Swimmer.from_mobility(M12, M22, c["magnetisation"][i]))
+    return _chart(Swimmer.from_mobility(M12, M22, c["magnetisation"][i]))
 
 
 def _bistable_at(chart, opt) -> tuple[bool, int]:
@@ -644,7 +659,6 @@ def _robustness(sw, opt, deg, samples, sign, design):
     """Worst ratio, over ``samples`` magnetisations tilted by ``deg`` degrees (evenly around
     the cone about ``m``), of the fastest stable ``|v_ax|`` of the tilted swimmer (driving
     re-optimised with the same margin and psi) to the optimum's (0 if nothing is stable)."""
-    from .chart import Chart
     from .optimise import optimal_driving
 
     m = np.asarray(sw.magnetisation, float)
@@ -656,7 +670,7 @@ def _robustness(sw, opt, deg, samples, sign, design):
     for k in range(samples):
         a = 2 * math.pi * k / samples
         mk = math.cos(t) * m + math.sin(t) * (math.cos(a) * u + math.sin(a) * w)
-        ch = Chart(sw.with_magnetisation(mk))
+        ch = _chart(sw.with_magnetisation(mk))
         dr = optimal_driving(ch, margin=design["margin"],
                              cos_psi=0.0 if design["psi"] == "pi/2" else None,
                              grid=(121, 61), n_starts=3, n_random=1)
@@ -712,7 +726,6 @@ def evaluate_design(design: Mapping[str, Any]) -> dict:
 
 def _evaluate_shape(design):
     from .bound import speed_bound
-    from .chart import Chart
     from .invariants import invariants
     from .swimmer import Swimmer
 
@@ -753,7 +766,7 @@ def _evaluate_shape(design):
     bound = out["bound_v_ax"]
     for m in ms:
         sw = base.with_magnetisation(m)
-        ch = Chart(sw)
+        ch = _chart(sw)
         dr = _drive(ch, design)
         if dr.success and (best is None or better(dr, best[2])):
             best = (sw, ch, dr)
@@ -912,7 +925,6 @@ def conjecture_check(M12, M22, *, n_circle: int = 720, n_Ma: int = 24, tol: floa
     Part 2 (linear ``v_ax(Ma)`` up to step-out at ``psi = pi/2``): for the attaining ``m`` with
     the smallest ``|cos psi|``, :func:`symswim.equilibria.solve_batch` along ``cos psi = 0``.
     """
-    from .chart import Chart
     from .swimmer import Swimmer
 
     c = _circle_analysis(np.asarray(M12, float), np.asarray(M22, float), n_circle)
@@ -948,7 +960,7 @@ def conjecture_check(M12, M22, *, n_circle: int = 720, n_Ma: int = 24, tol: floa
                                float(cands[k]), stable_arc, math.nan, math.nan, math.nan,
                                m.tolist(), math.nan)
     sw = Swimmer.from_mobility(M12, M22, m, name="random")
-    so, dev, gaps, devb = _linearity(Chart(sw), c["sign"], n=n_Ma)
+    so, dev, gaps, devb = _linearity(_chart(sw), c["sign"], n=n_Ma)
     return ConjectureCheck(True, "", c["v_star"], c["Ma_star"], c["amp"], True,
                            float(cands[k]), stable_arc, so, dev, gaps, m.tolist(), devb)
 
@@ -1194,16 +1206,19 @@ def read_results(out):
 # the engine
 # -------------------------------------------------------------------------------------------
 def warm_up() -> float:
-    """Import the numerical modules and build (and cache) one chart with its driving solver in
-    this process, so that the first task of a worker does not pay for them; returns the
-    seconds spent. Run on every worker by :class:`WarmUp`."""
+    """Import the numerical modules and build the per-process parametric chart Functions and
+    driving solver (:func:`~symswim.chart.parametric_functions`,
+    :func:`~symswim.optimise.parametric_driving_solver`), then run one driving optimisation
+    on swimmer A so that the mapped Functions of the usual grid sizes exist: the first task of
+    a worker does not pay for them. Returns the seconds spent. Run on every worker by
+    :class:`WarmUp`."""
     t0 = time.perf_counter()
-    from . import chart, equilibria, hydro, optimise, shapes  # noqa: F401
-    from .optimise import _driving_solver
+    from . import equilibria, hydro, shapes  # noqa: F401
+    from .optimise import parametric_driving_solver
     from .swimmer import load_swimmer
 
-    ch = _cached(("chart", "A"), lambda: chart.Chart(load_swimmer("A")))
-    _driving_solver(ch)
+    parametric_driving_solver()
+    _drive(_chart(load_swimmer("A")), {"psi": "free", "margin": 0.0})
     return time.perf_counter() - t0
 
 
