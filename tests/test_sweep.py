@@ -209,6 +209,80 @@ def test_shape_design_matches_library_calls():
     assert row["Ma_stepout"] >= row["Ma_best"] * (1 - 1e-3)
 
 
+# -- the parametric chart and solver (built once per process) ---------------------------------
+def _random_swimmer(seed, index):
+    from symswim.swimmer import Swimmer
+
+    M11, M12, M22 = sweep.random_mobility(seed, index)
+    m = sweep.conjecture_check(M12, M22, linearity=False).magnetisation
+    return Swimmer.from_mobility(M12, M22, m, name=f"random-{index}")
+
+
+def test_parametric_chart_matches_chart():
+    """ParametricChart (one set of CasADi Functions and one Ipopt solver per process, the
+    swimmer's numbers as a parameter) against Chart (Functions and solver built for the
+    swimmer): the same chart values to 1e-12 relative, the same equilibria, and the same
+    optimum of the driving problem to 1e-9 relative (Ipopt's tolerance is 1e-10; measured:
+    agreement to ~1e-15)."""
+    from symswim.chart import Chart, ParametricChart, parametric_functions
+    from symswim.equilibria import solve_batch
+    from symswim.optimise import _driving_solver, optimal_driving, parametric_driving_solver
+    from symswim.swimmer import load_swimmer
+
+    rng = np.random.default_rng(4)
+    th, ph = rng.uniform(-math.pi, math.pi, 300), rng.uniform(0, math.pi, 300)
+    cases = [(load_swimmer("A"), None, 0.0), (load_swimmer("B"), 0.0, 0.0),
+             (_random_swimmer(5, 2), None, 1e-3), (_random_swimmer(5, 7), 0.3, 0.0)]
+    for sw, cp, margin in cases:
+        ch, pc = Chart(sw), ParametricChart(sw)
+        assert pc.chart.fn is parametric_functions()["chart"]  # nothing built per swimmer
+        assert _driving_solver(pc).solver is parametric_driving_solver()
+        for name in ("chart", "stability", "velocity", "fold"):
+            for a, b in zip(ch.evaluate(name, th, ph), pc.evaluate(name, th, ph)):
+                assert np.allclose(a, b, rtol=1e-12, atol=1e-12 * np.max(np.abs(a))), name
+        for a, b in zip(ch.chart(0.4, 1.2), pc.chart(0.4, 1.2)):  # direct calls
+            assert np.allclose(np.asarray(a), np.asarray(b), rtol=1e-12, atol=1e-15)
+        s = max(ch.invariants.sigma1, ch.invariants.sigma2)
+        Ma = np.linspace(0, s, 25)[1:]
+        b1 = solve_batch(ch, Ma, np.full(Ma.shape, 0.1))
+        b2 = solve_batch(pc, Ma, np.full(Ma.shape, 0.1))
+        assert np.array_equal(b1.count, b2.count)
+        assert np.array_equal(b1.stable_count, b2.stable_count)
+        d1 = optimal_driving(ch, cos_psi=cp, margin=margin, grid=(121, 61))
+        d2 = optimal_driving(pc, cos_psi=cp, margin=margin, grid=(121, 61))
+        assert d1.success and d2.success and len(d1.optima) == len(d2.optima)
+        for key in ("v_ax", "Ma", "cos_psi", "theta", "phi"):
+            a, b = getattr(d1.best, key), getattr(d2.best, key)
+            assert b == pytest.approx(a, rel=1e-9, abs=1e-12), (sw.name, key)
+
+
+@pytest.mark.slow
+def test_sweep_rows_same_with_per_swimmer_charts(monkeypatch):
+    """A helix, a bead chain and two random matrices evaluated by the sweep on the parametric
+    chart (its default) and on per-swimmer Charts (the path before): the same rows, to 1e-9
+    relative in the optimum and the step-out, exactly the same counts."""
+    from symswim.chart import Chart
+
+    spec = sweep.parse_spec({"helix": {"pitch": [2.4], "helix_radius": [0.7],
+                                       "arc_length": [3.0], "section_radius": [0.45]},
+                             "clusters": {"angle_deg": [110.0]},
+                             "random": {"count": 2, "seed": 8}, "hydro": {"panels": 200},
+                             "record": {"share_grid": [6, 7], "robustness_deg": 5.0,
+                                        "robustness_samples": 2}})
+    designs = sweep.expand(spec)
+    fast = [sweep.evaluate_design(d) for d in designs]
+    monkeypatch.setattr(sweep, "_chart", Chart)
+    slow = [sweep.evaluate_design(d) for d in designs]
+    for a, b in zip(fast, slow):
+        assert a["error"] == b["error"] == ""
+        for k in ("v_ax_best", "Ma_best", "cos_psi_best", "bound_v_ax", "Ma_stepout",
+                  "Ma_stepout_pi2", "linear_dev", "robust_ratio", "min_abs_cos_psi"):
+            if b.get(k) is not None:
+                assert a[k] == pytest.approx(b[k], rel=1e-9, abs=1e-12), (a["family"], k)
+        for k in ("bistable", "other_stable", "bistable_share", "stable_share", "attained"):
+            assert a.get(k) == b.get(k), (a["family"], k)
+
+
 # -- the conjecture --------------------------------------------------------------------------
 def test_conjecture_check_against_library():
     """Closed-form circle analysis vs optimal_magnetisation and optimal_driving, and the
