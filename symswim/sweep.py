@@ -189,80 +189,72 @@ def fibonacci_sphere(n: int) -> np.ndarray:
     return np.stack([r * np.cos(t), r * np.sin(t), z], -1)
 
 
-def parse_spec(data: Mapping[str, Any], *, where: str = "sweep spec",
-               base: Path | None = None) -> SweepSpec:
-    """Validate a specification mapping (the parsed TOML); errors are one-line
-    :class:`~symswim.errors.InputError`. ``base`` resolves relative mesh paths."""
-    if not isinstance(data, Mapping):
-        _fail(where, "the specification must be a table")
-    extra = sorted(set(data) - _TOP_KEYS)
-    if extra:
-        _fail(where, f"unknown key {extra[0]!r} (allowed: {', '.join(sorted(_TOP_KEYS))})")
-    name = data.get("name", "sweep")
-    if not isinstance(name, str):
-        _fail(where, "name must be a string")
-    chunk = _int(data.get("chunk_size", 4), "chunk_size", where)
-
-    helix = None
+def _parse_helix(data, where):
     h = _table(data, "helix", _HELIX_KEYS, where)
-    if h is not None:
-        w = where + " [helix]"
-        fixed = [k for k in ("arc_length", "volume", "axial_length") if k in h]
-        if len(fixed) != 1:
-            _fail(w, "give exactly one of arc_length (a list), volume or axial_length "
-                     f"(got {', '.join(fixed) or 'none'})")
-        helix = {"pitch": _numbers(h, "pitch", w), "helix_radius": _numbers(h, "helix_radius", w),
-                 "section_radius": _numbers(h, "section_radius", w),
-                 "arc_length": _numbers(h, "arc_length", w, required=False),
-                 "volume": None, "axial_length": None}
-        for k in ("volume", "axial_length"):
-            if k in h:
-                helix[k] = _number(h[k], k, w, positive=True)
+    if h is None:
+        return None
+    w = where + " [helix]"
+    fixed = [k for k in ("arc_length", "volume", "axial_length") if k in h]
+    if len(fixed) != 1:
+        _fail(w, "give exactly one of arc_length (a list), volume or axial_length "
+                 f"(got {', '.join(fixed) or 'none'})")
+    helix = {"pitch": _numbers(h, "pitch", w), "helix_radius": _numbers(h, "helix_radius", w),
+             "section_radius": _numbers(h, "section_radius", w),
+             "arc_length": _numbers(h, "arc_length", w, required=False),
+             "volume": None, "axial_length": None}
+    for k in ("volume", "axial_length"):
+        if k in h:
+            helix[k] = _number(h[k], k, w, positive=True)
+    return helix
 
-    clusters = None
+
+def _parse_clusters(data, where):
     c = _table(data, "clusters", _CLUSTER_KEYS, where)
-    if c is not None:
-        w = where + " [clusters]"
-        ang = _numbers(c, "angle_deg", w)
-        if any(not 0 < a <= 180 for a in ang):
-            _fail(w, "every angle_deg must be in (0, 180]")
-        beads = c.get("beads", [3])
-        beads = beads if isinstance(beads, list) else [beads]
-        if not beads:
-            _fail(w, "'beads' must be a non-empty list")
-        beads = [_int(b, "every entry of 'beads'", w, lowest=2) for b in beads]
-        dih = _numbers(c, "dihedral_deg", w, positive=False, required=False) or [180.0]
-        clusters = {"angle_deg": ang, "beads": beads, "dihedral_deg": dih,
-                    "bead_radius": _number(c.get("bead_radius", 1.0), "bead_radius", w,
-                                           positive=True)}
+    if c is None:
+        return None
+    w = where + " [clusters]"
+    ang = _numbers(c, "angle_deg", w)
+    if any(not 0 < a <= 180 for a in ang):
+        _fail(w, "every angle_deg must be in (0, 180]")
+    beads = c.get("beads", [3])
+    beads = beads if isinstance(beads, list) else [beads]
+    if not beads:
+        _fail(w, "'beads' must be a non-empty list")
+    beads = [_int(b, "every entry of 'beads'", w, lowest=2) for b in beads]
+    dih = _numbers(c, "dihedral_deg", w, positive=False, required=False) or [180.0]
+    return {"angle_deg": ang, "beads": beads, "dihedral_deg": dih,
+            "bead_radius": _number(c.get("bead_radius", 1.0), "bead_radius", w, positive=True)}
 
-    meshes = None
+
+def _parse_meshes(data, where, base):
     m = _table(data, "meshes", _MESH_KEYS, where)
-    if m is not None:
-        w = where + " [meshes]"
-        files = m.get("files")
-        if not (isinstance(files, list) and files and all(isinstance(f, str) for f in files)):
-            _fail(w, "'files' must be a non-empty list of paths")
-        paths, digests = [], []
-        for f in files:
-            p = Path(f) if base is None or Path(f).is_absolute() else base / f
-            if not p.is_file():
-                _fail(w, f"mesh file not found: {f}")
-            paths.append(str(p.resolve()))
-            digests.append(hashlib.sha1(p.read_bytes()).hexdigest()[:12])
-        meshes = {"files": paths, "digests": digests,
-                  "scale": _number(m.get("scale", 1.0), "scale", w, positive=True)}
+    if m is None:
+        return None
+    w = where + " [meshes]"
+    files = m.get("files")
+    if not (isinstance(files, list) and files and all(isinstance(f, str) for f in files)):
+        _fail(w, "'files' must be a non-empty list of paths")
+    paths, digests = [], []
+    for f in files:
+        p = Path(f) if base is None or Path(f).is_absolute() else base / f
+        if not p.is_file():
+            _fail(w, f"mesh file not found: {f}")
+        paths.append(str(p.resolve()))
+        digests.append(hashlib.sha1(p.read_bytes()).hexdigest()[:12])
+    return {"files": paths, "digests": digests,
+            "scale": _number(m.get("scale", 1.0), "scale", w, positive=True)}
 
-    rnd = None
+
+def _parse_random(data, where):
     r = _table(data, "random", _RANDOM_KEYS, where)
-    if r is not None:
-        w = where + " [random]"
-        rnd = {"count": _int(r.get("count", 0), "count", w),
-               "seed": _int(r.get("seed", 0), "seed", w, lowest=0)}
+    if r is None:
+        return None
+    w = where + " [random]"
+    return {"count": _int(r.get("count", 0), "count", w),
+            "seed": _int(r.get("seed", 0), "seed", w, lowest=0)}
 
-    if not any(x is not None for x in (helix, clusters, meshes, rnd)):
-        _fail(where, "no family: give [helix], [clusters], [meshes] or [random]")
 
+def _parse_magnetisation(data, where, has_random):
     mg = _table(data, "magnetisation", _MAG_KEYS, where) or {"mode": "optimal"}
     w = where + " [magnetisation]"
     mode = mg.get("mode", "optimal")
@@ -280,16 +272,22 @@ def parse_spec(data: Mapping[str, Any], *, where: str = "sweep spec",
         _fail(w, "'n' belongs to mode 'grid'")
     if mode != "list" and "directions" in mg:
         _fail(w, "'directions' belongs to mode 'list'")
-    if rnd is not None and mode != "optimal":
+    if has_random and mode != "optimal":
         _fail(w, "the [random] family uses the optimal magnetisation (mode = 'optimal')")
+    return {"mode": mode, "directions": dirs}
 
+
+def _parse_driving(data, where):
     dr = _table(data, "driving", _DRIVING_KEYS, where) or {}
     w = where + " [driving]"
     margin = _number(dr.get("margin", 0.0), "margin", w, nonneg=True)
     psi = dr.get("psi", "free")
     if psi not in ("free", "pi/2"):
         _fail(w, f"psi must be 'free' or 'pi/2', got {psi!r}")
+    return {"margin": margin, "psi": psi}
 
+
+def _parse_record(data, where):
     rc = _table(data, "record", _RECORD_KEYS, where) or {}
     w = where + " [record]"
     for k in ("stepout", "bistable_share", "linearity"):
@@ -299,17 +297,39 @@ def parse_spec(data: Mapping[str, Any], *, where: str = "sweep spec",
     if not (isinstance(grid, list) and len(grid) == 2):
         _fail(w, "share_grid must be [n_Ma, n_cos_psi]")
     grid = [_int(g, "share_grid entries", w, lowest=2) for g in grid]
-    record = {"stepout": rc.get("stepout", True), "bistable_share": rc.get("bistable_share", True),
-              "share_grid": grid, "linearity": rc.get("linearity", True),
-              "robustness_deg": _number(rc.get("robustness_deg", 0.0), "robustness_deg", w,
-                                        nonneg=True),
-              "robustness_samples": _int(rc.get("robustness_samples", 6),
-                                         "robustness_samples", w)}
+    return {"stepout": rc.get("stepout", True), "bistable_share": rc.get("bistable_share", True),
+            "share_grid": grid, "linearity": rc.get("linearity", True),
+            "robustness_deg": _number(rc.get("robustness_deg", 0.0), "robustness_deg", w,
+                                      nonneg=True),
+            "robustness_samples": _int(rc.get("robustness_samples", 6),
+                                       "robustness_samples", w)}
+
+
+def parse_spec(data: Mapping[str, Any], *, where: str = "sweep spec",
+               base: Path | None = None) -> SweepSpec:
+    """Validate a specification mapping (the parsed TOML); errors are one-line
+    :class:`~symswim.errors.InputError`. ``base`` resolves relative mesh paths. The tables
+    are checked in the order of the file format (``docs/sweep.md``), one step each."""
+    if not isinstance(data, Mapping):
+        _fail(where, "the specification must be a table")
+    extra = sorted(set(data) - _TOP_KEYS)
+    if extra:
+        _fail(where, f"unknown key {extra[0]!r} (allowed: {', '.join(sorted(_TOP_KEYS))})")
+    name = data.get("name", "sweep")
+    if not isinstance(name, str):
+        _fail(where, "name must be a string")
+    chunk = _int(data.get("chunk_size", 4), "chunk_size", where)
+    helix, clusters = _parse_helix(data, where), _parse_clusters(data, where)
+    meshes, rnd = _parse_meshes(data, where, base), _parse_random(data, where)
+    if not any(x is not None for x in (helix, clusters, meshes, rnd)):
+        _fail(where, "no family: give [helix], [clusters], [meshes] or [random]")
+    magnetisation = _parse_magnetisation(data, where, rnd is not None)
+    driving, record = _parse_driving(data, where), _parse_record(data, where)
     hy = _table(data, "hydro", _HYDRO_KEYS, where) or {}
     hydro = {"panels": _int(hy.get("panels", 300), "panels", where + " [hydro]", lowest=16)}
     return SweepSpec(name=name, chunk_size=chunk, helix=helix, clusters=clusters, meshes=meshes,
-                     random=rnd, magnetisation={"mode": mode, "directions": dirs},
-                     driving={"margin": margin, "psi": psi}, record=record, hydro=hydro)
+                     random=rnd, magnetisation=magnetisation, driving=driving, record=record,
+                     hydro=hydro)
 
 
 def load_spec(path) -> SweepSpec:
@@ -1325,6 +1345,86 @@ def _chunks(designs, size):
     return out
 
 
+def _prepare_out(out: Path) -> None:
+    """Create the output folder, check that it is writable, delete the temporaries a killed
+    client left."""
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out} exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / f".probe.{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise InputError(f"cannot write to {out}: {exc.strerror}") from None
+    for stale in out.glob(".part-*.tmp"):  # left by a killed client
+        stale.unlink(missing_ok=True)
+
+
+def _connect(scheduler, workers):
+    """A client on an existing scheduler (waiting up to 60 s for its first worker), or on a
+    new :class:`~distributed.LocalCluster` of single-threaded worker processes."""
+    from distributed import Client, LocalCluster
+
+    if scheduler is None:
+        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                               processes=True, dashboard_address=":0", silence_logs=50)
+        return Client(cluster)
+    try:
+        client = Client(scheduler, timeout="20s")
+    except OSError as exc:
+        raise InputError(f"cannot connect to the Dask scheduler {scheduler}: "
+                         f"{' '.join(str(exc).split())[:200]}") from None
+    try:
+        client.wait_for_workers(1, timeout=60)
+    except TimeoutError:
+        client.close()
+        raise InputError(f"no Dask worker connected to {scheduler} within 60 s") from None
+    return client
+
+
+def _close(client) -> None:
+    cluster = getattr(client, "cluster", None)
+    client.close()
+    if cluster is not None:
+        cluster.close()
+
+
+def _register_warm_up(client) -> None:
+    try:
+        from distributed import WorkerPlugin
+
+        client.register_plugin(type("SymswimWarmUp", (WarmUp, WorkerPlugin), {})())
+    except Exception:  # noqa: BLE001 - a warm-up is an optimisation, never fatal
+        pass
+
+
+def _gather_chunks(client, chunks, out: Path, retries: int, bar) -> dict:
+    """Submit one task per chunk and write each completed chunk as it arrives; the counts
+    ``computed``, ``failed`` (designs with an error), ``lost`` (chunks whose task failed after
+    its retries) and the summed worker ``seconds``."""
+    from distributed import as_completed
+
+    futs = [client.submit(run_chunk, ch, retries=retries, pure=False,
+                          key=f"chunk-{ch[0]['design_id']}-{len(ch)}") for ch in chunks]
+    tally = {"computed": 0, "failed": 0, "lost": 0, "seconds": 0.0}
+    for fut in as_completed(futs):
+        try:
+            rows = fut.result()
+        except Exception:  # the task failed after its retries (e.g. KilledWorker)
+            tally["lost"] += 1
+            fut.release()
+            continue
+        _write_chunk(out, rows)
+        tally["computed"] += len(rows)
+        tally["failed"] += sum(1 for r in rows if r["error"])
+        tally["seconds"] += sum(r["seconds"] for r in rows)
+        bar.advance(len(rows))
+        fut.release()
+    bar.advance(0, final=True)
+    return tally
+
+
 def run_sweep(spec: SweepSpec, out, *, workers: int | None = None, scheduler: str | None = None,
               progress: bool | None = None, retries: int = 3, client=None) -> SweepResult:
     """Evaluate every design of ``spec`` not yet stored in ``out`` on a Dask cluster.
@@ -1346,88 +1446,33 @@ def run_sweep(spec: SweepSpec, out, *, workers: int | None = None, scheduler: st
         Use this client (tests, notebooks).
     """
     out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out} exists and is not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / f".probe.{os.getpid()}"
-        probe.write_bytes(b"")
-        probe.unlink()
-    except OSError as exc:
-        raise InputError(f"cannot write to {out}: {exc.strerror}") from None
-    for stale in out.glob(".part-*.tmp"):  # left by a killed client
-        stale.unlink(missing_ok=True)
+    _prepare_out(out)
     t0 = time.perf_counter()
     designs = expand(spec)
     have = done_ids(out)
     todo = [d for d in designs if d["design_id"] not in have]
     chunks = _chunks(todo, spec.chunk_size)
-    stats = {"chunk_size": spec.chunk_size}
-    computed = failed = lost = 0
-    worker_seconds = 0.0
-    own = None
+    tally = {"computed": 0, "failed": 0, "lost": 0, "seconds": 0.0}
     n_workers = 0
     if chunks:
-        from distributed import Client, LocalCluster, as_completed
-
-        if client is None:
-            if scheduler is not None:
-                try:
-                    own = client = Client(scheduler, timeout="20s")
-                except OSError as exc:
-                    raise InputError(f"cannot connect to the Dask scheduler {scheduler}: "
-                                     f"{' '.join(str(exc).split())[:200]}") from None
-            else:
-                nw = workers or os.cpu_count() or 1
-                cluster = LocalCluster(n_workers=nw, threads_per_worker=1, processes=True,
-                                       dashboard_address=":0", silence_logs=50)
-                own = client = Client(cluster)
+        own = _connect(scheduler, workers) if client is None else None
+        client = client if own is None else own
         try:
-            if scheduler is not None:  # an existing cluster: wait for its first worker
-                try:
-                    client.wait_for_workers(1, timeout=60)
-                except TimeoutError:
-                    raise InputError(f"no Dask worker connected to {scheduler} within "
-                                     "60 s") from None
             n_workers = len(client.scheduler_info()["workers"])
-            try:
-                from distributed import WorkerPlugin
-
-                plugin = type("SymswimWarmUp", (WarmUp, WorkerPlugin), {})()
-                client.register_plugin(plugin)
-            except Exception:  # noqa: BLE001 - a warm-up is an optimisation, never fatal
-                pass
-            futs = [client.submit(run_chunk, ch, retries=retries, pure=False,
-                                  key=f"chunk-{ch[0]['design_id']}-{len(ch)}")
-                    for ch in chunks]
-            bar = _Bar(len(todo), f"sweep {spec.name}", progress)
-            for fut in as_completed(futs):
-                try:
-                    rows = fut.result()
-                except Exception:  # the task failed after its retries (e.g. KilledWorker)
-                    lost += 1
-                    fut.release()
-                    continue
-                _write_chunk(out, rows)
-                computed += len(rows)
-                failed += sum(1 for r in rows if r["error"])
-                worker_seconds += sum(r["seconds"] for r in rows)
-                bar.advance(len(rows))
-                fut.release()
-            bar.advance(0, final=True)
+            _register_warm_up(client)
+            tally = _gather_chunks(client, chunks, out, retries,
+                                   _Bar(len(todo), f"sweep {spec.name}", progress))
         finally:
             if own is not None:
-                cluster = getattr(own, "cluster", None)
-                own.close()
-                if cluster is not None:
-                    cluster.close()
+                _close(own)
     seconds = time.perf_counter() - t0
-    stats.update(design_seconds_mean=worker_seconds / computed if computed else math.nan,
-                 rate=computed / seconds if seconds > 0 else math.nan)
-    ok = lost == 0
+    computed, failed, lost = tally["computed"], tally["failed"], tally["lost"]
+    stats = {"chunk_size": spec.chunk_size,
+             "design_seconds_mean": tally["seconds"] / computed if computed else math.nan,
+             "rate": computed / seconds if seconds > 0 else math.nan}
     msg = (f"{len(designs)} designs: {len(designs) - len(todo)} already stored, {computed} "
            f"computed ({failed} with an error) in {seconds:.1f} s")
     if lost:
         msg += f"; {lost} chunk(s) lost after {retries} retries (re-run to retry them)"
-    return SweepResult(ok, msg, out, len(designs), len(designs) - len(todo), computed, failed,
-                       lost, seconds, n_workers, stats)
+    return SweepResult(lost == 0, msg, out, len(designs), len(designs) - len(todo), computed,
+                       failed, lost, seconds, n_workers, stats)
