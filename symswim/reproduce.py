@@ -992,11 +992,10 @@ def _item_sweep(ctx):
     table = _to_table(rows)
     assert isinstance(table, pa.Table)
     ctx.path("sweep").mkdir(parents=True, exist_ok=True)
-    outs = write_conjecture(table, ctx.path("sweep"), verify=0 if ctx.quick else 1,
-                            name="conjecture_sample")
     from .sweep import conjecture_summary
 
-    s = conjecture_summary(table)
+    s = conjecture_summary(table, verify=0 if ctx.quick else 1)
+    outs = write_conjecture(table, s, ctx.path("sweep"), name="conjecture_sample")
     att = s.n - s.not_attained
     ctx.claim("conclusions", "with the optimal magnetisation the optimal psi is pi/2",
               "observed for the paper's examples", f"{s.holds_psi} of {att} random mobility "

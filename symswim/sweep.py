@@ -19,10 +19,14 @@ the sweep.
 existing scheduler), and writes each completed chunk as one Parquet file (pyarrow, written to a
 temporary file in the output folder and renamed: a file is either complete or absent). Running
 the same specification on the same folder again resumes: designs whose ``design_id`` is already
-in a chunk file are skipped. Tasks carry only the design dictionaries; every CasADi object (the
-chart of a swimmer, its Ipopt solvers) is built in the worker process and kept in a per-process
-cache (:data:`_CACHE`), never pickled; the drag solve of a shape is cached per process too, so
-the magnetisations of one shape (``grid`` and ``list`` modes, chunked together) share it.
+in a chunk file are skipped. Tasks carry only the design dictionaries. The CasADi Functions of
+the chart and the Ipopt driving solver are built once per worker process, with the swimmer's
+numbers (the invariants of ``M22 [m]x`` and ``Ch = M12 M22^-1``, 38 numbers computed with
+numpy) as a CasADi parameter (:class:`symswim.chart.ParametricChart`,
+:func:`symswim.optimise.parametric_driving_solver`; module state of the worker, created lazily
+or by the :class:`WarmUp` plugin, never pickled): a design builds no CasADi graph. The drag
+solve of a shape is cached per process (:data:`_CACHE`), so the magnetisations of one shape
+(``grid`` and ``list`` modes, chunked together) share it.
 
 The family ``random`` (a ``[random]`` table with ``count`` and ``seed``) draws random mobility
 matrices instead of shapes: the test of the paper's conjecture (section 6) that with the optimal

@@ -73,7 +73,7 @@ def _report(args):
 
     from ..errors import InputError
     from ..plotting.sweep import write_atlas
-    from ..sweep import read_results
+    from ..sweep import conjecture_summary, read_results
 
     src = Path(args.report)
     if not src.is_dir():
@@ -93,7 +93,10 @@ def _report(args):
         if table.num_rows == 0:
             raise InputError(f"no results of {args.spec} in {src}")
     dest.mkdir(parents=True, exist_ok=True)
-    files = write_atlas(table, dest, top=args.top, verify=args.verify)
+    summary = None  # the conjecture's verdict, computed here (the plotting only draws it)
+    if any(a is not None for a in table.column("attained").to_pylist()):
+        summary = conjecture_summary(table, verify=args.verify)
+    files = write_atlas(table, dest, top=args.top, summary=summary)
     if args.json:
         print_json({"rows": table.num_rows, "files": [str(f) for f in files]})
     else:

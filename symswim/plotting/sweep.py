@@ -366,26 +366,26 @@ def conjecture_markdown(summary, *, title="The paper's conjecture") -> str:
     return "\n".join(lines)
 
 
-def write_conjecture(table, out, *, verify: int = 3, name="conjecture") -> list:
+def write_conjecture(table, summary, out, *, name="conjecture") -> list:
     """``{name}.md`` and ``{name}.png`` for the rows of ``table`` with the conjecture's
-    quantities (random mobility matrices or shapes with the optimal magnetisation)."""
-    from ..sweep import conjecture_summary
-
+    quantities (random mobility matrices or shapes with the optimal magnetisation) and their
+    computed verdict ``summary`` (:func:`symswim.sweep.conjecture_summary`)."""
     out = Path(out)
-    summ = conjecture_summary(table, verify=verify)
-    _atomic_text(out / f"{name}.md", conjecture_markdown(summ))
+    _atomic_text(out / f"{name}.md", conjecture_markdown(summary))
     fig = plot_conjecture(table, out / f"{name}.png")
     style.pyplot().close(fig)
     return [out / f"{name}.md", out / f"{name}.png"]
 
 
-def write_atlas(table, out, *, top: int = 10, verify: int = 3) -> list:
-    """Every atlas file into the folder ``out``; returns their paths."""
+def write_atlas(table, out, *, top: int = 10, summary=None) -> list:
+    """Every atlas file into the folder ``out``; returns their paths. ``summary``: the
+    conjecture's verdict over the rows (:func:`symswim.sweep.conjecture_summary`), written
+    when given."""
     out = Path(out)
     files = []
     c = _cols(table)
-    if any(a is not None for a in c.get("attained", [])):
-        files += write_conjecture(table, out, verify=verify)
+    if summary is not None:
+        files += write_conjecture(table, summary, out)
     shapes = any(f != "random" for f in c["family"])
     if shapes:
         for name, fn in (("atlas_speed_pitch_radius.png", plot_speed_map),
