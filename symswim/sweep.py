@@ -69,7 +69,8 @@ EVAL_VERSION = 2
 
 #: Version of the evaluation of shape designs (helix, cluster, mesh): 3 since their ``n*`` is
 #: :func:`symswim.bound.speed_bound` (all stationary points; version 2 used a grid and a
-#: pattern search that can miss narrow peaks) and the charts are parametric.
+#: pattern search that can miss narrow peaks) and ``bistable`` is decided just below the
+#: optimum (:func:`_bistable_at`).
 SHAPE_EVAL_VERSION = 3
 
 #: Version of the conjecture test of the ``random`` family (part of those design ids).
@@ -650,19 +651,28 @@ def _row_chart(c, i):
     return _chart(Swimmer.from_mobility(M12, M22, c["magnetisation"][i]))
 
 
+#: Relative step below the optimum's Mason number at which its bistability is decided.
+BISTABLE_STEP = 1e-3
+
+
 def _bistable_at(chart, opt) -> tuple[bool, int]:
-    """Other stable equilibria at the optimum's ``(Ma, cos psi)`` (besides the optimum)."""
+    """Other stable equilibria besides the optimum's, at ``(Ma (1 - BISTABLE_STEP), cos psi)``
+    of the optimum: the stable equilibrium nearest the optimum in the chart continues it,
+    every other stable one counts. Decided just below the optimum because with margin 0 the
+    optimum sits on the step-out fold, where the merging equilibria (and, at ``cos psi = 0``,
+    their mirror images, all with the same ``v_ax``) are neutrally stable and their computed
+    stability is rounding noise: at the fold itself 14 of the 343 atlas helices changed their
+    flag between two runs whose ``cos psi`` differed by 1e-6."""
     from .equilibria import solve_batch
 
-    b = solve_batch(chart, np.array([opt.Ma]), np.array([opt.cos_psi]))
+    Ma = opt.Ma * (1 - BISTABLE_STEP)
+    b = solve_batch(chart, np.array([Ma]), np.array([opt.cos_psi]), velocity=False)
     th, ph, st = b.theta[0], b.phi[0], b.stable[0]
     d = np.abs(np.angle(np.exp(1j * (th - opt.theta)))) + np.abs(ph - opt.phi)
-    d = np.where(np.isfinite(d), d, np.inf)
+    d = np.where(np.isfinite(d) & st, d, np.inf)
     others = st.copy()
     if np.any(np.isfinite(d)):
-        k = int(np.argmin(d))
-        if d[k] < 1e-4:
-            others[k] = False
+        others[int(np.argmin(d))] = False
     n = int(others.sum())
     return n >= 1, n
 

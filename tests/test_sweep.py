@@ -209,6 +209,54 @@ def test_shape_design_matches_library_calls():
     assert row["Ma_stepout"] >= row["Ma_best"] * (1 - 1e-3)
 
 
+def test_bistable_at_a_known_bistable_point():
+    """A at (Ma, cos psi) = (0.015, 0.01) has two stable equilibria (the explorer's test
+    point: 8 equilibria, 2 stable); seen from either one, the other is the second."""
+    import types
+
+    from symswim.chart import ParametricChart
+    from symswim.equilibria import solve_batch
+    from symswim.swimmer import load_swimmer
+
+    ch = ParametricChart(load_swimmer("A"))
+    Ma, cp = 0.015 / (1 - sweep.BISTABLE_STEP), 0.01  # decided at 0.015
+    b = solve_batch(ch, np.array([0.015]), np.array([cp]))
+    assert b.stable_count[0] == 2
+    for k in np.nonzero(b.stable[0])[0]:
+        opt = types.SimpleNamespace(Ma=Ma, cos_psi=cp, theta=b.theta[0, k], phi=b.phi[0, k])
+        assert sweep._bistable_at(ch, opt) == (True, 1)
+    single = solve_batch(ch, np.array([0.01]), np.array([0.0]))
+    k = int(np.nonzero(single.stable[0])[0][0])
+    assert single.stable_count[0] == 1
+    opt = types.SimpleNamespace(Ma=0.01 / (1 - sweep.BISTABLE_STEP), cos_psi=0.0,
+                                theta=single.theta[0, k], phi=single.phi[0, k])
+    assert sweep._bistable_at(ch, opt) == (False, 0)
+
+
+@pytest.mark.slow
+def test_bistable_flag_robust_at_the_step_out_fold():
+    """A helix of the atlas (P 2, R 1.1, L 3) whose optimum (margin 0) sits on the step-out
+    fold: its flag does not change when the optimum's cos psi moves by 2e-6 or its Ma by 1e-6
+    relative (at the fold itself the two atlas runs disagreed on it)."""
+    import types
+
+    from symswim.optimise import optimal_driving
+
+    spec = sweep.parse_spec({"helix": {"pitch": [2.0], "helix_radius": [1.1],
+                                       "arc_length": [3.0], "section_radius": [0.35]},
+                             "record": {"stepout": False, "bistable_share": False,
+                                        "linearity": False}})
+    row = sweep.evaluate_design(sweep.expand(spec)[0])
+    assert row["error"] == ""
+    ch = sweep._row_chart({"drag": [row["drag"]], "magnetisation": [row["magnetisation"]]}, 0)
+    o = optimal_driving(ch, **sweep._DRIVING_KW).best
+    assert o.Ma == pytest.approx(row["Ma_best"], rel=1e-9)
+    flags = {sweep._bistable_at(ch, types.SimpleNamespace(Ma=o.Ma * f, cos_psi=o.cos_psi + dc,
+                                                          theta=o.theta, phi=o.phi))
+             for dc in (-2e-6, 0.0, 2e-6) for f in (1 - 1e-6, 1.0, 1 + 1e-6)}
+    assert flags == {(row["bistable"], row["other_stable"])}
+
+
 # -- the parametric chart and solver (built once per process) ---------------------------------
 def _random_swimmer(seed, index):
     from symswim.swimmer import Swimmer
