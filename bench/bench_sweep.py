@@ -181,28 +181,54 @@ def overhead():
             del futs
 
 
-def _timed_sweep(spec, **kw):
-    d = Path(tempfile.mkdtemp(prefix="bench_sweep_"))
-    try:
-        t = time.perf_counter()
-        res = sweep.run_sweep(sweep.parse_spec(spec), d, **kw)
-        return time.perf_counter() - t, res
-    finally:
-        shutil.rmtree(d, ignore_errors=True)
-
-
 RANDOM = {"name": "bench-random", "chunk_size": 10, "random": {"count": 300, "seed": 11}}
 
 
+def _cpu_seconds():
+    return time.process_time()
+
+
+def _measured_sweep(spec, n_workers):
+    """One sweep on a fresh LocalCluster of ``n_workers``: wall time of the sweep (cluster
+    start excluded, printed separately) and the CPU seconds each worker process spent on it
+    (``process_time`` read on every worker with ``client.run`` before and after)."""
+    from distributed import Client, LocalCluster
+
+    t = time.perf_counter()
+    with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                      dashboard_address=":0", silence_logs=50) as cl, Client(cl) as c:
+        start = time.perf_counter() - t
+        c.run(sweep.warm_up)
+        cpu0 = c.run(_cpu_seconds)
+        d = Path(tempfile.mkdtemp(prefix="bench_sweep_"))
+        try:
+            t = time.perf_counter()
+            res = sweep.run_sweep(sweep.parse_spec(spec), d, client=c)
+            wall = time.perf_counter() - t
+        finally:
+            shutil.rmtree(d, ignore_errors=True)
+        cpu1 = c.run(_cpu_seconds)
+    cpu = [cpu1[w] - cpu0[w] for w in cpu0]
+    return start, wall, cpu, res
+
+
 def speedup(spec=None):
+    """Speed-up 1 -> 2 workers, with the CPU each worker got: on a shared machine the wall
+    time is (work) / (sum of the workers' CPU shares), so the shares say whether a second
+    worker gained a second core (speed-up ~2) or only split the same one (~1)."""
     spec = spec or RANDOM
     print(f"== speed-up, {len(sweep.expand(sweep.parse_spec(spec)))} designs of "
-          f"{spec['name']} (cluster start included) ==")
-    t1, r1 = _timed_sweep(spec, workers=1)
-    print(f"  1 worker : {t1:.1f} s  ({r1.message})")
-    t2, r2 = _timed_sweep(spec, workers=2)
-    print(f"  2 workers: {t2:.1f} s  ({r2.message})")
-    print(f"  speed-up {t1 / t2:.2f} (ideal 2 on an idle 2-core machine; shared here)")
+          f"{spec['name']} (cluster start excluded, workers warmed up) ==")
+    walls = {}
+    for n in (1, 2):
+        start, wall, cpu, res = _measured_sweep(spec, n)
+        walls[n] = wall
+        share = [x / wall for x in cpu]
+        print(f"  {n} worker(s): {wall:.1f} s (cluster start {start:.1f} s); worker CPU "
+              f"{' + '.join(f'{x:.1f}' for x in cpu)} = {sum(cpu):.1f} s, CPU share per worker "
+              f"{', '.join(f'{x:.2f}' for x in share)} (sum {sum(share):.2f}); {res.message}")
+    print(f"  speed-up {walls[1] / walls[2]:.2f} (ideal 2 on an idle 2-core machine; shared "
+          "here: the sum of the shares is what the machine gave)")
     print(f"  load average now: {os.getloadavg()}")
 
 
