@@ -11,21 +11,27 @@ Prints its numbers (the machine is shared: every timing is under contention).
 
 from __future__ import annotations
 
-import math
 import os
-import shutil
-import socket
-import subprocess
-import sys
-import tempfile
-import time
-from pathlib import Path
 
-import numpy as np
+# One BLAS/OpenMP thread, as in a Dask worker (its nanny sets these): the CPU times of the
+# serial parts are then comparable with a worker's, not inflated by idle BLAS threads spinning.
+for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
 
-from symswim import hydro, sweep
-from symswim.bound import speed_bound
-from symswim.shapes import Beads, Helix
+import math  # noqa: E402
+import shutil  # noqa: E402
+import socket  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from symswim import hydro, sweep  # noqa: E402
+from symswim.bound import speed_bound  # noqa: E402
+from symswim.shapes import Beads, Helix  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 A_GEOM = dict(helix_radius=0.7158, pitch=1.3789, arc_length=7.0566, section_radius=0.3343)
