@@ -70,8 +70,8 @@ EVAL_VERSION = 2
 #: Version of the evaluation of shape designs (helix, cluster, mesh): 3 since their ``n*`` is
 #: :func:`symswim.bound.speed_bound` (all stationary points; version 2 used a grid and a
 #: pattern search that can miss narrow peaks) and ``bistable`` is decided just below the
-#: optimum (:func:`_bistable_at`).
-SHAPE_EVAL_VERSION = 3
+#: optimum (:func:`_bistable_at`); 4 with ``other_v_ax_ratio``.
+SHAPE_EVAL_VERSION = 4
 
 #: Version of the conjecture test of the ``random`` family (part of those design ids).
 CONJECTURE_VERSION = 2
@@ -655,26 +655,31 @@ def _row_chart(c, i):
 BISTABLE_STEP = 1e-3
 
 
-def _bistable_at(chart, opt) -> tuple[bool, int]:
+def _bistable_at(chart, opt) -> tuple[bool, int, float | None]:
     """Other stable equilibria besides the optimum's, at ``(Ma (1 - BISTABLE_STEP), cos psi)``
     of the optimum: the stable equilibrium nearest the optimum in the chart continues it,
     every other stable one counts. Decided just below the optimum because with margin 0 the
     optimum sits on the step-out fold, where the merging equilibria (and, at ``cos psi = 0``,
     their mirror images, all with the same ``v_ax``) are neutrally stable and their computed
     stability is rounding noise: at the fold itself 14 of the 343 atlas helices changed their
-    flag between two runs whose ``cos psi`` differed by 1e-6."""
+    flag between two runs whose ``cos psi`` differed by 1e-6. Returns ``(bistable, count,
+    ratio)`` with ``ratio`` the smallest ``v_ax`` of the others over the continued optimum's
+    (1: as fast, e.g. the mirror branch; below 1 a slower trap; ``None`` when monostable)."""
     from .equilibria import solve_batch
 
     Ma = opt.Ma * (1 - BISTABLE_STEP)
-    b = solve_batch(chart, np.array([Ma]), np.array([opt.cos_psi]), velocity=False)
-    th, ph, st = b.theta[0], b.phi[0], b.stable[0]
+    b = solve_batch(chart, np.array([Ma]), np.array([opt.cos_psi]))
+    th, ph, st, v = b.theta[0], b.phi[0], b.stable[0], b.v_ax[0]
     d = np.abs(np.angle(np.exp(1j * (th - opt.theta)))) + np.abs(ph - opt.phi)
     d = np.where(np.isfinite(d) & st, d, np.inf)
     others = st.copy()
-    if np.any(np.isfinite(d)):
-        others[int(np.argmin(d))] = False
+    if not np.any(np.isfinite(d)):
+        return bool(others.any()), int(others.sum()), None
+    k = int(np.argmin(d))
+    others[k] = False
     n = int(others.sum())
-    return n >= 1, n
+    ratio = float(np.min(v[others]) / v[k]) if n and v[k] != 0 else None
+    return n >= 1, n, ratio
 
 
 def _bistable_share(chart, grid):
@@ -759,7 +764,6 @@ def evaluate_design(design: Mapping[str, Any]) -> dict:
 
 
 def _evaluate_shape(design):
-    from .bound import speed_bound
     from .invariants import invariants
     from .swimmer import Swimmer
 
@@ -774,9 +778,9 @@ def _evaluate_shape(design):
     if not res.success:
         raise InputError(f"drag solve: {res.message}")
     base = Swimmer.from_drag(res.D11, res.D12, res.D22, [1.0, 0.0, 0.0], name="design")
-    bound = speed_bound(base.M12, base.M22)
-    out["bound_v_ax"] = abs(bound.f)
-    out["n_star"] = np.asarray(bound.n_star, float).tolist()
+    S = base.M22 @ base.M12
+    ns, out["bound_v_ax"] = n_star(0.5 * (S + S.T), base.M22)
+    out["n_star"] = ns.tolist()
     t_opt = time.perf_counter()
     if design["m_mode"] == "optimal":
         cc = conjecture_check(base.M12, base.M22, linearity=False)
@@ -822,7 +826,7 @@ def _evaluate_shape(design):
                margin_achieved=float(o.margin_achieved),
                speed_ratio=abs(o.v_ax) / out["bound_v_ax"] if out["bound_v_ax"] > 0 else None)
     rec = {k[4:]: v for k, v in design.items() if k.startswith("rec_")}
-    out["bistable"], out["other_stable"] = _bistable_at(ch, o)
+    out["bistable"], out["other_stable"], out["other_v_ax_ratio"] = _bistable_at(ch, o)
     if rec.get("stepout", True):
         out["Ma_stepout"] = stepout_Ma(ch, o.cos_psi)
     if rec.get("bistable_share", True):
@@ -905,13 +909,20 @@ def _perp(n):
 def n_star(S, M22):
     """``n*`` maximising ``f(n) = |n . S n| / |M22 n|`` on the unit sphere (section 3.8) and
     ``f(n*)``, from the coupling part ``S = sym(M22 M12)``: :func:`symswim.bound.speed_bound`
-    (all stationary points; the peak of an ill-conditioned ``M22`` is narrower than any grid)."""
+    (all stationary points; the peak of an ill-conditioned ``M22`` is narrower than any grid),
+    computed once per process and matrix pair."""
     from .bound import speed_bound
 
     S = np.asarray(S, float)
     M22 = np.asarray(M22, float)
-    b = speed_bound(np.linalg.solve(M22, S), M22)  # speed_bound takes M12: sym(M22 M22^-1 S)
-    return b.n_star, abs(b.f)
+
+    def build():  # speed_bound takes M12: sym(M22 M22^-1 S) = S
+        b = speed_bound(np.linalg.solve(M22, S), M22)
+        return np.asarray(b.n_star, float), abs(b.f)
+    # cached per process: a shape design asks three times (its row, conjecture_check and the
+    # candidate magnetisations) for the same matrices
+    ns, f = _cached(("n_star", S.tobytes(), M22.tobytes()), build)
+    return ns.copy(), f
 
 
 def _circle_analysis(M12, M22, n_circle=720):
@@ -1161,7 +1172,7 @@ def _columns():
         "Ma_best": f, "cos_psi_best": f, "margin_achieved": f, "speed_ratio": f, "bistable": b,
         "other_stable": i, "Ma_stepout": f, "bistable_share": f, "stable_share": f,
         "Ma_stepout_pi2": f, "linear_dev": f, "linear_gaps": f, "linear_dev_bistable": f,
-        "robust_ratio": f, "conjecture_version": i,
+        "robust_ratio": f, "conjecture_version": i, "other_v_ax_ratio": f,
         "cos_psi_amplitude": f, "attained": b, "min_abs_cos_psi": f, "stable_arc": b,
         "design_seconds": f,
     }

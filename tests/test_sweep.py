@@ -222,15 +222,18 @@ def test_bistable_at_a_known_bistable_point():
     Ma, cp = 0.015 / (1 - sweep.BISTABLE_STEP), 0.01  # decided at 0.015
     b = solve_batch(ch, np.array([0.015]), np.array([cp]))
     assert b.stable_count[0] == 2
-    for k in np.nonzero(b.stable[0])[0]:
+    ks = np.nonzero(b.stable[0])[0]
+    for k, other in ((ks[0], ks[1]), (ks[1], ks[0])):
         opt = types.SimpleNamespace(Ma=Ma, cos_psi=cp, theta=b.theta[0, k], phi=b.phi[0, k])
-        assert sweep._bistable_at(ch, opt) == (True, 1)
+        bi, n, ratio = sweep._bistable_at(ch, opt)
+        assert (bi, n) == (True, 1)  # and the other's speed relative to this one's
+        assert ratio == pytest.approx(b.v_ax[0, other] / b.v_ax[0, k], rel=1e-9)
     single = solve_batch(ch, np.array([0.01]), np.array([0.0]))
     k = int(np.nonzero(single.stable[0])[0][0])
     assert single.stable_count[0] == 1
     opt = types.SimpleNamespace(Ma=0.01 / (1 - sweep.BISTABLE_STEP), cos_psi=0.0,
                                 theta=single.theta[0, k], phi=single.phi[0, k])
-    assert sweep._bistable_at(ch, opt) == (False, 0)
+    assert sweep._bistable_at(ch, opt) == (False, 0, None)
 
 
 @pytest.mark.slow
@@ -254,7 +257,7 @@ def test_bistable_flag_robust_at_the_step_out_fold():
     flags = {sweep._bistable_at(ch, types.SimpleNamespace(Ma=o.Ma * f, cos_psi=o.cos_psi + dc,
                                                           theta=o.theta, phi=o.phi))
              for dc in (-2e-6, 0.0, 2e-6) for f in (1 - 1e-6, 1.0, 1 + 1e-6)}
-    assert flags == {(row["bistable"], row["other_stable"])}
+    assert {f[:2] for f in flags} == {(row["bistable"], row["other_stable"])}
 
 
 # -- the parametric chart and solver (built once per process) ---------------------------------
@@ -324,7 +327,8 @@ def test_sweep_rows_same_with_per_swimmer_charts(monkeypatch):
     for a, b in zip(fast, slow):
         assert a["error"] == b["error"] == ""
         for k in ("v_ax_best", "Ma_best", "cos_psi_best", "bound_v_ax", "Ma_stepout",
-                  "Ma_stepout_pi2", "linear_dev", "robust_ratio", "min_abs_cos_psi"):
+                  "Ma_stepout_pi2", "linear_dev", "robust_ratio", "min_abs_cos_psi",
+                  "other_v_ax_ratio"):
             if b.get(k) is not None:
                 assert a[k] == pytest.approx(b[k], rel=1e-9, abs=1e-12), (a["family"], k)
         for k in ("bistable", "other_stable", "bistable_share", "stable_share", "attained"):
