@@ -1,29 +1,37 @@
 """Benchmarks of symswim.sweep: drag cost vs accuracy, per-design cost, Dask's per-task
-overhead, the speed-up from 1 to 2 workers, a sweep on a scheduler and workers started as
+overhead, the per-design cost with a chart and solver built per swimmer versus the per-process
+parametric ones, the speed-up from 1 to 2 workers, a sweep on a scheduler and workers started as
 separate processes on 127.0.0.1, and the estimate for 10^6 designs on a 100-node cluster.
 Prints its numbers (the machine is shared: every timing is under contention).
 
-    PYTHONPATH=$PWD python bench/bench_sweep.py [hydro] [design] [overhead] [speedup]
-                                                [speedup-shapes] [cluster] [estimate=DIR]
+    PYTHONPATH=$PWD python bench/bench_sweep.py [hydro] [design] [parametric] [overhead]
+                                                [speedup] [speedup-shapes] [cluster]
+                                                [estimate=DIR]
 """
 
 from __future__ import annotations
 
-import math
 import os
-import shutil
-import socket
-import subprocess
-import sys
-import tempfile
-import time
-from pathlib import Path
 
-import numpy as np
+# One BLAS/OpenMP thread, as in a Dask worker (its nanny sets these): the CPU times of the
+# serial parts are then comparable with a worker's, not inflated by idle BLAS threads spinning.
+for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
 
-from symswim import hydro, sweep
-from symswim.bound import speed_bound
-from symswim.shapes import Beads, Helix
+import math  # noqa: E402
+import shutil  # noqa: E402
+import socket  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from symswim import hydro, sweep  # noqa: E402
+from symswim.bound import speed_bound  # noqa: E402
+from symswim.shapes import Beads, Helix  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 A_GEOM = dict(helix_radius=0.7158, pitch=1.3789, arc_length=7.0566, section_radius=0.3343)
@@ -92,6 +100,72 @@ def design_cost():
         print(f"  {label}: {(time.perf_counter() - t) / 50 * 1e3:.2f} ms")
 
 
+def parametric_cost(n_shapes=8, n_random=40):
+    """Per-design CPU before/after the parametric chart: every design evaluated twice in
+    this process, with a ``Chart`` (CasADi Functions and an Ipopt solver built for each
+    swimmer, the old path) and with the per-process ``ParametricChart`` and solver, in
+    alternation; the drag solves are cached first, so the difference is the CasADi work."""
+    from symswim.chart import Chart, ParametricChart
+
+    print("== per-design cost: Chart per swimmer (before) vs parametric chart (after) ==")
+    spec = sweep.load_spec(ROOT / "problems/sweeps/atlas.toml")
+    ds = sweep.expand(spec)
+    hel = [d for d in ds if d["family"] == "helix"][::43][:n_shapes // 2]
+    clu = [d for d in ds if d["family"] == "cluster"][::29][:n_shapes // 2]
+    rnd = sweep.expand(sweep.parse_spec({"random": {"count": n_random, "seed": 9}}))
+    sweep.warm_up()
+    drag_cpu = []
+    for d in hel + clu:
+        c = time.process_time()
+        sweep._drag(d)
+        drag_cpu.append(time.process_time() - c)
+    print(f"  drag solves (cached for both paths): mean {np.mean(drag_cpu):.3f} CPU s")
+    for label, group in (("atlas helix", hel), ("atlas chain", clu), ("random matrix", rnd)):
+        cpu = {"Chart": [], "ParametricChart": []}
+        worst = 0.0
+        for d in group:
+            rows = {}
+            for cls in (Chart, ParametricChart):
+                sweep._chart = cls
+                c = time.process_time()
+                rows[cls.__name__] = sweep.evaluate_design(d)
+                cpu[cls.__name__].append(time.process_time() - c)
+            a, b = rows["Chart"], rows["ParametricChart"]
+            for k in ("v_ax_best", "bound_v_ax", "Ma_stepout", "linear_dev"):
+                if a.get(k) is not None and b.get(k) is not None and a[k] != 0:
+                    worst = max(worst, abs(a[k] - b[k]) / abs(a[k]))
+        before, after = np.mean(cpu["Chart"]), np.mean(cpu["ParametricChart"])
+        print(f"  {label:13s} ({len(group):2d}): CPU per design {before * 1e3:7.1f} ms -> "
+              f"{after * 1e3:7.1f} ms (saved {(before - after) * 1e3:6.1f} ms, "
+              f"{(1 - after / before) * 100:4.1f} %); largest relative difference of "
+              f"v_ax_best, bound, step-out, linearity: {worst:.1e}")
+    sweep._chart = ParametricChart
+    t = time.perf_counter()
+    for _ in range(20):
+        Chart(_swimmer_A())
+    t_chart = (time.perf_counter() - t) / 20
+    t = time.perf_counter()
+    for _ in range(20):
+        ParametricChart(_swimmer_A())
+    t_par = (time.perf_counter() - t) / 20
+    from symswim.optimise import _build_driving_solver
+    ch = Chart(_swimmer_A())
+    t = time.perf_counter()
+    for _ in range(10):
+        _build_driving_solver(ch)
+    t_sol = (time.perf_counter() - t) / 10
+    print(f"  building: Chart {t_chart * 1e3:.1f} ms, its Ipopt solver {t_sol * 1e3:.1f} ms; "
+          f"ParametricChart {t_par * 1e3:.2f} ms (the Functions and solver exist once per "
+          "process)")
+    print(f"  load average now: {os.getloadavg()}")
+
+
+def _swimmer_A():
+    from symswim.swimmer import load_swimmer
+
+    return load_swimmer("A")
+
+
 def _noop(x):
     return x
 
@@ -113,28 +187,54 @@ def overhead():
             del futs
 
 
-def _timed_sweep(spec, **kw):
-    d = Path(tempfile.mkdtemp(prefix="bench_sweep_"))
-    try:
-        t = time.perf_counter()
-        res = sweep.run_sweep(sweep.parse_spec(spec), d, **kw)
-        return time.perf_counter() - t, res
-    finally:
-        shutil.rmtree(d, ignore_errors=True)
-
-
 RANDOM = {"name": "bench-random", "chunk_size": 10, "random": {"count": 300, "seed": 11}}
 
 
+def _cpu_seconds():
+    return time.process_time()
+
+
+def _measured_sweep(spec, n_workers):
+    """One sweep on a fresh LocalCluster of ``n_workers``: wall time of the sweep (cluster
+    start excluded, printed separately) and the CPU seconds each worker process spent on it
+    (``process_time`` read on every worker with ``client.run`` before and after)."""
+    from distributed import Client, LocalCluster
+
+    t = time.perf_counter()
+    with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                      dashboard_address=":0", silence_logs=50) as cl, Client(cl) as c:
+        start = time.perf_counter() - t
+        c.run(sweep.warm_up)
+        cpu0 = c.run(_cpu_seconds)
+        d = Path(tempfile.mkdtemp(prefix="bench_sweep_"))
+        try:
+            t = time.perf_counter()
+            res = sweep.run_sweep(sweep.parse_spec(spec), d, client=c)
+            wall = time.perf_counter() - t
+        finally:
+            shutil.rmtree(d, ignore_errors=True)
+        cpu1 = c.run(_cpu_seconds)
+    cpu = [cpu1[w] - cpu0[w] for w in cpu0]
+    return start, wall, cpu, res
+
+
 def speedup(spec=None):
+    """Speed-up 1 -> 2 workers, with the CPU each worker got: on a shared machine the wall
+    time is (work) / (sum of the workers' CPU shares), so the shares say whether a second
+    worker gained a second core (speed-up ~2) or only split the same one (~1)."""
     spec = spec or RANDOM
     print(f"== speed-up, {len(sweep.expand(sweep.parse_spec(spec)))} designs of "
-          f"{spec['name']} (cluster start included) ==")
-    t1, r1 = _timed_sweep(spec, workers=1)
-    print(f"  1 worker : {t1:.1f} s  ({r1.message})")
-    t2, r2 = _timed_sweep(spec, workers=2)
-    print(f"  2 workers: {t2:.1f} s  ({r2.message})")
-    print(f"  speed-up {t1 / t2:.2f} (ideal 2 on an idle 2-core machine; shared here)")
+          f"{spec['name']} (cluster start excluded, workers warmed up) ==")
+    walls = {}
+    for n in (1, 2):
+        start, wall, cpu, res = _measured_sweep(spec, n)
+        walls[n] = wall
+        share = [x / wall for x in cpu]
+        print(f"  {n} worker(s): {wall:.1f} s (cluster start {start:.1f} s); worker CPU "
+              f"{' + '.join(f'{x:.1f}' for x in cpu)} = {sum(cpu):.1f} s, CPU share per worker "
+              f"{', '.join(f'{x:.2f}' for x in share)} (sum {sum(share):.2f}); {res.message}")
+    print(f"  speed-up {walls[1] / walls[2]:.2f} (ideal 2 on an idle 2-core machine; shared "
+          "here: the sum of the shares is what the machine gave)")
     print(f"  load average now: {os.getloadavg()}")
 
 
@@ -213,6 +313,8 @@ if __name__ == "__main__":
             hydro_cost()
         elif a == "design":
             design_cost()
+        elif a == "parametric":
+            parametric_cost()
         elif a == "overhead":
             overhead()
         elif a == "speedup":

@@ -19,10 +19,14 @@ the sweep.
 existing scheduler), and writes each completed chunk as one Parquet file (pyarrow, written to a
 temporary file in the output folder and renamed: a file is either complete or absent). Running
 the same specification on the same folder again resumes: designs whose ``design_id`` is already
-in a chunk file are skipped. Tasks carry only the design dictionaries; every CasADi object (the
-chart of a swimmer, its Ipopt solvers) is built in the worker process and kept in a per-process
-cache (:data:`_CACHE`), never pickled; the drag solve of a shape is cached per process too, so
-the magnetisations of one shape (``grid`` and ``list`` modes, chunked together) share it.
+in a chunk file are skipped. Tasks carry only the design dictionaries. The CasADi Functions of
+the chart and the Ipopt driving solver are built once per worker process, with the swimmer's
+numbers (the invariants of ``M22 [m]x`` and ``Ch = M12 M22^-1``, 38 numbers computed with
+numpy) as a CasADi parameter (:class:`symswim.chart.ParametricChart`,
+:func:`symswim.optimise.parametric_driving_solver`; module state of the worker, created lazily
+or by the :class:`WarmUp` plugin, never pickled): a design builds no CasADi graph. The drag
+solve of a shape is cached per process (:data:`_CACHE`), so the magnetisations of one shape
+(``grid`` and ``list`` modes, chunked together) share it.
 
 The family ``random`` (a ``[random]`` table with ``count`` and ``seed``) draws random mobility
 matrices instead of shapes: the test of the paper's conjecture (section 6) that with the optimal
@@ -60,7 +64,14 @@ __all__ = [
 ]
 
 #: Version of the evaluation: part of every design_id (bump when the meaning of a row changes).
+#: The ``random`` family keeps 2 (its rows are versioned by :data:`CONJECTURE_VERSION`).
 EVAL_VERSION = 2
+
+#: Version of the evaluation of shape designs (helix, cluster, mesh): 3 since their ``n*`` is
+#: :func:`symswim.bound.speed_bound` (all stationary points; version 2 used a grid and a
+#: pattern search that can miss narrow peaks) and ``bistable`` is decided just below the
+#: optimum (:func:`_bistable_at`); 4 with ``other_v_ax_ratio``.
+SHAPE_EVAL_VERSION = 4
 
 #: Version of the conjecture test of the ``random`` family (part of those design ids).
 CONJECTURE_VERSION = 2
@@ -183,80 +194,72 @@ def fibonacci_sphere(n: int) -> np.ndarray:
     return np.stack([r * np.cos(t), r * np.sin(t), z], -1)
 
 
-def parse_spec(data: Mapping[str, Any], *, where: str = "sweep spec",
-               base: Path | None = None) -> SweepSpec:
-    """Validate a specification mapping (the parsed TOML); errors are one-line
-    :class:`~symswim.errors.InputError`. ``base`` resolves relative mesh paths."""
-    if not isinstance(data, Mapping):
-        _fail(where, "the specification must be a table")
-    extra = sorted(set(data) - _TOP_KEYS)
-    if extra:
-        _fail(where, f"unknown key {extra[0]!r} (allowed: {', '.join(sorted(_TOP_KEYS))})")
-    name = data.get("name", "sweep")
-    if not isinstance(name, str):
-        _fail(where, "name must be a string")
-    chunk = _int(data.get("chunk_size", 4), "chunk_size", where)
-
-    helix = None
+def _parse_helix(data, where):
     h = _table(data, "helix", _HELIX_KEYS, where)
-    if h is not None:
-        w = where + " [helix]"
-        fixed = [k for k in ("arc_length", "volume", "axial_length") if k in h]
-        if len(fixed) != 1:
-            _fail(w, "give exactly one of arc_length (a list), volume or axial_length "
-                     f"(got {', '.join(fixed) or 'none'})")
-        helix = {"pitch": _numbers(h, "pitch", w), "helix_radius": _numbers(h, "helix_radius", w),
-                 "section_radius": _numbers(h, "section_radius", w),
-                 "arc_length": _numbers(h, "arc_length", w, required=False),
-                 "volume": None, "axial_length": None}
-        for k in ("volume", "axial_length"):
-            if k in h:
-                helix[k] = _number(h[k], k, w, positive=True)
+    if h is None:
+        return None
+    w = where + " [helix]"
+    fixed = [k for k in ("arc_length", "volume", "axial_length") if k in h]
+    if len(fixed) != 1:
+        _fail(w, "give exactly one of arc_length (a list), volume or axial_length "
+                 f"(got {', '.join(fixed) or 'none'})")
+    helix = {"pitch": _numbers(h, "pitch", w), "helix_radius": _numbers(h, "helix_radius", w),
+             "section_radius": _numbers(h, "section_radius", w),
+             "arc_length": _numbers(h, "arc_length", w, required=False),
+             "volume": None, "axial_length": None}
+    for k in ("volume", "axial_length"):
+        if k in h:
+            helix[k] = _number(h[k], k, w, positive=True)
+    return helix
 
-    clusters = None
+
+def _parse_clusters(data, where):
     c = _table(data, "clusters", _CLUSTER_KEYS, where)
-    if c is not None:
-        w = where + " [clusters]"
-        ang = _numbers(c, "angle_deg", w)
-        if any(not 0 < a <= 180 for a in ang):
-            _fail(w, "every angle_deg must be in (0, 180]")
-        beads = c.get("beads", [3])
-        beads = beads if isinstance(beads, list) else [beads]
-        if not beads:
-            _fail(w, "'beads' must be a non-empty list")
-        beads = [_int(b, "every entry of 'beads'", w, lowest=2) for b in beads]
-        dih = _numbers(c, "dihedral_deg", w, positive=False, required=False) or [180.0]
-        clusters = {"angle_deg": ang, "beads": beads, "dihedral_deg": dih,
-                    "bead_radius": _number(c.get("bead_radius", 1.0), "bead_radius", w,
-                                           positive=True)}
+    if c is None:
+        return None
+    w = where + " [clusters]"
+    ang = _numbers(c, "angle_deg", w)
+    if any(not 0 < a <= 180 for a in ang):
+        _fail(w, "every angle_deg must be in (0, 180]")
+    beads = c.get("beads", [3])
+    beads = beads if isinstance(beads, list) else [beads]
+    if not beads:
+        _fail(w, "'beads' must be a non-empty list")
+    beads = [_int(b, "every entry of 'beads'", w, lowest=2) for b in beads]
+    dih = _numbers(c, "dihedral_deg", w, positive=False, required=False) or [180.0]
+    return {"angle_deg": ang, "beads": beads, "dihedral_deg": dih,
+            "bead_radius": _number(c.get("bead_radius", 1.0), "bead_radius", w, positive=True)}
 
-    meshes = None
+
+def _parse_meshes(data, where, base):
     m = _table(data, "meshes", _MESH_KEYS, where)
-    if m is not None:
-        w = where + " [meshes]"
-        files = m.get("files")
-        if not (isinstance(files, list) and files and all(isinstance(f, str) for f in files)):
-            _fail(w, "'files' must be a non-empty list of paths")
-        paths, digests = [], []
-        for f in files:
-            p = Path(f) if base is None or Path(f).is_absolute() else base / f
-            if not p.is_file():
-                _fail(w, f"mesh file not found: {f}")
-            paths.append(str(p.resolve()))
-            digests.append(hashlib.sha1(p.read_bytes()).hexdigest()[:12])
-        meshes = {"files": paths, "digests": digests,
-                  "scale": _number(m.get("scale", 1.0), "scale", w, positive=True)}
+    if m is None:
+        return None
+    w = where + " [meshes]"
+    files = m.get("files")
+    if not (isinstance(files, list) and files and all(isinstance(f, str) for f in files)):
+        _fail(w, "'files' must be a non-empty list of paths")
+    paths, digests = [], []
+    for f in files:
+        p = Path(f) if base is None or Path(f).is_absolute() else base / f
+        if not p.is_file():
+            _fail(w, f"mesh file not found: {f}")
+        paths.append(str(p.resolve()))
+        digests.append(hashlib.sha1(p.read_bytes()).hexdigest()[:12])
+    return {"files": paths, "digests": digests,
+            "scale": _number(m.get("scale", 1.0), "scale", w, positive=True)}
 
-    rnd = None
+
+def _parse_random(data, where):
     r = _table(data, "random", _RANDOM_KEYS, where)
-    if r is not None:
-        w = where + " [random]"
-        rnd = {"count": _int(r.get("count", 0), "count", w),
-               "seed": _int(r.get("seed", 0), "seed", w, lowest=0)}
+    if r is None:
+        return None
+    w = where + " [random]"
+    return {"count": _int(r.get("count", 0), "count", w),
+            "seed": _int(r.get("seed", 0), "seed", w, lowest=0)}
 
-    if not any(x is not None for x in (helix, clusters, meshes, rnd)):
-        _fail(where, "no family: give [helix], [clusters], [meshes] or [random]")
 
+def _parse_magnetisation(data, where, has_random):
     mg = _table(data, "magnetisation", _MAG_KEYS, where) or {"mode": "optimal"}
     w = where + " [magnetisation]"
     mode = mg.get("mode", "optimal")
@@ -274,16 +277,22 @@ def parse_spec(data: Mapping[str, Any], *, where: str = "sweep spec",
         _fail(w, "'n' belongs to mode 'grid'")
     if mode != "list" and "directions" in mg:
         _fail(w, "'directions' belongs to mode 'list'")
-    if rnd is not None and mode != "optimal":
+    if has_random and mode != "optimal":
         _fail(w, "the [random] family uses the optimal magnetisation (mode = 'optimal')")
+    return {"mode": mode, "directions": dirs}
 
+
+def _parse_driving(data, where):
     dr = _table(data, "driving", _DRIVING_KEYS, where) or {}
     w = where + " [driving]"
     margin = _number(dr.get("margin", 0.0), "margin", w, nonneg=True)
     psi = dr.get("psi", "free")
     if psi not in ("free", "pi/2"):
         _fail(w, f"psi must be 'free' or 'pi/2', got {psi!r}")
+    return {"margin": margin, "psi": psi}
 
+
+def _parse_record(data, where):
     rc = _table(data, "record", _RECORD_KEYS, where) or {}
     w = where + " [record]"
     for k in ("stepout", "bistable_share", "linearity"):
@@ -293,17 +302,39 @@ def parse_spec(data: Mapping[str, Any], *, where: str = "sweep spec",
     if not (isinstance(grid, list) and len(grid) == 2):
         _fail(w, "share_grid must be [n_Ma, n_cos_psi]")
     grid = [_int(g, "share_grid entries", w, lowest=2) for g in grid]
-    record = {"stepout": rc.get("stepout", True), "bistable_share": rc.get("bistable_share", True),
-              "share_grid": grid, "linearity": rc.get("linearity", True),
-              "robustness_deg": _number(rc.get("robustness_deg", 0.0), "robustness_deg", w,
-                                        nonneg=True),
-              "robustness_samples": _int(rc.get("robustness_samples", 6),
-                                         "robustness_samples", w)}
+    return {"stepout": rc.get("stepout", True), "bistable_share": rc.get("bistable_share", True),
+            "share_grid": grid, "linearity": rc.get("linearity", True),
+            "robustness_deg": _number(rc.get("robustness_deg", 0.0), "robustness_deg", w,
+                                      nonneg=True),
+            "robustness_samples": _int(rc.get("robustness_samples", 6),
+                                       "robustness_samples", w)}
+
+
+def parse_spec(data: Mapping[str, Any], *, where: str = "sweep spec",
+               base: Path | None = None) -> SweepSpec:
+    """Validate a specification mapping (the parsed TOML); errors are one-line
+    :class:`~symswim.errors.InputError`. ``base`` resolves relative mesh paths. The tables
+    are checked in the order of the file format (``docs/sweep.md``), one step each."""
+    if not isinstance(data, Mapping):
+        _fail(where, "the specification must be a table")
+    extra = sorted(set(data) - _TOP_KEYS)
+    if extra:
+        _fail(where, f"unknown key {extra[0]!r} (allowed: {', '.join(sorted(_TOP_KEYS))})")
+    name = data.get("name", "sweep")
+    if not isinstance(name, str):
+        _fail(where, "name must be a string")
+    chunk = _int(data.get("chunk_size", 4), "chunk_size", where)
+    helix, clusters = _parse_helix(data, where), _parse_clusters(data, where)
+    meshes, rnd = _parse_meshes(data, where, base), _parse_random(data, where)
+    if not any(x is not None for x in (helix, clusters, meshes, rnd)):
+        _fail(where, "no family: give [helix], [clusters], [meshes] or [random]")
+    magnetisation = _parse_magnetisation(data, where, rnd is not None)
+    driving, record = _parse_driving(data, where), _parse_record(data, where)
     hy = _table(data, "hydro", _HYDRO_KEYS, where) or {}
     hydro = {"panels": _int(hy.get("panels", 300), "panels", where + " [hydro]", lowest=16)}
     return SweepSpec(name=name, chunk_size=chunk, helix=helix, clusters=clusters, meshes=meshes,
-                     random=rnd, magnetisation={"mode": mode, "directions": dirs},
-                     driving={"margin": margin, "psi": psi}, record=record, hydro=hydro)
+                     random=rnd, magnetisation=magnetisation, driving=driving, record=record,
+                     hydro=hydro)
 
 
 def load_spec(path) -> SweepSpec:
@@ -340,7 +371,7 @@ def design_id(design: Mapping[str, Any]) -> str:
     significant digits, keys sorted, ``design_id`` itself and the mesh path excluded; a mesh
     enters by the digest of its file), first 16 hex digits."""
     d = {k: v for k, v in design.items() if k not in ("design_id", "mesh")}
-    d["eval_version"] = EVAL_VERSION
+    d["eval_version"] = EVAL_VERSION if d.get("family") == "random" else SHAPE_EVAL_VERSION
     text = json.dumps(_canon(d), sort_keys=True, separators=(",", ":"))
     return hashlib.sha1(text.encode()).hexdigest()[:16]
 
@@ -406,9 +437,19 @@ def expand(spec: SweepSpec) -> list[dict]:
 # -------------------------------------------------------------------------------------------
 # the per-process cache (never pickled: module state of the worker process)
 # -------------------------------------------------------------------------------------------
-#: Per-process cache: ``("drag", shape key) -> Resistance``, ``("chart", key) -> Chart``.
+#: Per-process cache: ``("drag", shape key) -> Resistance``.
 _CACHE: dict = {}
 _CACHE_LIMIT = 64
+
+
+def _chart(swimmer):
+    """The chart of ``swimmer`` on the per-process parametric CasADi Functions and Ipopt
+    solver (:class:`~symswim.chart.ParametricChart`): no CasADi graph or solver is built per
+    design, only the 38 numbers of :func:`~symswim.chart.chart_parameters` (a
+    :class:`~symswim.chart.Chart` would build and compile its own, ~11 ms idle)."""
+    from .chart import ParametricChart
+
+    return ParametricChart(swimmer)
 
 
 def _cached(key, build):
@@ -602,30 +643,43 @@ def affine_linearity(chart, sign, *, n: int = 24) -> float:
 
 
 def _row_chart(c, i):
-    from .chart import Chart
     from .hydro import mobility_blocks
     from .swimmer import Swimmer
 
     D = np.reshape(c["drag"][i], (6, 6))
     _, M12, M22 = mobility_blocks(D[:3, :3], D[:3, 3:], D[3:, 3:])
-    return Chart(Swimmer.from_mobility(M12, M22, c["magnetisation"][i]))
+    return _chart(Swimmer.from_mobility(M12, M22, c["magnetisation"][i]))
 
 
-def _bistable_at(chart, opt) -> tuple[bool, int]:
-    """Other stable equilibria at the optimum's ``(Ma, cos psi)`` (besides the optimum)."""
+#: Relative step below the optimum's Mason number at which its bistability is decided.
+BISTABLE_STEP = 1e-3
+
+
+def _bistable_at(chart, opt) -> tuple[bool, int, float | None]:
+    """Other stable equilibria besides the optimum's, at ``(Ma (1 - BISTABLE_STEP), cos psi)``
+    of the optimum: the stable equilibrium nearest the optimum in the chart continues it,
+    every other stable one counts. Decided just below the optimum because with margin 0 the
+    optimum sits on the step-out fold, where the merging equilibria (and, at ``cos psi = 0``,
+    their mirror images, all with the same ``v_ax``) are neutrally stable and their computed
+    stability is rounding noise: at the fold itself 14 of the 343 atlas helices changed their
+    flag between two runs whose ``cos psi`` differed by 1e-6. Returns ``(bistable, count,
+    ratio)`` with ``ratio`` the smallest ``v_ax`` of the others over the continued optimum's
+    (1: as fast, e.g. the mirror branch; below 1 a slower trap; ``None`` when monostable)."""
     from .equilibria import solve_batch
 
-    b = solve_batch(chart, np.array([opt.Ma]), np.array([opt.cos_psi]))
-    th, ph, st = b.theta[0], b.phi[0], b.stable[0]
+    Ma = opt.Ma * (1 - BISTABLE_STEP)
+    b = solve_batch(chart, np.array([Ma]), np.array([opt.cos_psi]))
+    th, ph, st, v = b.theta[0], b.phi[0], b.stable[0], b.v_ax[0]
     d = np.abs(np.angle(np.exp(1j * (th - opt.theta)))) + np.abs(ph - opt.phi)
-    d = np.where(np.isfinite(d), d, np.inf)
+    d = np.where(np.isfinite(d) & st, d, np.inf)
     others = st.copy()
-    if np.any(np.isfinite(d)):
-        k = int(np.argmin(d))
-        if d[k] < 1e-4:
-            others[k] = False
+    if not np.any(np.isfinite(d)):
+        return bool(others.any()), int(others.sum()), None
+    k = int(np.argmin(d))
+    others[k] = False
     n = int(others.sum())
-    return n >= 1, n
+    ratio = float(np.min(v[others]) / v[k]) if n and v[k] != 0 else None
+    return n >= 1, n, ratio
 
 
 def _bistable_share(chart, grid):
@@ -644,7 +698,6 @@ def _robustness(sw, opt, deg, samples, sign, design):
     """Worst ratio, over ``samples`` magnetisations tilted by ``deg`` degrees (evenly around
     the cone about ``m``), of the fastest stable ``|v_ax|`` of the tilted swimmer (driving
     re-optimised with the same margin and psi) to the optimum's (0 if nothing is stable)."""
-    from .chart import Chart
     from .optimise import optimal_driving
 
     m = np.asarray(sw.magnetisation, float)
@@ -656,7 +709,7 @@ def _robustness(sw, opt, deg, samples, sign, design):
     for k in range(samples):
         a = 2 * math.pi * k / samples
         mk = math.cos(t) * m + math.sin(t) * (math.cos(a) * u + math.sin(a) * w)
-        ch = Chart(sw.with_magnetisation(mk))
+        ch = _chart(sw.with_magnetisation(mk))
         dr = optimal_driving(ch, margin=design["margin"],
                              cos_psi=0.0 if design["psi"] == "pi/2" else None,
                              grid=(121, 61), n_starts=3, n_random=1)
@@ -711,8 +764,6 @@ def evaluate_design(design: Mapping[str, Any]) -> dict:
 
 
 def _evaluate_shape(design):
-    from .bound import speed_bound
-    from .chart import Chart
     from .invariants import invariants
     from .swimmer import Swimmer
 
@@ -727,9 +778,9 @@ def _evaluate_shape(design):
     if not res.success:
         raise InputError(f"drag solve: {res.message}")
     base = Swimmer.from_drag(res.D11, res.D12, res.D22, [1.0, 0.0, 0.0], name="design")
-    bound = speed_bound(base.M12, base.M22)
-    out["bound_v_ax"] = abs(bound.f)
-    out["n_star"] = np.asarray(bound.n_star, float).tolist()
+    S = base.M22 @ base.M12
+    ns, out["bound_v_ax"] = n_star(0.5 * (S + S.T), base.M22)
+    out["n_star"] = ns.tolist()
     t_opt = time.perf_counter()
     if design["m_mode"] == "optimal":
         cc = conjecture_check(base.M12, base.M22, linearity=False)
@@ -753,7 +804,7 @@ def _evaluate_shape(design):
     bound = out["bound_v_ax"]
     for m in ms:
         sw = base.with_magnetisation(m)
-        ch = Chart(sw)
+        ch = _chart(sw)
         dr = _drive(ch, design)
         if dr.success and (best is None or better(dr, best[2])):
             best = (sw, ch, dr)
@@ -775,7 +826,7 @@ def _evaluate_shape(design):
                margin_achieved=float(o.margin_achieved),
                speed_ratio=abs(o.v_ax) / out["bound_v_ax"] if out["bound_v_ax"] > 0 else None)
     rec = {k[4:]: v for k, v in design.items() if k.startswith("rec_")}
-    out["bistable"], out["other_stable"] = _bistable_at(ch, o)
+    out["bistable"], out["other_stable"], out["other_v_ax_ratio"] = _bistable_at(ch, o)
     if rec.get("stepout", True):
         out["Ma_stepout"] = stepout_Ma(ch, o.cos_psi)
     if rec.get("bistable_share", True):
@@ -858,13 +909,20 @@ def _perp(n):
 def n_star(S, M22):
     """``n*`` maximising ``f(n) = |n . S n| / |M22 n|`` on the unit sphere (section 3.8) and
     ``f(n*)``, from the coupling part ``S = sym(M22 M12)``: :func:`symswim.bound.speed_bound`
-    (all stationary points; the peak of an ill-conditioned ``M22`` is narrower than any grid)."""
+    (all stationary points; the peak of an ill-conditioned ``M22`` is narrower than any grid),
+    computed once per process and matrix pair."""
     from .bound import speed_bound
 
     S = np.asarray(S, float)
     M22 = np.asarray(M22, float)
-    b = speed_bound(np.linalg.solve(M22, S), M22)  # speed_bound takes M12: sym(M22 M22^-1 S)
-    return b.n_star, abs(b.f)
+
+    def build():  # speed_bound takes M12: sym(M22 M22^-1 S) = S
+        b = speed_bound(np.linalg.solve(M22, S), M22)
+        return np.asarray(b.n_star, float), abs(b.f)
+    # cached per process: a shape design asks three times (its row, conjecture_check and the
+    # candidate magnetisations) for the same matrices
+    ns, f = _cached(("n_star", S.tobytes(), M22.tobytes()), build)
+    return ns.copy(), f
 
 
 def _circle_analysis(M12, M22, n_circle=720):
@@ -912,7 +970,6 @@ def conjecture_check(M12, M22, *, n_circle: int = 720, n_Ma: int = 24, tol: floa
     Part 2 (linear ``v_ax(Ma)`` up to step-out at ``psi = pi/2``): for the attaining ``m`` with
     the smallest ``|cos psi|``, :func:`symswim.equilibria.solve_batch` along ``cos psi = 0``.
     """
-    from .chart import Chart
     from .swimmer import Swimmer
 
     c = _circle_analysis(np.asarray(M12, float), np.asarray(M22, float), n_circle)
@@ -948,7 +1005,7 @@ def conjecture_check(M12, M22, *, n_circle: int = 720, n_Ma: int = 24, tol: floa
                                float(cands[k]), stable_arc, math.nan, math.nan, math.nan,
                                m.tolist(), math.nan)
     sw = Swimmer.from_mobility(M12, M22, m, name="random")
-    so, dev, gaps, devb = _linearity(Chart(sw), c["sign"], n=n_Ma)
+    so, dev, gaps, devb = _linearity(_chart(sw), c["sign"], n=n_Ma)
     return ConjectureCheck(True, "", c["v_star"], c["Ma_star"], c["amp"], True,
                            float(cands[k]), stable_arc, so, dev, gaps, m.tolist(), devb)
 
@@ -1115,7 +1172,7 @@ def _columns():
         "Ma_best": f, "cos_psi_best": f, "margin_achieved": f, "speed_ratio": f, "bistable": b,
         "other_stable": i, "Ma_stepout": f, "bistable_share": f, "stable_share": f,
         "Ma_stepout_pi2": f, "linear_dev": f, "linear_gaps": f, "linear_dev_bistable": f,
-        "robust_ratio": f, "conjecture_version": i,
+        "robust_ratio": f, "conjecture_version": i, "other_v_ax_ratio": f,
         "cos_psi_amplitude": f, "attained": b, "min_abs_cos_psi": f, "stable_arc": b,
         "design_seconds": f,
     }
@@ -1194,16 +1251,19 @@ def read_results(out):
 # the engine
 # -------------------------------------------------------------------------------------------
 def warm_up() -> float:
-    """Import the numerical modules and build (and cache) one chart with its driving solver in
-    this process, so that the first task of a worker does not pay for them; returns the
-    seconds spent. Run on every worker by :class:`WarmUp`."""
+    """Import the numerical modules and build the per-process parametric chart Functions and
+    driving solver (:func:`~symswim.chart.parametric_functions`,
+    :func:`~symswim.optimise.parametric_driving_solver`), then run one driving optimisation
+    on swimmer A so that the mapped Functions of the usual grid sizes exist: the first task of
+    a worker does not pay for them. Returns the seconds spent. Run on every worker by
+    :class:`WarmUp`."""
     t0 = time.perf_counter()
-    from . import chart, equilibria, hydro, optimise, shapes  # noqa: F401
-    from .optimise import _driving_solver
+    from . import equilibria, hydro, shapes  # noqa: F401
+    from .optimise import parametric_driving_solver
     from .swimmer import load_swimmer
 
-    ch = _cached(("chart", "A"), lambda: chart.Chart(load_swimmer("A")))
-    _driving_solver(ch)
+    parametric_driving_solver()
+    _drive(_chart(load_swimmer("A")), {"psi": "free", "margin": 0.0})
     return time.perf_counter() - t0
 
 
@@ -1310,6 +1370,86 @@ def _chunks(designs, size):
     return out
 
 
+def _prepare_out(out: Path) -> None:
+    """Create the output folder, check that it is writable, delete the temporaries a killed
+    client left."""
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out} exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / f".probe.{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise InputError(f"cannot write to {out}: {exc.strerror}") from None
+    for stale in out.glob(".part-*.tmp"):  # left by a killed client
+        stale.unlink(missing_ok=True)
+
+
+def _connect(scheduler, workers):
+    """A client on an existing scheduler (waiting up to 60 s for its first worker), or on a
+    new :class:`~distributed.LocalCluster` of single-threaded worker processes."""
+    from distributed import Client, LocalCluster
+
+    if scheduler is None:
+        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                               processes=True, dashboard_address=":0", silence_logs=50)
+        return Client(cluster)
+    try:
+        client = Client(scheduler, timeout="20s")
+    except OSError as exc:
+        raise InputError(f"cannot connect to the Dask scheduler {scheduler}: "
+                         f"{' '.join(str(exc).split())[:200]}") from None
+    try:
+        client.wait_for_workers(1, timeout=60)
+    except TimeoutError:
+        client.close()
+        raise InputError(f"no Dask worker connected to {scheduler} within 60 s") from None
+    return client
+
+
+def _close(client) -> None:
+    cluster = getattr(client, "cluster", None)
+    client.close()
+    if cluster is not None:
+        cluster.close()
+
+
+def _register_warm_up(client) -> None:
+    try:
+        from distributed import WorkerPlugin
+
+        client.register_plugin(type("SymswimWarmUp", (WarmUp, WorkerPlugin), {})())
+    except Exception:  # noqa: BLE001 - a warm-up is an optimisation, never fatal
+        pass
+
+
+def _gather_chunks(client, chunks, out: Path, retries: int, bar) -> dict:
+    """Submit one task per chunk and write each completed chunk as it arrives; the counts
+    ``computed``, ``failed`` (designs with an error), ``lost`` (chunks whose task failed after
+    its retries) and the summed worker ``seconds``."""
+    from distributed import as_completed
+
+    futs = [client.submit(run_chunk, ch, retries=retries, pure=False,
+                          key=f"chunk-{ch[0]['design_id']}-{len(ch)}") for ch in chunks]
+    tally = {"computed": 0, "failed": 0, "lost": 0, "seconds": 0.0}
+    for fut in as_completed(futs):
+        try:
+            rows = fut.result()
+        except Exception:  # the task failed after its retries (e.g. KilledWorker)
+            tally["lost"] += 1
+            fut.release()
+            continue
+        _write_chunk(out, rows)
+        tally["computed"] += len(rows)
+        tally["failed"] += sum(1 for r in rows if r["error"])
+        tally["seconds"] += sum(r["seconds"] for r in rows)
+        bar.advance(len(rows))
+        fut.release()
+    bar.advance(0, final=True)
+    return tally
+
+
 def run_sweep(spec: SweepSpec, out, *, workers: int | None = None, scheduler: str | None = None,
               progress: bool | None = None, retries: int = 3, client=None) -> SweepResult:
     """Evaluate every design of ``spec`` not yet stored in ``out`` on a Dask cluster.
@@ -1331,88 +1471,33 @@ def run_sweep(spec: SweepSpec, out, *, workers: int | None = None, scheduler: st
         Use this client (tests, notebooks).
     """
     out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out} exists and is not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / f".probe.{os.getpid()}"
-        probe.write_bytes(b"")
-        probe.unlink()
-    except OSError as exc:
-        raise InputError(f"cannot write to {out}: {exc.strerror}") from None
-    for stale in out.glob(".part-*.tmp"):  # left by a killed client
-        stale.unlink(missing_ok=True)
+    _prepare_out(out)
     t0 = time.perf_counter()
     designs = expand(spec)
     have = done_ids(out)
     todo = [d for d in designs if d["design_id"] not in have]
     chunks = _chunks(todo, spec.chunk_size)
-    stats = {"chunk_size": spec.chunk_size}
-    computed = failed = lost = 0
-    worker_seconds = 0.0
-    own = None
+    tally = {"computed": 0, "failed": 0, "lost": 0, "seconds": 0.0}
     n_workers = 0
     if chunks:
-        from distributed import Client, LocalCluster, as_completed
-
-        if client is None:
-            if scheduler is not None:
-                try:
-                    own = client = Client(scheduler, timeout="20s")
-                except OSError as exc:
-                    raise InputError(f"cannot connect to the Dask scheduler {scheduler}: "
-                                     f"{' '.join(str(exc).split())[:200]}") from None
-            else:
-                nw = workers or os.cpu_count() or 1
-                cluster = LocalCluster(n_workers=nw, threads_per_worker=1, processes=True,
-                                       dashboard_address=":0", silence_logs=50)
-                own = client = Client(cluster)
+        own = _connect(scheduler, workers) if client is None else None
+        client = client if own is None else own
         try:
-            if scheduler is not None:  # an existing cluster: wait for its first worker
-                try:
-                    client.wait_for_workers(1, timeout=60)
-                except TimeoutError:
-                    raise InputError(f"no Dask worker connected to {scheduler} within "
-                                     "60 s") from None
             n_workers = len(client.scheduler_info()["workers"])
-            try:
-                from distributed import WorkerPlugin
-
-                plugin = type("SymswimWarmUp", (WarmUp, WorkerPlugin), {})()
-                client.register_plugin(plugin)
-            except Exception:  # noqa: BLE001 - a warm-up is an optimisation, never fatal
-                pass
-            futs = [client.submit(run_chunk, ch, retries=retries, pure=False,
-                                  key=f"chunk-{ch[0]['design_id']}-{len(ch)}")
-                    for ch in chunks]
-            bar = _Bar(len(todo), f"sweep {spec.name}", progress)
-            for fut in as_completed(futs):
-                try:
-                    rows = fut.result()
-                except Exception:  # the task failed after its retries (e.g. KilledWorker)
-                    lost += 1
-                    fut.release()
-                    continue
-                _write_chunk(out, rows)
-                computed += len(rows)
-                failed += sum(1 for r in rows if r["error"])
-                worker_seconds += sum(r["seconds"] for r in rows)
-                bar.advance(len(rows))
-                fut.release()
-            bar.advance(0, final=True)
+            _register_warm_up(client)
+            tally = _gather_chunks(client, chunks, out, retries,
+                                   _Bar(len(todo), f"sweep {spec.name}", progress))
         finally:
             if own is not None:
-                cluster = getattr(own, "cluster", None)
-                own.close()
-                if cluster is not None:
-                    cluster.close()
+                _close(own)
     seconds = time.perf_counter() - t0
-    stats.update(design_seconds_mean=worker_seconds / computed if computed else math.nan,
-                 rate=computed / seconds if seconds > 0 else math.nan)
-    ok = lost == 0
+    computed, failed, lost = tally["computed"], tally["failed"], tally["lost"]
+    stats = {"chunk_size": spec.chunk_size,
+             "design_seconds_mean": tally["seconds"] / computed if computed else math.nan,
+             "rate": computed / seconds if seconds > 0 else math.nan}
     msg = (f"{len(designs)} designs: {len(designs) - len(todo)} already stored, {computed} "
            f"computed ({failed} with an error) in {seconds:.1f} s")
     if lost:
         msg += f"; {lost} chunk(s) lost after {retries} retries (re-run to retry them)"
-    return SweepResult(ok, msg, out, len(designs), len(designs) - len(todo), computed, failed,
-                       lost, seconds, n_workers, stats)
+    return SweepResult(lost == 0, msg, out, len(designs), len(designs) - len(todo), computed,
+                       failed, lost, seconds, n_workers, stats)

@@ -28,7 +28,8 @@ SUMMARY_COLUMNS = ("design_id", "family", "pitch", "helix_radius", "arc_length",
                    "section_radius", "angle_deg", "beads", "dihedral_deg", "m_mode", "m_index",
                    "margin", "psi", "hydro_panels", "drag_error", "sigma1", "sigma2",
                    "bound_v_ax", "v_ax_best", "Ma_best", "cos_psi_best", "margin_achieved",
-                   "speed_ratio", "bistable", "Ma_stepout", "bistable_share", "stable_share",
+                   "speed_ratio", "bistable", "other_v_ax_ratio", "Ma_stepout",
+                   "bistable_share", "stable_share",
                    "Ma_stepout_pi2", "linear_dev", "linear_gaps", "linear_dev_bistable",
                    "min_abs_cos_psi",
                    "cos_psi_amplitude", "robust_ratio", "seconds", "error")
@@ -366,26 +367,26 @@ def conjecture_markdown(summary, *, title="The paper's conjecture") -> str:
     return "\n".join(lines)
 
 
-def write_conjecture(table, out, *, verify: int = 3, name="conjecture") -> list:
+def write_conjecture(table, summary, out, *, name="conjecture") -> list:
     """``{name}.md`` and ``{name}.png`` for the rows of ``table`` with the conjecture's
-    quantities (random mobility matrices or shapes with the optimal magnetisation)."""
-    from ..sweep import conjecture_summary
-
+    quantities (random mobility matrices or shapes with the optimal magnetisation) and their
+    computed verdict ``summary`` (:func:`symswim.sweep.conjecture_summary`)."""
     out = Path(out)
-    summ = conjecture_summary(table, verify=verify)
-    _atomic_text(out / f"{name}.md", conjecture_markdown(summ))
+    _atomic_text(out / f"{name}.md", conjecture_markdown(summary))
     fig = plot_conjecture(table, out / f"{name}.png")
     style.pyplot().close(fig)
     return [out / f"{name}.md", out / f"{name}.png"]
 
 
-def write_atlas(table, out, *, top: int = 10, verify: int = 3) -> list:
-    """Every atlas file into the folder ``out``; returns their paths."""
+def write_atlas(table, out, *, top: int = 10, summary=None) -> list:
+    """Every atlas file into the folder ``out``; returns their paths. ``summary``: the
+    conjecture's verdict over the rows (:func:`symswim.sweep.conjecture_summary`), written
+    when given."""
     out = Path(out)
     files = []
     c = _cols(table)
-    if any(a is not None for a in c.get("attained", [])):
-        files += write_conjecture(table, out, verify=verify)
+    if summary is not None:
+        files += write_conjecture(table, summary, out)
     shapes = any(f != "random" for f in c["family"])
     if shapes:
         for name, fn in (("atlas_speed_pitch_radius.png", plot_speed_map),
