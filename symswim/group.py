@@ -1356,11 +1356,236 @@ def _guess_from(baseline_control, N):
     return h, np.repeat(Ma, counts), np.repeat(cp, counts)
 
 
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
+class SteerProblem:
+    """The data of one steering problem, checked (group units).
+
+    ``X`` targets, ``q0`` (n, 4) start orientations, ``z0`` start positions, ``start`` the
+    start driving, ``Ma_bounds`` / ``cos_psi_bounds`` the control's box, ``tol``."""
+
+    X: np.ndarray
+    q0: np.ndarray
+    z0: np.ndarray
+    start: tuple
+    Ma_bounds: tuple
+    cos_psi_bounds: tuple
+    tol: float
+
+
+def steer_problem(group: Group, targets, *, q0=None, z0=None, start=None, tol: float = 0.5,
+                  Ma_bounds=None, cos_psi_bounds=(-1.0, 1.0)) -> SteerProblem:
+    """Check the inputs of a steering problem and fill in the defaults (start orientations
+    from :func:`start_states` at :func:`default_start`, positions 0, ``Ma`` up to the
+    largest ``sigma1_i / r_i``)."""
+    n = len(group)
+    X = np.asarray(targets, dtype=float).reshape(-1)
+    if X.size != n or not np.all(np.isfinite(X)):
+        raise InputError(f"--targets must be {n} finite numbers (one per swimmer)")
+    if not (tol > 0 and math.isfinite(tol)):
+        raise InputError(f"--tol must be > 0, got {tol}")
+    start = default_start(group) if start is None else (float(start[0]), float(start[1]))
+    if not (start[0] > 0 and -1 < start[1] < 1):
+        raise InputError("the start driving needs Ma > 0 and -1 < cos psi < 1")
+    q0 = start_states(group, Ma=start[0], cos_psi=start[1]) if q0 is None else np.asarray(
+        q0, dtype=float).reshape(n, 4)
+    z0 = np.zeros(n) if z0 is None else np.asarray(z0, dtype=float).reshape(n)
+    lo, hi = (0.0, float(group.sigma1_ref().max())) if Ma_bounds is None else map(float,
+                                                                                Ma_bounds)
+    clo, chi = map(float, cos_psi_bounds)
+    if not (0 <= lo < hi) or not (-1 <= clo < chi <= 1):
+        raise InputError("bounds must be increasing, Ma >= 0 and cos psi in [-1, 1]")
+    return SteerProblem(X=X, q0=q0, z0=z0, start=start, Ma_bounds=(lo, hi),
+                        cos_psi_bounds=(clo, chi), tol=float(tol))
+
+
+def steer_baselines(group: Group, prob: SteerProblem, kinds=("stepout", "selective")) -> dict:
+    """The time-allocation baselines (:func:`time_allocation`) of a steering problem."""
+    return {kind: time_allocation(group, prob.X, prob.q0, kind=kind, z0=prob.z0, tol=prob.tol,
+                                  Ma_bounds=prob.Ma_bounds, cos_psi_bounds=prob.cos_psi_bounds)
+            for kind in kinds}
+
+
+def _pick_baselines(bases: dict):
+    """``(best, init)``: the best verified baseline and the best verified one that keeps the
+    sense of rotation (the OCP's initial guess)."""
+    good = [b for b in bases.values() if b.success]
+    init = [b for b in good if not b.reverses]
+    if not init:
+        raise SolverError("no baseline with the fixed sense of rotation reaches the targets ("
+                          + "; ".join(f"{k}: {b.message}" for k, b in bases.items()) + ")")
+    return min(good, key=lambda b: b.T), min(init, key=lambda b: b.T)
+
+
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
+class _Mesh:
+    """The collocation mesh: ``N`` intervals of ``n_e`` elements, Radau ``degree``; ``hs``
+    the scale of the interval durations, ``zs`` of the positions; ``per`` the number of
+    state variables of one swimmer; ``offset`` of the first state variable."""
+
+    N: int
+    n_e: int
+    degree: int
+    hs: float
+    zs: float
+    h_max: float
+
+    @property
+    def E(self) -> int:
+        return self.N * self.n_e
+
+    @property
+    def per(self) -> int:
+        return 5 * (self.E + 1) + 5 * self.degree * self.E
+
+    @property
+    def offset(self) -> int:
+        return 3 * self.N + 3 * self.E
+
+
+def _collocation_nlp(group: Group, mesh: _Mesh, Ma_hi: float, objective_scale: float):
+    """The NLP ``{x, f, g}`` of the steering OCP: variables ``[h/hs, Ma/Ma_hi, cos psi]``
+    (``N`` each), per-element control copies (``3 E``), then every swimmer's boundary and
+    collocation states; all constraints are equalities."""
+    import casadi as ca
+
+    N, E, n_e, d = mesh.N, mesh.E, mesh.n_e, mesh.degree
+    H, U, C = ca.MX.sym("h", N), ca.MX.sym("Ma", N), ca.MX.sym("cp", N)
+    S = ca.MX.sym("S", len(group) * mesh.per)
+    # per-element copies of the controls, chained within each interval: keeps the KKT matrix
+    # banded (each element coupled directly to all of its interval's controls makes MUMPS
+    # fill in badly for long horizons)
+    PE = ca.MX.sym("PE", 3 * E)
+    Pe = ca.reshape(PE, 3, E)
+    rows = ca.vertcat(ca.reshape(U * Ma_hi, 1, N), ca.reshape(C, 1, N),
+                      ca.reshape(H * (mesh.hs / n_e), 1, N))
+    g = [ca.reshape(Pe[:, [k * n_e for k in range(N)]] - rows, -1, 1)]
+    chain = [e for e in range(1, E) if e % n_e]
+    if chain:
+        g.append(ca.reshape(Pe[:, chain] - Pe[:, [e - 1 for e in chain]], -1, 1))
+    for i, m in enumerate(group.members):
+        Si = S[i * mesh.per:(i + 1) * mesh.per]
+        XB = ca.reshape(Si[:5 * (E + 1)], 5, E + 1)
+        XC = ca.reshape(Si[5 * (E + 1):], 5 * d, E)
+        F = _element_function(m, d, mesh.zs).map(E)
+        res, xend = F(XB[:, :E], XC, Pe[0, :], Pe[1, :], Pe[2, :])
+        g.append(ca.reshape(res, -1, 1))
+        g.append(ca.reshape(xend - XB[:, 1:], -1, 1))
+    return {"x": ca.vertcat(H, U, C, PE, S), "f": objective_scale * ca.sum1(H) / N,
+            "g": ca.vertcat(*g)}
+
+
+def _collocation_bounds(group, prob: SteerProblem, mesh: _Mesh, inner_tol: float):
+    """Variable bounds: the control box, ``0 <= h <= h_max``, the start states fixed and
+    the end positions within ``inner_tol tol`` of the targets."""
+    N, E, n = mesh.N, mesh.E, len(group)
+    lo, hi = prob.Ma_bounds
+    clo, chi = prob.cos_psi_bounds
+    lbw = np.concatenate([np.zeros(N), np.full(N, lo / hi), np.full(N, clo),
+                          np.tile([lo, clo, 0.0], E), np.full(n * mesh.per, -np.inf)])
+    ubw = np.concatenate([np.full(N, mesh.h_max / mesh.hs), np.ones(N), np.full(N, chi),
+                          np.tile([hi, chi, mesh.h_max / mesh.n_e], E),
+                          np.full(n * mesh.per, np.inf)])
+    for i in range(n):
+        off = mesh.offset + i * mesh.per
+        lbw[off:off + 4] = ubw[off:off + 4] = prob.q0[i]
+        lbw[off + 4] = ubw[off + 4] = prob.z0[i] / mesh.zs
+        lbw[off + 5 * E + 4] = (prob.X[i] - inner_tol * prob.tol) / mesh.zs
+        ubw[off + 5 * E + 4] = (prob.X[i] + inner_tol * prob.tol) / mesh.zs
+    return lbw, ubw
+
+
+def _collocation_guess(group, prob: SteerProblem, mesh: _Mesh, h0, Ma0, cp0):
+    """The initial guess: the control ``(h0, Ma0, cp0)`` simulated at the element boundaries
+    and collocation points (:func:`simulate_group`)."""
+    tau, _, _ = radau_coefficients(mesh.degree)
+    n_e, E = mesh.n_e, mesh.E
+    t_el = np.concatenate([[0.0], np.cumsum(np.repeat(h0 / n_e, n_e))])
+    t_pts = t_el[:-1, None] + np.diff(t_el)[:, None] * tau[None, 1:]
+    t_all = np.unique(np.concatenate([t_el, t_pts.ravel()]))
+    sim = simulate_group(group, np.concatenate([[0.0], np.cumsum(h0)]), Ma0, cp0, prob.q0,
+                         z0=prob.z0, t_eval=t_all, rtol=1e-8, atol=1e-10)
+    T0 = float(np.sum(h0))
+    pe0 = np.stack([np.repeat(Ma0, n_e), np.repeat(cp0, n_e), np.repeat(h0 / n_e, n_e)])
+    w0 = [h0 / mesh.hs, Ma0 / prob.Ma_bounds[1], cp0, pe0.reshape(-1, order="F")]
+    for i in range(len(group)):
+        Y = np.vstack([sim.q[i].T, sim.z[i][None, :] / mesh.zs])  # (5, len(t_all))
+        idx = np.minimum(np.searchsorted(sim.t, np.concatenate([t_el, t_pts.ravel()])
+                                         - 1e-9 * T0), sim.t.size - 1)
+        XB0 = Y[:, idx[:E + 1]]
+        XC0 = Y[:, idx[E + 1:]].reshape(5, E, mesh.degree).transpose(2, 0, 1).reshape(
+            5 * mesh.degree, E)
+        w0 += [XB0.reshape(-1, order="F"), XC0.reshape(-1, order="F")]
+    return np.concatenate(w0)
+
+
+def _ipopt_options(max_iter, verbose):
+    """Ipopt's options for the steering OCP. No "acceptable" early stop: with the durations'
+    gradient small the dual infeasibility sat below the acceptable tolerance for ten
+    iterations while the heavily regularised steps had barely moved, and Ipopt returned
+    the baseline (T = 5219 vs 5220 in the full reproduce run)."""
+    return {"print_time": bool(verbose), "ipopt.print_level": 5 if verbose else 0,
+            "ipopt.sb": "yes", "ipopt.max_iter": int(max_iter), "ipopt.tol": 1e-7,
+            "ipopt.acceptable_iter": 0, "ipopt.mumps_mem_percent": 4000,
+            "ipopt.mu_init": 1e-3, "ipopt.bound_push": 1e-6, "ipopt.bound_frac": 1e-6}
+
+
+_IPOPT_OK = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+def _decode(wopt, group, prob, mesh):
+    """``(t, Ma, cos_psi, x_ocp)`` from the NLP's variables (zero-length intervals
+    dropped)."""
+    N, E = mesh.N, mesh.E
+    lo, hi = prob.Ma_bounds
+    h = wopt[:N] * mesh.hs
+    Ma = np.clip(wopt[N:2 * N] * hi, lo, hi)
+    cp = np.clip(wopt[2 * N:3 * N], *prob.cos_psi_bounds)
+    x_ocp = np.array([wopt[mesh.offset + i * mesh.per + 5 * E + 4] * mesh.zs
+                      for i in range(len(group))])
+    keep = h > 1e-9 * mesh.hs
+    if not np.any(keep):
+        raise SolverError("the steering OCP returned a zero-length control")
+    return np.concatenate([[0.0], np.cumsum(h[keep])]), Ma[keep], cp[keep], x_ocp
+
+
+def _verify(group, prob, t, Ma, cp):
+    """Independent simulation (adaptive Dormand–Prince, rtol 1e-10): ``(verified,
+    x_final)``."""
+    ver = simulate_group(group, t, Ma, cp, prob.q0, z0=prob.z0, t_eval=t[-1:], rtol=1e-10,
+                         atol=1e-12)
+    return bool(ver.success and np.max(np.abs(ver.z_final - prob.X)) <= prob.tol), ver.z_final
+
+
+def _solve_collocation(solver, w0, bounds, group, prob, mesh, restarts):
+    """Ipopt, restarted from its last iterate (fresh barrier) up to ``restarts`` times when it
+    stops on an error; every attempt is decoded and verified, the shortest verified one is
+    kept (else the last). Returns ``(attempt, status, iterations, seconds)``."""
+    lbw, ubw = bounds
+    ng = solver.size_out("g")[0]
+    best, its, tic = None, 0, time.perf_counter()
+    x0 = np.clip(w0, lbw, ubw)
+    for _ in range(int(restarts) + 1):
+        sol = solver(x0=x0, lbx=lbw, ubx=ubw, lbg=np.zeros(ng), ubg=np.zeros(ng))
+        st = solver.stats()
+        its += int(st.get("iter_count", 0))
+        x0 = np.asarray(sol["x"]).reshape(-1)
+        t, Ma, cp, x_ocp = _decode(x0, group, prob, mesh)
+        ver, xf = _verify(group, prob, t, Ma, cp)
+        att = dict(t=t, Ma=Ma, cos_psi=cp, x_ocp=x_ocp, verified=ver, x_final=xf,
+                   status=str(st.get("return_status")))
+        if best is None or (ver, -t[-1]) > (best["verified"], -best["t"][-1]):
+            best = att
+        if att["status"] in _IPOPT_OK or att["status"] == "Maximum_Iterations_Exceeded":
+            break
+    return best, its, time.perf_counter() - tic
+
+
 def steer(group: Group, targets, *, q0=None, z0=None, start=None, tol: float = 0.5,
           Ma_bounds=None, cos_psi_bounds=(-1.0, 1.0), N: int = 6, max_iter: int = 200,
           baselines: Sequence[str] = ("stepout", "selective"), h_max_factor: float = 1.5,
           element_rate: float = 3.0, degree: int = 3, inner_tol: float = 0.6,
-          objective_scale: float = 1e-2, verbose: bool = False) -> SteerResult:
+          objective_scale: float = 1.0, restarts: int = 1, verbose: bool = False,
+          ipopt_options=None) -> SteerResult:
     """Minimum-time steering of every swimmer to its own axial target.
 
     Parameters
@@ -1381,6 +1606,11 @@ def steer(group: Group, targets, *, q0=None, z0=None, start=None, tol: float = 0
         Control intervals, each with its own free duration ``h_k >= 0``.
     inner_tol : float
         The OCP aims at ``inner_tol * tol`` (a margin for the verification).
+    objective_scale : float
+        The objective is ``objective_scale * sum(h_k) / T0`` (1 at the initial guess).
+    restarts : int
+        Re-solves from Ipopt's last iterate when it stops on an error (e.g. a failed step
+        computation after heavy Hessian regularisation).
 
     Method
     ------
@@ -1398,147 +1628,39 @@ def steer(group: Group, targets, *, q0=None, z0=None, start=None, tol: float = 0
     """
     import casadi as ca
 
-    n = len(group)
-    X = np.asarray(targets, dtype=float).reshape(-1)
-    if X.size != n or not np.all(np.isfinite(X)):
-        raise InputError(f"--targets must be {n} finite numbers (one per swimmer)")
-    if not (tol > 0 and math.isfinite(tol)):
-        raise InputError(f"--tol must be > 0, got {tol}")
     if int(N) < 1:
         raise InputError("N must be >= 1")
-    start = default_start(group) if start is None else (float(start[0]), float(start[1]))
-    if not (start[0] > 0 and -1 < start[1] < 1):
-        raise InputError("the start driving needs Ma > 0 and -1 < cos psi < 1")
-    q0 = start_states(group, Ma=start[0], cos_psi=start[1]) if q0 is None else np.asarray(
-        q0, dtype=float).reshape(n, 4)
-    z0 = np.zeros(n) if z0 is None else np.asarray(z0, dtype=float).reshape(n)
-    s1 = group.sigma1_ref()
-    lo, hi = (0.0, float(s1.max())) if Ma_bounds is None else map(float, Ma_bounds)
-    clo, chi = map(float, cos_psi_bounds)
-    if not (0 <= lo < hi) or not (-1 <= clo < chi <= 1):
-        raise InputError("bounds must be increasing, Ma >= 0 and cos psi in [-1, 1]")
-    bases = {}
-    for kind in baselines:
-        bases[kind] = time_allocation(group, X, q0, kind=kind, z0=z0, tol=tol,
-                                      Ma_bounds=(lo, hi), cos_psi_bounds=(clo, chi))
-    good = [b for b in bases.values() if b.success]
-    init = [b for b in good if not b.reverses]
-    if not init:
-        raise SolverError("no baseline with the fixed sense of rotation reaches the targets ("
-                          + "; ".join(f"{k}: {b.message}" for k, b in bases.items()) + ")")
-    best = min(good, key=lambda b: b.T)
+    prob = steer_problem(group, targets, q0=q0, z0=z0, start=start, tol=tol,
+                         Ma_bounds=Ma_bounds, cos_psi_bounds=cos_psi_bounds)
+    bases = steer_baselines(group, prob, baselines)
+    best, init = _pick_baselines(bases)
     tic_build = time.perf_counter()
-    h0, Ma0, cp0 = _guess_from(min(init, key=lambda b: b.T).control()[:3], int(N))
-    N = h0.size
-    Ma0 = np.clip(Ma0, lo, hi)
-    cp0 = np.clip(cp0, clo, chi)
-    T0 = float(np.sum(h0))
-    hs = T0 / N  # scale of the durations
-    zs = max(float(np.max(np.abs(X - z0))), tol)
-    d = int(degree)
-    tau, _, _ = radau_coefficients(d)
-    n_e = max(2, int(math.ceil(h_max_factor * hs * _rate_bound(group, hi) / element_rate)))
-    E = N * n_e
-    # variables: w = [h/hs (N), Ma/hi (N), cp (N), then per swimmer XB (5, E+1), XC (5d, E)]
-    H = ca.MX.sym("h", N)
-    U = ca.MX.sym("Ma", N)
-    C = ca.MX.sym("cp", N)
-    per = 5 * (E + 1) + 5 * d * E
-    S = ca.MX.sym("S", n * per)
-    # per-element copies of the controls, chained within each interval: keeps the KKT matrix
-    # banded (each element coupled directly to all of its interval's controls makes MUMPS
-    # fill in badly for long horizons)
-    PE = ca.MX.sym("PE", 3 * E)
-    Pe = ca.reshape(PE, 3, E)
-    rows = ca.vertcat(ca.reshape(U * hi, 1, N), ca.reshape(C, 1, N),
-                      ca.reshape(H * (hs / n_e), 1, N))
-    first = [k * n_e for k in range(N)]
-    g = [ca.reshape(Pe[:, first] - rows, -1, 1)]
-    chain = [e for e in range(1, E) if e % n_e]
-    if chain:
-        g.append(ca.reshape(Pe[:, chain] - Pe[:, [e - 1 for e in chain]], -1, 1))
-    for i, m in enumerate(group.members):
-        Si = S[i * per:(i + 1) * per]
-        XB = ca.reshape(Si[:5 * (E + 1)], 5, E + 1)
-        XC = ca.reshape(Si[5 * (E + 1):], 5 * d, E)
-        F = _element_function(m, d, zs).map(E)
-        res, xend = F(XB[:, :E], XC, Pe[0, :], Pe[1, :], Pe[2, :])
-        g.append(ca.reshape(res, -1, 1))
-        g.append(ca.reshape(xend - XB[:, 1:], -1, 1))
-    w = ca.vertcat(H, U, C, PE, S)
-    gg = ca.vertcat(*g)
-    nlp = {"x": w, "f": objective_scale * ca.sum1(H) / N, "g": gg}
-    opts = {"print_time": bool(verbose), "ipopt.print_level": 5 if verbose else 0,
-            "ipopt.sb": "yes", "ipopt.max_iter": int(max_iter), "ipopt.tol": 1e-7,
-            "ipopt.acceptable_tol": 1e-5, "ipopt.acceptable_iter": 10,
-            "ipopt.mumps_mem_percent": 4000,
-            "ipopt.mu_init": 1e-3, "ipopt.bound_push": 1e-6, "ipopt.bound_frac": 1e-6}
+    h0, Ma0, cp0 = _guess_from(init.control()[:3], int(N))
+    Ma0 = np.clip(Ma0, *prob.Ma_bounds)
+    cp0 = np.clip(cp0, *prob.cos_psi_bounds)
+    hs = float(np.sum(h0)) / h0.size
+    n_e = max(2, int(math.ceil(h_max_factor * hs * _rate_bound(group, prob.Ma_bounds[1])
+                               / element_rate)))
+    mesh = _Mesh(N=h0.size, n_e=n_e, degree=int(degree), hs=hs, h_max=h_max_factor * hs,
+                 zs=max(float(np.max(np.abs(prob.X - prob.z0))), prob.tol))
+    nlp = _collocation_nlp(group, mesh, prob.Ma_bounds[1], objective_scale)
+    opts = _ipopt_options(max_iter, verbose)
+    opts.update(ipopt_options or {})
     solver = ca.nlpsol("steer", "ipopt", nlp, opts)
-    pe_lo = np.tile([lo, clo, 0.0], E)
-    pe_hi = np.tile([hi, chi, h_max_factor * hs / n_e], E)
-    lbw = np.concatenate([np.zeros(N), np.full(N, lo / hi), np.full(N, clo), pe_lo,
-                          np.full(n * per, -np.inf)])
-    ubw = np.concatenate([np.full(N, h_max_factor), np.ones(N), np.full(N, chi), pe_hi,
-                          np.full(n * per, np.inf)])
-    # initial guess: the baseline simulated at the element boundaries and collocation points
-    t_el = np.concatenate([[0.0], np.cumsum(np.repeat(h0 / n_e, n_e))])
-    t_pts = (t_el[:-1, None] + np.diff(t_el)[:, None] * tau[None, 1:])
-    t_all = np.unique(np.concatenate([t_el, t_pts.ravel()]))
-    t_b = np.concatenate([[0.0], np.cumsum(h0)])
-    sim0 = simulate_group(group, t_b, Ma0, cp0, q0, z0=z0, t_eval=t_all, rtol=1e-8,
-                          atol=1e-10)
-    pe0 = np.stack([np.repeat(Ma0, n_e), np.repeat(cp0, n_e), np.repeat(h0 / n_e, n_e)])
-    w0 = [h0 / hs, Ma0 / hi, cp0, pe0.reshape(-1, order="F")]
-    for i in range(n):
-        Y = np.vstack([sim0.q[i].T, sim0.z[i][None, :] / zs])  # (5, len(t_all))
-        simt = sim0.t
-
-        def at(tt, Y=Y, simt=simt):
-            k = min(int(np.searchsorted(simt, tt - 1e-9 * T0)), simt.size - 1)
-            return Y[:, k]
-
-        XB0 = np.stack([at(tt) for tt in t_el], axis=1)
-        XC0 = np.stack([np.concatenate([at(tt) for tt in t_pts[e]]) for e in range(E)], axis=1)
-        w0 += [XB0.reshape(-1, order="F"), XC0.reshape(-1, order="F")]
-        off = 3 * N + 3 * E + i * per
-        for c in range(4):
-            lbw[off + c] = ubw[off + c] = q0[i, c]
-        lbw[off + 4] = ubw[off + 4] = z0[i] / zs
-        lbw[off + 5 * E + 4] = (X[i] - inner_tol * tol) / zs
-        ubw[off + 5 * E + 4] = (X[i] + inner_tol * tol) / zs
-    w0 = np.clip(np.concatenate(w0), lbw, ubw)
-    lbg = np.zeros(gg.shape[0])
-    ubg = np.zeros(gg.shape[0])
+    bounds = _collocation_bounds(group, prob, mesh, inner_tol)
+    w0 = _collocation_guess(group, prob, mesh, h0, Ma0, cp0)
     build_time = time.perf_counter() - tic_build
-    tic = time.perf_counter()
-    sol = solver(x0=w0, lbx=lbw, ubx=ubw, lbg=np.array(lbg), ubg=np.array(ubg))
-    solve_time = time.perf_counter() - tic
-    stats = solver.stats()
-    wopt = np.asarray(sol["x"]).reshape(-1)
-    h = wopt[:N] * hs
-    Ma = np.clip(wopt[N:2 * N] * hi, lo, hi)
-    cp = np.clip(wopt[2 * N:3 * N], clo, chi)
-    x_ocp = np.array([wopt[3 * N + 3 * E + i * per + 5 * E + 4] * zs for i in range(n)])
-    keep = h > 1e-9 * hs
-    if not np.any(keep):
-        raise SolverError("the steering OCP returned a zero-length control")
-    t = np.concatenate([[0.0], np.cumsum(h[keep])])
-    Ma, cp = Ma[keep], cp[keep]
-    ver = simulate_group(group, t, Ma, cp, q0, z0=z0, t_eval=t[-1:], rtol=1e-10, atol=1e-12)
-    xf = ver.z_final
-    verified = bool(ver.success and np.max(np.abs(xf - X)) <= tol)
-    converged = bool(stats.get("success", False)) or stats.get("return_status") in (
-        "Solve_Succeeded", "Solved_To_Acceptable_Level")
-    T = float(t[-1])
-    base_T = float(best.T)
-    msg = (f"Ipopt: {stats.get('return_status')}; verified: {verified}; T = {T:.6g} vs "
-           f"baseline {base_T:.6g} ({best.kind})")
-    return SteerResult(success=bool(converged and verified), message=msg, T=T, t=t, Ma=Ma,
-                       cos_psi=cp, verified=verified, x_final=xf, x_ocp=x_ocp, targets=X, z0=z0,
-                       q0=q0, tol=float(tol), baselines=bases, baseline_T=base_T,
-                       solve_time=solve_time, iterations=int(stats.get("iter_count", -1)),
-                       build_time=build_time, n_elements=E,
-                       start=start, labels=group.labels)
+    att, its, solve_time = _solve_collocation(solver, w0, bounds, group, prob, mesh, restarts)
+    T = float(att["t"][-1])
+    msg = (f"Ipopt: {att['status']}; verified: {att['verified']}; T = {T:.6g} vs "
+           f"baseline {best.T:.6g} ({best.kind})")
+    return SteerResult(success=bool(att["status"] in _IPOPT_OK and att["verified"]),
+                       message=msg, T=T, t=att["t"], Ma=att["Ma"], cos_psi=att["cos_psi"],
+                       verified=att["verified"], x_final=att["x_final"], x_ocp=att["x_ocp"],
+                       targets=prob.X, z0=prob.z0, q0=prob.q0, tol=prob.tol, baselines=bases,
+                       baseline_T=float(best.T), solve_time=solve_time, iterations=its,
+                       build_time=build_time, n_elements=mesh.E, start=prob.start,
+                       labels=group.labels)
 
 
 # ----------------------------------------------------------------------------------------

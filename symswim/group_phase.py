@@ -1,0 +1,545 @@
+"""Long-horizon steering of a group: the phase formulation (issue 20, item 4 for long targets).
+
+For targets tens of body lengths away the horizon is ``T ~ 3e4 t_c`` against orientation
+rates up to ``~0.1``: collocating every instant needs ~1300 elements per swimmer and the
+linear algebra does not finish (``docs/group.md``). But most of that time every swimmer sits
+on a stable relative equilibrium of a constant driving, where its co-rotating state does not
+change and it advances at its equilibrium speed. The phase formulation therefore writes each
+leg ``k`` of a piecewise-constant control ``(Ma_k, cos psi_k)`` as
+
+* a **transient** of free duration ``tau_k <= transient``, collocated (Radau, as
+  :func:`symswim.group.steer`) for every swimmer from where the previous leg left it;
+* for a *steady* leg, then a **steady phase** of free duration ``D_k >= 0`` in which swimmer
+  ``i`` sits on a stable equilibrium ``(theta_ik, phi_ik)`` of the chart at
+  ``(r_i Ma_k, cos psi_k)`` (equality constraints, shifted Routh–Hurwitz margin ``margin``
+  as in :func:`symswim.group.selective_driving`) and advances ``(lambda_i/r_i) v_ax D_k``:
+  one variable per leg, whatever its length. The transient must end within ``closeness`` of
+  that equilibrium (distance of the body-frame ``e3`` and ``B``, sign-free in the
+  quaternion); the next leg's transient starts from the transient's end.
+
+The neglected remainder of each relaxation moves a swimmer by about
+``|dv/dq| closeness / margin`` (``~ 2e-2 l`` for the A pair at the defaults), which the
+``inner_tol`` margin absorbs; the answer is verified by simulating every swimmer under
+exactly the returned control (:func:`symswim.group.simulate_group`, rtol 1e-10), with no
+use of the equilibria.
+
+Initial guess: :func:`pulsed_baseline`, the selective time-allocation baseline preceded by a
+short *branch pulse* (:func:`branch_pulse`): where a bistable swimmer would land on the
+wrong-signed branch of the first selective driving, a batched simulation over a grid of
+short constant drivings finds the shortest one after which every swimmer lands on the branch
+of the right sign.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+
+from .errors import InputError, SolverError
+from .group import (
+    _IPOPT_OK,
+    Baseline,
+    Group,
+    SteerResult,
+    _element_function,
+    _rate_bound,
+    axial_rate,
+    radau_coefficients,
+    selective_driving,
+    simulate_group,
+    steer_baselines,
+    steer_problem,
+    time_allocation,
+)
+
+__all__ = ["Pulse", "branch_pulse", "PulsedBaseline", "pulsed_baseline", "Leg",
+           "steer_phases", "PHASE_MARGIN"]
+
+#: Default stability margin of the steady legs (group time units): relaxation in ``<= 1e3``.
+PHASE_MARGIN = 1e-3
+
+
+# ----------------------------------------------------------------------------------------
+# branch pulse and the pulsed baseline
+# ----------------------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
+class Pulse:
+    """A constant driving ``(Ma, cos_psi)`` held for ``duration`` before the driving
+    ``target`` so that every moving swimmer lands on a branch of its prescribed sign;
+    ``duration = 0`` if none is needed. ``q_after`` (n, 4), ``z_after`` (n,): states at
+    the pulse's end; ``rates`` (n,) the group-unit axial rates after ``t_relax`` at
+    ``target``; ``candidates``: how many grid points worked at that duration."""
+
+    Ma: float
+    cos_psi: float
+    duration: float
+    target: tuple
+    q_after: np.ndarray
+    z_after: np.ndarray
+    rates: np.ndarray
+    candidates: int
+
+
+def _land(group, q, Ma, cp, t):
+    """Final quaternions (n_swimmers, N, 4) and z advances (n, N) of every swimmer from
+    ``q`` (n, N, 4) under constant drivings (arrays (N,)) for ``t`` (group units)."""
+    from .dynamics import integrate
+
+    Q, Z = [], []
+    for i, m in enumerate(group.members):
+        res = integrate(m.swimmer, q[i], Ma=m.ratio * np.asarray(Ma), cos_psi=np.asarray(cp),
+                        t_end=t / m.ratio, rtol=1e-7, atol=1e-10)
+        Q.append(res.q_final)
+        Z.append(res.x_final[:, 2] * m.length_ratio)
+    return np.array(Q), np.array(Z)
+
+
+def _signs_ok(group, q, cp, signs):
+    rates = np.array([axial_rate(m, q[i], 0.0, cp) for i, m in enumerate(group.members)])
+    ok = np.ones(rates.shape[1:], bool)
+    for i, s in enumerate(signs):
+        if s:
+            ok &= s * rates[i] > 0
+    return ok, rates
+
+
+def branch_pulse(group: Group, q0, target, signs, *, Ma_bounds, cos_psi_bounds,
+                 durations=(25.0, 50.0, 100.0, 200.0, 400.0), n: int = 15,
+                 t_relax: float = 3000.0) -> Pulse:
+    """The shortest constant pulse after which, held at the driving ``target = (Ma,
+    cos psi)`` for ``t_relax``, every swimmer with ``signs[i] != 0`` swims with that sign.
+
+    Pulses are searched on an ``n x n`` grid of ``(Ma, cos psi)`` (the ``Ma`` bounds, and
+    ``cos psi`` within ``[-0.3, 0.3]`` of the bounds) for each of ``durations`` in turn,
+    by batched simulation; among the grid points that work the one with most working
+    neighbours is taken (the most robust). :class:`SolverError` if none works."""
+    n_sw = len(group)
+    q0 = np.asarray(q0, dtype=float).reshape(n_sw, 4)
+    Ms, cs = float(target[0]), float(target[1])
+    qf, _ = _land(group, q0[:, None, :], [Ms], [cs], t_relax)
+    ok, rates = _signs_ok(group, qf, cs, signs)
+    if ok[0]:
+        return Pulse(Ma=Ms, cos_psi=cs, duration=0.0, target=(Ms, cs), q_after=q0,
+                     z_after=np.zeros(n_sw), rates=rates[:, 0], candidates=1)
+    lo, hi = Ma_bounds
+    Mg = np.linspace(max(lo, 0.05 * hi), hi, n)
+    cg = np.linspace(max(cos_psi_bounds[0], -0.3), min(cos_psi_bounds[1], 0.3), n)
+    MM, CC = np.meshgrid(Mg, cg)
+    N = MM.size
+    for dur in durations:
+        qp, zp = _land(group, np.repeat(q0[:, None, :], N, axis=1), MM.ravel(), CC.ravel(),
+                       float(dur))
+        qf, _ = _land(group, qp, np.full(N, Ms), np.full(N, cs), t_relax)
+        ok, rates = _signs_ok(group, qf, cs, signs)
+        if not ok.any():
+            continue
+        grid = ok.reshape(MM.shape).astype(int)
+        pad = np.pad(grid, 1)
+        nb = sum(pad[1 + a:1 + a + grid.shape[0], 1 + b:1 + b + grid.shape[1]]
+                 for a in (-1, 0, 1) for b in (-1, 0, 1))
+        k = int(np.argmax(np.where(grid > 0, nb, -1).ravel()))
+        return Pulse(Ma=float(MM.ravel()[k]), cos_psi=float(CC.ravel()[k]), duration=float(dur),
+                     target=(Ms, cs), q_after=qp[:, k], z_after=zp[:, k], rates=rates[:, k],
+                     candidates=int(ok.sum()))
+    raise SolverError("no branch pulse found: no short constant driving puts every swimmer "
+                      "on a branch of the prescribed sign")
+
+
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
+class PulsedBaseline:
+    """The selective time-allocation baseline from the state after a branch pulse:
+    ``pulse`` then ``baseline`` (its legs, durations and verification); ``T`` in all."""
+
+    pulse: Pulse
+    baseline: Baseline
+    success: bool
+    message: str
+    T: float
+
+    def control(self):
+        """``(t, Ma, cos_psi)`` of the whole control, the pulse first (if any)."""
+        t, Ma, cp, _ = self.baseline.control()
+        if self.pulse.duration > 0:
+            t = np.concatenate([[0.0], t + self.pulse.duration])
+            Ma = np.concatenate([[self.pulse.Ma], Ma])
+            cp = np.concatenate([[self.pulse.cos_psi], cp])
+        return t, Ma, cp
+
+    def as_dict(self) -> dict:
+        p = self.pulse
+        return {"kind": "pulsed_selective", "success": self.success, "message": self.message,
+                "T": self.T, "pulse": {"Ma": p.Ma, "cos_psi": p.cos_psi,
+                                       "duration": p.duration, "candidates": p.candidates},
+                "legs": self.baseline.as_dict()}
+
+
+def pulsed_baseline(group: Group, prob, *, margin: float = PHASE_MARGIN) -> PulsedBaseline:
+    """A third baseline: the branch pulse (:func:`branch_pulse`) for the selective driving
+    of the displacements' sign pattern (margin ``margin``), then the selective
+    time-allocation baseline (:func:`symswim.group.time_allocation`, fixed sense of
+    rotation, the same margin) from the pulse's end; verified by simulating the whole
+    control from the start (transients included)."""
+    dX = prob.X - prob.z0
+    signs = tuple(int(np.sign(x)) if abs(x) > prob.tol else 0 for x in dX)
+    if not any(signs):
+        raise InputError("every target is within tol of its start: nothing to steer")
+    sel = selective_driving(group, signs=signs, margin=margin, Ma_bounds=prob.Ma_bounds,
+                            cos_psi_bounds=prob.cos_psi_bounds, n_grid=(81, 81), n_starts=4)
+    pulse = branch_pulse(group, prob.q0, (sel.Ma, sel.cos_psi), signs,
+                         Ma_bounds=prob.Ma_bounds, cos_psi_bounds=prob.cos_psi_bounds)
+    base = time_allocation(group, prob.X, pulse.q_after, kind="selective",
+                           z0=prob.z0 + pulse.z_after, tol=prob.tol, Ma_bounds=prob.Ma_bounds,
+                           cos_psi_bounds=prob.cos_psi_bounds, selective_margin=margin,
+                           reverse=False)
+    T = pulse.duration + base.T
+    if not base.success:
+        return PulsedBaseline(pulse=pulse, baseline=base, success=False, T=T,
+                              message="after the pulse: " + base.message)
+    t, Ma, cp = PulsedBaseline(pulse=pulse, baseline=base, success=True, message="",
+                               T=T).control()
+    sim = simulate_group(group, t, Ma, cp, prob.q0, z0=prob.z0, t_eval=t[-1:], rtol=1e-9,
+                         atol=1e-11)
+    err = float(np.max(np.abs(sim.z_final - prob.X)))
+    ok = bool(sim.success and err <= prob.tol)
+    msg = (f"pulse of {pulse.duration:g} t_c at (Ma, cos psi) = ({pulse.Ma:.4g}, "
+           f"{pulse.cos_psi:.3g}), then {int(np.sum(base.durations > 0))} selective legs; "
+           + ("verified by simulation" if ok else f"misses by {err:.3g}"))
+    return PulsedBaseline(pulse=pulse, baseline=base, success=ok, message=msg, T=T)
+
+
+# ----------------------------------------------------------------------------------------
+# the phase OCP
+# ----------------------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
+class Leg:
+    """One leg of the phase formulation's initial guess: driving, duration, and whether it
+    ends in a steady phase on the swimmers' equilibria."""
+
+    Ma: float
+    cos_psi: float
+    duration: float
+    steady: bool
+
+
+def _legs_from(control, pulse_duration: float) -> list:
+    t, Ma, cp = control
+    d = np.diff(t)
+    legs = []
+    for k in range(d.size):
+        is_pulse = k == 0 and pulse_duration > 0
+        legs.append(Leg(Ma=float(Ma[k]), cos_psi=float(cp[k]), duration=float(d[k]),
+                        steady=not is_pulse))
+    return legs
+
+
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
+class _Layout:
+    """Where the variables of the phase NLP live. Per leg: ``(Ma/Ma_hi, cos psi, tau/taus,
+    D/Ds)``; then ``(theta, phi)`` per swimmer and steady leg; then per swimmer and leg the
+    collocation states ``XB (5, n_e+1)``, ``XC (5 d, n_e)``."""
+
+    legs: tuple
+    n_e: tuple
+    degree: int
+    n: int
+    taus: tuple
+    Ds: float
+    zs: float
+
+    @property
+    def K(self):
+        return len(self.legs)
+
+    @property
+    def steady(self):
+        return [k for k, leg in enumerate(self.legs) if leg.steady]
+
+    def chart_index(self, k, i):
+        return 4 * self.K + 2 * (self.steady.index(k) * self.n + i)
+
+    def states_size(self, k):
+        return 5 * (self.n_e[k] + 1) + 5 * self.degree * self.n_e[k]
+
+    def state_index(self, i, k):
+        base = 4 * self.K + 2 * self.n * len(self.steady)
+        per = sum(self.states_size(j) for j in range(self.K))
+        return base + i * per + sum(self.states_size(j) for j in range(k))
+
+    @property
+    def size(self):
+        return self.state_index(self.n, 0)
+
+
+def _columns(q):
+    """``(c0, c2)``: columns 0 and 2 of ``Q(q)`` for a CasADi 4-vector (divided by
+    ``|q|^2``, sign-free)."""
+    import casadi as ca
+
+    q1, q2, q3, q4 = q[0], q[1], q[2], q[3]
+    nn = ca.sumsqr(q)
+    c0 = ca.vertcat(q1**2 - q2**2 - q3**2 + q4**2, 2 * (q1 * q2 + q3 * q4),
+                    2 * (q1 * q3 - q2 * q4)) / nn
+    c2 = ca.vertcat(2 * (q1 * q3 + q2 * q4), 2 * (q2 * q3 - q1 * q4),
+                    q3**2 + q4**2 - q1**2 - q2**2) / nn
+    return c0, c2
+
+
+def _steady_constraints(group, i, th, ph, Ma, cp, q_end, margin, closeness):
+    """Chart, stability-margin and closeness constraints of swimmer ``i`` on one steady leg:
+    ``(g, lbg, ubg, v_ref)``."""
+    import casadi as ca
+
+    from .optimise import shifted_routh
+
+    m, ch = group.members[i], group.chart(i)
+    Ma_i, cp_i, e3s, Bs = ch.chart(th, ph)
+    _, a2, a1, a0 = ch.stability(th, ph)
+    sc = ch.invariants.sigma1
+    b2, b0, h = shifted_routh(a2, a1, a0, margin * m.ratio)
+    c0, c2 = _columns(q_end)
+    Bq = ca.sqrt(1 - cp**2) * c0 + cp * c2
+    dist = ca.sumsqr(c2 - e3s) + ca.sumsqr(Bq - Bs)
+    g = [Ma_i - m.ratio * Ma, cp_i - cp, b2 / sc, b0 / sc**3, h / sc**3, dist / closeness**2]
+    lbg = [0.0, 0.0, 0.0, 0.0, 0.0, -np.inf]
+    ubg = [0.0, 0.0, np.inf, np.inf, np.inf, 1.0]
+    return g, lbg, ubg, ch.velocity(th, ph)[0] * m.speed_factor
+
+
+def _phase_nlp(group, lay: _Layout, prob, *, margin, closeness, inner_tol):
+    """The phase NLP ``({x, f, g}, lbg, ubg, term)``; ``term`` indexes the end-position
+    constraints ``z_i(T) - X_i``."""
+    import casadi as ca
+
+    lo, hi = prob.Ma_bounds
+    w = ca.MX.sym("w", lay.size)
+    g, lbg, ubg, term = [], [], [], []
+    T = 0
+    for i, m in enumerate(group.members):
+        z_carry = 0  # z advance of the previous steady phase (scaled)
+        prev_end = None
+        for k, leg in enumerate(lay.legs):
+            Ma, cp = w[4 * k] * hi, w[4 * k + 1]
+            tau, D = w[4 * k + 2] * lay.taus[k], w[4 * k + 3] * lay.Ds
+            ne, d = lay.n_e[k], lay.degree
+            o = lay.state_index(i, k)
+            XB = ca.reshape(w[o:o + 5 * (ne + 1)], 5, ne + 1)
+            XC = ca.reshape(w[o + 5 * (ne + 1):o + lay.states_size(k)], 5 * d, ne)
+            if prev_end is not None:  # continuity from the previous leg
+                g.append(XB[:, 0] - prev_end - ca.vertcat(0, 0, 0, 0, z_carry))
+                lbg += [0.0] * 5
+                ubg += [0.0] * 5
+            F = _element_function(m, d, lay.zs).map(ne)
+            one = ca.DM.ones(1, ne)
+            res, xend = F(XB[:, :ne], XC, Ma * one, cp * one, (tau / ne) * one)
+            g += [ca.reshape(res, -1, 1), ca.reshape(xend - XB[:, 1:], -1, 1)]
+            nres = 5 * d * ne + 5 * ne
+            lbg += [0.0] * nres
+            ubg += [0.0] * nres
+            z_carry = 0
+            if leg.steady:
+                c = lay.chart_index(k, i)
+                gs, lb, ub, v = _steady_constraints(group, i, w[c], w[c + 1], Ma, cp,
+                                                    XB[:4, ne], margin, closeness)
+                g += gs
+                lbg += lb
+                ubg += ub
+                z_carry = v * D / lay.zs
+            prev_end = XB[:, ne]
+            if i == 0:
+                T = T + tau + D
+        zf = (prev_end[4] + z_carry) * lay.zs
+        term.append(len(lbg))
+        g.append(zf - prob.X[i])
+        lbg.append(-inner_tol * prob.tol)
+        ubg.append(inner_tol * prob.tol)
+    return {"x": w, "f": T / (lay.Ds * lay.K), "g": ca.vertcat(*g)}, np.array(lbg), \
+        np.array(ubg), term
+
+
+def _phase_bounds(group, lay, prob):
+    lo, hi = prob.Ma_bounds
+    clo, chi = prob.cos_psi_bounds
+    lbw = np.full(lay.size, -np.inf)
+    ubw = np.full(lay.size, np.inf)
+    for k, leg in enumerate(lay.legs):
+        lbw[4 * k:4 * k + 4] = [lo / hi, clo, 0.0, 0.0]
+        ubw[4 * k:4 * k + 4] = [1.0, chi, 1.0, np.inf if leg.steady else 0.0]
+        if leg.steady:
+            for i in range(lay.n):
+                c = lay.chart_index(k, i)
+                lbw[c + 1], ubw[c + 1] = 0.0, math.pi
+    for i in range(lay.n):
+        o = lay.state_index(i, 0)
+        lbw[o:o + 4] = ubw[o:o + 4] = prob.q0[i]
+        lbw[o + 4] = ubw[o + 4] = prob.z0[i] / lay.zs
+    return lbw, ubw
+
+
+def _nearest_stable(group, i, Ma, cp, q):
+    """``(theta, phi, v_ref, dist)`` of swimmer ``i``'s stable equilibrium nearest to ``q``
+    (``dist``: the closeness measure of the NLP, ``|e3 - e3*|^2 + |B - B*|^2``, square
+    root); ``None`` if it has none."""
+    from .equilibria import solve
+    from .group import _Q_np
+
+    m = group.members[i]
+    Q = _Q_np(q)
+    sp = math.sqrt(max(1 - cp**2, 0.0))
+    e3, B = Q[:, 2], sp * Q[:, 0] + cp * Q[:, 2]
+    st = solve(group.chart(i), m.ratio * Ma, cp).stable
+    if not st:
+        return None
+    e = min(st, key=lambda e: np.sum((e.e3 - e3) ** 2) + np.sum((e.B - B) ** 2))
+    dist = math.sqrt(np.sum((e.e3 - e3) ** 2) + np.sum((e.B - B) ** 2))
+    return e.theta, e.phi, e.v_ax * m.speed_factor, dist
+
+
+def _classify_legs(group, prob, legs, *, transient, closeness):
+    """Mark a leg steady only where, simulated in sequence (its first ``transient``), every
+    swimmer ends within ``closeness / 2`` of a stable equilibrium; the others are
+    collocated in full (a pulse, or a swimmer still tumbling or relaxing)."""
+    q, z, out = prob.q0.copy(), prob.z0.copy(), []
+    for leg in legs:
+        tau = min(leg.duration, transient) if leg.steady else leg.duration
+        sim = simulate_group(group, [0.0, tau], [leg.Ma], [leg.cos_psi], q, z0=z,
+                             t_eval=[tau], rtol=1e-8, atol=1e-10)
+        q = sim.q[:, -1].copy()
+        near = [_nearest_stable(group, i, leg.Ma, leg.cos_psi, q[i]) for i in range(len(group))]
+        steady = leg.steady and all(e is not None and e[3] <= 0.5 * closeness for e in near)
+        if leg.steady and not steady and leg.duration > 3 * transient:
+            raise SolverError(f"a long leg (Ma = {leg.Ma:.4g}, cos psi = {leg.cos_psi:.3g}) "
+                              "does not settle within the transient; raise `transient`")
+        if steady:  # the rest of the leg on the equilibria
+            z = sim.z[:, -1] + np.array([e[2] for e in near]) * (leg.duration - tau)
+        else:
+            tail = leg.duration - tau
+            if tail > 0:
+                sim = simulate_group(group, [0.0, tail], [leg.Ma], [leg.cos_psi], q,
+                                     z0=sim.z[:, -1], t_eval=[tail], rtol=1e-8, atol=1e-10)
+            q, z = sim.q[:, -1].copy(), sim.z[:, -1].copy()
+        out.append(dataclasses.replace(leg, steady=steady))
+    return out
+
+
+def _phase_guess(group, lay, prob):
+    """Initial guess from the legs: each transient simulated from where the previous one
+    ended, each steady phase on the nearest stable equilibrium."""
+    tau_c, _, _ = radau_coefficients(lay.degree)
+    w0 = np.zeros(lay.size)
+    q, z = prob.q0.copy(), prob.z0.copy()
+    for k, leg in enumerate(lay.legs):
+        tau = min(leg.duration, lay.taus[k]) if leg.steady else leg.duration
+        D = leg.duration - tau if leg.steady else 0.0
+        w0[4 * k:4 * k + 4] = [leg.Ma / prob.Ma_bounds[1], leg.cos_psi, tau / lay.taus[k],
+                               D / lay.Ds]
+        ne = lay.n_e[k]
+        t_el = np.linspace(0.0, tau, ne + 1)
+        t_pts = (t_el[:-1, None] + (tau / ne) * tau_c[None, 1:]).ravel()
+        t_all = np.unique(np.concatenate([t_el, t_pts]))
+        sim = simulate_group(group, [0.0, tau], [leg.Ma], [leg.cos_psi], q, z0=z,
+                             t_eval=t_all, rtol=1e-8, atol=1e-10)
+        for i in range(lay.n):
+            Y = np.vstack([sim.q[i].T, sim.z[i][None, :] / lay.zs])
+            pick = np.minimum(np.searchsorted(sim.t, np.concatenate([t_el, t_pts]) - 1e-9 *
+                                              max(tau, 1.0)), sim.t.size - 1)
+            XB = Y[:, pick[:ne + 1]]
+            XC = Y[:, pick[ne + 1:]].reshape(5, ne, lay.degree).transpose(2, 0, 1).reshape(
+                5 * lay.degree, ne)
+            o = lay.state_index(i, k)
+            w0[o:o + 5 * (ne + 1)] = XB.reshape(-1, order="F")
+            w0[o + 5 * (ne + 1):o + lay.states_size(k)] = XC.reshape(-1, order="F")
+        q, z = sim.q[:, -1].copy(), sim.z[:, -1].copy()
+        if leg.steady:
+            for i in range(lay.n):
+                th, ph, v, _ = _nearest_stable(group, i, leg.Ma, leg.cos_psi, q[i])
+                c = lay.chart_index(k, i)
+                w0[c:c + 2] = [th, ph]
+                z[i] += v * D
+    return w0
+
+
+def _phase_decode(w, lay, prob):
+    K = lay.K
+    Ma = np.clip(w[0:4 * K:4] * prob.Ma_bounds[1], *prob.Ma_bounds)
+    cp = np.clip(w[1:4 * K:4], *prob.cos_psi_bounds)
+    h = w[2:4 * K:4] * np.array(lay.taus) + np.maximum(w[3:4 * K:4], 0) * lay.Ds
+    keep = h > 1e-9 * max(float(h.sum()), 1.0)
+    if not np.any(keep):
+        raise SolverError("the phase OCP returned a zero-length control")
+    return np.concatenate([[0.0], np.cumsum(h[keep])]), Ma[keep], cp[keep]
+
+
+def _phase_layout(group, prob, legs, *, transient, element_rate, degree):
+    L_e = element_rate / _rate_bound(group, prob.Ma_bounds[1])
+    n_e, taus = [], []
+    for leg in legs:
+        span = min(transient, leg.duration) if leg.steady else leg.duration
+        cap = transient if leg.steady else 2.0 * leg.duration
+        n_e.append(max(4, int(math.ceil(cap / L_e))))
+        taus.append(max(cap, span))
+    T0 = sum(leg.duration for leg in legs)
+    zs = max(float(np.max(np.abs(prob.X - prob.z0))), prob.tol)
+    return _Layout(legs=tuple(legs), n_e=tuple(n_e), degree=int(degree), n=len(group),
+                   taus=tuple(taus), Ds=T0 / len(legs), zs=zs)
+
+
+def steer_phases(group: Group, targets, *, q0=None, z0=None, start=None, tol: float = 0.5,
+                 Ma_bounds=None, cos_psi_bounds=(-1.0, 1.0), margin: float = PHASE_MARGIN,
+                 closeness: float = 0.03, transient: float = 4000.0, element_rate: float = 3.0,
+                 degree: int = 3, inner_tol: float = 0.6, max_iter: int = 300,
+                 baselines=("stepout", "selective"), cos_psi_cap: float = 0.95,
+                 verbose: bool = False, ipopt_options=None) -> SteerResult:
+    """Minimum-time steering with the phase formulation (module docstring): collocated
+    transients of at most ``transient`` (group time units) and steady phases on stable
+    equilibria (margin ``margin``, the transient ending within ``closeness``), initialised
+    from :func:`pulsed_baseline`; the usual baselines (:func:`symswim.group.steer_baselines`)
+    are reported too and ``baseline_T`` is the best verified of all of them. Verified by
+    simulating every swimmer under exactly the returned control."""
+    import casadi as ca
+
+    from .group import _ipopt_options, _verify
+
+    cb = (max(float(cos_psi_bounds[0]), -cos_psi_cap), min(float(cos_psi_bounds[1]), cos_psi_cap))
+    prob = steer_problem(group, targets, q0=q0, z0=z0, start=start, tol=tol,
+                         Ma_bounds=Ma_bounds, cos_psi_bounds=cb)
+    bases = dict(steer_baselines(group, prob, baselines))
+    pb = pulsed_baseline(group, prob, margin=margin)
+    bases["pulsed_selective"] = pb
+    if not pb.success:
+        raise SolverError(f"the pulsed baseline fails ({pb.message}); no initial guess")
+    good = [b for b in bases.values() if b.success]
+    best = min(good, key=lambda b: b.T)
+    tic = time.perf_counter()
+    legs = _classify_legs(group, prob, _legs_from(pb.control(), pb.pulse.duration),
+                          transient=transient, closeness=closeness)
+    lay = _phase_layout(group, prob, legs, transient=transient, element_rate=element_rate,
+                        degree=degree)
+    nlp, lbg, ubg, term = _phase_nlp(group, lay, prob, margin=margin * (1 + 1e-2),
+                               closeness=closeness, inner_tol=inner_tol)
+    opts = _ipopt_options(max_iter, verbose)
+    opts.update(ipopt_options or {})
+    solver = ca.nlpsol("steer_phases", "ipopt", nlp, opts)
+    lbw, ubw = _phase_bounds(group, lay, prob)
+    w0 = np.clip(_phase_guess(group, lay, prob), lbw, ubw)
+    build = time.perf_counter() - tic
+    tic = time.perf_counter()
+    sol = solver(x0=w0, lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg)
+    solve_time = time.perf_counter() - tic
+    st = solver.stats()
+    t, Ma, cp = _phase_decode(np.asarray(sol["x"]).reshape(-1), lay, prob)
+    verified, xf = _verify(group, prob, t, Ma, cp)
+    status = str(st.get("return_status"))
+    T = float(t[-1])
+    msg = (f"phase formulation, Ipopt: {status}; verified: {verified}; T = {T:.6g} vs "
+           f"baseline {best.T:.6g} ({getattr(best, 'kind', 'pulsed_selective')})")
+    g_end = np.asarray(sol["g"]).reshape(-1)
+    return SteerResult(success=bool(status in _IPOPT_OK and verified), message=msg, T=T, t=t,
+                       Ma=Ma, cos_psi=cp, verified=verified, x_final=xf,
+                       x_ocp=prob.X + g_end[term],
+                       targets=prob.X, z0=prob.z0, q0=prob.q0, tol=prob.tol, baselines=bases,
+                       baseline_T=float(best.T), solve_time=solve_time,
+                       iterations=int(st.get("iter_count", -1)), build_time=build,
+                       n_elements=int(sum(lay.n_e)), start=prob.start, labels=group.labels)
