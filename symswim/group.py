@@ -72,6 +72,8 @@ __all__ = [
     "GroupSimulation", "SteerResult", "steer", "simulate_group", "axial_rate", "reverse_sense",
     "radau_coefficients",
     "GroupRobustness", "steering_robustness", "perturbed",
+    "SteerProblem", "steer_problem", "steer_baselines",
+    "langevin_numbers", "NoisyRobustness", "noisy_robustness",
 ]
 
 _GROUP_KEYS = {"name", "source", "swimmer", "notes"}
@@ -1723,3 +1725,97 @@ def steering_robustness(group: Group, result: SteerResult, *, trials: int = 10, 
     return GroupRobustness(success=True, message="ok", trials=int(trials),
                            success_rate=float(np.mean(ok)), errors=errs, tol=result.tol,
                            rel=rel, angle_deg=angle_deg)
+
+
+# ----------------------------------------------------------------------------------------
+# robustness under thermal noise (symswim.noise)
+# ----------------------------------------------------------------------------------------
+def langevin_numbers(group: Group, xi: float) -> np.ndarray:
+    """Each swimmer's Langevin number ``xi_i = |m_i| B / (k_B T)`` from the reference's
+    ``xi`` (same field and temperature: ``xi_i = xi |m_i| / |m_0|`` with physical data; the
+    same ``xi`` for all without, as the swimmers then share one scaling)."""
+    xi = float(xi)
+    if not (xi > 0) or math.isnan(xi):
+        raise InputError(f"the Langevin number must be > 0, got {xi}")
+    if not group.physical:
+        return np.full(len(group), xi)
+    m0 = group.members[0].swimmer.physical.moment
+    return np.array([xi * m.swimmer.physical.moment / m0 for m in group.members])
+
+
+def _noisy_member(member, xi, t, Ma, cp, q0, z0, trials, rng, dt_factor):
+    """End positions (group units) of ``trials`` Langevin trajectories of one swimmer under
+    the piecewise-constant control (geometric Heun of :class:`symswim.noise.Model`, own
+    units; step ``dt_factor`` times :func:`symswim.noise.default_dt` at the leg's
+    driving)."""
+    from .noise import Model, default_dt
+
+    model = Model(member.swimmer, xi)
+    r = member.ratio
+    q = np.tile(np.asarray(q0, dtype=float)[:, None], (1, trials))
+    x = np.zeros((3, trials))
+    x[2] = z0 / member.length_ratio
+    phase = np.zeros(trials)
+    for k in range(Ma.size):
+        dur = (t[k + 1] - t[k]) / r
+        steps = max(1, int(math.ceil(dur / (dt_factor * default_dt(model, r * Ma[k])))))
+        h = dur / steps
+        for _ in range(steps):
+            Z = rng.standard_normal((model.n_noise, trials))
+            q, x, phase, _, _ = model.step(q, x, phase, h, Z, r * Ma[k], cp[k])
+    return x[2] * member.length_ratio
+
+
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
+class NoisyRobustness:
+    """Success of one steering control under thermal noise.
+
+    ``langevin`` (K,): the reference swimmer's Langevin numbers ``xi = |m| B/(k_B T)``
+    (``inf``: no noise, the same Heun scheme); ``z_final`` (K, trials, n) end positions;
+    ``success_rate`` (K,): fraction of trials with every swimmer within ``tol``;
+    ``mean_error`` (K, n) of ``|z_i(T) - X_i|``; ``dt_factor`` the step relative to
+    :func:`symswim.noise.default_dt`."""
+
+    success: bool
+    message: str
+    langevin: np.ndarray
+    trials: int
+    z_final: np.ndarray
+    success_rate: np.ndarray
+    mean_error: np.ndarray
+    tol: float
+    seed: int
+    dt_factor: float
+
+    def as_dict(self) -> dict:
+        return {"langevin": [None if math.isinf(x) else x for x in self.langevin.tolist()],
+                "trials": self.trials, "success_rate": self.success_rate.tolist(),
+                "mean_error": self.mean_error.tolist(), "tol": self.tol, "seed": self.seed,
+                "dt_factor": self.dt_factor}
+
+
+def noisy_robustness(group: Group, result, langevin, *, trials: int = 20, seed: int = 0,
+                     dt_factor: float = 1.0) -> NoisyRobustness:
+    """Apply ``result``'s control (``t``, ``Ma``, ``cos_psi``, ``q0``, ``z0``, ``targets``,
+    ``tol``) unchanged to ``trials`` noisy copies of every swimmer for each Langevin number
+    in ``langevin`` (:func:`langevin_numbers` converts it to each swimmer's; ``inf`` is the
+    deterministic limit of the same scheme) and report how many end within ``tol``."""
+    xis = np.atleast_1d(np.asarray(langevin, dtype=float))
+    if int(trials) < 1:
+        raise InputError("trials must be >= 1")
+    if not (dt_factor > 0 and math.isfinite(dt_factor)):
+        raise InputError(f"dt_factor must be > 0, got {dt_factor}")
+    t, Ma, cp = (np.asarray(a, dtype=float) for a in (result.t, result.Ma, result.cos_psi))
+    q0, z0 = np.asarray(result.q0, dtype=float), np.asarray(result.z0, dtype=float)
+    X = np.asarray(result.targets, dtype=float)
+    Z = np.zeros((xis.size, int(trials), len(group)))
+    for a, xi in enumerate(xis):
+        rng = np.random.default_rng([int(seed), a])
+        for i, (m, xi_i) in enumerate(zip(group.members, langevin_numbers(group, xi))):
+            Z[a, :, i] = _noisy_member(m, xi_i, t, Ma, cp, q0[i], z0[i], int(trials), rng,
+                                       dt_factor)
+    err = np.abs(Z - X)
+    rate = np.mean(np.all(err <= result.tol, axis=2), axis=1)
+    return NoisyRobustness(success=True, message="ok", langevin=xis, trials=int(trials),
+                           z_final=Z, success_rate=rate, mean_error=err.mean(axis=1),
+                           tol=float(result.tol), seed=int(seed), dt_factor=float(dt_factor))
