@@ -1799,7 +1799,8 @@ def noisy_robustness(group: Group, result, langevin, *, trials: int = 20, seed: 
     """Apply ``result``'s control (``t``, ``Ma``, ``cos_psi``, ``q0``, ``z0``, ``targets``,
     ``tol``) unchanged to ``trials`` noisy copies of every swimmer for each Langevin number
     in ``langevin`` (:func:`langevin_numbers` converts it to each swimmer's; ``inf`` is the
-    deterministic limit of the same scheme) and report how many end within ``tol``."""
+    deterministic limit of the same scheme) and report how many end within ``tol``. The
+    noise of one ``(seed, xi)`` is the same whatever the other Langevin numbers."""
     xis = np.atleast_1d(np.asarray(langevin, dtype=float))
     if int(trials) < 1:
         raise InputError("trials must be >= 1")
@@ -1810,7 +1811,8 @@ def noisy_robustness(group: Group, result, langevin, *, trials: int = 20, seed: 
     X = np.asarray(result.targets, dtype=float)
     Z = np.zeros((xis.size, int(trials), len(group)))
     for a, xi in enumerate(xis):
-        rng = np.random.default_rng([int(seed), a])
+        # the stream depends on (seed, xi), not on xi's place in the list
+        rng = np.random.default_rng([int(seed), int(np.float64(xi).view(np.uint64))])
         for i, (m, xi_i) in enumerate(zip(group.members, langevin_numbers(group, xi))):
             Z[a, :, i] = _noisy_member(m, xi_i, t, Ma, cp, q0[i], z0[i], int(trials), rng,
                                        dt_factor)

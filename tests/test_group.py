@@ -199,12 +199,70 @@ def test_joint_map_small(pair):
 
 # -- steering -----------------------------------------------------------------------------
 @pytest.mark.slow
-def test_steer_short_targets_verified_not_worse_than_baseline(pair):
-    r = steer(pair, [0.5, -0.5], N=2, tol=0.2, baselines=("selective",), max_iter=30)
-    assert r.verified
+def test_steer_beats_the_baseline_by_30_percent(pair):
+    """The regression of the full reproduce run (the OCP returned its initial guess, T = 5219
+    vs the baseline's 5220): on targets +-0.5 (N = 2) the fixed OCP needs T = 552 against the
+    selective baseline's 1373 (measured; ~15 s). Pinned with a margin: at least 30 % shorter,
+    verified by the independent simulation."""
+    r = steer(pair, [0.5, -0.5], N=2, tol=0.2, baselines=("selective",), max_iter=100)
+    assert r.verified and r.success, r.message
     assert np.all(np.abs(r.x_final - np.array([0.5, -0.5])) <= 0.2)
-    assert r.T <= r.baseline_T * (1 + 1e-9)
+    assert r.T <= 0.7 * r.baseline_T, r.message
+    np.testing.assert_allclose(r.x_ocp, r.x_final, atol=1e-3)  # collocation vs simulation
     np.testing.assert_allclose(r.q0, start_states(pair, Ma=r.start[0], cos_psi=r.start[1]))
+
+
+def test_ipopt_options_have_no_acceptable_early_stop():
+    from symswim.group import _ipopt_options
+
+    # acceptable_iter = 0 switches Ipopt's "acceptable" termination off: with it Ipopt had
+    # stopped on the baseline (docs/group.md, "The regression")
+    assert _ipopt_options(10, False)["ipopt.acceptable_iter"] == 0
+
+
+# -- the phase formulation ---------------------------------------------------------------
+def test_phase_columns_match_rotation():
+    import casadi as ca
+
+    from symswim.group import _Q_np
+    from symswim.group_phase import _columns
+
+    q = np.array([0.3, -0.5, 0.2, 0.7])
+    c0, c2 = _columns(ca.DM(2.0 * q))  # sign- and scale-free
+    Q = _Q_np(q)
+    np.testing.assert_allclose(np.asarray(c0).ravel(), Q[:, 0], atol=1e-12)
+    np.testing.assert_allclose(np.asarray(c2).ravel(), Q[:, 2], atol=1e-12)
+    c0m, _ = _columns(ca.DM(-q))
+    np.testing.assert_allclose(np.asarray(c0m).ravel(), Q[:, 0], atol=1e-12)
+
+
+def test_branch_pulse_not_needed_when_the_start_lands_right(pair):
+    from symswim.group_phase import branch_pulse
+
+    # at (0.0125, 0.03) each copy has one stable equilibrium, A1 forward and A2 backward
+    # (test_joint_map_small): no pulse is needed
+    q0 = start_states(pair, Ma=0.01, cos_psi=0.0)
+    p = branch_pulse(pair, q0, (0.0125, 0.03), (1, -1), Ma_bounds=(0.0, 0.033),
+                     cos_psi_bounds=(-1.0, 1.0), t_relax=2000.0)
+    assert p.duration == 0.0 and p.rates[0] > 0 > p.rates[1]
+
+
+@pytest.mark.slow
+def test_phase_formulation_short_targets(pair):
+    """Targets +-2 with the phase formulation (measured: T = 2543 vs the selective
+    baseline's 5220 and the pulsed baseline's 2689; ~50 s): verified, and shorter than
+    every baseline."""
+    from symswim.group_phase import steer_phases
+
+    r = steer_phases(pair, [2.0, -2.0], baselines=("selective",))
+    assert r.verified, r.message
+    assert np.all(np.abs(r.x_final - np.array([2.0, -2.0])) <= r.tol)
+    assert r.T <= 0.7 * r.baselines["selective"].T
+    assert r.T <= r.baseline_T * (1 + 1e-9)
+    pb = r.baselines["pulsed_selective"]
+    assert pb.success and pb.pulse.duration > 0  # A2 needs the branch pulse
+    # the model's end positions (steady legs on the equilibria) agree with the simulation
+    np.testing.assert_allclose(r.x_ocp, r.x_final, atol=0.05)
 
 
 # -- CLI ------------------------------------------------------------------------------------
@@ -231,6 +289,10 @@ BAD_CLI = [
     ["group", "map", "A_pair", "--t-drift=-3"],
     ["group", "map", "A_pair", "--n-Ma=0"],
     ["group", "map", "A_B_cluster", "--field=abc"],
+    ["group", "steer", "A_pair", "--targets=1,-1", "--method=shooting"],
+    ["group", "steer", "A_pair", "--targets=1,-1", "--langevin=-5"],
+    ["group", "steer", "A_pair", "--targets=1,-1", "--langevin=1e4,abc"],
+    ["group", "steer", "A_pair", "--targets=1,-1", "--noise-trials=0"],
 ]
 
 
@@ -293,3 +355,60 @@ def test_selective_every_branch(pair):
         assert st and all(sgn * e.v_ax >= r.objective * (1 - 1e-6) for e in st)
     free = selective_driving(pair, signs=(1, -1))
     assert r.objective <= free.objective * (1 + 1e-9)  # a restriction cannot be faster
+
+
+# -- thermal noise ----------------------------------------------------------------------------
+def _small_control(pair):
+    import types
+
+    q0 = start_states(pair, Ma=0.01, cos_psi=0.0)
+    return types.SimpleNamespace(t=np.array([0.0, 150.0, 300.0]), Ma=np.array([0.025, 0.0125]),
+                                 cos_psi=np.array([-0.07, 0.03]), q0=q0, z0=np.zeros(2),
+                                 targets=np.zeros(2), tol=1.0)
+
+
+def test_noise_zero_limit_is_the_deterministic_result(pair):
+    from symswim.group import noisy_robustness
+
+    ctl = _small_control(pair)
+    nominal = simulate_group(pair, ctl.t, ctl.Ma, ctl.cos_psi, ctl.q0, rtol=1e-10, atol=1e-12)
+    e1 = noisy_robustness(pair, ctl, [math.inf], trials=2).z_final[0] - nominal.z_final
+    e2 = noisy_robustness(pair, ctl, [math.inf], trials=1, dt_factor=0.5).z_final[0] - \
+        nominal.z_final
+    assert np.max(np.abs(e1)) < 1e-5  # measured 4e-7 (z ~ 0.12)
+    assert np.max(np.abs(e1[0])) > 3.0 * np.max(np.abs(e2))  # the Heun scheme's order 2
+    np.testing.assert_array_equal(e1[0], e1[1])  # no noise: every trial the same
+
+
+def test_noise_spreads_and_lowers_success(pair):
+    from symswim.group import noisy_robustness
+
+    ctl = _small_control(pair)
+    nominal = simulate_group(pair, ctl.t, ctl.Ma, ctl.cos_psi, ctl.q0, rtol=1e-9, atol=1e-11)
+    tight = dataclasses_replace(ctl, targets=nominal.z_final, tol=0.05)
+    rb = noisy_robustness(pair, tight, [math.inf, 1e3, 30.0], trials=12, seed=3)
+    assert rb.success_rate[0] == 1.0
+    spread = rb.z_final.std(axis=1)
+    assert spread[1].min() > 0 and np.all(spread[2] > spread[1])  # stronger noise spreads more
+    assert rb.success_rate[2] < 1.0
+    again = noisy_robustness(pair, tight, [1e3], trials=12, seed=3)
+    np.testing.assert_array_equal(again.z_final[0], rb.z_final[1])  # seeded
+
+
+def dataclasses_replace(ns, **kw):
+    import types
+
+    d = dict(vars(ns))
+    d.update(kw)
+    return types.SimpleNamespace(**d)
+
+
+def test_langevin_numbers_scale_with_the_moment():
+    from symswim.group import langevin_numbers
+
+    g3 = load_group("A_B_cluster")
+    m = np.array([mm.swimmer.physical.moment for mm in g3.members])
+    np.testing.assert_allclose(langevin_numbers(g3, 1e4), 1e4 * m / m[0], rtol=1e-12)
+    np.testing.assert_allclose(langevin_numbers(load_group("A_pair"), 50.0), [50.0, 50.0])
+    with pytest.raises(InputError):
+        langevin_numbers(g3, 0.0)

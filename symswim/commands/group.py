@@ -102,7 +102,17 @@ def register(sub):
     s.add_argument("--robustness", type=positive_int, default=None, metavar="TRIALS",
                    help="also apply the control to TRIALS perturbed groups (3 %% on M12, M22, "
                         "magnetisation turned 3 deg)")
-    s.add_argument("--seed", type=int, default=0, help="seed of the perturbations")
+    s.add_argument("--seed", type=int, default=0, help="seed of the perturbations and of the "
+                                                      "thermal noise")
+    s.add_argument("--method", choices=("collocation", "phases"), default="collocation",
+                   help="collocation: every instant collocated (short targets); phases: "
+                        "collocated transients and steady legs on stable equilibria, from a "
+                        "branch pulse and the selective baseline (long targets, e.g. +-20)")
+    s.add_argument("--langevin", metavar="XI1,XI2,...", default=None,
+                   help="also apply the control under thermal noise at these Langevin numbers "
+                        "xi = |m| B/(k_B T) of the first swimmer (> 0; 'inf' = no noise)")
+    s.add_argument("--noise-trials", dest="noise_trials", type=positive_int, default=20,
+                   help="noisy trajectories per swimmer and Langevin number (default 20)")
     s.add_argument("--plot", metavar="FILE", help="write the steering figure")
     _bounds_args(s)
     add_json(s)
@@ -228,6 +238,20 @@ def _optimise(args):
               f"theta = {s.theta:.4f}, phi = {s.phi:.4f}")
 
 
+def _langevin_list(text):
+    """``--langevin=XI1,XI2,...`` -> list of floats > 0 (``inf`` allowed) or ``None``."""
+    if text is None:
+        return None
+    try:
+        xis = [float(x) for x in text.split(",")]
+    except ValueError:
+        xis = []
+    if not xis or not all(x > 0 for x in xis):  # NaN fails the test too
+        raise SymswimError(f"--langevin must be comma-separated numbers > 0 (or inf), got "
+                           f"{text!r}")
+    return xis
+
+
 def _steer(args):
     import numpy as np
 
@@ -249,8 +273,15 @@ def _steer(args):
             raise SymswimError(f"--start-Ma must be > 0, got {start[0]:g}")
         if not -1 < start[1] < 1:
             raise SymswimError(f"--start-cos-psi must lie in (-1, 1), got {start[1]:g}")
-    res = steer(g, X, start=start, tol=args.tol, Ma_bounds=Mb, cos_psi_bounds=cb, N=args.N,
-                max_iter=args.max_iter)
+    xis = _langevin_list(args.langevin)
+    if args.method == "phases":
+        from ..group_phase import steer_phases
+
+        res = steer_phases(g, X, start=start, tol=args.tol, Ma_bounds=Mb, cos_psi_bounds=cb,
+                           max_iter=max(args.max_iter, 300))
+    else:
+        res = steer(g, X, start=start, tol=args.tol, Ma_bounds=Mb, cos_psi_bounds=cb,
+                    N=args.N, max_iter=args.max_iter)
     out = res.as_dict()
     out["group_message"] = g.message
     if args.field is not None:
@@ -265,6 +296,11 @@ def _steer(args):
     if args.robustness:
         rob = steering_robustness(g, res, trials=args.robustness, seed=args.seed)
         out["robustness"] = rob.as_dict()
+    if xis is not None:
+        from ..group import noisy_robustness
+
+        out["robustness_noise"] = noisy_robustness(g, res, xis, trials=args.noise_trials,
+                                                   seed=args.seed).as_dict()
     if args.plot:
         from ..group import simulate_group
         from ..plotting.group import plot_steering
@@ -286,5 +322,9 @@ def _steer(args):
         print(f"  robustness: {out['robustness']['success_rate']:.2f} of {args.robustness} "
               f"perturbed groups within tol (median error "
               f"{out['robustness']['median_error']:.3g})")
+    if xis is not None:
+        rn = out["robustness_noise"]
+        for xi, rate in zip(xis, rn["success_rate"]):
+            print(f"  thermal noise xi = {xi:g}: {rate:.2f} of {args.noise_trials} within tol")
     if args.plot:
         print(f"wrote {args.plot}")
