@@ -1271,6 +1271,13 @@ class SteerResult:
                 "start_Ma": self.start[0], "start_cos_psi": self.start[1],
                 "labels": self.labels}
 
+    def summary(self) -> dict:
+        """:meth:`as_dict` with each baseline reduced to ``T``, ``success``, ``message``."""
+        out = self.as_dict()
+        out["baselines"] = {k: {"T": b.T, "success": b.success, "message": b.message}
+                            for k, b in self.baselines.items()}
+        return out
+
 
 def _member_rhs(member: Member):
     """CasADi ``(x[5], Ma, cos_psi) -> dx`` in the group's units: ``x = (q, z)``."""

@@ -1031,11 +1031,11 @@ def _item_closed_loop(ctx):
 @item("group", "Several swimmers, one field: joint maps, selective driving, steering (issue 20)")
 def _item_group(ctx):
     """Joint maps of the two copies of A and of A, B and the three-bead cluster (physical
-    data); in full mode also the opposite-direction driving of the A copies and their steering
-    to +-2 body lengths against both baselines (docs/group.md; the issue's +-20 is not yet
-    solved: for that horizon the collocation's linear solve does not finish). Quick mode:
-    small maps without the drift simulations."""
-    from .group import joint_map, load_group, selective_driving, simulate_group, steer
+    data); in full mode also the opposite-direction driving of the A copies, their steering
+    to +-2 and to +-20 body lengths (the issue's target) by the phase formulation against
+    the baselines, and the success of both controls under thermal noise (docs/group.md).
+    Quick mode: small maps without the drift simulations."""
+    from .group import joint_map, load_group, selective_driving, simulate_group
     from .plotting.group import plot_joint_map, plot_steering
 
     out = ctx.path("group")
@@ -1055,19 +1055,26 @@ def _item_group(ctx):
                                               for i in range(len(g)) for j in range(len(g))
                                               if i != j}}
     if not ctx.quick:
+        from .group import noisy_robustness
+        from .group_phase import steer_phases
+        from .plotting.group import plot_noise_robustness
+
         g = load_group("A_pair")
-        sel = selective_driving(g, signs=(1, -1))
-        summary["A_pair"]["opposite"] = sel.as_dict()
-        res = steer(g, [2.0, -2.0])
-        summary["A_pair"]["steer"] = {k: v for k, v in res.as_dict().items()
-                                      if k not in ("baselines",)}
-        summary["A_pair"]["steer"]["baselines"] = {k: {"T": b.T, "success": b.success,
-                                                       "message": b.message}
-                                                   for k, b in res.baselines.items()}
-        sim = simulate_group(g, res.t, res.Ma, res.cos_psi, res.q0,
-                             t_eval=np.linspace(0, res.T, 400))
-        outs.append(ctx.path("group/steer_A_pair.png"))
-        plot_steering(g, res, outs[-1], simulation=sim)
+        summary["A_pair"]["opposite"] = selective_driving(g, signs=(1, -1)).as_dict()
+        noisy = []
+        # xi = 6.8e4: A at the size of an ABF (docs/units.md) at 2 mT and 293 K
+        for key, X, xis, trials in (("steer", 2.0, [np.inf, 6.8e4, 1e4, 1e3], 20),
+                                    ("steer_20", 20.0, [np.inf, 6.8e4, 1e4], 10)):
+            res = steer_phases(g, [X, -X])
+            summary["A_pair"][key] = res.summary()
+            sim = simulate_group(g, res.t, res.Ma, res.cos_psi, res.q0,
+                                 t_eval=np.linspace(0, res.T, 400))
+            outs.append(ctx.path(f"group/{key}_A_pair.png"))
+            plot_steering(g, res, outs[-1], simulation=sim)
+            noisy.append(noisy_robustness(g, res, xis, trials=trials))
+            summary["A_pair"][key]["noise"] = noisy[-1].as_dict()
+        outs.append(ctx.path("group/noise_A_pair.png"))
+        plot_noise_robustness(noisy, outs[-1], labels=["+-2", "+-20"])
     path = out / "summary.json"
     from .commands._common import jsonable
 

@@ -7,7 +7,7 @@ import numpy as np
 
 from .style import COLORS, pyplot, save
 
-__all__ = ["plot_joint_map", "plot_steering"]
+__all__ = ["plot_joint_map", "plot_steering", "plot_noise_robustness"]
 
 
 def plot_joint_map(gmap, path=None, *, dpi=150):
@@ -98,6 +98,36 @@ def plot_steering(group, result, path=None, *, simulation=None, dpi=150):
     a3.legend(fontsize=8)
     a1.set_title(f"steering: T = {result.T:.4g} (baseline {result.baseline_T:.4g}), "
                  f"verified {result.verified}", fontsize=9)
+    if path is not None:
+        save(fig, path, dpi=dpi)
+    return fig
+
+
+def plot_noise_robustness(results, path=None, *, labels=None, dpi=150):
+    """Success rate of steering controls under thermal noise against the Langevin number
+    (one line per :class:`symswim.group.NoisyRobustness` in ``results``; ``xi = inf``, the
+    deterministic limit, drawn at the right edge), and each swimmer's mean end error."""
+    plt = pyplot()
+    results = list(results)
+    labels = labels or [f"control {k + 1}" for k in range(len(results))]
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(8.4, 3.2), constrained_layout=True)
+    cmap = plt.get_cmap("tab10")
+    finite = [x for r in results for x in r.langevin if np.isfinite(x)]
+    right = 10 * max(finite) if finite else 1.0
+    for k, (r, lab) in enumerate(zip(results, labels)):
+        xi = np.where(np.isfinite(r.langevin), r.langevin, right)
+        a1.semilogx(xi, r.success_rate, "o-", color=cmap(k), label=lab)
+        for i in range(r.mean_error.shape[1]):
+            a2.loglog(xi, np.maximum(r.mean_error[:, i], 1e-6), ["o-", "s--", "^:"][i % 3],
+                      color=cmap(k), label=f"{lab}, swimmer {i + 1}")
+        a2.axhline(r.tol, color="0.5", lw=0.8)
+    a1.set_xlabel(r"Langevin number $\xi = |m|B/(k_BT)$ (right edge: no noise)")
+    a1.set_ylabel(f"success rate (tol {results[0].tol:g} l)" if results else "success rate")
+    a1.set_ylim(-0.05, 1.05)
+    a1.legend(fontsize=7)
+    a2.set_xlabel(r"$\xi$")
+    a2.set_ylabel("mean |z(T) - X| (l)")
+    a2.legend(fontsize=6)
     if path is not None:
         save(fig, path, dpi=dpi)
     return fig
