@@ -41,11 +41,17 @@ Capabilities
     symswim's selective drivings. Transients are included by simulation and corrected.
 :func:`steer`
     Minimum-time steering of every swimmer to its own axial target with one shared
-    piecewise-constant control: multiple shooting (CVODES through CasADi), initialised from
-    the best baseline, verified by independent simulation (:func:`symswim.dynamics.integrate`).
+    piecewise-constant control: direct Radau collocation over the whole group, initialised
+    from the best baseline, verified by independent simulation
+    (:func:`symswim.dynamics.integrate`). For long targets (tens of body lengths) the phase
+    formulation of :mod:`symswim.group_phase` (collocated transients, steady legs on stable
+    equilibria).
 :func:`steering_robustness`
     The returned control applied to perturbed swimmers (3 % on ``M12``, ``M22``, the
     magnetisation turned by 3 deg, as in the transition issue).
+:func:`noisy_robustness`
+    The returned control under thermal noise (Langevin dynamics of :mod:`symswim.noise`,
+    each swimmer at its own Langevin number).
 """
 
 from __future__ import annotations
@@ -678,6 +684,117 @@ def _member_state(group, i, theta, phi, Ma, cp):
                        quaternion=e.quaternion, residual=res)
 
 
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _SelectiveSpec:
+    """A checked separation objective of :func:`selective_driving`."""
+
+    mode: str
+    signs: tuple | None
+    fast: int | None
+    below: float
+    margin: float
+    still_frac: float
+    every_branch: bool
+
+
+def _selective_spec(n, signs, fast, below, margin, still_frac, every_branch) -> _SelectiveSpec:
+    if signs is not None:
+        signs = tuple(int(s) for s in signs)
+        if len(signs) != n or any(s not in (-1, 0, 1) for s in signs):
+            raise InputError(f"signs must be {n} values from +1, -1, 0")
+        if all(s == 0 for s in signs):
+            raise InputError("at least one swimmer must move (+ or -)")
+        mode = "signs"
+    elif fast is not None:
+        if not (0 <= int(fast) < n):
+            raise InputError(f"--fast must be a swimmer index 1..{n}")
+        fast = int(fast)
+        if below is None or not (below >= 0 and math.isfinite(below)):
+            raise InputError("the fast mode needs --below >= 0 (a speed, group units)")
+        mode = "fast"
+    else:
+        raise InputError("give signs or a fast swimmer")
+    if not (margin >= 0 and math.isfinite(margin)):
+        raise InputError(f"the stability margin must be >= 0, got {margin}")
+    if every_branch and mode != "signs":
+        raise InputError("every_branch goes with signs")
+    return _SelectiveSpec(mode=mode, signs=signs, fast=fast,
+                          below=0.0 if below is None else float(below), margin=float(margin),
+                          still_frac=float(still_frac), every_branch=bool(every_branch))
+
+
+def _selective_starts(group, spec, bounds, n_grid, n_starts):
+    """Two grid levels: a coarse grid over the bounds finds where every swimmer can be stable
+    with the required speeds; a fine grid over that box gives the Ipopt starts."""
+    lo, hi, clo, chi = bounds
+    Ma_grid = np.linspace(max(lo, 1e-6 * hi), hi, int(n_grid[0]))
+    cp_grid = np.linspace(clo, chi, int(n_grid[1]))
+    args = (spec.margin, spec.mode, spec.signs, spec.fast, spec.below, spec.still_frac,
+            n_starts)
+    bbox: list = []
+    _grid_starts(group, Ma_grid, cp_grid, *args, bbox=bbox, every_branch=spec.every_branch)
+    if bbox:
+        Ma_grid = np.linspace(max(bbox[0], 1e-6 * hi), bbox[1], int(n_grid[0]))
+        cp_grid = np.linspace(bbox[2], bbox[3], int(n_grid[1]))
+    starts = _grid_starts(group, Ma_grid, cp_grid, *args, every_branch=spec.every_branch)
+    if not starts:
+        raise InputError("no point of the grid has every swimmer stable with the required "
+                         "signs/speeds (try other bounds, a smaller margin or other signs)")
+    return starts
+
+
+def _worst_branch_objective(group, spec, Ma, cp):
+    """Signs mode, every branch: the objective over the worst stable branch of each swimmer
+    (:func:`symswim.equilibria.solve`); ``None`` if a stable branch lacks the margin."""
+    from .equilibria import solve
+
+    Vw = []
+    for i, mm in enumerate(group.members):
+        stable = solve(group.chart(i), mm.ratio * Ma, cp).stable
+        vs_i = [e.v_ax * mm.speed_factor for e in stable
+                if -np.max(e.eigenvalues.real) >= spec.margin * mm.ratio * (1 - 1e-9)]
+        if not vs_i or len(vs_i) != len(stable):
+            return None
+        sgn = spec.signs[i]
+        Vw.append(sgn * min(sgn * v for v in vs_i) if sgn else max(vs_i, key=abs))
+    obj = float(_objective_grid(spec.mode, spec.signs, spec.fast, spec.below,
+                                spec.still_frac * (1 + 1e-6), np.array(Vw)[None, :])[0])
+    return obj if np.isfinite(obj) and obj > 0 else None
+
+
+def _polish(group, spec, solver, lbg, ubg, bounds, start, vs):
+    """One Ipopt start, re-checked with numpy eigenvalues and the six equilibrium equations:
+    ``(objective, Ma, cos psi, states)`` or ``None``."""
+    import casadi as ca
+
+    n = len(group)
+    lo, hi, clo, chi = bounds
+    obj0, Ma0, cp0, th0, ph0 = start
+    lbx = np.concatenate([np.full(n, -ca.inf), np.zeros(n), [lo, clo, -ca.inf]])
+    ubx = np.concatenate([np.full(n, ca.inf), np.full(n, math.pi), [hi, chi, ca.inf]])
+    sol = solver(x0=np.concatenate([th0, ph0, [Ma0, cp0, obj0 / vs]]),
+                 p=[spec.margin * (1 + 1e-2), vs, spec.below], lbx=lbx, ubx=ubx, lbg=lbg,
+                 ubg=ubg)
+    x = np.asarray(sol["x"]).reshape(-1)
+    g = np.asarray(sol["g"]).reshape(-1)
+    if float(np.max(np.maximum(lbg - g, 0) + np.maximum(g - ubg, 0))) > 1e-7:
+        return None
+    Ma, cp = float(x[2 * n]), float(x[2 * n + 1])
+    states = [_member_state(group, i, x[i], x[n + i], Ma, cp) for i in range(n)]
+    V = np.array([s.v_ref for s in states])
+    obj = float(_objective_grid(spec.mode, spec.signs, spec.fast, spec.below * (1 + 1e-6),
+                                spec.still_frac * (1 + 1e-6), V[None, :])[0])
+    stable = all(s.margin >= spec.margin * group.members[i].ratio * (1 - 1e-9)
+                 for i, s in enumerate(states))
+    if not (stable and np.isfinite(obj)):
+        return None
+    if spec.every_branch:
+        obj = _worst_branch_objective(group, spec, Ma, cp)
+        if obj is None:
+            return None
+    return obj, Ma, cp, states
+
+
 def selective_driving(group: Group, *, signs: Sequence[int] | None = None,
                       fast: int | None = None, below: float | None = None,
                       margin: float = DEFAULT_MARGIN, Ma_bounds=None, cos_psi_bounds=(-1.0, 1.0),
@@ -714,117 +831,41 @@ def selective_driving(group: Group, *, signs: Sequence[int] | None = None,
         branch is taken, Ipopt polishes it, and its optima are re-evaluated over every stable
         equilibrium (:func:`symswim.equilibria.solve`).
     """
-    import casadi as ca
-
     n = len(group)
-    if signs is not None:
-        mode = "signs"
-        signs = tuple(int(s) for s in signs)
-        if len(signs) != n or any(s not in (-1, 0, 1) for s in signs):
-            raise InputError(f"signs must be {n} values from +1, -1, 0")
-        if all(s == 0 for s in signs):
-            raise InputError("at least one swimmer must move (+ or -)")
-    elif fast is not None:
-        mode = "fast"
-        if not (0 <= int(fast) < n):
-            raise InputError(f"--fast must be a swimmer index 1..{n}")
-        fast = int(fast)
-        if below is None or not (below >= 0 and math.isfinite(below)):
-            raise InputError("the fast mode needs --below >= 0 (a speed, group units)")
-    else:
-        raise InputError("give signs or a fast swimmer")
-    if not (margin >= 0 and math.isfinite(margin)):
-        raise InputError(f"the stability margin must be >= 0, got {margin}")
+    spec = _selective_spec(n, signs, fast, below, margin, still_frac, every_branch)
     s1 = group.sigma1_ref()
     lo, hi = (0.0, float(s1.max())) if Ma_bounds is None else map(float, Ma_bounds)
     clo, chi = map(float, cos_psi_bounds)
     if not (0 <= lo < hi) or not (-1 <= clo < chi <= 1):
         raise InputError("bounds must be increasing, Ma >= 0 and cos psi in [-1, 1]")
-    Ma_grid = np.linspace(max(lo, 1e-6 * hi), hi, int(n_grid[0]))
-    cp_grid = np.linspace(clo, chi, int(n_grid[1]))
-    # two levels: a coarse grid over the bounds finds where every swimmer can be stable
-    # with the required speeds; a fine grid over that box starts Ipopt
-    bbox: list = []
-    args = (margin, mode, signs, fast, 0.0 if below is None else below, still_frac, n_starts)
-    if every_branch and mode != "signs":
-        raise InputError("every_branch goes with signs")
-    _grid_starts(group, Ma_grid, cp_grid, *args, bbox=bbox, every_branch=every_branch)
-    if bbox:
-        Ma_grid = np.linspace(max(bbox[0], 1e-6 * hi), bbox[1], int(n_grid[0]))
-        cp_grid = np.linspace(bbox[2], bbox[3], int(n_grid[1]))
-    starts = _grid_starts(group, Ma_grid, cp_grid, *args, every_branch=every_branch)
-    if not starts:
-        raise InputError("no point of the grid has every swimmer stable with the required "
-                         "signs/speeds (try other bounds, a smaller margin or other signs)")
+    bounds = (lo, hi, clo, chi)
+    starts = _selective_starts(group, spec, bounds, n_grid, n_starts)
     grid_best = starts[0][0]
-    vs = max(abs(grid_best), 1e-12)
-    solver, lbg, ubg = _selective_solver(group, mode, signs, fast, still_frac)
-    lbx = np.concatenate([np.full(n, -ca.inf), np.zeros(n), [lo, clo, -ca.inf]])
-    ubx = np.concatenate([np.full(n, ca.inf), np.full(n, math.pi), [hi, chi, ca.inf]])
+    solver, lbg, ubg = _selective_solver(group, spec.mode, spec.signs, spec.fast,
+                                         spec.still_frac)
     best = None
-    for obj0, Ma0, cp0, th0, ph0 in starts:
-        x0 = np.concatenate([th0, ph0, [Ma0, cp0, obj0 / vs]])
-        sol = solver(x0=x0, p=[margin * (1 + 1e-2), vs, 0.0 if below is None else below],
-                     lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        x = np.asarray(sol["x"]).reshape(-1)
-        g = np.asarray(sol["g"]).reshape(-1)
-        viol = float(np.max(np.maximum(lbg - g, 0) + np.maximum(g - ubg, 0)))
-        if viol > 1e-7:
-            continue
-        Ma, cp = float(x[2 * n]), float(x[2 * n + 1])
-        states = [_member_state(group, i, x[i], x[n + i], Ma, cp) for i in range(n)]
-        V = np.array([s.v_ref for s in states])
-        obj = float(_objective_grid(mode, signs, fast,
-                                    None if below is None else below * (1 + 1e-6),
-                                    still_frac * (1 + 1e-6), V[None, :])[0])
-        stable = all(s.margin >= margin * group.members[i].ratio * (1 - 1e-9)
-                     for i, s in enumerate(states))
-        if not (stable and np.isfinite(obj)):
-            continue
-        if every_branch:
-            from .equilibria import solve
-
-            Vw = []
-            for i, mm in enumerate(group.members):
-                vs_i = [e.v_ax * mm.speed_factor for e in solve(group.chart(i), mm.ratio * Ma, cp)
-                        .stable if -np.max(e.eigenvalues.real) >= margin * mm.ratio * (1 - 1e-9)]
-                sgn = signs[i]
-                if len(vs_i) != sum(1 for e in solve(group.chart(i), mm.ratio * Ma, cp).stable):
-                    vs_i = []  # a stable branch without the margin: reject
-                Vw.append(np.nan if not vs_i else (sgn * min(sgn * v for v in vs_i) if sgn else
-                                                   max(vs_i, key=abs)))
-            if not np.all(np.isfinite(Vw)):
-                continue
-            obj = float(_objective_grid(mode, signs, fast, below, still_frac * (1 + 1e-6),
-                                        np.array(Vw)[None, :])[0])
-            if not (np.isfinite(obj) and obj > 0):
-                continue
-        if best is None or obj > best[0]:
-            best = (obj, Ma, cp, states)
-    if best is None and every_branch:
-        best = (-math.inf, None, None, None)
-    if best is None:  # fall back on the grid's best point, re-evaluated exactly
+    for st in starts:
+        cand = _polish(group, spec, solver, lbg, ubg, bounds, st, max(abs(grid_best), 1e-12))
+        if cand is not None and (best is None or cand[0] > best[0]):
+            best = cand
+    common = dict(grid_objective=grid_best, mode=spec.mode, signs=spec.signs,
+                  stability_margin=spec.margin, n_starts=len(starts))
+    grid_point = best is None or (spec.every_branch and best[0] < grid_best)
+    if grid_point:  # the grid's best point, re-evaluated exactly
         obj0, Ma0, cp0, th0, ph0 = starts[0]
         states = [_member_state(group, i, th0[i], ph0[i], Ma0, cp0) for i in range(n)]
-        return SelectiveResult(success=False, message="Ipopt found no feasible point; the "
-                               "grid's best is returned", Ma=Ma0, cos_psi=cp0, objective=obj0,
-                               swimmers=tuple(states), grid_objective=grid_best, mode=mode,
-                               signs=signs, stability_margin=margin, n_starts=len(starts))
-    if every_branch and best[0] < grid_best:  # the grid's point holds on every branch
-        obj0, Ma0, cp0, th0, ph0 = starts[0]
-        states = [_member_state(group, i, th0[i], ph0[i], Ma0, cp0) for i in range(n)]
-        return SelectiveResult(success=True, message="the dense grid's optimum (Ipopt's optima "
-                               "leave the region where every branch has the sign)", Ma=Ma0,
-                               cos_psi=cp0, objective=obj0, swimmers=tuple(states),
-                               grid_objective=grid_best, mode=mode, signs=signs,
-                               stability_margin=margin, n_starts=len(starts))
+        ok = spec.every_branch
+        msg = ("the dense grid's optimum (Ipopt's optima leave the region where every branch "
+               "has the sign)" if ok else "Ipopt found no feasible point; the grid's best is "
+               "returned")
+        return SelectiveResult(success=ok, message=msg, Ma=Ma0, cos_psi=cp0, objective=obj0,
+                               swimmers=tuple(states), **common)
     obj, Ma, cp, states = best
     ok = obj >= grid_best - 1e-9 * max(1.0, abs(grid_best))
     msg = ("optimal (not worse than the dense grid)" if ok else
            "Ipopt's best is worse than the grid's best")
     return SelectiveResult(success=bool(ok), message=msg, Ma=Ma, cos_psi=cp, objective=obj,
-                           swimmers=tuple(states), grid_objective=grid_best, mode=mode,
-                           signs=signs, stability_margin=margin, n_starts=len(starts))
+                           swimmers=tuple(states), **common)
 
 
 def stepout_mason(group: Group, i: int, cos_psi: float, *, n: int = 400) -> float:
@@ -1093,6 +1134,66 @@ def _allocate(V, dX, slack: float = 0.0):
     return np.asarray(r.x)
 
 
+def _stepout_drivings(group, cos_psis, fraction):
+    """One driving per swimmer and cone angle: ``fraction`` of its step-out Mason number."""
+    Ma, cp = [], []
+    for c in np.atleast_1d(np.asarray(cos_psis, dtype=float)):
+        for j in range(len(group)):
+            try:
+                Ma.append(fraction * stepout_mason(group, j, float(c)))
+            except InputError:
+                continue
+            cp.append(float(c))
+    if not Ma:
+        raise InputError("no swimmer has a stable equilibrium at the step-out cos psi")
+    return np.array(Ma), np.array(cp)
+
+
+def _selective_drivings(group, dX, tol, *, margin, Ma_bounds, cos_psi_bounds):
+    """Symswim's selective drivings for the sign pattern of ``dX`` and the patterns with some
+    moving swimmers held still (those with a positive objective)."""
+    import itertools
+
+    sg = tuple(int(np.sign(x)) if abs(x) > tol else 0 for x in dX)
+    patterns = {sg}
+    moving = [i for i, s in enumerate(sg) if s != 0]
+    for r in range(1, len(moving)):
+        for held in itertools.combinations(moving, r):
+            patterns.add(tuple(0 if i in held else s for i, s in enumerate(sg)))
+    Ma, cp = [], []
+    for pat in sorted(patterns, key=lambda p: -sum(map(abs, p))):
+        if all(s == 0 for s in pat):
+            continue
+        try:
+            r = selective_driving(group, signs=pat, margin=margin, Ma_bounds=Ma_bounds,
+                                  cos_psi_bounds=cos_psi_bounds, n_grid=(81, 81), n_starts=4)
+        except InputError:
+            continue
+        if r.objective > 0:
+            Ma.append(r.Ma)
+            cp.append(r.cos_psi)
+    return np.array(Ma), np.array(cp)
+
+
+def _correct_durations(group, X, q0, z0, Ma, cp, sense, Vs, d, tol, corrections):
+    """Apply the legs in sequence from ``q0`` (transients included) and correct the durations
+    ``d <- d + V^+ (X - z_sim)`` (non-negative) until every swimmer ends within ``tol / 2``:
+    ``(d, z_final, corrections done)``."""
+    active = d > 0
+    z, it = z0.copy(), 0
+    for it in range(corrections + 1):
+        keep = d > 0
+        t = np.concatenate([[0.0], np.cumsum(d[keep])])
+        sim = simulate_group(group, t, Ma[keep], cp[keep], q0, z0=z0, t_eval=t[-1:],
+                             sense=sense[keep], rtol=1e-7, atol=1e-10)
+        z = sim.z_final
+        err = X - z
+        if np.max(np.abs(err)) <= 0.5 * tol or it == corrections:
+            break
+        d[active] = np.maximum(d[active] + np.linalg.pinv(Vs[:, active]) @ err, 0.0)
+    return d, z, it
+
+
 def time_allocation(group: Group, targets, q0, *, kind: str, z0=None, tol: float = 0.5,
                     Ma_bounds=None, cos_psi_bounds=(-1.0, 1.0), stepout_cos_psi=(0.0, -0.06, 0.06),
                     stepout_fraction: float = 0.98, t_measure: float | None = None,
@@ -1121,53 +1222,22 @@ def time_allocation(group: Group, targets, q0, *, kind: str, z0=None, tol: float
     :func:`reverse_sense`); the legs are applied in the order of the drivings, the
     reversed ones last.
     """
-    import itertools
-
     n = len(group)
     X = np.asarray(targets, dtype=float)
     z0 = np.zeros(n) if z0 is None else np.asarray(z0, dtype=float)
     dX = X - z0
     if kind == "stepout":
-        cps = np.atleast_1d(np.asarray(stepout_cos_psi, dtype=float))
-        Ma, cp = [], []
-        for c in cps:
-            for j in range(n):
-                try:
-                    Ma.append(stepout_fraction * stepout_mason(group, j, float(c)))
-                except InputError:
-                    continue
-                cp.append(float(c))
-        if not Ma:
-            raise InputError("no swimmer has a stable equilibrium at the step-out cos psi")
-        Ma, cp = np.array(Ma), np.array(cp)
+        Ma, cp = _stepout_drivings(group, stepout_cos_psi, stepout_fraction)
     elif kind == "selective":
-        sg = tuple(int(np.sign(x)) if abs(x) > tol else 0 for x in dX)
-        patterns = {sg}
-        moving = [i for i, s in enumerate(sg) if s != 0]
-        for r in range(1, len(moving)):
-            for held in itertools.combinations(moving, r):
-                patterns.add(tuple(0 if i in held else s for i, s in enumerate(sg)))
-        Ma, cp = [], []
-        for pat in sorted(patterns, key=lambda p: -sum(map(abs, p))):
-            if all(s == 0 for s in pat):
-                continue
-            try:
-                r = selective_driving(group, signs=pat, margin=selective_margin,
-                                      Ma_bounds=Ma_bounds, cos_psi_bounds=cos_psi_bounds,
-                                      n_grid=(81, 81), n_starts=4)
-            except InputError:
-                continue
-            if r.objective > 0:
-                Ma.append(r.Ma)
-                cp.append(r.cos_psi)
-        if not Ma:
-            return Baseline(kind=kind, success=False, message="no selective driving found",
-                            T=math.inf, Ma=np.zeros(0), cos_psi=np.zeros(0),
-                            durations=np.zeros(0), sense=np.zeros(0, int), V=np.zeros((n, 0)),
-                            z_final=z0.copy(), iterations=0)
-        Ma, cp = np.array(Ma), np.array(cp)
+        Ma, cp = _selective_drivings(group, dX, tol, margin=selective_margin,
+                                     Ma_bounds=Ma_bounds, cos_psi_bounds=cos_psi_bounds)
     else:
         raise InputError(f"unknown baseline kind {kind!r} (stepout, selective)")
+    if Ma.size == 0:
+        return Baseline(kind=kind, success=False, message="no selective driving found",
+                        T=math.inf, Ma=np.zeros(0), cos_psi=np.zeros(0),
+                        durations=np.zeros(0), sense=np.zeros(0, int), V=np.zeros((n, 0)),
+                        z_final=z0.copy(), iterations=0)
     if t_measure is None:
         t_measure = 20 * math.pi / max(float(Ma.min()), 1e-9) + 100.0 / min(
             float(group.sigma1_ref().min()), 1.0)
@@ -1185,19 +1255,7 @@ def time_allocation(group: Group, targets, q0, *, kind: str, z0=None, tol: float
                         "displacements are not a non-negative combination of the drivings' "
                         "speeds", T=math.inf, Ma=Ma, cos_psi=cp, durations=np.zeros(Ma.size),
                         sense=sense, V=Vs, z_final=z0.copy(), iterations=0)
-    active = d > 0
-    z = z0.copy()
-    it = 0
-    for it in range(corrections + 1):
-        keep = d > 0
-        t = np.concatenate([[0.0], np.cumsum(d[keep])])
-        sim = simulate_group(group, t, Ma[keep], cp[keep], q0, z0=z0, t_eval=t[-1:],
-                             sense=sense[keep], rtol=1e-7, atol=1e-10)
-        z = sim.z_final
-        err = X - z
-        if np.max(np.abs(err)) <= 0.5 * tol or it == corrections:
-            break
-        d[active] = np.maximum(d[active] + np.linalg.pinv(Vs[:, active]) @ err, 0.0)
+    d, z, it = _correct_durations(group, X, q0, z0, Ma, cp, sense, Vs, d, tol, corrections)
     ok = bool(np.max(np.abs(X - z)) <= tol)
     msg = ("verified by simulation (transients included)" if ok else
            f"misses the targets by up to {np.max(np.abs(X - z)):.3g} after {it} corrections")
@@ -1206,7 +1264,7 @@ def time_allocation(group: Group, targets, q0, *, kind: str, z0=None, tol: float
 
 
 # ----------------------------------------------------------------------------------------
-# steering OCP (multiple shooting)
+# steering OCP (direct collocation)
 # ----------------------------------------------------------------------------------------
 @dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
 class SteerResult:
