@@ -1,50 +1,65 @@
-"""Benchmark of ``symswim.group``: solve time of the steering OCP (Radau collocation over the
-whole group, shared controls) for 2 swimmers (the two copies of A, targets +-2 body lengths)
-and 3 swimmers (A, B and the three-bead cluster with physical data, targets +1, -2, 0), with
-the baseline's duration, Ipopt iterations and the independent verification. Optionally
-(``--long``) the two A copies to +-20 body lengths (several minutes to an hour on a loaded
-machine).
+"""Benchmark of ``symswim.group``: solve time of the steering OCP for 2 swimmers (the two copies
+of A) and 3 swimmers (A, B and the three-bead cluster with physical data), with the baselines'
+durations, Ipopt iterations and the independent verification.
 
-Run: ``python bench/bench_group.py [--long] [--robust N]``. Timings are wall-clock; say under
-which load they were taken (``os.getloadavg`` is printed).
+Cases: the collocation (``steer``) on the A pair to +-2 (N = 6, the old reproduce call that
+regressed) and on the three swimmers to (+1, -2, 0); the phase formulation (``steer_phases``)
+on the A pair to +-2 and to +-20 body lengths (the issue's target) and on the three swimmers.
+``--noise N`` also applies each control to N noisy copies at a few Langevin numbers.
+
+Run: ``python bench/bench_group.py [--only NAME ...] [--noise N]``. Timings are wall-clock; say
+under which load they were taken (``os.getloadavg`` is printed).
 """
 
 import argparse
+import math
 import os
 import time
 
-from symswim.group import load_group, steer, steering_robustness
+from symswim.group import load_group, noisy_robustness, steer
+from symswim.group_phase import steer_phases
 
-CASES = [("A_pair", [2.0, -2.0], 4, 0.5), ("A_B_cluster", [1.0, -2.0, 0.0], 4, 0.3)]
+CASES = {
+    "pair2_collocation": ("A_pair", [2.0, -2.0], 0.5, "collocation", {"N": 6}),
+    "pair2_phases": ("A_pair", [2.0, -2.0], 0.5, "phases", {}),
+    "pair20_phases": ("A_pair", [20.0, -20.0], 0.5, "phases", {}),
+    "three_collocation": ("A_B_cluster", [1.0, -2.0, 0.0], 0.3, "collocation",
+                          {"N": 4, "max_iter": 150}),
+    "three_phases": ("A_B_cluster", [1.0, -2.0, 0.0], 0.3, "phases", {}),
+}
 
 
-def _run(name, X, N, tol, robust):
+def _run(key, noise):
+    name, X, tol, method, kw = CASES[key]
     g = load_group(name)
     t0 = time.perf_counter()
-    r = steer(g, X, N=N, tol=tol, element_rate=3.0, h_max_factor=1.5, max_iter=150,
-              baselines=("selective",))
+    fn = steer_phases if method == "phases" else steer
+    r = fn(g, X, tol=tol, baselines=("stepout", "selective"), **kw)
     wall = time.perf_counter() - t0
-    print(f"{name} ({len(g)} swimmers) targets {X}: T = {r.T:.5g} vs baseline "
-          f"{r.baseline_T:.5g}; verified = {r.verified}; x_final = "
+    bases = ", ".join(f"{k} {b.T:.5g}{'' if b.success else ' (fails)'}"
+                      for k, b in r.baselines.items())
+    print(f"{key}: {name} ({len(g)} swimmers) targets {X}, {method}: T = {r.T:.5g}; "
+          f"baselines {bases}; verified = {r.verified}; x_final = "
           f"{[round(float(x), 3) for x in r.x_final]}; Ipopt {r.iterations} it, solve "
           f"{r.solve_time:.1f} s, build {r.build_time:.1f} s, {r.n_elements} elements per "
           f"swimmer; wall incl. baselines and verification {wall:.1f} s  [{r.message}]",
           flush=True)
-    if robust:
-        rb = steering_robustness(g, r, trials=robust, seed=0)
-        print(f"  robustness: {rb.success_rate:.2f} of {rb.trials} perturbed groups within "
-              f"tol; median error {float(rb.errors.mean()):.3g}", flush=True)
+    if noise:
+        t1 = time.perf_counter()
+        rb = noisy_robustness(g, r, [math.inf, 6.8e4, 1e4, 1e3], trials=noise)
+        print(f"  thermal noise (xi = inf, 6.8e4, 1e4, 1e3; {noise} trials): success "
+              f"{rb.success_rate.tolist()}; {time.perf_counter() - t1:.1f} s", flush=True)
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--long", action="store_true", help="also the A copies to +-20")
-    ap.add_argument("--robust", type=int, default=0, help="perturbed trials per case")
+    ap.add_argument("--only", nargs="+", choices=sorted(CASES), default=sorted(CASES),
+                    help="cases to run (default all)")
+    ap.add_argument("--noise", type=int, default=0, help="noisy trials per Langevin number")
     args = ap.parse_args()
     print(f"load average {os.getloadavg()}, {os.cpu_count()} cores", flush=True)
-    cases = CASES + ([("A_pair", [20.0, -20.0], 6, 0.5)] if args.long else [])
-    for name, X, N, tol in cases:
-        _run(name, X, N, tol, args.robust)
+    for key in args.only:
+        _run(key, args.noise)
 
 
 if __name__ == "__main__":

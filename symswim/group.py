@@ -1004,18 +1004,24 @@ def simulate_group(group: Group, t, Ma, cos_psi, q0, *, z0=None, t_eval=None, se
     z0 = np.zeros(len(group)) if z0 is None else np.asarray(z0, dtype=float)
     if sense is not None and np.any(np.asarray(sense) < 0):
         return _simulate_legs(group, t, Ma, cp, np.asarray(sense, int), q0, z0, rtol, atol)
-    t_eval = np.clip(np.asarray(t if t_eval is None else t_eval, dtype=float), t[0], t[-1])
+    # output times in group units (sorted, unique, ending at t[-1]); each swimmer integrates
+    # at its own times t / r_i and is read back by index, so that rounding in 1/r_i (two
+    # group times merging in one swimmer's units) cannot give the swimmers different lengths
+    t_out = np.unique(np.append(np.clip(np.asarray(t if t_eval is None else t_eval,
+                                                   dtype=float), t[0], t[-1]), t[-1]))
     Q, Z, ok = [], [], True
     for i, m in enumerate(group.members):
         ctrl = PiecewiseConstant(t=(t - t[0]) / m.ratio, Ma=m.ratio * Ma, cos_psi=cp)
-        res = integrate(m.swimmer, q0[i], Ma=ctrl, t_end=(t[-1] - t[0]) / m.ratio,
-                        t_eval=(t_eval - t[0]) / m.ratio,
+        T_own = (t[-1] - t[0]) / m.ratio
+        te = np.minimum((t_out - t[0]) / m.ratio, T_own)
+        te[-1] = T_own
+        res = integrate(m.swimmer, q0[i], Ma=ctrl, t_end=T_own, t_eval=te,
                         x0=[0.0, 0.0, z0[i] / m.length_ratio], rtol=rtol, atol=atol)
         ok &= bool(res.success[0])
-        Q.append(res.q[0])
-        Z.append(res.x[0, :, 2] * m.length_ratio)
-    return GroupSimulation(success=ok, t=res.t * group.members[-1].ratio + t[0],
-                           q=np.array(Q), z=np.array(Z))
+        idx = np.minimum(np.searchsorted(res.t, te - 1e-12 * max(T_own, 1.0)), res.t.size - 1)
+        Q.append(res.q[0][idx])
+        Z.append(res.x[0][idx, 2] * m.length_ratio)
+    return GroupSimulation(success=ok, t=t_out, q=np.array(Q), z=np.array(Z))
 
 
 def start_states(group: Group, *, Ma: float, cos_psi: float) -> np.ndarray:

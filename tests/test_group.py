@@ -412,3 +412,16 @@ def test_langevin_numbers_scale_with_the_moment():
     np.testing.assert_allclose(langevin_numbers(load_group("A_pair"), 50.0), [50.0, 50.0])
     with pytest.raises(InputError):
         langevin_numbers(g3, 0.0)
+
+
+def test_simulate_group_same_output_times_for_every_ratio():
+    # two group times 1 ulp apart may merge in one swimmer's units (t / r_i) and not in
+    # another's: the output must still be at the requested times for every swimmer
+    g3 = load_group("A_B_cluster")
+    T = 30.0
+    te = np.array([0.0, 10.0, np.nextafter(10.0, 20.0), 20.0, T])
+    q0 = start_states(g3, Ma=0.003, cos_psi=0.0)
+    sim = simulate_group(g3, [0.0, T], [0.004], [0.01], q0, t_eval=te)
+    assert sim.q.shape == (3, 5, 4) and sim.z.shape == (3, 5)
+    np.testing.assert_array_equal(sim.t, te)
+    np.testing.assert_allclose(sim.z[:, 1], sim.z[:, 2], atol=1e-12)
