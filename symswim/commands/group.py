@@ -96,9 +96,12 @@ def register(sub):
                    help="start driving's cos psi (default 0)")
     s.add_argument("--tol", type=finite_float, default=0.5,
                    help="every swimmer within this of its target (units l; default 0.5)")
-    s.add_argument("--N", type=positive_int, default=6, help="control intervals (default 6)")
-    s.add_argument("--max-iter", dest="max_iter", type=positive_int, default=200,
-                   help="Ipopt iterations at most (default 200)")
+    s.add_argument("--N", type=positive_int, default=6,
+                   help="control intervals of the collocation (default 6; phases: the legs "
+                        "of the pulsed baseline)")
+    s.add_argument("--max-iter", dest="max_iter", type=positive_int, default=None,
+                   help="Ipopt iterations at most (default 200 with collocation, 300 with "
+                        "phases)")
     s.add_argument("--robustness", type=positive_int, default=None, metavar="TRIALS",
                    help="also apply the control to TRIALS perturbed groups (3 %% on M12, M22, "
                         "magnetisation turned 3 deg)")
@@ -278,10 +281,10 @@ def _steer(args):
         from ..group_phase import steer_phases
 
         res = steer_phases(g, X, start=start, tol=args.tol, Ma_bounds=Mb, cos_psi_bounds=cb,
-                           max_iter=max(args.max_iter, 300))
+                           max_iter=args.max_iter or 300)
     else:
         res = steer(g, X, start=start, tol=args.tol, Ma_bounds=Mb, cos_psi_bounds=cb,
-                    N=args.N, max_iter=args.max_iter)
+                    N=args.N, max_iter=args.max_iter or 200)
     out = res.as_dict()
     out["group_message"] = g.message
     if args.field is not None:
