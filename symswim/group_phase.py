@@ -486,41 +486,21 @@ def _phase_layout(group, prob, legs, *, transient, element_rate, degree):
                    taus=tuple(taus), Ds=T0 / len(legs), zs=zs)
 
 
-def steer_phases(group: Group, targets, *, q0=None, z0=None, start=None, tol: float = 0.5,
-                 Ma_bounds=None, cos_psi_bounds=(-1.0, 1.0), margin: float = PHASE_MARGIN,
-                 closeness: float = 0.03, transient: float = 4000.0, element_rate: float = 3.0,
-                 degree: int = 3, inner_tol: float = 0.6, max_iter: int = 300,
-                 baselines=("stepout", "selective"), cos_psi_cap: float = 0.95,
-                 verbose: bool = False, ipopt_options=None) -> SteerResult:
-    """Minimum-time steering with the phase formulation (module docstring): collocated
-    transients of at most ``transient`` (group time units) and steady phases on stable
-    equilibria (margin ``margin``, the transient ending within ``closeness``), initialised
-    from :func:`pulsed_baseline`; the usual baselines (:func:`symswim.group.steer_baselines`)
-    are reported too and ``baseline_T`` is the best verified of all of them. Verified by
-    simulating every swimmer under exactly the returned control."""
+def _solve_phases(group, prob, pb, *, margin, closeness, transient, element_rate, degree,
+                  inner_tol, opts):
+    """Build and solve the phase NLP once from the pulsed baseline ``pb``; the answer decoded
+    and verified (a dict)."""
     import casadi as ca
 
-    from .group import _ipopt_options, _verify
+    from .group import _verify
 
-    cb = (max(float(cos_psi_bounds[0]), -cos_psi_cap), min(float(cos_psi_bounds[1]), cos_psi_cap))
-    prob = steer_problem(group, targets, q0=q0, z0=z0, start=start, tol=tol,
-                         Ma_bounds=Ma_bounds, cos_psi_bounds=cb)
-    bases = dict(steer_baselines(group, prob, baselines))
-    pb = pulsed_baseline(group, prob, margin=margin)
-    bases["pulsed_selective"] = pb
-    if not pb.success:
-        raise SolverError(f"the pulsed baseline fails ({pb.message}); no initial guess")
-    good = [b for b in bases.values() if b.success]
-    best = min(good, key=lambda b: b.T)
     tic = time.perf_counter()
     legs = _classify_legs(group, prob, _legs_from(pb.control(), pb.pulse.duration),
                           transient=transient, closeness=closeness)
     lay = _phase_layout(group, prob, legs, transient=transient, element_rate=element_rate,
                         degree=degree)
     nlp, lbg, ubg, term = _phase_nlp(group, lay, prob, margin=margin * (1 + 1e-2),
-                               closeness=closeness, inner_tol=inner_tol)
-    opts = _ipopt_options(max_iter, verbose)
-    opts.update(ipopt_options or {})
+                                     closeness=closeness, inner_tol=inner_tol)
     solver = ca.nlpsol("steer_phases", "ipopt", nlp, opts)
     lbw, ubw = _phase_bounds(group, lay, prob)
     w0 = np.clip(_phase_guess(group, lay, prob), lbw, ubw)
@@ -531,15 +511,71 @@ def steer_phases(group: Group, targets, *, q0=None, z0=None, start=None, tol: fl
     st = solver.stats()
     t, Ma, cp = _phase_decode(np.asarray(sol["x"]).reshape(-1), lay, prob)
     verified, xf = _verify(group, prob, t, Ma, cp)
-    status = str(st.get("return_status"))
-    T = float(t[-1])
-    msg = (f"phase formulation, Ipopt: {status}; verified: {verified}; T = {T:.6g} vs "
-           f"baseline {best.T:.6g} ({getattr(best, 'kind', 'pulsed_selective')})")
-    g_end = np.asarray(sol["g"]).reshape(-1)
-    return SteerResult(success=bool(status in _IPOPT_OK and verified), message=msg, T=T, t=t,
-                       Ma=Ma, cos_psi=cp, verified=verified, x_final=xf,
-                       x_ocp=prob.X + g_end[term],
-                       targets=prob.X, z0=prob.z0, q0=prob.q0, tol=prob.tol, baselines=bases,
-                       baseline_T=float(best.T), solve_time=solve_time,
-                       iterations=int(st.get("iter_count", -1)), build_time=build,
-                       n_elements=int(sum(lay.n_e)), start=prob.start, labels=group.labels)
+    return dict(t=t, Ma=Ma, cos_psi=cp, verified=verified, x_final=xf,
+                x_ocp=prob.X + np.asarray(sol["g"]).reshape(-1)[term],
+                status=str(st.get("return_status")), iterations=int(st.get("iter_count", -1)),
+                solve_time=solve_time, build_time=build, n_elements=int(sum(lay.n_e)),
+                margin=margin, closeness=closeness)
+
+
+def steer_phases(group: Group, targets, *, q0=None, z0=None, start=None, tol: float = 0.5,
+                 Ma_bounds=None, cos_psi_bounds=(-1.0, 1.0), margin: float = PHASE_MARGIN,
+                 closeness: float = 0.03, transient: float = 4000.0, element_rate: float = 3.0,
+                 degree: int = 3, inner_tol: float = 0.6, max_iter: int = 300,
+                 baselines=("stepout", "selective"), cos_psi_cap: float = 0.95,
+                 refinements: int = 2, verbose: bool = False,
+                 ipopt_options=None) -> SteerResult:
+    """Minimum-time steering with the phase formulation (module docstring): collocated
+    transients of at most ``transient`` (group time units) and steady phases on stable
+    equilibria (margin ``margin``, the transient ending within ``closeness``), initialised
+    from :func:`pulsed_baseline`; the usual baselines (:func:`symswim.group.steer_baselines`)
+    are reported too and ``baseline_T`` is the best verified of all of them. Verified by
+    simulating every swimmer under exactly the returned control.
+
+    ``refinements``: if the verification fails (seen: the OCP drove a bistable swimmer's
+    steady equilibrium so close to its fold that a transient ending within ``closeness``
+    lay outside its basin, and the swimmer left it 3000 t_c later), the problem is solved
+    again from the pulsed baseline with ``2 margin`` (away from the fold) and
+    ``closeness / 1.5``, up to
+    ``refinements`` times; the shortest verified attempt is returned (else the last)."""
+    from .group import _ipopt_options
+
+    cb = (max(float(cos_psi_bounds[0]), -cos_psi_cap), min(float(cos_psi_bounds[1]), cos_psi_cap))
+    prob = steer_problem(group, targets, q0=q0, z0=z0, start=start, tol=tol,
+                         Ma_bounds=Ma_bounds, cos_psi_bounds=cb)
+    bases = dict(steer_baselines(group, prob, baselines))
+    pb = pulsed_baseline(group, prob, margin=margin)
+    bases["pulsed_selective"] = pb
+    if not pb.success:
+        raise SolverError(f"the pulsed baseline fails ({pb.message}); no initial guess")
+    best = min((b for b in bases.values() if b.success), key=lambda b: b.T)
+    opts = _ipopt_options(max_iter, verbose)
+    opts.update(ipopt_options or {})
+    tries = []
+    for k in range(int(refinements) + 1):
+        try:
+            tries.append(_solve_phases(group, prob, pb, margin=margin * 2**k,
+                                       closeness=closeness / 1.5**k, transient=transient,
+                                       element_rate=element_rate, degree=degree,
+                                       inner_tol=inner_tol, opts=opts))
+        except SolverError:
+            if not tries:
+                raise
+            break
+        if tries[-1]["verified"]:
+            break
+    good = [a for a in tries if a["verified"]]
+    a = min(good, key=lambda a: a["t"][-1]) if good else tries[-1]
+    T = float(a["t"][-1])
+    msg = (f"phase formulation (margin {a['margin']:g}, closeness {a['closeness']:.3g}, "
+           f"attempt {tries.index(a) + 1} of {len(tries)}), Ipopt: {a['status']}; verified: "
+           f"{a['verified']}; T = {T:.6g} vs baseline {best.T:.6g} "
+           f"({getattr(best, 'kind', 'pulsed_selective')})")
+    return SteerResult(success=bool(a["status"] in _IPOPT_OK and a["verified"]), message=msg,
+                       T=T, t=a["t"], Ma=a["Ma"], cos_psi=a["cos_psi"], verified=a["verified"],
+                       x_final=a["x_final"], x_ocp=a["x_ocp"], targets=prob.X, z0=prob.z0,
+                       q0=prob.q0, tol=prob.tol, baselines=bases, baseline_T=float(best.T),
+                       solve_time=sum(x["solve_time"] for x in tries),
+                       iterations=sum(x["iterations"] for x in tries),
+                       build_time=sum(x["build_time"] for x in tries),
+                       n_elements=a["n_elements"], start=prob.start, labels=group.labels)

@@ -263,6 +263,9 @@ def test_phase_formulation_short_targets(pair):
     assert pb.success and pb.pulse.duration > 0  # A2 needs the branch pulse
     # the model's end positions (steady legs on the equilibria) agree with the simulation
     np.testing.assert_allclose(r.x_ocp, r.x_final, atol=0.05)
+    d = json.loads(json.dumps(r.as_dict()))  # the contract keys of `group steer`
+    assert {"T", "t", "Ma", "cos_psi", "verified", "x_final", "baseline_T", "q0", "tol"} <= set(d)
+    assert len(d["t"]) == len(d["Ma"]) + 1 == len(d["cos_psi"]) + 1
 
 
 # -- CLI ------------------------------------------------------------------------------------
