@@ -568,7 +568,8 @@ def steer_phases(group: Group, targets, *, q0=None, z0=None, start=None, tol: fl
     a = min(good, key=lambda a: a["t"][-1]) if good else tries[-1]
     T = float(a["t"][-1])
     msg = (f"phase formulation (margin {a['margin']:g}, closeness {a['closeness']:.3g}, "
-           f"attempt {tries.index(a) + 1} of {len(tries)}), Ipopt: {a['status']}; verified: "
+           f"attempt {next(k for k, x in enumerate(tries) if x is a) + 1} of {len(tries)}), "
+           f"Ipopt: {a['status']}; verified: "
            f"{a['verified']}; T = {T:.6g} vs baseline {best.T:.6g} "
            f"({getattr(best, 'kind', 'pulsed_selective')})")
     return SteerResult(success=bool(a["status"] in _IPOPT_OK and a["verified"]), message=msg,
