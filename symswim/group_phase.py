@@ -309,13 +309,14 @@ def _steady_constraints(group, i, th, ph, Ma, cp, q_end, margin, closeness):
 
 
 def _phase_nlp(group, lay: _Layout, prob, *, margin, closeness, inner_tol):
-    """The phase NLP ``({x, f, g}, lbg, ubg, term)``; ``term`` indexes the end-position
-    constraints ``z_i(T) - X_i``."""
+    """The phase NLP ``({x, f, g}, lbg, ubg, term, fold_rows)``; ``term`` indexes the
+    end-position constraints ``z_i(T) - X_i``, ``fold_rows`` the rows ``det d(Ma, cos psi)/
+    d(theta, phi)`` of every steady equilibrium (with the index of its ``theta``)."""
     import casadi as ca
 
     lo, hi = prob.Ma_bounds
     w = ca.MX.sym("w", lay.size)
-    g, lbg, ubg, term = [], [], [], []
+    g, lbg, ubg, term, folds = [], [], [], [], []
     T = 0
     for i, m in enumerate(group.members):
         z_carry = 0  # z advance of the previous steady phase (scaled)
@@ -346,6 +347,7 @@ def _phase_nlp(group, lay: _Layout, prob, *, margin, closeness, inner_tol):
                 g += gs
                 lbg += lb
                 ubg += ub
+                folds.append((group.chart(i).fold(w[c], w[c + 1]), c))
                 z_carry = v * D / lay.zs
             prev_end = XB[:, ne]
             if i == 0:
@@ -355,8 +357,12 @@ def _phase_nlp(group, lay: _Layout, prob, *, margin, closeness, inner_tol):
         g.append(zf - prob.X[i])
         lbg.append(-inner_tol * prob.tol)
         ubg.append(inner_tol * prob.tol)
+    fold_rows = [(len(lbg) + j, c) for j, (_, c) in enumerate(folds)]
+    g += [f for f, _ in folds]  # bounds set from the guess (_fold_bounds)
+    lbg += [-np.inf] * len(folds)
+    ubg += [np.inf] * len(folds)
     return {"x": w, "f": T / (lay.Ds * lay.K), "g": ca.vertcat(*g)}, np.array(lbg), \
-        np.array(ubg), term
+        np.array(ubg), term, fold_rows
 
 
 def _phase_bounds(group, lay, prob):
@@ -487,7 +493,7 @@ def _phase_layout(group, prob, legs, *, transient, element_rate, degree):
 
 
 def _solve_phases(group, prob, pb, *, margin, closeness, transient, element_rate, degree,
-                  inner_tol, opts):
+                  inner_tol, opts, fold_fraction):
     """Build and solve the phase NLP once from the pulsed baseline ``pb``; the answer decoded
     and verified (a dict)."""
     import casadi as ca
@@ -499,11 +505,18 @@ def _solve_phases(group, prob, pb, *, margin, closeness, transient, element_rate
                           transient=transient, closeness=closeness)
     lay = _phase_layout(group, prob, legs, transient=transient, element_rate=element_rate,
                         degree=degree)
-    nlp, lbg, ubg, term = _phase_nlp(group, lay, prob, margin=margin * (1 + 1e-2),
-                                     closeness=closeness, inner_tol=inner_tol)
+    nlp, lbg, ubg, term, fold_rows = _phase_nlp(group, lay, prob, margin=margin * (1 + 1e-2),
+                                                closeness=closeness, inner_tol=inner_tol)
     solver = ca.nlpsol("steer_phases", "ipopt", nlp, opts)
     lbw, ubw = _phase_bounds(group, lay, prob)
     w0 = np.clip(_phase_guess(group, lay, prob), lbw, ubw)
+    g_fold = ca.Function("folds", [nlp["x"]], [nlp["g"][[r for r, _ in fold_rows]]])
+    d0 = np.asarray(g_fold(w0)).reshape(-1) if fold_rows else np.zeros(0)
+    for (r, _), d in zip(fold_rows, d0):  # stay at least fold_fraction as far from a fold
+        if d > 0:
+            lbg[r] = fold_fraction * d
+        else:
+            ubg[r] = fold_fraction * d
     build = time.perf_counter() - tic
     tic = time.perf_counter()
     sol = solver(x0=w0, lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg)
@@ -523,7 +536,7 @@ def steer_phases(group: Group, targets, *, q0=None, z0=None, start=None, tol: fl
                  closeness: float = 0.03, transient: float = 4000.0, element_rate: float = 3.0,
                  degree: int = 3, inner_tol: float = 0.6, max_iter: int = 300,
                  baselines=("stepout", "selective"), cos_psi_cap: float = 0.95,
-                 refinements: int = 2, verbose: bool = False,
+                 refinements: int = 2, fold_fraction: float = 0.5, verbose: bool = False,
                  ipopt_options=None) -> SteerResult:
     """Minimum-time steering with the phase formulation (module docstring): collocated
     transients of at most ``transient`` (group time units) and steady phases on stable
@@ -537,7 +550,12 @@ def steer_phases(group: Group, targets, *, q0=None, z0=None, start=None, tol: fl
     lay outside its basin, and the swimmer left it 3000 t_c later), the problem is solved
     again from the pulsed baseline with ``2 margin`` (away from the fold) and
     ``closeness / 1.5``, up to
-    ``refinements`` times; the shortest verified attempt is returned (else the last)."""
+    ``refinements`` times; the shortest verified attempt is returned (else the last).
+
+    ``fold_fraction``: every steady equilibrium keeps the fold determinant
+    ``det d(Ma, cos psi)/d(theta, phi)`` (zero where its branch folds away) at least this
+    fraction of its value in the initial guess, with the same sign: the OCP cannot push a
+    bistable swimmer's branch to the edge of its basin (the failure above)."""
     from .group import _ipopt_options
 
     cb = (max(float(cos_psi_bounds[0]), -cos_psi_cap), min(float(cos_psi_bounds[1]), cos_psi_cap))
@@ -557,7 +575,8 @@ def steer_phases(group: Group, targets, *, q0=None, z0=None, start=None, tol: fl
             tries.append(_solve_phases(group, prob, pb, margin=margin * 2**k,
                                        closeness=closeness / 1.5**k, transient=transient,
                                        element_rate=element_rate, degree=degree,
-                                       inner_tol=inner_tol, opts=opts))
+                                       inner_tol=inner_tol, opts=opts,
+                                       fold_fraction=fold_fraction))
         except SolverError:
             if not tries:
                 raise
