@@ -403,6 +403,20 @@ def _nearest_stable(group, i, Ma, cp, q):
     return e.theta, e.phi, e.v_ax * m.speed_factor, dist
 
 
+def _split_legs(legs, n_min: int) -> list:
+    """Halve the longest leg (same driving; the first half a plain transient) until there
+    are ``n_min`` legs: one constant driving has three unknowns (Ma, cos psi, duration),
+    too few for the end positions of three swimmers (seen: Ipopt's restoration failed at
+    its first iteration on a one-leg guess)."""
+    legs = list(legs)
+    while len(legs) < n_min:
+        k = max(range(len(legs)), key=lambda j: legs[j].duration)
+        half = 0.5 * legs[k].duration
+        legs[k:k + 1] = [dataclasses.replace(legs[k], duration=half, steady=False),
+                         dataclasses.replace(legs[k], duration=half)]
+    return legs
+
+
 def _classify_legs(group, prob, legs, *, transient, closeness):
     """Mark a leg steady only where, simulated in sequence (its first ``transient``), every
     swimmer ends within ``closeness / 2`` of a stable equilibrium; the others are
@@ -501,7 +515,8 @@ def _solve_phases(group, prob, pb, *, margin, closeness, transient, element_rate
     from .group import _verify
 
     tic = time.perf_counter()
-    legs = _classify_legs(group, prob, _legs_from(pb.control(), pb.pulse.duration),
+    legs = _classify_legs(group, prob, _split_legs(_legs_from(pb.control(), pb.pulse.duration),
+                                                   len(group) + 1),
                           transient=transient, closeness=closeness)
     lay = _phase_layout(group, prob, legs, transient=transient, element_rate=element_rate,
                         degree=degree)
