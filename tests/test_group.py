@@ -428,3 +428,14 @@ def test_simulate_group_same_output_times_for_every_ratio():
     assert sim.q.shape == (3, 5, 4) and sim.z.shape == (3, 5)
     np.testing.assert_array_equal(sim.t, te)
     np.testing.assert_allclose(sim.z[:, 1], sim.z[:, 2], atol=1e-12)
+
+
+def test_split_legs_gives_enough_unknowns():
+    from symswim.group_phase import Leg, _split_legs
+
+    legs = [Leg(Ma=0.016, cos_psi=0.03, duration=2000.0, steady=True)]
+    out = _split_legs(legs, 4)
+    assert len(out) == 4 and sum(x.duration for x in out) == pytest.approx(2000.0)
+    assert all(x.Ma == 0.016 and x.cos_psi == 0.03 for x in out)
+    assert out[-1].steady and not any(x.steady for x in out[:-1])  # only the end settles
+    assert _split_legs(out, 3) == out  # enough legs: unchanged
