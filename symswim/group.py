@@ -41,11 +41,17 @@ Capabilities
     symswim's selective drivings. Transients are included by simulation and corrected.
 :func:`steer`
     Minimum-time steering of every swimmer to its own axial target with one shared
-    piecewise-constant control: multiple shooting (CVODES through CasADi), initialised from
-    the best baseline, verified by independent simulation (:func:`symswim.dynamics.integrate`).
+    piecewise-constant control: direct Radau collocation over the whole group, initialised
+    from the best baseline, verified by independent simulation
+    (:func:`symswim.dynamics.integrate`). For long targets (tens of body lengths) the phase
+    formulation of :mod:`symswim.group_phase` (collocated transients, steady legs on stable
+    equilibria).
 :func:`steering_robustness`
     The returned control applied to perturbed swimmers (3 % on ``M12``, ``M22``, the
     magnetisation turned by 3 deg, as in the transition issue).
+:func:`noisy_robustness`
+    The returned control under thermal noise (Langevin dynamics of :mod:`symswim.noise`,
+    each swimmer at its own Langevin number).
 """
 
 from __future__ import annotations
@@ -72,6 +78,8 @@ __all__ = [
     "GroupSimulation", "SteerResult", "steer", "simulate_group", "axial_rate", "reverse_sense",
     "radau_coefficients",
     "GroupRobustness", "steering_robustness", "perturbed",
+    "SteerProblem", "steer_problem", "steer_baselines",
+    "langevin_numbers", "NoisyRobustness", "noisy_robustness",
 ]
 
 _GROUP_KEYS = {"name", "source", "swimmer", "notes"}
@@ -676,6 +684,117 @@ def _member_state(group, i, theta, phi, Ma, cp):
                        quaternion=e.quaternion, residual=res)
 
 
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _SelectiveSpec:
+    """A checked separation objective of :func:`selective_driving`."""
+
+    mode: str
+    signs: tuple | None
+    fast: int | None
+    below: float
+    margin: float
+    still_frac: float
+    every_branch: bool
+
+
+def _selective_spec(n, signs, fast, below, margin, still_frac, every_branch) -> _SelectiveSpec:
+    if signs is not None:
+        signs = tuple(int(s) for s in signs)
+        if len(signs) != n or any(s not in (-1, 0, 1) for s in signs):
+            raise InputError(f"signs must be {n} values from +1, -1, 0")
+        if all(s == 0 for s in signs):
+            raise InputError("at least one swimmer must move (+ or -)")
+        mode = "signs"
+    elif fast is not None:
+        if not (0 <= int(fast) < n):
+            raise InputError(f"--fast must be a swimmer index 1..{n}")
+        fast = int(fast)
+        if below is None or not (below >= 0 and math.isfinite(below)):
+            raise InputError("the fast mode needs --below >= 0 (a speed, group units)")
+        mode = "fast"
+    else:
+        raise InputError("give signs or a fast swimmer")
+    if not (margin >= 0 and math.isfinite(margin)):
+        raise InputError(f"the stability margin must be >= 0, got {margin}")
+    if every_branch and mode != "signs":
+        raise InputError("every_branch goes with signs")
+    return _SelectiveSpec(mode=mode, signs=signs, fast=fast,
+                          below=0.0 if below is None else float(below), margin=float(margin),
+                          still_frac=float(still_frac), every_branch=bool(every_branch))
+
+
+def _selective_starts(group, spec, bounds, n_grid, n_starts):
+    """Two grid levels: a coarse grid over the bounds finds where every swimmer can be stable
+    with the required speeds; a fine grid over that box gives the Ipopt starts."""
+    lo, hi, clo, chi = bounds
+    Ma_grid = np.linspace(max(lo, 1e-6 * hi), hi, int(n_grid[0]))
+    cp_grid = np.linspace(clo, chi, int(n_grid[1]))
+    args = (spec.margin, spec.mode, spec.signs, spec.fast, spec.below, spec.still_frac,
+            n_starts)
+    bbox: list = []
+    _grid_starts(group, Ma_grid, cp_grid, *args, bbox=bbox, every_branch=spec.every_branch)
+    if bbox:
+        Ma_grid = np.linspace(max(bbox[0], 1e-6 * hi), bbox[1], int(n_grid[0]))
+        cp_grid = np.linspace(bbox[2], bbox[3], int(n_grid[1]))
+    starts = _grid_starts(group, Ma_grid, cp_grid, *args, every_branch=spec.every_branch)
+    if not starts:
+        raise InputError("no point of the grid has every swimmer stable with the required "
+                         "signs/speeds (try other bounds, a smaller margin or other signs)")
+    return starts
+
+
+def _worst_branch_objective(group, spec, Ma, cp):
+    """Signs mode, every branch: the objective over the worst stable branch of each swimmer
+    (:func:`symswim.equilibria.solve`); ``None`` if a stable branch lacks the margin."""
+    from .equilibria import solve
+
+    Vw = []
+    for i, mm in enumerate(group.members):
+        stable = solve(group.chart(i), mm.ratio * Ma, cp).stable
+        vs_i = [e.v_ax * mm.speed_factor for e in stable
+                if -np.max(e.eigenvalues.real) >= spec.margin * mm.ratio * (1 - 1e-9)]
+        if not vs_i or len(vs_i) != len(stable):
+            return None
+        sgn = spec.signs[i]
+        Vw.append(sgn * min(sgn * v for v in vs_i) if sgn else max(vs_i, key=abs))
+    obj = float(_objective_grid(spec.mode, spec.signs, spec.fast, spec.below,
+                                spec.still_frac * (1 + 1e-6), np.array(Vw)[None, :])[0])
+    return obj if np.isfinite(obj) and obj > 0 else None
+
+
+def _polish(group, spec, solver, lbg, ubg, bounds, start, vs):
+    """One Ipopt start, re-checked with numpy eigenvalues and the six equilibrium equations:
+    ``(objective, Ma, cos psi, states)`` or ``None``."""
+    import casadi as ca
+
+    n = len(group)
+    lo, hi, clo, chi = bounds
+    obj0, Ma0, cp0, th0, ph0 = start
+    lbx = np.concatenate([np.full(n, -ca.inf), np.zeros(n), [lo, clo, -ca.inf]])
+    ubx = np.concatenate([np.full(n, ca.inf), np.full(n, math.pi), [hi, chi, ca.inf]])
+    sol = solver(x0=np.concatenate([th0, ph0, [Ma0, cp0, obj0 / vs]]),
+                 p=[spec.margin * (1 + 1e-2), vs, spec.below], lbx=lbx, ubx=ubx, lbg=lbg,
+                 ubg=ubg)
+    x = np.asarray(sol["x"]).reshape(-1)
+    g = np.asarray(sol["g"]).reshape(-1)
+    if float(np.max(np.maximum(lbg - g, 0) + np.maximum(g - ubg, 0))) > 1e-7:
+        return None
+    Ma, cp = float(x[2 * n]), float(x[2 * n + 1])
+    states = [_member_state(group, i, x[i], x[n + i], Ma, cp) for i in range(n)]
+    V = np.array([s.v_ref for s in states])
+    obj = float(_objective_grid(spec.mode, spec.signs, spec.fast, spec.below * (1 + 1e-6),
+                                spec.still_frac * (1 + 1e-6), V[None, :])[0])
+    stable = all(s.margin >= spec.margin * group.members[i].ratio * (1 - 1e-9)
+                 for i, s in enumerate(states))
+    if not (stable and np.isfinite(obj)):
+        return None
+    if spec.every_branch:
+        obj = _worst_branch_objective(group, spec, Ma, cp)
+        if obj is None:
+            return None
+    return obj, Ma, cp, states
+
+
 def selective_driving(group: Group, *, signs: Sequence[int] | None = None,
                       fast: int | None = None, below: float | None = None,
                       margin: float = DEFAULT_MARGIN, Ma_bounds=None, cos_psi_bounds=(-1.0, 1.0),
@@ -712,117 +831,41 @@ def selective_driving(group: Group, *, signs: Sequence[int] | None = None,
         branch is taken, Ipopt polishes it, and its optima are re-evaluated over every stable
         equilibrium (:func:`symswim.equilibria.solve`).
     """
-    import casadi as ca
-
     n = len(group)
-    if signs is not None:
-        mode = "signs"
-        signs = tuple(int(s) for s in signs)
-        if len(signs) != n or any(s not in (-1, 0, 1) for s in signs):
-            raise InputError(f"signs must be {n} values from +1, -1, 0")
-        if all(s == 0 for s in signs):
-            raise InputError("at least one swimmer must move (+ or -)")
-    elif fast is not None:
-        mode = "fast"
-        if not (0 <= int(fast) < n):
-            raise InputError(f"--fast must be a swimmer index 1..{n}")
-        fast = int(fast)
-        if below is None or not (below >= 0 and math.isfinite(below)):
-            raise InputError("the fast mode needs --below >= 0 (a speed, group units)")
-    else:
-        raise InputError("give signs or a fast swimmer")
-    if not (margin >= 0 and math.isfinite(margin)):
-        raise InputError(f"the stability margin must be >= 0, got {margin}")
+    spec = _selective_spec(n, signs, fast, below, margin, still_frac, every_branch)
     s1 = group.sigma1_ref()
     lo, hi = (0.0, float(s1.max())) if Ma_bounds is None else map(float, Ma_bounds)
     clo, chi = map(float, cos_psi_bounds)
     if not (0 <= lo < hi) or not (-1 <= clo < chi <= 1):
         raise InputError("bounds must be increasing, Ma >= 0 and cos psi in [-1, 1]")
-    Ma_grid = np.linspace(max(lo, 1e-6 * hi), hi, int(n_grid[0]))
-    cp_grid = np.linspace(clo, chi, int(n_grid[1]))
-    # two levels: a coarse grid over the bounds finds where every swimmer can be stable
-    # with the required speeds; a fine grid over that box starts Ipopt
-    bbox: list = []
-    args = (margin, mode, signs, fast, 0.0 if below is None else below, still_frac, n_starts)
-    if every_branch and mode != "signs":
-        raise InputError("every_branch goes with signs")
-    _grid_starts(group, Ma_grid, cp_grid, *args, bbox=bbox, every_branch=every_branch)
-    if bbox:
-        Ma_grid = np.linspace(max(bbox[0], 1e-6 * hi), bbox[1], int(n_grid[0]))
-        cp_grid = np.linspace(bbox[2], bbox[3], int(n_grid[1]))
-    starts = _grid_starts(group, Ma_grid, cp_grid, *args, every_branch=every_branch)
-    if not starts:
-        raise InputError("no point of the grid has every swimmer stable with the required "
-                         "signs/speeds (try other bounds, a smaller margin or other signs)")
+    bounds = (lo, hi, clo, chi)
+    starts = _selective_starts(group, spec, bounds, n_grid, n_starts)
     grid_best = starts[0][0]
-    vs = max(abs(grid_best), 1e-12)
-    solver, lbg, ubg = _selective_solver(group, mode, signs, fast, still_frac)
-    lbx = np.concatenate([np.full(n, -ca.inf), np.zeros(n), [lo, clo, -ca.inf]])
-    ubx = np.concatenate([np.full(n, ca.inf), np.full(n, math.pi), [hi, chi, ca.inf]])
+    solver, lbg, ubg = _selective_solver(group, spec.mode, spec.signs, spec.fast,
+                                         spec.still_frac)
     best = None
-    for obj0, Ma0, cp0, th0, ph0 in starts:
-        x0 = np.concatenate([th0, ph0, [Ma0, cp0, obj0 / vs]])
-        sol = solver(x0=x0, p=[margin * (1 + 1e-2), vs, 0.0 if below is None else below],
-                     lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        x = np.asarray(sol["x"]).reshape(-1)
-        g = np.asarray(sol["g"]).reshape(-1)
-        viol = float(np.max(np.maximum(lbg - g, 0) + np.maximum(g - ubg, 0)))
-        if viol > 1e-7:
-            continue
-        Ma, cp = float(x[2 * n]), float(x[2 * n + 1])
-        states = [_member_state(group, i, x[i], x[n + i], Ma, cp) for i in range(n)]
-        V = np.array([s.v_ref for s in states])
-        obj = float(_objective_grid(mode, signs, fast,
-                                    None if below is None else below * (1 + 1e-6),
-                                    still_frac * (1 + 1e-6), V[None, :])[0])
-        stable = all(s.margin >= margin * group.members[i].ratio * (1 - 1e-9)
-                     for i, s in enumerate(states))
-        if not (stable and np.isfinite(obj)):
-            continue
-        if every_branch:
-            from .equilibria import solve
-
-            Vw = []
-            for i, mm in enumerate(group.members):
-                vs_i = [e.v_ax * mm.speed_factor for e in solve(group.chart(i), mm.ratio * Ma, cp)
-                        .stable if -np.max(e.eigenvalues.real) >= margin * mm.ratio * (1 - 1e-9)]
-                sgn = signs[i]
-                if len(vs_i) != sum(1 for e in solve(group.chart(i), mm.ratio * Ma, cp).stable):
-                    vs_i = []  # a stable branch without the margin: reject
-                Vw.append(np.nan if not vs_i else (sgn * min(sgn * v for v in vs_i) if sgn else
-                                                   max(vs_i, key=abs)))
-            if not np.all(np.isfinite(Vw)):
-                continue
-            obj = float(_objective_grid(mode, signs, fast, below, still_frac * (1 + 1e-6),
-                                        np.array(Vw)[None, :])[0])
-            if not (np.isfinite(obj) and obj > 0):
-                continue
-        if best is None or obj > best[0]:
-            best = (obj, Ma, cp, states)
-    if best is None and every_branch:
-        best = (-math.inf, None, None, None)
-    if best is None:  # fall back on the grid's best point, re-evaluated exactly
+    for st in starts:
+        cand = _polish(group, spec, solver, lbg, ubg, bounds, st, max(abs(grid_best), 1e-12))
+        if cand is not None and (best is None or cand[0] > best[0]):
+            best = cand
+    common = dict(grid_objective=grid_best, mode=spec.mode, signs=spec.signs,
+                  stability_margin=spec.margin, n_starts=len(starts))
+    grid_point = best is None or (spec.every_branch and best[0] < grid_best)
+    if grid_point:  # the grid's best point, re-evaluated exactly
         obj0, Ma0, cp0, th0, ph0 = starts[0]
         states = [_member_state(group, i, th0[i], ph0[i], Ma0, cp0) for i in range(n)]
-        return SelectiveResult(success=False, message="Ipopt found no feasible point; the "
-                               "grid's best is returned", Ma=Ma0, cos_psi=cp0, objective=obj0,
-                               swimmers=tuple(states), grid_objective=grid_best, mode=mode,
-                               signs=signs, stability_margin=margin, n_starts=len(starts))
-    if every_branch and best[0] < grid_best:  # the grid's point holds on every branch
-        obj0, Ma0, cp0, th0, ph0 = starts[0]
-        states = [_member_state(group, i, th0[i], ph0[i], Ma0, cp0) for i in range(n)]
-        return SelectiveResult(success=True, message="the dense grid's optimum (Ipopt's optima "
-                               "leave the region where every branch has the sign)", Ma=Ma0,
-                               cos_psi=cp0, objective=obj0, swimmers=tuple(states),
-                               grid_objective=grid_best, mode=mode, signs=signs,
-                               stability_margin=margin, n_starts=len(starts))
+        ok = spec.every_branch
+        msg = ("the dense grid's optimum (Ipopt's optima leave the region where every branch "
+               "has the sign)" if ok else "Ipopt found no feasible point; the grid's best is "
+               "returned")
+        return SelectiveResult(success=ok, message=msg, Ma=Ma0, cos_psi=cp0, objective=obj0,
+                               swimmers=tuple(states), **common)
     obj, Ma, cp, states = best
     ok = obj >= grid_best - 1e-9 * max(1.0, abs(grid_best))
     msg = ("optimal (not worse than the dense grid)" if ok else
            "Ipopt's best is worse than the grid's best")
     return SelectiveResult(success=bool(ok), message=msg, Ma=Ma, cos_psi=cp, objective=obj,
-                           swimmers=tuple(states), grid_objective=grid_best, mode=mode,
-                           signs=signs, stability_margin=margin, n_starts=len(starts))
+                           swimmers=tuple(states), **common)
 
 
 def stepout_mason(group: Group, i: int, cos_psi: float, *, n: int = 400) -> float:
@@ -961,18 +1004,24 @@ def simulate_group(group: Group, t, Ma, cos_psi, q0, *, z0=None, t_eval=None, se
     z0 = np.zeros(len(group)) if z0 is None else np.asarray(z0, dtype=float)
     if sense is not None and np.any(np.asarray(sense) < 0):
         return _simulate_legs(group, t, Ma, cp, np.asarray(sense, int), q0, z0, rtol, atol)
-    t_eval = np.clip(np.asarray(t if t_eval is None else t_eval, dtype=float), t[0], t[-1])
+    # output times in group units (sorted, unique, ending at t[-1]); each swimmer integrates
+    # at its own times t / r_i and is read back by index, so that rounding in 1/r_i (two
+    # group times merging in one swimmer's units) cannot give the swimmers different lengths
+    t_out = np.unique(np.append(np.clip(np.asarray(t if t_eval is None else t_eval,
+                                                   dtype=float), t[0], t[-1]), t[-1]))
     Q, Z, ok = [], [], True
     for i, m in enumerate(group.members):
         ctrl = PiecewiseConstant(t=(t - t[0]) / m.ratio, Ma=m.ratio * Ma, cos_psi=cp)
-        res = integrate(m.swimmer, q0[i], Ma=ctrl, t_end=(t[-1] - t[0]) / m.ratio,
-                        t_eval=(t_eval - t[0]) / m.ratio,
+        T_own = (t[-1] - t[0]) / m.ratio
+        te = np.minimum((t_out - t[0]) / m.ratio, T_own)
+        te[-1] = T_own
+        res = integrate(m.swimmer, q0[i], Ma=ctrl, t_end=T_own, t_eval=te,
                         x0=[0.0, 0.0, z0[i] / m.length_ratio], rtol=rtol, atol=atol)
         ok &= bool(res.success[0])
-        Q.append(res.q[0])
-        Z.append(res.x[0, :, 2] * m.length_ratio)
-    return GroupSimulation(success=ok, t=res.t * group.members[-1].ratio + t[0],
-                           q=np.array(Q), z=np.array(Z))
+        idx = np.minimum(np.searchsorted(res.t, te - 1e-12 * max(T_own, 1.0)), res.t.size - 1)
+        Q.append(res.q[0][idx])
+        Z.append(res.x[0][idx, 2] * m.length_ratio)
+    return GroupSimulation(success=ok, t=t_out, q=np.array(Q), z=np.array(Z))
 
 
 def start_states(group: Group, *, Ma: float, cos_psi: float) -> np.ndarray:
@@ -1091,6 +1140,66 @@ def _allocate(V, dX, slack: float = 0.0):
     return np.asarray(r.x)
 
 
+def _stepout_drivings(group, cos_psis, fraction):
+    """One driving per swimmer and cone angle: ``fraction`` of its step-out Mason number."""
+    Ma, cp = [], []
+    for c in np.atleast_1d(np.asarray(cos_psis, dtype=float)):
+        for j in range(len(group)):
+            try:
+                Ma.append(fraction * stepout_mason(group, j, float(c)))
+            except InputError:
+                continue
+            cp.append(float(c))
+    if not Ma:
+        raise InputError("no swimmer has a stable equilibrium at the step-out cos psi")
+    return np.array(Ma), np.array(cp)
+
+
+def _selective_drivings(group, dX, tol, *, margin, Ma_bounds, cos_psi_bounds):
+    """Symswim's selective drivings for the sign pattern of ``dX`` and the patterns with some
+    moving swimmers held still (those with a positive objective)."""
+    import itertools
+
+    sg = tuple(int(np.sign(x)) if abs(x) > tol else 0 for x in dX)
+    patterns = {sg}
+    moving = [i for i, s in enumerate(sg) if s != 0]
+    for r in range(1, len(moving)):
+        for held in itertools.combinations(moving, r):
+            patterns.add(tuple(0 if i in held else s for i, s in enumerate(sg)))
+    Ma, cp = [], []
+    for pat in sorted(patterns, key=lambda p: -sum(map(abs, p))):
+        if all(s == 0 for s in pat):
+            continue
+        try:
+            r = selective_driving(group, signs=pat, margin=margin, Ma_bounds=Ma_bounds,
+                                  cos_psi_bounds=cos_psi_bounds, n_grid=(81, 81), n_starts=4)
+        except InputError:
+            continue
+        if r.objective > 0:
+            Ma.append(r.Ma)
+            cp.append(r.cos_psi)
+    return np.array(Ma), np.array(cp)
+
+
+def _correct_durations(group, X, q0, z0, Ma, cp, sense, Vs, d, tol, corrections):
+    """Apply the legs in sequence from ``q0`` (transients included) and correct the durations
+    ``d <- d + V^+ (X - z_sim)`` (non-negative) until every swimmer ends within ``tol / 2``:
+    ``(d, z_final, corrections done)``."""
+    active = d > 0
+    z, it = z0.copy(), 0
+    for it in range(corrections + 1):
+        keep = d > 0
+        t = np.concatenate([[0.0], np.cumsum(d[keep])])
+        sim = simulate_group(group, t, Ma[keep], cp[keep], q0, z0=z0, t_eval=t[-1:],
+                             sense=sense[keep], rtol=1e-7, atol=1e-10)
+        z = sim.z_final
+        err = X - z
+        if np.max(np.abs(err)) <= 0.5 * tol or it == corrections:
+            break
+        d[active] = np.maximum(d[active] + np.linalg.pinv(Vs[:, active]) @ err, 0.0)
+    return d, z, it
+
+
 def time_allocation(group: Group, targets, q0, *, kind: str, z0=None, tol: float = 0.5,
                     Ma_bounds=None, cos_psi_bounds=(-1.0, 1.0), stepout_cos_psi=(0.0, -0.06, 0.06),
                     stepout_fraction: float = 0.98, t_measure: float | None = None,
@@ -1119,53 +1228,22 @@ def time_allocation(group: Group, targets, q0, *, kind: str, z0=None, tol: float
     :func:`reverse_sense`); the legs are applied in the order of the drivings, the
     reversed ones last.
     """
-    import itertools
-
     n = len(group)
     X = np.asarray(targets, dtype=float)
     z0 = np.zeros(n) if z0 is None else np.asarray(z0, dtype=float)
     dX = X - z0
     if kind == "stepout":
-        cps = np.atleast_1d(np.asarray(stepout_cos_psi, dtype=float))
-        Ma, cp = [], []
-        for c in cps:
-            for j in range(n):
-                try:
-                    Ma.append(stepout_fraction * stepout_mason(group, j, float(c)))
-                except InputError:
-                    continue
-                cp.append(float(c))
-        if not Ma:
-            raise InputError("no swimmer has a stable equilibrium at the step-out cos psi")
-        Ma, cp = np.array(Ma), np.array(cp)
+        Ma, cp = _stepout_drivings(group, stepout_cos_psi, stepout_fraction)
     elif kind == "selective":
-        sg = tuple(int(np.sign(x)) if abs(x) > tol else 0 for x in dX)
-        patterns = {sg}
-        moving = [i for i, s in enumerate(sg) if s != 0]
-        for r in range(1, len(moving)):
-            for held in itertools.combinations(moving, r):
-                patterns.add(tuple(0 if i in held else s for i, s in enumerate(sg)))
-        Ma, cp = [], []
-        for pat in sorted(patterns, key=lambda p: -sum(map(abs, p))):
-            if all(s == 0 for s in pat):
-                continue
-            try:
-                r = selective_driving(group, signs=pat, margin=selective_margin,
-                                      Ma_bounds=Ma_bounds, cos_psi_bounds=cos_psi_bounds,
-                                      n_grid=(81, 81), n_starts=4)
-            except InputError:
-                continue
-            if r.objective > 0:
-                Ma.append(r.Ma)
-                cp.append(r.cos_psi)
-        if not Ma:
-            return Baseline(kind=kind, success=False, message="no selective driving found",
-                            T=math.inf, Ma=np.zeros(0), cos_psi=np.zeros(0),
-                            durations=np.zeros(0), sense=np.zeros(0, int), V=np.zeros((n, 0)),
-                            z_final=z0.copy(), iterations=0)
-        Ma, cp = np.array(Ma), np.array(cp)
+        Ma, cp = _selective_drivings(group, dX, tol, margin=selective_margin,
+                                     Ma_bounds=Ma_bounds, cos_psi_bounds=cos_psi_bounds)
     else:
         raise InputError(f"unknown baseline kind {kind!r} (stepout, selective)")
+    if Ma.size == 0:
+        return Baseline(kind=kind, success=False, message="no selective driving found",
+                        T=math.inf, Ma=np.zeros(0), cos_psi=np.zeros(0),
+                        durations=np.zeros(0), sense=np.zeros(0, int), V=np.zeros((n, 0)),
+                        z_final=z0.copy(), iterations=0)
     if t_measure is None:
         t_measure = 20 * math.pi / max(float(Ma.min()), 1e-9) + 100.0 / min(
             float(group.sigma1_ref().min()), 1.0)
@@ -1183,19 +1261,7 @@ def time_allocation(group: Group, targets, q0, *, kind: str, z0=None, tol: float
                         "displacements are not a non-negative combination of the drivings' "
                         "speeds", T=math.inf, Ma=Ma, cos_psi=cp, durations=np.zeros(Ma.size),
                         sense=sense, V=Vs, z_final=z0.copy(), iterations=0)
-    active = d > 0
-    z = z0.copy()
-    it = 0
-    for it in range(corrections + 1):
-        keep = d > 0
-        t = np.concatenate([[0.0], np.cumsum(d[keep])])
-        sim = simulate_group(group, t, Ma[keep], cp[keep], q0, z0=z0, t_eval=t[-1:],
-                             sense=sense[keep], rtol=1e-7, atol=1e-10)
-        z = sim.z_final
-        err = X - z
-        if np.max(np.abs(err)) <= 0.5 * tol or it == corrections:
-            break
-        d[active] = np.maximum(d[active] + np.linalg.pinv(Vs[:, active]) @ err, 0.0)
+    d, z, it = _correct_durations(group, X, q0, z0, Ma, cp, sense, Vs, d, tol, corrections)
     ok = bool(np.max(np.abs(X - z)) <= tol)
     msg = ("verified by simulation (transients included)" if ok else
            f"misses the targets by up to {np.max(np.abs(X - z)):.3g} after {it} corrections")
@@ -1204,7 +1270,7 @@ def time_allocation(group: Group, targets, q0, *, kind: str, z0=None, tol: float
 
 
 # ----------------------------------------------------------------------------------------
-# steering OCP (multiple shooting)
+# steering OCP (direct collocation)
 # ----------------------------------------------------------------------------------------
 @dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
 class SteerResult:
@@ -1268,6 +1334,13 @@ class SteerResult:
                 "build_time": self.build_time, "elements_per_swimmer": self.n_elements,
                 "start_Ma": self.start[0], "start_cos_psi": self.start[1],
                 "labels": self.labels}
+
+    def summary(self) -> dict:
+        """:meth:`as_dict` with each baseline reduced to ``T``, ``success``, ``message``."""
+        out = self.as_dict()
+        out["baselines"] = {k: {"T": b.T, "success": b.success, "message": b.message}
+                            for k, b in self.baselines.items()}
+        return out
 
 
 def _member_rhs(member: Member):
@@ -1356,11 +1429,236 @@ def _guess_from(baseline_control, N):
     return h, np.repeat(Ma, counts), np.repeat(cp, counts)
 
 
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
+class SteerProblem:
+    """The data of one steering problem, checked (group units).
+
+    ``X`` targets, ``q0`` (n, 4) start orientations, ``z0`` start positions, ``start`` the
+    start driving, ``Ma_bounds`` / ``cos_psi_bounds`` the control's box, ``tol``."""
+
+    X: np.ndarray
+    q0: np.ndarray
+    z0: np.ndarray
+    start: tuple
+    Ma_bounds: tuple
+    cos_psi_bounds: tuple
+    tol: float
+
+
+def steer_problem(group: Group, targets, *, q0=None, z0=None, start=None, tol: float = 0.5,
+                  Ma_bounds=None, cos_psi_bounds=(-1.0, 1.0)) -> SteerProblem:
+    """Check the inputs of a steering problem and fill in the defaults (start orientations
+    from :func:`start_states` at :func:`default_start`, positions 0, ``Ma`` up to the
+    largest ``sigma1_i / r_i``)."""
+    n = len(group)
+    X = np.asarray(targets, dtype=float).reshape(-1)
+    if X.size != n or not np.all(np.isfinite(X)):
+        raise InputError(f"--targets must be {n} finite numbers (one per swimmer)")
+    if not (tol > 0 and math.isfinite(tol)):
+        raise InputError(f"--tol must be > 0, got {tol}")
+    start = default_start(group) if start is None else (float(start[0]), float(start[1]))
+    if not (start[0] > 0 and -1 < start[1] < 1):
+        raise InputError("the start driving needs Ma > 0 and -1 < cos psi < 1")
+    q0 = start_states(group, Ma=start[0], cos_psi=start[1]) if q0 is None else np.asarray(
+        q0, dtype=float).reshape(n, 4)
+    z0 = np.zeros(n) if z0 is None else np.asarray(z0, dtype=float).reshape(n)
+    lo, hi = (0.0, float(group.sigma1_ref().max())) if Ma_bounds is None else map(float,
+                                                                                Ma_bounds)
+    clo, chi = map(float, cos_psi_bounds)
+    if not (0 <= lo < hi) or not (-1 <= clo < chi <= 1):
+        raise InputError("bounds must be increasing, Ma >= 0 and cos psi in [-1, 1]")
+    return SteerProblem(X=X, q0=q0, z0=z0, start=start, Ma_bounds=(lo, hi),
+                        cos_psi_bounds=(clo, chi), tol=float(tol))
+
+
+def steer_baselines(group: Group, prob: SteerProblem, kinds=("stepout", "selective")) -> dict:
+    """The time-allocation baselines (:func:`time_allocation`) of a steering problem."""
+    return {kind: time_allocation(group, prob.X, prob.q0, kind=kind, z0=prob.z0, tol=prob.tol,
+                                  Ma_bounds=prob.Ma_bounds, cos_psi_bounds=prob.cos_psi_bounds)
+            for kind in kinds}
+
+
+def _pick_baselines(bases: dict):
+    """``(best, init)``: the best verified baseline and the best verified one that keeps the
+    sense of rotation (the OCP's initial guess)."""
+    good = [b for b in bases.values() if b.success]
+    init = [b for b in good if not b.reverses]
+    if not init:
+        raise SolverError("no baseline with the fixed sense of rotation reaches the targets ("
+                          + "; ".join(f"{k}: {b.message}" for k, b in bases.items()) + ")")
+    return min(good, key=lambda b: b.T), min(init, key=lambda b: b.T)
+
+
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
+class _Mesh:
+    """The collocation mesh: ``N`` intervals of ``n_e`` elements, Radau ``degree``; ``hs``
+    the scale of the interval durations, ``zs`` of the positions; ``per`` the number of
+    state variables of one swimmer; ``offset`` of the first state variable."""
+
+    N: int
+    n_e: int
+    degree: int
+    hs: float
+    zs: float
+    h_max: float
+
+    @property
+    def E(self) -> int:
+        return self.N * self.n_e
+
+    @property
+    def per(self) -> int:
+        return 5 * (self.E + 1) + 5 * self.degree * self.E
+
+    @property
+    def offset(self) -> int:
+        return 3 * self.N + 3 * self.E
+
+
+def _collocation_nlp(group: Group, mesh: _Mesh, Ma_hi: float, objective_scale: float):
+    """The NLP ``{x, f, g}`` of the steering OCP: variables ``[h/hs, Ma/Ma_hi, cos psi]``
+    (``N`` each), per-element control copies (``3 E``), then every swimmer's boundary and
+    collocation states; all constraints are equalities."""
+    import casadi as ca
+
+    N, E, n_e, d = mesh.N, mesh.E, mesh.n_e, mesh.degree
+    H, U, C = ca.MX.sym("h", N), ca.MX.sym("Ma", N), ca.MX.sym("cp", N)
+    S = ca.MX.sym("S", len(group) * mesh.per)
+    # per-element copies of the controls, chained within each interval: keeps the KKT matrix
+    # banded (each element coupled directly to all of its interval's controls makes MUMPS
+    # fill in badly for long horizons)
+    PE = ca.MX.sym("PE", 3 * E)
+    Pe = ca.reshape(PE, 3, E)
+    rows = ca.vertcat(ca.reshape(U * Ma_hi, 1, N), ca.reshape(C, 1, N),
+                      ca.reshape(H * (mesh.hs / n_e), 1, N))
+    g = [ca.reshape(Pe[:, [k * n_e for k in range(N)]] - rows, -1, 1)]
+    chain = [e for e in range(1, E) if e % n_e]
+    if chain:
+        g.append(ca.reshape(Pe[:, chain] - Pe[:, [e - 1 for e in chain]], -1, 1))
+    for i, m in enumerate(group.members):
+        Si = S[i * mesh.per:(i + 1) * mesh.per]
+        XB = ca.reshape(Si[:5 * (E + 1)], 5, E + 1)
+        XC = ca.reshape(Si[5 * (E + 1):], 5 * d, E)
+        F = _element_function(m, d, mesh.zs).map(E)
+        res, xend = F(XB[:, :E], XC, Pe[0, :], Pe[1, :], Pe[2, :])
+        g.append(ca.reshape(res, -1, 1))
+        g.append(ca.reshape(xend - XB[:, 1:], -1, 1))
+    return {"x": ca.vertcat(H, U, C, PE, S), "f": objective_scale * ca.sum1(H) / N,
+            "g": ca.vertcat(*g)}
+
+
+def _collocation_bounds(group, prob: SteerProblem, mesh: _Mesh, inner_tol: float):
+    """Variable bounds: the control box, ``0 <= h <= h_max``, the start states fixed and
+    the end positions within ``inner_tol tol`` of the targets."""
+    N, E, n = mesh.N, mesh.E, len(group)
+    lo, hi = prob.Ma_bounds
+    clo, chi = prob.cos_psi_bounds
+    lbw = np.concatenate([np.zeros(N), np.full(N, lo / hi), np.full(N, clo),
+                          np.tile([lo, clo, 0.0], E), np.full(n * mesh.per, -np.inf)])
+    ubw = np.concatenate([np.full(N, mesh.h_max / mesh.hs), np.ones(N), np.full(N, chi),
+                          np.tile([hi, chi, mesh.h_max / mesh.n_e], E),
+                          np.full(n * mesh.per, np.inf)])
+    for i in range(n):
+        off = mesh.offset + i * mesh.per
+        lbw[off:off + 4] = ubw[off:off + 4] = prob.q0[i]
+        lbw[off + 4] = ubw[off + 4] = prob.z0[i] / mesh.zs
+        lbw[off + 5 * E + 4] = (prob.X[i] - inner_tol * prob.tol) / mesh.zs
+        ubw[off + 5 * E + 4] = (prob.X[i] + inner_tol * prob.tol) / mesh.zs
+    return lbw, ubw
+
+
+def _collocation_guess(group, prob: SteerProblem, mesh: _Mesh, h0, Ma0, cp0):
+    """The initial guess: the control ``(h0, Ma0, cp0)`` simulated at the element boundaries
+    and collocation points (:func:`simulate_group`)."""
+    tau, _, _ = radau_coefficients(mesh.degree)
+    n_e, E = mesh.n_e, mesh.E
+    t_el = np.concatenate([[0.0], np.cumsum(np.repeat(h0 / n_e, n_e))])
+    t_pts = t_el[:-1, None] + np.diff(t_el)[:, None] * tau[None, 1:]
+    t_all = np.unique(np.concatenate([t_el, t_pts.ravel()]))
+    sim = simulate_group(group, np.concatenate([[0.0], np.cumsum(h0)]), Ma0, cp0, prob.q0,
+                         z0=prob.z0, t_eval=t_all, rtol=1e-8, atol=1e-10)
+    T0 = float(np.sum(h0))
+    pe0 = np.stack([np.repeat(Ma0, n_e), np.repeat(cp0, n_e), np.repeat(h0 / n_e, n_e)])
+    w0 = [h0 / mesh.hs, Ma0 / prob.Ma_bounds[1], cp0, pe0.reshape(-1, order="F")]
+    for i in range(len(group)):
+        Y = np.vstack([sim.q[i].T, sim.z[i][None, :] / mesh.zs])  # (5, len(t_all))
+        idx = np.minimum(np.searchsorted(sim.t, np.concatenate([t_el, t_pts.ravel()])
+                                         - 1e-9 * T0), sim.t.size - 1)
+        XB0 = Y[:, idx[:E + 1]]
+        XC0 = Y[:, idx[E + 1:]].reshape(5, E, mesh.degree).transpose(2, 0, 1).reshape(
+            5 * mesh.degree, E)
+        w0 += [XB0.reshape(-1, order="F"), XC0.reshape(-1, order="F")]
+    return np.concatenate(w0)
+
+
+def _ipopt_options(max_iter, verbose):
+    """Ipopt's options for the steering OCP. No "acceptable" early stop: with the durations'
+    gradient small the dual infeasibility sat below the acceptable tolerance for ten
+    iterations while the heavily regularised steps had barely moved, and Ipopt returned
+    the baseline (T = 5219 vs 5220 in the full reproduce run)."""
+    return {"print_time": bool(verbose), "ipopt.print_level": 5 if verbose else 0,
+            "ipopt.sb": "yes", "ipopt.max_iter": int(max_iter), "ipopt.tol": 1e-7,
+            "ipopt.acceptable_iter": 0, "ipopt.mumps_mem_percent": 4000,
+            "ipopt.mu_init": 1e-3, "ipopt.bound_push": 1e-6, "ipopt.bound_frac": 1e-6}
+
+
+_IPOPT_OK = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+def _decode(wopt, group, prob, mesh):
+    """``(t, Ma, cos_psi, x_ocp)`` from the NLP's variables (zero-length intervals
+    dropped)."""
+    N, E = mesh.N, mesh.E
+    lo, hi = prob.Ma_bounds
+    h = wopt[:N] * mesh.hs
+    Ma = np.clip(wopt[N:2 * N] * hi, lo, hi)
+    cp = np.clip(wopt[2 * N:3 * N], *prob.cos_psi_bounds)
+    x_ocp = np.array([wopt[mesh.offset + i * mesh.per + 5 * E + 4] * mesh.zs
+                      for i in range(len(group))])
+    keep = h > 1e-9 * mesh.hs
+    if not np.any(keep):
+        raise SolverError("the steering OCP returned a zero-length control")
+    return np.concatenate([[0.0], np.cumsum(h[keep])]), Ma[keep], cp[keep], x_ocp
+
+
+def _verify(group, prob, t, Ma, cp):
+    """Independent simulation (adaptive Dormand–Prince, rtol 1e-10): ``(verified,
+    x_final)``."""
+    ver = simulate_group(group, t, Ma, cp, prob.q0, z0=prob.z0, t_eval=t[-1:], rtol=1e-10,
+                         atol=1e-12)
+    return bool(ver.success and np.max(np.abs(ver.z_final - prob.X)) <= prob.tol), ver.z_final
+
+
+def _solve_collocation(solver, w0, bounds, group, prob, mesh, restarts):
+    """Ipopt, restarted from its last iterate (fresh barrier) up to ``restarts`` times when it
+    stops on an error; every attempt is decoded and verified, the shortest verified one is
+    kept (else the last). Returns ``(attempt, status, iterations, seconds)``."""
+    lbw, ubw = bounds
+    ng = solver.size_out("g")[0]
+    best, its, tic = None, 0, time.perf_counter()
+    x0 = np.clip(w0, lbw, ubw)
+    for _ in range(int(restarts) + 1):
+        sol = solver(x0=x0, lbx=lbw, ubx=ubw, lbg=np.zeros(ng), ubg=np.zeros(ng))
+        st = solver.stats()
+        its += int(st.get("iter_count", 0))
+        x0 = np.asarray(sol["x"]).reshape(-1)
+        t, Ma, cp, x_ocp = _decode(x0, group, prob, mesh)
+        ver, xf = _verify(group, prob, t, Ma, cp)
+        att = dict(t=t, Ma=Ma, cos_psi=cp, x_ocp=x_ocp, verified=ver, x_final=xf,
+                   status=str(st.get("return_status")))
+        if best is None or (ver, -t[-1]) > (best["verified"], -best["t"][-1]):
+            best = att
+        if att["status"] in _IPOPT_OK or att["status"] == "Maximum_Iterations_Exceeded":
+            break
+    return best, its, time.perf_counter() - tic
+
+
 def steer(group: Group, targets, *, q0=None, z0=None, start=None, tol: float = 0.5,
           Ma_bounds=None, cos_psi_bounds=(-1.0, 1.0), N: int = 6, max_iter: int = 200,
           baselines: Sequence[str] = ("stepout", "selective"), h_max_factor: float = 1.5,
           element_rate: float = 3.0, degree: int = 3, inner_tol: float = 0.6,
-          objective_scale: float = 1e-2, verbose: bool = False) -> SteerResult:
+          objective_scale: float = 1.0, restarts: int = 1, verbose: bool = False,
+          ipopt_options=None) -> SteerResult:
     """Minimum-time steering of every swimmer to its own axial target.
 
     Parameters
@@ -1381,6 +1679,11 @@ def steer(group: Group, targets, *, q0=None, z0=None, start=None, tol: float = 0
         Control intervals, each with its own free duration ``h_k >= 0``.
     inner_tol : float
         The OCP aims at ``inner_tol * tol`` (a margin for the verification).
+    objective_scale : float
+        The objective is ``objective_scale * sum(h_k) / T0`` (1 at the initial guess).
+    restarts : int
+        Re-solves from Ipopt's last iterate when it stops on an error (e.g. a failed step
+        computation after heavy Hessian regularisation).
 
     Method
     ------
@@ -1398,147 +1701,39 @@ def steer(group: Group, targets, *, q0=None, z0=None, start=None, tol: float = 0
     """
     import casadi as ca
 
-    n = len(group)
-    X = np.asarray(targets, dtype=float).reshape(-1)
-    if X.size != n or not np.all(np.isfinite(X)):
-        raise InputError(f"--targets must be {n} finite numbers (one per swimmer)")
-    if not (tol > 0 and math.isfinite(tol)):
-        raise InputError(f"--tol must be > 0, got {tol}")
     if int(N) < 1:
         raise InputError("N must be >= 1")
-    start = default_start(group) if start is None else (float(start[0]), float(start[1]))
-    if not (start[0] > 0 and -1 < start[1] < 1):
-        raise InputError("the start driving needs Ma > 0 and -1 < cos psi < 1")
-    q0 = start_states(group, Ma=start[0], cos_psi=start[1]) if q0 is None else np.asarray(
-        q0, dtype=float).reshape(n, 4)
-    z0 = np.zeros(n) if z0 is None else np.asarray(z0, dtype=float).reshape(n)
-    s1 = group.sigma1_ref()
-    lo, hi = (0.0, float(s1.max())) if Ma_bounds is None else map(float, Ma_bounds)
-    clo, chi = map(float, cos_psi_bounds)
-    if not (0 <= lo < hi) or not (-1 <= clo < chi <= 1):
-        raise InputError("bounds must be increasing, Ma >= 0 and cos psi in [-1, 1]")
-    bases = {}
-    for kind in baselines:
-        bases[kind] = time_allocation(group, X, q0, kind=kind, z0=z0, tol=tol,
-                                      Ma_bounds=(lo, hi), cos_psi_bounds=(clo, chi))
-    good = [b for b in bases.values() if b.success]
-    init = [b for b in good if not b.reverses]
-    if not init:
-        raise SolverError("no baseline with the fixed sense of rotation reaches the targets ("
-                          + "; ".join(f"{k}: {b.message}" for k, b in bases.items()) + ")")
-    best = min(good, key=lambda b: b.T)
+    prob = steer_problem(group, targets, q0=q0, z0=z0, start=start, tol=tol,
+                         Ma_bounds=Ma_bounds, cos_psi_bounds=cos_psi_bounds)
+    bases = steer_baselines(group, prob, baselines)
+    best, init = _pick_baselines(bases)
     tic_build = time.perf_counter()
-    h0, Ma0, cp0 = _guess_from(min(init, key=lambda b: b.T).control()[:3], int(N))
-    N = h0.size
-    Ma0 = np.clip(Ma0, lo, hi)
-    cp0 = np.clip(cp0, clo, chi)
-    T0 = float(np.sum(h0))
-    hs = T0 / N  # scale of the durations
-    zs = max(float(np.max(np.abs(X - z0))), tol)
-    d = int(degree)
-    tau, _, _ = radau_coefficients(d)
-    n_e = max(2, int(math.ceil(h_max_factor * hs * _rate_bound(group, hi) / element_rate)))
-    E = N * n_e
-    # variables: w = [h/hs (N), Ma/hi (N), cp (N), then per swimmer XB (5, E+1), XC (5d, E)]
-    H = ca.MX.sym("h", N)
-    U = ca.MX.sym("Ma", N)
-    C = ca.MX.sym("cp", N)
-    per = 5 * (E + 1) + 5 * d * E
-    S = ca.MX.sym("S", n * per)
-    # per-element copies of the controls, chained within each interval: keeps the KKT matrix
-    # banded (each element coupled directly to all of its interval's controls makes MUMPS
-    # fill in badly for long horizons)
-    PE = ca.MX.sym("PE", 3 * E)
-    Pe = ca.reshape(PE, 3, E)
-    rows = ca.vertcat(ca.reshape(U * hi, 1, N), ca.reshape(C, 1, N),
-                      ca.reshape(H * (hs / n_e), 1, N))
-    first = [k * n_e for k in range(N)]
-    g = [ca.reshape(Pe[:, first] - rows, -1, 1)]
-    chain = [e for e in range(1, E) if e % n_e]
-    if chain:
-        g.append(ca.reshape(Pe[:, chain] - Pe[:, [e - 1 for e in chain]], -1, 1))
-    for i, m in enumerate(group.members):
-        Si = S[i * per:(i + 1) * per]
-        XB = ca.reshape(Si[:5 * (E + 1)], 5, E + 1)
-        XC = ca.reshape(Si[5 * (E + 1):], 5 * d, E)
-        F = _element_function(m, d, zs).map(E)
-        res, xend = F(XB[:, :E], XC, Pe[0, :], Pe[1, :], Pe[2, :])
-        g.append(ca.reshape(res, -1, 1))
-        g.append(ca.reshape(xend - XB[:, 1:], -1, 1))
-    w = ca.vertcat(H, U, C, PE, S)
-    gg = ca.vertcat(*g)
-    nlp = {"x": w, "f": objective_scale * ca.sum1(H) / N, "g": gg}
-    opts = {"print_time": bool(verbose), "ipopt.print_level": 5 if verbose else 0,
-            "ipopt.sb": "yes", "ipopt.max_iter": int(max_iter), "ipopt.tol": 1e-7,
-            "ipopt.acceptable_tol": 1e-5, "ipopt.acceptable_iter": 10,
-            "ipopt.mumps_mem_percent": 4000,
-            "ipopt.mu_init": 1e-3, "ipopt.bound_push": 1e-6, "ipopt.bound_frac": 1e-6}
+    h0, Ma0, cp0 = _guess_from(init.control()[:3], int(N))
+    Ma0 = np.clip(Ma0, *prob.Ma_bounds)
+    cp0 = np.clip(cp0, *prob.cos_psi_bounds)
+    hs = float(np.sum(h0)) / h0.size
+    n_e = max(2, int(math.ceil(h_max_factor * hs * _rate_bound(group, prob.Ma_bounds[1])
+                               / element_rate)))
+    mesh = _Mesh(N=h0.size, n_e=n_e, degree=int(degree), hs=hs, h_max=h_max_factor * hs,
+                 zs=max(float(np.max(np.abs(prob.X - prob.z0))), prob.tol))
+    nlp = _collocation_nlp(group, mesh, prob.Ma_bounds[1], objective_scale)
+    opts = _ipopt_options(max_iter, verbose)
+    opts.update(ipopt_options or {})
     solver = ca.nlpsol("steer", "ipopt", nlp, opts)
-    pe_lo = np.tile([lo, clo, 0.0], E)
-    pe_hi = np.tile([hi, chi, h_max_factor * hs / n_e], E)
-    lbw = np.concatenate([np.zeros(N), np.full(N, lo / hi), np.full(N, clo), pe_lo,
-                          np.full(n * per, -np.inf)])
-    ubw = np.concatenate([np.full(N, h_max_factor), np.ones(N), np.full(N, chi), pe_hi,
-                          np.full(n * per, np.inf)])
-    # initial guess: the baseline simulated at the element boundaries and collocation points
-    t_el = np.concatenate([[0.0], np.cumsum(np.repeat(h0 / n_e, n_e))])
-    t_pts = (t_el[:-1, None] + np.diff(t_el)[:, None] * tau[None, 1:])
-    t_all = np.unique(np.concatenate([t_el, t_pts.ravel()]))
-    t_b = np.concatenate([[0.0], np.cumsum(h0)])
-    sim0 = simulate_group(group, t_b, Ma0, cp0, q0, z0=z0, t_eval=t_all, rtol=1e-8,
-                          atol=1e-10)
-    pe0 = np.stack([np.repeat(Ma0, n_e), np.repeat(cp0, n_e), np.repeat(h0 / n_e, n_e)])
-    w0 = [h0 / hs, Ma0 / hi, cp0, pe0.reshape(-1, order="F")]
-    for i in range(n):
-        Y = np.vstack([sim0.q[i].T, sim0.z[i][None, :] / zs])  # (5, len(t_all))
-        simt = sim0.t
-
-        def at(tt, Y=Y, simt=simt):
-            k = min(int(np.searchsorted(simt, tt - 1e-9 * T0)), simt.size - 1)
-            return Y[:, k]
-
-        XB0 = np.stack([at(tt) for tt in t_el], axis=1)
-        XC0 = np.stack([np.concatenate([at(tt) for tt in t_pts[e]]) for e in range(E)], axis=1)
-        w0 += [XB0.reshape(-1, order="F"), XC0.reshape(-1, order="F")]
-        off = 3 * N + 3 * E + i * per
-        for c in range(4):
-            lbw[off + c] = ubw[off + c] = q0[i, c]
-        lbw[off + 4] = ubw[off + 4] = z0[i] / zs
-        lbw[off + 5 * E + 4] = (X[i] - inner_tol * tol) / zs
-        ubw[off + 5 * E + 4] = (X[i] + inner_tol * tol) / zs
-    w0 = np.clip(np.concatenate(w0), lbw, ubw)
-    lbg = np.zeros(gg.shape[0])
-    ubg = np.zeros(gg.shape[0])
+    bounds = _collocation_bounds(group, prob, mesh, inner_tol)
+    w0 = _collocation_guess(group, prob, mesh, h0, Ma0, cp0)
     build_time = time.perf_counter() - tic_build
-    tic = time.perf_counter()
-    sol = solver(x0=w0, lbx=lbw, ubx=ubw, lbg=np.array(lbg), ubg=np.array(ubg))
-    solve_time = time.perf_counter() - tic
-    stats = solver.stats()
-    wopt = np.asarray(sol["x"]).reshape(-1)
-    h = wopt[:N] * hs
-    Ma = np.clip(wopt[N:2 * N] * hi, lo, hi)
-    cp = np.clip(wopt[2 * N:3 * N], clo, chi)
-    x_ocp = np.array([wopt[3 * N + 3 * E + i * per + 5 * E + 4] * zs for i in range(n)])
-    keep = h > 1e-9 * hs
-    if not np.any(keep):
-        raise SolverError("the steering OCP returned a zero-length control")
-    t = np.concatenate([[0.0], np.cumsum(h[keep])])
-    Ma, cp = Ma[keep], cp[keep]
-    ver = simulate_group(group, t, Ma, cp, q0, z0=z0, t_eval=t[-1:], rtol=1e-10, atol=1e-12)
-    xf = ver.z_final
-    verified = bool(ver.success and np.max(np.abs(xf - X)) <= tol)
-    converged = bool(stats.get("success", False)) or stats.get("return_status") in (
-        "Solve_Succeeded", "Solved_To_Acceptable_Level")
-    T = float(t[-1])
-    base_T = float(best.T)
-    msg = (f"Ipopt: {stats.get('return_status')}; verified: {verified}; T = {T:.6g} vs "
-           f"baseline {base_T:.6g} ({best.kind})")
-    return SteerResult(success=bool(converged and verified), message=msg, T=T, t=t, Ma=Ma,
-                       cos_psi=cp, verified=verified, x_final=xf, x_ocp=x_ocp, targets=X, z0=z0,
-                       q0=q0, tol=float(tol), baselines=bases, baseline_T=base_T,
-                       solve_time=solve_time, iterations=int(stats.get("iter_count", -1)),
-                       build_time=build_time, n_elements=E,
-                       start=start, labels=group.labels)
+    att, its, solve_time = _solve_collocation(solver, w0, bounds, group, prob, mesh, restarts)
+    T = float(att["t"][-1])
+    msg = (f"Ipopt: {att['status']}; verified: {att['verified']}; T = {T:.6g} vs "
+           f"baseline {best.T:.6g} ({best.kind})")
+    return SteerResult(success=bool(att["status"] in _IPOPT_OK and att["verified"]),
+                       message=msg, T=T, t=att["t"], Ma=att["Ma"], cos_psi=att["cos_psi"],
+                       verified=att["verified"], x_final=att["x_final"], x_ocp=att["x_ocp"],
+                       targets=prob.X, z0=prob.z0, q0=prob.q0, tol=prob.tol, baselines=bases,
+                       baseline_T=float(best.T), solve_time=solve_time, iterations=its,
+                       build_time=build_time, n_elements=mesh.E, start=prob.start,
+                       labels=group.labels)
 
 
 # ----------------------------------------------------------------------------------------
@@ -1601,3 +1796,99 @@ def steering_robustness(group: Group, result: SteerResult, *, trials: int = 10, 
     return GroupRobustness(success=True, message="ok", trials=int(trials),
                            success_rate=float(np.mean(ok)), errors=errs, tol=result.tol,
                            rel=rel, angle_deg=angle_deg)
+
+
+# ----------------------------------------------------------------------------------------
+# robustness under thermal noise (symswim.noise)
+# ----------------------------------------------------------------------------------------
+def langevin_numbers(group: Group, xi: float) -> np.ndarray:
+    """Each swimmer's Langevin number ``xi_i = |m_i| B / (k_B T)`` from the reference's
+    ``xi`` (same field and temperature: ``xi_i = xi |m_i| / |m_0|`` with physical data; the
+    same ``xi`` for all without, as the swimmers then share one scaling)."""
+    xi = float(xi)
+    if not (xi > 0) or math.isnan(xi):
+        raise InputError(f"the Langevin number must be > 0, got {xi}")
+    if not group.physical:
+        return np.full(len(group), xi)
+    m0 = group.members[0].swimmer.physical.moment
+    return np.array([xi * m.swimmer.physical.moment / m0 for m in group.members])
+
+
+def _noisy_member(member, xi, t, Ma, cp, q0, z0, trials, rng, dt_factor):
+    """End positions (group units) of ``trials`` Langevin trajectories of one swimmer under
+    the piecewise-constant control (geometric Heun of :class:`symswim.noise.Model`, own
+    units; step ``dt_factor`` times :func:`symswim.noise.default_dt` at the leg's
+    driving)."""
+    from .noise import Model, default_dt
+
+    model = Model(member.swimmer, xi)
+    r = member.ratio
+    q = np.tile(np.asarray(q0, dtype=float)[:, None], (1, trials))
+    x = np.zeros((3, trials))
+    x[2] = z0 / member.length_ratio
+    phase = np.zeros(trials)
+    for k in range(Ma.size):
+        dur = (t[k + 1] - t[k]) / r
+        steps = max(1, int(math.ceil(dur / (dt_factor * default_dt(model, r * Ma[k])))))
+        h = dur / steps
+        for _ in range(steps):
+            Z = rng.standard_normal((model.n_noise, trials))
+            q, x, phase, _, _ = model.step(q, x, phase, h, Z, r * Ma[k], cp[k])
+    return x[2] * member.length_ratio
+
+
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
+class NoisyRobustness:
+    """Success of one steering control under thermal noise.
+
+    ``langevin`` (K,): the reference swimmer's Langevin numbers ``xi = |m| B/(k_B T)``
+    (``inf``: no noise, the same Heun scheme); ``z_final`` (K, trials, n) end positions;
+    ``success_rate`` (K,): fraction of trials with every swimmer within ``tol``;
+    ``mean_error`` (K, n) of ``|z_i(T) - X_i|``; ``dt_factor`` the step relative to
+    :func:`symswim.noise.default_dt`."""
+
+    success: bool
+    message: str
+    langevin: np.ndarray
+    trials: int
+    z_final: np.ndarray
+    success_rate: np.ndarray
+    mean_error: np.ndarray
+    tol: float
+    seed: int
+    dt_factor: float
+
+    def as_dict(self) -> dict:
+        return {"langevin": [None if math.isinf(x) else x for x in self.langevin.tolist()],
+                "trials": self.trials, "success_rate": self.success_rate.tolist(),
+                "mean_error": self.mean_error.tolist(), "tol": self.tol, "seed": self.seed,
+                "dt_factor": self.dt_factor}
+
+
+def noisy_robustness(group: Group, result, langevin, *, trials: int = 20, seed: int = 0,
+                     dt_factor: float = 1.0) -> NoisyRobustness:
+    """Apply ``result``'s control (``t``, ``Ma``, ``cos_psi``, ``q0``, ``z0``, ``targets``,
+    ``tol``) unchanged to ``trials`` noisy copies of every swimmer for each Langevin number
+    in ``langevin`` (:func:`langevin_numbers` converts it to each swimmer's; ``inf`` is the
+    deterministic limit of the same scheme) and report how many end within ``tol``. The
+    noise of one ``(seed, xi)`` is the same whatever the other Langevin numbers."""
+    xis = np.atleast_1d(np.asarray(langevin, dtype=float))
+    if int(trials) < 1:
+        raise InputError("trials must be >= 1")
+    if not (dt_factor > 0 and math.isfinite(dt_factor)):
+        raise InputError(f"dt_factor must be > 0, got {dt_factor}")
+    t, Ma, cp = (np.asarray(a, dtype=float) for a in (result.t, result.Ma, result.cos_psi))
+    q0, z0 = np.asarray(result.q0, dtype=float), np.asarray(result.z0, dtype=float)
+    X = np.asarray(result.targets, dtype=float)
+    Z = np.zeros((xis.size, int(trials), len(group)))
+    for a, xi in enumerate(xis):
+        # the stream depends on (seed, xi), not on xi's place in the list
+        rng = np.random.default_rng([int(seed), int(np.float64(xi).view(np.uint64))])
+        for i, (m, xi_i) in enumerate(zip(group.members, langevin_numbers(group, xi))):
+            Z[a, :, i] = _noisy_member(m, xi_i, t, Ma, cp, q0[i], z0[i], int(trials), rng,
+                                       dt_factor)
+    err = np.abs(Z - X)
+    rate = np.mean(np.all(err <= result.tol, axis=2), axis=1)
+    return NoisyRobustness(success=True, message="ok", langevin=xis, trials=int(trials),
+                           z_final=Z, success_rate=rate, mean_error=err.mean(axis=1),
+                           tol=float(result.tol), seed=int(seed), dt_factor=float(dt_factor))
