@@ -685,14 +685,8 @@ def fastest_driving(swimmer_or_chart: Swimmer | Chart, *, field_max: float,
                                                       "Ma": cand_b[1][3]},
     }
     if cand_a is None and cand_b is None:
-        nan = math.nan
-        return RigOptimum(success=False,
-                          message=f"no stable equilibrium within the rig's limits "
-                                  f"(Ma_c = {Ma_c:.4g}; {a.message})",
-                          field_T=nan, frequency_Hz=nan, Ma=nan, cos_psi=nan, theta=nan, phi=nan,
-                          v_ax=nan, speed_m_per_s=nan, binding=(), Ma_c=Ma_c, case="",
-                          candidates=candidates, eigenvalues=np.full(3, np.nan),
-                          e3=np.full(3, np.nan), B=np.full(3, np.nan), margin=margin, stats=stats)
+        return _no_rig_optimum(f"no stable equilibrium within the rig's limits (Ma_c = "
+                               f"{Ma_c:.4g}; {a.message})", Ma_c, candidates, margin, stats)
     if cand_b is None or (cand_a is not None and cand_a[0] >= cand_b[0]):
         o = cand_a[1]
         case, Ma, cp, th, phi_, v, ev = ("full-field", o.Ma, o.cos_psi, o.theta, o.phi, o.v_ax,
@@ -714,6 +708,14 @@ def fastest_driving(swimmer_or_chart: Swimmer | Chart, *, field_max: float,
                       theta=th, phi=phi_, v_ax=v, speed_m_per_s=speed, binding=binding, Ma_c=Ma_c,
                       case=case, candidates=candidates, eigenvalues=ev, e3=e3, B=Bb, margin=margin,
                       stats=stats)
+
+
+def _no_rig_optimum(message, Ma_c, candidates, margin, stats) -> RigOptimum:
+    nan, nan3 = math.nan, np.full(3, math.nan)
+    return RigOptimum(success=False, message=message, field_T=nan, frequency_Hz=nan, Ma=nan,
+                      cos_psi=nan, theta=nan, phi=nan, v_ax=nan, speed_m_per_s=nan, binding=(),
+                      Ma_c=Ma_c, case="", candidates=candidates, eigenvalues=nan3, e3=nan3,
+                      B=nan3, margin=margin, stats=stats)
 
 
 # ----------------------------------------------------------------------------------------

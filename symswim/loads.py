@@ -1104,17 +1104,15 @@ def fastest_stable(swimmer: Swimmer, loads: Loads = NEUTRAL, *, direction: int =
             best_val, best = float(val[i, j]), (float(Ma[j]), float(cp[i]))
         if not np.isfinite(best_val):
             break
-        dM /= 5
-        dc /= 5
+        dM, dc = dM / 5, dc / 5
         Ma = np.clip(best[0] + dM * np.arange(-10, 11), max(lo, 1e-6 * s1), hi)
         cp = np.clip(best[1] + dc * np.arange(-10, 11), cl, ch) if free else cp
     if best is None or not np.isfinite(best_val):
-        return FastestStable(success=False,
-                             message=f"no stable equilibrium with margin {margin:g} in the "
-                                     "bounds",
-                             Ma=math.nan, cos_psi=math.nan, v_ax=math.nan, v_up=math.nan,
-                             margin=math.nan, equilibrium=None, loads=loads, evaluations=evals,
-                             headway=False)
+        nan = math.nan
+        return FastestStable(success=False, headway=False, equilibrium=None, loads=loads,
+                             message=f"no stable equilibrium with margin {margin:g} in the bounds",
+                             Ma=nan, cos_psi=nan, v_ax=nan, v_up=nan, margin=nan,
+                             evaluations=evals)
     res = solve_loaded(swimmer, best[0], best[1], loads)
     cand = [e for e in res.stable if -e.eigenvalues.real.max() >= margin]
     key = (lambda e: direction * e.v_ax) if direction else (lambda e: abs(e.v_ax))
