@@ -615,11 +615,15 @@ _IPOPT_WARM = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9,
                "warm_start_bound_frac": 1e-9, "warm_start_slack_bound_push": 1e-9,
                "warm_start_slack_bound_frac": 1e-9, "warm_start_mult_bound_push": 1e-9,
                "mu_init": 1e-5}
-#: |cos psi| stays below this in the OCP: d sqrt(1 - c^2)/dc is infinite at |c| = 1 (NaN
-#: Jacobians for B's default bounds [-1, 1]); psi within 0.8 degree of 0 or pi is not used.
-_CP_EDGE = 1.0 - 1e-4
-#: Iteration cap of the first, adaptive-barrier attempt (see ``TransitionOCP.solver``).
+#: Iteration cap of the adaptive-barrier attempts (see ``TransitionOCP.solver``).
 _FAST_ITER = 80
+#: Initial barrier parameter and iteration cap of the ``"near"`` solver (a start close to
+#: feasibility: the dwell guess lands and is collocated on a mesh that follows it). Ipopt's
+#: default ``mu_init = 0.1`` with controls on their bounds (bang-bang guesses) pushes them
+#: into the interior with the first step and loses the guess's feasibility (B to the faster
+#: branch: 300 iterations, no convergence; with ``1e-4``: 59). Measured in
+#: docs/transitions.md.
+_NEAR_MU, _NEAR_ITER = 1e-4, 400
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -650,6 +654,14 @@ class OCPLayout:
     n_scenarios: int
     tau: np.ndarray
     settle: float
+    h_settle: tuple = ()
+
+    @property
+    def settle_lengths(self) -> np.ndarray:
+        """Lengths of the ``n_settle`` settling elements (uniform unless ``h_settle``)."""
+        if len(self.h_settle):
+            return np.asarray(self.h_settle, dtype=float)
+        return np.full(self.n_settle, self.settle / self.n_settle)
 
     @property
     def NE(self) -> int:
@@ -674,10 +686,10 @@ class OCPLayout:
     def times(self, T: float) -> np.ndarray:
         """Times of the state points for control duration ``T``."""
         NE = self.NE
+        hs = self.settle_lengths
         starts = np.concatenate([np.arange(NE) * (T / NE),
-                                 T + np.arange(self.n_settle) * (self.settle / self.n_settle)])
-        h = np.concatenate([np.full(NE, T / NE), np.full(self.n_settle,
-                                                         self.settle / self.n_settle)])
+                                 T + np.concatenate([[0.0], np.cumsum(hs)[:-1]])])
+        h = np.concatenate([np.full(NE, T / NE), hs])
         t = (starts[:, None] + h[:, None] * self.tau[None, :]).reshape(-1)
         return np.append(t, T + self.settle)
 
@@ -686,17 +698,21 @@ class OCPLayout:
         return np.arange(self.N + 1) * self.substeps * (self.degree + 1)
 
     def unpack(self, w) -> dict:
-        """``{"Ts", "Ma" (N,), "cos_psi" (N,), "Z": [(n_points, 4)] per scenario}``."""
+        """``{"Ts", "Ma" (N,), "psi" (N,), "cos_psi" (N,), "Z": [(n_points, 4)] per
+        scenario}`` (the NLP holds ``psi``, the angle, not its cosine)."""
         w = np.asarray(w, dtype=float).reshape(-1)
         N = self.N
-        return {"Ts": float(w[0]), "Ma": w[1:1 + N].copy(), "cos_psi": w[1 + N:1 + 2 * N].copy(),
+        psi = w[1 + N:1 + 2 * N].copy()
+        return {"Ts": float(w[0]), "Ma": w[1:1 + N].copy(), "psi": psi, "cos_psi": np.cos(psi),
                 "Z": [w[self.z_slice(i)].reshape(self.n_points, 4)
                       for i in range(self.n_scenarios)]}
 
     def pack(self, Ts, Ma, cos_psi, Z) -> np.ndarray:
+        """Inverse of :meth:`unpack` (``cos_psi`` given, ``psi = arccos`` stored)."""
         w = np.empty(self.n_w)
         w[0] = Ts
-        w[1:1 + self.N], w[1 + self.N:1 + 2 * self.N] = Ma, cos_psi
+        w[1:1 + self.N] = Ma
+        w[1 + self.N:1 + 2 * self.N] = np.arccos(np.clip(np.asarray(cos_psi, float), -1, 1))
         for i, z in enumerate(Z):
             w[self.z_slice(i)] = np.asarray(z, dtype=float).reshape(-1)
         return w
@@ -767,83 +783,105 @@ class TransitionOCP:
 
     def __init__(self, swimmers, ends, certs, *, N, substeps=1, degree=3, scheme="radau",
                  n_settle, settle, Ma_bounds, cos_psi_bounds, slew=None, max_iter=1000,
-                 linear_solver="mumps", symbolic="MX"):
+                 linear_solver="mumps", symbolic="MX", h_settle=None):
         import casadi as ca
-
-        from .dynamics import quaternion_rhs
-        from .symbolic import quat_to_rot
 
         t0 = time.perf_counter()
         tau = np.append(0.0, ca.collocation_points(int(degree), scheme))
-        Cm, Dm, _ = (np.asarray(x, dtype=float) for x in ca.collocation_coeff(list(tau[1:])))
         self.layout = L = OCPLayout(N=int(N), substeps=int(substeps), degree=int(degree),
                                     n_settle=int(n_settle), n_scenarios=len(swimmers),
-                                    tau=tau, settle=float(settle))
+                                    tau=tau, settle=float(settle),
+                                    h_settle=() if h_settle is None else
+                                    tuple(map(float, h_settle)))
+        if len(L.h_settle) not in (0, L.n_settle):
+            raise InputError(f"h_settle has {len(L.h_settle)} lengths, n_settle = {n_settle}")
         self.swimmers, self.ends, self.certs = list(swimmers), list(ends), list(certs)
         self.Ma_bounds = tuple(map(float, Ma_bounds))
-        self.cos_psi_bounds = (max(float(cos_psi_bounds[0]), -_CP_EDGE),
-                               min(float(cos_psi_bounds[1]), _CP_EDGE))
+        self.cos_psi_bounds = tuple(map(float, cos_psi_bounds))
+        #: bounds of the NLP's variable psi = arccos(cos psi) (decreasing in cos psi)
+        self.psi_bounds = (math.acos(min(1.0, self.cos_psi_bounds[1])),
+                           math.acos(max(-1.0, self.cos_psi_bounds[0])))
         self.max_iter, self.linear_solver = int(max_iter), str(linear_solver)
         if symbolic not in ("MX", "expand", "SX"):
             raise InputError(f"symbolic must be 'MX', 'expand' or 'SX', got {symbolic!r}")
         self.symbolic = symbolic
-        e0 = ends[0]
-        Ma0, cp0 = float(e0.Ma), float(e0.cos_psi)
-        dM = self.Ma_bounds[1] - self.Ma_bounds[0]
-        dC = self.cos_psi_bounds[1] - self.cos_psi_bounds[0]
-        d, NE, K, ns = L.degree, L.NE, L.K, L.substeps
         X = ca.MX if self.symbolic == "MX" else ca.SX
         w = X.sym("w", L.n_w)
         p = X.sym("p", 5 + 2 * N)
-        Tref, wT, wreg, wtrack, rfrac = p[0], p[1], p[2], p[3], p[4]
-        UMt, UCt = p[5:5 + N], p[5 + N:5 + 2 * N]
-        Ts, UM, UC = w[0], w[1:1 + N], w[1 + N:1 + 2 * N]
-        T = Tref * Ts
+        g, lbg, ubg = self._dynamics(w, p, tau)
+        f, gs, lbs, ubs = self._objective(w, p, slew)
+        self._nlp = {"x": w, "p": p, "f": f, "g": ca.vertcat(*g, *gs)}
+        self._lbg = np.concatenate([np.ravel(x) for x in lbg + lbs])
+        self._ubg = np.concatenate([np.ravel(x) for x in ubg + ubs])
+        self._solvers = {}
+        self.solver("cold")
+        self.build_time = time.perf_counter() - t0
+
+    def _dynamics(self, w, p, tau):
+        """Collocation residuals of every scenario (one mapped element) and the terminal
+        conditions: ``(g, lbg, ubg)`` lists."""
+        import casadi as ca
+
+        from .symbolic import quat_to_rot
+
+        L = self.layout
+        N, d, NE, K, ns = L.N, L.degree, L.NE, L.K, L.substeps
+        Cm, Dm, _ = (np.asarray(x, dtype=float) for x in ca.collocation_coeff(list(tau[1:])))
+        e0 = self.ends[0]
+        T = p[0] * w[0]
+        UM, UP = w[1:1 + N], w[1 + N:1 + 2 * N]
         # controls and step lengths per element (row vectors over the K elements)
-        uM = ca.horzcat(ca.repmat(UM.T, ns, 1).reshape((1, NE)), ca.DM.ones(1, L.n_settle) * Ma0)
-        uC = ca.horzcat(ca.repmat(UC.T, ns, 1).reshape((1, NE)), ca.DM.ones(1, L.n_settle) * cp0)
-        hk = ca.horzcat(ca.repmat(T / NE, 1, NE), ca.DM.ones(1, L.n_settle) * (L.settle /
-                                                                              L.n_settle))
+        uM = ca.horzcat(ca.repmat(UM.T, ns, 1).reshape((1, NE)),
+                        ca.DM.ones(1, L.n_settle) * float(e0.Ma))
+        uP = ca.horzcat(ca.repmat(UP.T, ns, 1).reshape((1, NE)),
+                        ca.DM.ones(1, L.n_settle) * math.acos(float(e0.cos_psi)))
+        hk = ca.horzcat(ca.repmat(T / NE, 1, NE), ca.DM(L.settle_lengths).T)
         g, lbg, ubg = [], [], []
-        for i, (sw, cert) in enumerate(zip(swimmers, certs)):
-            elem = _element_function(quaternion_rhs(sw), Cm, Dm).map(K)
+        for i, (sw, cert) in enumerate(zip(self.swimmers, self.certs)):
+            elem = _element_function(psi_rhs(sw), Cm, Dm).map(K)
             Z = ca.reshape(w[L.z_slice(i)], 4, L.n_points)
-            res = elem(Z[:, :K * (d + 1)], Z[:, d + 1::d + 1], hk, uM, uC)
-            g.append(ca.vec(res))
-            nz = 4 * K * (d + 1)
-            lbg.append(np.zeros(nz)), ubg.append(np.zeros(nz))
+            g.append(ca.vec(elem(Z[:, :K * (d + 1)], Z[:, d + 1::d + 1], hk, uM, uP)))
+            lbg.append(np.zeros(4 * K * (d + 1))), ubg.append(np.zeros(4 * K * (d + 1)))
             qT = Z[:, L.n_points - 1]
             R = quat_to_rot(qT) @ ca.DM(cert.Qstar.T)
             dlt = 0.5 * ca.vertcat(R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1])
-            g.append(ca.bilin(ca.DM(cert.S), dlt, dlt) - rfrac * cert.rho)
+            g.append(ca.bilin(ca.DM(cert.S), dlt, dlt) - p[4] * cert.rho)
             g.append(ca.dot(qT, ca.DM(cert.q_star)) ** 2 / ca.dot(qT, qT))
             lbg.append([-np.inf, math.cos(min(2 * cert.max_angle, math.pi / 2) / 2) ** 2])
             ubg.append([0.0, np.inf])
+        return g, lbg, ubg
+
+    def _objective(self, w, p, slew):
+        """``w_T Ts + w_reg jumps + w_track |U - U_track|^2`` (in ``(Ma, cos psi)``, normalised
+        by the bound ranges) and the slew constraints."""
+        import casadi as ca
+
+        N = self.layout.N
+        e0 = self.ends[0]
+        Ma0, cp0 = float(e0.Ma), float(e0.cos_psi)
+        dM = self.Ma_bounds[1] - self.Ma_bounds[0]
+        dC = self.cos_psi_bounds[1] - self.cos_psi_bounds[0]
+        Ts, UM, UC = w[0], w[1:1 + N], ca.cos(w[1 + N:1 + 2 * N])
         dUM = ca.diff(ca.vertcat(Ma0, UM, Ma0))
         dUC = ca.diff(ca.vertcat(cp0, UC, cp0))
+        g, lbg, ubg = [], [], []
         if slew is not None:
             sM, sC = map(float, slew)
-            h = T / N
+            h = p[0] * Ts / N
             for du, s in ((dUM, sM), (dUC, sC)):
                 g += [du - s * h, du + s * h]
                 lbg += [np.full(N + 1, -np.inf), np.zeros(N + 1)]
                 ubg += [np.zeros(N + 1), np.full(N + 1, np.inf)]
         jumps = ca.sumsqr(dUM / dM) + ca.sumsqr(dUC / dC)
-        track = ca.sumsqr((UM - UMt) / dM) + ca.sumsqr((UC - UCt) / dC)
-        self._nlp = {"x": w, "p": p, "f": wT * Ts + wreg * jumps + wtrack * track,
-                     "g": ca.vertcat(*g)}
-        self._lbg = np.concatenate([np.ravel(x) for x in lbg])
-        self._ubg = np.concatenate([np.ravel(x) for x in ubg])
-        self._solvers = {}
-        self.solver("cold")
-        self.build_time = time.perf_counter() - t0
+        track = ca.sumsqr((UM - p[5:5 + N]) / dM) + ca.sumsqr((UC - p[5 + N:5 + 2 * N]) / dC)
+        return p[1] * Ts + p[2] * jumps + p[3] * track, g, lbg, ubg
 
     def solver(self, kind: str = "cold"):
         """The ``nlpsol`` Function, built on first use: ``"cold"`` (Ipopt's monotone barrier
-        update, ``max_iter``), ``"fast"`` (adaptive barrier update, at most
-        ``_FAST_ITER`` iterations: converges in 15-40 iterations from a landing guess or
-        gives up early) or ``"warm"`` (warm-start point from given multipliers, small initial
-        barrier)."""
+        update, ``max_iter``), ``"near"`` (the same from a small initial barrier,
+        ``_NEAR_MU``, at most ``_NEAR_ITER`` iterations: the first attempt from a landing
+        guess), ``"fast"`` (adaptive barrier update, at most ``_FAST_ITER`` iterations) or
+        ``"warm"`` (warm-start point from given multipliers, small initial barrier)."""
         import casadi as ca
 
         s = self._solvers.get(kind)
@@ -853,6 +891,10 @@ class TransitionOCP:
                 opts.update(_IPOPT_WARM)
             elif kind == "fast":
                 opts.update(mu_strategy="adaptive", max_iter=min(self.max_iter, _FAST_ITER))
+            elif kind == "near":
+                opts.update(mu_init=_NEAR_MU, max_iter=min(self.max_iter, _NEAR_ITER))
+            elif kind != "cold":
+                raise InputError(f"solver kind must be cold, near, fast or warm, got {kind!r}")
             s = ca.nlpsol(f"transition_{kind}", "ipopt", self._nlp,
                           {"ipopt": opts, "print_time": False, "error_on_fail": False,
                            "expand": self.symbolic == "expand"})
@@ -873,7 +915,7 @@ class TransitionOCP:
         lbx, ubx = np.full(L.n_w, -np.inf), np.full(L.n_w, np.inf)
         lbx[0], ubx[0] = Ts_bounds
         lbx[1:1 + N], ubx[1:1 + N] = self.Ma_bounds
-        lbx[1 + N:1 + 2 * N], ubx[1 + N:1 + 2 * N] = self.cos_psi_bounds
+        lbx[1 + N:1 + 2 * N], ubx[1 + N:1 + 2 * N] = self.psi_bounds
         q0 = [e.source.quaternion for e in self.ends] if q0 is None else q0
         for i, q in enumerate(q0):
             a = L.z_slice(i).start
@@ -898,28 +940,23 @@ class TransitionOCP:
                                                      "t_wall_nlp_hess_l"))
         return OCPSolution(success=ok and bool(np.all(np.isfinite(wv))), status=status,
                            T=float(Tref * wv[0]), Ma=wv[1:1 + N].copy(),
-                           cos_psi=wv[1 + N:1 + 2 * N].copy(), w=wv,
+                           cos_psi=np.cos(wv[1 + N:1 + 2 * N]), w=wv,
                            lam_x=np.asarray(out["lam_x"], dtype=float).reshape(-1),
                            lam_g=np.asarray(out["lam_g"], dtype=float).reshape(-1),
                            iterations=int(st.get("iter_count", 0)), seconds=dt, t_nlp=t_nlp)
 
-    def guess(self, T0: float, Ma, cos_psi, *, q0=None) -> np.ndarray:
+    def guess(self, T0: float, Ma, cos_psi, *, q0=None, path=None) -> np.ndarray:
         """Primal guess at duration ``T0`` (``Ts = 1`` for ``Tref = T0``): the control and the
-        state of each scenario simulated under it (then the settling phase) with
-        :func:`symswim.dynamics.integrate`."""
-        from .dynamics import PiecewiseConstant, integrate
-
+        state of each scenario simulated under it (then the settling phase), interpolated at
+        the collocation points; ``path`` a :func:`guess_path` of this control (else
+        simulated here)."""
         L = self.layout
-        t = L.times(float(T0))
-        t = np.clip(t, 0.0, t[-1])
-        ctrl = PiecewiseConstant(np.linspace(0.0, T0, L.N + 1), Ma, cos_psi)
-        Z = []
-        q0 = [e.source.quaternion for e in self.ends] if q0 is None else q0
-        for i, (s, e) in enumerate(zip(self.swimmers, self.ends)):
-            full = _with_hold(ctrl, e, L.settle)
-            r = integrate(s, q0[i], Ma=full, cos_psi=None, t_end=float(t[-1]), t_eval=t,
-                          position=False, rtol=1e-6, atol=1e-9)
-            Z.append(_continuous_sign(r.q[0][np.searchsorted(r.t, t).clip(0, r.t.size - 1)]))
+        if path is None:
+            path = guess_path(self.swimmers, self.ends, T0, Ma, cos_psi, L.settle, q0=q0)
+        from scipy.interpolate import CubicHermiteSpline
+
+        t = np.clip(L.times(float(T0)), 0.0, path[0][-1])
+        Z = [CubicHermiteSpline(path[0], q, dq, axis=0)(t) for q, dq in zip(path[1], path[2])]
         return L.pack(1.0, Ma, cos_psi, Z)
 
     def shifted(self, sol: OCPSolution, dt: float, Tnew: float) -> np.ndarray:
@@ -942,9 +979,33 @@ class TransitionOCP:
         return L.pack(1.0, Ma, cp, Z)
 
 
+def psi_rhs(swimmer):
+    """CasADi Function ``(q[4], Ma, psi) -> dq/dt``: :func:`symswim.dynamics.quaternion_rhs`
+    with the cone angle ``psi`` as input instead of ``cos psi``.
+
+    The right-hand side is affine in the field ``B = Q (sin psi, 0, cos psi)``, so ``f(q, Ma,
+    psi) = a + sin psi b + cos psi c`` with ``a + c = f(q, Ma, 1)``, ``a - c = f(q, Ma, -1)``,
+    ``a + b = f(q, Ma, 0)`` (three evaluations of the module's function, exact). In ``cos
+    psi`` the dynamics contain ``sqrt(1 - cos^2 psi)``, whose derivatives are infinite at
+    ``|cos psi| = 1``: with the default bounds ``[-1, 1]`` the optimum (and the bang-bang
+    guess) sits there and Ipopt fails (swimmer B, docs/transitions.md); in ``psi`` the
+    dynamics are smooth everywhere."""
+    import casadi as ca
+
+    from .dynamics import quaternion_rhs
+
+    f = quaternion_rhs(swimmer)
+    q, M, P = ca.SX.sym("q", 4), ca.SX.sym("Ma"), ca.SX.sym("psi")
+    fp, fm, f0 = f(q, M, 1.0), f(q, M, -1.0), f(q, M, 0.0)
+    a, c = 0.5 * (fp + fm), 0.5 * (fp - fm)
+    return ca.Function("psi_rhs", [q, M, P], [ca.cse(a + ca.sin(P) * (f0 - a) + ca.cos(P) * c)],
+                       ["q", "Ma", "psi"], ["dq"])
+
+
 def _element_function(f, Cm, Dm):
-    """SX Function ``(Z (4, d+1), Z_next (4, 1), h, Ma, cos_psi) -> residuals (4 (d+1), 1)`` of
-    one collocation element: ``Z C - h f(Z_1..d)`` and the continuity ``Z D - Z_next``."""
+    """SX Function ``(Z (4, d+1), Z_next (4, 1), h, Ma, psi) -> residuals (4 (d+1), 1)`` of
+    one collocation element: ``Z C - h f(Z_1..d)`` and the continuity ``Z D - Z_next``
+    (``f(q, Ma, psi)``, :func:`psi_rhs`)."""
     import casadi as ca
 
     d = Cm.shape[1]
@@ -954,6 +1015,42 @@ def _element_function(f, Cm, Dm):
     F = ca.horzcat(*[f(Z[:, r], M, C) for r in range(1, d + 1)])
     res = ca.vertcat(ca.vec(Z @ ca.DM(Cm) - h * F), Z @ ca.DM(Dm) - Zn)
     return ca.Function("element", [Z, Zn, h, M, C], [res])
+
+
+def guess_path(swimmers, ends_all, T0, Ma, cos_psi, settle, *, q0=None, n: int = 600):
+    """Simulation of a guess: the piecewise-constant control ``(Ma, cos_psi)`` on ``N`` equal
+    intervals of ``[0, T0]``, then ``(Ma0, cos psi0)`` for ``settle``, each scenario from its
+    source (or ``q0``) with :func:`symswim.dynamics.integrate`, recorded at ``n`` times and at
+    (and just before) the control's breakpoints. Returns ``(t, [q (n, 4)], [dq/dt (n, 4)])``
+    per scenario (signs continuous): :func:`path_motion` reads its speed,
+    :meth:`TransitionOCP.guess` interpolates it (cubic Hermite) at the collocation points."""
+    from .dynamics import Dynamics, PiecewiseConstant, integrate
+
+    T0 = float(T0)
+    ctrl = PiecewiseConstant(np.linspace(0.0, T0, len(Ma) + 1), Ma, cos_psi)
+    # each breakpoint twice (just before and at it): the Hermite data on either side
+    t = np.union1d(np.linspace(0.0, T0 + float(settle), int(n)),
+                   np.concatenate([ctrl.t, ctrl.t[1:] - 1e-9 * T0]))
+    q0 = [e.source.quaternion for e in ends_all] if q0 is None else q0
+    qs, dqs = [], []
+    for s, e, qi in zip(swimmers, ends_all, q0):
+        full = _with_hold(ctrl, e, float(settle))
+        r = integrate(s, qi, Ma=full, cos_psi=None, t_end=float(t[-1]), t_eval=t,
+                      position=False, rtol=1e-6, atol=1e-9)
+        q = _continuous_sign(r.q[0][np.searchsorted(r.t, t).clip(0, r.t.size - 1)])
+        M, C = full(t)
+        qs.append(q)
+        dqs.append(Dynamics(s).rhs_numpy(q.T, M, C).T)
+    return t, qs, dqs
+
+
+def path_motion(path, T0):
+    """``(t - T0, speed)`` over the settling phase of a :func:`guess_path` (largest ``|dq/dt|``
+    over the scenarios), for :func:`settle_mesh`."""
+    t, _, dqs = path
+    sp = np.max([np.linalg.norm(d, axis=1) for d in dqs], axis=0)
+    k = t >= float(T0)
+    return t[k] - float(T0), sp[k]
 
 
 def _continuous_sign(qs):
@@ -1081,7 +1178,6 @@ def dwell_guess(swimmers, ends_all, certs, *, corners, settle: float, D_max: flo
 
 
 def _corners(kind, ends, Ma_b, cp_b):
-    cp_b = (max(cp_b[0], -_CP_EDGE), min(cp_b[1], _CP_EDGE))
     Ms = (Ma_b[1], ends.Ma) if kind == "bang" else (ends.Ma,)
     return [(M, C) for M in dict.fromkeys(Ms) for C in cp_b]
 
@@ -1111,19 +1207,82 @@ class TransitionProblem:
     scheme: str
     slew: object
     max_iter: int
+    h_settle: tuple = ()
 
     def build(self, **overrides) -> TransitionOCP:
         kw = dict(N=self.N, substeps=self.substeps, degree=self.degree, scheme=self.scheme,
                   n_settle=self.n_settle, settle=self.settle, Ma_bounds=self.Ma_bounds,
-                  cos_psi_bounds=self.cos_psi_bounds, slew=self.slew, max_iter=self.max_iter)
+                  cos_psi_bounds=self.cos_psi_bounds, slew=self.slew, max_iter=self.max_iter,
+                  h_settle=self.h_settle or None)
         kw.update(overrides)
         return TransitionOCP(self.swimmers, self.ends, self.certs, **kw)
 
+    def with_settle(self, settle: float, n_settle: int | None = None,
+                    motion=None) -> TransitionProblem:
+        """The same problem with a settling phase of length ``settle`` (mesh of
+        :func:`settle_mesh`, following ``motion`` if given, or ``n_settle`` uniform
+        elements)."""
+        h = () if n_settle is not None else tuple(settle_mesh(self.ends, settle,
+                                                              motion=motion))
+        return dataclasses.replace(self, settle=float(settle), h_settle=h,
+                                   n_settle=int(n_settle) if n_settle is not None else len(h))
 
-def _n_settle(ends_all, settle):
-    """Settling elements resolving the target's oscillations and decay."""
-    w = max(float(np.max(np.abs(e.target.eigenvalues))) for e in ends_all)
-    return int(np.clip(math.ceil(settle * w / 2.0), 20, 400))
+
+def settle_mesh(ends_all, settle: float, *, motion=None, delta: float = 0.2,
+                growth: float = 1.1, n_min: int = 20, n_max: int = 400) -> np.ndarray:
+    """Element lengths of the settling phase (sum ``settle``), graded from fine to coarse.
+
+    Right after the control ends the state is far from the target and moves at the fastest
+    rate of the operating point; later it is a small oscillation about the target. So the
+    first element is ``0.5 / w_fast`` long (``w_fast`` the largest ``|eigenvalue|`` of either
+    stable equilibrium), lengths grow by ``growth`` per element up to one radian of the
+    target's oscillation (``1 / max |Im lambda|``), ``n_min`` to ``n_max`` elements. Swimmer B
+    (``w_fast = 0.82``, oscillation ``0.21``): 0.61 growing to 4.8 (a uniform mesh of the same
+    cost has 2.4 everywhere, too coarse for the transient after ``T``; docs/transitions.md);
+    A and the cluster (slow or non-oscillating targets): nearly uniform, as before.
+
+    ``motion = (t, speed)``: the speed ``|dq/dt|`` of a guess trajectory over the settling
+    phase (``t`` from 0 to ``settle``). Then the element boundaries equidistribute
+    ``max(speed / delta, 1 / h_graded(t))``: at most ``delta`` of quaternion arc length per
+    element, and never coarser than the graded mesh. Far from the target the motion is
+    nonlinear and much faster than the linearisation says (B to the faster branch: arc
+    length 25 over the settling phase, speed up to 0.37 while the target oscillates at 0.21
+    with amplitude 0.4), which the graded mesh alone does not resolve."""
+    h = _graded_mesh(ends_all, float(settle), growth=growth, n_min=n_min, n_max=n_max)
+    if motion is None:
+        return h
+    ts, sp = (np.asarray(x, dtype=float) for x in motion)
+    edges = np.concatenate([[0.0], np.cumsum(h)])
+    k = np.clip(np.searchsorted(edges, ts, side="right") - 1, 0, h.size - 1)
+    m = np.maximum(sp / float(delta), 1.0 / h[k])
+    M = np.concatenate([[0.0], np.cumsum(0.5 * (m[1:] + m[:-1]) * np.diff(ts))])
+    n = int(np.clip(math.ceil(M[-1] - 1e-9), n_min, n_max))
+    b = np.interp(np.linspace(0.0, M[-1], n + 1), M, ts)
+    b[0], b[-1] = 0.0, float(settle)
+    return np.diff(b)
+
+
+def _graded_mesh(ends_all, settle, *, growth, n_min, n_max):
+    """The a-priori part of :func:`settle_mesh`."""
+    w_fast = max(float(np.max(np.abs(s.eigenvalues))) for e in ends_all
+                 for s in e.equilibria.stable)
+    w_osc = max(float(np.max(np.abs(np.imag(e.target.eigenvalues)))) for e in ends_all)
+    h0 = min(0.5 / w_fast, settle / n_min)
+    cap = 1.0 / w_osc if w_osc > 0 else math.inf
+    while True:
+        ramp = np.minimum(h0 * growth ** np.arange(n_max + 1), cap)
+        k = int(np.searchsorted(np.cumsum(ramp), settle))
+        if k < n_max:
+            h = ramp[:k + 1]
+            break
+        h0, cap = 1.25 * h0, 1.25 * cap
+    if h.size < n_min:   # geometric with n_min elements from h0: growth r >= 1 by bisection
+        lo, hi = 1.0, growth
+        for _ in range(60):
+            r = 0.5 * (lo + hi)
+            lo, hi = (r, hi) if h0 * np.sum(r ** np.arange(n_min)) < settle else (lo, r)
+        h = h0 * hi ** np.arange(n_min)
+    return h * (settle / h.sum())
 
 
 def transition_problem(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = "faster",
@@ -1158,10 +1317,11 @@ def transition_problem(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str =
     settle = 3.0 / lam if settle is None else float(settle)
     if not (math.isfinite(settle) and settle > 0):
         raise InputError(f"settle must be finite and > 0, got {settle}")
+    h_settle = () if n_settle is not None else tuple(settle_mesh(ends_all, settle))
     return TransitionProblem(
         swimmers=swimmers, ends=ends_all, certs=certs, Ma_bounds=Ma_b, cos_psi_bounds=cp_b,
-        settle=settle, n_settle=_n_settle(ends_all, settle) if n_settle is None
-        else int(n_settle), T_max=50.0 / lam if T_max is None else float(T_max), N=N,
+        settle=settle, n_settle=len(h_settle) if n_settle is None else int(n_settle),
+        h_settle=h_settle, T_max=50.0 / lam if T_max is None else float(T_max), N=N,
         substeps=int(substeps), degree=degree, scheme=scheme, slew=slew,
         max_iter=int(max_iter))
 
@@ -1209,26 +1369,30 @@ def _stages(objective, homotopy, regularisation):
     """Homotopy stages ``(name, free_T, weights, track, solver kind)``: sequences tried in
     turn, each from the guess, until one converges.
 
-    Measured on swimmer A (docs/transitions.md): from a dwell guess that lands, minimum time
-    with Ipopt's adaptive barrier update converges in 15-40 iterations most of the time but
-    not always; the monotone update from the same guess may need hundreds. So the direct
-    sequence is one capped adaptive minimum-time solve (after a proximal stage that tracks
-    the guess control for ``homotopy="track"``); then minimum variation at the guess's
-    duration followed by minimum time (adaptive, capped); last the earlier homotopy with the
-    monotone update: minimum variation (or tracking) at the guess's duration, minimum time,
-    minimum time with 10 times the regularisation (damps chattering on singular arcs)."""
-    time_fast = ("time", True, (1.0, regularisation, 0.0), False, "fast")
-    time_st = ("time", True, (1.0, regularisation, 0.0), False, "cold")
+    Measured on swimmers A, B and the three-bead cluster (docs/transitions.md): from a dwell
+    guess that lands, collocated on a mesh that follows it, minimum time with the monotone
+    barrier update started at a small barrier (``"near"``) converges in 9-180 iterations in
+    every case tried; the adaptive update is faster for A to the faster branch but fails A to
+    the slower one and lands B on an unverified design; Ipopt's default start (``mu_init =
+    0.1``) fails B both ways and A to the slower branch. So: (1) minimum time, ``"near"`` (after
+    a proximal stage that tracks the guess control for ``homotopy="track"``); (2) minimum time,
+    adaptive, capped; (3) minimum variation at the guess's duration followed by minimum time
+    (adaptive, capped); (4) the earlier homotopy with the monotone update: minimum variation
+    (or tracking) at the guess's duration, minimum time, minimum time with 10 times the
+    regularisation (damps chattering on singular arcs)."""
+    time_near = ("time", True, (1.0, regularisation, 0.0), False, "near")
+    time_fast = time_near[:4] + ("fast",)
+    time_st = time_near[:4] + ("cold",)
     time_10 = ("time", True, (1.0, 10 * regularisation, 0.0), False, "cold")
     effort = ("effort", False, (0.0, 1.0, 0.0), False, "cold")
-    effort_fast = effort[:4] + ("fast",)
+    effort_fast, effort_near = effort[:4] + ("fast",), effort[:4] + ("near",)
     track = ("track", False, (0.0, 1e-2, 1e2), True, "cold")
     if objective == "effort":
-        return [[effort] if homotopy == "effort" else [track, effort]] + \
+        return [[effort_near], [effort] if homotopy == "effort" else [track, effort]] + \
             ([[track, effort]] if homotopy == "effort" else [])
     if homotopy == "track":
-        return [[track, time_fast], [track, time_st, time_10]]
-    return [[time_fast], [effort_fast, time_fast], [effort, time_st, time_10]]
+        return [[track, time_near], [track, time_fast], [track, time_st, time_10]]
+    return [[time_near], [time_fast], [effort_fast, time_fast], [effort, time_st, time_10]]
 
 
 def run_homotopy(ocp: TransitionOCP, T0, Mg, Cg, *, objective="time", homotopy="effort",
@@ -1342,8 +1506,9 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
     to : {"faster", "slower"}
         Target: the stable equilibrium with larger (smaller) ``|v_ax|``.
     Ma_bounds, cos_psi_bounds : (lo, hi)
-        Box on the control (default ``[0, sigma1]``, ``[-1, 1]``; inside the OCP ``|cos
-        psi| <= 1 - 1e-4``, where ``sqrt(1 - cos^2 psi)`` is differentiable).
+        Box on the control (default ``[0, sigma1]``, ``[-1, 1]``; the OCP's variable is the
+        angle ``psi``, in which the dynamics are smooth up to ``|cos psi| = 1``,
+        :func:`psi_rhs`).
     N : int
         Control intervals (the control is constant on each, of length ``T/N``).
     substeps : int or None
@@ -1392,12 +1557,7 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
         converged stage's design, or the last iterate). ``ocp`` and ``solution`` hold the
         built OCP and its solution (warm starts, feedback).
     """
-    if homotopy not in ("effort", "track"):
-        raise InputError(f"homotopy must be 'effort' or 'track', got {homotopy!r}")
-    if robust_time not in ("bisect", "direct"):
-        raise InputError(f"robust_time must be 'bisect' or 'direct', got {robust_time!r}")
-    if objective not in ("time", "effort"):
-        raise InputError(f"objective must be 'time' or 'effort', got {objective!r}")
+    _check_design_options(homotopy, robust_time, objective, T)
     if scenarios and objective == "time" and robust_time == "bisect":
         return design_robust_transition(
             swimmer, scenarios=scenarios, Ma=Ma, cos_psi=cos_psi, to=to, Ma_bounds=Ma_bounds,
@@ -1405,31 +1565,49 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
             settle=settle, n_settle=n_settle, init=init, T_max=T_max, substeps=substeps,
             homotopy=homotopy, regularisation=regularisation, max_iter=max_iter,
             verify_hold=verify_hold)
-    if objective == "effort" and (T is None or not T > 0):
-        raise InputError("objective 'effort' needs a fixed T > 0")
     t_start = time.perf_counter()
     prob = transition_problem(swimmer, Ma=Ma, cos_psi=cos_psi, to=to, Ma_bounds=Ma_bounds,
                               cos_psi_bounds=cos_psi_bounds, N=N, degree=degree,
                               scheme=scheme, substeps=substeps or 1, slew=slew, settle=settle,
                               n_settle=n_settle, scenarios=scenarios, T_max=T_max,
                               max_iter=max_iter)
-    T0, Mg, Cg, label, settle_g = _guess_control(prob, init,
-                                                 T_hint=T if objective == "effort" else None)
-    changes = {}
-    if settle is None and settle_g is not None and settle_g != prob.settle:
-        changes.update(settle=settle_g, n_settle=_n_settle(prob.ends, settle_g)
-                       if n_settle is None else prob.n_settle)
-    if substeps is None:
-        changes.update(substeps=auto_substeps(prob.ends[0], T0, prob.N))
-    if changes:
-        prob = dataclasses.replace(prob, **changes)
+    prob, T0, Mg, Cg, label, path = _design_guess(
+        prob, init, T_hint=T if objective == "effort" else None, settle=settle,
+        n_settle=n_settle, substeps=substeps)
     t_guess = time.perf_counter() - t_start
     ocp = prob.build()
     sol, solves, conv = run_homotopy(ocp, T0, Mg, Cg, objective=objective, homotopy=homotopy,
-                                     regularisation=regularisation, T_max=prob.T_max)
+                                     regularisation=regularisation, T_max=prob.T_max,
+                                     w0=ocp.guess(T0, Mg, Cg, path=path))
     return _result(prob, ocp, sol, solves, conv, objective=objective, init_label=label, T0=T0,
                    t_start=t_start, verify_hold=verify_hold,
                    extra={"guess_time": t_guess})
+
+
+def _check_design_options(homotopy, robust_time, objective, T):
+    if homotopy not in ("effort", "track"):
+        raise InputError(f"homotopy must be 'effort' or 'track', got {homotopy!r}")
+    if robust_time not in ("bisect", "direct"):
+        raise InputError(f"robust_time must be 'bisect' or 'direct', got {robust_time!r}")
+    if objective not in ("time", "effort"):
+        raise InputError(f"objective must be 'time' or 'effort', got {objective!r}")
+    if objective == "effort" and (T is None or not T > 0):
+        raise InputError("objective 'effort' needs a fixed T > 0")
+
+
+def _design_guess(prob, init, *, T_hint, settle, n_settle, substeps):
+    """The initial guess of a design and the mesh that follows it: ``(prob, T0, Ma (N,),
+    cos_psi (N,), label, path)``; the settling phase lengthened if the dwell guess needed it,
+    its mesh following the guess's motion (:func:`settle_mesh`) unless ``n_settle`` is given,
+    ``substeps`` from :func:`auto_substeps` if ``None``; ``path`` the :func:`guess_path`."""
+    T0, Mg, Cg, label, settle_g = _guess_control(prob, init, T_hint=T_hint)
+    if settle is None and settle_g is not None:
+        prob = dataclasses.replace(prob, settle=float(settle_g))
+    if substeps is None:
+        prob = dataclasses.replace(prob, substeps=auto_substeps(prob.ends[0], T0, prob.N))
+    path = guess_path(prob.swimmers, prob.ends, T0, Mg, Cg, prob.settle)
+    prob = prob.with_settle(prob.settle, n_settle, motion=path_motion(path, T0))
+    return prob, T0, Mg, Cg, label, path
 
 
 def auto_substeps(ends: Endpoints, T0: float, N: int, *, per_element: float = 2.5,
@@ -1551,8 +1729,7 @@ def design_robust_transition(swimmer: Swimmer, *, scenarios, Ma: float, cos_psi:
                                      prob.cos_psi_bounds),
                     settle=prob.settle, D_max=40 * prob.settle / 3)
     if g.success and g.settle != prob.settle and kw.get("settle") is None:
-        prob = dataclasses.replace(prob, settle=g.settle, n_settle=_n_settle(prob.ends,
-                                                                             g.settle))
+        prob = prob.with_settle(g.settle, kw.get("n_settle"))
     ocp = prob.build()
     lo = nom.T if nom.solver_success else 0.0
     hi = (g.D if g.success else 1.3 * nom.T) if T_hi is None else float(T_hi)
