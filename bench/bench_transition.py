@@ -18,6 +18,7 @@ Sections (run one or several):
                 10 %/10 deg, with and without measurement noise and delay.
 ``--robust``    multi-scenario open-loop design (nominal + 3 scenarios) and its success on the
                 same perturbed swimmers as the closed loop.
+``--thermal``   closed loop on the nominal A under thermal noise (``--xi``, Langevin numbers).
 
 Run: ``PYTHONPATH=$PWD python bench/bench_transition.py --table --old /tmp/old_transition.py``
 """
@@ -195,6 +196,27 @@ def feedback_study(n, DT, N):
               f"{ol.n_bistable}", flush=True)
 
 
+def thermal_study(n, DT, N, xis):
+    """Closed loop under thermal noise (Langevin dynamics of symswim.noise, the same Langevin
+    number as ``symswim noise --langevin``) on the nominal swimmer A: success rate and time
+    for several xi; xi = inf is the noise-free limit of the same integrator."""
+    A = symswim.load_swimmer("A")
+    d = tr.design_transition(A, to="faster", N=N, **A_PT)
+    print(f"nominal design A to faster, N = {N}: T = {d.T:.3f}, success {d.success}",
+          flush=True)
+    for xi in xis:
+        t0 = time.perf_counter()
+        r = fb.feedback_trials(d, sample=DT, trials=n, rel=0.0, deg=0.0, seed=2024,
+                               langevin=xi)
+        Ts = [t.T for t in r.trials if t.success]
+        print(f"thermal xi = {xi:g}, sample {DT:g}: {sum(t.success for t in r.trials)}/"
+              f"{len(r.trials)} land (95% CI {r.ci[0]:.2f}-{r.ci[1]:.2f}); T mean "
+              f"{r.T_mean:.1f} = {r.T_mean / d.T:.2f} x nominal, max "
+              f"{max(Ts) if Ts else float('nan'):.1f}; re-plan {r.solve_time_mean * 1e3:.0f} ms"
+              f" mean; steps mean {np.mean([t.steps for t in r.trials]):.0f}; "
+              f"{time.perf_counter() - t0:.0f} s", flush=True)
+
+
 def robust_study(n, N):
     A = symswim.load_swimmer("A")
     sc = tr.perturbed_swimmers(A, 3, rel=0.03, angle_deg=3.0, seed=123,
@@ -222,6 +244,8 @@ def main(argv=None):
     ap.add_argument("--table", action="store_true")
     ap.add_argument("--feedback", action="store_true")
     ap.add_argument("--robust", action="store_true")
+    ap.add_argument("--thermal", action="store_true")
+    ap.add_argument("--xi", type=float, nargs="*", default=[math.inf, 300, 100, 30, 10])
     ap.add_argument("--old", metavar="FILE", help="the previous transition module (d416edf)")
     ap.add_argument("--N", type=int, nargs="*", default=[50, 100, 200])
     ap.add_argument("--cases", nargs="*", default=["A", "B", "cluster"])
@@ -235,6 +259,8 @@ def main(argv=None):
         feedback_study(a.trials, a.sample, 30)
     if a.robust:
         robust_study(a.trials, 30)
+    if a.thermal:
+        thermal_study(a.trials, a.sample, 30, a.xi)
     print(f"total {time.perf_counter() - t0:.1f} s")
 
 

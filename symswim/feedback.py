@@ -224,6 +224,82 @@ def _pwc_window(ctrl, a, b):
     return PiecewiseConstant(cut - a, np.atleast_1d(M), np.atleast_1d(C))
 
 
+class LangevinSimulator:
+    """Thermal noise for :func:`closed_loop`: advances the true swimmer with the overdamped
+    Langevin dynamics of :mod:`symswim.noise` (geometric Heun steps of
+    :class:`symswim.noise.Model`, the full mobility, Langevin number ``xi = |m| B / (k_B T)``,
+    the same quantity as ``symswim noise --langevin``) through each constant piece of the
+    control.
+
+    Step: :func:`symswim.noise.default_dt` of the piece's ``Ma`` (or ``dt``), shortened so that
+    whole steps fill the piece. ``xi = inf`` is the noise-free limit (the same scheme, order 2,
+    checked against :func:`symswim.dynamics.integrate` in tests/test_feedback.py).
+
+    Parameters
+    ----------
+    xi : float
+        Langevin number (> 0; ``inf`` allowed).
+    seed : int, SeedSequence or None
+    dt : float, optional
+    """
+
+    def __init__(self, xi: float, *, seed=None, dt: float | None = None):
+        xi = float(xi)
+        if not (xi > 0) or math.isnan(xi):
+            raise InputError(f"--langevin must be > 0, got {xi:g}")
+        if dt is not None and not (math.isfinite(dt) and dt > 0):
+            raise InputError(f"dt must be finite and > 0, got {dt}")
+        self.xi, self.dt = xi, dt
+        self.rng = np.random.default_rng(seed)
+        self._models = {}
+
+    def _model(self, swimmer):
+        from .noise import Model
+
+        hit = self._models.get(id(swimmer))
+        if hit is None or hit[0] is not swimmer:
+            hit = (swimmer, Model(swimmer, self.xi))
+            self._models[id(swimmer)] = hit
+        return hit[1]
+
+    def __call__(self, swimmer, q, control, t_end, t_eval):
+        """``(t, q (n, 4), q_end)``: the state after the step ending nearest each of
+        ``t_eval`` (within half a step), and at ``t_end``."""
+        from .noise import default_dt
+
+        model = self._model(swimmer)
+        y = np.asarray(q, dtype=float).reshape(4, 1) / np.linalg.norm(q)
+        ph = np.zeros(1)
+        t_eval = np.sort(np.asarray(list(t_eval), dtype=float))
+        ts, qs = [], []
+        t = 0.0
+        edges = np.minimum(np.asarray(control.t, dtype=float), float(t_end))
+        for a, b, M, C in zip(edges[:-1], edges[1:], control.Ma, control.cos_psi):
+            if b <= a:
+                continue
+            h0 = default_dt(model, float(M)) if self.dt is None else self.dt
+            n = max(1, math.ceil((b - a) / h0 - 1e-9))
+            h = (b - a) / n
+            for _ in range(n):
+                Z = self.rng.standard_normal((model.n_noise, 1))
+                y, _, ph, _, _ = model.step(y, None, ph, h, Z, float(M), float(C))
+                t += h
+                while len(ts) < t_eval.size and t >= t_eval[len(ts)] - 0.5 * h:
+                    ts.append(t)
+                    qs.append(y[:, 0].copy())
+        while len(ts) < t_eval.size:   # times past the last step
+            ts.append(t)
+            qs.append(y[:, 0].copy())
+        return np.asarray(ts), np.asarray(qs).reshape(-1, 4), y[:, 0].copy()
+
+    def hold(self, swimmer, q, Ma, cos_psi, duration):
+        """The orientation after ``duration`` at constant ``(Ma, cos_psi)`` under the noise."""
+        from .dynamics import PiecewiseConstant
+
+        ctrl = PiecewiseConstant([0.0, float(duration)], [Ma], [cos_psi])
+        return self(swimmer, q, ctrl, float(duration), [])[2]
+
+
 def _deterministic(swimmer, q, control, t_end, t_eval):
     from .dynamics import integrate
 
@@ -235,7 +311,7 @@ def _deterministic(swimmer, q, control, t_end, t_eval):
 def closed_loop(mpc: ShrinkingHorizonMPC, swimmer: Swimmer, *, noise: float = 0.0,
                 delay: float = 0.0, seed=None, max_time: float | None = None,
                 hold: float | None = None, release_fraction: float = 0.5,
-                simulator=None) -> ClosedLoopTrial:
+                simulator=None, langevin: float | None = None) -> ClosedLoopTrial:
     """Simulate the controller on ``swimmer`` (the true model) from its own source equilibrium
     (matched to the nominal one by ``|v_ax|`` order, :func:`symswim.transition.endpoints`).
 
@@ -249,15 +325,20 @@ def closed_loop(mpc: ShrinkingHorizonMPC, swimmer: Swimmer, *, noise: float = 0.
 
     ``simulator(swimmer, q, control, t_end, t_eval) -> (t, q (n, 4), q_end)`` advances the
     true swimmer over one sample under ``control`` (a PiecewiseConstant on ``[0, t_end]``);
-    default :func:`symswim.dynamics.integrate` (deterministic). A stochastic one (thermal
-    noise, e.g. Langevin steps per constant piece) plugs in here."""
+    default :func:`symswim.dynamics.integrate` (deterministic). ``langevin = xi``: thermal
+    noise, :class:`LangevinSimulator` (its own random stream, a child of ``seed``); a
+    simulator with a ``hold`` method (such as that one) also holds the released swimmer for
+    the nominal settling phase under the noise before it is classified (by its
+    deterministic relaxation: in which basin it is then)."""
     from .dynamics import PiecewiseConstant, integrate
     from .transition import _with_hold, endpoints, in_certified_region, verify
 
-    simulate = _deterministic if simulator is None else simulator
     e_nom = mpc.ends
     ends = endpoints(swimmer, Ma=e_nom.Ma, cos_psi=e_nom.cos_psi, to=e_nom.to)
     rng = np.random.default_rng(seed)
+    if langevin is not None:
+        simulator = LangevinSimulator(langevin, seed=rng.bit_generator.seed_seq.spawn(1)[0])
+    simulate = _deterministic if simulator is None else simulator
     DT = mpc.sample
     max_time = mpc.design.T + 2 * mpc.design.settle if max_time is None else float(max_time)
     mpc.reset()
@@ -304,6 +385,8 @@ def closed_loop(mpc: ShrinkingHorizonMPC, swimmer: Swimmer, *, noise: float = 0.
             if abs(M - e_nom.Ma) > 1e-12 or abs(C - e_nom.cos_psi) > 1e-12:
                 T_steer = t + b
         q = q_end
+    if getattr(simulate, "hold", None) is not None:
+        q = simulate.hold(swimmer, q, ends.Ma, ends.cos_psi, mpc.design.settle)
     v = verify(swimmer, PiecewiseConstant([0.0, 1e-9], [ends.Ma], [ends.cos_psi]), ends,
                q0=q, hold=hold)
     return ClosedLoopTrial(success=bool(v.verified), T=float(T_steer), steps=k,
@@ -337,6 +420,8 @@ class FeedbackResult:
         ``(rel, deg)`` of :func:`symswim.transition.perturbed_swimmers`.
     n_drawn : int
         Perturbed swimmers drawn (those not bistable at the operating point are redrawn).
+    langevin : float or None
+        Langevin number of the thermal noise (``None``: deterministic swimmers).
     message : str
     """
 
@@ -354,6 +439,7 @@ class FeedbackResult:
     perturb: tuple
     n_drawn: int
     message: str
+    langevin: float | None = None
 
     def as_dict(self) -> dict:
         return {"success_rate": self.success_rate, "success_ci": list(self.ci),
@@ -361,7 +447,7 @@ class FeedbackResult:
                 "solve_time_mean": self.solve_time_mean,
                 "solve_time_max": self.solve_time_max, "trials": len(self.trials),
                 "sample": self.sample, "noise": self.noise, "delay": self.delay,
-                "perturb": list(self.perturb),
+                "perturb": list(self.perturb), "langevin": self.langevin,
                 "trial_results": [{"success": t.success, "T": t.T, "steps": t.steps,
                                    "solver_failures": t.solver_failures}
                                   for t in self.trials]}
@@ -370,11 +456,13 @@ class FeedbackResult:
 def feedback_trials(design, *, sample: float, trials: int = 30, rel: float = 0.03,
                     deg: float = 3.0, noise: float = 0.0, delay: float = 0.0, seed=0,
                     rho_fraction: float = 0.5, symbolic: str | None = "expand",
-                    progress=None, simulator=None) -> FeedbackResult:
+                    progress=None, simulator=None,
+                    langevin: float | None = None) -> FeedbackResult:
     """Closed loop (:func:`closed_loop`) on ``trials`` perturbed swimmers bistable at the
     design's operating point (:func:`symswim.transition.perturbed_swimmers` with
     ``bistable_at``; ``rel = deg = 0``: the nominal swimmer itself, noise only);
-    ``simulator`` as in :func:`closed_loop`."""
+    ``simulator`` and ``langevin`` (thermal noise, Langevin number) as in
+    :func:`closed_loop`."""
     from .dynamics import wilson_interval
     from .transition import perturbed_swimmers
 
@@ -398,7 +486,7 @@ def feedback_trials(design, *, sample: float, trials: int = 30, rel: float = 0.0
     ss = np.random.SeedSequence(seed)
     for sw, s in zip(sws, ss.spawn(len(sws))):
         out.append(closed_loop(mpc, sw, noise=noise, delay=delay, seed=s,
-                               simulator=simulator))
+                               simulator=simulator, langevin=langevin))
         if progress is not None:
             progress(len(out), len(sws))
     n = len(out)
@@ -407,8 +495,9 @@ def feedback_trials(design, *, sample: float, trials: int = 30, rel: float = 0.0
     st = np.concatenate([t.solve_times for t in out]) if out else np.zeros(1)
     rate = len(ok) / n if n else float("nan")
     T_mean = float(np.mean([t.T for t in ok])) if ok else float("nan")
+    thermal = "" if langevin is None else f", thermal noise xi = {langevin:g}"
     msg = (f"{len(ok)}/{n} perturbed swimmers landed (rel {rel:g}, {deg:g} deg, noise "
-           f"{noise:g} rad, delay {delay:g}, sample {sample:g}); mean time "
+           f"{noise:g} rad, delay {delay:g}, sample {sample:g}{thermal}); mean time "
            f"{T_mean:.4g} vs nominal {design.T:.4g}; {float(np.mean(st)) * 1e3:.1f} ms per "
            f"re-plan")
     return FeedbackResult(success=n > 0, success_rate=rate, ci=(float(lo), float(hi)),
@@ -416,4 +505,4 @@ def feedback_trials(design, *, sample: float, trials: int = 30, rel: float = 0.0
                           solve_time_mean=float(np.mean(st)), solve_time_max=float(np.max(st)),
                           trials=tuple(out), sample=float(sample), noise=float(noise),
                           delay=float(delay), perturb=(float(rel), float(deg)), n_drawn=n,
-                          message=msg)
+                          message=msg, langevin=None if langevin is None else float(langevin))
