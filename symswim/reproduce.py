@@ -589,7 +589,13 @@ def _item_drag(ctx):
 def _item_transitions(ctx):
     from .plotting.transition import plot_handling_paths, plot_transition
     from .regimes import regime_diagram
-    from .transition import baselines, design_transition, endpoints
+    from .transition import (
+        baselines,
+        design_transition,
+        endpoints,
+        handling_paths,
+        transition_figure,
+    )
 
     chart = ctx.chart("A")
     sw = chart.swimmer
@@ -598,8 +604,8 @@ def _item_transitions(ctx):
     diagram = regime_diagram(chart, np.linspace(0, 0.035, ctx.grid(200)),
                              np.linspace(-0.18, 0.18, ctx.grid(200)))
     outs = [ctx.path("handling_paths_A.png")]
-    plot_handling_paths(sw, Ma, cp, outs[0], Ma_bounds=Mb, cos_psi_bounds=cb, diagram=diagram,
-                        bounds=ctx.bounds("A"))
+    plot_handling_paths(handling_paths(sw, Ma, cp, Ma_bounds=Mb, cos_psi_bounds=cb,
+                                       diagram=diagram, bounds=ctx.bounds("A")), outs[0])
     for to in (("faster",) if ctx.quick else ("faster", "slower")):
         res = design_transition(sw, Ma=Ma, cos_psi=cp, to=to, Ma_bounds=Mb, cos_psi_bounds=cb,
                                 N=20 if ctx.quick else 50)
@@ -608,7 +614,8 @@ def _item_transitions(ctx):
         designs = {"OCP": res}
         designs.update({k: b for k, b in base.items() if b.success})
         path = ctx.path(f"transition_A_{to}.png")
-        plot_transition(sw, designs, path, ends=ends, diagram=diagram, bounds=ctx.bounds("A"),
+        plot_transition(transition_figure(sw, designs, ends, diagram=diagram,
+                                          bounds=ctx.bounds("A")), path,
                         title=f"Swimmer A at (0.015, 0.01): to the {to} branch")
         outs.append(path)
         T = float(res.t[-1])

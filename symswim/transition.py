@@ -105,7 +105,9 @@ __all__ = ["Endpoints", "endpoints", "Certificate", "basin_certificate", "stabil
            "BASELINES", "in_certified_region", "perturbed_swimmers", "RobustnessResult",
            "robustness",
            "v_ax_history", "OCPLayout", "OCPSolution", "TransitionOCP", "TransitionProblem",
-           "transition_problem", "run_homotopy", "verify_design", "DwellGuess", "dwell_guess"]
+           "transition_problem", "run_homotopy", "verify_design", "DwellGuess", "dwell_guess",
+           "psi_rhs", "settle_mesh", "guess_path", "path_motion", "PathHistory",
+           "TransitionFigure", "regime_backdrop", "transition_figure", "handling_paths"]
 
 #: The paper's strategies and the simplest one.
 BASELINES = ("fold", "low-Ma", "combined", "jump")
@@ -1905,3 +1907,132 @@ def v_ax_history(swimmer: Swimmer, control, ends: Endpoints, *, hold: float, n_o
     dyn = Dynamics(swimmer)
     v = dyn.lab_velocity_numpy(q.T, cp, np.zeros_like(tev))[2]
     return r.t, q, v
+
+
+# ---------------------------------------------------------------------------------------------
+# Figure data (computed here, drawn by symswim.plotting.transition)
+# ---------------------------------------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class PathHistory:
+    """One control and its simulated axial velocity, for the figures.
+
+    Attributes
+    ----------
+    label : str
+    control : PiecewiseConstant
+        On ``[0, T]``.
+    T : float
+    t, v_ax : ndarray
+        :func:`v_ax_history` along the control and the hold after it.
+    landed : bool or None
+        Verified landing on the target (``None`` if not checked).
+    side : int
+        ``cos psi`` bound of a baseline (``0`` otherwise).
+    """
+
+    label: str
+    control: object
+    T: float
+    t: np.ndarray
+    v_ax: np.ndarray
+    landed: object
+    side: int
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class TransitionFigure:
+    """Everything :func:`symswim.plotting.transition.plot_transition` and
+    :func:`~symswim.plotting.transition.plot_handling_paths` draw.
+
+    Attributes
+    ----------
+    swimmer_name : str
+    ends : Endpoints
+    paths : tuple of PathHistory
+    hold : float
+        Time shown after the longest control.
+    diagram : RegimeDiagram or None
+        Backdrop (with ``bounds``, the fold and Hopf curves, if given).
+    bounds : object or None
+    """
+
+    swimmer_name: str
+    ends: Endpoints
+    paths: tuple
+    hold: float
+    diagram: object = None
+    bounds: object = None
+
+
+def regime_backdrop(swimmer: Swimmer, Ma_bounds, cos_psi_bounds, *, n: int = 160):
+    """``(RegimeDiagram, boundaries)`` on the control box enlarged by 5 % (the backdrop of the
+    transition figures)."""
+    from .regimes import boundaries, regime_diagram
+
+    (m0, m1), (c0, c1) = Ma_bounds, cos_psi_bounds
+    dm, dc = 0.05 * (m1 - m0), 0.05 * (c1 - c0)
+    diag = regime_diagram(swimmer, np.linspace(max(m0 - dm, 0.0), m1 + dm, n),
+                          np.linspace(max(c0 - dc, -1.0), min(c1 + dc, 1.0), n))
+    return diag, boundaries(swimmer)
+
+
+def transition_figure(swimmer: Swimmer, designs: dict, ends: Endpoints, *, hold=None,
+                      diagram=None, bounds=None) -> TransitionFigure:
+    """The figure data of several transitions: ``designs = {label: control}`` (a
+    PiecewiseConstant, or a TransitionResult / BaselineResult whose ``control`` is used); each
+    simulated to the end of the longest control plus ``hold`` (default 6 time constants of the
+    slowest stable eigenvalue)."""
+    ctrls = {k: getattr(c, "control", c) for k, c in designs.items()}
+    ctrls = {k: c for k, c in ctrls.items() if c is not None}
+    if not ctrls:
+        raise InputError("no control to draw")
+    hold = _hold_time(ends) / 2 if hold is None else float(hold)
+    Tmax = max(float(c.t[-1]) for c in ctrls.values())
+    paths = []
+    for k, c in ctrls.items():
+        T = float(c.t[-1])
+        t, _, v = v_ax_history(swimmer, c, ends, hold=Tmax + hold - T)
+        d = designs[k]
+        landed = getattr(getattr(d, "verification", None), "verified", None)
+        paths.append(PathHistory(label=k, control=c, T=T, t=t, v_ax=v, landed=landed,
+                                 side=int(getattr(d, "side", 0) or 0)))
+    return TransitionFigure(swimmer_name=getattr(swimmer, "name", ""), ends=ends,
+                            paths=tuple(paths), hold=hold, diagram=diagram, bounds=bounds)
+
+
+def handling_paths(swimmer: Swimmer, Ma: float, cos_psi: float, *, Ma_bounds, cos_psi_bounds,
+                   to: str = "faster", kinds=("fold", "low-Ma", "combined"), durations=None,
+                   sides=None, diagram=None, bounds=None, hold=None) -> TransitionFigure:
+    """The paper's handling paths (section 4.5) from the source branch at ``(Ma, cos_psi)``,
+    each simulated and verified, with the regime backdrop (computed on the bounds' box if
+    ``diagram`` is not given).
+
+    ``durations``: ``{kind: duration}`` (default a slow path, 10 time constants of the slowest
+    stable eigenvalue, the paper's "slowly") or ``{kind: BaselineResult}`` (its duration and
+    side); ``sides``: ``{kind: +1 or -1}`` (default the first side that lands); ``hold``:
+    default 8 time constants."""
+    ends = endpoints(swimmer, Ma=Ma, cos_psi=cos_psi, to=to)
+    Mb, Cb = tuple(map(float, Ma_bounds)), tuple(map(float, cos_psi_bounds))
+    if diagram is None:
+        diagram, b = regime_backdrop(swimmer, Mb, Cb)
+        bounds = b if bounds is None else bounds
+    tau = _hold_time(ends) / 12.0
+    hold = 8.0 * tau if hold is None else float(hold)
+    durations, sides = dict(durations or {}), dict(sides or {})
+    paths = []
+    for kind in kinds:
+        d, side = durations.get(kind, 10.0 * tau), sides.get(kind)
+        if hasattr(d, "side"):       # a BaselineResult
+            side, d = (d.side if side is None else side), d.T
+        for sd in ([side] if side else [+1, -1]):
+            c = baseline_control(kind, float(d), Ma=Ma, cos_psi=cos_psi, Ma_bounds=Mb,
+                                 cos_psi_bounds=Cb, side=sd)
+            ok = verify(swimmer, c, ends).verified
+            if ok:
+                break
+        t, _, v = v_ax_history(swimmer, c, ends, hold=hold)
+        paths.append(PathHistory(label=kind, control=c, T=float(d), t=t, v_ax=v, landed=ok,
+                                 side=int(sd)))
+    return TransitionFigure(swimmer_name=getattr(swimmer, "name", ""), ends=ends,
+                            paths=tuple(paths), hold=hold, diagram=diagram, bounds=bounds)

@@ -164,8 +164,15 @@ def test_plot_transition(A, design_A, tmp_path):
     from symswim.plotting.transition import plot_transition
 
     c = tr.baseline_control("jump", 400.0, Ma=0.015, cos_psi=0.01, side=1, **A_BOUNDS)
-    out = plot_transition(A, {"OCP": design_A, "jump": c}, tmp_path / "t.png",
-                          ends=design_A.endpoints, hold=500.0)
+    fig = tr.transition_figure(A, {"OCP": design_A, "jump": c}, design_A.endpoints, hold=500.0)
+    # the figure data: each control simulated to the end of the longest one plus the hold;
+    # the OCP's verified flag carried, the bare control's unknown
+    Tmax = max(design_A.T, 400.0)
+    assert [p.label for p in fig.paths] == ["OCP", "jump"]
+    assert all(p.t[-1] == pytest.approx(Tmax + 500.0) for p in fig.paths)
+    assert fig.paths[0].landed is True and fig.paths[1].landed is None
+    assert all(p.t[0] == 0 and p.v_ax.shape == p.t.shape for p in fig.paths)
+    out = plot_transition(fig, tmp_path / "t.png")
     assert out.exists() and out.stat().st_size > 10_000
 
 
@@ -214,10 +221,14 @@ def test_plot_handling_paths(A, tmp_path):
     from symswim.regimes import regime_diagram
 
     diag = regime_diagram(A, np.linspace(0, 0.035, 40), np.linspace(-0.17, 0.17, 40))
-    out = plot_handling_paths(A, 0.015, 0.01, tmp_path / "h.png", Ma_bounds=(0, 0.0333),
-                              cos_psi_bounds=(-0.16, 0.16), kinds=("fold",),
-                              durations={"fold": 1500.0}, diagram=diag,
-                              hold=2000.0)
+    hp = tr.handling_paths(A, 0.015, 0.01, Ma_bounds=(0, 0.0333), cos_psi_bounds=(-0.16, 0.16),
+                           kinds=("fold",), durations={"fold": 1500.0}, diagram=diag,
+                           hold=2000.0)
+    (p,) = hp.paths
+    # the flag is the verification's: re-simulate the same control independently
+    assert p.landed == tr.verify(A, p.control, hp.ends).verified
+    assert p.T == 1500.0 and p.t[-1] == pytest.approx(3500.0) and p.side in (1, -1)
+    out = plot_handling_paths(hp, tmp_path / "h.png")
     assert out.exists() and out.stat().st_size > 10_000
 
 

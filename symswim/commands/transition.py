@@ -226,19 +226,14 @@ def _transition(args):
                                 "ratio": res.T / b.T if b.success else None}
                             for k, b in bls.items()}
     if args.plot and res.control is not None:
-        import numpy as np
-
         from ..plotting.transition import plot_transition
-        from ..regimes import boundaries, regime_diagram
 
-        (m0, m1), (c0, c1) = res.options["Ma_bounds"], res.options["cos_psi_bounds"]
-        dm, dc = 0.05 * (m1 - m0), 0.05 * (c1 - c0)
-        diag = regime_diagram(sw, np.linspace(max(m0 - dm, 0), m1 + dm, 160),
-                              np.linspace(max(c0 - dc, -1), min(c1 + dc, 1), 160))
-        designs = {"OCP": res.control}
-        designs.update({k: b.control for k, b in bls.items() if b.success})
-        plot_transition(sw, designs, args.plot, ends=res.endpoints, diagram=diag,
-                        bounds=boundaries(sw))
+        diag, bnd = tr.regime_backdrop(sw, res.options["Ma_bounds"],
+                                       res.options["cos_psi_bounds"])
+        designs = {"OCP": res}
+        designs.update({k: b for k, b in bls.items() if b.success})
+        plot_transition(tr.transition_figure(sw, designs, res.endpoints, diagram=diag,
+                                             bounds=bnd), args.plot)
     extra = _export_protocol(args, sw, driving, res, out) if res.success else []
     fbr = None if perturb is None else _run_feedback(args, res, out, perturb)
     if args.json:
