@@ -1496,9 +1496,8 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
     """Design a transition between the stable branches at ``(Ma, cos_psi)`` by direct
     collocation (one expanded CasADi NLP solved by Ipopt with an exact Hessian).
 
-    Three steps: :func:`transition_problem` (endpoints, certificates, mesh) and the initial
-    guess; :class:`TransitionOCP` (built once) and :func:`run_homotopy`; the independent
-    verification (:func:`verify_design`).
+    Steps: :func:`transition_problem` and the guess (:func:`_design_guess`); the OCP (built
+    once) and :func:`run_homotopy`; the independent verification (:func:`verify_design`).
 
     Parameters
     ----------
@@ -1737,23 +1736,46 @@ def design_robust_transition(swimmer: Swimmer, *, scenarios, Ma: float, cos_psi:
     hi = (g.D if g.success else 1.3 * nom.T) if T_hi is None else float(T_hi)
     Mg, Cg = _dwell_control(N, hi, hi, g.Ma, g.cos_psi, prob.ends[0]) if g.success else \
         (np.full(N, float(Ma)), np.full(N, float(cos_psi)))
+    best, lo, hi, probes, solves = _bisect_robust(ocp, prob, lo, hi, Mg, Cg, rtol=rtol,
+                                                  max_solves=max_solves,
+                                                  verify_hold=verify_hold)
+    res = _result(prob, ocp, best, solves, bool(best.success), objective="time",
+                  init_label=g.label, T0=hi, t_start=t_start, verify_hold=verify_hold,
+                  extra={"probes": probes, "T_lower": float(min(lo, best.T)),
+                         "T_nominal": float(nom.T),
+                         "method": "bisect"})
+    stats = dict(res.stats, wall_time=time.perf_counter() - t_start,
+                 iterations=res.stats["iterations"] + nom.stats["iterations"])
+    msg = (f"robust bisection: T = {res.T:.4g} in [{lo:.4g}, {res.T:.4g}] after "
+           f"{len(probes)} probes on one OCP ({stats['iterations']} Ipopt iterations, "
+           f"{stats['wall_time']:.1f} s); accepted solve: {res.message}")
+    return dataclasses.replace(res, stats=stats, message=msg)
+
+
+def _bisect_robust(ocp, prob, lo, hi, Mg, Cg, *, rtol, max_solves, verify_hold):
+    """Steps (2)-(4) of :func:`design_robust_transition` on the built multi-scenario OCP:
+    ``(best solution, lo, hi, probes, solves)``."""
+    N = prob.N
     probes, solves = [], []
     best = None
+
+    def accepted(sol, T):
+        if not sol.success:
+            return False
+        _, vers = verify_design(prob, np.linspace(0, T, N + 1), sol.Ma, sol.cos_psi,
+                                hold=verify_hold)
+        return bool(vers) and all(v.verified for v in vers)
 
     def probe(T, w0, kind):
         t0 = time.perf_counter()
         sol = ocp.solve(w0, Tref=T, Ts_bounds=(1.0, 1.0), weights=(0.0, 1.0, 0.0), kind=kind)
         solves.append(("effort", sol))
-        ok = sol.success
-        if ok:
-            _, vers = verify_design(prob, np.linspace(0, T, N + 1), sol.Ma, sol.cos_psi,
-                                    hold=verify_hold)
-            ok = bool(vers) and all(v.verified for v in vers)
+        ok = accepted(sol, T)
         probes.append((float(T), bool(ok), sol.iterations, time.perf_counter() - t0))
         return sol, ok
 
     for _ in range(4):   # a feasible upper bracket
-        sol, ok = probe(hi, ocp.guess(hi, Mg, Cg), "cold")
+        sol, ok = probe(hi, ocp.guess(hi, Mg, Cg), "near")
         if ok:
             best = sol
             break
@@ -1768,31 +1790,18 @@ def design_robust_transition(swimmer: Swimmer, *, scenarios, Ma: float, cos_psi:
         else:
             lo = mid
     if best is None:
-        best = solves[-1][1]
-    else:   # one free-T minimum-time attempt from the accepted design
-        w0 = best.w.copy()
-        w0[0] = 1.0
-        sol = ocp.solve(w0, Tref=best.T, Ts_bounds=(1e-3, 3.0), weights=(1.0, 1e-3, 0.0),
-                        kind="fast")
-        solves.append(("time", sol))
-        if sol.success and sol.T < best.T:
-            _, vers = verify_design(prob, np.linspace(0, sol.T, N + 1), sol.Ma, sol.cos_psi,
-                                    hold=verify_hold)
-            ok = bool(vers) and all(v.verified for v in vers)
-            probes.append((float(sol.T), ok, sol.iterations, sol.seconds))
-            if ok:
-                best = sol
-    res = _result(prob, ocp, best, solves, bool(best.success), objective="time",
-                  init_label=g.label, T0=hi, t_start=t_start, verify_hold=verify_hold,
-                  extra={"probes": probes, "T_lower": float(min(lo, best.T)),
-                         "T_nominal": float(nom.T),
-                         "method": "bisect"})
-    stats = dict(res.stats, wall_time=time.perf_counter() - t_start,
-                 iterations=res.stats["iterations"] + nom.stats["iterations"])
-    msg = (f"robust bisection: T = {res.T:.4g} in [{lo:.4g}, {res.T:.4g}] after "
-           f"{len(probes)} probes on one OCP ({stats['iterations']} Ipopt iterations, "
-           f"{stats['wall_time']:.1f} s); accepted solve: {res.message}")
-    return dataclasses.replace(res, stats=stats, message=msg)
+        return solves[-1][1], lo, hi, probes, solves
+    w0 = best.w.copy()   # one free-T minimum-time attempt from the accepted design
+    w0[0] = 1.0
+    sol = ocp.solve(w0, Tref=best.T, Ts_bounds=(1e-3, 3.0), weights=(1.0, 1e-3, 0.0),
+                    kind="fast")
+    solves.append(("time", sol))
+    if sol.success and sol.T < best.T:
+        ok = accepted(sol, sol.T)
+        probes.append((float(sol.T), ok, sol.iterations, sol.seconds))
+        if ok:
+            best = sol
+    return best, lo, hi, probes, solves
 
 
 # ---------------------------------------------------------------------------------------------

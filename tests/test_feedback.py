@@ -102,9 +102,53 @@ def test_cli_feedback_contract(capsys):
     (["--feedback", "--sample=10", "--perturb=0.1,95"], "--perturb"),
     (["--feedback", "--sample=10", "--trials=0"], "trials"),
     (["--feedback", "--sample=10", "--trials=x"], "trials"),
+    (["--langevin=100"], "needs --feedback"),
+    (["--feedback", "--sample=10", "--langevin=0"], "--langevin"),
+    (["--feedback", "--sample=10", "--langevin=-3"], "--langevin"),
+    (["--feedback", "--sample=10", "--langevin=inf"], "langevin"),
+    (["--feedback", "--sample=10", "--langevin=x"], "langevin"),
 ])
 def test_cli_feedback_bad_input(capsys, extra, needle):
     code = main(A_CLI + extra)
     out, err = capsys.readouterr()
     assert code == 2
     assert len(err.strip().splitlines()) == 1 and needle in err
+
+
+def test_langevin_simulator_noise_free_limit_matches_dynamics(A):
+    # xi = inf: the geometric Heun scheme of symswim.noise without noise agrees with
+    # Dormand-Prince (symswim.dynamics.integrate) over a two-piece control (order 2, step
+    # 0.41 t_c: error ~1e-4, docs/noise.md); at xi = 30 the same control ends elsewhere
+    from symswim.dynamics import PiecewiseConstant, integrate
+
+    e = tr.endpoints(A, to="faster", Ma=0.015, cos_psi=0.01)
+    c = PiecewiseConstant([0.0, 150.0, 400.0], [0.0333, 0.015], [0.16, 0.01])
+    q0 = e.source.quaternion
+    t, qs, q_end = fb.LangevinSimulator(math.inf, seed=1)(A, q0, c, 400.0, [100.0, 300.0])
+    r = integrate(A, q0, Ma=c, cos_psi=None, t_end=400.0, t_eval=[100.0, 300.0],
+                  position=False, rtol=1e-10, atol=1e-12)
+    assert t.tolist() == pytest.approx([100.0, 300.0], abs=0.5)
+    assert quaternion_distance(q_end, r.q_final[0]) < 1e-3
+    assert quaternion_distance(qs[1], r.q[0][1]) < 1e-3
+    noisy = fb.LangevinSimulator(30.0, seed=1)(A, q0, c, 400.0, [])[2]
+    assert quaternion_distance(noisy, r.q_final[0]) > 1e-2
+    with pytest.raises(symswim.InputError):
+        fb.LangevinSimulator(0.0)
+
+
+@pytest.mark.slow
+def test_closed_loop_thermal_noise_free_equals_deterministic(A, design):
+    # the thermal closed loop at xi = inf takes the same decisions as the deterministic one
+    # (same re-plans, same end of steering, same outcome); strong noise (xi = 10, the
+    # branches merge: escape rates ~7e-4 / t_c, docs/noise.md) does not land every trial
+    mpc = fb.ShrinkingHorizonMPC(design, sample=40.0)
+    sw = tr.perturbed_swimmers(A, 1, rel=0.03, angle_deg=3.0, seed=5,
+                               bistable_at=(0.015, 0.01))[0]
+    det = fb.closed_loop(mpc, sw, seed=3)
+    inf = fb.closed_loop(mpc, sw, seed=3, langevin=math.inf)
+    assert det.success and inf.success
+    assert inf.steps == det.steps and inf.T == pytest.approx(det.T, rel=1e-6)
+    assert np.allclose(inf.applied, det.applied, rtol=1e-4, atol=1e-6)
+    r = fb.feedback_trials(design, sample=40.0, trials=3, rel=0.0, deg=0.0, seed=1,
+                           langevin=10.0)
+    assert r.success_rate < 1 and r.langevin == 10.0

@@ -308,3 +308,58 @@ def test_dwell_guess_lands_and_region_vectorised(A):
     assert not tr.in_certified_region(c, e.source.quaternion)
     qs = np.array([e.source.quaternion, c.q_star, -c.q_star])
     assert tr.in_certified_region(c, qs).tolist() == [False, True, True]
+
+
+def test_psi_rhs_is_the_quaternion_rhs_in_the_angle():
+    # the OCP's dynamics in psi (smooth at |cos psi| = 1) equal the module's in cos psi
+    from symswim.dynamics import quaternion_rhs
+
+    B = symswim.load_swimmer("B", magnetisation="table")
+    f, g = quaternion_rhs(B), tr.psi_rhs(B)
+    rng = np.random.default_rng(0)
+    for psi in (0.0, 0.3, math.pi / 2, 2.9, math.pi):
+        q, M = rng.standard_normal(4), rng.uniform(0, 1)
+        assert np.allclose(np.asarray(f(q, M, math.cos(psi))), np.asarray(g(q, M, psi)),
+                           atol=1e-14)
+
+
+def test_settle_mesh_follows_the_motion(A):
+    ends = [tr.endpoints(A, to="faster", **A_POINT)]
+    h = tr.settle_mesh(ends, 800.0)
+    assert h.sum() == pytest.approx(800.0) and 20 <= h.size <= 400
+    assert h[0] <= 0.5 / 0.0297 + 1e-9 and np.all(np.diff(h) >= -1e-12)   # graded
+    # a burst of fast motion in [100, 120]: elements there carry <= 0.2 of arc length
+    t = np.linspace(0.0, 800.0, 8001)
+    sp = np.where((t > 100) & (t < 120), 0.5, 1e-3)
+    hm = tr.settle_mesh(ends, 800.0, motion=(t, sp))
+    edges = np.concatenate([[0.0], np.cumsum(hm)])
+    inside = (edges[1:] > 101) & (edges[:-1] < 119)
+    assert hm.sum() == pytest.approx(800.0) and np.all(hm[inside] <= 0.2 / 0.5 + 1e-6)
+    assert hm.size > h.size
+
+
+@pytest.mark.slow
+def test_B_defaults_first_attempt(capsys):
+    # swimmer B at the paper's bistable point with the command's defaults (bounds [0, sigma1]
+    # and [-1, 1], N = 50): designed on the first attempt in both directions, and the returned
+    # control, integrated independently (scipy LSODA), lands on the target
+    for to in ("faster", "slower"):
+        code = main(["transition", "B", "--magnetisation=table", "--Ma=0.2198",
+                     "--cos-psi=-0.3989", "--to", to, "--json"])
+        out, err = capsys.readouterr()
+        assert code == 0, err
+        d = json.loads(out)
+        assert d["verified"] and d["success"] and len(d["attempts"]) == 1
+        B = symswim.load_swimmer("B", magnetisation="table")
+        ends = tr.endpoints(B, Ma=0.2198, cos_psi=-0.3989, to=to)
+        dyn = Dynamics(B)
+        q = np.asarray(d["q_source"], float)
+        t = np.append(d["t"], d["T"] + 12.0 / 0.008)
+        Ms, Cs = d["Ma"] + [0.2198], d["cos_psi"] + [-0.3989]
+        for a, b, M, C in zip(t[:-1], t[1:], Ms, Cs):
+            def f(_, y, M=M, C=C, dyn=dyn):
+                return dyn.rhs_numpy(y[:, None], M, C)[:, 0]
+
+            q = solve_ivp(f, (a, b), q, method="LSODA", rtol=1e-9, atol=1e-12).y[:, -1]
+        dist = quaternion_distance(q, np.array([e.quaternion for e in ends.equilibria.stable]))
+        assert dist[ends.target_index] < 1e-3 < dist[ends.source_index]

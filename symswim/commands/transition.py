@@ -144,6 +144,9 @@ def _add_feedback_options(p):
                         "entries and magnetisation turn in degrees (default 0.03,3)")
     g.add_argument("--trials", type=positive_int, default=3,
                    help="closed-loop trials (default 3)")
+    g.add_argument("--langevin", type=finite_float, default=None, metavar="XI",
+                   help="thermal noise on the simulated swimmers: Langevin number "
+                        "xi = |m| B / (k_B T) (> 0, as in 'symswim noise'; default none)")
     g.add_argument("--seed", type=int, default=0, help="seed of perturbations and noise")
 
 
@@ -152,7 +155,8 @@ def _check_feedback(args):
     from ..errors import InputError
 
     given = [o for o, v in (("--sample", args.sample), ("--noise", args.noise or None),
-                            ("--delay", args.delay or None)) if v is not None]
+                            ("--delay", args.delay or None), ("--langevin", args.langevin))
+             if v is not None]
     if not args.feedback:
         if given:
             raise InputError(f"{given[0]} needs --feedback")
@@ -165,6 +169,8 @@ def _check_feedback(args):
         raise InputError(f"--noise must be in [0, 1] rad, got {args.noise:g}")
     if args.delay < 0:
         raise InputError(f"--delay must be >= 0, got {args.delay:g}")
+    if args.langevin is not None and not args.langevin > 0:
+        raise InputError(f"--langevin must be > 0, got {args.langevin:g}")
     rel, deg = _pair(args.perturb, "--perturb")
     if not (0 <= rel <= 0.5 and 0 <= deg < 90):
         raise InputError(f"--perturb must be REL in [0, 0.5], DEG in [0, 90), got "
@@ -180,7 +186,8 @@ def _run_feedback(args, res, out, perturb):
     if not res.success:
         raise SolverError(f"feedback needs a designed transition: {res.message}")
     fbr = feedback_trials(res, sample=args.sample, trials=args.trials, rel=perturb[0],
-                          deg=perturb[1], noise=args.noise, delay=args.delay, seed=args.seed)
+                          deg=perturb[1], noise=args.noise, delay=args.delay, seed=args.seed,
+                          langevin=args.langevin)
     out.update(fbr.as_dict())
     return fbr
 
