@@ -955,10 +955,8 @@ class TransitionOCP:
         L = self.layout
         if path is None:
             path = guess_path(self.swimmers, self.ends, T0, Ma, cos_psi, L.settle, q0=q0)
-        from scipy.interpolate import CubicHermiteSpline
-
         t = np.clip(L.times(float(T0)), 0.0, path[0][-1])
-        Z = [CubicHermiteSpline(path[0], q, dq, axis=0)(t) for q, dq in zip(path[1], path[2])]
+        Z = [_hermite(path[0], q, dq, t) for q, dq in zip(path[1], path[2])]
         return L.pack(1.0, Ma, cos_psi, Z)
 
     def shifted(self, sol: OCPSolution, dt: float, Tnew: float) -> np.ndarray:
@@ -1019,17 +1017,23 @@ def _element_function(f, Cm, Dm):
     return ca.Function("element", [Z, Zn, h, M, C], [res])
 
 
-def guess_path(swimmers, ends_all, T0, Ma, cos_psi, settle, *, q0=None, n: int = 600):
+def guess_path(swimmers, ends_all, T0, Ma, cos_psi, settle, *, q0=None, n: int | None = None):
     """Simulation of a guess: the piecewise-constant control ``(Ma, cos_psi)`` on ``N`` equal
     intervals of ``[0, T0]``, then ``(Ma0, cos psi0)`` for ``settle``, each scenario from its
     source (or ``q0``) with :func:`symswim.dynamics.integrate`, recorded at ``n`` times and at
     (and just before) the control's breakpoints. Returns ``(t, [q (n, 4)], [dq/dt (n, 4)])``
     per scenario (signs continuous): :func:`path_motion` reads its speed,
-    :meth:`TransitionOCP.guess` interpolates it (cubic Hermite) at the collocation points."""
-    from .dynamics import Dynamics, PiecewiseConstant, integrate
+    :meth:`TransitionOCP.guess` interpolates it (cubic Hermite) at the collocation points.
+    Default ``n``: at most one radian of rotation between samples at the fastest rate
+    ``max Ma + sigma1`` (100 to 1000; swimmer A: 100, B: about 1000)."""
+    from .dynamics import PiecewiseConstant, integrate, quaternion_rhs
 
     T0 = float(T0)
     ctrl = PiecewiseConstant(np.linspace(0.0, T0, len(Ma) + 1), Ma, cos_psi)
+    if n is None:
+        rate = max(float(np.max(Ma)), float(ends_all[0].Ma)) + max(
+            float(np.linalg.norm(np.asarray(sw.P, dtype=float), 2)) for sw in swimmers)
+        n = int(np.clip(math.ceil((T0 + float(settle)) * rate), 100, 1000))
     # each breakpoint twice (just before and at it): the Hermite data on either side
     t = np.union1d(np.linspace(0.0, T0 + float(settle), int(n)),
                    np.concatenate([ctrl.t, ctrl.t[1:] - 1e-9 * T0]))
@@ -1042,8 +1046,19 @@ def guess_path(swimmers, ends_all, T0, Ma, cos_psi, settle, *, q0=None, n: int =
         q = _continuous_sign(r.q[0][np.searchsorted(r.t, t).clip(0, r.t.size - 1)])
         M, C = full(t)
         qs.append(q)
-        dqs.append(Dynamics(s).rhs_numpy(q.T, M, C).T)
+        dqs.append(np.asarray(quaternion_rhs(s).map(t.size)(q.T, M, C), dtype=float).T)
     return t, qs, dqs
+
+
+def _hermite(tk, y, dy, t):
+    """Cubic Hermite interpolation of samples ``y`` (n, m) with derivatives ``dy`` at the
+    increasing knots ``tk`` (n,), evaluated at ``t``."""
+    k = np.clip(np.searchsorted(tk, t, side="right") - 1, 0, tk.size - 2)
+    h = (tk[k + 1] - tk[k])[:, None]
+    s = (t - tk[k])[:, None] / h
+    s2, s3 = s * s, s * s * s
+    return ((2 * s3 - 3 * s2 + 1) * y[k] + (s3 - 2 * s2 + s) * h * dy[k]
+            + (3 * s2 - 2 * s3) * y[k + 1] + (s3 - s2) * h * dy[k + 1])
 
 
 def path_motion(path, T0):
