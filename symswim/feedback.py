@@ -87,7 +87,8 @@ class ShrinkingHorizonMPC:
             L = ocp.layout
             ocp = TransitionOCP(ocp.swimmers[:1], ocp.ends[:1], ocp.certs[:1], N=L.N,
                                 substeps=L.substeps, degree=L.degree, n_settle=L.n_settle,
-                                settle=L.settle, Ma_bounds=ocp.Ma_bounds,
+                                settle=L.settle, h_settle=L.h_settle or None,
+                                Ma_bounds=ocp.Ma_bounds,
                                 cos_psi_bounds=ocp.cos_psi_bounds, symbolic=symbolic,
                                 max_iter=200)
         self.ocp = ocp
