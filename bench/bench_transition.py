@@ -19,6 +19,8 @@ Sections (run one or several):
 ``--robust``    multi-scenario open-loop design (nominal + 3 scenarios) and its success on the
                 same perturbed swimmers as the closed loop.
 ``--thermal``   closed loop on the nominal A under thermal noise (``--xi``, Langevin numbers).
+``--speed``     CPU and wall time of A's cold design and warm re-solves (``--N``,
+                ``--linear-solver mumps|spral``).
 
 Run: ``PYTHONPATH=$PWD python bench/bench_transition.py --table --old /tmp/old_transition.py``
 """
@@ -196,6 +198,45 @@ def feedback_study(n, DT, N):
               f"{ol.n_bistable}", flush=True)
 
 
+def speed(Ns, linear_solver="mumps"):
+    """CPU and wall time of A's design to the faster branch (cold: design_transition on a new
+    swimmer object, everything included) and of warm re-solves from the source turned by 1
+    degree (best of 3) on the built MX OCP and on an expanded (SX) copy; the machine's load
+    shows as wall >> CPU."""
+    for N in Ns:
+        w0, c0 = time.perf_counter(), time.process_time()
+        r = tr.design_transition(symswim.load_swimmer("A"), to="faster", N=N, **A_PT)
+        w1, c1 = time.perf_counter(), time.process_time()
+        st = r.stats
+        print(f"{linear_solver} N = {N} cold: wall {w1 - w0:.2f} s, CPU {c1 - c0:.2f} s; T "
+              f"{r.T:.3f}, {st['iterations']} it, ok {r.success}; guess {st['guess_time']:.2f}"
+              f" s, build {st['build_time']:.2f} s, Ipopt {st['ipopt_time']:.2f} s (NLP "
+              f"evaluations {st['nlp_eval_time']:.2f} s) wall", flush=True)
+        q1 = _turned(r.endpoints.source.quaternion, 1.0)
+        L = r.ocp.layout
+        for sym in ("MX", "expand"):
+            ocp, sol = r.ocp, r.solution
+            if sym == "expand":
+                ocp = tr.TransitionOCP(ocp.swimmers, ocp.ends, ocp.certs, N=N,
+                                       n_settle=L.n_settle, settle=L.settle,
+                                       h_settle=L.h_settle, Ma_bounds=ocp.Ma_bounds,
+                                       cos_psi_bounds=ocp.cos_psi_bounds, symbolic="expand",
+                                       linear_solver=linear_solver)
+                sol = ocp.solve(sol.w, Tref=sol.T, Ts_bounds=(1e-3, 3.0),
+                                weights=(1.0, 1e-3, 0.0), warm=(sol.lam_x, sol.lam_g))
+            ocp.solver("warm")
+            best = None
+            for _ in range(3):
+                w0, c0 = time.perf_counter(), time.process_time()
+                ws = ocp.solve(sol.w, Tref=sol.T, q0=[q1], Ts_bounds=(1e-3, 3.0),
+                               weights=(1.0, 1e-3, 0.0), warm=(sol.lam_x, sol.lam_g))
+                t = (time.perf_counter() - w0, time.process_time() - c0)
+                best = t if best is None or t[1] < best[1] else best
+            print(f"  warm {sym}: wall {best[0] * 1e3:.0f} ms, CPU {best[1] * 1e3:.0f} ms, "
+                  f"{ws.iterations} it, ok {ws.success}, T {ws.T:.3f} (build "
+                  f"{ocp.build_time:.2f} s)", flush=True)
+
+
 def thermal_study(n, DT, N, xis):
     """Closed loop under thermal noise (Langevin dynamics of symswim.noise, the same Langevin
     number as ``symswim noise --langevin``) on the nominal swimmer A: success rate and time
@@ -245,6 +286,8 @@ def main(argv=None):
     ap.add_argument("--feedback", action="store_true")
     ap.add_argument("--robust", action="store_true")
     ap.add_argument("--thermal", action="store_true")
+    ap.add_argument("--speed", action="store_true")
+    ap.add_argument("--linear-solver", default="mumps", dest="linear_solver")
     ap.add_argument("--xi", type=float, nargs="*", default=[math.inf, 300, 100, 30, 10])
     ap.add_argument("--old", metavar="FILE", help="the previous transition module (d416edf)")
     ap.add_argument("--N", type=int, nargs="*", default=[50, 100, 200])
@@ -259,6 +302,12 @@ def main(argv=None):
         feedback_study(a.trials, a.sample, 30)
     if a.robust:
         robust_study(a.trials, 30)
+    if a.speed:
+        orig = tr.TransitionProblem.build
+        if a.linear_solver != "mumps":
+            tr.TransitionProblem.build = lambda self, **kw: orig(
+                self, **dict(kw, linear_solver=a.linear_solver))
+        speed(a.N, a.linear_solver)
     if a.thermal:
         thermal_study(a.trials, a.sample, 30, a.xi)
     print(f"total {time.perf_counter() - t0:.1f} s")
