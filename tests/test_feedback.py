@@ -79,13 +79,13 @@ def test_closed_loop_can_fail(A, design):
 
 def test_cli_feedback_contract(capsys):
     code = main(A_CLI + ["--feedback", "--sample=40", "--trials=2", "--noise=0.005",
-                         "--delay=5", "--json"])
+                         "--delay=5", "--langevin=1000", "--json"])
     out, err = capsys.readouterr()
     assert code == 0, err
     d = json.loads(out)
     assert {"success_rate", "T_mean", "solve_time_mean", "trials"} <= set(d)
     assert {"T", "t", "Ma", "cos_psi", "verified", "v_ax_source", "v_ax_target"} <= set(d)
-    assert d["trials"] == 2 and 0 <= d["success_rate"] <= 1
+    assert d["trials"] == 2 and 0 <= d["success_rate"] <= 1 and d["langevin"] == 1000
 
 
 @pytest.mark.parametrize("extra, needle", [
