@@ -1029,7 +1029,8 @@ def guess_path(swimmers, ends_all, T0, Ma, cos_psi, settle, *, q0=None, n: int |
     from .dynamics import PiecewiseConstant, integrate, quaternion_rhs
 
     T0 = float(T0)
-    ctrl = PiecewiseConstant(np.linspace(0.0, T0, len(Ma) + 1), Ma, cos_psi)
+    ctrl = PiecewiseConstant(np.linspace(0.0, T0, len(Ma) + 1), np.maximum(Ma, 0.0),
+                             np.clip(cos_psi, -1.0, 1.0))
     if n is None:
         rate = max(float(np.max(Ma)), float(ends_all[0].Ma)) + max(
             float(np.linalg.norm(np.asarray(sw.P, dtype=float), 2)) for sw in swimmers)
@@ -1509,10 +1510,8 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
                       verify_hold: float | None = None,
                       robust_time: str = "bisect") -> TransitionResult:
     """Design a transition between the stable branches at ``(Ma, cos_psi)`` by direct
-    collocation (one expanded CasADi NLP solved by Ipopt with an exact Hessian).
-
-    Steps: :func:`transition_problem` and the guess (:func:`_design_guess`); the OCP (built
-    once) and :func:`run_homotopy`; the independent verification (:func:`verify_design`).
+    collocation: :func:`transition_problem`, the guess (:func:`_design_guess`), the OCP (built
+    once), :func:`run_homotopy` and the independent verification (:func:`verify_design`).
 
     Parameters
     ----------
@@ -1541,18 +1540,16 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
         Bounds on ``|dMa/dt|``, ``|dcos psi/dt|`` (per unit ``t_c``), as jumps between
         consecutive intervals divided by ``T/N`` (including from and back to the operating
         point).
-    settle : float, optional
-        Settling phase after ``T`` at ``(Ma, cos_psi)``, collocated on ``n_settle`` intervals
-        (default: about ``settle |lambda|_max / 2``, 20 to 400), at whose end the state must
-        lie in the certified region. Default 3 time constants of the target's slowest
-        eigenvalue, lengthened (x1.5, up to x3.4) if no dwell guess lands within it.
+    settle, n_settle : float, int, optional
+        Settling phase after ``T`` at ``(Ma, cos_psi)``, at whose end the state must lie in the
+        certified region (default 3 time constants of the target, x1.5 up to x3.4 if no dwell
+        lands within it); meshed along the guess (:func:`settle_mesh`) or uniformly.
     scenarios : list of Swimmer, optional
         Robust design: the control must work for each (the nominal swimmer is added first).
     init : str or (T0, Ma (N,), cos_psi (N,), label), optional
-        Initial guess of the control (the state guess is its simulation): ``"bang"``
-        (default; the structure of the optimum: the box corner, held for the shortest
-        landing dwell, :func:`dwell_guess`), ``"jump"`` (the same with ``Ma = Ma0``), another
-        baseline name (1.3 times its shortest landing duration) or explicit values.
+        Initial guess (states: its simulation): ``"jump"`` (default; the shortest landing
+        dwell at ``Ma0`` and a ``cos psi`` bound, :func:`dwell_guess`), ``"bang"`` (also at
+        the largest ``Ma``), another baseline (1.3 x its shortest landing) or values.
     T_max : float, optional
         Upper bound on ``T`` (default 50 time constants).
     homotopy : {"effort", "track"}
