@@ -617,6 +617,12 @@ _IPOPT_WARM = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9,
                "warm_start_bound_frac": 1e-9, "warm_start_slack_bound_push": 1e-9,
                "warm_start_slack_bound_frac": 1e-9, "warm_start_mult_bound_push": 1e-9,
                "mu_init": 1e-5}
+#: Default terminal level of a solve, as a fraction of the certified ``rho`` (itself half the
+#: largest sampled level): a margin for the collocation error of the settling phase. With 1.0,
+#: B's minimum-time optimum to the faster branch at N = 100, 200 (T = 38.58) rode the basin
+#: boundary and failed the verification; with 0.5 it is verified (T = 38.58), and A's and the
+#: cluster's T grow by 0.06-0.9 % (docs/transitions.md, section 8). The MPC uses 0.5 too.
+_TERMINAL_FRACTION = 0.5
 #: Iteration cap of the adaptive-barrier attempts (see ``TransitionOCP.solver``).
 _FAST_ITER = 80
 #: Initial barrier parameter and iteration cap of the ``"near"`` solver (a start close to
@@ -904,7 +910,7 @@ class TransitionOCP:
         return s
 
     def solve(self, w0, *, Tref: float, q0=None, Ts_bounds=(1e-3, 50.0), weights=(1.0, 1e-3,
-              0.0), track=None, rho_fraction: float = 1.0, warm=None,
+              0.0), track=None, rho_fraction: float = _TERMINAL_FRACTION, warm=None,
               kind: str = "cold") -> OCPSolution:
         """Solve from the primal guess ``w0`` (``layout.pack``).
 
