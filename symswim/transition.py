@@ -71,8 +71,8 @@ Automatic retries
 -----------------
 :func:`design_transition_auto` (the CLI's default) retries a failed design with the tracking
 homotopy, ``combined`` (then ``jump``) guesses at 1.3, 1.0, 1.6 times their shortest landing
-duration and ``substeps`` from the fastest rate (:func:`auto_substeps`); this designs both of
-swimmer B's transitions with the CLI's defaults.
+duration and ``substeps`` from the fastest rate (:func:`auto_substeps`). Swimmer B's and the
+cluster's transitions with the CLI's defaults no longer need them (first attempt).
 
 Verification
 ------------
