@@ -164,8 +164,15 @@ def test_plot_transition(A, design_A, tmp_path):
     from symswim.plotting.transition import plot_transition
 
     c = tr.baseline_control("jump", 400.0, Ma=0.015, cos_psi=0.01, side=1, **A_BOUNDS)
-    out = plot_transition(A, {"OCP": design_A, "jump": c}, tmp_path / "t.png",
-                          ends=design_A.endpoints, hold=500.0)
+    fig = tr.transition_figure(A, {"OCP": design_A, "jump": c}, design_A.endpoints, hold=500.0)
+    # the figure data: each control simulated to the end of the longest one plus the hold;
+    # the OCP's verified flag carried, the bare control's unknown
+    Tmax = max(design_A.T, 400.0)
+    assert [p.label for p in fig.paths] == ["OCP", "jump"]
+    assert all(p.t[-1] == pytest.approx(Tmax + 500.0) for p in fig.paths)
+    assert fig.paths[0].landed is True and fig.paths[1].landed is None
+    assert all(p.t[0] == 0 and p.v_ax.shape == p.t.shape for p in fig.paths)
+    out = plot_transition(fig, tmp_path / "t.png")
     assert out.exists() and out.stat().st_size > 10_000
 
 
@@ -214,10 +221,14 @@ def test_plot_handling_paths(A, tmp_path):
     from symswim.regimes import regime_diagram
 
     diag = regime_diagram(A, np.linspace(0, 0.035, 40), np.linspace(-0.17, 0.17, 40))
-    out = plot_handling_paths(A, 0.015, 0.01, tmp_path / "h.png", Ma_bounds=(0, 0.0333),
-                              cos_psi_bounds=(-0.16, 0.16), kinds=("fold",),
-                              durations={"fold": 1500.0}, diagram=diag,
-                              hold=2000.0)
+    hp = tr.handling_paths(A, 0.015, 0.01, Ma_bounds=(0, 0.0333), cos_psi_bounds=(-0.16, 0.16),
+                           kinds=("fold",), durations={"fold": 1500.0}, diagram=diag,
+                           hold=2000.0)
+    (p,) = hp.paths
+    # the flag is the verification's: re-simulate the same control independently
+    assert p.landed == tr.verify(A, p.control, hp.ends).verified
+    assert p.T == 1500.0 and p.t[-1] == pytest.approx(3500.0) and p.side in (1, -1)
+    out = plot_handling_paths(hp, tmp_path / "h.png")
     assert out.exists() and out.stat().st_size > 10_000
 
 
@@ -297,3 +308,58 @@ def test_dwell_guess_lands_and_region_vectorised(A):
     assert not tr.in_certified_region(c, e.source.quaternion)
     qs = np.array([e.source.quaternion, c.q_star, -c.q_star])
     assert tr.in_certified_region(c, qs).tolist() == [False, True, True]
+
+
+def test_psi_rhs_is_the_quaternion_rhs_in_the_angle():
+    # the OCP's dynamics in psi (smooth at |cos psi| = 1) equal the module's in cos psi
+    from symswim.dynamics import quaternion_rhs
+
+    B = symswim.load_swimmer("B", magnetisation="table")
+    f, g = quaternion_rhs(B), tr.psi_rhs(B)
+    rng = np.random.default_rng(0)
+    for psi in (0.0, 0.3, math.pi / 2, 2.9, math.pi):
+        q, M = rng.standard_normal(4), rng.uniform(0, 1)
+        assert np.allclose(np.asarray(f(q, M, math.cos(psi))), np.asarray(g(q, M, psi)),
+                           atol=1e-14)
+
+
+def test_settle_mesh_follows_the_motion(A):
+    ends = [tr.endpoints(A, to="faster", **A_POINT)]
+    h = tr.settle_mesh(ends, 800.0)
+    assert h.sum() == pytest.approx(800.0) and 20 <= h.size <= 400
+    assert h[0] <= 0.5 / 0.0297 + 1e-9 and np.all(np.diff(h) >= -1e-12)   # graded
+    # a burst of fast motion in [100, 120]: elements there carry <= 0.2 of arc length
+    t = np.linspace(0.0, 800.0, 8001)
+    sp = np.where((t > 100) & (t < 120), 0.5, 1e-3)
+    hm = tr.settle_mesh(ends, 800.0, motion=(t, sp))
+    edges = np.concatenate([[0.0], np.cumsum(hm)])
+    inside = (edges[1:] > 101) & (edges[:-1] < 119)
+    assert hm.sum() == pytest.approx(800.0) and np.all(hm[inside] <= 0.2 / 0.5 + 1e-6)
+    assert hm.size > h.size
+
+
+@pytest.mark.slow
+def test_B_defaults_first_attempt(capsys):
+    # swimmer B at the paper's bistable point with the command's defaults (bounds [0, sigma1]
+    # and [-1, 1], N = 50): designed on the first attempt in both directions, and the returned
+    # control, integrated independently (scipy LSODA), lands on the target
+    for to in ("faster", "slower"):
+        code = main(["transition", "B", "--magnetisation=table", "--Ma=0.2198",
+                     "--cos-psi=-0.3989", "--to", to, "--json"])
+        out, err = capsys.readouterr()
+        assert code == 0, err
+        d = json.loads(out)
+        assert d["verified"] and d["success"] and len(d["attempts"]) == 1
+        B = symswim.load_swimmer("B", magnetisation="table")
+        ends = tr.endpoints(B, Ma=0.2198, cos_psi=-0.3989, to=to)
+        dyn = Dynamics(B)
+        q = np.asarray(d["q_source"], float)
+        t = np.append(d["t"], d["T"] + 12.0 / 0.008)
+        Ms, Cs = d["Ma"] + [0.2198], d["cos_psi"] + [-0.3989]
+        for a, b, M, C in zip(t[:-1], t[1:], Ms, Cs):
+            def f(_, y, M=M, C=C, dyn=dyn):
+                return dyn.rhs_numpy(y[:, None], M, C)[:, 0]
+
+            q = solve_ivp(f, (a, b), q, method="LSODA", rtol=1e-9, atol=1e-12).y[:, -1]
+        dist = quaternion_distance(q, np.array([e.quaternion for e in ends.equilibria.stable]))
+        assert dist[ends.target_index] < 1e-3 < dist[ends.source_index]
