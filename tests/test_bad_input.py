@@ -292,6 +292,12 @@ CASES = [
      "--sample needs --feedback"),
     (["transition", "A", "--Ma=0.015", "--cos-psi=0.01", "--to", "faster",
       "--protocol={d}/p.csv"], "--protocol needs --field"),
+    (["transition", "A", "--Ma=0.015", "--cos-psi=0.01", "--to", "faster", "--T=-1"],
+     "--T is the fixed duration of --objective effort"),
+    (["transition", "A", "--Ma=0.015", "--cos-psi=0.01", "--to", "faster",
+      "--rig=helmholtz-12mT"], "add --protocol"),
+    (["transition", "A", "--Ma=0.015", "--cos-psi=0.01", "--to", "faster", "--hold=5s"],
+     "--hold: only used for the exported field protocol"),
     # groups of swimmers
     (["group", "map", "{d}/group_missing.toml"], "no swimmer file"),
     (["group", "map", "{d}/broken.toml"], "not valid TOML"),

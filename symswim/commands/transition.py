@@ -212,6 +212,15 @@ def _transition(args):
     slew = None if args.slew is None else _pair(args.slew, "--slew")
     if args.objective == "effort" and args.T is None:
         raise InputError("--objective effort needs --T")
+    if args.T is not None and args.objective != "effort":
+        raise InputError("--T is the fixed duration of --objective effort (minimum time "
+                         "chooses its own)")
+    if args.protocol is None:
+        unused = [o for o, v in (("--rig", args.rig), ("--sample-rate", args.sample_rate),
+                                 ("--hold", args.hold or None)) if v is not None]
+        if unused:
+            raise InputError(f"{', '.join(unused)}: only used for the exported field "
+                             "protocol; add --protocol FILE.csv")
     perturb = _check_feedback(args)
     design = tr.design_transition_auto if args.retry else tr.design_transition
     res = design(sw, Ma=driving.Ma, cos_psi=args.cos_psi, to=args.to,
