@@ -54,6 +54,7 @@ def test_warm_resolve_from_a_neighbouring_state(design):
     assert abs(r.T - design.T) < 0.2 * design.T
 
 
+@pytest.mark.slow
 def test_closed_loop_lands_on_perturbed_swimmers(A, design):
     # 2 perturbed swimmers (3 %, 3 deg), measurement noise and a delay; simulated with the
     # dynamics module and classified against each swimmer's own equilibria
@@ -77,6 +78,7 @@ def test_closed_loop_can_fail(A, design):
     assert not all(t.success for t in res)
 
 
+@pytest.mark.slow
 def test_cli_feedback_contract(capsys):
     code = main(A_CLI + ["--feedback", "--sample=40", "--trials=2", "--noise=0.005",
                          "--delay=5", "--langevin=1000", "--json"])
