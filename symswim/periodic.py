@@ -410,20 +410,12 @@ class Collocation:
         self.sigma1 = self.dynamics.sigma1
         f = self.dynamics.rhs
         # collocation coefficients on [0, 1]
-        x, w = np.polynomial.legendre.leggauss(d)
-        c = np.concatenate([[0.0], (x + 1) / 2])
-        self.quad_w = w / 2
-        C = np.zeros((d + 1, d))     # C[r, k] = l_r'(c_k), k = 1..d
-        D = np.zeros(d + 1)          # D[r] = l_r(1)
-        for r in range(d + 1):
-            coef = np.poly1d([1.0])
-            for m in range(d + 1):
-                if m != r:
-                    coef = coef * np.poly1d([1.0, -c[m]]) / (c[r] - c[m])
-            D[r] = coef(1.0)
-            dcoef = coef.deriv()
-            C[r] = [dcoef(c[k]) for k in range(1, d + 1)]
-        self.C, self.D, self.c = C, D, c
+        # C[r, k] = l_r'(c_k), k = 1..d; D[r] = l_r(1); quadrature weights (CasADi's, the
+        # Gauss-Legendre ones here)
+        c = np.append(0.0, ca.collocation_points(d, "legendre"))
+        C, D, w = (np.asarray(x, dtype=float) for x in ca.collocation_coeff(list(c[1:])))
+        self.quad_w = w.reshape(-1)
+        self.C, self.D, self.c = C, D.reshape(-1), c
         self.M = M = N * (d + 1) + 1            # nodes
         # z = (q at the M nodes, T, Ma, cos psi, phase partial sums (N), arclength partial
         # sums (N)); the partial sums keep every row of the Jacobian sparse (dense rows make
