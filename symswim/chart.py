@@ -341,37 +341,8 @@ def _mapped_with_parameter(fn: ca.Function, n: int) -> ca.Function:
 def _vectorised_with_parameter(fn: ca.Function, p: np.ndarray, *args):
     """As :func:`symswim.symbolic.vectorised_call` for a Function whose last input is the
     chart parameter ``p`` (the same for every point)."""
-    arrays = np.broadcast_arrays(*[np.asarray(a, dtype=float) for a in args])
-    shape = arrays[0].shape
-    n = int(np.prod(shape)) if shape else 1
-    numel = [fn.numel_out(i) for i in range(fn.n_out())]
-    chunk = min(n, 4096) or 1
-    n_pad = -(-n // chunk) * chunk if n else 0
-    ins = []
-    for a in arrays:
-        flat = np.empty(n_pad)
-        flat[:n] = a.reshape(-1)
-        flat[n:] = flat[0] if n else 0.0
-        ins.append(flat)
-    outs = [np.empty(n_pad * k) for k in numel]
-    if n:
-        mapped = _mapped_with_parameter(fn, chunk)
-        pp = np.ascontiguousarray(p, dtype=float)
-        for start in range(0, n_pad, chunk):
-            buf, evaluate = mapped.buffer()
-            for i, a in enumerate(ins):
-                buf.set_arg(i, memoryview(a[start:start + chunk]))
-            buf.set_arg(len(ins), memoryview(pp))
-            for i, (o, k) in enumerate(zip(outs, numel)):
-                buf.set_res(i, memoryview(o[start * k:(start + chunk) * k]))
-            evaluate()
-    result = []
-    for i, o in enumerate(outs):
-        rows, cols = fn.size_out(i)
-        o = o[: n * rows * cols].reshape(n, cols, rows).transpose(0, 2, 1)
-        out_shape = () if rows == cols == 1 else (rows,) if cols == 1 else (rows, cols)
-        result.append(o.reshape(shape + out_shape))
-    return tuple(result)
+    return vectorised_call(fn, *args, shared=np.ascontiguousarray(p, dtype=float),
+                           mapper=_mapped_with_parameter)
 
 
 class _Bound:

@@ -162,7 +162,8 @@ def _mapped(fn: ca.Function, n: int) -> ca.Function:
     return _MAP_CACHE.get(fn, n, lambda: fn.map(n, "serial") if n > 1 else fn)
 
 
-def vectorised_call(fn: ca.Function, *args: ArrayLike) -> tuple[np.ndarray, ...]:
+def vectorised_call(fn: ca.Function, *args: ArrayLike, shared: np.ndarray | None = None,
+                    mapper=None) -> tuple[np.ndarray, ...]:
     """Evaluate a CasADi ``Function`` of scalar inputs element-wise over numpy arrays.
 
     The inputs are broadcast against each other; each output comes back with the broadcast
@@ -176,6 +177,12 @@ def vectorised_call(fn: ca.Function, *args: ArrayLike) -> tuple[np.ndarray, ...]
         A function of scalar inputs, one per array in ``args``.
     *args : array_like
         The inputs, broadcast against each other.
+    shared : ndarray, optional
+        A last input of ``fn`` that is the same at every point (a parameter vector), passed
+        once per chunk; ``mapper(fn, chunk)`` must then map ``fn`` with that input shared
+        (see :class:`symswim.chart.ParametricChart`).
+    mapper : callable, optional
+        ``(fn, chunk) -> mapped Function``; default ``fn.map(chunk)`` (cached).
 
     Returns
     -------
@@ -204,11 +211,13 @@ def vectorised_call(fn: ca.Function, *args: ArrayLike) -> tuple[np.ndarray, ...]
         ins.append(flat)
     outs = [np.empty(n_pad * k) for k in numel]
     if n:
-        mapped = _mapped(fn, chunk)
+        mapped = (mapper or _mapped)(fn, chunk)
         for start in range(0, n_pad, chunk):
             buf, evaluate = mapped.buffer()
             for i, a in enumerate(ins):
                 buf.set_arg(i, memoryview(a[start:start + chunk]))
+            if shared is not None:
+                buf.set_arg(len(ins), memoryview(shared))
             for i, (o, k) in enumerate(zip(outs, numel)):
                 buf.set_res(i, memoryview(o[start * k:(start + chunk) * k]))
             evaluate()
