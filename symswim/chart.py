@@ -46,7 +46,15 @@ __all__ = ["Chart", "TrigPoly", "ThetaEquation", "as_chart", "ParametricChart", 
 
 def as_chart(obj) -> Chart:
     """``obj`` if it is a :class:`Chart`, the chart of ``obj`` if it is a
-    :class:`~symswim.swimmer.Swimmer`; anything else is an :class:`InputError`."""
+    :class:`~symswim.swimmer.Swimmer`; anything else is an :class:`InputError`.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> chart = as_chart(load_swimmer("A"))
+    >>> type(chart).__name__, as_chart(chart) is chart
+    ('Chart', True)
+    """
     if isinstance(obj, Chart):
         return obj
     if isinstance(obj, Swimmer):
@@ -55,7 +63,15 @@ def as_chart(obj) -> Chart:
 
 
 class TrigPoly:
-    """Real trigonometric polynomial ``p(x) = a0 + sum_k (a_k cos kx + b_k sin kx)``."""
+    """Real trigonometric polynomial ``p(x) = a0 + sum_k (a_k cos kx + b_k sin kx)``.
+
+    Examples
+    --------
+    ``p(x) = 1 + 0.5 cos x + 2 sin x`` at ``x = 0``:
+
+    >>> float(TrigPoly([1.0, 0.5], [0.0, 2.0])(0.0))
+    1.5
+    """
 
     def __init__(self, a, b):
         self.a = np.asarray(a, dtype=float)
@@ -255,6 +271,19 @@ class Chart:
     theta_equation : ThetaEquation
         The same theta equation as exact trigonometric polynomials (coefficients sampled from
         ``theta_parts``), evaluated with numpy on the hot path of the batched solver.
+
+    Examples
+    --------
+    The chart map at ``(theta, phi) = (0.3, 1.0)`` of swimmer A, and the symmetric twin:
+
+    >>> import numpy as np
+    >>> from symswim import load_swimmer
+    >>> chart = Chart(load_swimmer("A"))
+    >>> Ma, cos_psi, e3, B = (np.asarray(x).reshape(-1) for x in chart.chart(0.3, 1.0))
+    >>> round(float(Ma[0]), 6), round(float(cos_psi[0]), 6)
+    (0.026975, 0.130437)
+    >>> [round(float(x), 4) for x in Chart.twin(0.3, 1.0)]
+    [-2.8416, 2.1416]
     """
 
     def __init__(self, swimmer: Swimmer):
@@ -298,7 +327,14 @@ def chart_parameters(swimmer: Swimmer, inv: Invariants | None = None) -> np.ndar
     """The numbers a chart depends on, as one vector (the parameter ``p`` of
     :func:`parametric_functions`): ``sigma1, sigma2``, the columns of ``beta`` and of ``eta``
     (the invariants of ``P = M22 [m]x``, paper sec. 3), then ``P`` and ``Ch = M12 M22^-1``
-    column-major; 38 numbers, computed with numpy from ``M12``, ``M22`` and ``m``."""
+    column-major; 38 numbers, computed with numpy from ``M12``, ``M22`` and ``m``.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> chart_parameters(load_swimmer("A")).shape == (N_CHART_PARAMETERS,)
+    True
+    """
     inv = invariants(swimmer) if inv is None else inv
     return np.concatenate([[inv.sigma1, inv.sigma2], np.asarray(inv.beta).reshape(-1, order="F"),
                            np.asarray(inv.eta).reshape(-1, order="F"),
@@ -373,6 +409,16 @@ class ParametricChart(Chart):
     function taking a chart); ``chart.chart(theta, phi)`` and friends take the same inputs.
     ``parameters`` is the vector ``p``. :func:`symswim.optimise.optimal_driving` on a
     parametric chart uses one Ipopt solver per process with ``p`` among its parameters.
+
+    Examples
+    --------
+    The same numbers as the swimmer's own :class:`Chart`, without building a CasADi graph:
+
+    >>> import numpy as np
+    >>> from symswim import load_swimmer
+    >>> pc = ParametricChart(load_swimmer("A"))
+    >>> round(float(np.asarray(pc.chart(0.3, 1.0)[0]).reshape(-1)[0]), 6)
+    0.026975
     """
 
     def __init__(self, swimmer: Swimmer):
