@@ -68,7 +68,7 @@ import numpy as np
 from .chart import Chart
 from .errors import InputError, SolverError
 from .swimmer import Swimmer, load_swimmer
-from .tomlio import tomllib  # tomli on Python 3.10
+from .tomlio import loads, read
 
 __all__ = [
     "Member", "Group", "load_group", "group_names",
@@ -232,25 +232,19 @@ def load_group(spec) -> Group:
     base = None
     if spec in group_names():
         res = _groups_folder() / f"{spec}.toml"
-        text = res.read_text(encoding="utf-8")
         where = f"shipped group {spec!r}"
+        data = loads(res.read_text(encoding="utf-8"), where=where)
         base = Path(str(res)).parent
     else:
         path = Path(spec)
-        if not path.is_file():
+        if not path.exists():
             names = ", ".join(group_names()) or "none"
             raise InputError(f"no group file {spec!r} and no shipped group of that name "
                              f"(shipped: {names})")
-        try:
-            text = path.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise InputError(f"cannot read {spec!r}: {exc.strerror}") from None
+        # one reader for TOML files: a folder, an unreadable or non-UTF-8 file, invalid TOML
+        data = read(path, what="group file")
         where = spec
         base = path.resolve().parent
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{where}: not valid TOML ({exc})") from None
     return group_from_dict(data, where=where, base=base)
 
 

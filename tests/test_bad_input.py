@@ -301,6 +301,8 @@ CASES = [
     # groups of swimmers
     (["group", "map", "{d}/group_missing.toml"], "no swimmer file"),
     (["group", "map", "{d}/broken.toml"], "not valid TOML"),
+    (["group", "map", "{d}/latin1.toml"], "not UTF-8"),      # was an internal error
+    (["group", "map", "{d}/swdir"], "is a directory, not a group file"),
     (["group", "optimise", "{d}/group_one.toml", "--signs=+,-"], "comma-separated signs"),
     (["group", "steer", "{d}/group_one.toml", "--targets=nan"], "comma-separated numbers"),
     (["group", "steer", "{d}/group_one.toml", "--targets=1", "--tol=-1"], "--tol must be > 0"),
