@@ -239,7 +239,8 @@ def _legs_from(control, pulse_duration: float) -> list:
 class _Layout:
     """Where the variables of the phase NLP live. Per leg: ``(Ma/Ma_hi, cos psi, tau/taus,
     D/Ds)``; then ``(theta, phi)`` per swimmer and steady leg; then per swimmer and leg the
-    collocation states ``XB (5, n_e+1)``, ``XC (5 d, n_e)``."""
+    collocation states ``XB (5, n_e+1)``, ``XC (5 d, n_e)``; last, per leg, the per-element
+    copies of its control (:func:`_leg_controls`)."""
 
     legs: tuple
     n_e: tuple
@@ -268,9 +269,14 @@ class _Layout:
         per = sum(self.states_size(j) for j in range(self.K))
         return base + i * per + sum(self.states_size(j) for j in range(k))
 
+    def control_index(self, k):
+        """First of leg ``k``'s per-element control copies ``(Ma, cos psi, h_e)`` (3 per
+        element, after every state)."""
+        return self.state_index(self.n, 0) + 3 * sum(self.n_e[:k])
+
     @property
     def size(self):
-        return self.state_index(self.n, 0)
+        return self.control_index(self.K)
 
 
 def _columns(q):
@@ -308,6 +314,23 @@ def _steady_constraints(group, i, th, ph, Ma, cp, q_end, margin, closeness):
     return g, lbg, ubg, ch.velocity(th, ph)[0] * m.speed_factor
 
 
+def _leg_controls(w, lay, k, u):
+    """Leg ``k``'s per-element control copies ``P (3, n_e)`` and their equations: the first
+    equals ``u = (Ma, cos psi, tau/n_e)``, each the one before (a chain). As in
+    :func:`symswim.group._collocation_nlp` this keeps the KKT matrix banded: every element
+    coupled directly to its leg's controls made MUMPS fill in (5e7 doubles for the three
+    swimmers) and report the matrix singular at every regularisation, so Ipopt stopped at
+    its first iteration."""
+    import casadi as ca
+
+    ne, o = lay.n_e[k], lay.control_index(k)
+    P = ca.reshape(w[o:o + 3 * ne], 3, ne)
+    g = [P[:, 0] - u]
+    if ne > 1:
+        g.append(ca.reshape(P[:, 1:] - P[:, :-1], -1, 1))
+    return P, ca.vertcat(*g)
+
+
 def _phase_nlp(group, lay: _Layout, prob, *, margin, closeness, inner_tol):
     """The phase NLP ``({x, f, g}, lbg, ubg, term, fold_rows)``; ``term`` indexes the
     end-position constraints ``z_i(T) - X_i``, ``fold_rows`` the rows ``det d(Ma, cos psi)/
@@ -316,7 +339,7 @@ def _phase_nlp(group, lay: _Layout, prob, *, margin, closeness, inner_tol):
 
     lo, hi = prob.Ma_bounds
     w = ca.MX.sym("w", lay.size)
-    g, lbg, ubg, term, folds = [], [], [], [], []
+    g, lbg, ubg, term, folds, pes = [], [], [], [], [], []
     T = 0
     for i, m in enumerate(group.members):
         z_carry = 0  # z advance of the previous steady phase (scaled)
@@ -332,9 +355,15 @@ def _phase_nlp(group, lay: _Layout, prob, *, margin, closeness, inner_tol):
                 g.append(XB[:, 0] - prev_end - ca.vertcat(0, 0, 0, 0, z_carry))
                 lbg += [0.0] * 5
                 ubg += [0.0] * 5
+            if i == 0:
+                P, gp = _leg_controls(w, lay, k, ca.vertcat(Ma, cp, tau / ne))
+                pes.append(P)
+                g.append(gp)
+                lbg += [0.0] * gp.numel()
+                ubg += [0.0] * gp.numel()
+            P = pes[k]
             F = _element_function(m, d, lay.zs).map(ne)
-            one = ca.DM.ones(1, ne)
-            res, xend = F(XB[:, :ne], XC, Ma * one, cp * one, (tau / ne) * one)
+            res, xend = F(XB[:, :ne], XC, P[0, :], P[1, :], P[2, :])
             g += [ca.reshape(res, -1, 1), ca.reshape(xend - XB[:, 1:], -1, 1)]
             nres = 5 * d * ne + 5 * ne
             lbg += [0.0] * nres
@@ -471,6 +500,8 @@ def _phase_guess(group, lay, prob):
             o = lay.state_index(i, k)
             w0[o:o + 5 * (ne + 1)] = XB.reshape(-1, order="F")
             w0[o + 5 * (ne + 1):o + lay.states_size(k)] = XC.reshape(-1, order="F")
+        o = lay.control_index(k)
+        w0[o:o + 3 * ne] = np.tile([leg.Ma, leg.cos_psi, tau / ne], ne)
         q, z = sim.q[:, -1].copy(), sim.z[:, -1].copy()
         if leg.steady:
             for i in range(lay.n):
@@ -506,10 +537,53 @@ def _phase_layout(group, prob, legs, *, transient, element_rate, degree):
                    taus=tuple(taus), Ds=T0 / len(legs), zs=zs)
 
 
+def _leg_defects(group, w, lay, prob):
+    """Accuracy of the collocated transients: for every leg and swimmer, simulate from the
+    collocated start state over the collocated transient and compare with the collocated
+    end state (orientation distance as in the closeness measure, sign-free). Returns
+    ``(K, n)``."""
+    from .group import _Q_np
+
+    out = np.zeros((lay.K, lay.n))
+    for k in range(lay.K):
+        tau = float(w[4 * k + 2] * lay.taus[k])
+        if tau <= 0:
+            continue
+        Ma = float(np.clip(w[4 * k] * prob.Ma_bounds[1], *prob.Ma_bounds))
+        cp = float(np.clip(w[4 * k + 1], *prob.cos_psi_bounds))
+        ne = lay.n_e[k]
+        starts, ends = [], []
+        for i in range(lay.n):
+            o = lay.state_index(i, k)
+            XB = w[o:o + 5 * (ne + 1)].reshape(ne + 1, 5)
+            starts.append(XB[0, :4] / np.linalg.norm(XB[0, :4]))
+            ends.append(XB[ne, :4] / np.linalg.norm(XB[ne, :4]))
+        sim = simulate_group(group, [0.0, tau], [Ma], [cp], np.array(starts), t_eval=[tau],
+                             rtol=1e-10, atol=1e-12)
+        for i in range(lay.n):
+            A, B = _Q_np(sim.q[i, -1]), _Q_np(ends[i])
+            out[k, i] = math.sqrt(np.sum((A[:, 2] - B[:, 2]) ** 2)
+                                  + np.sum((A[:, 0] - B[:, 0]) ** 2))
+    return out
+
+
+def _hold_bounds(lbw, ubw, w0, lay, hold):
+    """Keep each steady leg's driving within ``hold`` of the initial guess (relative in
+    ``Ma``, absolute in ``cos psi``; ``0`` fixes it, ``None`` leaves it free)."""
+    if hold is None:
+        return
+    for k in lay.steady:
+        for j, width in ((0, hold * abs(w0[4 * k])), (1, hold)):
+            r = 4 * k + j
+            lbw[r] = max(lbw[r], w0[r] - width)
+            ubw[r] = min(ubw[r], w0[r] + width)
+
+
 def _solve_phases(group, prob, pb, *, margin, closeness, transient, element_rate, degree,
-                  inner_tol, opts, fold_fraction):
-    """Build and solve the phase NLP once from the pulsed baseline ``pb``; the answer decoded
-    and verified (a dict)."""
+                  inner_tol, opts, fold_fraction, hold=None):
+    """Build and solve the phase NLP once from the pulsed baseline ``pb`` (the steady legs'
+    drivings within ``hold`` of it, :func:`_hold_bounds`); the answer decoded and verified
+    (a dict)."""
     import casadi as ca
 
     from .group import _verify
@@ -525,6 +599,7 @@ def _solve_phases(group, prob, pb, *, margin, closeness, transient, element_rate
     solver = ca.nlpsol("steer_phases", "ipopt", nlp, opts)
     lbw, ubw = _phase_bounds(group, lay, prob)
     w0 = np.clip(_phase_guess(group, lay, prob), lbw, ubw)
+    _hold_bounds(lbw, ubw, w0, lay, hold)
     g_fold = ca.Function("folds", [nlp["x"]], [nlp["g"][[r for r, _ in fold_rows]]])
     d0 = np.asarray(g_fold(w0)).reshape(-1) if fold_rows else np.zeros(0)
     for (r, _), d in zip(fold_rows, d0):  # stay at least fold_fraction as far from a fold
@@ -537,13 +612,29 @@ def _solve_phases(group, prob, pb, *, margin, closeness, transient, element_rate
     sol = solver(x0=w0, lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg)
     solve_time = time.perf_counter() - tic
     st = solver.stats()
-    t, Ma, cp = _phase_decode(np.asarray(sol["x"]).reshape(-1), lay, prob)
+    wopt = np.asarray(sol["x"]).reshape(-1)
+    t, Ma, cp = _phase_decode(wopt, lay, prob)
     verified, xf = _verify(group, prob, t, Ma, cp)
+    defects = _leg_defects(group, wopt, lay, prob)
     return dict(t=t, Ma=Ma, cos_psi=cp, verified=verified, x_final=xf,
                 x_ocp=prob.X + np.asarray(sol["g"]).reshape(-1)[term],
                 status=str(st.get("return_status")), iterations=int(st.get("iter_count", -1)),
                 solve_time=solve_time, build_time=build, n_elements=int(sum(lay.n_e)),
-                margin=margin, closeness=closeness)
+                margin=margin, closeness=closeness, hold=hold, defects=defects)
+
+
+def _attempts(margin, closeness, refinements, holds):
+    """``(margin, closeness, hold)`` of each attempt: attempt ``k`` holds the steady
+    drivings within ``holds[k]`` (the last entry repeats) with ``closeness / 1.5**k``, and
+    doubles the margin per attempt while the drivings may move; with them fixed
+    (``hold = 0``) the margin is half the baseline's, which its equilibria satisfy."""
+    holds = tuple(holds) or (None,)
+    out = []
+    for k in range(refinements + 1):
+        h = holds[min(k, len(holds) - 1)]
+        m = margin * 2**k if h is None or h > 0 else 0.5 * margin
+        out.append((m, closeness / 1.5**k, h))
+    return out
 
 
 def steer_phases(group: Group, targets, *, q0=None, z0=None, start=None, tol: float = 0.5,
@@ -551,7 +642,8 @@ def steer_phases(group: Group, targets, *, q0=None, z0=None, start=None, tol: fl
                  closeness: float = 0.03, transient: float = 4000.0, element_rate: float = 3.0,
                  degree: int = 3, inner_tol: float = 0.6, max_iter: int = 300,
                  baselines=("stepout", "selective"), cos_psi_cap: float = 0.95,
-                 refinements: int = 2, fold_fraction: float = 0.5, verbose: bool = False,
+                 refinements: int = 2, holds=(None, 0.05, 0.0), fold_fraction: float = 0.5,
+                 verbose: bool = False,
                  ipopt_options=None) -> SteerResult:
     """Minimum-time steering with the phase formulation (module docstring): collocated
     transients of at most ``transient`` (group time units) and steady phases on stable
@@ -560,17 +652,21 @@ def steer_phases(group: Group, targets, *, q0=None, z0=None, start=None, tol: fl
     are reported too and ``baseline_T`` is the best verified of all of them. Verified by
     simulating every swimmer under exactly the returned control.
 
-    ``refinements``: if the verification fails (seen: the OCP drove a bistable swimmer's
-    steady equilibrium so close to its fold that a transient ending within ``closeness``
-    lay outside its basin, and the swimmer left it 3000 t_c later), the problem is solved
-    again from the pulsed baseline with ``2 margin`` (away from the fold) and
-    ``closeness / 1.5``, up to
-    ``refinements`` times; the shortest verified attempt is returned (else the last).
+    ``refinements``, ``holds``: if the verification fails (seen: the OCP drove a bistable
+    swimmer's steady equilibrium so close to its fold that a transient ending within
+    ``closeness`` lay outside its basin, and the swimmer left it 3000 t_c later), the
+    problem is solved again from the pulsed baseline, up to ``refinements`` times, attempt
+    ``k`` with ``closeness / 1.5**k`` and the steady legs' drivings held within
+    ``holds[k]`` of the baseline's (relative in ``Ma``, absolute in ``cos psi``; ``None``
+    free, ``0`` fixed: then only the transients and the durations are optimised, on
+    equilibria the baseline's simulation has visited), see :func:`_attempts`. The shortest
+    verified attempt is returned (else the last).
 
     ``fold_fraction``: every steady equilibrium keeps the fold determinant
     ``det d(Ma, cos psi)/d(theta, phi)`` (zero where its branch folds away) at least this
     fraction of its value in the initial guess, with the same sign: the OCP cannot push a
-    bistable swimmer's branch to the edge of its basin (the failure above)."""
+    bistable swimmer's branch to the edge of its basin (the failure above). It did not
+    suffice alone (``docs/group.md``), hence the held attempts."""
     from .group import _ipopt_options
 
     cb = (max(float(cos_psi_bounds[0]), -cos_psi_cap), min(float(cos_psi_bounds[1]), cos_psi_cap))
@@ -583,15 +679,21 @@ def steer_phases(group: Group, targets, *, q0=None, z0=None, start=None, tol: fl
         raise SolverError(f"the pulsed baseline fails ({pb.message}); no initial guess")
     best = min((b for b in bases.values() if b.success), key=lambda b: b.T)
     opts = _ipopt_options(max_iter, verbose)
+    # Ipopt's default (make_parameter) removes the fixed variables (start states, the
+    # steady durations of transient legs); on the three swimmers, every leg a transient,
+    # MUMPS then reported the KKT matrix singular at every regularisation and Ipopt
+    # stopped at its first iteration, although the same matrix (W = 0 at the start)
+    # factorises with scipy's splu with pivots >= 1e-4. relax_bounds (bounds relaxed by
+    # 1e-8) solves it: 43 iterations, verified (docs/group.md).
+    opts["ipopt.fixed_variable_treatment"] = "relax_bounds"
     opts.update(ipopt_options or {})
     tries = []
-    for k in range(int(refinements) + 1):
+    for m_k, c_k, h_k in _attempts(margin, closeness, int(refinements), holds):
         try:
-            tries.append(_solve_phases(group, prob, pb, margin=margin * 2**k,
-                                       closeness=closeness / 1.5**k, transient=transient,
-                                       element_rate=element_rate, degree=degree,
-                                       inner_tol=inner_tol, opts=opts,
-                                       fold_fraction=fold_fraction))
+            tries.append(_solve_phases(group, prob, pb, margin=m_k, closeness=c_k,
+                                       transient=transient, element_rate=element_rate,
+                                       degree=degree, inner_tol=inner_tol, opts=opts,
+                                       fold_fraction=fold_fraction, hold=h_k))
         except SolverError:
             if not tries:
                 raise
@@ -601,8 +703,11 @@ def steer_phases(group: Group, targets, *, q0=None, z0=None, start=None, tol: fl
     good = [a for a in tries if a["verified"]]
     a = min(good, key=lambda a: a["t"][-1]) if good else tries[-1]
     T = float(a["t"][-1])
+    held = ("free" if a["hold"] is None else "fixed" if a["hold"] == 0
+            else f"held within {a['hold']:g}")
     msg = (f"phase formulation (margin {a['margin']:g}, closeness {a['closeness']:.3g}, "
-           f"attempt {next(k for k, x in enumerate(tries) if x is a) + 1} of {len(tries)}), "
+           f"steady drivings {held}, attempt "
+           f"{next(k for k, x in enumerate(tries) if x is a) + 1} of {len(tries)}), "
            f"Ipopt: {a['status']}; verified: "
            f"{a['verified']}; T = {T:.6g} vs baseline {best.T:.6g} "
            f"({getattr(best, 'kind', 'pulsed_selective')})")

@@ -439,3 +439,40 @@ def test_split_legs_gives_enough_unknowns():
     assert all(x.Ma == 0.016 and x.cos_psi == 0.03 for x in out)
     assert out[-1].steady and not any(x.steady for x in out[:-1])  # only the end settles
     assert _split_legs(out, 3) == out  # enough legs: unchanged
+
+
+def test_attempts_schedule_free_then_held_then_fixed():
+    """The phase OCP's retry schedule (docs/group.md): free drivings with the base margin,
+    then held with twice the margin, then fixed with half the margin (the baseline's
+    equilibria satisfy the base margin, so the fixed attempt is feasible)."""
+    from symswim.group_phase import _attempts
+
+    a = _attempts(1e-3, 0.03, 2, (None, 0.05, 0.0))
+    assert [h for _, _, h in a] == [None, 0.05, 0.0]
+    assert [m for m, _, _ in a] == pytest.approx([1e-3, 2e-3, 5e-4])
+    assert [c for _, c, _ in a] == pytest.approx([0.03, 0.02, 0.03 / 2.25])
+    assert [h for _, _, h in _attempts(1e-3, 0.03, 3, (0.1,))] == [0.1] * 4  # last repeats
+    assert _attempts(1e-3, 0.03, 0, (None, 0.0)) == [(1e-3, 0.03, None)]
+
+
+def test_hold_bounds_keep_steady_drivings_near_the_guess():
+    from symswim.group_phase import Leg, _hold_bounds, _Layout
+
+    legs = (Leg(Ma=0.01, cos_psi=0.1, duration=10.0, steady=False),
+            Leg(Ma=0.02, cos_psi=0.2, duration=10.0, steady=True))
+    lay = _Layout(legs=legs, n_e=(4, 4), degree=3, n=2, taus=(10.0, 10.0), Ds=10.0, zs=1.0)
+    w0 = np.zeros(lay.size)
+    w0[:8] = [0.3, 0.1, 0.5, 0.0, 0.6, 0.2, 0.5, 0.5]
+    lbw, ubw = np.full(lay.size, -np.inf), np.full(lay.size, np.inf)
+    lbw[:8], ubw[:8] = [0, -1, 0, 0] * 2, [1, 1, 1, 0, 1, 1, 1, np.inf]
+    lo, hi = lbw.copy(), ubw.copy()
+    _hold_bounds(lo, hi, w0, lay, None)  # free: unchanged
+    np.testing.assert_array_equal(lo, lbw)
+    np.testing.assert_array_equal(hi, ubw)
+    _hold_bounds(lo, hi, w0, lay, 0.1)
+    np.testing.assert_allclose([lo[4], hi[4], lo[5], hi[5]], [0.54, 0.66, 0.1, 0.3])
+    np.testing.assert_array_equal(lo[:4], lbw[:4])  # the transient leg stays free
+    _hold_bounds(lo, hi, w0, lay, 0.0)
+    np.testing.assert_allclose([lo[4], hi[4], lo[5], hi[5]], [0.6, 0.6, 0.2, 0.2])
+    assert lay.control_index(0) == lay.state_index(2, 0)
+    assert lay.size == lay.control_index(1) + 3 * 4
