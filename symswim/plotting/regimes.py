@@ -5,6 +5,8 @@ and its self-intersections (paper sections 3.1–3.6, 4.1, appendix B)."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -12,6 +14,17 @@ from .style import COLORS, REGIME_COLORS, pyplot, save
 
 __all__ = ["plot_regime_diagram", "plot_level_sets", "plot_stability_chart", "plot_vax_chart",
            "plot_surface", "plot_self_intersections", "plot_chart_panels"]
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+    from os import PathLike
+
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from ..chart import Chart
+    from ..equilibria import EquilibriumSet
+    from ..regimes import Boundaries, RegimeDiagram, SelfIntersection, Surface
 
 INDEX_COLORS = ["#d7191c", "#fdae61", "#abd9e9", "#1a9641"]  # index 0, 1, 2, 3 (stable)
 
@@ -34,9 +47,48 @@ def _draw_curves(ax, curves, *, chart_coords, color, label, lw=1.2, ls="-"):
             first = False
 
 
-def plot_regime_diagram(diagram, path=None, *, bounds=None, marks=(), title=None, ax=None):
+def plot_regime_diagram(diagram: RegimeDiagram, path: str | PathLike | None = None, *,
+                        bounds: Boundaries | None = None,
+                        marks: Sequence[tuple[float, float]] = (), title: str | None = None,
+                        ax: Axes | None = None) -> Figure | Path:
     """Regime diagram: filled regions labelled ``stable/total``, fold curves (black) and Hopf
-    curves (blue) overlaid exactly, optional marked parameter points (crosses)."""
+    curves (blue) overlaid exactly, optional marked parameter points (crosses).
+
+    Parameters
+    ----------
+    diagram : RegimeDiagram
+        From :func:`symswim.regimes.regime_diagram`.
+    path : str or path-like, optional
+        Output file (format from the suffix), written atomically; only used when the function
+        makes its own figure (``ax`` None).
+    bounds : Boundaries, optional
+        From :func:`symswim.regimes.boundaries`: its fold and Hopf curves are drawn over the
+        regions.
+    marks : sequence of (Ma, cos psi), optional
+        Parameter points drawn as black crosses.
+    title : str, optional
+        Axes title (default ``"Regimes of swimmer NAME"``).
+    ax : matplotlib Axes, optional
+        Draw into these axes instead of a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure or pathlib.Path
+        The saved path if ``path`` is given and ``ax`` is None, else the figure drawn into.
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> from symswim import load_swimmer
+    >>> from symswim.regimes import regime_diagram
+    >>> d = regime_diagram(load_swimmer("A"), [0.005, 0.015, 0.03], [-0.1, 0.0, 0.1])
+    >>> fig = Figure()
+    >>> ax = fig.add_subplot()
+    >>> plot_regime_diagram(d, ax=ax, marks=[(0.015, 0.0)]) is fig
+    True
+    >>> ax.get_title(), [p.get_label() for p in ax.get_legend().get_patches()]
+    ('Regimes of swimmer A', ['0/0', '1/4', '2/4', '2/8'])
+    """
     from matplotlib.colors import ListedColormap
     from matplotlib.patches import Patch
 
@@ -101,10 +153,46 @@ def _finish_chart_axes(ax):
     ax.set_ylabel(r"$\phi$")
 
 
-def plot_level_sets(chart, Ma, cos_psi, path=None, *, equilibria=None, ax=None, levels=12):
+def plot_level_sets(chart: Chart, Ma: float, cos_psi: float,
+                    path: str | PathLike | None = None, *,
+                    equilibria: EquilibriumSet | None = None, ax: Axes | None = None,
+                    levels: int = 12) -> Figure | Path:
     """Level sets of ``Ma`` (solid) and ``cos psi`` (dashed) over the chart, the pair
     ``(Ma, cos psi)`` highlighted in bold and their intersections marked as the equilibria
-    (filled green: stable; open red: unstable)."""
+    (filled green: stable; open red: unstable).
+
+    Parameters
+    ----------
+    chart : Chart
+        The swimmer's compiled chart (:class:`symswim.chart.Chart`).
+    Ma, cos_psi : float
+        The driving whose level sets are drawn in bold.
+    path : str or path-like, optional
+        Output file, written atomically (only when ``ax`` is None).
+    equilibria : EquilibriumSet, optional
+        The equilibria to mark; by default :func:`symswim.equilibria.solve` at
+        ``(Ma, cos_psi)`` finds them (a root solve, no simulation).
+    ax : matplotlib Axes, optional
+        Draw into these axes instead of a new figure.
+    levels : int
+        Number of thin level sets of each function.
+
+    Returns
+    -------
+    matplotlib.figure.Figure or pathlib.Path
+        The saved path if ``path`` is given and ``ax`` is None, else the figure.
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> from symswim import load_swimmer
+    >>> from symswim.chart import Chart
+    >>> fig = Figure()
+    >>> ax = fig.add_subplot()
+    >>> _ = plot_level_sets(Chart(load_swimmer("A")), 0.015, 0.01, ax=ax)
+    >>> ax.get_title()
+    'Swimmer A: 8 equilibria, 2 stable'
+    """
     from ..equilibria import solve
 
     fig, ax, own = _axes(ax, (7, 4.2))
@@ -142,8 +230,42 @@ def plot_level_sets(chart, Ma, cos_psi, path=None, *, equilibria=None, ax=None, 
     return fig
 
 
-def plot_stability_chart(chart, bounds, path=None, *, ax=None):
-    """Stability index over the chart with the fold (black) and Hopf (blue) curves."""
+def plot_stability_chart(chart: Chart, bounds: Boundaries,
+                         path: str | PathLike | None = None, *,
+                         ax: Axes | None = None) -> Figure | Path:
+    """Stability index over the chart with the fold (black) and Hopf (blue) curves.
+
+    Parameters
+    ----------
+    chart : Chart
+        The swimmer's compiled chart.
+    bounds : Boundaries
+        Its fold and Hopf curves (:func:`symswim.regimes.boundaries`).
+    path : str or path-like, optional
+        Output file, written atomically (only when ``ax`` is None).
+    ax : matplotlib Axes, optional
+        Draw into these axes instead of a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure or pathlib.Path
+        The saved path if ``path`` is given and ``ax`` is None, else the figure.
+
+    Examples
+    --------
+    Coarse curves (``n_theta=181, n_phi=91``) keep the example fast:
+
+    >>> from matplotlib.figure import Figure
+    >>> from symswim import load_swimmer
+    >>> from symswim.chart import Chart
+    >>> from symswim.regimes import boundaries
+    >>> chart = Chart(load_swimmer("A"))
+    >>> fig = Figure()
+    >>> ax = fig.add_subplot()
+    >>> _ = plot_stability_chart(chart, boundaries(chart, n_theta=181, n_phi=91), ax=ax)
+    >>> ax.get_title(), ax.get_legend_handles_labels()[1]
+    ('Stability index, swimmer A', ['fold', 'Hopf'])
+    """
     from matplotlib.colors import ListedColormap
     from matplotlib.patches import Patch
 
@@ -166,9 +288,42 @@ def plot_stability_chart(chart, bounds, path=None, *, ax=None):
     return fig
 
 
-def plot_vax_chart(chart, path=None, *, highlight=None, ax=None, levels=10):
+def plot_vax_chart(chart: Chart, path: str | PathLike | None = None, *,
+                   highlight: tuple[float, float] | None = None, ax: Axes | None = None,
+                   levels: int = 10) -> Figure | Path:
     """Axial velocity over the chart (colour), level sets of ``Ma`` and ``cos psi``, the
-    unstable region shaded grey; ``highlight=(Ma, cos psi)`` draws that pair in bold."""
+    unstable region shaded grey; ``highlight=(Ma, cos psi)`` draws that pair in bold.
+
+    Parameters
+    ----------
+    chart : Chart
+        The swimmer's compiled chart.
+    path : str or path-like, optional
+        Output file, written atomically (only when ``ax`` is None).
+    highlight : (Ma, cos psi), optional
+        Level sets drawn in bold.
+    ax : matplotlib Axes, optional
+        Draw into these axes instead of a new figure.
+    levels : int
+        Number of thin level sets of ``Ma`` and of ``cos psi``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure or pathlib.Path
+        The saved path if ``path`` is given and ``ax`` is None, else the figure (with a
+        colour-bar axes added).
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> from symswim import load_swimmer
+    >>> from symswim.chart import Chart
+    >>> fig = Figure()
+    >>> _ = plot_vax_chart(Chart(load_swimmer("A")), highlight=(0.015, 0.01),
+    ...                    ax=fig.add_subplot())
+    >>> len(fig.axes), fig.axes[0].get_title()
+    (2, 'Axial velocity, swimmer A (grey: unstable)')
+    """
     fig, ax, own = _axes(ax, (7.4, 4.2))
     T, P = _chart_grid(chart)
     M, C, _, _ = chart.evaluate("chart", T, P)
@@ -192,8 +347,42 @@ def plot_vax_chart(chart, path=None, *, highlight=None, ax=None, levels=10):
     return fig
 
 
-def plot_chart_panels(chart, bounds, Ma, cos_psi, path):
-    """The three charts of a swimmer side by side (level sets, stability, axial velocity)."""
+def plot_chart_panels(chart: Chart, bounds: Boundaries, Ma: float, cos_psi: float,
+                      path: str | PathLike) -> Path:
+    """The three charts of a swimmer side by side (level sets, stability, axial velocity).
+
+    Parameters
+    ----------
+    chart : Chart
+        The swimmer's compiled chart.
+    bounds : Boundaries
+        Its fold and Hopf curves (:func:`symswim.regimes.boundaries`).
+    Ma, cos_psi : float
+        The driving highlighted in the level sets and the velocity chart.
+    path : str or path-like
+        Output file (format from the suffix), written atomically; the figure is closed.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    Saved as a low-resolution draft (:func:`symswim.plotting.style.draft`):
+
+    >>> import pathlib, tempfile
+    >>> from symswim import load_swimmer
+    >>> from symswim.chart import Chart
+    >>> from symswim.plotting.style import draft
+    >>> from symswim.regimes import boundaries
+    >>> chart = Chart(load_swimmer("A"))
+    >>> bounds = boundaries(chart, n_theta=181, n_phi=91)
+    >>> with tempfile.TemporaryDirectory() as tmp, draft():
+    ...     out = plot_chart_panels(chart, bounds, 0.015, 0.01, pathlib.Path(tmp) / "c.png")
+    ...     out.name, out.stat().st_size > 0
+    ('c.png', True)
+    """
     plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(20, 4.6))
     plot_level_sets(chart, Ma, cos_psi, ax=axes[0])
@@ -202,9 +391,35 @@ def plot_chart_panels(chart, bounds, Ma, cos_psi, path):
     return save(fig, path)
 
 
-def plot_surface(surf, path, *, title=None):
+def plot_surface(surf: Surface, path: str | PathLike, *, title: str | None = None) -> Path:
     """The surface S in (Ma, cos psi, phi) coloured by stability index: the whole surface, its
-    projection on the (Ma, cos psi) plane, and the two halves S1 and S2."""
+    projection on the (Ma, cos psi) plane, and the two halves S1 and S2.
+
+    Parameters
+    ----------
+    surf : Surface
+        From :func:`symswim.regimes.surface`.
+    path : str or path-like
+        Output file, written atomically; the figure is closed.
+    title : str, optional
+        Figure title (default ``"Surface of relative equilibria"``).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from symswim import load_swimmer
+    >>> from symswim.plotting.style import draft
+    >>> from symswim.regimes import surface
+    >>> surf = surface(load_swimmer("A"), n_theta=37, n_phi=19)
+    >>> with tempfile.TemporaryDirectory() as tmp, draft():
+    ...     plot_surface(surf, pathlib.Path(tmp) / "surface.png").exists()
+    True
+    """
     plt = pyplot()
     from matplotlib.colors import ListedColormap
     from matplotlib.patches import Patch
@@ -234,9 +449,39 @@ def plot_surface(surf, path, *, title=None):
     return save(fig, path)
 
 
-def plot_self_intersections(chart, families, path):
+def plot_self_intersections(chart: Chart, families: Sequence[SelfIntersection],
+                            path: str | PathLike) -> Path:
     """The self-intersection curves of appendix B in the (theta, phi) plane (each point and its
-    partner) and projected on (Ma, cos psi)."""
+    partner) and projected on (Ma, cos psi).
+
+    Parameters
+    ----------
+    chart : Chart
+        The swimmer's compiled chart (maps the curves to ``(Ma, cos psi)``).
+    families : sequence of SelfIntersection
+        From :func:`symswim.regimes.self_intersections`.
+    path : str or path-like
+        Output file, written atomically; the figure is closed.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from symswim import load_swimmer
+    >>> from symswim.chart import Chart
+    >>> from symswim.plotting.style import draft
+    >>> from symswim.regimes import self_intersections
+    >>> chart = Chart(load_swimmer("A"))
+    >>> with tempfile.TemporaryDirectory() as tmp, draft():
+    ...     out = plot_self_intersections(chart, self_intersections(chart),
+    ...                                   pathlib.Path(tmp) / "selfint.pdf")
+    ...     out.suffix, out.exists()
+    ('.pdf', True)
+    """
     plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.6))
     colors = {"a": COLORS["selfint"], "b": COLORS["highlight"], "c": COLORS["fold"],
