@@ -8,6 +8,14 @@ from __future__ import annotations
 
 import contextlib
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from collections.abc import Iterator
+    from os import PathLike
+    from types import ModuleType
+
+    from matplotlib.figure import Figure
 
 __all__ = ["COLORS", "pyplot", "save", "draft", "REGIME_COLORS"]
 
@@ -41,8 +49,25 @@ REGIME_COLORS = {
 }
 
 
-def pyplot():
-    """``matplotlib.pyplot`` with the Agg backend (headless)."""
+def pyplot() -> ModuleType:
+    """``matplotlib.pyplot`` with the Agg backend (headless).
+
+    The backend is selected without forcing it, so a backend chosen before (e.g. in a notebook)
+    stays.
+
+    Returns
+    -------
+    module
+        ``matplotlib.pyplot``.
+
+    Examples
+    --------
+    >>> plt = pyplot()
+    >>> fig = plt.figure()
+    >>> plt.get_backend().lower(), plt.fignum_exists(fig.number)
+    ('agg', True)
+    >>> plt.close(fig)
+    """
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -52,10 +77,35 @@ def pyplot():
 
 
 @contextlib.contextmanager
-def draft(dpi: int = 50):
+def draft(dpi: int = 50) -> Iterator[None]:
     """Figures saved inside this context are drafts: rendered at ``dpi`` and without the
     tight bounding box (one draw instead of two). ``symswim reproduce --quick`` uses it: the
     figures are there to be checked for existence, not looked at; half its time was rendering.
+
+    Parameters
+    ----------
+    dpi : int
+        Resolution of the drafts (an upper bound: a smaller ``dpi`` passed to :func:`save`
+        stays).
+
+    Yields
+    ------
+    None
+        The previous setting is restored on exit, also after an exception.
+
+    Examples
+    --------
+    A 4 x 3 inch figure saved at the default 200 dpi (the tight bounding box pads it by 0.1
+    inch on each side), then as a draft:
+
+    >>> import tempfile, pathlib
+    >>> from matplotlib.image import imread
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     full = imread(save(pyplot().figure(figsize=(4, 3)), pathlib.Path(tmp) / "a.png"))
+    ...     with draft():
+    ...         rough = imread(save(pyplot().figure(figsize=(4, 3)), pathlib.Path(tmp) / "b.png"))
+    >>> full.shape[:2], rough.shape[:2]
+    ((640, 840), (150, 200))
     """
     global _DRAFT_DPI
     old, _DRAFT_DPI = _DRAFT_DPI, int(dpi)
@@ -65,8 +115,38 @@ def draft(dpi: int = 50):
         _DRAFT_DPI = old
 
 
-def save(fig, path, *, dpi=200):
-    """Save ``fig`` to ``path`` (format from the suffix) atomically and close it."""
+def save(fig: Figure, path: str | PathLike, *, dpi: int = 200) -> Path:
+    """Save ``fig`` to ``path`` (format from the suffix) atomically and close it.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure; it is closed afterwards, also if saving fails.
+    path : str or path-like
+        Output file; missing parent folders are created. The file appears complete or not at
+        all (written to a temporary name and renamed).
+    dpi : int
+        Resolution (at most the :func:`draft` resolution inside a draft context). Outside a
+        draft the bounding box is tight.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> plt = pyplot()
+    >>> fig, ax = plt.subplots()
+    >>> _ = ax.plot([0, 1], [0, 1])
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     out = save(fig, pathlib.Path(tmp) / "sub" / "line.svg")
+    ...     out.name, out.read_text().startswith("<?xml")
+    ('line.svg', True)
+    >>> plt.fignum_exists(fig.number)
+    False
+    """
     from ..files import atomic_path
 
     path = Path(path)
