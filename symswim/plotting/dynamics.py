@@ -10,9 +10,20 @@ stable equilibria are drawn as green discs, unstable ones as red crosses.
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from .style import COLORS, pyplot, save
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+    from os import PathLike
+
+    from matplotlib.figure import Figure
+
+    from ..dynamics import BasinResult, Simulation
 
 __all__ = ["BASIN_COLORS", "phase_portrait", "plot_basins", "plot_trajectory"]
 
@@ -72,11 +83,41 @@ def _draw_portrait(ax, q_traj, labels, equilibria, *, elev, azim, linewidth=0.6)
     ax.view_init(elev=elev, azim=azim)
 
 
-def phase_portrait(result, path=None, *, views=((25, -60), (25, 60)), title=None):
+def phase_portrait(result: BasinResult, path: str | PathLike | None = None, *,
+                   views: Sequence[tuple[float, float]] = ((25, -60), (25, 60)),
+                   title: str | None = None) -> Figure | Path:
     """Phase portrait of a :class:`~symswim.dynamics.BasinResult` with dense trajectories
     (``basins(..., n_plot=K)``), from two viewpoints, and the basin fractions.
 
-    Returns the figure, or the saved path if ``path`` is given.
+    Parameters
+    ----------
+    result : BasinResult
+        From :func:`symswim.dynamics.basins` with ``n_plot > 0`` (else ``ValueError``).
+    path : str or path-like, optional
+        Output file, written atomically (the figure is then closed).
+    views : sequence of (elev, azim)
+        Viewpoints of the 3-D panels, in degrees (the figure has room for two).
+    title : str, optional
+        Figure title (default: swimmer, driving and number of trajectories).
+
+    Returns
+    -------
+    matplotlib.figure.Figure or pathlib.Path
+        The figure (two 3-D panels and the bar chart), or the saved path if ``path`` is given.
+
+    Examples
+    --------
+    Six short runs of A, two of them kept dense for the portrait:
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.dynamics import basins
+    >>> from symswim.plotting.style import pyplot
+    >>> b = basins(load_swimmer("A"), Ma=0.015, cos_psi=0.01, n=6, seed=0, t_end=2000.0,
+    ...            n_plot=2)
+    >>> fig = phase_portrait(b)
+    >>> len(fig.axes), fig.axes[0].name
+    (3, '3d')
+    >>> pyplot().close(fig)
     """
     traj = result.trajectories
     if traj is None:
@@ -132,8 +173,35 @@ def _draw_fractions(ax, result):
     ax.set_title(f"basins (n = {result.n}, 95% Wilson intervals)", fontsize=10)
 
 
-def plot_basins(result, path=None):
-    """Bar chart of the basin fractions of a :class:`~symswim.dynamics.BasinResult`."""
+def plot_basins(result: BasinResult, path: str | PathLike | None = None) -> Figure | Path:
+    """Bar chart of the basin fractions of a :class:`~symswim.dynamics.BasinResult`.
+
+    One bar per stable equilibrium and one for the unconverged runs, with 95 % Wilson
+    intervals.
+
+    Parameters
+    ----------
+    result : BasinResult
+        From :func:`symswim.dynamics.basins` (dense trajectories are not needed).
+    path : str or path-like, optional
+        Output file, written atomically (the figure is then closed).
+
+    Returns
+    -------
+    matplotlib.figure.Figure or pathlib.Path
+        The figure, or the saved path if ``path`` is given.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> from symswim.dynamics import basins
+    >>> from symswim.plotting.style import pyplot
+    >>> b = basins(load_swimmer("A"), Ma=0.015, cos_psi=0.01, n=6, seed=0, t_end=2000.0)
+    >>> fig = plot_basins(b)
+    >>> [t.get_text() for t in fig.axes[0].get_xticklabels()]
+    ['stable #0', 'stable #1', 'unconverged']
+    >>> pyplot().close(fig)
+    """
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(5, 4))
     _draw_fractions(ax, result)
@@ -145,9 +213,34 @@ def plot_basins(result, path=None):
     return save(fig, path)
 
 
-def plot_trajectory(sim, path=None):
+def plot_trajectory(sim: Simulation, path: str | PathLike | None = None) -> Figure | Path:
     """A :class:`~symswim.dynamics.Simulation`: quaternion components against time, the
-    orientation in the unit ball, and the lab-frame path (``e_z`` the field's axis)."""
+    orientation in the unit ball, and the lab-frame path (``e_z`` the field's axis).
+
+    Parameters
+    ----------
+    sim : Simulation
+        From :func:`symswim.dynamics.simulate`.
+    path : str or path-like, optional
+        Output file, written atomically (the figure is then closed).
+
+    Returns
+    -------
+    matplotlib.figure.Figure or pathlib.Path
+        The figure (three panels), or the saved path if ``path`` is given.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> from symswim.dynamics import simulate
+    >>> from symswim.plotting.style import pyplot
+    >>> s = simulate(load_swimmer("A"), [0, 0, 0, 1], Ma=0.015, cos_psi=0.01, t_end=10.0,
+    ...              n_out=50)
+    >>> fig = plot_trajectory(s)
+    >>> len(fig.axes), fig.get_suptitle()
+    (3, 'swimmer A: Ma = 0.015, cos psi = 0.01, t_end = 10: unconverged')
+    >>> pyplot().close(fig)
+    """
     plt = pyplot()
     fig = plt.figure(figsize=(15, 4.8))
     ax = fig.add_subplot(1, 3, 1)
