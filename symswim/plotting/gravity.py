@@ -4,9 +4,21 @@ Figures only from results passed in; no computation."""
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from .style import COLORS, pyplot, save
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+    from os import PathLike
+
+    from ..dynamics import BatchResult
+    from ..inertia import Convergence
+    from ..loads import CriterionStudy, Drift, FieldSweep
+    from ..regimes import RegimeDiagram
 
 __all__ = ["plot_criterion", "plot_loaded_regimes", "plot_field_sweep", "plot_inertia",
            "plot_drift", "plot_regime_grid"]
@@ -27,11 +39,40 @@ _KIND_LABEL = {"force": r"force only: $\gamma\,|\epsilon_b|$ ($\epsilon_b$ = {ep
                "lateral": r"torque only, lateral offset: $\gamma\,|\Delta|$"}
 
 
-def plot_criterion(studies, path, *, dpi=200):
+def plot_criterion(studies: Sequence[CriterionStudy], path: str | PathLike, *,
+                   dpi: int = 200) -> Path:
     """Rows: swimmers (:class:`symswim.loads.CriterionStudy`); columns: force, axial torque,
     lateral torque; relative fastest stable speed ``v / v0`` against the load. The paper's
     criterion asks ``x << 1`` (shaded where it is violated); dotted: the measured 10%
-    thresholds."""
+    thresholds.
+
+    Parameters
+    ----------
+    studies : sequence of CriterionStudy
+        From :func:`symswim.loads.criterion_study`, one per row.
+    path : str or path-like
+        Output file (format from the suffix), written atomically; the figure is closed.
+    dpi : int
+        Resolution; below 100 (drafts) the layout pass is skipped.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    A two-point study on a coarse grid (``grid=(21, 1), refine=1``), saved as a draft:
+
+    >>> import pathlib, tempfile
+    >>> from symswim import load_swimmer
+    >>> from symswim.loads import criterion_study
+    >>> study = criterion_study(load_swimmer("A"), [0.1, 1.0], horizontal=False,
+    ...                         grid=(21, 1), refine=1)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     plot_criterion([study], pathlib.Path(tmp) / "criterion.png", dpi=40).exists()
+    True
+    """
     plt = pyplot()
     kinds = [k for k in ("force", "torque", "lateral")
              if any((k, c) in s.speed for s in studies for c in _CASE_STYLE)]
@@ -72,8 +113,45 @@ def plot_criterion(studies, path, *, dpi=200):
     return _finish(fig, path, dpi)
 
 
-def plot_loaded_regimes(diagrams, titles, path, *, marks=(), dpi=200):
-    """Regime diagrams side by side (e.g. a heavy swimmer swimming up and down)."""
+def plot_loaded_regimes(diagrams: Sequence[RegimeDiagram], titles: Sequence[str],
+                        path: str | PathLike, *, marks: Sequence[tuple[float, float]] = (),
+                        dpi: int = 200) -> Path:
+    """Regime diagrams side by side (e.g. a heavy swimmer swimming up and down).
+
+    Parameters
+    ----------
+    diagrams : sequence of RegimeDiagram
+        E.g. from :func:`symswim.loads.loaded_regime_diagram`, one panel each.
+    titles : sequence of str
+        One title per panel.
+    path : str or path-like
+        Output file (format from the suffix), written atomically; the figure is closed.
+    marks : sequence of (Ma, cos psi), optional
+        Points crossed in every panel.
+    dpi : int
+        Resolution; below 100 (drafts) the layout pass is skipped.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from symswim import load_swimmer
+    >>> from symswim.loads import Loads, loaded_regime_diagram
+    >>> A = load_swimmer("A")
+    >>> grid = ([0.005, 0.015, 0.03], [-0.1, 0.0, 0.1])
+    >>> up = loaded_regime_diagram(A, *grid, Loads(gamma=0.1, eps_b=-0.5))
+    >>> down = loaded_regime_diagram(A, *grid, Loads(gamma=0.1, eps_b=-0.5,
+    ...                                              gravity=(0.0, 0.0, 1.0)))
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     out = plot_loaded_regimes([up, down], ["up", "down"], pathlib.Path(tmp) / "r.png",
+    ...                               marks=[(0.015, 0.0)], dpi=40)
+    ...     out.name
+    'r.png'
+    """
     from .regimes import plot_regime_diagram
 
     plt = pyplot()
@@ -84,9 +162,38 @@ def plot_loaded_regimes(diagrams, titles, path, *, marks=(), dpi=200):
     return _finish(fig, path, dpi)
 
 
-def plot_field_sweep(sweep, path, *, title=None, dpi=200):
+def plot_field_sweep(sweep: FieldSweep, path: str | PathLike, *, title: str | None = None,
+                     dpi: int = 200) -> Path:
     """Fastest stable upward and downward speeds [um/s] of a heavy swimmer against the field
-    [mT] (:class:`symswim.loads.FieldSweep`), with the neutrally buoyant speed."""
+    [mT] (:class:`symswim.loads.FieldSweep`), with the neutrally buoyant speed.
+
+    Parameters
+    ----------
+    sweep : FieldSweep
+        From :func:`symswim.loads.field_sweep`.
+    path : str or path-like
+        Output file (format from the suffix), written atomically; the figure is closed.
+    title : str, optional
+        Figure title (default: the heavy swimmer's physical data).
+    dpi : int
+        Resolution; below 100 (drafts) the layout pass is skipped.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from symswim import load_swimmer
+    >>> from symswim.loads import HeavySwimmer, field_sweep
+    >>> sweep = field_sweep(load_swimmer("A"), HeavySwimmer(), [1e-3, 3e-3], grid=(21, 1),
+    ...                     refine=1)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     plot_field_sweep(sweep, pathlib.Path(tmp) / "field.png", dpi=40).exists()
+    True
+    """
     plt = pyplot()
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 3.8))
     B = sweep.field * 1e3
@@ -115,10 +222,39 @@ def plot_field_sweep(sweep, path, *, title=None, dpi=200):
     return _finish(fig, path, dpi)
 
 
-def plot_inertia(conv, path, *, title=None, dpi=200):
+def plot_inertia(conv: Convergence, path: str | PathLike, *, title: str | None = None,
+                 dpi: int = 200) -> Path:
     """Left: orientation error of the full model against the reduced one over time, for each
     ``St`` (initial layer marked); right: the error after the layer against ``St`` with the
-    fitted order (:class:`symswim.inertia.Convergence`)."""
+    fitted order (:class:`symswim.inertia.Convergence`).
+
+    Parameters
+    ----------
+    conv : Convergence
+        From :func:`symswim.inertia.convergence`.
+    path : str or path-like
+        Output file (format from the suffix), written atomically; the figure is closed.
+    title : str, optional
+        Figure title.
+    dpi : int
+        Resolution; below 100 (drafts) the layout pass is skipped.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from symswim import load_swimmer
+    >>> from symswim.inertia import convergence
+    >>> conv = convergence(load_swimmer("A"), [4e-3, 2e-3], [0, 0, 0, 1.0], Ma=0.015,
+    ...                    cos_psi=0.01, t_end=200.0, n_out=21)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     plot_inertia(conv, pathlib.Path(tmp) / "inertia.png", dpi=40).exists()
+    True
+    """
     plt = pyplot()
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 3.8))
     cmap = plt.get_cmap("viridis")
@@ -144,12 +280,47 @@ def plot_inertia(conv, path, *, title=None, dpi=200):
     return _finish(fig, path, dpi)
 
 
-def plot_drift(drift, path, *, title=None, dpi=200, trajectories=None):
+def plot_drift(drift: Drift, path: str | PathLike, *, title: str | None = None,
+               dpi: int = 200, trajectories: BatchResult | None = None) -> Path:
     """Gravity at an angle (:class:`symswim.loads.Drift`): left, the stroboscopic step
     ``d(q(kT), q((k-1)T))`` of each trajectory (the Poincaré section converging to a state
     locked to the field); right, the end states' mean velocities (arrows from the origin in the
     (x, z) plane, gravity along ``drift.loads.gravity``) against the neutral ones, or lab paths
-    if ``trajectories`` (a :class:`symswim.dynamics.BatchResult` with positions) is given."""
+    if ``trajectories`` (a :class:`symswim.dynamics.BatchResult` with positions) is given.
+
+    Parameters
+    ----------
+    drift : Drift
+        From :func:`symswim.loads.drift`.
+    path : str or path-like
+        Output file (format from the suffix), written atomically; the figure is closed.
+    title : str, optional
+        Figure title.
+    dpi : int
+        Resolution; below 100 (drafts) the layout pass is skipped.
+    trajectories : BatchResult, optional
+        Lab-frame paths drawn in the right panel instead of the mean velocities.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    Two starts followed over four field periods only (a real study runs 60):
+
+    >>> import pathlib, tempfile
+    >>> from symswim import load_swimmer
+    >>> from symswim.loads import Loads, drift
+    >>> d = drift(load_swimmer("A"), Loads(gamma=0.1, eps_b=-0.5, gravity=(1.0, 0.0, 0.0)),
+    ...           Ma=0.015, cos_psi=0.0, n=2, periods=4, average=2)
+    >>> d.strobe.shape
+    (2, 5, 4)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     plot_drift(d, pathlib.Path(tmp) / "drift.png", dpi=40).exists()
+    True
+    """
     from ..dynamics import quaternion_distance
 
     plt = pyplot()
@@ -188,9 +359,43 @@ def plot_drift(drift, path, *, title=None, dpi=200, trajectories=None):
     return _finish(fig, path, dpi)
 
 
-def plot_regime_grid(diagrams, titles, path, *, dpi=200, suptitle=None):
+def plot_regime_grid(diagrams: Sequence[Sequence[RegimeDiagram]],
+                     titles: Sequence[Sequence[str]], path: str | PathLike, *, dpi: int = 200,
+                     suptitle: str | None = None) -> Path:
     """Regime diagrams on a grid (rows x columns of :class:`symswim.regimes.RegimeDiagram`),
-    e.g. one row per kind of load and one column per load size."""
+    e.g. one row per kind of load and one column per load size.
+
+    Parameters
+    ----------
+    diagrams : sequence of sequences of RegimeDiagram
+        Rows of equal length.
+    titles : sequence of sequences of str
+        One title per panel, shaped like ``diagrams``.
+    path : str or path-like
+        Output file (format from the suffix), written atomically; the figure is closed.
+    dpi : int
+        Resolution; below 100 (drafts) the layout pass is skipped.
+    suptitle : str, optional
+        Figure title.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from symswim import load_swimmer
+    >>> from symswim.loads import Loads, loaded_regime_diagram
+    >>> A = load_swimmer("A")
+    >>> grid = ([0.005, 0.015, 0.03], [-0.1, 0.0, 0.1])
+    >>> row = [loaded_regime_diagram(A, *grid, Loads(gamma=g, eps_b=-0.5)) for g in (0.0, 0.1)]
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     plot_regime_grid([row], [["gamma = 0", "gamma = 0.1"]], pathlib.Path(tmp) / "g.png",
+    ...                      dpi=40, suptitle="force only").exists()
+    True
+    """
     from .regimes import plot_regime_diagram
 
     plt = pyplot()
