@@ -3,17 +3,67 @@ swimmer B consistent with the paper's table."""
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from . import style
 
+if TYPE_CHECKING:
+    from collections.abc import Mapping
+    from os import PathLike
+
+    from numpy.typing import ArrayLike
+
+    from ..checks import MagnetisationSet
+    from ..identify import IdentifyResult
+    from ..swimmer import Swimmer
+
 __all__ = ["plot_stepout_fit", "plot_magnetisation_set"]
 
 
-def plot_stepout_fit(result, path, *, truth=None, n: int = 241):
+def plot_stepout_fit(result: IdentifyResult, path: str | PathLike, *,
+                     truth: Swimmer | None = None, n: int = 241) -> Path:
     """Measured step-out points (error bars: the stated noise), the fitted step-out curve and
     those of the other local minima inside the confidence region; ``truth`` (a Swimmer) adds
-    the true curve for synthetic data."""
+    the true curve for synthetic data.
+
+    The curves are evaluated here with :func:`symswim.identify.stepout_curve` (fold tracing
+    on the chart, no simulation).
+
+    Parameters
+    ----------
+    result : IdentifyResult
+        From :func:`symswim.identify.identify`.
+    path : str or path-like
+        Output file (format from the suffix), written atomically; the figure is closed.
+    truth : Swimmer, optional
+        The swimmer that generated synthetic data: its curve is drawn underneath.
+    n : int
+        Number of ``cos psi`` points of each curve (the data's range padded by 8 %).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    Fit to five exact step-out points of A (coarse chart grids keep it fast):
+
+    >>> import pathlib, tempfile
+    >>> from symswim import load_swimmer
+    >>> from symswim.identify import Observations, identify, stepout_curve
+    >>> from symswim.plotting.style import draft
+    >>> A = load_swimmer("A")
+    >>> so = stepout_curve(A, [-0.1, -0.05, 0.0, 0.05, 0.1], n_theta=91, n_phi=46)
+    >>> r = identify(Observations(cos_psi=so.cos_psi, Ma=so.Ma), n_starts=1, n_screen=4,
+    ...              profile=False)
+    >>> with tempfile.TemporaryDirectory() as tmp, draft():
+    ...     plot_stepout_fit(r, pathlib.Path(tmp) / "fit.png", truth=A, n=41).exists()
+    True
+    """
     from ..identify import canonical_swimmer, stepout_curve
 
     plt = style.pyplot()
@@ -44,10 +94,42 @@ def plot_stepout_fit(result, path, *, truth=None, n: int = 241):
     return style.save(fig, path)
 
 
-def plot_magnetisation_set(mset, path, *, marks=None):
+def plot_magnetisation_set(mset: MagnetisationSet, path: str | PathLike, *,
+                           marks: Mapping[str, ArrayLike] | None = None) -> Path:
     """The consistent magnetisations of :func:`symswim.checks.consistent_magnetisations` in
     polar angle / azimuth about the near-symmetry axis of ``M22``; ``marks`` maps labels to
-    extra unit vectors (e.g. the listed magnetisation)."""
+    extra unit vectors (e.g. the listed magnetisation).
+
+    Parameters
+    ----------
+    mset : MagnetisationSet
+        From :func:`symswim.checks.consistent_magnetisations`.
+    path : str or path-like
+        Output file, written atomically; the figure is closed.
+    marks : mapping of str to array_like (3,), optional
+        Labelled directions drawn as stars (normalised here).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    Swimmer B's table row on a coarse grid (the reproduction uses the default):
+
+    >>> import pathlib, tempfile
+    >>> from symswim import load_swimmer
+    >>> from symswim.checks import consistent_magnetisations
+    >>> from symswim.plotting.style import draft
+    >>> B = load_swimmer("B")
+    >>> mset = consistent_magnetisations(B, n_azimuth=120, n_polar=5)
+    >>> with tempfile.TemporaryDirectory() as tmp, draft():
+    ...     out = plot_magnetisation_set(mset, pathlib.Path(tmp) / "m.png",
+    ...                                  marks={"listed": B.magnetisation})
+    ...     out.exists()
+    True
+    """
     plt = style.pyplot()
     axis = mset.axis
     e1 = np.cross([0.0, 1.0, 0.0], axis) if abs(axis[1]) < 0.9 else np.cross([1.0, 0, 0], axis)
