@@ -5,10 +5,21 @@ Every function takes results computed by :mod:`symswim.noise` and only draws the
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from .dynamics import BASIN_COLORS, _ball, _label_color, _vector_part
 from .style import COLORS, pyplot, save
+
+if TYPE_CHECKING:
+    from collections.abc import Mapping, Sequence
+    from os import PathLike
+
+    from matplotlib.figure import Figure
+
+    from ..noise import LangevinResult, XiStudy
 
 __all__ = ["plot_velocity_vs_xi", "plot_rates_vs_xi", "plot_noisy_portrait",
            "plot_helix_comparison"]
@@ -19,9 +30,37 @@ def _finite_xi(study):
     return fin, study.xi[fin]
 
 
-def plot_velocity_vs_xi(study, path=None):
+def plot_velocity_vs_xi(study: XiStudy, path: str | PathLike | None = None) -> Figure | Path:
     """Mean axial velocity (95 % intervals) and the long-run surviving speed against ``xi``,
-    with the deterministic speeds of both branches."""
+    with the deterministic speeds of both branches.
+
+    Parameters
+    ----------
+    study : XiStudy
+        From :func:`symswim.noise.xi_study` (the deterministic ``xi = inf`` row is left out of
+        the logarithmic axis).
+    path : str or path-like, optional
+        Output file (format from the suffix), written atomically (the figure is then closed).
+
+    Returns
+    -------
+    matplotlib.figure.Figure or pathlib.Path
+        The figure, or the saved path if ``path`` is given.
+
+    Examples
+    --------
+    Two Langevin numbers, eight short runs each (a real study runs thousands):
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.noise import xi_study
+    >>> from symswim.plotting.style import pyplot
+    >>> study = xi_study(load_swimmer("A"), Ma=0.015, cos_psi=0.01, xis=[30.0, 100.0], n=8,
+    ...                  t_end=40.0)
+    >>> fig = plot_velocity_vs_xi(study)
+    >>> fig.axes[0].get_title(), fig.axes[0].get_xscale()
+    ('A: Ma = 0.015, cos psi = 0.01', 'log')
+    >>> pyplot().close(fig)
+    """
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.0, 4.0))
     fin, x = _finite_xi(study)
@@ -50,10 +89,35 @@ def plot_velocity_vs_xi(study, path=None):
     return save(fig, path) if path else fig
 
 
-def plot_rates_vs_xi(study, path=None):
+def plot_rates_vs_xi(study: XiStudy, path: str | PathLike | None = None) -> Figure | Path:
     """Escape rates from each branch against ``xi`` (95 % Poisson intervals; upper bounds
     where no escape was seen) with the Arrhenius fits: log-log (left) and, where the fits
-    apply, semi-log (right), on which ``A exp(-Delta xi)`` is a straight line."""
+    apply, semi-log (right), on which ``A exp(-Delta xi)`` is a straight line.
+
+    Parameters
+    ----------
+    study : XiStudy
+        From :func:`symswim.noise.xi_study`.
+    path : str or path-like, optional
+        Output file (format from the suffix), written atomically (the figure is then closed).
+
+    Returns
+    -------
+    matplotlib.figure.Figure or pathlib.Path
+        The figure, or the saved path if ``path`` is given.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> from symswim.noise import xi_study
+    >>> from symswim.plotting.style import pyplot
+    >>> study = xi_study(load_swimmer("A"), Ma=0.015, cos_psi=0.01, xis=[30.0, 100.0], n=8,
+    ...                  t_end=40.0)
+    >>> fig = plot_rates_vs_xi(study)
+    >>> len(fig.axes), [ax.get_yscale() for ax in fig.axes]
+    (2, ['log', 'log'])
+    >>> pyplot().close(fig)
+    """
     plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11.0, 4.0))
     fin, x = _finite_xi(study)
@@ -96,9 +160,41 @@ def plot_rates_vs_xi(study, path=None):
     return save(fig, path) if path else fig
 
 
-def plot_noisy_portrait(result, path=None, *, n_plot: int = 40, views=((25, -60),)):
+def plot_noisy_portrait(result: LangevinResult, path: str | PathLike | None = None, *,
+                        n_plot: int = 40,
+                        views: Sequence[tuple[float, float]] = ((25, -60),)) -> Figure | Path:
     """Noisy trajectories in the quaternion ball (vector part, ``q4 >= 0``), coloured by the
-    branch visited last; stable equilibria as discs with their core sets."""
+    branch visited last; stable equilibria as discs with their core sets.
+
+    Parameters
+    ----------
+    result : LangevinResult
+        From :func:`symswim.noise.langevin` with dense output (``n_out > 0``, else
+        ``ValueError``).
+    path : str or path-like, optional
+        Output file (format from the suffix), written atomically (the figure is then closed).
+    n_plot : int
+        Number of trajectories drawn (the first ones).
+    views : sequence of (elev, azim)
+        One 3-D panel per viewpoint, in degrees.
+
+    Returns
+    -------
+    matplotlib.figure.Figure or pathlib.Path
+        The figure, or the saved path if ``path`` is given.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> from symswim.noise import langevin
+    >>> from symswim.plotting.style import pyplot
+    >>> r = langevin(load_swimmer("A"), Ma=0.015, cos_psi=0.01, xi=1000.0, n=8, t_end=20.0,
+    ...              n_out=21)
+    >>> fig = plot_noisy_portrait(r, n_plot=4, views=((25, -60), (25, 60)))
+    >>> len(fig.axes), fig.get_suptitle()
+    (2, 'xi = 1000, Ma = 0.015, cos psi = 0.01 (4 trajectories to t = 20)')
+    >>> pyplot().close(fig)
+    """
     if result.q is None:
         raise ValueError("the result has no dense output (run with n_out > 0)")
     plt = pyplot()
@@ -127,10 +223,37 @@ def plot_noisy_portrait(result, path=None, *, n_plot: int = 40, views=((25, -60)
     return save(fig, path) if path else fig
 
 
-def plot_helix_comparison(rows, path=None, *, name=""):
+def plot_helix_comparison(rows: Sequence[Mapping], path: str | PathLike | None = None, *,
+                          name: str = "") -> Figure | Path:
     """Forced rotation rate / Ma, mean sin(precession angle) and mean speed against
     ``Ma / Ma_stepout`` for several ``xi`` (``rows``: dicts with ``xi``, ``ratio``,
-    ``rotation``, ``sin``, ``v``, and their intervals ``*_ci``)."""
+    ``rotation``, ``sin``, ``v``, and their intervals ``*_ci``).
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        From :func:`symswim.noise.helix_comparison`, one line per ``xi``.
+    path : str or path-like, optional
+        Output file (format from the suffix), written atomically (the figure is then closed).
+    name : str
+        Swimmer name for the title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure or pathlib.Path
+        The figure, or the saved path if ``path`` is given.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> from symswim.noise import helix_comparison
+    >>> from symswim.plotting.style import pyplot
+    >>> rows = helix_comparison(load_swimmer("A"), xis=[100.0], ratios=[0.5], n=8, t_end=40.0)
+    >>> fig = plot_helix_comparison(rows, name="A")
+    >>> len(fig.axes), fig.axes[0].get_xlabel()
+    (3, 'Ma / Ma$_{step-out}$')
+    >>> pyplot().close(fig)
+    """
     plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(12.0, 3.6))
     for j, row in enumerate(rows):
