@@ -5,15 +5,26 @@ for the optimal magnetisations and the three-bead clusters."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from . import style
 
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+    from os import PathLike
+
+    from ..chart import Chart
+    from ..optimise import DesignResult, DrivingResult
+
 __all__ = ["plot_pareto", "plot_vax_vs_Ma"]
 
 
-def plot_pareto(results, path, *, driving=None, title=None):
+def plot_pareto(results: Sequence[DesignResult], path: str | PathLike, *,
+                driving: Sequence[DrivingResult] | None = None,
+                title: str | None = None) -> Path:
     """Pareto curve: best ``|v_ax|`` against the stability margin ``delta``.
 
     Parameters
@@ -21,9 +32,31 @@ def plot_pareto(results, path, *, driving=None, title=None):
     results : sequence of DesignResult
         From :func:`symswim.optimise.pareto` (joint design over ``m`` and driving).
     path : str or Path
-        Output file (format from the suffix), written atomically.
+        Output file (format from the suffix), written atomically; the figure is closed.
     driving : sequence of DrivingResult, optional
         The same curve at the swimmer's fixed magnetisation, for comparison.
+    title : str, optional
+        Axes title.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    Two margins, the joint design against the optimal driving of A's own magnetisation:
+
+    >>> import pathlib, tempfile
+    >>> from symswim import load_swimmer
+    >>> from symswim.optimise import optimal_driving, pareto
+    >>> from symswim.plotting.style import draft
+    >>> A = load_swimmer("A")
+    >>> front = pareto(A, [0.0, 1e-3], n_random=0)
+    >>> given_m = [optimal_driving(A, margin=d, cos_psi=0.0, n_random=1) for d in (0.0, 1e-3)]
+    >>> with tempfile.TemporaryDirectory() as tmp, draft():
+    ...     plot_pareto(front, pathlib.Path(tmp) / "pareto.png", driving=given_m).exists()
+    True
     """
     plt = style.pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 3.8))
@@ -52,12 +85,53 @@ def plot_pareto(results, path, *, driving=None, title=None):
     return style.save(fig, path)
 
 
-def plot_vax_vs_Ma(chart, cos_psis, path, *, optima=(), n_theta=4001, title=None,
-                   margin=0.0):
+def plot_vax_vs_Ma(chart: Chart, cos_psis: Sequence[float], path: str | PathLike, *,
+                   optima: Sequence[tuple[float, float, str]] = (), n_theta: int = 4001,
+                   title: str | None = None, margin: float = 0.0) -> Path:
     """``v_ax`` against ``Ma`` along the exact level sets of several ``cos psi``.
 
     Stable parts (margin ``margin``) bold, unstable parts thin; each point stands for a twin
     pair of equilibria (same ``v_ax``). ``optima``: points ``(Ma, v_ax, label)`` to mark.
+    The curves are evaluated here by :func:`symswim.optimise.vax_curves` (chart
+    evaluations, no optimisation).
+
+    Parameters
+    ----------
+    chart : Chart
+        The swimmer's compiled chart.
+    cos_psis : sequence of float
+        One curve per value.
+    path : str or path-like
+        Output file, written atomically; the figure is closed.
+    optima : sequence of (Ma, v_ax, label), optional
+        Points marked by stars.
+    n_theta : int
+        Samples of ``theta`` along each level set.
+    title : str, optional
+        Axes title.
+    margin : float
+        Stability margin of the bold parts (every ``Re lambda <= -margin``).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    The curves at ``cos psi = 0`` and ``0.5`` with the optimal driving at ``cos psi = 0``:
+
+    >>> import pathlib, tempfile
+    >>> from symswim import Chart, load_swimmer
+    >>> from symswim.optimise import optimal_driving
+    >>> from symswim.plotting.style import draft
+    >>> A = load_swimmer("A")
+    >>> best = optimal_driving(A, cos_psi=0.0, n_random=1).best
+    >>> with tempfile.TemporaryDirectory() as tmp, draft():
+    ...     out = plot_vax_vs_Ma(Chart(A), [0.0, 0.5], pathlib.Path(tmp) / "v.png", n_theta=201,
+    ...                          optima=[(best.Ma, best.v_ax, "optimal driving")])
+    ...     out.exists()
+    True
     """
     from ..optimise import vax_curves
 

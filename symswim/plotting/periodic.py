@@ -3,9 +3,21 @@ coloured by stability, drawn over the regime diagram and in ``(Ma, cos psi, peri
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from .style import COLORS, pyplot, save
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+    from os import PathLike
+
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from ..periodic import Branch, Foil, PeriodicOrbit
+    from ..regimes import Boundaries, RegimeDiagram
 
 __all__ = ["plot_foil", "plot_orbit"]
 
@@ -41,8 +53,10 @@ def _segments(ax, x, y, stable, z=None, lw=1.4):
             start = k
 
 
-def plot_foil(foils, path=None, *, diagram=None, bounds=None, z: str = "period",
-              title=None, axes=None):
+def plot_foil(foils: Foil | Branch | Sequence[Foil | Branch],
+              path: str | PathLike | None = None, *, diagram: RegimeDiagram | None = None,
+              bounds: Boundaries | None = None, z: str = "period", title: str | None = None,
+              axes: tuple[Axes, Axes] | None = None) -> Figure:
     """The foils of periodic orbits.
 
     Parameters
@@ -54,10 +68,36 @@ def plot_foil(foils, path=None, *, diagram=None, bounds=None, z: str = "period",
         Write the figure there (atomic); the figure is returned either way.
     diagram : RegimeDiagram, optional
         Drawn under the left panel (regimes with labels); ``bounds`` adds fold and Hopf curves.
+    bounds : Boundaries, optional
+        Fold and Hopf curves (:func:`symswim.regimes.boundaries`).
     z : {"period", "amplitude"}
-        Third coordinate of the right (3-D) panel.
+        Third coordinate of the right (3-D) panel (else ``ValueError``).
+    title : str, optional
+        Figure title.
     axes : (Axes, Axes3D), optional
         Draw into existing axes (left 2-D, right 3-D).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure drawn into (also when it was saved; saving closes it in pyplot).
+
+    Examples
+    --------
+    A short branch from A's first Hopf point on a coarse mesh (10 intervals of degree 3):
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.periodic import continue_branch, hopf_points
+    >>> from symswim.plotting.style import pyplot
+    >>> from symswim.regimes import boundaries
+    >>> sw = load_swimmer("A")
+    >>> bounds = boundaries(sw, n_theta=181, n_phi=91)
+    >>> branch = continue_branch(sw, hopf_points(sw, bounds=bounds)[0], n_steps=3,
+    ...                          n_intervals=10, degree=3)
+    >>> fig = plot_foil(branch, bounds=bounds, title="A: the first branch")
+    >>> len(fig.axes), fig.axes[1].name, fig.axes[1].get_zlabel()
+    (2, '3d', 'period $T$ ($t_c$)')
+    >>> pyplot().close(fig)
     """
     if z not in ("period", "amplitude"):
         raise ValueError("z must be 'period' or 'amplitude'")
@@ -115,8 +155,40 @@ def plot_foil(foils, path=None, *, diagram=None, bounds=None, z: str = "period",
     return fig
 
 
-def plot_orbit(orbit, path=None, *, ax=None):
-    """Quaternion components of one orbit against ``t / T``."""
+def plot_orbit(orbit: PeriodicOrbit, path: str | PathLike | None = None, *,
+               ax: Axes | None = None) -> Figure:
+    """Quaternion components of one orbit against ``t / T``.
+
+    Parameters
+    ----------
+    orbit : PeriodicOrbit
+        E.g. from :func:`symswim.periodic.orbit_near_hopf` or a branch's ``orbits``.
+    path : str or path-like, optional
+        Also write the figure there (atomically; this closes it in pyplot).
+    ax : matplotlib Axes, optional
+        Draw into these axes instead of a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure drawn into.
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> from symswim import load_swimmer
+    >>> from symswim.periodic import hopf_points, orbit_near_hopf
+    >>> from symswim.regimes import boundaries
+    >>> sw = load_swimmer("A")
+    >>> hopf = hopf_points(sw, bounds=boundaries(sw, n_theta=181, n_phi=91))[0]
+    >>> orbit = orbit_near_hopf(sw, hopf, n_intervals=10, degree=3)
+    >>> fig = Figure()
+    >>> ax = fig.add_subplot()
+    >>> plot_orbit(orbit, ax=ax) is fig
+    True
+    >>> ax.get_title()  # doctest: +ELLIPSIS
+    'Ma = 0.03..., cos psi = ..., T = 481.4, unstable'
+    """
     plt = pyplot()
     own = ax is None
     if own:

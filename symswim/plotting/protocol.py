@@ -3,17 +3,59 @@ path of a played protocol in µm. Figures only from the results passed in."""
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from .style import COLORS, pyplot, save
 
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+    from os import PathLike
+
+    from ..protocol import Playback, Protocol
+
 __all__ = ["plot_protocol", "plot_playback"]
 
 
-def plot_protocol(protocol, path, *, title=None, zoom_s=None):
+def plot_protocol(protocol: Protocol, path: str | PathLike, *, title: str | None = None,
+                  zoom_s: tuple[float, float] | None = None) -> Path:
     """Three panels: the components ``Bx, By, Bz`` and ``|B|`` [mT]; the rotation frequency
     ``dphi/dt / 2 pi`` [Hz] (finite differences of the unwrapped phase); ``cos psi``.
-    ``zoom_s = (t0, t1)`` restricts the time axis."""
+    ``zoom_s = (t0, t1)`` restricts the time axis.
+
+    Parameters
+    ----------
+    protocol : Protocol
+        A field protocol (:mod:`symswim.protocol`: ``constant``, ``from_transition``, read
+        from a CSV file, ...).
+    path : str or path-like
+        Output file (format from the suffix), written atomically; the figure is closed.
+    title : str, optional
+        Figure title.
+    zoom_s : (t0, t1), optional
+        Time window shown [s].
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    One second of a 1.5 Hz field of 5 mT for illustrative physical data:
+
+    >>> import pathlib, tempfile
+    >>> from symswim.plotting.style import draft
+    >>> from symswim.protocol import constant
+    >>> from symswim.swimmer import Physical
+    >>> p = constant(Physical(length=2e-5, moment=1e-12), field=5e-3, frequency=1.5,
+    ...              cos_psi=0.01, duration=1.0, sample_rate=200)
+    >>> with tempfile.TemporaryDirectory() as tmp, draft():
+    ...     plot_protocol(p, pathlib.Path(tmp) / "field.png", zoom_s=(0.0, 0.5)).exists()
+    True
+    """
     plt = pyplot()
     t = protocol.t
     fig, axes = plt.subplots(3, 1, figsize=(7.5, 6.5), sharex=True)
@@ -40,9 +82,41 @@ def plot_protocol(protocol, path, *, title=None, zoom_s=None):
     return save(fig, path)
 
 
-def plot_playback(playback, path, *, title=None, marks=None):
+def plot_playback(playback: Playback, path: str | PathLike, *, title: str | None = None,
+                  marks: Sequence[float] | None = None) -> Path:
     """The lab-frame path of a played protocol in µm: the (x, y) projection and z(t).
-    ``marks``: times [s] drawn as vertical lines on z(t) (e.g. the end of a transition)."""
+    ``marks``: times [s] drawn as vertical lines on z(t) (e.g. the end of a transition).
+
+    Parameters
+    ----------
+    playback : Playback
+        From :func:`symswim.protocol.play`.
+    path : str or path-like
+        Output file, written atomically; the figure is closed.
+    title : str, optional
+        Figure title.
+    marks : sequence of float, optional
+        Times [s] marked on the ``z(t)`` panel.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from symswim import load_swimmer
+    >>> from symswim.plotting.style import draft
+    >>> from symswim.protocol import constant, play
+    >>> from symswim.swimmer import Physical
+    >>> ph = Physical(length=2e-5, moment=1e-12)
+    >>> p = constant(ph, field=5e-3, frequency=1.5, cos_psi=0.01, duration=0.5, sample_rate=200)
+    >>> r = play(p, load_swimmer("A").with_physical(ph))
+    >>> with tempfile.TemporaryDirectory() as tmp, draft():
+    ...     plot_playback(r, pathlib.Path(tmp) / "path.png", marks=[0.25]).exists()
+    True
+    """
     plt = pyplot()
     x = playback.x_m * 1e6
     t = playback.t_s
