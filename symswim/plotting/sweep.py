@@ -13,10 +13,22 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from . import style
+
+if TYPE_CHECKING:
+    from collections.abc import Mapping
+
+    from matplotlib.figure import Figure
+    from numpy.typing import ArrayLike
+
+    from ..sweep import ConjectureSummary
+
+    #: A sweep's rows: a :class:`pyarrow.Table` or a mapping of column names to lists.
+    Table = Any | Mapping[str, list]
 
 __all__ = ["write_atlas", "plot_speed_map", "plot_pareto", "plot_best_designs",
            "top_designs_markdown", "pareto_mask", "SUMMARY_COLUMNS", "plot_conjecture",
@@ -43,9 +55,32 @@ def _f(values):
     return np.array([math.nan if v is None else float(v) for v in values])
 
 
-def pareto_mask(x, y, *, maximise=(True, True)) -> np.ndarray:
+def pareto_mask(x: ArrayLike, y: ArrayLike, *,
+                maximise: tuple[bool, bool] = (True, True)) -> np.ndarray:
     """Points not dominated by another one (``x``, ``y`` maximised or minimised as given);
-    NaN points are never on the front."""
+    NaN points are never on the front.
+
+    Parameters
+    ----------
+    x, y : array_like (n,)
+        The two objectives.
+    maximise : (bool, bool)
+        Whether ``x`` and ``y`` are maximised (else minimised).
+
+    Returns
+    -------
+    ndarray (n,) of bool
+        True on the Pareto front.
+
+    Examples
+    --------
+    >>> pareto_mask([1, 2, 3, float("nan")], [3, 2, 1, 5]).tolist()
+    [True, True, True, False]
+    >>> pareto_mask([1, 2, 3], [1, 2, 0]).tolist()
+    [False, True, True]
+    >>> pareto_mask([1, 2, 3], [1, 2, 0], maximise=(False, True)).tolist()
+    [True, True, False]
+    """
     x = np.asarray(x, float) * (1 if maximise[0] else -1)
     y = np.asarray(y, float) * (1 if maximise[1] else -1)
     ok = np.isfinite(x) & np.isfinite(y)
@@ -61,8 +96,41 @@ def _ok_rows(c):
     return np.array([not e for e in c["error"]]) & np.isfinite(_f(c["v_ax_best"]))
 
 
-def plot_speed_map(table, path=None):
-    """Best stable ``|v_ax|`` of the helical designs over pitch x helix radius."""
+def plot_speed_map(table: Table, path: str | os.PathLike | None = None) -> Figure:
+    """Best stable ``|v_ax|`` of the helical designs over pitch x helix radius.
+
+    At each (pitch, radius) the best over the other helix parameters is shown; the best cell
+    is starred and cells without a valid design crossed.
+
+    Parameters
+    ----------
+    table : pyarrow.Table or mapping of str to list
+        Rows of a sweep (:func:`symswim.sweep.read_results`, or columns of
+        :func:`symswim.sweep.evaluate_design` rows).
+        Uses the columns ``family``, ``pitch``, ``helix_radius``, ``v_ax_best`` and
+        ``error``.
+    path : str or path-like, optional
+        Output file, written atomically (the figure is then closed in pyplot).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (also when saved).
+
+    Examples
+    --------
+    Columns of two helical rows (the values of a sweep over ``P = 2.4, 3`` at ``R = 0.7``,
+    ``L = 3``, ``a = 0.45``; a helical design takes seconds to evaluate):
+
+    >>> from matplotlib.figure import Figure
+    >>> from symswim.plotting.style import pyplot
+    >>> table = {"family": ["helix", "helix"], "pitch": [2.4, 3.0], "helix_radius": [0.7, 0.7],
+    ...          "v_ax_best": [0.0021937, 0.0023976], "error": ["", ""]}
+    >>> fig = plot_speed_map(table)
+    >>> fig.axes[0].get_legend_handles_labels()[1]
+    ['best: P = 3, R = 0.7']
+    >>> pyplot().close(fig)
+    """
     plt = style.pyplot()
     c = _cols(table)
     hel = np.array([f == "helix" for f in c["family"]]) & _ok_rows(c)
@@ -108,9 +176,38 @@ _FAMILY_COLORS = {"helix": "#2c7bb6", "cluster": "#d7191c", "mesh": "#1a9641",
                   "random": "#7f7f7f"}
 
 
-def plot_pareto(table, path=None):
+def plot_pareto(table: Table, path: str | os.PathLike | None = None) -> Figure:
     """``|v_ax|`` against the bistable share (minimised) and the step-out ``Ma`` (maximised),
-    with the Pareto fronts."""
+    with the Pareto fronts.
+
+    Parameters
+    ----------
+    table : pyarrow.Table or mapping of str to list
+        Rows of a sweep (:func:`symswim.sweep.read_results`, or columns of
+        :func:`symswim.sweep.evaluate_design` rows).
+    path : str or path-like, optional
+        Output file, written atomically (the figure is then closed in pyplot).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (also when saved).
+
+    Examples
+    --------
+    Four random mobility matrices (the cheap family; they record no step-out or bistable
+    share, so both fronts are empty):
+
+    >>> import pyarrow as pa
+    >>> from symswim.sweep import evaluate_design, expand, parse_spec
+    >>> designs = expand(parse_spec({"random": {"count": 4, "seed": 0}}))
+    >>> table = pa.Table.from_pylist([evaluate_design(d) for d in designs])
+    >>> from symswim.plotting.style import pyplot
+    >>> fig = plot_pareto(table)
+    >>> [ax.get_title() for ax in fig.axes], fig.axes[0].get_legend_handles_labels()[1]
+    (['speed vs bistability', 'speed vs step-out'], ['Pareto front (0)'])
+    >>> pyplot().close(fig)
+    """
     plt = style.pyplot()
     c = _cols(table)
     ok = _ok_rows(c)
@@ -157,9 +254,43 @@ def _design_of(c, i):
     return {k: c[k][i] for k in c}
 
 
-def plot_best_designs(table, path=None, *, n: int = 4, per_family: bool = True):
+def plot_best_designs(table: Table, path: str | os.PathLike | None = None, *, n: int = 4,
+                      per_family: bool = True) -> Figure:
     """The best designs (by ``|v_ax|``; with ``per_family`` the best of each family first)
-    drawn with their magnetisation arrows (:func:`symswim.plotting.shapes.plot_shape`)."""
+    drawn with their magnetisation arrows (:func:`symswim.plotting.shapes.plot_shape`).
+
+    Parameters
+    ----------
+    table : pyarrow.Table or mapping of str to list
+        Rows of a sweep (:func:`symswim.sweep.read_results`, or columns of
+        :func:`symswim.sweep.evaluate_design` rows).
+    path : str or path-like, optional
+        Output file, written atomically (the figure is then closed in pyplot).
+    n : int
+        Number of designs drawn (random mobility matrices have no shape and are skipped).
+    per_family : bool
+        Pick the best ``max(1, n // 2)`` of each shape family first.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (also when saved).
+
+    Examples
+    --------
+    One three-bead cluster, evaluated without the step-out and bistability records:
+
+    >>> from symswim.plotting.style import pyplot
+    >>> from symswim.sweep import evaluate_design, expand, parse_spec
+    >>> spec = parse_spec({"clusters": {"angle_deg": [120.0]}, "hydro": {"panels": 200},
+    ...                    "record": {"stepout": False, "bistable_share": False,
+    ...                               "linearity": False}})
+    >>> row = evaluate_design(expand(spec)[0])
+    >>> fig = plot_best_designs({k: [v] for k, v in row.items()})
+    >>> len(fig.axes), fig.axes[0].get_title().splitlines()[0]
+    (1, 'cluster #1: |v_ax| = 0.000314')
+    >>> pyplot().close(fig)
+    """
     from ..sweep import design_shape
     from .shapes import plot_shape
 
@@ -207,9 +338,42 @@ def _shape_text(d):
     return f"random #{d.get('random_index')}"
 
 
-def top_designs_markdown(table, *, top: int = 10) -> str:
+def top_designs_markdown(table: Table, *, top: int = 10) -> str:
     """A markdown table of the ``top`` designs by best stable ``|v_ax|`` (per family), with the
-    counts of designs and failures."""
+    counts of designs and failures.
+
+    Parameters
+    ----------
+    table : pyarrow.Table or mapping of str to list
+        Rows of a sweep (:func:`symswim.sweep.read_results`, or columns of
+        :func:`symswim.sweep.evaluate_design` rows).
+    top : int
+        Rows per family (random mobility matrices are not listed).
+
+    Returns
+    -------
+    str
+        Markdown: a heading per family, its table, and the most frequent errors.
+
+    Examples
+    --------
+    >>> from symswim.sweep import evaluate_design, expand, parse_spec
+    >>> spec = parse_spec({"clusters": {"angle_deg": [120.0, 40.0]}, "hydro": {"panels": 200},
+    ...                    "record": {"stepout": False, "bistable_share": False,
+    ...                               "linearity": False}})
+    >>> rows = [evaluate_design(d) for d in expand(spec)]   # 40 deg: the beads overlap
+    >>> md = top_designs_markdown({k: [r[k] for r in rows] for k in rows[0]})
+    >>> print(md)  # doctest: +ELLIPSIS
+    # Top designs (2 designs, 1 failed)
+    <BLANKLINE>
+    ## cluster (2 designs, 1 failed)
+    ...
+    | 1 | `...` | 3 beads, angle 120 deg, dihedral 180 deg | ... | 0.0003136 | -0.0003136 | ...
+    <BLANKLINE>
+    ## Errors (first words, counts)
+    <BLANKLINE>
+    - 1 x InputError: ...
+    """
     c = _cols(table)
     n = len(c["design_id"])
     err = sum(1 for e in c["error"] if e)
@@ -254,8 +418,30 @@ def _atomic_text(path: Path, text: str):
     atomic_write_text(path, text)
 
 
-def summary_csv(table) -> str:
-    """One line per design (sorted by ``design_id``), the :data:`SUMMARY_COLUMNS`."""
+def summary_csv(table: Table) -> str:
+    """One line per design (sorted by ``design_id``), the :data:`SUMMARY_COLUMNS`.
+
+    Parameters
+    ----------
+    table : pyarrow.Table or mapping of str to list
+        Rows of a sweep (:func:`symswim.sweep.read_results`, or columns of
+        :func:`symswim.sweep.evaluate_design` rows).
+
+    Returns
+    -------
+    str
+        CSV text with a header of the summary columns present in ``table``.
+
+    Examples
+    --------
+    >>> import pyarrow as pa
+    >>> from symswim.sweep import evaluate_design, expand, parse_spec
+    >>> designs = expand(parse_spec({"random": {"count": 4, "seed": 0}}))
+    >>> table = pa.Table.from_pylist([evaluate_design(d) for d in designs])
+    >>> lines = summary_csv(table).splitlines()
+    >>> len(lines), lines[0].split(",")[:3]
+    (5, ['design_id', 'family', 'pitch'])
+    """
     import csv
     import io
 
@@ -269,10 +455,39 @@ def summary_csv(table) -> str:
     return buf.getvalue()
 
 
-def plot_conjecture(table, path=None):
+def plot_conjecture(table: Table, path: str | os.PathLike | None = None) -> Figure:
     """Histograms over the rows with the conjecture's quantities: ``min |cos psi|`` over the
     magnetisations attaining ``v_ax*`` (0: psi = pi/2 possible), relative to its amplitude
-    on the circle, and the deviation of ``v_ax(Ma)`` from a line at psi = pi/2."""
+    on the circle, and the deviation of ``v_ax(Ma)`` from a line at psi = pi/2.
+
+    Parameters
+    ----------
+    table : pyarrow.Table or mapping of str to list
+        Rows of a sweep (:func:`symswim.sweep.read_results`, or columns of
+        :func:`symswim.sweep.evaluate_design` rows).
+        Rows with the columns ``attained``, ``min_abs_cos_psi``, ``cos_psi_amplitude``
+        and ``linear_dev`` (random mobility matrices or shapes with the optimal
+        magnetisation).
+    path : str or path-like, optional
+        Output file, written atomically (the figure is then closed in pyplot).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (also when saved).
+
+    Examples
+    --------
+    >>> import pyarrow as pa
+    >>> from symswim.sweep import evaluate_design, expand, parse_spec
+    >>> designs = expand(parse_spec({"random": {"count": 4, "seed": 0}}))
+    >>> table = pa.Table.from_pylist([evaluate_design(d) for d in designs])
+    >>> from symswim.plotting.style import pyplot
+    >>> fig = plot_conjecture(table)
+    >>> [ax.get_ylabel() for ax in fig.axes]
+    ['density', 'density']
+    >>> pyplot().close(fig)
+    """
     plt = style.pyplot()
     c = _cols(table)
     sel = np.array([bool(a) and not e for a, e in zip(c["attained"], c["error"])])
@@ -316,8 +531,37 @@ def _q(v):
     return str(v) if isinstance(v, int) else f"{v:.3g}"
 
 
-def conjecture_markdown(summary, *, title="The paper's conjecture") -> str:
-    """Markdown of a :class:`symswim.sweep.ConjectureSummary`."""
+def conjecture_markdown(summary: ConjectureSummary, *,
+                        title: str = "The paper's conjecture") -> str:
+    """Markdown of a :class:`symswim.sweep.ConjectureSummary`.
+
+    Parameters
+    ----------
+    summary : ConjectureSummary
+        From :func:`symswim.sweep.conjecture_summary`.
+    title : str
+        The heading.
+
+    Returns
+    -------
+    str
+        The verdict on both parts, and the largest counter-examples of part 1 if any.
+
+    Examples
+    --------
+    >>> import pyarrow as pa
+    >>> from symswim.sweep import evaluate_design, expand, parse_spec
+    >>> designs = expand(parse_spec({"random": {"count": 4, "seed": 0}}))
+    >>> table = pa.Table.from_pylist([evaluate_design(d) for d in designs])
+    >>> from symswim.sweep import conjecture_summary
+    >>> lines = conjecture_markdown(conjecture_summary(table)).splitlines()
+    >>> lines[0]
+    "# The paper's conjecture"
+    >>> lines[4]  # doctest: +ELLIPSIS
+    '- rows tested: 4; the bound v_ax* = f(n*) is reached by ... for 4 (0 not: premise void)'
+    >>> lines[5]  # doctest: +ELLIPSIS
+    '- part 1 (psi = pi/2 possible at the optimum, min |cos psi| <= 1e-9): **4 of 4** hold; ...'
+    """
     s = summary
     att = s.n - s.not_attained
     lines = [f"# {title}", "",
@@ -360,10 +604,42 @@ def conjecture_markdown(summary, *, title="The paper's conjecture") -> str:
     return "\n".join(lines)
 
 
-def write_conjecture(table, summary, out, *, name="conjecture") -> list:
+def write_conjecture(table: Table, summary: ConjectureSummary, out: str | os.PathLike, *,
+                     name: str = "conjecture") -> list[Path]:
     """``{name}.md`` and ``{name}.png`` for the rows of ``table`` with the conjecture's
     quantities (random mobility matrices or shapes with the optimal magnetisation) and their
-    computed verdict ``summary`` (:func:`symswim.sweep.conjecture_summary`)."""
+    computed verdict ``summary`` (:func:`symswim.sweep.conjecture_summary`).
+
+    Parameters
+    ----------
+    table : pyarrow.Table or mapping of str to list
+        Rows of a sweep (:func:`symswim.sweep.read_results`, or columns of
+        :func:`symswim.sweep.evaluate_design` rows).
+    summary : ConjectureSummary
+        The verdict over the same rows.
+    out : str or path-like
+        Folder (created if missing); the files are written atomically.
+    name : str
+        Stem of both files.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The markdown file and the figure.
+
+    Examples
+    --------
+    >>> import pyarrow as pa
+    >>> from symswim.sweep import evaluate_design, expand, parse_spec
+    >>> designs = expand(parse_spec({"random": {"count": 4, "seed": 0}}))
+    >>> table = pa.Table.from_pylist([evaluate_design(d) for d in designs])
+    >>> import tempfile
+    >>> from symswim.plotting.style import draft
+    >>> from symswim.sweep import conjecture_summary
+    >>> with tempfile.TemporaryDirectory() as tmp, draft():
+    ...     [p.name for p in write_conjecture(table, conjecture_summary(table), tmp)]
+    ['conjecture.md', 'conjecture.png']
+    """
     out = Path(out)
     _atomic_text(out / f"{name}.md", conjecture_markdown(summary))
     fig = plot_conjecture(table, out / f"{name}.png")
@@ -371,10 +647,48 @@ def write_conjecture(table, summary, out, *, name="conjecture") -> list:
     return [out / f"{name}.md", out / f"{name}.png"]
 
 
-def write_atlas(table, out, *, top: int = 10, summary=None) -> list:
+def write_atlas(table: Table, out: str | os.PathLike, *, top: int = 10,
+                summary: ConjectureSummary | None = None) -> list[Path]:
     """Every atlas file into the folder ``out``; returns their paths. ``summary``: the
     conjecture's verdict over the rows (:func:`symswim.sweep.conjecture_summary`), written
-    when given."""
+    when given.
+
+    The three figures and ``top_designs.md`` are written only if some row has a shape
+    (a family other than ``random``); ``summary.csv`` always.
+
+    Parameters
+    ----------
+    table : pyarrow.Table or mapping of str to list
+        Rows of a sweep (:func:`symswim.sweep.read_results`, or columns of
+        :func:`symswim.sweep.evaluate_design` rows).
+    out : str or path-like
+        Folder (created if missing).
+    top : int
+        Rows per family in ``top_designs.md``.
+    summary : ConjectureSummary, optional
+        Also write ``conjecture.md`` and ``conjecture.png``.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written.
+
+    Examples
+    --------
+    A sweep of random mobility matrices only: no shapes to map, the conjecture's files and
+    the summary:
+
+    >>> import pyarrow as pa
+    >>> from symswim.sweep import evaluate_design, expand, parse_spec
+    >>> designs = expand(parse_spec({"random": {"count": 4, "seed": 0}}))
+    >>> table = pa.Table.from_pylist([evaluate_design(d) for d in designs])
+    >>> import tempfile
+    >>> from symswim.plotting.style import draft
+    >>> from symswim.sweep import conjecture_summary
+    >>> with tempfile.TemporaryDirectory() as tmp, draft():
+    ...     [p.name for p in write_atlas(table, tmp, summary=conjecture_summary(table))]
+    ['conjecture.md', 'conjecture.png', 'summary.csv']
+    """
     out = Path(out)
     files = []
     c = _cols(table)
