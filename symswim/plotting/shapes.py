@@ -3,10 +3,20 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from . import style
+
+if TYPE_CHECKING:
+    from os import PathLike
+
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+    from numpy.typing import ArrayLike
+
+    from ..hydro import DesignSweep
 
 __all__ = ["plot_shape", "plot_design_sweep", "plot_angle_sweep"]
 
@@ -32,8 +42,10 @@ def _shape_and_m(obj):
     raise InputError("plot_shape needs a Swimmer, a geometry mapping or a shape")
 
 
-def plot_shape(obj, path=None, *, magnetisation=None, panels: int = 1500, ax=None,
-               title: str | None = None, elev: float = 20.0, azim: float = -60.0):
+def plot_shape(obj: Any, path: str | PathLike | None = None, *,
+               magnetisation: ArrayLike | None = None, panels: int = 1500,
+               ax: Axes | None = None, title: str | None = None, elev: float = 20.0,
+               azim: float = -60.0) -> Figure:
     """Draw the body of a swimmer, a ``[geometry]`` mapping or a shape, with the magnetisation
     as an arrow from the volume centroid (body frame, the appendix's axes).
 
@@ -48,10 +60,46 @@ def plot_shape(obj, path=None, *, magnetisation=None, panels: int = 1500, ax=Non
         Overrides the swimmer's magnetisation (a swimmer's own is used by default).
     panels : int
         Approximate number of surface panels drawn.
+    ax : 3-D matplotlib Axes, optional
+        Draw into these axes instead of a new figure.
+    title : str, optional
+        Axes title (default ``"swimmer NAME"`` for a swimmer).
+    elev, azim : float
+        Viewpoint, in degrees.
 
     Returns
     -------
     matplotlib Figure
+        The figure drawn into (also when saved; saving closes it in pyplot).
+
+    Raises
+    ------
+    InputError
+        A swimmer without a ``[geometry]`` table, or an object of another kind.
+
+    Examples
+    --------
+    Swimmer A's helix (its file carries the geometry) with its magnetisation:
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.plotting.style import pyplot
+    >>> fig = plot_shape(load_swimmer("A"), panels=300)
+    >>> fig.axes[0].get_title(), fig.axes[0].get_zlabel()
+    ('swimmer A', '$z$ (helix axis)')
+    >>> pyplot().close(fig)
+
+    A geometry table drawn into existing 3-D axes:
+
+    >>> from matplotlib.figure import Figure
+    >>> fig = Figure()
+    >>> ax = fig.add_subplot(projection="3d")
+    >>> plot_shape({"kind": "sphere", "radius": 1.0}, ax=ax, magnetisation=[0, 0, 1],
+    ...            panels=100, title="a sphere") is fig
+    True
+    >>> plot_shape(3)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: plot_shape needs a Swimmer, a geometry mapping or a shape
     """
     plt = style.pyplot()
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
@@ -103,10 +151,51 @@ def plot_shape(obj, path=None, *, magnetisation=None, panels: int = 1500, ax=Non
     return fig
 
 
-def plot_design_sweep(sweep, path=None, *, reference=None):
+def plot_design_sweep(sweep: DesignSweep, path: str | PathLike | None = None, *,
+                      reference: tuple[float, float, str] | None = None) -> Figure:
     """Map of the speed bound ``f(n*)`` of a :class:`~symswim.hydro.DesignSweep` over
     (pitch, helix radius), the best design starred; ``reference`` = ``(pitch, radius, label)``
-    marks a given design (e.g. swimmer A)."""
+    marks a given design (e.g. swimmer A).
+
+    Parameters
+    ----------
+    sweep : DesignSweep
+        From :func:`symswim.hydro.design_sweep` (NaN speeds are crossed: the rod touches
+        itself).
+    path : str or path-like, optional
+        Also save the figure there (atomically; this closes it in pyplot).
+    reference : (pitch, helix radius, label), optional
+        A design marked by a white disc.
+
+    Returns
+    -------
+    matplotlib Figure
+        The figure (with its colour bar).
+
+    Examples
+    --------
+    A :class:`~symswim.hydro.DesignSweep` holding the values that ``design_sweep`` returns
+    for A's volume and section radius at pitches 0.5 and 1.3789 and helix radii 0.6 and
+    0.7158 (250 panels; at pitch 0.5 the rod touches itself); the sweep itself takes
+    seconds:
+
+    >>> import numpy as np
+    >>> from symswim.hydro import DesignSweep
+    >>> from symswim.plotting.style import pyplot
+    >>> nan = float("nan")
+    >>> sweep = DesignSweep(success=True, message="", pitch=np.array([0.5, 1.3789]),
+    ...                     helix_radius=np.array([0.6, 0.7158]),
+    ...                     arc_length=np.full((2, 2), 7.0566),
+    ...                     speed=np.array([[nan, 0.001086], [nan, 0.000961]]),
+    ...                     n_star=np.array([[[nan] * 3, [-0.022562, -0.021638, 0.999511]],
+    ...                                      [[nan] * 3, [-0.185217, -0.002398, 0.982695]]]),
+    ...                     error_estimate=np.array([[nan, 0.002291], [nan, 0.002099]]),
+    ...                     volume=2.634, section_radius=0.3343, stats={})
+    >>> fig = plot_design_sweep(sweep, reference=(1.3789, 0.7158, "swimmer A"))
+    >>> len(fig.axes), fig.axes[0].get_legend_handles_labels()[1]
+    (2, ['rod touches itself', 'best: f(n*) = 0.0011', 'swimmer A'])
+    >>> pyplot().close(fig)
+    """
     plt = style.pyplot()
     fig, ax = plt.subplots(figsize=(6.0, 4.6))
     P, R = np.meshgrid(sweep.pitch, sweep.helix_radius)
@@ -136,8 +225,48 @@ def plot_design_sweep(sweep, path=None, *, reference=None):
     return fig
 
 
-def plot_angle_sweep(angles, speeds, path=None, *, mark=None):
-    """Speed bound ``f(n*)`` of the three-bead cluster against its vertex angle [deg]."""
+def plot_angle_sweep(angles: ArrayLike, speeds: ArrayLike,
+                     path: str | PathLike | None = None, *,
+                     mark: float | None = None) -> Figure:
+    """Speed bound ``f(n*)`` of the three-bead cluster against its vertex angle [deg].
+
+    Parameters
+    ----------
+    angles : array_like (n,)
+        Vertex angles [deg].
+    speeds : array_like (n,)
+        ``f(n*)`` at each angle (:func:`symswim.bound.speed_bound` of the cluster's
+        mobility), in units ``m B / (eta R_b^2)``.
+    path : str or path-like, optional
+        Also save the figure there (atomically; this closes it in pyplot).
+    mark : float, optional
+        A reference angle (Morozov et al.'s optimum) drawn dashed.
+
+    Returns
+    -------
+    matplotlib Figure
+        The figure; the grid maximum is drawn dotted.
+
+    Examples
+    --------
+    Two angles on a coarse surface mesh (200 panels):
+
+    >>> from symswim import hydro
+    >>> from symswim.bound import speed_bound
+    >>> from symswim.plotting.style import pyplot
+    >>> from symswim.shapes import Beads
+    >>> angles = [90.0, 120.0]
+    >>> speeds = []
+    >>> for a in angles:
+    ...     _, M12, M22 = hydro.resistance(Beads.three_bead(a, 1.0), panels=200).mobility()
+    ...     speeds.append(abs(speed_bound(M12, M22).f))
+    >>> [round(f * 1e4, 3) for f in speeds]
+    [2.019, 3.136]
+    >>> fig = plot_angle_sweep(angles, speeds, mark=122.7)
+    >>> fig.axes[0].get_legend_handles_labels()[1]
+    ['grid maximum 120.0°', 'Morozov et al. 122.7°']
+    >>> pyplot().close(fig)
+    """
     plt = style.pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 3.8))
     ax.plot(angles, speeds, "o-", color=style.COLORS["hopf"], ms=4)
