@@ -278,17 +278,19 @@ def plot_best_designs(table: Table, path: str | os.PathLike | None = None, *, n:
 
     Examples
     --------
-    One three-bead cluster, evaluated without the step-out and bistability records:
+    One three-bead cluster: the columns the figure reads, with the values
+    :func:`symswim.sweep.evaluate_design` records for a 120 deg cluster (200 panels; the
+    evaluation itself takes about a second):
 
     >>> from symswim.plotting.style import pyplot
-    >>> from symswim.sweep import evaluate_design, expand, parse_spec
-    >>> spec = parse_spec({"clusters": {"angle_deg": [120.0]}, "hydro": {"panels": 200},
-    ...                    "record": {"stepout": False, "bistable_share": False,
-    ...                               "linearity": False}})
-    >>> row = evaluate_design(expand(spec)[0])
-    >>> fig = plot_best_designs({k: [v] for k, v in row.items()})
-    >>> len(fig.axes), fig.axes[0].get_title().splitlines()[0]
-    (1, 'cluster #1: |v_ax| = 0.000314')
+    >>> table = {"family": ["cluster"], "error": [""], "beads": [3], "angle_deg": [120.0],
+    ...          "dihedral_deg": [180.0], "bead_radius": [1.0],
+    ...          "magnetisation": [[-0.017498, -0.842305, 0.538716]],
+    ...          "v_ax_best": [-0.00031356], "Ma_best": [0.0078132],
+    ...          "cos_psi_best": [-1.3247e-08]}
+    >>> fig = plot_best_designs(table)
+    >>> len(fig.axes), fig.axes[0].get_title().splitlines()
+    (1, ['cluster #1: |v_ax| = 0.000314', 'Ma = 0.00781, cos psi = -1.3e-08'])
     >>> pyplot().close(fig)
     """
     from ..sweep import design_shape
@@ -357,22 +359,34 @@ def top_designs_markdown(table: Table, *, top: int = 10) -> str:
 
     Examples
     --------
-    >>> from symswim.sweep import evaluate_design, expand, parse_spec
-    >>> spec = parse_spec({"clusters": {"angle_deg": [120.0, 40.0]}, "hydro": {"panels": 200},
-    ...                    "record": {"stepout": False, "bistable_share": False,
-    ...                               "linearity": False}})
-    >>> rows = [evaluate_design(d) for d in expand(spec)]   # 40 deg: the beads overlap
-    >>> md = top_designs_markdown({k: [r[k] for r in rows] for k in rows[0]})
-    >>> print(md)  # doctest: +ELLIPSIS
+    The rows :func:`symswim.sweep.evaluate_design` records for three-bead clusters at 120 deg
+    and at 40 deg (whose beads overlap: an error row), the columns the table reads:
+
+    >>> rows = [{"design_id": "8753ac437729b71a", "family": "cluster", "beads": 3,
+    ...          "angle_deg": 120.0, "dihedral_deg": 180.0,
+    ...          "magnetisation": [-0.017498, -0.842305, 0.538716],
+    ...          "bound_v_ax": 0.00031356, "v_ax_best": -0.00031356, "Ma_best": 0.0078132,
+    ...          "cos_psi_best": -1.3247e-08, "margin_achieved": 2.6225e-06,
+    ...          "Ma_stepout": None, "bistable": True, "bistable_share": None,
+    ...          "drag_error": 0.0060789, "error": ""},
+    ...         {"design_id": "53e37de45643c359", "family": "cluster", "beads": 3,
+    ...          "angle_deg": 40.0, "dihedral_deg": 180.0, "v_ax_best": None,
+    ...          "error": "InputError: the three-bead vertex angle must lie in [60, 180] "
+    ...                   "degrees (below 60 the outer beads overlap), got 40"}]
+    >>> table = {k: [r.get(k) for r in rows] for k in rows[0]}
+    >>> print(top_designs_markdown(table))  # doctest: +ELLIPSIS
     # Top designs (2 designs, 1 failed)
     <BLANKLINE>
     ## cluster (2 designs, 1 failed)
-    ...
-    | 1 | `...` | 3 beads, angle 120 deg, dihedral 180 deg | ... | 0.0003136 | -0.0003136 | ...
+    <BLANKLINE>
+    | # | design_id | shape | magnetisation | bound f(n*) | v_ax | Ma | cos psi | ...
+    |---|---|---|---|---|---|---|---|---|---|---|---|---|
+    | 1 | `8753ac437729b71a` | 3 beads, angle 120 deg, dihedral 180 deg | (-0.017, -0.842, ...
     <BLANKLINE>
     ## Errors (first words, counts)
     <BLANKLINE>
-    - 1 x InputError: ...
+    - 1 x InputError: the three-bead vertex angle must lie
+    <BLANKLINE>
     """
     c = _cols(table)
     n = len(c["design_id"])
