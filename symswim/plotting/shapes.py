@@ -249,19 +249,13 @@ def plot_angle_sweep(angles: ArrayLike, speeds: ArrayLike,
 
     Examples
     --------
-    Two angles on a coarse surface mesh (200 panels):
+    The speed bounds of three touching beads at 90, 120 and 150 deg, as
+    ``abs(speed_bound(M12, M22).f)`` of ``hydro.resistance(Beads.three_bead(angle, 1.0),
+    panels=200).mobility()`` gives them (about 0.3 s each; ``bench/bench_hydro.py angle``
+    runs the full sweep):
 
-    >>> from symswim import hydro
-    >>> from symswim.bound import speed_bound
     >>> from symswim.plotting.style import pyplot
-    >>> from symswim.shapes import Beads
-    >>> angles = [90.0, 120.0]
-    >>> speeds = []
-    >>> for a in angles:
-    ...     _, M12, M22 = hydro.resistance(Beads.three_bead(a, 1.0), panels=200).mobility()
-    ...     speeds.append(abs(speed_bound(M12, M22).f))
-    >>> [round(f * 1e4, 3) for f in speeds]
-    [2.019, 3.136]
+    >>> angles, speeds = [90.0, 120.0, 150.0], [2.0190e-4, 3.1356e-4, 2.3124e-4]
     >>> fig = plot_angle_sweep(angles, speeds, mark=122.7)
     >>> fig.axes[0].get_legend_handles_labels()[1]
     ['grid maximum 120.0°', 'Morozov et al. 122.7°']
