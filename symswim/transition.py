@@ -134,6 +134,17 @@ class Endpoints:
     equilibria : EquilibriumSet
     to : str
         ``"faster"`` (target has the larger ``|v_ax|``) or ``"slower"``.
+
+    Examples
+    --------
+    Built by :func:`endpoints`; swimmer A at its bistable point:
+
+    >>> from symswim import load_swimmer
+    >>> e = endpoints(load_swimmer("A"), Ma=0.015, cos_psi=0.01)
+    >>> e.to, e.source_index, e.target_index, e.equilibria.stable_count
+    ('faster', 0, 1, 2)
+    >>> round(e.source.v_ax * 1e4, 4), round(e.target.v_ax * 1e4, 4)
+    (1.4205, 4.1756)
     """
 
     Ma: float
@@ -149,7 +160,35 @@ class Endpoints:
 def endpoints(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = "faster") -> Endpoints:
     """The two stable equilibria at ``(Ma, cos_psi)``; ``to`` picks the target by ``|v_ax|``.
 
-    Raises :class:`InputError` unless there are exactly two stable equilibria."""
+    Parameters
+    ----------
+    swimmer : Swimmer
+    Ma, cos_psi : float
+        The operating point (both ends of a transition).
+    to : {"faster", "slower"}
+        The target: the stable equilibrium with the larger (smaller) ``|v_ax|``.
+
+    Returns
+    -------
+    Endpoints
+
+    Raises
+    ------
+    InputError
+        ``to`` is neither, or there are not exactly two stable equilibria.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01, to="slower")
+    >>> e.target_index, abs(e.target.v_ax) < abs(e.source.v_ax)
+    (0, True)
+    >>> endpoints(load_swimmer("B"), Ma=0.015, cos_psi=0.01)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: a transition needs a bistable point: 1 stable equilibria at Ma = 0.015, cos psi = 0.01
+    """
     from .equilibria import solve
 
     if to not in ("faster", "slower"):
@@ -171,7 +210,30 @@ def _hat(v):
 
 def stability_matrix(swimmer: Swimmer, eq) -> np.ndarray:
     """``A = P [B]x - Ma [e3]x`` of equilibrium ``eq``: ``d delta/dt = A delta`` for
-    ``Q = (I + [delta]x) Q*`` (body components)."""
+    ``Q = (I + [delta]x) Q*`` (body components).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    eq : Equilibrium
+        A relative equilibrium of ``swimmer`` (its ``B``, ``e3`` and ``Ma``).
+
+    Returns
+    -------
+    ndarray (3, 3)
+
+    Examples
+    --------
+    Its eigenvalues are the equilibrium's:
+
+    >>> import numpy as np
+    >>> from symswim import load_swimmer, solve
+    >>> A = load_swimmer("A")
+    >>> eq = solve(A, 0.015, 0.01).stable[1]
+    >>> lam = np.sort(np.linalg.eigvals(stability_matrix(A, eq)))
+    >>> bool(np.allclose(lam, np.sort(eq.eigenvalues))), lam.real.round(5).tolist()
+    (True, [-0.02973, -0.01805, -0.00344])
+    """
     P = np.asarray(swimmer.P, dtype=float)
     return P @ _hat(eq.B) - eq.Ma * _hat(eq.e3)
 
@@ -196,6 +258,19 @@ class Certificate:
     Qstar : ndarray (3, 3)
     q_star : ndarray (4,)
     n_samples : int
+
+    Examples
+    --------
+    Built by :func:`basin_certificate`:
+
+    >>> import math
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> cert = basin_certificate(A, endpoints(A, Ma=0.015, cos_psi=0.01).target)
+    >>> cert.S.shape, float(round(cert.rho / cert.rho_certified, 12)), cert.n_samples
+    ((3, 3), 0.5, 4800)
+    >>> round(math.degrees(cert.max_angle), 3)
+    45.0
     """
 
     S: np.ndarray
@@ -242,7 +317,41 @@ def basin_certificate(swimmer: Swimmer, eq, *, n_dirs: int = 400, n_levels: int 
                       max_angle: float = math.pi / 2, margin: float = 0.5) -> Certificate:
     """Largest ellipsoidal level set of ``V = delta^T S delta`` on which the sampled nonlinear
     ``dV/dt`` is negative (``n_dirs`` directions on ``n_levels`` nested shells), scaled by
-    ``margin``. ``eq`` is a stable :class:`~symswim.equilibria.Equilibrium`."""
+    ``margin``. ``eq`` is a stable :class:`~symswim.equilibria.Equilibrium`.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    eq : Equilibrium
+        A stable equilibrium of ``swimmer``.
+    n_dirs, n_levels : int
+        Sampled directions (a Fibonacci sphere) and nested shells.
+    max_angle : float
+        Bound (rad) on the rotation from ``Q*`` inside the region.
+    margin : float
+        The level returned is ``margin`` times the largest one that passed.
+
+    Returns
+    -------
+    Certificate
+
+    Raises
+    ------
+    SolverError
+        No level passes (the equilibrium is not stable).
+
+    Examples
+    --------
+    The target's orientation lies inside, the source's does not:
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
+    >>> cert = basin_certificate(A, e.target, n_dirs=100, n_levels=6)
+    >>> inside = in_certified_region(cert, e.target.quaternion)
+    >>> inside, in_certified_region(cert, e.source.quaternion)
+    (True, False)
+    """
     A = stability_matrix(swimmer, eq)
     S = _lyapunov(A)
     Qs = np.asarray(eq.rotation, dtype=float)
