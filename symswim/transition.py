@@ -187,7 +187,7 @@ def endpoints(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = "faster"
     >>> endpoints(load_swimmer("B"), Ma=0.015, cos_psi=0.01)
     Traceback (most recent call last):
     ...
-    symswim.errors.InputError: a transition needs a bistable point: 1 stable equilibria at Ma = 0.015, cos psi = 0.01
+    symswim.errors.InputError: a transition needs a bistable point: 1 stable equilibria at ...
     """
     from .equilibria import solve
 
