@@ -418,6 +418,20 @@ class Verification:
         Axial velocities (units ``m B/(eta l^2)``); ``v_ax_final`` of the equilibrium reached
         (NaN if unconverged).
     message : str
+
+    Examples
+    --------
+    Returned by :func:`verify`; a jump to ``cos psi = 1`` held for 40 lands:
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
+    >>> v = verify(A, baseline_control("jump", 40.0, Ma=0.015, cos_psi=0.01, Ma_bounds=(0.0, 0.03),
+    ...                                 cos_psi_bounds=(-1.0, 1.0), side=1), e)
+    >>> v.verified, v.label, v.message, v.v_ax_final == v.v_ax_target
+    (True, 1, 'settled on the target', True)
+    >>> v.distance.round(4).tolist()
+    [1.0676, 0.0]
     """
 
     verified: bool
@@ -448,7 +462,42 @@ def verify(swimmer: Swimmer, control, ends: Endpoints, *, hold: float | None = N
            q0=None, rtol: float = 1e-8, atol: float = 1e-10, tol: float = 1e-2) -> Verification:
     """Integrate ``control`` (a :class:`~symswim.dynamics.PiecewiseConstant` on ``[0, T]``)
     from the source (or ``q0``), hold ``(Ma0, cos psi0)`` for ``hold`` (default 12 time
-    constants of the slowest stable eigenvalue), classify the end state."""
+    constants of the slowest stable eigenvalue), classify the end state.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+        The swimmer simulated (may differ from the one ``ends`` was computed for).
+    control : PiecewiseConstant
+        On ``[0, T]``.
+    ends : Endpoints
+    q0 : array_like (4,), optional
+        Start orientation (default the source equilibrium).
+    hold : float, optional
+        Hold after ``T``.
+    rtol, atol : float
+        Integrator tolerances.
+    tol : float
+        Classification tolerance (sign-free quaternion distance).
+
+    Returns
+    -------
+    Verification
+
+    Examples
+    --------
+    A 20-long jump is too short: the swimmer falls back to the source.
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
+    >>> from symswim.dynamics import PiecewiseConstant
+    >>> v = verify(A, PiecewiseConstant([0.0, 20.0], [0.015], [1.0]), e)
+    >>> v.verified, v.label, v.message
+    (False, 0, 'settled on the source')
+    >>> round(v.t_end, 1)
+    5872.3
+    """
     res = _simulate_batch(swimmer, [control], ends, hold=hold, q0=q0, rtol=rtol, atol=atol,
                           tol=tol)
     return res[0]
@@ -505,7 +554,43 @@ def baseline_control(kind: str, duration: float, *, Ma: float, cos_psi: float,
 
     ``side`` is ``+1`` (towards the upper ``cos psi`` bound) or ``-1`` (lower bound). Ramps are
     resolved with ``pieces`` constant pieces (midpoint values); ``low-Ma`` and ``combined`` go
-    down to the lower ``Ma`` bound."""
+    down to the lower ``Ma`` bound.
+
+    Parameters
+    ----------
+    kind : {"fold", "low-Ma", "combined", "jump"}
+        One of :data:`BASELINES` (else ``InputError``).
+    duration : float
+    Ma, cos_psi : float
+        The operating point (start and end of the path).
+    Ma_bounds, cos_psi_bounds : (lo, hi)
+        The control box.
+    side : {1, -1}
+    pieces : int
+        Constant pieces of the ramps (a jump has one).
+
+    Returns
+    -------
+    PiecewiseConstant
+
+    Examples
+    --------
+    The combined path in four legs, on 8 pieces:
+
+    >>> c = baseline_control("combined", 100.0, Ma=0.015, cos_psi=0.01, Ma_bounds=(0.0, 0.03),
+    ...                      cos_psi_bounds=(-1.0, 1.0), side=-1, pieces=8)
+    >>> c.t.tolist()
+    [0.0, 12.5, 25.0, 37.5, 50.0, 62.5, 75.0, 87.5, 100.0]
+    >>> c.Ma.round(5).tolist()
+    [0.01125, 0.00375, 0.0, 0.0, 0.00375, 0.01125, 0.015, 0.015]
+    >>> c.cos_psi.round(4).tolist()
+    [0.01, 0.01, -0.2425, -0.7475, -1.0, -1.0, -0.7475, -0.2425]
+    >>> baseline_control("zigzag", 1.0, Ma=0.015, cos_psi=0.01, Ma_bounds=(0.0, 0.03),
+    ...                  cos_psi_bounds=(-1.0, 1.0), side=1)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: unknown baseline 'zigzag'; choose from fold, low-Ma, combined, jump
+    """
     from .dynamics import PiecewiseConstant
 
     (mlo, _), (clo, chi) = Ma_bounds, cos_psi_bounds
@@ -551,6 +636,20 @@ class BaselineResult:
     verification : Verification or None
     n_simulations : int
     message : str
+
+    Examples
+    --------
+    From :func:`baseline_min_duration`; no jump shorter than 5 lands:
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
+    >>> r = baseline_min_duration(A, e, "jump", Ma_bounds=(0.0, 0.03), cos_psi_bounds=(-1.0, 1.0),
+    ...                           max_duration=5.0, n_scan=2)
+    >>> r.success, r.T, r.side, r.control is None, r.n_simulations
+    (False, nan, 0, True, 4)
+    >>> r.message
+    'jump: no duration <= 5 lands on the target'
     """
 
     kind: str
@@ -568,7 +667,39 @@ def baseline_min_duration(swimmer: Swimmer, ends: Endpoints, kind: str, *, Ma_bo
                           rtol: float = 1e-2, hold: float | None = None) -> BaselineResult:
     """Shortest duration for which baseline ``kind`` lands on the target: a geometric scan of
     ``n_scan`` durations up to ``max_duration`` finds the first landing one, then bisection
-    (simulation each time) refines it to relative accuracy ``rtol``."""
+    (simulation each time) refines it to relative accuracy ``rtol``.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    ends : Endpoints
+    kind : str
+        One of :data:`BASELINES`.
+    Ma_bounds, cos_psi_bounds : (lo, hi)
+    max_duration : float
+    n_scan : int
+        Durations of the scan, geometric from ``max_duration / 100``.
+    rtol : float
+        Relative accuracy of the bisection.
+    hold : float, optional
+        Hold of each verification (:func:`verify`).
+
+    Returns
+    -------
+    BaselineResult
+
+    Examples
+    --------
+    A coarse search (3 scan points, 10 %):
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
+    >>> r = baseline_min_duration(A, e, "jump", Ma_bounds=(0.0, 0.03), cos_psi_bounds=(-1.0, 1.0),
+    ...                           max_duration=60.0, n_scan=3, rtol=0.1)
+    >>> r.success, round(r.T, 2), r.side, r.verification.verified, r.n_simulations
+    (True, 36.38, 1, True, 11)
+    """
     best = None
     nsim = 0
     grid = max_duration * np.geomspace(1e-2, 1.0, n_scan)
@@ -609,7 +740,36 @@ def baseline_min_duration(swimmer: Swimmer, ends: Endpoints, kind: str, *, Ma_bo
 def baselines(swimmer: Swimmer, ends: Endpoints, *, Ma_bounds, cos_psi_bounds,
               max_duration: float | None = None, kinds=BASELINES, **kw) -> dict:
     """:func:`baseline_min_duration` for each of ``kinds``; ``{kind: BaselineResult}``.
-    ``max_duration`` defaults to 40 time constants of the slowest stable eigenvalue."""
+    ``max_duration`` defaults to 40 time constants of the slowest stable eigenvalue.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    ends : Endpoints
+    Ma_bounds, cos_psi_bounds : (lo, hi)
+    max_duration : float, optional
+    kinds : sequence of str
+        Default all of :data:`BASELINES`.
+    **kw
+        ``n_scan``, ``rtol``, ``hold`` of :func:`baseline_min_duration`.
+
+    Returns
+    -------
+    dict of str to BaselineResult
+
+    Examples
+    --------
+    With too short a ``max_duration`` (cheap: 4 simulations), no jump lands; see
+    :func:`baseline_min_duration` for a landing one:
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
+    >>> res = baselines(A, e, Ma_bounds=(0.0, 0.03), cos_psi_bounds=(-1.0, 1.0), kinds=("jump",),
+    ...                 max_duration=5.0, n_scan=2)
+    >>> {k: (r.success, r.n_simulations) for k, r in res.items()}
+    {'jump': (False, 4)}
+    """
     if max_duration is None:
         max_duration = _hold_time(ends) / 12.0 * 40.0
     return {k: baseline_min_duration(swimmer, ends, k, Ma_bounds=Ma_bounds,
@@ -1218,7 +1378,29 @@ def _region_function(cert: Certificate):
 
 def in_certified_region(cert: Certificate, q, *, fraction: float = 1.0):
     """Whether ``q`` (either sign; shape ``(4,)`` or ``(n, 4)``) lies in
-    ``{V <= fraction rho}`` of ``cert`` and within its angle bound (bool or bool array)."""
+    ``{V <= fraction rho}`` of ``cert`` and within its angle bound (bool or bool array).
+
+    Parameters
+    ----------
+    cert : Certificate
+    q : array_like (4,) or (n, 4)
+    fraction : float
+        Of the certificate's level ``rho``.
+
+    Returns
+    -------
+    bool or ndarray of bool
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
+    >>> cert = basin_certificate(A, e.target)
+    >>> q = e.target.quaternion
+    >>> in_certified_region(cert, -q), in_certified_region(cert, [q, e.source.quaternion]).tolist()
+    (True, [True, False])
+    """
     q = np.asarray(q, dtype=float)
     Q = np.atleast_2d(q)
     V, c = (np.asarray(x, dtype=float).reshape(-1)
@@ -1947,7 +2129,37 @@ def perturbed_swimmers(swimmer: Swimmer, n: int, *, rel: float = 0.03,
     perpendicular to it.
 
     ``bistable_at = (Ma, cos_psi)``: draw until ``n`` swimmers bistable there are found (for
-    the scenarios of a robust design; at most ``20 n`` draws)."""
+    the scenarios of a robust design; at most ``20 n`` draws).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    n : int
+    rel : float
+        Relative standard deviation of the drag entries.
+    angle_deg : float
+        Rotation of the magnetisation.
+    seed : int, SeedSequence or None
+    bistable_at : (Ma, cos_psi), optional
+
+    Returns
+    -------
+    list of Swimmer
+        Fewer than ``n`` if ``bistable_at`` is given and the draws ran out.
+
+    Examples
+    --------
+    >>> import math
+    >>> import numpy as np
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> sws = perturbed_swimmers(A, 2, seed=1, bistable_at=(0.015, 0.01))
+    >>> len(sws), [endpoints(s, Ma=0.015, cos_psi=0.01).equilibria.stable_count for s in sws]
+    (2, [2, 2])
+    >>> m = perturbed_swimmers(A, 1, seed=0)[0].magnetisation
+    >>> round(math.degrees(math.acos(float(np.dot(m, A.magnetisation)))), 9)
+    3.0
+    """
     if bistable_at is not None:
         out, k = [], 0
         rng_seed = np.random.SeedSequence(seed)
@@ -1996,6 +2208,10 @@ class RobustnessResult:
         95% Wilson interval.
     rel, angle_deg : float
     seed : int or None
+
+    Examples
+    --------
+    See :func:`robustness`.
     """
 
     n: int
@@ -2013,7 +2229,38 @@ def robustness(swimmer: Swimmer, control, *, Ma: float, cos_psi: float, to: str,
                swimmers=None) -> RobustnessResult:
     """Apply ``control`` to ``n`` perturbed swimmers (:func:`perturbed_swimmers`) starting at
     their own source equilibrium (the one matching the nominal source by ``|v_ax|`` order);
-    count those settling on their target."""
+    count those settling on their target.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+        The nominal swimmer.
+    control : PiecewiseConstant
+    Ma, cos_psi : float
+    to : {"faster", "slower"}
+    n : int
+    rel, angle_deg : float
+        As in :func:`perturbed_swimmers`.
+    seed : int or None
+    swimmers : sequence of Swimmer, optional
+        Use these instead of drawing.
+
+    Returns
+    -------
+    RobustnessResult
+
+    Examples
+    --------
+    The 40-long jump on four perturbed copies of A (one is no longer bistable; the jump, just
+    long enough for A itself, lands none of the others):
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.dynamics import PiecewiseConstant
+    >>> r = robustness(load_swimmer("A"), PiecewiseConstant([0.0, 40.0], [0.015], [1.0]),
+    ...                Ma=0.015, cos_psi=0.01, to="faster", n=4, seed=0)
+    >>> r.n, r.n_bistable, r.successes, round(r.rate, 4), [round(x, 4) for x in r.ci]
+    (4, 3, 0, 0.0, [0.0, 0.5615])
+    """
     from .dynamics import wilson_interval
 
     sws = perturbed_swimmers(swimmer, n, rel=rel, angle_deg=angle_deg, seed=seed) \
@@ -2034,7 +2281,39 @@ def robustness(swimmer: Swimmer, control, *, Ma: float, cos_psi: float, to: str,
 
 def v_ax_history(swimmer: Swimmer, control, ends: Endpoints, *, hold: float, n_out: int = 600):
     """``(t, q, v_ax)`` along ``control`` followed by ``hold``: ``v_ax = e_z . dx/dt`` (lab
-    frame, the instantaneous axial velocity; equals the equilibrium's ``v_ax`` at rest)."""
+    frame, the instantaneous axial velocity; equals the equilibrium's ``v_ax`` at rest).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    control : PiecewiseConstant
+    ends : Endpoints
+        Start (the source) and the operating point held after the control.
+    hold : float
+    n_out : int
+        Equally spaced output times.
+
+    Returns
+    -------
+    t : ndarray (n_out,)
+    q : ndarray (n_out, 4)
+    v_ax : ndarray (n_out,)
+
+    Examples
+    --------
+    After the 40-long jump the speed settles on the target's:
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
+    >>> from symswim.dynamics import PiecewiseConstant
+    >>> t, q, v = v_ax_history(A, PiecewiseConstant([0.0, 40.0], [0.015], [1.0]), e, hold=6000.0,
+    ...                        n_out=50)
+    >>> t.shape, q.shape, round(float(t[-1]), 6)
+    ((50,), (50, 4), 6040.0)
+    >>> round(float(v[-1]) * 1e4, 4), round(e.target.v_ax * 1e4, 4)
+    (4.1756, 4.1756)
+    """
     from .dynamics import Dynamics, integrate
 
     full = _with_hold(control, ends, hold)
