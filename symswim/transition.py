@@ -815,6 +815,18 @@ class TransitionResult:
         ``solve_time`` (s), ``iterations``, ``return_status``, ``N``, ``degree``, ``scheme``,
         ``objective``, ``n_scenarios``, ``init``.
     options : dict
+
+    Examples
+    --------
+    Returned by :func:`design_transition`; its JSON (the ``symswim transition --json`` keys):
+
+    >>> from symswim import load_swimmer
+    >>> r = design_transition(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> d = r.as_dict()
+    >>> d["verified"], d["to"], round(d["T"], 2), len(d["Ma"]), d["return_status"]
+    (True, 'faster', 35.09, 10, 'Solve_Succeeded')
+    >>> r.verification.message, r.q_nodes.shape, r.ocp is not None
+    ('settled on the target', (11, 4), True)
     """
 
     success: bool
@@ -926,6 +938,22 @@ class OCPLayout:
     n_points : int
         ``K (degree + 1) + 1`` with ``K = NE + n_settle``.
     n_w : int
+
+    Examples
+    --------
+    The layout of A's problem at ``N = 10`` (degree 3, 20 settling elements):
+
+    >>> from symswim import load_swimmer
+    >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> L = prob.build().layout
+    >>> L.N, L.NE, L.K, L.n_points, L.n_w, L.tau.round(4).tolist()
+    (10, 10, 30, 121, 505, [0.0, 0.1551, 0.6449, 1.0])
+    >>> w = L.pack(1.0, [0.015] * 10, [0.5] * 10, [L.times(40.0)[:, None].repeat(4, axis=1)])
+    >>> u = L.unpack(w)
+    >>> u["Ts"], u["cos_psi"].round(12).tolist()[:2], u["Z"][0].shape
+    (1.0, [0.5, 0.5], (121, 4))
+    >>> float(L.times(40.0)[L.node_index()][-1])
+    40.0
     """
 
     N: int
@@ -1017,6 +1045,22 @@ class OCPSolution:
         Wall time of the ``nlpsol`` call.
     t_nlp : float
         Of which in NLP function evaluations (``t_wall_nlp_*``).
+
+    Examples
+    --------
+    One minimum-time solve of A's OCP from the jump-and-dwell guess (``cos psi = 1`` held for
+    the shortest landing dwell, :func:`dwell_guess`):
+
+    >>> from symswim import load_swimmer
+    >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> import numpy as np
+    >>> ocp = prob.build()
+    >>> g = dwell_guess(prob.swimmers, prob.ends, prob.certs, corners=[(0.015, 1.0)],
+    ...                 settle=prob.settle, D_max=40 * prob.settle / 3)
+    >>> sol = ocp.solve(ocp.guess(g.D, np.full(10, g.Ma), np.full(10, g.cos_psi)), Tref=g.D,
+    ...                 kind="near")
+    >>> sol.success, sol.status, round(sol.T, 2), sol.Ma.shape, sol.w.shape
+    (True, 'Solve_Succeeded', 35.09, (10,), (505,))
     """
 
     success: bool
@@ -1060,6 +1104,26 @@ class TransitionOCP:
     max_iter : int
     linear_solver : str
         Ipopt's linear solver (``"mumps"``, shipped with the casadi wheel).
+
+    Examples
+    --------
+    Built by :meth:`TransitionProblem.build`; a fixed-``T`` minimum-variation solve (weights
+    ``(0, 1, 0)``, ``Ts`` fixed to 1) at the dwell guess's duration, then minimum time from it:
+
+    >>> from symswim import load_swimmer
+    >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> import numpy as np
+    >>> ocp = prob.build()
+    >>> ocp.layout.n_scenarios, ocp.symbolic, ocp.psi_bounds
+    (1, 'MX', (0.0, 3.141592653589793))
+    >>> T0 = 53.34
+    >>> w0 = ocp.guess(T0, np.full(10, 0.015), np.full(10, 1.0))
+    >>> fixed = ocp.solve(w0, Tref=T0, Ts_bounds=(1.0, 1.0), weights=(0.0, 1.0, 0.0))
+    >>> fixed.success, round(fixed.T, 2)
+    (True, 53.34)
+    >>> fast = ocp.solve(fixed.w, Tref=T0, kind="fast")
+    >>> fast.success, round(fast.T, 2)
+    (True, 35.09)
     """
 
     def __init__(self, swimmers, ends, certs, *, N, substeps=1, degree=3, scheme="radau",
@@ -1268,7 +1332,31 @@ def psi_rhs(swimmer):
     psi`` the dynamics contain ``sqrt(1 - cos^2 psi)``, whose derivatives are infinite at
     ``|cos psi| = 1``: with the default bounds ``[-1, 1]`` the optimum (and the bang-bang
     guess) sits there and Ipopt fails (swimmer B, docs/transitions.md); in ``psi`` the
-    dynamics are smooth everywhere."""
+    dynamics are smooth everywhere.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+
+    Returns
+    -------
+    casadi.Function
+        ``(q, Ma, psi) -> dq``.
+
+    Examples
+    --------
+    The same right-hand side as in ``cos psi``:
+
+    >>> import math
+    >>> import numpy as np
+    >>> from symswim import load_swimmer
+    >>> from symswim.dynamics import quaternion_rhs
+    >>> A = load_swimmer("A")
+    >>> q = [0.1, 0.2, 0.3, 0.9]
+    >>> a = np.asarray(psi_rhs(A)(q, 0.015, math.acos(0.3)))
+    >>> bool(np.allclose(a, np.asarray(quaternion_rhs(A)(q, 0.015, 0.3)), rtol=0, atol=1e-15))
+    True
+    """
     import casadi as ca
 
     from .dynamics import quaternion_rhs
@@ -1304,7 +1392,16 @@ def guess_path(swimmers, ends_all, T0, Ma, cos_psi, settle, *, q0=None, n: int |
     per scenario (signs continuous): :func:`path_motion` reads its speed,
     :meth:`TransitionOCP.guess` interpolates it (cubic Hermite) at the collocation points.
     Default ``n``: at most one radian of rotation between samples at the fastest rate
-    ``max Ma + sigma1`` (100 to 1000; swimmer A: 100, B: about 1000)."""
+    ``max Ma + sigma1`` (100 to 1000; swimmer A: 100, B: about 1000).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> t, qs, dqs = guess_path(prob.swimmers, prob.ends, 40.0, [0.015], [1.0], 100.0)
+    >>> len(qs), qs[0].shape == dqs[0].shape == (t.size, 4), float(t[-1])
+    (1, True, 140.0)
+    """
     from .dynamics import PiecewiseConstant, integrate, quaternion_rhs
 
     T0 = float(T0)
@@ -1343,7 +1440,17 @@ def _hermite(tk, y, dy, t):
 
 def path_motion(path, T0):
     """``(t - T0, speed)`` over the settling phase of a :func:`guess_path` (largest ``|dq/dt|``
-    over the scenarios), for :func:`settle_mesh`."""
+    over the scenarios), for :func:`settle_mesh`.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> path = guess_path(prob.swimmers, prob.ends, 40.0, [0.015], [1.0], 100.0)
+    >>> ts, speed = path_motion(path, 40.0)
+    >>> float(ts[0]), float(ts[-1]), ts.shape == speed.shape
+    (0.0, 100.0, True)
+    """
     t, _, dqs = path
     sp = np.max([np.linalg.norm(d, axis=1) for d in dqs], axis=0)
     k = t >= float(T0)
@@ -1427,6 +1534,10 @@ class DwellGuess:
     label : str
     n_simulations : int
         Batched integrations used.
+
+    Examples
+    --------
+    See :func:`dwell_guess`.
     """
 
     success: bool
@@ -1451,7 +1562,38 @@ def dwell_guess(swimmers, ends_all, certs, *, corners, settle: float, D_max: flo
     (times the smallest of ``settle_factors`` for which some corner lands) tells which
     durations bring every scenario into ``fraction`` of its certified region. One code path
     for every dwell guess (jump-and-dwell and the bang-bang corners). ``q0``: start
-    orientation per scenario (default each source equilibrium)."""
+    orientation per scenario (default each source equilibrium).
+
+    Parameters
+    ----------
+    swimmers, ends_all, certs : list
+        Per scenario (:class:`TransitionProblem`'s).
+    corners : list of (Ma, cos psi)
+    settle : float
+    D_max : float
+    fraction : float
+        Of each certified level.
+    settle_factors : sequence of float
+    points_per_window : int
+    q0 : list of array_like (4,), optional
+
+    Returns
+    -------
+    DwellGuess
+
+    Examples
+    --------
+    The jump-and-dwell corners of A (``Ma0`` with either ``cos psi`` bound):
+
+    >>> from symswim import load_swimmer
+    >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> g = dwell_guess(prob.swimmers, prob.ends, prob.certs, corners=[(0.015, -1.0), (0.015, 1.0)],
+    ...                 settle=prob.settle, D_max=40 * prob.settle / 3)
+    >>> g.success, (g.Ma, g.cos_psi), round(g.D, 2), bool(g.settle == prob.settle), g.n_simulations
+    (True, (0.015, 1.0), 53.34, True, 3)
+    >>> g.label
+    'dwell at (Ma 0.015, cos psi 1) for 53.34'
+    """
     from .dynamics import integrate
 
     e0 = ends_all[0]
@@ -1510,7 +1652,32 @@ class TransitionProblem:
     """Everything a design needs before the NLP: scenarios, endpoints, certificates, mesh.
 
     Built by :func:`transition_problem`; :meth:`build` gives the :class:`TransitionOCP`
-    (the feedback controller reuses both)."""
+    (the feedback controller reuses both).
+
+    Attributes
+    ----------
+    swimmers, ends, certs : list
+        Per scenario (nominal first): swimmer, :class:`Endpoints`, :class:`Certificate`.
+    Ma_bounds, cos_psi_bounds : (float, float)
+    settle : float
+        Settling phase after ``T``.
+    n_settle : int
+        Its elements (lengths ``h_settle`` if given, else uniform).
+    T_max : float
+    N, substeps, degree, scheme, slew, max_iter
+        As in :func:`design_transition`.
+    h_settle : tuple of float
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> prob.N, prob.n_settle, round(float(prob.settle), 2), round(prob.Ma_bounds[1], 6)
+    (10, 20, 872.8, 0.033304)
+    >>> longer = prob.with_settle(1.5 * prob.settle, n_settle=30)
+    >>> longer.n_settle, round(longer.settle, 2), prob.n_settle
+    (30, 1309.21, 20)
+    """
 
     swimmers: list
     ends: list
@@ -1566,7 +1733,34 @@ def settle_mesh(ends_all, settle: float, *, motion=None, delta: float = 0.2,
     element, and never coarser than the graded mesh. Far from the target the motion is
     nonlinear and much faster than the linearisation says (B to the faster branch: arc
     length 25 over the settling phase, speed up to 0.37 while the target oscillates at 0.21
-    with amplitude 0.4), which the graded mesh alone does not resolve."""
+    with amplitude 0.4), which the graded mesh alone does not resolve.
+
+    Parameters
+    ----------
+    ends_all : list of Endpoints
+    settle : float
+    motion : (ndarray, ndarray), optional
+        ``(t, speed)`` of :func:`path_motion`.
+    delta : float
+        Quaternion arc length per element along ``motion``.
+    growth : float
+    n_min, n_max : int
+
+    Returns
+    -------
+    ndarray
+        Element lengths, summing to ``settle``.
+
+    Examples
+    --------
+    A's settling phase: fine first, coarser later:
+
+    >>> from symswim import load_swimmer
+    >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> h = settle_mesh(prob.ends, prob.settle)
+    >>> h.size, bool(abs(h.sum() - prob.settle) < 1e-9), bool(h[0] < h[-1])
+    (20, True, True)
+    """
     h = _graded_mesh(ends_all, float(settle), growth=growth, n_min=n_min, n_max=n_max)
     if motion is None:
         return h
@@ -1612,7 +1806,41 @@ def transition_problem(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str =
                        max_iter: int = 1000) -> TransitionProblem:
     """Validate the options and set up a :class:`TransitionProblem` (endpoints and basin
     certificate of every scenario; default settling phase 3 time constants of the slowest
-    target eigenvalue, ``T_max`` 50)."""
+    target eigenvalue, ``T_max`` 50).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    Ma, cos_psi, to, Ma_bounds, cos_psi_bounds, N, degree, scheme, substeps, slew, settle
+        As in :func:`design_transition`.
+    n_settle : int, optional
+        Uniform settling elements (default: the graded :func:`settle_mesh`).
+    scenarios : list of Swimmer, optional
+    T_max : float, optional
+    max_iter : int
+        Ipopt's iteration limit.
+
+    Returns
+    -------
+    TransitionProblem
+
+    Raises
+    ------
+    InputError
+        Bad mesh options or bounds, an operating point outside the bounds or above ``sigma1``,
+        or a swimmer that is not bistable there.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> len(prob.certs), prob.scheme, prob.degree
+    (1, 'radau', 3)
+    >>> transition_problem(load_swimmer("A"), Ma=0.05, cos_psi=0.01)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: no relative equilibrium exists at Ma = 0.05: above sigma1 = ...
+    """
     if scheme not in ("radau", "legendre"):
         raise InputError(f"scheme must be 'radau' or 'legendre', got {scheme!r}")
     N, degree = int(N), int(degree)
@@ -1722,6 +1950,32 @@ def run_homotopy(ocp: TransitionOCP, T0, Mg, Cg, *, objective="time", homotopy="
     Returns ``(solution, solves, converged)``: the final stage's solution if it converged;
     else the last converged stage at the guess's duration (the old "keep the stage-1 design")
     or the last iterate, with ``converged = False``; ``solves`` lists ``(stage, OCPSolution)``.
+
+    Parameters
+    ----------
+    ocp : TransitionOCP
+    T0 : float
+        Duration of the guess (the duration scale ``Tref``).
+    Mg, Cg : array_like (N,)
+        Guess control.
+    objective, homotopy, regularisation
+        As in :func:`design_transition`.
+    T_max : float, optional
+        Upper bound on ``T`` (default ``50 T0``).
+    w0 : array_like, optional
+        Primal guess (default :meth:`TransitionOCP.guess`).
+    q0 : list of array_like (4,), optional
+        Start orientation per scenario.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> import numpy as np
+    >>> ocp = prob.build()
+    >>> sol, solves, ok = run_homotopy(ocp, 53.34, np.full(10, 0.015), np.full(10, 1.0))
+    >>> ok, [(name, s.status) for name, s in solves], round(sol.T, 2)
+    (True, [('time', 'Solve_Succeeded')], 35.09)
     """
     T0 = float(T0)
     T_max = 50.0 * T0 if T_max is None else float(T_max)
@@ -1748,7 +2002,33 @@ def run_homotopy(ocp: TransitionOCP, T0, Mg, Cg, *, objective="time", homotopy="
 def verify_design(prob: TransitionProblem, t, Ma, cos_psi, *, hold=None):
     """Independent verification of exactly the returned control on every scenario
     (:func:`verify`: Dormand–Prince, then a hold, then classification); ``(control,
-    verifications)`` or ``(None, ())`` if the control is not finite."""
+    verifications)`` or ``(None, ())`` if the control is not finite.
+
+    Parameters
+    ----------
+    prob : TransitionProblem
+    t : array_like (N+1,)
+        Interval boundaries.
+    Ma, cos_psi : array_like (N,)
+    hold : float, optional
+        As in :func:`verify`.
+
+    Returns
+    -------
+    control : PiecewiseConstant or None
+    verifications : tuple of Verification
+        One per scenario.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> control, vers = verify_design(prob, [0.0, 40.0], [0.015], [1.0])
+    >>> control.final, [v.verified for v in vers]
+    ((0.015, 1.0), [True])
+    >>> verify_design(prob, [0.0, 40.0], [float("nan")], [1.0])
+    (None, ())
+    """
     from .dynamics import PiecewiseConstant
 
     t, Ma, cos_psi = (np.asarray(x, dtype=float) for x in (t, Ma, cos_psi))
@@ -1823,24 +2103,21 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
         Target: the stable equilibrium with larger (smaller) ``|v_ax|``.
     Ma_bounds, cos_psi_bounds : (lo, hi)
         Box on the control (default ``[0, sigma1]``, ``[-1, 1]``; the OCP's variable is the
-        angle ``psi``, in which the dynamics are smooth up to ``|cos psi| = 1``,
-        :func:`psi_rhs`).
+        angle ``psi``, smooth up to ``|cos psi| = 1``, :func:`psi_rhs`).
     N : int
         Control intervals (the control is constant on each, of length ``T/N``).
     substeps : int or None
-        Collocation elements per control interval (the state mesh is ``N * substeps``
-        elements on ``[0, T]``): resolves fast tumbling (large ``Ma``) without refining the
-        control. ``None``: :func:`auto_substeps` of the guess's duration.
+        Collocation elements per control interval: resolves fast tumbling (large ``Ma``)
+        without refining the control. ``None``: :func:`auto_substeps` of the guess's duration.
     degree, scheme : int, {"radau", "legendre"}
         Collocation polynomial in each interval.
     objective : {"time", "effort"}
-        Minimum ``T``; or fixed ``T`` (required) and minimum control variation
-        ``sum ((dMa / dMa_range)^2 + (dcos psi / dcos psi_range)^2)`` over the jumps, including
-        those from and back to ``(Ma, cos_psi)``.
+        Minimum ``T``; or fixed ``T`` (required) and minimum control variation ``sum ((dMa /
+        dMa_range)^2 + (dcos psi / dcos psi_range)^2)`` over the jumps, including those from and
+        back to ``(Ma, cos_psi)``.
     slew : (float, float), optional
         Bounds on ``|dMa/dt|``, ``|dcos psi/dt|`` (per unit ``t_c``), as jumps between
-        consecutive intervals divided by ``T/N`` (including from and back to the operating
-        point).
+        consecutive intervals (and from and back to the operating point) divided by ``T/N``.
     settle, n_settle : float, int, optional
         Settling phase after ``T`` at ``(Ma, cos_psi)``, at whose end the state must lie in the
         certified region (default 3 time constants of the target, x1.5 up to x3.4 if no dwell
@@ -1858,18 +2135,24 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
         the guess's duration first. ``"track"``: a proximal stage tracking the guess control
         first (restores the collocation's feasibility near a guess that lands).
     regularisation : float
-        Weight of the control variation added to ``T / T0`` in the minimum-time objective
-        (damps chattering on singular arcs).
+        Weight of the control variation added to ``T / T0`` in the minimum-time objective.
     robust_time : {"bisect", "direct"}
-        With ``scenarios`` and ``objective="time"``: ``"bisect"`` (default,
-        :func:`design_robust_transition`) or ``"direct"`` (free ``T`` over all scenarios).
+        With ``scenarios`` and ``objective="time"``: :func:`design_robust_transition`
+        (default) or a free ``T`` over all scenarios.
 
     Returns
     -------
     TransitionResult
         ``success = False`` with Ipopt's statuses if the last stage fails (then the last
-        converged stage's design, or the last iterate). ``ocp`` and ``solution`` hold the
+        converged stage's design, or the last iterate); ``ocp`` and ``solution`` hold the
         built OCP and its solution (warm starts, feedback).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> r = design_transition(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> r.success, round(r.T, 2), r.t.shape, r.stats["init"]
+    (True, 35.09, (11,), 'dwell at (Ma 0.015, cos psi 1) for 53.34')
     """
     _check_design_options(homotopy, robust_time, objective, T)
     if scenarios and objective == "time" and robust_time == "bisect":
@@ -1930,7 +2213,31 @@ def auto_substeps(ends: Endpoints, T0: float, N: int, *, per_element: float = 2.
     point (largest ``|eigenvalue|`` of either stable equilibrium) times an element's length
     at duration ``T0`` is at most ``per_element`` (swimmer A: 1; B: 2 at the guess for the
     transition to the faster branch, 1 to the slower, whose shorter optimum needs 3, the
-    retry in :func:`design_transition_auto`)."""
+    retry in :func:`design_transition_auto`).
+
+    Parameters
+    ----------
+    ends : Endpoints
+    T0 : float
+        Duration of the guess.
+    N : int
+        Control intervals.
+    per_element : float
+        Largest ``rate x element length``.
+    max_substeps : int
+
+    Returns
+    -------
+    int
+        In ``[1, max_substeps]``.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> e = endpoints(load_swimmer("A"), Ma=0.015, cos_psi=0.01)
+    >>> auto_substeps(e, 35.0, 10), auto_substeps(e, 1500.0, 10), auto_substeps(e, 5000.0, 10)
+    (1, 2, 4)
+    """
     w = max(float(np.max(np.abs(e.eigenvalues))) for e in ends.equilibria.stable)
     return int(np.clip(math.ceil(w * float(T0) / int(N) / per_element - 1e-9), 1,
                        max_substeps))
@@ -1950,7 +2257,34 @@ def design_transition_auto(swimmer: Swimmer, *, Ma: float, cos_psi: float,
     duration, and ``substeps`` raised to :func:`auto_substeps` of that duration (then to
     ``max(that + 1, 3)`` if it fails), up to ``max_attempts`` solves in total. Returns the first
     successful design, else the first attempt; ``stats["attempts"]`` lists
-    ``(init, T_guess, substeps, homotopy, success, seconds)``."""
+    ``(init, T_guess, substeps, homotopy, success, seconds)``.
+
+    Parameters
+    ----------
+    swimmer, Ma, cos_psi, to, Ma_bounds, cos_psi_bounds, N, init, homotopy, substeps
+        The first attempt's settings (:func:`design_transition`).
+    kinds : sequence of str
+        Baselines used as guesses of the retries.
+    factors : sequence of float
+        Multiples of a baseline's shortest landing duration tried as the guess's duration.
+    max_attempts : int
+        Solves in total.
+    **kw
+        Further options of :func:`design_transition`.
+
+    Returns
+    -------
+    TransitionResult
+
+    Examples
+    --------
+    Swimmer A needs no retry:
+
+    >>> from symswim import load_swimmer
+    >>> r = design_transition_auto(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> r.success, len(r.stats["attempts"]), r.stats["attempts"][0][:4]
+    (True, 1, ('dwell at (Ma 0.015, cos psi 1) for 53.34', 53.338..., 1, 'effort'))
+    """
     t0 = time.perf_counter()
     common = dict(Ma=Ma, cos_psi=cos_psi, to=to, Ma_bounds=Ma_bounds,
                   cos_psi_bounds=cos_psi_bounds, N=N, **kw)
@@ -2026,7 +2360,44 @@ def design_robust_transition(swimmer: Swimmer, *, scenarios, Ma: float, cos_psi:
     robust optimum (a failed probe may be a convergence failure).
 
     ``stats`` gains ``probes`` (``(T, success, iterations, seconds)``), ``T_lower``,
-    ``T_nominal``, ``method = "bisect"`` and ``wall_time``."""
+    ``T_nominal``, ``method = "bisect"`` and ``wall_time``.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+        The nominal swimmer.
+    scenarios : list of Swimmer
+        The other models the control must steer (e.g. :func:`perturbed_swimmers` with
+        ``bistable_at``).
+    Ma, cos_psi, to, Ma_bounds, cos_psi_bounds, N, init, max_iter, verify_hold
+        As in :func:`design_transition`.
+    rtol : float
+        Relative width of the final bracket.
+    max_solves : int
+        Probes of the bisection.
+    T_hi : float, optional
+        Upper bracket (default the robust dwell).
+    **kw
+        Further options of :func:`design_transition` (``settle``, ``substeps``, ...).
+
+    Returns
+    -------
+    TransitionResult
+        Its ``scenario_verifications`` hold one verification per scenario (nominal first).
+
+    Examples
+    --------
+    A robust design takes several OCP solves (about 6 s for A with two scenarios at ``N =
+    10``); the cheap part is the multi-scenario problem it solves, with one endpoint pair and
+    one basin certificate per scenario:
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> scenarios = perturbed_swimmers(A, 2, seed=1, bistable_at=(0.015, 0.01))
+    >>> prob = transition_problem(A, Ma=0.015, cos_psi=0.01, N=10, scenarios=scenarios)
+    >>> len(prob.swimmers), len(prob.ends), len(prob.certs), prob.build().layout.n_scenarios
+    (3, 3, 3, 3)
+    """
     t_start = time.perf_counter()
     for k in ("homotopy", "regularisation", "robust_time", "objective", "T"):
         kw.pop(k, None)
