@@ -690,15 +690,15 @@ def baseline_min_duration(swimmer: Swimmer, ends: Endpoints, kind: str, *, Ma_bo
 
     Examples
     --------
-    A coarse search (3 scan points, 10 %):
+    A coarse search (2 scan points, 10 %):
 
     >>> from symswim import load_swimmer
     >>> A = load_swimmer("A")
     >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
     >>> r = baseline_min_duration(A, e, "jump", Ma_bounds=(0.0, 0.03), cos_psi_bounds=(-1.0, 1.0),
-    ...                           max_duration=60.0, n_scan=3, rtol=0.1)
+    ...                           max_duration=40.0, n_scan=2, rtol=0.1)
     >>> r.success, round(r.T, 2), r.side, r.verification.verified, r.n_simulations
-    (True, 36.38, 1, True, 11)
+    (True, 37.52, 1, True, 9)
     """
     best = None
     nsim = 0
@@ -2582,7 +2582,15 @@ class RobustnessResult:
 
     Examples
     --------
-    See :func:`robustness`.
+    Returned by :func:`robustness` (see there); on the nominal swimmer itself:
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.dynamics import PiecewiseConstant
+    >>> A = load_swimmer("A")
+    >>> r = robustness(A, PiecewiseConstant([0.0, 40.0], [0.015], [1.0]), Ma=0.015,
+    ...                cos_psi=0.01, to="faster", swimmers=[A])
+    >>> r.n, r.successes, r.rate, r.rel
+    (1, 1, 1.0, 0.03)
     """
 
     n: int
@@ -2719,6 +2727,20 @@ class PathHistory:
         Verified landing on the target (``None`` if not checked).
     side : int
         ``cos psi`` bound of a baseline (``0`` otherwise).
+
+    Examples
+    --------
+    One of the paths of :func:`transition_figure`:
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
+    >>> box = dict(Ma_bounds=(0.0, 0.03), cos_psi_bounds=(-1.0, 1.0))
+    >>> designs = {"jump": baseline_control("jump", 40.0, Ma=0.015, cos_psi=0.01, side=1, **box)}
+    >>> fig = transition_figure(A, designs, e, hold=200.0)
+    >>> p = fig.paths[0]
+    >>> p.label, p.T, p.landed, p.side, p.t.shape == p.v_ax.shape
+    ('jump', 40.0, None, 0, True)
     """
 
     label: str
@@ -2745,6 +2767,19 @@ class TransitionFigure:
     diagram : RegimeDiagram or None
         Backdrop (with ``bounds``, the fold and Hopf curves, if given).
     bounds : object or None
+
+    Examples
+    --------
+    Built by :func:`transition_figure` or :func:`handling_paths`:
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
+    >>> box = dict(Ma_bounds=(0.0, 0.03), cos_psi_bounds=(-1.0, 1.0))
+    >>> designs = {"jump": baseline_control("jump", 40.0, Ma=0.015, cos_psi=0.01, side=1, **box)}
+    >>> fig = transition_figure(A, designs, e, hold=200.0)
+    >>> fig.swimmer_name, [p.label for p in fig.paths], fig.hold, fig.diagram is None
+    ('A', ['jump'], 200.0, True)
     """
 
     swimmer_name: str
@@ -2757,7 +2792,29 @@ class TransitionFigure:
 
 def regime_backdrop(swimmer: Swimmer, Ma_bounds, cos_psi_bounds, *, n: int = 160):
     """``(RegimeDiagram, boundaries)`` on the control box enlarged by 5 % (the backdrop of the
-    transition figures)."""
+    transition figures).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    Ma_bounds, cos_psi_bounds : (lo, hi)
+        The control box.
+    n : int
+        Grid points per axis of the diagram.
+
+    Returns
+    -------
+    diagram : RegimeDiagram
+    bounds : Boundaries
+        At :func:`symswim.regimes.boundaries`' default resolution.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> diagram, bounds = regime_backdrop(load_swimmer("A"), (0.0, 0.03), (-1.0, 1.0), n=40)
+    >>> diagram.labels.shape, round(float(diagram.Ma[-1]), 6), len(bounds.folds), len(bounds.hopfs)
+    ((40, 40), 0.0315, 6, 3)
+    """
     from .regimes import boundaries, regime_diagram
 
     (m0, m1), (c0, c1) = Ma_bounds, cos_psi_bounds
@@ -2772,7 +2829,45 @@ def transition_figure(swimmer: Swimmer, designs: dict, ends: Endpoints, *, hold=
     """The figure data of several transitions: ``designs = {label: control}`` (a
     PiecewiseConstant, or a TransitionResult / BaselineResult whose ``control`` is used); each
     simulated to the end of the longest control plus ``hold`` (default 6 time constants of the
-    slowest stable eigenvalue)."""
+    slowest stable eigenvalue).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    designs : dict of str to PiecewiseConstant, TransitionResult or BaselineResult
+        Labelled controls (``"OCP"`` is drawn thickest by the figure).
+    ends : Endpoints
+    hold : float, optional
+    diagram : RegimeDiagram, optional
+        Backdrop (e.g. :func:`regime_backdrop`).
+    bounds : Boundaries, optional
+
+    Returns
+    -------
+    TransitionFigure
+
+    Raises
+    ------
+    InputError
+        No design has a control.
+
+    Examples
+    --------
+    A baseline (its ``v_ax`` history is simulated here):
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
+    >>> box = dict(Ma_bounds=(0.0, 0.03), cos_psi_bounds=(-1.0, 1.0))
+    >>> designs = {"jump": baseline_control("jump", 40.0, Ma=0.015, cos_psi=0.01, side=1, **box)}
+    >>> fig = transition_figure(A, designs, e, hold=200.0)
+    >>> [(p.label, round(float(p.t[-1]), 6)) for p in fig.paths]
+    [('jump', 240.0)]
+    >>> transition_figure(A, {"none": None}, e)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: no control to draw
+    """
     ctrls = {k: getattr(c, "control", c) for k, c in designs.items()}
     ctrls = {k: c for k, c in ctrls.items() if c is not None}
     if not ctrls:
@@ -2801,7 +2896,41 @@ def handling_paths(swimmer: Swimmer, Ma: float, cos_psi: float, *, Ma_bounds, co
     ``durations``: ``{kind: duration}`` (default a slow path, 10 time constants of the slowest
     stable eigenvalue, the paper's "slowly") or ``{kind: BaselineResult}`` (its duration and
     side); ``sides``: ``{kind: +1 or -1}`` (default the first side that lands); ``hold``:
-    default 8 time constants."""
+    default 8 time constants.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    Ma, cos_psi : float
+    Ma_bounds, cos_psi_bounds : (lo, hi)
+    to : {"faster", "slower"}
+    kinds : sequence of str
+        Baselines drawn (of :data:`BASELINES`).
+    durations : dict, optional
+    sides : dict, optional
+    diagram : RegimeDiagram, optional
+    bounds : Boundaries, optional
+    hold : float, optional
+
+    Returns
+    -------
+    TransitionFigure
+        ``landed`` says whether each path settles on the target.
+
+    Examples
+    --------
+    The fold path of A done in 100 time units, over a small given backdrop:
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.regimes import regime_diagram
+    >>> A = load_swimmer("A")
+    >>> backdrop = regime_diagram(A, [0.005, 0.015, 0.03], [-1.0, 0.0, 1.0])
+    >>> fig = handling_paths(A, 0.015, 0.01, Ma_bounds=(0.0, 0.03), cos_psi_bounds=(-1.0, 1.0),
+    ...                      kinds=("fold",), durations={"fold": 100.0}, sides={"fold": 1},
+    ...                      diagram=backdrop)
+    >>> [(p.label, p.T, p.landed, p.side) for p in fig.paths]
+    [('fold', 100.0, True, 1)]
+    """
     ends = endpoints(swimmer, Ma=Ma, cos_psi=cos_psi, to=to)
     Mb, Cb = tuple(map(float, Ma_bounds)), tuple(map(float, cos_psi_bounds))
     if diagram is None:
