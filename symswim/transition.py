@@ -95,11 +95,25 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .errors import InputError, SolverError
 from .swimmer import Swimmer
+
+if TYPE_CHECKING:
+    from collections.abc import Mapping, Sequence
+
+    import casadi
+    from numpy.typing import ArrayLike
+
+    from .dynamics import PiecewiseConstant
+    from .equilibria import Equilibrium
+    from .regimes import Boundaries, RegimeDiagram
+
+    #: A ``(lo, hi)`` box side of the control.
+    Bounds = tuple[float, float]
 
 __all__ = ["Endpoints", "endpoints", "Certificate", "basin_certificate", "stability_matrix",
            "TransitionResult", "design_transition", "design_robust_transition",
@@ -208,7 +222,7 @@ def _hat(v):
     return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]], dtype=float)
 
 
-def stability_matrix(swimmer: Swimmer, eq) -> np.ndarray:
+def stability_matrix(swimmer: Swimmer, eq: Equilibrium) -> np.ndarray:
     """``A = P [B]x - Ma [e3]x`` of equilibrium ``eq``: ``d delta/dt = A delta`` for
     ``Q = (I + [delta]x) Q*`` (body components).
 
@@ -313,7 +327,7 @@ def _fibonacci(n):
     return np.stack([r * np.cos(a), r * np.sin(a), z], axis=1)
 
 
-def basin_certificate(swimmer: Swimmer, eq, *, n_dirs: int = 400, n_levels: int = 12,
+def basin_certificate(swimmer: Swimmer, eq: Equilibrium, *, n_dirs: int = 400, n_levels: int = 12,
                       max_angle: float = math.pi / 2, margin: float = 0.5) -> Certificate:
     """Largest ellipsoidal level set of ``V = delta^T S delta`` on which the sampled nonlinear
     ``dV/dt`` is negative (``n_dirs`` directions on ``n_levels`` nested shells), scaled by
@@ -458,8 +472,9 @@ def _with_hold(control, ends, hold):
                              np.append(control.cos_psi, ends.cos_psi))
 
 
-def verify(swimmer: Swimmer, control, ends: Endpoints, *, hold: float | None = None,
-           q0=None, rtol: float = 1e-8, atol: float = 1e-10, tol: float = 1e-2) -> Verification:
+def verify(swimmer: Swimmer, control: PiecewiseConstant, ends: Endpoints, *,
+           hold: float | None = None, q0: ArrayLike | None = None, rtol: float = 1e-8,
+           atol: float = 1e-10, tol: float = 1e-2) -> Verification:
     """Integrate ``control`` (a :class:`~symswim.dynamics.PiecewiseConstant` on ``[0, T]``)
     from the source (or ``q0``), hold ``(Ma0, cos psi0)`` for ``hold`` (default 12 time
     constants of the slowest stable eigenvalue), classify the end state.
@@ -549,7 +564,8 @@ def _bounds(Ma_bounds, cos_psi_bounds, sw):
 
 
 def baseline_control(kind: str, duration: float, *, Ma: float, cos_psi: float,
-                     Ma_bounds, cos_psi_bounds, side: int, pieces: int = 200):
+                     Ma_bounds: Bounds, cos_psi_bounds: Bounds, side: int,
+                     pieces: int = 200) -> PiecewiseConstant:
     """A baseline path as a :class:`~symswim.dynamics.PiecewiseConstant` on ``[0, duration]``.
 
     ``side`` is ``+1`` (towards the upper ``cos psi`` bound) or ``-1`` (lower bound). Ramps are
@@ -662,8 +678,8 @@ class BaselineResult:
     message: str
 
 
-def baseline_min_duration(swimmer: Swimmer, ends: Endpoints, kind: str, *, Ma_bounds,
-                          cos_psi_bounds, max_duration: float, n_scan: int = 12,
+def baseline_min_duration(swimmer: Swimmer, ends: Endpoints, kind: str, *, Ma_bounds: Bounds,
+                          cos_psi_bounds: Bounds, max_duration: float, n_scan: int = 12,
                           rtol: float = 1e-2, hold: float | None = None) -> BaselineResult:
     """Shortest duration for which baseline ``kind`` lands on the target: a geometric scan of
     ``n_scan`` durations up to ``max_duration`` finds the first landing one, then bisection
@@ -737,8 +753,9 @@ def baseline_min_duration(swimmer: Swimmer, ends: Endpoints, kind: str, *, Ma_bo
                           message=f"{kind}: lands for durations >= {best[0]:.4g}")
 
 
-def baselines(swimmer: Swimmer, ends: Endpoints, *, Ma_bounds, cos_psi_bounds,
-              max_duration: float | None = None, kinds=BASELINES, **kw) -> dict:
+def baselines(swimmer: Swimmer, ends: Endpoints, *, Ma_bounds: Bounds, cos_psi_bounds: Bounds,
+              max_duration: float | None = None, kinds: Sequence[str] = BASELINES,
+              **kw: Any) -> dict[str, BaselineResult]:
     """:func:`baseline_min_duration` for each of ``kinds``; ``{kind: BaselineResult}``.
     ``max_duration`` defaults to 40 time constants of the slowest stable eigenvalue.
 
@@ -1322,7 +1339,7 @@ class TransitionOCP:
         return L.pack(1.0, Ma, cp, Z)
 
 
-def psi_rhs(swimmer):
+def psi_rhs(swimmer: Swimmer) -> casadi.Function:
     """CasADi Function ``(q[4], Ma, psi) -> dq/dt``: :func:`symswim.dynamics.quaternion_rhs`
     with the cone angle ``psi`` as input instead of ``cos psi``.
 
@@ -1384,7 +1401,10 @@ def _element_function(f, Cm, Dm):
     return ca.Function("element", [Z, Zn, h, M, C], [res])
 
 
-def guess_path(swimmers, ends_all, T0, Ma, cos_psi, settle, *, q0=None, n: int | None = None):
+def guess_path(swimmers: Sequence[Swimmer], ends_all: Sequence[Endpoints], T0: float,
+               Ma: ArrayLike, cos_psi: ArrayLike, settle: float, *,
+               q0: Sequence[ArrayLike] | None = None, n: int | None = None
+               ) -> tuple[np.ndarray, list[np.ndarray], list[np.ndarray]]:
     """Simulation of a guess: the piecewise-constant control ``(Ma, cos_psi)`` on ``N`` equal
     intervals of ``[0, T0]``, then ``(Ma0, cos psi0)`` for ``settle``, each scenario from its
     source (or ``q0``) with :func:`symswim.dynamics.integrate`, recorded at ``n`` times and at
@@ -1438,7 +1458,7 @@ def _hermite(tk, y, dy, t):
             + (3 * s2 - 2 * s3) * y[k + 1] + (s3 - s2) * h * dy[k + 1])
 
 
-def path_motion(path, T0):
+def path_motion(path: tuple, T0: float) -> tuple[np.ndarray, np.ndarray]:
     """``(t - T0, speed)`` over the settling phase of a :func:`guess_path` (largest ``|dq/dt|``
     over the scenarios), for :func:`settle_mesh`.
 
@@ -1483,7 +1503,8 @@ def _region_function(cert: Certificate):
                                        ca.dot(q, ca.DM(cert.q_star)) ** 2 / ca.dot(q, q)])
 
 
-def in_certified_region(cert: Certificate, q, *, fraction: float = 1.0):
+def in_certified_region(cert: Certificate, q: ArrayLike, *,
+                        fraction: float = 1.0) -> bool | np.ndarray:
     """Whether ``q`` (either sign; shape ``(4,)`` or ``(n, 4)``) lies in
     ``{V <= fraction rho}`` of ``cert`` and within its angle bound (bool or bool array).
 
@@ -1549,9 +1570,12 @@ class DwellGuess:
     n_simulations: int
 
 
-def dwell_guess(swimmers, ends_all, certs, *, corners, settle: float, D_max: float,
-                fraction: float = 0.8, settle_factors=(1.0, 1.5, 2.25, 3.375),
-                points_per_window: int = 300, q0=None) -> DwellGuess:
+def dwell_guess(swimmers: Sequence[Swimmer], ends_all: Sequence[Endpoints],
+                certs: Sequence[Certificate], *, corners: Sequence[tuple[float, float]],
+                settle: float, D_max: float, fraction: float = 0.8,
+                settle_factors: Sequence[float] = (1.0, 1.5, 2.25, 3.375),
+                points_per_window: int = 300,
+                q0: Sequence[ArrayLike] | None = None) -> DwellGuess:
     """Shortest landing dwell over ``corners`` (list of ``(Ma, cos psi)``).
 
     Above step-out the swimmer tumbles and lands only if released at the right phase, so the
@@ -1714,7 +1738,8 @@ class TransitionProblem:
                                    n_settle=int(n_settle) if n_settle is not None else len(h))
 
 
-def settle_mesh(ends_all, settle: float, *, motion=None, delta: float = 0.2,
+def settle_mesh(ends_all: Sequence[Endpoints], settle: float, *,
+                motion: tuple[ArrayLike, ArrayLike] | None = None, delta: float = 0.2,
                 growth: float = 1.1, n_min: int = 20, n_max: int = 400) -> np.ndarray:
     """Element lengths of the settling phase (sum ``settle``), graded from fine to coarse.
 
@@ -1942,8 +1967,11 @@ def _stages(objective, homotopy, regularisation):
     return [[time_near], [time_fast], [effort_fast, time_fast], [effort, time_st, time_10]]
 
 
-def run_homotopy(ocp: TransitionOCP, T0, Mg, Cg, *, objective="time", homotopy="effort",
-                 regularisation=1e-3, T_max=None, w0=None, q0=None):
+def run_homotopy(ocp: TransitionOCP, T0: float, Mg: ArrayLike, Cg: ArrayLike, *,
+                 objective: str = "time", homotopy: str = "effort",
+                 regularisation: float = 1e-3, T_max: float | None = None,
+                 w0: ArrayLike | None = None, q0: Sequence[ArrayLike] | None = None
+                 ) -> tuple[OCPSolution, list[tuple[str, OCPSolution]], bool]:
     """Solve the homotopy stages (:func:`_stages`) on one built OCP, each stage started from
     the last converged one (no rebuilds: stages differ only in parameters and bounds).
 
@@ -1999,7 +2027,9 @@ def run_homotopy(ocp: TransitionOCP, T0, Mg, Cg, *, objective="time", homotopy="
     return (kept if kept is not None else solves[-1][1]), solves, False
 
 
-def verify_design(prob: TransitionProblem, t, Ma, cos_psi, *, hold=None):
+def verify_design(prob: TransitionProblem, t: ArrayLike, Ma: ArrayLike, cos_psi: ArrayLike, *,
+                  hold: float | None = None
+                  ) -> tuple[PiecewiseConstant | None, tuple[Verification, ...]]:
     """Independent verification of exactly the returned control on every scenario
     (:func:`verify`: Dormand–Prince, then a hold, then classification); ``(control,
     verifications)`` or ``(None, ())`` if the control is not finite.
@@ -2493,7 +2523,8 @@ def _bisect_robust(ocp, prob, lo, hi, Mg, Cg, *, rtol, max_solves, verify_hold):
 # ---------------------------------------------------------------------------------------------
 
 def perturbed_swimmers(swimmer: Swimmer, n: int, *, rel: float = 0.03,
-                       angle_deg: float = 3.0, seed=None, bistable_at=None) -> list:
+                       angle_deg: float = 3.0, seed: int | np.random.SeedSequence | None = None,
+                       bistable_at: tuple[float, float] | None = None) -> list[Swimmer]:
     """``n`` swimmers with ``M12``, ``M22`` multiplied entrywise by ``1 + rel * xi``
     (``xi`` standard normal; ``M22`` re-symmetrised, ``rel`` is the relative standard deviation
     of each entry) and the magnetisation turned by ``angle_deg`` (exactly) about a random axis
@@ -2603,9 +2634,10 @@ class RobustnessResult:
     seed: object
 
 
-def robustness(swimmer: Swimmer, control, *, Ma: float, cos_psi: float, to: str, n: int = 20,
-               rel: float = 0.03, angle_deg: float = 3.0, seed=0,
-               swimmers=None) -> RobustnessResult:
+def robustness(swimmer: Swimmer, control: PiecewiseConstant, *, Ma: float, cos_psi: float,
+               to: str, n: int = 20, rel: float = 0.03, angle_deg: float = 3.0,
+               seed: int | None = 0,
+               swimmers: Sequence[Swimmer] | None = None) -> RobustnessResult:
     """Apply ``control`` to ``n`` perturbed swimmers (:func:`perturbed_swimmers`) starting at
     their own source equilibrium (the one matching the nominal source by ``|v_ax|`` order);
     count those settling on their target.
@@ -2658,7 +2690,8 @@ def robustness(swimmer: Swimmer, control, *, Ma: float, cos_psi: float, to: str,
                             rel=float(rel), angle_deg=float(angle_deg), seed=seed)
 
 
-def v_ax_history(swimmer: Swimmer, control, ends: Endpoints, *, hold: float, n_out: int = 600):
+def v_ax_history(swimmer: Swimmer, control: PiecewiseConstant, ends: Endpoints, *, hold: float,
+                 n_out: int = 600) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(t, q, v_ax)`` along ``control`` followed by ``hold``: ``v_ax = e_z . dx/dt`` (lab
     frame, the instantaneous axial velocity; equals the equilibrium's ``v_ax`` at rest).
 
@@ -2790,7 +2823,8 @@ class TransitionFigure:
     bounds: object = None
 
 
-def regime_backdrop(swimmer: Swimmer, Ma_bounds, cos_psi_bounds, *, n: int = 160):
+def regime_backdrop(swimmer: Swimmer, Ma_bounds: Bounds, cos_psi_bounds: Bounds, *,
+                    n: int = 160) -> tuple[RegimeDiagram, Boundaries]:
     """``(RegimeDiagram, boundaries)`` on the control box enlarged by 5 % (the backdrop of the
     transition figures).
 
@@ -2824,8 +2858,9 @@ def regime_backdrop(swimmer: Swimmer, Ma_bounds, cos_psi_bounds, *, n: int = 160
     return diag, boundaries(swimmer)
 
 
-def transition_figure(swimmer: Swimmer, designs: dict, ends: Endpoints, *, hold=None,
-                      diagram=None, bounds=None) -> TransitionFigure:
+def transition_figure(swimmer: Swimmer, designs: Mapping[str, Any], ends: Endpoints, *,
+                      hold: float | None = None, diagram: RegimeDiagram | None = None,
+                      bounds: Boundaries | None = None) -> TransitionFigure:
     """The figure data of several transitions: ``designs = {label: control}`` (a
     PiecewiseConstant, or a TransitionResult / BaselineResult whose ``control`` is used); each
     simulated to the end of the longest control plus ``hold`` (default 6 time constants of the
@@ -2886,9 +2921,13 @@ def transition_figure(swimmer: Swimmer, designs: dict, ends: Endpoints, *, hold=
                             paths=tuple(paths), hold=hold, diagram=diagram, bounds=bounds)
 
 
-def handling_paths(swimmer: Swimmer, Ma: float, cos_psi: float, *, Ma_bounds, cos_psi_bounds,
-                   to: str = "faster", kinds=("fold", "low-Ma", "combined"), durations=None,
-                   sides=None, diagram=None, bounds=None, hold=None) -> TransitionFigure:
+def handling_paths(swimmer: Swimmer, Ma: float, cos_psi: float, *, Ma_bounds: Bounds,
+                   cos_psi_bounds: Bounds, to: str = "faster",
+                   kinds: Sequence[str] = ("fold", "low-Ma", "combined"),
+                   durations: Mapping[str, Any] | None = None,
+                   sides: Mapping[str, int] | None = None,
+                   diagram: RegimeDiagram | None = None, bounds: Boundaries | None = None,
+                   hold: float | None = None) -> TransitionFigure:
     """The paper's handling paths (section 4.5) from the source branch at ``(Ma, cos_psi)``,
     each simulated and verified, with the regime backdrop (computed on the bounds' box if
     ``diagram`` is not given).
