@@ -29,19 +29,50 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .errors import InputError
 from .swimmer import Swimmer
 
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from .transition import TransitionResult
+
 __all__ = ["ClosedLoopTrial", "FeedbackResult", "ShrinkingHorizonMPC", "closed_loop",
            "feedback_trials", "noisy_orientation"]
 
 
-def noisy_orientation(q, sigma: float, rng) -> np.ndarray:
+def noisy_orientation(q: ArrayLike, sigma: float,
+                      rng: np.random.Generator | None) -> np.ndarray:
     """``q`` turned by a random rotation ``exp([w]x)``, ``w ~ N(0, sigma^2 I_3)`` (lab frame:
-    ``Q_measured = exp([w]x) Q(q)``)."""
+    ``Q_measured = exp([w]x) Q(q)``).
+
+    Parameters
+    ----------
+    q : array_like (4,)
+        Unit quaternion (normalised here).
+    sigma : float
+        Standard deviation of each rotation-vector component (rad); ``<= 0``: no noise.
+    rng : numpy.random.Generator
+
+    Returns
+    -------
+    ndarray (4,)
+        Of the same sign as ``q`` (``q_measured . q >= 0``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> q = noisy_orientation([0.0, 0.0, 0.0, 1.0], 0.1, np.random.default_rng(0))
+    >>> q.round(6).tolist(), round(float(np.linalg.norm(q)), 12)
+    ([0.006285, -0.006604, 0.032015, 0.999446], 1.0)
+    >>> noisy_orientation([0.0, 0.0, 0.0, 2.0], 0.0, None).tolist()
+    [0.0, 0.0, 0.0, 1.0]
+    """
     from .symbolic import quat_to_rot, rot_to_quat
     from .transition import _rotvec_to_R
 
@@ -68,9 +99,27 @@ class ShrinkingHorizonMPC:
     symbolic : {"expand", "MX", None}
         ``None`` reuses ``design.ocp``; otherwise the OCP is rebuilt (``"expand"``: SX,
         cheapest per solve).
+
+    Examples
+    --------
+    Around A's design at ``N = 10``; one re-plan from the source at ``t = 0`` returns the
+    nominal plan:
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.transition import design_transition
+    >>> A = load_swimmer("A")
+    >>> design = design_transition(A, Ma=0.015, cos_psi=0.01, N=10)
+    >>> mpc = ShrinkingHorizonMPC(design, sample=10.0, symbolic=None)   # reuses design.ocp
+    >>> T_plan, control, seconds, ok = mpc.step(design.endpoints.source.quaternion, 0.0)
+    >>> ok, round(T_plan, 2), round(design.T, 2), float(control.t[-1]) == T_plan
+    (True, 35.09, 35.09, True)
+    >>> ShrinkingHorizonMPC(design, sample=0.0)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: --sample must be finite and > 0, got 0
     """
 
-    def __init__(self, design, *, sample: float, rho_fraction: float = 0.5,
+    def __init__(self, design: TransitionResult, *, sample: float, rho_fraction: float = 0.5,
                  symbolic: str | None = "expand"):
         if design.ocp is None or design.solution is None or not design.success:
             raise InputError("feedback needs a successful nominal design")
@@ -201,6 +250,27 @@ class ClosedLoopTrial:
     applied : ndarray (n, 4)
         Control pieces actually applied: ``(t_start, t_end, Ma, cos_psi)``.
     message : str
+
+    Examples
+    --------
+    Returned by :func:`closed_loop`: A's closed loop with the time limit at 40 (four re-plans,
+    then the hold and the classification; without the limit the controller re-plans until the
+    measured orientation is in the release region, about 90 re-plans here):
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.transition import design_transition
+    >>> A = load_swimmer("A")
+    >>> design = design_transition(A, Ma=0.015, cos_psi=0.01, N=10)
+    >>> mpc = ShrinkingHorizonMPC(design, sample=10.0, symbolic=None)   # reuses design.ocp
+    >>> trial = closed_loop(mpc, A, max_time=40.0)
+    >>> trial.success, round(trial.T, 2), trial.t_release, trial.message
+    (True, 35.09, 40.0, 'settled on the target')
+    >>> trial.steps, trial.applied.shape[1], trial.solver_failures, trial.T_plans.shape
+    (4, 4, 0, (4,))
+    >>> closed_loop(mpc, load_swimmer("B"))
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: a transition needs a bistable point: 1 stable equilibria at ...
     """
 
     success: bool
@@ -310,27 +380,41 @@ def _deterministic(swimmer, q, control, t_end, t_eval):
 
 
 def closed_loop(mpc: ShrinkingHorizonMPC, swimmer: Swimmer, *, noise: float = 0.0,
-                delay: float = 0.0, seed=None, max_time: float | None = None,
-                hold: float | None = None, release_fraction: float = 0.5,
-                simulator=None, langevin: float | None = None) -> ClosedLoopTrial:
+                delay: float = 0.0, seed: int | np.random.SeedSequence | None = None,
+                max_time: float | None = None, hold: float | None = None,
+                release_fraction: float = 0.5, simulator: Callable | None = None,
+                langevin: float | None = None) -> ClosedLoopTrial:
     """Simulate the controller on ``swimmer`` (the true model) from its own source equilibrium
-    (matched to the nominal one by ``|v_ax|`` order, :func:`symswim.transition.endpoints`).
-
-    ``noise``: standard deviation (rad) of the measurement rotation; ``delay``: age of each
-    measurement (units ``t_c``, >= 0). The controller re-plans every sample (holding
-    ``(Ma0, cos psi0)`` after a plan that ends within the sample) until the *measured*
+    (matched to the nominal one by ``|v_ax|`` order); re-plan every sample until the *measured*
     orientation lies in ``release_fraction`` of the nominal target's certified region, or
-    ``max_time`` (default the nominal ``T`` plus two settling phases); then the swimmer is
-    held and classified. ``T`` of the trial is the end of the last steering (non-hold)
-    piece.
+    ``max_time``; then hold and classify (see the module docstring).
 
-    ``simulator(swimmer, q, control, t_end, t_eval) -> (t, q (n, 4), q_end)`` advances the
-    true swimmer over one sample under ``control`` (a PiecewiseConstant on ``[0, t_end]``);
-    default :func:`symswim.dynamics.integrate` (deterministic). ``langevin = xi``: thermal
-    noise, :class:`LangevinSimulator` (its own random stream, a child of ``seed``); a
-    simulator with a ``hold`` method (such as that one) also holds the released swimmer for
-    the nominal settling phase under the noise before it is classified (by its
-    deterministic relaxation: in which basin it is then)."""
+    Parameters
+    ----------
+    mpc : ShrinkingHorizonMPC
+    swimmer : Swimmer
+        The true model (``InputError`` if not bistable at the operating point).
+    noise, delay : float
+        The measurement rotation's standard deviation (rad); each measurement's age (>= 0).
+    seed : int, SeedSequence or None
+    max_time, hold, release_fraction : float
+        Default the nominal ``T`` plus two settling phases; the classification's hold
+        (:func:`symswim.transition.verify`); the release level (fraction of the certified one).
+    simulator : callable ``(swimmer, q, control, t_end, t_eval) -> (t, q (n, 4), q_end)``
+        Advances the true swimmer over one sample (default :func:`symswim.dynamics.integrate`);
+        with a ``hold`` method it also holds the released swimmer before the classification.
+    langevin : float, optional
+        Thermal noise: a :class:`LangevinSimulator` of this Langevin number (seed: a child).
+
+    Returns
+    -------
+    ClosedLoopTrial
+        ``T`` is the end of the last steering (non-hold) piece.
+
+    Examples
+    --------
+    See :class:`ClosedLoopTrial` (a closed loop of A, and a swimmer refused).
+    """
     from .dynamics import PiecewiseConstant, integrate
     from .transition import _with_hold, endpoints, in_certified_region, verify
 
@@ -424,6 +508,20 @@ class FeedbackResult:
     langevin : float or None
         Langevin number of the thermal noise (``None``: deterministic swimmers).
     message : str
+
+    Examples
+    --------
+    Returned by :func:`feedback_trials` (see there); each trial as :func:`closed_loop` gives it.
+    The JSON of one nominal trial at a long sample (100: seven re-plans):
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.transition import design_transition
+    >>> A = load_swimmer("A")
+    >>> design = design_transition(A, Ma=0.015, cos_psi=0.01, N=10)
+    >>> r = feedback_trials(design, sample=100.0, trials=1, rel=0.0, deg=0.0, symbolic=None)
+    >>> d = r.as_dict()
+    >>> d["success_rate"], d["trials"], round(d["T_mean"], 2), d["perturb"], d["langevin"]
+    (1.0, 1, 35.09, [0.0, 0.0], None)
     """
 
     success: bool
@@ -454,16 +552,61 @@ class FeedbackResult:
                                   for t in self.trials]}
 
 
-def feedback_trials(design, *, sample: float, trials: int = 30, rel: float = 0.03,
-                    deg: float = 3.0, noise: float = 0.0, delay: float = 0.0, seed=0,
-                    rho_fraction: float = 0.5, symbolic: str | None = "expand",
-                    progress=None, simulator=None,
+def feedback_trials(design: TransitionResult, *, sample: float, trials: int = 30,
+                    rel: float = 0.03, deg: float = 3.0, noise: float = 0.0,
+                    delay: float = 0.0, seed: int | None = 0, rho_fraction: float = 0.5,
+                    symbolic: str | None = "expand",
+                    progress: Callable[[int, int], object] | None = None,
+                    simulator: Callable | None = None,
                     langevin: float | None = None) -> FeedbackResult:
     """Closed loop (:func:`closed_loop`) on ``trials`` perturbed swimmers bistable at the
     design's operating point (:func:`symswim.transition.perturbed_swimmers` with
     ``bistable_at``; ``rel = deg = 0``: the nominal swimmer itself, noise only);
     ``simulator`` and ``langevin`` (thermal noise, Langevin number) as in
-    :func:`closed_loop`."""
+    :func:`closed_loop`.
+
+    Parameters
+    ----------
+    design : TransitionResult
+        A successful nominal design.
+    sample : float
+    trials : int
+    rel, deg : float
+        Perturbation (:func:`symswim.transition.perturbed_swimmers`; both 0: the nominal one).
+    noise, delay, seed, simulator, langevin
+        As in :func:`closed_loop`.
+    rho_fraction, symbolic
+        As in :class:`ShrinkingHorizonMPC`.
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each trial.
+
+    Returns
+    -------
+    FeedbackResult
+
+    Raises
+    ------
+    InputError
+        Bad ``trials``, ``noise``, ``delay`` or perturbation (checked before any simulation).
+
+    Examples
+    --------
+    Each trial re-plans every sample until release (seconds per trial); the options are checked
+    first:
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.transition import design_transition
+    >>> A = load_swimmer("A")
+    >>> design = design_transition(A, Ma=0.015, cos_psi=0.01, N=10)
+    >>> feedback_trials(design, sample=10.0, trials=0)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: --trials must be >= 1, got 0
+    >>> feedback_trials(design, sample=10.0, deg=90.0)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: --perturb must be REL >= 0, 0 <= DEG < 90, got 0.03,90
+    """
     from .dynamics import wilson_interval
     from .transition import perturbed_swimmers
 
