@@ -384,10 +384,9 @@ def closed_loop(mpc: ShrinkingHorizonMPC, swimmer: Swimmer, *, noise: float = 0.
                 max_time: float | None = None, hold: float | None = None,
                 release_fraction: float = 0.5, simulator: Callable | None = None,
                 langevin: float | None = None) -> ClosedLoopTrial:
-    """Simulate the controller on ``swimmer`` (the true model) from its own source equilibrium
-    (matched to the nominal one by ``|v_ax|`` order); re-plan every sample until the *measured*
-    orientation lies in ``release_fraction`` of the nominal target's certified region, or
-    ``max_time``; then hold and classify (see the module docstring).
+    """Simulate the controller on ``swimmer`` from its own source equilibrium (matched by
+    ``|v_ax|`` order); re-plan every sample until the *measured* orientation lies in
+    ``release_fraction`` of the certified region, or ``max_time``; then hold and classify.
 
     Parameters
     ----------
