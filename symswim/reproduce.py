@@ -14,19 +14,52 @@ import json
 import math
 import time
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .files import atomic_write_text, check_output
+
+if TYPE_CHECKING:
+    import os
+
+    from .progress import Progress
 
 __all__ = ["Claim", "ItemResult", "ReproduceResult", "ITEMS", "item", "reproduce"]
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class Claim:
-    """A quantitative claim of the paper and symswim's value for it."""
+    """A quantitative claim of the paper and symswim's value for it.
+
+    Attributes
+    ----------
+    section : str
+        Where the paper states it (e.g. ``"app. A"``).
+    quantity : str
+    paper, symswim : str
+        The paper's value and symswim's, as printed in the report.
+    agree : bool
+    reason : str
+        Why they differ (empty when they agree).
+
+    Examples
+    --------
+    The first row the table item adds to the report:
+
+    >>> import pathlib, tempfile
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> res = reproduce(tmp.name, only=["table-material-parameters"], quick=True)
+    >>> c = res.claims[0]
+    >>> c.section, c.quantity, c.agree
+    ('app. A', 'invariants, A', True)
+    >>> c.paper, c.symswim
+    ('sigma1 0.0333, sigma2 0.0241, abs(c01) 0.0027, abs(c12) 0.0091',
+     '0.0333, 0.0241, 0.0027, 0.0091')
+    >>> tmp.cleanup()
+    """
 
     section: str
     quantity: str
@@ -38,6 +71,31 @@ class Claim:
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class ItemResult:
+    """The outcome of one reproducible item.
+
+    Attributes
+    ----------
+    name, title : str
+        As registered with :func:`item`.
+    outputs : tuple of Path
+        The files it wrote.
+    seconds : float
+    ok : bool
+        False if the item raised (the run goes on).
+    message : str
+        The exception and its traceback when ``ok`` is False.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> res = reproduce(tmp.name, only=["table-material-parameters"], quick=True)
+    >>> r = res.items[0]
+    >>> r.name, r.ok, [p.name for p in r.outputs]
+    ('table-material-parameters', True,
+     ['table_material_parameters.md', 'table_material_parameters.csv'])
+    >>> tmp.cleanup()
+    """
     name: str
     title: str
     outputs: tuple
@@ -48,6 +106,30 @@ class ItemResult:
 
 @dataclasses.dataclass(frozen=True)
 class ReproduceResult:
+    """Everything a :func:`reproduce` run produced.
+
+    Attributes
+    ----------
+    out : Path
+        The output folder.
+    items : tuple of ItemResult
+        In the order run (the derivation checks last, as the item ``"checks"``).
+    claims : tuple of Claim
+    checks : tuple
+        The :mod:`symswim.checks` results (empty if they were not run).
+    seconds : float
+    ok : bool
+        Every item succeeded.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> res = reproduce(tmp.name, only=["table-material-parameters"], quick=True)
+    >>> res.ok, len(res.items), len(res.claims), res.checks, res.out == pathlib.Path(tmp.name)
+    (True, 1, 11, (), True)
+    >>> tmp.cleanup()
+    """
     out: Path
     items: tuple
     claims: tuple
@@ -62,8 +144,38 @@ class ReproduceResult:
 ITEMS: dict[str, tuple[str, Callable]] = {}
 
 
-def item(name: str, title: str):
-    """Register ``fn(ctx) -> list of paths`` as the reproducible item ``name``."""
+def item(name: str, title: str) -> Callable[[Callable], Callable]:
+    """Register ``fn(ctx) -> list of paths`` as the reproducible item ``name``.
+
+    Parameters
+    ----------
+    name : str
+        The name ``symswim reproduce --only`` and :func:`reproduce` take.
+    title : str
+        Its heading in the report.
+
+    Returns
+    -------
+    callable
+        A decorator that registers ``fn`` in :data:`ITEMS` and returns it unchanged. ``fn``
+        receives the run's context (``ctx.path(name)`` a file in the output folder,
+        ``ctx.quick``, ``ctx.claim(...)``, cached ``ctx.chart(name)``).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> @item("hello", "A note")
+    ... def _hello(ctx):
+    ...     ctx.claim("0", "greeting", "hello", "hello", True)
+    ...     path = ctx.path("hello.txt")
+    ...     path.write_text("hello")
+    ...     return [path]
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     res = reproduce(tmp, only=["hello"])
+    ...     [p.name for p in res.items[0].outputs], res.claims[0].quantity
+    (['hello.txt'], 'greeting')
+    >>> del ITEMS["hello"]
+    """
 
     def deco(fn):
         ITEMS[name] = (title, fn)
@@ -674,14 +786,56 @@ def _atomic_write(path: Path, text: str):
 
 
 # -- the run ------------------------------------------------------------------------------------
-def reproduce(out="results", *, only=None, quick: bool = False, progress=None,
-              checks: bool = True, jobs: int = 1) -> ReproduceResult:
+def reproduce(out: str | os.PathLike = "results", *, only: Sequence[str] | None = None,
+              quick: bool = False, progress: Progress | None = None, checks: bool = True,
+              jobs: int = 1) -> ReproduceResult:
     """Run the items (all, or those named in ``only``) and the derivation checks; write the
     report. Returns a :class:`ReproduceResult`; an item that fails is recorded, not fatal.
 
     ``jobs > 1`` runs the items in that many worker processes (each builds its own charts; the
     items are independent and write different files); the report lists them in their usual
-    order either way, and every number in it is the same as with ``jobs = 1``."""
+    order either way, and every number in it is the same as with ``jobs = 1``.
+
+    Parameters
+    ----------
+    out : str or path-like
+        Output folder (created; refused if it is a file).
+    only : sequence of str, optional
+        Item names of :data:`ITEMS` (and ``"checks"``); without it every item runs and
+        ``REPORT.md`` is written.
+    quick : bool
+        Lower resolutions (for the tests; draft figures).
+    progress : Progress, optional
+        Advanced by one per item.
+    checks : bool
+        Also run the derivation checks (``derivation_checks.json``).
+    jobs : int
+        Worker processes.
+
+    Returns
+    -------
+    ReproduceResult
+
+    Raises
+    ------
+    InputError
+        An unknown item, an output path that is not a folder, or a bad ``jobs``.
+
+    Examples
+    --------
+    One cheap item (the paper's table of material parameters; one of its rows disagrees, for
+    a reason the report gives):
+
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     res = reproduce(tmp, only=["table-material-parameters"], quick=True)
+    ...     res.ok, sum(c.agree for c in res.claims), len(res.claims)
+    (True, 10, 11)
+    >>> reproduce("results", only=["no-such-item"])
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: unknown item(s) no-such-item; known: regimes, charts, ...
+    """
     from .checks import CHECKS, run_checks
     from .errors import InputError
 
