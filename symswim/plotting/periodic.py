@@ -66,10 +66,8 @@ def plot_foil(foils: Foil | Branch | Sequence[Foil | Branch],
         :func:`~symswim.periodic.continue_branch`).
     path : str or Path, optional
         Write the figure there (atomic); the figure is returned either way.
-    diagram : RegimeDiagram, optional
-        Drawn under the left panel (regimes with labels); ``bounds`` adds fold and Hopf curves.
-    bounds : Boundaries, optional
-        Fold and Hopf curves (:func:`symswim.regimes.boundaries`).
+    diagram, bounds : RegimeDiagram, Boundaries, optional
+        Drawn under the left panel: regimes with labels; fold and Hopf curves.
     z : {"period", "amplitude"}
         Third coordinate of the right (3-D) panel (else ``ValueError``).
     title : str, optional
@@ -80,11 +78,11 @@ def plot_foil(foils: Foil | Branch | Sequence[Foil | Branch],
     Returns
     -------
     matplotlib.figure.Figure
-        The figure drawn into (also when it was saved; saving closes it in pyplot).
+        The figure drawn into (also when saved; saving closes it in pyplot).
 
     Examples
     --------
-    A short branch from A's first Hopf point on a coarse mesh (10 intervals of degree 3):
+    A short branch from A's first Hopf point (coarse mesh: 10 intervals of degree 3):
 
     >>> from symswim import load_swimmer
     >>> from symswim.periodic import continue_branch, hopf_points

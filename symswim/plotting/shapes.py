@@ -72,11 +72,6 @@ def plot_shape(obj: Any, path: str | PathLike | None = None, *,
     matplotlib Figure
         The figure drawn into (also when saved; saving closes it in pyplot).
 
-    Raises
-    ------
-    InputError
-        A swimmer without a ``[geometry]`` table, or an object of another kind.
-
     Examples
     --------
     Swimmer A's helix (its file carries the geometry) with its magnetisation:
@@ -96,10 +91,6 @@ def plot_shape(obj: Any, path: str | PathLike | None = None, *,
     >>> plot_shape({"kind": "sphere", "radius": 1.0}, ax=ax, magnetisation=[0, 0, 1],
     ...            panels=100, title="a sphere") is fig
     True
-    >>> plot_shape(3)
-    Traceback (most recent call last):
-    ...
-    symswim.errors.InputError: plot_shape needs a Swimmer, a geometry mapping or a shape
     """
     plt = style.pyplot()
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection

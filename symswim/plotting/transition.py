@@ -4,9 +4,20 @@ the baselines side by side."""
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from .style import COLORS, pyplot, save
+
+if TYPE_CHECKING:
+    from os import PathLike
+
+    from matplotlib.figure import Figure
+
+    from ..feedback import FeedbackResult
+    from ..transition import TransitionFigure, TransitionResult
 
 __all__ = ["plot_transition", "plot_handling_paths", "plot_closed_loop", "PATH_COLORS"]
 
@@ -20,7 +31,8 @@ def _steps(t, v):
     return np.repeat(t, 2)[1:-1], np.repeat(v, 2)
 
 
-def plot_transition(figure, path=None, *, title=None):
+def plot_transition(figure: TransitionFigure, path: str | PathLike | None = None, *,
+                    title: str | None = None) -> Figure | Path:
     """Controls, axial velocity and parameter paths of several transitions.
 
     Parameters
@@ -30,6 +42,28 @@ def plot_transition(figure, path=None, *, title=None):
         ``v_ax`` histories, the hold, the regime backdrop); ``"OCP"`` is drawn thickest.
     path : str or Path, optional
         Where to write the figure (format from the suffix); otherwise the figure is returned.
+
+    Returns
+    -------
+    matplotlib.figure.Figure or pathlib.Path
+        The figure (three stacked panels and the regime panel), or the saved path.
+
+    Examples
+    --------
+    One baseline without a regime backdrop (a design's figure passes ``{"OCP": result, ...}``
+    and :func:`symswim.transition.regime_backdrop`):
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.plotting.style import pyplot
+    >>> from symswim.transition import baseline_control, endpoints, transition_figure
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
+    >>> jump = baseline_control("jump", 40.0, Ma=0.015, cos_psi=0.01, Ma_bounds=(0.0, 0.03),
+    ...                         cos_psi_bounds=(-1.0, 1.0), side=1)
+    >>> fig = plot_transition(transition_figure(A, {"jump": jump}, e, hold=200.0))
+    >>> len(fig.axes), fig.axes[0].get_legend().get_texts()[0].get_text()
+    (4, 'jump (T = 40)')
+    >>> pyplot().close(fig)
     """
     from ..plotting.regimes import plot_regime_diagram
 
@@ -107,7 +141,8 @@ def _regime_legend(axR, figure, n_paths):
                fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=4)
 
 
-def plot_handling_paths(figure, path=None, *, title=None):
+def plot_handling_paths(figure: TransitionFigure, path: str | PathLike | None = None, *,
+                        title: str | None = None) -> Figure | Path:
     """The paper's figure of handling paths (section 4.5): each path of ``figure`` drawn over
     the regime diagram (top row, arrows give the direction of travel) with the simulated axial
     velocity along it (bottom row).
@@ -119,6 +154,26 @@ def plot_handling_paths(figure, path=None, *, title=None):
         flags, the regime backdrop).
     path : str or Path, optional
         Where to write the figure; otherwise the figure is returned.
+
+    Returns
+    -------
+    matplotlib.figure.Figure or pathlib.Path
+        The figure (two panels per path), or the saved path.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> from symswim.plotting.style import pyplot
+    >>> from symswim.regimes import regime_diagram
+    >>> from symswim.transition import handling_paths
+    >>> A = load_swimmer("A")
+    >>> fig = handling_paths(A, 0.015, 0.01, Ma_bounds=(0.0, 0.03), cos_psi_bounds=(-1.0, 1.0),
+    ...                      kinds=("fold",), durations={"fold": 100.0}, sides={"fold": 1},
+    ...                      diagram=regime_diagram(A, [0.005, 0.015, 0.03], [-1.0, 0.0, 1.0]))
+    >>> f = plot_handling_paths(fig)
+    >>> len(f.axes), f.axes[0].get_title()
+    (2, '(a) fold path, lands')
+    >>> pyplot().close(f)
     """
     from ..plotting.regimes import plot_regime_diagram
 
@@ -164,7 +219,9 @@ def plot_handling_paths(figure, path=None, *, title=None):
     return fig
 
 
-def plot_closed_loop(design, feedback, path=None, *, title=None):
+def plot_closed_loop(design: TransitionResult, feedback: FeedbackResult,
+                     path: str | PathLike | None = None, *,
+                     title: str | None = None) -> Figure | Path:
     """Closed-loop controls of several trials against the nominal open-loop design.
 
     Parameters
@@ -176,6 +233,37 @@ def plot_closed_loop(design, feedback, path=None, *, title=None):
         (landed: green, not landed: red) up to the end of its steering.
     path : str or Path, optional
         Where to write the figure; otherwise the figure is returned.
+
+    Returns
+    -------
+    matplotlib.figure.Figure or pathlib.Path
+        The figure (``Ma``, ``cos psi`` and the planned remaining ``T``), or the saved path.
+
+    Examples
+    --------
+    A closed-loop trial of A limited to ``t = 40`` (:func:`symswim.feedback.closed_loop`) in a
+    :class:`~symswim.feedback.FeedbackResult` built by keyword (:func:`symswim.feedback.
+    feedback_trials` runs full trials, seconds each):
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.feedback import FeedbackResult, ShrinkingHorizonMPC, closed_loop
+    >>> from symswim.plotting.style import pyplot
+    >>> from symswim.transition import design_transition
+    >>> A = load_swimmer("A")
+    >>> design = design_transition(A, Ma=0.015, cos_psi=0.01, N=10)
+    >>> trial = closed_loop(ShrinkingHorizonMPC(design, sample=10.0, symbolic=None), A,
+    ...                     max_time=40.0)
+    >>> from symswim.dynamics import wilson_interval
+    >>> fb = FeedbackResult(success=True, success_rate=1.0, ci=wilson_interval(1, 1),
+    ...                     T_mean=trial.T, T_nominal=design.T,
+    ...                     solve_time_mean=float(trial.solve_times.mean()),
+    ...                     solve_time_max=float(trial.solve_times.max()), trials=(trial,),
+    ...                     sample=10.0, noise=0.0, delay=0.0, perturb=(0.0, 0.0), n_drawn=1,
+    ...                     message="one trial")
+    >>> fig = plot_closed_loop(design, fb)
+    >>> len(fig.axes), fig.axes[0].get_title()
+    (3, 'closed loop: 1/1 land, mean T 35.09 (nominal 35.09), sample 10')
+    >>> pyplot().close(fig)
     """
     plt = pyplot()
     fig, axs = plt.subplots(3, 1, figsize=(7.5, 7.2), sharex=True,
