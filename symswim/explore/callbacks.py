@@ -31,6 +31,7 @@ import math
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -40,6 +41,14 @@ from ..equilibria import solve
 from ..errors import InputError, SymswimError
 from ..swimmer import Swimmer, load_swimmer, swimmer_from_dict, swimmer_names
 from .layout import BASIN_COLORS, TABLE_COLUMNS, Page, legend_html, regime_colour, table_columns
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from numpy.typing import ArrayLike
+
+    from ..equilibria import EquilibriumSet
+    from ..swimmer import Scaling
 
 __all__ = ["Explorer", "make_page", "DiagramData", "compute_diagram", "cached_diagram",
            "compute_regimes", "add_curves", "cached_curves", "warm_up", "angles_of",
@@ -72,14 +81,46 @@ SLOW = ThreadPoolExecutor(max_workers=2, thread_name_prefix="symswim-slow")
 
 def direction_of(polar_deg: float, azimuth_deg: float) -> np.ndarray:
     """Unit vector ``(sin a cos b, sin a sin b, cos a)`` (body frame) of the two slider angles:
-    polar angle ``a`` from the body ``z`` axis, azimuth ``b`` from ``x`` towards ``y``."""
+    polar angle ``a`` from the body ``z`` axis, azimuth ``b`` from ``x`` towards ``y``.
+
+    Parameters
+    ----------
+    polar_deg, azimuth_deg : float
+
+    Returns
+    -------
+    ndarray (3,)
+
+    Examples
+    --------
+    >>> direction_of(90.0, 0.0).round(12).tolist(), direction_of(90.0, 90.0).round(12).tolist()
+    ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
+    """
     a, b = math.radians(polar_deg), math.radians(azimuth_deg)
     return np.array([math.sin(a) * math.cos(b), math.sin(a) * math.sin(b), math.cos(a)])
 
 
-def angles_of(m) -> tuple:
+def angles_of(m: ArrayLike) -> tuple[float, float]:
     """``(polar, azimuth)`` in degrees of a body-frame direction (inverse of
-    :func:`direction_of`)."""
+    :func:`direction_of`).
+
+    Parameters
+    ----------
+    m : array_like (3,)
+        Any nonzero vector (normalised here).
+
+    Returns
+    -------
+    (float, float)
+        Polar angle in ``[0, 180]`` and azimuth in ``(-180, 180]``, degrees.
+
+    Examples
+    --------
+    >>> [round(a, 9) for a in angles_of([0.0, 1.0, 1.0])]
+    [45.0, 90.0]
+    >>> [round(a, 9) for a in angles_of(direction_of(30.0, -120.0))]
+    [30.0, -120.0]
+    """
     m = np.asarray(m, dtype=float)
     m = m / np.linalg.norm(m)
     return (math.degrees(math.acos(max(-1.0, min(1.0, m[2])))),
@@ -89,7 +130,27 @@ def angles_of(m) -> tuple:
 @dataclasses.dataclass(frozen=True, eq=False)
 class DiagramData:
     """What the page draws of one swimmer: its chart, the extent of the parameters with
-    equilibria, the regime diagram on :data:`GRID`, the exact boundaries, and timings [s]."""
+    equilibria, the regime diagram on :data:`GRID`, the exact boundaries, and timings [s].
+
+    Attributes
+    ----------
+    swimmer : Swimmer
+    chart : Chart
+    extent : EquilibriumRange
+    diagram : RegimeDiagram
+    bounds : Boundaries or None
+        None after :func:`compute_regimes` (the first step).
+    seconds : dict
+        ``range``, ``regimes``, ``curves`` (NaN before the second step), ``total``.
+    surface : Surface or None
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> d = compute_regimes(load_swimmer("A"), grid=(20, 20))
+    >>> d.diagram.labels.shape, d.bounds is None, sorted(d.seconds)
+    ((20, 20), True, ['curves', 'range', 'regimes', 'total'])
+    """
 
     swimmer: Swimmer
     chart: Chart
@@ -100,18 +161,60 @@ class DiagramData:
     surface: regimes.Surface | None = None
 
 
-def compute_diagram(swimmer: Swimmer, *, grid=GRID, curve_sample=CURVE_SAMPLE) -> DiagramData:
+def compute_diagram(swimmer: Swimmer, *, grid: tuple[int, int] = GRID,
+                    curve_sample: tuple[int, int] = CURVE_SAMPLE) -> DiagramData:
     """Regime diagram and exact fold / Hopf curves of ``swimmer`` over the range of parameters
     that have equilibria (``Ma`` in ``[0, 1.05 sigma1]``, ``cos psi`` 10 % beyond its extremes).
     Library calls only: :class:`Chart`, :func:`regimes.equilibrium_range`,
     :func:`regimes.regime_diagram`, :func:`regimes.boundaries`. In two steps:
-    :func:`compute_regimes` then :func:`add_curves` (the page draws after each)."""
+    :func:`compute_regimes` then :func:`add_curves` (the page draws after each).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    grid : (int, int)
+        Points in ``Ma`` and ``cos psi``.
+    curve_sample : (int, int)
+        ``(n_theta, n_phi)`` of :func:`symswim.regimes.boundaries`.
+
+    Returns
+    -------
+    DiagramData
+
+    Examples
+    --------
+    Coarser than the page's grid:
+
+    >>> from symswim import load_swimmer
+    >>> d = compute_diagram(load_swimmer("A"), grid=(20, 20), curve_sample=(181, 91))
+    >>> d.diagram.labels.shape, len(d.bounds.folds), len(d.bounds.hopfs), d.surface.index.shape
+    ((20, 20), 6, 3, (121, 241))
+    >>> bool(d.diagram.Ma[-1] == 1.05 * d.extent.Ma_max)
+    True
+    """
     return add_curves(compute_regimes(swimmer, grid=grid), curve_sample=curve_sample)
 
 
-def compute_regimes(swimmer: Swimmer, *, grid=GRID) -> DiagramData:
+def compute_regimes(swimmer: Swimmer, *, grid: tuple[int, int] = GRID) -> DiagramData:
     """The first step of :func:`compute_diagram`: chart, range and regime grid (``bounds`` and
-    ``surface`` are None)."""
+    ``surface`` are None).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    grid : (int, int)
+
+    Returns
+    -------
+    DiagramData
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> d = compute_regimes(load_swimmer("A"), grid=(20, 20))
+    >>> regime_rgba(d.diagram)[1], d.surface is None
+    (['0/0', '1/4', '2/4', '2/8'], True)
+    """
     t0 = time.perf_counter()
     chart = Chart(swimmer)
     ext = regimes.equilibrium_range(chart)
@@ -127,9 +230,31 @@ def compute_regimes(swimmer: Swimmer, *, grid=GRID) -> DiagramData:
                                 "total": t2 - t0})
 
 
-def add_curves(data: DiagramData, *, curve_sample=CURVE_SAMPLE) -> DiagramData:
+def add_curves(data: DiagramData, *,
+               curve_sample: tuple[int, int] = CURVE_SAMPLE) -> DiagramData:
     """The second step of :func:`compute_diagram`: the exact fold and Hopf curves, and the
-    stability index over the chart (:func:`regimes.surface`)."""
+    stability index over the chart (:func:`regimes.surface`).
+
+    Parameters
+    ----------
+    data : DiagramData
+        From :func:`compute_regimes`.
+    curve_sample : (int, int)
+
+    Returns
+    -------
+    DiagramData
+        A copy with ``bounds``, ``surface`` and the timings completed.
+
+    Examples
+    --------
+    >>> import math
+    >>> from symswim import load_swimmer
+    >>> first = compute_regimes(load_swimmer("A"), grid=(20, 20))
+    >>> full = add_curves(first, curve_sample=(181, 91))
+    >>> math.isnan(first.seconds["curves"]), full.seconds["curves"] > 0, full.chart is first.chart
+    (True, True, True)
+    """
     t0 = time.perf_counter()
     bounds = regimes.boundaries(data.chart, n_theta=curve_sample[0], n_phi=curve_sample[1])
     surf = regimes.surface(data.chart, n_theta=CHART_SAMPLE[0], n_phi=CHART_SAMPLE[1])
@@ -149,7 +274,27 @@ def cached_diagram(swimmer: Swimmer, *, regimes_only: bool = False) -> DiagramDa
     their lossless TOML text; shared by all sessions, so returning to a magnetisation, or a
     second visitor, is instant). ``regimes_only``: on a miss, only :func:`compute_regimes`
     (not cached; complete it with :func:`cached_curves`). The chart may only be used on
-    :data:`FAST`."""
+    :data:`FAST`.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    regimes_only : bool
+
+    Returns
+    -------
+    DiagramData
+
+    Examples
+    --------
+    The second call is a cache hit (the same object):
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> d = cached_diagram(A)
+    >>> d.diagram.labels.shape == GRID, cached_diagram(load_swimmer("A")) is d
+    (True, True)
+    """
     key = swimmer.to_toml()
     with _CACHE_LOCK:
         hit = _CACHE.pop(key, None)
@@ -162,7 +307,26 @@ def cached_diagram(swimmer: Swimmer, *, regimes_only: bool = False) -> DiagramDa
 
 
 def cached_curves(data: DiagramData) -> DiagramData:
-    """:func:`add_curves` of a partial result, stored in the cache of :func:`cached_diagram`."""
+    """:func:`add_curves` of a partial result, stored in the cache of :func:`cached_diagram`.
+
+    Parameters
+    ----------
+    data : DiagramData
+
+    Returns
+    -------
+    DiagramData
+        Complete; now also what :func:`cached_diagram` returns for its swimmer.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> B = load_swimmer("B")
+    >>> first = cached_diagram(B, regimes_only=True)
+    >>> full = cached_curves(first)
+    >>> first.bounds is None, full.bounds is not None, cached_diagram(B) is full
+    (True, True, True)
+    """
     if data.bounds is None:
         data = add_curves(data)
     key = data.swimmer.to_toml()
@@ -175,7 +339,20 @@ def cached_curves(data: DiagramData) -> DiagramData:
 
 def warm_up(swimmer: Swimmer) -> None:
     """Import what a session needs and compute ``swimmer``'s diagram (run on :data:`FAST`
-    when the server starts, so that the first visitor does not wait for it)."""
+    when the server starts, so that the first visitor does not wait for it).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> warm_up(A)
+    >>> cached_diagram(A).bounds is not None
+    True
+    """
     import pandas  # noqa: F401  (the equilibria table)
 
     cached_diagram(swimmer)
@@ -187,9 +364,30 @@ def _rgba(hex_colour: str) -> int:
     return (255 << 24) | (b << 16) | (g << 8) | r  # little-endian RGBA as Bokeh reads it
 
 
-def index_rgba(surface: regimes.Surface, *, alpha: int = 110):
+def index_rgba(surface: regimes.Surface, *, alpha: int = 110) -> np.ndarray:
     """The stability index over the chart as a ``uint32`` RGBA image (rows = phi) in the
-    colours of the matplotlib chart figures (index 0..3, 3 = stable), translucent."""
+    colours of the matplotlib chart figures (index 0..3, 3 = stable), translucent.
+
+    Parameters
+    ----------
+    surface : Surface
+        From :func:`symswim.regimes.surface`.
+    alpha : int
+        Opacity, 0-255.
+
+    Returns
+    -------
+    ndarray of uint32
+        Shaped like ``surface.index``.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> from symswim.regimes import surface
+    >>> img = index_rgba(surface(load_swimmer("A"), n_theta=37, n_phi=19))
+    >>> img.shape, img.dtype.name, sorted({int(v) >> 24 for v in img.ravel()})
+    ((19, 37), 'uint32', [110])
+    """
     from ..plotting.regimes import INDEX_COLORS
 
     img = np.zeros(surface.index.shape, dtype=np.uint32)
@@ -198,10 +396,32 @@ def index_rgba(surface: regimes.Surface, *, alpha: int = 110):
     return img
 
 
-def regime_rgba(diagram: regimes.RegimeDiagram):
+def regime_rgba(diagram: regimes.RegimeDiagram) -> tuple[np.ndarray, list[str]]:
     """``(image, labels)``: the diagram as a ``uint32`` RGBA image (rows = cos psi) in the
     regime colours of the matplotlib figures, and the labels present, fewest equilibria
-    first."""
+    first.
+
+    Parameters
+    ----------
+    diagram : RegimeDiagram
+
+    Returns
+    -------
+    image : ndarray of uint32
+        Shaped like ``diagram.labels``.
+    labels : list of str
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> from symswim.regimes import regime_diagram
+    >>> img, labels = regime_rgba(regime_diagram(load_swimmer("A"), [0.005, 0.015, 0.03],
+    ...                                          [-0.1, 0.0, 0.1]))
+    >>> img.shape, labels
+    ((3, 3), ['0/0', '1/4', '2/4', '2/8'])
+    >>> hex(int(img[0, 0]))   # '0/0' is white, opaque
+    '0xffffffff'
+    """
     labels = diagram.labels
     present = sorted(set(labels.ravel().tolist()), key=lambda s: (int(s.split("/")[1]), s))
     img = np.zeros(labels.shape, dtype=np.uint32)
@@ -210,9 +430,31 @@ def regime_rgba(diagram: regimes.RegimeDiagram):
     return img, present
 
 
-def curves_xy(curves, *, chart_coords: bool):
+def curves_xy(curves: Sequence[regimes.Curve], *,
+              chart_coords: bool) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """``(xs, ys)`` lists for a Bokeh ``multi_line``; in chart coordinates the curves are
-    broken where they cross the seam ``theta = +-pi``."""
+    broken where they cross the seam ``theta = +-pi``.
+
+    Parameters
+    ----------
+    curves : sequence of Curve
+        Fold or Hopf curves (:class:`symswim.regimes.Boundaries`).
+    chart_coords : bool
+        ``(theta, phi)`` instead of ``(Ma, cos psi)``.
+
+    Returns
+    -------
+    (list of ndarray, list of ndarray)
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> from symswim.regimes import boundaries
+    >>> b = boundaries(load_swimmer("A"), n_theta=181, n_phi=91)
+    >>> xs, ys = curves_xy(b.folds, chart_coords=False)
+    >>> len(xs) == len(b.folds), all(x.shape == y.shape for x, y in zip(xs, ys))
+    (True, True)
+    """
     xs, ys = [], []
     for c in curves:
         x, y = (c.theta, c.phi) if chart_coords else (c.Ma, c.cos_psi)
@@ -231,10 +473,31 @@ def _eig_text(z: complex) -> str:
     return f"{z.real:.3e}{z.imag:+.3e}j"
 
 
-def equilibria_table(eqs, scaling=None):
+def equilibria_table(eqs: EquilibriumSet,
+                     scaling: Scaling | None = None) -> tuple[list[str], dict[str, list]]:
     """``(columns, data)`` of the equilibria table: column names and a dict of lists of
     strings (one row per equilibrium), with physical columns if ``scaling`` (a
-    :class:`~symswim.Scaling`) is given."""
+    :class:`~symswim.Scaling`) is given.
+
+    Parameters
+    ----------
+    eqs : EquilibriumSet
+    scaling : Scaling, optional
+
+    Returns
+    -------
+    columns : list of str
+    data : dict of str to list of str
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer, solve
+    >>> cols, data = equilibria_table(solve(load_swimmer("A"), 0.015, 0.01))
+    >>> cols
+    ['#', 'theta', 'phi', 'stable', 'index', 'eigenvalues', 'v_ax', 'pitch', 'radius']
+    >>> len(data["#"]), data["stable"][0], data["v_ax"][0], data["eigenvalues"][0]
+    (8, 'stable', '1.4205e-04', '-2.972e-02, -1.847e-02, -2.050e-03')
+    """
     rows = []
     for k, e in enumerate(eqs):
         row = {"#": k, "theta": f"{e.theta:.5f}", "phi": f"{e.phi:.5f}",
@@ -258,7 +521,38 @@ def equilibria_table(eqs, scaling=None):
 
 def swimmer_from_upload(content: bytes, filename: str) -> Swimmer:
     """A swimmer from an uploaded TOML file, validated exactly as ``load_swimmer`` validates a
-    file (the same one-line :class:`InputError` messages, with the file's name)."""
+    file (the same one-line :class:`InputError` messages, with the file's name).
+
+    Parameters
+    ----------
+    content : bytes
+        The file's bytes.
+    filename : str
+        Its name, for the messages.
+
+    Returns
+    -------
+    Swimmer
+
+    Raises
+    ------
+    InputError
+        Empty, not UTF-8, not TOML, or not a valid swimmer.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> swimmer_from_upload(load_swimmer("A").to_toml().encode(), "A.toml").name
+    'A'
+    >>> swimmer_from_upload(b"", "mine.toml")
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: mine.toml: the file is empty
+    >>> swimmer_from_upload(bytes([0xFF]), "mine.toml")
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: mine.toml: not a UTF-8 text file
+    """
     where = filename or "uploaded file"
     if not content:
         raise InputError(f"{where}: the file is empty")
@@ -328,6 +622,18 @@ class Explorer:
     ----------
     swimmer : Swimmer
         The swimmer shown first (``symswim explore SWIMMER --magnetisation=...``).
+
+    Examples
+    --------
+    A session's state before its page is shown (the handlers are coroutines the server's event
+    loop runs):
+
+    >>> from symswim import load_swimmer
+    >>> ex = Explorer(load_swimmer("A"))
+    >>> ex.swimmer.name, ex.data is None, list(ex.swimmers)[:2]
+    ('A', True, ['shipped: A', 'shipped: B'])
+    >>> ex.page.Ma.label, ex.page.show.label
+    ('Ma', 'Show')
     """
 
     def __init__(self, swimmer: Swimmer):
@@ -1067,8 +1373,28 @@ class Explorer:
             span.location, span.visible = float(eq.v_ax), True
 
 
-def make_page(swimmer: Swimmer):
-    """A new :class:`Explorer` for one session; returns its Panel root (for ``pn.serve``)."""
+def make_page(swimmer: Swimmer) -> Any:
+    """A new :class:`Explorer` for one session; returns its Panel root (for ``pn.serve``).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+
+    Returns
+    -------
+    panel layout
+        The session's root; :func:`explorer_for` gives its :class:`Explorer`.
+
+    Examples
+    --------
+    Outside a server (as here) Panel runs the first drawing at once, on :data:`FAST`:
+
+    >>> from symswim import load_swimmer
+    >>> root = make_page(load_swimmer("A"))
+    >>> ex = explorer_for(root)
+    >>> ex.swimmer.name, ex.data.diagram.labels.shape == GRID
+    ('A', True)
+    """
     import panel as pn
     from bokeh.document import without_document_lock
 
@@ -1088,7 +1414,12 @@ def make_page(swimmer: Swimmer):
     return root
 
 
-def explorer_for(root) -> Explorer:
-    """The :class:`Explorer` behind a page made by :func:`make_page`."""
+def explorer_for(root: Any) -> Explorer:
+    """The :class:`Explorer` behind a page made by :func:`make_page`.
+
+    Examples
+    --------
+    See :func:`make_page`.
+    """
     return root.explorer
 

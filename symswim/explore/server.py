@@ -4,24 +4,76 @@ from __future__ import annotations
 
 import socket
 import sys
+from typing import TYPE_CHECKING, TextIO
 
 from ..errors import InputError
 from ..swimmer import Swimmer
+
+if TYPE_CHECKING:
+    from bokeh.server.server import Server
 
 __all__ = ["serve", "free_port", "make_server"]
 
 
 def free_port(address: str = "127.0.0.1") -> int:
-    """A port that is free on ``address`` now (the OS picks it)."""
+    """A port that is free on ``address`` now (the OS picks it).
+
+    Parameters
+    ----------
+    address : str
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> 1024 <= free_port() <= 65535
+    True
+    """
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
         s.bind((address, 0))
         return int(s.getsockname()[1])
 
 
-def make_server(swimmer: Swimmer, *, port: int = 5006, address: str = "127.0.0.1"):
+def make_server(swimmer: Swimmer, *, port: int = 5006,
+                address: str = "127.0.0.1") -> Server:
     """A (not yet started) Bokeh server of the explorer for ``swimmer`` on ``address:port``
     (``port = 0``: a free one). Raises :class:`InputError` if the port cannot be bound (checked
-    before Panel is imported, so that the error comes at once)."""
+    before Panel is imported, so that the error comes at once).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    port : int
+    address : str
+        An IPv4 address or a host name (``"0.0.0.0"``: every interface, any origin).
+
+    Returns
+    -------
+    bokeh.server.server.Server
+        Call ``start()`` and run its ``io_loop`` (as :func:`serve` does).
+
+    Raises
+    ------
+    InputError
+        A port out of range or taken, an IPv6 literal, or no Panel installed.
+
+    Examples
+    --------
+    The options are checked before anything is bound (building a server binds its port, so the
+    example stops there):
+
+    >>> from symswim import load_swimmer
+    >>> make_server(load_swimmer("A"), port=70000)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: --port must be in [0, 65535], got 70000
+    >>> make_server(load_swimmer("A"), address="::1")
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: --address must be an IPv4 address or a host name, got '::1'
+    """
     if not (0 <= int(port) <= 65535):
         raise InputError(f"--port must be in [0, 65535], got {port}")
     if ":" in address:  # Bokeh's origin check does not take IPv6 literals
@@ -56,9 +108,42 @@ def make_server(swimmer: Swimmer, *, port: int = 5006, address: str = "127.0.0.1
     return server
 
 
-def serve(swimmer: Swimmer, *, port: int = 5006, address: str = "127.0.0.1", out=None):
+def serve(swimmer: Swimmer, *, port: int = 5006, address: str = "127.0.0.1",
+          out: TextIO | None = None) -> None:
     """Serve the explorer until interrupted; the first line written to ``out`` (default
-    stdout) is the page's address, ``http://ADDRESS:PORT/``."""
+    stdout) is the page's address, ``http://ADDRESS:PORT/``.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    port, address
+        As in :func:`make_server`.
+    out : file-like, optional
+        Where the address and the serving line are written.
+
+    Raises
+    ------
+    InputError
+        As :func:`make_server`, before anything is printed.
+
+    Examples
+    --------
+    ``symswim explore A --port 5006`` calls ``serve(load_swimmer("A"), port=5006)``, which runs
+    until interrupted; a bad option fails at once:
+
+    >>> import io, logging
+    >>> from symswim import load_swimmer
+    >>> out = io.StringIO()
+    >>> serve(load_swimmer("A"), port=-1, out=out)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: --port must be in [0, 65535], got -1
+    >>> out.getvalue()
+    ''
+    >>> log = logging.getLogger("symswim.explore")   # serve set up the server's log: undo it
+    >>> log.handlers.clear()
+    >>> log.setLevel(logging.NOTSET)
+    """
     import logging
 
     log = logging.getLogger("symswim.explore")
