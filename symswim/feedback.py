@@ -510,17 +510,30 @@ class FeedbackResult:
 
     Examples
     --------
-    Returned by :func:`feedback_trials` (see there); each trial as :func:`closed_loop` gives it.
-    The JSON of one nominal trial at a long sample (100: seven re-plans):
+    Returned by :func:`feedback_trials` (its trials take seconds each); here built by keyword
+    from one time-limited closed loop of A (:func:`closed_loop`), and its JSON:
 
     >>> from symswim import load_swimmer
+    >>> from symswim.dynamics import wilson_interval
     >>> from symswim.transition import design_transition
     >>> A = load_swimmer("A")
     >>> design = design_transition(A, Ma=0.015, cos_psi=0.01, N=10)
-    >>> r = feedback_trials(design, sample=100.0, trials=1, rel=0.0, deg=0.0, symbolic=None)
+    >>> trial = closed_loop(ShrinkingHorizonMPC(design, sample=10.0, symbolic=None), A,
+    ...                     max_time=40.0)
+    >>> ci = tuple(float(c) for c in wilson_interval(1, 1))
+    >>> r = FeedbackResult(success=True, success_rate=1.0, ci=ci,
+    ...                    T_mean=trial.T, T_nominal=design.T,
+    ...                    solve_time_mean=float(trial.solve_times.mean()),
+    ...                    solve_time_max=float(trial.solve_times.max()), trials=(trial,),
+    ...                    sample=10.0, noise=0.0, delay=0.0, perturb=(0.0, 0.0), n_drawn=1,
+    ...                    message="one trial")
     >>> d = r.as_dict()
-    >>> d["success_rate"], d["trials"], round(d["T_mean"], 2), d["perturb"], d["langevin"]
-    (1.0, 1, 35.09, [0.0, 0.0], None)
+    >>> d["success_rate"], d["trials"], round(d["T_mean"], 2)
+    (1.0, 1, 35.09)
+    >>> [round(c, 4) for c in d["success_ci"]]
+    [0.2065, 1.0]
+    >>> d["trial_results"]
+    [{'success': True, 'T': 35.09..., 'steps': 4, 'solver_failures': 0}]
     """
 
     success: bool

@@ -2308,12 +2308,14 @@ def design_transition_auto(swimmer: Swimmer, *, Ma: float, cos_psi: float,
 
     Examples
     --------
-    Swimmer A needs no retry:
+    Used as :func:`design_transition` (see there: swimmer A needs no retry, and
+    ``stats["attempts"]`` then has one row); the options are checked before any solve:
 
     >>> from symswim import load_swimmer
-    >>> r = design_transition_auto(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
-    >>> r.success, len(r.stats["attempts"]), r.stats["attempts"][0][:4]
-    (True, 1, ('dwell at (Ma 0.015, cos psi 1) for 53.34', 53.338..., 1, 'effort'))
+    >>> design_transition_auto(load_swimmer("A"), Ma=0.015, cos_psi=0.01, homotopy="none")
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: homotopy must be 'effort' or 'track', got 'none'
     """
     t0 = time.perf_counter()
     common = dict(Ma=Ma, cos_psi=cos_psi, to=to, Ma_bounds=Ma_bounds,

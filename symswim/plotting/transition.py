@@ -254,7 +254,8 @@ def plot_closed_loop(design: TransitionResult, feedback: FeedbackResult,
     >>> trial = closed_loop(ShrinkingHorizonMPC(design, sample=10.0, symbolic=None), A,
     ...                     max_time=40.0)
     >>> from symswim.dynamics import wilson_interval
-    >>> fb = FeedbackResult(success=True, success_rate=1.0, ci=wilson_interval(1, 1),
+    >>> ci = tuple(float(c) for c in wilson_interval(1, 1))
+    >>> fb = FeedbackResult(success=True, success_rate=1.0, ci=ci,
     ...                     T_mean=trial.T, T_nominal=design.T,
     ...                     solve_time_mean=float(trial.solve_times.mean()),
     ...                     solve_time_max=float(trial.solve_times.max()), trials=(trial,),
