@@ -1414,6 +1414,24 @@ def guess_path(swimmers: Sequence[Swimmer], ends_all: Sequence[Endpoints], T0: f
     Default ``n``: at most one radian of rotation between samples at the fastest rate
     ``max Ma + sigma1`` (100 to 1000; swimmer A: 100, B: about 1000).
 
+    Parameters
+    ----------
+    swimmers, ends_all : sequence
+        Per scenario: the swimmer and its :class:`Endpoints`.
+    T0 : float
+        Control duration.
+    Ma, cos_psi : array_like (N,)
+        The control's values on ``N`` equal intervals.
+    settle : float
+        The settling phase after ``T0``.
+    q0 : sequence of array_like (4,), optional
+    n : int, optional
+
+    Returns
+    -------
+    (ndarray, list of ndarray, list of ndarray)
+        ``t``, and per scenario ``q`` and ``dq/dt`` at ``t``.
+
     Examples
     --------
     >>> from symswim import load_swimmer
@@ -1461,6 +1479,18 @@ def _hermite(tk, y, dy, t):
 def path_motion(path: tuple, T0: float) -> tuple[np.ndarray, np.ndarray]:
     """``(t - T0, speed)`` over the settling phase of a :func:`guess_path` (largest ``|dq/dt|``
     over the scenarios), for :func:`settle_mesh`.
+
+    Parameters
+    ----------
+    path : tuple
+        From :func:`guess_path`.
+    T0 : float
+        The control's duration (start of the settling phase).
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        Times from ``T0`` and the speed ``max |dq/dt|`` there.
 
     Examples
     --------
@@ -1558,7 +1588,14 @@ class DwellGuess:
 
     Examples
     --------
-    See :func:`dwell_guess`.
+    From :func:`dwell_guess` (see there); a guess is a dwell and its label:
+
+    >>> from symswim import load_swimmer
+    >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> g = dwell_guess(prob.swimmers, prob.ends, prob.certs, corners=[(0.015, 1.0)],
+    ...                 settle=prob.settle, D_max=40 * prob.settle / 3)
+    >>> g.success, g.label
+    (True, 'dwell at (Ma 0.015, cos psi 1) for 53.34')
     """
 
     success: bool
