@@ -312,6 +312,25 @@ class LangevinSimulator:
         Langevin number (> 0; ``inf`` allowed).
     seed : int, SeedSequence or None
     dt : float, optional
+
+    Examples
+    --------
+    Held at a stable equilibrium of A: without noise it stays there, with ``xi = 100`` it
+    wanders off a little:
+
+    >>> from symswim import load_swimmer, solve
+    >>> A = load_swimmer("A")
+    >>> eq = solve(A, 0.015, 0.01).stable[1]
+    >>> q = LangevinSimulator(float("inf"), seed=0).hold(A, eq.quaternion, 0.015, 0.01, 10.0)
+    >>> round(abs(float(q @ eq.quaternion)), 9)
+    1.0
+    >>> q = LangevinSimulator(100.0, seed=0).hold(A, eq.quaternion, 0.015, 0.01, 10.0)
+    >>> 0.9 < abs(float(q @ eq.quaternion)) < 1.0
+    True
+    >>> LangevinSimulator(0.0)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: --langevin must be > 0, got 0
     """
 
     def __init__(self, xi: float, *, seed=None, dt: float | None = None):
