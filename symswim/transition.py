@@ -95,11 +95,25 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .errors import InputError, SolverError
 from .swimmer import Swimmer
+
+if TYPE_CHECKING:
+    from collections.abc import Mapping, Sequence
+
+    import casadi
+    from numpy.typing import ArrayLike
+
+    from .dynamics import PiecewiseConstant
+    from .equilibria import Equilibrium
+    from .regimes import Boundaries, RegimeDiagram
+
+    #: A ``(lo, hi)`` box side of the control.
+    Bounds = tuple[float, float]
 
 __all__ = ["Endpoints", "endpoints", "Certificate", "basin_certificate", "stability_matrix",
            "TransitionResult", "design_transition", "design_robust_transition",
@@ -134,6 +148,17 @@ class Endpoints:
     equilibria : EquilibriumSet
     to : str
         ``"faster"`` (target has the larger ``|v_ax|``) or ``"slower"``.
+
+    Examples
+    --------
+    Built by :func:`endpoints`; swimmer A at its bistable point:
+
+    >>> from symswim import load_swimmer
+    >>> e = endpoints(load_swimmer("A"), Ma=0.015, cos_psi=0.01)
+    >>> e.to, e.source_index, e.target_index, e.equilibria.stable_count
+    ('faster', 0, 1, 2)
+    >>> round(e.source.v_ax * 1e4, 4), round(e.target.v_ax * 1e4, 4)
+    (1.4205, 4.1756)
     """
 
     Ma: float
@@ -149,7 +174,35 @@ class Endpoints:
 def endpoints(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = "faster") -> Endpoints:
     """The two stable equilibria at ``(Ma, cos_psi)``; ``to`` picks the target by ``|v_ax|``.
 
-    Raises :class:`InputError` unless there are exactly two stable equilibria."""
+    Parameters
+    ----------
+    swimmer : Swimmer
+    Ma, cos_psi : float
+        The operating point (both ends of a transition).
+    to : {"faster", "slower"}
+        The target: the stable equilibrium with the larger (smaller) ``|v_ax|``.
+
+    Returns
+    -------
+    Endpoints
+
+    Raises
+    ------
+    InputError
+        ``to`` is neither, or there are not exactly two stable equilibria.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01, to="slower")
+    >>> e.target_index, abs(e.target.v_ax) < abs(e.source.v_ax)
+    (0, True)
+    >>> endpoints(load_swimmer("B"), Ma=0.015, cos_psi=0.01)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: a transition needs a bistable point: 1 stable equilibria at ...
+    """
     from .equilibria import solve
 
     if to not in ("faster", "slower"):
@@ -169,9 +222,32 @@ def _hat(v):
     return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]], dtype=float)
 
 
-def stability_matrix(swimmer: Swimmer, eq) -> np.ndarray:
+def stability_matrix(swimmer: Swimmer, eq: Equilibrium) -> np.ndarray:
     """``A = P [B]x - Ma [e3]x`` of equilibrium ``eq``: ``d delta/dt = A delta`` for
-    ``Q = (I + [delta]x) Q*`` (body components)."""
+    ``Q = (I + [delta]x) Q*`` (body components).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    eq : Equilibrium
+        A relative equilibrium of ``swimmer`` (its ``B``, ``e3`` and ``Ma``).
+
+    Returns
+    -------
+    ndarray (3, 3)
+
+    Examples
+    --------
+    Its eigenvalues are the equilibrium's:
+
+    >>> import numpy as np
+    >>> from symswim import load_swimmer, solve
+    >>> A = load_swimmer("A")
+    >>> eq = solve(A, 0.015, 0.01).stable[1]
+    >>> lam = np.sort(np.linalg.eigvals(stability_matrix(A, eq)))
+    >>> bool(np.allclose(lam, np.sort(eq.eigenvalues))), lam.real.round(5).tolist()
+    (True, [-0.02973, -0.01805, -0.00344])
+    """
     P = np.asarray(swimmer.P, dtype=float)
     return P @ _hat(eq.B) - eq.Ma * _hat(eq.e3)
 
@@ -196,6 +272,19 @@ class Certificate:
     Qstar : ndarray (3, 3)
     q_star : ndarray (4,)
     n_samples : int
+
+    Examples
+    --------
+    Built by :func:`basin_certificate`:
+
+    >>> import math
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> cert = basin_certificate(A, endpoints(A, Ma=0.015, cos_psi=0.01).target)
+    >>> cert.S.shape, float(round(cert.rho / cert.rho_certified, 12)), cert.n_samples
+    ((3, 3), 0.5, 4800)
+    >>> round(math.degrees(cert.max_angle), 3)
+    45.0
     """
 
     S: np.ndarray
@@ -238,11 +327,45 @@ def _fibonacci(n):
     return np.stack([r * np.cos(a), r * np.sin(a), z], axis=1)
 
 
-def basin_certificate(swimmer: Swimmer, eq, *, n_dirs: int = 400, n_levels: int = 12,
+def basin_certificate(swimmer: Swimmer, eq: Equilibrium, *, n_dirs: int = 400, n_levels: int = 12,
                       max_angle: float = math.pi / 2, margin: float = 0.5) -> Certificate:
     """Largest ellipsoidal level set of ``V = delta^T S delta`` on which the sampled nonlinear
     ``dV/dt`` is negative (``n_dirs`` directions on ``n_levels`` nested shells), scaled by
-    ``margin``. ``eq`` is a stable :class:`~symswim.equilibria.Equilibrium`."""
+    ``margin``. ``eq`` is a stable :class:`~symswim.equilibria.Equilibrium`.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    eq : Equilibrium
+        A stable equilibrium of ``swimmer``.
+    n_dirs, n_levels : int
+        Sampled directions (a Fibonacci sphere) and nested shells.
+    max_angle : float
+        Bound (rad) on the rotation from ``Q*`` inside the region.
+    margin : float
+        The level returned is ``margin`` times the largest one that passed.
+
+    Returns
+    -------
+    Certificate
+
+    Raises
+    ------
+    SolverError
+        No level passes (the equilibrium is not stable).
+
+    Examples
+    --------
+    The target's orientation lies inside, the source's does not:
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
+    >>> cert = basin_certificate(A, e.target, n_dirs=100, n_levels=6)
+    >>> inside = in_certified_region(cert, e.target.quaternion)
+    >>> inside, in_certified_region(cert, e.source.quaternion)
+    (True, False)
+    """
     A = stability_matrix(swimmer, eq)
     S = _lyapunov(A)
     Qs = np.asarray(eq.rotation, dtype=float)
@@ -309,6 +432,20 @@ class Verification:
         Axial velocities (units ``m B/(eta l^2)``); ``v_ax_final`` of the equilibrium reached
         (NaN if unconverged).
     message : str
+
+    Examples
+    --------
+    Returned by :func:`verify`; a jump to ``cos psi = 1`` held for 40 lands:
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
+    >>> v = verify(A, baseline_control("jump", 40.0, Ma=0.015, cos_psi=0.01, Ma_bounds=(0.0, 0.03),
+    ...                                 cos_psi_bounds=(-1.0, 1.0), side=1), e)
+    >>> v.verified, v.label, v.message, v.v_ax_final == v.v_ax_target
+    (True, 1, 'settled on the target', True)
+    >>> v.distance.round(4).tolist()
+    [1.0676, 0.0]
     """
 
     verified: bool
@@ -335,11 +472,47 @@ def _with_hold(control, ends, hold):
                              np.append(control.cos_psi, ends.cos_psi))
 
 
-def verify(swimmer: Swimmer, control, ends: Endpoints, *, hold: float | None = None,
-           q0=None, rtol: float = 1e-8, atol: float = 1e-10, tol: float = 1e-2) -> Verification:
+def verify(swimmer: Swimmer, control: PiecewiseConstant, ends: Endpoints, *,
+           hold: float | None = None, q0: ArrayLike | None = None, rtol: float = 1e-8,
+           atol: float = 1e-10, tol: float = 1e-2) -> Verification:
     """Integrate ``control`` (a :class:`~symswim.dynamics.PiecewiseConstant` on ``[0, T]``)
     from the source (or ``q0``), hold ``(Ma0, cos psi0)`` for ``hold`` (default 12 time
-    constants of the slowest stable eigenvalue), classify the end state."""
+    constants of the slowest stable eigenvalue), classify the end state.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+        The swimmer simulated (may differ from the one ``ends`` was computed for).
+    control : PiecewiseConstant
+        On ``[0, T]``.
+    ends : Endpoints
+    q0 : array_like (4,), optional
+        Start orientation (default the source equilibrium).
+    hold : float, optional
+        Hold after ``T``.
+    rtol, atol : float
+        Integrator tolerances.
+    tol : float
+        Classification tolerance (sign-free quaternion distance).
+
+    Returns
+    -------
+    Verification
+
+    Examples
+    --------
+    A 20-long jump is too short: the swimmer falls back to the source.
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
+    >>> from symswim.dynamics import PiecewiseConstant
+    >>> v = verify(A, PiecewiseConstant([0.0, 20.0], [0.015], [1.0]), e)
+    >>> v.verified, v.label, v.message
+    (False, 0, 'settled on the source')
+    >>> round(v.t_end, 1)
+    5872.3
+    """
     res = _simulate_batch(swimmer, [control], ends, hold=hold, q0=q0, rtol=rtol, atol=atol,
                           tol=tol)
     return res[0]
@@ -391,12 +564,49 @@ def _bounds(Ma_bounds, cos_psi_bounds, sw):
 
 
 def baseline_control(kind: str, duration: float, *, Ma: float, cos_psi: float,
-                     Ma_bounds, cos_psi_bounds, side: int, pieces: int = 200):
+                     Ma_bounds: Bounds, cos_psi_bounds: Bounds, side: int,
+                     pieces: int = 200) -> PiecewiseConstant:
     """A baseline path as a :class:`~symswim.dynamics.PiecewiseConstant` on ``[0, duration]``.
 
     ``side`` is ``+1`` (towards the upper ``cos psi`` bound) or ``-1`` (lower bound). Ramps are
     resolved with ``pieces`` constant pieces (midpoint values); ``low-Ma`` and ``combined`` go
-    down to the lower ``Ma`` bound."""
+    down to the lower ``Ma`` bound.
+
+    Parameters
+    ----------
+    kind : {"fold", "low-Ma", "combined", "jump"}
+        One of :data:`BASELINES` (else ``InputError``).
+    duration : float
+    Ma, cos_psi : float
+        The operating point (start and end of the path).
+    Ma_bounds, cos_psi_bounds : (lo, hi)
+        The control box.
+    side : {1, -1}
+    pieces : int
+        Constant pieces of the ramps (a jump has one).
+
+    Returns
+    -------
+    PiecewiseConstant
+
+    Examples
+    --------
+    The combined path in four legs, on 8 pieces:
+
+    >>> c = baseline_control("combined", 100.0, Ma=0.015, cos_psi=0.01, Ma_bounds=(0.0, 0.03),
+    ...                      cos_psi_bounds=(-1.0, 1.0), side=-1, pieces=8)
+    >>> c.t.tolist()
+    [0.0, 12.5, 25.0, 37.5, 50.0, 62.5, 75.0, 87.5, 100.0]
+    >>> c.Ma.round(5).tolist()
+    [0.01125, 0.00375, 0.0, 0.0, 0.00375, 0.01125, 0.015, 0.015]
+    >>> c.cos_psi.round(4).tolist()
+    [0.01, 0.01, -0.2425, -0.7475, -1.0, -1.0, -0.7475, -0.2425]
+    >>> baseline_control("zigzag", 1.0, Ma=0.015, cos_psi=0.01, Ma_bounds=(0.0, 0.03),
+    ...                  cos_psi_bounds=(-1.0, 1.0), side=1)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: unknown baseline 'zigzag'; choose from fold, low-Ma, combined, jump
+    """
     from .dynamics import PiecewiseConstant
 
     (mlo, _), (clo, chi) = Ma_bounds, cos_psi_bounds
@@ -442,6 +652,20 @@ class BaselineResult:
     verification : Verification or None
     n_simulations : int
     message : str
+
+    Examples
+    --------
+    From :func:`baseline_min_duration`; no jump shorter than 5 lands:
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
+    >>> r = baseline_min_duration(A, e, "jump", Ma_bounds=(0.0, 0.03), cos_psi_bounds=(-1.0, 1.0),
+    ...                           max_duration=5.0, n_scan=2)
+    >>> r.success, r.T, r.side, r.control is None, r.n_simulations
+    (False, nan, 0, True, 4)
+    >>> r.message
+    'jump: no duration <= 5 lands on the target'
     """
 
     kind: str
@@ -454,12 +678,44 @@ class BaselineResult:
     message: str
 
 
-def baseline_min_duration(swimmer: Swimmer, ends: Endpoints, kind: str, *, Ma_bounds,
-                          cos_psi_bounds, max_duration: float, n_scan: int = 12,
+def baseline_min_duration(swimmer: Swimmer, ends: Endpoints, kind: str, *, Ma_bounds: Bounds,
+                          cos_psi_bounds: Bounds, max_duration: float, n_scan: int = 12,
                           rtol: float = 1e-2, hold: float | None = None) -> BaselineResult:
     """Shortest duration for which baseline ``kind`` lands on the target: a geometric scan of
     ``n_scan`` durations up to ``max_duration`` finds the first landing one, then bisection
-    (simulation each time) refines it to relative accuracy ``rtol``."""
+    (simulation each time) refines it to relative accuracy ``rtol``.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    ends : Endpoints
+    kind : str
+        One of :data:`BASELINES`.
+    Ma_bounds, cos_psi_bounds : (lo, hi)
+    max_duration : float
+    n_scan : int
+        Durations of the scan, geometric from ``max_duration / 100``.
+    rtol : float
+        Relative accuracy of the bisection.
+    hold : float, optional
+        Hold of each verification (:func:`verify`).
+
+    Returns
+    -------
+    BaselineResult
+
+    Examples
+    --------
+    A coarse search (2 scan points, 10 %):
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
+    >>> r = baseline_min_duration(A, e, "jump", Ma_bounds=(0.0, 0.03), cos_psi_bounds=(-1.0, 1.0),
+    ...                           max_duration=40.0, n_scan=2, rtol=0.1)
+    >>> r.success, round(r.T, 2), r.side, r.verification.verified, r.n_simulations
+    (True, 37.52, 1, True, 9)
+    """
     best = None
     nsim = 0
     grid = max_duration * np.geomspace(1e-2, 1.0, n_scan)
@@ -497,10 +753,40 @@ def baseline_min_duration(swimmer: Swimmer, ends: Endpoints, kind: str, *, Ma_bo
                           message=f"{kind}: lands for durations >= {best[0]:.4g}")
 
 
-def baselines(swimmer: Swimmer, ends: Endpoints, *, Ma_bounds, cos_psi_bounds,
-              max_duration: float | None = None, kinds=BASELINES, **kw) -> dict:
+def baselines(swimmer: Swimmer, ends: Endpoints, *, Ma_bounds: Bounds, cos_psi_bounds: Bounds,
+              max_duration: float | None = None, kinds: Sequence[str] = BASELINES,
+              **kw: Any) -> dict[str, BaselineResult]:
     """:func:`baseline_min_duration` for each of ``kinds``; ``{kind: BaselineResult}``.
-    ``max_duration`` defaults to 40 time constants of the slowest stable eigenvalue."""
+    ``max_duration`` defaults to 40 time constants of the slowest stable eigenvalue.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    ends : Endpoints
+    Ma_bounds, cos_psi_bounds : (lo, hi)
+    max_duration : float, optional
+    kinds : sequence of str
+        Default all of :data:`BASELINES`.
+    **kw
+        ``n_scan``, ``rtol``, ``hold`` of :func:`baseline_min_duration`.
+
+    Returns
+    -------
+    dict of str to BaselineResult
+
+    Examples
+    --------
+    With too short a ``max_duration`` (cheap: 4 simulations), no jump lands; see
+    :func:`baseline_min_duration` for a landing one:
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
+    >>> res = baselines(A, e, Ma_bounds=(0.0, 0.03), cos_psi_bounds=(-1.0, 1.0), kinds=("jump",),
+    ...                 max_duration=5.0, n_scan=2)
+    >>> {k: (r.success, r.n_simulations) for k, r in res.items()}
+    {'jump': (False, 4)}
+    """
     if max_duration is None:
         max_duration = _hold_time(ends) / 12.0 * 40.0
     return {k: baseline_min_duration(swimmer, ends, k, Ma_bounds=Ma_bounds,
@@ -546,6 +832,18 @@ class TransitionResult:
         ``solve_time`` (s), ``iterations``, ``return_status``, ``N``, ``degree``, ``scheme``,
         ``objective``, ``n_scenarios``, ``init``.
     options : dict
+
+    Examples
+    --------
+    Returned by :func:`design_transition`; its JSON (the ``symswim transition --json`` keys):
+
+    >>> from symswim import load_swimmer
+    >>> r = design_transition(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> d = r.as_dict()
+    >>> d["verified"], d["to"], round(d["T"], 2), len(d["Ma"]), d["return_status"]
+    (True, 'faster', 35.09, 10, 'Solve_Succeeded')
+    >>> r.verification.message, r.q_nodes.shape, r.ocp is not None
+    ('settled on the target', (11, 4), True)
     """
 
     success: bool
@@ -657,6 +955,22 @@ class OCPLayout:
     n_points : int
         ``K (degree + 1) + 1`` with ``K = NE + n_settle``.
     n_w : int
+
+    Examples
+    --------
+    The layout of A's problem at ``N = 10`` (degree 3, 20 settling elements):
+
+    >>> from symswim import load_swimmer
+    >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> L = prob.build().layout
+    >>> L.N, L.NE, L.K, L.n_points, L.n_w, L.tau.round(4).tolist()
+    (10, 10, 30, 121, 505, [0.0, 0.1551, 0.6449, 1.0])
+    >>> w = L.pack(1.0, [0.015] * 10, [0.5] * 10, [L.times(40.0)[:, None].repeat(4, axis=1)])
+    >>> u = L.unpack(w)
+    >>> u["Ts"], u["cos_psi"].round(12).tolist()[:2], u["Z"][0].shape
+    (1.0, [0.5, 0.5], (121, 4))
+    >>> float(L.times(40.0)[L.node_index()][-1])
+    40.0
     """
 
     N: int
@@ -748,6 +1062,22 @@ class OCPSolution:
         Wall time of the ``nlpsol`` call.
     t_nlp : float
         Of which in NLP function evaluations (``t_wall_nlp_*``).
+
+    Examples
+    --------
+    One minimum-time solve of A's OCP from the jump-and-dwell guess (``cos psi = 1`` held for
+    the shortest landing dwell, :func:`dwell_guess`):
+
+    >>> from symswim import load_swimmer
+    >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> import numpy as np
+    >>> ocp = prob.build()
+    >>> g = dwell_guess(prob.swimmers, prob.ends, prob.certs, corners=[(0.015, 1.0)],
+    ...                 settle=prob.settle, D_max=40 * prob.settle / 3)
+    >>> sol = ocp.solve(ocp.guess(g.D, np.full(10, g.Ma), np.full(10, g.cos_psi)), Tref=g.D,
+    ...                 kind="near")
+    >>> sol.success, sol.status, round(sol.T, 2), sol.Ma.shape, sol.w.shape
+    (True, 'Solve_Succeeded', 35.09, (10,), (505,))
     """
 
     success: bool
@@ -791,6 +1121,26 @@ class TransitionOCP:
     max_iter : int
     linear_solver : str
         Ipopt's linear solver (``"mumps"``, shipped with the casadi wheel).
+
+    Examples
+    --------
+    Built by :meth:`TransitionProblem.build`; a fixed-``T`` minimum-variation solve (weights
+    ``(0, 1, 0)``, ``Ts`` fixed to 1) at the dwell guess's duration, then minimum time from it:
+
+    >>> from symswim import load_swimmer
+    >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> import numpy as np
+    >>> ocp = prob.build()
+    >>> ocp.layout.n_scenarios, ocp.symbolic, ocp.psi_bounds
+    (1, 'MX', (0.0, 3.141592653589793))
+    >>> T0 = 53.34
+    >>> w0 = ocp.guess(T0, np.full(10, 0.015), np.full(10, 1.0))
+    >>> fixed = ocp.solve(w0, Tref=T0, Ts_bounds=(1.0, 1.0), weights=(0.0, 1.0, 0.0))
+    >>> fixed.success, round(fixed.T, 2)
+    (True, 53.34)
+    >>> fast = ocp.solve(fixed.w, Tref=T0, kind="fast")
+    >>> fast.success, round(fast.T, 2)
+    (True, 35.09)
     """
 
     def __init__(self, swimmers, ends, certs, *, N, substeps=1, degree=3, scheme="radau",
@@ -989,7 +1339,7 @@ class TransitionOCP:
         return L.pack(1.0, Ma, cp, Z)
 
 
-def psi_rhs(swimmer):
+def psi_rhs(swimmer: Swimmer) -> casadi.Function:
     """CasADi Function ``(q[4], Ma, psi) -> dq/dt``: :func:`symswim.dynamics.quaternion_rhs`
     with the cone angle ``psi`` as input instead of ``cos psi``.
 
@@ -999,7 +1349,31 @@ def psi_rhs(swimmer):
     psi`` the dynamics contain ``sqrt(1 - cos^2 psi)``, whose derivatives are infinite at
     ``|cos psi| = 1``: with the default bounds ``[-1, 1]`` the optimum (and the bang-bang
     guess) sits there and Ipopt fails (swimmer B, docs/transitions.md); in ``psi`` the
-    dynamics are smooth everywhere."""
+    dynamics are smooth everywhere.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+
+    Returns
+    -------
+    casadi.Function
+        ``(q, Ma, psi) -> dq``.
+
+    Examples
+    --------
+    The same right-hand side as in ``cos psi``:
+
+    >>> import math
+    >>> import numpy as np
+    >>> from symswim import load_swimmer
+    >>> from symswim.dynamics import quaternion_rhs
+    >>> A = load_swimmer("A")
+    >>> q = [0.1, 0.2, 0.3, 0.9]
+    >>> a = np.asarray(psi_rhs(A)(q, 0.015, math.acos(0.3)))
+    >>> bool(np.allclose(a, np.asarray(quaternion_rhs(A)(q, 0.015, 0.3)), rtol=0, atol=1e-15))
+    True
+    """
     import casadi as ca
 
     from .dynamics import quaternion_rhs
@@ -1027,7 +1401,10 @@ def _element_function(f, Cm, Dm):
     return ca.Function("element", [Z, Zn, h, M, C], [res])
 
 
-def guess_path(swimmers, ends_all, T0, Ma, cos_psi, settle, *, q0=None, n: int | None = None):
+def guess_path(swimmers: Sequence[Swimmer], ends_all: Sequence[Endpoints], T0: float,
+               Ma: ArrayLike, cos_psi: ArrayLike, settle: float, *,
+               q0: Sequence[ArrayLike] | None = None, n: int | None = None
+               ) -> tuple[np.ndarray, list[np.ndarray], list[np.ndarray]]:
     """Simulation of a guess: the piecewise-constant control ``(Ma, cos_psi)`` on ``N`` equal
     intervals of ``[0, T0]``, then ``(Ma0, cos psi0)`` for ``settle``, each scenario from its
     source (or ``q0``) with :func:`symswim.dynamics.integrate`, recorded at ``n`` times and at
@@ -1035,7 +1412,34 @@ def guess_path(swimmers, ends_all, T0, Ma, cos_psi, settle, *, q0=None, n: int |
     per scenario (signs continuous): :func:`path_motion` reads its speed,
     :meth:`TransitionOCP.guess` interpolates it (cubic Hermite) at the collocation points.
     Default ``n``: at most one radian of rotation between samples at the fastest rate
-    ``max Ma + sigma1`` (100 to 1000; swimmer A: 100, B: about 1000)."""
+    ``max Ma + sigma1`` (100 to 1000; swimmer A: 100, B: about 1000).
+
+    Parameters
+    ----------
+    swimmers, ends_all : sequence
+        Per scenario: the swimmer and its :class:`Endpoints`.
+    T0 : float
+        Control duration.
+    Ma, cos_psi : array_like (N,)
+        The control's values on ``N`` equal intervals.
+    settle : float
+        The settling phase after ``T0``.
+    q0 : sequence of array_like (4,), optional
+    n : int, optional
+
+    Returns
+    -------
+    (ndarray, list of ndarray, list of ndarray)
+        ``t``, and per scenario ``q`` and ``dq/dt`` at ``t``.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> t, qs, dqs = guess_path(prob.swimmers, prob.ends, 40.0, [0.015], [1.0], 100.0)
+    >>> len(qs), qs[0].shape == dqs[0].shape == (t.size, 4), float(t[-1])
+    (1, True, 140.0)
+    """
     from .dynamics import PiecewiseConstant, integrate, quaternion_rhs
 
     T0 = float(T0)
@@ -1072,9 +1476,31 @@ def _hermite(tk, y, dy, t):
             + (3 * s2 - 2 * s3) * y[k + 1] + (s3 - s2) * h * dy[k + 1])
 
 
-def path_motion(path, T0):
+def path_motion(path: tuple, T0: float) -> tuple[np.ndarray, np.ndarray]:
     """``(t - T0, speed)`` over the settling phase of a :func:`guess_path` (largest ``|dq/dt|``
-    over the scenarios), for :func:`settle_mesh`."""
+    over the scenarios), for :func:`settle_mesh`.
+
+    Parameters
+    ----------
+    path : tuple
+        From :func:`guess_path`.
+    T0 : float
+        The control's duration (start of the settling phase).
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        Times from ``T0`` and the speed ``max |dq/dt|`` there.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> path = guess_path(prob.swimmers, prob.ends, 40.0, [0.015], [1.0], 100.0)
+    >>> ts, speed = path_motion(path, 40.0)
+    >>> float(ts[0]), float(ts[-1]), ts.shape == speed.shape
+    (0.0, 100.0, True)
+    """
     t, _, dqs = path
     sp = np.max([np.linalg.norm(d, axis=1) for d in dqs], axis=0)
     k = t >= float(T0)
@@ -1107,9 +1533,32 @@ def _region_function(cert: Certificate):
                                        ca.dot(q, ca.DM(cert.q_star)) ** 2 / ca.dot(q, q)])
 
 
-def in_certified_region(cert: Certificate, q, *, fraction: float = 1.0):
+def in_certified_region(cert: Certificate, q: ArrayLike, *,
+                        fraction: float = 1.0) -> bool | np.ndarray:
     """Whether ``q`` (either sign; shape ``(4,)`` or ``(n, 4)``) lies in
-    ``{V <= fraction rho}`` of ``cert`` and within its angle bound (bool or bool array)."""
+    ``{V <= fraction rho}`` of ``cert`` and within its angle bound (bool or bool array).
+
+    Parameters
+    ----------
+    cert : Certificate
+    q : array_like (4,) or (n, 4)
+    fraction : float
+        Of the certificate's level ``rho``.
+
+    Returns
+    -------
+    bool or ndarray of bool
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
+    >>> cert = basin_certificate(A, e.target)
+    >>> q = e.target.quaternion
+    >>> in_certified_region(cert, -q), in_certified_region(cert, [q, e.source.quaternion]).tolist()
+    (True, [True, False])
+    """
     q = np.asarray(q, dtype=float)
     Q = np.atleast_2d(q)
     V, c = (np.asarray(x, dtype=float).reshape(-1)
@@ -1136,6 +1585,17 @@ class DwellGuess:
     label : str
     n_simulations : int
         Batched integrations used.
+
+    Examples
+    --------
+    From :func:`dwell_guess` (see there); a guess is a dwell and its label:
+
+    >>> from symswim import load_swimmer
+    >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> g = dwell_guess(prob.swimmers, prob.ends, prob.certs, corners=[(0.015, 1.0)],
+    ...                 settle=prob.settle, D_max=40 * prob.settle / 3)
+    >>> g.success, g.label
+    (True, 'dwell at (Ma 0.015, cos psi 1) for 53.34')
     """
 
     success: bool
@@ -1147,9 +1607,12 @@ class DwellGuess:
     n_simulations: int
 
 
-def dwell_guess(swimmers, ends_all, certs, *, corners, settle: float, D_max: float,
-                fraction: float = 0.8, settle_factors=(1.0, 1.5, 2.25, 3.375),
-                points_per_window: int = 300, q0=None) -> DwellGuess:
+def dwell_guess(swimmers: Sequence[Swimmer], ends_all: Sequence[Endpoints],
+                certs: Sequence[Certificate], *, corners: Sequence[tuple[float, float]],
+                settle: float, D_max: float, fraction: float = 0.8,
+                settle_factors: Sequence[float] = (1.0, 1.5, 2.25, 3.375),
+                points_per_window: int = 300,
+                q0: Sequence[ArrayLike] | None = None) -> DwellGuess:
     """Shortest landing dwell over ``corners`` (list of ``(Ma, cos psi)``).
 
     Above step-out the swimmer tumbles and lands only if released at the right phase, so the
@@ -1160,7 +1623,38 @@ def dwell_guess(swimmers, ends_all, certs, *, corners, settle: float, D_max: flo
     (times the smallest of ``settle_factors`` for which some corner lands) tells which
     durations bring every scenario into ``fraction`` of its certified region. One code path
     for every dwell guess (jump-and-dwell and the bang-bang corners). ``q0``: start
-    orientation per scenario (default each source equilibrium)."""
+    orientation per scenario (default each source equilibrium).
+
+    Parameters
+    ----------
+    swimmers, ends_all, certs : list
+        Per scenario (:class:`TransitionProblem`'s).
+    corners : list of (Ma, cos psi)
+    settle : float
+    D_max : float
+    fraction : float
+        Of each certified level.
+    settle_factors : sequence of float
+    points_per_window : int
+    q0 : list of array_like (4,), optional
+
+    Returns
+    -------
+    DwellGuess
+
+    Examples
+    --------
+    The jump-and-dwell corners of A (``Ma0`` with either ``cos psi`` bound):
+
+    >>> from symswim import load_swimmer
+    >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> g = dwell_guess(prob.swimmers, prob.ends, prob.certs, corners=[(0.015, -1.0), (0.015, 1.0)],
+    ...                 settle=prob.settle, D_max=40 * prob.settle / 3)
+    >>> g.success, (g.Ma, g.cos_psi), round(g.D, 2), bool(g.settle == prob.settle), g.n_simulations
+    (True, (0.015, 1.0), 53.34, True, 3)
+    >>> g.label
+    'dwell at (Ma 0.015, cos psi 1) for 53.34'
+    """
     from .dynamics import integrate
 
     e0 = ends_all[0]
@@ -1219,7 +1713,32 @@ class TransitionProblem:
     """Everything a design needs before the NLP: scenarios, endpoints, certificates, mesh.
 
     Built by :func:`transition_problem`; :meth:`build` gives the :class:`TransitionOCP`
-    (the feedback controller reuses both)."""
+    (the feedback controller reuses both).
+
+    Attributes
+    ----------
+    swimmers, ends, certs : list
+        Per scenario (nominal first): swimmer, :class:`Endpoints`, :class:`Certificate`.
+    Ma_bounds, cos_psi_bounds : (float, float)
+    settle : float
+        Settling phase after ``T``.
+    n_settle : int
+        Its elements (lengths ``h_settle`` if given, else uniform).
+    T_max : float
+    N, substeps, degree, scheme, slew, max_iter
+        As in :func:`design_transition`.
+    h_settle : tuple of float
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> prob.N, prob.n_settle, round(float(prob.settle), 2), round(prob.Ma_bounds[1], 6)
+    (10, 20, 872.8, 0.033304)
+    >>> longer = prob.with_settle(1.5 * prob.settle, n_settle=30)
+    >>> longer.n_settle, round(longer.settle, 2), prob.n_settle
+    (30, 1309.21, 20)
+    """
 
     swimmers: list
     ends: list
@@ -1256,7 +1775,8 @@ class TransitionProblem:
                                    n_settle=int(n_settle) if n_settle is not None else len(h))
 
 
-def settle_mesh(ends_all, settle: float, *, motion=None, delta: float = 0.2,
+def settle_mesh(ends_all: Sequence[Endpoints], settle: float, *,
+                motion: tuple[ArrayLike, ArrayLike] | None = None, delta: float = 0.2,
                 growth: float = 1.1, n_min: int = 20, n_max: int = 400) -> np.ndarray:
     """Element lengths of the settling phase (sum ``settle``), graded from fine to coarse.
 
@@ -1275,7 +1795,34 @@ def settle_mesh(ends_all, settle: float, *, motion=None, delta: float = 0.2,
     element, and never coarser than the graded mesh. Far from the target the motion is
     nonlinear and much faster than the linearisation says (B to the faster branch: arc
     length 25 over the settling phase, speed up to 0.37 while the target oscillates at 0.21
-    with amplitude 0.4), which the graded mesh alone does not resolve."""
+    with amplitude 0.4), which the graded mesh alone does not resolve.
+
+    Parameters
+    ----------
+    ends_all : list of Endpoints
+    settle : float
+    motion : (ndarray, ndarray), optional
+        ``(t, speed)`` of :func:`path_motion`.
+    delta : float
+        Quaternion arc length per element along ``motion``.
+    growth : float
+    n_min, n_max : int
+
+    Returns
+    -------
+    ndarray
+        Element lengths, summing to ``settle``.
+
+    Examples
+    --------
+    A's settling phase: fine first, coarser later:
+
+    >>> from symswim import load_swimmer
+    >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> h = settle_mesh(prob.ends, prob.settle)
+    >>> h.size, bool(abs(h.sum() - prob.settle) < 1e-9), bool(h[0] < h[-1])
+    (20, True, True)
+    """
     h = _graded_mesh(ends_all, float(settle), growth=growth, n_min=n_min, n_max=n_max)
     if motion is None:
         return h
@@ -1321,7 +1868,41 @@ def transition_problem(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str =
                        max_iter: int = 1000) -> TransitionProblem:
     """Validate the options and set up a :class:`TransitionProblem` (endpoints and basin
     certificate of every scenario; default settling phase 3 time constants of the slowest
-    target eigenvalue, ``T_max`` 50)."""
+    target eigenvalue, ``T_max`` 50).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    Ma, cos_psi, to, Ma_bounds, cos_psi_bounds, N, degree, scheme, substeps, slew, settle
+        As in :func:`design_transition`.
+    n_settle : int, optional
+        Uniform settling elements (default: the graded :func:`settle_mesh`).
+    scenarios : list of Swimmer, optional
+    T_max : float, optional
+    max_iter : int
+        Ipopt's iteration limit.
+
+    Returns
+    -------
+    TransitionProblem
+
+    Raises
+    ------
+    InputError
+        Bad mesh options or bounds, an operating point outside the bounds or above ``sigma1``,
+        or a swimmer that is not bistable there.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> len(prob.certs), prob.scheme, prob.degree
+    (1, 'radau', 3)
+    >>> transition_problem(load_swimmer("A"), Ma=0.05, cos_psi=0.01)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: no relative equilibrium exists at Ma = 0.05: above sigma1 = ...
+    """
     if scheme not in ("radau", "legendre"):
         raise InputError(f"scheme must be 'radau' or 'legendre', got {scheme!r}")
     N, degree = int(N), int(degree)
@@ -1423,14 +2004,43 @@ def _stages(objective, homotopy, regularisation):
     return [[time_near], [time_fast], [effort_fast, time_fast], [effort, time_st, time_10]]
 
 
-def run_homotopy(ocp: TransitionOCP, T0, Mg, Cg, *, objective="time", homotopy="effort",
-                 regularisation=1e-3, T_max=None, w0=None, q0=None):
+def run_homotopy(ocp: TransitionOCP, T0: float, Mg: ArrayLike, Cg: ArrayLike, *,
+                 objective: str = "time", homotopy: str = "effort",
+                 regularisation: float = 1e-3, T_max: float | None = None,
+                 w0: ArrayLike | None = None, q0: Sequence[ArrayLike] | None = None
+                 ) -> tuple[OCPSolution, list[tuple[str, OCPSolution]], bool]:
     """Solve the homotopy stages (:func:`_stages`) on one built OCP, each stage started from
     the last converged one (no rebuilds: stages differ only in parameters and bounds).
 
     Returns ``(solution, solves, converged)``: the final stage's solution if it converged;
     else the last converged stage at the guess's duration (the old "keep the stage-1 design")
     or the last iterate, with ``converged = False``; ``solves`` lists ``(stage, OCPSolution)``.
+
+    Parameters
+    ----------
+    ocp : TransitionOCP
+    T0 : float
+        Duration of the guess (the duration scale ``Tref``).
+    Mg, Cg : array_like (N,)
+        Guess control.
+    objective, homotopy, regularisation
+        As in :func:`design_transition`.
+    T_max : float, optional
+        Upper bound on ``T`` (default ``50 T0``).
+    w0 : array_like, optional
+        Primal guess (default :meth:`TransitionOCP.guess`).
+    q0 : list of array_like (4,), optional
+        Start orientation per scenario.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> import numpy as np
+    >>> ocp = prob.build()
+    >>> sol, solves, ok = run_homotopy(ocp, 53.34, np.full(10, 0.015), np.full(10, 1.0))
+    >>> ok, [(name, s.status) for name, s in solves], round(sol.T, 2)
+    (True, [('time', 'Solve_Succeeded')], 35.09)
     """
     T0 = float(T0)
     T_max = 50.0 * T0 if T_max is None else float(T_max)
@@ -1454,10 +2064,38 @@ def run_homotopy(ocp: TransitionOCP, T0, Mg, Cg, *, objective="time", homotopy="
     return (kept if kept is not None else solves[-1][1]), solves, False
 
 
-def verify_design(prob: TransitionProblem, t, Ma, cos_psi, *, hold=None):
+def verify_design(prob: TransitionProblem, t: ArrayLike, Ma: ArrayLike, cos_psi: ArrayLike, *,
+                  hold: float | None = None
+                  ) -> tuple[PiecewiseConstant | None, tuple[Verification, ...]]:
     """Independent verification of exactly the returned control on every scenario
     (:func:`verify`: Dormand–Prince, then a hold, then classification); ``(control,
-    verifications)`` or ``(None, ())`` if the control is not finite."""
+    verifications)`` or ``(None, ())`` if the control is not finite.
+
+    Parameters
+    ----------
+    prob : TransitionProblem
+    t : array_like (N+1,)
+        Interval boundaries.
+    Ma, cos_psi : array_like (N,)
+    hold : float, optional
+        As in :func:`verify`.
+
+    Returns
+    -------
+    control : PiecewiseConstant or None
+    verifications : tuple of Verification
+        One per scenario.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> control, vers = verify_design(prob, [0.0, 40.0], [0.015], [1.0])
+    >>> control.final, [v.verified for v in vers]
+    ((0.015, 1.0), [True])
+    >>> verify_design(prob, [0.0, 40.0], [float("nan")], [1.0])
+    (None, ())
+    """
     from .dynamics import PiecewiseConstant
 
     t, Ma, cos_psi = (np.asarray(x, dtype=float) for x in (t, Ma, cos_psi))
@@ -1532,24 +2170,21 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
         Target: the stable equilibrium with larger (smaller) ``|v_ax|``.
     Ma_bounds, cos_psi_bounds : (lo, hi)
         Box on the control (default ``[0, sigma1]``, ``[-1, 1]``; the OCP's variable is the
-        angle ``psi``, in which the dynamics are smooth up to ``|cos psi| = 1``,
-        :func:`psi_rhs`).
+        angle ``psi``, smooth up to ``|cos psi| = 1``, :func:`psi_rhs`).
     N : int
         Control intervals (the control is constant on each, of length ``T/N``).
     substeps : int or None
-        Collocation elements per control interval (the state mesh is ``N * substeps``
-        elements on ``[0, T]``): resolves fast tumbling (large ``Ma``) without refining the
-        control. ``None``: :func:`auto_substeps` of the guess's duration.
+        Collocation elements per control interval: resolves fast tumbling (large ``Ma``)
+        without refining the control. ``None``: :func:`auto_substeps` of the guess's duration.
     degree, scheme : int, {"radau", "legendre"}
         Collocation polynomial in each interval.
     objective : {"time", "effort"}
-        Minimum ``T``; or fixed ``T`` (required) and minimum control variation
-        ``sum ((dMa / dMa_range)^2 + (dcos psi / dcos psi_range)^2)`` over the jumps, including
-        those from and back to ``(Ma, cos_psi)``.
+        Minimum ``T``; or fixed ``T`` (required) and minimum control variation ``sum ((dMa /
+        dMa_range)^2 + (dcos psi / dcos psi_range)^2)`` over the jumps, including those from and
+        back to ``(Ma, cos_psi)``.
     slew : (float, float), optional
         Bounds on ``|dMa/dt|``, ``|dcos psi/dt|`` (per unit ``t_c``), as jumps between
-        consecutive intervals divided by ``T/N`` (including from and back to the operating
-        point).
+        consecutive intervals (and from and back to the operating point) divided by ``T/N``.
     settle, n_settle : float, int, optional
         Settling phase after ``T`` at ``(Ma, cos_psi)``, at whose end the state must lie in the
         certified region (default 3 time constants of the target, x1.5 up to x3.4 if no dwell
@@ -1567,18 +2202,24 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
         the guess's duration first. ``"track"``: a proximal stage tracking the guess control
         first (restores the collocation's feasibility near a guess that lands).
     regularisation : float
-        Weight of the control variation added to ``T / T0`` in the minimum-time objective
-        (damps chattering on singular arcs).
+        Weight of the control variation added to ``T / T0`` in the minimum-time objective.
     robust_time : {"bisect", "direct"}
-        With ``scenarios`` and ``objective="time"``: ``"bisect"`` (default,
-        :func:`design_robust_transition`) or ``"direct"`` (free ``T`` over all scenarios).
+        With ``scenarios`` and ``objective="time"``: :func:`design_robust_transition`
+        (default) or a free ``T`` over all scenarios.
 
     Returns
     -------
     TransitionResult
         ``success = False`` with Ipopt's statuses if the last stage fails (then the last
-        converged stage's design, or the last iterate). ``ocp`` and ``solution`` hold the
+        converged stage's design, or the last iterate); ``ocp`` and ``solution`` hold the
         built OCP and its solution (warm starts, feedback).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> r = design_transition(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
+    >>> r.success, round(r.T, 2), r.t.shape, r.stats["init"]
+    (True, 35.09, (11,), 'dwell at (Ma 0.015, cos psi 1) for 53.34')
     """
     _check_design_options(homotopy, robust_time, objective, T)
     if scenarios and objective == "time" and robust_time == "bisect":
@@ -1639,7 +2280,31 @@ def auto_substeps(ends: Endpoints, T0: float, N: int, *, per_element: float = 2.
     point (largest ``|eigenvalue|`` of either stable equilibrium) times an element's length
     at duration ``T0`` is at most ``per_element`` (swimmer A: 1; B: 2 at the guess for the
     transition to the faster branch, 1 to the slower, whose shorter optimum needs 3, the
-    retry in :func:`design_transition_auto`)."""
+    retry in :func:`design_transition_auto`).
+
+    Parameters
+    ----------
+    ends : Endpoints
+    T0 : float
+        Duration of the guess.
+    N : int
+        Control intervals.
+    per_element : float
+        Largest ``rate x element length``.
+    max_substeps : int
+
+    Returns
+    -------
+    int
+        In ``[1, max_substeps]``.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> e = endpoints(load_swimmer("A"), Ma=0.015, cos_psi=0.01)
+    >>> auto_substeps(e, 35.0, 10), auto_substeps(e, 1500.0, 10), auto_substeps(e, 5000.0, 10)
+    (1, 2, 4)
+    """
     w = max(float(np.max(np.abs(e.eigenvalues))) for e in ends.equilibria.stable)
     return int(np.clip(math.ceil(w * float(T0) / int(N) / per_element - 1e-9), 1,
                        max_substeps))
@@ -1659,7 +2324,36 @@ def design_transition_auto(swimmer: Swimmer, *, Ma: float, cos_psi: float,
     duration, and ``substeps`` raised to :func:`auto_substeps` of that duration (then to
     ``max(that + 1, 3)`` if it fails), up to ``max_attempts`` solves in total. Returns the first
     successful design, else the first attempt; ``stats["attempts"]`` lists
-    ``(init, T_guess, substeps, homotopy, success, seconds)``."""
+    ``(init, T_guess, substeps, homotopy, success, seconds)``.
+
+    Parameters
+    ----------
+    swimmer, Ma, cos_psi, to, Ma_bounds, cos_psi_bounds, N, init, homotopy, substeps
+        The first attempt's settings (:func:`design_transition`).
+    kinds : sequence of str
+        Baselines used as guesses of the retries.
+    factors : sequence of float
+        Multiples of a baseline's shortest landing duration tried as the guess's duration.
+    max_attempts : int
+        Solves in total.
+    **kw
+        Further options of :func:`design_transition`.
+
+    Returns
+    -------
+    TransitionResult
+
+    Examples
+    --------
+    Used as :func:`design_transition` (see there: swimmer A needs no retry, and
+    ``stats["attempts"]`` then has one row); the options are checked before any solve:
+
+    >>> from symswim import load_swimmer
+    >>> design_transition_auto(load_swimmer("A"), Ma=0.015, cos_psi=0.01, homotopy="none")
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: homotopy must be 'effort' or 'track', got 'none'
+    """
     t0 = time.perf_counter()
     common = dict(Ma=Ma, cos_psi=cos_psi, to=to, Ma_bounds=Ma_bounds,
                   cos_psi_bounds=cos_psi_bounds, N=N, **kw)
@@ -1735,7 +2429,44 @@ def design_robust_transition(swimmer: Swimmer, *, scenarios, Ma: float, cos_psi:
     robust optimum (a failed probe may be a convergence failure).
 
     ``stats`` gains ``probes`` (``(T, success, iterations, seconds)``), ``T_lower``,
-    ``T_nominal``, ``method = "bisect"`` and ``wall_time``."""
+    ``T_nominal``, ``method = "bisect"`` and ``wall_time``.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+        The nominal swimmer.
+    scenarios : list of Swimmer
+        The other models the control must steer (e.g. :func:`perturbed_swimmers` with
+        ``bistable_at``).
+    Ma, cos_psi, to, Ma_bounds, cos_psi_bounds, N, init, max_iter, verify_hold
+        As in :func:`design_transition`.
+    rtol : float
+        Relative width of the final bracket.
+    max_solves : int
+        Probes of the bisection.
+    T_hi : float, optional
+        Upper bracket (default the robust dwell).
+    **kw
+        Further options of :func:`design_transition` (``settle``, ``substeps``, ...).
+
+    Returns
+    -------
+    TransitionResult
+        Its ``scenario_verifications`` hold one verification per scenario (nominal first).
+
+    Examples
+    --------
+    A robust design takes several OCP solves (about 6 s for A with two scenarios at ``N =
+    10``); the cheap part is the multi-scenario problem it solves, with one endpoint pair and
+    one basin certificate per scenario:
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> scenarios = perturbed_swimmers(A, 2, seed=1, bistable_at=(0.015, 0.01))
+    >>> prob = transition_problem(A, Ma=0.015, cos_psi=0.01, N=10, scenarios=scenarios)
+    >>> len(prob.swimmers), len(prob.ends), len(prob.certs), prob.build().layout.n_scenarios
+    (3, 3, 3, 3)
+    """
     t_start = time.perf_counter()
     for k in ("homotopy", "regularisation", "robust_time", "objective", "T"):
         kw.pop(k, None)
@@ -1831,14 +2562,45 @@ def _bisect_robust(ocp, prob, lo, hi, Mg, Cg, *, rtol, max_solves, verify_hold):
 # ---------------------------------------------------------------------------------------------
 
 def perturbed_swimmers(swimmer: Swimmer, n: int, *, rel: float = 0.03,
-                       angle_deg: float = 3.0, seed=None, bistable_at=None) -> list:
+                       angle_deg: float = 3.0, seed: int | np.random.SeedSequence | None = None,
+                       bistable_at: tuple[float, float] | None = None) -> list[Swimmer]:
     """``n`` swimmers with ``M12``, ``M22`` multiplied entrywise by ``1 + rel * xi``
     (``xi`` standard normal; ``M22`` re-symmetrised, ``rel`` is the relative standard deviation
     of each entry) and the magnetisation turned by ``angle_deg`` (exactly) about a random axis
     perpendicular to it.
 
     ``bistable_at = (Ma, cos_psi)``: draw until ``n`` swimmers bistable there are found (for
-    the scenarios of a robust design; at most ``20 n`` draws)."""
+    the scenarios of a robust design; at most ``20 n`` draws).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    n : int
+    rel : float
+        Relative standard deviation of the drag entries.
+    angle_deg : float
+        Rotation of the magnetisation.
+    seed : int, SeedSequence or None
+    bistable_at : (Ma, cos_psi), optional
+
+    Returns
+    -------
+    list of Swimmer
+        Fewer than ``n`` if ``bistable_at`` is given and the draws ran out.
+
+    Examples
+    --------
+    >>> import math
+    >>> import numpy as np
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> sws = perturbed_swimmers(A, 2, seed=1, bistable_at=(0.015, 0.01))
+    >>> len(sws), [endpoints(s, Ma=0.015, cos_psi=0.01).equilibria.stable_count for s in sws]
+    (2, [2, 2])
+    >>> m = perturbed_swimmers(A, 1, seed=0)[0].magnetisation
+    >>> round(math.degrees(math.acos(float(np.dot(m, A.magnetisation)))), 9)
+    3.0
+    """
     if bistable_at is not None:
         out, k = [], 0
         rng_seed = np.random.SeedSequence(seed)
@@ -1887,6 +2649,18 @@ class RobustnessResult:
         95% Wilson interval.
     rel, angle_deg : float
     seed : int or None
+
+    Examples
+    --------
+    Returned by :func:`robustness` (see there); on the nominal swimmer itself:
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.dynamics import PiecewiseConstant
+    >>> A = load_swimmer("A")
+    >>> r = robustness(A, PiecewiseConstant([0.0, 40.0], [0.015], [1.0]), Ma=0.015,
+    ...                cos_psi=0.01, to="faster", swimmers=[A])
+    >>> r.n, r.successes, r.rate, r.rel
+    (1, 1, 1.0, 0.03)
     """
 
     n: int
@@ -1899,12 +2673,44 @@ class RobustnessResult:
     seed: object
 
 
-def robustness(swimmer: Swimmer, control, *, Ma: float, cos_psi: float, to: str, n: int = 20,
-               rel: float = 0.03, angle_deg: float = 3.0, seed=0,
-               swimmers=None) -> RobustnessResult:
+def robustness(swimmer: Swimmer, control: PiecewiseConstant, *, Ma: float, cos_psi: float,
+               to: str, n: int = 20, rel: float = 0.03, angle_deg: float = 3.0,
+               seed: int | None = 0,
+               swimmers: Sequence[Swimmer] | None = None) -> RobustnessResult:
     """Apply ``control`` to ``n`` perturbed swimmers (:func:`perturbed_swimmers`) starting at
     their own source equilibrium (the one matching the nominal source by ``|v_ax|`` order);
-    count those settling on their target."""
+    count those settling on their target.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+        The nominal swimmer.
+    control : PiecewiseConstant
+    Ma, cos_psi : float
+    to : {"faster", "slower"}
+    n : int
+    rel, angle_deg : float
+        As in :func:`perturbed_swimmers`.
+    seed : int or None
+    swimmers : sequence of Swimmer, optional
+        Use these instead of drawing.
+
+    Returns
+    -------
+    RobustnessResult
+
+    Examples
+    --------
+    The 40-long jump on four perturbed copies of A (one is no longer bistable; the jump, just
+    long enough for A itself, lands none of the others):
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.dynamics import PiecewiseConstant
+    >>> r = robustness(load_swimmer("A"), PiecewiseConstant([0.0, 40.0], [0.015], [1.0]),
+    ...                Ma=0.015, cos_psi=0.01, to="faster", n=4, seed=0)
+    >>> r.n, r.n_bistable, r.successes, round(r.rate, 4), [round(x, 4) for x in r.ci]
+    (4, 3, 0, 0.0, [0.0, 0.5615])
+    """
     from .dynamics import wilson_interval
 
     sws = perturbed_swimmers(swimmer, n, rel=rel, angle_deg=angle_deg, seed=seed) \
@@ -1923,9 +2729,42 @@ def robustness(swimmer: Swimmer, control, *, Ma: float, cos_psi: float, to: str,
                             rel=float(rel), angle_deg=float(angle_deg), seed=seed)
 
 
-def v_ax_history(swimmer: Swimmer, control, ends: Endpoints, *, hold: float, n_out: int = 600):
+def v_ax_history(swimmer: Swimmer, control: PiecewiseConstant, ends: Endpoints, *, hold: float,
+                 n_out: int = 600) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(t, q, v_ax)`` along ``control`` followed by ``hold``: ``v_ax = e_z . dx/dt`` (lab
-    frame, the instantaneous axial velocity; equals the equilibrium's ``v_ax`` at rest)."""
+    frame, the instantaneous axial velocity; equals the equilibrium's ``v_ax`` at rest).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    control : PiecewiseConstant
+    ends : Endpoints
+        Start (the source) and the operating point held after the control.
+    hold : float
+    n_out : int
+        Equally spaced output times.
+
+    Returns
+    -------
+    t : ndarray (n_out,)
+    q : ndarray (n_out, 4)
+    v_ax : ndarray (n_out,)
+
+    Examples
+    --------
+    After the 40-long jump the speed settles on the target's:
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
+    >>> from symswim.dynamics import PiecewiseConstant
+    >>> t, q, v = v_ax_history(A, PiecewiseConstant([0.0, 40.0], [0.015], [1.0]), e, hold=6000.0,
+    ...                        n_out=50)
+    >>> t.shape, q.shape, round(float(t[-1]), 6)
+    ((50,), (50, 4), 6040.0)
+    >>> round(float(v[-1]) * 1e4, 4), round(e.target.v_ax * 1e4, 4)
+    (4.1756, 4.1756)
+    """
     from .dynamics import Dynamics, integrate
 
     full = _with_hold(control, ends, hold)
@@ -1960,6 +2799,20 @@ class PathHistory:
         Verified landing on the target (``None`` if not checked).
     side : int
         ``cos psi`` bound of a baseline (``0`` otherwise).
+
+    Examples
+    --------
+    One of the paths of :func:`transition_figure`:
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
+    >>> box = dict(Ma_bounds=(0.0, 0.03), cos_psi_bounds=(-1.0, 1.0))
+    >>> designs = {"jump": baseline_control("jump", 40.0, Ma=0.015, cos_psi=0.01, side=1, **box)}
+    >>> fig = transition_figure(A, designs, e, hold=200.0)
+    >>> p = fig.paths[0]
+    >>> p.label, p.T, p.landed, p.side, p.t.shape == p.v_ax.shape
+    ('jump', 40.0, None, 0, True)
     """
 
     label: str
@@ -1986,6 +2839,19 @@ class TransitionFigure:
     diagram : RegimeDiagram or None
         Backdrop (with ``bounds``, the fold and Hopf curves, if given).
     bounds : object or None
+
+    Examples
+    --------
+    Built by :func:`transition_figure` or :func:`handling_paths`:
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
+    >>> box = dict(Ma_bounds=(0.0, 0.03), cos_psi_bounds=(-1.0, 1.0))
+    >>> designs = {"jump": baseline_control("jump", 40.0, Ma=0.015, cos_psi=0.01, side=1, **box)}
+    >>> fig = transition_figure(A, designs, e, hold=200.0)
+    >>> fig.swimmer_name, [p.label for p in fig.paths], fig.hold, fig.diagram is None
+    ('A', ['jump'], 200.0, True)
     """
 
     swimmer_name: str
@@ -1996,9 +2862,32 @@ class TransitionFigure:
     bounds: object = None
 
 
-def regime_backdrop(swimmer: Swimmer, Ma_bounds, cos_psi_bounds, *, n: int = 160):
+def regime_backdrop(swimmer: Swimmer, Ma_bounds: Bounds, cos_psi_bounds: Bounds, *,
+                    n: int = 160) -> tuple[RegimeDiagram, Boundaries]:
     """``(RegimeDiagram, boundaries)`` on the control box enlarged by 5 % (the backdrop of the
-    transition figures)."""
+    transition figures).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    Ma_bounds, cos_psi_bounds : (lo, hi)
+        The control box.
+    n : int
+        Grid points per axis of the diagram.
+
+    Returns
+    -------
+    diagram : RegimeDiagram
+    bounds : Boundaries
+        At :func:`symswim.regimes.boundaries`' default resolution.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> diagram, bounds = regime_backdrop(load_swimmer("A"), (0.0, 0.03), (-1.0, 1.0), n=40)
+    >>> diagram.labels.shape, round(float(diagram.Ma[-1]), 6), len(bounds.folds), len(bounds.hopfs)
+    ((40, 40), 0.0315, 6, 3)
+    """
     from .regimes import boundaries, regime_diagram
 
     (m0, m1), (c0, c1) = Ma_bounds, cos_psi_bounds
@@ -2008,12 +2897,51 @@ def regime_backdrop(swimmer: Swimmer, Ma_bounds, cos_psi_bounds, *, n: int = 160
     return diag, boundaries(swimmer)
 
 
-def transition_figure(swimmer: Swimmer, designs: dict, ends: Endpoints, *, hold=None,
-                      diagram=None, bounds=None) -> TransitionFigure:
+def transition_figure(swimmer: Swimmer, designs: Mapping[str, Any], ends: Endpoints, *,
+                      hold: float | None = None, diagram: RegimeDiagram | None = None,
+                      bounds: Boundaries | None = None) -> TransitionFigure:
     """The figure data of several transitions: ``designs = {label: control}`` (a
     PiecewiseConstant, or a TransitionResult / BaselineResult whose ``control`` is used); each
     simulated to the end of the longest control plus ``hold`` (default 6 time constants of the
-    slowest stable eigenvalue)."""
+    slowest stable eigenvalue).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    designs : dict of str to PiecewiseConstant, TransitionResult or BaselineResult
+        Labelled controls (``"OCP"`` is drawn thickest by the figure).
+    ends : Endpoints
+    hold : float, optional
+    diagram : RegimeDiagram, optional
+        Backdrop (e.g. :func:`regime_backdrop`).
+    bounds : Boundaries, optional
+
+    Returns
+    -------
+    TransitionFigure
+
+    Raises
+    ------
+    InputError
+        No design has a control.
+
+    Examples
+    --------
+    A baseline (its ``v_ax`` history is simulated here):
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
+    >>> box = dict(Ma_bounds=(0.0, 0.03), cos_psi_bounds=(-1.0, 1.0))
+    >>> designs = {"jump": baseline_control("jump", 40.0, Ma=0.015, cos_psi=0.01, side=1, **box)}
+    >>> fig = transition_figure(A, designs, e, hold=200.0)
+    >>> [(p.label, round(float(p.t[-1]), 6)) for p in fig.paths]
+    [('jump', 240.0)]
+    >>> transition_figure(A, {"none": None}, e)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: no control to draw
+    """
     ctrls = {k: getattr(c, "control", c) for k, c in designs.items()}
     ctrls = {k: c for k, c in ctrls.items() if c is not None}
     if not ctrls:
@@ -2032,9 +2960,13 @@ def transition_figure(swimmer: Swimmer, designs: dict, ends: Endpoints, *, hold=
                             paths=tuple(paths), hold=hold, diagram=diagram, bounds=bounds)
 
 
-def handling_paths(swimmer: Swimmer, Ma: float, cos_psi: float, *, Ma_bounds, cos_psi_bounds,
-                   to: str = "faster", kinds=("fold", "low-Ma", "combined"), durations=None,
-                   sides=None, diagram=None, bounds=None, hold=None) -> TransitionFigure:
+def handling_paths(swimmer: Swimmer, Ma: float, cos_psi: float, *, Ma_bounds: Bounds,
+                   cos_psi_bounds: Bounds, to: str = "faster",
+                   kinds: Sequence[str] = ("fold", "low-Ma", "combined"),
+                   durations: Mapping[str, Any] | None = None,
+                   sides: Mapping[str, int] | None = None,
+                   diagram: RegimeDiagram | None = None, bounds: Boundaries | None = None,
+                   hold: float | None = None) -> TransitionFigure:
     """The paper's handling paths (section 4.5) from the source branch at ``(Ma, cos_psi)``,
     each simulated and verified, with the regime backdrop (computed on the bounds' box if
     ``diagram`` is not given).
@@ -2042,7 +2974,41 @@ def handling_paths(swimmer: Swimmer, Ma: float, cos_psi: float, *, Ma_bounds, co
     ``durations``: ``{kind: duration}`` (default a slow path, 10 time constants of the slowest
     stable eigenvalue, the paper's "slowly") or ``{kind: BaselineResult}`` (its duration and
     side); ``sides``: ``{kind: +1 or -1}`` (default the first side that lands); ``hold``:
-    default 8 time constants."""
+    default 8 time constants.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    Ma, cos_psi : float
+    Ma_bounds, cos_psi_bounds : (lo, hi)
+    to : {"faster", "slower"}
+    kinds : sequence of str
+        Baselines drawn (of :data:`BASELINES`).
+    durations : dict, optional
+    sides : dict, optional
+    diagram : RegimeDiagram, optional
+    bounds : Boundaries, optional
+    hold : float, optional
+
+    Returns
+    -------
+    TransitionFigure
+        ``landed`` says whether each path settles on the target.
+
+    Examples
+    --------
+    The fold path of A done in 100 time units, over a small given backdrop:
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.regimes import regime_diagram
+    >>> A = load_swimmer("A")
+    >>> backdrop = regime_diagram(A, [0.005, 0.015, 0.03], [-1.0, 0.0, 1.0])
+    >>> fig = handling_paths(A, 0.015, 0.01, Ma_bounds=(0.0, 0.03), cos_psi_bounds=(-1.0, 1.0),
+    ...                      kinds=("fold",), durations={"fold": 100.0}, sides={"fold": 1},
+    ...                      diagram=backdrop)
+    >>> [(p.label, p.T, p.landed, p.side) for p in fig.paths]
+    [('fold', 100.0, True, 1)]
+    """
     ends = endpoints(swimmer, Ma=Ma, cos_psi=cos_psi, to=to)
     Mb, Cb = tuple(map(float, Ma_bounds)), tuple(map(float, cos_psi_bounds))
     if diagram is None:
