@@ -569,11 +569,19 @@ def _leg_defects(group, w, lay, prob):
 
 def _hold_bounds(lbw, ubw, w0, lay, hold):
     """Keep each steady leg's driving within ``hold`` of the initial guess (relative in
-    ``Ma``, absolute in ``cos psi``; ``0`` fixes it, ``None`` leaves it free)."""
+    ``Ma``, absolute in ``cos psi``; ``0`` fixes it) and fix every transient leg's (a
+    branch pulse: driving and duration); ``None`` leaves all free. Seen on the A pair at
+    +-20: with the pulse free, Ipopt moved it to where the collocated transient of copy 2
+    rides the edge of its backward branch's basin (the simulated copy 2 leaves it: a
+    transient defect of 2.3, :func:`_leg_defects`), verified in none of three attempts."""
     if hold is None:
         return
-    for k in lay.steady:
-        for j, width in ((0, hold * abs(w0[4 * k])), (1, hold)):
+    for k in range(lay.K):
+        if lay.legs[k].steady:
+            widths = ((0, hold * abs(w0[4 * k])), (1, hold))
+        else:  # a pulse: its driving and duration fixed (its basin is tiny)
+            widths = ((0, 0.0), (1, 0.0), (2, 0.0))
+        for j, width in widths:
             r = 4 * k + j
             lbw[r] = max(lbw[r], w0[r] - width)
             ubw[r] = min(ubw[r], w0[r] + width)
@@ -624,15 +632,17 @@ def _solve_phases(group, prob, pb, *, margin, closeness, transient, element_rate
 
 
 def _attempts(margin, closeness, refinements, holds):
-    """``(margin, closeness, hold)`` of each attempt: attempt ``k`` holds the steady
-    drivings within ``holds[k]`` (the last entry repeats) with ``closeness / 1.5**k``, and
-    doubles the margin per attempt while the drivings may move; with them fixed
-    (``hold = 0``) the margin is half the baseline's, which its equilibria satisfy."""
+    """``(margin, closeness, hold)`` of each attempt: attempt ``k`` holds the drivings
+    (:func:`_hold_bounds`) within ``holds[k]`` (the last entry repeats) with
+    ``closeness / 1.5**k``; free attempts double the margin each time (away from a fold),
+    held ones keep it (measured on the A pair at +-20: held with twice the margin gave
+    T = 30615, longer than the pulsed baseline's 30200), fixed ones (``hold = 0``) use half
+    of it, which the baseline's equilibria satisfy."""
     holds = tuple(holds) or (None,)
     out = []
     for k in range(refinements + 1):
         h = holds[min(k, len(holds) - 1)]
-        m = margin * 2**k if h is None or h > 0 else 0.5 * margin
+        m = margin * 2**k if h is None else margin if h > 0 else 0.5 * margin
         out.append((m, closeness / 1.5**k, h))
     return out
 

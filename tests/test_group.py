@@ -442,14 +442,16 @@ def test_split_legs_gives_enough_unknowns():
 
 
 def test_attempts_schedule_free_then_held_then_fixed():
-    """The phase OCP's retry schedule (docs/group.md): free drivings with the base margin,
-    then held with twice the margin, then fixed with half the margin (the baseline's
-    equilibria satisfy the base margin, so the fixed attempt is feasible)."""
+    """The phase OCP's retry schedule (docs/group.md): free drivings with the base margin
+    (doubled on each further free attempt), then held with the base margin, then fixed with
+    half of it (the baseline's equilibria satisfy the base margin, so the fixed attempt is
+    feasible)."""
     from symswim.group_phase import _attempts
 
     a = _attempts(1e-3, 0.03, 2, (None, 0.05, 0.0))
     assert [h for _, _, h in a] == [None, 0.05, 0.0]
-    assert [m for m, _, _ in a] == pytest.approx([1e-3, 2e-3, 5e-4])
+    assert [m for m, _, _ in a] == pytest.approx([1e-3, 1e-3, 5e-4])
+    assert [m for m, _, _ in _attempts(1e-3, 0.03, 1, (None,))] == pytest.approx([1e-3, 2e-3])
     assert [c for _, c, _ in a] == pytest.approx([0.03, 0.02, 0.03 / 2.25])
     assert [h for _, _, h in _attempts(1e-3, 0.03, 3, (0.1,))] == [0.1] * 4  # last repeats
     assert _attempts(1e-3, 0.03, 0, (None, 0.0)) == [(1e-3, 0.03, None)]
@@ -471,7 +473,9 @@ def test_hold_bounds_keep_steady_drivings_near_the_guess():
     np.testing.assert_array_equal(hi, ubw)
     _hold_bounds(lo, hi, w0, lay, 0.1)
     np.testing.assert_allclose([lo[4], hi[4], lo[5], hi[5]], [0.54, 0.66, 0.1, 0.3])
-    np.testing.assert_array_equal(lo[:4], lbw[:4])  # the transient leg stays free
+    np.testing.assert_allclose([lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]],
+                               [0.3, 0.3, 0.1, 0.1, 0.5, 0.5])  # the pulse leg fixed
+    assert lo[3] == lbw[3] and hi[3] == ubw[3] and hi[7] == np.inf  # durations D free
     _hold_bounds(lo, hi, w0, lay, 0.0)
     np.testing.assert_allclose([lo[4], hi[4], lo[5], hi[5]], [0.6, 0.6, 0.2, 0.2])
     assert lay.control_index(0) == lay.state_index(2, 0)
