@@ -1,23 +1,33 @@
 """A minimal progress bar for long work (stderr; silent when stderr is not a terminal unless
-forced). Usage::
+forced), and the one progress protocol of symswim's library functions. Usage::
 
     with Progress(total=n, label="basins") as bar:
         for chunk in chunks:
             ...
             bar.advance(len(chunk))
+
+The protocol: a library function takes ``progress``, either ``None`` (silent) or an object with
+``total`` and ``advance(amount)`` (a :class:`Progress`, or a share of one from :func:`part`), and
+advances it by its whole ``total`` over the call (:func:`scaled` converts its own units of work).
+A bool is refused (:func:`check`): whether a bar is shown is the caller's choice, made when it
+builds the :class:`Progress`.
 """
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from typing import TextIO
 
-__all__ = ["Progress", "scaled", "part"]
+from .errors import InputError
+
+__all__ = ["Progress", "scaled", "part", "check"]
 
 
 class Progress:
-    """Progress of ``total`` units on stderr: ``label [#####.....] 50% 3.2 s``.
+    """Progress of ``total`` units on stderr: ``label [#####.....] 50% 3.2 s``, or with
+    ``show_rate=True`` ``label [####......] 40/100   2.10/s ETA     28 s``.
 
     ``enabled=None`` shows it only on a terminal; ``True`` forces it, ``False`` silences it.
 
@@ -33,6 +43,11 @@ class Progress:
         Where to draw; default ``sys.stderr``.
     width : int
         Characters of the bar.
+    show_rate : bool
+        Draw ``done/total``, the rate (units per second) and the estimated time left instead
+        of the percentage and the elapsed time. The rate is measured from the first advance
+        (so that a start-up before the first unit of work, such as starting a cluster, does
+        not enter the estimate); before a second advance, from the start.
 
     Examples
     --------
@@ -42,25 +57,52 @@ class Progress:
     ...     bar.advance(4)
     >>> out.getvalue().splitlines()[-1].strip()[:22]
     'basins [########] 100%'
+    >>> out = io.StringIO()
+    >>> with Progress(10, "sweep", enabled=True, stream=out, width=10, show_rate=True) as bar:
+    ...     bar.advance(10)
+    >>> out.getvalue().splitlines()[-1].split("]")[1].split()[0]
+    '10/10'
     """
 
     def __init__(self, total: float, label: str = "", *, enabled: bool | None = None,
-                 stream: TextIO | None = None, width: int = 30) -> None:
+                 stream: TextIO | None = None, width: int = 30, show_rate: bool = False) -> None:
         self.total = max(float(total), 1e-300)
         self.label = label
         self.stream = stream if stream is not None else sys.stderr
         self.enabled = (getattr(self.stream, "isatty", lambda: False)() if enabled is None
                         else enabled)
         self.width = width
+        self.show_rate = bool(show_rate)
         self.done = 0.0
         self.start = time.perf_counter()
+        self._first: tuple[float, float] | None = None  # (time, done) at the first advance
         self._last = -1.0
 
     def advance(self, amount: float = 1.0) -> None:
         """Record ``amount`` more units done (capped at ``total``) and redraw (at most every
         0.1 s)."""
         self.done = min(self.total, self.done + amount)
+        if self._first is None and amount > 0:
+            self._first = (time.perf_counter(), self.done)
         self._draw()
+
+    def rate(self, now: float | None = None) -> float:
+        """Units per second: since the first advance once there is a later one, else since
+        the start (0 before any work)."""
+        now = time.perf_counter() if now is None else now
+        if self._first is not None and self.done > self._first[1] and now > self._first[0]:
+            return (self.done - self._first[1]) / (now - self._first[0])
+        return self.done / (now - self.start) if now > self.start else 0.0
+
+    def _status(self, now: float) -> str:
+        frac = self.done / self.total
+        if not self.show_rate:
+            return f"{100 * frac:3.0f}% {now - self.start:6.1f} s"
+        rate = self.rate(now)
+        left = (self.total - self.done) / rate if rate > 0 else math.inf
+        eta = f"{left:6.0f} s" if math.isfinite(left) else "     ? s"
+        total = 0.0 if self.total <= 1e-300 else self.total
+        return f"{_count(self.done)}/{_count(total)} {rate:6.2f}/s ETA {eta}"
 
     def _draw(self, final=False):
         if not self.enabled:
@@ -69,10 +111,9 @@ class Progress:
         if not final and now - self._last < 0.1:
             return
         self._last = now
-        frac = self.done / self.total
-        n = int(round(frac * self.width))
+        n = int(round(self.done / self.total * self.width))
         self.stream.write(f"\r{self.label} [{'#' * n}{'.' * (self.width - n)}] "
-                          f"{100 * frac:3.0f}% {now - self.start:6.1f} s")
+                          + self._status(now))
         if final:
             self.stream.write("\n")
         self.stream.flush()
@@ -84,6 +125,37 @@ class Progress:
     def __exit__(self, *exc):
         self._draw(final=True)
         return False
+
+
+def _count(x: float) -> str:
+    """A count of units: an integer without decimals, else one decimal."""
+    return f"{x:.0f}" if float(x).is_integer() else f"{x:.1f}"
+
+
+def check(progress, what: str = "progress"):
+    """``progress`` if it follows the protocol (``None``, or an object with ``total`` and
+    ``advance``), else a one-line :class:`~symswim.errors.InputError`; a bool is refused
+    (build a :class:`Progress` with ``enabled=`` instead).
+
+    Examples
+    --------
+    >>> check(None) is None
+    True
+    >>> check(True)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: progress must be None or an object with total and ... not a bool...
+    """
+    if progress is None:
+        return None
+    if isinstance(progress, bool):
+        raise InputError(f"{what} must be None or an object with total and advance(amount) (a "
+                         "symswim.progress.Progress), not a bool: build Progress(total, label, "
+                         "enabled=True) to force a bar")
+    if not (hasattr(progress, "total") and callable(getattr(progress, "advance", None))):
+        raise InputError(f"{what} must be None or an object with total and advance(amount) (a "
+                         f"symswim.progress.Progress), got {type(progress).__name__}")
+    return progress
 
 
 class _Scaled:
@@ -119,7 +191,7 @@ def scaled(progress, units: float):
     5.0
     >>> scaled(None, 4).advance()   # silent
     """
-    return _Silent() if progress is None else _Scaled(progress, units)
+    return _Silent() if check(progress) is None else _Scaled(progress, units)
 
 
 class _Part:
@@ -145,4 +217,4 @@ def part(progress, share: float):
     >>> bar.done
     5.0
     """
-    return None if progress is None else _Part(progress, share)
+    return None if check(progress) is None else _Part(progress, share)

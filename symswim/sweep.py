@@ -44,7 +44,6 @@ import hashlib
 import json
 import math
 import os
-import sys
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -61,6 +60,7 @@ __all__ = [
     "done_ids", "conjecture_check", "random_mobility", "stepout_Ma", "fibonacci_sphere",
     "n_star", "cluster_shape", "design_shape", "verify_counterexample",
     "ConjectureSummary", "conjecture_summary", "affine_linearity", "warm_up", "WarmUp",
+    "pending",
 ]
 
 #: Version of the evaluation: part of every design_id (bump when the meaning of a row changes).
@@ -115,6 +115,12 @@ class SweepSpec:
     hydro : mapping
         ``panels``: target panels of the finer of the two drag solves (raised automatically
         for slender shapes that need more to resolve two levels).
+
+    Examples
+    --------
+    >>> spec = parse_spec({"name": "demo", "random": {"count": 3, "seed": 1}})
+    >>> spec.name, spec.chunk_size, spec.magnetisation["mode"], spec.driving
+    ('demo', 4, 'optimal', {'margin': 0.0, 'psi': 'free'})
     """
 
     name: str
@@ -186,7 +192,16 @@ def _unit(v, what, where):
 
 
 def fibonacci_sphere(n: int) -> np.ndarray:
-    """``n`` nearly uniform unit vectors (Fibonacci lattice), shape ``(n, 3)``."""
+    """``n`` nearly uniform unit vectors (Fibonacci lattice), shape ``(n, 3)``.
+
+    Examples
+    --------
+    >>> v = fibonacci_sphere(50)
+    >>> v.shape, bool(np.allclose(np.linalg.norm(v, axis=1), 1.0))
+    ((50, 3), True)
+    >>> bool(abs(v.mean(axis=0)).max() < 0.02)  # nearly uniform: centred
+    True
+    """
     k = np.arange(n) + 0.5
     z = 1 - 2 * k / n
     r = np.sqrt(np.maximum(0.0, 1 - z * z))
@@ -314,7 +329,18 @@ def parse_spec(data: Mapping[str, Any], *, where: str = "sweep spec",
                base: Path | None = None) -> SweepSpec:
     """Validate a specification mapping (the parsed TOML); errors are one-line
     :class:`~symswim.errors.InputError`. ``base`` resolves relative mesh paths. The tables
-    are checked in the order of the file format (``docs/sweep.md``), one step each."""
+    are checked in the order of the file format (``docs/sweep.md``), one step each.
+
+    Examples
+    --------
+    >>> spec = parse_spec({"clusters": {"angle_deg": [90, 120]}, "driving": {"psi": "pi/2"}})
+    >>> spec.clusters["angle_deg"], spec.clusters["beads"], spec.driving["psi"]
+    ([90.0, 120.0], [3], 'pi/2')
+    >>> parse_spec({"name": "nothing"})
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: sweep spec: no family: give [helix], [clusters], [meshes] or [random]
+    """
     if not isinstance(data, Mapping):
         _fail(where, "the specification must be a table")
     extra = sorted(set(data) - _TOP_KEYS)
@@ -338,7 +364,21 @@ def parse_spec(data: Mapping[str, Any], *, where: str = "sweep spec",
 
 
 def load_spec(path) -> SweepSpec:
-    """Read and validate a TOML specification (one-line :class:`InputError` on any problem)."""
+    """Read and validate a TOML specification (one-line :class:`InputError` on any problem).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     f = pathlib.Path(d, "s.toml")
+    ...     _ = f.write_text('name = "rnd"\\n[random]\\ncount = 2\\n', encoding="utf-8")
+    ...     load_spec(f).random
+    {'count': 2, 'seed': 0}
+    >>> load_spec("no/such/spec.toml")
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: sweep spec not found: no/such/spec.toml
+    """
     p = Path(path)
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
@@ -369,7 +409,16 @@ def _canon(v):
 def design_id(design: Mapping[str, Any]) -> str:
     """Stable id of a design: SHA-1 of the canonical JSON of its parameters (floats to 12
     significant digits, keys sorted, ``design_id`` itself and the mesh path excluded; a mesh
-    enters by the digest of its file), first 16 hex digits."""
+    enters by the digest of its file), first 16 hex digits.
+
+    Examples
+    --------
+    >>> d = {"family": "random", "random_seed": 0, "random_index": 1}
+    >>> len(design_id(d)), design_id(d) == design_id(dict(d, design_id="ignored"))
+    (16, True)
+    >>> design_id(d) == design_id(dict(d, random_index=2))
+    False
+    """
     d = {k: v for k, v in design.items() if k not in ("design_id", "mesh")}
     d["eval_version"] = EVAL_VERSION if d.get("family") == "random" else SHAPE_EVAL_VERSION
     text = json.dumps(_canon(d), sort_keys=True, separators=(",", ":"))
@@ -391,7 +440,18 @@ def _helix_arc_length(P, R, a, h):
 
 def expand(spec: SweepSpec) -> list[dict]:
     """The designs of ``spec`` in a deterministic order (shape-major: the magnetisations of one
-    shape are consecutive, so they share a chunk and its cached drag solve)."""
+    shape are consecutive, so they share a chunk and its cached drag solve).
+
+    Examples
+    --------
+    >>> spec = parse_spec({"clusters": {"angle_deg": [90, 120]},
+    ...                    "magnetisation": {"mode": "grid", "n": 2}})
+    >>> designs = expand(spec)
+    >>> [(d["family"], d["angle_deg"], d["m_index"]) for d in designs]
+    [('cluster', 90.0, 0), ('cluster', 90.0, 1), ('cluster', 120.0, 0), ('cluster', 120.0, 1)]
+    >>> all(d["design_id"] == design_id(d) for d in designs)
+    True
+    """
     shapes = []
     if spec.helix is not None:
         h = spec.helix
@@ -466,7 +526,17 @@ def cluster_shape(beads: int, angle_deg: float, dihedral_deg: float = 180.0,
     """A chain of ``beads`` touching equal spheres: every vertex angle (between the bonds to
     the two neighbours) is ``angle_deg``, every dihedral angle ``dihedral_deg`` (180: planar
     zig-zag; three beads give :meth:`~symswim.shapes.Beads.three_bead`). Overlapping beads are
-    an :class:`InputError` (from :class:`~symswim.shapes.Beads`)."""
+    an :class:`InputError` (from :class:`~symswim.shapes.Beads`).
+
+    Examples
+    --------
+    >>> chain = cluster_shape(4, 90.0, 90.0)
+    >>> len(chain.centres), chain.radii
+    (4, (1.0, 1.0, 1.0, 1.0))
+    >>> c = np.array(chain.centres)
+    >>> np.round(np.linalg.norm(np.diff(c, axis=0), axis=1), 12).tolist()  # touching
+    [2.0, 2.0, 2.0]
+    """
     from .shapes import Beads
 
     if beads == 3:
@@ -491,7 +561,14 @@ def cluster_shape(beads: int, angle_deg: float, dihedral_deg: float = 180.0,
 
 
 def design_shape(design: Mapping):
-    """The :mod:`symswim.shapes` object of a design."""
+    """The :mod:`symswim.shapes` object of a design.
+
+    Examples
+    --------
+    >>> d = expand(parse_spec({"clusters": {"angle_deg": [120]}}))[0]
+    >>> type(design_shape(d)).__name__, len(design_shape(d).centres)
+    ('Beads', 3)
+    """
     from .shapes import Helix, TriangleMesh, read_mesh
 
     fam = design["family"]
@@ -536,7 +613,17 @@ def _drag(design):
 def random_mobility(seed: int, index: int):
     """A random mobility matrix ``(M11, M12, M22)``: ``D = G G^T / 6 + 0.05 I`` with ``G`` a
     6 x 6 standard normal matrix (Wishart) drawn from ``numpy.random.default_rng((seed,
-    index))``; ``M = D^-1``. Scale-free: ``v_ax``, ``Ma`` are in the units of ``D``."""
+    index))``; ``M = D^-1``. Scale-free: ``v_ax``, ``Ma`` are in the units of ``D``.
+
+    Examples
+    --------
+    >>> M11, M12, M22 = random_mobility(3, 0)
+    >>> M = np.block([[M11, M12], [M12.T, M22]])
+    >>> bool(np.allclose(M, M.T)), bool(np.linalg.eigvalsh(M).min() > 0)
+    (True, True)
+    >>> bool(np.array_equal(random_mobility(3, 0)[1], M12))  # a pure function of (seed, index)
+    True
+    """
     from .hydro import mobility_blocks
 
     rng = np.random.default_rng((int(seed), int(index)))
@@ -554,7 +641,18 @@ def stepout_Ma(chart, cos_psi: float, *, n: int = 48, refine: int = 2) -> float:
     ``refine`` rounds of ``n`` points between the last stable and the next point). ``NaN`` if
     none is stable. At ``cos psi = 0`` equilibria exist up to ``Ma = max(sigma1, sigma2)``;
     a stable one up to the step-out, which is ``sigma1`` when the branch at the top is stable
-    (paper sec. 3.5)."""
+    (paper sec. 3.5).
+
+    Examples
+    --------
+    Swimmer A is stable at the top of its branch: the step-out at ``cos psi = 0`` is
+    ``sigma1``.
+
+    >>> from symswim import Chart, load_swimmer
+    >>> chart = Chart(load_swimmer("A"))
+    >>> round(stepout_Ma(chart, 0.0) / chart.invariants.sigma1, 2)
+    1.0
+    """
     from .equilibria import solve_batch
 
     inv = chart.invariants
@@ -626,7 +724,15 @@ def affine_linearity(chart, sign, *, n: int = 24) -> float:
     equilibria coexist: the largest deviation of the best stable ``sign v_ax`` from its
     least-squares *affine* fit ``a + k Ma``, relative to its largest ``|v_ax|`` (the paper's
     "linear relation ... over the range of Mason numbers on which the swimmer is bistable"
-    allows an offset); NaN with fewer than three bistable points."""
+    allows an offset); NaN with fewer than three bistable points.
+
+    Examples
+    --------
+    >>> from symswim import Chart, load_swimmer
+    >>> dev = affine_linearity(Chart(load_swimmer("A")), 1.0)
+    >>> bool(0 <= dev < 0.1)
+    True
+    """
     from .equilibria import solve_batch
 
     inv = chart.invariants
@@ -745,6 +851,15 @@ def evaluate_design(design: Mapping[str, Any]) -> dict:
 
     Never raises for a bad design: the exception's one-line text goes to ``error`` and the
     quantities not reached stay ``None``.
+
+    Examples
+    --------
+    >>> row = evaluate_design(expand(parse_spec({"random": {"count": 1, "seed": 0}}))[0])
+    >>> row["family"], row["error"], set(row) == set(COLUMNS)
+    ('random', '', True)
+    >>> bad = evaluate_design(expand(parse_spec({"clusters": {"angle_deg": [40]}}))[0])
+    >>> bad["error"].split(":")[0], bad["v_ax_best"]   # overlapping beads: recorded, not raised
+    ('InputError', None)
     """
     t0 = time.perf_counter()
     row = dict.fromkeys(COLUMNS)
@@ -874,6 +989,13 @@ class ConjectureCheck:
     linear_dev_bistable : float
         The deviation restricted to the Mason numbers where the swimmer is bistable at
         ``psi = pi/2`` (the range the paper's observation refers to).
+
+    Examples
+    --------
+    >>> _, M12, M22 = random_mobility(0, 0)
+    >>> c = conjecture_check(M12, M22, n_circle=90, n_Ma=8)
+    >>> type(c).__name__, isinstance(c.attained, bool)
+    ('ConjectureCheck', True)
     """
 
     success: bool
@@ -910,7 +1032,19 @@ def n_star(S, M22):
     """``n*`` maximising ``f(n) = |n . S n| / |M22 n|`` on the unit sphere (section 3.8) and
     ``f(n*)``, from the coupling part ``S = sym(M22 M12)``: :func:`symswim.bound.speed_bound`
     (all stationary points; the peak of an ill-conditioned ``M22`` is narrower than any grid),
-    computed once per process and matrix pair."""
+    computed once per process and matrix pair.
+
+    Examples
+    --------
+    >>> _, M12, M22 = random_mobility(0, 0)
+    >>> S = 0.5 * (M22 @ M12 + (M22 @ M12).T)
+    >>> n, f = n_star(S, M22)
+    >>> f_of = lambda u: abs(u @ S @ u) / np.linalg.norm(M22 @ u)
+    >>> bool(np.isclose(np.linalg.norm(n), 1.0)), bool(np.isclose(f, f_of(n)))
+    (True, True)
+    >>> bool(all(f_of(u) <= f * (1 + 1e-9) for u in fibonacci_sphere(500)))  # the maximum
+    True
+    """
     from .bound import speed_bound
 
     S = np.asarray(S, float)
@@ -969,6 +1103,13 @@ def conjecture_check(M12, M22, *, n_circle: int = 720, n_Ma: int = 24, tol: floa
     zero crossings), the smallest ``|cos psi|``; the conjecture holds when it is 0.
     Part 2 (linear ``v_ax(Ma)`` up to step-out at ``psi = pi/2``): for the attaining ``m`` with
     the smallest ``|cos psi|``, :func:`symswim.equilibria.solve_batch` along ``cos psi = 0``.
+
+    Examples
+    --------
+    >>> _, M12, M22 = random_mobility(0, 0)
+    >>> c = conjecture_check(M12, M22, n_circle=90, n_Ma=8)
+    >>> c.success, bool(c.v_star > 0), bool(0 <= c.cos_psi_amplitude <= 1)
+    (True, True, True)
     """
     from .swimmer import Swimmer
 
@@ -1226,7 +1367,15 @@ def _parts(out: Path):
 
 
 def done_ids(out) -> set:
-    """Design ids already stored in ``out`` (every complete chunk file)."""
+    """Design ids already stored in ``out`` (every complete chunk file).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     done_ids(d)
+    set()
+    """
     import pyarrow.parquet as pq
 
     ids = set()
@@ -1237,7 +1386,17 @@ def done_ids(out) -> set:
 
 def read_results(out):
     """All rows stored under ``out`` as a :class:`pyarrow.Table` (duplicates, which a correct
-    run never writes, are not removed so that they can be detected)."""
+    run never writes, are not removed so that they can be detected).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     read_results(d)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: no sweep results (part-*.parquet) in ...
+    """
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -1281,7 +1440,14 @@ class WarmUp:
 
 
 def run_chunk(designs: Sequence[Mapping]) -> list[dict]:
-    """Evaluate a chunk of designs in this process (the Dask task)."""
+    """Evaluate a chunk of designs in this process (the Dask task).
+
+    Examples
+    --------
+    >>> designs = expand(parse_spec({"random": {"count": 2, "seed": 0}}))
+    >>> [r["design_id"] for r in run_chunk(designs)] == [d["design_id"] for d in designs]
+    True
+    """
     return [evaluate_design(d) for d in designs]
 
 
@@ -1306,6 +1472,15 @@ class SweepResult:
     stats : dict
         ``design_seconds_mean`` (worker time per design), ``rate`` (designs per second),
         ``chunk_size``.
+
+    Examples
+    --------
+    The result of a sweep on a local cluster of two workers (not run here: it starts
+    processes):
+
+    >>> res = run_sweep(parse_spec({"random": {"count": 4}}), "out", workers=2)  # doctest: +SKIP
+    >>> res.success, res.total, res.computed, sorted(res.stats)  # doctest: +SKIP
+    (True, 4, 4, ['chunk_size', 'design_seconds_mean', 'rate'])
     """
 
     success: bool
@@ -1324,37 +1499,6 @@ class SweepResult:
         d = dataclasses.asdict(self)
         d["out"] = str(self.out)
         return d
-
-
-class _Bar:
-    """``label [####....] 40/100  2.1/s  ETA 28 s`` on stderr (terminals only unless forced)."""
-
-    def __init__(self, total, label, enabled=None, stream=None):
-        self.total, self.label = max(int(total), 0), label
-        self.stream = stream if stream is not None else sys.stderr
-        self.enabled = (getattr(self.stream, "isatty", lambda: False)() if enabled is None
-                        else enabled)
-        self.done, self.t0, self.last = 0, time.perf_counter(), -1.0
-
-    def advance(self, n, final=False):
-        self.done += n
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        if not final and now - self.last < 0.2:
-            return
-        self.last = now
-        dt = now - self.t0
-        rate = self.done / dt if dt > 0 else 0.0
-        left = (self.total - self.done) / rate if rate > 0 else math.inf
-        frac = self.done / self.total if self.total else 1.0
-        k = int(round(30 * frac))
-        eta = f"{left:6.0f} s" if math.isfinite(left) else "     ? s"
-        self.stream.write(f"\r{self.label} [{'#' * k}{'.' * (30 - k)}] {self.done}/{self.total}"
-                          f" {rate:6.2f}/s ETA {eta}")
-        if final:
-            self.stream.write("\n")
-        self.stream.flush()
 
 
 def _chunks(designs, size):
@@ -1425,9 +1569,10 @@ def _register_warm_up(client) -> None:
 
 
 def _gather_chunks(client, chunks, out: Path, retries: int, bar) -> dict:
-    """Submit one task per chunk and write each completed chunk as it arrives; the counts
-    ``computed``, ``failed`` (designs with an error), ``lost`` (chunks whose task failed after
-    its retries) and the summed worker ``seconds``."""
+    """Submit one task per chunk and write each completed chunk as it arrives, advancing
+    ``bar`` (a :func:`symswim.progress.scaled` adapter counting designs) by its designs; the
+    counts ``computed``, ``failed`` (designs with an error), ``lost`` (chunks whose task failed
+    after its retries) and the summed worker ``seconds``."""
     from distributed import as_completed
 
     futs = [client.submit(run_chunk, ch, retries=retries, pure=False,
@@ -1446,12 +1591,27 @@ def _gather_chunks(client, chunks, out: Path, retries: int, bar) -> dict:
         tally["seconds"] += sum(r["seconds"] for r in rows)
         bar.advance(len(rows))
         fut.release()
-    bar.advance(0, final=True)
     return tally
 
 
+def pending(spec: SweepSpec, out) -> list[dict]:
+    """The designs of ``spec`` not yet stored in ``out`` (what :func:`run_sweep` computes), in
+    the order of :func:`expand`.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> spec = parse_spec({"random": {"count": 3, "seed": 1}})
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     len(pending(spec, d))
+    3
+    """
+    have = done_ids(out)
+    return [d for d in expand(spec) if d["design_id"] not in have]
+
+
 def run_sweep(spec: SweepSpec, out, *, workers: int | None = None, scheduler: str | None = None,
-              progress: bool | None = None, retries: int = 3, client=None) -> SweepResult:
+              progress=None, retries: int = 3, client=None) -> SweepResult:
     """Evaluate every design of ``spec`` not yet stored in ``out`` on a Dask cluster.
 
     Parameters
@@ -1463,13 +1623,40 @@ def run_sweep(spec: SweepSpec, out, *, workers: int | None = None, scheduler: st
         Worker processes of the local cluster (default: the machine's cores); one thread each.
     scheduler : str, optional
         Address of an existing Dask scheduler (``tcp://host:port``); then no local cluster.
-    progress : bool, optional
-        Progress bar with rate and time left on stderr (``None``: on a terminal only).
+    progress : symswim.progress.Progress, optional
+        Advanced by its whole ``total`` as the designs of this run are stored (the shared
+        protocol of :mod:`symswim.progress`; ``None``: silent). The command builds a
+        ``Progress(len(pending(spec, out)), ..., show_rate=True)``, which then counts designs.
+        A bool is refused with an :class:`~symswim.errors.InputError`.
     retries : int
         Dask retries of a chunk whose worker died.
     client : distributed.Client, optional
         Use this client (tests, notebooks).
+
+    Returns
+    -------
+    SweepResult
+
+    Examples
+    --------
+    A progress bar is built by the caller (``enabled=True`` forces it on a non-terminal); the
+    sweep itself starts a cluster, so it is not run here:
+
+    >>> from symswim.progress import Progress
+    >>> spec = parse_spec({"random": {"count": 8, "seed": 0}})
+    >>> with Progress(len(pending(spec, "out")), "sweep", show_rate=True) as bar:
+    ...     res = run_sweep(spec, "out", workers=2, progress=bar)  # doctest: +SKIP
+
+    A bool is not a progress object (refused before any work):
+
+    >>> run_sweep(spec, "out", progress=True)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: progress must be None or an object with total and ... not a bool...
     """
+    from .progress import check, scaled
+
+    check(progress)
     out = Path(out)
     _prepare_out(out)
     t0 = time.perf_counter()
@@ -1477,6 +1664,7 @@ def run_sweep(spec: SweepSpec, out, *, workers: int | None = None, scheduler: st
     have = done_ids(out)
     todo = [d for d in designs if d["design_id"] not in have]
     chunks = _chunks(todo, spec.chunk_size)
+    bar = scaled(progress, max(len(todo), 1))
     tally = {"computed": 0, "failed": 0, "lost": 0, "seconds": 0.0}
     n_workers = 0
     if chunks:
@@ -1485,11 +1673,12 @@ def run_sweep(spec: SweepSpec, out, *, workers: int | None = None, scheduler: st
         try:
             n_workers = len(client.scheduler_info()["workers"])
             _register_warm_up(client)
-            tally = _gather_chunks(client, chunks, out, retries,
-                                   _Bar(len(todo), f"sweep {spec.name}", progress))
+            tally = _gather_chunks(client, chunks, out, retries, bar)
         finally:
             if own is not None:
                 _close(own)
+    else:
+        bar.advance(1)  # nothing to do: done
     seconds = time.perf_counter() - t0
     computed, failed, lost = tally["computed"], tally["failed"], tally["lost"]
     stats = {"chunk_size": spec.chunk_size,

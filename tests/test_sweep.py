@@ -508,6 +508,48 @@ def test_report_writes_the_atlas(tmp_path, capsys):
     assert len(lines) == 1 + len(rows) and lines[0].startswith("design_id,family")
 
 
+def test_sweep_advances_a_progress_object_to_its_total(tmp_path):
+    """The shared progress protocol (issue 14 item 4): a Progress of any total is advanced to
+    it, in proportion to the designs stored; a re-run with nothing left fills a new bar."""
+    import io
+
+    from distributed import Client
+
+    from symswim.progress import Progress
+
+    spec = sweep.parse_spec({"random": {"count": 5, "seed": 2}, "chunk_size": 2})
+    out = tmp_path / "out"
+    assert len(sweep.pending(spec, out)) == 5
+    text = io.StringIO()
+    seen = []
+
+    class Watched(Progress):
+        def advance(self, amount=1.0):
+            super().advance(amount)
+            seen.append(self.done)
+
+    with Client(processes=False, n_workers=1, threads_per_worker=1,
+                dashboard_address=":0") as client:
+        with Watched(10, "sweep rnd", enabled=True, stream=text, show_rate=True) as bar:
+            res = sweep.run_sweep(spec, out, client=client, progress=bar)
+    assert res.success and res.computed == 5 and sweep.pending(spec, out) == []
+    # chunks of 2, 2, 1 designs: 4, 4, 2 units of the 10, in whichever order they finish
+    steps = np.diff([0.0] + seen)
+    assert sorted(steps) == pytest.approx([2.0, 4.0, 4.0]) and bar.done == pytest.approx(10.0)
+    assert "10/10" in text.getvalue() and "/s ETA" in text.getvalue()
+    again = Progress(3, enabled=False)
+    res = sweep.run_sweep(spec, out, progress=again)  # all stored: no cluster is started
+    assert res.skipped == 5 and res.computed == 0 and again.done == pytest.approx(3.0)
+
+
+@pytest.mark.parametrize("bad", [True, False, 1])
+def test_sweep_refuses_a_bool_progress(tmp_path, bad):
+    spec = sweep.parse_spec({"random": {"count": 1, "seed": 0}})
+    with pytest.raises(InputError, match="progress must be None or an object"):
+        sweep.run_sweep(spec, tmp_path / "out", progress=bad)
+    assert not (tmp_path / "out").exists()  # refused before any work
+
+
 def test_chunks_one_family_each_interleaved():
     ds = [{"family": "helix", "i": i} for i in range(5)] + [{"family": "cluster", "i": i}
                                                             for i in range(3)]

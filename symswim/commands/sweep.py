@@ -52,14 +52,18 @@ def _run(args):
     if args.workers is not None and args.scheduler is not None:
         raise InputError("give --workers (a local cluster) or --scheduler (an existing one), "
                          "not both")
-    from ..sweep import load_spec, run_sweep
+    from ..progress import Progress
+    from ..sweep import load_spec, pending, run_sweep
 
     spec = load_spec(args.spec)
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {out} exists and is not a folder")
-    res = run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler,
-                    progress=True if args.progress else None, retries=args.retries)
+    # designs of this run, with rate and time left; on a terminal unless --progress forces it
+    with Progress(len(pending(spec, out)), f"sweep {spec.name}", show_rate=True,
+                  enabled=True if args.progress else None) as bar:
+        res = run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler,
+                        progress=bar, retries=args.retries)
     if args.json:
         print_json(res.as_dict())
     else:
