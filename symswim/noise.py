@@ -44,10 +44,10 @@ from .swimmer import Swimmer
 __all__ = ["mobility_matrix", "shift_mobility", "centre_of_mobility", "ito_drift",
            "long_time_diffusivity", "langevin_function", "prolate_spheroid_mobility",
            "sphere_swimmer", "Model", "Branch", "LangevinResult", "langevin",
-           "rate_interval", "default_dt", "WeakOrder", "weak_order", "XiStudy", "xi_study",
-           "arrhenius_fit", "ARRHENIUS_RARE", "stepout_mason", "helix_comparison", "SizeLimit",
-           "smallest_size", "K_B", "ROOM_TEMPERATURE", "MAX_TRAJECTORIES", "MAX_STORED_VALUES",
-           "DEFAULT_CHUNK"]
+           "rate_interval", "default_dt", "WeakOrder", "weak_order", "XiColumns", "XiStudy",
+           "xi_study", "arrhenius_fit", "ARRHENIUS_RARE", "stepout_mason", "helix_comparison",
+           "SizeLimit", "smallest_size", "K_B", "ROOM_TEMPERATURE", "MAX_TRAJECTORIES",
+           "MAX_STORED_VALUES", "DEFAULT_CHUNK"]
 
 #: Largest batch accepted (memory bound: per trajectory about 30 numbers are kept).
 MAX_TRAJECTORIES = 2_000_000
@@ -1136,8 +1136,69 @@ def weak_order(swimmer: Swimmer, *, Ma: float, cos_psi: float, xi: float, q0, t_
 # Study over the Langevin number
 # ---------------------------------------------------------------------------------------------
 
-@dataclasses.dataclass(frozen=True, eq=False)
-class XiStudy:
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
+class XiColumns:
+    """The per-``xi`` columns of a study over the Langevin number, one row per ``xi`` and one
+    entry per stable branch (two): declared once here, inherited by :class:`XiStudy` (as its
+    attributes of the same names), and the per-row keys of its JSON form.
+
+    Attributes
+    ----------
+    mean_v_ax, mean_v_ax_ci : ndarray (K,), (K, 2)
+        Direct ensemble mean (trajectories started half on each branch).
+    rates, rates_ci, counts : ndarray (K, S), (K, S, 2), (K, S)
+        Escape rates from each branch (units ``1/t_c``) with exact Poisson intervals.
+    v_branch : ndarray (K, S)
+        Mean axial velocity while on each branch.
+    fraction_fast, fraction_fast_ci : ndarray (K,), (K, 2)
+        Long-run fraction on the fast branch from the two-state balance ``pi_fast =
+        k_slow / (k_slow + k_fast)`` (interval from the rate intervals' extremes; NaN when no
+        switch was seen).
+    v_long, v_long_ci : ndarray (K,), (K, 2)
+        Long-run (surviving) mean speed ``sum_b pi_b v_b``.
+
+    Examples
+    --------
+    The columns of a study (:func:`xi_study`), by name:
+
+    >>> XiColumns.names()[:4]
+    ('mean_v_ax', 'mean_v_ax_ci', 'rates', 'rates_ci')
+    >>> issubclass(XiStudy, XiColumns)
+    True
+    """
+
+    mean_v_ax: np.ndarray
+    mean_v_ax_ci: np.ndarray
+    rates: np.ndarray
+    rates_ci: np.ndarray
+    counts: np.ndarray
+    v_branch: np.ndarray
+    fraction_fast: np.ndarray
+    fraction_fast_ci: np.ndarray
+    v_long: np.ndarray
+    v_long_ci: np.ndarray
+
+    @classmethod
+    def names(cls) -> tuple[str, ...]:
+        """The column names, in the order of the JSON rows."""
+        return tuple(f.name for f in dataclasses.fields(XiColumns))
+
+    def columns(self) -> dict:
+        """``{name: array}`` of the columns (to build a :class:`XiStudy` by keyword)."""
+        return {name: getattr(self, name) for name in XiColumns.names()}
+
+
+def _empty_columns(K: int) -> XiColumns:
+    """``K`` rows before any run: no escapes (zero rates and counts), the rest NaN."""
+    return XiColumns(mean_v_ax=np.full(K, np.nan), mean_v_ax_ci=np.full((K, 2), np.nan),
+                     rates=np.zeros((K, 2)), rates_ci=np.zeros((K, 2, 2)),
+                     counts=np.zeros((K, 2), dtype=int), v_branch=np.full((K, 2), np.nan),
+                     fraction_fast=np.full(K, np.nan), fraction_fast_ci=np.full((K, 2), np.nan),
+                     v_long=np.full(K, np.nan), v_long_ci=np.full((K, 2), np.nan))
+
+
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
+class XiStudy(XiColumns):
     """Mean axial velocity and switching rates of one swimmer at one ``(Ma, cos psi)`` over a
     range of Langevin numbers.
 
@@ -1151,24 +1212,18 @@ class XiStudy:
         :class:`LangevinResult` per finite ``xi`` (``None`` for ``inf``).
     v_det : ndarray (S,)
         Deterministic axial speeds of the stable branches; ``fast`` the fastest.
-    mean_v_ax, mean_v_ax_ci : ndarray (K,), (K, 2)
-        Direct ensemble mean (trajectories started half on each branch).
-    rates, rates_ci, counts : ndarray (K, S), (K, S, 2), (K, S)
-        Escape rates from each branch (units ``1/t_c``) with exact Poisson intervals.
-    v_branch : ndarray (K, S)
-        Mean axial velocity while on each branch.
-    fraction_fast, fraction_fast_ci : ndarray (K,), (K, 2)
-        Long-run fraction on the fast branch from the two-state balance ``pi_fast =
-        k_slow / (k_slow + k_fast)`` (interval from the rate intervals' extremes; NaN when no
-        switch was seen).
-    v_long, v_long_ci : ndarray (K,), (K, 2)
-        Long-run (surviving) mean speed ``sum_b pi_b v_b``.
+    mean_v_ax, mean_v_ax_ci, rates, rates_ci, counts, v_branch, fraction_fast, \
+fraction_fast_ci, v_long, v_long_ci : ndarray
+        The per-``xi`` columns, inherited from :class:`XiColumns` (described there).
     arrhenius : tuple of dict
         Per branch: :func:`arrhenius_fit` (points with >= 10 escapes that are rare against
         the branch's relaxation, ``k < 0.05 |Re lambda|_min``): keys ``barrier``,
         ``barrier_se``, ``prefactor``, ``xi_used``.
     relaxation : ndarray (S,)
         Slowest deterministic relaxation rate ``|Re lambda|_min`` of each stable branch.
+    sizes : tuple
+        ``(n, t_end, dt)`` per row when ``results`` are not kept (a study read back with
+        :meth:`from_dict`; ``None`` for the deterministic row).
 
     Examples
     --------
@@ -1179,6 +1234,8 @@ class XiStudy:
     >>> back = XiStudy.from_dict(s.as_dict())
     >>> back.xi.tolist(), back.results, back.table().splitlines()[0][:20]
     ([inf, 100.0], (None, None), '| xi | n x t_end | m')
+    >>> list(s.as_dict()["rows"][0])[4:] == list(XiColumns.names())
+    True
     """
 
     swimmer: str
@@ -1188,16 +1245,6 @@ class XiStudy:
     results: tuple
     v_det: np.ndarray
     fast: int
-    mean_v_ax: np.ndarray
-    mean_v_ax_ci: np.ndarray
-    rates: np.ndarray
-    rates_ci: np.ndarray
-    counts: np.ndarray
-    v_branch: np.ndarray
-    fraction_fast: np.ndarray
-    fraction_fast_ci: np.ndarray
-    v_long: np.ndarray
-    v_long_ci: np.ndarray
     arrhenius: tuple
     relaxation: np.ndarray
     sizes: tuple = ()
@@ -1213,15 +1260,9 @@ class XiStudy:
         rows = []
         for k, xi in enumerate(self.xi):
             r = self._size(k)
-            rows.append({
-                "langevin": float(xi), "n": None if r is None else r[0],
-                "t_end": None if r is None else r[1], "dt": None if r is None else r[2],
-                "mean_v_ax": self.mean_v_ax[k], "mean_v_ax_ci": self.mean_v_ax_ci[k].tolist(),
-                "rates": self.rates[k].tolist(), "rates_ci": self.rates_ci[k].tolist(),
-                "counts": self.counts[k].tolist(), "v_branch": self.v_branch[k].tolist(),
-                "fraction_fast": self.fraction_fast[k],
-                "fraction_fast_ci": self.fraction_fast_ci[k].tolist(),
-                "v_long": self.v_long[k], "v_long_ci": self.v_long_ci[k].tolist()})
+            rows.append({"langevin": float(xi), "n": None if r is None else r[0],
+                         "t_end": None if r is None else r[1], "dt": None if r is None else r[2]}
+                        | {name: getattr(self, name)[k].tolist() for name in XiColumns.names()})
         return {"swimmer": self.swimmer, "Ma": self.Ma, "cos_psi": self.cos_psi,
                 "v_det": self.v_det.tolist(), "fast": self.fast,
                 "relaxation": self.relaxation.tolist(), "rows": rows,
@@ -1232,27 +1273,21 @@ class XiStudy:
         """Rebuild a study from :meth:`as_dict` (``results`` are not kept: ``None``)."""
         rows = d["rows"]
 
-        def arr(key, default=float("nan")):
-            return np.array([default if r[key] is None else r[key] for r in rows], dtype=float)
-
-        def nested(key):
+        def column(key, like):  # a JSON column back to an array (null -> NaN)
             return np.array([[np.nan if v is None else v for v in np.ravel(r[key])]
-                             for r in rows], dtype=float).reshape((len(rows),)
-                                                                  + np.shape(rows[0][key]))
+                             for r in rows], dtype=float).reshape(like.shape).astype(like.dtype)
 
+        empty = _empty_columns(len(rows))
         arrh = tuple({k: (float("nan") if v is None else v) if k != "xi_used" else v
                       for k, v in a.items()} for a in d["arrhenius"])
         return cls(swimmer=d["swimmer"], Ma=d["Ma"], cos_psi=d["cos_psi"],
-                   xi=arr("langevin", math.inf), results=tuple(None for _ in rows),
-                   v_det=np.array(d["v_det"]), fast=int(d["fast"]), mean_v_ax=arr("mean_v_ax"),
-                   mean_v_ax_ci=nested("mean_v_ax_ci"), rates=nested("rates"),
-                   rates_ci=nested("rates_ci"), counts=nested("counts").astype(int),
-                   v_branch=nested("v_branch"), fraction_fast=arr("fraction_fast"),
-                   fraction_fast_ci=nested("fraction_fast_ci"), v_long=arr("v_long"),
-                   v_long_ci=nested("v_long_ci"), arrhenius=arrh,
-                   relaxation=np.array(d["relaxation"]),
+                   xi=np.array([math.inf if r["langevin"] is None else r["langevin"]
+                                for r in rows], dtype=float),
+                   results=tuple(None for _ in rows), v_det=np.array(d["v_det"]),
+                   fast=int(d["fast"]), arrhenius=arrh, relaxation=np.array(d["relaxation"]),
                    sizes=tuple(None if r["n"] is None else (r["n"], r["t_end"], r["dt"])
-                               for r in rows))
+                               for r in rows),
+                   **{name: column(name, like) for name, like in empty.columns().items()})
 
     def table(self) -> str:
         """Markdown table of the study."""
@@ -1361,13 +1396,13 @@ def xi_study(swimmer: Swimmer, *, Ma: float, cos_psi: float, xis, n: int, t_end,
     t_ends = np.broadcast_to(np.asarray(t_end, dtype=float),
                              (len([x for x in xis if math.isfinite(x)]),))
     q0 = np.array([stable[k % 2].quaternion for k in range(n)])
-    rows = _StudyRows.empty(len(xis))
+    rows = _empty_columns(len(xis))
     results = []
     j = 0
     for k, xi in enumerate(xis):
         if math.isinf(xi):
             results.append(None)
-            rows.deterministic(k, v_det, fast)
+            _fill_deterministic(rows, k, v_det, fast)
             continue
         # the seed depends on xi itself, so adding a point leaves the others unchanged
         r = langevin(swimmer, Ma=Ma, cos_psi=cos_psi, xi=xi, n=n, t_end=float(t_ends[j]),
@@ -1375,70 +1410,46 @@ def xi_study(swimmer: Swimmer, *, Ma: float, cos_psi: float, xis, n: int, t_end,
                      burn_in=0.0, progress=progress)
         j += 1
         results.append(r)
-        rows.measured(k, r, fast)
+        _fill_measured(rows, k, r, fast)
     xi_arr = np.array(xis)
     arr = tuple(arrhenius_fit(xi_arr, rows.rates[:, b], rows.counts[:, b], relax[b],
                               branch=b) for b in range(2))
     return XiStudy(swimmer=swimmer.name, Ma=float(Ma), cos_psi=float(cos_psi), xi=xi_arr,
                    results=tuple(results), v_det=v_det, fast=fast, arrhenius=arr,
-                   relaxation=relax,
-                   **{f.name: getattr(rows, f.name) for f in dataclasses.fields(rows)})
+                   relaxation=relax, **rows.columns())
 
 
-@dataclasses.dataclass(frozen=True, kw_only=True)
-class _StudyRows:
-    """The per-``xi`` columns of an :class:`XiStudy` (same names), filled row by row in
-    place."""
+def _fill_deterministic(cols: XiColumns, k: int, v_det, fast: int):
+    """Row ``k`` in the deterministic limit (no switching: once on the fast branch the swimmer
+    keeps its speed), in place."""
+    cols.mean_v_ax[k] = v_det.mean()
+    cols.mean_v_ax_ci[k] = (v_det.mean(), v_det.mean())
+    cols.v_branch[k] = v_det
+    cols.v_long[k] = v_det[fast]
+    cols.v_long_ci[k] = (v_det[fast], v_det[fast])
 
-    mean_v_ax: np.ndarray
-    mean_v_ax_ci: np.ndarray
-    rates: np.ndarray
-    rates_ci: np.ndarray
-    counts: np.ndarray
-    v_branch: np.ndarray
-    fraction_fast: np.ndarray
-    fraction_fast_ci: np.ndarray
-    v_long: np.ndarray
-    v_long_ci: np.ndarray
 
-    @classmethod
-    def empty(cls, K: int) -> _StudyRows:
-        return cls(mean_v_ax=np.full(K, np.nan), mean_v_ax_ci=np.full((K, 2), np.nan),
-                   rates=np.zeros((K, 2)), rates_ci=np.zeros((K, 2, 2)),
-                   counts=np.zeros((K, 2), dtype=int), v_branch=np.full((K, 2), np.nan),
-                   fraction_fast=np.full(K, np.nan), fraction_fast_ci=np.full((K, 2), np.nan),
-                   v_long=np.full(K, np.nan), v_long_ci=np.full((K, 2), np.nan))
-
-    def deterministic(self, k: int, v_det, fast: int):
-        """Row ``k`` in the deterministic limit (no switching: once on the fast branch the
-        swimmer keeps its speed)."""
-        self.mean_v_ax[k] = v_det.mean()
-        self.mean_v_ax_ci[k] = (v_det.mean(), v_det.mean())
-        self.v_branch[k] = v_det
-        self.v_long[k] = v_det[fast]
-        self.v_long_ci[k] = (v_det[fast], v_det[fast])
-
-    def measured(self, k: int, r: LangevinResult, fast: int):
-        """Row ``k`` from the run ``r``: rates per branch, and the long-run fraction on the fast
-        branch from the two-state balance (interval from the rate intervals' extremes)."""
-        slow = 1 - fast
-        self.mean_v_ax[k] = r.mean_v_ax
-        self.mean_v_ax_ci[k] = r.mean_v_ax_ci
-        for b in r.branches:
-            self.rates[k, b.index] = b.rate
-            self.rates_ci[k, b.index] = b.rate_ci
-            self.counts[k, b.index] = b.count
-            self.v_branch[k, b.index] = b.v_ax
-        ks, kf = self.rates[k, slow], self.rates[k, fast]
-        (ksl, ksh), (kfl, kfh) = self.rates_ci[k, slow], self.rates_ci[k, fast]
-        if ks + kf > 0:
-            pf = ks / (ks + kf)
-            lo = ksl / (ksl + kfh) if ksl + kfh > 0 else 0.0
-            hi = ksh / (ksh + kfl) if ksh + kfl > 0 else 1.0
-            self.fraction_fast[k], self.fraction_fast_ci[k] = pf, (lo, hi)
-            vf, vs = self.v_branch[k, fast], self.v_branch[k, slow]
-            self.v_long[k] = pf * vf + (1 - pf) * vs
-            self.v_long_ci[k] = sorted([lo * vf + (1 - lo) * vs, hi * vf + (1 - hi) * vs])
+def _fill_measured(cols: XiColumns, k: int, r: LangevinResult, fast: int):
+    """Row ``k`` from the run ``r``, in place: rates per branch, and the long-run fraction on
+    the fast branch from the two-state balance (interval from the rate intervals' extremes)."""
+    slow = 1 - fast
+    cols.mean_v_ax[k] = r.mean_v_ax
+    cols.mean_v_ax_ci[k] = r.mean_v_ax_ci
+    for b in r.branches:
+        cols.rates[k, b.index] = b.rate
+        cols.rates_ci[k, b.index] = b.rate_ci
+        cols.counts[k, b.index] = b.count
+        cols.v_branch[k, b.index] = b.v_ax
+    ks, kf = cols.rates[k, slow], cols.rates[k, fast]
+    (ksl, ksh), (kfl, kfh) = cols.rates_ci[k, slow], cols.rates_ci[k, fast]
+    if ks + kf > 0:
+        pf = ks / (ks + kf)
+        lo = ksl / (ksl + kfh) if ksl + kfh > 0 else 0.0
+        hi = ksh / (ksh + kfl) if ksh + kfl > 0 else 1.0
+        cols.fraction_fast[k], cols.fraction_fast_ci[k] = pf, (lo, hi)
+        vf, vs = cols.v_branch[k, fast], cols.v_branch[k, slow]
+        cols.v_long[k] = pf * vf + (1 - pf) * vs
+        cols.v_long_ci[k] = sorted([lo * vf + (1 - lo) * vs, hi * vf + (1 - hi) * vs])
 
 
 def stepout_mason(swimmer: Swimmer, cos_psi: float, *, hi: float | None = None,

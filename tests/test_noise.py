@@ -4,6 +4,7 @@ the Stokes–Einstein MSD, the deterministic limit)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -399,6 +400,18 @@ def test_study_json_round_trip(A):
     assert np.array_equal(t.xi, s.xi) and np.allclose(t.rates, s.rates)
     assert np.allclose(t.rates_ci, s.rates_ci) and t.fast == s.fast
     assert t.table() == s.table()
+    # the per-xi columns, declared once (XiColumns): attributes, JSON row keys, dtypes
+    columns = ["mean_v_ax", "mean_v_ax_ci", "rates", "rates_ci", "counts", "v_branch",
+               "fraction_fast", "fraction_fast_ci", "v_long", "v_long_ci"]
+    assert list(nz.XiColumns.names()) == columns
+    assert [list(r) for r in d["rows"]] == [["langevin", "n", "t_end", "dt"] + columns] * 2
+    for name in columns:
+        a, b = getattr(s, name), getattr(t, name)
+        assert a.shape == b.shape and a.dtype == b.dtype
+        assert np.array_equal(a, b, equal_nan=True)
+    assert t.counts.dtype.kind == "i"
+    with pytest.raises(TypeError):  # built by keyword only
+        nz.XiStudy(*[getattr(s, f.name) for f in dataclasses.fields(s)])
     with pytest.raises(InputError, match="bistable"):
         nz.xi_study(A, Ma=0.005, cos_psi=0.0, xis=[3.0], n=2, t_end=5.0)
 
