@@ -38,20 +38,45 @@ class _Parser(argparse.ArgumentParser):
         raise _UsageError(f"{self.prog}: {message}")
 
 
-def _command_modules():
+def _command_names() -> list[str]:
+    """The command modules of :mod:`symswim.commands` (``core`` first), without importing
+    them."""
     names = sorted(m.name for m in pkgutil.iter_modules(commands.__path__)
                    if not m.name.startswith("_"))
     names.sort(key=lambda n: n != "core")
-    return [importlib.import_module(f"{commands.__name__}.{n}") for n in names]
+    return names
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="symswim", description=_DESCRIPTION)
-    parser.add_argument("--version", action="store_true", help="print the version and exit")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+def _command_modules(names=None):
+    return [importlib.import_module(f"{commands.__name__}.{n}")
+            for n in (_command_names() if names is None else names)]
+
+
+def build_parser(argv=None) -> argparse.ArgumentParser:
+    """The parser of every command (every module of :mod:`symswim.commands` registers its
+    own). With ``argv`` whose first word is a command registered by the module of the same
+    name (``regimes``, ``sweep``, ...), only that module is imported and registered: the
+    start-up of that command pays for no other. Its parsing, help and errors are the same;
+    anything else (no command, an option first, a command of another module) gets the full
+    parser."""
+    word = argv[0] if argv else None
+    if word is not None and not word.startswith("-") and word in _command_names():
+        parser, sub = _new_parser()
+        for module in _command_modules([word]):
+            module.register(sub)
+        if word in sub.choices:
+            return parser
+    parser, sub = _new_parser()
     for module in _command_modules():
         module.register(sub)
     return parser
+
+
+def _new_parser():
+    parser = _Parser(prog="symswim", description=_DESCRIPTION)
+    parser.add_argument("--version", action="store_true", help="print the version and exit")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    return parser, sub
 
 
 #: Output options and what they write, by argparse destination; a command may declare others
@@ -113,7 +138,7 @@ def _run(args):
 
 def main(argv=None) -> int:
     """Entry point of the ``symswim`` console script; returns the exit code."""
-    parser = build_parser()
+    parser = build_parser(sys.argv[1:] if argv is None else list(argv))
     try:
         args = parser.parse_args(argv)
         if args.version:

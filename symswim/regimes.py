@@ -191,15 +191,20 @@ def regime_diagram(swimmer_or_chart: Swimmer | Chart, Ma: ArrayLike, cos_psi: Ar
                          swimmer_name=chart.swimmer.name)
 
 
-#: Points per solve_batch call of a regime diagram (its working memory is ~1 kB per point)
-_CHUNK_POINTS = 100_000
+#: Points per solve_batch call of a regime diagram (its working memory is ~1 kB per point).
+#: Small chunks keep the temporaries within the cache and below glibc's mmap threshold, so they
+#: are reused instead of page-faulted in afresh: a 300 x 300 grid of A measured 0.85 s in one
+#: process's first call with 4000 (1.0-1.3 s with 100 000, 45 000 minor page faults against
+#: 7 000; bench/bench_regimes.py), and no slower warm (per-chunk overhead < 1 %).
+_CHUNK_POINTS = 4_000
 
 
 def _check_grid_size(n_Ma: int, n_cos_psi: int) -> None:
     """Refuse, before any work, a grid whose results (two int64 arrays) do not fit."""
     from .limits import check_memory
 
-    need = 16.0 * n_Ma * n_cos_psi + 1e3 * min(_CHUNK_POINTS, n_Ma * n_cos_psi)
+    chunk = min(n_Ma * n_cos_psi, max(1, _CHUNK_POINTS // n_Ma) * n_Ma)  # as regime_diagram
+    need = 16.0 * n_Ma * n_cos_psi + 1e3 * chunk
     check_memory(need, f"a regime grid of {n_cos_psi} x {n_Ma} points", "--n-Ma / --n-cos-psi")
 
 
