@@ -38,6 +38,7 @@ from .chart import Chart, as_chart
 from .equilibria import solve_batch
 from .errors import InputError
 from .swimmer import Swimmer
+from .symbolic import vectorised_call
 
 __all__ = [
     "RegimeDiagram", "Curve", "Boundaries", "Surface", "SelfIntersection", "EquilibriumRange",
@@ -405,7 +406,8 @@ def equilibrium_range(swimmer_or_chart: Swimmer | Chart, *, n: int = 181) -> Equ
     H = ca.hessian(cp, x)[0]
     newton = ca.Function("newton", [th, ph], [cp, g, H])
     T, P = np.meshgrid(np.linspace(-math.pi, math.pi, 2 * n), np.linspace(0, math.pi, n))
-    _, cps, _, _ = chart.evaluate("chart", T, P)
+    # cos psi alone on the grid (the same expression as the chart's output, a third cheaper)
+    (cps,) = vectorised_call(ca.Function("cos_psi", [th, ph], [cp]), T, P)
     out = []
     for sign in (-1, 1):
         k = np.argmax(sign * cps)
