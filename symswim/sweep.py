@@ -1196,6 +1196,13 @@ class ConjectureSummary:
     affine_bistable_quantiles : dict
         Quantiles of :func:`affine_linearity` (an offset allowed) over the recomputed rows,
         their number ``n`` and the share below 1e-2.
+
+    Examples
+    --------
+    >>> import pyarrow as pa
+    >>> rows = run_chunk(expand(parse_spec({"random": {"count": 2, "seed": 0}})))
+    >>> type(conjecture_summary(pa.Table.from_pylist(rows))).__name__
+    'ConjectureSummary'
     """
 
     n: int
@@ -1216,7 +1223,19 @@ def conjecture_summary(table, *, verify: int = 0, seed: int = 0,
     first part are checked by :func:`verify_counterexample` (their drag is in the row); the
     affine linearity over the bistable range (:func:`affine_linearity`) is recomputed from the
     stored drag and magnetisation for the first ``affine`` rows (by ``design_id``) where part 1
-    holds."""
+    holds.
+
+    Examples
+    --------
+    Four random mobility matrices, evaluated here and counted (the paper's conjecture holds
+    for each):
+
+    >>> import pyarrow as pa
+    >>> rows = run_chunk(expand(parse_spec({"random": {"count": 4, "seed": 0}})))
+    >>> s = conjecture_summary(pa.Table.from_pylist(rows))
+    >>> s.n, s.not_attained, s.holds_psi, s.counter_psi
+    (4, 0, 4, [])
+    """
     from .hydro import mobility_blocks
 
     c = table.to_pydict()
