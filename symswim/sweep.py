@@ -1434,7 +1434,14 @@ def warm_up() -> float:
     :func:`~symswim.optimise.parametric_driving_solver`), then run one driving optimisation
     on swimmer A so that the mapped Functions of the usual grid sizes exist: the first task of
     a worker does not pay for them. Returns the seconds spent. Run on every worker by
-    :class:`WarmUp`."""
+    :class:`WarmUp`.
+
+    Examples
+    --------
+    >>> seconds = warm_up()   # builds the per-process Functions once; later calls reuse them
+    >>> bool(warm_up() <= seconds + 1.0)
+    True
+    """
     t0 = time.perf_counter()
     from . import equilibria, hydro, shapes  # noqa: F401
     from .optimise import parametric_driving_solver
@@ -1447,7 +1454,15 @@ def warm_up() -> float:
 
 class WarmUp:
     """A Dask worker plugin running :func:`warm_up` when a worker starts or joins (the
-    per-process state it creates lives in the worker, never in a task)."""
+    per-process state it creates lives in the worker, never in a task).
+
+    Examples
+    --------
+    >>> plugin = WarmUp()
+    >>> plugin.name
+    'symswim-warm-up'
+    >>> plugin.setup(worker=None)   # what a worker runs when it joins (here: this process)
+    """
 
     name = "symswim-warm-up"
 
