@@ -196,7 +196,7 @@ def regime_diagram(swimmer_or_chart: Swimmer | Chart, Ma: ArrayLike, cos_psi: Ar
 #: Small chunks keep the temporaries within the cache and below glibc's mmap threshold, so they
 #: are reused instead of page-faulted in afresh: a 300 x 300 grid of A measured 0.85 s in one
 #: process's first call with 4000 (1.0-1.3 s with 100 000, 45 000 minor page faults against
-#: 7 000; bench/bench_regimes.py), and no slower warm (per-chunk overhead < 1 %).
+#: 7 000; bench/bench_regimes.py), and faster warm too (0.81 s against 0.90 s, best of 4).
 _CHUNK_POINTS = 4_000
 
 
