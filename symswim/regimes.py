@@ -193,10 +193,10 @@ def regime_diagram(swimmer_or_chart: Swimmer | Chart, Ma: ArrayLike, cos_psi: Ar
 
 
 #: Points per solve_batch call of a regime diagram (its working memory is ~1 kB per point).
-#: Small chunks keep the temporaries within the cache and below glibc's mmap threshold, so they
-#: are reused instead of page-faulted in afresh: a 300 x 300 grid of A measured 0.85 s in one
-#: process's first call with 4000 (1.0-1.3 s with 100 000, 45 000 minor page faults against
-#: 7 000; bench/bench_regimes.py), and faster warm too (0.81 s against 0.90 s, best of 4).
+#: Small chunks keep the temporaries small (cache-resident, far fewer fresh pages): the
+#: command's default 300 x 300 grid of A took 0.82-0.87 s CPU in a fresh process's first call
+#: with 4000 against 1.0-1.36 s with 100 000 (7 000 against 45 000 minor page faults), and
+#: 0.81 s against 0.90 s warm (best of 4); measured in fresh processes, load 3-4.
 _CHUNK_POINTS = 4_000
 
 
