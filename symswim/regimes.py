@@ -38,6 +38,7 @@ from .chart import Chart, as_chart
 from .equilibria import solve_batch
 from .errors import InputError
 from .swimmer import Swimmer
+from .symbolic import vectorised_call
 
 __all__ = [
     "RegimeDiagram", "Curve", "Boundaries", "Surface", "SelfIntersection", "EquilibriumRange",
@@ -191,15 +192,20 @@ def regime_diagram(swimmer_or_chart: Swimmer | Chart, Ma: ArrayLike, cos_psi: Ar
                          swimmer_name=chart.swimmer.name)
 
 
-#: Points per solve_batch call of a regime diagram (its working memory is ~1 kB per point)
-_CHUNK_POINTS = 100_000
+#: Points per solve_batch call of a regime diagram (its working memory is ~1 kB per point).
+#: Small chunks keep the temporaries small (cache-resident, far fewer fresh pages): the
+#: command's default 300 x 300 grid of A took 0.82-0.87 s CPU in a fresh process's first call
+#: with 4000 against 1.0-1.36 s with 100 000 (7 000 against 45 000 minor page faults), and
+#: 0.81 s against 0.90 s warm (best of 4); measured in fresh processes, load 3-4.
+_CHUNK_POINTS = 4_000
 
 
 def _check_grid_size(n_Ma: int, n_cos_psi: int) -> None:
     """Refuse, before any work, a grid whose results (two int64 arrays) do not fit."""
     from .limits import check_memory
 
-    need = 16.0 * n_Ma * n_cos_psi + 1e3 * min(_CHUNK_POINTS, n_Ma * n_cos_psi)
+    chunk = min(n_Ma * n_cos_psi, max(1, _CHUNK_POINTS // n_Ma) * n_Ma)  # as regime_diagram
+    need = 16.0 * n_Ma * n_cos_psi + 1e3 * chunk
     check_memory(need, f"a regime grid of {n_cos_psi} x {n_Ma} points", "--n-Ma / --n-cos-psi")
 
 
@@ -400,7 +406,8 @@ def equilibrium_range(swimmer_or_chart: Swimmer | Chart, *, n: int = 181) -> Equ
     H = ca.hessian(cp, x)[0]
     newton = ca.Function("newton", [th, ph], [cp, g, H])
     T, P = np.meshgrid(np.linspace(-math.pi, math.pi, 2 * n), np.linspace(0, math.pi, n))
-    _, cps, _, _ = chart.evaluate("chart", T, P)
+    # cos psi alone on the grid (the same expression as the chart's output, a third cheaper)
+    (cps,) = vectorised_call(ca.Function("cos_psi", [th, ph], [cp]), T, P)
     out = []
     for sign in (-1, 1):
         k = np.argmax(sign * cps)
