@@ -1285,7 +1285,8 @@ def _item_group(ctx):
     """Joint maps of the two copies of A and of A, B and the three-bead cluster (physical
     data); in full mode also the opposite-direction driving of the A copies, their steering
     to +-2 and to +-20 body lengths (the issue's target) by the phase formulation against
-    the baselines, and the success of both controls under thermal noise (docs/group.md).
+    the baselines, the success of both controls under thermal noise, and the steering of
+    the three swimmers to (+1, -2, 0) by the phase formulation (docs/group.md).
     Quick mode: small maps without the drift simulations."""
     from .group import joint_map, load_group, selective_driving, simulate_group
     from .plotting.group import plot_joint_map, plot_steering
@@ -1327,6 +1328,13 @@ def _item_group(ctx):
             summary["A_pair"][key]["noise"] = noisy[-1].as_dict()
         outs.append(ctx.path("group/noise_A_pair.png"))
         plot_noise_robustness(noisy, outs[-1], labels=["+-2", "+-20"])
+        g3 = load_group("A_B_cluster")  # the issue's three swimmers (+1, -2, 0; tol 0.3)
+        res = steer_phases(g3, [1.0, -2.0, 0.0], tol=0.3)
+        summary["A_B_cluster"]["steer"] = res.summary()
+        sim = simulate_group(g3, res.t, res.Ma, res.cos_psi, res.q0,
+                             t_eval=np.linspace(0, res.T, 400))
+        outs.append(ctx.path("group/steer_A_B_cluster.png"))
+        plot_steering(g3, res, outs[-1], simulation=sim)
     path = out / "summary.json"
     from .commands._common import jsonable
 

@@ -480,3 +480,19 @@ def test_hold_bounds_keep_steady_drivings_near_the_guess():
     np.testing.assert_allclose([lo[4], hi[4], lo[5], hi[5]], [0.6, 0.6, 0.2, 0.2])
     assert lay.control_index(0) == lay.state_index(2, 0)
     assert lay.size == lay.control_index(1) + 3 * 4
+
+
+@pytest.mark.slow
+def test_phase_formulation_three_swimmers():
+    """A, B and the three-bead cluster to (+1, -2, 0), tol 0.3 (issue 20's three swimmers;
+    measured: T = 1947 vs the selective baseline's 2188, 43 Ipopt iterations, ~25 s). Every
+    leg is a transient (the cluster does not settle), so this is the collocation with
+    chained controls; before ``relax_bounds`` Ipopt stopped at its first iteration."""
+    from symswim.group_phase import steer_phases
+
+    g3 = load_group("A_B_cluster")
+    r = steer_phases(g3, [1.0, -2.0, 0.0], tol=0.3, baselines=("selective",))
+    assert r.verified, r.message
+    assert np.all(np.abs(r.x_final - np.array([1.0, -2.0, 0.0])) <= r.tol)
+    assert r.T <= 0.95 * r.baselines["selective"].T
+    np.testing.assert_allclose(r.x_ocp, r.x_final, atol=0.02)  # collocation = simulation
