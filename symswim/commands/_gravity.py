@@ -41,10 +41,10 @@ def resolve_loads(args, swimmer, *, field=None):
     ``gamma = rho_f V l g/(m B)`` from the densities, volume and moment with ``field`` [T]
     (``--field``), the centre of mass and of volume; else ``gamma = eps_b = 0``, offsets 0.
     So ``--gravity=0,0,-1`` alone switches gravity on with the file's data."""
+    if not loads_given(args):
+        return None  # before importing the load model: the neutral path pays nothing
     from ..loads import Loads
 
-    if not loads_given(args):
-        return None
     phys = getattr(swimmer, "physical", None)
     if field is None and getattr(args, "field", None) is not None:
         field = args.field                      # --field [T]
