@@ -104,6 +104,13 @@ class Member:
         ``r = Ma_i / Ma_0 = t_c,i / t_c,0`` (1 without physical data).
     length_ratio : float
         ``lambda = l_i / l_0`` (1 without physical data).
+
+    Examples
+    --------
+    >>> from symswim.group import load_group
+    >>> m = load_group("A_pair").members[1]
+    >>> m.label, m.swimmer.name, m.ratio, m.speed_factor
+    ('A2', 'A', 1.0, 1.0)
     """
 
     label: str
@@ -130,6 +137,21 @@ class Group:
         Every swimmer has physical data (the ratios come from it).
     message : str
         How the swimmers' scalings relate (said by the commands).
+
+    Examples
+    --------
+    >>> from symswim.group import load_group
+    >>> g = load_group("A_pair")
+    >>> len(g), g.labels, g.physical
+    (2, ['A1', 'A2'], False)
+    >>> g.ratios.tolist(), round(float(g.sigma1_ref().min()), 5)
+    ([1.0, 1.0], 0.03032)
+    >>> sorted(g.as_dict())
+    ['message', 'name', 'physical', 'swimmers']
+    >>> g.time_scale(5e-3)
+    Traceback (most recent call last):
+        ...
+    symswim.errors.InputError: the group has no physical data; times are in units t_c
     """
 
     name: str
@@ -197,7 +219,18 @@ def _groups_folder():
 
 
 def group_names() -> list:
-    """Names of the group files shipped in ``problems/groups``."""
+    """Names of the group files shipped in ``problems/groups``.
+
+    Returns
+    -------
+    list of str
+        Sorted names, usable with :func:`load_group` (empty if the folder is missing).
+
+    Examples
+    --------
+    >>> group_names()
+    ['A_B_cluster', 'A_pair']
+    """
     try:
         return sorted(p.name[:-5] for p in _groups_folder().iterdir() if p.name.endswith(".toml")
                       and p.is_file())
@@ -227,6 +260,32 @@ def load_group(spec) -> Group:
     Every swimmer must have a ``[physical]`` table, or none: with physical data each
     swimmer's Mason number follows from the common field and frequency, without it the
     swimmers share one scaling (``Ma`` and lengths are the same for all).
+
+    Parameters
+    ----------
+    spec : str or path-like
+        A name from :func:`group_names` or the path of a group TOML file.
+
+    Returns
+    -------
+    Group
+
+    Raises
+    ------
+    symswim.errors.InputError
+        No such file or shipped group, or a malformed file (unknown keys, more than 8
+        swimmers, duplicate labels, physical data for some swimmers only).
+
+    Examples
+    --------
+    >>> g = load_group("A_pair")
+    >>> g.name, g.labels, [m.swimmer.magnetisation.round(3).tolist() for m in g.members]
+    ('A_pair', ['A1', 'A2'], [[0.676, -0.737, 0.025], [0.0, 0.707, 0.707]])
+    >>> load_group("no_such_group")
+    Traceback (most recent call last):
+        ...
+    symswim.errors.InputError: no group file 'no_such_group' and no shipped group of that name
+    (shipped: A_B_cluster, A_pair)
     """
     spec = str(spec)
     base = None
@@ -336,6 +395,16 @@ class GroupMap:
         ``selective[i, j]`` is 1 where swimmer ``i`` swims forward on every stable branch
         (or drifts forward) while ``j`` swims backward or stays nearly still on every branch.
     labels : list of str
+
+    Examples
+    --------
+    >>> from symswim.group import joint_map, load_group
+    >>> gm = joint_map(load_group("A_pair"), [0.005, 0.02], [0.0, 0.5], drift=False)
+    >>> gm.stable_count.shape, gm.stable_count[0].tolist()
+    ((2, 2, 2), [[1, 2], [0, 0]])
+    >>> lo, hi = gm.speeds()
+    >>> bool(lo.shape == gm.v_lo.shape), sorted(gm.npz_arrays())[:4]
+    (True, ['Ma', 'cos_psi', 'count', 'drift'])
     """
 
     success: bool
@@ -396,6 +465,36 @@ def joint_map(group: Group, Ma, cos_psi, *, drift: bool = True, t_drift: float |
     still : float, optional
         Threshold of "nearly still" (group units); default 10 % of the largest stable speed
         over the map.
+
+    Returns
+    -------
+    GroupMap
+        ``success`` is False if a drift simulation stopped early.
+
+    Raises
+    ------
+    symswim.errors.InputError
+        An empty ``Ma`` or ``cos_psi``.
+
+    Notes
+    -----
+    With ``drift=True`` the map simulates every point where a swimmer tumbles, which takes
+    seconds on a fine grid; the example keeps a 2 x 2 grid and a short ``t_drift``.
+
+    Examples
+    --------
+    >>> g = load_group("A_pair")
+    >>> gm = joint_map(g, [0.01, 0.05], [0.0, 0.5], t_drift=200.0)
+    >>> gm.stable_count[:, 0].tolist()
+    [[1, 0], [1, 0]]
+    >>> bool(gm.v_hi[1, 0, 0] < 0 < gm.drift[0, 0, 1])
+    True
+    >>> np.round(gm.drift[:, 0, 1], 5).tolist(), gm.t_drift.tolist(), gm.success
+    ([0.00014, -3e-05], [200.0, 200.0], True)
+    >>> joint_map(g, [], [0.0])
+    Traceback (most recent call last):
+        ...
+    symswim.errors.InputError: the map needs at least one Ma and one cos psi
     """
     from .equilibria import solve_batch
 
@@ -452,7 +551,37 @@ def joint_map(group: Group, Ma, cos_psi, *, drift: bool = True, t_drift: float |
 # selective driving
 # ----------------------------------------------------------------------------------------
 def parse_signs(text: str, n: int) -> tuple:
-    """``"+,-,0"`` -> ``(1, -1, 0)``; one sign per swimmer."""
+    """``"+,-,0"`` -> ``(1, -1, 0)``; one sign per swimmer.
+
+    Parameters
+    ----------
+    text : str
+        Comma-separated signs from ``+``, ``-``, ``0``.
+    n : int
+        The number of swimmers.
+
+    Returns
+    -------
+    tuple of int
+
+    Raises
+    ------
+    symswim.errors.InputError
+        Not ``n`` signs, an unknown sign, or no swimmer moving.
+
+    Examples
+    --------
+    >>> parse_signs("+, -,0", 3)
+    (1, -1, 0)
+    >>> parse_signs("+,x", 2)
+    Traceback (most recent call last):
+        ...
+    symswim.errors.InputError: --signs must be 2 comma-separated signs from +, -, 0, got '+,x'
+    >>> parse_signs("0,0", 2)
+    Traceback (most recent call last):
+        ...
+    symswim.errors.InputError: --signs: at least one swimmer must move (+ or -)
+    """
     parts = [p.strip() for p in str(text).split(",")]
     table = {"+": 1, "-": -1, "0": 0}
     if len(parts) != n or not all(p in table for p in parts):
@@ -469,7 +598,19 @@ class MemberState:
 
     ``v_ax`` in the swimmer's own units, ``v_ref`` in the group's; ``Ma`` its own Mason
     number; ``margin`` = minus the largest real part of its eigenvalues (own time units);
-    ``stable`` from numpy eigenvalues; ``residual`` of the six equilibrium equations."""
+    ``stable`` from numpy eigenvalues; ``residual`` of the six equilibrium equations.
+
+    Examples
+    --------
+    >>> from symswim.group import load_group, selective_driving
+    >>> r = selective_driving(load_group("A_pair"), signs=(1, -1), n_grid=(21, 21), n_starts=2)
+    >>> s = r.swimmers[1]
+    >>> s.label, s.stable, s.v_ref < 0, s.residual < 1e-8
+    ('A2', True, True, True)
+    >>> sorted(s.as_dict())
+    ['Ma', 'label', 'margin', 'phi', 'quaternion', 'residual', 'stable', 'theta', 'v_ax',
+    'v_ref']
+    """
 
     label: str
     Ma: float
@@ -508,6 +649,16 @@ class SelectiveResult:
     mode : str
     signs : tuple or None
     n_starts : int
+
+    Examples
+    --------
+    >>> from symswim.group import load_group, selective_driving
+    >>> r = selective_driving(load_group("A_pair"), signs=(1, -1), n_grid=(21, 21), n_starts=2)
+    >>> r.success, r.mode, r.signs, r.objective >= r.grid_objective
+    (True, 'signs', (1, -1), True)
+    >>> sorted(r.as_dict())
+    ['Ma', 'cos_psi', 'grid_objective', 'message', 'mode', 'n_starts', 'objective', 'signs',
+    'stability_margin', 'success', 'swimmers']
     """
 
     success: bool
@@ -824,6 +975,37 @@ def selective_driving(group: Group, *, signs: Sequence[int] | None = None,
         signs hold whichever branch a bistable swimmer lands on): on the grid the worst
         branch is taken, Ipopt polishes it, and its optima are re-evaluated over every stable
         equilibrium (:func:`symswim.equilibria.solve`).
+
+    Returns
+    -------
+    SelectiveResult
+        ``success`` is False if Ipopt found no feasible point (the grid's best point is then
+        returned) or did worse than the grid.
+
+    Raises
+    ------
+    symswim.errors.InputError
+        Bad signs, bounds or margin, or no grid point with every swimmer stable as required.
+
+    Notes
+    -----
+    The default ``n_grid`` takes about a second per swimmer pair; the example uses a
+    21 x 21 grid and two Ipopt starts (the same optimum to the digits shown).
+
+    Examples
+    --------
+    >>> g = load_group("A_pair")
+    >>> r = selective_driving(g, signs=(1, -1), n_grid=(21, 21), n_starts=2)
+    >>> r.success, r.message
+    (True, 'optimal (not worse than the dense grid)')
+    >>> round(r.Ma, 4), round(r.cos_psi, 3), round(r.objective, 6)
+    (0.025, -0.07, 0.000709)
+    >>> [round(s.v_ref, 6) for s in r.swimmers]
+    [0.000718, -0.000709]
+    >>> selective_driving(g, signs=(1, 1, 1))
+    Traceback (most recent call last):
+        ...
+    symswim.errors.InputError: signs must be 2 values from +1, -1, 0
     """
     n = len(group)
     spec = _selective_spec(n, signs, fast, below, margin, still_frac, every_branch)
@@ -865,7 +1047,34 @@ def selective_driving(group: Group, *, signs: Sequence[int] | None = None,
 def stepout_mason(group: Group, i: int, cos_psi: float, *, n: int = 400) -> float:
     """Swimmer ``i``'s step-out: the largest reference ``Ma`` at which it has a stable
     equilibrium at ``cos_psi`` (scan of ``n`` points up to ``sigma1_i / r_i``, then three
-    nested scans of the last bracket)."""
+    nested scans of the last bracket).
+
+    Parameters
+    ----------
+    group : Group
+    i : int
+        Index of the swimmer (0 is the reference).
+    cos_psi : float
+        The cone angle's cosine.
+    n : int
+        Points of the first scan.
+
+    Returns
+    -------
+    float
+        The step-out Mason number, in the reference swimmer's ``Ma``.
+
+    Raises
+    ------
+    symswim.errors.InputError
+        The swimmer has no stable equilibrium at ``cos_psi``.
+
+    Examples
+    --------
+    >>> g = load_group("A_pair")
+    >>> round(stepout_mason(g, 0, 0.0, n=50), 5), round(stepout_mason(g, 1, 0.0, n=50), 5)
+    (0.0333, 0.03032)
+    """
     from .equilibria import solve_batch
 
     m = group.members[i]
@@ -895,7 +1104,32 @@ def stepout_mason(group: Group, i: int, cos_psi: float, *, n: int = 400) -> floa
 def axial_rate(member: Member, q, Ma, cos_psi) -> np.ndarray:
     """``dz/dt`` (group units) of a swimmer at orientation(s) ``q`` (..., 4): ``(lambda/r)
     e3 . M12 (m x B)`` with ``e3 = Q(q) e_z``, ``B = Q(q) (sin psi, 0, cos psi)`` (body
-    frame; independent of ``Ma`` and of the field's phase)."""
+    frame; independent of ``Ma`` and of the field's phase).
+
+    Parameters
+    ----------
+    member : Member
+    q : array (..., 4)
+        Orientation quaternion(s) (normalised here).
+    Ma : float
+        Unused (the rate does not depend on it); kept for a uniform signature.
+    cos_psi : float or array
+        The cone angle's cosine.
+
+    Returns
+    -------
+    ndarray (...)
+        Axial rate(s) in group units ``l_0 / t_c,0``.
+
+    Examples
+    --------
+    >>> g = load_group("A_pair")
+    >>> q = start_states(g, Ma=0.009, cos_psi=0.0)
+    >>> round(float(axial_rate(g.members[0], q[0], 0.009, 0.0)), 8)
+    0.00015892
+    >>> axial_rate(g.members[0], np.tile([0.0, 0.0, 0.0, 1.0], (3, 1)), 0.0, 0.0).shape
+    (3,)
+    """
     from .symbolic import quat_to_rot  # noqa: F401  (documentation of the convention)
 
     sw = member.swimmer
@@ -917,7 +1151,17 @@ def axial_rate(member: Member, q, Ma, cos_psi) -> np.ndarray:
 @dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
 class GroupSimulation:
     """Every swimmer under one control: ``t`` (group units), ``q`` (n, T, 4), ``z`` (n, T)
-    (group units ``l_0``)."""
+    (group units ``l_0``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from symswim.group import GroupSimulation
+    >>> sim = GroupSimulation(success=True, t=np.array([0.0, 1.0]), q=np.zeros((2, 2, 4)),
+    ...                       z=np.array([[0.0, 0.5], [0.0, -0.5]]))
+    >>> sim.z_final.tolist(), sim.q_final.shape
+    ([0.5, -0.5], (2, 4))
+    """
 
     success: bool
     t: np.ndarray
@@ -949,7 +1193,23 @@ def reverse_sense(q) -> np.ndarray:
     ``D = diag(1, -1, -1)`` (the new magnetic frame is the old one turned by pi about its
     ``x`` axis; the field's azimuth is continuous, its rotation axis becomes ``-e_z``).
     In the new frame the dynamics is the standard one and the lab axial position is ``-z'``
-    (derivation in ``docs/group.md``)."""
+    (derivation in ``docs/group.md``).
+
+    Parameters
+    ----------
+    q : array (4,)
+        Orientation quaternion.
+
+    Returns
+    -------
+    ndarray (4,)
+        The quaternion of ``Q D``.
+
+    Examples
+    --------
+    >>> reverse_sense([0.0, 0.0, 0.0, 1.0]).tolist()
+    [1.0, 0.0, 0.0, 0.0]
+    """
     from .symbolic import rot_to_quat
 
     return rot_to_quat(_Q_np(q) @ _FLIP)
@@ -988,7 +1248,37 @@ def simulate_group(group: Group, t, Ma, cos_psi, q0, *, z0=None, t_eval=None, se
     ``l_0``. This is the verification: it shares no code with the OCP's integrator.
 
     ``sense`` (one ``+-1`` per leg, optional): legs with ``-1`` rotate the field about
-    ``-e_z`` (:func:`reverse_sense`); the output is then at the boundaries ``t`` only."""
+    ``-e_z`` (:func:`reverse_sense`); the output is then at the boundaries ``t`` only.
+
+    Parameters
+    ----------
+    group : Group
+    t : array (K+1,)
+        Boundaries of the legs (group units ``t_c,0``).
+    Ma, cos_psi : array (K,)
+        The legs' drivings (``Ma`` the reference's).
+    q0 : array (n, 4)
+        Start orientations.
+    z0 : array (n,), optional
+        Start positions (default 0).
+    t_eval : array, optional
+        Output times (default the boundaries ``t``).
+    sense : array (K,) of +-1, optional
+    rtol, atol : float
+        Tolerances of the integrator.
+
+    Returns
+    -------
+    GroupSimulation
+
+    Examples
+    --------
+    >>> g = load_group("A_pair")
+    >>> q0 = start_states(g, Ma=0.009, cos_psi=0.0)
+    >>> sim = simulate_group(g, [0.0, 10.0, 20.0], [0.01, 0.02], [0.0, 0.5], q0)
+    >>> sim.success, sim.t.tolist(), np.round(sim.z_final, 5).tolist()
+    (True, [0.0, 10.0, 20.0], [0.00476, -0.00488])
+    """
     from .dynamics import PiecewiseConstant, integrate
 
     t = np.asarray(t, dtype=float)
@@ -1020,7 +1310,36 @@ def simulate_group(group: Group, t, Ma, cos_psi, q0, *, z0=None, t_eval=None, se
 
 def start_states(group: Group, *, Ma: float, cos_psi: float) -> np.ndarray:
     """Each swimmer's start quaternion: its stable equilibrium with the largest ``|v_ax|`` at
-    the start driving (``Ma`` the reference's)."""
+    the start driving (``Ma`` the reference's).
+
+    Parameters
+    ----------
+    group : Group
+    Ma, cos_psi : float
+        The start driving (``Ma`` the reference's).
+
+    Returns
+    -------
+    ndarray (n, 4)
+        One unit quaternion per swimmer.
+
+    Raises
+    ------
+    symswim.errors.InputError
+        A swimmer has no stable equilibrium there.
+
+    Examples
+    --------
+    >>> g = load_group("A_pair")
+    >>> q = start_states(g, Ma=0.009, cos_psi=0.0)
+    >>> q.shape, np.round(np.linalg.norm(q, axis=1), 12).tolist()
+    ((2, 4), [1.0, 1.0])
+    >>> start_states(g, Ma=0.1, cos_psi=0.0)
+    Traceback (most recent call last):
+        ...
+    symswim.errors.InputError: swimmer 'A1' has no stable equilibrium at the start driving Ma
+    = 0.1, cos psi = 0
+    """
     from .equilibria import solve
 
     out = []
@@ -1036,7 +1355,23 @@ def start_states(group: Group, *, Ma: float, cos_psi: float) -> np.ndarray:
 
 def default_start(group: Group) -> tuple:
     """The default start driving: ``Ma = 0.3 min_i sigma1_i / r_i``, ``cos psi = 0`` (low
-    Mason number, where every swimmer follows the field)."""
+    Mason number, where every swimmer follows the field).
+
+    Parameters
+    ----------
+    group : Group
+
+    Returns
+    -------
+    (float, float)
+        ``(Ma, cos_psi)``.
+
+    Examples
+    --------
+    >>> Ma, cp = default_start(load_group("A_pair"))
+    >>> round(Ma, 6), cp
+    (0.009097, 0.0)
+    """
     return 0.3 * float(group.sigma1_ref().min()), 0.0
 
 
@@ -1065,6 +1400,19 @@ class Baseline:
         Simulated end positions (transients included).
     iterations : int
         Corrections ``d <- d + V^+ (X - z_sim)`` done to absorb the transients.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from symswim.group import Baseline
+    >>> b = Baseline(kind="stepout", success=True, message="hand-made", T=30.0,
+    ...              Ma=np.array([0.02, 0.03]), cos_psi=np.array([0.0, 0.0]),
+    ...              durations=np.array([10.0, 20.0]), sense=np.array([1, -1]),
+    ...              V=np.zeros((2, 2)), z_final=np.zeros(2), iterations=0)
+    >>> [a.tolist() for a in b.control()]
+    [[0.0, 10.0, 30.0], [0.02, 0.03], [0.0, 0.0], [1, -1]]
+    >>> b.reverses, sorted(b.as_dict())[:4]
+    (True, ['Ma', 'T', 'V', 'cos_psi'])
     """
 
     kind: str
@@ -1221,6 +1569,54 @@ def time_allocation(group: Group, targets, q0, *, kind: str, z0=None, tol: float
     of rotation reversed (axis ``-e_z``, speeds ``-V`` in the steady state,
     :func:`reverse_sense`); the legs are applied in the order of the drivings, the
     reversed ones last.
+
+    Parameters
+    ----------
+    group : Group
+    targets : sequence of float
+        Axial target of each swimmer (group units ``l_0``).
+    q0 : array (n, 4)
+        Start orientations.
+    kind : {"stepout", "selective"}
+    z0 : array (n,), optional
+        Start positions (default 0).
+    tol : float
+        Every swimmer must end within ``tol`` (``l_0``).
+    Ma_bounds, cos_psi_bounds : pairs
+        Bounds of the selective drivings.
+    stepout_cos_psi, stepout_fraction
+        Cone angles and fraction of the step-out drivings.
+    t_measure : float, optional
+        Length of the simulations measuring the speeds (default from the slowest driving).
+    corrections : int
+        Duration corrections at most.
+    selective_margin : float
+        Stability margin of the selective drivings.
+    reverse : bool
+        Also allow the reversed sense of rotation.
+
+    Returns
+    -------
+    Baseline
+        ``success`` False (``T = inf``) if infeasible or not verified.
+
+    Raises
+    ------
+    symswim.errors.InputError
+        An unknown ``kind``.
+
+    Notes
+    -----
+    A baseline takes seconds (the speeds and the correction are simulated; A pair, targets
+    ``+-2``, step-out: about 3 s, ``T = 6446``), so the example shows the input check only.
+
+    Examples
+    --------
+    >>> g = load_group("A_pair")
+    >>> time_allocation(g, [2.0, -2.0], np.tile([0.0, 0.0, 0.0, 1.0], (2, 1)), kind="fastest")
+    Traceback (most recent call last):
+        ...
+    symswim.errors.InputError: unknown baseline kind 'fastest' (stepout, selective)
     """
     n = len(group)
     X = np.asarray(targets, dtype=float)
@@ -1292,6 +1688,20 @@ class SteerResult:
         The best verified baseline's duration.
     solve_time : float
         Wall-clock seconds of the OCP (Ipopt) solve.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from symswim.group import SteerResult
+    >>> r = SteerResult(success=True, message="hand-made", T=40.0, t=np.array([0.0, 40.0]),
+    ...                 Ma=np.array([0.02]), cos_psi=np.array([0.0]), verified=True,
+    ...                 x_final=np.array([0.1, -0.1]), x_ocp=np.array([0.1, -0.1]),
+    ...                 targets=np.zeros(2), z0=np.zeros(2), q0=np.tile([0.0, 0, 0, 1], (2, 1)),
+    ...                 tol=0.5, baselines={}, baseline_T=50.0, solve_time=0.0, iterations=0,
+    ...                 start=(0.009, 0.0), labels=["A1", "A2"])
+    >>> d = r.summary()
+    >>> d["T"], d["start_Ma"], d["labels"], d["baselines"]
+    (40.0, 0.009, ['A1', 'A2'], {})
     """
 
     success: bool
@@ -1358,7 +1768,26 @@ def radau_coefficients(degree: int = 3):
     """Radau collocation on ``[0, 1]``: points ``tau`` (``tau_0 = 0`` and the ``degree``
     Radau points), ``C[r, j] = l_r'(tau_j)`` (derivative of the Lagrange basis) and
     ``D[r] = l_r(1)``. The tests check that the scheme integrates polynomials of degree
-    ``degree`` exactly and ``x' = lambda x`` to order ``2 degree - 1``."""
+    ``degree`` exactly and ``x' = lambda x`` to order ``2 degree - 1``.
+
+    Parameters
+    ----------
+    degree : int
+        Number of Radau points.
+
+    Returns
+    -------
+    tau : ndarray (degree+1,)
+    C : ndarray (degree+1, degree+1)
+    D : ndarray (degree+1,)
+
+    Examples
+    --------
+    >>> tau, C, D = radau_coefficients(2)
+    >>> np.round(tau, 6).tolist(), np.round(C, 6).tolist(), np.round(D, 6).tolist()
+    ([0.0, 0.333333, 1.0], [[-4.0, -2.0, 2.0], [4.5, 1.5, -4.5], [-0.5, 0.5, 2.5]], [0.0, 0.0,
+    1.0])
+    """
     import casadi as ca
 
     tau = np.append(0.0, ca.collocation_points(int(degree), "radau"))
@@ -1428,7 +1857,15 @@ class SteerProblem:
     """The data of one steering problem, checked (group units).
 
     ``X`` targets, ``q0`` (n, 4) start orientations, ``z0`` start positions, ``start`` the
-    start driving, ``Ma_bounds`` / ``cos_psi_bounds`` the control's box, ``tol``."""
+    start driving, ``Ma_bounds`` / ``cos_psi_bounds`` the control's box, ``tol``.
+
+    Examples
+    --------
+    >>> from symswim.group import load_group, steer_problem
+    >>> p = steer_problem(load_group("A_pair"), [5.0, -5.0])
+    >>> p.X.tolist(), p.q0.shape, p.tol
+    ([5.0, -5.0], (2, 4), 0.5)
+    """
 
     X: np.ndarray
     q0: np.ndarray
@@ -1443,7 +1880,41 @@ def steer_problem(group: Group, targets, *, q0=None, z0=None, start=None, tol: f
                   Ma_bounds=None, cos_psi_bounds=(-1.0, 1.0)) -> SteerProblem:
     """Check the inputs of a steering problem and fill in the defaults (start orientations
     from :func:`start_states` at :func:`default_start`, positions 0, ``Ma`` up to the
-    largest ``sigma1_i / r_i``)."""
+    largest ``sigma1_i / r_i``).
+
+    Parameters
+    ----------
+    group : Group
+    targets : sequence of float
+        One axial target per swimmer (``l_0``).
+    q0, z0, start, tol, Ma_bounds, cos_psi_bounds
+        As in :func:`steer`.
+
+    Returns
+    -------
+    SteerProblem
+
+    Raises
+    ------
+    symswim.errors.InputError
+        Wrong number of targets, ``tol <= 0``, a bad start driving or bounds, or no stable
+        start equilibrium.
+
+    Examples
+    --------
+    >>> g = load_group("A_pair")
+    >>> p = steer_problem(g, [5.0, -5.0])
+    >>> p.X.tolist(), round(p.start[0], 6), p.start[1], np.round(p.Ma_bounds, 6).tolist()
+    ([5.0, -5.0], 0.009097, 0.0, [0.0, 0.033304])
+    >>> steer_problem(g, [5.0, -5.0], tol=0.0)
+    Traceback (most recent call last):
+        ...
+    symswim.errors.InputError: --tol must be > 0, got 0.0
+    >>> steer_problem(g, [5.0, -5.0], Ma_bounds=(0.03, 0.01))
+    Traceback (most recent call last):
+        ...
+    symswim.errors.InputError: bounds must be increasing, Ma >= 0 and cos psi in [-1, 1]
+    """
     n = len(group)
     X = np.asarray(targets, dtype=float).reshape(-1)
     if X.size != n or not np.all(np.isfinite(X)):
@@ -1466,7 +1937,29 @@ def steer_problem(group: Group, targets, *, q0=None, z0=None, start=None, tol: f
 
 
 def steer_baselines(group: Group, prob: SteerProblem, kinds=("stepout", "selective")) -> dict:
-    """The time-allocation baselines (:func:`time_allocation`) of a steering problem."""
+    """The time-allocation baselines (:func:`time_allocation`) of a steering problem.
+
+    Parameters
+    ----------
+    group : Group
+    prob : SteerProblem
+    kinds : sequence of {"stepout", "selective"}
+
+    Returns
+    -------
+    dict of Baseline
+        One per kind.
+
+    Notes
+    -----
+    Each baseline takes seconds (:func:`time_allocation`); with no kind the dict is empty.
+
+    Examples
+    --------
+    >>> g = load_group("A_pair")
+    >>> steer_baselines(g, steer_problem(g, [2.0, -2.0]), kinds=())
+    {}
+    """
     return {kind: time_allocation(group, prob.X, prob.q0, kind=kind, z0=prob.z0, tol=prob.tol,
                                   Ma_bounds=prob.Ma_bounds, cos_psi_bounds=prob.cos_psi_bounds)
             for kind in kinds}
@@ -1679,8 +2172,20 @@ def steer(group: Group, targets, *, q0=None, z0=None, start=None, tol: float = 0
         Re-solves from Ipopt's last iterate when it stops on an error (e.g. a failed step
         computation after heavy Hessian regularisation).
 
-    Method
+    Returns
+    -------
+    SteerResult
+        ``message`` compares ``T`` with the best baseline's.
+
+    Raises
     ------
+    symswim.errors.InputError
+        Bad inputs (:func:`steer_problem`), ``N < 1``.
+    symswim.errors.SolverError
+        No baseline with the fixed sense of rotation reaches the targets.
+
+    Notes
+    -----
     Direct collocation (Radau, ``degree`` points per element, :func:`radau_coefficients`)
     over the whole group: every swimmer's state ``(q_i, z_i)`` at the element boundaries and
     collocation points is a variable; interval ``k`` (control ``(Ma_k, cos psi_k)``, free
@@ -1692,6 +2197,21 @@ def steer(group: Group, targets, *, q0=None, z0=None, start=None, tol: float = 0
     rotation (legs split into intervals, states from its simulation). The answer is then
     simulated independently (:func:`simulate_group`, adaptive
     Dormand–Prince at ``rtol = 1e-10``).
+
+    A solve takes seconds to minutes (the baselines alone take seconds), so the example
+    shows the input check; :func:`steer_problem` builds the problem cheaply.
+
+    Examples
+    --------
+    >>> g = load_group("A_pair")
+    >>> steer(g, [5.0, -5.0], N=0)
+    Traceback (most recent call last):
+        ...
+    symswim.errors.InputError: N must be >= 1
+    >>> steer(g, [5.0])
+    Traceback (most recent call last):
+        ...
+    symswim.errors.InputError: --targets must be 2 finite numbers (one per swimmer)
     """
     import casadi as ca
 
@@ -1736,7 +2256,30 @@ def steer(group: Group, targets, *, q0=None, z0=None, start=None, tol: float = 0
 def perturbed(swimmer: Swimmer, rng, *, rel: float = 0.03, angle_deg: float = 3.0) -> Swimmer:
     """One perturbed copy: ``M12``, ``M22`` entrywise times ``1 + rel xi`` (``M22``
     re-symmetrised), the magnetisation turned by exactly ``angle_deg`` about a random axis
-    perpendicular to it (the perturbation of :func:`symswim.transition.perturbed_swimmers`)."""
+    perpendicular to it (the perturbation of :func:`symswim.transition.perturbed_swimmers`).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    rng : numpy.random.Generator
+    rel : float
+        Relative size of the entrywise perturbations.
+    angle_deg : float
+        Angle by which the magnetisation is turned.
+
+    Returns
+    -------
+    Swimmer
+        Named ``swimmer.name + "~"``.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> B = perturbed(A, np.random.default_rng(0))
+    >>> B.name, round(float(np.degrees(np.arccos(A.magnetisation @ B.magnetisation))), 6)
+    ('A~', 3.0)
+    """
     M12 = np.asarray(swimmer.M12) * (1 + rel * rng.standard_normal((3, 3)))
     E = rng.standard_normal((3, 3))
     M22 = np.asarray(swimmer.M22) * (1 + rel * 0.5 * (E + E.T))
@@ -1754,7 +2297,19 @@ class GroupRobustness:
     """Success of one steering control on perturbed groups.
 
     ``errors`` (trials, n): ``|z_i(T) - X_i|`` (``l_0``); ``success_rate``: fraction of
-    trials with every swimmer within ``tol``; ``tol``, ``rel``, ``angle_deg``."""
+    trials with every swimmer within ``tol``; ``tol``, ``rel``, ``angle_deg``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from symswim.group import GroupRobustness
+    >>> r = GroupRobustness(success=True, message="hand-made", trials=2, success_rate=0.5,
+    ...                     errors=np.array([[0.1, 0.2], [0.3, 0.9]]), tol=0.5, rel=0.03,
+    ...                     angle_deg=3.0)
+    >>> d = r.as_dict()
+    >>> d["median_error"], d["max_error"]
+    (0.25, 0.9)
+    """
 
     success: bool
     message: str
@@ -1775,7 +2330,41 @@ class GroupRobustness:
 def steering_robustness(group: Group, result: SteerResult, *, trials: int = 10, seed=0,
                         rel: float = 0.03, angle_deg: float = 3.0) -> GroupRobustness:
     """Apply ``result``'s control unchanged to ``trials`` perturbed groups (every swimmer
-    perturbed independently, same start orientations) and simulate."""
+    perturbed independently, same start orientations) and simulate.
+
+    Parameters
+    ----------
+    group : Group
+    result : SteerResult
+        Its ``t``, ``Ma``, ``cos_psi``, ``q0``, ``z0``, ``targets`` and ``tol`` are used.
+    trials : int
+    seed : int or seed sequence
+        Seed of :func:`numpy.random.default_rng`.
+    rel, angle_deg : float
+        Size of the perturbations (:func:`perturbed`).
+
+    Returns
+    -------
+    GroupRobustness
+
+    Notes
+    -----
+    On a real steering control (thousands of ``t_c``) this takes seconds; the example uses
+    a hand-made result holding one driving for 400 ``t_c``.
+
+    Examples
+    --------
+    >>> g = load_group("A_pair")
+    >>> q0 = start_states(g, Ma=0.009, cos_psi=0.0)
+    >>> res = SteerResult(success=True, message="hand-made", T=400.0, t=np.array([0.0, 400.0]),
+    ...                   Ma=np.array([0.02]), cos_psi=np.array([0.0]), verified=True,
+    ...                   x_final=np.zeros(2), x_ocp=np.zeros(2), targets=np.zeros(2),
+    ...                   z0=np.zeros(2), q0=q0, tol=0.5, baselines={}, baseline_T=400.0,
+    ...                   solve_time=0.0, iterations=0, start=(0.009, 0.0), labels=g.labels)
+    >>> rob = steering_robustness(g, res, trials=2)
+    >>> rob.success_rate, np.round(rob.errors, 2).tolist()
+    (1.0, [[0.18, 0.2], [0.19, 0.21]])
+    """
     rng = np.random.default_rng(seed)
     errs = np.zeros((int(trials), len(group)))
     for k in range(int(trials)):
@@ -1798,7 +2387,32 @@ def steering_robustness(group: Group, result: SteerResult, *, trials: int = 10, 
 def langevin_numbers(group: Group, xi: float) -> np.ndarray:
     """Each swimmer's Langevin number ``xi_i = |m_i| B / (k_B T)`` from the reference's
     ``xi`` (same field and temperature: ``xi_i = xi |m_i| / |m_0|`` with physical data; the
-    same ``xi`` for all without, as the swimmers then share one scaling)."""
+    same ``xi`` for all without, as the swimmers then share one scaling).
+
+    Parameters
+    ----------
+    group : Group
+    xi : float
+        The reference swimmer's Langevin number (``> 0``).
+
+    Returns
+    -------
+    ndarray (n,)
+
+    Raises
+    ------
+    symswim.errors.InputError
+        ``xi <= 0`` or NaN.
+
+    Examples
+    --------
+    >>> langevin_numbers(load_group("A_pair"), 50.0).tolist()
+    [50.0, 50.0]
+    >>> langevin_numbers(load_group("A_pair"), 0.0)
+    Traceback (most recent call last):
+        ...
+    symswim.errors.InputError: the Langevin number must be > 0, got 0.0
+    """
     xi = float(xi)
     if not (xi > 0) or math.isnan(xi):
         raise InputError(f"the Langevin number must be > 0, got {xi}")
@@ -1839,7 +2453,19 @@ class NoisyRobustness:
     (``inf``: no noise, the same Heun scheme); ``z_final`` (K, trials, n) end positions;
     ``success_rate`` (K,): fraction of trials with every swimmer within ``tol``;
     ``mean_error`` (K, n) of ``|z_i(T) - X_i|``; ``dt_factor`` the step relative to
-    :func:`symswim.noise.default_dt`."""
+    :func:`symswim.noise.default_dt`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from symswim.group import NoisyRobustness
+    >>> r = NoisyRobustness(success=True, message="hand-made",
+    ...                     langevin=np.array([100.0, np.inf]), trials=2,
+    ...                     z_final=np.zeros((2, 2, 2)), success_rate=np.array([0.5, 1.0]),
+    ...                     mean_error=np.zeros((2, 2)), tol=0.5, seed=0, dt_factor=1.0)
+    >>> r.as_dict()["langevin"], r.as_dict()["success_rate"]
+    ([100.0, None], [0.5, 1.0])
+    """
 
     success: bool
     message: str
@@ -1865,7 +2491,51 @@ def noisy_robustness(group: Group, result, langevin, *, trials: int = 20, seed: 
     ``tol``) unchanged to ``trials`` noisy copies of every swimmer for each Langevin number
     in ``langevin`` (:func:`langevin_numbers` converts it to each swimmer's; ``inf`` is the
     deterministic limit of the same scheme) and report how many end within ``tol``. The
-    noise of one ``(seed, xi)`` is the same whatever the other Langevin numbers."""
+    noise of one ``(seed, xi)`` is the same whatever the other Langevin numbers.
+
+    Parameters
+    ----------
+    group : Group
+    result : SteerResult or similar
+        Anything with the attributes listed above.
+    langevin : float or sequence of float
+        Reference Langevin numbers (``inf`` allowed).
+    trials : int
+    seed : int
+    dt_factor : float
+        Step relative to :func:`symswim.noise.default_dt`.
+
+    Returns
+    -------
+    NoisyRobustness
+
+    Raises
+    ------
+    symswim.errors.InputError
+        ``trials < 1``, ``dt_factor <= 0`` or a Langevin number ``<= 0``.
+
+    Notes
+    -----
+    On a real steering control this takes seconds to minutes; the example holds one driving
+    for 400 ``t_c`` with two trials.
+
+    Examples
+    --------
+    >>> g = load_group("A_pair")
+    >>> q0 = start_states(g, Ma=0.009, cos_psi=0.0)
+    >>> res = SteerResult(success=True, message="hand-made", T=400.0, t=np.array([0.0, 400.0]),
+    ...                   Ma=np.array([0.02]), cos_psi=np.array([0.0]), verified=True,
+    ...                   x_final=np.zeros(2), x_ocp=np.zeros(2), targets=np.zeros(2),
+    ...                   z0=np.zeros(2), q0=q0, tol=0.5, baselines={}, baseline_T=400.0,
+    ...                   solve_time=0.0, iterations=0, start=(0.009, 0.0), labels=g.labels)
+    >>> nr = noisy_robustness(g, res, [100.0, np.inf], trials=2)
+    >>> nr.success_rate.tolist(), np.round(nr.mean_error, 2).tolist()
+    ([0.5, 1.0], [[0.05, 0.51], [0.19, 0.2]])
+    >>> noisy_robustness(g, res, [100.0], trials=0)
+    Traceback (most recent call last):
+        ...
+    symswim.errors.InputError: trials must be >= 1
+    """
     xis = np.atleast_1d(np.asarray(langevin, dtype=float))
     if int(trials) < 1:
         raise InputError("trials must be >= 1")
