@@ -987,13 +987,10 @@ def selective_driving(group: Group, *, signs: Sequence[int] | None = None,
     symswim.errors.InputError
         Bad signs, bounds or margin, or no grid point with every swimmer stable as required.
 
-    Notes
-    -----
-    The default ``n_grid`` takes about a second per swimmer pair; the example uses a
-    21 x 21 grid and two Ipopt starts (the same optimum to the digits shown).
-
     Examples
     --------
+    A 21 x 21 grid and two starts (the default grid: about 1 s, the same digits):
+
     >>> g = load_group("A_pair")
     >>> r = selective_driving(g, signs=(1, -1), n_grid=(21, 21), n_starts=2)
     >>> r.success, r.message
@@ -1549,69 +1546,53 @@ def time_allocation(group: Group, targets, q0, *, kind: str, z0=None, tol: float
                     reverse: bool = True) -> Baseline:
     """The time-allocation baseline (Amoudruz & Koumoutsakos, arXiv 2101.10628, sec. 3).
 
-    ``kind="stepout"``: as in their work, one constant driving per swimmer ``j`` at its
-    step-out (``stepout_fraction`` times the step-out Mason number at each of the cone
-    angles ``stepout_cos_psi``: in-plane rotation, as they use, and two cones on either
-    side, which the fixed sense of rotation needs); ``V[i, j]`` is the mean
-    speed of swimmer ``i`` under driving ``j`` (simulated: the others tumble or swim). The
-    durations solve ``V d = X - z0`` up to half of ``tol`` in each component, with
-    ``d >= 0`` and the least total time (an LP, HiGHS; infeasible otherwise).
-
-    ``kind="selective"``: the same with symswim's selective drivings
-    (:func:`selective_driving`) for the sign pattern of ``X - z0`` and the patterns with one
-    swimmer held still.
-
-    The drivings are applied in sequence and simulated from ``q0`` (transients included);
-    the durations are corrected ``d <- d + V^+ (X - z_sim)`` (non-negative) up to
-    ``corrections`` times until every swimmer ends within ``tol``.
-
-    ``reverse``: as in their strategy, a driving may also be applied with the field's sense
-    of rotation reversed (axis ``-e_z``, speeds ``-V`` in the steady state,
-    :func:`reverse_sense`); the legs are applied in the order of the drivings, the
-    reversed ones last.
+    ``kind="stepout"``: as in their work, one constant driving per swimmer ``j`` at
+    ``stepout_fraction`` of its step-out Mason number at each cone angle of
+    ``stepout_cos_psi`` (in-plane rotation, as they use, and two cones on either side, which
+    the fixed sense of rotation needs); ``V[i, j]`` is the simulated mean speed of swimmer
+    ``i`` under driving ``j``. The durations solve ``V d = X - z0`` up to ``tol / 2`` in each
+    component, ``d >= 0``, with the least total time (an LP, HiGHS). ``kind="selective"``:
+    the same with the selective drivings (:func:`selective_driving`) of the sign pattern of
+    ``X - z0`` and of the patterns with swimmers held still. The legs are simulated from
+    ``q0`` (transients included) and the durations corrected ``d <- d + V^+ (X - z_sim)``
+    (``d >= 0``) up to ``corrections`` times. ``reverse``: as in their strategy, a driving
+    may also be applied with the sense of rotation reversed (speeds ``-V`` in the steady
+    state, :func:`reverse_sense`), those legs last.
 
     Parameters
     ----------
     group : Group
-    targets : sequence of float
-        Axial target of each swimmer (group units ``l_0``).
+    targets, z0 : sequence of float
+        Axial targets and start positions (default 0) of the swimmers (``l_0``).
     q0 : array (n, 4)
         Start orientations.
     kind : {"stepout", "selective"}
-    z0 : array (n,), optional
-        Start positions (default 0).
     tol : float
         Every swimmer must end within ``tol`` (``l_0``).
-    Ma_bounds, cos_psi_bounds : pairs
-        Bounds of the selective drivings.
+    Ma_bounds, cos_psi_bounds, selective_margin
+        Bounds and stability margin of the selective drivings.
     stepout_cos_psi, stepout_fraction
         Cone angles and fraction of the step-out drivings.
     t_measure : float, optional
-        Length of the simulations measuring the speeds (default from the slowest driving).
+        Length of the speed measurements (default from the slowest driving).
     corrections : int
-        Duration corrections at most.
-    selective_margin : float
-        Stability margin of the selective drivings.
     reverse : bool
-        Also allow the reversed sense of rotation.
 
     Returns
     -------
     Baseline
-        ``success`` False (``T = inf``) if infeasible or not verified.
+        ``success`` False (``T = inf`` if infeasible) unless verified.
 
     Raises
     ------
     symswim.errors.InputError
         An unknown ``kind``.
 
-    Notes
-    -----
-    A baseline takes seconds (the speeds and the correction are simulated; A pair, targets
-    ``+-2``, step-out: about 3 s, ``T = 6446``), so the example shows the input check only.
-
     Examples
     --------
+    A baseline takes seconds (A pair, targets ``+-2``, step-out: about 3 s, ``T = 6446``),
+    so the example shows the input check only.
+
     >>> g = load_group("A_pair")
     >>> time_allocation(g, [2.0, -2.0], np.tile([0.0, 0.0, 0.0, 1.0], (2, 1)), kind="fastest")
     Traceback (most recent call last):
@@ -2152,20 +2133,15 @@ def steer(group: Group, targets, *, q0=None, z0=None, start=None, tol: float = 0
     ----------
     targets : sequence of float
         Axial target of each swimmer (group units ``l_0``).
-    q0 : array (n, 4), optional
-        Start orientations (default :func:`start_states` at ``start``).
-    z0 : array (n,), optional
-        Start positions (default 0).
-    start : (Ma, cos_psi), optional
-        Start driving (default :func:`default_start`).
-    tol : float
-        Every swimmer must end within ``tol`` of its target (``l_0``).
+    q0, z0, start : optional
+        Start orientations, positions, driving (:func:`start_states`, 0, :func:`default_start`).
+    tol, inner_tol : float
+        Every swimmer must end within ``tol`` of its target (``l_0``); the OCP aims at
+        ``inner_tol * tol`` (a margin for the verification).
     Ma_bounds, cos_psi_bounds
         Bounds of the control (``Ma`` the reference's; default ``[0, max sigma1_i / r_i]``).
     N : int
         Control intervals, each with its own free duration ``h_k >= 0``.
-    inner_tol : float
-        The OCP aims at ``inner_tol * tol`` (a margin for the verification).
     objective_scale : float
         The objective is ``objective_scale * sum(h_k) / T0`` (1 at the initial guess).
     restarts : int
@@ -2175,14 +2151,12 @@ def steer(group: Group, targets, *, q0=None, z0=None, start=None, tol: float = 0
     Returns
     -------
     SteerResult
-        ``message`` compares ``T`` with the best baseline's.
 
     Raises
     ------
-    symswim.errors.InputError
-        Bad inputs (:func:`steer_problem`), ``N < 1``.
-    symswim.errors.SolverError
-        No baseline with the fixed sense of rotation reaches the targets.
+    symswim.errors.InputError, symswim.errors.SolverError
+        Bad inputs (:func:`steer_problem`) or ``N < 1``; no baseline with the fixed sense
+        of rotation reaches the targets.
 
     Notes
     -----
@@ -2195,14 +2169,12 @@ def steer(group: Group, targets, *, q0=None, z0=None, start=None, tol: float = 0
     continuity equations, ``|z_i(T) - X_i| <= inner_tol tol`` and the bounds; Ipopt with
     the exact Hessian. Initialised from the best verified baseline with the fixed sense of
     rotation (legs split into intervals, states from its simulation). The answer is then
-    simulated independently (:func:`simulate_group`, adaptive
-    Dormand–Prince at ``rtol = 1e-10``).
-
-    A solve takes seconds to minutes (the baselines alone take seconds), so the example
-    shows the input check; :func:`steer_problem` builds the problem cheaply.
+    simulated independently (:func:`simulate_group`, Dormand–Prince, ``rtol = 1e-10``).
 
     Examples
     --------
+    A solve takes seconds to minutes; the checks (:func:`steer_problem`) are cheap:
+
     >>> g = load_group("A_pair")
     >>> steer(g, [5.0, -5.0], N=0)
     Traceback (most recent call last):
