@@ -28,6 +28,20 @@ short *branch pulse* (:func:`branch_pulse`): where a bistable swimmer would land
 wrong-signed branch of the first selective driving, a batched simulation over a grid of
 short constant drivings finds the shortest one after which every swimmer lands on the branch
 of the right sign.
+
+Refinements (:func:`steer_phases`): if the verification fails (seen: the OCP drove a
+bistable swimmer's steady equilibrium so close to its fold that a transient ending within
+``closeness`` lay outside its basin, and the swimmer left it 3000 t_c later), the problem is
+solved again from the pulsed baseline, up to ``refinements`` times, attempt ``k`` with
+``closeness / 1.5**k`` and the steady legs' drivings held within ``holds[k]`` of the
+baseline's (relative in ``Ma``, absolute in ``cos psi``; ``None`` free, ``0`` fixed: then
+only the transients and the durations are optimised, on equilibria the baseline's simulation
+has visited), see :func:`_attempts`. The shortest verified attempt is returned (else the
+last). ``fold_fraction``: every steady equilibrium keeps the fold determinant
+``det d(Ma, cos psi)/d(theta, phi)`` (zero where its branch folds away) at least this
+fraction of its value in the initial guess, with the same sign: the OCP cannot push a
+bistable swimmer's branch to the edge of its basin. It did not suffice alone
+(``docs/group.md``), hence the held attempts.
 """
 
 from __future__ import annotations
@@ -71,7 +85,18 @@ class Pulse:
     ``target`` so that every moving swimmer lands on a branch of its prescribed sign;
     ``duration = 0`` if none is needed. ``q_after`` (n, 4), ``z_after`` (n,): states at
     the pulse's end; ``rates`` (n,) the group-unit axial rates after ``t_relax`` at
-    ``target``; ``candidates``: how many grid points worked at that duration."""
+    ``target``; ``candidates``: how many grid points worked at that duration.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from symswim.group_phase import Pulse
+    >>> p = Pulse(Ma=0.0175, cos_psi=0.3, duration=25.0, target=(0.025, -0.07),
+    ...           q_after=np.zeros((2, 4)), z_after=np.zeros(2), rates=np.array([6e-4, -1e-4]),
+    ...           candidates=3)
+    >>> p.duration, p.target
+    (25.0, (0.025, -0.07))
+    """
 
     Ma: float
     cos_psi: float
@@ -115,7 +140,52 @@ def branch_pulse(group: Group, q0, target, signs, *, Ma_bounds, cos_psi_bounds,
     Pulses are searched on an ``n x n`` grid of ``(Ma, cos psi)`` (the ``Ma`` bounds, and
     ``cos psi`` within ``[-0.3, 0.3]`` of the bounds) for each of ``durations`` in turn,
     by batched simulation; among the grid points that work the one with most working
-    neighbours is taken (the most robust). :class:`SolverError` if none works."""
+    neighbours is taken (the most robust). :class:`SolverError` if none works.
+
+    Parameters
+    ----------
+    group : Group
+    q0 : array (n, 4)
+        Start orientations.
+    target : (float, float)
+        The driving ``(Ma, cos_psi)`` that follows the pulse.
+    signs : sequence of {+1, -1, 0}
+        The prescribed sign of each swimmer's speed (0: free).
+    Ma_bounds, cos_psi_bounds : pairs
+        Bounds of the control.
+    durations : sequence of float
+        Pulse durations tried, shortest first (group time units).
+    n : int
+        Grid points per axis.
+    t_relax : float
+        How long the target driving is held before the signs are read.
+
+    Returns
+    -------
+    Pulse
+
+    Raises
+    ------
+    symswim.errors.SolverError
+        No grid point works at any duration.
+
+    Examples
+    --------
+    A tiny instance (a 3 x 3 grid, one duration, ``t_relax = 300``; the defaults simulate
+    up to five 15 x 15 grids for 3000 ``t_c`` each):
+
+    >>> from symswim.group import load_group, selective_driving, steer_problem
+    >>> g = load_group("A_pair")
+    >>> prob = steer_problem(g, [5.0, -5.0])
+    >>> sel = selective_driving(g, signs=(1, -1), n_grid=(21, 21), n_starts=2)
+    >>> p = branch_pulse(g, prob.q0, (sel.Ma, sel.cos_psi), (1, -1), Ma_bounds=prob.Ma_bounds,
+    ...                  cos_psi_bounds=prob.cos_psi_bounds, durations=(25.0,), n=3,
+    ...                  t_relax=300.0)
+    >>> p.duration, round(p.Ma, 4), p.cos_psi, p.candidates
+    (25.0, 0.0175, 0.3, 3)
+    >>> bool(p.rates[0] > 0 > p.rates[1])
+    True
+    """
     n_sw = len(group)
     q0 = np.asarray(q0, dtype=float).reshape(n_sw, 4)
     Ms, cs = float(target[0]), float(target[1])
@@ -151,7 +221,26 @@ def branch_pulse(group: Group, q0, target, signs, *, Ma_bounds, cos_psi_bounds,
 @dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
 class PulsedBaseline:
     """The selective time-allocation baseline from the state after a branch pulse:
-    ``pulse`` then ``baseline`` (its legs, durations and verification); ``T`` in all."""
+    ``pulse`` then ``baseline`` (its legs, durations and verification); ``T`` in all.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from symswim.group import Baseline
+    >>> from symswim.group_phase import PulsedBaseline, Pulse
+    >>> pulse = Pulse(Ma=0.0175, cos_psi=0.3, duration=25.0, target=(0.025, -0.07),
+    ...               q_after=np.zeros((2, 4)), z_after=np.zeros(2), rates=np.zeros(2),
+    ...               candidates=3)
+    >>> legs = Baseline(kind="selective", success=True, message="hand-made", T=100.0,
+    ...                 Ma=np.array([0.025]), cos_psi=np.array([-0.07]),
+    ...                 durations=np.array([100.0]), sense=np.array([1]), V=np.zeros((2, 1)),
+    ...                 z_final=np.zeros(2), iterations=0)
+    >>> pb = PulsedBaseline(pulse=pulse, baseline=legs, success=True, message="hand-made", T=125.0)
+    >>> [a.tolist() for a in pb.control()]
+    [[0.0, 25.0, 125.0], [0.0175, 0.025], [0.3, -0.07]]
+    >>> sorted(pb.as_dict())
+    ['T', 'kind', 'legs', 'message', 'pulse', 'success']
+    """
 
     pulse: Pulse
     baseline: Baseline
@@ -181,7 +270,40 @@ def pulsed_baseline(group: Group, prob, *, margin: float = PHASE_MARGIN) -> Puls
     of the displacements' sign pattern (margin ``margin``), then the selective
     time-allocation baseline (:func:`symswim.group.time_allocation`, fixed sense of
     rotation, the same margin) from the pulse's end; verified by simulating the whole
-    control from the start (transients included)."""
+    control from the start (transients included).
+
+    Parameters
+    ----------
+    group : Group
+    prob : symswim.group.SteerProblem
+        The steering problem (:func:`symswim.group.steer_problem`).
+    margin : float
+        Stability margin of the selective drivings.
+
+    Returns
+    -------
+    PulsedBaseline
+        ``success`` is False if the legs after the pulse or the verification fail.
+
+    Raises
+    ------
+    symswim.errors.InputError
+        Every target is within ``tol`` of its start.
+    symswim.errors.SolverError
+        No branch pulse works.
+
+    Examples
+    --------
+    It takes seconds (a selective driving on an 81 x 81 grid, the pulse search, a
+    time allocation); the check of the targets is cheap:
+
+    >>> from symswim.group import load_group, steer_problem
+    >>> g = load_group("A_pair")
+    >>> pulsed_baseline(g, steer_problem(g, [0.1, -0.1]))
+    Traceback (most recent call last):
+        ...
+    symswim.errors.InputError: every target is within tol of its start: nothing to steer
+    """
     dX = prob.X - prob.z0
     signs = tuple(int(np.sign(x)) if abs(x) > prob.tol else 0 for x in dX)
     if not any(signs):
@@ -216,7 +338,15 @@ def pulsed_baseline(group: Group, prob, *, margin: float = PHASE_MARGIN) -> Puls
 @dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
 class Leg:
     """One leg of the phase formulation's initial guess: driving, duration, and whether it
-    ends in a steady phase on the swimmers' equilibria."""
+    ends in a steady phase on the swimmers' equilibria.
+
+    Examples
+    --------
+    >>> from symswim.group_phase import Leg
+    >>> leg = Leg(Ma=0.025, cos_psi=-0.07, duration=1000.0, steady=True)
+    >>> leg.steady, leg.duration
+    (True, 1000.0)
+    """
 
     Ma: float
     cos_psi: float
@@ -656,27 +786,44 @@ def steer_phases(group: Group, targets, *, q0=None, z0=None, start=None, tol: fl
                  verbose: bool = False,
                  ipopt_options=None) -> SteerResult:
     """Minimum-time steering with the phase formulation (module docstring): collocated
-    transients of at most ``transient`` (group time units) and steady phases on stable
-    equilibria (margin ``margin``, the transient ending within ``closeness``), initialised
-    from :func:`pulsed_baseline`; the usual baselines (:func:`symswim.group.steer_baselines`)
-    are reported too and ``baseline_T`` is the best verified of all of them. Verified by
-    simulating every swimmer under exactly the returned control.
+    transients and steady phases on stable equilibria, initialised from
+    :func:`pulsed_baseline`; the usual baselines are reported too and ``baseline_T`` is the
+    best verified of all. Verified by simulating every swimmer under the returned control.
 
-    ``refinements``, ``holds``: if the verification fails (seen: the OCP drove a bistable
-    swimmer's steady equilibrium so close to its fold that a transient ending within
-    ``closeness`` lay outside its basin, and the swimmer left it 3000 t_c later), the
-    problem is solved again from the pulsed baseline, up to ``refinements`` times, attempt
-    ``k`` with ``closeness / 1.5**k`` and the steady legs' drivings held within
-    ``holds[k]`` of the baseline's (relative in ``Ma``, absolute in ``cos psi``; ``None``
-    free, ``0`` fixed: then only the transients and the durations are optimised, on
-    equilibria the baseline's simulation has visited), see :func:`_attempts`. The shortest
-    verified attempt is returned (else the last).
+    Parameters
+    ----------
+    group, targets, q0, z0, start, tol, Ma_bounds, cos_psi_bounds, inner_tol, max_iter
+        As in :func:`symswim.group.steer`; ``|cos psi| <= cos_psi_cap`` in addition.
+    margin, closeness, transient, element_rate, degree
+        Steady legs' margin; the transients' closeness, longest duration and collocation.
+    baselines : sequence of str
+    refinements, holds, fold_fraction
+        Safeguards against a steady equilibrium pushed to its fold (module docstring,
+        "Refinements"): re-solves with a tighter closeness and held drivings, and the fold
+        determinant kept at least ``fold_fraction`` of its initial value.
+    verbose, ipopt_options
+        Ipopt's output and extra options.
 
-    ``fold_fraction``: every steady equilibrium keeps the fold determinant
-    ``det d(Ma, cos psi)/d(theta, phi)`` (zero where its branch folds away) at least this
-    fraction of its value in the initial guess, with the same sign: the OCP cannot push a
-    bistable swimmer's branch to the edge of its basin (the failure above). It did not
-    suffice alone (``docs/group.md``), hence the held attempts."""
+    Returns
+    -------
+    symswim.group.SteerResult
+
+    Raises
+    ------
+    symswim.errors.InputError, symswim.errors.SolverError
+        Bad inputs (:func:`symswim.group.steer_problem`); the pulsed baseline fails.
+
+    Examples
+    --------
+    A solve takes seconds to minutes (A pair, targets ``+-2``: about 12 s; ``+-20``: about
+    2 min, ``docs/group.md``); the input checks are cheap:
+
+    >>> from symswim.group import load_group
+    >>> steer_phases(load_group("A_pair"), [5.0])
+    Traceback (most recent call last):
+        ...
+    symswim.errors.InputError: --targets must be 2 finite numbers (one per swimmer)
+    """
     from .group import _ipopt_options
 
     cb = (max(float(cos_psi_bounds[0]), -cos_psi_cap), min(float(cos_psi_bounds[1]), cos_psi_cap))
