@@ -14,7 +14,31 @@ def plot_joint_map(gmap, path=None, *, dpi=150):
     """One panel per swimmer: its axial speed over ``(Ma, cos psi)`` (the faster stable
     branch; the drift where it tumbles, hatched), and a last panel overlaying the selective
     regions: where swimmer ``i`` swims forward while every other one swims backward or
-    stays nearly still (``gmap.selective``)."""
+    stays nearly still (``gmap.selective``).
+
+    Parameters
+    ----------
+    gmap : symswim.group.GroupMap
+        The joint map (:func:`symswim.group.joint_map`).
+    path : str or path-like, optional
+        Save the figure there (:func:`symswim.plotting.style.save`, which closes it).
+    dpi : int
+        Resolution of the saved file.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> from symswim.group import joint_map, load_group
+    >>> from symswim.plotting.style import pyplot
+    >>> gm = joint_map(load_group("A_pair"), [0.005, 0.02, 0.04], [-0.5, 0.0, 0.5], drift=False)
+    >>> fig = plot_joint_map(gm)
+    >>> len(fig.axes), fig.axes[0].get_title()
+    (4, 'A1: axial speed')
+    >>> pyplot().close(fig)
+    """
     plt = pyplot()
     from matplotlib.colors import TwoSlopeNorm
     from matplotlib.patches import Patch
@@ -77,7 +101,46 @@ def plot_steering(group, result, path=None, *, simulation=None, dpi=150):
     """Controls ``Ma(t)``, ``cos psi(t)`` of a steering result and the axial positions of
     every swimmer (from ``simulation``, a :class:`symswim.group.GroupSimulation` of the
     control on a fine grid, if given; else the boundary values are drawn), with targets and
-    tolerance bands."""
+    tolerance bands.
+
+    Parameters
+    ----------
+    group : symswim.group.Group
+        Unused (kept for a uniform signature; the labels come from ``result``).
+    result : symswim.group.SteerResult
+        A steering result (or any object with its ``t``, ``Ma``, ``cos_psi``, ``labels``,
+        ``targets``, ``tol``, ``x_final``, ``T``, ``baseline_T`` and ``verified``).
+    path : str or path-like, optional
+        Save the figure there (and close it).
+    simulation : symswim.group.GroupSimulation, optional
+        The positions over time.
+    dpi : int
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    A steering solve takes seconds to minutes, so the example draws a hand-made result of one
+    driving held for 400 ``t_c`` and its simulation:
+
+    >>> import numpy as np
+    >>> from symswim.group import SteerResult, load_group, simulate_group, start_states
+    >>> from symswim.plotting.style import pyplot
+    >>> g = load_group("A_pair")
+    >>> q0 = start_states(g, Ma=0.009, cos_psi=0.0)
+    >>> sim = simulate_group(g, [0.0, 400.0], [0.02], [0.0], q0, t_eval=np.linspace(0, 400, 9))
+    >>> res = SteerResult(success=True, message="hand-made", T=400.0, t=np.array([0.0, 400.0]),
+    ...                   Ma=np.array([0.02]), cos_psi=np.array([0.0]), verified=True,
+    ...                   x_final=sim.z_final, x_ocp=sim.z_final, targets=np.zeros(2),
+    ...                   z0=np.zeros(2), q0=q0, tol=0.5, baselines={}, baseline_T=400.0,
+    ...                   solve_time=0.0, iterations=0, start=(0.009, 0.0), labels=g.labels)
+    >>> fig = plot_steering(g, res, simulation=sim)
+    >>> len(fig.axes), len(fig.axes[2].get_lines())
+    (3, 4)
+    >>> pyplot().close(fig)
+    """
     plt = pyplot()
     fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(6.4, 6.4), sharex=True,
                                      constrained_layout=True)
@@ -106,7 +169,39 @@ def plot_steering(group, result, path=None, *, simulation=None, dpi=150):
 def plot_noise_robustness(results, path=None, *, labels=None, dpi=150):
     """Success rate of steering controls under thermal noise against the Langevin number
     (one line per :class:`symswim.group.NoisyRobustness` in ``results``; ``xi = inf``, the
-    deterministic limit, drawn at the right edge), and each swimmer's mean end error."""
+    deterministic limit, drawn at the right edge), and each swimmer's mean end error.
+
+    Parameters
+    ----------
+    results : iterable of symswim.group.NoisyRobustness
+    labels : list of str, optional
+        One per result (default ``control 1``, ``control 2``, ...).
+    path : str or path-like, optional
+        Save the figure there (and close it).
+    dpi : int
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    A hand-made result (:func:`symswim.group.noisy_robustness` takes seconds on a real
+    control):
+
+    >>> import numpy as np
+    >>> from symswim.group import NoisyRobustness
+    >>> from symswim.plotting.style import pyplot
+    >>> r = NoisyRobustness(success=True, message="hand-made",
+    ...                     langevin=np.array([30.0, 100.0, np.inf]), trials=4,
+    ...                     z_final=np.zeros((3, 4, 2)), success_rate=np.array([0.25, 0.75, 1.0]),
+    ...                     mean_error=np.array([[0.6, 0.5], [0.3, 0.2], [0.05, 0.04]]), tol=0.5,
+    ...                     seed=0, dt_factor=1.0)
+    >>> fig = plot_noise_robustness([r], labels=["phase"])
+    >>> len(fig.axes), fig.axes[0].get_lines()[0].get_xdata().tolist()
+    (2, [30.0, 100.0, 1000.0])
+    >>> pyplot().close(fig)
+    """
     plt = pyplot()
     results = list(results)
     labels = labels or [f"control {k + 1}" for k in range(len(results))]
