@@ -115,6 +115,29 @@ class ThetaEquation:
     ``T = Ma^2 U - 2 Ma cos(psi) K + cos(psi)^2 - L2`` and
     ``f_s = Ma K + s sqrt(1 - Ma^2 W) L - cos psi``; the tests compare both with the CasADi
     Functions ``theta_poly`` and ``theta_factor``.
+
+    Parameters
+    ----------
+    K, W, L : TrigPoly
+        Harmonics 0..2 of theta.
+    U, L2 : TrigPoly
+        Harmonics 0, 2, 4 of theta.
+
+    Examples
+    --------
+    Built by every chart (``Chart.theta_equation``), or from one:
+
+    >>> from symswim import Chart, load_swimmer
+    >>> chart = Chart(load_swimmer("A"))
+    >>> te = ThetaEquation.from_chart(chart)
+    >>> [round(float(a), 6) for a in te.harmonics(0.01, 0.5)]
+    [0.248692, -0.003078, -0.057636, -0.001665, -1.2e-05]
+    >>> Ma, cp, J = te.chart(1.0, 0.5)
+    >>> [round(float(x), 6) for x in chart.chart(1.0, 0.5)[:2]], round(float(Ma), 6), J.shape
+    ([0.012457, 0.113115], 0.012457, (2, 2))
+    >>> T, dT = te.T(1.0, Ma, cp)
+    >>> abs(float(T)) < 1e-12
+    True
     """
 
     def __init__(self, K, W, L, U, L2):
@@ -346,7 +369,24 @@ def parametric_functions() -> dict:
     """The chart's CasADi Functions with the swimmer's numbers as a last input ``p``
     (:func:`chart_parameters`): built once per process on first use (module state, never
     pickled), shared by every :class:`ParametricChart`. Same names, inputs and outputs as the
-    attributes of :class:`Chart`, plus ``p``."""
+    attributes of :class:`Chart`, plus ``p``.
+
+    Returns
+    -------
+    dict of str to casadi.Function
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> from symswim.chart import chart_parameters
+    >>> fns = parametric_functions()
+    >>> sorted(fns)
+    ['chart', 'fold', 'residual', 'stability', 'theta_factor', 'theta_parts', 'theta_poly',
+    'velocity']
+    >>> Ma, cp, e3, B = fns["chart"](1.0, 0.5, chart_parameters(load_swimmer("A")))
+    >>> round(float(Ma), 6), round(float(cp), 6)
+    (0.012457, 0.113115)
+    """
     fam = _FAMILY.get("functions")
     if fam is None:
         with _FAMILY_LOCK:

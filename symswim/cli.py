@@ -58,7 +58,26 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     name (``regimes``, ``sweep``, ...), only that module is imported and registered: the
     start-up of that command pays for no other. Its parsing, help and errors are the same;
     anything else (no command, an option first, a command of another module) gets the full
-    parser."""
+    parser.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The command line (without the program name), used only to pick the modules.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+
+    Examples
+    --------
+    >>> p = build_parser(["group", "optimise", "A_pair"])
+    >>> p.prog, sorted(p._subparsers._group_actions[0].choices)[:3]
+    ('symswim', ['group'])
+    >>> args = p.parse_args(["group", "optimise", "A_pair", "--signs=+,-"])
+    >>> args.command
+    'group'
+    """
     word = argv[0] if argv else None
     if word is not None and not word.startswith("-") and word in _command_names():
         parser, sub = _new_parser()
@@ -137,7 +156,34 @@ def _run(args):
 
 
 def main(argv=None) -> int:
-    """Entry point of the ``symswim`` console script; returns the exit code."""
+    """Entry point of the ``symswim`` console script; returns the exit code.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        0 on success, 2 on bad input (one line on stderr), 1 on an internal error, 130 when
+        interrupted.
+
+    Examples
+    --------
+    >>> import contextlib, io
+    >>> err = io.StringIO()
+    >>> with contextlib.redirect_stderr(err):
+    ...     code = main(["group", "optimise", "nope.toml", "--signs=+,-"])
+    ...
+    >>> code, err.getvalue().splitlines()[0][:60]
+    (2, "symswim: error: no group file 'nope.toml' and no shipped gro")
+    >>> with contextlib.redirect_stdout(io.StringIO()) as out:
+    ...     code = main(["--version"])
+    ...
+    >>> code, out.getvalue().count(".") >= 1
+    (0, True)
+    """
     parser = build_parser(sys.argv[1:] if argv is None else list(argv))
     try:
         args = parser.parse_args(argv)

@@ -341,7 +341,25 @@ def parametric_driving_solver(*, per_Ma: bool = False):
     (delta, sign, scale, c)`` with ``c`` the 38 numbers of
     :func:`symswim.chart.chart_parameters`. Built once per process on first use (module
     state, never pickled); every :class:`~symswim.chart.ParametricChart` of that process uses
-    it, through :class:`_BoundSolver` (which serialises the solves of concurrent threads)."""
+    it, through :class:`_BoundSolver` (which serialises the solves of concurrent threads).
+
+    Parameters
+    ----------
+    per_Ma : bool
+        The variant whose objective is ``v_ax`` per unit ``Ma`` (as ``_build_driving_solver``).
+
+    Returns
+    -------
+    casadi.Function
+        The Ipopt solver (``x = (theta, phi)``, ``p`` of length 41); the same object on every
+        call with the same ``per_Ma``.
+
+    Examples
+    --------
+    >>> s = parametric_driving_solver()
+    >>> s.name(), s.size_in("p"), s is parametric_driving_solver()
+    ('driving_parametric', (41, 1), True)
+    """
     key = "per_Ma" if per_Ma else "driving"
     with _PARAMETRIC_LOCK:
         solver = _PARAMETRIC_SOLVERS.get(key)
@@ -402,6 +420,27 @@ def grid_search(chart: Chart, problem: DrivingProblem, *, n_theta: int = 361,
     (``n_theta x n_phi``), or for a fixed ``cos psi`` the exact level set of ``cos psi`` at
     ``8 n_theta`` values of theta. Feasibility: numpy eigenvalues with real part
     ``<= -margin``, and the bounds on ``Ma`` and ``cos psi``.
+
+    Parameters
+    ----------
+    chart : Chart
+    problem : DrivingProblem
+        Margin, bounds and (optionally) the fixed ``cos psi``.
+    n_theta, n_phi : int
+        Grid resolution.
+
+    Returns
+    -------
+    theta, phi, v_ax : ndarray
+    feasible : ndarray of bool
+
+    Examples
+    --------
+    >>> from symswim import Chart, load_swimmer
+    >>> chart = Chart(load_swimmer("A"))
+    >>> th, ph, v, ok = grid_search(chart, DrivingProblem(), n_theta=61, n_phi=31)
+    >>> th.shape, int(ok.sum()), round(float(v[ok].max()) * 1e4, 3)
+    ((1891,), 502, 9.626)
     """
     th, ph = _grid_points(chart, problem, n_theta, n_phi)
     if th.size == 0:
@@ -679,6 +718,13 @@ class VaxCurve:
 
     ``theta``, ``phi``, ``Ma``, ``v_ax``, ``stable`` have shape ``(n, 2)`` (NaN / False off the
     level set); consecutive samples of a branch are joined in plots unless ``phi`` jumps.
+
+    Examples
+    --------
+    >>> from symswim import Chart, load_swimmer
+    >>> (curve,) = vax_curves(Chart(load_swimmer("A")), [0.0], n_theta=201)
+    >>> curve.cos_psi, curve.theta.shape, bool(curve.stable.any())
+    (0.0, (201, 2), True)
     """
 
     cos_psi: float
@@ -749,6 +795,16 @@ class MagnetisationCandidate:
         (:func:`optimal_driving`, margin 0, psi free, same sign as ``v_ax*``); NaN if not
         computed or no stable equilibrium.
     stable_driving : DrivingResult or None
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> res = optimal_magnetisation(load_swimmer("A"), stable_check=False, n_circle=360)
+    >>> c = res.best
+    >>> [round(float(x), 4) for x in c.magnetisation], round(c.Ma, 4), round(c.psi, 4)
+    ([-0.9833, 0.0, -0.182], 0.0333, 1.5708)
+    >>> sorted(c.as_dict())[:5]
+    ['B', 'Ma', 'cos_psi', 'e3', 'eigenvalues_imag']
     """
 
     magnetisation: np.ndarray
@@ -802,6 +858,15 @@ class MagnetisationResult:
         The point of the circle (scan) whose optimal equilibrium has the largest margin, if
         that margin is positive: then ``v_ax*`` is reached on a strictly stable equilibrium,
         which the paper's section 3.8 does not anticipate ("neutrally stable at best").
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> res = optimal_magnetisation(load_swimmer("A"), stable_check=False, n_circle=360)
+    >>> res.success, len(res.candidates), round(res.v_ax * 1e4, 4)
+    (True, 4, 9.7219)
+    >>> sorted(res.as_dict())[:6]
+    ['B', 'Ma', 'candidates', 'circle', 'cos_psi', 'e3']
     """
 
     success: bool
@@ -983,7 +1048,15 @@ class DesignOptimum(_AtEquilibrium):
     the swimmer with that magnetisation (fields as in :class:`Optimum`; ``Ma``, ``cos_psi``,
     ``e3``, ``B``, ``v_ax``, ``eigenvalues`` read through to ``equilibrium``, whose chart
     coordinates are those of the chart of ``m``, found by
-    :func:`~symswim.equilibria.equilibrium_from_vectors`)."""
+    :func:`~symswim.equilibria.equilibrium_from_vectors`).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> o = optimal_design(load_swimmer("A"), n_random=0).best
+    >>> o.residual < 1e-8, round(abs(o.v_ax) * 1e4, 4), o.status
+    (True, 9.7219, 'Solve_Succeeded')
+    """
 
     magnetisation: np.ndarray
     equilibrium: Equilibrium
@@ -1005,7 +1078,17 @@ class DesignOptimum(_AtEquilibrium):
 
 @dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
 class DesignResult:
-    """Result of :func:`optimal_design` at one margin (``best`` maximises ``|v_ax|``)."""
+    """Result of :func:`optimal_design` at one margin (``best`` maximises ``|v_ax|``).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> d = optimal_design(load_swimmer("A"), n_random=0)
+    >>> d.success, d.margin, len(d.optima) >= 1
+    (True, 0.0, True)
+    >>> sorted(d.as_dict())[:6]
+    ['B', 'Ma', 'cos_psi', 'e3', 'eigenvalues_imag', 'eigenvalues_real']
+    """
 
     success: bool
     message: str
@@ -1183,6 +1266,15 @@ class PsiComparison:
     """Best stable ``v_ax`` of one sign with psi free and with ``cos psi = 0``.
 
     ``gain = free.v_ax / fixed.v_ax - 1`` (NaN when either failed).
+
+    Examples
+    --------
+    >>> from symswim import Chart, load_swimmer
+    >>> (c,) = compare_psi(Chart(load_swimmer("A")), signs=(1,), n_random=0)
+    >>> c.sign, c.free.success, c.fixed.success, round(100 * c.gain, 2)
+    (1, True, True, 2.72)
+    >>> abs(c.as_dict()["psi_half_pi"]["cos_psi"]) < 1e-12
+    True
     """
 
     swimmer: Swimmer

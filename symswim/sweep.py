@@ -1155,7 +1155,33 @@ def verify_counterexample(M12, M22, *, seed: int = 0) -> dict:
     """Independent check of a counterexample to the conjecture's first part with the joint
     design of :func:`symswim.optimise.optimal_design` (Ipopt over ``(m, B, e3, Ma)``, not the
     circle construction): the best stable ``|v_ax|`` with ``psi`` free and with
-    ``cos psi = 0``. A counterexample has ``v_free ~ v_star`` and ``v_pi2 < v_star``."""
+    ``cos psi = 0``. A counterexample has ``v_free ~ v_star`` and ``v_pi2 < v_star``.
+
+    Parameters
+    ----------
+    M12, M22 : array (3, 3)
+        The mobility blocks of the candidate.
+    seed : int
+        Seed of the random starts of :func:`symswim.optimise.optimal_design`.
+
+    Returns
+    -------
+    dict
+        ``v_star`` (the upper bound), ``v_free`` and ``cos_psi_free`` (psi free), ``v_pi2``
+        (``cos psi = 0``; 0 if it failed) and ``m_free`` (the magnetisation, or None).
+
+    Examples
+    --------
+    On swimmer A (not a counterexample: the bound is reached at ``cos psi = 0`` too):
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> r = verify_counterexample(A.M12, A.M22)
+    >>> sorted(r)
+    ['cos_psi_free', 'm_free', 'v_free', 'v_pi2', 'v_star']
+    >>> round(r["v_star"] * 1e4, 4), round(r["v_free"] * 1e4, 4), round(r["v_pi2"] * 1e4, 4)
+    (9.7219, 9.7219, 9.7219)
+    """
     from .optimise import optimal_design
     from .swimmer import Swimmer
 
