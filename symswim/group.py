@@ -62,6 +62,7 @@ import time
 from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -69,6 +70,16 @@ from .chart import Chart
 from .errors import InputError, SolverError
 from .swimmer import Swimmer, load_swimmer
 from .tomlio import loads, read
+
+if TYPE_CHECKING:
+    from os import PathLike
+
+    from numpy.typing import ArrayLike
+
+    from .swimmer import Physical
+
+    #: ``(low, high)`` bounds of a control.
+    Bounds = tuple[float, float]
 
 __all__ = [
     "Member", "Group", "load_group", "group_names",
@@ -167,7 +178,7 @@ class Group:
         return len(self.members)
 
     @property
-    def labels(self) -> list:
+    def labels(self) -> list[str]:
         return [m.label for m in self.members]
 
     def chart(self, i: int) -> Chart:
@@ -191,7 +202,7 @@ class Group:
         return np.array([self.chart(i).invariants.sigma1 / m.ratio
                          for i, m in enumerate(self.members)])
 
-    def reference_physical(self):
+    def reference_physical(self) -> Physical | None:
         """The reference swimmer's :class:`~symswim.swimmer.Physical` or ``None``."""
         return getattr(self.members[0].swimmer, "physical", None) if self.physical else None
 
@@ -218,7 +229,7 @@ def _groups_folder():
     return resources.files("symswim.problems") / "groups"
 
 
-def group_names() -> list:
+def group_names() -> list[str]:
     """Names of the group files shipped in ``problems/groups``.
 
     Returns
@@ -246,7 +257,7 @@ def _member_file(spec: str, base: Path | None):
     return spec
 
 
-def load_group(spec) -> Group:
+def load_group(spec: str | PathLike) -> Group:
     """Load a group by shipped name (:func:`group_names`) or from a TOML file.
 
     Format::
@@ -421,7 +432,7 @@ class GroupMap:
     selective: np.ndarray
     labels: list
 
-    def speeds(self):
+    def speeds(self) -> tuple[np.ndarray, np.ndarray]:
         """``(lo, hi)``: the range of speeds reachable at each point (stable branches, or
         the drift)."""
         lo = np.where(np.isfinite(self.v_lo), self.v_lo, self.drift)
@@ -447,8 +458,8 @@ def _drift(member: Member, Ma_own, cp, t_end):
     return (z[:, -1] - z[:, 0]) / (0.5 * t_end), bool(np.all(res.success))
 
 
-def joint_map(group: Group, Ma, cos_psi, *, drift: bool = True, t_drift: float | None = None,
-              still: float | None = None) -> GroupMap:
+def joint_map(group: Group, Ma: ArrayLike, cos_psi: ArrayLike, *, drift: bool = True,
+              t_drift: float | None = None, still: float | None = None) -> GroupMap:
     """Every swimmer's regime, stable speeds and tumbling drift over a grid.
 
     Parameters
@@ -550,7 +561,7 @@ def joint_map(group: Group, Ma, cos_psi, *, drift: bool = True, t_drift: float |
 # ----------------------------------------------------------------------------------------
 # selective driving
 # ----------------------------------------------------------------------------------------
-def parse_signs(text: str, n: int) -> tuple:
+def parse_signs(text: str, n: int) -> tuple[int, ...]:
     """``"+,-,0"`` -> ``(1, -1, 0)``; one sign per swimmer.
 
     Parameters
@@ -942,8 +953,9 @@ def _polish(group, spec, solver, lbg, ubg, bounds, start, vs):
 
 def selective_driving(group: Group, *, signs: Sequence[int] | None = None,
                       fast: int | None = None, below: float | None = None,
-                      margin: float = DEFAULT_MARGIN, Ma_bounds=None, cos_psi_bounds=(-1.0, 1.0),
-                      still_frac: float = 0.1, n_grid=(121, 121), n_starts: int = 8,
+                      margin: float = DEFAULT_MARGIN, Ma_bounds: Bounds | None = None,
+                      cos_psi_bounds: Bounds = (-1.0, 1.0), still_frac: float = 0.1,
+                      n_grid: tuple[int, int] = (121, 121), n_starts: int = 8,
                       every_branch: bool = False) -> SelectiveResult:
     """The best common driving for a separation objective, every swimmer stable.
 
@@ -966,8 +978,7 @@ def selective_driving(group: Group, *, signs: Sequence[int] | None = None,
         ``sigma1_i / r_i``).
     n_grid : (int, int)
         The dense grid of ``(Ma, cos psi)`` whose best stable combinations start Ipopt and
-        check its answer: first over the bounds, then again over the box (one cell wider)
-        of the points where the combination is feasible.
+        check its answer: over the bounds, then over the box of the feasible points.
     n_starts : int
         Ipopt starts (the grid's best distinct combinations).
     every_branch : bool
@@ -1098,7 +1109,7 @@ def stepout_mason(group: Group, i: int, cos_psi: float, *, n: int = 400) -> floa
 # ----------------------------------------------------------------------------------------
 # group simulation (independent of the OCP's integrator)
 # ----------------------------------------------------------------------------------------
-def axial_rate(member: Member, q, Ma, cos_psi) -> np.ndarray:
+def axial_rate(member: Member, q: ArrayLike, Ma: float, cos_psi: ArrayLike) -> np.ndarray:
     """``dz/dt`` (group units) of a swimmer at orientation(s) ``q`` (..., 4): ``(lambda/r)
     e3 . M12 (m x B)`` with ``e3 = Q(q) e_z``, ``B = Q(q) (sin psi, 0, cos psi)`` (body
     frame; independent of ``Ma`` and of the field's phase).
@@ -1185,7 +1196,7 @@ def _Q_np(q):
 _FLIP = np.diag([1.0, -1.0, -1.0])
 
 
-def reverse_sense(q) -> np.ndarray:
+def reverse_sense(q: ArrayLike) -> np.ndarray:
     """The orientation after the field's sense of rotation is reversed: ``Q' = Q D``,
     ``D = diag(1, -1, -1)`` (the new magnetic frame is the old one turned by pi about its
     ``x`` axis; the field's azimuth is continuous, its rotation axis becomes ``-e_z``).
@@ -1237,7 +1248,9 @@ def _simulate_legs(group, t, Ma, cp, sense, q0, z0, rtol, atol):
     return GroupSimulation(success=ok, t=t.copy(), q=Qs, z=Z)
 
 
-def simulate_group(group: Group, t, Ma, cos_psi, q0, *, z0=None, t_eval=None, sense=None,
+def simulate_group(group: Group, t: ArrayLike, Ma: ArrayLike, cos_psi: ArrayLike,
+                   q0: ArrayLike, *, z0: ArrayLike | None = None,
+                   t_eval: ArrayLike | None = None, sense: ArrayLike | None = None,
                    rtol: float = 1e-9, atol: float = 1e-11) -> GroupSimulation:
     """Integrate every swimmer under the piecewise-constant control ``(t, Ma, cos_psi)``
     (boundaries and values in the group's units) with :func:`symswim.dynamics.integrate`,
@@ -1350,7 +1363,7 @@ def start_states(group: Group, *, Ma: float, cos_psi: float) -> np.ndarray:
     return np.array(out)
 
 
-def default_start(group: Group) -> tuple:
+def default_start(group: Group) -> tuple[float, float]:
     """The default start driving: ``Ma = 0.3 min_i sigma1_i / r_i``, ``cos psi = 0`` (low
     Mason number, where every swimmer follows the field).
 
@@ -1424,7 +1437,7 @@ class Baseline:
     z_final: np.ndarray
     iterations: int
 
-    def control(self):
+    def control(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(t, Ma, cos_psi, sense)`` of the piecewise-constant control (zero-length legs
         dropped)."""
         keep = self.durations > 0
@@ -1539,8 +1552,10 @@ def _correct_durations(group, X, q0, z0, Ma, cp, sense, Vs, d, tol, corrections)
     return d, z, it
 
 
-def time_allocation(group: Group, targets, q0, *, kind: str, z0=None, tol: float = 0.5,
-                    Ma_bounds=None, cos_psi_bounds=(-1.0, 1.0), stepout_cos_psi=(0.0, -0.06, 0.06),
+def time_allocation(group: Group, targets: ArrayLike, q0: ArrayLike, *, kind: str,
+                    z0: ArrayLike | None = None, tol: float = 0.5, Ma_bounds: Bounds | None = None,
+                    cos_psi_bounds: Bounds = (-1.0, 1.0),
+                    stepout_cos_psi: Sequence[float] = (0.0, -0.06, 0.06),
                     stepout_fraction: float = 0.98, t_measure: float | None = None,
                     corrections: int = 6, selective_margin: float = 0.0,
                     reverse: bool = True) -> Baseline:
@@ -1573,15 +1588,12 @@ def time_allocation(group: Group, targets, q0, *, kind: str, z0=None, tol: float
         Bounds and stability margin of the selective drivings.
     stepout_cos_psi, stepout_fraction
         Cone angles and fraction of the step-out drivings.
-    t_measure : float, optional
-        Length of the speed measurements (default from the slowest driving).
-    corrections : int
-    reverse : bool
+    t_measure, corrections, reverse
+        Length of the speed measurements (default from the slowest driving), corrections.
 
     Returns
     -------
     Baseline
-        ``success`` False (``T = inf`` if infeasible) unless verified.
 
     Raises
     ------
@@ -1745,7 +1757,7 @@ def _member_rhs(member: Member):
     return ca.Function("group_rhs", [x, Ma, cp], [ca.vertcat(dq, dz)])
 
 
-def radau_coefficients(degree: int = 3):
+def radau_coefficients(degree: int = 3) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Radau collocation on ``[0, 1]``: points ``tau`` (``tau_0 = 0`` and the ``degree``
     Radau points), ``C[r, j] = l_r'(tau_j)`` (derivative of the Lagrange basis) and
     ``D[r] = l_r(1)``. The tests check that the scheme integrates polynomials of degree
@@ -1857,8 +1869,10 @@ class SteerProblem:
     tol: float
 
 
-def steer_problem(group: Group, targets, *, q0=None, z0=None, start=None, tol: float = 0.5,
-                  Ma_bounds=None, cos_psi_bounds=(-1.0, 1.0)) -> SteerProblem:
+def steer_problem(group: Group, targets: ArrayLike, *, q0: ArrayLike | None = None,
+                  z0: ArrayLike | None = None, start: Bounds | None = None, tol: float = 0.5,
+                  Ma_bounds: Bounds | None = None,
+                  cos_psi_bounds: Bounds = (-1.0, 1.0)) -> SteerProblem:
     """Check the inputs of a steering problem and fill in the defaults (start orientations
     from :func:`start_states` at :func:`default_start`, positions 0, ``Ma`` up to the
     largest ``sigma1_i / r_i``).
@@ -1917,7 +1931,8 @@ def steer_problem(group: Group, targets, *, q0=None, z0=None, start=None, tol: f
                         cos_psi_bounds=(clo, chi), tol=float(tol))
 
 
-def steer_baselines(group: Group, prob: SteerProblem, kinds=("stepout", "selective")) -> dict:
+def steer_baselines(group: Group, prob: SteerProblem,
+                    kinds: Sequence[str] = ("stepout", "selective")) -> dict[str, Baseline]:
     """The time-allocation baselines (:func:`time_allocation`) of a steering problem.
 
     Parameters
@@ -2121,12 +2136,14 @@ def _solve_collocation(solver, w0, bounds, group, prob, mesh, restarts):
     return best, its, time.perf_counter() - tic
 
 
-def steer(group: Group, targets, *, q0=None, z0=None, start=None, tol: float = 0.5,
-          Ma_bounds=None, cos_psi_bounds=(-1.0, 1.0), N: int = 6, max_iter: int = 200,
+def steer(group: Group, targets: ArrayLike, *, q0: ArrayLike | None = None,
+          z0: ArrayLike | None = None, start: Bounds | None = None, tol: float = 0.5,
+          Ma_bounds: Bounds | None = None, cos_psi_bounds: Bounds = (-1.0, 1.0), N: int = 6,
+          max_iter: int = 200,
           baselines: Sequence[str] = ("stepout", "selective"), h_max_factor: float = 1.5,
           element_rate: float = 3.0, degree: int = 3, inner_tol: float = 0.6,
           objective_scale: float = 1.0, restarts: int = 1, verbose: bool = False,
-          ipopt_options=None) -> SteerResult:
+          ipopt_options: dict | None = None) -> SteerResult:
     """Minimum-time steering of every swimmer to its own axial target.
 
     Parameters
@@ -2138,10 +2155,9 @@ def steer(group: Group, targets, *, q0=None, z0=None, start=None, tol: float = 0
     tol, inner_tol : float
         Every swimmer must end within ``tol`` of its target (``l_0``); the OCP aims at
         ``inner_tol * tol`` (a margin for the verification).
-    Ma_bounds, cos_psi_bounds
-        Bounds of the control (``Ma`` the reference's; default ``[0, max sigma1_i / r_i]``).
-    N : int
-        Control intervals, each with its own free duration ``h_k >= 0``.
+    Ma_bounds, cos_psi_bounds, N
+        Bounds of the control (``Ma`` the reference's; default ``[0, max sigma1_i / r_i]``);
+        ``N`` control intervals, each with its own free duration ``h_k >= 0``.
     objective_scale : float
         The objective is ``objective_scale * sum(h_k) / T0`` (1 at the initial guess).
     restarts : int
@@ -2155,8 +2171,7 @@ def steer(group: Group, targets, *, q0=None, z0=None, start=None, tol: float = 0
     Raises
     ------
     symswim.errors.InputError, symswim.errors.SolverError
-        Bad inputs (:func:`steer_problem`) or ``N < 1``; no baseline with the fixed sense
-        of rotation reaches the targets.
+        Bad inputs or ``N < 1``; no baseline with the fixed sense of rotation succeeds.
 
     Notes
     -----
@@ -2225,7 +2240,8 @@ def steer(group: Group, targets, *, q0=None, z0=None, start=None, tol: float = 0
 # ----------------------------------------------------------------------------------------
 # robustness
 # ----------------------------------------------------------------------------------------
-def perturbed(swimmer: Swimmer, rng, *, rel: float = 0.03, angle_deg: float = 3.0) -> Swimmer:
+def perturbed(swimmer: Swimmer, rng: np.random.Generator, *, rel: float = 0.03,
+              angle_deg: float = 3.0) -> Swimmer:
     """One perturbed copy: ``M12``, ``M22`` entrywise times ``1 + rel xi`` (``M22``
     re-symmetrised), the magnetisation turned by exactly ``angle_deg`` about a random axis
     perpendicular to it (the perturbation of :func:`symswim.transition.perturbed_swimmers`).
@@ -2299,7 +2315,8 @@ class GroupRobustness:
                 "max_error": float(np.max(self.errors))}
 
 
-def steering_robustness(group: Group, result: SteerResult, *, trials: int = 10, seed=0,
+def steering_robustness(group: Group, result: SteerResult, *, trials: int = 10,
+                        seed: int | Sequence[int] = 0,
                         rel: float = 0.03, angle_deg: float = 3.0) -> GroupRobustness:
     """Apply ``result``'s control unchanged to ``trials`` perturbed groups (every swimmer
     perturbed independently, same start orientations) and simulate.
@@ -2457,7 +2474,8 @@ class NoisyRobustness:
                 "dt_factor": self.dt_factor}
 
 
-def noisy_robustness(group: Group, result, langevin, *, trials: int = 20, seed: int = 0,
+def noisy_robustness(group: Group, result: SteerResult, langevin: ArrayLike, *,
+                     trials: int = 20, seed: int = 0,
                      dt_factor: float = 1.0) -> NoisyRobustness:
     """Apply ``result``'s control (``t``, ``Ma``, ``cos_psi``, ``q0``, ``z0``, ``targets``,
     ``tol``) unchanged to ``trials`` noisy copies of every swimmer for each Langevin number
