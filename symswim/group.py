@@ -1589,7 +1589,8 @@ def time_allocation(group: Group, targets: ArrayLike, q0: ArrayLike, *, kind: st
     stepout_cos_psi, stepout_fraction
         Cone angles and fraction of the step-out drivings.
     t_measure, corrections, reverse
-        Length of the speed measurements (default from the slowest driving), corrections.
+        Speed-measurement length (default from the slowest driving), most corrections,
+        reversed sense allowed.
 
     Returns
     -------

@@ -49,6 +49,8 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -68,6 +70,11 @@ from .group import (
     steer_problem,
     time_allocation,
 )
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from .group import Bounds, SteerProblem
 
 __all__ = ["Pulse", "branch_pulse", "PulsedBaseline", "pulsed_baseline", "Leg",
            "steer_phases", "PHASE_MARGIN"]
@@ -131,8 +138,9 @@ def _signs_ok(group, q, cp, signs):
     return ok, rates
 
 
-def branch_pulse(group: Group, q0, target, signs, *, Ma_bounds, cos_psi_bounds,
-                 durations=(25.0, 50.0, 100.0, 200.0, 400.0), n: int = 15,
+def branch_pulse(group: Group, q0: ArrayLike, target: Bounds, signs: Sequence[int], *,
+                 Ma_bounds: Bounds, cos_psi_bounds: Bounds,
+                 durations: Sequence[float] = (25.0, 50.0, 100.0, 200.0, 400.0), n: int = 15,
                  t_relax: float = 3000.0) -> Pulse:
     """The shortest constant pulse after which, held at the driving ``target = (Ma,
     cos psi)`` for ``t_relax``, every swimmer with ``signs[i] != 0`` swims with that sign.
@@ -248,7 +256,7 @@ class PulsedBaseline:
     message: str
     T: float
 
-    def control(self):
+    def control(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(t, Ma, cos_psi)`` of the whole control, the pulse first (if any)."""
         t, Ma, cp, _ = self.baseline.control()
         if self.pulse.duration > 0:
@@ -265,7 +273,8 @@ class PulsedBaseline:
                 "legs": self.baseline.as_dict()}
 
 
-def pulsed_baseline(group: Group, prob, *, margin: float = PHASE_MARGIN) -> PulsedBaseline:
+def pulsed_baseline(group: Group, prob: SteerProblem, *,
+                    margin: float = PHASE_MARGIN) -> PulsedBaseline:
     """A third baseline: the branch pulse (:func:`branch_pulse`) for the selective driving
     of the displacements' sign pattern (margin ``margin``), then the selective
     time-allocation baseline (:func:`symswim.group.time_allocation`, fixed sense of
@@ -777,14 +786,16 @@ def _attempts(margin, closeness, refinements, holds):
     return out
 
 
-def steer_phases(group: Group, targets, *, q0=None, z0=None, start=None, tol: float = 0.5,
-                 Ma_bounds=None, cos_psi_bounds=(-1.0, 1.0), margin: float = PHASE_MARGIN,
-                 closeness: float = 0.03, transient: float = 4000.0, element_rate: float = 3.0,
-                 degree: int = 3, inner_tol: float = 0.6, max_iter: int = 300,
-                 baselines=("stepout", "selective"), cos_psi_cap: float = 0.95,
-                 refinements: int = 2, holds=(None, 0.05, 0.0), fold_fraction: float = 0.5,
-                 verbose: bool = False,
-                 ipopt_options=None) -> SteerResult:
+def steer_phases(group: Group, targets: ArrayLike, *, q0: ArrayLike | None = None,
+                 z0: ArrayLike | None = None, start: Bounds | None = None, tol: float = 0.5,
+                 Ma_bounds: Bounds | None = None, cos_psi_bounds: Bounds = (-1.0, 1.0),
+                 margin: float = PHASE_MARGIN, closeness: float = 0.03,
+                 transient: float = 4000.0, element_rate: float = 3.0, degree: int = 3,
+                 inner_tol: float = 0.6, max_iter: int = 300,
+                 baselines: Sequence[str] = ("stepout", "selective"), cos_psi_cap: float = 0.95,
+                 refinements: int = 2, holds: Sequence[float | None] = (None, 0.05, 0.0),
+                 fold_fraction: float = 0.5, verbose: bool = False,
+                 ipopt_options: dict | None = None) -> SteerResult:
     """Minimum-time steering with the phase formulation (module docstring): collocated
     transients and steady phases on stable equilibria, initialised from
     :func:`pulsed_baseline`; the usual baselines are reported too and ``baseline_T`` is the
@@ -793,16 +804,14 @@ def steer_phases(group: Group, targets, *, q0=None, z0=None, start=None, tol: fl
     Parameters
     ----------
     group, targets, q0, z0, start, tol, Ma_bounds, cos_psi_bounds, inner_tol, max_iter
-        As in :func:`symswim.group.steer`; ``|cos psi| <= cos_psi_cap`` in addition.
+        As in :func:`symswim.group.steer` (also ``baselines``, ``verbose`` and
+        ``ipopt_options``); ``|cos psi| <= cos_psi_cap`` in addition.
     margin, closeness, transient, element_rate, degree
         Steady legs' margin; the transients' closeness, longest duration and collocation.
-    baselines : sequence of str
     refinements, holds, fold_fraction
         Safeguards against a steady equilibrium pushed to its fold (module docstring,
         "Refinements"): re-solves with a tighter closeness and held drivings, and the fold
         determinant kept at least ``fold_fraction`` of its initial value.
-    verbose, ipopt_options
-        Ipopt's output and extra options.
 
     Returns
     -------
@@ -815,8 +824,7 @@ def steer_phases(group: Group, targets, *, q0=None, z0=None, start=None, tol: fl
 
     Examples
     --------
-    A solve takes seconds to minutes (A pair, targets ``+-2``: about 12 s; ``+-20``: about
-    2 min, ``docs/group.md``); the input checks are cheap:
+    A call takes 12 s (A pair, ``+-2``) to 2 min (``+-20``, ``docs/group.md``); checks are cheap:
 
     >>> from symswim.group import load_group
     >>> steer_phases(load_group("A_pair"), [5.0])
