@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 import threading
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
@@ -39,6 +40,9 @@ from .errors import InputError
 from .invariants import Invariants, invariants
 from .swimmer import Swimmer
 from .symbolic import charpoly_coefficients, hat, vectorised_call
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = ["Chart", "TrigPoly", "ThetaEquation", "as_chart", "ParametricChart", "chart_parameters",
            "parametric_functions", "N_CHART_PARAMETERS"]
@@ -140,11 +144,12 @@ class ThetaEquation:
     True
     """
 
-    def __init__(self, K, W, L, U, L2):
+    def __init__(self, K: TrigPoly, W: TrigPoly, L: TrigPoly, U: TrigPoly,
+                 L2: TrigPoly) -> None:
         self.K, self.W, self.L, self.U, self.L2 = K, W, L, U, L2
 
     @classmethod
-    def from_chart(cls, chart):
+    def from_chart(cls, chart: Chart) -> ThetaEquation:
         n = 16
         x = 2 * math.pi * np.arange(n) / n
         K, W, L = (np.asarray(v).reshape(-1) for v in chart.theta_parts.map(n)(x[None, :]))
@@ -152,7 +157,7 @@ class ThetaEquation:
                    TrigPoly.from_samples(L, 2), TrigPoly.from_samples(K**2 + W * L**2, 4),
                    TrigPoly.from_samples(L**2, 4))
 
-    def harmonics(self, Ma, cos_psi):
+    def harmonics(self, Ma: ArrayLike, cos_psi: ArrayLike) -> tuple[np.ndarray, ...]:
         """Coefficients ``(A0, A1, B1, A2, B2)`` of ``T`` in ``t = 2 theta`` (arrays)."""
         Ma = np.asarray(Ma, dtype=float)
         c = np.asarray(cos_psi, dtype=float)
@@ -165,7 +170,8 @@ class ThetaEquation:
         B2 = M2 * U.b[4] - L2.b[4]
         return A0, A1, B1, A2, B2
 
-    def T(self, theta, Ma, cos_psi):
+    def T(self, theta: ArrayLike, Ma: ArrayLike,
+          cos_psi: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """``(T, dT/dtheta)``."""
         U, dU = self.U(theta, True)
         K, dK = self.K(theta, True)
@@ -173,7 +179,8 @@ class ThetaEquation:
         return (Ma**2 * U - 2 * Ma * cos_psi * K + cos_psi**2 - L2,
                 Ma**2 * dU - 2 * Ma * cos_psi * dK - dL2)
 
-    def chart(self, theta, phi):
+    def chart(self, theta: ArrayLike,
+              phi: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(Ma, cos psi, J)`` of the chart at ``(theta, phi)``; ``J`` (..., 2, 2) is the
         Jacobian ``d(Ma, cos psi)/d(theta, phi)`` (as ``Chart.chart`` and ``Chart.fold``)."""
         K, dK = self.K(theta, True)
@@ -189,7 +196,8 @@ class ThetaEquation:
                                axis=-1)], axis=-2)
         return Ma, cp, J
 
-    def factor(self, theta, Ma, cos_psi, s):
+    def factor(self, theta: ArrayLike, Ma: ArrayLike, cos_psi: ArrayLike,
+               s: int) -> tuple[np.ndarray, ...]:
         """``(f_s, df_s/dtheta, Ma^2 W, cos phi, sin phi)`` as in ``Chart.theta_factor``."""
         K, dK = self.K(theta, True)
         W, dW = self.W(theta, True)

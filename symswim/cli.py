@@ -13,6 +13,7 @@ import os
 import pkgutil
 import sys
 import warnings
+from collections.abc import Sequence
 
 from . import commands
 from .errors import SymswimError
@@ -52,7 +53,7 @@ def _command_modules(names=None):
             for n in (_command_names() if names is None else names)]
 
 
-def build_parser(argv=None) -> argparse.ArgumentParser:
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     """The parser of every command (every module of :mod:`symswim.commands` registers its
     own). With ``argv`` whose first word is a command registered by the module of the same
     name (``regimes``, ``sweep``, ...), only that module is imported and registered: the
@@ -155,7 +156,7 @@ def _run(args):
     return code
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``symswim`` console script; returns the exit code.
 
     Parameters

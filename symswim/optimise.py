@@ -336,7 +336,7 @@ _PARAMETRIC_SOLVERS: dict = {}
 _PARAMETRIC_LOCK = threading.Lock()
 
 
-def parametric_driving_solver(*, per_Ma: bool = False):
+def parametric_driving_solver(*, per_Ma: bool = False) -> ca.Function:
     """The driving NLP of :func:`_build_driving_solver` with the chart as a parameter: ``p =
     (delta, sign, scale, c)`` with ``c`` the 38 numbers of
     :func:`symswim.chart.chart_parameters`. Built once per process on first use (module
@@ -413,7 +413,7 @@ def _grid_points(chart: Chart, problem: DrivingProblem, n_theta: int, n_phi: int
 
 
 def grid_search(chart: Chart, problem: DrivingProblem, *, n_theta: int = 361,
-                n_phi: int = 181):
+                n_phi: int = 181) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Dense grid search of the driving problem (also the multi-start's seed points).
 
     Returns ``(theta, phi, v_ax, feasible)`` over the grid points: the (theta, phi) grid

@@ -47,12 +47,15 @@ import os
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .errors import InputError
 from .tomlio import tomllib  # tomli on Python 3.10
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = [
     "SweepSpec", "SweepResult", "ConjectureCheck", "COLUMNS", "load_spec", "parse_spec",
@@ -1151,7 +1154,7 @@ def conjecture_check(M12, M22, *, n_circle: int = 720, n_Ma: int = 24, tol: floa
                            float(cands[k]), stable_arc, so, dev, gaps, m.tolist(), devb)
 
 
-def verify_counterexample(M12, M22, *, seed: int = 0) -> dict:
+def verify_counterexample(M12: ArrayLike, M22: ArrayLike, *, seed: int = 0) -> dict:
     """Independent check of a counterexample to the conjecture's first part with the joint
     design of :func:`symswim.optimise.optimal_design` (Ipopt over ``(m, B, e3, Ma)``, not the
     circle construction): the best stable ``|v_ax|`` with ``psi`` free and with

@@ -3,14 +3,25 @@ results of :mod:`symswim.group`; no computation here)."""
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from .style import COLORS, pyplot, save
 
+if TYPE_CHECKING:
+    from os import PathLike
+
+    from matplotlib.figure import Figure
+
+    from ..group import Group, GroupMap, GroupSimulation, NoisyRobustness, SteerResult
+
 __all__ = ["plot_joint_map", "plot_steering", "plot_noise_robustness"]
 
 
-def plot_joint_map(gmap, path=None, *, dpi=150):
+def plot_joint_map(gmap: GroupMap, path: str | PathLike | None = None, *,
+                   dpi: int = 150) -> Figure:
     """One panel per swimmer: its axial speed over ``(Ma, cos psi)`` (the faster stable
     branch; the drift where it tumbles, hatched), and a last panel overlaying the selective
     regions: where swimmer ``i`` swims forward while every other one swims backward or
@@ -97,7 +108,8 @@ def plot_joint_map(gmap, path=None, *, dpi=150):
     return fig
 
 
-def plot_steering(group, result, path=None, *, simulation=None, dpi=150):
+def plot_steering(group: Group, result: SteerResult, path: str | PathLike | None = None, *,
+                  simulation: GroupSimulation | None = None, dpi: int = 150) -> Figure:
     """Controls ``Ma(t)``, ``cos psi(t)`` of a steering result and the axial positions of
     every swimmer (from ``simulation``, a :class:`symswim.group.GroupSimulation` of the
     control on a fine grid, if given; else the boundary values are drawn), with targets and
@@ -166,7 +178,9 @@ def plot_steering(group, result, path=None, *, simulation=None, dpi=150):
     return fig
 
 
-def plot_noise_robustness(results, path=None, *, labels=None, dpi=150):
+def plot_noise_robustness(results: Iterable[NoisyRobustness],
+                          path: str | PathLike | None = None, *,
+                          labels: list[str] | None = None, dpi: int = 150) -> Figure:
     """Success rate of steering controls under thermal noise against the Langevin number
     (one line per :class:`symswim.group.NoisyRobustness` in ``results``; ``xi = inf``, the
     deterministic limit, drawn at the right edge), and each swimmer's mean end error.
