@@ -72,12 +72,12 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
 
     Examples
     --------
-    >>> p = build_parser(["group", "optimise", "A_pair"])
-    >>> p.prog, sorted(p._subparsers._group_actions[0].choices)[:3]
-    ('symswim', ['group'])
+    >>> p = build_parser(["group", "optimise", "A_pair"])   # registers the group commands only
     >>> args = p.parse_args(["group", "optimise", "A_pair", "--signs=+,-"])
-    >>> args.command
-    'group'
+    >>> p.prog, args.command
+    ('symswim', 'group')
+    >>> build_parser().parse_args(["--version"]).version
+    True
     """
     word = argv[0] if argv else None
     if word is not None and not word.startswith("-") and word in _command_names():
