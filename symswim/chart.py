@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 import threading
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
@@ -39,6 +40,9 @@ from .errors import InputError
 from .invariants import Invariants, invariants
 from .swimmer import Swimmer
 from .symbolic import charpoly_coefficients, hat, vectorised_call
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = ["Chart", "TrigPoly", "ThetaEquation", "as_chart", "ParametricChart", "chart_parameters",
            "parametric_functions", "N_CHART_PARAMETERS"]
@@ -115,13 +119,37 @@ class ThetaEquation:
     ``T = Ma^2 U - 2 Ma cos(psi) K + cos(psi)^2 - L2`` and
     ``f_s = Ma K + s sqrt(1 - Ma^2 W) L - cos psi``; the tests compare both with the CasADi
     Functions ``theta_poly`` and ``theta_factor``.
+
+    Parameters
+    ----------
+    K, W, L : TrigPoly
+        Harmonics 0..2 of theta.
+    U, L2 : TrigPoly
+        Harmonics 0, 2, 4 of theta.
+
+    Examples
+    --------
+    Built by every chart (``Chart.theta_equation``), or from one:
+
+    >>> from symswim import Chart, load_swimmer
+    >>> chart = Chart(load_swimmer("A"))
+    >>> te = ThetaEquation.from_chart(chart)
+    >>> [round(float(a), 6) for a in te.harmonics(0.01, 0.5)]
+    [0.248692, -0.003078, -0.057636, -0.001665, -1.2e-05]
+    >>> Ma, cp, J = te.chart(1.0, 0.5)
+    >>> [round(float(x), 6) for x in chart.chart(1.0, 0.5)[:2]], round(float(Ma), 6), J.shape
+    ([0.012457, 0.113115], 0.012457, (2, 2))
+    >>> T, dT = te.T(1.0, Ma, cp)
+    >>> abs(float(T)) < 1e-12
+    True
     """
 
-    def __init__(self, K, W, L, U, L2):
+    def __init__(self, K: TrigPoly, W: TrigPoly, L: TrigPoly, U: TrigPoly,
+                 L2: TrigPoly) -> None:
         self.K, self.W, self.L, self.U, self.L2 = K, W, L, U, L2
 
     @classmethod
-    def from_chart(cls, chart):
+    def from_chart(cls, chart: Chart) -> ThetaEquation:
         n = 16
         x = 2 * math.pi * np.arange(n) / n
         K, W, L = (np.asarray(v).reshape(-1) for v in chart.theta_parts.map(n)(x[None, :]))
@@ -129,7 +157,7 @@ class ThetaEquation:
                    TrigPoly.from_samples(L, 2), TrigPoly.from_samples(K**2 + W * L**2, 4),
                    TrigPoly.from_samples(L**2, 4))
 
-    def harmonics(self, Ma, cos_psi):
+    def harmonics(self, Ma: ArrayLike, cos_psi: ArrayLike) -> tuple[np.ndarray, ...]:
         """Coefficients ``(A0, A1, B1, A2, B2)`` of ``T`` in ``t = 2 theta`` (arrays)."""
         Ma = np.asarray(Ma, dtype=float)
         c = np.asarray(cos_psi, dtype=float)
@@ -142,7 +170,8 @@ class ThetaEquation:
         B2 = M2 * U.b[4] - L2.b[4]
         return A0, A1, B1, A2, B2
 
-    def T(self, theta, Ma, cos_psi):
+    def T(self, theta: ArrayLike, Ma: ArrayLike,
+          cos_psi: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """``(T, dT/dtheta)``."""
         U, dU = self.U(theta, True)
         K, dK = self.K(theta, True)
@@ -150,7 +179,8 @@ class ThetaEquation:
         return (Ma**2 * U - 2 * Ma * cos_psi * K + cos_psi**2 - L2,
                 Ma**2 * dU - 2 * Ma * cos_psi * dK - dL2)
 
-    def chart(self, theta, phi):
+    def chart(self, theta: ArrayLike,
+              phi: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(Ma, cos psi, J)`` of the chart at ``(theta, phi)``; ``J`` (..., 2, 2) is the
         Jacobian ``d(Ma, cos psi)/d(theta, phi)`` (as ``Chart.chart`` and ``Chart.fold``)."""
         K, dK = self.K(theta, True)
@@ -166,7 +196,8 @@ class ThetaEquation:
                                axis=-1)], axis=-2)
         return Ma, cp, J
 
-    def factor(self, theta, Ma, cos_psi, s):
+    def factor(self, theta: ArrayLike, Ma: ArrayLike, cos_psi: ArrayLike,
+               s: int) -> tuple[np.ndarray, ...]:
         """``(f_s, df_s/dtheta, Ma^2 W, cos phi, sin phi)`` as in ``Chart.theta_factor``."""
         K, dK = self.K(theta, True)
         W, dW = self.W(theta, True)
@@ -346,7 +377,24 @@ def parametric_functions() -> dict:
     """The chart's CasADi Functions with the swimmer's numbers as a last input ``p``
     (:func:`chart_parameters`): built once per process on first use (module state, never
     pickled), shared by every :class:`ParametricChart`. Same names, inputs and outputs as the
-    attributes of :class:`Chart`, plus ``p``."""
+    attributes of :class:`Chart`, plus ``p``.
+
+    Returns
+    -------
+    dict of str to casadi.Function
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> from symswim.chart import chart_parameters
+    >>> fns = parametric_functions()
+    >>> sorted(fns)
+    ['chart', 'fold', 'residual', 'stability', 'theta_factor', 'theta_parts', 'theta_poly',
+    'velocity']
+    >>> Ma, cp, e3, B = fns["chart"](1.0, 0.5, chart_parameters(load_swimmer("A")))
+    >>> round(float(Ma), 6), round(float(cp), 6)
+    (0.012457, 0.113115)
+    """
     fam = _FAMILY.get("functions")
     if fam is None:
         with _FAMILY_LOCK:

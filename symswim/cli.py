@@ -13,6 +13,7 @@ import os
 import pkgutil
 import sys
 import warnings
+from collections.abc import Sequence
 
 from . import commands
 from .errors import SymswimError
@@ -52,13 +53,32 @@ def _command_modules(names=None):
             for n in (_command_names() if names is None else names)]
 
 
-def build_parser(argv=None) -> argparse.ArgumentParser:
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     """The parser of every command (every module of :mod:`symswim.commands` registers its
     own). With ``argv`` whose first word is a command registered by the module of the same
     name (``regimes``, ``sweep``, ...), only that module is imported and registered: the
     start-up of that command pays for no other. Its parsing, help and errors are the same;
     anything else (no command, an option first, a command of another module) gets the full
-    parser."""
+    parser.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The command line (without the program name), used only to pick the modules.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+
+    Examples
+    --------
+    >>> p = build_parser(["group", "optimise", "A_pair"])   # registers the group commands only
+    >>> args = p.parse_args(["group", "optimise", "A_pair", "--signs=+,-"])
+    >>> p.prog, args.command
+    ('symswim', 'group')
+    >>> build_parser().parse_args(["--version"]).version
+    True
+    """
     word = argv[0] if argv else None
     if word is not None and not word.startswith("-") and word in _command_names():
         parser, sub = _new_parser()
@@ -136,8 +156,35 @@ def _run(args):
     return code
 
 
-def main(argv=None) -> int:
-    """Entry point of the ``symswim`` console script; returns the exit code."""
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``symswim`` console script; returns the exit code.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        0 on success, 2 on bad input (one line on stderr), 1 on an internal error, 130 when
+        interrupted.
+
+    Examples
+    --------
+    >>> import contextlib, io
+    >>> err = io.StringIO()
+    >>> with contextlib.redirect_stderr(err):
+    ...     code = main(["group", "optimise", "nope.toml", "--signs=+,-"])
+    ...
+    >>> code, err.getvalue().splitlines()[0][:60]
+    (2, "symswim: error: no group file 'nope.toml' and no shipped gro")
+    >>> with contextlib.redirect_stdout(io.StringIO()) as out:
+    ...     code = main(["--version"])
+    ...
+    >>> code, out.getvalue().count(".") >= 1
+    (0, True)
+    """
     parser = build_parser(sys.argv[1:] if argv is None else list(argv))
     try:
         args = parser.parse_args(argv)
