@@ -1893,8 +1893,8 @@ def steer_problem(group: Group, targets: ArrayLike, *, q0: ArrayLike | None = No
     Raises
     ------
     symswim.errors.InputError
-        Wrong number of targets, ``tol <= 0``, a bad start driving or bounds, or no stable
-        start equilibrium.
+        Wrong number of targets, ``tol <= 0``, every target already within ``tol``, a bad
+        start driving or bounds, or no stable start equilibrium.
 
     Examples
     --------
@@ -1906,6 +1906,10 @@ def steer_problem(group: Group, targets: ArrayLike, *, q0: ArrayLike | None = No
     Traceback (most recent call last):
         ...
     symswim.errors.InputError: --tol must be > 0, got 0.0
+    >>> steer_problem(g, [0.1, -0.1])
+    Traceback (most recent call last):
+        ...
+    symswim.errors.InputError: every target is within --tol of its start: nothing to steer
     >>> steer_problem(g, [5.0, -5.0], Ma_bounds=(0.03, 0.01))
     Traceback (most recent call last):
         ...
@@ -1923,6 +1927,8 @@ def steer_problem(group: Group, targets: ArrayLike, *, q0: ArrayLike | None = No
     q0 = start_states(group, Ma=start[0], cos_psi=start[1]) if q0 is None else np.asarray(
         q0, dtype=float).reshape(n, 4)
     z0 = np.zeros(n) if z0 is None else np.asarray(z0, dtype=float).reshape(n)
+    if np.all(np.abs(X - z0) <= tol):
+        raise InputError("every target is within --tol of its start: nothing to steer")
     lo, hi = (0.0, float(group.sigma1_ref().max())) if Ma_bounds is None else map(float,
                                                                                 Ma_bounds)
     clo, chi = map(float, cos_psi_bounds)

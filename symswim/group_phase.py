@@ -304,11 +304,14 @@ def pulsed_baseline(group: Group, prob: SteerProblem, *,
     Examples
     --------
     It takes seconds (a selective driving on an 81 x 81 grid, the pulse search, a
-    time allocation); the check of the targets is cheap:
+    time allocation); the check of the targets is cheap (:func:`symswim.group.steer_problem`
+    refuses such targets already; here a problem edited by hand):
 
+    >>> import dataclasses
     >>> from symswim.group import load_group, steer_problem
     >>> g = load_group("A_pair")
-    >>> pulsed_baseline(g, steer_problem(g, [0.1, -0.1]))
+    >>> prob = dataclasses.replace(steer_problem(g, [5.0, -5.0]), X=np.array([0.1, -0.1]))
+    >>> pulsed_baseline(g, prob)
     Traceback (most recent call last):
         ...
     symswim.errors.InputError: every target is within tol of its start: nothing to steer

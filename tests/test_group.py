@@ -282,6 +282,7 @@ BAD_CLI = [
     ["group", "optimise", "A_pair", "--signs=+,-", "--field=2mT"],
     ["group", "steer", "A_pair", "--targets=1"],
     ["group", "steer", "A_pair", "--targets=1,nan"],
+    ["group", "steer", "A_pair", "--targets=0.1,-0.1"],  # already within --tol: nothing to do
     ["group", "steer", "A_pair", "--targets=1,-1", "--tol=0"],
     ["group", "steer", "A_pair", "--targets=1,-1", "--start-Ma=-1"],
     ["group", "steer", "A_pair", "--targets=1,-1", "--start-cos-psi=1"],
