@@ -398,6 +398,17 @@ def _deterministic(swimmer, q, control, t_end, t_eval):
     return r.t, r.q[0], r.q_final[0]
 
 
+#: A piece within this of the hold driving (relative in Ma, absolute in cos psi) holds: a
+#: re-plan from the target's basin returns the hold up to Ipopt's tolerance (seen: 3e-8 off
+#: with a 200 t_c sample, which had counted as steering until t = 800 for a T = 35 design).
+HOLD_TOL = 1e-4
+
+
+def _is_hold(Ma: float, cos_psi: float, ends) -> bool:
+    return (abs(Ma - ends.Ma) <= HOLD_TOL * abs(ends.Ma)
+            and abs(cos_psi - ends.cos_psi) <= HOLD_TOL)
+
+
 def closed_loop(mpc: ShrinkingHorizonMPC, swimmer: Swimmer, *, noise: float = 0.0,
                 delay: float = 0.0, seed: int | np.random.SeedSequence | None = None,
                 max_time: float | None = None, hold: float | None = None,
@@ -485,7 +496,7 @@ def closed_loop(mpc: ShrinkingHorizonMPC, swimmer: Swimmer, *, noise: float = 0.
             meas[round(float(tj), 9)] = rq[int(np.argmin(np.abs(rt - (tj - t))))]
         for a, b, M, C in zip(part.t[:-1], part.t[1:], part.Ma, part.cos_psi):
             applied.append((t + a, t + b, float(M), float(C)))
-            if abs(M - e_nom.Ma) > 1e-12 or abs(C - e_nom.cos_psi) > 1e-12:
+            if not _is_hold(M, C, e_nom):
                 T_steer = t + b
         q = q_end
     if getattr(simulate, "hold", None) is not None:

@@ -67,6 +67,23 @@ def test_closed_loop_lands_on_perturbed_swimmers(A, design):
     assert r.solve_time_mean > 0 and np.isfinite(r.solve_time_max)
 
 
+def test_nominal_closed_loop_with_a_long_sample_steers_for_the_design_time(A):
+    """On the nominal model with a sample longer than the design, the first plan is the
+    design (re-solved) and every later re-plan (from the target's basin, before the
+    orientation enters the certified release region) returns the hold driving up to
+    Ipopt's tolerance: the steering time is the plan's T (reference: the open-loop design).
+    Before HOLD_TOL those re-plans, 3e-8 off the hold, counted as steering: T = 800 here."""
+    design = tr.design_transition(A, Ma=0.015, cos_psi=0.01, N=10)   # T = 35.09, 0.5 s
+    mpc = fb.ShrinkingHorizonMPC(design, sample=200.0, symbolic=None)
+    trial = fb.closed_loop(mpc, A)
+    assert trial.success, trial.message
+    assert trial.steps >= 3  # it did re-plan after the design
+    assert trial.T == pytest.approx(trial.T_plans[0], rel=1e-12)
+    assert trial.T == pytest.approx(design.T, rel=1e-3)
+    late = trial.applied[trial.applied[:, 0] >= 200.0]
+    assert late.size and np.all(np.abs(late[:, 2] - design.endpoints.Ma) < 1e-6)
+
+
 @pytest.mark.slow
 def test_closed_loop_can_fail(A, design):
     # a sample interval longer than the whole manoeuvre on a grossly wrong model (30 %, 40
