@@ -36,12 +36,13 @@ solved again from the pulsed baseline, up to ``refinements`` times, attempt ``k`
 ``closeness / 1.5**k`` and the steady legs' drivings held within ``holds[k]`` of the
 baseline's (relative in ``Ma``, absolute in ``cos psi``; ``None`` free, ``0`` fixed: then
 only the transients and the durations are optimised, on equilibria the baseline's simulation
-has visited), see :func:`_attempts`. The shortest verified attempt is returned (else the
-last). ``fold_fraction``: every steady equilibrium keeps the fold determinant
-``det d(Ma, cos psi)/d(theta, phi)`` (zero where its branch folds away) at least this
-fraction of its value in the initial guess, with the same sign: the OCP cannot push a
-bistable swimmer's branch to the edge of its basin. It did not suffice alone
-(``docs/group.md``), hence the held attempts.
+has visited); a held attempt also fixes the branch pulse (:func:`_hold_bounds`: a free pulse
+let the collocated transient ride the edge of a basin), see :func:`_attempts`. The
+shortest verified attempt is returned (else the last). ``fold_fraction``: every steady
+equilibrium keeps the fold determinant ``det d(Ma, cos psi)/d(theta, phi)`` (zero where its
+branch folds away) at least this fraction of its value in the initial guess, with the
+same sign: the OCP cannot push a bistable swimmer's branch to the edge of its basin. It did
+not suffice alone (``docs/group.md``), hence the held attempts.
 """
 
 from __future__ import annotations
@@ -459,10 +460,10 @@ def _steady_constraints(group, i, th, ph, Ma, cp, q_end, margin, closeness):
 def _leg_controls(w, lay, k, u):
     """Leg ``k``'s per-element control copies ``P (3, n_e)`` and their equations: the first
     equals ``u = (Ma, cos psi, tau/n_e)``, each the one before (a chain). As in
-    :func:`symswim.group._collocation_nlp` this keeps the KKT matrix banded: every element
-    coupled directly to its leg's controls made MUMPS fill in (5e7 doubles for the three
-    swimmers) and report the matrix singular at every regularisation, so Ipopt stopped at
-    its first iteration."""
+    :func:`symswim.group._collocation_nlp` this keeps the KKT matrix banded (with every
+    element coupled directly to its leg's controls MUMPS needed up to 5e7 doubles for the
+    three swimmers' factor). It did not by itself cure MUMPS's "singular" reports on that
+    problem; ``fixed_variable_treatment = relax_bounds`` did (:func:`steer_phases`)."""
     import casadi as ca
 
     ne, o = lay.n_e[k], lay.control_index(k)
