@@ -15,7 +15,7 @@ from ._common import (
     print_json,
     resolve_mason,
 )
-from ._gravity import add_loads, loads_given, loads_keys, regimes_with_loads
+from ._gravity import add_loads, loads_keys, regimes_with_loads
 
 __all__ = ["register"]
 
@@ -88,8 +88,7 @@ def _regimes(args):
     chart = Chart(sw)
     ext = equilibrium_range(chart)
     Ma_lo, Ma_hi = args.Ma_range or (0.0, 1.05 * ext.Ma_max)
-    given = loads_given(args)  # without load options the load model is not even imported
-    loaded = regimes_with_loads(args, sw) if given else None
+    loaded = regimes_with_loads(args, sw)
     if loaded is not None:
         return loaded
     if args.cos_psi_range is None:
@@ -117,7 +116,7 @@ def _regimes(args):
         "regimes": diagram.regimes,
         "folds": None if bounds is None else len(bounds.folds),
         "hopf_curves": None if bounds is None else len(bounds.hopfs),
-    } | (loads_keys(args, sw) if given else {})
+    } | loads_keys(args, sw)
     if args.json:
         print_json(summary)
         return
