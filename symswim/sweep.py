@@ -1669,8 +1669,12 @@ def pending(spec: SweepSpec, out) -> list[dict]:
     ...     len(pending(spec, d))
     3
     """
+    return _not_stored(expand(spec), out)
+
+
+def _not_stored(designs: list[dict], out) -> list[dict]:
     have = done_ids(out)
-    return [d for d in expand(spec) if d["design_id"] not in have]
+    return [d for d in designs if d["design_id"] not in have]
 
 
 def run_sweep(spec: SweepSpec, out, *, workers: int | None = None, scheduler: str | None = None,
@@ -1724,8 +1728,7 @@ def run_sweep(spec: SweepSpec, out, *, workers: int | None = None, scheduler: st
     _prepare_out(out)
     t0 = time.perf_counter()
     designs = expand(spec)
-    have = done_ids(out)
-    todo = [d for d in designs if d["design_id"] not in have]
+    todo = _not_stored(designs, out)
     chunks = _chunks(todo, spec.chunk_size)
     bar = scaled(progress, max(len(todo), 1))
     tally = {"computed": 0, "failed": 0, "lost": 0, "seconds": 0.0}
