@@ -710,6 +710,14 @@ def _leg_defects(group, w, lay, prob):
     return out
 
 
+def _defect_note(defects) -> str:
+    """`` (largest transient defect D, leg k, swimmer i)`` for a message, ``''`` without."""
+    if defects is None or defects.size == 0:
+        return ""
+    k, i = np.unravel_index(int(np.argmax(defects)), defects.shape)
+    return f" (largest transient defect {defects[k, i]:.3g}, leg {k + 1}, swimmer {i + 1})"
+
+
 def _hold_bounds(lbw, ubw, w0, lay, hold):
     """Keep each steady leg's driving within ``hold`` of the initial guess (relative in
     ``Ma``, absolute in ``cos psi``; ``0`` fixes it) and fix every transient leg's (a
@@ -766,7 +774,9 @@ def _solve_phases(group, prob, pb, *, margin, closeness, transient, element_rate
     wopt = np.asarray(sol["x"]).reshape(-1)
     t, Ma, cp = _phase_decode(wopt, lay, prob)
     verified, xf = _verify(group, prob, t, Ma, cp)
-    defects = _leg_defects(group, wopt, lay, prob)
+    # a failed verification is diagnosed: how far each collocated transient is from a
+    # simulation of it (a large defect: the OCP rode the edge of a basin, docs/group.md)
+    defects = None if verified else _leg_defects(group, wopt, lay, prob)
     return dict(t=t, Ma=Ma, cos_psi=cp, verified=verified, x_final=xf,
                 x_ocp=prob.X + np.asarray(sol["g"]).reshape(-1)[term],
                 status=str(st.get("return_status")), iterations=int(st.get("iter_count", -1)),
@@ -878,7 +888,7 @@ def steer_phases(group: Group, targets: ArrayLike, *, q0: ArrayLike | None = Non
            f"steady drivings {held}, attempt "
            f"{next(k for k, x in enumerate(tries) if x is a) + 1} of {len(tries)}), "
            f"Ipopt: {a['status']}; verified: "
-           f"{a['verified']}; T = {T:.6g} vs baseline {best.T:.6g} "
+           f"{a['verified']}{_defect_note(a['defects'])}; T = {T:.6g} vs baseline {best.T:.6g} "
            f"({getattr(best, 'kind', 'pulsed_selective')})")
     return SteerResult(success=bool(a["status"] in _IPOPT_OK and a["verified"]), message=msg,
                        T=T, t=a["t"], Ma=a["Ma"], cos_psi=a["cos_psi"], verified=a["verified"],

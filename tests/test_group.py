@@ -497,3 +497,11 @@ def test_phase_formulation_three_swimmers():
     assert np.all(np.abs(r.x_final - np.array([1.0, -2.0, 0.0])) <= r.tol)
     assert r.T <= 0.95 * r.baselines["selective"].T
     np.testing.assert_allclose(r.x_ocp, r.x_final, atol=0.02)  # collocation = simulation
+
+
+def test_defect_note_names_the_worst_transient():
+    from symswim.group_phase import _defect_note
+
+    assert _defect_note(None) == ""
+    d = np.array([[0.0, 1e-5], [0.1, 2.3], [0.0, 3e-4]])
+    assert _defect_note(d) == " (largest transient defect 2.3, leg 2, swimmer 2)"
