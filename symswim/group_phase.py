@@ -800,6 +800,16 @@ def _attempts(margin, closeness, refinements, holds):
     return out
 
 
+def _check_attempts(refinements, holds) -> None:
+    """One-line :class:`InputError` unless ``refinements`` is an integer >= 0 and every
+    hold is ``None`` or a finite number >= 0 (a negative one would give crossed bounds)."""
+    if isinstance(refinements, bool) or not isinstance(refinements, int) or refinements < 0:
+        raise InputError(f"refinements must be an integer >= 0, got {refinements!r}")
+    for h in holds:
+        if h is not None and not (isinstance(h, (int, float)) and math.isfinite(h) and h >= 0):
+            raise InputError(f"every hold must be None or a finite number >= 0, got {h!r}")
+
+
 def steer_phases(group: Group, targets: ArrayLike, *, q0: ArrayLike | None = None,
                  z0: ArrayLike | None = None, start: Bounds | None = None, tol: float = 0.5,
                  Ma_bounds: Bounds | None = None, cos_psi_bounds: Bounds = (-1.0, 1.0),
@@ -848,6 +858,7 @@ def steer_phases(group: Group, targets: ArrayLike, *, q0: ArrayLike | None = Non
     """
     from .group import _ipopt_options
 
+    _check_attempts(refinements, holds)
     cb = (max(float(cos_psi_bounds[0]), -cos_psi_cap), min(float(cos_psi_bounds[1]), cos_psi_cap))
     prob = steer_problem(group, targets, q0=q0, z0=z0, start=start, tol=tol,
                          Ma_bounds=Ma_bounds, cos_psi_bounds=cb)

@@ -407,6 +407,7 @@ def _api_cases():
         noise,
         optimise,
         periodic,
+        progress,
         protocol,
         regimes,
         rig,
@@ -416,7 +417,8 @@ def _api_cases():
     )
     from symswim import identify as idf
     from symswim.chart import Chart
-    from symswim.group import load_group
+    from symswim.group import load_group, steer_problem
+    from symswim.group_phase import steer_phases
     from symswim.hydro import resistance
     from symswim.invariants import invariants
     from symswim.swimmer import Physical, Swimmer
@@ -491,6 +493,15 @@ def _api_cases():
         ("transition to sideways", lambda: endpoints(A, Ma=0.015, cos_psi=0.01, to="sideways"),
          "'faster' or 'slower'"),
         ("missing group", lambda: load_group("/nonexistent.toml"), "no group file"),
+        ("steer: nothing to steer", lambda: steer_problem(load_group("A_pair"), [0.1, -0.1]),
+         "nothing to steer"),
+        ("steer phases: negative hold", lambda: steer_phases(load_group("A_pair"), [2, -2],
+                                                             holds=(None, -0.1)),
+         "every hold must be"),
+        ("steer phases: refinements < 0", lambda: steer_phases(load_group("A_pair"), [2, -2],
+                                                               refinements=-1),
+         "refinements must be"),
+        ("progress given as a bool", lambda: progress.scaled(True, 3), "not a bool"),
         ("broken TOML", lambda: tomlio.loads("x = ["), "not valid TOML"),
     ]
 
