@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import struct
 
+import badinput
 import numpy as np
 import pytest
 
@@ -60,6 +61,9 @@ def files(tmp_path_factory):
     (d / "group_missing.toml").write_text('[[swimmer]]\nfile = "nonexistent"\n')
     (d / "group_one.toml").write_text('[[swimmer]]\nfile = "A"\n')
     (d / "nofamily.toml").write_text('name = "x"\n')
+    for area in badinput.areas():
+        if hasattr(area, "make_files"):
+            area.make_files(d)
     return d
 
 
@@ -329,20 +333,11 @@ CASES = [
     (["hydro", "spheroid", "--aspect=-2"], "the aspect ratio must be a positive finite"),
     (["hydro", "spheroid", "--aspect=2", "--strain", "--wall-height=3", "--panels=64"],
      "unbounded fluid only"),
-    # navigate (issue 27; a target or start inside an obstacle or outside the box, and an
-    # unreachable target, need an obstacles file: tests/test_navigation_planner.py)
-    (["navigate", "A", "--to=1,0,0", "--tol=0"], "--tol must be positive"),
-    (["navigate", "A", "--to=1,0,0", "--tol=-1"], "--tol must be positive"),
-    (["navigate", "A", "--to=1,0,0", "--turn-rate-max=0"], "--turn-rate-max must be positive"),
-    (["navigate", "A", "--to=1,0,0", "--obstacles={d}/broken.toml"], "not valid TOML"),
-    (["navigate", "A", "--to=1,0,0", "--obstacles={d}/group_one.toml"],
-     "unknown key 'swimmer'"),
-    (["navigate", "A", "--to=1,0,0", "--obstacles={d}/nonexistent.toml"],
-     "cannot read obstacles file"),
-    (["navigate", "A", "--to=1um,0,0"], "unit strings need the swimmer's [physical]"),
-    (["navigate", "A", "--to=1,0"], "--to must be X,Y,Z"),
-    (["navigate", "A", "--to=1,0,0", "--protocol=out.csv"], "no [physical] table"),
 ]
+
+
+# the rows of this file, then those of every area module of tests/badinput/
+CASES = CASES + [row for area in badinput.areas() for row in area.CASES]
 
 
 @pytest.mark.parametrize("argv, fragment", CASES, ids=[" ".join(c[0][:3]) + f" #{i}"
