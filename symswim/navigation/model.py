@@ -22,14 +22,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import NamedTuple
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from ..environment import BodyRates, Environment
 from ..errors import InputError
-from ..linalg import hat, quat_to_rot
-from ..loads import Loads, gravity_matrices
+from ..linalg import quat_to_rot
+from ..loads import Loads
 from ..swimmer import Swimmer
 from ..symbolic import rot_to_quat
 from .field import MovingAxisField
@@ -71,13 +71,6 @@ def field_orientation(p, field: MovingAxisField, t: float) -> np.ndarray:
     return _positive(rot_to_quat(quat_to_rot(p).T @ G))
 
 
-class BodyRates(NamedTuple):
-    """Body-frame angular velocity ``omega`` and velocity ``v``."""
-
-    omega: np.ndarray
-    v: np.ndarray
-
-
 def _positive(q):
     q = np.asarray(q, dtype=float)
     q = q / np.linalg.norm(q)
@@ -85,13 +78,18 @@ def _positive(q):
 
 
 class MovingAxisModel:
-    """The lab-frame right-hand side for one swimmer (and its loads).
+    """The lab-frame right-hand side for one swimmer in its environment.
+
+    The body rates come from :class:`symswim.environment.Environment`, the one place where the
+    field, gravity, a flow and a wall act on the body.
 
     Parameters
     ----------
     swimmer : Swimmer
     loads : symswim.loads.Loads, optional
         Gravity and buoyancy (default none).
+    flow, wall : optional
+        An ambient flow and a wall (see :mod:`symswim.environment`).
 
     Examples
     --------
@@ -103,37 +101,23 @@ class MovingAxisModel:
     [-0.000553, 1e-06, 0.000622, -0.001507, 0.00021, 0.011829, -0.0]
     """
 
-    def __init__(self, swimmer: Swimmer, *, loads: Loads | None = None):
-        if not isinstance(swimmer, Swimmer):
-            raise InputError(f"expected a Swimmer, got {type(swimmer).__name__}")
-        if loads is not None and not isinstance(loads, Loads):
-            raise InputError(f"loads must be a symswim.loads.Loads, got {type(loads).__name__}")
-        self.swimmer = swimmer
-        self.loads = loads if loads is not None and loads.active else None
-        self.P = np.array(swimmer.P, dtype=float)
-        self.C = np.array(swimmer.M12 @ hat(swimmer.magnetisation), dtype=float)
-        if self.loads is None:
-            self.K = self.H = None
-            self.up = np.zeros(3)
-        else:
-            self.K, self.H = gravity_matrices(swimmer, self.loads)
-            self.up = np.asarray(self.loads.up, dtype=float)
+    def __init__(self, swimmer: Swimmer, *, loads: Loads | None = None, flow=None, wall=None):
+        self.environment = Environment(swimmer, loads=loads, flow=flow, wall=wall)
+        env = self.environment
+        self.swimmer, self.loads = env.swimmer, env.loads
+        self.P, self.C, self.K, self.H, self.up = env.P, env.C, env.K, env.H, env.up
 
-    def body_rates(self, R: np.ndarray, B_lab: np.ndarray) -> BodyRates:
-        """``(omega, v)`` in the body frame for the body-to-lab rotation ``R`` and the lab
-        field ``B_lab``."""
-        Bb = R.T @ B_lab
-        omega, v = self.P @ Bb, self.C @ Bb
-        if self.loads is not None:
-            g = R.T @ self.up
-            omega, v = omega + self.K @ g, v + self.H @ g
-        return BodyRates(omega, v)
+    def body_rates(self, R: np.ndarray, B_lab: np.ndarray, *, x: np.ndarray | None = None,
+                   t: float = 0.0) -> BodyRates:
+        """``(omega, v)`` in the body frame for the body-to-lab rotation ``R``, the lab field
+        ``B_lab`` and (with a wall or a non-uniform flow) the position ``x`` at time ``t``."""
+        return self.environment.body_rates(R, B_lab, x=x, t=t)
 
     def rhs(self, t: float, y: np.ndarray, field: MovingAxisField) -> np.ndarray:
         """``dy/dt`` for ``y = (x[3], p[4])``."""
         p = y[3:7]
         R = quat_to_rot(p)
-        omega, v = self.body_rates(R, field.lab(t))
+        omega, v = self.body_rates(R, field.lab(t), x=y[:3], t=t)
         pv, ps = p[:3], p[3]
         dp = 0.5 * np.concatenate([ps * omega + np.cross(pv, omega), [-(pv @ omega)]])
         return np.concatenate([R @ v, dp])
@@ -193,7 +177,8 @@ class MovingAxisRun:
 
 def simulate_moving_axis(swimmer, field: MovingAxisField, *, t_end: float, q0=None, x0=None,
                          n_out: int = 201, t_eval=None, loads: Loads | None = None,
-                         rtol: float = 1e-10, atol: float = 1e-12) -> MovingAxisRun:
+                         flow=None, wall=None, rtol: float = 1e-10,
+                         atol: float = 1e-12) -> MovingAxisRun:
     """Integrate the lab-frame model from ``(x0, q0)`` to ``t_end`` (scipy's DOP853, restarted
     at every breakpoint of the field).
 
@@ -213,14 +198,21 @@ def simulate_moving_axis(swimmer, field: MovingAxisField, *, t_end: float, q0=No
         Output times in ``[0, t_end]`` (``0`` and ``t_end`` are added).
     loads : Loads, optional
         With a :class:`Swimmer` (a model carries its own).
+    flow, wall : optional
+        An ambient flow and a wall (:mod:`symswim.environment`), with a :class:`Swimmer`.
     rtol, atol : float
 
     Returns
     -------
     MovingAxisRun
     """
-    model = swimmer if isinstance(swimmer, MovingAxisModel) else \
-        MovingAxisModel(swimmer, loads=loads)
+    if isinstance(swimmer, MovingAxisModel):
+        if loads is not None or flow is not None or wall is not None:
+            raise InputError("pass loads, flow and wall to MovingAxisModel(...) or to this "
+                             "function, not both")
+        model = swimmer
+    else:
+        model = MovingAxisModel(swimmer, loads=loads, flow=flow, wall=wall)
     if not isinstance(field, MovingAxisField):
         raise InputError(f"field must be a MovingAxisField, got {type(field).__name__}")
     t_end = float(t_end)
@@ -228,6 +220,8 @@ def simulate_moving_axis(swimmer, field: MovingAxisField, *, t_end: float, q0=No
         raise InputError(f"t_end must be finite and > 0, got {t_end}")
     ts = _output_times(t_end, n_out, t_eval)
     y0 = _start_state(q0, x0)
+    if model.environment.wall is not None:
+        model.environment.wall.check_pose(y0[:3], quat_to_rot(y0[3:7]))
     bp = field.breakpoints
     bp = np.union1d(bp[(bp > 0) & (bp < t_end)], [0.0, t_end])
     y, out, nfev = y0, [y0], 0
