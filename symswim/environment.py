@@ -44,7 +44,12 @@ A **flow** is any object with
 * ``body_rates(x, R, t) -> (v_b, omega_b)``: the force- and torque-free velocity of the
   reference point and the angular velocity the flow gives the body at that pose and time, in
   body components (it knows the swimmer's strain couplings, if it needs them);
-* ``needs_position``: ``True`` when the response depends on ``x`` (every flow but a uniform one).
+* ``needs_position``: ``True`` when the response depends on ``x`` (every flow but a uniform one);
+* ``lab_velocity(x)``: the flow's velocity at the lab point ``x``, for a numpy vector or a CasADi
+  column (the planner's reduced model adds it to the swimmer's own velocity);
+* optionally ``bind(swimmer)``: the flow acting on that swimmer (reading its strain couplings,
+  checking its size against a channel); :class:`Environment` calls it, so a flow of
+  :mod:`symswim.fluid.flows` can be given unbound (``flow=parse_flow("shear:0.01")``).
 
 Both are added by :class:`Environment`; a wall and a flow together use the wall's mobility for
 the wrench and the flow's free-space response (the flow's couplings near a wall are not modelled;
@@ -104,7 +109,7 @@ class Environment:
             raise InputError(f"loads must be a symswim.loads.Loads, got {type(loads).__name__}")
         self.swimmer = swimmer
         self.loads = loads if loads is not None and loads.active else None
-        self.flow = flow
+        self.flow = self._bind_flow(flow, swimmer)
         self.wall = wall
         m = np.asarray(swimmer.magnetisation, dtype=float)
         self.P = np.array(swimmer.P, dtype=float)
@@ -119,6 +124,17 @@ class Environment:
             self.up = np.asarray(self.loads.up, dtype=float)
             self._cf = float(self.loads.force_coefficient)
             self._hat_a = hat(self.loads.gamma * np.asarray(self.loads.arm, dtype=float))
+
+    @staticmethod
+    def _bind_flow(flow, swimmer):
+        """The flow bound to the swimmer (``flow.bind``, when it has one), checked."""
+        if flow is None:
+            return None
+        if hasattr(flow, "bind"):
+            flow = flow.bind(swimmer)
+        if not callable(getattr(flow, "body_rates", None)):
+            raise InputError(f"a flow needs body_rates(x, R, t), got {type(flow).__name__}")
+        return flow
 
     @property
     def free(self) -> bool:

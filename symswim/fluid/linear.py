@@ -6,7 +6,8 @@ A linear flow ``u(x) = U + Omega x (x - x0) + E (x - x0)`` (``Omega`` half the v
 ``H`` are its strain couplings (:class:`symswim.hydro.StrainCouplings`, computed by
 ``resistance(..., strain=True)`` and carried in the swimmer file's ``[strain]`` table).
 Without a field that is all the body does: :func:`flow_orbit` integrates its orientation and
-its drift relative to the flow (``docs/flows.md``).
+its drift relative to the flow (``docs/flows.md``). The flow objects and :func:`parse_flow`
+live in :mod:`symswim.fluid.flows` (imported here, as before).
 """
 
 from __future__ import annotations
@@ -27,143 +28,11 @@ from ..hydro import STRAIN_BASIS, StrainCouplings
 from ..linalg import hat
 from ..swimmer import swimmer_names
 from ..tomlio import loads
+from .flows import FLOW_KINDS, STRAIN_HOW, LinearFlow, parse_flow, simple_shear
 from .jeffery import bretherton_from_couplings, bretherton_from_period
 
 __all__ = ["FLOW_KINDS", "LinearFlow", "Orbit", "flow_orbit", "parse_flow", "read_strain",
            "simple_shear", "strain_from_table", "strain_table"]
-
-#: The flow kinds :func:`parse_flow` knows
-FLOW_KINDS = ("uniform", "rotation", "shear")
-#: Where the strain couplings come from, for error messages
-_HOW = "symswim hydro ... --strain --out FILE.toml"
-
-
-@dataclasses.dataclass(frozen=True, eq=False)
-class LinearFlow:
-    """``u(x) = U + Omega x x + E x`` (lab frame, about the origin).
-
-    Attributes
-    ----------
-    U : ndarray (3,)
-    Omega : ndarray (3,)
-        The fluid's angular velocity (half the vorticity).
-    E : ndarray (3, 3)
-        The strain rate (symmetric, trace-free).
-    spec : str
-        How it was given (``"shear:2"``), for the JSON output.
-
-    Examples
-    --------
-    >>> f = simple_shear(2.0)
-    >>> f.velocity([0.0, 1.0, 0.0]).tolist()
-    [2.0, 0.0, 0.0]
-    """
-
-    U: np.ndarray
-    Omega: np.ndarray
-    E: np.ndarray
-    spec: str = ""
-
-    def velocity(self, x: ArrayLike) -> np.ndarray:
-        """``u(x)`` (3,)."""
-        x = np.asarray(x, float)
-        return self.U + np.cross(self.Omega, x) + self.E @ x
-
-    def as_dict(self) -> dict[str, Any]:
-        """JSON-ready."""
-        return {"flow": self.spec, "U": self.U.tolist(), "Omega": self.Omega.tolist(),
-                "E": self.E.tolist()}
-
-
-def _rate(value: Any, what: str) -> float:
-    try:
-        g = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{what} must be a number, got {value!r}") from None
-    if not (math.isfinite(g) and g >= 0):
-        raise InputError(f"{what} must be a non-negative finite number, got {value!r}")
-    return g
-
-
-def simple_shear(rate: float, *, flow: ArrayLike = (1.0, 0.0, 0.0),
-                 gradient: ArrayLike = (0.0, 1.0, 0.0)) -> LinearFlow:
-    """Simple shear ``u = rate (g . x) f`` (flow direction ``f``, gradient direction ``g``).
-
-    Parameters
-    ----------
-    rate : float
-        The shear rate (non-negative, finite).
-    flow, gradient : array_like (3,)
-        Orthogonal directions (normalised here).
-
-    Returns
-    -------
-    LinearFlow
-        ``Omega = -rate/2 f x g`` (the vorticity points along ``-f x g``), ``E = rate (f g^T +
-        g f^T) / 2``.
-
-    Examples
-    --------
-    >>> f = simple_shear(1.0)
-    >>> f.Omega.tolist(), float(f.E[0, 1])
-    ([0.0, 0.0, -0.5], 0.5)
-    """
-    g = _rate(rate, "the shear rate")
-    f, n = (np.asarray(v, float) for v in (flow, gradient))
-    if f.shape != (3,) or n.shape != (3,) or not np.all(np.isfinite(np.r_[f, n])):
-        raise InputError("the flow and gradient directions must be 3 finite numbers each")
-    f, n = f / np.linalg.norm(f), n / np.linalg.norm(n)
-    if abs(f @ n) > 1e-9:
-        raise InputError("the flow and gradient directions must be orthogonal")
-    return LinearFlow(U=np.zeros(3), Omega=-0.5 * g * np.cross(f, n) + 0.0,  # no -0.0
-                      E=0.5 * g * (np.outer(f, n) + np.outer(n, f)), spec=f"shear:{g:g}")
-
-
-def parse_flow(spec: str) -> LinearFlow:
-    """The flow of a ``--flow`` option: ``uniform:UX,UY,UZ``, ``rotation:RATE`` (rigid rotation
-    about z at RATE, positive counter-clockwise) or ``shear:RATE`` (``u = RATE y e_x``).
-
-    Parameters
-    ----------
-    spec : str
-        ``KIND:VALUES``.
-
-    Returns
-    -------
-    LinearFlow
-
-    Raises
-    ------
-    InputError
-        An unknown kind, a negative or non-finite rate.
-
-    Examples
-    --------
-    >>> parse_flow("rotation:0.5").Omega.tolist()
-    [0.0, 0.0, 0.5]
-    >>> parse_flow("vortex:1")
-    Traceback (most recent call last):
-    ...
-    symswim.errors.InputError: unknown flow kind 'vortex' (known: uniform, rotation, shear)
-    """
-    kind, _, values = str(spec).partition(":")
-    kind = kind.strip()
-    if kind not in FLOW_KINDS:
-        raise InputError(f"unknown flow kind {kind!r} (known: {', '.join(FLOW_KINDS)})")
-    if kind == "shear":
-        return dataclasses.replace(simple_shear(_rate(values, "the shear rate")), spec=spec)
-    if kind == "rotation":
-        rate = _rate(values, "the rotation rate")
-        return LinearFlow(U=np.zeros(3), Omega=np.array([0.0, 0.0, rate]), E=np.zeros((3, 3)),
-                          spec=spec)
-    try:
-        U = np.array([float(v) for v in values.split(",")])
-    except ValueError:
-        raise InputError(f"uniform flow: give UX,UY,UZ, got {values!r}") from None
-    if U.shape != (3,) or not np.all(np.isfinite(U)):
-        raise InputError(f"uniform flow: give 3 finite numbers UX,UY,UZ, got {values!r}")
-    return LinearFlow(U=U, Omega=np.zeros(3), E=np.zeros((3, 3)), spec=spec)
-
 
 # -- the [strain] table of the swimmer file -------------------------------------------------------
 def strain_table(couplings: StrainCouplings) -> dict[str, Any]:
@@ -265,14 +134,14 @@ def read_strain(spec: str | Path) -> StrainCouplings:
     path = Path(spec)
     if not path.is_file() and str(spec) in swimmer_names():
         raise InputError(f"{spec}: no strain couplings (no [strain] table); make them with "
-                         f"{_HOW}")
+                         f"{STRAIN_HOW}")
     try:
         data = loads(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise InputError(f"cannot read {str(spec)!r}: {exc.strerror}") from None
     if "strain" not in data:
         raise InputError(f"{spec}: no strain couplings (no [strain] table); make them with "
-                         f"{_HOW}")
+                         f"{STRAIN_HOW}")
     return strain_from_table(data["strain"], where=f"{spec}: [strain]")
 
 

@@ -1,0 +1,623 @@
+"""Background flows for the lab-frame model: linear flows and plane and pipe Poiseuille flow.
+
+Every flow here gives, at a lab point ``x``, its *local linear flow*: the velocity ``u(x)``, the
+ambient rotation ``Omega(x)`` (half the vorticity) and the strain rate ``E(x)`` (the symmetric
+part of the velocity gradient). A force- and torque-free rigid body whose reference point is at
+``x`` then moves with (``docs/flows.md``)
+
+    v = u(x) + G : E,        omega = Omega + H : E,
+
+``G, H`` its strain couplings (:class:`symswim.hydro.StrainCouplings`, the swimmer file's
+``[strain]`` table made by ``symswim hydro ... --strain``). A flow object is bound to one
+swimmer by :meth:`bind` (which reads its couplings and checks its size against a channel); the
+bound flow has the ``body_rates(x, R, t)`` of :mod:`symswim.environment`.
+
+Poiseuille flows, linearised about the swimmer
+----------------------------------------------
+*Plane channel* ``channel:MEAN,HALF_WIDTH``: walls at ``g . (x - c) = +-h``, flow along ``f``,
+``u = 3/2 MEAN (1 - eta^2) f`` with ``eta = g . (x - c) / h``. *Pipe* ``pipe:MEAN,RADIUS``:
+``u = 2 MEAN (1 - r^2 / a^2) f`` with ``r`` the distance from the centreline (through ``c``
+along ``f``). Both have the gradient ``grad u = f s^T`` (``s = -3 MEAN eta / h g``, ``s =
+-4 MEAN r_perp / a^2``), so ``Omega = s x f / 2``, ``E = (f s^T + s f^T) / 2``: exact at the
+swimmer's reference point. What the linearisation leaves out is the profile's curvature over
+the body, a velocity error of ``|d2u| b^2 / 2 = (b/h)^2 u_max`` across a body of half-size
+``b`` (pipe: ``2 (b/a)^2 u_max``), relative to the centreline speed: ``(b/h)^2`` (Faxen's
+correction of a sphere is of that order, ``b^2/6 lap u``). So it holds when the swimmer is
+small against the channel: a channel narrower than the swimmer (``h <= b``) is refused, and
+:attr:`BoundFlow.linearisation_error` reports ``(b / h)^2``. Walls are no-slip boundaries of
+the flow only: their hydrodynamic interaction with the body is not modelled here (helper
+"walls"'s wall object).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any, NamedTuple
+
+import casadi as ca
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..errors import InputError
+from ..hydro import STRAIN_BASIS
+
+__all__ = ["FLOW_KINDS", "BoundFlow", "FlowRates", "LinearFlow", "LocalFlow", "Poiseuille",
+           "channel_flow", "parse_flow", "pipe_flow", "simple_shear", "swimmer_size"]
+
+#: The flow kinds :func:`parse_flow` knows
+FLOW_KINDS = ("uniform", "rotation", "shear", "channel", "pipe")
+#: Where the strain couplings come from, for error messages
+STRAIN_HOW = "symswim hydro ... --strain --out FILE.toml"
+_Z = np.array([0.0, 0.0, 1.0])
+
+
+class LocalFlow(NamedTuple):
+    """The local linear flow at a point (lab frame): velocity, ambient rotation, strain."""
+
+    U: np.ndarray
+    Omega: np.ndarray
+    E: np.ndarray
+
+
+class FlowRates(NamedTuple):
+    """The force- and torque-free response in body components: velocity and rotation."""
+
+    v: np.ndarray
+    omega: np.ndarray
+
+
+def _is_symbolic(x) -> bool:
+    return isinstance(x, (ca.MX, ca.SX, ca.DM))
+
+
+def _matvec(A: np.ndarray, x):
+    """``A x`` for a numpy vector or a CasADi column."""
+    return ca.mtimes(ca.DM(A), x) if _is_symbolic(x) else A @ np.asarray(x, float)
+
+
+def _dot(a: np.ndarray, x):
+    """``a . x`` for a numpy vector or a CasADi column."""
+    return ca.dot(ca.DM(a), x) if _is_symbolic(x) else float(a @ np.asarray(x, float))
+
+
+def _rate(value: Any, what: str) -> float:
+    try:
+        g = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{what} must be a number, got {value!r}") from None
+    if not (math.isfinite(g) and g >= 0):
+        raise InputError(f"{what} must be a non-negative finite number, got {value!r}")
+    return g
+
+
+def _direction(v: ArrayLike, what: str) -> np.ndarray:
+    a = np.asarray(v, float).reshape(-1)
+    if a.shape != (3,) or not np.all(np.isfinite(a)) or np.linalg.norm(a) == 0:
+        raise InputError(f"the {what} direction must be 3 finite numbers, not all zero")
+    return a / np.linalg.norm(a)
+
+
+class _FlowBase:
+    """What every flow shares: binding to a swimmer and the JSON form."""
+
+    spec: str
+
+    @property
+    def has_strain(self) -> bool:
+        """True when the flow strains (the swimmer's couplings are needed)."""
+        raise NotImplementedError
+
+    def local(self, x: ArrayLike) -> LocalFlow:  # pragma: no cover - each flow has its own
+        raise NotImplementedError
+
+    def bind(self, swimmer) -> BoundFlow:
+        """The flow acting on ``swimmer`` (:class:`BoundFlow`): its strain couplings from the
+        swimmer's ``[strain]`` table (an error naming ``hydro --strain`` when the flow strains
+        and the table is missing) and its size checked against the channel."""
+        return BoundFlow.of(self, swimmer)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class LinearFlow(_FlowBase):
+    """``u(x) = U + Omega x (x - x0) + E (x - x0)`` (lab frame).
+
+    Attributes
+    ----------
+    U : ndarray (3,)
+        The velocity at the reference point ``x0``.
+    Omega : ndarray (3,)
+        The fluid's angular velocity (half the vorticity).
+    E : ndarray (3, 3)
+        The strain rate (symmetric, trace-free).
+    spec : str
+        How it was given (``"shear:2"``), for the JSON output.
+    x0 : ndarray (3,)
+        The reference point (default the origin).
+
+    Examples
+    --------
+    >>> f = simple_shear(2.0)
+    >>> f.velocity([0.0, 1.0, 0.0]).tolist(), f.needs_position
+    ([2.0, 0.0, 0.0], True)
+    """
+
+    U: np.ndarray
+    Omega: np.ndarray
+    E: np.ndarray
+    spec: str = ""
+    x0: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
+
+    @property
+    def needs_position(self) -> bool:
+        """True unless the flow is uniform."""
+        return bool(np.any(self.Omega != 0) or np.any(self.E != 0))
+
+    @property
+    def has_strain(self) -> bool:
+        """True when ``E != 0``."""
+        return bool(np.any(self.E != 0))
+
+    def velocity(self, x: ArrayLike) -> np.ndarray:
+        """``u(x)`` (3,)."""
+        r = np.asarray(x, float) - self.x0
+        return self.U + np.cross(self.Omega, r) + self.E @ r
+
+    def lab_velocity(self, x):
+        """``u(x)`` for a numpy vector (3,) or a CasADi column (3, 1) (MX, SX)."""
+        if not _is_symbolic(x):
+            return self.velocity(x)
+        r = x - ca.DM(self.x0)
+        return ca.DM(self.U) + ca.cross(ca.DM(self.Omega), r) + _matvec(self.E, r)
+
+    def local(self, x: ArrayLike) -> LocalFlow:
+        """The local linear flow at ``x`` (the same gradient everywhere)."""
+        return LocalFlow(self.velocity(x), self.Omega, self.E)
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready."""
+        return {"flow": self.spec, "U": self.U.tolist(), "Omega": self.Omega.tolist(),
+                "E": self.E.tolist()}
+
+
+def simple_shear(rate: float, *, flow: ArrayLike = (1.0, 0.0, 0.0),
+                 gradient: ArrayLike = (0.0, 1.0, 0.0)) -> LinearFlow:
+    """Simple shear ``u = rate (g . x) f`` (flow direction ``f``, gradient direction ``g``).
+
+    Parameters
+    ----------
+    rate : float
+        The shear rate (non-negative, finite).
+    flow, gradient : array_like (3,)
+        Orthogonal directions (normalised here).
+
+    Returns
+    -------
+    LinearFlow
+        ``Omega = -rate/2 f x g`` (the vorticity points along ``-f x g``), ``E = rate (f g^T +
+        g f^T) / 2``.
+
+    Examples
+    --------
+    >>> f = simple_shear(1.0)
+    >>> f.Omega.tolist(), float(f.E[0, 1])
+    ([0.0, 0.0, -0.5], 0.5)
+    """
+    g = _rate(rate, "the shear rate")
+    f, n = _direction(flow, "flow"), _direction(gradient, "gradient")
+    if abs(f @ n) > 1e-9:
+        raise InputError("the flow and gradient directions must be orthogonal")
+    return LinearFlow(U=np.zeros(3), Omega=-0.5 * g * np.cross(f, n) + 0.0,  # no -0.0
+                      E=0.5 * g * (np.outer(f, n) + np.outer(n, f)), spec=f"shear:{g:g}")
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Poiseuille(_FlowBase):
+    """Plane (``kind = "channel"``) or pipe (``"pipe"``) Poiseuille flow, linearised about the
+    swimmer's position (module docstring).
+
+    Attributes
+    ----------
+    kind : str
+        ``"channel"`` or ``"pipe"``.
+    mean : float
+        The mean velocity over the cross-section (``>= 0``).
+    width : float
+        The channel's half-width ``h`` or the pipe's radius ``a`` (``> 0``).
+    direction : ndarray (3,)
+        The flow direction ``f`` (default lab z, the fixed field axis).
+    gradient : ndarray (3,)
+        The channel's wall normal ``g`` (perpendicular to ``f``; unused by a pipe).
+    centre : ndarray (3,)
+        A point of the mid-plane or of the centreline.
+    spec : str
+
+    Examples
+    --------
+    A pipe of radius 10 with mean flow 1: twice the mean on the centreline, half-way out
+    ``u = 1.5``, and the vorticity ``du/dr = -4 MEAN r / a^2``:
+
+    >>> p = pipe_flow(1.0, 10.0)
+    >>> p.velocity([0.0, 0.0, 3.0]).tolist(), p.velocity([5.0, 0.0, 0.0]).tolist()
+    ([0.0, 0.0, 2.0], [0.0, 0.0, 1.5])
+    >>> p.local([5.0, 0.0, 0.0]).Omega.tolist()
+    [0.0, 0.1, 0.0]
+    """
+
+    kind: str
+    mean: float
+    width: float
+    direction: np.ndarray = dataclasses.field(default_factory=lambda: _Z.copy())
+    gradient: np.ndarray = dataclasses.field(default_factory=lambda: np.array([1.0, 0, 0]))
+    centre: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
+    spec: str = ""
+
+    def __post_init__(self):
+        if self.kind not in ("channel", "pipe"):
+            raise InputError(f"a Poiseuille flow is a channel or a pipe, got {self.kind!r}")
+        f = _direction(self.direction, "flow")
+        g = _direction(self.gradient, "gradient")
+        if self.kind == "channel" and abs(f @ g) > 1e-9:
+            raise InputError("the channel's flow and gradient directions must be orthogonal")
+        c = np.asarray(self.centre, float).reshape(-1)
+        if c.shape != (3,) or not np.all(np.isfinite(c)):
+            raise InputError("the channel's centre must be 3 finite numbers")
+        width = _rate(self.width, "the half-width" if self.kind == "channel" else "the radius")
+        if width == 0:
+            raise InputError(f"the {self.kind} must have a positive width, got {self.width!r}")
+        for name, value in (("mean", _rate(self.mean, "the mean flow")), ("width", width),
+                            ("direction", f), ("gradient", g), ("centre", c)):
+            object.__setattr__(self, name, value)
+
+    @property
+    def peak(self) -> float:
+        """The centreline (mid-plane) velocity: 3/2 (channel) or 2 (pipe) times the mean."""
+        return (1.5 if self.kind == "channel" else 2.0) * self.mean
+
+    @property
+    def needs_position(self) -> bool:
+        """Always True: the flow varies across the channel."""
+        return True
+
+    @property
+    def has_strain(self) -> bool:
+        """True unless the flow is at rest."""
+        return self.mean > 0
+
+    def offset(self, x):
+        """The part of ``x - c`` across the flow: along ``g`` (channel) or perpendicular to
+        the centreline (pipe); numpy or CasADi."""
+        r = (x - ca.DM(self.centre)) if _is_symbolic(x) else np.asarray(x, float) - self.centre
+        if self.kind == "channel":
+            return _dot(self.gradient, r) * (ca.DM(self.gradient) if _is_symbolic(x)
+                                             else self.gradient)
+        return r - _dot(self.direction, r) * (ca.DM(self.direction) if _is_symbolic(x)
+                                              else self.direction)
+
+    def distance(self, x: ArrayLike) -> float:
+        """The distance of ``x`` from the mid-plane or the centreline."""
+        return float(np.linalg.norm(self.offset(x)))
+
+    def velocity(self, x: ArrayLike) -> np.ndarray:
+        """``u(x)`` (3,)."""
+        return self.lab_velocity(np.asarray(x, float))
+
+    def lab_velocity(self, x):
+        """``u(x)`` for a numpy vector (3,) or a CasADi column (3, 1) (MX, SX)."""
+        r = self.offset(x)
+        rr = ca.dot(r, r) if _is_symbolic(x) else float(r @ r)
+        speed = self.peak * (1.0 - rr / self.width**2)
+        return speed * (ca.DM(self.direction) if _is_symbolic(x) else self.direction)
+
+    def local(self, x: ArrayLike) -> LocalFlow:
+        """The exact local velocity, rotation and strain at ``x``."""
+        x = np.asarray(x, float)
+        s = -2.0 * self.peak / self.width**2 * self.offset(x)   # grad u = f s^T
+        f = self.direction
+        return LocalFlow(self.velocity(x), 0.5 * np.cross(s, f) + 0.0,
+                         0.5 * (np.outer(f, s) + np.outer(s, f)))
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready."""
+        d = {"flow": self.spec, "kind": self.kind, "mean": self.mean, "peak": self.peak,
+             "direction": self.direction.tolist(), "centre": self.centre.tolist(),
+             ("half_width" if self.kind == "channel" else "radius"): self.width}
+        if self.kind == "channel":
+            d["gradient"] = self.gradient.tolist()
+        return d
+
+
+def channel_flow(mean: float, half_width: float, *, direction: ArrayLike = (0.0, 0.0, 1.0),
+                 gradient: ArrayLike = (1.0, 0.0, 0.0),
+                 centre: ArrayLike = (0.0, 0.0, 0.0)) -> Poiseuille:
+    """Plane Poiseuille flow between walls at ``g . (x - c) = +-half_width``.
+
+    Parameters
+    ----------
+    mean, half_width : float
+    direction, gradient, centre : array_like (3,)
+
+    Returns
+    -------
+    Poiseuille
+
+    Examples
+    --------
+    >>> c = channel_flow(2.0, 4.0)
+    >>> c.peak, c.velocity([2.0, 0.0, 0.0]).tolist()
+    (3.0, [0.0, 0.0, 2.25])
+    """
+    return Poiseuille("channel", mean, half_width, direction=np.asarray(direction, float),
+                      gradient=np.asarray(gradient, float), centre=np.asarray(centre, float),
+                      spec=f"channel:{float(mean):g},{float(half_width):g}")
+
+
+def pipe_flow(mean: float, radius: float, *, direction: ArrayLike = (0.0, 0.0, 1.0),
+              centre: ArrayLike = (0.0, 0.0, 0.0)) -> Poiseuille:
+    """Pipe Poiseuille flow about the centreline through ``centre`` along ``direction``.
+
+    Parameters
+    ----------
+    mean, radius : float
+    direction, centre : array_like (3,)
+
+    Returns
+    -------
+    Poiseuille
+
+    Examples
+    --------
+    >>> pipe_flow(1.0, 2.0).velocity([0.0, 2.0, 0.0]).tolist()
+    [0.0, 0.0, 0.0]
+    """
+    d = _direction(direction, "flow")
+    g = np.cross(d, [1.0, 0.0, 0.0] if abs(d[0]) < 0.9 else [0.0, 1.0, 0.0])
+    return Poiseuille("pipe", mean, radius, direction=d, gradient=g / np.linalg.norm(g),
+                      centre=np.asarray(centre, float),
+                      spec=f"pipe:{float(mean):g},{float(radius):g}")
+
+
+class _Units(NamedTuple):
+    rate: float       # [1/s] per unit rate of the paper (1/t_c)
+    speed: float      # [m/s] per unit speed (l/t_c)
+    length: float     # [m] per unit length (l)
+
+
+def _quantity(text: str, dimension: str, scale, what: str) -> float:
+    """A number in the paper's units, or a unit string converted with ``scale``."""
+    text = text.strip()
+    try:
+        return _rate(text, what)
+    except InputError:
+        if not text or not any(c.isalpha() for c in text) or text.lower() in ("nan", "inf",
+                                                                                 "-inf"):
+            raise
+    from ..units import parse_quantity  # deferred: pint only for unit strings
+
+    if scale is None:
+        raise InputError(f"{what} {text!r}: unit strings need the swimmer's [physical] table "
+                         "and the field (--field)")
+    value = parse_quantity(text, {"rate": "frequency"}.get(dimension, dimension),
+                           allow_zero=True)
+    unit = {"rate": 1.0 / scale.time, "speed": scale.velocity, "length": scale.length}
+    return value / unit[dimension] * (2 * math.pi if what == "the rotation rate" else 1.0)
+
+
+def _values(values: str, n: int, kind: str, usage: str) -> list[str]:
+    parts = [v for v in values.split(",")]
+    if len(parts) != n or not all(p.strip() for p in parts):
+        raise InputError(f"{kind} flow: give {usage}, got {values!r}")
+    return parts
+
+
+def parse_flow(spec: str, *, scale=None, direction: ArrayLike | None = None,
+               gradient: ArrayLike | None = None) -> LinearFlow | Poiseuille:
+    """The flow of a ``--flow`` option.
+
+    ``uniform:UX,UY,UZ``; ``rotation:RATE`` (rigid rotation about lab z, the fixed field's
+    axis, at RATE, in the field's sense when positive); ``shear:RATE`` (``u = RATE y e_x``
+    unless ``direction``/``gradient`` say otherwise); ``channel:MEAN,HALF_WIDTH`` and
+    ``pipe:MEAN,RADIUS`` (Poiseuille flow along lab z unless ``direction`` says otherwise; the
+    channel's walls normal to lab x unless ``gradient``). Numbers are in the paper's units
+    (``l``, ``t_c``); with ``scale`` (a :class:`symswim.swimmer.Scaling`) unit strings are
+    accepted too: rates ``10/s`` (a rotation rate also ``2Hz`` or ``3rad/s``), speeds
+    ``100um/s``, lengths ``50um``.
+
+    Parameters
+    ----------
+    spec : str
+        ``KIND:VALUES``.
+    scale : Scaling, optional
+    direction, gradient : array_like (3,), optional
+
+    Returns
+    -------
+    LinearFlow or Poiseuille
+
+    Raises
+    ------
+    InputError
+        An unknown kind, a negative or non-finite rate, a malformed value.
+
+    Examples
+    --------
+    >>> parse_flow("rotation:0.5").Omega.tolist()
+    [0.0, 0.0, 0.5]
+    >>> parse_flow("pipe:0.001,13.7").peak
+    0.002
+    >>> parse_flow("vortex:1")
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: unknown flow kind 'vortex' (known: uniform, rotation, ...)
+    """
+    kind, _, values = str(spec).partition(":")
+    kind = kind.strip()
+    if kind not in FLOW_KINDS:
+        raise InputError(f"unknown flow kind {kind!r} (known: {', '.join(FLOW_KINDS)})")
+    if kind in ("channel", "pipe"):
+        what = "HALF_WIDTH" if kind == "channel" else "RADIUS"
+        mean, width = _values(values, 2, kind, f"MEAN,{what}")
+        mean = _quantity(mean, "speed", scale, "the mean flow")
+        width = _quantity(width, "length", scale, f"the {what.lower().replace('_', '-')}")
+        d = {} if direction is None else {"direction": direction}
+        flow = (channel_flow(mean, width, **d, **({} if gradient is None else
+                                                  {"gradient": gradient}))
+                if kind == "channel" else pipe_flow(mean, width, **d))
+    elif kind == "shear":
+        rate = _quantity(values, "rate", scale, "the shear rate")
+        flow = simple_shear(rate, **({} if direction is None else {"flow": direction}),
+                            **({} if gradient is None else {"gradient": gradient}))
+    elif kind == "rotation":
+        rate = _quantity(values, "rate", scale, "the rotation rate")
+        flow = LinearFlow(U=np.zeros(3), Omega=rate * _Z, E=np.zeros((3, 3)))
+    else:
+        U = np.array([_signed(v, scale) for v in _values(values, 3, "uniform", "UX,UY,UZ")])
+        flow = LinearFlow(U=U, Omega=np.zeros(3), E=np.zeros((3, 3)))
+    return dataclasses.replace(flow, spec=str(spec))
+
+
+def _signed(text: str, scale) -> float:
+    """A velocity component (any sign) of a uniform flow."""
+    t = text.strip()
+    negative = t.startswith("-")
+    try:
+        value = _quantity(t[1:] if negative else t, "speed", scale, "a uniform flow component")
+    except InputError as exc:
+        raise InputError(f"uniform flow: give 3 finite numbers UX,UY,UZ ({exc})") from None
+    return -value if negative else value
+
+
+# -- the flow bound to one swimmer ----------------------------------------------------------------
+def swimmer_size(swimmer) -> float:
+    """The swimmer's half-size ``b``: the largest distance of its surface from its reference
+    point when the swimmer file has a ``[geometry]`` table, else its Stokes radius
+    ``tr(D11) / (18 pi)`` (viscosity 1).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    Swimmer A's helix reaches 1.6 l from its centroid:
+
+    >>> from symswim import load_swimmer
+    >>> round(swimmer_size(load_swimmer("A")), 2)
+    1.6
+    """
+    from ..shapes import shape_from_geometry  # deferred: meshing only when a size is asked
+
+    geometry = swimmer.metadata.get("geometry")
+    if geometry is not None:
+        shape = shape_from_geometry(dict(geometry))
+        coarse = shape.surface(1e3)  # the coarsest mesh: for the body's scale only
+        surface = shape.surface(0.1 * math.sqrt(coarse.area / (4 * math.pi)))
+        ref = swimmer.metadata.get("hydro", {}).get("reference_point")
+        ref = surface.centroid if ref is None else np.asarray(ref, float)
+        return float(np.max(np.linalg.norm(surface.nodes.reshape(-1, 3) - ref, axis=1)))
+    D11 = np.asarray(swimmer.drag[0], float)
+    return float(np.trace(D11) / (18.0 * math.pi))
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class BoundFlow:
+    """A flow acting on one swimmer: the ``flow`` of :class:`symswim.environment.Environment`.
+
+    Attributes
+    ----------
+    flow : LinearFlow or Poiseuille
+    couplings : ndarray (6, 5) or None
+        The swimmer's strain couplings (:attr:`symswim.hydro.StrainCouplings.matrix`, body
+        frame; ``None`` when the flow does not strain).
+    size : float
+        The swimmer's half-size ``b`` (:func:`swimmer_size`; NaN for a linear flow).
+    linearisation_error : float
+        ``(b / h)^2`` in a channel or pipe (the relative velocity error of the linearisation
+        over the body; 0 for a linear flow, which is exact).
+
+    Examples
+    --------
+    A uniform flow carries the swimmer and needs no couplings:
+
+    >>> from symswim import load_swimmer
+    >>> b = parse_flow("uniform:0,0,-1").bind(load_swimmer("A"))
+    >>> b.body_rates(np.zeros(3), np.eye(3), 0.0).v.tolist(), b.needs_position
+    ([0.0, 0.0, -1.0], False)
+    >>> parse_flow("shear:1").bind(load_swimmer("A"))
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: swimmer 'A' has no strain couplings ... hydro ... --strain ...
+    """
+
+    flow: LinearFlow | Poiseuille
+    couplings: np.ndarray | None
+    size: float = math.nan
+    linearisation_error: float = 0.0
+
+    @classmethod
+    def of(cls, flow, swimmer) -> BoundFlow:
+        """Bind ``flow`` to ``swimmer`` (see :meth:`LinearFlow.bind`)."""
+        couplings = None
+        if flow.has_strain:
+            table = swimmer.metadata.get("strain")
+            if table is None:
+                raise InputError(f"swimmer {swimmer.name!r} has no strain couplings (no "
+                                 f"[strain] table), which the flow {flow.spec!r} needs; make "
+                                 f"them with {STRAIN_HOW}")
+            from .linear import strain_from_table  # deferred: linear imports this module
+
+            couplings = np.asarray(strain_from_table(table).matrix, float)
+        if not isinstance(flow, Poiseuille):
+            return cls(flow, couplings)
+        b = swimmer_size(swimmer)
+        if flow.width <= b:
+            what = "half-width" if flow.kind == "channel" else "radius"
+            raise InputError(f"the {flow.kind}'s {what} {flow.width:g} is not larger than the "
+                             f"swimmer's half-size {b:.3g} (units l): the swimmer does not fit "
+                             "and the flow cannot be linearised over it")
+        return cls(flow, couplings, b, (b / flow.width) ** 2)
+
+    @property
+    def needs_position(self) -> bool:
+        """Whether the response depends on the position."""
+        return self.flow.needs_position
+
+    @property
+    def spec(self) -> str:
+        """The flow as given."""
+        return self.flow.spec
+
+    def lab_velocity(self, x):
+        """The flow's velocity at ``x`` (numpy or CasADi; :meth:`LinearFlow.lab_velocity`)."""
+        return self.flow.lab_velocity(x)
+
+    def check_position(self, x: ArrayLike) -> None:
+        """Refuse a reference point whose body would cross a wall of the channel."""
+        if isinstance(self.flow, Poiseuille):
+            r = self.flow.distance(x)
+            if r + self.size >= self.flow.width:
+                raise InputError(f"the swimmer at distance {r:.4g} from the {self.flow.kind}'s "
+                                 f"centre, half-size {self.size:.3g}, crosses its wall at "
+                                 f"{self.flow.width:g}")
+
+    def body_rates(self, x: ArrayLike, R: np.ndarray, t: float = 0.0) -> FlowRates:
+        """``(v_b, omega_b)``: the force- and torque-free response at the pose ``(x, R)``,
+        body components (``t`` unused: the flows are steady)."""
+        U, Omega, E = self.flow.local(np.zeros(3) if x is None else x)
+        v, omega = R.T @ U, R.T @ Omega
+        if self.couplings is not None:
+            comps = np.einsum("ajk,jk->a", STRAIN_BASIS, R.T @ E @ R)
+            q = self.couplings @ comps
+            v, omega = v + q[:3], omega + q[3:]
+        return FlowRates(v, omega)
+
+    def as_dict(self) -> dict[str, Any]:
+        """The flow's JSON form with the size and the linearisation error."""
+        d = self.flow.as_dict()
+        if isinstance(self.flow, Poiseuille):
+            d.update(swimmer_size=self.size, linearisation_error=self.linearisation_error)
+        return d
