@@ -425,9 +425,9 @@ def upstream_limit(swimmer, flow: Poiseuille, *, Ma: float, cos_psi: float,
 
     The step-out flow is the smallest mean flow at which the magnetisation no longer turns with
     the field (:attr:`FlowResponse.synchronous`), with the flow frozen at its linearisation
-    about the start (so that the body stays at ``r``): doubling from ``MEAN*`` up to the flow
-    whose vorticity at ``r`` is ``10 Ma``, then 8 bisections (a relative bracket of 1/256 of
-    the last doubling).
+    about the start (so that the body stays at ``r``): a bracket by doubling or halving from
+    the flow whose vorticity at ``r`` is ``Ma / 4`` (up to ``10 Ma``: ``inf`` beyond), then 6
+    bisections in log (to 1.1 %).
 
     Parameters
     ----------
@@ -499,20 +499,26 @@ def _position_limit(swimmer, flow, sign, r, q0, v0, Ma, cos_psi, periods, tol, s
 
 def _stepout(response, start, Ma, r, flow):
     """The smallest frozen mean flow at which the swimmer slips (``inf`` if none up to the
-    cap: vorticity ``10 Ma`` at ``r``)."""
+    cap: vorticity ``10 Ma`` at ``r``); a bracket by doubling or halving from the flow whose
+    vorticity at ``r`` is ``Ma / 4`` (but not below ``start``), then 6 bisections in log."""
     vort_per_mean = (2.0 if flow.kind == "pipe" else 1.5) * r / flow.width**2  # |Omega|/MEAN
-    if vort_per_mean == 0 or r == 0:
+    if vort_per_mean == 0:
         return math.inf
     cap = 10.0 * Ma / vort_per_mean
-    lo, hi = start, start
-    while not (hi > cap):
-        if not response(hi, frozen=True).synchronous:
-            break
-        lo, hi = hi, 2.0 * hi
+    mean = max(start, 0.25 * Ma / vort_per_mean)
+    if response(mean, frozen=True).synchronous:
+        lo, hi = mean, 2.0 * mean
+        while response(hi, frozen=True).synchronous:
+            if hi > cap:
+                return math.inf
+            lo, hi = hi, 2.0 * hi
     else:
-        return math.inf
-    for _ in range(8):
+        lo, hi = 0.5 * mean, mean
+        while not response(lo, frozen=True).synchronous:
+            if lo <= start:
+                return lo
+            lo, hi = 0.5 * lo, lo
+    for _ in range(6):
         mid = math.sqrt(lo * hi)
         lo, hi = (lo, mid) if not response(mid, frozen=True).synchronous else (mid, hi)
     return hi
-

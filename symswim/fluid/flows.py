@@ -32,7 +32,10 @@ the flow only: their hydrodynamic interaction with the body is not modelled here
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
+from collections.abc import Mapping
+from types import MappingProxyType
 from typing import Any, NamedTuple
 
 import casadi as ca
@@ -40,10 +43,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import InputError
-from ..hydro import STRAIN_BASIS
+from ..hydro import STRAIN_BASIS, StrainCouplings
 
 __all__ = ["FLOW_KINDS", "BoundFlow", "FlowRates", "LinearFlow", "LocalFlow", "Poiseuille",
-           "channel_flow", "parse_flow", "pipe_flow", "simple_shear", "swimmer_size"]
+           "channel_flow", "parse_flow", "pipe_flow", "simple_shear", "swimmer_size",
+           "strain_from_table", "strain_table", "with_strain"]
 
 #: The flow kinds :func:`parse_flow` knows
 FLOW_KINDS = ("uniform", "rotation", "shear", "channel", "pipe")
@@ -79,6 +83,12 @@ def _matvec(A: np.ndarray, x):
 def _dot(a: np.ndarray, x):
     """``a . x`` for a numpy vector or a CasADi column."""
     return ca.dot(ca.DM(a), x) if _is_symbolic(x) else float(a @ np.asarray(x, float))
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` of two 3-vectors (``np.cross`` costs 0.2 ms a call in the integrator's loop)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
 
 
 def _rate(value: Any, what: str) -> float:
@@ -161,7 +171,7 @@ class LinearFlow(_FlowBase):
     def velocity(self, x: ArrayLike) -> np.ndarray:
         """``u(x)`` (3,)."""
         r = np.asarray(x, float) - self.x0
-        return self.U + np.cross(self.Omega, r) + self.E @ r
+        return self.U + _cross(self.Omega, r) + self.E @ r
 
     def lab_velocity(self, x):
         """``u(x)`` for a numpy vector (3,) or a CasADi column (3, 1) (MX, SX)."""
@@ -314,7 +324,7 @@ class Poiseuille(_FlowBase):
         x = np.asarray(x, float)
         s = -2.0 * self.peak / self.width**2 * self.offset(x)   # grad u = f s^T
         f = self.direction
-        return LocalFlow(self.velocity(x), 0.5 * np.cross(s, f) + 0.0,
+        return LocalFlow(self.velocity(x), 0.5 * _cross(s, f) + 0.0,
                          0.5 * (np.outer(f, s) + np.outer(s, f)))
 
     def as_dict(self) -> dict[str, Any]:
@@ -487,7 +497,105 @@ def _signed(text: str, scale) -> float:
     return -value if negative else value
 
 
+# -- the [strain] table of the swimmer file -------------------------------------------------------
+def strain_table(couplings: StrainCouplings) -> dict[str, Any]:
+    """The swimmer file's ``[strain]`` table: the two 3x3x3 tensors flattened in C order
+    (``G[i, j, k]`` at ``9 i + 3 j + k``), their error estimate and the reference point.
+
+    Parameters
+    ----------
+    couplings : StrainCouplings
+
+    Returns
+    -------
+    dict
+        ``translation``, ``rotation`` (27 numbers each), ``error_estimate``,
+        ``reference_point``.
+
+    Examples
+    --------
+    >>> from symswim.hydro import resistance
+    >>> from symswim.shapes import Sphere
+    >>> t = strain_table(resistance(Sphere(1.0), panels=60, strain=True).strain)
+    >>> sorted(t), len(t["rotation"])
+    (['error_estimate', 'reference_point', 'rotation', 'translation'], 27)
+    """
+    return {"translation": couplings.translation.ravel().tolist(),
+            "rotation": couplings.rotation.ravel().tolist(),
+            "error_estimate": float(couplings.error_estimate),
+            "reference_point": couplings.reference_point.tolist()}
+
+
+def strain_from_table(table: Mapping[str, Any], *, where: str = "[strain]") -> StrainCouplings:
+    """The :class:`~symswim.hydro.StrainCouplings` of a ``[strain]`` table (see
+    :func:`strain_table`); the tensors' symmetric trace-free part in ``j, k`` is kept.
+
+    Parameters
+    ----------
+    table : mapping
+    where : str
+        Name of the source, for error messages.
+
+    Returns
+    -------
+    StrainCouplings
+
+    Examples
+    --------
+    >>> from symswim.hydro import resistance
+    >>> from symswim.shapes import Sphere
+    >>> c = resistance(Sphere(1.0), panels=60, strain=True).strain
+    >>> bool(np.allclose(strain_from_table(strain_table(c)).matrix, c.matrix))
+    True
+    """
+    extra = set(table) - {"translation", "rotation", "error_estimate", "reference_point"}
+    if extra:
+        raise InputError(f"{where}: unknown key(s) {', '.join(sorted(extra))}")
+    try:
+        G, H = (np.asarray(table[k], float).reshape(3, 3, 3) for k in ("translation", "rotation"))
+        x0 = np.asarray(table.get("reference_point", [0.0, 0.0, 0.0]), float).reshape(3)
+        err = float(table.get("error_estimate", math.nan))
+    except KeyError as exc:
+        raise InputError(f"{where}: missing {exc.args[0]!r}") from None
+    except (TypeError, ValueError):
+        raise InputError(f"{where}: translation and rotation must be 27 numbers each, "
+                         "reference_point 3") from None
+    if not (np.all(np.isfinite(G)) and np.all(np.isfinite(H)) and np.all(np.isfinite(x0))):
+        raise InputError(f"{where}: the couplings must be finite")
+    matrix = np.vstack([np.einsum("ijk,ajk->ia", T, STRAIN_BASIS) for T in (G, H)])
+    return StrainCouplings(success=True, message="", matrix=matrix, error_estimate=err,
+                           errors=MappingProxyType({}), reference_point=x0, size=math.nan,
+                           levels=())
+
+
 # -- the flow bound to one swimmer ----------------------------------------------------------------
+def with_strain(swimmer, couplings):
+    """``swimmer`` carrying the strain couplings ``couplings`` (its ``[strain]`` table), e.g.
+    those of ``resistance(shape, strain=True).strain`` for a swimmer file from the paper.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    couplings : StrainCouplings
+        About the swimmer's reference point, in its body frame and length unit.
+
+    Returns
+    -------
+    Swimmer
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> from symswim.hydro import resistance
+    >>> from symswim.shapes import Sphere
+    >>> c = resistance(Sphere(1.0), panels=60, strain=True).strain
+    >>> sorted(with_strain(load_swimmer("A"), c).metadata["strain"])[:2]
+    ['error_estimate', 'reference_point']
+    """
+    return dataclasses.replace(swimmer, metadata=MappingProxyType(
+        {**swimmer.metadata, "strain": strain_table(couplings)}))
+
+
 def swimmer_size(swimmer) -> float:
     """The swimmer's half-size ``b``: the largest distance of its surface from its reference
     point when the swimmer file has a ``[geometry]`` table, else its Stokes radius
@@ -509,18 +617,29 @@ def swimmer_size(swimmer) -> float:
     >>> round(swimmer_size(load_swimmer("A")), 2)
     1.6
     """
-    from ..shapes import shape_from_geometry  # deferred: meshing only when a size is asked
-
     geometry = swimmer.metadata.get("geometry")
     if geometry is not None:
-        shape = shape_from_geometry(dict(geometry))
-        coarse = shape.surface(1e3)  # the coarsest mesh: for the body's scale only
-        surface = shape.surface(0.1 * math.sqrt(coarse.area / (4 * math.pi)))
         ref = swimmer.metadata.get("hydro", {}).get("reference_point")
-        ref = surface.centroid if ref is None else np.asarray(ref, float)
-        return float(np.max(np.linalg.norm(surface.nodes.reshape(-1, 3) - ref, axis=1)))
+        return _geometric_size(_frozen(geometry), None if ref is None else tuple(ref))
     D11 = np.asarray(swimmer.drag[0], float)
     return float(np.trace(D11) / (18.0 * math.pi))
+
+
+def _frozen(mapping):
+    return tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in mapping.items()))
+
+
+@functools.lru_cache(maxsize=16)
+def _geometric_size(geometry, ref) -> float:
+    """The largest distance of the surface from ``ref`` (default its centroid); cached: the
+    mesh costs 0.5 s for a helix and every binding asks."""
+    from ..shapes import shape_from_geometry  # deferred: meshing only when a size is asked
+
+    shape = shape_from_geometry({k: list(v) if isinstance(v, tuple) else v for k, v in geometry})
+    coarse = shape.surface(1e3)  # the coarsest mesh: for the body's scale only
+    surface = shape.surface(0.1 * math.sqrt(coarse.area / (4 * math.pi)))
+    centre = surface.centroid if ref is None else np.asarray(ref, float)
+    return float(np.max(np.linalg.norm(surface.nodes.reshape(-1, 3) - centre, axis=1)))
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -530,9 +649,11 @@ class BoundFlow:
     Attributes
     ----------
     flow : LinearFlow or Poiseuille
-    couplings : ndarray (6, 5) or None
-        The swimmer's strain couplings (:attr:`symswim.hydro.StrainCouplings.matrix`, body
-        frame; ``None`` when the flow does not strain).
+    couplings : ndarray (6, 9) or None
+        The swimmer's strain couplings in the body frame, ``[G; H]`` with the strain's indices
+        ``j, k`` flattened (C order): ``q = couplings @ E_b.ravel()`` (from
+        :attr:`symswim.hydro.StrainCouplings.matrix` and the basis; ``None`` when the flow does
+        not strain).
     size : float
         The swimmer's half-size ``b`` (:func:`swimmer_size`; NaN for a linear flow).
     linearisation_error : float
@@ -568,9 +689,9 @@ class BoundFlow:
                 raise InputError(f"swimmer {swimmer.name!r} has no strain couplings (no "
                                  f"[strain] table), which the flow {flow.spec!r} needs; make "
                                  f"them with {STRAIN_HOW}")
-            from .linear import strain_from_table  # deferred: linear imports this module
-
-            couplings = np.asarray(strain_from_table(table).matrix, float)
+            # contracted with the basis once: q = C : (R^T E R) is then one (6, 9) product
+            couplings = np.einsum("ia,ajk->ijk", np.asarray(strain_from_table(table).matrix,
+                                                            float), STRAIN_BASIS).reshape(6, 9)
         if not isinstance(flow, Poiseuille):
             return cls(flow, couplings)
         b = swimmer_size(swimmer)
@@ -610,8 +731,7 @@ class BoundFlow:
         U, Omega, E = self.flow.local(np.zeros(3) if x is None else x)
         v, omega = R.T @ U, R.T @ Omega
         if self.couplings is not None:
-            comps = np.einsum("ajk,jk->a", STRAIN_BASIS, R.T @ E @ R)
-            q = self.couplings @ comps
+            q = self.couplings @ (R.T @ E @ R).ravel()
             v, omega = v + q[:3], omega + q[3:]
         return FlowRates(v, omega)
 

@@ -14,9 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
 from pathlib import Path
-from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -28,81 +26,19 @@ from ..hydro import STRAIN_BASIS, StrainCouplings
 from ..linalg import hat
 from ..swimmer import swimmer_names
 from ..tomlio import loads
-from .flows import FLOW_KINDS, STRAIN_HOW, LinearFlow, parse_flow, simple_shear
+from .flows import (
+    FLOW_KINDS,
+    STRAIN_HOW,
+    LinearFlow,
+    parse_flow,
+    simple_shear,
+    strain_from_table,
+    strain_table,
+)
 from .jeffery import bretherton_from_couplings, bretherton_from_period
 
 __all__ = ["FLOW_KINDS", "LinearFlow", "Orbit", "flow_orbit", "parse_flow", "read_strain",
            "simple_shear", "strain_from_table", "strain_table"]
-
-# -- the [strain] table of the swimmer file -------------------------------------------------------
-def strain_table(couplings: StrainCouplings) -> dict[str, Any]:
-    """The swimmer file's ``[strain]`` table: the two 3x3x3 tensors flattened in C order
-    (``G[i, j, k]`` at ``9 i + 3 j + k``), their error estimate and the reference point.
-
-    Parameters
-    ----------
-    couplings : StrainCouplings
-
-    Returns
-    -------
-    dict
-        ``translation``, ``rotation`` (27 numbers each), ``error_estimate``,
-        ``reference_point``.
-
-    Examples
-    --------
-    >>> from symswim.hydro import resistance
-    >>> from symswim.shapes import Sphere
-    >>> t = strain_table(resistance(Sphere(1.0), panels=60, strain=True).strain)
-    >>> sorted(t), len(t["rotation"])
-    (['error_estimate', 'reference_point', 'rotation', 'translation'], 27)
-    """
-    return {"translation": couplings.translation.ravel().tolist(),
-            "rotation": couplings.rotation.ravel().tolist(),
-            "error_estimate": float(couplings.error_estimate),
-            "reference_point": couplings.reference_point.tolist()}
-
-
-def strain_from_table(table: Mapping[str, Any], *, where: str = "[strain]") -> StrainCouplings:
-    """The :class:`~symswim.hydro.StrainCouplings` of a ``[strain]`` table (see
-    :func:`strain_table`); the tensors' symmetric trace-free part in ``j, k`` is kept.
-
-    Parameters
-    ----------
-    table : mapping
-    where : str
-        Name of the source, for error messages.
-
-    Returns
-    -------
-    StrainCouplings
-
-    Examples
-    --------
-    >>> from symswim.hydro import resistance
-    >>> from symswim.shapes import Sphere
-    >>> c = resistance(Sphere(1.0), panels=60, strain=True).strain
-    >>> bool(np.allclose(strain_from_table(strain_table(c)).matrix, c.matrix))
-    True
-    """
-    extra = set(table) - {"translation", "rotation", "error_estimate", "reference_point"}
-    if extra:
-        raise InputError(f"{where}: unknown key(s) {', '.join(sorted(extra))}")
-    try:
-        G, H = (np.asarray(table[k], float).reshape(3, 3, 3) for k in ("translation", "rotation"))
-        x0 = np.asarray(table.get("reference_point", [0.0, 0.0, 0.0]), float).reshape(3)
-        err = float(table.get("error_estimate", math.nan))
-    except KeyError as exc:
-        raise InputError(f"{where}: missing {exc.args[0]!r}") from None
-    except (TypeError, ValueError):
-        raise InputError(f"{where}: translation and rotation must be 27 numbers each, "
-                         "reference_point 3") from None
-    if not (np.all(np.isfinite(G)) and np.all(np.isfinite(H)) and np.all(np.isfinite(x0))):
-        raise InputError(f"{where}: the couplings must be finite")
-    matrix = np.vstack([np.einsum("ijk,ajk->ia", T, STRAIN_BASIS) for T in (G, H)])
-    return StrainCouplings(success=True, message="", matrix=matrix, error_estimate=err,
-                           errors=MappingProxyType({}), reference_point=x0, size=math.nan,
-                           levels=())
 
 
 def read_strain(spec: str | Path) -> StrainCouplings:
