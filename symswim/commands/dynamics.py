@@ -22,6 +22,7 @@ from ._common import (
     print_json,
     resolve_driving,
 )
+from ._flow import add_flow_option, run_simulate_in_flow
 from ._gravity import add_loads, loads_keys, resolve_loads
 from ._langevin import run_simulate_langevin
 
@@ -61,6 +62,7 @@ def register(sub):
     p.add_argument("--langevin", type=finite_float, default=None, metavar="XI",
                    help="add thermal noise at the Langevin number xi = |m| B/(k_B T) (> 0)")
     p.add_argument("--seed", type=nonneg_int, default=0, help="random seed with --langevin")
+    add_flow_option(p, position=True)   # --flow: the lab-frame model (commands/_flow.py)
     p.set_defaults(run=_simulate)
 
     p = sub.add_parser("basins", help="basins of attraction from random initial orientations")
@@ -126,6 +128,8 @@ def _simulate(args):
     from .. import dynamics as dy  # deferred: CLI start-up (commands/__init__)
 
     if args.langevin is not None:
+        if args.flow is not None:
+            raise InputError("--flow with --langevin is not modelled (thermal noise in a flow)")
         return run_simulate_langevin(args)
     sw = load(args)
     driving = resolve_driving(args, sw)
@@ -134,6 +138,8 @@ def _simulate(args):
     q0 = unit(q0, "--q0")  # overflow-safe: 1e300,1e300,0,0 is (1, 1, 0, 0)/sqrt 2
     _check_work(sw, driving.Ma, args.t_end, 1)
     opts = _options(args)
+    if args.flow is not None:
+        return _simulate_lab_frame(args, sw, driving, opts)
     with Progress(1.0, "simulate", enabled=args.progress) as bar:
         sim = dy.simulate(sw, q0, Ma=driving.Ma, cos_psi=args.cos_psi, t_end=args.t_end,
                           progress=bar, loads=resolve_loads(args, sw), **opts)
@@ -182,6 +188,14 @@ def _simulate(args):
         speed = f"; {fq(d['speed_m_per_s'], 'speed')}" if "speed_m_per_s" in d else ""
         print(f"  physical: {fq(d['field_T'], 'field')} at {fq(d['frequency_Hz'], 'frequency')},"
               f" t_end = {fq(d['t_end_s'], 'time')}, x_final = [{x}]{speed}")
+
+
+def _simulate_lab_frame(args, sw, driving, opts, *, wall=None):
+    """``simulate`` in a flow (or above a wall): the lab-frame model with a fixed axis."""
+    if args.plot:
+        raise InputError("--plot with --flow is not available yet (the figure of the "
+                         "rotating-frame model)")
+    run_simulate_in_flow(args, sw, driving, opts, loads=resolve_loads(args, sw), wall=wall)
 
 
 def _basins(args):

@@ -681,7 +681,17 @@ class BoundFlow:
 
     @classmethod
     def of(cls, flow, swimmer) -> BoundFlow:
-        """Bind ``flow`` to ``swimmer`` (see :meth:`LinearFlow.bind`)."""
+        """Bind ``flow`` to ``swimmer`` (see :meth:`LinearFlow.bind`): the channel's width
+        first, then the strain couplings."""
+        b, error = math.nan, 0.0
+        if isinstance(flow, Poiseuille):
+            b = swimmer_size(swimmer)
+            if flow.width <= b:
+                what = "half-width" if flow.kind == "channel" else "radius"
+                raise InputError(f"the {flow.kind}'s {what} {flow.width:g} is not larger than "
+                                 f"the swimmer's half-size {b:.3g} (units l): the swimmer does "
+                                 "not fit and the flow cannot be linearised over it")
+            error = (b / flow.width) ** 2
         couplings = None
         if flow.has_strain:
             table = swimmer.metadata.get("strain")
@@ -692,15 +702,7 @@ class BoundFlow:
             # contracted with the basis once: q = C : (R^T E R) is then one (6, 9) product
             couplings = np.einsum("ia,ajk->ijk", np.asarray(strain_from_table(table).matrix,
                                                             float), STRAIN_BASIS).reshape(6, 9)
-        if not isinstance(flow, Poiseuille):
-            return cls(flow, couplings)
-        b = swimmer_size(swimmer)
-        if flow.width <= b:
-            what = "half-width" if flow.kind == "channel" else "radius"
-            raise InputError(f"the {flow.kind}'s {what} {flow.width:g} is not larger than the "
-                             f"swimmer's half-size {b:.3g} (units l): the swimmer does not fit "
-                             "and the flow cannot be linearised over it")
-        return cls(flow, couplings, b, (b / flow.width) ** 2)
+        return cls(flow, couplings, b, error)
 
     @property
     def needs_position(self) -> bool:
