@@ -22,7 +22,7 @@ import numpy as np
 from ..errors import InputError, SolverError
 from ._common import parse_vector, print_json
 
-__all__ = ["EnvironmentRun", "FLOW_HELP", "add_flow_option", "flow_from_args",
+__all__ = ["EnvironmentRun", "FLOW_HELP", "add_flow_option", "flow_from_args", "lengths",
            "run_equilibria_in_flow", "run_simulate_in_flow", "simulate_in_environment"]
 
 FLOW_HELP = ("a background flow (docs/flows.md): uniform:UX,UY,UZ, rotation:RATE (about the "
@@ -64,27 +64,32 @@ def flow_from_args(args, swimmer, driving):
     return parse_flow(spec, scale=driving.scaling(swimmer), **vec)
 
 
+def lengths(text: str, swimmer, driving, what: str) -> np.ndarray:
+    """Comma-separated lengths in units ``l`` or unit strings (``20um``; with the swimmer's
+    ``[physical]`` table and ``--field``), each sign kept."""
+    parts = [p.strip() for p in str(text).split(",")]
+    if not parts or not all(parts):
+        raise InputError(f"{what}: give comma-separated numbers, got {text!r}")
+    if not any(any(c.isalpha() for c in p if c not in "eE") for p in parts):
+        return np.array(parse_vector(text, len(parts), what))
+    sc = driving.scaling(swimmer)
+    if sc is None:
+        raise InputError(f"{what} with units needs the swimmer's [physical] table and --field")
+    from ..units import parse_quantity  # deferred: pint only for unit strings
+
+    return np.array([(-1.0 if p.startswith("-") else 1.0)
+                     * parse_quantity(p.lstrip("-"), "length", allow_zero=True) / sc.length
+                     for p in parts])
+
+
 def _position(args, swimmer, driving) -> np.ndarray:
     text = getattr(args, "x0", None)
     if text is None:
         return np.zeros(3)
-    parts = str(text).split(",")
-    if len(parts) != 3:
+    x = lengths(text, swimmer, driving, "--x0")
+    if x.shape != (3,):
         raise InputError(f"--x0 must be X,Y,Z, got {text!r}")
-    if any(any(c.isalpha() for c in p if c not in "eE") for p in parts):
-        sc = driving.scaling(swimmer)
-        if sc is None:
-            raise InputError("--x0 with units needs the swimmer's [physical] table and --field")
-        from ..units import parse_quantity  # deferred: pint only for unit strings
-
-        out = []
-        for p in parts:
-            p = p.strip()
-            sign = -1.0 if p.startswith("-") else 1.0
-            out.append(sign * parse_quantity(p.lstrip("-"), "length", allow_zero=True)
-                       / sc.length)
-        return np.array(out)
-    return parse_vector(text, 3, "--x0")
+    return x
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
