@@ -4,6 +4,15 @@ the simulated orbit), and the chiral drift of swimmer A's helix and of its mirro
 simple shear. Writes results/flows/table.md and table.json.
 
     python bench/bench_flows.py [--panels=800] [--out=results/flows]
+
+``upstream``: the upstream limit of the ABF-sized swimmer of results/lab in a 50 um-radius pipe
+(issue 29, item 3): the largest mean flow it swims against at the fastest stable driving of a
+rig of 100 Hz and a field limit of 4, 8 or 12 mT, against its distance from the centreline,
+with the flow-induced step-out and a check on the full model. Writes
+results/flows/upstream.{md,json,png} and abf_strain.toml (the ABF of results/lab with the
+[strain] table of its helix, about 1230 panels). About ten minutes on one core.
+
+    python bench/bench_flows.py upstream [--panels=1200] [--periods=8] [--quick]
 """
 
 from __future__ import annotations
@@ -16,6 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
+from symswim import load_swimmer
+from symswim.fluid.channel import flow_response, upstream_limit
+from symswim.fluid.flows import pipe_flow, swimmer_size, with_strain
 from symswim.fluid.jeffery import (
     AxialSpheroid,
     bretherton_constant,
@@ -24,7 +36,9 @@ from symswim.fluid.jeffery import (
 )
 from symswim.fluid.linear import flow_orbit, simple_shear
 from symswim.hydro import resistance
-from symswim.shapes import Helix, Sphere
+from symswim.lab import fastest_driving
+from symswim.plotting.style import pyplot, save
+from symswim.shapes import Helix, Sphere, shape_from_geometry
 
 A_GEOM = dict(helix_radius=0.7158, pitch=1.3789, arc_length=7.0566, section_radius=0.3343)
 
@@ -103,8 +117,9 @@ def helix_rows(panels):
 
 def _markdown(rows, keys):
     head = "| " + " | ".join(keys) + " |\n|" + "---|" * len(keys) + "\n"
-    fmt = (lambda v: f"{v:.5g}" if isinstance(v, float) else
-           "[" + ", ".join(f"{x:.3g}" for x in v) + "]" if isinstance(v, list) else str(v))
+    def fmt(v):
+        return (f"{v:.5g}" if isinstance(v, float) else
+               "[" + ", ".join(f"{x:.3g}" for x in v) + "]" if isinstance(v, list) else str(v))
     return head + "".join("| " + " | ".join(fmt(r.get(k, "")) for k in keys) + " |\n"
                           for r in rows)
 
@@ -143,5 +158,140 @@ def main(argv):
     print(text)
 
 
+RADIUS = 50e-6      # [m]
+FREQUENCY_MAX = 100.0
+FIELDS_MAX = (4e-3, 8e-3, 12e-3)
+FRACTIONS = (0.0, 0.2, 0.4, 0.6, 0.7, 0.8, 0.9, 0.97)
+
+
+def abf_with_strain(panels, out):
+    sw = load_swimmer("results/lab/abf.toml")
+    res = resistance(shape_from_geometry(dict(sw.metadata["geometry"])), panels=panels,
+                     strain=True)
+    sw = with_strain(sw, res.strain)
+    sw.save(out / "abf_strain.toml")
+    return sw, res
+
+
+def one_field(sw, field_max, periods, fractions):
+    opt = fastest_driving(sw, field_max=field_max, frequency_max=FREQUENCY_MAX)
+    sc = sw.physical.scaling(opt.field_T)
+    a = RADIUS / sc.length
+    edge = a - swimmer_size(sw)
+    t0 = time.perf_counter()
+    lim = upstream_limit(sw, pipe_flow(0.0, a), Ma=opt.Ma, cos_psi=opt.cos_psi,
+                         positions=edge * np.array(fractions), periods=periods)
+    return {"field_max_T": field_max, "field_T": opt.field_T, "frequency_Hz": opt.frequency_Hz,
+            "Ma": opt.Ma, "cos_psi": opt.cos_psi, "radius_l": a, "seconds":
+            time.perf_counter() - t0, "speed_m_per_s": lim.swimming_speed * sc.velocity,
+            "radius_positions_m": (lim.radius_positions * sc.length).tolist(),
+            "mean_flow_max_m_per_s": (lim.mean_flow_max * sc.velocity).tolist(),
+            "advection_estimate_m_per_s": (lim.swimming_speed * sc.velocity / (
+                2 * (1 - (lim.radius_positions / a) ** 2))).tolist(),
+            "stepout_flow_m_per_s": [v * sc.velocity if np.isfinite(v) else None
+                                     for v in lim.stepout_flow],
+            "radial_velocity_m_per_s": (lim.radial_velocity * sc.velocity).tolist(),
+            "success": lim.success, "message": lim.message, **{"limit": lim.as_dict()}}
+
+
+def verification(sw, row, periods):
+    """The full (not frozen) lab-frame model half-way along the positions, at 0.95 and 1.05 times
+    the limit: the swimmer must make headway at the first and be carried back at the second."""
+    sc = sw.physical.scaling(row["field_T"])
+    k = len(row["radius_positions_m"]) // 2
+    r = row["radius_positions_m"][k] / sc.length
+    mean = row["mean_flow_max_m_per_s"][k] / sc.velocity
+    out = []
+    for factor in (0.95, 1.05):
+        f = pipe_flow(factor * mean, row["radius_l"], direction=(0.0, 0.0, -1.0))
+        res = flow_response(sw, f, Ma=row["Ma"], cos_psi=row["cos_psi"], x0=(r, 0.0, 0.0),
+                            periods=periods)
+        out.append({"factor": factor, "distance_m": r * sc.length,
+                    "headway_m_per_s": float(res.mean_velocity[2]) * sc.velocity,
+                    "distance_end_m": res.distance_end * sc.length,
+                    "synchronous": res.synchronous})
+    return out
+
+
+def figure(rows, path):
+    plt = pyplot()
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 4))
+    for row in rows:
+        r = np.array(row["radius_positions_m"]) * 1e6
+        lab = (f"{row['field_T'] * 1e3:.2f} mT, {row['frequency_Hz']:.0f} Hz "
+               f"(limit {row['field_max_T'] * 1e3:.0f} mT)")
+        ax.plot(r, np.array(row["mean_flow_max_m_per_s"]) * 1e6, "o-", label=lab)
+        ax.plot(r, np.array(row["advection_estimate_m_per_s"]) * 1e6, "k:", lw=0.8)
+        so = np.array([np.nan if v is None else v for v in row["stepout_flow_m_per_s"]])
+        ax2.plot(r, so * 1e3, "s-", label=lab)
+    ax.set_xlabel("distance from the centreline [µm] (pipe radius 50 µm)")
+    ax.set_ylabel("largest mean flow with headway [µm/s]")
+    ax.set_title("Upstream limit (dotted: speed / (2 (1 - r²/a²)))", fontsize=9)
+    ax.legend(fontsize=7)
+    ax2.set_xlabel("distance from the centreline [µm]")
+    ax2.set_ylabel("mean flow of the flow-induced step-out [mm/s]")
+    ax2.set_yscale("log")
+    ax2.set_title("Step-out by the flow's vorticity", fontsize=9)
+    fig.tight_layout()
+    save(fig, path)
+    return fig
+
+
+def markdown(rows, checks, hydro):
+    lines = ["# Upstream limit of the ABF in a 50 µm-radius pipe (bench/bench_flows.py "
+             "upstream)", "",
+             "Swimmer: results/lab/abf.toml (swimmer A sized as an ABF, l = "
+             "3.654 µm) with the strain couplings of its helix (BEM, "
+             f"{hydro['panels']} panels, estimated error {hydro['error']:.1e}): "
+             "results/flows/abf_strain.toml. Driving: the fastest stable driving "
+             "(symswim.lab.fastest_driving) of a rig of 100 Hz and the field limit shown. "
+             "The pipe's flow is turned against the swimmer; `mean_flow_max` is the largest mean "
+             "flow (half the centreline speed) against which its averaged lab velocity still "
+             "points upstream; `stepout` the smallest mean flow at which the magnetisation no "
+             "longer turns with the field (frozen at that distance).", ""]
+    for row in rows:
+        lines += [f"## Field limit {row['field_max_T'] * 1e3:.0f} mT: {row['field_T'] * 1e3:.3f}"
+                  f" mT at {row['frequency_Hz']:.1f} Hz (Ma = {row['Ma']:.5f}, cos psi = "
+                  f"{row['cos_psi']:.3g}), speed {row['speed_m_per_s'] * 1e6:.2f} µm/s", "",
+                  "| distance [µm] | mean_flow_max [µm/s] | advection estimate [µm/s] | "
+                  "step-out [mm/s] | radial drift [nm/s] |", "|---|---|---|---|---|"]
+        for r, m, e, s, v in zip(row["radius_positions_m"], row["mean_flow_max_m_per_s"],
+                                 row["advection_estimate_m_per_s"],
+                                 row["stepout_flow_m_per_s"], row["radial_velocity_m_per_s"]):
+            so = "none (no vorticity)" if s is None else f"{s * 1e3:.3g}"
+            lines.append(f"| {r * 1e6:.2f} | {m * 1e6:.3f} | {e * 1e6:.3f} | {so} | "
+                         f"{v * 1e9:.3g} |")
+        lines.append("")
+    lines += ["## Check on the full model", "",
+              "| distance [µm] | mean flow / limit | lab velocity along the pipe (upstream > 0) "
+              "[µm/s] | distance at the end [µm] | synchronous |", "|---|---|---|---|---|"]
+    for c in checks:
+        lines.append(f"| {c['distance_m'] * 1e6:.2f} | {c['factor']} | "
+                     f"{c['headway_m_per_s'] * 1e6:.4f} | {c['distance_end_m'] * 1e6:.4f} | "
+                     f"{c['synchronous']} |")
+    return "\n".join(lines) + "\n"
+
+
+def upstream_main(argv):
+    opts = dict(a.lstrip("-").split("=", 1) for a in argv if "=" in a)
+    out = Path(opts.get("out", "results/flows"))
+    out.mkdir(parents=True, exist_ok=True)
+    periods = int(opts.get("periods", 8))
+    sw, res = abf_with_strain(int(opts.get("panels", 1200)), out)
+    hydro = {"panels": res.levels[-1]["n_panels"], "error": res.strain.error_estimate}
+    quick = "quick" in opts
+    rows = [one_field(sw, B, periods, FRACTIONS[::4] if quick else FRACTIONS)
+            for B in (FIELDS_MAX[1:2] if quick else FIELDS_MAX)]
+    checks = verification(sw, rows[-1 if quick else 1], periods)
+    (out / "upstream.json").write_text(json.dumps({"hydro": hydro, "rows": rows,
+                                                   "checks": checks}, indent=1) + "\n")
+    (out / "upstream.md").write_text(markdown(rows, checks, hydro))
+    figure(rows, out / "upstream.png")
+    print((out / "upstream.md").read_text())
+
+
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    if sys.argv[1:2] == ["upstream"]:
+        upstream_main(sys.argv[2:])
+    else:
+        main(sys.argv[1:])
