@@ -33,7 +33,7 @@ from symswim.fluid.jeffery import rotation_coupling_reference
 from symswim.hydro import StrainCouplings, resistance
 from symswim.linalg import hat, quat_to_rot
 from symswim.navigation.field import AxisPath, MovingAxisField
-from symswim.navigation.model import field_orientation, lab_orientation, simulate_moving_axis
+from symswim.navigation.model import lab_orientation, simulate_moving_axis
 from symswim.shapes import Helix
 
 #: Swimmer A's helix (A.toml's [geometry], the appendix A geometry)

@@ -23,7 +23,8 @@ from ..errors import InputError, SolverError
 from ._common import parse_vector, print_json
 
 __all__ = ["EnvironmentRun", "FLOW_HELP", "add_flow_option", "flow_from_args", "lengths",
-           "run_equilibria_in_flow", "run_simulate_in_flow", "simulate_in_environment"]
+           "noise_driving", "run_equilibria_in_flow", "run_simulate_in_flow",
+           "simulate_in_environment"]
 
 FLOW_HELP = ("a background flow (docs/flows.md): uniform:UX,UY,UZ, rotation:RATE (about the "
              "field's axis), shear:RATE (u = RATE y e_x), channel:MEAN,HALF_WIDTH, "
@@ -189,6 +190,19 @@ def run_simulate_in_flow(args, swimmer, driving, opts, *, loads=None, wall=None)
     if "linearisation_error" in d:
         print(f"  linearised about the swimmer: relative error ~ (b/h)^2 = "
               f"{d['linearisation_error']:.2g} (b = {d['swimmer_size']:.3g} l)")
+
+
+def noise_driving(args, swimmer, driving):
+    """``noise --flow``: the driving of the rotating-frame Langevin model in a flow that keeps a
+    rotating frame (:func:`symswim.fluid.channel.driving_in_flow`: a chamber, at the shifted
+    ``Ma`` and ``cos psi`` about ``axis_sign e_z``; a uniform flow, which adds ``carried t`` to
+    the positions); ``None`` without ``--flow``; any other flow a one-line error."""
+    flow = flow_from_args(args, swimmer, driving)
+    if flow is None:
+        return None
+    from ..fluid.channel import driving_in_flow  # deferred: CLI start-up (commands/__init__)
+
+    return driving_in_flow(flow, Ma=driving.Ma, cos_psi=args.cos_psi)
 
 
 def run_equilibria_in_flow(args, swimmer, driving) -> bool:

@@ -35,7 +35,8 @@ from ..navigation.model import MovingAxisRun, lab_orientation, simulate_moving_a
 from .flows import LinearFlow, Poiseuille
 
 __all__ = ["ChamberShift", "FlowEquilibria", "FlowResponse", "UpstreamLimit", "free_start",
-           "equilibria_in_flow", "flow_response", "rotating_chamber", "upstream_limit"]
+           "driving_in_flow", "equilibria_in_flow", "flow_response", "rotating_chamber",
+           "upstream_limit"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -54,11 +55,14 @@ class ChamberShift:
         ``axis_sign e_z`` in the lab).
     rate : float
         The chamber's rotation rate.
+    carried : tuple of 3 floats
+        A uniform flow's velocity, which carries the swimmer (lab frame; zero in a chamber).
 
     Examples
     --------
-    >>> rotating_chamber(0.02, 0.1, 0.005)
-    ChamberShift(success=True, message='', Ma=0.015, cos_psi=0.1, axis_sign=1, rate=0.005)
+    >>> s = rotating_chamber(0.02, 0.1, 0.005)
+    >>> round(s.Ma, 12), s.cos_psi, s.axis_sign, s.carried
+    (0.015, 0.1, 1, (0.0, 0.0, 0.0))
     """
 
     success: bool
@@ -67,12 +71,13 @@ class ChamberShift:
     cos_psi: float
     axis_sign: int
     rate: float
+    carried: tuple = (0.0, 0.0, 0.0)
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready (keys ``Ma_shifted``, ``cos_psi_shifted``, ``axis_sign``, ``rate``)."""
         return {"success": self.success, "message": self.message, "Ma_shifted": self.Ma,
                 "cos_psi_shifted": self.cos_psi, "axis_sign": self.axis_sign,
-                "rotation_rate": self.rate}
+                "rotation_rate": self.rate, "carried": list(self.carried)}
 
 
 def rotating_chamber(Ma: float, cos_psi: float, rate: float) -> ChamberShift:
@@ -140,7 +145,7 @@ class FlowEquilibria:
     def as_dict(self) -> dict[str, Any]:
         """The equilibria's JSON form with the shift, the flow and ``carried``."""
         return {**self.equilibria.as_dict(), **self.shift.as_dict(), **self.flow.as_dict(),
-                "carried": self.carried.tolist(), "success": self.success,
+                "success": self.success,
                 "message": self.message}
 
 
@@ -171,6 +176,32 @@ def equilibria_in_flow(swimmer, flow, *, Ma: float, cos_psi: float) -> FlowEquil
     >>> r.shift.Ma == 0.015, r.equilibria.count == solve(sw, Ma=0.015, cos_psi=0.01).count
     (True, True)
     """
+    shift = driving_in_flow(flow, Ma=Ma, cos_psi=cos_psi)
+    eqs = solve(swimmer, Ma=shift.Ma, cos_psi=shift.cos_psi)
+    return FlowEquilibria(True, "", shift, eqs, np.array(shift.carried), flow)
+
+
+def driving_in_flow(flow, *, Ma: float, cos_psi: float) -> ChamberShift:
+    """The driving of the rotating-frame model in a flow that has a frame in which it is steady
+    with the field: a rigid rotation about the field's axis (:func:`rotating_chamber`) or a
+    uniform flow (unshifted, ``carried`` at ``U``). Any other flow: an
+    :class:`~symswim.errors.InputError` (no relative equilibria; use ``simulate --flow``).
+
+    Parameters
+    ----------
+    flow : LinearFlow
+    Ma, cos_psi : float
+
+    Returns
+    -------
+    ChamberShift
+
+    Examples
+    --------
+    >>> from symswim.fluid.flows import parse_flow
+    >>> driving_in_flow(parse_flow("uniform:0,0,1"), Ma=0.02, cos_psi=0.0).carried
+    (0.0, 0.0, 1.0)
+    """
     if not isinstance(flow, LinearFlow) or flow.has_strain:
         raise InputError(f"no relative equilibria in the flow {flow.spec!r}: it is fixed in "
                          "the lab while the field turns (only a rigid rotation about the "
@@ -179,12 +210,11 @@ def equilibria_in_flow(swimmer, flow, *, Ma: float, cos_psi: float) -> FlowEquil
     if abs(Om[0]) + abs(Om[1]) > 0:
         raise InputError(f"no relative equilibria in the flow {flow.spec!r}: its rotation is "
                          "not about the field's axis (lab z); use simulate --flow")
-    shift = rotating_chamber(Ma, cos_psi, float(Om[2]))
     U = np.asarray(flow.U, float)
     if float(Om[2]) != 0 and np.any(U != 0):
         raise InputError("a rotating chamber with a uniform flow has no relative equilibria")
-    eqs = solve(swimmer, Ma=shift.Ma, cos_psi=shift.cos_psi)
-    return FlowEquilibria(True, "", shift, eqs, U.copy(), flow)
+    shift = rotating_chamber(Ma, cos_psi, float(Om[2]))
+    return dataclasses.replace(shift, carried=tuple(float(u) for u in U))
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
