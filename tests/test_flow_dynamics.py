@@ -352,3 +352,26 @@ def test_simulate_routing_takes_a_wall_object(A):
     with pytest.raises(InputError, match="below the wall"):
         simulate_in_environment(A, Ma=0.015, cos_psi=0.01, q0=[0, 0, 0, 1], t_end=10.0,
                                 x0=[0.0, 0.0, -1.0], wall=Stub())
+
+
+def test_equilibria_in_a_flow_for_the_equilibria_command(capsys, A):
+    """commands/_flow.run_equilibria_in_flow (the call commands/core.py makes with --flow):
+    the chamber's equilibria at the shifted driving, in JSON with the flow's keys."""
+    import argparse
+
+    from symswim.commands._common import Driving
+    from symswim.commands._flow import noise_driving, run_equilibria_in_flow
+
+    args = argparse.Namespace(flow="rotation:0.005", flow_direction=None, flow_gradient=None,
+                              cos_psi=0.01, json=True)
+    assert run_equilibria_in_flow(args, A, Driving(0.02)) is True
+    d = json.loads(capsys.readouterr().out)
+    ref = solve(A, Ma=0.015, cos_psi=0.01)
+    assert d["Ma_shifted"] == pytest.approx(0.015) and d["flow"] == "rotation:0.005"
+    assert d["swimmer"] == "A" and len(d["equilibria"]) == ref.count
+    assert noise_driving(args, A, Driving(0.02)).Ma == pytest.approx(0.015)
+    args.flow = None
+    assert run_equilibria_in_flow(args, A, Driving(0.02)) is False
+    args.flow = "shear:0.1"
+    with pytest.raises(InputError, match="no relative equilibria"):
+        noise_driving(args, A, Driving(0.02))

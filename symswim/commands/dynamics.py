@@ -127,9 +127,8 @@ def _check_work(sw, Ma, t_end, n):
 def _simulate(args):
     from .. import dynamics as dy  # deferred: CLI start-up (commands/__init__)
 
+    _check_flow_options(args)
     if args.langevin is not None:
-        if args.flow is not None:
-            raise InputError("--flow with --langevin is not modelled (thermal noise in a flow)")
         return run_simulate_langevin(args)
     sw = load(args)
     driving = resolve_driving(args, sw)
@@ -190,11 +189,17 @@ def _simulate(args):
               f" t_end = {fq(d['t_end_s'], 'time')}, x_final = [{x}]{speed}")
 
 
-def _simulate_lab_frame(args, sw, driving, opts, *, wall=None):
-    """``simulate`` in a flow (or above a wall): the lab-frame model with a fixed axis."""
-    if args.plot:
+def _check_flow_options(args):
+    """Refuse what the lab-frame route of ``simulate --flow`` does not model yet."""
+    if args.flow is not None and args.langevin is not None:
+        raise InputError("--flow with --langevin is not modelled (thermal noise in a flow)")
+    if args.flow is not None and args.plot:
         raise InputError("--plot with --flow is not available yet (the figure of the "
                          "rotating-frame model)")
+
+
+def _simulate_lab_frame(args, sw, driving, opts, *, wall=None):
+    """``simulate`` in a flow (or above a wall): the lab-frame model with a fixed axis."""
     run_simulate_in_flow(args, sw, driving, opts, loads=resolve_loads(args, sw), wall=wall)
 
 
