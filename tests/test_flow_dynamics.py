@@ -375,3 +375,15 @@ def test_equilibria_in_a_flow_for_the_equilibria_command(capsys, A):
     args.flow = "shear:0.1"
     with pytest.raises(InputError, match="no relative equilibria"):
         noise_driving(args, A, Driving(0.02))
+
+
+def test_simulate_with_a_flow_in_unit_strings(capsys):
+    """With [physical] data and --field: a uniform flow of 10 um/s along z adds exactly 10 um/s
+    to the mean lab velocity (SI keys), and the flow's values convert with the scaling."""
+    base = ["simulate", "results/lab/abf.toml", "--field=8mT", "--frequency=100Hz",
+            "--cos-psi=0", "--q0=0,0,0,1", "--t-end=1000", "--json"]
+    d = _json(base + ["--flow=uniform:0,0,10um/s"], capsys)
+    free = _json(base + ["--flow=uniform:0,0,0"], capsys)
+    dv = np.subtract(d["mean_velocity_m_per_s"], free["mean_velocity_m_per_s"])
+    assert np.allclose(dv, [0.0, 0.0, 1e-5], rtol=1e-6, atol=1e-12)
+    assert d["field_T"] == pytest.approx(8e-3) and d["frequency_Hz"] == pytest.approx(100.0)

@@ -178,6 +178,9 @@ def run_simulate_in_flow(args, swimmer, driving, opts, *, loads=None, wall=None)
     if not out.success:
         raise SolverError(f"integration failed: {out.message}")
     d = {"swimmer": swimmer.name, **out.as_dict()}
+    sc = driving.scaling(swimmer)
+    if sc is not None:
+        d.update(_si_run(out, sc))
     if args.json:
         print_json(d)
         return
@@ -187,6 +190,12 @@ def run_simulate_in_flow(args, swimmer, driving, opts, *, loads=None, wall=None)
     print(f"  q_final = [{', '.join(f'{v: .6f}' for v in d['q_final'])}]")
     print(f"  x_final = [{', '.join(f'{v: .6e}' for v in d['x_final'])}]")
     print(f"  mean lab velocity = [{', '.join(f'{v: .6e}' for v in d['mean_velocity'])}]")
+    if sc is not None:
+        from ..units import format_quantity as fq  # deferred: CLI start-up
+
+        speeds = ", ".join(fq(v, "speed") for v in d["mean_velocity_m_per_s"])
+        print(f"  physical: mean lab velocity [{speeds}] at {fq(d['field_T'], 'field')}, "
+              f"{fq(d['frequency_Hz'], 'frequency')}")
     if "linearisation_error" in d:
         print(f"  linearised about the swimmer: relative error ~ (b/h)^2 = "
               f"{d['linearisation_error']:.2g} (b = {d['swimmer_size']:.3g} l)")
@@ -203,6 +212,16 @@ def noise_driving(args, swimmer, driving):
     from ..fluid.channel import driving_in_flow  # deferred: CLI start-up (commands/__init__)
 
     return driving_in_flow(flow, Ma=driving.Ma, cos_psi=args.cos_psi)
+
+
+def _si_run(out, sc) -> dict:
+    """The SI keys of a lab-frame run: the driving's, ``t_end_s``, ``x_final_m``,
+    ``mean_velocity_m_per_s``."""
+    from ..lab import si_driving  # deferred: CLI start-up (commands/__init__)
+
+    return {**si_driving(out.Ma, sc), "t_end_s": float(out.run.t[-1]) * sc.time,
+            "x_final_m": (out.run.x[-1] * sc.length).tolist(),
+            "mean_velocity_m_per_s": (out.mean_velocity * sc.velocity).tolist()}
 
 
 def run_equilibria_in_flow(args, swimmer, driving) -> bool:
