@@ -35,7 +35,17 @@ FLOW_HELP = ("a background flow (docs/flows.md): uniform:UX,UY,UZ, rotation:RATE
 
 def add_flow_option(parser, *, position: bool = False):
     """``--flow``, ``--flow-direction``, ``--flow-gradient`` (and, with ``position``, the
-    start position ``--x0``) on ``parser``."""
+    start position ``--x0``) on ``parser``.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> p = argparse.ArgumentParser()
+    >>> add_flow_option(p, position=True)
+    >>> a = p.parse_args(["--flow=pipe:1,20", "--x0=5,0,0"])
+    >>> a.flow, a.x0, a.flow_direction
+    ('pipe:1,20', '5,0,0', None)
+    """
     g = parser.add_argument_group("background flow (docs/flows.md)")
     g.add_argument("--flow", default=None, metavar="KIND:VALUES", help=FLOW_HELP)
     g.add_argument("--flow-direction", default=None, dest="flow_direction", metavar="X,Y,Z",
@@ -53,7 +63,17 @@ def add_flow_option(parser, *, position: bool = False):
 
 def flow_from_args(args, swimmer, driving):
     """The flow of ``--flow`` (``None`` without it), its unit strings converted with the
-    swimmer's scaling at the field of ``driving`` (:class:`~symswim.commands._common.Driving`)."""
+    swimmer's scaling at the field of ``driving`` (:class:`~symswim.commands._common.Driving`).
+
+    Examples
+    --------
+    >>> import argparse
+    >>> from symswim import load_swimmer
+    >>> from symswim.commands._common import Driving
+    >>> a = argparse.Namespace(flow="shear:0.1", flow_direction="0,0,1", flow_gradient=None)
+    >>> float(flow_from_args(a, load_swimmer("A"), Driving(0.02)).E[1, 2])
+    0.05
+    """
     spec = getattr(args, "flow", None)
     if spec is None:
         return None
@@ -67,7 +87,15 @@ def flow_from_args(args, swimmer, driving):
 
 def lengths(text: str, swimmer, driving, what: str) -> np.ndarray:
     """Comma-separated lengths in units ``l`` or unit strings (``20um``; with the swimmer's
-    ``[physical]`` table and ``--field``), each sign kept."""
+    ``[physical]`` table and ``--field``), each sign kept.
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> from symswim.commands._common import Driving
+    >>> lengths("0,-2.5,4", load_swimmer("A"), Driving(0.02), "--x0").tolist()
+    [0.0, -2.5, 4.0]
+    """
     parts = [p.strip() for p in str(text).split(",")]
     if not parts or not all(parts):
         raise InputError(f"{what}: give comma-separated numbers, got {text!r}")
@@ -106,6 +134,10 @@ class EnvironmentRun:
     mean_velocity : ndarray (3,)
         Lab velocity over whole field periods of the second half (or its last 10 %).
     flow, wall : object or None
+
+    Examples
+    --------
+    See :func:`simulate_in_environment`.
     """
 
     success: bool
@@ -146,6 +178,19 @@ def simulate_in_environment(swimmer, *, Ma: float, cos_psi: float, q0, t_end: fl
     Returns
     -------
     EnvironmentRun
+
+    Examples
+    --------
+    A uniform flow carries the swimmer:
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.fluid.flows import parse_flow
+    >>> sw = load_swimmer("A")
+    >>> kw = dict(Ma=0.015, cos_psi=0.01, q0=[0, 0, 0, 1], t_end=100.0, n_out=3)
+    >>> a = simulate_in_environment(sw, flow=parse_flow("uniform:0,0,0.01"), **kw)
+    >>> b = simulate_in_environment(sw, **kw)
+    >>> round(float(a.run.x[-1, 2] - b.run.x[-1, 2]), 6), a.as_dict()["model"]
+    (1.0, 'lab-frame')
     """
     from ..environment import Environment  # deferred: CLI start-up (commands/__init__)
     from ..navigation.field import AxisPath, MovingAxisField  # deferred: CLI start-up

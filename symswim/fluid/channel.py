@@ -478,6 +478,20 @@ def upstream_limit(swimmer, flow: Poiseuille, *, Ma: float, cos_psi: float,
     Returns
     -------
     UpstreamLimit
+
+    Examples
+    --------
+    On the centreline of a pipe the flow is twice its mean: a swimmer without strain response
+    swims against a mean flow of half its speed.
+
+    >>> from symswim import load_swimmer
+    >>> from symswim.fluid.flows import pipe_flow, strain_from_table, with_strain
+    >>> zero = strain_from_table({"translation": [0.0] * 27, "rotation": [0.0] * 27})
+    >>> sw = with_strain(load_swimmer("A"), zero)
+    >>> lim = upstream_limit(sw, pipe_flow(0.0, 13.7), Ma=0.0261, cos_psi=0.0, positions=[0.0],
+    ...                      periods=2, stepout=False)
+    >>> lim.success, round(float(lim.mean_flow_max[0] / lim.swimming_speed), 4)
+    (True, 0.5)
     """
     bound = flow.bind(swimmer)
     field = MovingAxisField(AxisPath.fixed(), Ma=float(Ma), cos_psi=float(cos_psi))
