@@ -387,3 +387,25 @@ def test_simulate_with_a_flow_in_unit_strings(capsys):
     dv = np.subtract(d["mean_velocity_m_per_s"], free["mean_velocity_m_per_s"])
     assert np.allclose(dv, [0.0, 0.0, 1e-5], rtol=1e-6, atol=1e-12)
     assert d["field_T"] == pytest.approx(8e-3) and d["frequency_Hz"] == pytest.approx(100.0)
+
+
+def test_flow_upstream_cli_with_si_keys(capsys, tmp_path):
+    """``flow upstream`` on the ABF of results/lab (zero strain couplings: on the centreline only
+    the advection acts): the limit is half the speed, the headway at 20 um/s is the speed less
+    twice that, in the paper's units and in SI."""
+    zero = {"translation": [0.0] * 27, "rotation": [0.0] * 27}
+    from symswim.fluid.flows import strain_from_table
+
+    path = tmp_path / "abf0.toml"
+    with_strain(load_swimmer("results/lab/abf.toml"), strain_from_table(zero)).save(path)
+    d = _json(["flow", "upstream", str(path), "--flow=pipe:20um/s,50um", "--field=8mT",
+               "--frequency=100Hz", "--positions=0,10um", "--periods=2", "--no-stepout",
+               "--json"], capsys)
+    v = d["swimming_speed_m_per_s"]
+    assert d["radius_positions_m"] == pytest.approx([0.0, 1e-5])
+    assert d["mean_flow_max_m_per_s"][0] == pytest.approx(v / 2, rel=1e-4)
+    assert d["mean_flow_max_m_per_s"][1] == pytest.approx(v / (2 * (1 - 0.04)), rel=1e-4)
+    assert d["headway_m_per_s"][0] == pytest.approx(v - 40e-6, rel=1e-3)
+    assert d["mean_m_per_s"] == pytest.approx(20e-6) and d["width_m"] == pytest.approx(50e-6)
+    for key in ("mean_flow_max", "radius_positions", "headway", "stepout_flow", "success"):
+        assert key in d

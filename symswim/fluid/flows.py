@@ -509,8 +509,8 @@ def strain_table(couplings: StrainCouplings) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``translation``, ``rotation`` (27 numbers each), ``error_estimate``,
-        ``reference_point``.
+        ``translation``, ``rotation`` (27 numbers each), ``error_estimate`` (left out when
+        unknown), ``reference_point``.
 
     Examples
     --------
@@ -520,10 +520,13 @@ def strain_table(couplings: StrainCouplings) -> dict[str, Any]:
     >>> sorted(t), len(t["rotation"])
     (['error_estimate', 'reference_point', 'rotation', 'translation'], 27)
     """
-    return {"translation": couplings.translation.ravel().tolist(),
-            "rotation": couplings.rotation.ravel().tolist(),
-            "error_estimate": float(couplings.error_estimate),
-            "reference_point": couplings.reference_point.tolist()}
+    table = {"translation": couplings.translation.ravel().tolist(),
+             "rotation": couplings.rotation.ravel().tolist(),
+             "error_estimate": float(couplings.error_estimate),
+             "reference_point": couplings.reference_point.tolist()}
+    if not math.isfinite(table["error_estimate"]):   # unknown (TOML has no NaN)
+        del table["error_estimate"]
+    return table
 
 
 def strain_from_table(table: Mapping[str, Any], *, where: str = "[strain]") -> StrainCouplings:
