@@ -493,6 +493,8 @@ def upstream_limit(swimmer, flow: Poiseuille, *, Ma: float, cos_psi: float,
     >>> lim.success, round(float(lim.mean_flow_max[0] / lim.swimming_speed), 4)
     (True, 0.5)
     """
+    if not (math.isfinite(float(tol)) and 0 < tol < 1):
+        raise InputError(f"tol must be in (0, 1), got {tol!r}")
     bound = flow.bind(swimmer)
     field = MovingAxisField(AxisPath.fixed(), Ma=float(Ma), cos_psi=float(cos_psi))
     q0 = free_start(swimmer, field)
