@@ -13,6 +13,13 @@ results/flows/upstream.{md,json,png} and abf_strain.toml (the ABF of results/lab
 [strain] table of its helix, about 1230 panels). About ten minutes on one core.
 
     python bench/bench_flows.py upstream [--panels=1200] [--periods=8] [--quick]
+
+``chamber``: swimmer A in a fluid turning about the field's axis (a rotating chamber): the
+settled axial speed of the lab-frame simulation (started at rest orientation, the identity)
+against the stable equilibria of ``symswim.solve`` at the shifted Mason number ``Ma - RATE``
+(``cos psi -> -cos psi`` about ``-z`` when ``RATE > Ma``). Writes results/flows/chamber.{md,png}.
+
+    python bench/bench_flows.py chamber
 """
 
 from __future__ import annotations
@@ -290,8 +297,83 @@ def upstream_main(argv):
     print((out / "upstream.md").read_text())
 
 
+def chamber_main(argv):
+    from symswim import solve
+    from symswim.fluid.channel import rotating_chamber
+    from symswim.fluid.flows import parse_flow
+    from symswim.navigation.field import AxisPath, MovingAxisField
+    from symswim.navigation.model import simulate_moving_axis
+
+    opts = dict(a.lstrip("-").split("=", 1) for a in argv if "=" in a)
+    out = Path(opts.get("out", "results/flows"))
+    sw, Ma, cp = load_swimmer("A"), 0.02, 0.01
+    rates = np.linspace(-0.01, 0.035, 10)
+    rows = []
+    for rate in rates:
+        s = rotating_chamber(Ma, cp, rate)
+        stable = [s.axis_sign * e.v_ax for e in solve(sw, Ma=s.Ma, cos_psi=s.cos_psi).stable]
+        field = MovingAxisField(AxisPath.fixed(), Ma=Ma, cos_psi=cp)
+        run = simulate_moving_axis(sw, field, t_end=8000.0, n_out=801, rtol=1e-9, atol=1e-11,
+                                   flow=parse_flow(f"rotation:{rate}") if rate >= 0 else
+                                   _reverse_rotation(rate))
+        # the free model at the shifted driving from the same start, in the fluid's frame
+        # (turned by pi about x when the field turns backwards there: R' = F R, v_z = -v_z')
+        start = [0.0, 0.0, 0.0, 1.0] if s.axis_sign > 0 else [1.0, 0.0, 0.0, 0.0]
+        free = simulate_moving_axis(sw, MovingAxisField(AxisPath.fixed(), Ma=s.Ma,
+                                                        cos_psi=s.cos_psi), q0=start,
+                                    t_end=8000.0, n_out=801, rtol=1e-9, atol=1e-11)
+        i = np.searchsorted(run.t, 6000.0)
+        vz = float((run.x[-1, 2] - run.x[i, 2]) / (run.t[-1] - run.t[i]))
+        vf = s.axis_sign * float((free.x[-1, 2] - free.x[i, 2]) / (free.t[-1] - free.t[i]))
+        near = min(stable, key=lambda v: abs(v - vz)) if stable else float("nan")
+        rows.append({"rate": float(rate), "Ma_shifted": s.Ma, "cos_psi_shifted": s.cos_psi,
+                     "stable_v_ax": stable, "simulated_v_z": vz, "free_model_v_z": vf,
+                     "chamber_minus_free": abs(vz - vf) / max(abs(vf), 1e-300),
+                     "nearest_equilibrium": near,
+                     "relative_difference": abs(vz - near) / max(abs(near), 1e-300)})
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for r in rows:
+        ax.plot([r["rate"]] * len(r["stable_v_ax"]), np.array(r["stable_v_ax"]) * 1e4, "k_",
+                ms=14)
+    ax.plot(rates, [r["simulated_v_z"] * 1e4 for r in rows], "o", color="C1",
+            label="chamber: lab-frame simulation, t = 6000-8000")
+    ax.plot(rates, [r["free_model_v_z"] * 1e4 for r in rows], "x", color="C0", ms=9,
+            label="free model at the shifted driving, same start")
+    ax.plot([], [], "k_", ms=14, label="stable equilibria at the shifted driving")
+    ax.axvline(Ma, color="0.6", ls=":", lw=1)
+    ax.set_xlabel("chamber rotation rate RATE (field at Ma = 0.02, cos psi = 0.01)")
+    ax.set_ylabel("axial velocity v_z (1e-4 l / t_c)")
+    ax.set_title("Rotating chamber: the chart at Ma - RATE against simulation", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    save(fig, out / "chamber.png")
+    keys = ["rate", "Ma_shifted", "cos_psi_shifted", "simulated_v_z", "free_model_v_z",
+            "chamber_minus_free", "nearest_equilibrium", "relative_difference"]
+    text = ("# Rotating chamber: swimmer A, Ma = 0.02, cos psi = 0.01 (bench/bench_flows.py "
+            "chamber)\n\nLab velocity along z (mean over t = 6000 to 8000, start at the "
+            "identity) in the chamber, against the free model at the shifted driving from the "
+            "same start in the fluid's frame (`free_model_v_z`, times axis_sign) and the "
+            "nearest stable equilibrium's v_ax of symswim.solve there. Where the start has not "
+            "settled on an equilibrium by t = 6000 (slow relaxation at small shifted Ma, or no "
+            "stable equilibrium: RATE = Ma) the two simulations still agree.\n\n"
+            + _markdown(rows, keys))
+    (out / "chamber.md").write_text(text)
+    print(text)
+
+
+def _reverse_rotation(rate):
+    """A rigid rotation at a negative ``rate`` about z (``rotation:`` takes rates >= 0)."""
+    from symswim.fluid.flows import LinearFlow
+
+    return LinearFlow(U=np.zeros(3), Omega=np.array([0.0, 0.0, rate]), E=np.zeros((3, 3)),
+                      spec=f"rotation about z at {rate:g}")
+
+
 if __name__ == "__main__":
     if sys.argv[1:2] == ["upstream"]:
         upstream_main(sys.argv[2:])
+    elif sys.argv[1:2] == ["chamber"]:
+        chamber_main(sys.argv[2:])
     else:
         main(sys.argv[1:])
