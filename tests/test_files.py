@@ -155,11 +155,12 @@ _WRITERS = {
 
 
 @pytest.mark.parametrize("name", list(_WRITERS))
-def test_every_writer_replaces_a_symlinked_output_without_touching_its_target(
+def test_every_writer_refuses_a_symlinked_output_without_touching_its_target(
         tmp_path, capsys, name):
-    """An output path that is itself a symlink (and symlinks at the temporary names of earlier
-    versions) are never written through: the link is replaced by the new file, its target and
-    everything else outside the output stay as they were, and no temporary is left."""
+    """Issue 32: an output path that is itself a symlink is neither written through nor
+    replaced (replacing ``/dev/stdout``, a link, broke a system): one line, exit 2, the link and
+    its target as they were. Symlinks planted at the temporary names of earlier versions are
+    never followed: with the link gone, the output is written beside them."""
     argv, fname = _WRITERS[name]
     victim = tmp_path / "victim.txt"
     victim.write_text("precious")
@@ -170,6 +171,11 @@ def test_every_writer_replaces_a_symlinked_output_without_touching_its_target(
     _plant(out, [fname, f".{fname}.tmp", f".{stem}.tmp{suffix}"], victim)
     argv = [a.format(o=target, phys=_phys_A(tmp_path)) for a in argv]
     code = main(argv)
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "it is a symbolic link" in err, err
+    assert victim.read_text() == "precious" and target.is_symlink()
+    target.unlink()
+    code = main(argv)
     assert code == 0, capsys.readouterr().err
     assert victim.read_text() == "precious"
     assert target.is_file() and not target.is_symlink() and target.stat().st_size > 0
@@ -178,7 +184,8 @@ def test_every_writer_replaces_a_symlinked_output_without_touching_its_target(
 
 
 def test_mesh_writers_are_atomic(tmp_path):
-    """``shapes.write_obj``/``write_stl`` go through the atomic writer as well."""
+    """``shapes.write_obj``/``write_stl`` go through the atomic writer as well: a link at the
+    target is refused (issue 32), never followed."""
     from symswim.shapes import read_mesh, write_obj, write_stl
 
     v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1.0]])
@@ -187,8 +194,11 @@ def test_mesh_writers_are_atomic(tmp_path):
     victim.write_text("precious")
     for name, writer in (("m.obj", write_obj), ("m.stl", write_stl)):
         (tmp_path / name).symlink_to(victim)
+        with pytest.raises(InputError, match="symbolic link"):
+            writer(tmp_path / name, v, f)
+        assert victim.read_text() == "precious" and (tmp_path / name).is_symlink()
+        (tmp_path / name).unlink()
         writer(tmp_path / name, v, f)
-        assert victim.read_text() == "precious" and not (tmp_path / name).is_symlink()
         assert read_mesh(tmp_path / name).faces.shape == (4, 3)
 
 
@@ -211,3 +221,135 @@ def test_jsonable_converts_numpy_and_non_finite_values():
     out = jsonable(obj)
     assert out == {"a": [[1.5, None]], "b": [2, None], "c": [False, "text", None]}
     json.dumps(out, allow_nan=False)  # plain JSON: would raise on a NaN or a numpy type
+
+
+# --- issue 32: inputs are regular files of bounded size; outputs regular files or new names ---
+
+def _fifo(tmp_path):
+    f = tmp_path / "pipe.toml"
+    os.mkfifo(f)
+    return f
+
+
+def _in_thread(fn, seconds=10.0):
+    """``fn()``'s exception (or result) within ``seconds``; a blocked call fails the test."""
+    import threading
+
+    box = {}
+
+    def run():
+        try:
+            box["value"] = fn()
+        except BaseException as exc:  # noqa: BLE001 - handed to the test
+            box["error"] = exc
+    t = threading.Thread(target=run, daemon=True)
+    t.start()
+    t.join(seconds)
+    assert not t.is_alive(), "the call blocked"
+    return box
+
+
+def test_a_fifo_is_refused_without_blocking(tmp_path):
+    """A FIFO with no writer blocked ``open()`` forever (``--rig=FIFO``)."""
+    from symswim.files import read_text
+
+    box = _in_thread(lambda: read_text(_fifo(tmp_path), "rig file"))
+    assert isinstance(box.get("error"), InputError)
+    assert "it is a FIFO (named pipe), not a regular file" in str(box["error"])
+
+
+@pytest.mark.parametrize("path, kind", [("/dev/zero", "a character device"),
+                                        ("/dev/null", "a character device"),
+                                        ("{d}", "a folder")])
+def test_devices_and_folders_are_not_read(tmp_path, path, kind):
+    """``/dev/zero`` grew a read by 1 GB/s until MemoryError; ``/dev/null`` is an empty
+    'file' that is no file."""
+    from symswim.files import read_bytes
+
+    with pytest.raises(InputError, match=f"it is {kind}, not a regular file"):
+        read_bytes(path.format(d=tmp_path), "protocol")
+
+
+def test_the_input_limit_refuses_a_large_file_before_reading_it(tmp_path, monkeypatch):
+    from symswim.files import INPUT_LIMIT_DEFAULT, input_limit, read_text
+
+    f = tmp_path / "p.csv"
+    f.write_text("t_s,Bx_T,By_T,Bz_T\n" + "0.0,0.0,0.0,0.001\n" * 100)
+    assert input_limit() == INPUT_LIMIT_DEFAULT == 100_000_000
+    assert read_text(f).count("\n") == 101
+    monkeypatch.setenv("SYMSWIM_INPUT_LIMIT", "1000")
+    with pytest.raises(InputError, match="larger than the input limit of 0.001 MB "
+                                         r"\(SYMSWIM_INPUT_LIMIT, in bytes, raises it\)"):
+        read_text(f, "protocol")
+    assert read_text(f, max_bytes=10**6).count("\n") == 101  # an explicit limit wins
+    for bad in ("lots", "-5", "0", "nan", "inf"):
+        monkeypatch.setenv("SYMSWIM_INPUT_LIMIT", bad)
+        with pytest.raises(InputError, match="SYMSWIM_INPUT_LIMIT must be a positive number"):
+            read_text(f)
+
+
+def test_a_file_that_grows_past_the_limit_is_refused(monkeypatch):
+    """A regular file whose size the file system does not report (``/proc`` says 0) is read to
+    at most the limit plus one byte, then refused."""
+    from symswim.files import read_bytes
+
+    path = "/proc/self/maps"
+    if not os.path.exists(path):  # pragma: no cover - not Linux
+        pytest.skip("needs /proc")
+    assert os.stat(path).st_size == 0
+    with pytest.raises(InputError, match="larger than the input limit"):
+        read_bytes(path, max_bytes=10)
+    assert len(read_bytes(path, max_bytes=10**7)) > 10
+
+
+def test_read_text_keeps_universal_newlines(tmp_path):
+    """As ``Path.read_text`` did before it read through ``read_bytes``."""
+    from symswim.files import read_text
+
+    f = tmp_path / "crlf.toml"
+    f.write_bytes(b'a = 1\r\nb = 2\rc = 3\n')
+    assert read_text(f) == "a = 1\nb = 2\nc = 3\n"
+
+
+def _special(tmp_path):
+    import socket
+
+    fifo = _fifo(tmp_path)
+    sock_path = tmp_path / "s.sock"
+    sock = socket.socket(socket.AF_UNIX)
+    sock.bind(str(sock_path))
+    link = tmp_path / "link.json"
+    link.symlink_to(tmp_path / "new-target.json")  # dangling: replacing it was the old way
+    return sock, {"/dev/null": "a character device", "/dev/stdout": "a symbolic link",
+                  str(fifo): "a FIFO", str(sock_path): "a socket", str(link): "a symbolic link"}
+
+
+def test_outputs_are_regular_files_or_new_names(tmp_path):
+    """``--out /dev/stdout`` as root replaced the system's ``/dev/stdout`` link by a regular
+    file: every kind of output refuses a device, FIFO, socket or link, at the check and at the
+    write, and touches nothing."""
+    sock, cases = _special(tmp_path)
+    try:
+        for path, kind in cases.items():
+            if not os.path.lexists(path):  # pragma: no cover - /dev/stdout on some systems
+                continue
+            for k in ("file", "figure", "npz"):  # before the suffix checks
+                with pytest.raises(InputError, match=f"it is {kind}"):
+                    check_output(path, k, option="--out")
+            with pytest.raises(InputError, match=f"it is {kind}"):
+                atomic_write_text(path, "x")
+    finally:
+        sock.close()
+    assert (tmp_path / "link.json").is_symlink() and not (tmp_path / "new-target.json").exists()
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
+def test_a_symlinked_folder_is_not_an_output_folder(tmp_path):
+    """``symswim sweep --out LINK`` wrote through a symlinked folder."""
+    real = tmp_path / "real"
+    real.mkdir()
+    (tmp_path / "link").symlink_to(real)
+    with pytest.raises(InputError, match="it is a symbolic link"):
+        check_output(tmp_path / "link", "dir", option="--out")
+    assert check_output(real, "dir") == real
+    assert check_output(tmp_path / "link" / "new", "dir") == tmp_path / "link" / "new"
