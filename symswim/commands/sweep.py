@@ -53,14 +53,17 @@ def _run(args):
     if args.workers is not None and args.scheduler is not None:
         raise InputError("give --workers (a local cluster) or --scheduler (an existing one), "
                          "not both")
-    from ..sweep import load_spec, pending, run_sweep  # deferred: CLI start-up (commands/__init__)
+    from ..sweep import load_spec, prepare_out, run_sweep, scheduler_address  # deferred: CLI
 
+    if args.scheduler is not None:
+        scheduler_address(args.scheduler)  # checked before the specification is read
     spec = load_spec(args.spec)
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {out} exists and is not a folder")
     # designs of this run, with rate and time left; on a terminal unless --progress forces it
-    with Progress(len(pending(spec, out)), f"sweep {spec.name}", show_rate=True,
+    todo = prepare_out(spec, out)  # made and claimed for this specification, or refused
+    with Progress(len(todo), f"sweep {spec.name}", show_rate=True,
                   enabled=True if args.progress else None) as bar:
         res = run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler,
                         progress=bar, retries=args.retries)

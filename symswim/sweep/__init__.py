@@ -39,8 +39,9 @@ Units: the paper's non-dimensional scaling with the shape's length unit and ``et
 The package has one module a seam: :mod:`~symswim.sweep.spec` (specification and designs),
 :mod:`~symswim.sweep.analysis` (what is measured on one swimmer),
 :mod:`~symswim.sweep.conjecture` (the section-6 conjecture), :mod:`~symswim.sweep.evaluate`
-(one design), :mod:`~symswim.sweep.store` (the Parquet store) and
-:mod:`~symswim.sweep.engine` (the Dask engine); every public name is importable from
+(one design), :mod:`~symswim.sweep.store` (the Parquet store, and the folder's claim by one
+specification), :mod:`~symswim.sweep.budget` (what a specification would cost, refused up front)
+and :mod:`~symswim.sweep.engine` (the Dask engine); every public name is importable from
 ``symswim.sweep``.
 """
 
@@ -53,8 +54,18 @@ from .conjecture import (
     n_star,
     verify_counterexample,
 )
-from .engine import SweepResult, WarmUp, pending, run_chunk, run_sweep, warm_up
-from .evaluate import cluster_shape, design_shape, evaluate_design
+from .budget import design_count
+from .engine import (
+    SweepResult,
+    WarmUp,
+    pending,
+    prepare_out,
+    run_chunk,
+    run_sweep,
+    scheduler_address,
+    warm_up,
+)
+from .evaluate import ResourceFailure, cluster_shape, design_shape, evaluate_design
 from .spec import (
     CONJECTURE_VERSION,
     EVAL_VERSION,
@@ -65,8 +76,9 @@ from .spec import (
     fibonacci_sphere,
     load_spec,
     parse_spec,
+    spec_digest,
 )
-from .store import COLUMNS, done_ids, read_results, to_table
+from .store import COLUMNS, SPEC_FILE, claim, done_ids, owner, read_results, to_table
 
 __all__ = [
     "SweepSpec", "SweepResult", "ConjectureCheck", "COLUMNS", "load_spec", "parse_spec",
@@ -75,5 +87,6 @@ __all__ = [
     "n_star", "cluster_shape", "design_shape", "verify_counterexample",
     "ConjectureSummary", "conjecture_summary", "affine_linearity", "warm_up", "WarmUp",
     "pending", "to_table", "BISTABLE_STEP", "EVAL_VERSION", "SHAPE_EVAL_VERSION",
-    "CONJECTURE_VERSION",
+    "CONJECTURE_VERSION", "prepare_out", "scheduler_address", "spec_digest", "claim", "owner",
+    "SPEC_FILE", "ResourceFailure", "design_count",
 ]

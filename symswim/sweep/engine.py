@@ -8,19 +8,45 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import re
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from ..errors import InputError
+from ..files import check_special
 from ..progress import check, scaled
 from . import analysis
 from .analysis import drive
-from .evaluate import evaluate_design
-from .spec import SweepSpec, expand
-from .store import done_ids, write_chunk
+from .evaluate import ResourceFailure, evaluate_design
+from .spec import SweepSpec, expand, spec_digest
+from .store import claim, done_ids, write_chunk
 
-__all__ = ["warm_up", "WarmUp", "run_chunk", "SweepResult", "pending", "run_sweep"]
+__all__ = ["warm_up", "WarmUp", "run_chunk", "SweepResult", "pending", "run_sweep",
+           "scheduler_address", "prepare_out"]
+
+_ADDRESS = re.compile(r"(?:(tcp|tls)://)?([A-Za-z0-9](?:[A-Za-z0-9.-]*[A-Za-z0-9])?):(\d{1,5})")
+
+
+def scheduler_address(text: str) -> str:
+    """A Dask scheduler's address, ``tcp://HOST:PORT`` or ``tls://HOST:PORT`` (``HOST:PORT``
+    means tcp), normalised; anything else (another protocol, no host or port, a path) is a
+    one-line :class:`~symswim.errors.InputError`.
+
+    Examples
+    --------
+    >>> scheduler_address("127.0.0.1:8786")
+    'tcp://127.0.0.1:8786'
+    >>> scheduler_address("file:///etc/passwd")
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: --scheduler must be tcp://HOST:PORT or tls://HOST:PORT ...
+    """
+    m = _ADDRESS.fullmatch(text) if isinstance(text, str) else None
+    if m is None or not 1 <= int(m.group(3)) <= 65535:
+        raise InputError(f"--scheduler must be tcp://HOST:PORT or tls://HOST:PORT (the address "
+                         f"of a Dask scheduler), got {text!r}")
+    return f"{m.group(1) or 'tcp'}://{m.group(2)}:{int(m.group(3))}"
 
 
 def warm_up() -> float:
@@ -68,7 +94,9 @@ class WarmUp:
 
 
 def run_chunk(designs: Sequence[Mapping]) -> list[dict]:
-    """Evaluate a chunk of designs in this process (the Dask task).
+    """Evaluate a chunk of designs in this process (the Dask task): their rows, without the
+    designs that failed for lack of resources (:class:`~symswim.sweep.evaluate.ResourceFailure`:
+    not results; they stay pending and a re-run retries them).
 
     Examples
     --------
@@ -77,7 +105,13 @@ def run_chunk(designs: Sequence[Mapping]) -> list[dict]:
     >>> [r["design_id"] for r in run_chunk(designs)] == [d["design_id"] for d in designs]
     True
     """
-    return [evaluate_design(d) for d in designs]
+    rows = []
+    for d in designs:
+        try:
+            rows.append(evaluate_design(d))
+        except ResourceFailure:
+            continue
+    return rows
 
 
 @dataclasses.dataclass(frozen=True)
@@ -94,6 +128,9 @@ class SweepResult:
     total, skipped, computed, failed_designs : int
         Designs in the spec, already stored before this run, stored by this run, stored with a
         non-empty ``error``.
+    resource_failed : int
+        Designs that failed for lack of resources (a ``MemoryError``, a full disk): not
+        stored, so a re-run retries them.
     lost_chunks : int
         Chunks whose task failed in Dask after its retries (not stored; a re-run retries them).
     seconds : float
@@ -119,6 +156,7 @@ class SweepResult:
     skipped: int
     computed: int
     failed_designs: int
+    resource_failed: int
     lost_chunks: int
     seconds: float
     workers: int
@@ -146,8 +184,7 @@ def _chunks(designs, size):
 def _prepare_out(out: Path) -> None:
     """Create the output folder, check that it is writable, delete the temporaries a killed
     client left."""
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out} exists and is not a folder")
+    check_special(out, f"--out {str(out)!r}", folder=True)  # no link, device, file
     try:
         out.mkdir(parents=True, exist_ok=True)
         probe = out / f".probe.{os.getpid()}"
@@ -169,8 +206,8 @@ def _connect(scheduler, workers):
                                processes=True, dashboard_address=":0", silence_logs=50)
         return Client(cluster)
     try:
-        client = Client(scheduler, timeout="20s")
-    except OSError as exc:
+        client = Client(scheduler_address(scheduler), timeout="20s")
+    except (OSError, ValueError, TypeError) as exc:
         raise InputError(f"cannot connect to the Dask scheduler {scheduler}: "
                          f"{' '.join(str(exc).split())[:200]}") from None
     try:
@@ -204,23 +241,46 @@ def _gather_chunks(client, chunks, out: Path, retries: int, bar) -> dict:
     after its retries) and the summed worker ``seconds``."""
     from distributed import as_completed
 
-    futs = [client.submit(run_chunk, ch, retries=retries, pure=False,
-                          key=f"chunk-{ch[0]['design_id']}-{len(ch)}") for ch in chunks]
-    tally = {"computed": 0, "failed": 0, "lost": 0, "seconds": 0.0}
-    for fut in as_completed(futs):
-        try:
-            rows = fut.result()
-        except Exception:  # the task failed after its retries (e.g. KilledWorker)
-            tally["lost"] += 1
-            fut.release()
-            continue
-        write_chunk(out, rows)
-        tally["computed"] += len(rows)
-        tally["failed"] += sum(1 for r in rows if r["error"])
-        tally["seconds"] += sum(r["seconds"] for r in rows)
-        bar.advance(len(rows))
-        fut.release()
+    def submit(ch):
+        return client.submit(run_chunk, ch, retries=retries, pure=False,
+                             key=f"chunk-{ch[0]['design_id']}-{len(ch)}")
+    queue = list(reversed(chunks))
+    window = max(8, 4 * len(client.scheduler_info()["workers"]))  # tasks in flight
+    sizes = {}
+    running = as_completed()
+    while queue and len(sizes) < window:
+        ch = queue.pop()
+        fut = submit(ch)
+        sizes[fut.key] = len(ch)
+        running.add(fut)
+    tally = {"computed": 0, "failed": 0, "lost": 0, "resource": 0, "seconds": 0.0}
+    for fut in running:
+        n = sizes.pop(fut.key)
+        if queue:  # keep the window full: a sweep of 10^5 chunks holds only these tasks
+            ch = queue.pop()
+            nxt = submit(ch)
+            sizes[nxt.key] = len(ch)
+            running.add(nxt)
+        _tally(fut, n, out, tally, bar)
     return tally
+
+
+def _tally(fut, n: int, out: Path, tally: dict, bar) -> None:
+    """Store the rows of the completed chunk ``fut`` of ``n`` designs and count them."""
+    try:
+        rows = fut.result()
+    except Exception:  # the task failed after its retries (e.g. KilledWorker)
+        tally["lost"] += 1
+        fut.release()
+        return
+    if rows:
+        write_chunk(out, rows)
+    tally["computed"] += len(rows)
+    tally["resource"] += n - len(rows)
+    tally["failed"] += sum(1 for r in rows if r["error"])
+    tally["seconds"] += sum(r["seconds"] for r in rows)
+    bar.advance(n)
+    fut.release()
 
 
 def pending(spec: SweepSpec, out) -> list[dict]:
@@ -237,6 +297,36 @@ def pending(spec: SweepSpec, out) -> list[dict]:
     3
     """
     return _not_stored(expand(spec), out)
+
+
+def prepare_out(spec: SweepSpec, out) -> list[dict]:
+    """Create the results folder ``out``, claim it for ``spec`` (a folder belongs to one
+    specification: :func:`symswim.sweep.store.claim`, refused with one line otherwise) and
+    return the designs not yet stored there. :func:`run_sweep` does this first; the command
+    calls it before it shows a progress bar.
+
+    Examples
+    --------
+    >>> from symswim.sweep import parse_spec
+    >>> import pathlib, tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     n = len(prepare_out(parse_spec({"random": {"count": 3}}), d))
+    ...     prepare_out(parse_spec({"random": {"count": 4}}), d)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: --out ... holds the sweep of another specification ('sweep', ...
+    >>> n
+    3
+    """
+    return _claimed(spec, Path(out))[1]
+
+
+def _claimed(spec: SweepSpec, out: Path):
+    """``(designs, pending)`` of ``spec`` in ``out``, once the folder is made and claimed."""
+    _prepare_out(out)
+    designs = expand(spec)
+    claim(out, spec_digest(spec), spec.name, {d["design_id"] for d in designs})
+    return designs, _not_stored(designs, out)
 
 
 def _not_stored(designs: list[dict], out) -> list[dict]:
@@ -290,14 +380,14 @@ def run_sweep(spec: SweepSpec, out, *, workers: int | None = None, scheduler: st
     symswim.errors.InputError: progress must be None or an object with total and ... not a bool...
     """
     check(progress)
-    out = Path(out)
-    _prepare_out(out)
+    if scheduler is not None:
+        scheduler = scheduler_address(scheduler)
     t0 = time.perf_counter()
-    designs = expand(spec)
-    todo = _not_stored(designs, out)
+    out = Path(out)
+    designs, todo = _claimed(spec, out)
     chunks = _chunks(todo, spec.chunk_size)
     bar = scaled(progress, max(len(todo), 1))
-    tally = {"computed": 0, "failed": 0, "lost": 0, "seconds": 0.0}
+    tally = {"computed": 0, "failed": 0, "lost": 0, "resource": 0, "seconds": 0.0}
     n_workers = 0
     if chunks:
         own = _connect(scheduler, workers) if client is None else None
@@ -311,14 +401,23 @@ def run_sweep(spec: SweepSpec, out, *, workers: int | None = None, scheduler: st
                 _close(own)
     else:
         bar.advance(1)  # nothing to do: done
-    seconds = time.perf_counter() - t0
-    computed, failed, lost = tally["computed"], tally["failed"], tally["lost"]
+    return _result(spec, out, len(designs), len(designs) - len(todo), tally,
+                   time.perf_counter() - t0, n_workers, retries)
+
+
+def _result(spec, out, total, skipped, tally, seconds, n_workers, retries) -> SweepResult:
+    computed, lost, resource = tally["computed"], tally["lost"], tally["resource"]
     stats = {"chunk_size": spec.chunk_size,
              "design_seconds_mean": tally["seconds"] / computed if computed else math.nan,
              "rate": computed / seconds if seconds > 0 else math.nan}
-    msg = (f"{len(designs)} designs: {len(designs) - len(todo)} already stored, {computed} "
-           f"computed ({failed} with an error) in {seconds:.1f} s")
+    msg = (f"{total} designs: {skipped} already stored, {computed} computed "
+           f"({tally['failed']} with an error) in {seconds:.1f} s")
+    if resource:
+        msg += (f"; {resource} design(s) failed for lack of memory or disk, not stored "
+                f"(re-run to retry them)")
     if lost:
         msg += f"; {lost} chunk(s) lost after {retries} retries (re-run to retry them)"
-    return SweepResult(lost == 0, msg, out, len(designs), len(designs) - len(todo), computed,
-                       failed, lost, seconds, n_workers, stats)
+    return SweepResult(success=lost == 0 and resource == 0, message=msg, out=out, total=total,
+                       skipped=skipped, computed=computed, failed_designs=tally["failed"],
+                       resource_failed=resource, lost_chunks=lost, seconds=seconds,
+                       workers=n_workers, stats=stats)

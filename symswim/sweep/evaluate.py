@@ -5,6 +5,7 @@ invariants, bound, magnetisation, driving, step-out, bistability and robustness
 
 from __future__ import annotations
 
+import errno
 import math
 import os
 import time
@@ -33,7 +34,46 @@ from .conjecture import circle_analysis, conjecture_check, n_star
 from .spec import SHAPE_FIELDS, canon
 from .store import COLUMNS, DESIGN_COLUMNS
 
-__all__ = ["cluster_shape", "design_shape", "evaluate_design", "evaluate_random"]
+__all__ = ["cluster_shape", "design_shape", "evaluate_design", "evaluate_random",
+           "ResourceFailure", "is_resource_error"]
+
+
+#: ``errno`` values of an :class:`OSError` that says the machine, not the design, failed.
+_RESOURCE_ERRNOS = {errno.ENOMEM, errno.ENOSPC, errno.EMFILE, errno.ENFILE, errno.EAGAIN,
+                    errno.EDQUOT}
+
+
+def is_resource_error(exc: BaseException) -> bool:
+    """Whether ``exc`` says the machine ran out of something (memory, disk, file handles)
+    rather than that the design is bad: such a failure is not a property of the design.
+
+    Examples
+    --------
+    >>> import errno
+    >>> is_resource_error(MemoryError()), is_resource_error(OSError(errno.ENOSPC, "full"))
+    (True, True)
+    >>> is_resource_error(ValueError("overlapping beads"))
+    False
+    """
+    return isinstance(exc, MemoryError) or (isinstance(exc, OSError)
+                                            and exc.errno in _RESOURCE_ERRNOS)
+
+
+class ResourceFailure(RuntimeError):
+    """A design failed for lack of resources (:func:`is_resource_error`): raised by
+    :func:`evaluate_design` instead of a row, so that the failure is never stored as the
+    design's result and a re-run retries it.
+
+    Examples
+    --------
+    >>> str(ResourceFailure("d1", MemoryError()))
+    'design d1: MemoryError (not stored; a re-run retries it)'
+    """
+
+    def __init__(self, design_id: str, exc: BaseException):
+        self.design_id = design_id
+        self.reason = f"{type(exc).__name__}{': ' + str(exc) if str(exc) else ''}"[:200]
+        super().__init__(f"design {design_id}: {self.reason} (not stored; a re-run retries it)")
 
 
 def cluster_shape(beads: int, angle_deg: float, dihedral_deg: float = 180.0,
@@ -134,7 +174,9 @@ def evaluate_design(design: Mapping[str, Any]) -> dict:
     """Every recorded quantity of one design (a row of the Parquet store; :data:`COLUMNS`).
 
     Never raises for a bad design: the exception's one-line text goes to ``error`` and the
-    quantities not reached stay ``None``.
+    quantities not reached stay ``None``. A failure for lack of resources (a ``MemoryError``,
+    a full disk: :func:`is_resource_error`) is no property of the design: it raises
+    :class:`ResourceFailure` instead of returning a row.
 
     Examples
     --------
@@ -157,6 +199,8 @@ def evaluate_design(design: Mapping[str, Any]) -> dict:
         else:
             row.update(_evaluate_shape(design))
     except Exception as exc:  # a failing design records its error; the sweep goes on
+        if is_resource_error(exc):
+            raise ResourceFailure(str(design.get("design_id")), exc) from None
         msg = " ".join(str(exc).split()) or type(exc).__name__
         row["error"] = f"{type(exc).__name__}: {msg}"[:500]
     row["seconds"] = time.perf_counter() - t0

@@ -11,6 +11,7 @@ import dataclasses
 import hashlib
 import json
 import math
+import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -18,12 +19,14 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
+from ..files import read_bytes, read_text
 from ..kinematics import fibonacci_sphere
 from ..tomlio import tomllib  # tomli on Python 3.10
+from .budget import check_directions, check_spec
 
 __all__ = ["EVAL_VERSION", "SHAPE_EVAL_VERSION", "CONJECTURE_VERSION", "SweepSpec",
            "fibonacci_sphere", "parse_spec", "load_spec", "canon", "design_id", "SHAPE_FIELDS",
-           "expand"]
+           "expand", "spec_digest"]
 
 
 #: Version of the evaluation: part of every design_id (bump when the meaning of a row changes).
@@ -222,7 +225,7 @@ def _parse_meshes(data, where, base):
         if not p.is_file():
             _fail(w, f"mesh file not found: {f}")
         paths.append(str(p.resolve()))
-        digests.append(hashlib.sha1(p.read_bytes()).hexdigest()[:12])
+        digests.append(hashlib.sha1(read_bytes(p, "mesh file")).hexdigest()[:12])
     return {"files": paths, "digests": digests,
             "scale": _number(m.get("scale", 1.0), "scale", w, positive=True)}
 
@@ -244,7 +247,9 @@ def _parse_magnetisation(data, where, has_random):
         _fail(w, f"mode must be 'optimal', 'grid' or 'list', got {mode!r}")
     dirs = None
     if mode == "grid":
-        dirs = fibonacci_sphere(_int(mg.get("n", 0), "n (the grid size)", w)).tolist()
+        n = _int(mg.get("n", 0), "n (the grid size)", w)
+        check_directions(n, where)  # before the grid is made
+        dirs = fibonacci_sphere(n).tolist()
     elif mode == "list":
         d = mg.get("directions")
         if not (isinstance(d, list) and d):
@@ -320,9 +325,11 @@ def parse_spec(data: Mapping[str, Any], *, where: str = "sweep spec",
     driving, record = _parse_driving(data, where), _parse_record(data, where)
     hy = _table(data, "hydro", _HYDRO_KEYS, where) or {}
     hydro = {"panels": _int(hy.get("panels", 300), "panels", where + " [hydro]", lowest=16)}
-    return SweepSpec(name=name, chunk_size=chunk, helix=helix, clusters=clusters, meshes=meshes,
+    spec = SweepSpec(name=name, chunk_size=chunk, helix=helix, clusters=clusters, meshes=meshes,
                      random=rnd, magnetisation=magnetisation, driving=driving, record=record,
                      hydro=hydro)
+    check_spec(spec, where)  # what it would cost, refused before any design runs
+    return spec
 
 
 def load_spec(path) -> SweepSpec:
@@ -342,16 +349,18 @@ def load_spec(path) -> SweepSpec:
     symswim.errors.InputError: sweep spec not found: no/such/spec.toml
     """
     p = Path(path)
+    if not os.path.lexists(p):
+        raise InputError(f"sweep spec not found: {path}")
+    text = read_text(p, "sweep spec")  # a regular file within the input limit
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"sweep spec not found: {path}") from None
-    except OSError as exc:
-        raise InputError(f"cannot read {path}: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not a text file") from None
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: invalid TOML: {exc}") from None
+    except RecursionError:  # 10^5 nested arrays or inline tables
+        raise InputError(f"{path}: invalid TOML: nested deeper than the parser goes") from None
+    except ValueError as exc:  # an integer of more than 4300 digits
+        why = " ".join(str(exc).split(";")[0].split())
+        raise InputError(f"{path}: invalid TOML: {why}") from None
     return parse_spec(data, where=str(path), base=p.parent)
 
 
@@ -380,6 +389,31 @@ def design_id(design: Mapping[str, Any]) -> str:
     """
     d = {k: v for k, v in design.items() if k not in ("design_id", "mesh")}
     d["eval_version"] = EVAL_VERSION if d.get("family") == "random" else SHAPE_EVAL_VERSION
+    text = json.dumps(canon(d), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha1(text.encode()).hexdigest()[:16]
+
+
+def spec_digest(spec: SweepSpec) -> str:
+    """The identity of a specification's study: SHA-1 (first 16 hex digits) of the canonical
+    JSON of what defines its designs and their evaluation (every table; not ``name`` nor
+    ``chunk_size``, which change neither; a mesh by its file's digest and scale, not its path,
+    as in :func:`design_id`). A results folder belongs to one digest
+    (:func:`symswim.sweep.store.claim`).
+
+    Examples
+    --------
+    >>> a = parse_spec({"name": "a", "random": {"count": 3}})
+    >>> spec_digest(a) == spec_digest(parse_spec({"name": "b", "chunk_size": 1,
+    ...                                           "random": {"count": 3}}))
+    True
+    >>> spec_digest(a) == spec_digest(parse_spec({"random": {"count": 4}}))
+    False
+    """
+    d = dataclasses.asdict(spec)
+    del d["name"], d["chunk_size"]
+    if d["meshes"] is not None:
+        d["meshes"] = {k: v for k, v in d["meshes"].items() if k != "files"}
+    d["versions"] = [EVAL_VERSION, SHAPE_EVAL_VERSION, CONJECTURE_VERSION]
     text = json.dumps(canon(d), sort_keys=True, separators=(",", ":"))
     return hashlib.sha1(text.encode()).hexdigest()[:16]
 

@@ -1,20 +1,35 @@
 """The Parquet store of a sweep: one file per chunk of rows (:func:`write_chunk`, written
 atomically through :func:`symswim.files.atomic_path`: a file is either complete or absent),
 the ids already stored (:func:`done_ids`) and the rows (:func:`read_results`).
+
+A results folder belongs to one specification (:func:`claim`): its first run writes
+:data:`SPEC_FILE` with the specification's digest (:func:`symswim.sweep.spec.spec_digest`), and
+a run of another specification into that folder is refused (it would mix two studies, and the
+report would count both). A folder of an earlier version, without the file, is claimed by a
+specification that every stored design belongs to.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import json
 import math
+import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
-from ..files import atomic_path
+from ..files import atomic_path, read_text
 
-__all__ = ["DESIGN_COLUMNS", "COLUMNS", "to_table", "write_chunk", "done_ids", "read_results"]
+__all__ = ["DESIGN_COLUMNS", "COLUMNS", "to_table", "write_chunk", "done_ids", "read_results",
+           "SPEC_FILE", "owner", "claim"]
+
+#: The file of a results folder that names its specification (JSON: ``spec_digest``,
+#: ``name``).
+SPEC_FILE = "sweep-spec.json"
 
 
 def _pa_types():
@@ -132,3 +147,78 @@ def read_results(out):
     if not parts:
         raise InputError(f"no sweep results (part-*.parquet) in {out}")
     return pa.concat_tables([pq.read_table(p) for p in parts], promote_options="default")
+
+
+def owner(out) -> dict | None:
+    """The specification a results folder belongs to (the content of its :data:`SPEC_FILE`),
+    or ``None`` for a folder without one.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     owner(d) is None
+    True
+    """
+    path = Path(out) / SPEC_FILE
+    if not os.path.lexists(path):
+        return None
+    text = read_text(path, "sweep folder's specification file", max_bytes=1 << 20)
+    try:
+        data = json.loads(text)
+    except ValueError:
+        data = None
+    if not (isinstance(data, dict) and isinstance(data.get("spec_digest"), str)):
+        raise InputError(f"{path} is not a sweep folder's specification file (remove it if "
+                         f"the folder holds no results)")
+    return data
+
+
+def _refuse_other(out: Path, mine: str, theirs: dict) -> None:
+    if theirs["spec_digest"] != mine:
+        raise InputError(f"--out {out} holds the sweep of another specification "
+                         f"({theirs.get('name', '?')!r}, digest {theirs['spec_digest']}; this "
+                         f"one is {mine}): a results folder belongs to one specification, "
+                         f"give another folder")
+
+
+def claim(out, digest: str, name: str, design_ids) -> None:
+    """Tie the results folder ``out`` to the specification of ``digest`` (refused, one line,
+    if it belongs to another). A folder without :data:`SPEC_FILE` is claimed when every
+    design stored in it is one of ``design_ids``; the file is created exclusively (a hard
+    link of a complete temporary), so of two runs starting at once one claims the folder and
+    the other is compared against it.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     claim(d, "0123456789abcdef", "demo", set())
+    ...     claim(d, "0123456789abcdef", "demo", set())     # the same study: resume
+    ...     claim(d, "fedcba9876543210", "other", set())
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: --out ... holds the sweep of another specification ('demo', ...
+    """
+    out = Path(out)
+    theirs = owner(out)
+    if theirs is None:
+        stray = done_ids(out) - set(design_ids)
+        if stray:
+            raise InputError(f"--out {out} holds {len(stray)} results of another "
+                             f"specification: a results folder belongs to one specification, "
+                             f"give another folder")
+        text = json.dumps({"spec_digest": digest, "name": name}, indent=1) + "\n"
+        fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{SPEC_FILE}.")
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8") as f:
+                f.write(text)
+            os.chmod(tmp, 0o644)  # readable by whoever reads the results
+            os.link(tmp, out / SPEC_FILE)
+            return
+        except FileExistsError:  # another run claimed it first: compare with that one
+            theirs = owner(out)
+        finally:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+    _refuse_other(out, digest, theirs)
