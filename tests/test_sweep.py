@@ -634,3 +634,178 @@ def test_existing_scheduler_on_loopback(tmp_path):
                 q.wait()
         for f in logs:
             f.close()
+
+
+# -- issue 32: one specification a folder, resources, costs refused up front ------------------
+def _in_process_client():
+    from distributed import Client
+
+    return Client(processes=False, n_workers=1, threads_per_worker=1, dashboard_address=":0")
+
+
+def test_a_folder_belongs_to_one_specification(tmp_path, capsys):
+    """Another spec's sweep into a folder mixed the two studies and ``--report`` counted both:
+    refused with one line; the same spec (another name or chunk size) resumes."""
+    a = _write(tmp_path, RANDOM_SPEC.format(count=2), "a.toml")
+    b = _write(tmp_path, RANDOM_SPEC.format(count=3), "b.toml")
+    same = _write(tmp_path, RANDOM_SPEC.format(count=2).replace('"rnd"', '"again"')
+                  .replace("chunk_size = 2", "chunk_size = 1"), "same.toml")
+    out = tmp_path / "out"
+    with _in_process_client() as client:
+        res = sweep.run_sweep(sweep.load_spec(a), out, client=client)
+    assert res.success and res.computed == 2
+    assert sweep.owner(out)["spec_digest"] == sweep.spec_digest(sweep.load_spec(a))
+    assert main(["sweep", str(b), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "holds the sweep of another specification ('rnd'" in err
+    assert len(_ids(out)) == 2  # nothing of b was stored
+    res = sweep.run_sweep(sweep.load_spec(same), out)  # all stored: resumes, no cluster
+    assert res.success and res.skipped == 2 and res.computed == 0
+
+
+def test_an_old_folder_is_claimed_only_by_its_own_specification(tmp_path):
+    """A folder of an earlier version (no sweep-spec.json) is claimed by a specification that
+    every stored row belongs to, and refused to any other."""
+    spec2 = sweep.parse_spec({"random": {"count": 2, "seed": 3}})
+    spec3 = sweep.parse_spec({"random": {"count": 3, "seed": 4}})
+    out = tmp_path / "old"
+    out.mkdir()
+    sweep_store.write_chunk(out, sweep.run_chunk(sweep.expand(spec2)))
+    with pytest.raises(InputError, match="holds 2 results of another specification"):
+        sweep.prepare_out(spec3, out)
+    assert sweep.owner(out) is None
+    assert sweep.prepare_out(spec2, out) == []
+    assert sweep.owner(out)["spec_digest"] == sweep.spec_digest(spec2)
+
+
+def test_a_resource_failure_is_not_stored_as_the_designs_result(tmp_path, monkeypatch):
+    """A design that raised MemoryError was stored as its row and counted done, so a re-run
+    never retried it: it is left out (success False, counted), and the re-run computes it."""
+    spec = sweep.parse_spec({"random": {"count": 3, "seed": 1}, "chunk_size": 3})
+    victim = sweep.expand(spec)[1]["design_id"]
+    real = sweep_analysis.random_mobility
+
+    def short_of_memory(seed, index):
+        if index == 1:
+            raise MemoryError("Unable to allocate 74.5 GiB")
+        return real(seed, index)
+    monkeypatch.setattr("symswim.sweep.evaluate.random_mobility", short_of_memory)
+    out = tmp_path / "out"
+    with _in_process_client() as client:
+        res = sweep.run_sweep(spec, out, client=client)
+    assert not res.success and res.computed == 2 and res.resource_failed == 1
+    assert "1 design(s) failed for lack of memory or disk, not stored" in res.message
+    assert victim not in _ids(out) and [d["design_id"] for d in sweep.pending(spec, out)] == [
+        victim]
+    monkeypatch.setattr("symswim.sweep.evaluate.random_mobility", real)
+    with _in_process_client() as client:
+        res = sweep.run_sweep(spec, out, client=client)
+    assert res.success and res.computed == 1 and sorted(_ids(out)) == sorted(
+        d["design_id"] for d in sweep.expand(spec))
+
+
+def test_a_bad_design_is_still_stored_with_its_error():
+    """Only resource failures are left out: a design's own failure is its row."""
+    from symswim.sweep.evaluate import is_resource_error
+
+    (d,) = sweep.expand(sweep.parse_spec({"clusters": {"angle_deg": [40]}}))
+    assert sweep.run_chunk([d])[0]["error"].startswith("InputError")
+    assert not is_resource_error(OSError(2, "No such file"))
+
+
+def _big_helix():
+    xs = "[" + ", ".join(str(1.0 + 1e-3 * i) for i in range(1000)) + "]"
+    return f"[helix]\npitch = {xs}\nhelix_radius = {xs}\narc_length = {xs}\nsection_radius = 0.1\n"
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ("[random]\ncount = 1000000000\n", "a sweep of 1e+09 designs needs about 1e+03 GB"),
+    (_big_helix(), "lower [helix] pitch x helix_radius x arc_length x section_radius"),
+    ("[clusters]\nangle_deg = [90.0]\n[magnetisation]\nmode = \"grid\"\nn = 1000000000\n",
+     "a magnetisation grid of 1e+09 directions needs about 184 GB"),
+    ("[clusters]\nangle_deg = [90.0]\nbeads = [1000000]\n",
+     "a chain of 1000000 beads (1e+08 panels)"),
+    ("[clusters]\nangle_deg = [90.0]\n[record]\nrobustness_deg = 5.0\n"
+     "robustness_samples = 100000000\n", "lower [record] robustness_samples"),
+    ("[clusters]\nangle_deg = [90.0]\n[record]\nshare_grid = [100000, 100000]\n",
+     "a regime-share grid of 1e+10 points needs about 1.56e+04 GB"),
+    ("[clusters]\nangle_deg = [90.0]\n[record]\nshare_grid = [20000, 20000]\n",
+     "more than the 3600 s one design may take: lower [record] share_grid"),
+], ids=["random", "helix", "grid", "beads", "robustness", "share-memory", "share-time"])
+def test_costly_specs_are_refused_up_front(tmp_path, capsys, monkeypatch, text, fragment):
+    """These ran out of memory after 12 s, or hung; each is refused in well under a second,
+    with the key that lowers it. (The memory limit is pinned at 8 GB here so that the
+    messages do not depend on the machine; 1 TB for the grid that the time refuses.)"""
+    time_bound = "3600 s" in fragment
+    monkeypatch.setenv("SYMSWIM_MEMORY_LIMIT", "1e12" if time_bound else "8e9")
+    spec = _write(tmp_path, text)
+    t = time.perf_counter()
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert time.perf_counter() - t < 5 and err.count("\n") == 1 and fragment in err, err
+    assert not (tmp_path / "o").exists()
+
+
+def test_design_count_is_the_expansion():
+    spec = sweep.parse_spec({"helix": {"pitch": [2, 3], "helix_radius": [0.5],
+                                       "arc_length": [5, 6, 7], "section_radius": [0.1]},
+                             "clusters": {"angle_deg": [90, 120], "beads": [3, 5],
+                                          "dihedral_deg": [180, 90]},
+                             "magnetisation": {"mode": "list",
+                                               "directions": [[1, 0, 0], [0, 1, 0]]}})
+    assert sweep.design_count(spec) == len(sweep.expand(spec)) == (6 + 2 + 4) * 2
+
+
+@pytest.mark.parametrize("address", ["garbage", "tcp://", "", "http://127.0.0.1:8786",
+                                     "file:///etc/passwd", "inproc://x", "ucx://127.0.0.1:1",
+                                     "tcp://127.0.0.1:0", "tcp://127.0.0.1:99999"])
+def test_a_bad_scheduler_address_is_one_line(tmp_path, capsys, address):
+    spec = _write(tmp_path, RANDOM_SPEC.format(count=2))
+    t = time.perf_counter()
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--scheduler", address]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--scheduler must be tcp://HOST:PORT" in err, err
+    assert time.perf_counter() - t < 5 and not (tmp_path / "o").exists()
+    with pytest.raises(InputError, match="--scheduler must be"):
+        sweep.run_sweep(sweep.load_spec(spec), tmp_path / "o", scheduler=address)
+
+
+def test_a_scheduler_address_is_normalised():
+    assert sweep.scheduler_address("localhost:8786") == "tcp://localhost:8786"
+    assert sweep.scheduler_address("tls://sched.example.org:8786") == (
+        "tls://sched.example.org:8786")
+
+
+def test_a_symlinked_results_folder_is_refused(tmp_path, capsys):
+    """``symswim sweep --out LINK`` wrote through a symlinked folder (the API as well)."""
+    real = tmp_path / "real"
+    real.mkdir()
+    (tmp_path / "link").symlink_to(real)
+    spec = _write(tmp_path, RANDOM_SPEC.format(count=2))
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "link")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "it is a symbolic link" in err
+    with pytest.raises(InputError, match="it is a symbolic link"):
+        sweep.run_sweep(sweep.load_spec(spec), tmp_path / "link")
+    assert list(real.iterdir()) == []
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ("x = " + "[" * 100000 + "]" * 100000, "nested deeper than the parser goes"),
+    ("x = " + "{a = " * 50000 + "1" + "}" * 50000, "nested deeper than the parser goes"),
+    ("x = " + "9" * 5000, "Exceeds the limit (4300 digits)"),
+])
+def test_toml_bombs_in_a_spec_are_one_line(tmp_path, capsys, text, fragment):
+    spec = _write(tmp_path, text)
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "invalid TOML" in err and fragment in err, err
+
+
+def test_a_fifo_or_device_as_the_spec_is_refused_without_blocking(tmp_path, capsys):
+    fifo = tmp_path / "spec.toml"
+    os.mkfifo(fifo)
+    for path in (fifo, "/dev/zero"):
+        assert main(["sweep", str(path), "--out", str(tmp_path / "o")]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "not a regular file" in err, err
