@@ -107,6 +107,82 @@ def test_upload_of_a_good_file_round_trips():
             swimmer_from_upload(bad, "x.toml")
 
 
+@pytest.mark.parametrize("content, fragment", [
+    (b"x = " + b"[" * 100000 + b"]" * 100000, "not valid TOML (nested deeper than the parser"),
+    (b"x = " + b"{a = " * 50000 + b"1" + b"}" * 50000, "nested deeper than the parser goes"),
+    (b"x = " + b"9" * 5000, "not valid TOML (Exceeds the limit (4300 digits)"),
+    (b"#" * 7_000_000, "7 MB, more than the upload limit of 1 MB"),
+])
+def test_upload_bombs_and_large_files_are_one_line(content, fragment):
+    """Issue 32: TOML bombs showed an internal error; a 7 MB upload was parsed for 27 s."""
+    from symswim.explore.callbacks import swimmer_from_upload
+    from symswim.explore.session import one_line
+
+    t = time.perf_counter()
+    with pytest.raises(InputError) as info:
+        swimmer_from_upload(content, "bomb.toml")
+    assert time.perf_counter() - t < 2.0
+    line = one_line(info.value)
+    assert fragment in line and "internal error" not in line and "\n" not in line
+
+
+def test_an_upload_is_parsed_off_the_event_loop(monkeypatch):
+    """The upload handler awaits the parse in the upload thread: the loop serves every other
+    session meanwhile (shown here: a ticker on the loop advances while a slow parse runs)."""
+    import threading
+
+    from symswim.explore import swimmer_view
+    from symswim.explore.callbacks import Explorer
+
+    seen = {}
+    real = swimmer_view.swimmer_from_upload
+
+    def slow_parse(content, filename):
+        seen["thread"] = threading.current_thread().name
+        time.sleep(0.5)
+        return real(content, filename)
+    monkeypatch.setattr(swimmer_view, "swimmer_from_upload", slow_parse)
+    ex = Explorer(load_swimmer("A"))
+
+    class Event:
+        new = load_swimmer("B").to_toml().encode()
+
+    async def scenario():
+        ticks = 0
+
+        async def ticker():
+            nonlocal ticks
+            while True:
+                await asyncio.sleep(0.02)
+                ticks += 1
+        task = asyncio.get_running_loop().create_task(ticker())
+        ex.page.upload.filename = "B.toml"
+        await ex._on_upload(Event())
+        task.cancel()
+        return ticks
+
+    ticks = asyncio.run(scenario())
+    assert seen["thread"].startswith("symswim-upload") and ticks >= 10
+    assert any(k.startswith("upload: B.toml") for k in ex.swimmers)
+
+
+@pytest.mark.parametrize("host, origin, ok", [
+    ("127.0.0.1:5006", None, True),
+    ("localhost:5006", "http://127.0.0.1:5006", True),
+    ("evil.example:5006", "http://evil.example:5006", False),  # DNS rebinding
+    ("evil.example:5006", None, False),
+    ("127.0.0.1:5006", "http://evil.example:5006", False),
+    ("127.0.0.1:5006", "null", False),
+    ("127.0.0.1:5007", None, False),
+    (None, None, False),
+])
+def test_host_and_origin_are_checked_against_the_explorers_address(host, origin, ok):
+    from symswim.explore.server import allowed_hosts, request_allowed
+
+    assert request_allowed(host, origin, allowed_hosts("127.0.0.1", 5006)) is ok
+    assert request_allowed(host, origin, allowed_hosts("0.0.0.0", 5006)) is True
+
+
 @pytest.mark.parametrize("argv", [
     ["explore", "no-such-swimmer"],
     ["explore", "A", "--magnetisation=1,2"],
@@ -344,6 +420,31 @@ def server(tmp_path_factory):
             proc.kill()
             proc.wait(10)
         proc.stdout.close()
+
+
+def _raw_request(port, head: str) -> str:
+    """The status line of the answer to the raw HTTP request ``head``."""
+    with socket.create_connection(("127.0.0.1", port), timeout=20) as c:
+        c.sendall(head.encode())
+        return c.recv(4096).decode("latin-1").split("\r\n", 1)[0]
+
+
+@pytest.mark.slow
+def test_a_rebound_host_gets_no_page_and_no_websocket(server):
+    """Issue 32: with Host and Origin both ``evil.example:PORT`` (DNS rebinding) the
+    WebSocket was accepted and ``GET /`` returned a session: both are 403 now; the explorer's
+    own names still serve."""
+    port = server["port"]
+    ws = ("GET /ws HTTP/1.1\r\nHost: {h}\r\nOrigin: http://{h}\r\nUpgrade: websocket\r\n"
+          "Connection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
+          "Sec-WebSocket-Version: 13\r\n\r\n")
+    page = "GET / HTTP/1.1\r\nHost: {h}\r\nConnection: close\r\n\r\n"
+    evil = f"evil.example:{port}"
+    assert " 403 " in _raw_request(port, page.format(h=evil))
+    assert " 403 " in _raw_request(port, ws.format(h=evil))
+    assert " 200 " in _raw_request(port, page.format(h=f"localhost:{port}"))
+    assert " 200 " in _raw_request(port, page.format(h=f"127.0.0.1:{port}"))
+    assert server["proc"].poll() is None
 
 
 #: JavaScript: page coordinates of a data point of the regime diagram (Bokeh's own scales).

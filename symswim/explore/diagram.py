@@ -28,7 +28,7 @@ __all__ = ["GRID", "CURVE_SAMPLE", "CHART_SAMPLE", "PATH_TURNS", "PATH_POINTS", 
            "PATH_ATOL", "PATH_GROWTH", "BASIN_PLOT", "BASIN_SEED", "FAST", "PATH", "SLOW",
            "direction_of", "Angles", "angles_of", "DiagramData", "compute_diagram",
            "compute_regimes", "add_curves", "DIAGRAM_CACHE", "cached_diagram", "cached_curves",
-           "warm_up", "swimmer_from_upload"]
+           "warm_up", "swimmer_from_upload", "UPLOAD", "UPLOAD_LIMIT"]
 
 
 #: Regime-diagram grid (Ma x cos psi); the fold and Hopf curves are traced exactly on top.
@@ -62,6 +62,15 @@ PATH = ThreadPoolExecutor(max_workers=1, thread_name_prefix="symswim-path")
 
 
 SLOW = ThreadPoolExecutor(max_workers=2, thread_name_prefix="symswim-slow")
+
+
+#: Uploads are parsed here, one at a time, never on the event loop (a 7 MB upload parsed on it
+#: stalled every session for 27 s).
+UPLOAD = ThreadPoolExecutor(max_workers=1, thread_name_prefix="symswim-upload")
+
+
+#: The largest swimmer file an upload may be (bytes): 1 MB; a swimmer file is a few kB.
+UPLOAD_LIMIT = 1_000_000
 
 
 def direction_of(polar_deg: float, azimuth_deg: float) -> np.ndarray:
@@ -377,13 +386,29 @@ def swimmer_from_upload(content: bytes, filename: str) -> Swimmer:
     Traceback (most recent call last):
     ...
     symswim.errors.InputError: mine.toml: not a UTF-8 text file
+    >>> swimmer_from_upload(b"x = " + b"[" * 10**5 + b"]" * 10**5, "bomb.toml")
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: bomb.toml: not valid TOML (nested deeper than the parser goes)
     """
     where = filename or "uploaded file"
     if not content:
         raise InputError(f"{where}: the file is empty")
+    if len(content) > UPLOAD_LIMIT:
+        raise InputError(f"{where}: {len(content) / 1e6:.3g} MB, more than the upload limit "
+                         f"of {UPLOAD_LIMIT / 1e6:.3g} MB (a swimmer file is a few kB)")
     try:
         text = content.decode("utf-8")
     except UnicodeDecodeError:
         raise InputError(f"{where}: not a UTF-8 text file") from None
-
-    return swimmer_from_dict(loads(text, where=where), where=where)
+    try:
+        data = loads(text, where=where)
+    except RecursionError:  # 10^5 nested arrays or inline tables
+        raise InputError(f"{where}: not valid TOML (nested deeper than the parser goes)") \
+            from None
+    except ValueError as exc:  # an integer of over 4300 digits (InputError is one too)
+        if isinstance(exc, InputError):
+            raise
+        why = " ".join(str(exc).split(";")[0].split())
+        raise InputError(f"{where}: not valid TOML ({why})") from None
+    return swimmer_from_dict(data, where=where)

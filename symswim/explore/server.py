@@ -1,10 +1,20 @@
-"""The explorer's local server: Panel's Bokeh server, one :class:`Explorer` per session."""
+"""The explorer's local server: Panel's Bokeh server, one :class:`Explorer` per session.
+
+Every request's ``Host`` header, and its ``Origin`` when it has one, must name the explorer's
+own address (:func:`allowed_hosts`, :func:`request_allowed`; checked by the server itself for
+every request, the page and the WebSocket alike, before Bokeh sees it): a page of another site
+whose name resolves to 127.0.0.1 (DNS rebinding: ``Host`` and ``Origin`` both
+``evil.example:PORT``) gets ``403`` and no session. Bound to ``0.0.0.0`` (``--address``, every
+interface, on purpose) any name is accepted.
+"""
 
 from __future__ import annotations
 
+import logging
 import socket
 import sys
 from typing import TYPE_CHECKING, TextIO
+from urllib.parse import urlsplit
 
 from ..errors import InputError
 from ..swimmer import Swimmer
@@ -12,7 +22,88 @@ from ..swimmer import Swimmer
 if TYPE_CHECKING:
     from bokeh.server.server import Server
 
-__all__ = ["serve", "free_port", "make_server"]
+__all__ = ["serve", "free_port", "make_server", "allowed_hosts", "request_allowed",
+           "guard_hosts", "WEBSOCKET_MAX_MESSAGE"]
+
+#: The largest WebSocket message the server takes (bytes): 64 MiB, so that an upload of up to
+#: about 45 MB (sent base64-encoded) reaches the server and is refused with a message
+#: (:data:`symswim.explore.diagram.UPLOAD_LIMIT`) instead of closing the connection (Bokeh's
+#: default, 20 MiB, closed it for a 30 MB file, and the page showed nothing).
+WEBSOCKET_MAX_MESSAGE = 64 * 2**20
+
+log = logging.getLogger("symswim.explore")
+
+
+def allowed_hosts(address: str, port: int) -> frozenset[str] | None:
+    """The ``host:port`` names a request may use for an explorer bound to ``address:port``
+    (``localhost``, ``127.0.0.1`` and the address itself); ``None`` (any) for ``0.0.0.0``.
+
+    Examples
+    --------
+    >>> sorted(allowed_hosts("127.0.0.1", 5006))
+    ['127.0.0.1:5006', 'localhost:5006']
+    >>> allowed_hosts("0.0.0.0", 5006) is None
+    True
+    """
+    if address in ("0.0.0.0", "::", ""):
+        return None
+    names = {address.lower(), "localhost", "127.0.0.1"}
+    return frozenset(f"{n}:{int(port)}" for n in names) | (
+        frozenset(names) if int(port) == 80 else frozenset())
+
+
+def request_allowed(host: str | None, origin: str | None, allowed) -> bool:
+    """Whether a request with these ``Host`` and ``Origin`` headers may reach the explorer:
+    the host must be one of ``allowed`` (:func:`allowed_hosts`), and so must the origin's,
+    when there is an origin (a browser sends one with every WebSocket and cross-site request;
+    ``null`` is refused).
+
+    Examples
+    --------
+    >>> ok = allowed_hosts("127.0.0.1", 5006)
+    >>> request_allowed("127.0.0.1:5006", "http://localhost:5006", ok)
+    True
+    >>> request_allowed("evil.example:5006", "http://evil.example:5006", ok)   # rebinding
+    False
+    >>> request_allowed("127.0.0.1:5006", "http://evil.example", ok)
+    False
+    """
+    if allowed is None:
+        return True
+    if not host or host.lower() not in allowed:
+        return False
+    if origin is None:
+        return True
+    parts = urlsplit(origin)
+    return parts.scheme in ("http", "https") and parts.netloc.lower() in allowed
+
+
+def guard_hosts(app, allowed) -> None:
+    """Make the Tornado application ``app`` answer ``403`` to every request that
+    :func:`request_allowed` refuses, before any of its handlers (the page, the WebSocket,
+    the static files) runs.
+
+    Examples
+    --------
+    >>> import tornado.web
+    >>> app = tornado.web.Application([])
+    >>> guard_hosts(app, allowed_hosts("127.0.0.1", 5006))
+    >>> app.find_handler.__name__
+    'find_handler'
+    """
+    import tornado.web  # deferred: tornado comes with bokeh, loaded on use
+
+    find = app.find_handler
+
+    def find_handler(request, **kw):
+        host, origin = request.host, request.headers.get("Origin")
+        if request_allowed(host, origin, allowed):
+            return find(request, **kw)
+        log.warning("refused a request for %r (Host %r, Origin %r): not this explorer's "
+                    "address", request.path, host, origin)
+        return app.get_handler_delegate(request, tornado.web.ErrorHandler,
+                                        {"status_code": 403})
+    app.find_handler = find_handler
 
 
 def free_port(address: str = "127.0.0.1") -> int:
@@ -95,16 +186,16 @@ def make_server(swimmer: Swimmer, *, port: int = 5006,
 
     from .callbacks import make_page  # deferred: panel and bokeh load on use
 
-    if address in ("0.0.0.0", "::", ""):
-        origins = ["*"]  # every interface, on purpose (--address): any host name may be used
-    else:
-        origins = sorted({f"{address}:{port}", f"localhost:{port}", f"127.0.0.1:{port}"})
+    allowed = allowed_hosts(address, int(port))
+    origins = ["*"] if allowed is None else sorted(allowed)  # Bokeh's own check as well
     try:
         server = pn.serve({"/": lambda: make_page(swimmer)}, port=int(port), address=address,
                           websocket_origin=origins, show=False, start=False, verbose=False,
-                          title=f"symswim explore: {swimmer.name}")
+                          title=f"symswim explore: {swimmer.name}",
+                          websocket_max_message_size=WEBSOCKET_MAX_MESSAGE)
     except OSError as exc:
         raise InputError(f"cannot listen on {address}:{port}: {exc.strerror or exc}") from None
+    guard_hosts(server._tornado, allowed)  # Bokeh's Tornado application (no public name)
     return server
 
 
@@ -144,9 +235,6 @@ def serve(swimmer: Swimmer, *, port: int = 5006, address: str = "127.0.0.1",
     >>> log.handlers.clear()
     >>> log.setLevel(logging.NOTSET)
     """
-    import logging
-
-    log = logging.getLogger("symswim.explore")
     if not log.handlers:
         h = logging.StreamHandler(sys.stderr)
         h.setFormatter(logging.Formatter("%(asctime)s symswim explore: %(message)s"))

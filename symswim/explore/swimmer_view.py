@@ -12,6 +12,7 @@ from ..swimmer import Swimmer, load_swimmer
 from ..units import format_quantity
 from .diagram import (
     FAST,
+    UPLOAD,
     DiagramData,
     angles_of,
     cached_curves,
@@ -196,14 +197,15 @@ class SwimmerView(Session):
         content = event.new
         if content is None:
             return
-        try:
-            sw = swimmer_from_upload(content, self.page.upload.filename or "")
+        filename = self.page.upload.filename or ""
+        try:  # parsed in a worker thread: the event loop serves every session meanwhile
+            sw = await self._run(UPLOAD, swimmer_from_upload, content, filename)
         except Exception as exc:  # noqa: BLE001
             self._error(exc)
             return
-        key = self._add_swimmer(sw, filename=self.page.upload.filename or "")
+        key = self._add_swimmer(sw, filename=filename)
         self.page.swimmer_select.options = list(self.swimmers)
-        self._notes[key] = f"loaded {self.page.upload.filename}: swimmer {sw.name}"
+        self._notes[key] = f"loaded {filename}: swimmer {sw.name}"
         self.page.swimmer_select.value = key  # triggers _on_swimmer, which shows the note
 
     @guarded
