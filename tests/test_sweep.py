@@ -254,11 +254,13 @@ def test_bistable_flag_robust_at_the_step_out_fold():
                                         "linearity": False}})
     row = sweep.evaluate_design(sweep.expand(spec)[0])
     assert row["error"] == ""
-    ch = sweep_analysis.row_chart({"drag": [row["drag"]], "magnetisation": [row["magnetisation"]]}, 0)
+    ch = sweep_analysis.row_chart({"drag": [row["drag"]],
+                                   "magnetisation": [row["magnetisation"]]}, 0)
     o = optimal_driving(ch, **sweep_analysis.DRIVING_KW).best
     assert o.Ma == pytest.approx(row["Ma_best"], rel=1e-9)
-    flags = {sweep_analysis.bistable_at(ch, types.SimpleNamespace(Ma=o.Ma * f, cos_psi=o.cos_psi + dc,
-                                                          theta=o.theta, phi=o.phi))
+    flags = {sweep_analysis.bistable_at(ch, types.SimpleNamespace(Ma=o.Ma * f,
+                                                                  cos_psi=o.cos_psi + dc,
+                                                                  theta=o.theta, phi=o.phi))
              for dc in (-2e-6, 0.0, 2e-6) for f in (1 - 1e-6, 1.0, 1 + 1e-6)}
     assert {f[:2] for f in flags} == {(row["bistable"], row["other_stable"])}
 

@@ -46,6 +46,7 @@ and :mod:`~symswim.sweep.engine` (the Dask engine); every public name is importa
 """
 
 from .analysis import BISTABLE_STEP, affine_linearity, random_mobility, stepout_Ma
+from .budget import design_count
 from .conjecture import (
     ConjectureCheck,
     ConjectureSummary,
@@ -54,7 +55,6 @@ from .conjecture import (
     n_star,
     verify_counterexample,
 )
-from .budget import design_count
 from .engine import (
     SweepResult,
     WarmUp,
