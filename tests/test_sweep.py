@@ -666,7 +666,7 @@ def test_a_folder_belongs_to_one_specification(tmp_path, capsys):
 
 
 def test_an_old_folder_is_claimed_only_by_its_own_specification(tmp_path):
-    """A folder of an earlier version (no sweep-spec.json) is claimed by a specification that
+    """A folder of an earlier version (no _sweep-spec.json) is claimed by a specification that
     every stored row belongs to, and refused to any other."""
     spec2 = sweep.parse_spec({"random": {"count": 2, "seed": 3}})
     spec3 = sweep.parse_spec({"random": {"count": 3, "seed": 4}})

@@ -28,8 +28,9 @@ __all__ = ["DESIGN_COLUMNS", "COLUMNS", "to_table", "write_chunk", "done_ids", "
            "SPEC_FILE", "owner", "claim"]
 
 #: The file of a results folder that names its specification (JSON: ``spec_digest``,
-#: ``name``).
-SPEC_FILE = "sweep-spec.json"
+#: ``name``); its leading ``_`` makes Parquet readers of the folder (``pyarrow.parquet.
+#: read_table(folder)``, pandas) skip it, as they skip ``_SUCCESS`` and ``_metadata``.
+SPEC_FILE = "_sweep-spec.json"
 
 
 def _pa_types():
@@ -106,7 +107,9 @@ def write_chunk(out: Path, rows) -> Path:
 
 
 def _parts(out: Path):
-    return sorted(Path(out).glob("part-*.parquet"))
+    """The chunk files of ``out``: regular files only (a FIFO there would block the read)."""
+    return sorted(p for p in Path(out).glob("part-*.parquet")
+                  if p.is_file() and not p.is_symlink())
 
 
 def done_ids(out) -> set:

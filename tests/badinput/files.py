@@ -56,7 +56,7 @@ def make_files(d):
     for name, text in _SPECS.items():
         (d / name).write_text(text, encoding="utf-8")
     (d / "claimed").mkdir()
-    (d / "claimed" / "sweep-spec.json").write_text(
+    (d / "claimed" / "_sweep-spec.json").write_text(
         json.dumps({"spec_digest": "0123456789abcdef", "name": "another study"}))
 
 
