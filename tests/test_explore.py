@@ -108,8 +108,8 @@ def test_upload_of_a_good_file_round_trips():
 
 
 @pytest.mark.parametrize("content, fragment", [
-    (b"x = " + b"[" * 100000 + b"]" * 100000, "not valid TOML (nested deeper than the parser"),
-    (b"x = " + b"{a = " * 50000 + b"1" + b"}" * 50000, "nested deeper than the parser goes"),
+    (b"x = " + b"[" * 100000 + b"]" * 100000, "not valid TOML (nested too deeply for the parser)"),
+    (b"x = " + b"{a = " * 50000 + b"1" + b"}" * 50000, "nested too deeply for the parser"),
     (b"x = " + b"9" * 5000, "not valid TOML (Exceeds the limit (4300 digits)"),
     (b"#" * 7_000_000, "7 MB, more than the upload limit of 1 MB"),
 ])

@@ -793,8 +793,8 @@ def test_a_symlinked_results_folder_is_refused(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("text, fragment", [
-    ("x = " + "[" * 100000 + "]" * 100000, "nested deeper than the parser goes"),
-    ("x = " + "{a = " * 50000 + "1" + "}" * 50000, "nested deeper than the parser goes"),
+    ("x = " + "[" * 100000 + "]" * 100000, "nested too deeply for the parser"),
+    ("x = " + "{a = " * 50000 + "1" + "}" * 50000, "nested too deeply for the parser"),
     ("x = " + "9" * 5000, "Exceeds the limit (4300 digits)"),
 ])
 def test_toml_bombs_in_a_spec_are_one_line(tmp_path, capsys, text, fragment):

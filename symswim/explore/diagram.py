@@ -389,7 +389,7 @@ def swimmer_from_upload(content: bytes, filename: str) -> Swimmer:
     >>> swimmer_from_upload(b"x = " + b"[" * 10**5 + b"]" * 10**5, "bomb.toml")
     Traceback (most recent call last):
     ...
-    symswim.errors.InputError: bomb.toml: not valid TOML (nested deeper than the parser goes)
+    symswim.errors.InputError: bomb.toml: not valid TOML (nested too deeply for the parser)
     """
     where = filename or "uploaded file"
     if not content:
@@ -401,10 +401,10 @@ def swimmer_from_upload(content: bytes, filename: str) -> Swimmer:
         text = content.decode("utf-8")
     except UnicodeDecodeError:
         raise InputError(f"{where}: not a UTF-8 text file") from None
-    try:
+    try:  # (tomlio.loads refuses these two itself once s6-harda is merged: then a no-op)
         data = loads(text, where=where)
     except RecursionError:  # 10^5 nested arrays or inline tables
-        raise InputError(f"{where}: not valid TOML (nested deeper than the parser goes)") \
+        raise InputError(f"{where}: not valid TOML (nested too deeply for the parser)") \
             from None
     except ValueError as exc:  # an integer of over 4300 digits (InputError is one too)
         if isinstance(exc, InputError):

@@ -357,7 +357,7 @@ def load_spec(path) -> SweepSpec:
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: invalid TOML: {exc}") from None
     except RecursionError:  # 10^5 nested arrays or inline tables
-        raise InputError(f"{path}: invalid TOML: nested deeper than the parser goes") from None
+        raise InputError(f"{path}: invalid TOML: nested too deeply for the parser") from None
     except ValueError as exc:  # an integer of more than 4300 digits
         why = " ".join(str(exc).split(";")[0].split())
         raise InputError(f"{path}: invalid TOML: {why}") from None

@@ -96,7 +96,7 @@ CASES = [
     (["sweep", "{d}/sweep_share.toml", "--out", "{d}/sweep_out"], "lower [record] share_grid"),
     # TOML bombs in a specification
     (["sweep", "{d}/sweep_nested.toml", "--out", "{d}/sweep_out"],
-     "invalid TOML: nested deeper than the parser goes"),
+     "invalid TOML: nested too deeply for the parser"),
     (["sweep", "{d}/sweep_digits.toml", "--out", "{d}/sweep_out"],
      "invalid TOML: Exceeds the limit (4300 digits)"),
 ] + [(_SWEEP + ["--scheduler", a], "--scheduler must be tcp://HOST:PORT or tls://HOST:PORT")
