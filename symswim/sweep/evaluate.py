@@ -52,11 +52,15 @@ def is_resource_error(exc: BaseException) -> bool:
     >>> import errno
     >>> is_resource_error(MemoryError()), is_resource_error(OSError(errno.ENOSPC, "full"))
     (True, True)
+    >>> is_resource_error(RuntimeError(".../casadi/core/x.cpp: std::bad_alloc"))   # C++
+    True
     >>> is_resource_error(ValueError("overlapping beads"))
     False
     """
-    return isinstance(exc, MemoryError) or (isinstance(exc, OSError)
-                                            and exc.errno in _RESOURCE_ERRNOS)
+    if isinstance(exc, OSError):
+        return exc.errno in _RESOURCE_ERRNOS
+    return isinstance(exc, MemoryError) or (isinstance(exc, RuntimeError)
+                                            and "bad_alloc" in str(exc))
 
 
 class ResourceFailure(RuntimeError):
