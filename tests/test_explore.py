@@ -566,6 +566,26 @@ def test_bad_upload_shows_the_cli_message(page, tmp_path, capsys):
 
 
 @needs_chromium
+def test_a_large_upload_gets_its_message(page):
+    """Issue 32: a 30 MB upload showed nothing after a minute (Bokeh closed the connection at
+    20 MiB) and a 7 MB one was parsed on the event loop for 27 s: now the size message comes
+    within a minute of the browser having the file (measured by hand: 10 s for 30 MB, 3 s for
+    7 MB, while static files were served within 1.05 s throughout; Playwright's own transfer
+    of the file into the page takes 40-100 s here and is not counted), and the page goes on
+    answering."""
+    page.set_input_files("input[type=file]", files=[
+        {"name": "huge.toml", "mimeType": "application/toml", "buffer": b"#" * 30_000_000}])
+    deadline = time.monotonic() + 60
+    while "upload limit" not in _message(page) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert _message(page) == ("symswim: error: huge.toml: 30 MB, more than the upload limit of "
+                              "1 MB (a swimmer file is a few kB)")
+    _show(page, 0.005, 0.15)
+    ref = solve(load_swimmer("A"), Ma=0.005, cos_psi=0.15)
+    _answer(page, f"{ref.count} equilibria, {ref.stable_count} stable")
+
+
+@needs_chromium
 def test_long_computation_does_not_block_a_point(page):
     page.get_by_label("random orientations").fill("300")
     _show(page, 0.015, 0.01)
