@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .errors import InputError
-from .files import atomic_write_bytes, atomic_write_text
+from .files import atomic_write_bytes, atomic_write_text, read_bytes
 
 __all__ = [
     "Surface",
@@ -1031,10 +1031,7 @@ def read_mesh(path: str | Path) -> TriangleMesh:
     ('ico', (42, 3), (80, 3))
     """
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise InputError(f"cannot read {str(path)!r}: {exc.strerror}") from None
+    data = read_bytes(path)
     suffix = path.suffix.lower()
     if suffix == ".obj":
         v, f = _parse_obj(data.decode("utf-8", errors="replace"), path)

@@ -5,6 +5,7 @@ file; with ``--wall-height`` (and ``--tilt``) the drag and mobility above a no-s
 from __future__ import annotations
 
 from ..errors import InputError, SolverError
+from ..files import read_text
 from ..linalg import unit
 from ..progress import Progress
 from ..swimmer import WATER_VISCOSITY_20C, Physical, Swimmer
@@ -116,7 +117,6 @@ def physical_from_args(args, res):
 
 
 def _shape(args):
-    from pathlib import Path
 
     from ..shapes import Beads, Helix, read_mesh  # deferred: CLI start-up (commands/__init__)
 
@@ -132,7 +132,7 @@ def _shape(args):
             return Beads.three_bead(args.three_bead, r)
         if args.file:
             try:
-                text = Path(args.file).read_text(encoding="utf-8")
+                text = read_text(args.file, "beads file")
                 rows = [ln.split() for ln in text.splitlines()
                         if ln.strip() and not ln.lstrip().startswith("#")]
                 vals = [[float(x) for x in r] for r in rows]

@@ -22,6 +22,7 @@ from numpy.typing import ArrayLike
 from scipy.integrate import solve_ivp
 
 from ..errors import InputError
+from ..files import read_text
 from ..hydro import STRAIN_BASIS, StrainCouplings
 from ..linalg import hat
 from ..swimmer import swimmer_names
@@ -71,10 +72,7 @@ def read_strain(spec: str | Path) -> StrainCouplings:
     if not path.is_file() and str(spec) in swimmer_names():
         raise InputError(f"{spec}: no strain couplings (no [strain] table); make them with "
                          f"{STRAIN_HOW}")
-    try:
-        data = loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise InputError(f"cannot read {str(spec)!r}: {exc.strerror}") from None
+    data = loads(read_text(path))
     if "strain" not in data:
         raise InputError(f"{spec}: no strain couplings (no [strain] table); make them with "
                          f"{STRAIN_HOW}")
