@@ -71,12 +71,17 @@ __all__ = ["GravityMatrices", "Loads", "NEUTRAL", "gravity_matrices", "LoadedEqu
            "LoadedSet", "LoadedBatch", "solve_loaded", "solve_loaded_batch", "continuation",
            "Branch",
            "loaded_regime_diagram", "fastest_stable", "FastestStable", "paper_loads", "PaperLoads",
-           "STANDARD_GRAVITY"]
+           "STANDARD_GRAVITY", "MAX_GRAVITY_RATE", "gravity_rate"]
 
 #: Standard acceleration of gravity [m/s^2] (CGPM 1901, the conventional value).
 STANDARD_GRAVITY = 9.80665
 _DEFAULT_TOL = 1e-10
 _MERGE = 1e-7
+#: Largest gravitational rotation rate ``||K||_2`` (units ``1/t_c``) that the equilibrium
+#: solver and the integrators resolve: the equations' residual carries a round-off of about
+#: ``||K|| 2.2e-16``, which must stay ten times below the acceptance tolerance 1e-10 (so
+#: ``||K|| <= 4.5e4``; 1e4 with a margin). The paper's loads have ``||K|| <~ 1e-2``.
+MAX_GRAVITY_RATE = 1e4
 
 
 def _vec3(value, what, *, unit=False):
@@ -423,15 +428,78 @@ class LoadedSet(EquilibriumCollection):
     degenerate: bool = False
     message: str = ""
 
+    @property
+    def continuum(self) -> bool:
+        """Always ``False``: under loads the equilibria are the isolated roots of a quartic
+        (the interface of :attr:`EquilibriumSet.continuum
+        <symswim.equilibria.EquilibriumSet.continuum>`)."""
+        return False
+
     def as_dict(self) -> dict[str, Any]:
         """The keys of :meth:`EquilibriumSet.as_dict
         <symswim.equilibria.EquilibriumSet.as_dict>` plus those of :meth:`Loads.as_dict`."""
         d = {"swimmer": self.swimmer.name, "magnetisation": self.swimmer.magnetisation.tolist(),
              "Ma": self.Ma, "cos_psi": self.cos_psi, "count": self.count,
              "stable_count": self.stable_count, "degenerate": self.degenerate,
-             "message": self.message, "equilibria": [e.as_dict() for e in self.equilibria]}
+             "continuum": self.continuum, "message": self.message, "equilibria": [e.as_dict() for e in self.equilibria]}
         d.update(self.loads.as_dict())
         return d
+
+
+def gravity_rate(swimmer: Swimmer, loads: Loads) -> float:
+    """``||K||_2``, the largest rotation rate the loads give (units ``1/t_c``), checked.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    loads : Loads
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    InputError
+        ``K`` overflows, or ``||K||_2 > MAX_GRAVITY_RATE`` (the equations can no longer be
+        verified to their tolerance, and an integration would be stiff beyond reach).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> sw = load_swimmer("A")
+    >>> heavy = Loads(gamma=0.002, eps_b=-0.5, com_offset=(0.0, 0.0, 0.05))
+    >>> f"{gravity_rate(sw, heavy):.3g}"
+    '0.00429'
+    >>> gravity_rate(sw, Loads(gamma=0.01, com_offset=(1e300, 0.0, 0.0)))
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: the loads turn the swimmer at ||K|| = 3.2e+296 / t_c (more than 1e+04, beyond what the solvers resolve): lower gamma or the offsets, or move eps_b away from -1
+    """
+    with np.errstate(all="ignore"):
+        K = gravity_matrices(swimmer, loads).K
+        rate = float(np.linalg.norm(K, 2)) if np.all(np.isfinite(K)) else math.inf
+    if not rate <= MAX_GRAVITY_RATE:
+        raise InputError(f"the loads turn the swimmer at ||K|| = {rate:.2g} / t_c (more than "
+                         f"{MAX_GRAVITY_RATE:.0e}, beyond what the solvers resolve): lower "
+                         "gamma or the offsets, or move eps_b away from -1")
+    return rate
+
+
+def _unbalanced(swimmer, loads, Ma) -> str:
+    """A message if no equilibrium can exist because the loads alone turn the swimmer
+    faster than any field can: ``|A_M e3| >= s_min(A_M) > sigma1 >= |P B|`` for every unit
+    ``e3``, ``B`` (``A_M = Ma I - sigma K``); else ``""``. Overflow-safe."""
+    with np.errstate(all="ignore"):
+        K = gravity_matrices(swimmer, loads).K
+        if not np.all(np.isfinite(K)):
+            return ""
+        s_min = float(np.linalg.svd(Ma * np.eye(3) - loads.sigma * K, compute_uv=False)[-1])
+    s1 = float(np.linalg.norm(np.asarray(swimmer.P, dtype=float), 2))
+    if not s_min > s1 * (1 + 1e-9):
+        return ""
+    return (f"no relative equilibrium: the loads turn the swimmer faster than the field can "
+            f"(smallest singular value of Ma I - sigma K = {s_min:.4g} > sigma1 = {s1:.4g})")
 
 
 def _check_vertical(loads: Loads):
@@ -725,6 +793,11 @@ def solve_loaded(swimmer: Swimmer, *, Ma: float, cos_psi: float, loads: Loads = 
     if Ma_a.shape != ():
         raise InputError("solve_loaded takes scalar Ma and cos psi")
     Ma, cos_psi = float(Ma_a), float(cp_a)
+    unbalanced = _unbalanced(swimmer, loads, Ma)
+    if unbalanced:
+        return LoadedSet(swimmer=swimmer, Ma=Ma, cos_psi=cos_psi, loads=loads, equilibria=(),
+                         message=unbalanced)
+    gravity_rate(swimmer, loads)
     E3, BB, RES, cnt, AM = _solve_flat(swimmer, loads, np.array([Ma]), np.array([cos_psi]), tol)
     P = np.asarray(swimmer.P, dtype=float)
     _, H = gravity_matrices(swimmer, loads)
@@ -764,6 +837,9 @@ def solve_loaded(swimmer: Swimmer, *, Ma: float, cos_psi: float, loads: Loads = 
     elif Ma == 0.0 and not loads.active:
         degenerate = True
         message = "Ma = 0 without loads: the equilibria are not isolated"
+    elif not records:
+        message = ("no relative equilibrium at these loads (no real root of the quartic "
+                   "satisfies the equations)")
     return LoadedSet(swimmer=swimmer, Ma=Ma, cos_psi=cos_psi, loads=loads,
                      equilibria=tuple(records), degenerate=degenerate, message=message)
 
@@ -823,6 +899,7 @@ def solve_loaded_batch(swimmer: Swimmer, *, Ma: ArrayLike, cos_psi: ArrayLike,
     ([4, 8, 4], [1, 2, 2], (3, 8))
     """
     _check_vertical(loads)
+    gravity_rate(swimmer, loads)
     Ma, cos_psi = validate_parameters(Ma, cos_psi)
     shape = Ma.shape
     Mf, cf = Ma.reshape(-1), cos_psi.reshape(-1)

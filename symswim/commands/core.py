@@ -79,8 +79,9 @@ def _invariants(args):
 def _equilibria(args):
     sw = load(args)
     driving = resolve_driving(args, sw)
-    res = equilibria_with_loads(args, sw, "equilibria") or solve(sw, Ma=driving.Ma,
-                                                                 cos_psi=args.cos_psi)
+    res = equilibria_with_loads(args, sw, "equilibria")
+    if res is None:  # no load options (never a fallback: an empty LoadedSet is a result)
+        res = solve(sw, Ma=driving.Ma, cos_psi=args.cos_psi)
     sc = driving.scaling(sw)
     if args.json:
         if sc is None:
@@ -99,12 +100,27 @@ def _equilibria(args):
         print(f"  note: {res.message}")
     if hasattr(res, "loads"):
         print("  " + describe_loads(res.loads) + " (v_ax includes sedimentation)")
+        _print_loaded(res)
+        return
     if res.count:
         print(f"  {'#':>2} {'theta':>9} {'phi':>8} {'index':>5} {'stable':>6} {'v_ax':>12} "
               f"{'pitch':>10} {'radius':>9} {'twin':>4}  max Re(eig)")
     for k, e in enumerate(res):
         print(f"  {k:>2} {e.theta:9.5f} {e.phi:8.5f} {e.index:5d} {str(e.stable):>6} "
               f"{e.v_ax:12.4e} {e.pitch:10.4e} {e.radius:9.4e} {e.twin:4d}  "
+              f"{e.eigenvalues.real.max(): .3e}")
+
+
+def _print_loaded(res):
+    """The table of a :class:`~symswim.loads.LoadedSet` (its equilibria have no chart angles
+    or twins: the body-frame rotation axis ``e3`` instead)."""
+    if res.count:
+        print(f"  {'#':>2} {'e3 (body frame)':>26} {'index':>5} {'stable':>6} {'v_ax':>12} "
+              f"{'v_up':>12} {'pitch':>10} {'radius':>9}  max Re(eig)")
+    for k, e in enumerate(res):
+        e3 = " ".join(f"{x:8.5f}" for x in e.e3)
+        print(f"  {k:>2} {e3:>26} {e.index:5d} {str(e.stable):>6} {e.v_ax:12.4e} "
+              f"{e.v_up:12.4e} {e.pitch:10.4e} {e.radius:9.4e}  "
               f"{e.eigenvalues.real.max(): .3e}")
 
 

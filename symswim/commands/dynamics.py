@@ -101,24 +101,44 @@ def opts_window(sim, args):
     return 0.1 * sim.t_end if args.window is None else args.window
 
 
-#: Steps per trajectory above which a run is refused (about ten minutes for one trajectory)
-MAX_STEPS = 2e7
+#: Longest run accepted [s] (estimated before any work; lower --t-end or --n below it)
+MAX_SECONDS = 600.0
+#: Integrator steps per unit ``t_end * rate`` (``rate = max(sigma1, Ma, ||K||)``): measured
+#: 2.7-2.9 on A with loads (``||K||`` = 1.2 and 12, t_end 100 and 1000), 0.7 without loads
+#: (t_end 1e5): 3 is the upper of the measurements
+STEPS_PER_RATE = 3.0
+#: Cost of one step [s]: about 1.1 ms for one trajectory (simulate A with loads, 32 235
+#: steps in 36 s of CPU) plus about 1 us per trajectory of a batch (basins A, n = 1 vs 1000:
+#: 0.6 vs 1.7 ms per step), on this project's 2-core test machine
+SECONDS_PER_STEP = 1.1e-3
+SECONDS_PER_STEP_AND_TRAJECTORY = 1e-6
 #: Working memory of the batched integrator per trajectory (states, stages, outputs) [bytes];
 #: measured 1.2 kB (peak RSS of basins A, n = 1e3 vs 1e5), with a margin
 BYTES_PER_TRAJECTORY = 2000
 
 
-def _check_work(sw, Ma, t_end, n):
+def _check_work(sw, Ma, t_end, n, loads=None):
     """Refuse, before any work, runs that cannot finish or do not fit: the explicit
-    integrator takes about 3 t_end max(sigma1, Ma) steps (measured on A, B and Meshkati's
-    cluster from Ma = 0.1 to 2 sigma1, rtol 1e-8), and ~1.2 kB per trajectory."""
+    integrator takes about ``STEPS_PER_RATE t_end rate`` steps with ``rate = max(sigma1, Ma,
+    ||K||)`` (``||K||`` the loads' rotation rate, :func:`symswim.loads.gravity_rate`, which
+    refuses rates beyond what the integrator resolves) at the measured cost per step, and
+    ~1.2 kB per trajectory."""
     from ..limits import check_memory  # deferred: CLI start-up (commands/__init__)
 
     rate = max(invariants(sw).sigma1, float(Ma))
-    steps = 5.0 * float(t_end) * rate
-    if steps > MAX_STEPS:
+    lower = "--t-end" if n == 1 else "--t-end or --n"
+    if loads is not None and loads.active:
+        from ..loads import gravity_rate  # deferred: CLI start-up (commands/__init__)
+
+        g_rate = gravity_rate(sw, loads)
+        if g_rate > rate:
+            rate, lower = g_rate, f"{lower} or the loads (--gamma, --com-offset, --eps-b)"
+    steps = STEPS_PER_RATE * float(t_end) * rate
+    seconds = steps * (SECONDS_PER_STEP + SECONDS_PER_STEP_AND_TRAJECTORY * float(n))
+    if not seconds <= MAX_SECONDS:
         raise InputError(f"--t-end={t_end:g} needs about {steps:.2g} integration steps per "
-                         f"trajectory (more than {MAX_STEPS:.0e}, hours of work): lower --t-end")
+                         f"trajectory (about {seconds / 60:.2g} min, more than "
+                         f"{MAX_SECONDS / 60:.0f} min): lower {lower}")
     check_memory(float(n) * BYTES_PER_TRAJECTORY, f"a batch of {n} trajectories", "--n")
 
 
@@ -132,11 +152,12 @@ def _simulate(args):
     q0 = parse_vector(args.q0, 4, "--q0")
 
     q0 = unit(q0, "--q0")  # overflow-safe: 1e300,1e300,0,0 is (1, 1, 0, 0)/sqrt 2
-    _check_work(sw, driving.Ma, args.t_end, 1)
+    loads = resolve_loads(args, sw)
+    _check_work(sw, driving.Ma, args.t_end, 1, loads)
     opts = _options(args)
     with Progress(1.0, "simulate", enabled=args.progress) as bar:
         sim = dy.simulate(sw, q0, Ma=driving.Ma, cos_psi=args.cos_psi, t_end=args.t_end,
-                          progress=bar, loads=resolve_loads(args, sw), **opts)
+                          progress=bar, loads=loads, **opts)
     sc = driving.scaling(sw)
     if not sim.success:
         raise SolverError(f"integration failed: {sim.message}")
@@ -189,13 +210,13 @@ def _basins(args):
 
     sw = load(args)
     driving = resolve_driving(args, sw)
-    _check_work(sw, driving.Ma, args.t_end, args.n)
+    loads = resolve_loads(args, sw)
+    _check_work(sw, driving.Ma, args.t_end, args.n, loads)
     opts = _options(args)
     n_plot = min(args.n_plot, args.n) if args.plot else 0
     with Progress(1.0, "basins", enabled=args.progress) as bar:
         res = dy.basins(sw, Ma=driving.Ma, cos_psi=args.cos_psi, n=args.n, seed=args.seed,
-                        t_end=args.t_end, n_plot=n_plot, progress=bar,
-                        loads=resolve_loads(args, sw), **opts)
+                        t_end=args.t_end, n_plot=n_plot, progress=bar, loads=loads, **opts)
     if not res.success:
         raise SolverError(f"integration failed: {res.message}")
     if args.plot:
