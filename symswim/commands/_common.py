@@ -8,6 +8,7 @@ import argparse
 import dataclasses
 import json
 import math
+import shutil
 
 from ..errors import InputError, SymswimError
 from ..files import jsonable
@@ -17,7 +18,7 @@ from ..units import parse_quantity
 __all__ = ["finite_float", "positive_int", "nonneg_int", "grid_int", "add_swimmer", "add_json",
            "load", "print_json", "defer", "jsonable", "parse_vector", "parse_interval",
            "check_interval", "quantity", "add_driving",
-           "resolve_mason", "resolve_driving", "Driving"]
+           "resolve_mason", "resolve_driving", "Driving", "check_figure_tools"]
 
 
 def finite_float(text: str) -> float:
@@ -122,8 +123,32 @@ def _is_number(s):
         return False
 
 
+def check_figure_tools(path, *, option: str = "--plot") -> None:
+    """Refuse, before any work, a figure whose format needs a program that is not installed:
+    ``.pgf`` needs matplotlib's TeX system (``rcParams["pgf.texsystem"]``, ``xelatex`` by
+    default) to measure its text; every other format of :data:`symswim.files.FIGURE_FORMATS`
+    is written by matplotlib alone. One-line :class:`InputError`.
+
+    Examples
+    --------
+    >>> check_figure_tools("regimes.png")
+    >>> check_figure_tools(None)
+    """
+    if path is None or not str(path).lower().endswith(".pgf"):
+        return
+    import matplotlib  # deferred: only for .pgf (the CLI starts without matplotlib)
+
+    tex = matplotlib.rcParams["pgf.texsystem"]
+    if shutil.which(tex) is None:
+        raise InputError(f"cannot write {option} {str(path)!r}: the .pgf format needs {tex}, "
+                         "which is not installed; write .pdf or .svg instead")
+
+
 def load(args):
-    """The swimmer named by ``args.swimmer`` with ``args.magnetisation`` applied."""
+    """The swimmer named by ``args.swimmer`` with ``args.magnetisation`` applied; a ``--plot``
+    of ``args`` is checked first (:func:`check_figure_tools`: every command that draws loads
+    its swimmer before any work)."""
+    check_figure_tools(getattr(args, "plot", None))
     return load_swimmer(args.swimmer, magnetisation=_parse_magnetisation(args.magnetisation))
 
 

@@ -125,6 +125,7 @@ def _check_work(sw, Ma, t_end, n, loads=None):
     ~1.2 kB per trajectory."""
     from ..limits import check_memory  # deferred: CLI start-up (commands/__init__)
 
+    check_memory(float(n) * BYTES_PER_TRAJECTORY, f"a batch of {n} trajectories", "--n")
     rate = max(invariants(sw).sigma1, float(Ma))
     lower = "--t-end" if n == 1 else "--t-end or --n"
     if loads is not None and loads.active:
@@ -139,7 +140,6 @@ def _check_work(sw, Ma, t_end, n, loads=None):
         raise InputError(f"--t-end={t_end:g} needs about {steps:.2g} integration steps per "
                          f"trajectory (about {seconds / 60:.2g} min, more than "
                          f"{MAX_SECONDS / 60:.0f} min): lower {lower}")
-    check_memory(float(n) * BYTES_PER_TRAJECTORY, f"a batch of {n} trajectories", "--n")
 
 
 def _simulate(args):

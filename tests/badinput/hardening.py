@@ -1,0 +1,19 @@
+"""Bad input of issue 32, part A (silent wrong answers, internal errors, hangs and lost
+results outside the sweeps, files and groups): each row pins one case of the issue.
+
+Loaded equilibria that now give a *right* answer (no equilibrium, said so) are tested in
+``tests/test_hardening.py``.
+"""
+
+A_LOADED = ["equilibria", "A", "--Ma=0.033", "--cos-psi=0"]
+SIM = ["simulate", "A", "--Ma=0.015", "--cos-psi=0.01", "--q0=0,0,0,1", "--t-end=3000"]
+
+CASES = [
+    # loads too large to resolve (were a silent fallback to the load-free model, or a hang)
+    (A_LOADED + ["--gamma=0.1", "--com-offset=1e300,0,0"], "lower gamma or the offsets"),
+    (SIM + ["--gamma=0.01", "--com-offset=1e300,0,0"], "lower gamma or the offsets"),
+    (["basins", "A", "--Ma=0.015", "--cos-psi=0.01", "--n=100", "--gamma=0.1",
+      "--eps-b=-0.999999"], "lower --t-end or --n or the loads"),
+    # a figure format that needs a program that is not installed (xelatex)
+    (["regimes", "A", "--plot=x.pgf", "--n-Ma=5", "--n-cos-psi=5"], "the .pgf format needs"),
+]
