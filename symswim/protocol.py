@@ -61,7 +61,7 @@ from .files import atomic_write_text
 from .kinematics import hat, quat_rate_matrix, quat_to_rot, rot_to_quat
 from .limits import check_memory
 
-__all__ = ["HEADER", "Protocol", "read_protocol", "constant",
+__all__ = ["HEADER", "Protocol", "read_protocol", "constant", "check_sample_rate",
            "field_factors", "from_schedule", "from_transition", "Playback", "play", "final_driving",
            "FinalDriving"]
 
@@ -216,6 +216,42 @@ def _check_rate(sample_rate):
         raise InputError(f"the sample rate must be positive, got {sample_rate!r}")
 
 
+def check_sample_rate(sample_rate: float, frequency: float) -> None:
+    """Refuse a sample rate at or below the Nyquist rate ``2 frequency`` of the field it
+    samples: the field then turns by half a turn or more between samples and its samples
+    alias (at 1 kHz a 2 kHz field is sampled at the same phase every time: a static field;
+    at 3 Hz a 2 Hz field plays back as 1 Hz the other way round).
+
+    Parameters
+    ----------
+    sample_rate : float
+        Samples per second [Hz], finite and positive.
+    frequency : float
+        The highest rotation frequency of the field sampled [Hz], ``>= 0``.
+
+    Raises
+    ------
+    InputError
+        A non-positive rate, or ``sample_rate <= 2 frequency``, with the rate needed.
+
+    Examples
+    --------
+    >>> check_sample_rate(1000.0, 20.0)
+    >>> check_sample_rate(1000.0, 2000.0)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: the sample rate 1000 Hz is not above twice the field frequency 2000 Hz (Nyquist): the samples would alias; sample faster than 4000 Hz or lower the frequency
+    """
+    _check_rate(sample_rate)
+    f = float(frequency)
+    if not (math.isfinite(f) and f >= 0):
+        raise InputError(f"the field frequency must be finite and >= 0, got {frequency!r}")
+    if not sample_rate > 2.0 * f:
+        raise InputError(f"the sample rate {sample_rate:.6g} Hz is not above twice the field "
+                         f"frequency {f:.6g} Hz (Nyquist): the samples would alias; sample "
+                         f"faster than {2.0 * f:.6g} Hz or lower the frequency")
+
+
 def field_factors(physical, Ma, *, field: float, frequency_max: float | None) -> np.ndarray:
     """``b_k = min(1, Ma_c / Ma_k)``: the field (in units of ``field``) that keeps every
     interval's frequency at or below ``frequency_max`` (all ones without a limit).
@@ -292,6 +328,7 @@ def from_schedule(physical, *, t, Ma, cos_psi, field: float, sample_rate: float,
     dt_k = np.diff(s_b) * sc.time / beta                 # seconds per interval
     tb = np.concatenate([[0.0], np.cumsum(dt_k)])
     omega = Ma * beta / sc.time                          # rad/s per interval
+    check_sample_rate(sample_rate, float(np.max(omega)) / (2 * math.pi))
     phase_b = phase0 + np.concatenate([[0.0], np.cumsum(Ma * np.diff(s_b))])
     T = float(tb[-1])
     n_float = math.floor(T * sample_rate * (1 + 1e-12))
