@@ -15,6 +15,10 @@ costs about 0.4 s (measured on the shared 2-core machine under contention: ``imp
 Frequencies: ``Hz`` counts cycles per second and ``rad/s`` (or ``deg/s``, ``rpm``) angle per
 second. pint treats the radian as dimensionless (1 rad/s would silently become 1 Hz), so any
 angle unit in a frequency is converted explicitly: ``f = (angle rate in rad/s) / (2 pi)``.
+The same holds for a rate of change of frequency (``rad/s^2``). Angles are checked as a
+dimension of their own: a frequency (or its rate) takes the angle to the power 0 (``Hz``,
+``1/s``) or 1 (``rad/s``, ``deg/s``, ``rpm``), every other quantity the power 0; so ``Hz/rad``,
+``rad**2/s``, ``sr/s`` or ``mT*rad`` are refused, not read as something else.
 """
 
 from __future__ import annotations
@@ -158,11 +162,21 @@ def _convert(value, unit, dimension, si_unit, text):
     if not ok:
         raise InputError(f"{text!r} is not a {dimension} (expected a unit like "
                          f"{_example(dimension)}; {unit!r} is {one.dimensionality})")
+    angle = dict(one.to_root_units().unit_items()).get("radian", 0)
+    rate = dimension in _ANGLE_RATES
+    if angle not in ((0, 1) if rate else (0,)):
+        raise InputError(f"{text!r} is not a {dimension}: its unit carries an angle to the "
+                         f"power {angle:g} (expected a unit like {_example(dimension)}"
+                         f"{' or an angle per second, rad/s' if rate else ''})")
     if ureg.Quantity(0.0, units).m_as(si_unit) != 0:  # an affine unit (degC, degF)
         return float(ureg.Quantity(value, units).m_as(si_unit))
-    if dimension == "frequency" and "radian" in dict(one.to_root_units().unit_items()):
-        return value * _clean(one.m_as("radian / second")) / (2 * math.pi)
+    if angle:
+        return value * _clean(one.m_as(_ANGLE_RATES[dimension])) / (2 * math.pi)
     return _times(value, _clean(one.m_as(si_unit)))
+
+
+#: Dimensions that may be given as angle rates, with that rate's SI unit (converted / 2 pi).
+_ANGLE_RATES = {"frequency": "radian / second", "frequency_rate": "radian / second ** 2"}
 
 
 def _times(value, factor):

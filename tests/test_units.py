@@ -428,3 +428,25 @@ def test_driving_options_everywhere_need_physical_data(capsys, cmd):
     code, out, err = run(capsys, cmd[0], "A", "--field=5mT", "--frequency=2Hz",
                          "--cos-psi=0", *cmd[1:])
     assert code == 2 and out == "" and err.count("\n") == 1 and "[physical]" in err
+
+
+@pytest.mark.parametrize("text", ["1 Hz/rad", "1 rad**2/s", "1 sr/s", "1 Hz*sr"])
+def test_frequency_with_an_angle_power_other_than_one_is_refused(text):
+    # issue 32: pint takes the radian as dimensionless, so these were read as 1/(2 pi) Hz
+    with pytest.raises(InputError, match="carries an angle to the power"):
+        parse_quantity(text, "frequency")
+
+
+@pytest.mark.parametrize("text, dimension", [("5 mT*rad", "field"), ("1 um/rad", "length"),
+                                             ("1 s*deg", "time")])
+def test_angles_in_other_dimensions_are_refused(text, dimension):
+    with pytest.raises(InputError, match="angle to the power"):
+        parse_quantity(text, dimension)
+
+
+def test_angle_rates_are_cycles_over_two_pi():
+    # one turn per second in four spellings is 1 Hz; 2 pi rad/s^2 is 1 Hz/s (was 2 pi Hz/s)
+    for text in ("1 Hz", "6.283185307179586 rad/s", "360 deg/s", "60 rpm"):
+        assert parse_quantity(text, "frequency") == pytest.approx(1.0, rel=1e-12)
+    assert parse_quantity("6.283185307179586 rad/s^2", "frequency_rate") == \
+        pytest.approx(1.0, rel=1e-12)

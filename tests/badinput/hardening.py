@@ -26,6 +26,10 @@ CASES = [
     (CONST + ["--frequency=2Hz", "--sample-rate=0.5Hz"], "(Nyquist)"),
     (CONST + ["--frequency=2Hz", "--sample-rate=1 mHz"], "sample faster than 4 Hz"),
     (CONST + ["--frequency=2Hz", "--rig={d}/rig_slow.toml"], "the sample rate 1e-300 Hz"),
+    # angles are a dimension (were read as 1/(2 pi) Hz)
+    (CONST + ["--frequency=1 Hz/rad"], "carries an angle to the power -1"),
+    (CONST + ["--frequency=1 rad**2/s"], "carries an angle to the power 2"),
+    (CONST + ["--frequency=1 sr/s"], "carries an angle to the power 2"),
     # loads too large to resolve (were a silent fallback to the load-free model, or a hang)
     (A_LOADED + ["--gamma=0.1", "--com-offset=1e300,0,0"], "lower gamma or the offsets"),
     (SIM + ["--gamma=0.01", "--com-offset=1e300,0,0"], "lower gamma or the offsets"),
