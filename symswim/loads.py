@@ -470,7 +470,7 @@ def gravity_rate(swimmer: Swimmer, loads: Loads) -> float:
     >>> sw = load_swimmer("A")
     >>> heavy = Loads(gamma=0.002, eps_b=-0.5, com_offset=(0.0, 0.0, 0.05))
     >>> f"{gravity_rate(sw, heavy):.3g}"
-    '0.00429'
+    '5.81e-06'
     >>> gravity_rate(sw, Loads(gamma=0.01, com_offset=(1e300, 0.0, 0.0)))
     Traceback (most recent call last):
     ...

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 import warnings
 from collections.abc import Mapping
 from pathlib import Path
@@ -42,6 +43,7 @@ __all__ = [
     "swimmer_names",
     "SYMMETRY_ROUNDOFF",
     "SYMMETRY_TOLERANCE",
+    "PHYSICAL_RANGE",
 ]
 
 #: Relative asymmetry ``|X - X^T| / |X|`` (max norms) below which a matrix is taken as
@@ -141,6 +143,10 @@ _PHYSICAL_SCALARS = {  # key -> (dimension for unit strings, required)
     "volume": ("volume", False),
 }
 _PHYSICAL_VECTORS = ("centre_of_mass", "centre_of_volume")
+#: Range of every ``[physical]`` scalar in SI: far beyond any swimmer, fluid or bench (a
+#: length of 1e-50 m to 1e50 m), and narrow enough that the products of the scalings (``eta
+#: l^3``, ``rho_f V l g``: at most four factors) can neither overflow nor underflow.
+PHYSICAL_RANGE = (1e-50, 1e50)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -203,9 +209,16 @@ class Physical:
                 continue
             if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
                 raise InputError(f"[physical] {key} must be a number, got {v!r}")
-            v = float(v)
+            try:
+                v = float(v)
+            except OverflowError:  # an int beyond the float range
+                v = math.inf
             if not (math.isfinite(v) and v > 0):
                 raise InputError(f"[physical] {key} must be positive and finite, got {v!r}")
+            lo, hi = PHYSICAL_RANGE
+            if not lo <= v <= hi:
+                raise InputError(f"[physical] {key} must lie in [{lo:g}, {hi:g}] (SI) for the "
+                                 f"scalings to stay finite, got {v:g}")
             object.__setattr__(self, key, v)
         for key in _PHYSICAL_VECTORS:
             v = getattr(self, key)
@@ -678,6 +691,23 @@ class Scaling:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise InputError(f"Scaling.{name} must be a positive finite number, got {v!r}")
+        self._check_range()
+
+    def _check_range(self):
+        """Every product of the scalings a normal float: an overflow is an error, and so is a
+        subnormal one (``|m| B`` below 2.2e-308 loses digits: ``--Ma=1e300`` at 20 Hz read
+        back as 19.99999996 Hz)."""
+        eta, ell, m, B = self.viscosity, self.length, self.moment, self.field
+        try:
+            parts = {"eta l^3": eta * ell**3, "|m| B": m * B, "t_c": self.time,
+                     "l/t_c": self.velocity}
+        except (OverflowError, ZeroDivisionError):  # Python floats raise, numpy's do not
+            parts = {"eta l^3 / (|m| B)": math.inf}
+        for what, v in parts.items():
+            if not (math.isfinite(v) and v >= sys.float_info.min):
+                raise InputError(f"the scales leave the floating-point range ({what} = {v:g}) "
+                                 f"for l = {ell:g} m, |m| = {m:g} A m^2, B = {B:g} T, "
+                                 f"eta = {eta:g} Pa s")
 
     @property
     def time(self) -> float:

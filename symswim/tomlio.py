@@ -25,7 +25,9 @@ TOMLDecodeError = tomllib.TOMLDecodeError
 
 
 def loads(text: str, *, where: str = "TOML") -> dict:
-    """Parse ``text``; a syntax error is one line naming ``where``.
+    """Parse ``text``; a syntax error is one line naming ``where``, and so are the inputs
+    the parser itself cannot take: nesting deeper than Python's recursion limit (about a
+    thousand levels of arrays or inline tables) and integers of more than 4300 digits.
 
     Parameters
     ----------
@@ -52,11 +54,19 @@ def loads(text: str, *, where: str = "TOML") -> dict:
     Traceback (most recent call last):
     ...
     symswim.errors.InputError: f.toml: not valid TOML (...)
+    >>> loads("a = " + "[" * 5000 + "]" * 5000, where="deep.toml")
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: deep.toml: not valid TOML (nested too deeply for the parser)
     """
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{where}: not valid TOML ({exc})") from None
+    except RecursionError:
+        raise InputError(f"{where}: not valid TOML (nested too deeply for the parser)") from None
+    except ValueError as exc:  # an integer beyond Python's digit limit for int(str)
+        raise InputError(f"{where}: not valid TOML ({str(exc).split(';')[0]})") from None
 
 
 def read(path: str | Path, *, what: str = "file") -> dict:

@@ -250,9 +250,14 @@ def resolve_driving(args, swimmer) -> Driving:
     if Ma == 0:
         raise SymswimError("--Ma=0 with --frequency leaves the field undetermined; give --field")
     # Ma = 2 pi f eta l^3 / (|m| B)  =>  B = 2 pi f eta l^3 / (|m| Ma)
-    B = 2 * math.pi * f * phys.viscosity * phys.length**3 / (phys.moment * Ma)
+    try:
+        B = 2 * math.pi * f * phys.viscosity * phys.length**3 / (phys.moment * Ma)
+    except (OverflowError, ZeroDivisionError):  # |m| Ma underflows to 0 (--Ma=1e-320)
+        B = math.inf
     if not (math.isfinite(B) and B > 0):
-        raise SymswimError(f"--Ma={Ma:g} with --frequency={f:g}Hz gives no positive field")
+        raise SymswimError(f"--Ma={Ma:g} with --frequency={f:g}Hz gives no finite positive "
+                           "field")
+    phys.scaling(B)  # the scales of that field in the floating-point range (else one line)
     return Driving(Ma, B, f)
 
 

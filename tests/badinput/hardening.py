@@ -15,11 +15,45 @@ CONST = ["protocol", "constant", "{d}/phys.toml", "--field=1mT", "--cos-psi=0", 
 def make_files(d):
     """Input files of the rows below (``phys.toml``, swimmer A with a ``[physical]`` table,
     comes from ``tests/test_bad_input.py``)."""
+    from importlib.resources import files
+
+    shipped_A = (files("symswim.problems") / "swimmers" / "A.toml").read_text()
+    for name, table in [("len_huge", "length = 1e300\nmoment = 1e-12\n"),
+                        ("len_tiny", "length = 1e-300\nmoment = 1e-12\n"),
+                        ("dense", "length = 5e-6\nmoment = 1e-12\nvolume = 1e-16\n"
+                                  "fluid_density = 1000\ndensity = 1" + "0" * 299 + "\n")]:
+        (d / f"{name}.toml").write_text(shipped_A + "\n[physical]\n" + table)
+    (d / "nested_arrays.toml").write_text("a = " + "[" * 100000 + "]" * 100000 + "\n")
+    (d / "nested_tables.toml").write_text("a = " + "{b = " * 50000 + "1" + "}" * 50000 + "\n")
+    (d / "long_int.toml").write_text("a = 1" + "0" * 5000 + "\n")
     (d / "rig_slow.toml").write_text('name = "slow"\nsource = "test"\nfield_max = "10 mT"\n'
                                      'frequency_max = "10 Hz"\nsample_rate = "1e-300 Hz"\n')
 
 
+ABF = "problems/groups/swimmers/A_abf.toml"
+
 CASES = [
+    # [physical] data whose scales overflow or underflow (were internal errors)
+    (["equilibria", "{d}/len_huge.toml", "--field=5mT", "--frequency=2Hz", "--cos-psi=0"],
+     "[physical] length must lie in [1e-50, 1e+50]"),
+    (["equilibria", "{d}/len_tiny.toml", "--field=5mT", "--frequency=2Hz", "--cos-psi=0"],
+     "[physical] length must lie in"),
+    (["equilibria", "{d}/dense.toml", "--field=5mT", "--frequency=2Hz", "--cos-psi=0",
+      "--gravity=0,0,-1"], "[physical] density must lie in"),
+    # drivings whose field leaves the floating-point range (a ZeroDivisionError; a field of
+    # 4e-305 T whose frequency read back as 19.99999996 Hz; a frequency above its limit)
+    (["equilibria", ABF, "--Ma=1e-320", "--frequency=20Hz", "--cos-psi=0"],
+     "gives no finite positive field"),
+    (["equilibria", ABF, "--Ma=1e300", "--frequency=20Hz", "--cos-psi=0"],
+     "the scales leave the floating-point range (|m| B = "),
+    (["optimise", "driving", ABF, "--field-max=5mT", "--frequency-max=1e-300Hz"],
+     "the scales leave the floating-point range"),
+    # TOML the parser cannot take (were RecursionError, ValueError)
+    (["equilibria", "{d}/nested_arrays.toml", "--Ma=0.01", "--cos-psi=0"],
+     "nested too deeply for the parser"),
+    (["equilibria", "{d}/nested_tables.toml", "--Ma=0.01", "--cos-psi=0"],
+     "nested too deeply for the parser"),
+    (["equilibria", "{d}/long_int.toml", "--Ma=0.01", "--cos-psi=0"], "(4300 digits)"),
     # sample rates at or below the Nyquist rate of the field (were aliased files)
     (CONST + ["--frequency=2000Hz"], "not above twice the field frequency 2000 Hz"),
     (CONST + ["--frequency=2Hz", "--sample-rate=3Hz"], "(Nyquist)"),
