@@ -591,6 +591,7 @@ def _plan(swimmer, *, Ma, cos_psi, xi, n, t_end, dt, q0, burn_in, n_out, chunk, 
     if nsteps > 50_000_000:
         raise InputError(f"t_end/dt = {nsteps} steps is too many (at most 5e7)")
     h = t_end / nsteps
+    _check_step(model, Ma, h)
     burn_in = 0.1 * t_end if burn_in is None else _check_scalar(burn_in, "burn_in", low=0)
     if burn_in >= t_end:
         raise InputError(f"burn_in must be < t_end, got {burn_in}")
@@ -598,6 +599,27 @@ def _plan(swimmer, *, Ma, cos_psi, xi, n, t_end, dt, q0, burn_in, n_out, chunk, 
     return _Plan(model=model, Ma=Ma, cos_psi=cos_psi, n=n, t_end=t_end, q0=q0, n_out=n_out,
                  chunk=chunk, position=bool(position), nsteps=nsteps, h=h, k_burn=k_burn,
                  burn_in=k_burn * h, span=(nsteps - k_burn) * h)
+
+
+def _check_step(model: Model, Ma: float, h: float) -> None:
+    """Refuse a step the scheme cannot resolve: the field turns by ``Ma h`` and the swimmer
+    relaxes at rates up to ``sigma1`` (the largest singular value of ``P``), so a step above
+    ``1/(Ma + sigma1)`` turns it by more than a radian; the rotational noise has the variance
+    ``2 lambda_max(M22) h / xi`` per step, above one rad^2 beyond ``xi / (2 lambda_max)``.
+    (:func:`default_dt` keeps 50 times below both.)"""
+    rate = float(Ma) + (model.sigma1 if model.field else 0.0)
+    limits = {}
+    if rate > 0:
+        limits["1/(Ma + sigma1), the time the field and the swimmer take to turn a radian"] = \
+            1.0 / rate
+    if not math.isinf(model.xi):
+        lam = float(np.linalg.eigvalsh(model.M22)[-1])
+        limits["xi/(2 lambda_max(M22)), the time of one rad^2 of rotational diffusion"] = \
+            model.xi / (2.0 * lam)
+    for what, limit in limits.items():
+        if h > limit:
+            raise InputError(f"the step dt = {h:.3g} exceeds the resolvable time scale "
+                             f"{limit:.3g} = {what}: lower dt (default {default_dt(model, Ma):.3g})")
 
 
 def _check_batch(n, q0, n_out, chunk):

@@ -552,7 +552,9 @@ def final_driving(protocol: Protocol, physical, *, window: int | None = None) ->
         raise InputError("the protocol ends with zero field: no final driving")
     cp = float(np.clip(np.mean(protocol.B[-w:, 2] / mag), -1, 1))
     phi = protocol.phase[-w:]
-    slope = float(np.polyfit(t - t[0], phi, 1)[0]) if w >= 2 else 0.0
+    span = float(t[-1] - t[0])
+    # least squares on the time scaled to [0, 1] (steps of 1e-300 s would break the SVD)
+    slope = float(np.polyfit((t - t[0]) / span, phi, 1)[0]) / span if w >= 2 else 0.0
     f = abs(slope) / (2 * math.pi)
     return FinalDriving(B, f, cp, physical.mason(B, f))
 
@@ -677,6 +679,26 @@ class _Track:
     x_m: np.ndarray
 
 
+#: Largest playback accepted, in radians turned (the swimmer's rotation ``sigma1 tau_end``
+#: at the largest field plus the field's phase turned): measured about 0.35 ms per radian
+#: (constant protocols on A, 2-200 s at 20-200 samples/s), so 1e6 rad is about 6 minutes.
+MAX_PLAY_RADIANS = 1e6
+
+
+def _check_play_work(swimmer, tau, phi):
+    """Refuse, before CVODES starts, a playback that cannot finish: a protocol lasting
+    ``tau_end`` times ``t_c`` at its largest field (a field of 1e30 T, samples at 0 and
+    1e300 s) needs of the order of ``sigma1 tau_end`` radians of rotation to integrate."""
+    s1 = float(np.linalg.norm(np.asarray(swimmer.P, dtype=float), 2))
+    with np.errstate(over="ignore", invalid="ignore"):
+        work = s1 * float(tau[-1]) + float(np.sum(np.abs(np.diff(phi))))
+    if not work <= MAX_PLAY_RADIANS:
+        raise InputError(f"the protocol lasts {float(tau[-1]):.3g} t_c at its largest field, "
+                         f"about {work:.2g} rad of rotation to integrate (more than "
+                         f"{MAX_PLAY_RADIANS:.0e}, about 6 minutes): shorten it or lower the "
+                         "field")
+
+
 def _integrate_protocol(protocol: Protocol, swimmer, q0, *, rtol, atol) -> _Track:
     """Integrate the lab-frame dynamics (CVODES) with ``(|B|, psi, phi)`` linear between
     samples, on a grid of at least 32 outputs per field turn (at most 16 per sample)."""
@@ -692,6 +714,7 @@ def _integrate_protocol(protocol: Protocol, swimmer, q0, *, rtol, atol) -> _Trac
         psi = np.arccos(np.clip(protocol.B[:, 2] / mag, -1, 1))
     psi = np.where(mag > 0, psi, 0.0)
     polar = np.column_stack([mag / B0, psi, phi])
+    _check_play_work(swimmer, tau, phi)
     dt = np.diff(tau)
     slope = np.diff(polar, axis=0) / dt[:, None]  # linear in (|B|, psi, phi) between samples
     U = np.column_stack([polar[:-1], slope, tau[:-1]]).T

@@ -115,6 +115,25 @@ def physical_from_args(args, res):
                     centre_of_volume=tuple(cov))
 
 
+def check_physical_args(args, shape) -> None:
+    """Check the ``[physical]`` data of ``--length`` etc. before the BEM solve (the volume
+    from the shape's own, when it has one, else ``l^3``), so that a bad value (``--length=
+    1e300m``: ``V l^3`` overflows) is refused up front rather than after the solve, losing
+    it."""
+    if args.length is None:
+        return
+    eta = WATER_VISCOSITY_20C if args.viscosity is None else args.viscosity
+    Physical(length=args.length, moment=args.moment, viscosity=eta, density=args.density)
+    try:
+        volume = float(getattr(shape, "volume", 1.0)) * args.length**3
+    except (TypeError, ValueError):  # a shape whose volume is only known after meshing
+        volume = args.length**3
+    except OverflowError:
+        volume = float("inf")
+    Physical(length=args.length, moment=args.moment, viscosity=eta, density=args.density,
+             volume=volume)
+
+
 def _shape(args):
     from pathlib import Path
 
@@ -179,6 +198,7 @@ def _run(args):
     if args.length is None and any(getattr(args, k) is not None
                                    for k in ("moment", "viscosity", "density")):
         raise InputError("--moment/--viscosity/--density go with --length")
+    check_physical_args(args, shape)
     wall = _wall(args)
     with Progress(1.0, "hydro") as bar:
         res = resistance_to_tolerance(shape, tolerance=args.tolerance, panels=args.panels,

@@ -26,6 +26,9 @@ def make_files(d):
     (d / "nested_arrays.toml").write_text("a = " + "[" * 100000 + "]" * 100000 + "\n")
     (d / "nested_tables.toml").write_text("a = " + "{b = " * 50000 + "1" + "}" * 50000 + "\n")
     (d / "long_int.toml").write_text("a = 1" + "0" * 5000 + "\n")
+    head = "t_s,Bx_T,By_T,Bz_T\n"
+    (d / "tesla_1e30.csv").write_text(head + "0,1e30,0,0\n0.1,0,1e30,0\n0.2,-1e30,0,0\n")
+    (d / "t_1e300.csv").write_text(head + "0,1e-3,0,0\n1e300,0,1e-3,0\n")
     (d / "rig_slow.toml").write_text('name = "slow"\nsource = "test"\nfield_max = "10 mT"\n'
                                      'frequency_max = "10 Hz"\nsample_rate = "1e-300 Hz"\n')
 
@@ -33,6 +36,18 @@ def make_files(d):
 ABF = "problems/groups/swimmers/A_abf.toml"
 
 CASES = [
+    # a noise step above the resolvable time scale (was one step of 100, a confident mean)
+    (["noise", "A", "--Ma=0.015", "--cos-psi=0.01", "--langevin=30", "--t-end=100",
+      "--dt=1000"], "exceeds the resolvable time scale 20.7 = 1/(Ma + sigma1)"),
+    # playbacks that cannot finish (were CasADi warnings, then an error)
+    (["protocol", "simulate", "{d}/tesla_1e30.csv", "{d}/phys.toml"],
+     "rad of rotation to integrate"),
+    (["protocol", "simulate", "{d}/t_1e300.csv", "{d}/phys.toml"], "shorten it or lower"),
+    # physical data checked before the BEM solve (was an overflow after it: result lost)
+    (["hydro", "spheroid", "--aspect=2", "--length=1e300m", "--moment=1e-12"],
+     "[physical] length must lie in"),
+    (["hydro", "spheroid", "--aspect=2", "--length=1e20m", "--moment=1e-12"],
+     "[physical] volume must lie in"),
     # [physical] data whose scales overflow or underflow (were internal errors)
     (["equilibria", "{d}/len_huge.toml", "--field=5mT", "--frequency=2Hz", "--cos-psi=0"],
      "[physical] length must lie in [1e-50, 1e+50]"),
