@@ -30,17 +30,24 @@ In the time ``tau = t / t_c(B0)`` of a reference field ``B0`` and with ``b = B_l
 lab-to-body rotation ``S = R^T`` obeys ``dS/dtau = [-omega]x S``, the left-multiplication form
 of the rotating-frame model of :mod:`symswim.dynamics` (``dQ/dt = [u]x Q``), so its quaternion obeys
 ``dp/dtau = 1/2 F(p)^T (-omega) - 1/2 (|p|^2 - 1) p``. Between samples the field's magnitude,
-polar angle ``psi`` and unwrapped azimuth ``phi`` are linear in time: exact for a field rotating
-at a constant rate (linear interpolation of the components would cut the chord of the turn and
-lower ``|B|`` by up to ``1 - cos(pi f / rate)``, 5 % at 10 samples per turn), continuous like
-the current of an inductive coil, and it needs fewer than half a turn per sample (Nyquist) and
-no passage of the field through zero or along ``z`` between two samples. CasADi's CVODES
+polar angle ``psi`` and unwrapped azimuth ``phi`` about the interval's cone axis ``n`` are
+linear in time: exact for a field rotating at a constant rate on a cone about ``n`` (linear
+interpolation of the components would cut the chord of the turn and lower ``|B|`` by up to
+``1 - cos(pi f / rate)``, 5 % at 10 samples per turn), continuous like the current of an
+inductive coil, and it needs fewer than half a turn per sample (Nyquist) and no passage of the
+field through zero or along ``n`` between two samples. The axis ``n`` is that of the circle
+through three consecutive samples (:func:`interval_axes`), so a cone about any fixed axis is
+replayed exactly; it is the lab's ``z`` where the samples lie on a cone about ``z`` (and where
+three samples fix no circle), which is the scheme about ``z`` alone. CasADi's CVODES
 integrates it on the sample grid. For a rotating field this reproduces the rotating-frame
-dynamics (``Q = S R3(phi)``); the tests compare the two on constant protocols.
+dynamics (``Q = S F R3(phi)``, ``F`` the frame of the axis); the tests compare the two on
+constant protocols about ``z`` and about ``x``.
 
 The orientation reported (``q_final``) is in the convention of ``symswim simulate``:
-``Q = R^T R3(phi)`` with ``phi`` the azimuth of the final field, so it can be compared with the
-equilibria at the final driving (estimated from the last samples).
+``Q = R^T F R3(phi)`` with ``F`` a frame of the final cone axis (:func:`mean_axis`; the
+identity for ``z``) and ``phi`` the azimuth of the field about it, so it can be compared with
+the equilibria at the final driving (estimated from the last samples about that axis); the
+speed is along that axis.
 """
 
 from __future__ import annotations
@@ -62,6 +69,7 @@ from .kinematics import hat, quat_rate_matrix, quat_to_rot, rot_to_quat
 from .limits import check_memory
 
 __all__ = ["HEADER", "Protocol", "read_protocol", "constant", "check_sample_rate",
+           "interval_axes", "mean_axis",
            "field_factors", "from_schedule", "from_transition", "Playback", "play", "final_driving",
            "FinalDriving"]
 
@@ -444,8 +452,8 @@ class Playback:
         Output times [s]: the sample times, each sample interval subdivided so that the field
         turns by at most 1/32 turn between outputs (at most 16 subdivisions).
     q : ndarray (n, 4)
-        Orientation ``Q = R^T R3(phi)`` at the samples (convention of ``symswim simulate``;
-        ``phi`` the field's azimuth), ``q4 >= 0``.
+        Orientation ``Q = R^T F R3(phi)`` at the samples (convention of ``symswim simulate``;
+        ``F`` a frame of ``axis``, ``phi`` the field's azimuth about it), ``q4 >= 0``.
     x_m : ndarray (n, 3)
         Lab-frame position [m] (``x(0) = 0``).
     q_final, x_final_m
@@ -456,9 +464,12 @@ class Playback:
     distance : float
         Sign-free quaternion distance to the nearest stable equilibrium.
     speed_m_per_s : float
-        Mean axial speed ``dz/dt`` over the final window [m/s].
+        Mean speed along ``axis`` over the final window [m/s] (``dz/dt`` for a field on
+        cones about ``z``); ``x_final_m`` is the net displacement.
     equilibria : EquilibriumSet
         At the final driving.
+    axis : ndarray (3,)
+        The final cone axis of the field (:func:`mean_axis`; ``+z`` for cones about ``z``).
     window_s : float
 
     Examples
@@ -491,6 +502,7 @@ class Playback:
     equilibria: object
     window_s: float
     samples: int = 0
+    axis: np.ndarray = dataclasses.field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
 
     def as_dict(self) -> dict:
         v = None
@@ -503,6 +515,7 @@ class Playback:
                 "Ma": self.Ma, "cos_psi": self.cos_psi, "field_T": self.field_T,
                 "frequency_Hz": self.frequency_Hz, "v_ax_converged": v,
                 "window_s": self.window_s, "samples": self.samples,
+                "axis": self.axis.tolist(),
                 "outputs": int(self.t_s.size),
                 "stable_equilibria": [e.quaternion.tolist() for e in self.equilibria.stable]}
 
@@ -523,10 +536,12 @@ class FinalDriving(NamedTuple):
     Ma: float
 
 
-def final_driving(protocol: Protocol, physical, *, window: int | None = None) -> FinalDriving:
+def final_driving(protocol: Protocol, physical, *, window: int | None = None,
+                  axis=None) -> FinalDriving:
     """The driving of the last samples: the mean ``|B|`` and ``cos psi`` and the slope of the
     unwrapped phase (least squares) over the last ``window`` samples (default: the last 5 %,
-    at least 3).
+    at least 3), ``psi`` and the phase about the cone axis ``axis`` (default
+    :func:`mean_axis`: the lab's ``z`` for a field on cones about ``z``).
 
     Returns
     -------
@@ -550,8 +565,15 @@ def final_driving(protocol: Protocol, physical, *, window: int | None = None) ->
     B = float(np.mean(mag))
     if not B > 0:
         raise InputError("the protocol ends with zero field: no final driving")
-    cp = float(np.clip(np.mean(protocol.B[-w:, 2] / mag), -1, 1))
-    phi = protocol.phase[-w:]
+    n_ax = mean_axis(protocol, window=window) if axis is None else \
+        np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    F = _frame(n_ax)
+    if np.array_equal(F, np.eye(3)):
+        cp = float(np.clip(np.mean(protocol.B[-w:, 2] / mag), -1, 1))
+        phi = protocol.phase[-w:]
+    else:
+        cp = float(np.clip(np.mean(protocol.B[-w:] @ n_ax / mag), -1, 1))
+        phi = _azimuth(protocol.B[-w:], F)
     span = float(t[-1] - t[0])
     # least squares on the time scaled to [0, 1] (steps of 1e-300 s would break the SVD)
     slope = float(np.polyfit((t - t[0]) / span, phi, 1)[0]) / span if w >= 2 else 0.0
@@ -572,12 +594,14 @@ def _player_dae(swimmer):
     C = ca.DM(np.asarray(swimmer.M12 @ hat(swimmer.magnetisation), dtype=float))
     p = ca.SX.sym("p", 4)      # quaternion of S = R^T (lab -> body)
     x = ca.SX.sym("x", 3)      # lab position, units l
-    u = ca.SX.sym("u", 7)      # (|b|, psi, phi) at tau_k, their slopes, tau_k
+    u = ca.SX.sym("u", 16)     # (|b|, psi, phi) at tau_k, their slopes, tau_k, the frame
     tau = ca.SX.sym("t")
     mag = u[0] + u[3] * (tau - u[6])
     psi = u[1] + u[4] * (tau - u[6])
     phi = u[2] + u[5] * (tau - u[6])
-    b = mag * ca.vertcat(ca.sin(psi) * ca.cos(phi), ca.sin(psi) * ca.sin(phi), ca.cos(psi))
+    frame = ca.reshape(u[7:16], 3, 3)   # columns e1, e2, axis (the identity for the z axis)
+    b = frame @ (mag * ca.vertcat(ca.sin(psi) * ca.cos(phi), ca.sin(psi) * ca.sin(phi),
+                                  ca.cos(psi)))
     S = quat_to_rot(p)
     bb = S @ b                 # body-frame field
     omega = P @ bb
@@ -635,7 +659,7 @@ def play(protocol: Protocol, swimmer, *, q0=None, rtol: float = 1e-9, atol: floa
     q0 = _start_quaternion(protocol, q0)
     track = _integrate_protocol(protocol, swimmer, q0, rtol=rtol, atol=atol)
     t_all, qs, x_m = track.t_s, track.q, track.x_m
-    Bf, ff, cpf, Maf = final_driving(protocol, ph)
+    Bf, ff, cpf, Maf = final_driving(protocol, ph, axis=track.axis)
     eqs = solve(swimmer, Ma=Maf, cos_psi=cpf)
     T = protocol.duration
     win = 0.1 * T if window is None else float(window)
@@ -647,14 +671,14 @@ def play(protocol: Protocol, swimmer, *, q0=None, rtol: float = 1e-9, atol: floa
     label = int(cl.labels[0])
     dist = float(np.min(cl.distance[0])) if cl.distance.size else math.nan
     dtw = t_all[-1] - t_all[kb]
-    speed = float((x_m[-1, 2] - x_m[kb, 2]) / dtw) if dtw > 0 else math.nan
+    speed = float((x_m[-1] - x_m[kb]) @ track.axis / dtw) if dtw > 0 else math.nan
     conv = None if label < 0 else label
     msg = (f"settled on stable equilibrium #{conv}" if conv is not None
            else "did not settle on a stable equilibrium within the tolerance")
     return Playback(success=True, message=msg, t_s=t_all, q=qs, x_m=x_m, q_final=qs[-1],
                     x_final_m=x_m[-1], Ma=Maf, cos_psi=cpf, field_T=Bf, frequency_Hz=ff,
                     converged_to=conv, distance=dist, speed_m_per_s=speed, equilibria=eqs,
-                    window_s=win, samples=int(protocol.t.size))
+                    window_s=win, samples=int(protocol.t.size), axis=track.axis)
 
 
 def _start_quaternion(protocol: Protocol, q0) -> np.ndarray:
@@ -672,11 +696,13 @@ def _start_quaternion(protocol: Protocol, q0) -> np.ndarray:
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class _Track:
-    """A played protocol: times [s], quaternions ``Q = R^T R3(phi)`` and lab positions [m]."""
+    """A played protocol: times [s], quaternions ``Q = R^T F R3(phi)`` (``F`` the frame of
+    the final cone axis ``axis``), lab positions [m]."""
 
     t_s: np.ndarray
     q: np.ndarray
     x_m: np.ndarray
+    axis: np.ndarray
 
 
 #: Largest playback accepted, in radians turned (the swimmer's rotation ``sigma1 tau_end``
@@ -685,15 +711,16 @@ class _Track:
 MAX_PLAY_RADIANS = 1e6
 
 
-def _check_play_work(swimmer, tau, phi):
+def _check_play_work(swimmer, tau_end, turned):
     """Refuse, before CVODES starts, a playback that cannot finish: a protocol lasting
     ``tau_end`` times ``t_c`` at its largest field (a field of 1e30 T, samples at 0 and
-    1e300 s) needs of the order of ``sigma1 tau_end`` radians of rotation to integrate."""
+    1e300 s) needs of the order of ``sigma1 tau_end`` radians of rotation to integrate, plus
+    the field's phase ``turned``."""
     s1 = float(np.linalg.norm(np.asarray(swimmer.P, dtype=float), 2))
     with np.errstate(over="ignore", invalid="ignore"):
-        work = s1 * float(tau[-1]) + float(np.sum(np.abs(np.diff(phi))))
+        work = s1 * tau_end + turned
     if not work <= MAX_PLAY_RADIANS:
-        raise InputError(f"the protocol lasts {float(tau[-1]):.3g} t_c at its largest field, "
+        raise InputError(f"the protocol lasts {tau_end:.3g} t_c at its largest field, "
                          f"about {work:.2g} rad of rotation to integrate (more than "
                          f"{MAX_PLAY_RADIANS:.0e}, about 6 minutes): shorten it or lower the "
                          "field")
@@ -701,7 +728,8 @@ def _check_play_work(swimmer, tau, phi):
 
 def _integrate_protocol(protocol: Protocol, swimmer, q0, *, rtol, atol) -> _Track:
     """Integrate the lab-frame dynamics (CVODES) with ``(|B|, psi, phi)`` linear between
-    samples, on a grid of at least 32 outputs per field turn (at most 16 per sample)."""
+    samples about each interval's cone axis (:func:`interval_axes`), on a grid of at least 32
+    outputs per field turn (at most 16 per sample)."""
     ph = swimmer.physical
     mag = protocol.magnitude
     B0 = float(np.max(mag))
@@ -709,18 +737,21 @@ def _integrate_protocol(protocol: Protocol, swimmer, q0, *, rtol, atol) -> _Trac
         raise InputError("the protocol's field is zero throughout")
     sc = ph.scaling(B0)
     tau = (protocol.t - protocol.t[0]) / sc.time
-    phi = protocol.phase
-    with np.errstate(invalid="ignore", divide="ignore"):
-        psi = np.arccos(np.clip(protocol.B[:, 2] / mag, -1, 1))
-    psi = np.where(mag > 0, psi, 0.0)
-    polar = np.column_stack([mag / B0, psi, phi])
-    _check_play_work(swimmer, tau, phi)
+    axes = interval_axes(protocol)
+    frames = np.stack([_frame(n) for n in axes])                       # (n-1, 3, 3)
+    start, end = _interval_polar(protocol, frames, B0)                 # (n-1, 3) each
+    _check_play_work(swimmer, float(tau[-1]), float(np.sum(np.abs(end[:, 2] - start[:, 2]))))
     dt = np.diff(tau)
-    slope = np.diff(polar, axis=0) / dt[:, None]  # linear in (|B|, psi, phi) between samples
-    U = np.column_stack([polar[:-1], slope, tau[:-1]]).T
-    # S0 = R0^T = Q0 R3(-phi0)
-    p0 = rot_to_quat(quat_to_rot(q0) @ _rz(-phi[0]))
-    dphi = np.abs(np.diff(phi))
+    slope = (end - start) / dt[:, None]   # linear in (|B|, psi, phi) between samples
+    # the frames column by column (CasADi's reshape is column-major)
+    U = np.column_stack([start, slope, tau[:-1],
+                         frames.transpose(0, 2, 1).reshape(-1, 9)]).T
+    final = mean_axis(protocol)
+    F_end = _frame(final)
+    # S0 = R0^T = Q0 R3(-phi0) F^T (the convention Q = R^T F R3(phi), phi about F's axis)
+    phi0 = _azimuth(protocol.B[:1], F_end)[0]
+    p0 = rot_to_quat(quat_to_rot(q0) @ _rz(-phi0) @ F_end.T)
+    dphi = np.abs(end[:, 2] - start[:, 2])
     r = int(np.clip(math.ceil(float(np.max(dphi, initial=0.0)) / (2 * math.pi / 32)), 1, 16))
     if r > 1:
         frac = np.arange(1, r + 1) / r
@@ -737,8 +768,157 @@ def _integrate_protocol(protocol: Protocol, swimmer, q0, *, rtol, atol) -> _Trac
                           ) from None
     X = np.column_stack([np.concatenate([p0, np.zeros(3)]), np.asarray(out["xf"])]).T
     tau_all = np.concatenate([[tau[0]], tau_out])
-    phi_all = np.interp(tau_all, tau, phi)  # linear between samples, as in the ODE
+    phi_all = _output_azimuth(protocol, tau, tau_all, frames, start, slope, F_end)
     qs = np.empty((tau_all.size, 4))
     for k in range(tau_all.size):
-        qs[k] = rot_to_quat(quat_to_rot(X[k, :4]) @ _rz(phi_all[k]))
-    return _Track(t_s=protocol.t[0] + tau_all * sc.time, q=qs, x_m=X[:, 4:] * ph.length)
+        qs[k] = rot_to_quat(quat_to_rot(X[k, :4]) @ F_end @ _rz(phi_all[k]))
+    return _Track(t_s=protocol.t[0] + tau_all * sc.time, q=qs, x_m=X[:, 4:] * ph.length,
+                  axis=final)
+
+
+_Z = np.array([0.0, 0.0, 1.0])
+#: Spread of the unit field's ``z`` over three samples below which they lie on a cone about
+#: ``z`` (the scheme about the lab's ``z``: files written by symswim spread by round-off).
+_ON_Z_CONE = 1e-9
+
+
+#: Largest angle between the axes of the two triples of an interval for their common circle
+#: to be used [rad]: equal for a fixed cone, apart by an O(1) angle at a kink of the field.
+_AGREE = 0.1
+
+
+def _triple_axes(b):
+    """Axis of the circle through each three consecutive unit samples ``b`` (n, 3):
+    ``(b1 - b0) x (b2 - b1)`` normalised, right-handed (the field turns positively about it);
+    exactly ``+z`` where the three lie on a cone about ``z``; NaN where they fix no circle
+    (repeated samples, a field that turns back, a zero field)."""
+    d1, d2 = b[1:-1] - b[:-2], b[2:] - b[1:-1]
+    c = np.cross(d1, d2)
+    size = np.linalg.norm(d1, axis=1) * np.linalg.norm(d2, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        axes = c / np.linalg.norm(c, axis=1, keepdims=True)
+        ok = np.linalg.norm(c, axis=1) > 1e-9 * size
+    axes[~ok] = np.nan
+    z = np.stack([b[:-2, 2], b[1:-1, 2], b[2:, 2]])
+    on_z = np.nanmax(z, axis=0) - np.nanmin(z, axis=0) <= _ON_Z_CONE
+    axes[on_z & np.all(np.isfinite(z), axis=0)] = _Z
+    return axes
+
+
+def interval_axes(protocol: Protocol) -> np.ndarray:
+    """The cone axis of each sample interval (n-1, 3), about which the playback interpolates
+    ``(|B|, psi, phi)`` linearly: the axis of the circle through three consecutive samples
+    (the interval's and one neighbour's: the mean of the two triples that contain the
+    interval, when they agree within 0.1 rad; the one triple of the first and the last
+    interval), so that a field turning at a constant rate on a cone about any fixed axis is
+    replayed exactly. The lab's ``z`` (the scheme about ``z`` alone) where one of the
+    triples lies on a cone about ``z``, where none fixes a circle, where the two disagree (a
+    kink: the cone changes between two samples), and with two samples.
+
+    Examples
+    --------
+    A constant field about ``z``, then the same field turned so that it rotates about ``x``:
+
+    >>> from symswim.swimmer import Physical
+    >>> ph = Physical(length=2e-5, moment=1e-12)
+    >>> p = constant(ph, field=5e-3, frequency=1.5, cos_psi=0.3, duration=1.0, sample_rate=20)
+    >>> interval_axes(p)[0].tolist()
+    [0.0, 0.0, 1.0]
+    >>> G = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # z -> x
+    >>> np.round(interval_axes(Protocol(p.t, p.B @ G.T))[5], 12).tolist()
+    [1.0, 0.0, 0.0]
+    """
+    n = protocol.t.size
+    axes = np.tile(_Z, (n - 1, 1))
+    if n < 3:
+        return axes
+    mag = protocol.magnitude
+    with np.errstate(invalid="ignore", divide="ignore"):
+        b = protocol.B / mag[:, None]
+    tri = _triple_axes(b)                          # triple j = samples (j, j+1, j+2)
+    before = np.vstack([np.full((1, 3), np.nan), tri])[: n - 1]     # triple k-1
+    after = np.vstack([tri, np.full((1, 3), np.nan)])[: n - 1]      # triple k
+    both = np.stack([before, after])
+    is_z = np.any(np.all(both == _Z, axis=-1), axis=0)
+    total = np.where(np.isfinite(both), both, 0.0).sum(axis=0)   # the mean's direction
+    norm = np.linalg.norm(total, axis=1)
+    count = np.isfinite(both[..., 0]).sum(axis=0)
+    # the triples agree (within _AGREE rad) where both exist; the first and the last
+    # interval have one. Where they disagree (a change of cone between samples: two small
+    # circles through a kink) the scheme about z, as before.
+    ends = np.zeros(n - 1, dtype=bool)
+    ends[[0, -1]] = True
+    agree = np.where(count == 2, norm > 2 * math.cos(_AGREE / 2), (count == 1) & ends)
+    use = ~is_z & agree
+    axes[use] = total[use] / norm[use, None]
+    return axes
+
+
+def mean_axis(protocol: Protocol, *, window: int | None = None) -> np.ndarray:
+    """The mean cone axis of the last ``window`` samples (default as :func:`final_driving`):
+    exactly ``+z`` for a field on cones about ``z`` (either way round), else the normalised
+    mean of :func:`interval_axes`, right-handed (the field turns positively about it).
+
+    Examples
+    --------
+    >>> from symswim.swimmer import Physical
+    >>> ph = Physical(length=2e-5, moment=1e-12)
+    >>> p = constant(ph, field=5e-3, frequency=1.5, cos_psi=0.3, duration=1.0, sample_rate=20)
+    >>> mean_axis(p).tolist()
+    [0.0, 0.0, 1.0]
+    """
+    n = protocol.t.size
+    w = max(3, n // 20) if window is None else max(2, int(window))
+    axes = interval_axes(protocol)[-(min(w, n) - 1):]
+    if np.all(axes == _Z):
+        return _Z.copy()
+    m = axes.mean(axis=0)
+    return m / np.linalg.norm(m)
+
+
+def _frame(n):
+    """Right-handed orthonormal ``(e1, e2, n)`` as columns; the identity for ``n = +z``."""
+    if np.array_equal(n, _Z):
+        return np.eye(3)
+    ref = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    e1 = np.cross(ref, n)
+    e1 /= np.linalg.norm(e1)
+    return np.column_stack([e1, np.cross(n, e1), n])
+
+
+def _azimuth(B, frame):
+    """Azimuth of the rows of ``B`` about the frame's axis (from its ``e1``), unwrapped."""
+    local = B @ frame
+    return np.unwrap(np.arctan2(local[:, 1], local[:, 0]))
+
+
+def _interval_polar(protocol: Protocol, frames, B0):
+    """``(|B|/B0, psi, phi)`` at the start and the end of each interval about its own frame;
+    about ``z`` exactly today's values (``psi = arccos(Bz/|B|)``, the unwrapped phase)."""
+    mag = protocol.magnitude
+    with np.errstate(invalid="ignore", divide="ignore"):
+        psi = np.arccos(np.clip(protocol.B[:, 2] / mag, -1, 1))
+    psi = np.where(mag > 0, psi, 0.0)
+    polar = np.column_stack([mag / B0, psi, protocol.phase])
+    start, end = polar[:-1].copy(), polar[1:].copy()
+    tilted = np.flatnonzero(~np.all(frames == np.eye(3), axis=(1, 2)))
+    for k in tilted:
+        local = protocol.B[k:k + 2] @ frames[k]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ps = np.arccos(np.clip(local[:, 2] / mag[k:k + 2], -1, 1))
+        az = np.unwrap(np.arctan2(local[:, 1], local[:, 0]))
+        start[k, 1:], end[k, 1:] = (ps[0], az[0]), (ps[1], az[1])
+    return start, end
+
+
+def _output_azimuth(protocol, tau, tau_all, frames, start, slope, F_end):
+    """Azimuth of the interpolated field about ``F_end``'s axis at the outputs (the phase
+    linear between samples, as in the ODE, when every frame is the lab's)."""
+    if np.all(frames == np.eye(3)) and np.array_equal(F_end, np.eye(3)):
+        return np.interp(tau_all, tau, protocol.phase)
+    k = np.clip(np.searchsorted(tau, tau_all, side="right") - 1, 0, tau.size - 2)
+    mag, psi, phi = (start[k] + slope[k] * (tau_all - tau[k])[:, None]).T
+    local = mag[:, None] * np.column_stack([np.sin(psi) * np.cos(phi),
+                                            np.sin(psi) * np.sin(phi), np.cos(psi)])
+    lab = np.einsum("nij,nj->ni", frames[k], local)
+    return _azimuth(lab, F_end)

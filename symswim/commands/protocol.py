@@ -96,7 +96,9 @@ def _simulate(args):
     x = ", ".join(fq(v, "length") for v in d["x_final_m"])
     print(f"swimmer {sw.name}: {d['samples']} samples over {fq(d['t_s'], 'time')}; final "
           f"driving {fq(res.field_T, 'field')} at {fq(res.frequency_Hz, 'frequency')}, "
-          f"cos psi {res.cos_psi:.4g} (Ma {res.Ma:.5g})")
-    print(f"  q_final = [{', '.join(f'{v: .6f}' for v in res.q_final)}]; x_final = [{x}]")
-    print(f"  {res.message}; mean axial speed over the last {fq(res.window_s, 'time')}: "
-          f"{fq(res.speed_m_per_s, 'speed')}")
+          f"cos psi {res.cos_psi:.4g} about the axis (Ma {res.Ma:.5g})")
+    axis = ", ".join(f"{v:.4g}" for v in res.axis)
+    print(f"  q_final = [{', '.join(f'{v: .6f}' for v in res.q_final)}]; x_final = [{x}] "
+          f"(net displacement {fq(float(sum(v * v for v in d['x_final_m'])) ** 0.5, 'length')})")
+    print(f"  {res.message}; mean speed along the field's cone axis [{axis}] over the last "
+          f"{fq(res.window_s, 'time')}: {fq(res.speed_m_per_s, 'speed')}")
