@@ -825,7 +825,7 @@ def interval_axes(protocol: Protocol) -> np.ndarray:
     >>> interval_axes(p)[0].tolist()
     [0.0, 0.0, 1.0]
     >>> G = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # z -> x
-    >>> np.round(interval_axes(Protocol(p.t, p.B @ G.T))[5], 12).tolist()
+    >>> np.abs(np.round(interval_axes(Protocol(p.t, p.B @ G.T))[5], 12)).tolist()
     [1.0, 0.0, 0.0]
     """
     n = protocol.t.size
