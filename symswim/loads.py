@@ -452,11 +452,14 @@ def gravity_rate(swimmer: Swimmer, loads: Loads) -> float:
     Parameters
     ----------
     swimmer : Swimmer
+        Its mobility blocks ``M12``, ``M22`` enter ``K``.
     loads : Loads
+        Any direction of gravity.
 
     Returns
     -------
     float
+        ``||K||_2`` in units ``1/t_c``.
 
     Raises
     ------
@@ -829,19 +832,23 @@ def solve_loaded(swimmer: Swimmer, *, Ma: float, cos_psi: float, loads: Loads = 
             v_up=loads.sigma * v_ax, pitch=pitch, radius=radius, rotation=Q,
             quaternion=rot_to_quat(Q), residual=float(RES[0, k]), force_residual=fr,
             torque_residual=tr, neutral=neutral))
-    message, degenerate = "", False
-    if abs(cos_psi) == 1.0:
-        degenerate = True
-        message = ("|cos psi| = 1: the field does not rotate; the orientation about e3 is not "
-                   "fixed by the equilibrium conditions")
-    elif Ma == 0.0 and not loads.active:
-        degenerate = True
-        message = "Ma = 0 without loads: the equilibria are not isolated"
-    elif not records:
-        message = ("no relative equilibrium at these loads (no real root of the quartic "
-                   "satisfies the equations)")
+    degenerate, message = _explain(Ma, cos_psi, loads, records)
     return LoadedSet(swimmer=swimmer, Ma=Ma, cos_psi=cos_psi, loads=loads,
                      equilibria=tuple(records), degenerate=degenerate, message=message)
+
+
+def _explain(Ma, cos_psi, loads, records):
+    """``(degenerate, message)`` of a :class:`LoadedSet`: the degenerate drivings, and an
+    empty set said so."""
+    if abs(cos_psi) == 1.0:
+        return True, ("|cos psi| = 1: the field does not rotate; the orientation about e3 is "
+                      "not fixed by the equilibrium conditions")
+    if Ma == 0.0 and not loads.active:
+        return True, "Ma = 0 without loads: the equilibria are not isolated"
+    if not records:
+        return False, ("no relative equilibrium at these loads (no real root of the quartic "
+                       "satisfies the equations)")
+    return False, ""
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
