@@ -439,3 +439,20 @@ def test_arrhenius_fit_recovers_a_synthetic_barrier():
     assert fit["xi_used"] == [100.0, 200.0, 400.0]      # 2e-3 e^{-0.5} > 1e-3 excluded
     assert fit["barrier"] == pytest.approx(0.01, rel=1e-10)
     assert fit["prefactor"] == pytest.approx(2e-3, rel=1e-8)
+
+
+def test_a_step_beyond_the_resolvable_time_scale_is_refused():
+    # issue 32: --t-end=100 --dt=1000 took one step of 100 and reported a confident mean
+    A = load_swimmer("A")
+    limit = 1.0 / (0.015 + nz.Model(A, 30.0).sigma1)        # the field and A turn a radian
+    with pytest.raises(InputError, match=r"1/\(Ma \+ sigma1\)"):
+        nz.langevin(A, Ma=0.015, cos_psi=0.01, xi=30.0, n=2, t_end=100.0, dt=1000.0)
+    with pytest.raises(InputError, match="resolvable time scale"):
+        nz.langevin(A, Ma=0.015, cos_psi=0.01, xi=30.0, n=2, t_end=3 * limit,
+                    dt=1.5 * limit)               # two steps of 1.5 limit
+    lam = float(np.linalg.eigvalsh(A.M22)[-1])
+    h = 1.5 * 0.01 / (2 * lam)                    # 1.5 x the noise's limit at xi = 0.01
+    with pytest.raises(InputError, match="rad\\^2 of rotational diffusion"):
+        nz.langevin(A, Ma=0.0, cos_psi=1.0, xi=0.01, n=2, t_end=3 * h, dt=h)
+    assert nz.langevin(A, Ma=0.015, cos_psi=0.01, xi=30.0, n=2, t_end=10 * limit,
+                       dt=0.99 * limit).success   # 11 steps of 0.91 limit

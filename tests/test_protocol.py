@@ -278,3 +278,24 @@ def test_slew_warnings():
                             cos_psi=[0.0, 0.0], field=B0, sample_rate=1000)
     w = slew_warnings(jump, rig)
     assert len(w) == 1 and "df/dt" in w[0]
+
+
+def test_sample_rate_must_exceed_twice_the_field_frequency():
+    # issue 32: at or below the Nyquist rate the samples alias (2 kHz at 1 kHz is a static
+    # field, 2 Hz at 3 Hz plays back as 1 Hz the other way round)
+    pr.check_sample_rate(4.000001, 2.0)
+    pr.check_sample_rate(1.0, 0.0)                   # a static field needs no rate
+    for rate in (4.0, 3.0, 0.5, 1e-3, 1e-300):
+        with pytest.raises(InputError, match="Nyquist"):
+            pr.check_sample_rate(rate, 2.0)
+    with pytest.raises(InputError, match="not above twice the field frequency 2000 Hz"):
+        pr.constant(PHYS, field=B0, frequency=2000.0, cos_psi=CP0, duration=0.1,
+                    sample_rate=1000.0)
+    # a schedule is checked at its highest frequency (here that of Ma = 0.03)
+    f_hi = PHYS.frequency(B0, 0.03)
+    with pytest.raises(InputError, match="Nyquist"):
+        pr.from_schedule(PHYS, t=[0.0, 10.0, 20.0], Ma=[0.01, 0.03], cos_psi=[0.0, 0.0],
+                         field=B0, sample_rate=1.9 * f_hi)
+    p = pr.from_schedule(PHYS, t=[0.0, 10.0, 20.0], Ma=[0.01, 0.03], cos_psi=[0.0, 0.0],
+                         field=B0, sample_rate=2.1 * f_hi)
+    assert np.max(np.abs(np.diff(p.phase))) < math.pi  # fewer than half a turn per sample
