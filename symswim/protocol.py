@@ -901,13 +901,17 @@ def _interval_polar(protocol: Protocol, frames, B0):
     psi = np.where(mag > 0, psi, 0.0)
     polar = np.column_stack([mag / B0, psi, protocol.phase])
     start, end = polar[:-1].copy(), polar[1:].copy()
-    tilted = np.flatnonzero(~np.all(frames == np.eye(3), axis=(1, 2)))
-    for k in tilted:
-        local = protocol.B[k:k + 2] @ frames[k]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            ps = np.arccos(np.clip(local[:, 2] / mag[k:k + 2], -1, 1))
-        az = np.unwrap(np.arctan2(local[:, 1], local[:, 0]))
-        start[k, 1:], end[k, 1:] = (ps[0], az[0]), (ps[1], az[1])
+    k = np.flatnonzero(~np.all(frames == np.eye(3), axis=(1, 2)))
+    if k.size:
+        F = frames[k]
+        for out, i in ((start, k), (end, k + 1)):      # B @ F: components in the frame
+            local = np.einsum("ki,kij->kj", protocol.B[i], F)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                out[k, 1] = np.arccos(np.clip(local[:, 2] / mag[i], -1, 1))
+            out[k, 2] = np.arctan2(local[:, 1], local[:, 0])
+        # the end's azimuth within half a turn of the start's (as np.unwrap of the pair)
+        turn = end[k, 2] - start[k, 2]
+        end[k, 2] = start[k, 2] + np.mod(turn + math.pi, 2 * math.pi) - math.pi
     return start, end
 
 
