@@ -5,6 +5,8 @@ Loaded equilibria that now give a *right* answer (no equilibrium, said so) are t
 ``tests/test_hardening.py``.
 """
 
+import shutil
+
 A_LOADED = ["equilibria", "A", "--Ma=0.033", "--cos-psi=0"]
 SIM = ["simulate", "A", "--Ma=0.015", "--cos-psi=0.01", "--q0=0,0,0,1", "--t-end=3000"]
 
@@ -84,6 +86,9 @@ CASES = [
     (SIM + ["--gamma=0.01", "--com-offset=1e300,0,0"], "lower gamma or the offsets"),
     (["basins", "A", "--Ma=0.015", "--cos-psi=0.01", "--n=100", "--gamma=0.1",
       "--eps-b=-0.999999"], "lower --t-end or --n or the loads"),
-    # a figure format that needs a program that is not installed (xelatex)
-    (["regimes", "A", "--plot=x.pgf", "--n-Ma=5", "--n-cos-psi=5"], "the .pgf format needs"),
 ]
+if shutil.which("xelatex") is None:  # matplotlib's default pgf.texsystem
+    # a figure format that needs a program that is not installed (was an internal error
+    # after the computation)
+    CASES.append((["regimes", "A", "--plot={d}/x.pgf", "--n-Ma=5", "--n-cos-psi=5"],
+                  "the .pgf format needs xelatex"))
