@@ -104,8 +104,9 @@ def opts_window(sim, args):
 #: Longest run accepted [s] (estimated before any work; lower --t-end or --n below it)
 MAX_SECONDS = 600.0
 #: Integrator steps per unit ``t_end * rate`` (``rate = max(sigma1, Ma, ||K||)``): measured
-#: 2.7-2.9 on A with loads (``||K||`` = 1.2 and 12, t_end 100 and 1000), 0.7 without loads
-#: (t_end 1e5): 3 is the upper of the measurements
+#: 2.7-2.9 on A with loads (``||K||`` = 1.2 and 12, t_end 100 and 1000) and on A tumbling
+#: past step-out (Ma = 0.066, t_end 1e5: 17 672 steps in 20 s of CPU); 0.3-0.8 where the
+#: swimmer settles (A at Ma = 0.015, B at 0.01, t_end 1e5): 3 is the upper of the measurements
 STEPS_PER_RATE = 3.0
 #: Cost of one step [s]: about 1.1 ms for one trajectory (simulate A with loads, 32 235
 #: steps in 36 s of CPU) plus about 1 us per trajectory of a batch (basins A, n = 1 vs 1000:
