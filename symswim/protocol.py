@@ -800,8 +800,9 @@ def _triple_axes(b):
         ok = np.linalg.norm(c, axis=1) > 1e-9 * size
     axes[~ok] = np.nan
     z = np.stack([b[:-2, 2], b[1:-1, 2], b[2:, 2]])
-    on_z = np.nanmax(z, axis=0) - np.nanmin(z, axis=0) <= _ON_Z_CONE
-    axes[on_z & np.all(np.isfinite(z), axis=0)] = _Z
+    with np.errstate(invalid="ignore"):          # NaN (a zero field) is on no cone
+        on_z = np.max(z, axis=0) - np.min(z, axis=0) <= _ON_Z_CONE
+    axes[on_z] = _Z
     return axes
 
 
