@@ -625,8 +625,10 @@ def play(protocol: Protocol, swimmer, *, q0=None, rtol: float = 1e-9, atol: floa
     Parameters
     ----------
     q0 : sequence of 4 floats, optional
-        Start orientation in the convention of ``symswim simulate`` (``Q = R^T R3(phi(0))``);
-        default the file's ``q0`` metadata, else ``(0, 0, 0, 1)``.
+        Start orientation in the convention of ``symswim simulate`` (``Q = R^T R3(phi(0))``,
+        ``phi(0)`` the field's azimuth about the lab's ``z``, whatever its cone axis);
+        default the file's ``q0`` metadata, else ``(0, 0, 0, 1)``. The orientations
+        reported are about the final cone axis (:attr:`Playback.q`).
     tol : float
         Classification tolerance on the sign-free quaternion distance (as ``simulate``).
     window : float, optional
@@ -748,9 +750,9 @@ def _integrate_protocol(protocol: Protocol, swimmer, q0, *, rtol, atol) -> _Trac
                          frames.transpose(0, 2, 1).reshape(-1, 9)]).T
     final = mean_axis(protocol)
     F_end = _frame(final)
-    # S0 = R0^T = Q0 R3(-phi0) F^T (the convention Q = R^T F R3(phi), phi about F's axis)
-    phi0 = _azimuth(protocol.B[:1], F_end)[0]
-    p0 = rot_to_quat(quat_to_rot(q0) @ _rz(-phi0) @ F_end.T)
+    # S0 = R0^T = Q0 R3(-phi0): q0 in the convention Q = R^T R3(phi), phi the field's
+    # azimuth about the lab's z at t = 0 (that of the files' q0)
+    p0 = rot_to_quat(quat_to_rot(q0) @ _rz(-protocol.phase[0]))
     dphi = np.abs(end[:, 2] - start[:, 2])
     r = int(np.clip(math.ceil(float(np.max(dphi, initial=0.0)) / (2 * math.pi / 32)), 1, 16))
     if r > 1:

@@ -22,6 +22,7 @@ from symswim import dynamics as dy
 from symswim import load_swimmer
 from symswim import protocol as pr
 from symswim.cli import main
+from symswim.kinematics import quat_to_rot, rot_to_quat
 from symswim.loads import Loads, gravity_matrices, solve_loaded
 from symswim.swimmer import Physical
 
@@ -115,9 +116,11 @@ def A():
 def test_cone_about_x_is_replayed_exactly(A):
     """A field on the cone about x is ``G b_z(t)``; the dynamics are equivariant, so the
     swimmer started at ``G R0`` follows ``G R(t)``, ``G x(t)``: in the convention ``Q = R^T F
-    R3(phi)`` (``F`` a frame of the axis) the orientation is the z-model's and the position
-    is turned by ``G``. The scheme about z alone was off by 0.165 l in position here, and
-    reported the speed along z (1.7e-6 m/s instead of 5.9e-6 m/s)."""
+    R3(phi)`` of the results (``F`` a frame of the axis) the orientation is the z-model's and
+    the position is turned by ``G``. The start ``q0`` is in the files' convention ``Q0 = R0^T
+    R3(phi_z(0))`` about the lab's z: ``R0 = G Q0_model^T`` and ``phi_z(0) = psi`` for the
+    first sample ``G (sin psi, 0, cos psi)``. The scheme about z alone was off by 0.165 l in
+    position here, and reported the speed along z (1.7e-6 m/s instead of 5.9e-6 m/s)."""
     B0, F0, CP0, T = 5e-3, 2.0, 0.3, 300.0
     tc = PHYS.scaling(B0).time
     q0 = np.array([0.1, 0.2, 0.3, 0.9]) / np.linalg.norm([0.1, 0.2, 0.3, 0.9])
@@ -126,7 +129,11 @@ def test_cone_about_x_is_replayed_exactly(A):
     for rate in (100, 1000):
         p = pr.constant(PHYS, field=B0, frequency=F0, cos_psi=CP0, duration=T * tc,
                         sample_rate=rate)
-        r = pr.play(pr.Protocol(p.t, p.B @ G.T), A, q0=q0)
+        psi = math.acos(CP0)
+        c, s = math.cos(psi), math.sin(psi)
+        Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        q0_x = rot_to_quat(quat_to_rot(q0) @ G.T @ Rz)
+        r = pr.play(pr.Protocol(p.t, p.B @ G.T), A, q0=q0_x)
         d = min(np.linalg.norm(r.q_final - sim.q_final), np.linalg.norm(r.q_final + sim.q_final))
         assert d < 1e-7
         assert np.allclose(r.x_final_m / PHYS.length, G @ sim.x_final, atol=1e-7)
