@@ -49,16 +49,14 @@ def _loaded_roots(sw, loads, Ma, cp, *, n_starts=400, seed=0):
         e3, B = x[:3], x[3:]
         return np.concatenate([AM @ e3 - P @ B, [e3 @ B - cp, e3 @ e3 - 1, B @ B - 1]])
 
-    rng = np.random.default_rng(seed)
+    starts = np.random.default_rng(seed).normal(size=(n_starts, 2, 3))
+    starts /= np.linalg.norm(starts, axis=2, keepdims=True)    # unit e3 and B
     found = []
-    for _ in range(n_starts):
-        x0 = rng.normal(size=6)
-        x0[:3] /= np.linalg.norm(x0[:3])
-        x0[3:] /= np.linalg.norm(x0[3:])
-        sol = root(eqs, x0, method="hybr", tol=1e-14)
-        if np.max(np.abs(eqs(sol.x))) < 1e-10 and all(np.max(np.abs(sol.x - y)) > 1e-6
-                                                       for y in found):
-            found.append(sol.x)
+    for x0 in starts.reshape(n_starts, 6):
+        x = root(eqs, x0, method="hybr", tol=1e-14).x
+        new = all(np.max(np.abs(x - y)) > 1e-6 for y in found)
+        if new and np.max(np.abs(eqs(x))) < 1e-10:
+            found.append(x)
     return found
 
 
