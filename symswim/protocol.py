@@ -64,7 +64,7 @@ from .cache import ObjectCache
 from .dynamics import classify
 from .equilibria import solve
 from .errors import InputError, SolverError
-from .files import atomic_write_text
+from .files import atomic_write_text, read_text
 from .kinematics import hat, quat_rate_matrix, quat_to_rot, rot_to_quat
 from .limits import check_memory
 
@@ -167,12 +167,7 @@ def read_protocol(path) -> Protocol:
     (True, {'a': '1'})
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"cannot read {str(path)!r}: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{str(path)!r} is not a text file") from None
+    text = read_text(path, "protocol")
     meta: dict = {}
     rows = []
     header_seen = False

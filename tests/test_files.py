@@ -353,3 +353,17 @@ def test_a_symlinked_folder_is_not_an_output_folder(tmp_path):
         check_output(tmp_path / "link", "dir", option="--out")
     assert check_output(real, "dir") == real
     assert check_output(tmp_path / "link" / "new", "dir") == tmp_path / "link" / "new"
+
+
+def test_a_protocol_over_the_input_limit_is_refused_by_the_cli(tmp_path, monkeypatch, capsys):
+    """Issue 32: a 10^7-row protocol (379 MB) was read whole (5.4 GB); now ``protocol
+    simulate`` reads through ``files.read_text`` and refuses a file over the limit (lowered
+    here to 1000 bytes so that the test file stays small)."""
+    from symswim.cli import main
+
+    f = tmp_path / "big.csv"
+    f.write_text("t_s,Bx_T,By_T,Bz_T\n" + "0.0,0.0,0.0,0.001\n" * 100)
+    monkeypatch.setenv("SYMSWIM_INPUT_LIMIT", "1000")
+    assert main(["protocol", "simulate", str(f), "A"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "larger than the input limit" in err, err

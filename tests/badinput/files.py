@@ -50,6 +50,7 @@ def make_files(d):
     results folder claimed by another specification."""
     os.mkfifo(d / "fifo.toml")
     os.mkfifo(d / "fifo.png")
+    os.mkfifo(d / "fifo.csv")
     (d / "link.npz").symlink_to(d / "victim.npz")
     (d / "realdir").mkdir()
     (d / "linkdir").symlink_to(d / "realdir")
@@ -69,6 +70,11 @@ CASES = [
     (["optimise", "driving", "{d}/phys.toml", "--rig={d}/fifo.toml"],
      "it is a FIFO (named pipe), not a regular file"),
     (["group", "map", "{d}/fifo.toml"], "it is a FIFO (named pipe), not a regular file"),
+    # a protocol to replay: the same promise (a FIFO blocked forever, /dev/zero grew memory)
+    (["protocol", "simulate", "{d}/fifo.csv", "{d}/phys.toml"],
+     "fifo.csv': it is a FIFO (named pipe), not a regular file"),
+    (["protocol", "simulate", "/dev/zero", "{d}/phys.toml"],
+     "cannot read protocol '/dev/zero': it is a character device, not a regular file"),
     (["sweep", "{d}/fifo.toml", "--out", "{d}/sweep_out"], "it is a FIFO (named pipe)"),
     (["sweep", "/dev/zero", "--out", "{d}/sweep_out"], "it is a character device"),
     # outputs: a regular file or a new name (never a device, FIFO, socket or link)
