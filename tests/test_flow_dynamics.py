@@ -409,3 +409,22 @@ def test_flow_upstream_cli_with_si_keys(capsys, tmp_path):
     assert d["mean_m_per_s"] == pytest.approx(20e-6) and d["width_m"] == pytest.approx(50e-6)
     for key in ("mean_flow_max", "radius_positions", "headway", "stepout_flow", "success"):
         assert key in d
+
+
+def test_noise_in_a_rotating_chamber_is_noise_at_the_shifted_mason_number(capsys):
+    """``noise --flow=rotation:RATE`` runs the Langevin model in the fluid's frame, where the
+    field turns at ``Ma - RATE`` (the chamber shift derived in docs/flows.md): with the same
+    seed its statistics equal those of a plain run at the shifted Ma, and the lab velocity
+    along z is the rotating-frame mean (axis sign +1, nothing carried)."""
+    import json
+
+    from symswim.cli import main
+
+    base = ["noise", "A", "--cos-psi=0.01", "--langevin=300", "--n=8", "--t-end=200", "--json"]
+    assert main(base + ["--Ma=0.02", "--flow=rotation:0.005"]) == 0
+    flow = json.loads(capsys.readouterr().out)
+    assert main(base + ["--Ma=0.015"]) == 0
+    plain = json.loads(capsys.readouterr().out)
+    assert flow["Ma_shifted"] == pytest.approx(0.015, abs=1e-15) and flow["axis_sign"] == 1
+    assert flow["mean_v_ax"] == plain["mean_v_ax"]
+    assert flow["mean_v_z_lab"] == plain["mean_v_ax"]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ..equilibria import solve
+from ..errors import InputError
 from ..invariants import invariants
 from ..swimmer import load_swimmer, swimmer_names
 from ..units import format_quantity as fq
@@ -15,7 +16,8 @@ from ._common import (
     print_json,
     resolve_driving,
 )
-from ._gravity import add_loads, describe_loads, equilibria_with_loads, loads_keys
+from ._flow import add_flow_option, run_equilibria_in_flow
+from ._gravity import add_loads, describe_loads, equilibria_with_loads, loads_given, loads_keys
 
 __all__ = ["register"]
 
@@ -37,6 +39,7 @@ def register(sub):
     add_swimmer(p)
     add_driving(p)
     add_loads(p)
+    add_flow_option(p)
     p.add_argument("--cos-psi", type=finite_float, required=True, dest="cos_psi",
                    help="cosine of the cone angle psi, in [-1, 1]")
     add_json(p)
@@ -79,6 +82,11 @@ def _invariants(args):
 def _equilibria(args):
     sw = load(args)
     driving = resolve_driving(args, sw)
+    if args.flow is not None and loads_given(args):
+        raise InputError("equilibria --flow with gravity or buoyancy is not modelled: drop "
+                         "--flow or the load options")
+    if run_equilibria_in_flow(args, sw, driving):
+        return
     res = equilibria_with_loads(args, sw, "equilibria")
     if res is None:  # no load options (never a fallback: an empty LoadedSet is a result)
         res = solve(sw, Ma=driving.Ma, cos_psi=args.cos_psi)

@@ -7,6 +7,7 @@ from __future__ import annotations
 from ..errors import SolverError
 from ..progress import Progress
 from ._common import (
+    Driving,
     add_json,
     add_swimmer,
     defer,
@@ -16,6 +17,7 @@ from ._common import (
     positive_int,
     print_json,
 )
+from ._flow import add_flow_option, noise_driving
 from ._langevin import MAX_STATES, check_noise_args, check_plot_path, run_simulate_langevin
 
 __all__ = ["register", "run_simulate_langevin", "MAX_STATES"]
@@ -46,8 +48,20 @@ def register(sub):
     p.add_argument("--plot", metavar="FILE", help="noisy phase portrait (format from suffix)")
     p.add_argument("--progress", action="store_true", default=None,
                    help="show the progress bar even when stderr is not a terminal")
+    add_flow_option(p)
     add_json(p)
     p.set_defaults(run=_noise)
+
+
+def _flow_keys(args, shift, res) -> dict:
+    """The keys of ``noise --flow``: the flow as given, the driving in the fluid's frame
+    (:func:`symswim.fluid.channel.driving_in_flow`) and the mean lab velocity along ``z``
+    (``axis_sign`` times the rotating-frame mean, plus a uniform flow's carriage)."""
+    if shift is None:
+        return {}
+    return {"flow": args.flow, "Ma_shifted": shift.Ma, "cos_psi_shifted": shift.cos_psi,
+            "axis_sign": shift.axis_sign, "carried": list(shift.carried),
+            "mean_v_z_lab": shift.axis_sign * res.mean_v_ax + shift.carried[2]}
 
 
 def _noise(args):
@@ -60,8 +74,10 @@ def _noise(args):
     n_out = 0
     if args.plot:
         n_out = int(min(600, max(50, args.t_end)))
+    shift = noise_driving(args, sw, Driving(args.Ma))
+    Ma, cos_psi = (args.Ma, args.cos_psi) if shift is None else (shift.Ma, shift.cos_psi)
     with Progress(1.0, "noise", enabled=args.progress) as bar:
-        res = nz.langevin(sw, Ma=args.Ma, cos_psi=args.cos_psi, xi=args.langevin, n=args.n,
+        res = nz.langevin(sw, Ma=Ma, cos_psi=cos_psi, xi=args.langevin, n=args.n,
                           t_end=args.t_end, dt=args.dt, seed=args.seed, burn_in=args.burn_in,
                           core_radius=args.core_radius, n_out=n_out, progress=bar)
     if not res.success:
@@ -71,8 +87,13 @@ def _noise(args):
 
         defer(args, lambda: plot_noisy_portrait(res, args.plot, n_plot=min(args.n, 40)))
     if args.json:
-        print_json(res.as_dict(states=args.states))
+        print_json({**res.as_dict(states=args.states), **_flow_keys(args, shift, res)})
         return
+    if shift is not None:
+        k = _flow_keys(args, shift, res)
+        print(f"in the flow {args.flow}: the fluid's frame sees Ma = {shift.Ma:g}, cos psi = "
+              f"{shift.cos_psi:g} (the statistics below); mean velocity along lab z "
+              f"{k['mean_v_z_lab']:.4e}")
     lo, hi = res.mean_v_ax_ci
     print(f"swimmer {sw.name}: Ma = {res.Ma:g}, cos psi = {res.cos_psi:g}, xi = "
           f"{res.langevin:g}: {res.n} trajectories to t = {res.t_end:g} (dt = {res.dt:.3g}, "

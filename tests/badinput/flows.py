@@ -59,3 +59,15 @@ CASES += [
     (_UP0 + ["--periods=1"], "--periods must be at least 2"),
     (_UP0 + ["--positions=1um"], "--positions with units needs the swimmer's [physical]"),
 ]
+
+# equilibria and noise with --flow: only a flow with a frame steady with the field keeps the
+# relative equilibria (a rotation about the field's axis, a uniform flow)
+CASES += [
+    (["equilibria", "A", "--Ma=0.02", "--cos-psi=0.01", "--flow=shear:0.01"],
+     "no relative equilibria in the flow 'shear:0.01'"),
+    (["equilibria", "A", "--Ma=0.02", "--cos-psi=0.01", "--flow=rotation:0.005",
+      "--gamma=0.01"], "equilibria --flow with gravity or buoyancy is not modelled"),
+    (["equilibria", "A", "--Ma=0.02", "--cos-psi=0.01", "--flow=vortex:1"], "unknown flow"),
+    (["noise", "A", "--Ma=0.02", "--cos-psi=0.01", "--langevin=300", "--n=4", "--t-end=10",
+      "--flow=shear:0.01"], "no relative equilibria in the flow 'shear:0.01'"),
+]
