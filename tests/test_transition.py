@@ -345,14 +345,12 @@ def test_settle_mesh_follows_the_motion(A):
 @pytest.mark.slow
 @pytest.mark.parametrize("to", [
     "faster",
-    # Known defect (session 5): on this machine's current packages (numpy 2.4, CasADi 3.8.2,
-    # and also with CasADi 3.7.2) the slower direction fails at ce5a838 exactly as after the
-    # refactor: all six attempts end at Ipopt's iteration limit (T = 57.814) after about ten
-    # minutes, so it is not run (the suite's budget); earlier CI runs passed it with older
-    # packages. Open in issue 26's closing note.
-    pytest.param("slower", marks=pytest.mark.xfail(
-        run=False, reason="B to the slower branch fails with the current numpy/CasADi "
-                          "(pre-existing at ce5a838); see the session-5 note")),
+    # the slower direction failed all six attempts (Ipopt's iteration limit, about ten minutes)
+    # while the settling phase was three time constants of the target: the dwell guess then
+    # needs 57.8 where 29.6 lands with 1.5 times the settling phase, and the OCP has no
+    # feasible point near it; dwell_guess now lengthens the settling phase when that halves
+    # the dwell (settle_payoff)
+    "slower",
 ])
 def test_B_defaults_first_attempt(capsys, to):
     # swimmer B at the paper's bistable point with the command's defaults (bounds [0, sigma1]

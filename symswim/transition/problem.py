@@ -86,7 +86,7 @@ def dwell_guess(swimmers: Sequence[Swimmer], ends_all: Sequence[Endpoints],
                 certs: Sequence[Certificate], *, corners: Sequence[tuple[float, float]],
                 settle: float, D_max: float, fraction: float = 0.8,
                 settle_factors: Sequence[float] = (1.0, 1.5, 2.25, 3.375),
-                points_per_window: int = 300,
+                settle_payoff: float = 1.5, points_per_window: int = 300,
                 q0: Sequence[ArrayLike] | None = None) -> DwellGuess:
     """Shortest landing dwell over ``corners`` (list of ``(Ma, cos psi)``).
 
@@ -100,6 +100,16 @@ def dwell_guess(swimmers: Sequence[Swimmer], ends_all: Sequence[Endpoints],
     for every dwell guess (jump-and-dwell and the bang-bang corners). ``q0``: start
     orientation per scenario (default each source equilibrium).
 
+    The settling phase is then lengthened to the next factor as long as that shortens the
+    landing dwell by at least ``settle_payoff``: then the settling phase, not the switch, was
+    what the dwell waited for, and the OCP built on it has no feasible point near the guess.
+    Swimmer B to the slower branch (three time constants of the target, 127): the shortest
+    landing dwell is 57.8 with the settling phase x1 and 29.6 with x1.5 (x2.25: 21.2); at x1
+    every Ipopt attempt fails (also from the x1.5 optimum: locally infeasible), at x1.5 the
+    first minimum-time solve converges (98 iterations, T = 28.4, verified). A and B to the
+    faster branch gain at most a factor 1.18 from the next factor and keep theirs
+    (docs/transitions.md).
+
     Parameters
     ----------
     swimmers, ends_all, certs : list
@@ -110,6 +120,8 @@ def dwell_guess(swimmers: Sequence[Swimmer], ends_all: Sequence[Endpoints],
     fraction : float
         Of each certified level.
     settle_factors : sequence of float
+    settle_payoff : float
+        Factor by which the next settling factor must shorten the landing dwell to be taken.
     points_per_window : int
     q0 : list of array_like (4,), optional
 
@@ -126,50 +138,68 @@ def dwell_guess(swimmers: Sequence[Swimmer], ends_all: Sequence[Endpoints],
     >>> g = dwell_guess(prob.swimmers, prob.ends, prob.certs, corners=[(0.015, -1.0), (0.015, 1.0)],
     ...                 settle=prob.settle, D_max=40 * prob.settle / 3)
     >>> g.success, (g.Ma, g.cos_psi), round(g.D, 2), bool(g.settle == prob.settle), g.n_simulations
-    (True, (0.015, 1.0), 53.34, True, 3)
+    (True, (0.015, 1.0), 53.34, True, 5)
     >>> g.label
     'dwell at (Ma 0.015, cos psi 1) for 53.34'
     """
     e0 = ends_all[0]
-    sf = np.asarray(settle_factors, dtype=float) * settle
-    nsim = 0
     D1 = D_max / 8.0
-    tol = dict(position=False, rtol=1e-6, atol=1e-9)
+    starts = [e.source.quaternion for e in ends_all] if q0 is None else q0
+    cM = np.array([float(c[0]) for c in corners])
+    cC = np.array([float(c[1]) for c in corners])
+    nsim = 0
     for w in range(8):
         grid = D1 * (w + (np.arange(points_per_window) + 1.0) / points_per_window)
-        cM = np.array([float(c[0]) for c in corners])
-        cC = np.array([float(c[1]) for c in corners])
         states = {c: [] for c in corners}
-        starts = [e.source.quaternion for e in ends_all] if q0 is None else q0
         for s, qs in zip(swimmers, starts):   # all corners in one batched integration
             r = integrate(s, np.tile(np.asarray(qs, float), (len(corners), 1)), Ma=cM,
-                          cos_psi=cC, t_end=float(grid[-1]), t_eval=grid, **tol)
+                          cos_psi=cC, t_end=float(grid[-1]), t_eval=grid, **_DWELL_TOL)
             nsim += 1
             for k, c in enumerate(corners):
                 states[c].append(r.q[k][-grid.size:])
-        t_prev = 0.0
-        for j, fac in enumerate(settle_factors):
-            hits = []
-            for c in corners:
-                ok = np.ones(grid.size, dtype=bool)
-                for i, (s, cert) in enumerate(zip(swimmers, certs)):
-                    h = integrate(s, states[c][i], Ma=e0.Ma, cos_psi=e0.cos_psi,
-                                  t_end=float(sf[j] - t_prev), **tol)
-                    nsim += 1
-                    states[c][i] = h.q_final
-                    ok &= in_certified_region(cert, h.q_final, fraction=fraction) & h.success
-                if ok.any():
-                    hits.append((float(grid[int(np.argmax(ok))]), c))
-            t_prev = float(sf[j])
-            if hits:
-                D, (M, C) = min(hits)
-                return DwellGuess(success=True, Ma=float(M), cos_psi=float(C), D=D,
-                                  settle=float(fac * settle),
-                                  label=f"dwell at (Ma {M:.4g}, cos psi {C:.4g}) for {D:.4g}",
-                                  n_simulations=nsim)
+        best, t_prev = None, 0.0
+        for fac in settle_factors:
+            hit, n = _shortest_landing(swimmers, certs, e0, corners, states, grid,
+                                       float(fac * settle - t_prev), fraction)
+            nsim += n
+            t_prev = float(fac * settle)
+            if hit is None and best is None:
+                continue
+            if best is not None and (hit is None or best[0] < settle_payoff * hit[0]):
+                break
+            best = hit + (float(fac),)
+        if best is not None:
+            D, (M, C), fac = best
+            return DwellGuess(success=True, Ma=float(M), cos_psi=float(C), D=D,
+                              settle=float(fac * settle),
+                              label=f"dwell at (Ma {M:.4g}, cos psi {C:.4g}) for {D:.4g}",
+                              n_simulations=nsim)
     return DwellGuess(success=False, Ma=float(e0.Ma), cos_psi=float(e0.cos_psi),
                       D=float("nan"), settle=float(settle), label="no landing dwell",
                       n_simulations=nsim)
+
+
+#: Integration tolerances of the dwell guesses (the landing test, not the verification).
+_DWELL_TOL = dict(position=False, rtol=1e-6, atol=1e-9)
+
+
+def _shortest_landing(swimmers, certs, e0, corners, states, grid, hold, fraction):
+    """One settling step of :func:`dwell_guess`: every corner's states (advanced in place)
+    held at ``(Ma0, cos psi0)`` for ``hold`` more; ``((D, corner) or None, simulations)``,
+    the shortest dwell on ``grid`` after which every scenario lies in ``fraction`` of its
+    certified region."""
+    hits, nsim = [], 0
+    for c in corners:
+        ok = np.ones(grid.size, dtype=bool)
+        for i, (s, cert) in enumerate(zip(swimmers, certs)):
+            h = integrate(s, states[c][i], Ma=e0.Ma, cos_psi=e0.cos_psi, t_end=hold,
+                          **_DWELL_TOL)
+            nsim += 1
+            states[c][i] = h.q_final
+            ok &= in_certified_region(cert, h.q_final, fraction=fraction) & h.success
+        if ok.any():
+            hits.append((float(grid[int(np.argmax(ok))]), c))
+    return (min(hits) if hits else None), nsim
 
 
 def corners(kind: str, ends: Endpoints, *, Ma_bounds: Bounds,
