@@ -327,6 +327,22 @@ def test_psi_rhs_is_the_quaternion_rhs_in_the_angle():
                            atol=1e-14)
 
 
+def test_effort_at_a_T_shorter_than_the_guess(A):
+    # minimum control variation at T = 320 while the landing dwell guess takes 504.3: the guess
+    # is first shortened to T by minimum time, then the variation is minimised at T. The
+    # reference values are the pre-port design (commit ce5a838, 246 Ipopt iterations from the
+    # squeezed guess, a count that moved between 246 and 994 with 1e-14 perturbations of the
+    # start and with the round-off of the ported NLP); now 43 (35 + 8)
+    r = tr.design_transition(A, to="faster", N=20, objective="effort", T=320.0, **A_POINT,
+                             **A_BOUNDS)
+    assert r.success and r.T == 320.0 and r.verification.verified
+    assert [name for name, *_ in r.stats["stages"]] == ["shorten", "effort"]
+    assert r.stats["iterations"] < 100
+    assert r.Ma[:3] == pytest.approx([0.016768604581, 0.018735095591, 0.020867188120], abs=1e-7)
+    assert r.cos_psi[:3] == pytest.approx([0.046526632284, 0.079301341564, 0.107676199503],
+                                          abs=1e-6)
+
+
 def test_settle_mesh_follows_the_motion(A):
     ends = [tr.endpoints(A, to="faster", **A_POINT)]
     h = tr.settle_mesh(ends, 800.0)

@@ -139,7 +139,10 @@ def _dwell_control(N, T0, D, Ma, cos_psi, ends):
 
 
 def _guess_control(prob: TransitionProblem, init, T_hint=None):
-    """``(T0, Ma (N,), cos_psi (N,), label, settle)`` of the initial guess."""
+    """``(T0, Ma (N,), cos_psi (N,), label, settle)`` of the initial guess. ``T_hint`` (the
+    fixed duration of the effort objective) is its duration when the guess's control still
+    lands within it (at least the dwell's or the baseline's shortest landing duration); a
+    shorter one leaves the guess at its own duration (:func:`run_homotopy` shortens it)."""
     N = prob.N
     e0 = prob.ends[0]
     if init is not None and not isinstance(init, str):
@@ -155,7 +158,7 @@ def _guess_control(prob: TransitionProblem, init, T_hint=None):
                                         cos_psi_bounds=prob.cos_psi_bounds),
                         settle=prob.settle, D_max=40 * prob.settle / 3)
         if g.success:
-            T0 = g.D if T_hint is None else float(T_hint)
+            T0 = g.D if T_hint is None or T_hint < g.D else float(T_hint)
             return (T0, *_dwell_control(N, T0, g.D, g.Ma, g.cos_psi, e0), g.label, g.settle)
         kind = "combined"
     bl = _guess_baseline(prob.swimmers[0], e0, kind, prob.Ma_bounds, prob.cos_psi_bounds,
@@ -163,16 +166,17 @@ def _guess_control(prob: TransitionProblem, init, T_hint=None):
     if not bl.success:
         T0 = prob.settle if T_hint is None else float(T_hint)
         return T0, np.full(N, e0.Ma), np.full(N, e0.cos_psi), "constant", None
-    T0 = 1.3 * bl.T if T_hint is None else float(T_hint)
+    T0 = 1.3 * bl.T if T_hint is None or T_hint < bl.T else float(T_hint)
     c = baseline_control(kind, T0, Ma=e0.Ma, cos_psi=e0.cos_psi, Ma_bounds=prob.Ma_bounds,
                          cos_psi_bounds=prob.cos_psi_bounds, side=bl.side)
     Mg, Cg = c((np.arange(N) + 0.5) * T0 / N)
     return T0, np.asarray(Mg, float), np.asarray(Cg, float), f"{kind} ({bl.T:.4g})", None
 
 
-def _stages(objective, homotopy, regularisation):
-    """Homotopy stages ``(name, free_T, weights, track, solver kind)``: sequences tried in
-    turn, each from the guess, until one converges.
+def _stages(objective, homotopy, regularisation, *, shorten=False):
+    """Homotopy stages ``(name, duration, weights, track, solver kind)``: sequences tried in
+    turn, each from the guess, until one converges; ``duration`` is ``"free"`` (``T`` up to
+    ``T_max``), ``"fixed"`` (``T = Tref``) or ``"down"`` (``Tref <= T <= T_max``).
 
     Measured on swimmers A, B and the three-bead cluster (docs/transitions.md): from a dwell
     guess that lands, collocated on a mesh that follows it, minimum time with the monotone
@@ -184,14 +188,24 @@ def _stages(objective, homotopy, regularisation):
     adaptive, capped; (3) minimum variation at the guess's duration followed by minimum time
     (adaptive, capped); (4) the earlier homotopy with the monotone update: minimum variation
     (or tracking) at the guess's duration, minimum time, minimum time with 10 times the
-    regularisation (damps chattering on singular arcs)."""
-    time_near = ("time", True, (1.0, regularisation, 0.0), False, "near")
+    regularisation (damps chattering on singular arcs).
+
+    ``shorten`` (objective ``"effort"`` with a guess that lands only after longer than the
+    fixed ``T = Tref``): minimum time from the guess down to the bound ``T`` first (its
+    optimum there lands at ``T``), then minimum variation at ``T``. Squeezed into ``T``, the
+    guess does not land: A at ``T = 320`` (landing dwell 504) then took 246-994 Ipopt
+    iterations, changing with round-off of the start (1e-14); from the shortened one 35 + 8,
+    the same optimum to 1e-8."""
+    time_near = ("time", "free", (1.0, regularisation, 0.0), False, "near")
     time_fast = time_near[:4] + ("fast",)
     time_st = time_near[:4] + ("cold",)
-    time_10 = ("time", True, (1.0, 10 * regularisation, 0.0), False, "cold")
-    effort = ("effort", False, (0.0, 1.0, 0.0), False, "cold")
+    time_10 = ("time", "free", (1.0, 10 * regularisation, 0.0), False, "cold")
+    effort = ("effort", "fixed", (0.0, 1.0, 0.0), False, "cold")
     effort_fast, effort_near = effort[:4] + ("fast",), effort[:4] + ("near",)
-    track = ("track", False, (0.0, 1e-2, 1e2), True, "cold")
+    track = ("track", "fixed", (0.0, 1e-2, 1e2), True, "cold")
+    if objective == "effort" and shorten:
+        down = ("shorten", "down") + time_near[2:]
+        return [[down, effort_near], [down[:4] + ("fast",), effort], [effort]]
     if objective == "effort":
         return [[effort_near], [effort] if homotopy == "effort" else [track, effort]] + \
             ([[track, effort]] if homotopy == "effort" else [])
@@ -239,8 +253,8 @@ class DesignCheck(NamedTuple):
 def run_homotopy(ocp: TransitionOCP, T0: float, Mg: ArrayLike, Cg: ArrayLike, *,
                  objective: str = "time", homotopy: str = "effort",
                  regularisation: float = 1e-3, T_max: float | None = None,
-                 w0: ArrayLike | None = None, q0: Sequence[ArrayLike] | None = None
-                 ) -> HomotopyRun:
+                 w0: ArrayLike | None = None, q0: Sequence[ArrayLike] | None = None,
+                 T: float | None = None) -> HomotopyRun:
     """Solve the homotopy stages (:func:`_stages`) on one built OCP, each stage started from
     the last converged one (no rebuilds: stages differ only in parameters and bounds).
 
@@ -264,6 +278,10 @@ def run_homotopy(ocp: TransitionOCP, T0: float, Mg: ArrayLike, Cg: ArrayLike, *,
         Primal guess (default :meth:`TransitionOCP.guess`).
     q0 : list of array_like (4,), optional
         Start orientation per scenario.
+    T : float, optional
+        The fixed duration of the ``"effort"`` objective (default ``T0``). If it differs from
+        ``T0``, it is the duration scale, the guess starts at ``T / Tref = T0 / T`` and the
+        ``shorten`` stages of :func:`_stages` bring it to ``T``.
 
     Examples
     --------
@@ -279,15 +297,20 @@ def run_homotopy(ocp: TransitionOCP, T0: float, Mg: ArrayLike, Cg: ArrayLike, *,
     T0 = float(T0)
     T_max = 50.0 * T0 if T_max is None else float(T_max)
     w_guess = ocp.guess(T0, Mg, Cg, q0=q0) if w0 is None else np.asarray(w0, float)
+    Tref = T0 if T is None or objective != "effort" else float(T)
+    if Tref != T0:   # the guess at its own duration, Ts = T0 / Tref
+        w_guess = w_guess.copy()
+        w_guess[0] = T0 / Tref
+    Ts_bounds = {"free": (1e-3, T_max / Tref), "fixed": (1.0, 1.0),
+                 "down": (1.0, max(1.0, T_max / Tref))}
     solves = []
     kept = None
-    for seq in _stages(objective, homotopy, regularisation):
+    for seq in _stages(objective, homotopy, regularisation, shorten=Tref != T0):
         w = w_guess
         for stage in seq:
-            name, free_T, weights, track, kind = stage
-            sol = ocp.solve(w, Tref=T0, q0=q0, Ts_bounds=(1e-3, T_max / T0) if free_T
-                            else (1.0, 1.0), weights=weights, track=(Mg, Cg) if track else None,
-                            kind=kind)
+            name, duration, weights, track, kind = stage
+            sol = ocp.solve(w, Tref=Tref, q0=q0, Ts_bounds=Ts_bounds[duration],
+                            weights=weights, track=(Mg, Cg) if track else None, kind=kind)
             solves.append((name, sol))
             if sol.success:
                 if name == "time" or stage == seq[-1]:
@@ -476,7 +499,7 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
     ocp = prob.build()
     sol, solves, conv = run_homotopy(ocp, T0, Mg, Cg, objective=objective, homotopy=homotopy,
                                      regularisation=regularisation, T_max=prob.T_max,
-                                     w0=ocp.guess(T0, Mg, Cg, path=path))
+                                     w0=ocp.guess(T0, Mg, Cg, path=path), T=T)
     return _result(prob, ocp, sol, solves, conv, objective=objective, init_label=label, T0=T0,
                    t_start=t_start, verify_hold=verify_hold,
                    extra={"guess_time": t_guess})
