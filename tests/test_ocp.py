@@ -264,3 +264,38 @@ def test_transition_ocp_layout_is_the_builders():
     assert B["x0"].slice == L.z_slice(0) and B["u0"].slice == slice(1, 1 + 2 * L.N)
     t = ocp.ocp.times([2.0, L.settle])
     assert np.allclose(t, L.times(2.0), rtol=0, atol=1e-9)
+
+
+def test_state_jump_at_a_phase_boundary_closed_form():
+    # x' = u on two phases of duration 1, a jump J at their boundary (a variable), x(0) = 0,
+    # x(end) = X; minimise int u^2 dt + J^2. With u constant a on both phases, 2 a + J = X
+    # and the Lagrange conditions 4 a = 2 lambda, 2 J = lambda give a = J = X / 3. Radau
+    # collocation is exact for x' = u; states scaled by 2 (the jump enters as J / 2).
+    x, u = ca.SX.sym("x"), ca.SX.sym("u")
+    f = ca.Function("f", [x, u], [u])
+    b = OCPBuilder([Phase(N=2, duration=1.0), Phase(N=2, duration=1.0)], nu=1,
+                   u_bounds=([-5.0], [5.0]))
+    J = b.add_variable("J", 1)
+    s = b.add_system(f, nx=1, scale=[2.0], jumps={0: J})
+    rows = b.add_constraint(s.final - 3.0, 0.0, 0.0)
+    b.minimise(0.5 * ca.sumsqr(b.controls(0)) + 0.5 * ca.sumsqr(b.controls(1)) + J ** 2)
+    ocp = b.build()
+    assert ocp.layout["x0"].cols == b.n_points + 1 and s.phase_starts == (0, 9)
+    assert s.phase_ends == (8, 17) and rows == slice(ocp.lbg.size - 1, ocp.lbg.size)
+    lbw, ubw = ocp.bounds(x0=[[0.0]])
+    sol = ocp.solve(ocp.guess(), lbw=lbw, ubw=ubw)
+    X = 2.0 * ocp.layout.get(sol.w, "x0")
+    assert sol.success and float(ocp.layout.get(sol.w, "J")[0]) == pytest.approx(1.0, abs=1e-8)
+    assert np.allclose(ocp.layout.get(sol.w, "u0"), 1.0, atol=1e-8)
+    assert X[0, 8] == pytest.approx(1.0, abs=1e-8) and X[0, 9] == pytest.approx(2.0, abs=1e-8)
+    assert abs(sol.g[rows][0]) < 1e-9
+    # the same OCP with the terminal rows' bounds set for this solve: X = 6, a = J = 2
+    lbg, ubg = ocp.lbg.copy(), ocp.ubg.copy()
+    lbg[rows] = ubg[rows] = 3.0
+    sol = ocp.solve(ocp.guess(), lbw=lbw, ubw=ubw, lbg=lbg, ubg=ubg)
+    assert float(ocp.layout.get(sol.w, "J")[0]) == pytest.approx(2.0, abs=1e-8)
+    assert np.allclose(ocp.layout.get(sol.w, "u1"), 2.0, atol=1e-8)
+    assert sol.g[rows][0] == pytest.approx(3.0, abs=1e-8)
+    with pytest.raises(InputError, match="jumps are at the end of phases"):
+        b2 = OCPBuilder([Phase(N=1, duration=1.0)], nu=1, u_bounds=([-1.0], [1.0]))
+        b2.add_system(f, nx=1, jumps={0: 1.0})

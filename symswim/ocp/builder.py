@@ -45,6 +45,9 @@ class SystemStates:
         The decision variables themselves (scaled states).
     phase_ends : tuple of int
         Point index of the end of each phase.
+    phase_starts : tuple of int
+        Point index of the start of each phase (the end of the one before, unless the system
+        jumps there: ``add_system(jumps=...)``).
 
     Examples
     --------
@@ -65,6 +68,7 @@ class SystemStates:
     X: Any
     Z: Any
     phase_ends: tuple
+    phase_starts: tuple = ()
 
     @property
     def final(self):
@@ -74,6 +78,10 @@ class SystemStates:
     def at_phase_end(self, k: int):
         """The physical state at the end of phase ``k``."""
         return self.X[:, self.phase_ends[k]]
+
+    def at_phase_start(self, k: int):
+        """The physical state at the start of phase ``k``."""
+        return self.X[:, self.phase_starts[k]]
 
 
 class VariableBounds(NamedTuple):
@@ -215,6 +223,7 @@ class OCPBuilder:
         self._syms, self._lbw, self._ubw = [], [], []
         self._vars: dict[str, Any] = {}
         self._g, self._lbg, self._ubg = [], [], []
+        self._ng = 0
         self._f = 0
         self.systems: list[SystemStates] = []
         self._mesh()
@@ -335,28 +344,72 @@ class OCPBuilder:
         """Phase ``k``'s physical control, ``(nu, N)`` (a hold: its constant columns)."""
         return self._ctrl[k]
 
-    def add_system(self, rhs: ca.Function, *, nx: int, scale=None) -> SystemStates:
+    def add_system(self, rhs: ca.Function, *, nx: int, scale=None,
+                   jumps: dict | None = None) -> SystemStates:
         """Add one system ``x' = rhs(x, u)`` (states scaled by ``scale``): its state block and
-        its collocation equations over every element. Returns its :class:`SystemStates`."""
+        its collocation equations over every element. Returns its :class:`SystemStates`.
+
+        ``jumps = {k: expr}``: at the end of phase ``k`` (not the last) the physical state
+        jumps by ``expr`` (``nx`` entries; any expression of the builder's variables, for
+        example a velocity times a duration variable for a steady stretch that is not
+        collocated). Phase ``k + 1`` then has its own start column (the block grows by one
+        column per jump) with the constraint ``start(k + 1) - end(k) - expr / scale = 0``."""
         i = len(self.systems)
         d1 = self.colloc.n_points
-        Zv = self.add_variable(f"x{i}", nx, self.n_points)
-        Z = ca.reshape(Zv, nx, self.n_points)
+        jumps = dict(jumps or {})
+        if any(not 0 <= int(k) < len(self.phases) - 1 for k in jumps):
+            raise InputError(f"jumps are at the end of phases 0 .. {len(self.phases) - 2}, "
+                             f"got {sorted(jumps)}")
+        n_cols = self.n_points + len(jumps)
+        Zv = self.add_variable(f"x{i}", nx, n_cols)
+        Z = ca.reshape(Zv, nx, n_cols)
         elem = element_function(rhs, self.colloc, nx=nx, nu=self.nu, scale=scale).map(self.K)
-        res = elem(Z[:, :self.K * d1], Z[:, d1::d1], self.h, self.U)
+        if not jumps:
+            res = elem(Z[:, :self.K * d1], Z[:, d1::d1], self.h, self.U)
+            starts, ends = (0,) + self.phase_ends[:-1], self.phase_ends
+        else:
+            cols, nxt, starts, ends = self._jump_columns(sorted(int(k) for k in jumps))
+            res = elem(Z[:, cols], Z[:, nxt], self.h, self.U)
         self.add_constraint(ca.vec(res), 0.0, 0.0)
-        X = Z if scale is None else ca.DM(np.asarray(scale, float).reshape(-1)) * Z
-        st = SystemStates(index=i, name=f"x{i}", X=X, Z=Z, phase_ends=self.phase_ends)
+        sc = None if scale is None else ca.DM(np.asarray(scale, float).reshape(-1))
+        X = Z if sc is None else sc * Z
+        for k in sorted(jumps):
+            jump = ca.vec(jumps[k]) if sc is None else ca.vec(jumps[k]) / sc
+            self.add_constraint(Z[:, starts[k + 1]] - Z[:, ends[k]] - jump, 0.0, 0.0)
+        st = SystemStates(index=i, name=f"x{i}", X=X, Z=Z, phase_ends=tuple(ends),
+                          phase_starts=tuple(starts))
         self.systems.append(st)
         return st
 
-    def add_constraint(self, expr, lb, ub) -> None:
-        """``lb <= expr <= ub`` (bounds broadcast to ``expr``'s length)."""
+    def _jump_columns(self, jumps):
+        """State columns of a system with jumps after the phases ``jumps``: ``(cols, nxt,
+        starts, ends)``, the ``d + 1`` columns of every element, the column each element
+        continues into, and each phase's start and end column."""
+        d1 = self.colloc.n_points
+        cols, nxt, starts, ends, c = [], [], [], [], 0
+        for k, ph in enumerate(self.phases):
+            starts.append(c)
+            for _ in range(ph.n_elements):
+                cols += range(c, c + d1)
+                c += d1
+                nxt.append(c)
+            ends.append(c)
+            if k in jumps:
+                c += 1   # the end of phase k is its own column; phase k + 1 starts after it
+        return cols, nxt, tuple(starts), tuple(ends)
+
+    def add_constraint(self, expr, lb, ub) -> slice:
+        """``lb <= expr <= ub`` (bounds broadcast to ``expr``'s length); returns the slice of
+        its rows in the constraint vector ``g`` (for reading them from a solve, or bounds
+        set per solve: :meth:`OCP.solve` ``lbg``, ``ubg``)."""
         e = ca.vec(expr) if hasattr(expr, "shape") else expr
         n = int(e.numel()) if hasattr(e, "numel") else 1
+        start = self._ng
         self._g.append(e)
         self._lbg.append(np.broadcast_to(np.asarray(lb, dtype=float).reshape(-1), (n,)))
         self._ubg.append(np.broadcast_to(np.asarray(ub, dtype=float).reshape(-1), (n,)))
+        self._ng += n
+        return slice(start, start + n)
 
     def add_path_constraint(self, fn: ca.Function, lb, ub, *, system: int = 0,
                             phases: Sequence[int] | None = None) -> None:
@@ -368,7 +421,8 @@ class OCPBuilder:
         ks = range(len(self.phases)) if phases is None else phases
         for k in ks:
             cols = list(range(int(first[k]), int(first[k + 1])))
-            pts = [c * d1 for c in cols] + [self.phase_ends[k]]
+            pts = [st.phase_starts[k] + (c - int(first[k])) * d1 for c in cols] + \
+                [st.phase_ends[k]]
             U = self.U[:, cols + [cols[-1]]]
             g = fn.map(len(pts))(st.X[:, pts], U) if fn.n_in() == 2 else \
                 fn.map(len(pts))(st.X[:, pts])
@@ -495,13 +549,17 @@ class OCP:
             self._solvers[kind] = s
         return s
 
-    def solve(self, w0, *, lbw, ubw, p=(), kind: str = "default", warm=None) -> NLPSolve:
+    def solve(self, w0, *, lbw, ubw, p=(), kind: str = "default", warm=None, lbg=None,
+              ubg=None) -> NLPSolve:
         """Solve from ``w0`` (clipped to the bounds) with parameters ``p``; ``warm = (lam_x,
         lam_g)`` passes initial multipliers. ``kind`` names a solver made by
-        :meth:`solver` (the ``"default"`` one is built with no presets on first use)."""
+        :meth:`solver` (the ``"default"`` one is built with no presets on first use).
+        ``lbg``, ``ubg``: constraint bounds of this solve (default the builder's,
+        :attr:`lbg`, :attr:`ubg`; rows from :meth:`OCPBuilder.add_constraint`)."""
         s = self.solver(kind)
         args = dict(x0=np.clip(np.asarray(w0, dtype=float), lbw, ubw), p=np.asarray(p, float),
-                    lbx=lbw, ubx=ubw, lbg=self.lbg, ubg=self.ubg)
+                    lbx=lbw, ubx=ubw, lbg=self.lbg if lbg is None else np.asarray(lbg, float),
+                    ubg=self.ubg if ubg is None else np.asarray(ubg, float))
         if warm is not None:
             args.update(lam_x0=warm[0], lam_g0=warm[1])
         t0 = time.perf_counter()
