@@ -191,7 +191,7 @@ class OCPBuilder:
     >>> b = OCPBuilder([Phase(N=4, bounds=(0.1, 10.0)), Phase(N=2, duration=1.0, hold=(0.0,))],
     ...                nu=1, u_bounds=([-1.0], [1.0]))
     >>> s = b.add_system(f, nx=1)
-    >>> b.add_constraint(s.final - 1.0, 0.0, 0.0)
+    >>> rows = b.add_constraint(s.final - 1.0, 0.0, 0.0)
     >>> b.minimise(b.duration(0))
     >>> ocp = b.build()
     >>> lbw, ubw = ocp.bounds(x0=[[0.0]])
@@ -483,7 +483,7 @@ class OCP:
     >>> x, u = ca.SX.sym("x"), ca.SX.sym("u")
     >>> b = OCPBuilder([Phase(N=4, duration=2.0)], nu=1, u_bounds=([-1.0], [1.0]))
     >>> s = b.add_system(ca.Function("f", [x, u], [u]), nx=1)
-    >>> b.add_constraint(s.final - 1.0, 0.0, 0.0)
+    >>> rows = b.add_constraint(s.final - 1.0, 0.0, 0.0)
     >>> b.minimise(ca.sumsqr(b.controls(0)))
     >>> ocp = b.build()
     >>> lbw, ubw = ocp.bounds(x0=[[0.0]])
