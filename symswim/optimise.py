@@ -71,9 +71,9 @@ __all__ = [
 #: Margins below this size are round-off (grid_search counts such marginal points as feasible).
 ROUNDOFF_MARGIN = 1e-12
 
-#: Quiet Ipopt (bundled with CasADi) with tight tolerances on scaled quantities.
-IPOPT_OPTIONS = ipopt_options(tol=1e-10, max_iter=300, **{"ipopt.constr_viol_tol": 1e-10,
-                                                           "ipopt.acceptable_tol": 1e-8})
+#: Quiet Ipopt (bundled with CasADi) with tight tolerances on scaled quantities: the
+#: ``"driving"`` preset of :mod:`symswim.nlp` (kept under this name, it is public).
+IPOPT_OPTIONS = ipopt_options("driving")
 #: Tolerance of the eigenvalue check of a margin, relative to the scale ``|A| ~ sigma1``.
 MARGIN_TOL = 1e-6
 #: Largest residual of the six equilibrium equations accepted in the check.

@@ -111,3 +111,9 @@ def test_non_finite_iterate_fails():
     assert not st.success and "not finite" in st.message
     assert st.as_dict() == {"success": False, "status": "Solve_Succeeded", "iterations": 3,
                             "message": st.message}
+
+
+def test_optimise_ipopt_options_is_the_driving_preset():
+    from symswim import optimise
+
+    assert optimise.IPOPT_OPTIONS == ipopt_options("driving")

@@ -391,3 +391,22 @@ def test_B_defaults_first_attempt(capsys, to):
         q = solve_ivp(f, (a, b), q, method="LSODA", rtol=1e-9, atol=1e-12).y[:, -1]
     dist = quaternion_distance(q, np.array([e.quaternion for e in ends.equilibria.stable]))
     assert dist[ends.target_index] < 1e-3 < dist[ends.source_index]
+
+
+def test_endpoints_certificate_problem_result_contract(A):
+    # issue 26 item 5: success, message and as_dict (JSON round trip); the renamed
+    # equilibrium_matrix keeps its old name as an alias and equals stability.stability_matrix
+    from symswim import stability
+
+    prob = tr.transition_problem(A, N=10, **A_POINT)
+    e, cert = prob.ends[0], prob.certs[0]
+    for obj in (e, cert, prob):
+        d = json.loads(json.dumps(obj.as_dict()))
+        assert obj.success is True and d["success"] is True and d["message"] == obj.message
+    assert e.as_dict()["v_ax_target"] == pytest.approx(float(e.target.v_ax))
+    assert np.allclose(cert.as_dict()["S"], cert.S) and prob.as_dict()["N"] == 10
+    assert tr.stability_matrix is tr.equilibrium_matrix
+    assert "stability_matrix" not in tr.__all__
+    eq = e.target
+    assert np.array_equal(tr.equilibrium_matrix(A, eq),
+                          stability.stability_matrix(A.P, eq.B, eq.e3, eq.Ma))

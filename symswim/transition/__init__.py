@@ -132,6 +132,7 @@ from .endpoints import (
     Endpoints,
     basin_certificate,
     endpoints,
+    equilibrium_matrix,
     in_certified_region,
     stability_matrix,
 )
@@ -170,7 +171,7 @@ from .robustness import (
 )
 
 __all__ = [
-    "Endpoints", "endpoints", "Certificate", "basin_certificate", "stability_matrix",
+    "Endpoints", "endpoints", "Certificate", "basin_certificate", "equilibrium_matrix",
     "TransitionResult", "design_transition", "design_robust_transition", "design_transition_auto",
     "auto_substeps", "Verification", "verify", "baseline_control", "BaselineResult",
     "baseline_min_duration", "baselines", "BASELINES", "in_certified_region",

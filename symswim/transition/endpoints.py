@@ -20,7 +20,7 @@ from ..swimmer import Swimmer
 from ..symbolic import quat_to_rot
 
 __all__ = [
-    "Endpoints", "endpoints", "stability_matrix", "Certificate",
+    "Endpoints", "endpoints", "equilibrium_matrix", "Certificate",
     "basin_certificate", "in_certified_region",
 ]
 
@@ -53,6 +53,10 @@ class Endpoints:
     ('faster', 0, 1, 2)
     >>> round(e.source.v_ax * 1e4, 4), round(e.target.v_ax * 1e4, 4)
     (1.4205, 4.1756)
+    >>> e.success, e.message
+    (True, 'to the faster branch at (Ma 0.015, cos psi 0.01): v_ax 0.000142 -> 0.000418')
+    >>> sorted(e.as_dict())[:4]
+    ['Ma', 'cos_psi', 'message', 'q_source']
     """
 
     Ma: float
@@ -63,6 +67,27 @@ class Endpoints:
     target_index: int
     equilibria: object
     to: str
+
+    @property
+    def success(self) -> bool:
+        """Always true: :func:`endpoints` raises unless the point is bistable."""
+        return True
+
+    @property
+    def message(self) -> str:
+        """The branch and the two axial speeds."""
+        return (f"to the {self.to} branch at (Ma {self.Ma:g}, cos psi {self.cos_psi:g}): "
+                f"v_ax {self.source.v_ax:.3g} -> {self.target.v_ax:.3g}")
+
+    def as_dict(self) -> dict:
+        """JSON-ready: the operating point, the direction, both equilibria's indices, axial
+        speeds and quaternions (the ``symswim transition --json`` names)."""
+        return {"success": self.success, "message": self.message, "Ma": self.Ma,
+                "cos_psi": self.cos_psi, "to": self.to, "source_index": self.source_index,
+                "target_index": self.target_index, "v_ax_source": float(self.source.v_ax),
+                "v_ax_target": float(self.target.v_ax),
+                "q_source": np.asarray(self.source.quaternion, float).tolist(),
+                "q_target": np.asarray(self.target.quaternion, float).tolist()}
 
 
 def endpoints(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = "faster") -> Endpoints:
@@ -110,9 +135,11 @@ def endpoints(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = "faster"
                      source_index=1 - tgt, target_index=tgt, equilibria=eqs, to=to)
 
 
-def stability_matrix(swimmer: Swimmer, eq: Equilibrium) -> np.ndarray:
+def equilibrium_matrix(swimmer: Swimmer, eq: Equilibrium) -> np.ndarray:
     """``A = P [B]x - Ma [e3]x`` of equilibrium ``eq``: ``d delta/dt = A delta`` for
-    ``Q = (I + [delta]x) Q*`` (body components).
+    ``Q = (I + [delta]x) Q*`` (body components); :func:`symswim.stability.stability_matrix`
+    of the swimmer's ``P`` at the equilibrium (this name was ``stability_matrix`` before,
+    which clashed with it; the old name stays an alias, out of ``__all__``).
 
     Parameters
     ----------
@@ -132,11 +159,16 @@ def stability_matrix(swimmer: Swimmer, eq: Equilibrium) -> np.ndarray:
     >>> from symswim import load_swimmer, solve
     >>> A = load_swimmer("A")
     >>> eq = solve(A, Ma=0.015, cos_psi=0.01).stable[1]
-    >>> lam = np.sort(np.linalg.eigvals(stability_matrix(A, eq)))
+    >>> lam = np.sort(np.linalg.eigvals(equilibrium_matrix(A, eq)))
     >>> bool(np.allclose(lam, np.sort(eq.eigenvalues))), lam.real.round(5).tolist()
     (True, [-0.02973, -0.01805, -0.00344])
     """
     return stability.stability_matrix(swimmer.P, eq.B, eq.e3, eq.Ma)
+
+
+#: The former name of :func:`equilibrium_matrix` (kept importable; it clashed with
+#: :func:`symswim.stability.stability_matrix`, whose arguments are ``(P, B, e3, Ma)``).
+stability_matrix = equilibrium_matrix
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -172,6 +204,10 @@ class Certificate:
     ((3, 3), 0.5, 4800)
     >>> round(math.degrees(cert.max_angle), 3)
     45.0
+    >>> cert.success, cert.message.split(" on ")[1]
+    (True, '4800 samples')
+    >>> len(cert.as_dict()["S"]), cert.as_dict()["n_samples"]
+    (3, 4800)
     """
 
     S: np.ndarray
@@ -181,6 +217,26 @@ class Certificate:
     Qstar: np.ndarray
     q_star: np.ndarray
     n_samples: int
+
+    @property
+    def success(self) -> bool:
+        """A level passed the sampling test (:func:`basin_certificate` raises otherwise)."""
+        return bool(self.rho > 0)
+
+    @property
+    def message(self) -> str:
+        """The level, the angle bound and the samples."""
+        return (f"V <= {self.rho:.4g} ({self.rho / self.rho_certified:g} of the certified "
+                f"{self.rho_certified:.4g}) within {math.degrees(self.max_angle):.3g} deg on "
+                f"{self.n_samples} samples")
+
+    def as_dict(self) -> dict:
+        """JSON-ready: every field (arrays as lists) and the message."""
+        return {"success": self.success, "message": self.message, "S": self.S.tolist(),
+                "rho": float(self.rho), "rho_certified": float(self.rho_certified),
+                "max_angle": float(self.max_angle), "Qstar": self.Qstar.tolist(),
+                "q_star": np.asarray(self.q_star, float).tolist(),
+                "n_samples": int(self.n_samples)}
 
 
 def _lyapunov(A):
@@ -229,7 +285,7 @@ def basin_certificate(swimmer: Swimmer, eq: Equilibrium, *, n_dirs: int = 400, n
     >>> inside, in_certified_region(cert, e.source.quaternion)
     (True, False)
     """
-    A = stability_matrix(swimmer, eq)
+    A = equilibrium_matrix(swimmer, eq)
     S = _lyapunov(A)
     Qs = np.asarray(eq.rotation, dtype=float)
     P = np.asarray(swimmer.P, dtype=float)

@@ -264,6 +264,11 @@ class TransitionProblem:
     >>> longer = prob.with_settle(1.5 * prob.settle, n_settle=30)
     >>> longer.n_settle, round(longer.settle, 2), prob.n_settle
     (30, 1309.21, 20)
+    >>> prob.success, prob.message.split(", ")[0]
+    (True, '1 scenario to the faster branch')
+    >>> d = prob.as_dict()
+    >>> [round(x, 6) for x in d["Ma_bounds"]], d["n_scenarios"], d["n_settle"]
+    ([0.0, 0.033304], 1, 20)
     """
 
     swimmers: list
@@ -281,6 +286,31 @@ class TransitionProblem:
     slew: object
     max_iter: int
     h_settle: tuple = ()
+
+    @property
+    def success(self) -> bool:
+        """Always true: :func:`transition_problem` raises on invalid options."""
+        return True
+
+    @property
+    def message(self) -> str:
+        """Scenarios, direction and mesh."""
+        n = len(self.swimmers)
+        return (f"{n} scenario{'s' if n > 1 else ''} to the {self.ends[0].to} branch, N = "
+                f"{self.N} x {self.substeps} elements, degree {self.degree} {self.scheme}, "
+                f"settle {self.settle:.4g} on {self.n_settle} elements")
+
+    def as_dict(self) -> dict:
+        """JSON-ready: the options and the mesh (not the swimmers or certificates)."""
+        return {"success": self.success, "message": self.message,
+                "n_scenarios": len(self.swimmers), "to": self.ends[0].to,
+                "Ma_bounds": [float(x) for x in self.Ma_bounds],
+                "cos_psi_bounds": [float(x) for x in self.cos_psi_bounds],
+                "settle": float(self.settle), "n_settle": int(self.n_settle),
+                "h_settle": [float(x) for x in self.h_settle], "T_max": float(self.T_max),
+                "N": self.N, "substeps": self.substeps, "degree": self.degree,
+                "scheme": self.scheme, "slew": None if self.slew is None else
+                [float(x) for x in self.slew], "max_iter": self.max_iter}
 
     def build(self, **overrides) -> TransitionOCP:
         kw = dict(N=self.N, substeps=self.substeps, degree=self.degree, scheme=self.scheme,
