@@ -219,6 +219,33 @@ def _check_args(args, driving):
     return Mb, Cb, slew, _check_feedback(args)
 
 
+def _check_sampling(args, sw, driving, Ma_hi):
+    """Before any solve (issue 32): a ``--sample-rate`` at or below the Nyquist rate of the
+    fastest field the design may use (``max(Ma_hi, Ma0)`` at ``--field``, at most a rig's
+    ``frequency_max``) would alias, and a ``--hold`` whose samples exceed the memory limit
+    would be refused only after the design; both one-line :class:`InputError`. (The shared
+    Nyquist check of :mod:`symswim.protocol` did not exist on main when this was written; it
+    is checked here.)"""
+    if args.protocol is None or sw.physical is None or driving.field is None:
+        return
+    from ..limits import check_memory  # deferred: CLI start-up (commands/__init__)
+
+    rate, rig = sample_rate_and_rig(args)
+    Ma_top = max(float(Ma_hi), float(driving.Ma))
+    f_top = sw.physical.frequency(driving.field, Ma_top)
+    if rig is not None:
+        f_top = min(f_top, rig.frequency_max)
+    if not rate > 2.0 * f_top:
+        raise InputError(f"--sample-rate {rate:g} Hz is at or below the Nyquist rate "
+                         f"{2 * f_top:.4g} Hz of the field (up to {f_top:.4g} Hz at Ma "
+                         f"{Ma_top:.4g}): the protocol would alias; raise --sample-rate or "
+                         "lower --Ma-bounds")
+    n_hold = float(args.hold) * rate
+    # as protocol.from_schedule: about 160 bytes per sample while writing
+    check_memory(160.0 * n_hold, f"a protocol hold of {n_hold:.3g} samples",
+                 "--hold or --sample-rate")
+
+
 def _baselines_and_plot(args, sw, res, out):
     """``--baselines`` (their keys added to ``out``) and ``--plot``; returns the baselines."""
     from .. import transition as tr  # deferred: CLI start-up (commands/__init__)
@@ -270,6 +297,9 @@ def _transition(args):
     sw = load(args)
     driving = resolve_driving(args, sw)
     Mb, Cb, slew, perturb = _check_args(args, driving)
+    if args.protocol is not None:
+        _check_sampling(args, sw, driving, tr.control_box(sw, Ma_bounds=Mb,
+                                                          cos_psi_bounds=Cb)[0][1])
     design = tr.design_transition_auto if args.retry else tr.design_transition
     res = design(sw, Ma=driving.Ma, cos_psi=args.cos_psi, to=args.to,
                  Ma_bounds=Mb, cos_psi_bounds=Cb, N=args.N, degree=args.degree,
@@ -282,11 +312,17 @@ def _transition(args):
                             "success": a[4], "seconds": a[5]}
                            for a in res.stats.get("attempts", [])]
     bls = _baselines_and_plot(args, sw, res, out)
-    extra = _export_protocol(args, sw, driving, res, out) if res.success else []
-    fbr = None if perturb is None else _run_feedback(args, res, out, perturb)
+    extra, failed = [], None
+    try:
+        extra = _export_protocol(args, sw, driving, res, out) if res.success else []
+    except InputError as e:   # the design is printed before the export's refusal
+        failed = e
+    fbr = None if perturb is None or failed else _run_feedback(args, res, out, perturb)
     if args.json:
         print_json(out)
     else:
         _print_text(sw, res, bls, extra, fbr)
+    if failed is not None:
+        raise failed
     if not res.success:
         raise SolverError(f"transition not designed: {res.message}")
