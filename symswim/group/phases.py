@@ -61,13 +61,14 @@ from .. import nlp
 from ..equilibria import solve
 from ..errors import InputError, SolverError
 from ..kinematics import quat_to_rot, rotation_columns
+from ..ocp import OCPBuilder, Phase
 from ..stability import shifted_routh
 from .members import Group
 from .pulse import PHASE_MARGIN, pulsed_baseline
 from .simulation import simulate_group
 from .steering import (
     SteerResult,
-    element_function,
+    member_rhs,
     radau_coefficients,
     rate_bound,
     steer_baselines,
@@ -114,11 +115,10 @@ def _legs_from(control, pulse_duration: float) -> list:
 
 
 @dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
-class _Layout:
-    """Where the variables of the phase NLP live. Per leg: ``(Ma/Ma_hi, cos psi, tau/taus,
-    D/Ds)``; then ``(theta, phi)`` per swimmer and steady leg; then per swimmer and leg the
-    collocation states ``XB (5, n_e+1)``, ``XC (5 d, n_e)``; last, per leg, the per-element
-    copies of its control (:func:`_leg_controls`)."""
+class _Mesh:
+    """The legs of the phase OCP and their mesh: per leg ``n_e`` Radau elements over a
+    transient of duration ``taus[k] * tau`` (``0 <= tau <= 1``), a steady duration ``Ds * D``
+    on steady legs, the axial position scaled by ``zs``."""
 
     legs: tuple
     n_e: tuple
@@ -136,25 +136,10 @@ class _Layout:
     def steady(self):
         return [k for k, leg in enumerate(self.legs) if leg.steady]
 
-    def chart_index(self, k, i):
-        return 4 * self.K + 2 * (self.steady.index(k) * self.n + i)
-
-    def states_size(self, k):
-        return 5 * (self.n_e[k] + 1) + 5 * self.degree * self.n_e[k]
-
-    def state_index(self, i, k):
-        base = 4 * self.K + 2 * self.n * len(self.steady)
-        per = sum(self.states_size(j) for j in range(self.K))
-        return base + i * per + sum(self.states_size(j) for j in range(k))
-
-    def control_index(self, k):
-        """First of leg ``k``'s per-element control copies ``(Ma, cos psi, h_e)`` (3 per
-        element, after every state)."""
-        return self.state_index(self.n, 0) + 3 * sum(self.n_e[:k])
-
-    @property
-    def size(self):
-        return self.control_index(self.K)
+    def chart_column(self, k, i):
+        """Column of swimmer ``i``'s ``(theta, phi)`` on steady leg ``k`` in the block
+        ``"chart"``."""
+        return self.steady.index(k) * self.n + i
 
 
 def _steady_constraints(group, i, th, ph, Ma, cp, q_end, margin, closeness):
@@ -174,100 +159,56 @@ def _steady_constraints(group, i, th, ph, Ma, cp, q_end, margin, closeness):
     return g, lbg, ubg, ch.velocity(th, ph)[0] * m.speed_factor
 
 
-def _leg_controls(w, lay, k, u):
-    """Leg ``k``'s per-element control copies ``P (3, n_e)`` and their equations: the first
-    equals ``u = (Ma, cos psi, tau/n_e)``, each the one before (a chain). As the ``chain``
-    phases of :class:`symswim.ocp.OCPBuilder` (:func:`symswim.group.steer`) this keeps the KKT
-    matrix banded (with every element coupled directly to its leg's controls MUMPS needed up
-    to 5e7 doubles for the three swimmers' factor). It did not by itself cure MUMPS's
-    "singular" reports on that problem; ``fixed_variable_treatment = relax_bounds`` did
-    (:func:`steer_phases`)."""
-    ne, o = lay.n_e[k], lay.control_index(k)
-    P = ca.reshape(w[o:o + 3 * ne], 3, ne)
-    g = [P[:, 0] - u]
-    if ne > 1:
-        g.append(ca.reshape(P[:, 1:] - P[:, :-1], -1, 1))
-    return P, ca.vertcat(*g)
-
-
-def _phase_nlp(group, lay: _Layout, prob, *, margin, closeness, inner_tol):
-    """The phase NLP ``({x, f, g}, lbg, ubg, term, fold_rows)``; ``term`` indexes the
-    end-position constraints ``z_i(T) - X_i``, ``fold_rows`` the rows ``det d(Ma, cos psi)/
-    d(theta, phi)`` of every steady equilibrium (with the index of its ``theta``)."""
-    lo, hi = prob.Ma_bounds
-    w = ca.MX.sym("w", lay.size)
-    g, lbg, ubg, term, folds, pes = [], [], [], [], [], []
-    T = 0
-    for i, m in enumerate(group.members):
-        z_carry = 0  # z advance of the previous steady phase (scaled)
-        prev_end = None
-        for k, leg in enumerate(lay.legs):
-            Ma, cp = w[4 * k] * hi, w[4 * k + 1]
-            tau, D = w[4 * k + 2] * lay.taus[k], w[4 * k + 3] * lay.Ds
-            ne, d = lay.n_e[k], lay.degree
-            o = lay.state_index(i, k)
-            XB = ca.reshape(w[o:o + 5 * (ne + 1)], 5, ne + 1)
-            XC = ca.reshape(w[o + 5 * (ne + 1):o + lay.states_size(k)], 5 * d, ne)
-            if prev_end is not None:  # continuity from the previous leg
-                g.append(XB[:, 0] - prev_end - ca.vertcat(0, 0, 0, 0, z_carry))
-                lbg += [0.0] * 5
-                ubg += [0.0] * 5
-            if i == 0:
-                P, gp = _leg_controls(w, lay, k, ca.vertcat(Ma, cp, tau / ne))
-                pes.append(P)
-                g.append(gp)
-                lbg += [0.0] * gp.numel()
-                ubg += [0.0] * gp.numel()
-            P = pes[k]
-            F = element_function(m, degree=d, zs=lay.zs).map(ne)
-            Z = ca.reshape(ca.vertcat(XB[:, :ne], XC), 5, (d + 1) * ne)
-            g.append(ca.vec(F(Z, XB[:, 1:], P[2, :], P[:2, :])))
-            nres = 5 * (d + 1) * ne
-            lbg += [0.0] * nres
-            ubg += [0.0] * nres
-            z_carry = 0
-            if leg.steady:
-                c = lay.chart_index(k, i)
-                gs, lb, ub, v = _steady_constraints(group, i, w[c], w[c + 1], Ma, cp,
-                                                    XB[:4, ne], margin, closeness)
-                g += gs
-                lbg += lb
-                ubg += ub
-                folds.append((group.chart(i).fold(w[c], w[c + 1]), c))
-                z_carry = v * D / lay.zs
-            prev_end = XB[:, ne]
-            if i == 0:
-                T = T + tau + D
-        zf = (prev_end[4] + z_carry) * lay.zs
-        term.append(len(lbg))
-        g.append(zf - prob.X[i])
-        lbg.append(-inner_tol * prob.tol)
-        ubg.append(inner_tol * prob.tol)
-    fold_rows = [(len(lbg) + j, c) for j, (_, c) in enumerate(folds)]
-    g += [f for f, _ in folds]  # bounds set from the guess (_fold_bounds)
-    lbg += [-np.inf] * len(folds)
-    ubg += [np.inf] * len(folds)
-    return {"x": w, "f": T / (lay.Ds * lay.K), "g": ca.vertcat(*g)}, np.array(lbg), \
-        np.array(ubg), term, fold_rows
-
-
-def _phase_bounds(group, lay, prob):
+def _phase_ocp(group, mesh: _Mesh, prob, *, margin, closeness, inner_tol):
+    """The phase OCP on the shared builder (:class:`symswim.ocp.OCPBuilder`): one phase per
+    leg (its transient: one interval of ``n_e`` chained elements, free duration ``taus[k]
+    tau``), the steady durations ``D`` and chart angles as extra variables, one system ``(q,
+    z / zs)`` per swimmer whose ``z`` jumps by ``v_ik Ds D_k`` after each steady leg but the
+    last (whose advance enters the end position). Returns ``(ocp, term, fold_rows)``: the rows
+    of the end positions ``z_i(T) - X_i`` and of the fold determinants (bounds per solve)."""
     lo, hi = prob.Ma_bounds
     clo, chi = prob.cos_psi_bounds
-    lbw = np.full(lay.size, -np.inf)
-    ubw = np.full(lay.size, np.inf)
-    for k, leg in enumerate(lay.legs):
-        lbw[4 * k:4 * k + 4] = [lo / hi, clo, 0.0, 0.0]
-        ubw[4 * k:4 * k + 4] = [1.0, chi, 1.0, np.inf if leg.steady else 0.0]
-        if leg.steady:
-            for i in range(lay.n):
-                c = lay.chart_index(k, i)
-                lbw[c + 1], ubw[c + 1] = 0.0, math.pi
-    for i in range(lay.n):
-        o = lay.state_index(i, 0)
-        lbw[o:o + 4] = ubw[o:o + 4] = prob.q0[i]
-        lbw[o + 4] = ubw[o + 4] = prob.z0[i] / lay.zs
-    return lbw, ubw
+    phases = [Phase(N=1, substeps=mesh.n_e[k], scale=mesh.taus[k], bounds=(0.0, 1.0),
+                    chain=True, name=f"leg{k}") for k in range(mesh.K)]
+    b = OCPBuilder(phases, nu=2, u_bounds=([lo / hi, clo], [1.0, chi]), u_scale=[hi, 1.0],
+                   colloc=radau_coefficients(mesh.degree))
+    D = b.add_variable("D", mesh.K, lb=0.0, ub=[np.inf if leg.steady else 0.0
+                                                 for leg in mesh.legs])
+    n_chart = len(mesh.steady) * mesh.n
+    chart = b.add_variable("chart", 2, n_chart, lb=np.tile([-np.inf, 0.0], n_chart),
+                           ub=np.tile([np.inf, math.pi], n_chart)) if n_chart else None
+    adv = {}   # (k, i) -> advance of swimmer i on steady leg k, and the steady constraints
+    steady_g = []
+    for k in mesh.steady:
+        U = b.controls(k)
+        for i in range(mesh.n):
+            c = mesh.chart_column(k, i)
+            steady_g.append((k, i, chart[0, c], chart[1, c], U[0, 0], U[1, 0]))
+            v = group.chart(i).velocity(chart[0, c], chart[1, c])[0]
+            adv[k, i] = v * group.members[i].speed_factor * mesh.Ds * D[k]
+    term, folds = [], []
+    for i, m in enumerate(group.members):
+        jumps = {k: ca.vertcat(0, 0, 0, 0, adv[k, i]) for k in mesh.steady if k < mesh.K - 1}
+        st = b.add_system(member_rhs(m), nx=5, scale=[1.0, 1.0, 1.0, 1.0, mesh.zs],
+                          jumps=jumps)
+        for k, _, th, ph, Ma, cp in (x for x in steady_g if x[1] == i):
+            gs, lb, ub, _ = _steady_constraints(group, i, th, ph, Ma, cp,
+                                                st.at_phase_end(k)[:4], margin, closeness)
+            b.add_constraint(ca.vertcat(*gs), lb, ub)
+            folds.append(group.chart(i).fold(th, ph))
+        zf = st.final[4] + adv.get((mesh.K - 1, i), 0)
+        term.append(b.add_constraint(zf - prob.X[i], -inner_tol * prob.tol,
+                                     inner_tol * prob.tol).start)
+    fold_rows = [b.add_constraint(f, -np.inf, np.inf).start for f in folds]
+    b.minimise((b.duration() + mesh.Ds * ca.sum1(D)) / (mesh.Ds * mesh.K))
+    return b.build(name="steer_phases"), term, fold_rows
+
+
+def _leg_index(ocp, k):
+    """Where leg ``k``'s ``Ma / Ma_hi``, ``cos psi`` and transient duration ``tau`` sit in
+    ``w``."""
+    u = ocp.layout[f"u{k}"].start
+    return u, u + 1, ocp.layout["durations"].start + k
 
 
 def _nearest_stable(group, i, Ma, cp, q):
@@ -327,57 +268,60 @@ def _classify_legs(group, prob, legs, *, transient, closeness):
     return out
 
 
-def _phase_guess(group, lay, prob):
+def _column_times(mesh, k, tau, end_column):
+    """Times (from the leg's start) of leg ``k``'s state columns: each element's start and
+    Radau points, then its end if it has a column of its own."""
+    tau_c = radau_coefficients(mesh.degree).tau
+    ne = mesh.n_e[k]
+    t_el = np.linspace(0.0, tau, ne + 1)
+    t = (t_el[:-1, None] + (tau / ne) * tau_c[None, :]).ravel()
+    return np.append(t, tau) if end_column else t
+
+
+def _phase_guess(ocp, group, mesh, prob):
     """Initial guess from the legs: each transient simulated from where the previous one
     ended, each steady phase on the nearest stable equilibrium."""
-    tau_c = radau_coefficients(lay.degree).tau
-    w0 = np.zeros(lay.size)
     q, z = prob.q0.copy(), prob.z0.copy()
-    for k, leg in enumerate(lay.legs):
-        tau = min(leg.duration, lay.taus[k]) if leg.steady else leg.duration
+    taus, u, chain, Dv = [], [], {}, np.zeros(mesh.K)
+    cols = [[] for _ in range(mesh.n)]
+    chart = np.zeros((2, len(mesh.steady) * mesh.n))
+    for k, leg in enumerate(mesh.legs):
+        tau = min(leg.duration, mesh.taus[k]) if leg.steady else leg.duration
         D = leg.duration - tau if leg.steady else 0.0
-        w0[4 * k:4 * k + 4] = [leg.Ma / prob.Ma_bounds[1], leg.cos_psi, tau / lay.taus[k],
-                               D / lay.Ds]
-        ne = lay.n_e[k]
-        t_el = np.linspace(0.0, tau, ne + 1)
-        t_pts = (t_el[:-1, None] + (tau / ne) * tau_c[None, 1:]).ravel()
-        t_all = np.unique(np.concatenate([t_el, t_pts]))
+        taus.append(tau / mesh.taus[k])
+        u.append([[leg.Ma / prob.Ma_bounds[1], leg.cos_psi]])
+        Dv[k] = D / mesh.Ds
+        t_c = _column_times(mesh, k, tau, k == mesh.K - 1 or (leg.steady and k < mesh.K - 1))
         sim = simulate_group(group, [0.0, tau], [leg.Ma], [leg.cos_psi], q, z0=z,
-                             t_eval=t_all, rtol=1e-8, atol=1e-10)
-        for i in range(lay.n):
-            Y = np.vstack([sim.q[i].T, sim.z[i][None, :] / lay.zs])
-            pick = np.minimum(np.searchsorted(sim.t, np.concatenate([t_el, t_pts]) - 1e-9 *
-                                              max(tau, 1.0)), sim.t.size - 1)
-            XB = Y[:, pick[:ne + 1]]
-            XC = Y[:, pick[ne + 1:]].reshape(5, ne, lay.degree).transpose(2, 0, 1).reshape(
-                5 * lay.degree, ne)
-            o = lay.state_index(i, k)
-            w0[o:o + 5 * (ne + 1)] = XB.reshape(-1, order="F")
-            w0[o + 5 * (ne + 1):o + lay.states_size(k)] = XC.reshape(-1, order="F")
-        o = lay.control_index(k)
-        w0[o:o + 3 * ne] = np.tile([leg.Ma, leg.cos_psi, tau / ne], ne)
+                             t_eval=np.unique(t_c), rtol=1e-8, atol=1e-10)
+        pick = np.minimum(np.searchsorted(sim.t, t_c - 1e-9 * max(tau, 1.0)), sim.t.size - 1)
+        for i in range(mesh.n):
+            cols[i].append(np.vstack([sim.q[i].T, sim.z[i][None, :] / mesh.zs])[:, pick])
+        chain[f"c{k}"] = np.tile([[leg.Ma], [leg.cos_psi], [tau / mesh.n_e[k]]],
+                                 (1, mesh.n_e[k]))
         q, z = sim.q[:, -1].copy(), sim.z[:, -1].copy()
         if leg.steady:
-            for i in range(lay.n):
+            for i in range(mesh.n):
                 th, ph, v, _ = _nearest_stable(group, i, leg.Ma, leg.cos_psi, q[i])
-                c = lay.chart_index(k, i)
-                w0[c:c + 2] = [th, ph]
+                chart[:, mesh.chart_column(k, i)] = [th, ph]
                 z[i] += v * D
-    return w0
+    extra = dict(chain, D=Dv, **({"chart": chart} if chart.size else {}))
+    return ocp.guess(durations=taus, u=u, states=[np.hstack(c) for c in cols], extra=extra)
 
 
-def _phase_decode(w, lay, prob):
-    K = lay.K
-    Ma = np.clip(w[0:4 * K:4] * prob.Ma_bounds[1], *prob.Ma_bounds)
-    cp = np.clip(w[1:4 * K:4], *prob.cos_psi_bounds)
-    h = w[2:4 * K:4] * np.array(lay.taus) + np.maximum(w[3:4 * K:4], 0) * lay.Ds
+def _phase_decode(w, ocp, mesh, prob):
+    """``(t, Ma, cos_psi)`` of the solution (zero-length legs dropped)."""
+    idx = np.array([_leg_index(ocp, k) for k in range(mesh.K)])
+    Ma = np.clip(w[idx[:, 0]] * prob.Ma_bounds[1], *prob.Ma_bounds)
+    cp = np.clip(w[idx[:, 1]], *prob.cos_psi_bounds)
+    h = w[idx[:, 2]] * np.array(mesh.taus) + np.maximum(ocp.layout.get(w, "D"), 0) * mesh.Ds
     keep = h > 1e-9 * max(float(h.sum()), 1.0)
     if not np.any(keep):
         raise SolverError("the phase OCP returned a zero-length control")
     return np.concatenate([[0.0], np.cumsum(h[keep])]), Ma[keep], cp[keep]
 
 
-def _phase_layout(group, prob, legs, *, transient, element_rate, degree):
+def _phase_mesh(group, prob, legs, *, transient, element_rate, degree):
     L_e = element_rate / rate_bound(group, prob.Ma_bounds[1])
     n_e, taus = [], []
     for leg in legs:
@@ -387,36 +331,47 @@ def _phase_layout(group, prob, legs, *, transient, element_rate, degree):
         taus.append(max(cap, span))
     T0 = sum(leg.duration for leg in legs)
     zs = max(float(np.max(np.abs(prob.X - prob.z0))), prob.tol)
-    return _Layout(legs=tuple(legs), n_e=tuple(n_e), degree=int(degree), n=len(group),
-                   taus=tuple(taus), Ds=T0 / len(legs), zs=zs)
+    return _Mesh(legs=tuple(legs), n_e=tuple(n_e), degree=int(degree), n=len(group),
+                 taus=tuple(taus), Ds=T0 / len(legs), zs=zs)
 
 
-def _leg_defects(group, w, lay, prob):
+def _leg_defects(group, w, ocp, mesh, prob):
     """Accuracy of the collocated transients: for every leg and swimmer, simulate from the
     collocated start state over the collocated transient and compare with the collocated
     end state (orientation distance as in the closeness measure, sign-free). Returns
     ``(K, n)``."""
-    out = np.zeros((lay.K, lay.n))
-    for k in range(lay.K):
-        tau = float(w[4 * k + 2] * lay.taus[k])
+    out = np.zeros((mesh.K, mesh.n))
+    X = [ocp.layout.get(w, f"x{i}") for i in range(mesh.n)]
+    starts, ends = _phase_columns(mesh)
+    for k in range(mesh.K):
+        i_M, i_c, i_t = _leg_index(ocp, k)
+        tau = float(w[i_t] * mesh.taus[k])
         if tau <= 0:
             continue
-        Ma = float(np.clip(w[4 * k] * prob.Ma_bounds[1], *prob.Ma_bounds))
-        cp = float(np.clip(w[4 * k + 1], *prob.cos_psi_bounds))
-        ne = lay.n_e[k]
-        starts, ends = [], []
-        for i in range(lay.n):
-            o = lay.state_index(i, k)
-            XB = w[o:o + 5 * (ne + 1)].reshape(ne + 1, 5)
-            starts.append(XB[0, :4] / np.linalg.norm(XB[0, :4]))
-            ends.append(XB[ne, :4] / np.linalg.norm(XB[ne, :4]))
-        sim = simulate_group(group, [0.0, tau], [Ma], [cp], np.array(starts), t_eval=[tau],
+        Ma = float(np.clip(w[i_M] * prob.Ma_bounds[1], *prob.Ma_bounds))
+        cp = float(np.clip(w[i_c], *prob.cos_psi_bounds))
+        q_a = np.array([x[:4, starts[k]] / np.linalg.norm(x[:4, starts[k]]) for x in X])
+        sim = simulate_group(group, [0.0, tau], [Ma], [cp], q_a, t_eval=[tau],
                              rtol=1e-10, atol=1e-12)
-        for i in range(lay.n):
-            A, B = quat_to_rot(sim.q[i, -1]), quat_to_rot(ends[i])
+        for i, x in enumerate(X):
+            e = x[:4, ends[k]] / np.linalg.norm(x[:4, ends[k]])
+            A, B = quat_to_rot(sim.q[i, -1]), quat_to_rot(e)
             out[k, i] = math.sqrt(np.sum((A[:, 2] - B[:, 2]) ** 2)
                                   + np.sum((A[:, 0] - B[:, 0]) ** 2))
     return out
+
+
+def _phase_columns(mesh):
+    """The state column of each leg's start and end, as the builder lays them out (a column
+    of its own after each steady leg but the last, where the position jumps)."""
+    d1 = mesh.degree + 1
+    starts, ends, c = [], [], 0
+    for k in range(mesh.K):
+        starts.append(c)
+        c += mesh.n_e[k] * d1
+        ends.append(c)
+        c += 1 if mesh.legs[k].steady and k < mesh.K - 1 else 0
+    return starts, ends
 
 
 def _defect_note(defects) -> str:
@@ -427,67 +382,64 @@ def _defect_note(defects) -> str:
     return f" (largest transient defect {defects[k, i]:.3g}, leg {k + 1}, swimmer {i + 1})"
 
 
-def _hold_bounds(lbw, ubw, w0, lay, hold):
+def _hold_bounds(lbw, ubw, w0, index, legs, hold):
     """Keep each steady leg's driving within ``hold`` of the initial guess (relative in
     ``Ma``, absolute in ``cos psi``; ``0`` fixes it) and fix every transient leg's (a
-    branch pulse: driving and duration); ``None`` leaves all free. Seen on the A pair at
-    +-20: with the pulse free, Ipopt moved it to where the collocated transient of copy 2
-    rides the edge of its backward branch's basin (the simulated copy 2 leaves it: a
-    transient defect of 2.3, :func:`_leg_defects`), verified in none of three attempts."""
+    branch pulse: driving and duration); ``None`` leaves all free. ``index``: per leg, where
+    its ``Ma / Ma_hi``, ``cos psi`` and transient duration sit in ``w`` (:func:`_leg_index`).
+    Seen on the A pair at +-20: with the pulse free, Ipopt moved it to where the collocated
+    transient of copy 2 rides the edge of its backward branch's basin (the simulated copy 2
+    leaves it: a transient defect of 2.3, :func:`_leg_defects`), verified in none of three
+    attempts."""
     if hold is None:
         return
-    for k in range(lay.K):
-        if lay.legs[k].steady:
-            widths = ((0, hold * abs(w0[4 * k])), (1, hold))
+    for (i_M, i_c, i_t), leg in zip(index, legs):
+        if leg.steady:
+            widths = ((i_M, hold * abs(w0[i_M])), (i_c, hold))
         else:  # a pulse: its driving and duration fixed (its basin is tiny)
-            widths = ((0, 0.0), (1, 0.0), (2, 0.0))
-        for j, width in widths:
-            r = 4 * k + j
+            widths = ((i_M, 0.0), (i_c, 0.0), (i_t, 0.0))
+        for r, width in widths:
             lbw[r] = max(lbw[r], w0[r] - width)
             ubw[r] = min(ubw[r], w0[r] + width)
 
 
 def _solve_phases(group, prob, pb, *, margin, closeness, transient, element_rate, degree,
                   inner_tol, opts, fold_fraction, hold=None):
-    """Build and solve the phase NLP once from the pulsed baseline ``pb`` (the steady legs'
+    """Build and solve the phase OCP once from the pulsed baseline ``pb`` (the steady legs'
     drivings within ``hold`` of it, :func:`_hold_bounds`); the answer decoded and verified
     (a dict)."""
     tic = time.perf_counter()
     legs = _classify_legs(group, prob, _split_legs(_legs_from(pb.control(), pb.pulse.duration),
                                                    len(group) + 1),
                           transient=transient, closeness=closeness)
-    lay = _phase_layout(group, prob, legs, transient=transient, element_rate=element_rate,
-                        degree=degree)
-    problem, lbg, ubg, term, fold_rows = _phase_nlp(group, lay, prob, margin=margin * (1 + 1e-2),
-                                                closeness=closeness, inner_tol=inner_tol)
-    solver = ca.nlpsol("steer_phases", "ipopt", problem, opts)
-    lbw, ubw = _phase_bounds(group, lay, prob)
-    w0 = np.clip(_phase_guess(group, lay, prob), lbw, ubw)
-    _hold_bounds(lbw, ubw, w0, lay, hold)
-    g_fold = ca.Function("folds", [problem["x"]], [problem["g"][[r for r, _ in fold_rows]]])
-    d0 = np.asarray(g_fold(w0)).reshape(-1) if fold_rows else np.zeros(0)
-    for (r, _), d in zip(fold_rows, d0):  # stay at least fold_fraction as far from a fold
-        if d > 0:
-            lbg[r] = fold_fraction * d
+    mesh = _phase_mesh(group, prob, legs, transient=transient, element_rate=element_rate,
+                       degree=degree)
+    ocp, term, fold_rows = _phase_ocp(group, mesh, prob, margin=margin * (1 + 1e-2),
+                                      closeness=closeness, inner_tol=inner_tol)
+    ocp.solver("phases", **opts)
+    lbw, ubw = ocp.bounds(x0=[np.append(prob.q0[i], prob.z0[i] / mesh.zs)
+                              for i in range(mesh.n)])
+    w0 = np.clip(_phase_guess(ocp, group, mesh, prob), lbw, ubw)
+    _hold_bounds(lbw, ubw, w0, [_leg_index(ocp, k) for k in range(mesh.K)], mesh.legs, hold)
+    lbg, ubg = ocp.lbg.copy(), ocp.ubg.copy()
+    g0 = np.asarray(ca.Function("g", [ocp.nlp["x"]], [ocp.nlp["g"]])(w0)).reshape(-1)
+    for r in fold_rows:  # stay at least fold_fraction as far from a fold
+        if g0[r] > 0:
+            lbg[r] = fold_fraction * g0[r]
         else:
-            ubg[r] = fold_fraction * d
+            ubg[r] = fold_fraction * g0[r]
     build = time.perf_counter() - tic
-    tic = time.perf_counter()
-    sol = solver(x0=w0, lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg)
-    solve_time = time.perf_counter() - tic
-    st = nlp.ipopt_status(solver.stats())
-    wopt = np.asarray(sol["x"]).reshape(-1)
-    t, Ma, cp = _phase_decode(wopt, lay, prob)
+    sol = ocp.solve(w0, lbw=lbw, ubw=ubw, lbg=lbg, ubg=ubg, kind="phases")
+    t, Ma, cp = _phase_decode(sol.w, ocp, mesh, prob)
     ver = verify_control(group, prob, t, Ma, cp)
-    verified, xf = ver.success, ver.x_final
     # a failed verification is diagnosed: how far each collocated transient is from a
     # simulation of it (a large defect: the OCP rode the edge of a basin, docs/group.md)
-    defects = None if verified else _leg_defects(group, wopt, lay, prob)
-    return dict(t=t, Ma=Ma, cos_psi=cp, verified=verified, x_final=xf,
-                x_ocp=prob.X + np.asarray(sol["g"]).reshape(-1)[term],
-                status=st.status, solved=st.success, iterations=st.iterations,
-                solve_time=solve_time, build_time=build, n_elements=int(sum(lay.n_e)),
-                margin=margin, closeness=closeness, hold=hold, defects=defects)
+    defects = None if ver.success else _leg_defects(group, sol.w, ocp, mesh, prob)
+    return dict(t=t, Ma=Ma, cos_psi=cp, verified=ver.success, x_final=ver.x_final,
+                x_ocp=prob.X + sol.g[term], status=sol.status, solved=sol.success,
+                iterations=sol.iterations, solve_time=sol.seconds, build_time=build,
+                n_elements=int(sum(mesh.n_e)), margin=margin, closeness=closeness, hold=hold,
+                defects=defects)
 
 
 def _attempts(margin, closeness, refinements, holds):
