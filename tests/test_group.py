@@ -461,28 +461,48 @@ def test_attempts_schedule_free_then_held_then_fixed():
 
 
 def test_hold_bounds_keep_steady_drivings_near_the_guess():
-    from symswim.group.phases import Leg, _hold_bounds, _Layout
+    from symswim.group.phases import Leg, _hold_bounds
 
     legs = (Leg(Ma=0.01, cos_psi=0.1, duration=10.0, steady=False),
             Leg(Ma=0.02, cos_psi=0.2, duration=10.0, steady=True))
-    lay = _Layout(legs=legs, n_e=(4, 4), degree=3, n=2, taus=(10.0, 10.0), Ds=10.0, zs=1.0)
-    w0 = np.zeros(lay.size)
+    index = [(0, 1, 2), (4, 5, 6)]   # per leg: Ma / Ma_hi, cos psi, transient duration
+    w0 = np.zeros(12)
     w0[:8] = [0.3, 0.1, 0.5, 0.0, 0.6, 0.2, 0.5, 0.5]
-    lbw, ubw = np.full(lay.size, -np.inf), np.full(lay.size, np.inf)
+    lbw, ubw = np.full(12, -np.inf), np.full(12, np.inf)
     lbw[:8], ubw[:8] = [0, -1, 0, 0] * 2, [1, 1, 1, 0, 1, 1, 1, np.inf]
     lo, hi = lbw.copy(), ubw.copy()
-    _hold_bounds(lo, hi, w0, lay, None)  # free: unchanged
+    _hold_bounds(lo, hi, w0, index, legs, None)  # free: unchanged
     np.testing.assert_array_equal(lo, lbw)
     np.testing.assert_array_equal(hi, ubw)
-    _hold_bounds(lo, hi, w0, lay, 0.1)
+    _hold_bounds(lo, hi, w0, index, legs, 0.1)
     np.testing.assert_allclose([lo[4], hi[4], lo[5], hi[5]], [0.54, 0.66, 0.1, 0.3])
     np.testing.assert_allclose([lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]],
                                [0.3, 0.3, 0.1, 0.1, 0.5, 0.5])  # the pulse leg fixed
     assert lo[3] == lbw[3] and hi[3] == ubw[3] and hi[7] == np.inf  # durations D free
-    _hold_bounds(lo, hi, w0, lay, 0.0)
+    _hold_bounds(lo, hi, w0, index, legs, 0.0)
     np.testing.assert_allclose([lo[4], hi[4], lo[5], hi[5]], [0.6, 0.6, 0.2, 0.2])
-    assert lay.control_index(0) == lay.state_index(2, 0)
-    assert lay.size == lay.control_index(1) + 3 * 4
+
+
+def test_phase_ocp_is_the_builders_with_jumps(pair):
+    # the phase OCP's variables are the builder's blocks (no layout of its own); the position
+    # jumps by the steady advance after each steady leg but the last (its own column)
+    from symswim.group import steer_problem
+    from symswim.group.phases import Leg, _phase_columns, _phase_mesh, _phase_ocp
+
+    prob = steer_problem(pair, [1.0, -1.0])
+    legs = [Leg(Ma=0.03, cos_psi=0.1, duration=100.0, steady=False),
+            Leg(Ma=0.025, cos_psi=0.05, duration=900.0, steady=True),
+            Leg(Ma=0.03, cos_psi=0.1, duration=120.0, steady=True)]
+    mesh = _phase_mesh(pair, prob, legs, transient=4000.0, element_rate=3.0, degree=3)
+    ocp, term, folds = _phase_ocp(pair, mesh, prob, margin=1e-3, closeness=0.03,
+                                  inner_tol=0.6)
+    assert ocp.layout.names[:4] == ("durations", "u0", "c0", "u1")
+    assert {"D", "chart", "x0", "x1"} <= set(ocp.layout.names)
+    assert ocp.layout["chart"].cols == 2 * 2 and len(term) == 2 and len(folds) == 4
+    starts, ends = _phase_columns(mesh)
+    n_pts = 4 * sum(mesh.n_e) + 1
+    assert ocp.layout["x0"].cols == n_pts + 1 and starts[2] == ends[1] + 1
+    assert starts[1] == ends[0] and ends[2] == n_pts
 
 
 @pytest.mark.slow
