@@ -12,8 +12,11 @@ components, shared by every system) is transcribed by direct collocation:
   variable, or one per interval), free controls or a *hold* (the control fixed);
 * :class:`OCPBuilder` — phases and the control first, then one or several *systems* (swimmers,
   or scenarios of one swimmer; each with its own states, for example the quaternion and,
-  optionally, a position, scaled by ``scale``), then terminal constraints
-  (:meth:`~OCPBuilder.add_constraint`, on :attr:`SystemStates.final` or a phase end), path
+  optionally, a position, scaled by ``scale``; with ``jumps`` its state jumps by a given
+  expression at chosen phase boundaries, as the position after a steady stretch that is not
+  collocated), then terminal constraints (:meth:`~OCPBuilder.add_constraint`, on
+  :attr:`SystemStates.final` or a phase end; it returns the slice of its rows in ``g``, whose
+  bounds a solve may set anew: :meth:`OCP.solve` ``lbg``, ``ubg``), path
   constraints (:meth:`~OCPBuilder.add_path_constraint`), extra variables and an objective;
   :meth:`~OCPBuilder.build` freezes the NLP into an :class:`OCP`;
 * :class:`OCP` — solved many times with new bounds (start states), parameters and guesses
@@ -21,7 +24,9 @@ components, shared by every system) is transcribed by direct collocation:
   :mod:`symswim.nlp` (:meth:`~OCP.solver`).
 
 Users: :class:`symswim.transition.TransitionOCP` (one swimmer or several scenarios,
-a free-duration phase and a settling hold), the MPC of :mod:`symswim.feedback`, and the
+a free-duration phase and a settling hold), the MPC of :mod:`symswim.feedback`, both
+formulations of group steering (:func:`symswim.group.steer`, and
+:func:`symswim.group.steer_phases` with one phase per leg and the steady legs as jumps), and the
 periodic-orbit BVP of :mod:`symswim.periodic` (its collocation coefficients).
 
 Examples

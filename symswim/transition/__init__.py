@@ -126,16 +126,16 @@ from .design import (
     run_homotopy,
     verify_design,
 )
+from .endpoints import Bounds as Bounds  # importable, not in __all__ (a type alias)
 from .endpoints import (
-    Bounds,
     Certificate,
     Endpoints,
     basin_certificate,
     endpoints,
     equilibrium_matrix,
     in_certified_region,
-    stability_matrix,
 )
+from .endpoints import stability_matrix as stability_matrix  # equilibrium_matrix, old name
 from .figure import (
     Backdrop,
     PathHistory,
