@@ -17,6 +17,11 @@ leg ``k`` of a piecewise-constant control ``(Ma_k, cos psi_k)`` as
   that equilibrium (distance of the body-frame ``e3`` and ``B``, sign-free in the
   quaternion); the next leg's transient starts from the transient's end.
 
+The OCP is built with the shared builder (:class:`symswim.ocp.OCPBuilder`): one phase per
+leg (its transient, chained elements), the steady durations and chart angles as extra
+variables, and the steady advance as a jump of ``z`` at the phase boundary
+(:func:`_phase_ocp`).
+
 The neglected remainder of each relaxation moves a swimmer by about
 ``|dv/dq| closeness / margin`` (``~ 2e-2 l`` for the A pair at the defaults), which the
 ``inner_tol`` margin absorbs; the answer is verified by simulating every swimmer under
