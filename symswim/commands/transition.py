@@ -4,6 +4,7 @@ stable branches at a bistable ``(Ma, cos psi)`` and verify it by simulation."""
 from __future__ import annotations
 
 from ..errors import InputError, SolverError
+from ..limits import check_memory
 
 # symswim.transition, .feedback, .lab, .protocol and the plotting modules are imported where
 # they are used: `symswim --help` imports every command module, and on top of `import
@@ -228,8 +229,6 @@ def _check_sampling(args, sw, driving, Ma_hi):
     is checked here.)"""
     if args.protocol is None or sw.physical is None or driving.field is None:
         return
-    from ..limits import check_memory  # deferred: CLI start-up (commands/__init__)
-
     rate, rig = sample_rate_and_rig(args)
     Ma_top = max(float(Ma_hi), float(driving.Ma))
     f_top = sw.physical.frequency(driving.field, Ma_top)
