@@ -299,3 +299,32 @@ def test_state_jump_at_a_phase_boundary_closed_form():
     with pytest.raises(InputError, match="jumps are at the end of phases"):
         b2 = OCPBuilder([Phase(N=1, duration=1.0)], nu=1, u_bounds=([-1.0], [1.0]))
         b2.add_system(f, nx=1, jumps={0: 1.0})
+
+
+def test_chain_h_max_and_bound_final():
+    # x' = u, |u| <= 1, two free chained intervals of two elements each, every interval at
+    # most h_max = 0.3: the largest x(T) is 2 * 0.3 = 0.6 (u = 1, both intervals at h_max);
+    # then the final state bounded to [0.2, 0.25] by bound_final (states scaled by 4):
+    # minimum time T = 0.2
+    x, u = ca.SX.sym("x"), ca.SX.sym("u")
+    f = ca.Function("f", [x, u], [u])
+    ph = Phase(N=2, substeps=2, free_intervals=True, bounds=(0.0, 10.0), chain=True, h_max=0.3)
+    b = OCPBuilder([ph], nu=1, u_bounds=([-1.0], [1.0]))
+    s = b.add_system(f, nx=1, scale=[4.0])
+    b.minimise(-s.final[0])
+    ocp = b.build()
+    lbw, ubw = ocp.bounds(x0=[[0.0]])
+    sol = ocp.solve(ocp.guess(durations=[0.1, 0.1]), lbw=lbw, ubw=ubw)
+    assert sol.success and -sol.f == pytest.approx(0.6, abs=1e-6)
+    assert np.all(ocp.layout.get(sol.w, "c0")[1] <= 0.15 + 1e-7)  # Ipopt relaxes by 1e-8
+    b = OCPBuilder([ph], nu=1, u_bounds=([-1.0], [1.0]))
+    b.add_system(f, nx=1, scale=[4.0])
+    b.minimise(b.duration())
+    ocp = b.build()
+    lbw, ubw = ocp.bounds(x0=[[0.0]])
+    ocp.bound_final(lbw, ubw, system=0, component=0, lo=0.2, hi=0.25)
+    assert (lbw[-1], ubw[-1]) == (0.05, 0.0625)
+    sol = ocp.solve(ocp.guess(durations=[0.1, 0.1]), lbw=lbw, ubw=ubw)
+    assert sol.success and sol.f == pytest.approx(0.2, abs=1e-6)
+    with pytest.raises(InputError, match="h_max needs a chain phase"):
+        Phase(N=2, h_max=1.0)

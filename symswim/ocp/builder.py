@@ -224,6 +224,7 @@ class OCPBuilder:
         self._vars: dict[str, Any] = {}
         self._g, self._lbg, self._ubg = [], [], []
         self._ng = 0
+        self._scales: list = []
         self._f = 0
         self.systems: list[SystemStates] = []
         self._mesh()
@@ -306,7 +307,8 @@ class OCPBuilder:
         lo, hi = self.u_bounds
         sc = self.u_scale
         lb = np.append(np.minimum(lo * sc, hi * sc), 0.0)
-        ub = np.append(np.maximum(lo * sc, hi * sc), np.inf)
+        h_hi = math.inf if ph.h_max is None else float(ph.h_max) / ph.substeps
+        ub = np.append(np.maximum(lo * sc, hi * sc), h_hi)
         Pe = self.add_variable(f"c{k}", self.nu + 1, ph.n_elements,
                                lb=np.tile(lb, ph.n_elements), ub=np.tile(ub, ph.n_elements))
         rows = ca.vertcat(*u, h)
@@ -378,6 +380,7 @@ class OCPBuilder:
             self.add_constraint(Z[:, starts[k + 1]] - Z[:, ends[k]] - jump, 0.0, 0.0)
         st = SystemStates(index=i, name=f"x{i}", X=X, Z=Z, phase_ends=tuple(ends),
                           phase_starts=tuple(starts))
+        self._scales.append(None if scale is None else np.asarray(scale, float).reshape(-1))
         self.systems.append(st)
         return st
 
@@ -459,7 +462,7 @@ class OCPBuilder:
                                                np.concatenate(self._ubw)),
                    g_bounds=(np.concatenate(self._lbg), np.concatenate(self._ubg)),
                    expand=self.symbolic == "expand",
-                   systems=tuple(s.name for s in self.systems))
+                   systems=tuple(s.name for s in self.systems), scales=tuple(self._scales))
 
 
 class OCP:
@@ -495,9 +498,10 @@ class OCP:
     """
 
     def __init__(self, *, name, nlp, layout, phases, colloc, bounds, g_bounds, expand,
-                 systems):
+                 systems, scales=()):
         self.name, self.nlp, self.layout = name, nlp, layout
         self.phases, self.colloc, self.systems = phases, colloc, systems
+        self._scales = tuple(scales)
         self._bounds = bounds
         self.lbg, self.ubg = g_bounds
         self.expand = bool(expand)
@@ -512,6 +516,29 @@ class OCP:
                 b = self.layout[name]
                 lbw[b.start:b.start + b.rows] = ubw[b.start:b.start + b.rows] = np.ravel(x)
         return VariableBounds(lbw, ubw)
+
+    def bound_final(self, lbw, ubw, *, system: int, component: int, lo: float,
+                    hi: float) -> None:
+        """Bound the physical final state ``component`` of ``system`` to ``[lo, hi]`` in
+        ``(lbw, ubw)`` (in place): bounds on the last state variable (its scale applied), not
+        a constraint, as the steering OCPs put a target region.
+
+        Examples
+        --------
+        >>> import casadi as ca
+        >>> x, u = ca.SX.sym("x"), ca.SX.sym("u")
+        >>> b = OCPBuilder([Phase(N=2, duration=1.0)], nu=1, u_bounds=([-1.0], [1.0]))
+        >>> s = b.add_system(ca.Function("f", [x, u], [u]), nx=1, scale=[2.0])
+        >>> ocp = b.build()
+        >>> lbw, ubw = ocp.bounds(x0=[[0.0]])
+        >>> ocp.bound_final(lbw, ubw, system=0, component=0, lo=0.5, hi=0.6)
+        >>> float(lbw[-1]), float(ubw[-1])
+        (0.25, 0.3)
+        """
+        sc = self._scales[system] if system < len(self._scales) else None
+        k = self.state_slice(system).start + int(component)
+        f = 1.0 if sc is None else float(np.ravel(sc)[int(component)])
+        lbw[k], ubw[k] = float(lo) / f, float(hi) / f
 
     def state_slice(self, system: int, point: int = -1) -> slice:
         """Where the scaled state of ``system`` at ``point`` (default the end) sits in ``w``,

@@ -43,6 +43,9 @@ class Phase:
     chain : bool
         Per-element copies of the control and the element length, chained within each
         interval (a banded KKT matrix for long horizons; see ``OCPBuilder``).
+    h_max : float or None
+        Longest control interval of a ``chain`` phase: its element-length copies are bounded
+        by ``h_max / substeps`` (default unbounded).
     name : str
 
     Examples
@@ -62,6 +65,7 @@ class Phase:
     hold: tuple | None = None
     lengths: tuple | None = None
     chain: bool = False
+    h_max: float | None = None
     name: str = ""
 
     def __post_init__(self):
@@ -73,6 +77,9 @@ class Phase:
                                               and self.duration > 0):
             raise InputError(f"phase duration must be positive and finite, got "
                              f"{self.duration!r}")
+        if self.h_max is not None and not (self.chain and self.h_max > 0):
+            raise InputError(f"h_max needs a chain phase and a positive value, got "
+                             f"{self.h_max!r}")
         if self.free_intervals and self.duration is not None:
             raise InputError("a phase with free intervals has no fixed duration")
         if self.lengths is not None and (self.duration is None or self.substeps != 1
