@@ -138,7 +138,8 @@ def test_hold_phase_and_two_systems_share_the_control():
     f, ph = _double_integrator(N=6, bounds=(0.1, 10.0))
     b = OCPBuilder([ph, Phase(N=3, duration=1.0, hold=(0.0,))], nu=1,
                    u_bounds=([-1.0], [1.0]))
-    s1, s2 = b.add_system(f, nx=2), b.add_system(f2, nx=2)
+    s1 = b.add_system(f, nx=2)
+    b.add_system(f2, nx=2)   # the second system: its states are read from the layout
     b.add_constraint(s1.final[0] - 1.0, 0.0, 0.0)
     b.minimise(b.duration(0))
     ocp = b.build()
