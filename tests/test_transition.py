@@ -327,6 +327,22 @@ def test_psi_rhs_is_the_quaternion_rhs_in_the_angle():
                            atol=1e-14)
 
 
+def test_effort_at_a_T_shorter_than_the_guess(A):
+    # minimum control variation at T = 320 while the landing dwell guess takes 504.3: the guess
+    # is first shortened to T by minimum time, then the variation is minimised at T. The
+    # reference values are the pre-port design (commit ce5a838, 246 Ipopt iterations from the
+    # squeezed guess, a count that moved between 246 and 994 with 1e-14 perturbations of the
+    # start and with the round-off of the ported NLP); now 43 (35 + 8)
+    r = tr.design_transition(A, to="faster", N=20, objective="effort", T=320.0, **A_POINT,
+                             **A_BOUNDS)
+    assert r.success and r.T == 320.0 and r.verification.verified
+    assert [name for name, *_ in r.stats["stages"]] == ["shorten", "effort"]
+    assert r.stats["iterations"] < 100
+    assert r.Ma[:3] == pytest.approx([0.016768604581, 0.018735095591, 0.020867188120], abs=1e-7)
+    assert r.cos_psi[:3] == pytest.approx([0.046526632284, 0.079301341564, 0.107676199503],
+                                          abs=1e-6)
+
+
 def test_settle_mesh_follows_the_motion(A):
     ends = [tr.endpoints(A, to="faster", **A_POINT)]
     h = tr.settle_mesh(ends, 800.0)
@@ -345,14 +361,12 @@ def test_settle_mesh_follows_the_motion(A):
 @pytest.mark.slow
 @pytest.mark.parametrize("to", [
     "faster",
-    # Known defect (session 5): on this machine's current packages (numpy 2.4, CasADi 3.8.2,
-    # and also with CasADi 3.7.2) the slower direction fails at ce5a838 exactly as after the
-    # refactor: all six attempts end at Ipopt's iteration limit (T = 57.814) after about ten
-    # minutes, so it is not run (the suite's budget); earlier CI runs passed it with older
-    # packages. Open in issue 26's closing note.
-    pytest.param("slower", marks=pytest.mark.xfail(
-        run=False, reason="B to the slower branch fails with the current numpy/CasADi "
-                          "(pre-existing at ce5a838); see the session-5 note")),
+    # the slower direction failed all six attempts (Ipopt's iteration limit, about ten minutes)
+    # while the settling phase was three time constants of the target: the dwell guess then
+    # needs 57.8 where 29.6 lands with 1.5 times the settling phase, and the OCP has no
+    # feasible point near it; dwell_guess now lengthens the settling phase when that halves
+    # the dwell (settle_payoff)
+    "slower",
 ])
 def test_B_defaults_first_attempt(capsys, to):
     # swimmer B at the paper's bistable point with the command's defaults (bounds [0, sigma1]
@@ -377,3 +391,22 @@ def test_B_defaults_first_attempt(capsys, to):
         q = solve_ivp(f, (a, b), q, method="LSODA", rtol=1e-9, atol=1e-12).y[:, -1]
     dist = quaternion_distance(q, np.array([e.quaternion for e in ends.equilibria.stable]))
     assert dist[ends.target_index] < 1e-3 < dist[ends.source_index]
+
+
+def test_endpoints_certificate_problem_result_contract(A):
+    # issue 26 item 5: success, message and as_dict (JSON round trip); the renamed
+    # equilibrium_matrix keeps its old name as an alias and equals stability.stability_matrix
+    from symswim import stability
+
+    prob = tr.transition_problem(A, N=10, **A_POINT)
+    e, cert = prob.ends[0], prob.certs[0]
+    for obj in (e, cert, prob):
+        d = json.loads(json.dumps(obj.as_dict()))
+        assert obj.success is True and d["success"] is True and d["message"] == obj.message
+    assert e.as_dict()["v_ax_target"] == pytest.approx(float(e.target.v_ax))
+    assert np.allclose(cert.as_dict()["S"], cert.S) and prob.as_dict()["N"] == 10
+    assert tr.stability_matrix is tr.equilibrium_matrix
+    assert "stability_matrix" not in tr.__all__
+    eq = e.target
+    assert np.array_equal(tr.equilibrium_matrix(A, eq),
+                          stability.stability_matrix(A.P, eq.B, eq.e3, eq.Ma))

@@ -126,15 +126,16 @@ from .design import (
     run_homotopy,
     verify_design,
 )
+from .endpoints import Bounds as Bounds  # importable, not in __all__ (a type alias)
 from .endpoints import (
-    Bounds,
     Certificate,
     Endpoints,
     basin_certificate,
     endpoints,
+    equilibrium_matrix,
     in_certified_region,
-    stability_matrix,
 )
+from .endpoints import stability_matrix as stability_matrix  # equilibrium_matrix, old name
 from .figure import (
     Backdrop,
     PathHistory,
@@ -170,7 +171,7 @@ from .robustness import (
 )
 
 __all__ = [
-    "Endpoints", "endpoints", "Certificate", "basin_certificate", "stability_matrix",
+    "Endpoints", "endpoints", "Certificate", "basin_certificate", "equilibrium_matrix",
     "TransitionResult", "design_transition", "design_robust_transition", "design_transition_auto",
     "auto_substeps", "Verification", "verify", "baseline_control", "BaselineResult",
     "baseline_min_duration", "baselines", "BASELINES", "in_certified_region",
