@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from ..errors import InputError, SolverError
 from ..limits import check_memory
+from ..protocol import check_sample_rate
 
 # symswim.transition, .feedback, .lab, .protocol and the plotting modules are imported where
 # they are used: `symswim --help` imports every command module, and on top of `import
@@ -223,10 +224,9 @@ def _check_args(args, driving):
 def _check_sampling(args, sw, driving, Ma_hi):
     """Before any solve (issue 32): a ``--sample-rate`` at or below the Nyquist rate of the
     fastest field the design may use (``max(Ma_hi, Ma0)`` at ``--field``, at most a rig's
-    ``frequency_max``) would alias, and a ``--hold`` whose samples exceed the memory limit
-    would be refused only after the design; both one-line :class:`InputError`. (The shared
-    Nyquist check of :mod:`symswim.protocol` did not exist on main when this was written; it
-    is checked here.)"""
+    ``frequency_max``) would alias (:func:`symswim.protocol.check_sample_rate`, the one rule),
+    and a ``--hold`` whose samples exceed the memory limit would be refused only after the
+    design; both one-line :class:`InputError`."""
     if args.protocol is None or sw.physical is None or driving.field is None:
         return
     rate, rig = sample_rate_and_rig(args)
@@ -234,11 +234,13 @@ def _check_sampling(args, sw, driving, Ma_hi):
     f_top = sw.physical.frequency(driving.field, Ma_top)
     if rig is not None:
         f_top = min(f_top, rig.frequency_max)
-    if not rate > 2.0 * f_top:
+    try:
+        check_sample_rate(rate, f_top)
+    except InputError:
         raise InputError(f"--sample-rate {rate:g} Hz is at or below the Nyquist rate "
                          f"{2 * f_top:.4g} Hz of the field (up to {f_top:.4g} Hz at Ma "
                          f"{Ma_top:.4g}): the protocol would alias; raise --sample-rate or "
-                         "lower --Ma-bounds")
+                         "lower --Ma-bounds") from None
     n_hold = float(args.hold) * rate
     # as protocol.from_schedule: about 160 bytes per sample while writing
     check_memory(160.0 * n_hold, f"a protocol hold of {n_hold:.3g} samples",
