@@ -32,7 +32,7 @@ from .blobs import blob_body, blob_resistance, reference_of
 from .wall import Wall, wall_resistance
 
 __all__ = ["contact_height", "evaluator", "mobility_at", "to_body_axes", "PoseTable",
-           "pose_table", "TableError", "table_error"]
+           "pose_table", "TableError", "table_error", "trigonometric_weights"]
 
 
 def contact_height(shape: Any, tilt: float, *, spacing: float | None = None,
@@ -201,22 +201,38 @@ def _height(contact, tilt):
     return float(w @ contact[idx])
 
 
-def _trigonometric(u, n):
-    """Indices (n,) and weights (n,) of trigonometric interpolation on ``n`` uniform periodic
-    nodes at grid coordinate ``u`` (the periodic sinc; even ``n`` with the symmetric Nyquist
-    term)."""
+def trigonometric_weights(u: float, n: int) -> np.ndarray:
+    """Weights (n,) of trigonometric interpolation on ``n`` uniform periodic nodes (at the grid
+    coordinates ``0, 1, ..., n-1``, period ``n``) at the grid coordinate ``u``: the periodic
+    sinc, with the symmetric Nyquist term for even ``n``; exact for the harmonics below
+    ``n/2``.
+
+    Parameters
+    ----------
+    u : float
+    n : int
+
+    Returns
+    -------
+    ndarray (n,)
+
+    Examples
+    --------
+    On a node the weights pick that node; in between they reproduce a low harmonic exactly:
+
+    >>> trigonometric_weights(2.0, 6).tolist()
+    [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
+    >>> f = np.cos(2 * np.pi * np.arange(6) / 6)
+    >>> bool(abs(trigonometric_weights(0.5, 6) @ f - np.cos(np.pi / 6)) < 1e-12)
+    True
+    """
     d = 2.0 * math.pi * (u - np.arange(n)) / n
-    w = np.empty(n)
-    for j, x in enumerate(d):
-        s = math.sin(x / 2)
-        if abs(s) < 1e-12:
-            w[j] = 1.0
-            continue
-        c = math.cos(x / 2) / s if n % 2 == 0 else 1.0 / s
-        w[j] = math.sin(n * x / 2) * c / n
-    if np.any(w == 1.0):
-        w = (w == 1.0).astype(float)
-    return np.arange(n), w
+    s = np.sin(d / 2)
+    hit = np.abs(s) < 1e-12
+    if np.any(hit):
+        return hit.astype(float)
+    c = np.cos(d / 2) / s if n % 2 == 0 else 1.0 / s
+    return np.sin(n * d / 2) * c / n
 
 
 def _lagrange(u, n, periodic):
@@ -295,7 +311,8 @@ class PoseTable:
         ug = math.log(gap / lo) / math.log(hi / lo) * (len(self.gaps) - 1)
         ut = (float(tilt) % 360.0) / (360.0 / len(self.tilts))
         ig, wg = _lagrange(ug, len(self.gaps), False)
-        it, wt = _trigonometric(ut, len(self.tilts))
+        it = np.arange(len(self.tilts))
+        wt = trigonometric_weights(ut, len(self.tilts))
         block = self.values[np.ix_(ig, it)]
         return to_body_axes(np.einsum("i,j,ijkl->kl", wg, wt, block), tilt, inverse=True)
 
