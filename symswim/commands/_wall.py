@@ -5,6 +5,8 @@ along the lab ``z``, the fluid above), with the steric repulsion of ``--wall-rep
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..errors import InputError
 from ._common import finite_float, parse_vector
 
@@ -85,24 +87,45 @@ def wall_from_args(args, swimmer):
     return floor_for(swimmer, z=float(z), repulsion=repulsion)
 
 
-def check_start(wall, x0, R0) -> None:
-    """Refuse a start at or below the floor (one line: the body would cut the wall).
+def check_start(swimmer, z, x0, R0) -> None:
+    """Refuse a start at or below the floor ``z`` before any table is built: the wall above the
+    reference point, or the body reaching through the floor (one line each).
 
     Parameters
     ----------
-    wall : Floor or None
+    swimmer : Swimmer
+        With a ``[geometry]`` table.
+    z : float or None
+        The floor's lab height (``None``: no floor, nothing to check).
     x0 : array_like (3,)
-        Start position.
-    R0 : ndarray (3, 3)
-        Start body-to-lab rotation.
+        Start position of the reference point.
+    R0 : ndarray (3, 3) or None
+        Start body-to-lab rotation (``None``: check the reference point's height only).
 
     Examples
     --------
-    >>> check_start(None, [0.0, 0.0, 0.0], None)
+    >>> from symswim import load_swimmer
+    >>> check_start(load_swimmer("A"), -5.0, [0.0, 0.0, 0.0], np.eye(3))
+    >>> check_start(load_swimmer("A"), 1.0, [0.0, 0.0, 0.0], np.eye(3))
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: the wall (z = 1) lies above the swimmer's start (z = 0): ...
     """
-    if wall is None:
+    if z is None:
         return
-    if not float(x0[2]) > wall.z:
-        raise InputError(f"the wall (z = {wall.z:g}) lies above the swimmer's start "
-                         f"(z = {float(x0[2]):g}): the body would cut the wall")
-    wall.check_pose(x0, R0)
+    if not float(x0[2]) > z:
+        raise InputError(f"the wall (z = {z:g}) lies above the swimmer's start (z = "
+                         f"{float(x0[2]):g}): the body would cut the wall")
+    if R0 is None:
+        return
+    from ..fluid.floor import surface_points  # deferred: CLI start-up (commands/__init__)
+    from ..shapes import shape_from_geometry  # deferred: CLI start-up (commands/__init__)
+
+    geometry = swimmer.metadata.get("geometry")
+    if geometry is None:
+        raise InputError(f"swimmer {swimmer.name!r} has no [geometry]: a floor needs its shape")
+    offsets, _ = surface_points(shape_from_geometry(dict(geometry)))
+    low = float(x0[2]) - z + float((offsets @ np.asarray(R0)[2]).min())
+    if not low > 0:
+        raise InputError(f"the body would cut the wall: at the start its lowest point is "
+                         f"{-low:.3g} l below the floor z = {z:g} (start higher)")

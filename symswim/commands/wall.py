@@ -49,7 +49,7 @@ def register(sub):
     add_wall_option(r)
     add_loads(r)
     add_json(r)
-    r.set_defaults(func=_run)
+    p.set_defaults(run=_run)
 
 
 def _start(sw, Ma, cos_psi, field):
@@ -70,6 +70,8 @@ def _run(args):
     from ..navigation.field import AxisPath, MovingAxisField  # deferred: CLI start-up
     from ..navigation.model import simulate_moving_axis  # deferred: CLI start-up
 
+    if args.wall_kind is None:
+        raise InputError("wall needs a sub-command: run")
     sw = load(args)
     if args.wall is None:
         raise InputError("wall run needs --wall=Z (the floor's height)")
@@ -78,9 +80,10 @@ def _run(args):
     axis = parse_vector(args.axis, 3, "--axis")
     x0 = parse_vector(args.x0, 3, "--x0")
     field = MovingAxisField(AxisPath.fixed(axis), Ma=args.Ma, cos_psi=args.cos_psi)
-    wall = wall_from_args(args, sw)
+    check_start(sw, args.wall, x0, None)  # before the chart is solved
     q0 = _start(sw, args.Ma, args.cos_psi, field)
-    check_start(wall, x0, quat_to_rot(q0))
+    check_start(sw, args.wall, x0, quat_to_rot(q0))
+    wall = wall_from_args(args, sw)
     period = 2 * np.pi / args.Ma
     t_end = args.turns * period
     run = simulate_moving_axis(sw, field, t_end=t_end, q0=q0, x0=x0,

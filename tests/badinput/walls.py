@@ -1,0 +1,24 @@
+"""Bad input near a wall (issue 30): ``symswim wall run`` with ``--wall=Z`` (the same options
+``simulate`` and ``navigate`` take through :mod:`symswim.commands._wall`). The ``hydro
+--wall-height/--tilt`` rows (a height at or below contact, a non-finite tilt) are in
+``tests/test_bad_input.py``. None of these rows builds a floor table: the start is checked
+first."""
+
+_RUN = ["wall", "run", "A", "--Ma=0.015", "--cos-psi=0.01"]
+
+CASES = [
+    # a wall above the swimmer's start
+    (_RUN + ["--wall=2", "--x0=0,0,1"], "lies above the swimmer's start"),
+    (_RUN + ["--wall=1", "--x0=0,0,1"], "lies above the swimmer's start"),
+    # a start at or below contact: the reference point above the floor, the body through it
+    (_RUN + ["--wall=0", "--x0=0,0,0.5"], "the body would cut the wall"),
+    # non-finite heights and repulsions
+    (_RUN + ["--wall=nan"], "--wall: not a finite number"),
+    (_RUN + ["--wall=-inf"], "--wall: not a finite number"),
+    (_RUN + ["--wall=-3", "--x0=0,0,inf"], "--x0 must be 3 comma-separated numbers"),
+    (_RUN + ["--wall=-3", "--wall-repulsion=0,0.05"], "must be > 0"),
+    (_RUN + ["--wall=-3", "--wall-repulsion=inf,0.05"], "--wall-repulsion must be 2"),
+    (_RUN, "wall run needs --wall=Z"),
+    (["wall", "run", "A", "--Ma=0", "--cos-psi=0.01", "--wall=-3"], "--Ma must be > 0"),
+    (_RUN + ["--wall=-3", "--axis=0,0,0"], "axis"),
+]
