@@ -13,11 +13,18 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
+# one BLAS thread: the blob solves are small, and threaded BLAS on a shared 2-core machine
+# spends more time spinning than computing (measured: a 98-blob solve 0.77 s threaded, 0.056 s
+# with one thread)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
 
 import matplotlib
 
@@ -33,6 +40,7 @@ from symswim.linalg import quat_to_rot  # noqa: E402
 from symswim.navigation.field import AxisPath, MovingAxisField  # noqa: E402
 from symswim.navigation.model import lab_orientation, simulate_moving_axis  # noqa: E402
 from symswim.shapes import shape_from_geometry  # noqa: E402
+from symswim.swimmer import Swimmer  # noqa: E402
 
 MA, COS_PSI = 0.015, 0.01
 RTOL, ATOL = 1e-7, 1e-10
@@ -217,10 +225,191 @@ def part_along(out):
     fig.savefig(out / "floor_along_A.png", dpi=130)
 
 
+# -- the heavy ABF of the gravity study: sedimentation and swimming along the floor -----------
+
+#: The floor's repulsion for the ABF in SI: 8e-6 J/m^2 at contact, decay length 0.05 l
+#: (250 nm at l = 5 um; a soft double-layer-like repulsion, stated assumption)
+REPULSION_SI = {"energy_per_area": 8e-6, "range_l": 0.05}
+
+
+def heavy_setup(sw, B, frequency):
+    """Loads, repulsion (non-dimensional at the field ``B`` [T]), Ma and the time unit."""
+    heavy = HeavySwimmer()
+    tc = heavy.time_unit(B)
+    Ma = 2 * math.pi * frequency * tc
+    fast = max(solve(sw, Ma=MA, cos_psi=COS_PSI).stable, key=lambda e: e.v_ax)
+    loads = heavy.loads(B, -fast.e3, gravity=(0.0, 0.0, -1.0))  # bottom-heavy along the axis
+    strength = REPULSION_SI["energy_per_area"] * heavy.length**2 / (heavy.moment * B)
+    return heavy, loads, Repulsion(strength, REPULSION_SI["range_l"]), Ma, tc
+
+
+def heavy_run(sw, B, frequency, *, turns=10, H0=2.0):
+    """The heavy ABF released at the reference height ``H0`` above the floor, the field
+    rotating about the lab x (along the floor): sedimentation, then swimming on the floor."""
+    heavy, loads, rep, Ma, tc = heavy_setup(sw, B, frequency)
+    fl = floor_for(sw, z=0.0, repulsion=rep)
+    stable = solve(sw, Ma=Ma, cos_psi=COS_PSI).stable
+    field = MovingAxisField(AxisPath.fixed((1.0, 0.0, 0.0)), Ma=Ma, cos_psi=COS_PSI)
+    q0 = lab_orientation(max(stable, key=lambda e: e.v_ax).quaternion if stable
+                         else [0.0, 0.0, 0.0, 1.0], field)
+    T = 2 * math.pi / Ma
+    t0 = time.perf_counter()
+    run = simulate_moving_axis(sw, field, t_end=turns * T, q0=q0, x0=[0, 0, H0], wall=fl,
+                               loads=loads, n_out=20 * turns + 1, rtol=RTOL, atol=ATOL)
+    v, i = mean_over_last_turn(run, Ma)
+    gaps = np.array([fl.gap(x, quat_to_rot(q)) for x, q in zip(run.x, run.q)])
+    u = heavy.velocity_unit(B)
+    return {"B_T": B, "frequency_Hz": frequency, "Ma": Ma, "stable_in_free_space": bool(stable),
+            "success": run.success, "t_s": (run.t * tc).tolist(),
+            "height_um": (run.x[:, 2] * heavy.length * 1e6).tolist(),
+            "gap_um": (gaps * heavy.length * 1e6).tolist(),
+            "gap_last_turn_um": float(gaps[i:].mean() * heavy.length * 1e6),
+            "v_um_s": (v * u * 1e6).tolist(), "axial_um_s": float(v[0] * u * 1e6),
+            "sideways_um_s": float(v[1] * u * 1e6), "normal_um_s": float(v[2] * u * 1e6),
+            "rolls": bool(abs(v[1]) > abs(v[0])), "repulsion": rep.as_dict(),
+            "seconds": time.perf_counter() - t0}
+
+
+def part_heavy(out):
+    sw = load_swimmer("A")
+    rows = []
+    for B, f in ((2e-3, 10.0), (2e-3, 20.0), (2e-3, 40.0), (2e-3, 60.0), (2e-3, 80.0),
+                 (1e-3, 20.0), (5e-3, 100.0)):
+        rows.append(heavy_run(sw, B, f))
+        r = rows[-1]
+        print({k: r[k] for k in ("B_T", "frequency_Hz", "Ma", "gap_last_turn_um", "axial_um_s",
+                                 "sideways_um_s", "normal_um_s", "rolls", "seconds")},
+              flush=True)
+    _write(out, "floor_heavy_ABF.json", {"repulsion_SI": REPULSION_SI, "rows": rows,
+                                         "heavy": HeavySwimmer().__dict__})
+    _plot_heavy(rows, out / "floor_heavy_ABF.png")
+
+
+def _plot_heavy(rows, path):
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
+    for r in rows:
+        a1.plot(np.array(r["t_s"]), r["gap_um"], lw=0.8,
+                label=f"{r['B_T'] * 1e3:g} mT, {r['frequency_Hz']:g} Hz")
+    a1.set_xlabel("time [s]")
+    a1.set_ylabel("gap above the floor [um]")
+    a1.set_yscale("log")
+    a1.legend(fontsize=7)
+    a1.set_title("heavy ABF released 2 l above the floor")
+    for B in sorted({r["B_T"] for r in rows}):
+        rr = [r for r in rows if r["B_T"] == B]
+        f = [r["frequency_Hz"] for r in rr]
+        a2.plot(f, [r["axial_um_s"] for r in rr], "o-", label=f"along the axis, {B * 1e3:g} mT")
+        a2.plot(f, [r["sideways_um_s"] for r in rr], "s--", label=f"sideways, {B * 1e3:g} mT")
+    a2.set_xlabel("field frequency [Hz]")
+    a2.set_ylabel("mean velocity on the floor (last turn) [um/s]")
+    a2.axhline(0, color="0.6", lw=0.8)
+    a2.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    print(f"wrote {path}", flush=True)
+
+
+# -- the axis normal to the wall --------------------------------------------------------------
+
+def swimmer_at_height(sw, fl, H, n):
+    """The swimmer with the floor's mobility at the reference height ``H`` and the body-axes
+    normal ``n`` (the chart of that mobility)."""
+    R = frame_with_normal_rotation(n)
+    M = fl.mobility(np.array([0.0, 0.0, H + fl.z]), R)
+    M = (M + M.T) / 2
+    return Swimmer.from_mobility(M[:3, 3:], M[3:, 3:], sw.magnetisation, M11=M[:3, :3],
+                                 name=f"{sw.name} at H = {H:g}")
+
+
+def frame_with_normal_rotation(n):
+    from symswim.fluid.floor import frame_with_normal
+
+    return frame_with_normal(n)
+
+
+def equilibrium_at_height(sw, fl, H, sign, e_prev, Ma=MA, cos_psi=COS_PSI, iterations=12):
+    """The relative equilibrium with the field's axis along ``sign * e_z`` (normal to the
+    floor) at the frozen height ``H``: the wall normal in body axes is ``sign * e3`` of the
+    equilibrium itself, so iterate ``n -> equilibrium of the mobility at (H, n) -> n``,
+    following the branch nearest ``e_prev``."""
+    n = sign * np.asarray(e_prev, float)
+    for _ in range(iterations):
+        stable = solve(swimmer_at_height(sw, fl, H, n), Ma=Ma, cos_psi=cos_psi).stable
+        if not stable:
+            return None
+        e = min(stable, key=lambda s: np.linalg.norm(s.e3 - e_prev))
+        step = np.linalg.norm(sign * e.e3 - n)
+        n, e_prev = sign * e.e3, e.e3
+        if step < 1e-9:
+            break
+    return {"H": H, "v_ax": float(e.v_ax), "e3": e.e3.tolist(), "step": float(step),
+            "gap": fl.gap(np.array([0.0, 0.0, H + fl.z]), frame_with_normal_rotation(n)),
+            "pitch": float(e.pitch), "radius": float(e.radius)}
+
+
+def chart_against_height(sw, fl, heights, sign):
+    fast = max(solve(sw, Ma=MA, cos_psi=COS_PSI).stable, key=lambda e: e.v_ax)
+    rows, e_prev = [], fast.e3
+    for H in sorted(heights, reverse=True):
+        r = equilibrium_at_height(sw, fl, H, sign, e_prev)
+        if r is None:
+            break
+        rows.append(r)
+        e_prev = np.array(r["e3"])
+    return fast.v_ax, rows[::-1]
+
+
+def normal_run(sw, fl, sign, H0, turns):
+    """Simulate the swimmer from the free-space fast equilibrium, the field's axis along
+    ``sign * e_z``; its mean height and vertical speed over each field turn."""
+    field, q0 = _field_and_start(sw, (0.0, 0.0, float(sign)))
+    T = 2 * math.pi / MA
+    run = simulate_moving_axis(sw, field, t_end=turns * T, q0=q0, x0=[0, 0, H0], wall=fl,
+                               t_eval=np.linspace(0, turns * T, 20 * turns + 1), rtol=RTOL,
+                               atol=ATOL)
+    per = []
+    for k in range(turns):
+        i, j = 20 * k, 20 * (k + 1)
+        per.append({"H_mean": float(run.x[i:j + 1, 2].mean()),
+                    "vz": float((run.x[j, 2] - run.x[i, 2]) / T),
+                    "lateral": float(np.linalg.norm(run.x[j, :2] - run.x[i, :2]) / T)})
+    return run.success, per
+
+
+def part_normal(out):
+    sw = load_swimmer("A")
+    fl = floor_for(sw)
+    heights = (1.1, 1.2, 1.35, 1.5, 1.75, 2.0, 2.5, 3.0, 4.0, 5.0, 7.0)
+    data = {}
+    for sign, name, H0 in ((1, "away", 1.3), (-1, "towards", 7.0)):
+        v0, chart = chart_against_height(sw, fl, heights, sign)
+        ok, per = normal_run(sw, fl, sign, H0, turns=8)
+        data[name] = {"v_free": v0, "chart": chart, "run_success": ok, "run": per}
+        print(name, [(c["H"], round(c["v_ax"] / v0, 4)) for c in chart], flush=True)
+        print(name, [(round(p["H_mean"], 3), round(sign * p["vz"] / v0, 4)) for p in per],
+              flush=True)
+    _write(out, "floor_normal_axis_A.json", data)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for name, mk in (("away", "o"), ("towards", "s")):
+        d = data[name]
+        sign = 1 if name == "away" else -1
+        ax.plot([c["H"] for c in d["chart"]], [c["v_ax"] / d["v_free"] for c in d["chart"]],
+                mk + "-", label=f"chart at frozen height, axis {'+' if sign > 0 else '-'}z")
+        ax.plot([p["H_mean"] for p in d["run"]], [sign * p["vz"] / d["v_free"] for p in d["run"]],
+                mk, mfc="none", ms=9, label=f"simulation swimming {name} (per turn)")
+    ax.set_xlabel("height of the reference point above the floor H [l]")
+    ax.set_ylabel("axial speed / free-space speed")
+    ax.set_title("swimmer A, field axis normal to the floor")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "floor_normal_axis_A.png", dpi=130)
+
+
 if __name__ == "__main__":
     args = [a for a in sys.argv[1:] if not a.startswith("--out=")]
     outs = [a.split("=", 1)[1] for a in sys.argv[1:] if a.startswith("--out=")]
     out = Path(outs[0] if outs else "results/walls")
-    parts = {"table": part_table, "along": part_along}
+    parts = {"table": part_table, "along": part_along, "heavy": part_heavy,
+             "normal": part_normal}
     for name in args or ["table"]:
         parts[name](out)
