@@ -7,7 +7,15 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError, SolverError
-from ._common import add_json, add_swimmer, finite_float, load, parse_vector, positive_int, print_json
+from ._common import (
+    add_json,
+    add_swimmer,
+    finite_float,
+    load,
+    parse_vector,
+    positive_int,
+    print_json,
+)
 from ._gravity import add_loads, resolve_loads
 from ._wall import WALL_JSON_KEYS, add_wall_option, check_start, wall_from_args
 
@@ -123,5 +131,6 @@ def print_or_json(args, run, wall, axis, period):
     print(f"  height of the reference point: min {d['height_min']:.4g}, final "
           f"{d['height_final']:.4g}; smallest gap {d['gap_min']:.3g}")
     mean = ", ".join(f"{c: .4e}" for c in d["mean_velocity"])
-    print(f"  mean velocity over the last turn: [{mean}] (along the axis {d['speed_along_axis']:.4e}; drift across it "
-          f"[{', '.join(f'{c: .3e}' for c in d['drift_velocity'])}])")
+    drift = ", ".join(f"{c: .3e}" for c in d["drift_velocity"])
+    print(f"  mean velocity over the last turn: [{mean}] (along the axis "
+          f"{d['speed_along_axis']:.4e}; drift across it [{drift}])")
