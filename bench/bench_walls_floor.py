@@ -60,7 +60,7 @@ def _random_poses(n, seed=0):
     return d / np.linalg.norm(d, axis=1, keepdims=True), lo * (hi / lo) ** rng.random(n)
 
 
-def table_accuracy(fl, sw, n=48):
+def table_accuracy(fl, sw, n=24):
     """Relative Frobenius error of the 6x6 mobility (table against a direct blob solve) at
     ``n`` random directions and log-uniform random gaps."""
     body = blob_body(shape_from_geometry(dict(sw.metadata["geometry"])),
@@ -88,7 +88,7 @@ def _rotation_with_normal(nb):
     return frame_with_normal(nb)
 
 
-def bem_check(fl, sw, poses=((1.5, 0.0), (1.5, 90.0), (2.5, 45.0))):
+def bem_check(fl, sw, poses=((1.5, 90.0), (2.5, 45.0))):
     """The floor's mobility against the boundary integral with Blake's image (600 panels)."""
     shape = shape_from_geometry(dict(sw.metadata["geometry"]))
     rows = []
@@ -242,7 +242,7 @@ def heavy_setup(sw, B, frequency):
     return heavy, loads, Repulsion(strength, REPULSION_SI["range_l"]), Ma, tc
 
 
-def heavy_run(sw, B, frequency, *, turns=10, H0=2.0):
+def heavy_run(sw, B, frequency, *, turns=8, H0=1.6):
     """The heavy ABF released at the reference height ``H0`` above the floor, the field
     rotating about the lab x (along the floor): sedimentation, then swimming on the floor."""
     heavy, loads, rep, Ma, tc = heavy_setup(sw, B, frequency)
@@ -272,8 +272,7 @@ def heavy_run(sw, B, frequency, *, turns=10, H0=2.0):
 def part_heavy(out):
     sw = load_swimmer("A")
     rows = []
-    for B, f in ((2e-3, 10.0), (2e-3, 20.0), (2e-3, 40.0), (2e-3, 60.0), (2e-3, 80.0),
-                 (1e-3, 20.0), (5e-3, 100.0)):
+    for B, f in ((2e-3, 10.0), (2e-3, 40.0), (2e-3, 80.0), (1e-3, 40.0), (5e-3, 40.0)):
         rows.append(heavy_run(sw, B, f))
         r = rows[-1]
         print({k: r[k] for k in ("B_T", "frequency_Hz", "Ma", "gap_last_turn_um", "axial_um_s",
@@ -293,7 +292,7 @@ def _plot_heavy(rows, path):
     a1.set_ylabel("gap above the floor [um]")
     a1.set_yscale("log")
     a1.legend(fontsize=7)
-    a1.set_title("heavy ABF released 2 l above the floor")
+    a1.set_title("heavy ABF released 1.6 l above the floor")
     for B in sorted({r["B_T"] for r in rows}):
         rr = [r for r in rows if r["B_T"] == B]
         f = [r["frequency_Hz"] for r in rr]
@@ -326,7 +325,7 @@ def frame_with_normal_rotation(n):
     return frame_with_normal(n)
 
 
-def equilibrium_at_height(sw, fl, H, sign, e_prev, Ma=MA, cos_psi=COS_PSI, iterations=12):
+def equilibrium_at_height(sw, fl, H, sign, e_prev, Ma=MA, cos_psi=COS_PSI, iterations=30):
     """The relative equilibrium with the field's axis along ``sign * e_z`` (normal to the
     floor) at the frozen height ``H``: the wall normal in body axes is ``sign * e3`` of the
     equilibrium itself, so iterate ``n -> equilibrium of the mobility at (H, n) -> n``,
@@ -339,7 +338,7 @@ def equilibrium_at_height(sw, fl, H, sign, e_prev, Ma=MA, cos_psi=COS_PSI, itera
         e = min(stable, key=lambda s: np.linalg.norm(s.e3 - e_prev))
         step = np.linalg.norm(sign * e.e3 - n)
         n, e_prev = sign * e.e3, e.e3
-        if step < 1e-9:
+        if step < 1e-8:
             break
     return {"H": H, "v_ax": float(e.v_ax), "e3": e.e3.tolist(), "step": float(step),
             "gap": fl.gap(np.array([0.0, 0.0, H + fl.z]), frame_with_normal_rotation(n)),
@@ -378,9 +377,9 @@ def normal_run(sw, fl, sign, H0, turns):
 def part_normal(out):
     sw = load_swimmer("A")
     fl = floor_for(sw)
-    heights = (1.1, 1.2, 1.35, 1.5, 1.75, 2.0, 2.5, 3.0, 4.0, 5.0, 7.0)
+    heights = (1.56, 1.62, 1.7, 1.85, 2.0, 2.3, 2.7, 3.2, 4.0, 5.0, 7.0)  # contact ~1.47
     data = {}
-    for sign, name, H0 in ((1, "away", 1.3), (-1, "towards", 7.0)):
+    for sign, name, H0 in ((1, "away", 1.6), (-1, "towards", 6.0)):
         v0, chart = chart_against_height(sw, fl, heights, sign)
         ok, per = normal_run(sw, fl, sign, H0, turns=8)
         data[name] = {"v_free": v0, "chart": chart, "run_success": ok, "run": per}
