@@ -10,7 +10,7 @@ import numpy as np
 from ..errors import InputError
 from ._common import finite_float, parse_vector
 
-__all__ = ["add_wall_option", "wall_from_args", "check_start", "WALL_JSON_KEYS"]
+__all__ = ["add_wall_option", "wall_from_args", "check_start", "wall_keys", "WALL_JSON_KEYS"]
 
 #: Keys a command adds to its ``--json`` with ``--wall``
 WALL_JSON_KEYS = ("wall", "height_min", "height_final", "gap_min", "drift_velocity")
@@ -129,3 +129,39 @@ def check_start(swimmer, z, x0, R0) -> None:
     if not low > 0:
         raise InputError(f"the body would cut the wall: at the start its lowest point is "
                          f"{-low:.3g} l below the floor z = {z:g} (start higher)")
+
+
+def wall_keys(run, wall, axis, period) -> dict:
+    """The ``--wall`` keys of a lab-frame run (:data:`WALL_JSON_KEYS`, plus ``mean_velocity``
+    and ``speed_along_axis``): heights of the reference point above the floor, the smallest
+    gap, and the mean velocity over the last field ``period``; ``drift_velocity`` is its part
+    across the unit ``axis``, without the component normal to the floor.
+
+    Parameters
+    ----------
+    run : symswim.navigation.MovingAxisRun
+    wall : Floor
+    axis : ndarray (3,)
+        The field's rotation axis (lab, unit).
+    period : float
+        One field turn (``2 pi / Ma``).
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    Used by ``symswim wall run`` (``tests/test_wall_dynamics.py`` checks its keys).
+    """
+    from ..linalg import quat_to_rot  # deferred: CLI start-up (commands/__init__)
+
+    i = int(np.searchsorted(run.t, run.t[-1] - period * (1 - 1e-9)))
+    v = (run.x[-1] - run.x[i]) / (run.t[-1] - run.t[i])
+    gaps = [wall.gap(x, quat_to_rot(q)) for x, q in zip(run.x, run.q)]
+    side = v - (v @ axis) * axis
+    side[2] = 0.0  # along the floor
+    h = run.x[:, 2] - wall.z
+    return {"wall": wall.as_dict(), "height_min": float(h.min()), "height_final": float(h[-1]),
+            "gap_min": float(min(gaps)), "drift_velocity": side.tolist(),
+            "mean_velocity": v.tolist(), "speed_along_axis": float(v @ axis)}

@@ -17,7 +17,7 @@ from ._common import (
     print_json,
 )
 from ._gravity import add_loads, resolve_loads
-from ._wall import WALL_JSON_KEYS, add_wall_option, check_start, wall_from_args
+from ._wall import WALL_JSON_KEYS, add_wall_option, check_start, wall_from_args, wall_keys
 
 __all__ = ["register", "RUN_JSON_KEYS"]
 
@@ -103,24 +103,8 @@ def _run(args):
     print_or_json(args, run, wall, axis / np.linalg.norm(axis), period)
 
 
-def floor_summary(run, wall, axis, period):
-    """The ``--wall`` keys of a run (:data:`WALL_JSON_KEYS`) and the mean velocity over the
-    last field period: ``drift_velocity`` is its part across the axis and along the floor."""
-    i = int(np.searchsorted(run.t, run.t[-1] - period * (1 - 1e-9)))
-    v = (run.x[-1] - run.x[i]) / (run.t[-1] - run.t[i])
-    from ..linalg import quat_to_rot  # deferred: CLI start-up (commands/__init__)
-
-    gaps = [wall.gap(x, quat_to_rot(q)) for x, q in zip(run.x, run.q)]
-    side = v - (v @ axis) * axis
-    side[2] = 0.0 if abs(axis[2]) < 1e-12 else side[2]
-    h = run.x[:, 2] - wall.z
-    return {"wall": wall.as_dict(), "height_min": float(h.min()), "height_final": float(h[-1]),
-            "gap_min": float(min(gaps)), "drift_velocity": side.tolist(),
-            "mean_velocity": v.tolist(), "speed_along_axis": float(v @ axis)}
-
-
 def print_or_json(args, run, wall, axis, period):
-    d = floor_summary(run, wall, axis, period)
+    d = wall_keys(run, wall, axis, period)
     if args.json:
         print_json({"success": run.success, "message": run.message, "t_end": float(run.t[-1]),
                     "x_final": run.x[-1].tolist(), "q_final": run.q[-1].tolist(),
