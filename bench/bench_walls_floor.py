@@ -160,7 +160,7 @@ def _field_and_start(sw, axis, Ma=MA, cos_psi=COS_PSI, pick=max):
 
 def mean_over_last_turn(run, Ma):
     period = 2 * math.pi / Ma
-    i = int(np.searchsorted(run.t, run.t[-1] - period * (1 - 1e-9)))
+    i = int(np.searchsorted(run.t, run.t[-1] - period * (1 + 1e-9)))
     return (run.x[-1] - run.x[i]) / (run.t[-1] - run.t[i]), i
 
 

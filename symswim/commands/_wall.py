@@ -156,7 +156,7 @@ def wall_keys(run, wall, axis, period) -> dict:
     """
     from ..linalg import quat_to_rot  # deferred: CLI start-up (commands/__init__)
 
-    i = int(np.searchsorted(run.t, run.t[-1] - period * (1 - 1e-9)))
+    i = int(np.searchsorted(run.t, run.t[-1] - period * (1 + 1e-9)))
     v = (run.x[-1] - run.x[i]) / (run.t[-1] - run.t[i])
     gaps = [wall.gap(x, quat_to_rot(q)) for x, q in zip(run.x, run.q)]
     side = v - (v @ axis) * axis
