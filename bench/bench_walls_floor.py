@@ -379,9 +379,9 @@ def part_normal(out):
     fl = floor_for(sw)
     heights = (1.56, 1.62, 1.7, 1.85, 2.0, 2.3, 2.7, 3.2, 4.0, 5.0, 7.0)  # contact ~1.47
     data = {}
-    for sign, name, H0 in ((1, "away", 1.6), (-1, "towards", 6.0)):
+    for sign, name, H0, turns in ((1, "away", 1.6, 8), (-1, "towards", 3.2, 10)):
         v0, chart = chart_against_height(sw, fl, heights, sign)
-        ok, per = normal_run(sw, fl, sign, H0, turns=8)
+        ok, per = normal_run(sw, fl, sign, H0, turns=turns)
         data[name] = {"v_free": v0, "chart": chart, "run_success": ok, "run": per}
         print(name, [(c["H"], round(c["v_ax"] / v0, 4)) for c in chart], flush=True)
         print(name, [(round(p["H_mean"], 3), round(sign * p["vz"] / v0, 4)) for p in per],
