@@ -231,21 +231,22 @@ def part_along(out):
 REPULSION_SI = {"energy_per_area": 8e-6, "range_l": 0.05}
 
 
-def heavy_setup(sw, B, frequency):
-    """Loads, repulsion (non-dimensional at the field ``B`` [T]), Ma and the time unit."""
+def heavy_setup(sw, B, frequency, scale=1.0):
+    """Loads, repulsion (non-dimensional at the field ``B`` [T]; ``scale`` times the energy
+    of :data:`REPULSION_SI`), Ma and the time unit."""
     heavy = HeavySwimmer()
     tc = heavy.time_unit(B)
     Ma = 2 * math.pi * frequency * tc
     fast = max(solve(sw, Ma=MA, cos_psi=COS_PSI).stable, key=lambda e: e.v_ax)
     loads = heavy.loads(B, -fast.e3, gravity=(0.0, 0.0, -1.0))  # bottom-heavy along the axis
-    strength = REPULSION_SI["energy_per_area"] * heavy.length**2 / (heavy.moment * B)
+    strength = scale * REPULSION_SI["energy_per_area"] * heavy.length**2 / (heavy.moment * B)
     return heavy, loads, Repulsion(strength, REPULSION_SI["range_l"]), Ma, tc
 
 
-def heavy_run(sw, B, frequency, *, turns=8, H0=1.6):
+def heavy_run(sw, B, frequency, *, turns=8, H0=1.6, scale=1.0):
     """The heavy ABF released at the reference height ``H0`` above the floor, the field
     rotating about the lab x (along the floor): sedimentation, then swimming on the floor."""
-    heavy, loads, rep, Ma, tc = heavy_setup(sw, B, frequency)
+    heavy, loads, rep, Ma, tc = heavy_setup(sw, B, frequency, scale)
     fl = floor_for(sw, z=0.0, repulsion=rep)
     stable = solve(sw, Ma=Ma, cos_psi=COS_PSI).stable
     field = MovingAxisField(AxisPath.fixed((1.0, 0.0, 0.0)), Ma=Ma, cos_psi=COS_PSI)
@@ -266,6 +267,7 @@ def heavy_run(sw, B, frequency, *, turns=8, H0=1.6):
             "v_um_s": (v * u * 1e6).tolist(), "axial_um_s": float(v[0] * u * 1e6),
             "sideways_um_s": float(v[1] * u * 1e6), "normal_um_s": float(v[2] * u * 1e6),
             "rolls": bool(abs(v[1]) > abs(v[0])), "repulsion": rep.as_dict(),
+            "repulsion_scale": scale,
             "seconds": time.perf_counter() - t0}
 
 
@@ -281,6 +283,19 @@ def part_heavy(out):
     _write(out, "floor_heavy_ABF.json", {"repulsion_SI": REPULSION_SI, "rows": rows,
                                          "heavy": HeavySwimmer().__dict__})
     _plot_heavy(rows, out / "floor_heavy_ABF.png")
+
+
+def part_heavy_gap(out):
+    """The resting height set by the repulsion: 2 mT, 40 Hz, the repulsion energy scaled by 1,
+    30 and 1000 (resting gaps about 0.2, 0.37, 0.55 l)."""
+    sw = load_swimmer("A")
+    rows = []
+    for scale in (30.0, 1000.0):
+        rows.append(heavy_run(sw, 2e-3, 40.0, scale=scale, H0=2.0))
+        r = rows[-1]
+        print({k: r[k] for k in ("repulsion_scale", "gap_last_turn_um", "axial_um_s",
+                                 "sideways_um_s", "normal_um_s", "rolls")}, flush=True)
+    _write(out, "floor_heavy_ABF_gap.json", {"repulsion_SI": REPULSION_SI, "rows": rows})
 
 
 def _plot_heavy(rows, path):
@@ -408,6 +423,6 @@ if __name__ == "__main__":
     outs = [a.split("=", 1)[1] for a in sys.argv[1:] if a.startswith("--out=")]
     out = Path(outs[0] if outs else "results/walls")
     parts = {"table": part_table, "along": part_along, "heavy": part_heavy,
-             "normal": part_normal}
+             "heavy_gap": part_heavy_gap, "normal": part_normal}
     for name in args or ["table"]:
         parts[name](out)
