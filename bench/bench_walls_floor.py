@@ -285,6 +285,12 @@ def part_heavy(out):
     _plot_heavy(rows, out / "floor_heavy_ABF.png")
 
 
+def part_heavy_plot(out):
+    """Redraw ``floor_heavy_ABF.png`` from ``floor_heavy_ABF.json``."""
+    rows = json.loads((out / "floor_heavy_ABF.json").read_text())["rows"]
+    _plot_heavy(rows, out / "floor_heavy_ABF.png")
+
+
 def part_heavy_gap(out):
     """The resting height set by the repulsion: 2 mT, 40 Hz, the repulsion energy scaled by 1,
     30 and 1000 (resting gaps about 0.2, 0.37, 0.55 l)."""
@@ -301,11 +307,10 @@ def part_heavy_gap(out):
 def _plot_heavy(rows, path):
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
     for r in rows:
-        a1.plot(np.array(r["t_s"]), r["gap_um"], lw=0.8,
+        a1.plot(np.array(r["t_s"]), r["height_um"], lw=0.8,
                 label=f"{r['B_T'] * 1e3:g} mT, {r['frequency_Hz']:g} Hz")
     a1.set_xlabel("time [s]")
-    a1.set_ylabel("gap above the floor [um]")
-    a1.set_yscale("log")
+    a1.set_ylabel("height of the centre of volume above the floor [um]")
     a1.legend(fontsize=7)
     a1.set_title("heavy ABF released 1.6 l above the floor")
     for B in sorted({r["B_T"] for r in rows}):
@@ -423,6 +428,7 @@ if __name__ == "__main__":
     outs = [a.split("=", 1)[1] for a in sys.argv[1:] if a.startswith("--out=")]
     out = Path(outs[0] if outs else "results/walls")
     parts = {"table": part_table, "along": part_along, "heavy": part_heavy,
-             "heavy_gap": part_heavy_gap, "normal": part_normal}
+             "heavy_gap": part_heavy_gap, "heavy_plot": part_heavy_plot,
+             "normal": part_normal}
     for name in args or ["table"]:
         parts[name](out)
