@@ -46,7 +46,8 @@ def register(sub):
                                      "rotating about --axis")
     add_swimmer(r)
     r.add_argument("--Ma", type=finite_float, required=True, help="Mason number")
-    r.add_argument("--cos-psi", type=finite_float, required=True, dest="cos_psi")
+    r.add_argument("--cos-psi", type=finite_float, required=True, dest="cos_psi",
+                   help="cosine of the cone angle between the field and its rotation axis")
     r.add_argument("--axis", default="1,0,0", metavar="X,Y,Z",
                    help="the field's rotation axis in the lab (default 1,0,0: along the floor)")
     r.add_argument("--x0", default="0,0,1", metavar="X,Y,Z",
