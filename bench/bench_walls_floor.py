@@ -62,7 +62,7 @@ def _random_poses(n, seed=0):
 
 def table_accuracy(fl, sw, n=24):
     """Relative Frobenius error of the 6x6 mobility (table against a direct blob solve) at
-    ``n`` random directions and log-uniform random gaps."""
+    ``n`` random directions and log-uniform random gaps (the same poses for every table)."""
     body = blob_body(shape_from_geometry(dict(sw.metadata["geometry"])),
                      spacing=DEFAULT_TABLE["spacing"])
     dirs, gaps = _random_poses(n)
@@ -147,6 +147,25 @@ def part_table(out):
             "max_error_by_gap": bins, "poses": rows, "cost": cost(fl, sw),
             "bem": bem_check(fl, sw)}
     _write(out, "floor_table.json", data)
+
+
+def part_table_fine(out):
+    """A finer direction grid (6 x 12 instead of 4 x 8, 504 solves): does the error drop?"""
+    sw = load_swimmer("A")
+    opts = dict(DEFAULT_TABLE, n_theta=6, n_phi=12, n_gaps=7)
+    t0 = time.perf_counter()
+    fl = floor_for(sw, table=opts)
+    build = time.perf_counter() - t0
+    rows, _ = table_accuracy(fl, sw)
+    err = np.array([r["error"] for r in rows])
+    gaps = np.array([r["gap"] for r in rows])
+    bins = {f"{lo:g}-{hi:g}": float(err[(gaps >= lo) & (gaps < hi)].max())
+            for lo, hi in ((0.07, 0.2), (0.2, 0.5), (0.5, 1.5), (1.5, 3.0))
+            if np.any((gaps >= lo) & (gaps < hi))}
+    _write(out, "floor_table_fine.json", {"options": opts, "build_or_read_seconds": build,
+                                          "max_error": float(err.max()),
+                                          "median_error": float(np.median(err)),
+                                          "max_error_by_gap": bins, "poses": rows})
 
 
 # -- swimming along the floor ---------------------------------------------------------------
@@ -427,7 +446,7 @@ if __name__ == "__main__":
     args = [a for a in sys.argv[1:] if not a.startswith("--out=")]
     outs = [a.split("=", 1)[1] for a in sys.argv[1:] if a.startswith("--out=")]
     out = Path(outs[0] if outs else "results/walls")
-    parts = {"table": part_table, "along": part_along, "heavy": part_heavy,
+    parts = {"table": part_table, "table_fine": part_table_fine, "along": part_along, "heavy": part_heavy,
              "heavy_gap": part_heavy_gap, "heavy_plot": part_heavy_plot,
              "normal": part_normal}
     for name in args or ["table"]:
