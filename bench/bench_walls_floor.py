@@ -446,7 +446,8 @@ if __name__ == "__main__":
     args = [a for a in sys.argv[1:] if not a.startswith("--out=")]
     outs = [a.split("=", 1)[1] for a in sys.argv[1:] if a.startswith("--out=")]
     out = Path(outs[0] if outs else "results/walls")
-    parts = {"table": part_table, "table_fine": part_table_fine, "along": part_along, "heavy": part_heavy,
+    parts = {"table": part_table, "table_fine": part_table_fine, "along": part_along,
+             "heavy": part_heavy,
              "heavy_gap": part_heavy_gap, "heavy_plot": part_heavy_plot,
              "normal": part_normal}
     for name in args or ["table"]:
