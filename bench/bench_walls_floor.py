@@ -33,7 +33,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 from symswim import load_swimmer, solve  # noqa: E402
 from symswim.fluid import to_body_axes, wall_resistance  # noqa: E402
 from symswim.fluid.blobs import blob_body  # noqa: E402
-from symswim.fluid.floor import DEFAULT_TABLE, Repulsion, correction_at, floor_for  # noqa: E402
+from symswim.fluid.floor import (  # noqa: E402
+    DEFAULT_TABLE,
+    Repulsion,
+    correction_at,
+    floor_for,
+    frame_with_normal,
+)
 from symswim.gravity import HeavySwimmer  # noqa: E402
 from symswim.linalg import quat_to_rot  # noqa: E402
 from symswim.navigation.field import AxisPath, MovingAxisField  # noqa: E402
@@ -68,7 +74,7 @@ def table_accuracy(fl, sw, n=24):
     dirs, gaps = _random_poses(n)
     rows, t_direct = [], 0.0
     for nb, g in zip(dirs, gaps):
-        R = _rotation_with_normal(nb)
+        R = frame_with_normal(nb)
         H = g - fl.gap(np.zeros(3), R)
         t0 = time.perf_counter()
         direct = fl.free + correction_at(body, H, nb)
@@ -81,24 +87,17 @@ def table_accuracy(fl, sw, n=24):
     return rows, t_direct / n
 
 
-def _rotation_with_normal(nb):
-    """A body-to-lab rotation ``R`` with ``R^T e_z = nb``."""
-    from symswim.fluid.floor import frame_with_normal
-
-    return frame_with_normal(nb)
-
-
 def bem_check(fl, sw, poses=((1.5, 90.0), (2.5, 45.0))):
     """The floor's mobility against the boundary integral with Blake's image (600 panels)."""
     shape = shape_from_geometry(dict(sw.metadata["geometry"]))
     rows = []
     for H, tilt in poses:
         res = wall_resistance(shape, height=H, tilt=tilt, panels=600)
-        M11, M12, M22 = res.mobility() if hasattr(res, "mobility") else _mob(res)
+        M11, M12, M22 = res.mobility()
         Mb = to_body_axes(np.block([[M11, M12], [M12.T, M22]]), tilt)
         t = math.radians(tilt)
         nb = np.array([-math.sin(t), 0.0, math.cos(t)])
-        R = _rotation_with_normal(nb)
+        R = frame_with_normal(nb)
         ours = fl.mobility(np.array([0.0, 0.0, H]), R)
         rows.append({"height": H, "tilt": tilt, "gap": fl.gap(np.array([0, 0, H]), R),
                      "difference": float(np.linalg.norm(ours - Mb) / np.linalg.norm(Mb)),
@@ -106,12 +105,6 @@ def bem_check(fl, sw, poses=((1.5, 90.0), (2.5, 45.0))):
                      "wall_effect": float(np.linalg.norm(Mb - fl.free) / np.linalg.norm(Mb))})
         print(rows[-1], flush=True)
     return rows
-
-
-def _mob(res):
-    from symswim.hydro import mobility_blocks
-
-    return mobility_blocks(res.D11, res.D12, res.D22)
 
 
 def cost(fl, sw):
@@ -351,17 +344,11 @@ def _plot_heavy(rows, path):
 def swimmer_at_height(sw, fl, H, n):
     """The swimmer with the floor's mobility at the reference height ``H`` and the body-axes
     normal ``n`` (the chart of that mobility)."""
-    R = frame_with_normal_rotation(n)
+    R = frame_with_normal(n)
     M = fl.mobility(np.array([0.0, 0.0, H + fl.z]), R)
     M = (M + M.T) / 2
     return Swimmer.from_mobility(M[:3, 3:], M[3:, 3:], sw.magnetisation, M11=M[:3, :3],
                                  name=f"{sw.name} at H = {H:g}")
-
-
-def frame_with_normal_rotation(n):
-    from symswim.fluid.floor import frame_with_normal
-
-    return frame_with_normal(n)
 
 
 def equilibrium_at_height(sw, fl, H, sign, e_prev, Ma=MA, cos_psi=COS_PSI, iterations=30):
@@ -380,7 +367,7 @@ def equilibrium_at_height(sw, fl, H, sign, e_prev, Ma=MA, cos_psi=COS_PSI, itera
         if step < 1e-8:
             break
     return {"H": H, "v_ax": float(e.v_ax), "e3": e.e3.tolist(), "step": float(step),
-            "gap": fl.gap(np.array([0.0, 0.0, H + fl.z]), frame_with_normal_rotation(n)),
+            "gap": fl.gap(np.array([0.0, 0.0, H + fl.z]), frame_with_normal(n)),
             "pitch": float(e.pitch), "radius": float(e.radius)}
 
 
@@ -442,6 +429,41 @@ def part_normal(out):
     fig.savefig(out / "floor_normal_axis_A.png", dpi=130)
 
 
+# -- the summary table -------------------------------------------------------------------------
+
+def _heavy_lines(out):
+    heavy = json.loads((out / "floor_heavy_ABF.json").read_text())["rows"]
+    gap = json.loads((out / "floor_heavy_ABF_gap.json").read_text())["rows"]
+    lines = ["## The heavy ABF on the floor (SI; gravity -z, field axis along the floor)", "",
+             "| B [mT] | f [Hz] | repulsion x | mean gap [um] | along the axis [um/s] | "
+             "sideways [um/s] | normal [um/s] | rolls |", "|---|---|---|---|---|---|---|---|"]
+    for r in heavy + gap:
+        lines.append(f"| {r['B_T'] * 1e3:g} | {r['frequency_Hz']:g} | "
+                     f"{r.get('repulsion_scale', 1.0):g} | {r['gap_last_turn_um']:.2f} | "
+                     f"{r['axial_um_s']:.1f} | {r['sideways_um_s']:.1f} | "
+                     f"{r['normal_um_s']:.2f} | {'yes' if r['rolls'] else 'no'} |")
+    return lines
+
+
+def part_summary(out):
+    """``floor_summary.md`` from the JSON files of the other parts."""
+    along = json.loads((out / "floor_along_A.json").read_text())
+    v0 = along["v_free"][0]
+    lines = ["# Dynamics near the floor (bench/bench_walls_floor.py; docs/walls.md)", "",
+             "## Swimmer A along a floor (Ma = 0.015, cos psi = 0.01, no gravity)", "",
+             f"Free speed {v0:.4e} l/t_c; the wall changes the speed by 10 % at H = "
+             f"{along['height_10_percent']:.2f} l.", "",
+             "| mean H [l] | mean gap [l] | axial / v0 | sideways / v0 | normal / v0 |",
+             "|---|---|---|---|---|"]
+    for r in along["rows"]:
+        v = r["v"]
+        lines.append(f"| {r['H_mean']:.2f} | {r['gap_mean']:.2f} | {v[0] / v0:.3f} | "
+                     f"{v[1] / v0:.3f} | {v[2] / v0:.3f} |")
+    lines += [""] + _heavy_lines(out) + [""]
+    (out / "floor_summary.md").write_text("\n".join(lines))
+    print(f"wrote {out / 'floor_summary.md'}", flush=True)
+
+
 if __name__ == "__main__":
     args = [a for a in sys.argv[1:] if not a.startswith("--out=")]
     outs = [a.split("=", 1)[1] for a in sys.argv[1:] if a.startswith("--out=")]
@@ -449,6 +471,6 @@ if __name__ == "__main__":
     parts = {"table": part_table, "table_fine": part_table_fine, "along": part_along,
              "heavy": part_heavy,
              "heavy_gap": part_heavy_gap, "heavy_plot": part_heavy_plot,
-             "normal": part_normal}
+             "normal": part_normal, "summary": part_summary}
     for name in args or ["table"]:
         parts[name](out)
