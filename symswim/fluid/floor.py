@@ -57,7 +57,6 @@ __all__ = ["frame_with_normal", "direction_nodes", "correction_at", "FloorTable"
            "floor_table", "cache_directory", "cached_floor_table", "Repulsion", "Floor",
            "floor_for", "surface_points", "DEFAULT_TABLE"]
 
-_EZ = np.array([0.0, 0.0, 1.0])
 
 
 def frame_with_normal(n: ArrayLike) -> np.ndarray:
@@ -266,7 +265,7 @@ class FloorTable:
         g_hi = float(self.gaps[-1])
         g = min(max(float(gap), 0.5 * float(self.gaps[0])), g_hi)
         wg = self._spline(math.log(g))
-        M = np.einsum("g,gak,a->k", wg, self._ext, np.outer(wt, wp).ravel()).reshape(6, 6)
+        M = (wg @ (self._ext.transpose(0, 2, 1) @ np.outer(wt, wp).ravel())).reshape(6, 6)
         if float(gap) > g_hi:
             M = _far_decay(M, float(gap) if height is None else float(height),
                            g_hi + (0.0 if height is None else float(height) - float(gap)))
