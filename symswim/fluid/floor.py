@@ -38,7 +38,7 @@ import time
 from collections.abc import Mapping
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import scipy.linalg
@@ -55,7 +55,7 @@ from .table import trigonometric_weights
 
 __all__ = ["frame_with_normal", "direction_nodes", "correction_at", "FloorTable",
            "floor_table", "cache_directory", "cached_floor_table", "Repulsion", "Floor",
-           "floor_for", "surface_points", "DEFAULT_TABLE"]
+           "floor_for", "surface_points", "ContactPoints", "DEFAULT_TABLE"]
 
 
 
@@ -110,8 +110,16 @@ def direction_nodes(n_theta: int, n_phi: int) -> np.ndarray:
     return np.stack([np.sin(T) * np.cos(F), np.sin(T) * np.sin(F), np.cos(T)], axis=-1)
 
 
+class ContactPoints(NamedTuple):
+    """Panel centres ``offsets`` (P, 3) relative to the reference point (body axes) and their
+    ``areas`` (P,)."""
+
+    offsets: np.ndarray
+    areas: np.ndarray
+
+
 def surface_points(shape: Any, *, spacing: float = 0.05,
-                   reference_point: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
+                   reference_point: ArrayLike | None = None) -> ContactPoints:
     """Panel centres relative to the reference point (body axes) and their areas: the points
     at which :class:`Floor` measures the gap and applies the repulsion.
 
@@ -126,7 +134,7 @@ def surface_points(shape: Any, *, spacing: float = 0.05,
 
     Returns
     -------
-    (ndarray (P, 3), ndarray (P,))
+    ContactPoints
 
     Examples
     --------
@@ -137,7 +145,7 @@ def surface_points(shape: Any, *, spacing: float = 0.05,
     """
     surf = shape.surface(float(spacing))
     x, _, w = surf.quadrature(1)
-    return x[:, 0, :] - reference_of(shape, surf, reference_point), w[:, 0]
+    return ContactPoints(x[:, 0, :] - reference_of(shape, surf, reference_point), w[:, 0])
 
 
 def _contact_heights(offsets, normals):
