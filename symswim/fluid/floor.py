@@ -45,6 +45,7 @@ import scipy.linalg
 from numpy.typing import ArrayLike
 from scipy.interpolate import CubicSpline
 
+from ..cache import KeyCache
 from ..errors import InputError
 from ..hydro import mobility_blocks
 from ..mobility import rigid_motion_matrix, rotate_blocks
@@ -118,10 +119,15 @@ class ContactPoints(NamedTuple):
     areas: np.ndarray
 
 
+#: Contact points of recent shapes (a helix's fine surface takes seconds to build)
+_POINTS = KeyCache(max_entries=8)
+
+
 def surface_points(shape: Any, *, spacing: float = 0.05,
                    reference_point: ArrayLike | None = None) -> ContactPoints:
     """Panel centres relative to the reference point (body axes) and their areas: the points
-    at which :class:`Floor` measures the gap and applies the repulsion.
+    at which :class:`Floor` measures the gap and applies the repulsion (kept for the last
+    few shapes, as read-only arrays).
 
     Parameters
     ----------
@@ -143,9 +149,19 @@ def surface_points(shape: Any, *, spacing: float = 0.05,
     >>> round(float(w.sum() / (4 * np.pi)), 2), round(float(-d[:, 2].min()), 2)
     (1.0, 0.99)
     """
-    surf = shape.surface(float(spacing))
-    x, _, w = surf.quadrature(1)
-    return ContactPoints(x[:, 0, :] - reference_of(shape, surf, reference_point), w[:, 0])
+    ref = None if reference_point is None else tuple(np.asarray(reference_point, float))
+
+    def build():
+        surf = shape.surface(float(spacing))
+        x, _, w = surf.quadrature(1)
+        d, a = x[:, 0, :] - reference_of(shape, surf, ref), w[:, 0].copy()
+        d.flags.writeable = a.flags.writeable = False  # shared between floors
+        return ContactPoints(d, a)
+
+    try:
+        return _POINTS.get((shape, float(spacing), ref), build)
+    except TypeError:  # an unhashable shape (a mesh): no cache
+        return build()
 
 
 def _contact_heights(offsets, normals):
