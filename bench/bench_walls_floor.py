@@ -48,6 +48,10 @@ from symswim.shapes import shape_from_geometry  # noqa: E402
 from symswim.swimmer import Swimmer  # noqa: E402
 
 MA, COS_PSI = 0.015, 0.01
+#: The finer table of ``table_fine`` (``--fine`` runs ``along`` and ``normal`` with it, into
+#: ``*_fine.json``: the results' sensitivity to the table)
+FINE = dict(DEFAULT_TABLE, n_theta=6, n_phi=12, n_gaps=7)
+OPTIONS = {"table": None, "suffix": ""}
 RTOL, ATOL = 1e-7, 1e-10
 
 
@@ -145,7 +149,7 @@ def part_table(out):
 def part_table_fine(out):
     """A finer direction grid (6 x 12 instead of 4 x 8, 504 solves): does the error drop?"""
     sw = load_swimmer("A")
-    opts = dict(DEFAULT_TABLE, n_theta=6, n_phi=12, n_gaps=7)
+    opts = FINE
     t0 = time.perf_counter()
     fl = floor_for(sw, table=opts)
     build = time.perf_counter() - t0
@@ -213,11 +217,11 @@ def ten_percent_height(rows, v0):
 
 def part_along(out):
     sw = load_swimmer("A")
-    fl = floor_for(sw)
+    fl = floor_for(sw, table=OPTIONS["table"])
     heights = (1.25, 1.4, 1.6, 2.0, 2.5, 3.0, 4.0, 6.0)
     v0, rows = along_floor(sw, fl, heights)
     h10 = ten_percent_height(rows, v0)
-    _write(out, "floor_along_A.json", {"Ma": MA, "cos_psi": COS_PSI, "axis": [1, 0, 0],
+    _write(out, f"floor_along_A{OPTIONS['suffix']}.json", {"Ma": MA, "cos_psi": COS_PSI, "axis": [1, 0, 0],
                                         "v_free": v0.tolist(), "rows": rows,
                                         "height_10_percent": h10})
     H = [r["H_mean"] for r in rows]
@@ -233,7 +237,7 @@ def part_along(out):
     ax.set_title(f"swimmer A along a floor (Ma = {MA}, cos psi = {COS_PSI}, no gravity)")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(out / "floor_along_A.png", dpi=130)
+    fig.savefig(out / f"floor_along_A{OPTIONS['suffix']}.png", dpi=130)
 
 
 # -- the heavy ABF of the gravity study: sedimentation and swimming along the floor -----------
@@ -402,7 +406,7 @@ def normal_run(sw, fl, sign, H0, turns):
 
 def part_normal(out):
     sw = load_swimmer("A")
-    fl = floor_for(sw)
+    fl = floor_for(sw, table=OPTIONS["table"])
     heights = (1.56, 1.62, 1.7, 1.85, 2.0, 2.3, 2.7, 3.2, 4.0, 5.0, 7.0)  # contact ~1.47
     data = {}
     for sign, name, H0, turns in ((1, "away", 1.6, 8), (-1, "towards", 3.2, 10)):
@@ -412,7 +416,7 @@ def part_normal(out):
         print(name, [(c["H"], round(c["v_ax"] / v0, 4)) for c in chart], flush=True)
         print(name, [(round(p["H_mean"], 3), round(sign * p["vz"] / v0, 4)) for p in per],
               flush=True)
-    _write(out, "floor_normal_axis_A.json", data)
+    _write(out, f"floor_normal_axis_A{OPTIONS['suffix']}.json", data)
     fig, ax = plt.subplots(figsize=(6, 4))
     for name, mk in (("away", "o"), ("towards", "s")):
         d = data[name]
@@ -426,7 +430,7 @@ def part_normal(out):
     ax.set_title("swimmer A, field axis normal to the floor")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(out / "floor_normal_axis_A.png", dpi=130)
+    fig.savefig(out / f"floor_normal_axis_A{OPTIONS['suffix']}.png", dpi=130)
 
 
 # -- the summary table -------------------------------------------------------------------------
@@ -465,7 +469,9 @@ def part_summary(out):
 
 
 if __name__ == "__main__":
-    args = [a for a in sys.argv[1:] if not a.startswith("--out=")]
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    if "--fine" in sys.argv:
+        OPTIONS.update(table=FINE, suffix="_fine")
     outs = [a.split("=", 1)[1] for a in sys.argv[1:] if a.startswith("--out=")]
     out = Path(outs[0] if outs else "results/walls")
     parts = {"table": part_table, "table_fine": part_table_fine, "along": part_along,
