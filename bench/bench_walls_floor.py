@@ -221,9 +221,9 @@ def part_along(out):
     heights = (1.25, 1.4, 1.6, 2.0, 2.5, 3.0, 4.0, 6.0)
     v0, rows = along_floor(sw, fl, heights)
     h10 = ten_percent_height(rows, v0)
-    _write(out, f"floor_along_A{OPTIONS['suffix']}.json", {"Ma": MA, "cos_psi": COS_PSI, "axis": [1, 0, 0],
-                                        "v_free": v0.tolist(), "rows": rows,
-                                        "height_10_percent": h10})
+    _write(out, f"floor_along_A{OPTIONS['suffix']}.json",
+           {"Ma": MA, "cos_psi": COS_PSI, "axis": [1, 0, 0], "v_free": v0.tolist(),
+            "rows": rows, "height_10_percent": h10})
     H = [r["H_mean"] for r in rows]
     fig, ax = plt.subplots(figsize=(6, 4))
     for k, lab in ((0, "along the axis (x)"), (1, "sideways, along the floor (y)"),
