@@ -355,7 +355,8 @@ def swimmer_at_height(sw, fl, H, n):
                                  name=f"{sw.name} at H = {H:g}")
 
 
-def equilibrium_at_height(sw, fl, H, sign, e_prev, Ma=MA, cos_psi=COS_PSI, iterations=30):
+def equilibrium_at_height(sw, fl, H, sign, e_prev, Ma=MA, cos_psi=COS_PSI, iterations=30,
+                          tol=1e-8):
     """The relative equilibrium with the field's axis along ``sign * e_z`` (normal to the
     floor) at the frozen height ``H``: the wall normal in body axes is ``sign * e3`` of the
     equilibrium itself, so iterate ``n -> equilibrium of the mobility at (H, n) -> n``,
@@ -368,7 +369,7 @@ def equilibrium_at_height(sw, fl, H, sign, e_prev, Ma=MA, cos_psi=COS_PSI, itera
         e = min(stable, key=lambda s: np.linalg.norm(s.e3 - e_prev))
         step = np.linalg.norm(sign * e.e3 - n)
         n, e_prev = sign * e.e3, e.e3
-        if step < 1e-8:
+        if step < tol:
             break
     return {"H": H, "v_ax": float(e.v_ax), "e3": e.e3.tolist(), "step": float(step),
             "gap": fl.gap(np.array([0.0, 0.0, H + fl.z]), frame_with_normal(n)),
@@ -433,6 +434,34 @@ def part_normal(out):
     fig.savefig(out / f"floor_normal_axis_A{OPTIONS['suffix']}.png", dpi=130)
 
 
+class _DirectFloor:
+    """The floor's mobility from a direct blob solve at every call (no table): the reference
+    for the chart at frozen height."""
+
+    def __init__(self, fl, sw):
+        self.fl, self.z, self.free = fl, fl.z, fl.free
+        self.body = blob_body(shape_from_geometry(dict(sw.metadata["geometry"])),
+                              spacing=DEFAULT_TABLE["spacing"])
+
+    def gap(self, x, R):
+        return self.fl.gap(x, R)
+
+    def mobility(self, x, R):
+        return self.free + correction_at(self.body, float(x[2]) - self.z, R[2])
+
+
+def part_normal_direct(out):
+    """The chart at frozen height with direct blob solves (the tables' reference)."""
+    sw = load_swimmer("A")
+    direct = _DirectFloor(floor_for(sw), sw)
+    data = {}
+    for sign, name in ((1, "away"), (-1, "towards")):
+        v0, chart = chart_against_height(sw, direct, (1.62, 1.85, 2.3, 3.2), sign)
+        data[name] = {"v_free": v0, "chart": chart}
+        print(name, [(c["H"], round(c["v_ax"] / v0, 4), c["step"]) for c in chart], flush=True)
+    _write(out, "floor_normal_axis_A_direct.json", data)
+
+
 # -- the summary table -------------------------------------------------------------------------
 
 def _heavy_lines(out):
@@ -477,6 +506,7 @@ if __name__ == "__main__":
     parts = {"table": part_table, "table_fine": part_table_fine, "along": part_along,
              "heavy": part_heavy,
              "heavy_gap": part_heavy_gap, "heavy_plot": part_heavy_plot,
-             "normal": part_normal, "summary": part_summary}
+             "normal": part_normal, "normal_direct": part_normal_direct,
+             "summary": part_summary}
     for name in args or ["table"]:
         parts[name](out)
