@@ -52,6 +52,8 @@ MA, COS_PSI = 0.015, 0.01
 #: ``*_fine.json``: the results' sensitivity to the table)
 FINE = dict(DEFAULT_TABLE, n_theta=6, n_phi=12, n_gaps=7)
 OPTIONS = {"table": None, "suffix": ""}
+#: Heights of the chart with the axis normal to the floor (contact at about 1.47 l)
+NORMAL_HEIGHTS = (1.56, 1.62, 1.7, 1.85, 2.0, 2.3, 2.7, 3.2, 4.0, 5.0, 7.0)
 RTOL, ATOL = 1e-7, 1e-10
 
 
@@ -408,7 +410,7 @@ def normal_run(sw, fl, sign, H0, turns):
 def part_normal(out):
     sw = load_swimmer("A")
     fl = floor_for(sw, table=OPTIONS["table"])
-    heights = (1.56, 1.62, 1.7, 1.85, 2.0, 2.3, 2.7, 3.2, 4.0, 5.0, 7.0)  # contact ~1.47
+    heights = NORMAL_HEIGHTS
     data = {}
     for sign, name, H0, turns in ((1, "away", 1.6, 8), (-1, "towards", 3.2, 10)):
         v0, chart = chart_against_height(sw, fl, heights, sign)
@@ -456,10 +458,72 @@ def part_normal_direct(out):
     direct = _DirectFloor(floor_for(sw), sw)
     data = {}
     for sign, name in ((1, "away"), (-1, "towards")):
-        v0, chart = chart_against_height(sw, direct, (1.62, 1.85, 2.3, 3.2), sign)
+        v0, chart = chart_against_height(sw, direct, NORMAL_HEIGHTS, sign)
         data[name] = {"v_free": v0, "chart": chart}
         print(name, [(c["H"], round(c["v_ax"] / v0, 4), c["step"]) for c in chart], flush=True)
     _write(out, "floor_normal_axis_A_direct.json", data)
+
+
+def part_normal_plot(out):
+    """The figure of the axis normal to the floor: the chart at frozen height with direct blob
+    solves, with the default and the fine table, and the simulations (default table)."""
+    runs = {k: json.loads((out / f"floor_normal_axis_A{k}.json").read_text())
+            for k in ("", "_fine", "_direct")}
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    for ax, (name, sign) in zip(axes, (("away", 1), ("towards", -1))):
+        for key, style, label in (("_direct", "k-", "chart, direct blob solves"),
+                                  ("", "C0--", "chart, default table (6 x 4 x 8)"),
+                                  ("_fine", "C1--", "chart, fine table (7 x 6 x 12)")):
+            d = runs[key][name]
+            ax.plot([c["H"] for c in d["chart"]], [c["v_ax"] / d["v_free"] for c in d["chart"]],
+                    style, marker="o", ms=3, label=label)
+        for key, mk in (("", "C0s"), ("_fine", "C1^")):
+            d = runs[key][name]
+            ax.plot([p["H_mean"] for p in d["run"]],
+                    [sign * p["vz"] / d["v_free"] for p in d["run"]], mk, mfc="none", ms=8,
+                    label=f"simulation, {'default' if key == '' else 'fine'} table (per turn)")
+        ax.set_title(f"axis {'+' if sign > 0 else '-'}z: swimming {name} the floor")
+        ax.set_xlabel("height of the reference point above the floor H [l]")
+        ax.axhline(1.0, color="0.7", lw=0.8)
+    axes[0].set_ylabel("axial speed / free-space speed")
+    axes[0].legend(fontsize=7)
+    fig.suptitle("swimmer A, field axis normal to the floor (Ma = 0.015, cos psi = 0.01)")
+    fig.tight_layout()
+    fig.savefig(out / "floor_normal_axis_A.png", dpi=130)
+    print(f"wrote {out / 'floor_normal_axis_A.png'}", flush=True)
+
+
+def part_coupling_error(out):
+    """The tables' error per block (M11, M12, M22) at the random poses and at poses near the
+    poles of the direction sphere (the helix on its end)."""
+    sw = load_swimmer("A")
+    body = blob_body(shape_from_geometry(dict(sw.metadata["geometry"])),
+                     spacing=DEFAULT_TABLE["spacing"])
+    dirs, gaps = _random_poses(24)
+    rng = np.random.default_rng(5)
+    pole = rng.normal(size=(8, 3)) * [0.15, 0.15, 1.0]
+    pole[4:, 2] *= -1
+    pole[:, 2] = np.sign(pole[:, 2]) * np.maximum(np.abs(pole[:, 2]), 0.8)
+    dirs = np.vstack([dirs, pole / np.linalg.norm(pole, axis=1, keepdims=True)])
+    gaps = np.concatenate([gaps, 0.1 * 10 ** rng.random(8)])
+    tables = {"default": floor_for(sw), "fine": floor_for(sw, table=FINE)}
+    rows = []
+    for nb, g in zip(dirs, gaps):
+        R = frame_with_normal(nb)
+        H = g - tables["default"].gap(np.zeros(3), R)
+        direct = tables["default"].free + correction_at(body, H, nb)
+        row = {"gap": float(g), "polar_deg": float(np.degrees(np.arccos(nb[2])))}
+        for k, fl in tables.items():
+            M = fl.mobility(np.array([0.0, 0.0, H]), R)
+            for b, sl in (("M11", np.s_[:3, :3]), ("M12", np.s_[:3, 3:]), ("M22", np.s_[3:, 3:])):
+                row[f"{k}_{b}"] = float(np.linalg.norm(M[sl] - direct[sl])
+                                        / np.linalg.norm(direct[sl]))
+        rows.append(row)
+    summary = {f"{k}_{b}_{where}": float(max(r[f"{k}_{b}"] for r in rows[sel]))
+               for k in tables for b in ("M11", "M12", "M22")
+               for where, sel in (("random", slice(0, 24)), ("poles", slice(24, None)))}
+    print(json.dumps(summary, indent=1), flush=True)
+    _write(out, "floor_table_blocks.json", {"summary": summary, "poses": rows})
 
 
 # -- the summary table -------------------------------------------------------------------------
@@ -507,6 +571,7 @@ if __name__ == "__main__":
              "heavy": part_heavy,
              "heavy_gap": part_heavy_gap, "heavy_plot": part_heavy_plot,
              "normal": part_normal, "normal_direct": part_normal_direct,
+             "normal_plot": part_normal_plot, "coupling_error": part_coupling_error,
              "summary": part_summary}
     for name in args or ["table"]:
         parts[name](out)
