@@ -48,9 +48,12 @@ from symswim.shapes import shape_from_geometry  # noqa: E402
 from symswim.swimmer import Swimmer  # noqa: E402
 
 MA, COS_PSI = 0.015, 0.01
-#: The finer table of ``table_fine`` (``--fine`` runs ``along`` and ``normal`` with it, into
-#: ``*_fine.json``: the results' sensitivity to the table)
-FINE = dict(DEFAULT_TABLE, n_theta=6, n_phi=12, n_gaps=7)
+#: The finer table of ``table_fine``, the default since session 6; ``--coarse`` runs ``along``
+#: and ``normal`` with the first, coarser default into ``*_coarse.json`` (the results'
+#: sensitivity to the table)
+FINE = dict(DEFAULT_TABLE, n_theta=6, n_phi=12, n_gaps=7)  # = DEFAULT_TABLE since session 6
+#: The first, coarser default (the ``table`` part's ``floor_table.json`` measured it)
+COARSE = dict(DEFAULT_TABLE, n_theta=4, n_phi=8, n_gaps=6)
 OPTIONS = {"table": None, "suffix": ""}
 #: Heights of the chart with the axis normal to the floor (contact at about 1.47 l)
 NORMAL_HEIGHTS = (1.56, 1.62, 1.7, 1.85, 2.0, 2.3, 2.7, 3.2, 4.0, 5.0, 7.0)
@@ -132,7 +135,7 @@ def cost(fl, sw):
 def part_table(out):
     sw = load_swimmer("A")
     t0 = time.perf_counter()
-    fl = floor_for(sw)
+    fl = floor_for(sw, table=COARSE)
     build = time.perf_counter() - t0
     rows, direct = table_accuracy(fl, sw)
     err = np.array([r["error"] for r in rows])
@@ -468,20 +471,20 @@ def part_normal_plot(out):
     """The figure of the axis normal to the floor: the chart at frozen height with direct blob
     solves, with the default and the fine table, and the simulations (default table)."""
     runs = {k: json.loads((out / f"floor_normal_axis_A{k}.json").read_text())
-            for k in ("", "_fine", "_direct")}
+            for k in ("_coarse", "", "_direct")}
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     for ax, (name, sign) in zip(axes, (("away", 1), ("towards", -1))):
         for key, style, label in (("_direct", "k-", "chart, direct blob solves"),
-                                  ("", "C0--", "chart, default table (6 x 4 x 8)"),
-                                  ("_fine", "C1--", "chart, fine table (7 x 6 x 12)")):
+                                  ("_coarse", "C0--", "chart, coarse table (6 x 4 x 8)"),
+                                  ("", "C1--", "chart, default table (7 x 6 x 12)")):
             d = runs[key][name]
             ax.plot([c["H"] for c in d["chart"]], [c["v_ax"] / d["v_free"] for c in d["chart"]],
                     style, marker="o", ms=3, label=label)
-        for key, mk in (("", "C0s"), ("_fine", "C1^")):
+        for key, mk in (("_coarse", "C0s"), ("", "C1^")):
             d = runs[key][name]
             ax.plot([p["H_mean"] for p in d["run"]],
                     [sign * p["vz"] / d["v_free"] for p in d["run"]], mk, mfc="none", ms=8,
-                    label=f"simulation, {'default' if key == '' else 'fine'} table (per turn)")
+                    label=f"simulation, {'default' if key == '' else 'coarse'} table (per turn)")
         ax.set_title(f"axis {'+' if sign > 0 else '-'}z: swimming {name} the floor")
         ax.set_xlabel("height of the reference point above the floor H [l]")
         ax.axhline(1.0, color="0.7", lw=0.8)
@@ -506,12 +509,12 @@ def part_coupling_error(out):
     pole[:, 2] = np.sign(pole[:, 2]) * np.maximum(np.abs(pole[:, 2]), 0.8)
     dirs = np.vstack([dirs, pole / np.linalg.norm(pole, axis=1, keepdims=True)])
     gaps = np.concatenate([gaps, 0.1 * 10 ** rng.random(8)])
-    tables = {"default": floor_for(sw), "fine": floor_for(sw, table=FINE)}
+    tables = {"coarse": floor_for(sw, table=COARSE), "default": floor_for(sw, table=FINE)}
     rows = []
     for nb, g in zip(dirs, gaps):
         R = frame_with_normal(nb)
-        H = g - tables["default"].gap(np.zeros(3), R)
-        direct = tables["default"].free + correction_at(body, H, nb)
+        H = g - tables["coarse"].gap(np.zeros(3), R)
+        direct = tables["coarse"].free + correction_at(body, H, nb)
         row = {"gap": float(g), "polar_deg": float(np.degrees(np.arccos(nb[2])))}
         for k, fl in tables.items():
             M = fl.mobility(np.array([0.0, 0.0, H]), R)
@@ -563,8 +566,8 @@ def part_summary(out):
 
 if __name__ == "__main__":
     args = [a for a in sys.argv[1:] if not a.startswith("--")]
-    if "--fine" in sys.argv:
-        OPTIONS.update(table=FINE, suffix="_fine")
+    if "--coarse" in sys.argv:
+        OPTIONS.update(table=COARSE, suffix="_coarse")
     outs = [a.split("=", 1)[1] for a in sys.argv[1:] if a.startswith("--out=")]
     out = Path(outs[0] if outs else "results/walls")
     parts = {"table": part_table, "table_fine": part_table_fine, "along": part_along,

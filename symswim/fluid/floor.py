@@ -582,10 +582,11 @@ class Floor:
 
 
 #: Table options :func:`floor_for` uses by default (blobs of panel size 0.4: 410 blobs of
-#: radius 0.087 for swimmer A; gaps 0.07 to 3 l; 6 x 4 x 8 = 192 blob solves, about 0.5 s
-#: each on one core; the measured error is in docs/walls.md)
-DEFAULT_TABLE = MappingProxyType({"gap_range": (0.07, 3.0), "n_gaps": 6, "n_theta": 4,
-                                  "n_phi": 8, "spacing": 0.4})
+#: radius 0.087 for swimmer A; gaps 0.07 to 3 l; 7 x 6 x 12 = 504 blob solves, about 0.6 s
+#: each on one core; the measured error is in docs/walls.md: a 6 x 4 x 8 table had errors of
+#: up to 54 % in the coupling block near contact, this one up to 15 %)
+DEFAULT_TABLE = MappingProxyType({"gap_range": (0.07, 3.0), "n_gaps": 7, "n_theta": 6,
+                                  "n_phi": 12, "spacing": 0.4})
 
 
 def floor_for(swimmer: Swimmer, *, z: float = 0.0, repulsion: Repulsion | None = None,
