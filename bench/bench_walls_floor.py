@@ -485,7 +485,8 @@ def part_normal_plot(out):
             ax.plot([p["H_mean"] for p in d["run"]],
                     [sign * p["vz"] / d["v_free"] for p in d["run"]], mk, mfc="none", ms=8,
                     label=f"simulation, {'default' if key == '' else 'coarse'} table (per turn)")
-        ax.set_title(f"axis {'+' if sign > 0 else '-'}z: swimming {name} the floor")
+        where = "away from" if name == "away" else "towards"
+        ax.set_title(f"axis {'+' if sign > 0 else '-'}z: swimming {where} the floor")
         ax.set_xlabel("height of the reference point above the floor H [l]")
         ax.axhline(1.0, color="0.7", lw=0.8)
     axes[0].set_ylabel("axial speed / free-space speed")
