@@ -82,8 +82,7 @@ def test_far_from_the_floor_the_mobility_is_the_swimmers(sphere_table):
 
 def test_table_matches_direct_blob_solves_off_its_nodes(spheroid_table):
     """Random directions and gaps between the nodes (162 blobs; measured at these six poses:
-    at most 0.32 % of the mobility; 2 % is the test's margin, a coarser 3 x 6 direction grid
-    would not meet it near contact)."""
+    at most 0.32 % of the mobility; 2 % is the test's margin)."""
     body = blob_body(SPHEROID, spacing=0.8)
     rng = np.random.default_rng(3)
     sw = sphere_swimmer()
