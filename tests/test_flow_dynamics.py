@@ -328,11 +328,14 @@ def test_simulate_with_a_flow_routes_to_the_lab_frame_model(capsys, A):
 
 
 def test_simulate_routing_takes_a_wall_object(A):
-    """A stub wall (the free mobility, a constant push along z): the routing adds
-    height_min, height_final and drift_velocity."""
+    """A stub wall at z = 0 (the free mobility, a constant push along z): the routing adds the
+    floor's keys of commands/_wall.py (heights above the floor, the smallest gap, the drift
+    along the floor)."""
     from symswim.commands._flow import simulate_in_environment
 
     class Stub:
+        z = 0.0
+
         def mobility(self, x, R):
             return np.block([[A.M11, A.M12], [A.M12.T, A.M22]])
 
@@ -343,12 +346,19 @@ def test_simulate_routing_takes_a_wall_object(A):
             if x[2] <= 0:
                 raise InputError("below the wall")
 
+        def gap(self, x, R):
+            return float(x[2]) - 1.0
+
+        def as_dict(self):
+            return {"z": self.z}
+
     out = simulate_in_environment(A, Ma=0.015, cos_psi=0.01, q0=[0, 0, 0, 1], t_end=100.0,
                                   x0=[0.0, 0.0, 2.0], wall=Stub())
     d = out.as_dict()
     assert d["height_min"] == pytest.approx(min(out.run.x[:, 2]))
     assert d["height_final"] == out.run.x[-1, 2] and d["height_final"] > 2.0
-    assert d["drift_velocity"][2] == pytest.approx((d["height_final"] - 2.0) / 100.0)
+    assert d["gap_min"] == pytest.approx(d["height_min"] - 1.0)
+    assert d["wall"] == {"z": 0.0} and d["drift_velocity"][2] == 0.0  # along the floor
     with pytest.raises(InputError, match="below the wall"):
         simulate_in_environment(A, Ma=0.015, cos_psi=0.01, q0=[0, 0, 0, 1], t_end=10.0,
                                 x0=[0.0, 0.0, -1.0], wall=Stub())

@@ -21,9 +21,10 @@ import numpy as np
 
 from ..errors import InputError, SolverError
 from ._common import parse_vector, print_json
+from ._wall import WALL_JSON_KEYS, wall_keys
 
 __all__ = ["EnvironmentRun", "FLOW_HELP", "add_flow_option", "flow_from_args", "lengths",
-           "noise_driving", "run_equilibria_in_flow", "run_simulate_in_flow",
+           "noise_driving", "start_position", "run_equilibria_in_flow", "run_simulate_in_flow",
            "simulate_in_environment"]
 
 FLOW_HELP = ("a background flow (docs/flows.md): uniform:UX,UY,UZ, rotation:RATE (about the "
@@ -111,7 +112,18 @@ def lengths(text: str, swimmer, driving, what: str) -> np.ndarray:
                      for p in parts])
 
 
-def _position(args, swimmer, driving) -> np.ndarray:
+def start_position(args, swimmer, driving) -> np.ndarray:
+    """The start position of ``--x0`` (lengths in ``l`` or unit strings; the origin without
+    it).
+
+    Examples
+    --------
+    >>> import argparse
+    >>> from symswim import load_swimmer
+    >>> from symswim.commands._common import Driving
+    >>> start_position(argparse.Namespace(x0="0,0,2"), load_swimmer("A"), Driving(0.02)).tolist()
+    [0.0, 0.0, 2.0]
+    """
     text = getattr(args, "x0", None)
     if text is None:
         return np.zeros(3)
@@ -151,8 +163,10 @@ class EnvironmentRun:
 
     def as_dict(self) -> dict[str, Any]:
         """The keys of ``simulate --json`` (no equilibrium keys: a flow fixed in the lab has
-        none in general), ``model``, ``mean_velocity``, the flow's keys and, with a wall,
-        ``height_min``, ``height_final``, ``drift_velocity``."""
+        none in general), ``model``, ``mean_velocity``, the flow's keys and, with a wall, the
+        keys of :func:`symswim.commands._wall.wall_keys` (``wall``, ``height_min``,
+        ``height_final`` above the floor, ``gap_min``, ``drift_velocity`` along the floor
+        across the axis over the last field turn)."""
         r = self.run
         q = r.field_orientations()
         d = {"Ma": self.Ma, "cos_psi": self.cos_psi, "t_end": float(r.t[-1]),
@@ -162,9 +176,10 @@ class EnvironmentRun:
              "mean_velocity": self.mean_velocity.tolist()}
         if self.flow is not None:
             d.update(self.flow.as_dict())
-        if self.wall is not None:
-            d.update(height_min=float(r.x[:, 2].min()), height_final=float(r.x[-1, 2]),
-                     drift_velocity=((r.x[-1] - r.x[0]) / float(r.t[-1] - r.t[0])).tolist())
+        if self.wall is not None:   # the floor's keys, defined once (commands/_wall.py)
+            period = 2 * math.pi / self.Ma if self.Ma > 0 else math.inf
+            w = wall_keys(r, self.wall, np.array([0.0, 0.0, 1.0]), period)
+            d.update({k: w[k] for k in WALL_JSON_KEYS})
         return d
 
 
@@ -217,7 +232,7 @@ def run_simulate_in_flow(args, swimmer, driving, opts, *, loads=None, wall=None)
     flow = flow_from_args(args, swimmer, driving)
     q0 = parse_vector(args.q0, 4, "--q0")
     out = simulate_in_environment(swimmer, Ma=driving.Ma, cos_psi=args.cos_psi, q0=q0,
-                                  t_end=args.t_end, x0=_position(args, swimmer, driving),
+                                  t_end=args.t_end, x0=start_position(args, swimmer, driving),
                                   flow=flow, wall=wall, loads=loads, rtol=opts["rtol"],
                                   atol=opts["atol"])
     if not out.success:

@@ -6,7 +6,7 @@ import numpy as np
 
 from ..errors import InputError, SolverError
 from ..invariants import invariants
-from ..linalg import unit
+from ..linalg import quat_to_rot, unit
 from ..progress import Progress
 from ..units import format_quantity as fq
 from ._common import (
@@ -22,9 +22,10 @@ from ._common import (
     print_json,
     resolve_driving,
 )
-from ._flow import add_flow_option, run_simulate_in_flow
+from ._flow import add_flow_option, run_simulate_in_flow, start_position
 from ._gravity import add_loads, loads_keys, resolve_loads
 from ._langevin import run_simulate_langevin
+from ._wall import add_wall_option, check_start, wall_from_args
 
 __all__ = ["register"]
 
@@ -63,6 +64,7 @@ def register(sub):
                    help="add thermal noise at the Langevin number xi = |m| B/(k_B T) (> 0)")
     p.add_argument("--seed", type=nonneg_int, default=0, help="random seed with --langevin")
     add_flow_option(p, position=True)   # --flow: the lab-frame model (commands/_flow.py)
+    add_wall_option(p)                  # --wall: the lab-frame model above a floor (_wall.py)
     p.set_defaults(run=_simulate)
 
     p = sub.add_parser("basins", help="basins of attraction from random initial orientations")
@@ -159,6 +161,10 @@ def _simulate(args):
     loads = resolve_loads(args, sw)
     _check_work(sw, driving.Ma, args.t_end, 1, loads)
     opts = _options(args)
+    if args.wall is not None:
+        check_start(sw, args.wall, start_position(args, sw, driving), quat_to_rot(q0).T)
+        return _simulate_lab_frame(args, sw, driving, opts, wall=wall_from_args(args, sw))
+    wall_from_args(args, sw)   # --wall-repulsion without --wall: one line
     if args.flow is not None:
         return _simulate_lab_frame(args, sw, driving, opts)
     with Progress(1.0, "simulate", enabled=args.progress) as bar:
@@ -213,6 +219,13 @@ def _simulate(args):
 
 def _check_flow_options(args):
     """Refuse what the lab-frame route of ``simulate --flow`` does not model yet."""
+    lab = "--flow" if args.flow is not None else "--wall" if args.wall is not None else None
+    if lab is not None and args.langevin is not None:
+        raise InputError(f"{lab} with --langevin is not modelled (thermal noise in the "
+                         "lab-frame model)")
+    if args.wall is not None and args.plot:
+        raise InputError("--plot with --wall is not available yet (the figure of the "
+                         "rotating-frame model); use symswim wall run or --json")
     if args.flow is not None and args.langevin is not None:
         raise InputError("--flow with --langevin is not modelled (thermal noise in a flow)")
     if args.flow is not None and args.plot:

@@ -22,3 +22,15 @@ CASES = [
     (["wall", "run", "A", "--Ma=0", "--cos-psi=0.01", "--wall=-3"], "--Ma must be > 0"),
     (_RUN + ["--wall=-3", "--axis=0,0,0"], "axis"),
 ]
+
+# simulate --wall (the lab-frame model above the floor; every refusal before a table is built)
+_SIM = ["simulate", "A", "--Ma=0.015", "--cos-psi=0.01", "--q0=0,0,0,1", "--t-end=10"]
+CASES += [
+    (_SIM + ["--wall=1"], "lies above the swimmer's start"),
+    (_SIM + ["--wall=-0.5"], "the body would cut the wall"),
+    (_SIM + ["--wall=nan"], "--wall: not a finite number"),
+    (_SIM + ["--wall-repulsion=1,1"], "--wall-repulsion goes with --wall"),
+    (_SIM + ["--wall=-3", "--wall-repulsion=0,0.05"], "must be > 0"),
+    (_SIM + ["--wall=-3", "--langevin=100"], "--wall with --langevin is not modelled"),
+    (_SIM + ["--wall=-3", "--plot=x.png"], "--plot with --wall is not available yet"),
+]
