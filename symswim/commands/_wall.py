@@ -84,7 +84,11 @@ def wall_from_args(args, swimmer):
             raise InputError(f"--wall-repulsion: the strength and the range must be > 0, got "
                              f"{text!r}")
         repulsion = Repulsion(s, r)
-    return floor_for(swimmer, z=float(z), repulsion=repulsion)
+    from ..progress import Progress  # deferred: CLI start-up (commands/__init__)
+
+    # the first use of a shape builds its table (minutes on a quiet core; cached after)
+    with Progress(1.0, f"floor table of {swimmer.name} (once; cached)") as bar:
+        return floor_for(swimmer, z=float(z), repulsion=repulsion, progress=bar)
 
 
 def check_start(swimmer, z, x0, R0) -> None:

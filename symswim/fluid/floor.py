@@ -47,8 +47,10 @@ from scipy.interpolate import CubicSpline
 
 from ..cache import KeyCache
 from ..errors import InputError
+from ..files import save_npz
 from ..hydro import mobility_blocks
 from ..mobility import rigid_motion_matrix, rotate_blocks
+from ..progress import scaled
 from ..shapes import shape_from_geometry
 from ..swimmer import Swimmer
 from .blobs import BlobBody, blob_body, blob_resistance, reference_of, rpb_mobility
@@ -328,7 +330,7 @@ def _check_table_options(gap_range, n_gaps, n_theta, n_phi):
 
 def floor_table(shape: Any, *, gap_range: tuple[float, float] = (0.07, 3.0), n_gaps: int = 7,
                 n_theta: int = 6, n_phi: int = 12, spacing: float = 0.4,
-                reference_point: ArrayLike | None = None) -> FloorTable:
+                reference_point: ArrayLike | None = None, progress=None) -> FloorTable:
     """Tabulate the wall's correction to the mobility of ``shape`` (see :class:`FloorTable`),
     from the rigid-multiblob model with blobs from a surface of panel size ``spacing``.
 
@@ -344,6 +346,9 @@ def floor_table(shape: Any, *, gap_range: tuple[float, float] = (0.07, 3.0), n_g
     spacing : float
     reference_point : array_like (3,) or None
         Default the volume centroid.
+    progress : optional
+        The progress protocol of :mod:`symswim.progress` (``None``: silent); advanced once
+        per tabulated pose.
 
     Returns
     -------
@@ -374,10 +379,12 @@ def floor_table(shape: Any, *, gap_range: tuple[float, float] = (0.07, 3.0), n_g
     dirs = direction_nodes(int(n_theta), int(n_phi))
     contact = _contact_heights(offsets, dirs)
     values = np.empty((len(gaps), int(n_theta), int(n_phi), 6, 6))
+    step = scaled(progress, units=values[..., 0, 0].size)
     for i, g in enumerate(gaps):
         for j in range(int(n_theta)):
             for k in range(int(n_phi)):
                 values[i, j, k] = correction_at(body, contact[j, k] + g, dirs[j, k], free=free)
+                step.advance()
     stats = {"spacing": float(spacing), "n_blobs": len(body.positions),
              "blob_radius": body.radius, "seconds": time.perf_counter() - t0,
              "evaluations": int(values[..., 0, 0].size)}
@@ -403,7 +410,7 @@ def cache_directory() -> Path:
     return Path(base) / "symswim"
 
 
-def cached_floor_table(shape: Any, **options: Any) -> FloorTable:
+def cached_floor_table(shape: Any, *, progress=None, **options: Any) -> FloorTable:
     """:func:`floor_table`, kept on disk (:func:`cache_directory`) under a key made of the
     shape's geometry and the options: built once per shape and options, read back after.
 
@@ -411,6 +418,8 @@ def cached_floor_table(shape: Any, **options: Any) -> FloorTable:
     ----------
     shape
         A shape with ``geometry()``.
+    progress : optional
+        Passed to :func:`floor_table` when the table is built (the cache holds it after).
     **options
         Those of :func:`floor_table`.
 
@@ -439,12 +448,10 @@ def cached_floor_table(shape: Any, **options: Any) -> FloorTable:
             stats = json.loads(str(z["stats"]))
             return FloorTable(True, "read from the cache", z["gaps"], int(z["n_theta"]),
                               int(z["n_phi"]), z["values"], MappingProxyType(stats))
-    table = floor_table(shape, **options)
+    table = floor_table(shape, progress=progress, **options)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.npz")
-    np.savez(tmp, gaps=table.gaps, n_theta=table.n_theta, n_phi=table.n_phi,
+    save_npz(path, gaps=table.gaps, n_theta=table.n_theta, n_phi=table.n_phi,
              values=table.values, stats=json.dumps(dict(table.stats)))
-    os.replace(tmp, path)
     return table
 
 
@@ -590,7 +597,7 @@ DEFAULT_TABLE = MappingProxyType({"gap_range": (0.07, 3.0), "n_gaps": 7, "n_thet
 
 
 def floor_for(swimmer: Swimmer, *, z: float = 0.0, repulsion: Repulsion | None = None,
-              table: Mapping[str, Any] | None = None) -> Floor:
+              table: Mapping[str, Any] | None = None, progress=None) -> Floor:
     """The :class:`Floor` for a swimmer with a ``[geometry]``: its table built once and kept
     on disk (:func:`cached_floor_table`).
 
@@ -602,6 +609,8 @@ def floor_for(swimmer: Swimmer, *, z: float = 0.0, repulsion: Repulsion | None =
     repulsion : Repulsion or None
     table : mapping or None
         Options of :func:`floor_table` (default :data:`DEFAULT_TABLE`).
+    progress : optional
+        Progress of building the table the first time (:mod:`symswim.progress`).
 
     Returns
     -------
@@ -623,5 +632,5 @@ def floor_for(swimmer: Swimmer, *, z: float = 0.0, repulsion: Repulsion | None =
         raise InputError(f"swimmer {swimmer.name!r} has no [geometry]: a floor needs its shape")
     shape = shape_from_geometry(dict(geometry))
     opts = dict(DEFAULT_TABLE if table is None else table)
-    return Floor(swimmer, cached_floor_table(shape, **opts), z=z, repulsion=repulsion,
-                 shape=shape)
+    return Floor(swimmer, cached_floor_table(shape, progress=progress, **opts), z=z,
+                 repulsion=repulsion, shape=shape)
