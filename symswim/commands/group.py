@@ -130,8 +130,11 @@ def _register_steer(gsub):
                         "magnetisation turned 3 deg)")
     s.add_argument("--seed", type=int, default=0, help="seed of the perturbations and of the "
                                                       "thermal noise")
-    s.add_argument("--method", choices=("collocation", "phases"), default="collocation",
-                   help="collocation: every instant collocated (short targets); phases: "
+    s.add_argument("--method", choices=("auto", "collocation", "phases"), default="auto",
+                   help="auto (default): phases, or collocation if the phases cannot start "
+                        "and the horizon's lower bound needs at most 50 collocation elements "
+                        "per swimmer (said in the output and the key 'method'); "
+                        "collocation: every instant collocated (short targets); phases: "
                         "collocated transients and steady legs on stable equilibria, from a "
                         "branch pulse and the selective baseline (long targets, e.g. +-20)")
     s.add_argument("--langevin", metavar="XI1,XI2,...", default=None,
@@ -288,7 +291,7 @@ def _start_driving(args, g):
 
 
 def _steer(args):
-    from ..group import steer, steer_phases  # deferred: CLI start-up
+    from ..group import steer_with  # deferred: CLI start-up
 
     g = _load(args)
     Mb, cb = _bounds(args, g)
@@ -297,12 +300,8 @@ def _steer(args):
         raise SymswimError(f"--tol must be > 0, got {args.tol:g}")
     start = _start_driving(args, g)
     xis = _langevin_list(args.langevin)
-    if args.method == "phases":
-        res = steer_phases(g, X, start=start, tol=args.tol, Ma_bounds=Mb, cos_psi_bounds=cb,
-                           max_iter=args.max_iter or 300)
-    else:
-        res = steer(g, X, start=start, tol=args.tol, Ma_bounds=Mb, cos_psi_bounds=cb,
-                    N=args.N, max_iter=args.max_iter or 200)
+    res = steer_with(g, X, method=args.method, start=start, tol=args.tol, Ma_bounds=Mb,
+                     cos_psi_bounds=cb, N=args.N, max_iter=args.max_iter)
     out = res.as_dict()
     out["group_message"] = g.message
     out.update(_steer_physical(g, args, res))
@@ -355,6 +354,7 @@ def _plot_steering(g, res, path):
 def _print_steer(g, args, res, out, xis):
     print(f"group {g.name}: {res.message}")
     print(f"  {g.message}")
+    print(f"  method: {res.method}")
     print(f"  T = {res.T:.6g} (baseline {res.baseline_T:.6g}); verified: {res.verified}")
     for lab, x, xt in zip(g.labels, res.x_final, res.targets):
         print(f"  {lab}: x_final = {x: .4f} (target {xt:g}, tol {res.tol:g})")

@@ -46,6 +46,9 @@ Capabilities
     (:func:`symswim.dynamics.integrate`). For long targets (tens of body lengths) the phase
     formulation of :mod:`symswim.group.phases` (collocated transients, steady legs on stable
     equilibria).
+:func:`steer_with`
+    Either formulation by name, or ``method="auto"`` (the CLI's default): the collocation
+    for short horizons, the phases for long ones (:func:`choose_method`).
 :func:`steering_robustness`
     The returned control applied to perturbed swimmers (3 % on ``M12``, ``M22``, the
     magnetisation turned by 3 deg, as in the transition issue).
@@ -72,10 +75,13 @@ Layout of the package (one idea a module; every public name is importable from `
 :mod:`~symswim.group.pulse`, :mod:`~symswim.group.phases`
     The branch pulse and pulsed baseline; :func:`steer_phases`, the phase formulation
     (also importable from :mod:`symswim.group_phase`).
+:mod:`~symswim.group.auto`
+    The choice of formulation (``method="auto"``).
 :mod:`~symswim.group.robustness`
     Perturbed groups and thermal noise.
 """
 
+from .auto import COLLOCATION_ELEMENTS, MethodChoice, choose_method, fastest_speeds, steer_with
 from .baselines import Baseline, Control, stepout_mason, time_allocation
 from .collocation import steer
 from .maps import GroupMap, SpeedRange, joint_map
@@ -123,4 +129,5 @@ __all__ = [
     "group_from_dict",
     "Pulse", "branch_pulse", "PulsedBaseline", "pulsed_baseline", "Leg", "steer_phases",
     "PHASE_MARGIN", "Control", "Driving", "SpeedRange", "Verification", "verify_control",
+    "COLLOCATION_ELEMENTS", "MethodChoice", "choose_method", "fastest_speeds", "steer_with",
 ]

@@ -57,6 +57,9 @@ class SteerResult:
         The best verified baseline's duration.
     solve_time : float
         Wall-clock seconds of the OCP (Ipopt) solve.
+    method : str
+        The formulation that produced it (``"collocation"`` or ``"phases"``; set by
+        :func:`symswim.group.steer_with`, empty when the function was called directly).
 
     Examples
     --------
@@ -94,6 +97,7 @@ class SteerResult:
     labels: list
     build_time: float = float("nan")
     n_elements: int = 0
+    method: str = ""
 
     def as_dict(self) -> dict:
         return {"success": self.success, "message": self.message, "T": self.T,
@@ -106,7 +110,7 @@ class SteerResult:
                 "solve_time": self.solve_time, "iterations": self.iterations,
                 "build_time": self.build_time, "elements_per_swimmer": self.n_elements,
                 "start_Ma": self.start[0], "start_cos_psi": self.start[1],
-                "labels": self.labels}
+                "labels": self.labels, "method": self.method}
 
     def summary(self) -> dict:
         """:meth:`as_dict` with each baseline reduced to ``T``, ``success``, ``message``."""
