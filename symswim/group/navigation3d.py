@@ -1,0 +1,475 @@
+"""Several swimmers to their own 3-D targets with one field (issue 28 item 5): the schedule of
+phases and turns, its export as a moving-axis field, and its verification and refinement on
+the full lab-frame model of every swimmer.
+
+Schedule
+--------
+The analytic allocation (:func:`~symswim.group.spatial.allocation_3d`) gives phases ``(n_k,
+Ma_k, psi_k, T_k)``. They are ordered to turn the axis least, and joined by turns: after
+phase ``k`` the axis turns from ``n_k`` to ``n_k+1`` along the great circle at the safe
+turning rate of that driving (the navigation issue's rate: the linear lag and drift of
+:func:`symswim.navigation.linear_turning` deflect the swimming direction by 10 degrees,
+``W = tan(10 deg) / hypot(g, d)``, the smallest over the swimmers, in the group's time), still
+at driving ``k``; then the driving switches to ``k+1``. Every swimmer starts on its (unique)
+stable equilibrium of the first driving about ``n_1``.
+
+Verification and refinement
+---------------------------
+The schedule is exported as one :class:`~symswim.navigation.MovingAxisField` (the axis an
+:class:`~symswim.navigation.AxisPath`, the driving piecewise constant) and every swimmer is
+simulated under exactly that field by :func:`symswim.navigation.simulate_moving_axis` in its
+own units (times ``t / r_i``, rate ``r_i Ma``, lengths ``l_i``). The turns, the lag and the
+transients after each switch move the swimmers off the analytic end points; the phase
+vectors ``a_k = T_k n_k`` are then corrected by the chord (simplified Newton) step with the
+analytic Jacobian ``V`` of ``x_i = sum_k v_i(k) a_k``,
+
+    A <- A + V^+ (X - x_sim),
+
+and the schedule rebuilt and simulated again, until every swimmer ends within ``inner tol``
+of its target or the iterations run out. ``verified`` is only ever set from a simulation:
+every swimmer within ``tol`` (and, with obstacles, the clearance kept along the simulated
+paths).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+import time
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..dynamics import PiecewiseConstant
+from ..equilibria import solve
+from ..errors import InputError
+from ..navigation import (
+    AxisPath,
+    MovingAxisField,
+    lab_orientation,
+    linear_turning,
+    simulate_moving_axis,
+)
+from .members import Group
+from .spatial import SPATIAL_MARGIN, Allocation3D, allocation_3d, stable_drivings
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..navigation import Obstacles
+
+__all__ = ["Schedule", "GroupNavigation", "navigate_group", "build_schedule",
+           "simulate_schedule", "start_equilibria", "safe_turn_rate", "TURN_DEFLECTION"]
+
+#: The deflection of the swimming direction [rad] that sets the safe turning rate.
+TURN_DEFLECTION = math.radians(10.0)
+
+
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
+class Schedule:
+    """Phases joined by turns, in group units.
+
+    Attributes
+    ----------
+    t : ndarray (M+1,)
+        Boundaries of the intervals (phases and turns alternate: phase, turn, phase, ...).
+    axis, axis_end : ndarray (M, 3)
+        The axis at the start and at the end of each interval (equal on a phase).
+    Ma, cos_psi : ndarray (M,)
+        The driving on each interval (a turn keeps the driving of the phase before it).
+    turn : ndarray of bool (M,)
+    W : ndarray (M,)
+        The turning rate of each interval (0 on a phase).
+
+    Examples
+    --------
+    >>> s = build_schedule([100.0, 50.0], [[0, 0, 1.0], [1.0, 0, 0]], [0.02, 0.03],
+    ...                    [0.0, 0.1], [0.01, 0.01])
+    >>> np.round(s.t, 3).tolist(), s.turn.tolist()
+    [[0.0, 100.0, 257.08, 307.08], [False, True, False]]
+    >>> s.field().axis.axis(307.0).round(6).tolist()
+    [1.0, 0.0, 0.0]
+    """
+
+    t: np.ndarray
+    axis: np.ndarray
+    axis_end: np.ndarray
+    Ma: np.ndarray
+    cos_psi: np.ndarray
+    turn: np.ndarray
+    W: np.ndarray
+
+    @property
+    def T(self) -> float:
+        return float(self.t[-1])
+
+    def field(self, ratio: float = 1.0) -> MovingAxisField:
+        """The field in the units of a swimmer with ``r = ratio`` (times ``t / r``, rate
+        ``r Ma``); ``ratio = 1`` is the reference's (the group's units)."""
+        ts, axes = [self.t[0]], [self.axis[0]]
+        for k in range(self.Ma.size):
+            pts = _arc_points(self.axis[k], self.axis_end[k]) if self.turn[k] else \
+                [self.axis_end[k]]
+            for j, p in enumerate(pts, 1):
+                ts.append(self.t[k] + (self.t[k + 1] - self.t[k]) * j / len(pts))
+                axes.append(p)
+        keep = np.flatnonzero(~self.turn)
+        bounds = np.append(self.t[keep], self.t[-1])
+        drive = PiecewiseConstant(t=bounds / ratio, Ma=self.Ma[keep] * ratio,
+                                  cos_psi=self.cos_psi[keep])
+        return MovingAxisField(AxisPath(t=np.array(ts) / ratio, axes=axes), Ma=drive)
+
+    def as_dict(self) -> dict:
+        return {"t": self.t.tolist(), "axis": self.axis.tolist(),
+                "axis_end": self.axis_end.tolist(), "Ma": self.Ma.tolist(),
+                "cos_psi": self.cos_psi.tolist(), "turn": self.turn.tolist(),
+                "turn_rate": self.W.tolist()}
+
+
+def _arc_points(a, b, max_angle: float = math.pi / 3):
+    """Points along the great circle from ``a`` to ``b`` (``b`` included, steps of at most
+    ``max_angle``)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    th = math.acos(float(np.clip(a @ b, -1.0, 1.0)))
+    m = max(1, math.ceil(th / max_angle))
+    if th < 1e-12:
+        return [b]
+    perp = b - (a @ b) * a
+    if np.linalg.norm(perp) < 1e-12:            # opposite: any perpendicular
+        perp = np.cross(a, [1.0, 0, 0] if abs(a[0]) < 0.9 else [0, 1.0, 0])
+    perp /= np.linalg.norm(perp)
+    return [math.cos(th * j / m) * a + math.sin(th * j / m) * perp for j in range(1, m + 1)]
+
+
+def build_schedule(durations: ArrayLike, axes: ArrayLike, Ma: ArrayLike, cos_psi: ArrayLike,
+                   W: ArrayLike) -> Schedule:
+    """The phases ``(durations[k], axes[k], Ma[k], cos_psi[k])`` in this order, joined by
+    turns at the rates ``W[k]`` (the rate of the turn after phase ``k``) at phase ``k``'s
+    driving (module docstring).
+
+    Parameters
+    ----------
+    durations : (K,) positive
+    axes : (K, 3)
+    Ma, cos_psi, W : (K,)
+
+    Returns
+    -------
+    Schedule
+    """
+    d = np.asarray(durations, float).reshape(-1)
+    n = np.array([a / np.linalg.norm(a) for a in np.asarray(axes, float).reshape(-1, 3)])
+    Ma, cp, W = (np.asarray(v, float).reshape(-1) for v in (Ma, cos_psi, W))
+    if not (d.size == n.shape[0] == Ma.size == cp.size == W.size) or np.any(d <= 0) \
+            or np.any(W <= 0):
+        raise InputError("a schedule needs K positive durations, K axes, drivings and "
+                         "positive turning rates")
+    t, ax, ax1, M, C, turn, rate = [0.0], [], [], [], [], [], []
+    for k in range(d.size):
+        t.append(t[-1] + d[k])
+        ax += [n[k]]
+        ax1 += [n[k]]
+        M.append(Ma[k])
+        C.append(cp[k])
+        turn.append(False)
+        rate.append(0.0)
+        if k + 1 < d.size:
+            th = math.acos(float(np.clip(n[k] @ n[k + 1], -1.0, 1.0)))
+            if th > 1e-9:
+                t.append(t[-1] + th / W[k])
+                ax += [n[k]]
+                ax1 += [n[k + 1]]
+                M.append(Ma[k])
+                C.append(cp[k])
+                turn.append(True)
+                rate.append(W[k])
+    return Schedule(t=np.array(t), axis=np.array(ax), axis_end=np.array(ax1), Ma=np.array(M),
+                    cos_psi=np.array(C), turn=np.array(turn), W=np.array(rate))
+
+
+def start_equilibria(group: Group, Ma: float, cos_psi: float) -> list:
+    """Every swimmer's stable equilibrium at the reference driving ``(Ma, cos_psi)`` (the
+    one with the largest stability margin when there are several).
+
+    Examples
+    --------
+    >>> from symswim.group import load_group
+    >>> eqs = start_equilibria(load_group("A_pair"), 0.02, 0.0)
+    >>> len(eqs), all(e.stable for e in eqs)
+    (2, True)
+    """
+    out = []
+    for m in group.members:
+        st = solve(m.swimmer, Ma=m.ratio * Ma, cos_psi=cos_psi).stable
+        if not st:
+            raise InputError(f"swimmer {m.label!r} has no stable equilibrium at Ma = {Ma:.4g}, "
+                             f"cos psi = {cos_psi:.3g}")
+        out.append(min(st, key=lambda e: float(np.max(np.real(e.eigenvalues)))))
+    return out
+
+
+def safe_turn_rate(group: Group, Ma: float, cos_psi: float, *,
+                   deflection: float = TURN_DEFLECTION) -> float:
+    """The largest turning rate (group units ``1/t_c,0``) at which no swimmer's swimming
+    direction is deflected by more than ``deflection`` at the driving (linear estimate of
+    the navigation issue, the smallest over the swimmers).
+
+    Examples
+    --------
+    >>> from symswim.group import load_group
+    >>> W = safe_turn_rate(load_group("A_pair"), 0.02, 0.0)
+    >>> 0 < W < 0.01
+    True
+    """
+    W = math.inf
+    for m, eq in zip(group.members, start_equilibria(group, Ma, cos_psi)):
+        lt = linear_turning(m.swimmer, eq)
+        W = min(W, math.tan(deflection) / math.hypot(lt.lag_rate, lt.drift_rate) / m.ratio)
+    return W
+
+
+def _order(A: np.ndarray) -> list:
+    """The order of the phases that turns the axis least (all orders up to 6 phases)."""
+    K = A.shape[0]
+    if K > 6:
+        return list(range(K))
+    n = A / np.linalg.norm(A, axis=1, keepdims=True)
+    ang = np.arccos(np.clip(n @ n.T, -1.0, 1.0))
+    return list(min(itertools.permutations(range(K)),
+                    key=lambda p: sum(ang[p[j], p[j + 1]] for j in range(K - 1))))
+
+
+def simulate_schedule(group: Group, schedule: Schedule, *, start: ArrayLike,
+                      n_out: int = 400, rtol: float = 1e-9, atol: float = 1e-11) -> list:
+    """Every swimmer under exactly the schedule's field (the full lab-frame model of
+    :func:`symswim.navigation.simulate_moving_axis`, in its own units), from its stable
+    equilibrium of the first driving about the first axis at the position ``start[i]``
+    (group units). Returns one :class:`~symswim.navigation.MovingAxisRun` per swimmer with
+    ``t`` and ``x`` converted to the group's units (``t_c,0``, ``l_0``).
+    """
+    x0 = np.asarray(start, float)
+    eqs = start_equilibria(group, float(schedule.Ma[0]), float(schedule.cos_psi[0]))
+    runs = []
+    for i, (m, eq) in enumerate(zip(group.members, eqs)):
+        f = schedule.field(m.ratio)
+        q0 = lab_orientation(eq.quaternion, f, 0.0)
+        r = simulate_moving_axis(m.swimmer, f, t_end=schedule.T / m.ratio, q0=q0,
+                                 x0=x0[i] / m.length_ratio, n_out=n_out, rtol=rtol, atol=atol)
+        runs.append(dataclasses.replace(r, t=r.t * m.ratio, x=r.x * m.length_ratio))
+    return runs
+
+
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
+class GroupNavigation:
+    """The group navigated to 3-D targets (module docstring); group units.
+
+    Attributes
+    ----------
+    success, verified : bool
+        Every swimmer's simulated end point within ``tol`` of its target (and the clearance
+        kept, with obstacles); the same here (no OCP to converge).
+    message : str
+    T : float
+    schedule : Schedule
+    x_final : ndarray (n, 3)
+        Simulated end points.
+    q0 : ndarray (n, 4)
+        Start orientations (body to lab, scalar last).
+    targets, start : ndarray (n, 3)
+    tol : float
+    baseline_T : float
+        The analytic allocation's time (transients and turns ignored).
+    sequential_T : float
+        The analytic time of steering the swimmers one after the other (each one's
+        displacement with the others' held at zero; NaN when that is unreachable).
+    errors : list of float
+        The largest end-point error after each simulation (the refinement's history).
+    allocation : Allocation3D
+    min_clearance : float
+        Along the simulated paths (``inf`` without obstacles).
+    labels : list of str
+    method : str
+    solve_time : float
+        Wall-clock seconds.
+    runs : list of MovingAxisRun
+
+    Examples
+    --------
+    Returned by :func:`navigate_group`.
+    """
+
+    success: bool
+    verified: bool
+    message: str
+    T: float
+    schedule: Schedule
+    x_final: np.ndarray
+    q0: np.ndarray
+    targets: np.ndarray
+    start: np.ndarray
+    tol: float
+    baseline_T: float
+    sequential_T: float
+    errors: list
+    allocation: Allocation3D
+    min_clearance: float
+    labels: list
+    method: str
+    solve_time: float
+    runs: list = dataclasses.field(default_factory=list, repr=False)
+
+    def as_dict(self) -> dict:
+        s = self.schedule
+        return {"success": self.success, "message": self.message, "verified": self.verified,
+                "T": self.T, "t": s.t.tolist(), "axis": s.axis.tolist(),
+                "axis_end": s.axis_end.tolist(), "Ma": s.Ma.tolist(),
+                "cos_psi": s.cos_psi.tolist(), "turn": s.turn.tolist(),
+                "turn_rate": s.W.tolist(), "x_final": self.x_final.tolist(),
+                "q0": self.q0.tolist(), "targets": self.targets.tolist(),
+                "start": self.start.tolist(), "tol": self.tol, "baseline_T": self.baseline_T,
+                "sequential_T": self.sequential_T, "errors": list(self.errors),
+                "allocation": self.allocation.as_dict(), "min_clearance": self.min_clearance,
+                "labels": list(self.labels), "method": self.method,
+                "solve_time": self.solve_time}
+
+
+def _sequential(group, X, x0, drivings):
+    """The analytic time of one swimmer after the other (the others' displacement zero)."""
+    T = 0.0
+    for i in range(len(group)):
+        D = np.zeros_like(X)
+        D[i] = X[i] - x0[i]
+        if np.linalg.norm(D[i]) == 0:
+            continue
+        al = allocation_3d(group, x0 + D, start=x0, drivings=drivings)
+        if not al.success:
+            return math.nan
+        T += al.T
+    return T
+
+
+def _clearance(runs, obstacles):
+    if obstacles is None or obstacles.empty:
+        return math.inf
+    return float(min(np.min(obstacles.clearance_at(r.x)) for r in runs)) - obstacles.clearance
+
+
+def _check_points(group, targets, start):
+    n = len(group)
+    X = np.asarray(targets, float)
+    x0 = np.zeros((n, 3)) if start is None else np.asarray(start, float)
+    if X.shape != (n, 3) or not np.all(np.isfinite(X)):
+        raise InputError(f"--targets must be {n} points X,Y,Z (one per swimmer), got "
+                         f"{X.shape[0] if X.ndim == 2 else X.size}")
+    if x0.shape != (n, 3) or not np.all(np.isfinite(x0)):
+        raise InputError(f"--from must be {n} finite points X,Y,Z (one per swimmer)")
+    return X, x0
+
+
+class _Builder:
+    """Schedules from phase vectors, in a fixed order, with the turning rates cached."""
+
+    def __init__(self, group, al: Allocation3D, order, deflection):
+        self.order = order
+        self.Ma, self.cp = al.Ma[order], al.cos_psi[order]
+        self.V = al.V[:, order]
+        self.W = np.array([safe_turn_rate(group, float(a), float(c), deflection=deflection)
+                           for a, c in zip(self.Ma, self.cp)])
+
+    def __call__(self, A) -> Schedule:
+        d = np.linalg.norm(A, axis=1)
+        return build_schedule(np.maximum(d, 1e-6), A, self.Ma, self.cp, self.W)
+
+
+def navigate_group(group: Group, targets: ArrayLike, *, start: ArrayLike | None = None,
+                   tol: float = 0.5, inner: float = 0.5, iterations: int = 6,
+                   obstacles: Obstacles | None = None, deflection: float = TURN_DEFLECTION,
+                   margin: float = SPATIAL_MARGIN, **grid) -> GroupNavigation:
+    """Bring every swimmer to its own 3-D target with one field: the analytic allocation,
+    the schedule of phases and turns, and its refinement on the full model (module
+    docstring).
+
+    Parameters
+    ----------
+    group : Group
+        At least two swimmers.
+    targets : array_like (n, 3)
+        Group units ``l_0``.
+    start : array_like (n, 3), optional
+        Start positions (default the origin for every swimmer: the group is dilute, so
+        coincident starts are allowed).
+    tol : float
+        Every swimmer within ``tol`` of its target; the refinement aims at ``inner tol``.
+    iterations : int
+        Simulations at most (each followed by a chord step while it misses).
+    obstacles : symswim.navigation.Obstacles, optional
+        Checked along the simulated paths (the schedule does not avoid them).
+    deflection : float
+        Sets the safe turning rate (:func:`safe_turn_rate`).
+    margin, grid
+        The drivings' stability margin and grid (:func:`~symswim.group.spatial.
+        stable_drivings`).
+
+    Returns
+    -------
+    GroupNavigation
+        ``success`` False with the reason when the targets are unreachable or the refinement
+        does not bring every swimmer within ``tol``.
+
+    Examples
+    --------
+    The simulations take seconds to minutes; the checks are cheap:
+
+    >>> from symswim.group import load_group
+    >>> navigate_group(load_group("A_pair"), [[1.0, 0, 0]])
+    Traceback (most recent call last):
+        ...
+    symswim.errors.InputError: --targets must be 2 points X,Y,Z (one per swimmer), got 1
+    """
+    tic = time.perf_counter()
+    if len(group) < 2:
+        raise InputError("navigating a group needs at least two swimmers; for one swimmer "
+                         "use `symswim navigate`")
+    if not (math.isfinite(tol) and tol > 0):
+        raise InputError(f"--tol must be > 0, got {tol}")
+    X, x0 = _check_points(group, targets, start)
+    dr = stable_drivings(group, margin=margin, **grid)
+    al = allocation_3d(group, X, start=x0, drivings=dr)
+    if not al.success:
+        raise InputError(f"the targets cannot be reached with stable drivings: {al.message}")
+    seq = _sequential(group, X, x0, dr)
+    build = _Builder(group, al, _order(al.phase_vectors), deflection)
+    A = al.phase_vectors[build.order]
+    Vp = np.linalg.pinv(build.V)
+    errors = []
+    for _ in range(int(iterations)):
+        sched = build(A)
+        runs = simulate_schedule(group, sched, start=x0)
+        xf = np.array([r.x[-1] for r in runs])
+        errors.append(float(np.max(np.linalg.norm(xf - X, axis=1))))
+        if errors[-1] <= inner * tol or not all(r.success for r in runs):
+            break
+        A = A + Vp @ (X - xf)
+    return _navigation(group, sched, runs, al, X, x0, tol, errors, seq, obstacles,
+                       time.perf_counter() - tic)
+
+
+def _navigation(group, sched, runs, al, X, x0, tol, errors, seq, obstacles, seconds):
+    xf = np.array([r.x[-1] for r in runs])
+    err = float(np.max(np.linalg.norm(xf - X, axis=1)))
+    clear = _clearance(runs, obstacles)
+    sim_ok = all(r.success for r in runs)
+    ok = bool(sim_ok and err <= tol and clear >= 0)
+    why = ("every swimmer within tol" if ok else
+           "a simulation stopped early" if not sim_ok else
+           f"the clearance is not kept (by {-clear:.3g} l)" if clear < 0 else
+           f"misses a target by {err:.3g} l after {len(errors)} simulations")
+    msg = (f"{why}; T = {sched.T:.6g} against the analytic allocation's {al.T:.6g} and "
+           f"{seq:.6g} one swimmer after the other")
+    return GroupNavigation(success=ok, verified=ok, message=msg, T=sched.T, schedule=sched,
+                           x_final=xf, q0=np.array([r.q[0] for r in runs]), targets=X,
+                           start=x0, tol=float(tol), baseline_T=al.T, sequential_T=seq,
+                           errors=errors, allocation=al, min_clearance=clear,
+                           labels=group.labels, method="phases and turns, chord-refined",
+                           solve_time=seconds, runs=runs)
