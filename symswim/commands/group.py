@@ -1,4 +1,4 @@
-"""Group commands: ``symswim group map|optimise|steer GROUP.toml`` (several swimmers, one
+"""Group commands: ``symswim group map|optimise|steer|navigate GROUP.toml`` (several swimmers, one
 field; see :mod:`symswim.group`)."""
 
 from __future__ import annotations
@@ -7,9 +7,17 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import SymswimError
+from ..errors import SolverError, SymswimError
 from ..files import atomic_path
-from ._common import add_json, finite_float, parse_vector, positive_int, print_json, quantity
+from ._common import (
+    add_json,
+    defer,
+    finite_float,
+    parse_vector,
+    positive_int,
+    print_json,
+    quantity,
+)
 
 # deferred: CLI start-up. The library (symswim.group, its plots) is imported inside the run
 # functions: the full parser (``symswim --help``) imports every command module, and importing
@@ -47,12 +55,13 @@ def _bounds_args(p):
 def register(sub):
     p = sub.add_parser("group", help="several swimmers in one field: joint maps, selective "
                                      "driving, steering to separate targets")
-    gsub = p.add_subparsers(dest="group_command", metavar="{map,optimise,steer}")
+    gsub = p.add_subparsers(dest="group_command", metavar="{map,optimise,steer,navigate}")
     gsub.required = True
 
     _register_map(gsub)
     _register_optimise(gsub)
     _register_steer(gsub)
+    _register_navigate(gsub)
 
 
 def _register_map(gsub):
@@ -370,3 +379,132 @@ def _print_steer(g, args, res, out, xis):
             print(f"  thermal noise xi = {xi:g}: {rate:.2f} of {args.noise_trials} within tol")
     if args.plot:
         print(f"wrote {args.plot}")
+
+
+def _register_navigate(gsub):
+    """``symswim group navigate``."""
+    s = gsub.add_parser("navigate", help="every swimmer to its own 3-D target: phases about "
+                                         "turning axes, verified on the full model")
+    _group_arg(s)
+    s.add_argument("--targets", required=True, metavar="X1,Y1,Z1:X2,Y2,Z2[:...]",
+                   help="one 3-D target per swimmer (body lengths of the first swimmer, or "
+                        "unit strings such as 200um with [physical] data)")
+    s.add_argument("--from", dest="start", default=None, metavar="X1,Y1,Z1:...",
+                   help="start positions, one per swimmer (default the origin for all)")
+    s.add_argument("--tol", default="0.5", metavar="R",
+                   help="every swimmer within this of its target (default 0.5 body lengths)")
+    s.add_argument("--obstacles", default=None, metavar="FILE.toml",
+                   help="obstacles file (as `symswim navigate`): the clearance is checked "
+                        "along the simulated paths, not planned for")
+    s.add_argument("--protocol", metavar="FILE.csv", default=None,
+                   help="write the field as a protocol t_s,Bx_T,By_T,Bz_T (needs --field)")
+    s.add_argument("--iterations", type=positive_int, default=6,
+                   help="full simulations at most (the refinement; default 6)")
+    add_json(s)
+    s.set_defaults(run=_navigate)
+
+
+def _length(text, unit, what):
+    """A length in the first swimmer's body lengths: a number or a unit string."""
+    from ..units import parse_quantity  # deferred: CLI start-up
+
+    t = text.strip()
+    try:
+        v = float(t)
+    except ValueError:
+        if unit is None:
+            raise SymswimError(f"{what} {text!r}: unit strings need every swimmer's "
+                               "[physical] table (give body lengths)") from None
+        sign = -1.0 if t.startswith("-") else 1.0
+        v = sign * parse_quantity(t.lstrip("-"), "length", allow_zero=True) / unit
+    if not np.isfinite(v):
+        raise SymswimError(f"{what} must be finite, got {text!r}")
+    return v
+
+
+def _points(text, n, unit, what):
+    """``X1,Y1,Z1:X2,Y2,Z2:...`` -> an (n, 3) array."""
+    parts = text.split(":")
+    if len(parts) != n:
+        raise SymswimError(f"{what} must give {n} points X,Y,Z separated by ':' (one per "
+                           f"swimmer), got {len(parts)}")
+    out = []
+    for p in parts:
+        xyz = p.split(",")
+        if len(xyz) != 3:
+            raise SymswimError(f"{what}: each point must be X,Y,Z, got {p!r}")
+        out.append([_length(x, unit, what) for x in xyz])
+    return np.array(out)
+
+
+def _navigate_inputs(args, g):
+    from ..navigation import read_obstacles  # deferred: CLI start-up
+
+    if len(g) < 2:
+        raise SymswimError(f"group {g.name!r} has one swimmer: `group navigate` needs at least "
+                           "two (for one swimmer use `symswim navigate`)")
+    unit = g.members[0].swimmer.physical.length if g.physical else None
+    X = _points(args.targets, len(g), unit, "--targets")
+    x0 = None if args.start is None else _points(args.start, len(g), unit, "--from")
+    tol = _length(args.tol, unit, "--tol")
+    if not tol > 0:
+        raise SymswimError(f"--tol must be > 0, got {args.tol!r}")
+    if args.protocol is not None and args.field is None:
+        raise SymswimError("--protocol needs --field")
+    obst = None if args.obstacles is None else read_obstacles(args.obstacles,
+                                                              length_unit=unit)
+    return X, x0, tol, obst
+
+
+def _navigate(args):
+    from ..group import navigate_group  # deferred: CLI start-up
+
+    g = _load(args)
+    X, x0, tol, obst = _navigate_inputs(args, g)
+    res = navigate_group(g, X, start=x0, tol=tol, obstacles=obst, iterations=args.iterations)
+    out = res.as_dict()
+    out["group_message"] = g.message
+    if g.physical:
+        out["x_final_m"] = (res.x_final * g.members[0].swimmer.physical.length).tolist()
+    if args.field is not None:
+        tc = g.time_scale(args.field)
+        out.update(field_T=args.field, t_c_s=tc, T_s=res.T * tc,
+                   frequency_Hz=[g.frequency(float(m), args.field) for m in res.schedule.Ma])
+    if res.verified and args.protocol is not None:
+        _navigate_protocol(args, g, res, out)
+    if args.json:
+        print_json(out)
+    else:
+        _print_navigate(g, res)
+    if not res.verified:
+        raise SolverError(f"group navigation not verified: {res.message}")
+
+
+def _navigate_protocol(args, g, res, out):
+    from ..navigation import to_protocol  # deferred: CLI start-up
+
+    fmax = max(out["frequency_Hz"])
+    rate = max(1000.0, 20.0 * fmax)        # at least 20 samples per field period
+    prot = to_protocol(res.schedule.field(), g.members[0].swimmer.physical,
+                       field_T=args.field, t_end=res.T, sample_rate=rate, p0=res.q0[0],
+                       metadata={"group": g.name})
+    out.update(protocol=str(args.protocol), protocol_samples=int(prot.t.size))
+    defer(args, lambda: prot.save(args.protocol))
+
+
+def _print_navigate(g, res):
+    print(f"group {g.name}: {res.message}")
+    print(f"  {g.message}")
+    print(f"  method: {res.method}; verified: {res.verified}")
+    print(f"  T = {res.T:.6g} (analytic allocation {res.baseline_T:.6g}, one after the other "
+          f"{res.sequential_T:.6g})")
+    s = res.schedule
+    for k in range(s.Ma.size):
+        what = (f"turn at {s.W[k]:.4g}/t_c to ({', '.join(f'{v:.3f}' for v in s.axis_end[k])})"
+                if s.turn[k] else
+                f"axis ({', '.join(f'{v:.3f}' for v in s.axis[k])})")
+        print(f"  [{s.t[k]:.6g}, {s.t[k + 1]:.6g}]: Ma = {s.Ma[k]:.5g}, cos psi = "
+              f"{s.cos_psi[k]:.3g}, {what}")
+    for lab, x, xt in zip(g.labels, res.x_final, res.targets):
+        print(f"  {lab}: x_final = ({', '.join(f'{v:.3f}' for v in x)}) target "
+              f"({', '.join(f'{v:g}' for v in xt)})")

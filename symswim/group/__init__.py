@@ -49,6 +49,10 @@ Capabilities
 :func:`steer_with`
     Either formulation by name, or ``method="auto"`` (the CLI's default): the collocation
     for short horizons, the phases for long ones (:func:`choose_method`).
+:func:`allocation_3d`, :func:`navigate_group`
+    Independent 3-D targets: reachability and the analytic time allocation over the stable
+    drivings (:mod:`~symswim.group.spatial`); the schedule of phases and turns, verified and
+    refined on the full lab-frame model (:mod:`~symswim.group.navigation3d`).
 :func:`steering_robustness`
     The returned control applied to perturbed swimmers (3 % on ``M12``, ``M22``, the
     magnetisation turned by 3 deg, as in the transition issue).
@@ -75,6 +79,8 @@ Layout of the package (one idea a module; every public name is importable from `
 :mod:`~symswim.group.pulse`, :mod:`~symswim.group.phases`
     The branch pulse and pulsed baseline; :func:`steer_phases`, the phase formulation
     (also importable from :mod:`symswim.group_phase`).
+:mod:`~symswim.group.spatial`, :mod:`~symswim.group.navigation3d`
+    3-D targets: the analytic allocation; the schedule, its verification and refinement.
 :mod:`~symswim.group.auto`
     The choice of formulation (``method="auto"``).
 :mod:`~symswim.group.robustness`
@@ -86,6 +92,15 @@ from .baselines import Baseline, Control, stepout_mason, time_allocation
 from .collocation import steer
 from .maps import GroupMap, SpeedRange, joint_map
 from .members import Group, Member, group_from_dict, group_names, load_group
+from .navigation3d import (
+    GroupNavigation,
+    Schedule,
+    build_schedule,
+    navigate_group,
+    safe_turn_rate,
+    simulate_schedule,
+    start_equilibria,
+)
 from .phases import Leg, steer_phases
 from .pulse import PHASE_MARGIN, Pulse, PulsedBaseline, branch_pulse, pulsed_baseline
 from .robustness import (
@@ -105,6 +120,17 @@ from .simulation import (
     reverse_sense,
     simulate_group,
     start_states,
+)
+from .spatial import (
+    SPATIAL_MARGIN,
+    Allocation3D,
+    Reachability,
+    StableDrivings,
+    allocation_3d,
+    best_pair,
+    pair_phase_vectors,
+    reachability,
+    stable_drivings,
 )
 from .steering import (
     SteerProblem,
@@ -130,4 +156,8 @@ __all__ = [
     "Pulse", "branch_pulse", "PulsedBaseline", "pulsed_baseline", "Leg", "steer_phases",
     "PHASE_MARGIN", "Control", "Driving", "SpeedRange", "Verification", "verify_control",
     "COLLOCATION_ELEMENTS", "MethodChoice", "choose_method", "fastest_speeds", "steer_with",
+    "GroupNavigation", "Schedule", "build_schedule", "navigate_group", "safe_turn_rate",
+    "simulate_schedule", "start_equilibria", "SPATIAL_MARGIN", "Allocation3D", "Reachability",
+    "StableDrivings", "allocation_3d", "best_pair", "pair_phase_vectors", "reachability",
+    "stable_drivings",
 ]

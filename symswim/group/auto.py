@@ -99,8 +99,8 @@ class MethodChoice:
 
     def as_dict(self) -> dict:
         return {"success": self.success, "message": self.message, "method": self.method,
-                "fallback": self.fallback, "horizon": self.horizon, "elements": self.elements, "limit": self.limit,
-                "v_max": self.v_max.tolist()}
+                "fallback": self.fallback, "horizon": self.horizon,
+                "elements": self.elements, "limit": self.limit, "v_max": self.v_max.tolist()}
 
 
 def fastest_speeds(group: Group, *, Ma_bounds, cos_psi_bounds, n_Ma: int = 41,

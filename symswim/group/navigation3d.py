@@ -241,7 +241,7 @@ def _order(A: np.ndarray) -> list:
 
 
 def simulate_schedule(group: Group, schedule: Schedule, *, start: ArrayLike,
-                      n_out: int = 400, rtol: float = 1e-9, atol: float = 1e-11) -> list:
+                      n_out: int = 400, rtol: float = 1e-7, atol: float = 1e-9) -> list:
     """Every swimmer under exactly the schedule's field (the full lab-frame model of
     :func:`symswim.navigation.simulate_moving_axis`, in its own units), from its stable
     equilibrium of the first driving about the first axis at the position ``start[i]``
