@@ -94,9 +94,11 @@ from .maps import GroupMap, SpeedRange, joint_map
 from .members import Group, Member, group_from_dict, group_names, load_group
 from .navigation3d import (
     GroupNavigation,
+    NavigationRobustness,
     Schedule,
     build_schedule,
     navigate_group,
+    navigation_robustness,
     safe_turn_rate,
     simulate_schedule,
     start_equilibria,
@@ -159,5 +161,5 @@ __all__ = [
     "GroupNavigation", "Schedule", "build_schedule", "navigate_group", "safe_turn_rate",
     "simulate_schedule", "start_equilibria", "SPATIAL_MARGIN", "Allocation3D", "Reachability",
     "StableDrivings", "allocation_3d", "best_pair", "pair_phase_vectors", "reachability",
-    "stable_drivings",
+    "stable_drivings", "NavigationRobustness", "navigation_robustness",
 ]

@@ -52,6 +52,7 @@ from ..navigation import (
     simulate_moving_axis,
 )
 from .members import Group
+from .robustness import perturbed
 from .spatial import SPATIAL_MARGIN, Allocation3D, allocation_3d, stable_drivings
 
 if TYPE_CHECKING:
@@ -60,7 +61,8 @@ if TYPE_CHECKING:
     from ..navigation import Obstacles
 
 __all__ = ["Schedule", "GroupNavigation", "navigate_group", "build_schedule",
-           "simulate_schedule", "start_equilibria", "safe_turn_rate", "TURN_DEFLECTION"]
+           "simulate_schedule", "start_equilibria", "safe_turn_rate", "TURN_DEFLECTION",
+           "NavigationRobustness", "navigation_robustness"]
 
 #: The deflection of the swimming direction [rad] that sets the safe turning rate.
 TURN_DEFLECTION = math.radians(10.0)
@@ -473,3 +475,70 @@ def _navigation(group, sched, runs, al, X, x0, tol, errors, seq, obstacles, seco
                            errors=errors, allocation=al, min_clearance=clear,
                            labels=group.labels, method="phases and turns, chord-refined",
                            solve_time=seconds, runs=runs)
+
+
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
+class NavigationRobustness:
+    """A navigation's field applied unchanged to perturbed groups.
+
+    Attributes
+    ----------
+    success : bool
+    message : str
+    trials : int
+    success_rate : float
+        Fraction of trials in which every swimmer ends within ``tol``.
+    errors : ndarray (trials, n)
+        End-point distances to the targets.
+    rel, angle_deg : float
+        The perturbation (:func:`symswim.group.perturbed`).
+    seed : int
+
+    Examples
+    --------
+    >>> r = NavigationRobustness(success=True, message="m", trials=2, success_rate=0.5,
+    ...                          errors=np.array([[0.1, 0.2], [0.9, 0.1]]), rel=0.03,
+    ...                          angle_deg=3.0, seed=0)
+    >>> r.as_dict()["median_error"]
+    0.15000000000000002
+    """
+
+    success: bool
+    message: str
+    trials: int
+    success_rate: float
+    errors: np.ndarray
+    rel: float
+    angle_deg: float
+    seed: int
+
+    def as_dict(self) -> dict:
+        return {"success": self.success, "message": self.message, "trials": self.trials,
+                "success_rate": self.success_rate, "errors": self.errors.tolist(),
+                "median_error": float(np.median(self.errors)), "rel": self.rel,
+                "angle_deg": self.angle_deg, "seed": self.seed}
+
+
+def navigation_robustness(group: Group, result: GroupNavigation, *, trials: int = 5,
+                          seed: int = 0, rel: float = 0.03,
+                          angle_deg: float = 3.0) -> NavigationRobustness:
+    """Apply ``result``'s schedule unchanged to ``trials`` groups whose every swimmer is
+    perturbed (:func:`symswim.group.perturbed`: ``M12``, ``M22`` by ``rel``, the
+    magnetisation turned by ``angle_deg``), each starting on its own stable equilibrium of
+    the first driving, and simulate them on the full model (open loop: no feedback).
+    """
+    if int(trials) < 1:
+        raise InputError("trials must be >= 1")
+    rng = np.random.default_rng(int(seed))
+    errs = np.zeros((int(trials), len(group)))
+    for k in range(int(trials)):
+        members = tuple(dataclasses.replace(m, swimmer=perturbed(m.swimmer, rng, rel=rel,
+                                                                 angle_deg=angle_deg))
+                        for m in group.members)
+        g = dataclasses.replace(group, members=members)
+        runs = simulate_schedule(g, result.schedule, start=result.start, n_out=2)
+        errs[k] = np.linalg.norm(np.array([r.x[-1] for r in runs]) - result.targets, axis=1)
+    rate = float(np.mean(np.all(errs <= result.tol, axis=1)))
+    return NavigationRobustness(success=True, message=f"{rate:.2f} of {int(trials)} within "
+                                f"tol", trials=int(trials), success_rate=rate, errors=errs,
+                                rel=float(rel), angle_deg=float(angle_deg), seed=int(seed))
