@@ -384,6 +384,27 @@ class _Builder:
         return build_schedule(np.maximum(d, 1e-6), A, self.Ma, self.cp, self.W)
 
 
+def _refine(group, build, A, X, x0, aim, iterations):
+    """The chord iteration on the phase vectors (module docstring), with the step halved
+    from the best point so far when a step makes the largest error grow. Returns the
+    schedule and runs of the best simulation and the error history."""
+    Vp = np.linalg.pinv(build.V)
+    errors, best, step = [], None, 1.0
+    for _ in range(iterations):
+        sched = build(A)
+        runs = simulate_schedule(group, sched, start=x0)
+        xf = np.array([r.x[-1] for r in runs])
+        errors.append(float(np.max(np.linalg.norm(xf - X, axis=1))))
+        if best is None or errors[-1] < best[0]:
+            best, step = (errors[-1], A, sched, runs, Vp @ (X - xf)), 1.0
+        else:
+            step *= 0.5
+        if best[0] <= aim or not all(r.success for r in runs):
+            break
+        A = best[1] + step * best[4]
+    return best[2], best[3], errors
+
+
 def navigate_group(group: Group, targets: ArrayLike, *, start: ArrayLike | None = None,
                    tol: float = 0.5, inner: float = 0.5, iterations: int = 6,
                    obstacles: Obstacles | None = None, deflection: float = TURN_DEFLECTION,
@@ -442,17 +463,8 @@ def navigate_group(group: Group, targets: ArrayLike, *, start: ArrayLike | None 
         raise InputError(f"the targets cannot be reached with stable drivings: {al.message}")
     seq = _sequential(group, X, x0, dr)
     build = _Builder(group, al, _order(al.phase_vectors), deflection)
-    A = al.phase_vectors[build.order]
-    Vp = np.linalg.pinv(build.V)
-    errors = []
-    for _ in range(int(iterations)):
-        sched = build(A)
-        runs = simulate_schedule(group, sched, start=x0)
-        xf = np.array([r.x[-1] for r in runs])
-        errors.append(float(np.max(np.linalg.norm(xf - X, axis=1))))
-        if errors[-1] <= inner * tol or not all(r.success for r in runs):
-            break
-        A = A + Vp @ (X - xf)
+    sched, runs, errors = _refine(group, build, al.phase_vectors[build.order], X, x0,
+                                  inner * tol, int(iterations))
     return _navigation(group, sched, runs, al, X, x0, tol, errors, seq, obstacles,
                        time.perf_counter() - tic)
 
