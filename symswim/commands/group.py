@@ -182,6 +182,7 @@ def _physical(g, args, Ma):
 
 def _map(args):
     from ..group import joint_map  # deferred: CLI start-up
+    from ..group.costs import map_cost  # deferred: CLI start-up
 
     g = _load(args)
     s1 = float(g.sigma1_ref().max())
@@ -192,6 +193,8 @@ def _map(args):
         raise SymswimError(f"--t-drift must be > 0, got {args.t_drift:g}")
     if args.still is not None and args.still < 0:
         raise SymswimError(f"--still must be >= 0, got {args.still:g}")
+    map_cost(g, args.n_Ma, args.n_cos_psi, Ma_range=Mr, cos_psi_range=cr, drift=args.drift,
+             t_drift=args.t_drift)
     res = joint_map(g, np.linspace(*Mr, args.n_Ma), np.linspace(*cr, args.n_cos_psi),
                     drift=args.drift, t_drift=args.t_drift, still=args.still)
     if args.npz:
@@ -301,6 +304,7 @@ def _start_driving(args, g):
 
 def _steer(args):
     from ..group import steer_with  # deferred: CLI start-up
+    from ..group.costs import steer_cost  # deferred: CLI start-up
 
     g = _load(args)
     Mb, cb = _bounds(args, g)
@@ -309,6 +313,9 @@ def _steer(args):
         raise SymswimError(f"--tol must be > 0, got {args.tol:g}")
     start = _start_driving(args, g)
     xis = _langevin_list(args.langevin)
+    steer_cost(g, X, N=args.N, robustness=args.robustness or 0,
+               noise_trials=args.noise_trials if xis else 0, langevin=len(xis or ()),
+               start=start, tol=args.tol, Ma_bounds=Mb, cos_psi_bounds=cb)
     res = steer_with(g, X, method=args.method, start=start, tol=args.tol, Ma_bounds=Mb,
                      cos_psi_bounds=cb, N=args.N, max_iter=args.max_iter)
     out = res.as_dict()

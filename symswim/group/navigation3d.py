@@ -51,6 +51,7 @@ from ..navigation import (
     linear_turning,
     simulate_moving_axis,
 )
+from .costs import MOVING_AXIS_RATE, check_seconds
 from .members import Group
 from .robustness import perturbed
 from .spatial import SPATIAL_MARGIN, Allocation3D, allocation_3d, stable_drivings
@@ -461,6 +462,10 @@ def navigate_group(group: Group, targets: ArrayLike, *, start: ArrayLike | None 
     al = allocation_3d(group, X, start=x0, drivings=dr)
     if not al.success:
         raise InputError(f"the targets cannot be reached with stable drivings: {al.message}")
+    check_seconds(iterations * MOVING_AXIS_RATE * len(group) * al.T / 1000.0,
+                  f"navigating to targets {float(np.max(np.abs(X - x0))):.3g} l away "
+                  f"({int(iterations)} simulations of {al.T:.3g} t_c)",
+                  "--targets (closer targets) or --iterations")
     seq = _sequential(group, X, x0, dr)
     build = _Builder(group, al, _order(al.phase_vectors), deflection)
     sched, runs, errors = _refine(group, build, al.phase_vectors[build.order], X, x0,
