@@ -111,6 +111,7 @@ from .robustness import (
     langevin_numbers,
     noisy_robustness,
     perturbed,
+    perturbed_group,
     steering_robustness,
 )
 from .selective import DEFAULT_MARGIN, MemberState, SelectiveResult, parse_signs, selective_driving
@@ -161,5 +162,5 @@ __all__ = [
     "GroupNavigation", "Schedule", "build_schedule", "navigate_group", "safe_turn_rate",
     "simulate_schedule", "start_equilibria", "SPATIAL_MARGIN", "Allocation3D", "Reachability",
     "StableDrivings", "allocation_3d", "best_pair", "pair_phase_vectors", "reachability",
-    "stable_drivings", "NavigationRobustness", "navigation_robustness",
+    "stable_drivings", "NavigationRobustness", "navigation_robustness", "perturbed_group",
 ]

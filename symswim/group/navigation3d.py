@@ -53,7 +53,7 @@ from ..navigation import (
 )
 from .costs import MOVING_AXIS_RATE, check_seconds
 from .members import Group
-from .robustness import perturbed
+from .robustness import perturbed_group
 from .spatial import SPATIAL_MARGIN, Allocation3D, allocation_3d, stable_drivings
 
 if TYPE_CHECKING:
@@ -540,7 +540,7 @@ def navigation_robustness(group: Group, result: GroupNavigation, *, trials: int 
                           seed: int = 0, rel: float = 0.03,
                           angle_deg: float = 3.0) -> NavigationRobustness:
     """Apply ``result``'s schedule unchanged to ``trials`` groups whose every swimmer is
-    perturbed (:func:`symswim.group.perturbed`: ``M12``, ``M22`` by ``rel``, the
+    perturbed (:func:`symswim.group.perturbed_group`: ``M12``, ``M22`` by ``rel``, the
     magnetisation turned by ``angle_deg``), each starting on its own stable equilibrium of
     the first driving, and simulate them on the full model (open loop: no feedback).
     """
@@ -549,10 +549,7 @@ def navigation_robustness(group: Group, result: GroupNavigation, *, trials: int 
     rng = np.random.default_rng(int(seed))
     errs = np.zeros((int(trials), len(group)))
     for k in range(int(trials)):
-        members = tuple(dataclasses.replace(m, swimmer=perturbed(m.swimmer, rng, rel=rel,
-                                                                 angle_deg=angle_deg))
-                        for m in group.members)
-        g = dataclasses.replace(group, members=members)
+        g = perturbed_group(group, rng, rel=rel, angle_deg=angle_deg)
         runs = simulate_schedule(g, result.schedule, start=result.start, n_out=2)
         errs[k] = np.linalg.norm(np.array([r.x[-1] for r in runs]) - result.targets, axis=1)
     rate = float(np.mean(np.all(errs <= result.tol, axis=1)))

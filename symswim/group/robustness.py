@@ -21,8 +21,8 @@ from .steering import SteerResult
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
-__all__ = ["GroupRobustness", "steering_robustness", "perturbed", "langevin_numbers",
-           "NoisyRobustness", "noisy_robustness"]
+__all__ = ["perturbed_group", "GroupRobustness", "steering_robustness", "perturbed",
+           "langevin_numbers", "NoisyRobustness", "noisy_robustness"]
 
 
 def perturbed(swimmer: Swimmer, rng: np.random.Generator, *, rel: float = 0.03,
@@ -63,6 +63,23 @@ def perturbed(swimmer: Swimmer, rng: np.random.Generator, *, rel: float = 0.03,
     ang = math.radians(angle_deg)
     return Swimmer.from_mobility(M12, M22, math.cos(ang) * m + math.sin(ang) * a,
                                  name=swimmer.name + "~", source="perturbed")
+
+
+def perturbed_group(group: Group, rng: np.random.Generator, *, rel: float = 0.03,
+                    angle_deg: float = 3.0) -> Group:
+    """The group with every swimmer :func:`perturbed` (same labels and scalings).
+
+    Examples
+    --------
+    >>> from symswim.group import load_group
+    >>> g = perturbed_group(load_group("A_pair"), np.random.default_rng(0))
+    >>> [m.swimmer.name for m in g.members], g.labels
+    (['A~', 'A~'], ['A1', 'A2'])
+    """
+    members = tuple(dataclasses.replace(m, swimmer=perturbed(m.swimmer, rng, rel=rel,
+                                                             angle_deg=angle_deg))
+                    for m in group.members)
+    return dataclasses.replace(group, members=members)
 
 
 @dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
@@ -143,10 +160,7 @@ def steering_robustness(group: Group, result: SteerResult, *, trials: int = 10,
     rng = np.random.default_rng(seed)
     errs = np.zeros((int(trials), len(group)))
     for k in range(int(trials)):
-        members = tuple(dataclasses.replace(m, swimmer=perturbed(m.swimmer, rng, rel=rel,
-                                                                 angle_deg=angle_deg))
-                        for m in group.members)
-        g = dataclasses.replace(group, members=members)
+        g = perturbed_group(group, rng, rel=rel, angle_deg=angle_deg)
         sim = simulate_group(g, result.t, result.Ma, result.cos_psi, result.q0, z0=result.z0,
                              t_eval=result.t[-1:], rtol=1e-8, atol=1e-10)
         errs[k] = np.abs(sim.z_final - result.targets)
