@@ -183,3 +183,16 @@ def test_steer_pm20_by_default_verified():
     d = json.loads(out.stdout)
     assert d["method"] == "phases" and d["verified"]
     assert np.all(np.abs(np.array(d["x_final"]) - [20, -20]) <= 0.5)
+
+
+def test_cli_navigate_json_keys():
+    """The CLI: the keys of the contract, one 3-vector per swimmer, verified."""
+    out = subprocess.run([sys.executable, "-m", "symswim", "group", "navigate", "A_pair",
+                          "--targets=1,0,0:0,1,0", "--tol=0.2", "--json"],
+                         capture_output=True, text=True, check=True)
+    d = json.loads(out.stdout)
+    for k in ("T", "t", "axis", "Ma", "cos_psi", "verified", "x_final", "baseline_T", "q0",
+              "tol", "method"):
+        assert k in d
+    assert d["verified"] and np.asarray(d["x_final"]).shape == (2, 3)
+    assert len(d["axis"]) == len(d["Ma"]) == len(d["t"]) - 1
