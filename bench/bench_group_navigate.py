@@ -1,9 +1,10 @@
 """Several swimmers to their own 3-D targets with one field (issue 28): the A pair from the
-origin to (20, 0, 0) and (0, 20, 0), the three swimmers of ``A_B_cluster``, and the pair's
+origin to (20, 0, 0) and (0, 20, 0), three copies of A (``results/group/A_three.toml``) and
+the three swimmers of ``A_B_cluster``, and the pair's
 schedule applied to perturbed groups (open loop). Writes ``results/group/navigate*.json`` and
 the figures ``results/group/navigate_*.png``.
 
-Run: ``python bench/bench_group_navigate.py [--only pair three robust]`` (minutes: every
+Run: ``python bench/bench_group_navigate.py [--only pair three cluster robust]`` (minutes: every
 swimmer is simulated on the full lab-frame model, tens of thousands of t_c).
 """
 
@@ -26,8 +27,10 @@ OUT = Path(__file__).resolve().parents[1] / "results" / "group"
 
 CASES = {
     "pair": ("A_pair", [[20.0, 0.0, 0.0], [0.0, 20.0, 0.0]], 0.5, {}),
-    "three": ("A_B_cluster", [[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 1.0]], 0.3,
-              {"margin": 1e-4}),
+    "three": (str(OUT / "A_three.toml"), [[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 2.0]],
+              0.3, {}),
+    "cluster": ("A_B_cluster", [[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 1.0]], 0.3,
+                {"margin": 1e-4}),
 }
 
 
@@ -82,12 +85,12 @@ def run_case(name):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--only", nargs="*", default=["pair", "three", "robust"])
+    ap.add_argument("--only", nargs="*", default=["pair", "three", "cluster", "robust"])
     ap.add_argument("--trials", type=int, default=5)
     a = ap.parse_args()
     OUT.mkdir(parents=True, exist_ok=True)
     done = {}
-    for name in ("pair", "three"):
+    for name in ("pair", "three", "cluster"):
         if name in a.only or (name == "pair" and "robust" in a.only):
             done[name] = run_case(name)
     if "robust" in a.only:

@@ -90,7 +90,7 @@ class Schedule:
     >>> s = build_schedule([100.0, 50.0], [[0, 0, 1.0], [1.0, 0, 0]], [0.02, 0.03],
     ...                    [0.0, 0.1], [0.01, 0.01])
     >>> np.round(s.t, 3).tolist(), s.turn.tolist()
-    [[0.0, 100.0, 257.08, 307.08], [False, True, False]]
+    ([0.0, 100.0, 257.08, 307.08], [False, True, False])
     >>> s.field().axis.axis(307.0).round(6).tolist()
     [1.0, 0.0, 0.0]
     """
