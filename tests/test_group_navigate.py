@@ -196,3 +196,13 @@ def test_cli_navigate_json_keys():
         assert k in d
     assert d["verified"] and np.asarray(d["x_final"]).shape == (2, 3)
     assert len(d["axis"]) == len(d["Ma"]) == len(d["t"]) - 1
+
+
+@pytest.mark.slow
+def test_navigate_pair_20_verified(pair):
+    """The issue's case: (20, 0, 0) and (0, 20, 0) from the origin, verified on the full
+    model, within 2 % of the analytic allocation (measured 67072 against 66498, session 6)
+    and shorter than one swimmer after the other (77271)."""
+    res = navigate_group(pair, [[20.0, 0, 0], [0, 20.0, 0]])
+    assert res.verified
+    assert res.baseline_T <= res.T <= 1.02 * res.baseline_T < res.sequential_T
