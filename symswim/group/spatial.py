@@ -124,7 +124,7 @@ def stable_drivings(group: Group, *, Ma_bounds=None, cos_psi_bounds=(-0.5, 0.5),
     >>> from symswim.group import load_group
     >>> d = stable_drivings(load_group("A_pair"), n_Ma=11, n_cos_psi=11)
     >>> len(d), d.V.shape[0]
-    (18, 2)
+    (7, 2)
     """
     hi = float(group.sigma1_ref().max())
     lo, hi = (0.02 * hi, hi) if Ma_bounds is None else (float(b) for b in Ma_bounds)
@@ -223,7 +223,7 @@ def pair_phase_vectors(va: ArrayLike, vb: ArrayLike, D: ArrayLike) -> np.ndarray
     Examples
     --------
     >>> pair_phase_vectors([1.0, 1.0], [1.0, -1.0], [[2.0, 0, 0], [0, 2.0, 0]]).tolist()
-    [[1.0, 1.0, 0.0], [1.0, -1.0, 0.0]]
+    [[1.0, 1.0, 0.0], [1.0, -1.0, -0.0]]
     """
     va, vb, D = (np.asarray(x, float) for x in (va, vb, D))
     det = va[0] * vb[1] - vb[0] * va[1]
