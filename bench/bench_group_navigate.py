@@ -21,7 +21,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from symswim.group import load_group, navigate_group, navigation_robustness  # noqa: E402
+from symswim.group import (  # noqa: E402
+    load_group,
+    navigate_group,
+    navigation_feedback,
+    navigation_robustness,
+)
 
 OUT = Path(__file__).resolve().parents[1] / "results" / "group"
 
@@ -64,7 +69,8 @@ def plot_robustness(rob, path=None, *, ax=None, labels=(), tol=0.5):
     ax.set_yscale("log")
     ax.set_xticks(range(rob.errors.shape[1]), labels or None)
     ax.set_ylabel("end error / l")
-    ax.set_title(f"perturbed ({100 * rob.rel:g} %, {rob.angle_deg:g} deg), open loop: "
+    loop = f"feedback (noise {rob.noise:g} l)" if rob.T.size else "open loop"
+    ax.set_title(f"perturbed ({100 * rob.rel:g} %, {rob.angle_deg:g} deg), {loop}: "
                  f"{rob.success_rate:.2f} within tol", fontsize=8)
     if path is not None:
         fig.savefig(path, dpi=130, bbox_inches="tight")
@@ -85,13 +91,16 @@ def run_case(name):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--only", nargs="*", default=["pair", "three", "cluster", "robust"])
+    ap.add_argument("--only", nargs="*",
+                    default=["pair", "three", "cluster", "robust", "feedback"])
+    ap.add_argument("--noise", type=float, default=0.1,
+                    help="position noise of the feedback's observations (l)")
     ap.add_argument("--trials", type=int, default=5)
     a = ap.parse_args()
     OUT.mkdir(parents=True, exist_ok=True)
     done = {}
     for name in ("pair", "three", "cluster"):
-        if name in a.only or (name == "pair" and "robust" in a.only):
+        if name in a.only or (name == "pair" and {"robust", "feedback"} & set(a.only)):
             done[name] = run_case(name)
     if "robust" in a.only:
         g, res = done["pair"]
@@ -101,7 +110,17 @@ def main():
         (OUT / "navigate_robustness.json").write_text(json.dumps(out, indent=1))
         plot_robustness(rob, OUT / "navigate_robustness.png", labels=g.labels, tol=res.tol)
         print("robust", rob.message, f"{out['wall_s']:.0f} s", flush=True)
+    if "feedback" in a.only:
+        g, res = done["pair"]
+        tic = time.perf_counter()
+        fb = navigation_feedback(g, res, trials=a.trials, seed=0, noise=a.noise)
+        out = {"wall_s": time.perf_counter() - tic, **fb.as_dict()}
+        (OUT / "navigate_feedback.json").write_text(json.dumps(out, indent=1))
+        plot_robustness(fb, OUT / "navigate_feedback.png", labels=g.labels, tol=res.tol)
+        print("feedback", fb.message, f"T mean {np.mean(fb.T):.6g}", f"{out['wall_s']:.0f} s",
+              flush=True)
 
 
 if __name__ == "__main__":
     main()
+

@@ -98,6 +98,7 @@ from .navigation3d import (
     Schedule,
     build_schedule,
     navigate_group,
+    navigation_feedback,
     navigation_robustness,
     safe_turn_rate,
     simulate_schedule,
@@ -163,4 +164,5 @@ __all__ = [
     "simulate_schedule", "start_equilibria", "SPATIAL_MARGIN", "Allocation3D", "Reachability",
     "StableDrivings", "allocation_3d", "best_pair", "pair_phase_vectors", "reachability",
     "stable_drivings", "NavigationRobustness", "navigation_robustness", "perturbed_group",
+    "navigation_feedback",
 ]

@@ -63,7 +63,7 @@ if TYPE_CHECKING:
 
 __all__ = ["Schedule", "GroupNavigation", "navigate_group", "build_schedule",
            "simulate_schedule", "start_equilibria", "safe_turn_rate", "TURN_DEFLECTION",
-           "NavigationRobustness", "navigation_robustness"]
+           "NavigationRobustness", "navigation_robustness", "navigation_feedback"]
 
 #: The deflection of the swimming direction [rad] that sets the safe turning rate.
 TURN_DEFLECTION = math.radians(10.0)
@@ -244,20 +244,23 @@ def _order(A: np.ndarray) -> list:
 
 
 def simulate_schedule(group: Group, schedule: Schedule, *, start: ArrayLike,
-                      n_out: int = 400, rtol: float = 1e-7, atol: float = 1e-9) -> list:
+                      q0: ArrayLike | None = None, n_out: int = 400, rtol: float = 1e-7,
+                      atol: float = 1e-9) -> list:
     """Every swimmer under exactly the schedule's field (the full lab-frame model of
     :func:`symswim.navigation.simulate_moving_axis`, in its own units), from its stable
-    equilibrium of the first driving about the first axis at the position ``start[i]``
-    (group units). Returns one :class:`~symswim.navigation.MovingAxisRun` per swimmer with
-    ``t`` and ``x`` converted to the group's units (``t_c,0``, ``l_0``).
+    equilibrium of the first driving about the first axis (or the lab orientations ``q0``,
+    n x 4) at the position ``start[i]`` (group units). Returns one
+    :class:`~symswim.navigation.MovingAxisRun` per swimmer with ``t`` and ``x`` converted to
+    the group's units (``t_c,0``, ``l_0``).
     """
     x0 = np.asarray(start, float)
-    eqs = start_equilibria(group, float(schedule.Ma[0]), float(schedule.cos_psi[0]))
+    eqs = start_equilibria(group, float(schedule.Ma[0]), float(schedule.cos_psi[0])) \
+        if q0 is None else [None] * len(group)
     runs = []
     for i, (m, eq) in enumerate(zip(group.members, eqs)):
         f = schedule.field(m.ratio)
-        q0 = lab_orientation(eq.quaternion, f, 0.0)
-        r = simulate_moving_axis(m.swimmer, f, t_end=schedule.T / m.ratio, q0=q0,
+        p0 = lab_orientation(eq.quaternion, f, 0.0) if q0 is None else np.asarray(q0[i])
+        r = simulate_moving_axis(m.swimmer, f, t_end=schedule.T / m.ratio, q0=p0,
                                  x0=x0[i] / m.length_ratio, n_out=n_out, rtol=rtol, atol=atol)
         runs.append(dataclasses.replace(r, t=r.t * m.ratio, x=r.x * m.length_ratio))
     return runs
@@ -510,6 +513,12 @@ class NavigationRobustness:
     rel, angle_deg : float
         The perturbation (:func:`symswim.group.perturbed`).
     seed : int
+    T : ndarray (trials,)
+        With feedback: each trial's total time (the schedule and its corrections).
+    rounds : ndarray (trials,)
+        With feedback: the correction rounds used.
+    noise : float
+        With feedback: the position noise of the observations (l).
 
     Examples
     --------
@@ -528,12 +537,17 @@ class NavigationRobustness:
     rel: float
     angle_deg: float
     seed: int
+    T: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    rounds: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, int))
+    noise: float = 0.0
 
     def as_dict(self) -> dict:
         return {"success": self.success, "message": self.message, "trials": self.trials,
                 "success_rate": self.success_rate, "errors": self.errors.tolist(),
                 "median_error": float(np.median(self.errors)), "rel": self.rel,
-                "angle_deg": self.angle_deg, "seed": self.seed}
+                "angle_deg": self.angle_deg, "seed": self.seed, "T": self.T.tolist(),
+                "T_mean": float(np.mean(self.T)) if self.T.size else None,
+                "rounds": self.rounds.tolist(), "noise": self.noise}
 
 
 def navigation_robustness(group: Group, result: GroupNavigation, *, trials: int = 5,
@@ -556,3 +570,57 @@ def navigation_robustness(group: Group, result: GroupNavigation, *, trials: int 
     return NavigationRobustness(success=True, message=f"{rate:.2f} of {int(trials)} within "
                                 f"tol", trials=int(trials), success_rate=rate, errors=errs,
                                 rel=float(rel), angle_deg=float(angle_deg), seed=int(seed))
+
+
+def _correct(group, true, dr, runs, X, tol, noise, rng, rounds, deflection):
+    """Correction rounds from observed end points: the allocation of the remaining
+    displacement (nominal model), its schedule applied to the true group from where it is.
+    Returns ``(end points, added time, rounds used)``."""
+    x = np.array([r.x[-1] for r in runs])
+    q = np.array([r.q[-1] for r in runs])
+    T, used = 0.0, 0
+    for _ in range(rounds):
+        obs = x + noise * rng.standard_normal(x.shape)
+        if np.all(np.linalg.norm(obs - X, axis=1) <= 0.5 * tol):
+            break
+        al = allocation_3d(group, X, start=obs, drivings=dr)
+        if not al.success:
+            break
+        build = _Builder(group, al, _order(al.phase_vectors), deflection)
+        sched = build(al.phase_vectors[build.order])
+        rr = simulate_schedule(true, sched, start=x, q0=q, n_out=2)
+        x, q = np.array([r.x[-1] for r in rr]), np.array([r.q[-1] for r in rr])
+        T, used = T + sched.T, used + 1
+    return x, T, used
+
+
+def navigation_feedback(group: Group, result: GroupNavigation, *, trials: int = 5,
+                        seed: int = 0, rel: float = 0.03, angle_deg: float = 3.0,
+                        noise: float = 0.0, rounds: int = 3,
+                        deflection: float = TURN_DEFLECTION) -> NavigationRobustness:
+    """The simplest closed loop: ``result``'s schedule on perturbed groups (as
+    :func:`navigation_robustness`, the same seed gives the same groups), then up to
+    ``rounds`` corrections, each planned on the *nominal* model from the observed end points
+    (position noise ``noise``, l) by :func:`~symswim.group.spatial.allocation_3d` and
+    applied to the perturbed group from its state (the field's axis jumps to the
+    correction's first axis).
+    """
+    if int(trials) < 1:
+        raise InputError("trials must be >= 1")
+    rng = np.random.default_rng(int(seed))
+    obs_rng = np.random.default_rng([int(seed), 1])
+    dr = stable_drivings(group)
+    errs = np.zeros((int(trials), len(group)))
+    T, used = np.zeros(int(trials)), np.zeros(int(trials), int)
+    for k in range(int(trials)):
+        g = perturbed_group(group, rng, rel=rel, angle_deg=angle_deg)
+        runs = simulate_schedule(g, result.schedule, start=result.start, n_out=2)
+        x, dT, used[k] = _correct(group, g, dr, runs, result.targets, result.tol, noise,
+                                  obs_rng, int(rounds), deflection)
+        errs[k] = np.linalg.norm(x - result.targets, axis=1)
+        T[k] = result.T + dT
+    rate = float(np.mean(np.all(errs <= result.tol, axis=1)))
+    return NavigationRobustness(success=True, message=f"{rate:.2f} of {int(trials)} within "
+                                f"tol with feedback", trials=int(trials), success_rate=rate,
+                                errors=errs, rel=float(rel), angle_deg=float(angle_deg),
+                                seed=int(seed), T=T, rounds=used, noise=float(noise))
