@@ -130,10 +130,15 @@ def test_safe_turn_rate_is_the_10_degree_deflection(pair):
     assert W == pytest.approx(min(rates))
 
 
-def test_navigate_short_pair_verified(pair):
+@pytest.fixture(scope="module")
+def short(pair):
+    return navigate_group(pair, [[1.0, 0, 0], [0, 1.0, 0]], tol=0.2)
+
+
+def test_navigate_short_pair_verified(short):
     """(1, 0, 0) and (0, 1, 0): verified by simulating both swimmers under the field; the
     simulated end points are what is reported."""
-    res = navigate_group(pair, [[1.0, 0, 0], [0, 1.0, 0]], tol=0.2)
+    res = short
     assert res.verified and res.success
     assert np.all(np.linalg.norm(res.x_final - res.targets, axis=1) <= 0.2)
     assert np.allclose(res.x_final, [r.x[-1] for r in res.runs])
@@ -143,6 +148,22 @@ def test_navigate_short_pair_verified(pair):
               "tol", "method"):
         assert k in d
     assert np.asarray(d["x_final"]).shape == (2, 3) and np.asarray(d["q0"]).shape == (2, 4)
+
+
+@pytest.mark.xfail(strict=True, reason="known limitation (session 6): on a 1 l move with 10 % "
+                   "and 10 deg of model error the correction rounds make swimmer A2 worse "
+                   "(0.39 -> 1.0 l): a correction's own transients after the axis jump are "
+                   "as large as the error it corrects")
+def test_feedback_corrects_the_open_loop(pair, short):
+    """The same perturbed group (seed) open loop and with feedback from exact observations:
+    the correction rounds bring it closer, within tol, and add time."""
+    from symswim.group import navigation_feedback, navigation_robustness
+
+    kw = dict(trials=1, seed=2, rel=0.1, angle_deg=10.0)
+    op = navigation_robustness(pair, short, **kw)
+    fb = navigation_feedback(pair, short, **kw)
+    assert fb.errors.max() < op.errors.max()
+    assert fb.success_rate == 1.0 and fb.T[0] > short.T and fb.rounds[0] >= 1
 
 
 def test_navigate_without_refinement_reports_the_miss(pair):

@@ -572,10 +572,11 @@ def navigation_robustness(group: Group, result: GroupNavigation, *, trials: int 
                                 rel=float(rel), angle_deg=float(angle_deg), seed=int(seed))
 
 
-def _correct(group, true, dr, runs, X, tol, noise, rng, rounds, deflection):
+def _correct(group, true, dr, runs, X, tol, noise, rng, rounds, deflection, refine):
     """Correction rounds from observed end points: the allocation of the remaining
-    displacement (nominal model), its schedule applied to the true group from where it is.
-    Returns ``(end points, added time, rounds used)``."""
+    displacement, its schedule refined on the nominal model (from the observed points, the
+    swimmers on their equilibria: ``refine`` simulations at most), applied to the true group
+    from where it is. Returns ``(end points, added time, rounds used)``."""
     x = np.array([r.x[-1] for r in runs])
     q = np.array([r.q[-1] for r in runs])
     T, used = 0.0, 0
@@ -587,7 +588,8 @@ def _correct(group, true, dr, runs, X, tol, noise, rng, rounds, deflection):
         if not al.success:
             break
         build = _Builder(group, al, _order(al.phase_vectors), deflection)
-        sched = build(al.phase_vectors[build.order])
+        sched = _refine(group, build, al.phase_vectors[build.order], X, obs, 0.5 * tol,
+                        refine)[0]
         rr = simulate_schedule(true, sched, start=x, q0=q, n_out=2)
         x, q = np.array([r.x[-1] for r in rr]), np.array([r.q[-1] for r in rr])
         T, used = T + sched.T, used + 1
@@ -596,14 +598,15 @@ def _correct(group, true, dr, runs, X, tol, noise, rng, rounds, deflection):
 
 def navigation_feedback(group: Group, result: GroupNavigation, *, trials: int = 5,
                         seed: int = 0, rel: float = 0.03, angle_deg: float = 3.0,
-                        noise: float = 0.0, rounds: int = 3,
+                        noise: float = 0.0, rounds: int = 3, refine: int = 3,
                         deflection: float = TURN_DEFLECTION) -> NavigationRobustness:
     """The simplest closed loop: ``result``'s schedule on perturbed groups (as
     :func:`navigation_robustness`, the same seed gives the same groups), then up to
     ``rounds`` corrections, each planned on the *nominal* model from the observed end points
-    (position noise ``noise``, l) by :func:`~symswim.group.spatial.allocation_3d` and
-    applied to the perturbed group from its state (the field's axis jumps to the
-    correction's first axis).
+    (position noise ``noise``, l) by :func:`~symswim.group.spatial.allocation_3d`, refined
+    by up to ``refine`` simulations of the nominal model (the turns and transients of the
+    correction itself), and applied to the perturbed group from its state (the field's axis
+    jumps to the correction's first axis).
     """
     if int(trials) < 1:
         raise InputError("trials must be >= 1")
@@ -616,7 +619,7 @@ def navigation_feedback(group: Group, result: GroupNavigation, *, trials: int = 
         g = perturbed_group(group, rng, rel=rel, angle_deg=angle_deg)
         runs = simulate_schedule(g, result.schedule, start=result.start, n_out=2)
         x, dT, used[k] = _correct(group, g, dr, runs, result.targets, result.tol, noise,
-                                  obs_rng, int(rounds), deflection)
+                                  obs_rng, int(rounds), deflection, int(refine))
         errs[k] = np.linalg.norm(x - result.targets, axis=1)
         T[k] = result.T + dT
     rate = float(np.mean(np.all(errs <= result.tol, axis=1)))
