@@ -45,7 +45,8 @@ from .pursuit import PursuitRun, pure_pursuit
 from .reduced import ReducedModel, reduced_model
 from .verify import Verification, verify_field
 
-__all__ = ["NavigationPlan", "plan_navigation", "axis_nodes", "plan_field"]
+__all__ = ["NavigationPlan", "plan_navigation", "axis_nodes", "plan_field", "navigation_ocp",
+           "polyline_guess", "plan_margin"]
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -202,8 +203,15 @@ def _check_inputs(start, target, tol, obstacles, axis0):
     return start, target, float(tol), obstacles, axis0
 
 
-def _guess(ocp, poly: Polyline, model, N, T0, scale):
-    """Primal guess along the polyline at speed ``v_ax``."""
+def polyline_guess(ocp, poly: Polyline, model, N, T0, scale) -> np.ndarray:
+    """Primal guess of :func:`navigation_ocp` along the polyline ``poly`` at speed ``v_ax`` in
+    the duration ``T0`` (its scale ``T_ref``), the axis along it, the turning rate that
+    follows its bends.
+
+    Examples
+    --------
+    See :func:`navigation_ocp`.
+    """
     t = ocp.times([T0])
     s = np.linspace(0.0, poly.length, 400)
     P = poly.resample(400)
@@ -219,11 +227,30 @@ def _guess(ocp, poly: Polyline, model, N, T0, scale):
     return ocp.guess(durations=[1.0], u=[om], states=[np.vstack([x / scale, n])])
 
 
-def _build_ocp(model, obstacles, target, N, tol, T_ref, scale, extra):
-    """The minimum-time OCP on the reduced model (module docstring); ``extra`` is the margin
-    ``m`` kept on the clearance and the target's tolerance."""
+def navigation_ocp(model, obstacles, target, N, tol, T_ref, scale, extra, *,
+                   duration_bounds=(0.2, 10.0)):
+    """The minimum-time OCP on the reduced model (module docstring), built once and solved
+    from any start (:meth:`symswim.ocp.OCP.bounds` ``x0``); ``extra`` is the margin ``m`` kept
+    on the clearance and the target's tolerance, ``scale`` the position scale, and the
+    duration lies in ``duration_bounds`` times ``T_ref``.
+
+    Examples
+    --------
+    Three body lengths straight ahead, solved from the polyline's guess:
+
+    >>> from symswim import load_swimmer
+    >>> m = reduced_model(load_swimmer("A"), Ma_bounds=(0, 0.026), cos_psi_bounds=(0, 0))
+    >>> poly = Polyline(True, "straight", np.array([[0.0, 0, 0], [3.0, 0, 0]]), 3.0)
+    >>> T_ref = poly.length / m.v_ax
+    >>> ocp = navigation_ocp(m, Obstacles(), [3.0, 0, 0], 10, 0.1, T_ref, 1.0, 0.0)
+    >>> lbw, ubw = ocp.bounds(x0=[[0.0, 0, 0, 1.0, 0, 0]])
+    >>> sol = ocp.solve(polyline_guess(ocp, poly, m, 10, T_ref, 1.0), lbw=lbw, ubw=ubw)
+    >>> T = float(ocp.layout.get(sol.w, "durations")[0]) * T_ref
+    >>> sol.success, round(T * m.v_ax, 3)
+    (True, 2.9)
+    """
     W = model.W_safe
-    b = OCPBuilder([Phase(N=N, bounds=(0.2, 10.0), scale=T_ref)], nu=3,
+    b = OCPBuilder([Phase(N=N, bounds=tuple(duration_bounds), scale=T_ref)], nu=3,
                    u_bounds=([-1.0] * 3, [1.0] * 3), u_scale=[W] * 3, symbolic="SX")
     st = b.add_system(model.casadi_rhs(), nx=6, scale=[scale] * 3 + [1.0] * 3)
     r_end = tol - min(0.5 * tol, extra)
@@ -253,9 +280,9 @@ def _solve(model, obstacles, start, target, axis0, poly, N, tol, extra):
     """One OCP solve; returns ``(NLPSolve, T, omega)``."""
     T_ref = poly.length / model.v_ax
     scale = max(1.0, poly.length / 10.0)
-    ocp = _build_ocp(model, obstacles, target, N, tol, T_ref, scale, extra)
+    ocp = navigation_ocp(model, obstacles, target, N, tol, T_ref, scale, extra)
     lbw, ubw = ocp.bounds(x0=[np.concatenate([start / scale, axis0])])
-    sol = ocp.solve(_guess(ocp, poly, model, N, T_ref, scale), lbw=lbw, ubw=ubw,
+    sol = ocp.solve(polyline_guess(ocp, poly, model, N, T_ref, scale), lbw=lbw, ubw=ubw,
                     kind="default")
     T = float(ocp.layout.get(sol.w, "durations")[0]) * T_ref
     omega = ocp.layout.get(sol.w, "u0") * model.W_safe
@@ -360,7 +387,7 @@ def _plan_loop(swimmer, model, obstacles, start, target, axis0, taut, guide, N, 
                refinements, t0):
     """Plan, verify, refine (module docstring)."""
     T_lower = max(taut.length - tol, 0.0) / model.v_ax
-    attempts, extra = [], _margin(swimmer, model)
+    attempts, extra = [], plan_margin(model)
     for k in range(refinements + 1):
         sol, T, omega = _solve(model, obstacles, start, target, axis0, guide, N, tol, extra)
         plan_s = time.perf_counter() - t0
@@ -388,9 +415,17 @@ def _plan_loop(swimmer, model, obstacles, start, target, axis0, taut, guide, N, 
                           stats, obstacles)
 
 
-def _margin(swimmer, model):
+def plan_margin(model: ReducedModel) -> float:
     """``m = 2 (e + r)``: twice the transient estimate ``e`` plus the radius ``r`` of the helix
-    the reference point runs on about its mean path (the reduced model follows the mean)."""
+    the reference point runs on about its mean path (the reduced model follows the mean).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> m = reduced_model(load_swimmer("A"), Ma_bounds=(0, 0.026), cos_psi_bounds=(0, 0))
+    >>> round(plan_margin(m), 4)
+    0.0665
+    """
     return 2.0 * (model.transient + float(model.equilibrium.radius))
 
 
