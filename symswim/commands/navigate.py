@@ -63,8 +63,32 @@ def register(sub):
     p.add_argument("--no-baseline", dest="baseline", action="store_false",
                    help="skip the pure-pursuit baseline (baseline_T is then null)")
     p.add_argument("--plot", metavar="FILE", help="3-D figure of the paths and obstacles")
+    _add_feedback_options(p)
     add_json(p)
     p.set_defaults(run=_navigate)
+
+
+def _add_feedback_options(p):
+    """Options of the closed loop (re-planning from the observed position), ``--feedback``."""
+    g = p.add_argument_group("feedback (re-planning from the observed position, closed loop)")
+    g.add_argument("--feedback", action="store_true",
+                   help="simulate the closed loop: re-plan from the camera's position every "
+                        "--sample, on --trials perturbed swimmers")
+    g.add_argument("--sample", default=None, metavar="DT",
+                   help="camera interval (t_c, or a time such as 33ms with --field)")
+    g.add_argument("--noise", default="0", metavar="S",
+                   help="position noise per component (a length; default 0)")
+    g.add_argument("--delay", default="0", metavar="DT",
+                   help="age of each position (t_c, or a time with --field; default 0)")
+    g.add_argument("--perturb", default="0.03,3", metavar="REL,DEG",
+                   help="model error of the simulated swimmers: relative error of M12, M22 "
+                        "and the magnetisation turned by DEG degrees (default 0.03,3)")
+    g.add_argument("--trials", type=positive_int, default=3,
+                   help="closed-loop trials (default 3)")
+    g.add_argument("--langevin", type=finite_float, default=None, metavar="XI",
+                   help="thermal noise on the simulated swimmers: Langevin number "
+                        "xi = |m| B / (k_B T) (> 0, as in 'symswim noise'; default none)")
+    g.add_argument("--seed", type=int, default=0, help="seed of perturbations and noise")
 
 
 def _length(text, unit, what):
@@ -143,6 +167,54 @@ def _setup(args, sw):
     return o
 
 
+def _time(text, sw, args, what):
+    """A time in units ``t_c`` (a number) or a unit string (with --field and [physical])."""
+    from ..units import parse_quantity  # deferred: CLI start-up
+
+    try:
+        return float(text)
+    except ValueError:
+        pass
+    if sw.physical is None or args.field is None:
+        raise InputError(f"{what} {text!r}: a time with units needs --field and the "
+                         "swimmer's [physical] table (or give t_c)")
+    return parse_quantity(text, "time", allow_zero=True) / sw.physical.scaling(args.field).time
+
+
+def _feedback_setup(args, sw):
+    """The closed-loop options, checked before anything runs (None without --feedback)."""
+    from ..navigation.feedback import check_feedback_options  # deferred: CLI start-up
+
+    given = [o for o, v in (("--sample", args.sample), ("--langevin", args.langevin),
+                            ("--noise", None if args.noise == "0" else args.noise),
+                            ("--delay", None if args.delay == "0" else args.delay)) if v]
+    if not args.feedback:
+        if given:
+            raise InputError(f"{given[0]} needs --feedback")
+        return None
+    if args.sample is None:
+        raise InputError("--feedback needs --sample=DT")
+    unit = sw.physical.length if sw.physical is not None else None
+    rel, deg = parse_vector(args.perturb, 2, "--perturb")
+    fb = dict(sample=_time(args.sample, sw, args, "--sample"),
+              delay=_time(args.delay, sw, args, "--delay"),
+              noise=_length(args.noise, unit, "--noise"), trials=args.trials, rel=rel,
+              deg=deg, langevin=args.langevin)
+    check_feedback_options(**fb)
+    return fb
+
+
+def _feedback(args, sw, plan, fb, out):
+    """The closed loop around ``plan``: its keys into ``out``; returns the study."""
+    from ..navigation.feedback import navigation_feedback  # deferred: CLI start-up
+
+    r = navigation_feedback(plan, sw, seed=args.seed, **fb)
+    d = r.as_dict()
+    out.update({k: v for k, v in d.items() if k not in ("success", "message")})
+    out["feedback_message"] = r.message
+    return r
+
+
 def _si(sw, args, plan, out):
     """``T_s`` (with --field) and ``x_final_m`` (with [physical]) into ``out``."""
     if sw.physical is None:
@@ -170,10 +242,12 @@ def _navigate(args):
 
     sw = load(args)
     o = _setup(args, sw)
+    fb = _feedback_setup(args, sw)
     rig = o.pop("rig")
     plan = plan_navigation(sw, N=args.N, baseline=args.baseline, **o)
     out = plan.as_dict()
     _si(sw, args, plan, out)
+    fbr = _feedback(args, sw, plan, fb, out) if fb is not None and plan.success else None
     if plan.success and args.protocol is not None:
         _protocol(args, sw, plan, rig, out)
     if args.plot and plan.model is not None:
@@ -184,6 +258,8 @@ def _navigate(args):
         print_json(out)
     else:
         _print(sw, plan, out)
+        if fbr is not None:
+            print(f"  closed loop: {fbr.message}")
     if not plan.success:
         raise SolverError(f"navigation not planned: {plan.message}")
 

@@ -101,9 +101,10 @@ class ReducedModel:
             1.0 + (self.drift_rate ** 2 + self.lag_rate ** 2) * w2)
         return scale * d
 
-    def casadi_rhs(self) -> ca.Function:
+    def casadi_rhs(self, *, flow=None) -> ca.Function:
         """``f(s, u)`` with ``s = (x, n)``, ``u = Omega`` (its part across ``n``): the model for
-        the OCP builder."""
+        the OCP builder; with a ``flow``, ``flow.lab_velocity(x)`` (symbolic) is added to
+        ``dx/dt`` (the swimmer is carried with the flow at its reference point)."""
         s, u = ca.SX.sym("s", 6), ca.SX.sym("u", 3)
         n = s[3:6] / ca.norm_2(s[3:6])      # the collocated axis drifts from unit length
         up = u - ca.dot(u, n) * n           # the part across the axis (the OCP keeps u . n = 0)
@@ -111,21 +112,44 @@ class ReducedModel:
         d = n + self.drift_rate * up - self.lag_rate * ca.cross(up, n)
         scale = self.v_ax * (1.0 - self.speed_loss * w2) / ca.sqrt(
             1.0 + (self.drift_rate ** 2 + self.lag_rate ** 2) * w2)
-        return ca.Function("reduced", [s, u], [ca.vertcat(scale * d, ca.cross(u, s[3:6]))])
+        v = scale * d
+        if flow is not None:
+            v = v + ca.reshape(flow.lab_velocity(s[:3]), 3, 1)
+        return ca.Function("reduced", [s, u], [ca.vertcat(v, ca.cross(u, s[3:6]))])
 
-    def propagate(self, x0, n0, omegas, dt: float, *, substeps: int = 20) -> np.ndarray:
+    def propagate(self, x0, n0, omegas, dt: float, *, substeps: int = 20,
+                  flow=None) -> np.ndarray:
         """Positions at the interval ends for piecewise-constant ``omegas (K, 3)`` on
-        intervals of length ``dt`` (RK4; the axis turned exactly), ``(K + 1, 3)``."""
+        intervals of length ``dt`` (RK4; the axis turned exactly), ``(K + 1, 3)``; with a
+        ``flow``, its ``lab_velocity(x)`` is added.
+
+        Examples
+        --------
+        >>> from symswim import load_swimmer
+        >>> m = reduced_model(load_swimmer("A"), Ma_bounds=(0, 0.026), cos_psi_bounds=(0, 0))
+        >>> x = m.propagate([0, 0, 0], [0, 0, 1.0], [[0, 0, 0]], 100.0)
+        >>> bool(np.allclose(x[-1], [0, 0, 100 * m.v_ax]))
+        True
+        """
         x, n, out = np.asarray(x0, float), np.asarray(n0, float), [np.asarray(x0, float)]
         h = float(dt) / substeps
+        if flow is None:
+            def vel(x, n, om):
+                return self.velocity(n, om)
+        else:
+            def vel(x, n, om):
+                return self.velocity(n, om) + np.asarray(flow.lab_velocity(x), float)
         for om in np.atleast_2d(omegas):
             W = float(np.linalg.norm(om))
             step = np.eye(3) if W == 0 else rotation_about(om / W, W * h / 2)
             for _ in range(substeps):
                 nm = step @ n
                 n2 = step @ nm
-                x = x + h / 6 * (self.velocity(n, om) + 4 * self.velocity(nm, om)
-                                 + self.velocity(n2, om))
+                k1 = vel(x, n, om)
+                k2 = vel(x + h / 2 * k1, nm, om)
+                k3 = vel(x + h / 2 * k2, nm, om)
+                k4 = vel(x + h * k3, n2, om)
+                x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
                 n = n2
             out.append(x)
         return np.array(out)
