@@ -145,6 +145,12 @@ class NavigationMPC:
         Re-planning interval (units ``t_c``).
     N : int
         Control intervals of the re-planned OCP.
+    aim : float
+        The re-plans aim at this fraction of the plan's tolerance.
+    noise, model_error : float
+        The camera's position noise and the reduced model's relative error per step that the
+        filter assumes (module docstring); they set the back-off ``3 sigma`` of the filter's
+        steady-state error, added to the clearance.
 
     Examples
     --------
@@ -159,7 +165,8 @@ class NavigationMPC:
     (True, True)
     """
 
-    def __init__(self, plan: NavigationPlan, *, sample: float, N: int = 16, aim: float = 0.5):
+    def __init__(self, plan: NavigationPlan, *, sample: float, N: int = 12, aim: float = 0.5,
+                 noise: float = 0.0, model_error: float = 0.05):
         if not plan.success or plan.model is None or plan.polyline is None:
             raise InputError(f"feedback needs a successful plan: {plan.message}")
         check_feedback_options(sample=sample)
@@ -171,11 +178,23 @@ class NavigationMPC:
         self.scale = max(1.0, plan.polyline.length / 10.0)
         if not 0 < aim <= 1:
             raise InputError(f"aim must be in (0, 1], got {aim!r}")
+        if not (math.isfinite(model_error) and model_error > 0):
+            raise InputError(f"model_error must be finite and > 0, got {model_error!r}")
+        check_feedback_options(sample=sample, noise=noise)
         self.margin = float(plan.stats["margin"])
         #: the re-plans aim at ``aim`` of the tolerance (room for the estimate's error)
         self.tol = aim * plan.tol
-        self.clearance = plan.obstacles.clearance + self.margin
-        self.ocp = navigation_ocp(self.model, plan.obstacles, plan.target, self.N, self.tol,
+        self.model_error, self.noise = float(model_error), float(noise)
+        #: the filter's prediction variance per sample and component
+        self.q_step = (self.model_error * self.model.v_ax * self.sample) ** 2
+        Q, R = self.q_step, self.noise ** 2
+        #: three standard deviations of the filter's steady-state error, kept off the
+        #: obstacles on top of the plan's clearance and margin
+        self.backoff = 3.0 * math.sqrt(0.5 * (math.sqrt(Q * Q + 4 * Q * R) - Q))
+        obstacles = dataclasses.replace(plan.obstacles,
+                                        clearance=plan.obstacles.clearance + self.backoff)
+        self.clearance = obstacles.clearance + self.margin
+        self.ocp = navigation_ocp(self.model, obstacles, plan.target, self.N, self.tol,
                                   self.T_ref, self.scale, self.margin,
                                   duration_bounds=(1e-4, 3.0))
         self.ocp.solver("warm", "warm")
@@ -427,7 +446,7 @@ def _own_branch(swimmer, plan):
 
 
 def navigation_closed_loop(mpc: NavigationMPC, swimmer, *, noise: float = 0.0,
-                           delay: float = 0.0, model_error: float = 0.05,
+                           delay: float = 0.0,
                            seed: int | np.random.SeedSequence | None = None,
                            langevin: float | None = None, max_time: float | None = None,
                            flow=None, wall=None) -> NavigationTrial:
@@ -442,8 +461,6 @@ def navigation_closed_loop(mpc: NavigationMPC, swimmer, *, noise: float = 0.0,
     noise, delay : float
         The position measurement's standard deviation per component and its age (units ``l``,
         ``t_c``).
-    model_error : float
-        The filter's relative error of the reduced model's step (module docstring).
     seed : int, SeedSequence or None
     langevin : float, optional
         Thermal noise on the true swimmer: the Langevin number ``xi``.
@@ -466,8 +483,8 @@ def navigation_closed_loop(mpc: NavigationMPC, swimmer, *, noise: float = 0.0,
     >>> A = load_swimmer("A")
     >>> plan = plan_navigation(A, start=[0, 0, 0], target=[2, 0, 0], tol=0.3, N=10,
     ...                        Ma_bounds=(0, 0.026), cos_psi_bounds=(0, 0), verify=False)
-    >>> trial = navigation_closed_loop(NavigationMPC(plan, sample=300.0, N=10), A,
-    ...                                noise=0.1, seed=1)
+    >>> mpc = NavigationMPC(plan, sample=300.0, N=10, noise=0.1)
+    >>> trial = navigation_closed_loop(mpc, A, noise=0.1, seed=1)
     >>> trial.success, trial.steps > 3, bool(trial.miss < 0.3)
     (True, True, True)
     """
@@ -480,7 +497,7 @@ def navigation_closed_loop(mpc: NavigationMPC, swimmer, *, noise: float = 0.0,
         return _no_branch(plan)
     truth = _Truth(swimmer, eq, plan, langevin=langevin, rng=rng, flow=flow, wall=wall)
     est = _Estimator(plan.model, plan.start, noise=noise, flow=getattr(plan, "flow", None),
-                     q_step=(model_error * plan.model.v_ax * mpc.sample) ** 2)
+                     q_step=mpc.q_step)
     mpc.reset()
     r_end = mpc.r_end
     times, fails, x_est, k, msg = [], 0, [], 0, "time limit reached"
@@ -666,16 +683,17 @@ def navigation_feedback(plan: NavigationPlan, swimmer, *, sample: float, trials:
                            deg=deg, langevin=langevin)
     limit = 3.0 * plan.T if max_time is None else float(max_time)
     _check_horizon(sample, delay, limit)
-    mpc = NavigationMPC(plan, sample=sample, N=N)
+    mpc = NavigationMPC(plan, sample=sample, N=N, noise=noise, model_error=model_error)
     if rel == 0 and deg == 0:
         sws = [swimmer] * int(trials)
     else:
-        sws = perturbed_swimmers(swimmer, int(trials), rel=rel, angle_deg=deg, seed=seed)
+        # M11 is not perturbed (and perturbed_swimmers does not carry it): the nominal one
+        sws = [dataclasses.replace(s, M11=swimmer.M11) for s in
+               perturbed_swimmers(swimmer, int(trials), rel=rel, angle_deg=deg, seed=seed)]
     out = []
     for sw, s in zip(sws, np.random.SeedSequence(seed).spawn(len(sws))):
         out.append(navigation_closed_loop(mpc, sw, noise=noise, delay=delay, seed=s,
-                                          model_error=model_error, langevin=langevin,
-                                          max_time=limit))
+                                          langevin=langevin, max_time=limit))
         if progress is not None:
             progress(len(out), len(sws))
     return _summary(plan, out, sample=sample, noise=noise, delay=delay, rel=rel, deg=deg,

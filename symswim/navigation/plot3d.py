@@ -12,7 +12,7 @@ from ..plotting.style import COLORS, pyplot, save
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-__all__ = ["plot_navigation"]
+__all__ = ["plot_navigation", "plot_closed_loop"]
 
 
 def _sphere_mesh(centre, radius, n=24):
@@ -101,6 +101,73 @@ def plot_navigation(plan, path=None, *, ax=None, pursuit=None, unit: str = "l",
     ax.set_xlim(mid[0] - half, mid[0] + half)
     ax.set_ylim(mid[1] - half, mid[1] + half)
     ax.set_zlim(mid[2] - half, mid[2] + half)
+    ax.legend(loc="upper left", fontsize=7)
+    if path is not None:
+        save(fig, path)
+    return fig
+
+
+def plot_closed_loop(data, path=None, *, ax=None, unit: str = "l",
+                     scale: float = 1.0) -> Figure:
+    """The closed-loop paths of a feedback study around its plan: the obstacles, the planned
+    path, each trial's true path (landed or missed) and where the field was switched off.
+
+    Parameters
+    ----------
+    data : (NavigationPlan, NavigationFeedback)
+        The plan and :func:`symswim.navigation.feedback.navigation_feedback`'s result.
+    path : str or path-like, optional
+        Saved there when given.
+    ax : matplotlib 3-D Axes, optional
+    unit, scale : str, float
+        As in :func:`plot_navigation`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> from symswim.navigation.obstacles import Obstacles
+    >>> plan = SimpleNamespace(x_plan=np.array([[0.0, 0, 0], [1, 0, 0]]), start=np.zeros(3),
+    ...                        target=np.array([1.0, 0, 0]), obstacles=Obstacles(), tol=0.1)
+    >>> trial = SimpleNamespace(success=True, x=np.array([[0.0, 0, 0], [0.95, 0, 0]]))
+    >>> fig = plot_closed_loop((plan, SimpleNamespace(trials=(trial,), message="1/1")))
+    >>> len(fig.axes)
+    1
+    >>> pyplot().close(fig)
+    """
+    plan, study = data
+    plt = pyplot()
+    if ax is None:
+        fig = plt.figure(figsize=(7.0, 5.5))
+        ax = fig.add_subplot(projection="3d")
+    else:
+        fig = ax.figure
+    pts = [plan.x_plan, np.atleast_2d(plan.start), np.atleast_2d(plan.target)]
+    extent = float(np.ptp(np.vstack(pts), axis=0).max()) or 1.0
+    if plan.obstacles is not None:
+        _draw_obstacles(ax, plan.obstacles, scale, extent)
+    X, Y, Z = _sphere_mesh(np.asarray(plan.target) * scale, plan.tol * scale, n=16)
+    ax.plot_wireframe(X, Y, Z, color=COLORS["unstable"], lw=0.3, alpha=0.5)
+    ax.plot(*(plan.x_plan.T * scale), "o-", ms=2, color=COLORS["hopf"], lw=1.0,
+            label="plan (reduced model)")
+    for k, tr in enumerate(study.trials):
+        c = COLORS["stable"] if tr.success else COLORS["unstable"]
+        lab = None if k else "closed loop, true paths (full model)"
+        ax.plot(*(tr.x.T * scale), color=c, lw=0.6, alpha=0.6, label=lab)
+        ax.scatter(*(tr.x[-1] * scale), color=c, s=6)
+    ax.scatter(*(plan.start * scale), color="k", s=20, label="start")
+    for name in "xyz":
+        getattr(ax, f"set_{name}label")(f"{name} [{unit}]")
+    ax.set_box_aspect((1, 1, 1))
+    lo, hi = np.vstack(pts).min(axis=0) * scale, np.vstack(pts).max(axis=0) * scale
+    mid, half = (lo + hi) / 2, 0.55 * max(float(np.max(hi - lo)), 1e-12)
+    ax.set_xlim(mid[0] - half, mid[0] + half)
+    ax.set_ylim(mid[1] - half, mid[1] + half)
+    ax.set_zlim(mid[2] - half, mid[2] + half)
+    ax.set_title(study.message, fontsize=7, wrap=True)
     ax.legend(loc="upper left", fontsize=7)
     if path is not None:
         save(fig, path)
