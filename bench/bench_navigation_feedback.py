@@ -6,9 +6,9 @@ to a target 3 body lengths away behind a sphere of radius 0.6 l (clearance 0.1 l
 tolerance 0.5 l. The controller re-plans every third of a field period (a 300 frames/s camera at
 the 100 Hz field), sees each position one frame late with Gaussian noise of half a body length
 per component, and drives 30 perturbed swimmers (3 % on M12 and M22, magnetisation turned by 3
-degrees; then 10 % and 10 degrees; then 3 %, 3 degrees under the thermal noise (a third of the trials: the Heun steps are four times
-slower) of the physical
-swimmer at 8.49 mT and 20 C, xi = |m| B / (k_B T)), each simulated on the full model.
+degrees; then 10 % and 10 degrees; then 3 %, 3 degrees under the thermal noise of the
+physical swimmer at 8.49 mT and 20 C, xi = |m| B / (k_B T), on a third of the trials: the Heun
+steps are four times slower), each simulated on the full model.
 
 Run: ``python bench/bench_navigation_feedback.py [TRIALS]`` (default 30; writes
 results/navigation/feedback.json and feedback.png; about 10 minutes on this machine).

@@ -52,7 +52,7 @@ from ..noise import default_dt
 from ..transition import perturbed_swimmers
 from .field import AxisPath, MovingAxisField, rotation_about
 from .model import MovingAxisModel, lab_orientation
-from .planner import NavigationPlan, axis_nodes, navigation_ocp, polyline_guess
+from .planner import NavigationPlan, navigation_ocp, polyline_guess
 
 __all__ = ["Replan", "NavigationMPC", "NavigationTrial", "NavigationFeedback",
            "navigation_closed_loop", "navigation_feedback", "check_feedback_options",
@@ -372,7 +372,8 @@ class _Truth:
         self.xi, self.rng = langevin, rng
         if langevin is not None:
             M = mobility_matrix(swimmer)
-            self.L6 = np.linalg.cholesky(2.0 * 0.5 * (M + M.T) / float(langevin))
+            self.L6 = np.zeros((6, 6)) if math.isinf(langevin) else \
+                np.linalg.cholesky((M + M.T) / float(langevin))   # 2 M / xi, symmetric
             self.h = default_dt(NoiseModel(swimmer, float(langevin)), self.Ma)
 
     def apply(self, omega, b: float, outputs: int = 8) -> bool:
