@@ -57,7 +57,68 @@ if TYPE_CHECKING:
     from .transition import TransitionResult
 
 __all__ = ["ClosedLoopTrial", "FeedbackResult", "MPCStep", "ShrinkingHorizonMPC", "closed_loop",
-           "feedback_trials", "noisy_orientation"]
+           "feedback_trials", "noisy_orientation", "check_feedback_options",
+           "check_closed_loop_horizon", "MAX_TRIALS", "MAX_REPLANS"]
+
+#: Most re-plans one trial may take (``max_time / sample``); more is refused up front.
+MAX_REPLANS = 20_000
+#: Most trials one study may take (a trial of the bench's case takes seconds).
+MAX_TRIALS = 10_000
+
+
+def check_feedback_options(*, sample: float, noise: float = 0.0, delay: float = 0.0,
+                           trials: int = 1, rel: float = 0.0, deg: float = 0.0,
+                           langevin: float | None = None) -> None:
+    """Refuse bad closed-loop options up front (one-line :class:`~symswim.errors.InputError`
+    naming the option), before anything is computed.
+
+    Examples
+    --------
+    >>> check_feedback_options(sample=50.0, noise=0.5, trials=30, rel=0.03, deg=3.0)
+    >>> check_feedback_options(sample=50.0, trials=10 ** 9)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: --trials must be an integer in [1, 10000], got 1000000000
+    """
+    sample = float(sample)
+    if not (math.isfinite(sample) and sample > 0):
+        raise InputError(f"--sample must be finite and > 0, got {sample:g}")
+    for name, v in (("--noise", noise), ("--delay", delay)):
+        if not (math.isfinite(float(v)) and v >= 0):
+            raise InputError(f"{name} must be finite and >= 0, got {float(v):g}")
+    if isinstance(trials, bool) or int(trials) != trials or not 1 <= trials <= MAX_TRIALS:
+        raise InputError(f"--trials must be an integer in [1, {MAX_TRIALS}], got {trials}")
+    if not (math.isfinite(rel) and math.isfinite(deg) and 0 <= rel <= 0.5 and 0 <= deg < 90):
+        raise InputError(f"--perturb must be REL in [0, 0.5], DEG in [0, 90), got "
+                         f"{rel:g},{deg:g}")
+    if langevin is not None and not (float(langevin) > 0):
+        raise InputError(f"--langevin must be > 0, got {float(langevin):g}")
+
+
+def check_closed_loop_horizon(sample: float, delay: float, limit: float) -> None:
+    """Refuse a ``sample`` that asks for more than :data:`MAX_REPLANS` re-plans within the
+    closed loop's time ``limit`` or is longer than it, and a ``delay`` longer than it (no
+    measurement would arrive): one-line :class:`~symswim.errors.InputError` naming the option.
+
+    Examples
+    --------
+    >>> check_closed_loop_horizon(20.0, 10.0, 2000.0)
+    >>> check_closed_loop_horizon(1e-9, 0.0, 2000.0)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: --sample 1e-09 asks for 2e+12 re-plans per trial (at most ...
+    """
+    n = limit / float(sample)
+    if n > MAX_REPLANS:
+        raise InputError(f"--sample {sample:g} asks for {n:.2g} re-plans per trial (at most "
+                         f"{MAX_REPLANS} within the time limit {limit:.2g}): give a longer "
+                         "--sample")
+    if sample > limit:
+        raise InputError(f"--sample {sample:g} is longer than the closed loop's time limit "
+                         f"{limit:.4g}: give a shorter --sample")
+    if delay > limit:
+        raise InputError(f"--delay {delay:g} is longer than the closed loop's time limit "
+                         f"{limit:.4g}: no measurement would arrive")
 
 
 def noisy_orientation(q: ArrayLike, sigma: float,
@@ -692,7 +753,9 @@ def feedback_trials(design: TransitionResult, *, sample: float, trials: int = 30
     Raises
     ------
     InputError
-        Bad ``trials``, ``noise``, ``delay`` or perturbation (checked before any simulation).
+        Bad ``trials``, ``noise``, ``delay`` or perturbation, or a ``sample`` or ``delay``
+        that does not fit the closed loop's time limit (nominal ``T`` plus two settling
+        phases; :func:`check_closed_loop_horizon`), checked before any simulation.
 
     Examples
     --------
@@ -706,19 +769,19 @@ def feedback_trials(design: TransitionResult, *, sample: float, trials: int = 30
     >>> feedback_trials(design, sample=10.0, trials=0)
     Traceback (most recent call last):
     ...
-    symswim.errors.InputError: --trials must be >= 1, got 0
+    symswim.errors.InputError: --trials must be an integer in [1, 10000], got 0
     >>> feedback_trials(design, sample=10.0, deg=90.0)
     Traceback (most recent call last):
     ...
-    symswim.errors.InputError: --perturb must be REL >= 0, 0 <= DEG < 90, got 0.03,90
+    symswim.errors.InputError: --perturb must be REL in [0, 0.5], DEG in [0, 90), got 0.03,90
+    >>> feedback_trials(design, sample=1e9)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: --sample 1e+09 is longer than the closed loop's time limit ...
     """
-    if int(trials) < 1:
-        raise InputError(f"--trials must be >= 1, got {trials}")
-    for name, v in (("--noise", noise), ("--delay", delay)):
-        if not (math.isfinite(v) and v >= 0):
-            raise InputError(f"{name} must be finite and >= 0, got {v:g}")
-    if not (math.isfinite(rel) and math.isfinite(deg) and rel >= 0 and 0 <= deg < 90):
-        raise InputError(f"--perturb must be REL >= 0, 0 <= DEG < 90, got {rel:g},{deg:g}")
+    check_feedback_options(sample=sample, noise=noise, delay=delay, trials=trials, rel=rel,
+                           deg=deg, langevin=langevin)
+    check_closed_loop_horizon(sample, delay, design.T + 2 * design.settle)
     mpc = ShrinkingHorizonMPC(design, sample=sample, rho_fraction=rho_fraction,
                               symbolic=symbolic)
     e = design.endpoints

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from symswim import InputError, load_swimmer
+from symswim import feedback as fb
 from symswim.cli import main
 from symswim.navigation import feedback as F
 from symswim.navigation.obstacles import Box, Obstacles, Sphere
@@ -105,12 +106,13 @@ def test_langevin_position_diffusion_matches_the_mobility():
     (dict(sample=10.0, noise=-1.0), "--noise must be finite and >= 0"),
     (dict(sample=10.0, delay=math.nan), "--delay must be finite and >= 0"),
     (dict(sample=10.0, trials=0), "--trials must be an integer in [1, 10000]"),
+    (dict(sample=10.0, trials=10 ** 9), "--trials must be an integer in [1, 10000]"),
     (dict(sample=10.0, rel=0.6), "--perturb must be REL in [0, 0.5]"),
     (dict(sample=10.0, langevin=0.0), "--langevin must be > 0"),
 ])
 def test_bad_options_are_one_line(kw, fragment):
     with pytest.raises(InputError) as e:
-        F.check_feedback_options(**kw)
+        fb.check_feedback_options(**kw)
     assert fragment in str(e.value) and "\n" not in str(e.value)
 
 

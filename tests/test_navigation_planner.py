@@ -148,30 +148,9 @@ def test_bad_planner_input_is_one_line(model, kw, fragment):
     assert fragment in str(e.value) and "\n" not in str(e.value)
 
 
-def _obstacles_file(tmp_path):
-    f = tmp_path / "obs.toml"
-    f.write_text('clearance = 0.1\n[[sphere]]\ncentre = [1.5, 0, 0]\nradius = 0.6\n'
-                 '[box]\nlower = [-2, -3, -3]\nupper = [5, 3, 3]\n')
-    return f
-
-
-@pytest.mark.parametrize("extra, fragment", [
-    (["--to=1.5,0,0"], "lies inside obstacle 1"),
-    (["--to=3,0,0", "--from=-5,0,0"], "outside the box"),
-    (["--to=3,0,0", "--tol=0"], "--tol must be positive"),
-    (["--to=3,0,0", "--turn-rate-max=-1"], "--turn-rate-max must be positive"),
-    (["--to=3um,0,0"], "unit strings need the swimmer's [physical]"),
-    (["--to=3,0,0", "--rig=helmholtz-12mT"], "--rig needs --field"),
-    (["--to=3,0,0", "--Ma-bounds=1,0"], "LO <= HI"),
-])
-def test_cli_bad_input_exit_2(tmp_path, capsys, extra, fragment):
-    code = main(["navigate", "A", f"--obstacles={_obstacles_file(tmp_path)}",
-                 "--Ma-bounds=0,0.026"] + extra)
-    _, err = capsys.readouterr()
-    assert code == 2 and err.count("\n") == 1 and fragment in err, err
-
-
 def test_cli_unreachable_exit_2(tmp_path, capsys):
+    """The JSON is printed (success false) before the exit 2; the other CLI bad inputs are
+    rows of tests/badinput/navigation.py."""
     f = tmp_path / "wall.toml"
     f.write_text('clearance = 0.1\n[[cylinder]]\npoint = [0, 0, 0]\ndirection = [0, 0, 1]\n'
                  'radius = 2.0\n[box]\nlower = [-10, -1, -1]\nupper = [10, 1, 1]\n')

@@ -183,7 +183,7 @@ def _time(text, sw, args, what):
 
 def _feedback_setup(args, sw):
     """The closed-loop options, checked before anything runs (None without --feedback)."""
-    from ..navigation.feedback import check_feedback_options  # deferred: CLI start-up
+    from ..feedback import check_feedback_options  # deferred: CLI start-up
 
     given = [o for o, v in (("--sample", args.sample), ("--langevin", args.langevin),
                             ("--noise", None if args.noise == "0" else args.noise),

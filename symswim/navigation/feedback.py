@@ -45,6 +45,7 @@ from scipy.integrate import solve_ivp
 from ..dynamics import quaternion_distance, wilson_interval
 from ..equilibria import solve
 from ..errors import InputError
+from ..feedback import check_closed_loop_horizon, check_feedback_options
 from ..kinematics import quat_mul, quat_to_rot, rotvec_to_quat
 from ..mobility import mobility_matrix
 from ..noise import Model as NoiseModel
@@ -55,43 +56,7 @@ from .model import MovingAxisModel, lab_orientation
 from .planner import NavigationPlan, navigation_ocp, polyline_guess
 
 __all__ = ["Replan", "NavigationMPC", "NavigationTrial", "NavigationFeedback",
-           "navigation_closed_loop", "navigation_feedback", "check_feedback_options",
-           "MAX_REPLANS", "MAX_TRIALS"]
-
-#: Most re-plans one trial may take (``max_time / sample``); more is refused up front.
-MAX_REPLANS = 20_000
-#: Most trials one study may take (a trial of the bench's case takes seconds).
-MAX_TRIALS = 10_000
-
-
-def check_feedback_options(*, sample: float, noise: float = 0.0, delay: float = 0.0,
-                           trials: int = 1, rel: float = 0.0, deg: float = 0.0,
-                           langevin: float | None = None) -> None:
-    """Refuse bad closed-loop options up front (one-line :class:`~symswim.errors.InputError`
-    naming the option), before anything is computed.
-
-    Examples
-    --------
-    >>> check_feedback_options(sample=50.0, noise=0.5, trials=30, rel=0.03, deg=3.0)
-    >>> check_feedback_options(sample=50.0, trials=10 ** 9)
-    Traceback (most recent call last):
-    ...
-    symswim.errors.InputError: --trials must be an integer in [1, 10000], got 1000000000
-    """
-    sample = float(sample)
-    if not (math.isfinite(sample) and sample > 0):
-        raise InputError(f"--sample must be finite and > 0, got {sample:g}")
-    for name, v in (("--noise", noise), ("--delay", delay)):
-        if not (math.isfinite(float(v)) and v >= 0):
-            raise InputError(f"{name} must be finite and >= 0, got {float(v):g}")
-    if isinstance(trials, bool) or int(trials) != trials or not 1 <= trials <= MAX_TRIALS:
-        raise InputError(f"--trials must be an integer in [1, {MAX_TRIALS}], got {trials}")
-    if not (math.isfinite(rel) and math.isfinite(deg) and 0 <= rel <= 0.5 and 0 <= deg < 90):
-        raise InputError(f"--perturb must be REL in [0, 0.5], DEG in [0, 90), got "
-                         f"{rel:g},{deg:g}")
-    if langevin is not None and not (float(langevin) > 0):
-        raise InputError(f"--langevin must be > 0, got {float(langevin):g}")
-
+           "navigation_closed_loop", "navigation_feedback"]
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class Replan:
@@ -664,9 +629,9 @@ def navigation_feedback(plan: NavigationPlan, swimmer, *, sample: float, trials:
     Raises
     ------
     InputError
-        Bad options, checked before anything runs; a ``sample`` that asks for more than
-        :data:`MAX_REPLANS` re-plans or is longer than the time limit; a ``delay`` longer than
-        the time limit.
+        Bad options, checked before anything runs
+        (:func:`symswim.feedback.check_feedback_options`,
+        :func:`symswim.feedback.check_closed_loop_horizon`).
 
     Examples
     --------
@@ -683,7 +648,7 @@ def navigation_feedback(plan: NavigationPlan, swimmer, *, sample: float, trials:
     check_feedback_options(sample=sample, noise=noise, delay=delay, trials=trials, rel=rel,
                            deg=deg, langevin=langevin)
     limit = 3.0 * plan.T if max_time is None else float(max_time)
-    _check_horizon(sample, delay, limit)
+    check_closed_loop_horizon(sample, delay, limit)
     mpc = NavigationMPC(plan, sample=sample, N=N, noise=noise, model_error=model_error)
     if rel == 0 and deg == 0:
         sws = [swimmer] * int(trials)
@@ -699,20 +664,6 @@ def navigation_feedback(plan: NavigationPlan, swimmer, *, sample: float, trials:
             progress(len(out), len(sws))
     return _summary(plan, out, sample=sample, noise=noise, delay=delay, rel=rel, deg=deg,
                     langevin=langevin)
-
-
-def _check_horizon(sample, delay, limit):
-    n = limit / float(sample)
-    if n > MAX_REPLANS:
-        raise InputError(f"--sample {sample:g} asks for {n:.2g} re-plans per trial (at most "
-                         f"{MAX_REPLANS} within the time limit {limit:.2g}): give a longer "
-                         "--sample")
-    if sample > limit:
-        raise InputError(f"--sample {sample:g} is longer than the closed loop's time limit "
-                         f"{limit:.4g}: give a shorter --sample")
-    if delay > limit:
-        raise InputError(f"--delay {delay:g} is longer than the closed loop's time limit "
-                         f"{limit:.4g}: no measurement would arrive")
 
 
 def _summary(plan, out, *, sample, noise, delay, rel, deg, langevin):
