@@ -26,6 +26,7 @@ from symswim.navigation.paths import refine_polyline, shortest_polyline
 from symswim.navigation.planner import plan_navigation
 from symswim.navigation.reduced import reduced_model
 from symswim.navigation.turning import simulate_turn
+from symswim.navigation.verify import verify_field
 
 A = load_swimmer("A")
 ROOT = Path(__file__).resolve().parents[1]
@@ -202,3 +203,39 @@ def test_abf_example_is_verified_and_within_10_percent_of_the_lower_bound():
     assert p.success and p.verified, p.message
     assert 1.0 <= p.T / p.T_lower < 1.1
     assert p.verification.min_clearance >= obs.clearance
+
+
+class UniformFlowStub:
+    """A uniform flow ``U`` in the interface of symswim.environment (the flow objects of
+    symswim.fluid follow it): carried along at ``U``, no rotation."""
+
+    needs_position = False
+
+    def __init__(self, U):
+        self.U = np.asarray(U, dtype=float)
+
+    def lab_velocity(self, x):
+        return ca.DM(self.U) if isinstance(x, (ca.SX, ca.MX)) else self.U.copy()
+
+    def body_rates(self, x, R, t):
+        return R.T @ self.U, np.zeros(3)
+
+
+def test_plan_in_a_uniform_cross_flow_is_verified(model):
+    """A cross flow of 0.3 v_ax along y while the target lies 3 ahead along x: the plan that
+    knows the flow is verified in it (the full model in the same flow); the plan made without
+    the flow, simulated in it, ends about 0.3 x 3 = 0.9 off to the side (reference: the drift
+    U T of a uniform flow)."""
+    flow = UniformFlowStub([0.0, 0.3 * model.v_ax, 0.0])
+    p = plan_navigation(A, start=[0, 0, 0], target=[3, 0, 0], tol=0.1, N=20, model=model,
+                        flow=flow)
+    assert p.success and p.verified, p.message
+    assert p.flow is flow and p.verification.miss <= 0.1
+    # the axis points upstream: the mean axis has a -y component
+    assert p.axis[:, 1].mean() < -0.1
+    blind = plan_navigation(A, start=[0, 0, 0], target=[3, 0, 0], tol=0.1, N=20, model=model)
+    v = verify_field(A, blind.field, model.equilibrium, start=blind.start,
+                     target=blind.target, T=blind.T, tol=0.1, obstacles=Obstacles(),
+                     flow=flow, outputs=50)
+    assert not v.success
+    assert v.x_final[1] == pytest.approx(0.3 * model.v_ax * blind.T, rel=0.05)

@@ -62,6 +62,10 @@ def register(sub):
     p.add_argument("--N", type=positive_int, default=60, help="control intervals (default 60)")
     p.add_argument("--no-baseline", dest="baseline", action="store_false",
                    help="skip the pure-pursuit baseline (baseline_T is then null)")
+    p.add_argument("--flow", default=None, metavar="SPEC",
+                   help="ambient flow (symswim.fluid.linear.parse_flow: uniform:UX,UY,UZ, "
+                        "rotation:RATE, shear:RATE, ...; units l/t_c, 1/t_c): planned with "
+                        "and verified in")
     p.add_argument("--plot", metavar="FILE", help="3-D figure of the paths and obstacles")
     _add_feedback_options(p)
     add_json(p)
@@ -117,6 +121,20 @@ def _point(text, unit, what):
     return v
 
 
+def _flow(spec):
+    """The ``--flow`` object, or None; it must carry the reduced model and the full one."""
+    from ..fluid.linear import parse_flow  # deferred: CLI start-up
+
+    if spec is None:
+        return None
+    flow = parse_flow(spec)
+    missing = [m for m in ("lab_velocity", "body_rates") if not hasattr(flow, m)]
+    if missing:
+        raise InputError(f"--flow {spec!r}: this flow has no {' and no '.join(missing)} "
+                         "(the planner needs both, see symswim.environment)")
+    return flow
+
+
 def _pair(text, what, default):
     if text is None:
         return default
@@ -163,7 +181,7 @@ def _setup(args, sw):
                                  math.sqrt(Ma_rig ** 2 - Ma_hi ** 2))
     o.update(Ma_bounds=(Ma_lo, Ma_hi),
              cos_psi_bounds=_pair(args.cos_psi_bounds, "--cos-psi-bounds", (0.0, 0.0)),
-             rig=rig)
+             rig=rig, flow=_flow(args.flow))
     return o
 
 

@@ -161,7 +161,7 @@ class NavigationMPC:
         self.clearance = obstacles.clearance + self.margin
         self.ocp = navigation_ocp(self.model, obstacles, plan.target, self.N, self.tol,
                                   self.T_ref, self.scale, self.margin,
-                                  duration_bounds=(1e-4, 3.0))
+                                  duration_bounds=(1e-4, 3.0), flow=plan.flow)
         self.ocp.solver("warm", "warm")
         self.sol = None
         first = self.step(plan.start, plan.axis_nodes[0], 0.0)   # before the run: offline
@@ -433,8 +433,8 @@ def navigation_closed_loop(mpc: NavigationMPC, swimmer, *, noise: float = 0.0,
     max_time : float, optional
         Default three times the plan's ``T``.
     flow, wall : optional
-        The true environment (:mod:`symswim.environment`); the flow is also known to the
-        controller's prediction when the plan was made with it.
+        The true environment (:mod:`symswim.environment`; default the plan's). The
+        controller predicts with the plan's flow.
 
     Returns
     -------
@@ -461,8 +461,10 @@ def navigation_closed_loop(mpc: NavigationMPC, swimmer, *, noise: float = 0.0,
     eq = _own_branch(swimmer, plan)
     if eq is None:
         return _no_branch(plan)
-    truth = _Truth(swimmer, eq, plan, langevin=langevin, rng=rng, flow=flow, wall=wall)
-    est = _Estimator(plan.model, plan.start, noise=noise, flow=getattr(plan, "flow", None),
+    truth = _Truth(swimmer, eq, plan, langevin=langevin, rng=rng,
+                   flow=plan.flow if flow is None else flow,
+                   wall=plan.wall if wall is None else wall)
+    est = _Estimator(plan.model, plan.start, noise=noise, flow=plan.flow,
                      q_step=mpc.q_step)
     mpc.reset()
     r_end = mpc.r_end

@@ -86,6 +86,9 @@ class NavigationPlan:
     obstacles : Obstacles
     baseline : PursuitRun or None
         Pure pursuit of the shortest graph polyline (``baseline=True``).
+    flow, wall : object or None
+        The ambient flow the plan carries (:mod:`symswim.environment`) and the wall of its
+        verification.
     """
 
     success: bool
@@ -108,6 +111,8 @@ class NavigationPlan:
     stats: dict
     obstacles: Obstacles | None = None
     baseline: PursuitRun | None = None
+    flow: object = None
+    wall: object = None
 
     @property
     def field(self) -> MovingAxisField:
@@ -228,11 +233,12 @@ def polyline_guess(ocp, poly: Polyline, model, N, T0, scale) -> np.ndarray:
 
 
 def navigation_ocp(model, obstacles, target, N, tol, T_ref, scale, extra, *,
-                   duration_bounds=(0.2, 10.0)):
+                   duration_bounds=(0.2, 10.0), flow=None):
     """The minimum-time OCP on the reduced model (module docstring), built once and solved
     from any start (:meth:`symswim.ocp.OCP.bounds` ``x0``); ``extra`` is the margin ``m`` kept
     on the clearance and the target's tolerance, ``scale`` the position scale, and the
-    duration lies in ``duration_bounds`` times ``T_ref``.
+    duration lies in ``duration_bounds`` times ``T_ref``; a ``flow``'s ``lab_velocity(x)`` is
+    added to the reduced model's velocity.
 
     Examples
     --------
@@ -252,7 +258,7 @@ def navigation_ocp(model, obstacles, target, N, tol, T_ref, scale, extra, *,
     W = model.W_safe
     b = OCPBuilder([Phase(N=N, bounds=tuple(duration_bounds), scale=T_ref)], nu=3,
                    u_bounds=([-1.0] * 3, [1.0] * 3), u_scale=[W] * 3, symbolic="SX")
-    st = b.add_system(model.casadi_rhs(), nx=6, scale=[scale] * 3 + [1.0] * 3)
+    st = b.add_system(model.casadi_rhs(flow=flow), nx=6, scale=[scale] * 3 + [1.0] * 3)
     r_end = tol - min(0.5 * tol, extra)
     b.add_constraint(ca.sumsqr(st.final[:3] - ca.DM(target)) / r_end ** 2, -ca.inf, 1.0)
     s = ca.SX.sym("s", 6)
@@ -276,11 +282,11 @@ def navigation_ocp(model, obstacles, target, N, tol, T_ref, scale, extra, *,
     return b.build(name="navigation")
 
 
-def _solve(model, obstacles, start, target, axis0, poly, N, tol, extra):
+def _solve(model, obstacles, start, target, axis0, poly, N, tol, extra, flow):
     """One OCP solve; returns ``(NLPSolve, T, omega)``."""
     T_ref = poly.length / model.v_ax
     scale = max(1.0, poly.length / 10.0)
-    ocp = navigation_ocp(model, obstacles, target, N, tol, T_ref, scale, extra)
+    ocp = navigation_ocp(model, obstacles, target, N, tol, T_ref, scale, extra, flow=flow)
     lbw, ubw = ocp.bounds(x0=[np.concatenate([start / scale, axis0])])
     sol = ocp.solve(polyline_guess(ocp, poly, model, N, T_ref, scale), lbw=lbw, ubw=ubw,
                     kind="default")
@@ -294,8 +300,8 @@ def plan_navigation(swimmer, *, start, target, obstacles: Obstacles | None = Non
                     Ma_bounds=(0.0, math.inf), cos_psi_bounds=(-1.0, 1.0), axis0=None,
                     N: int = 60, deflection: float = math.radians(10.0), margin: float = 0.0,
                     verify: bool = True, refinements: int = 2, samples: int = 200,
-                    model: ReducedModel | None = None, baseline: bool = False
-                    ) -> NavigationPlan:
+                    model: ReducedModel | None = None, baseline: bool = False,
+                    flow=None, wall=None) -> NavigationPlan:
     """Plan a minimum-time navigation from ``start`` to within ``tol`` of ``target``
     (module docstring) and verify it on the full model.
 
@@ -332,6 +338,13 @@ def plan_navigation(swimmer, *, start, target, obstacles: Obstacles | None = Non
     baseline : bool
         Also run pure pursuit (:func:`~symswim.navigation.pursuit.pure_pursuit`) of the
         shortest graph polyline from the same start on the full model.
+    flow : object, optional
+        An ambient flow (:mod:`symswim.environment`: ``lab_velocity(x)`` on numpy and CasADi
+        vectors, ``body_rates(x, R, t)``): the reduced model is carried by
+        ``lab_velocity(x)``, the verification simulates the full model in the flow. ``T_lower``
+        ignores it.
+    wall : object, optional
+        A wall (:mod:`symswim.environment`) for the verification and the baseline.
 
     Returns
     -------
@@ -370,11 +383,11 @@ def plan_navigation(swimmer, *, start, target, obstacles: Obstacles | None = Non
     if axis0 is None:
         axis0 = _first_leg(taut)
     plan = _plan_loop(swimmer, model, obstacles, start, target, axis0, taut, guide, int(N),
-                      tol, verify, int(refinements), t0)
+                      tol, verify, int(refinements), t0, dict(flow=flow, wall=wall))
     if not baseline:
         return plan
     run = pure_pursuit(swimmer, plan.model, graph.points[1:], start=start, axis0=axis0,
-                       tol=tol, obstacles=obstacles)
+                       tol=tol, obstacles=obstacles, flow=flow, wall=wall)
     return dataclasses.replace(plan, baseline=run)
 
 
@@ -384,20 +397,22 @@ def _first_leg(poly):
 
 
 def _plan_loop(swimmer, model, obstacles, start, target, axis0, taut, guide, N, tol, verify,
-               refinements, t0):
-    """Plan, verify, refine (module docstring)."""
+               refinements, t0, env):
+    """Plan, verify, refine (module docstring); ``env``: the ``flow`` and the ``wall``."""
     T_lower = max(taut.length - tol, 0.0) / model.v_ax
     attempts, extra = [], plan_margin(model)
     for k in range(refinements + 1):
-        sol, T, omega = _solve(model, obstacles, start, target, axis0, guide, N, tol, extra)
+        sol, T, omega = _solve(model, obstacles, start, target, axis0, guide, N, tol, extra,
+                               env["flow"])
         plan_s = time.perf_counter() - t0
         tb = np.linspace(0.0, T, N + 1)
         nodes = axis_nodes(axis0, omega, T / N)
-        x_plan = model.propagate(start, axis0, omega, T / N)
+        x_plan = model.propagate(start, axis0, omega, T / N, flow=env["flow"])
         field = plan_field(tb, nodes, model)
         q0 = lab_orientation(model.equilibrium.quaternion, field)
         ver = verify_field(swimmer, field, model.equilibrium, start=start, target=target, T=T,
-                           tol=tol, obstacles=obstacles) if verify and sol.success else None
+                           tol=tol, obstacles=obstacles, **env) if verify and sol.success \
+            else None
         attempts.append({"N": N, "W_safe": model.W_safe, "margin": extra,
                          "ipopt": sol.message, "T": T,
                          "plan_seconds": plan_s, "ocp_seconds": sol.seconds,
@@ -412,7 +427,7 @@ def _plan_loop(swimmer, model, obstacles, start, target, axis0, taut, guide, N, 
     stats = dict(attempts[-1], attempts=attempts, total_seconds=time.perf_counter() - t0)
     return NavigationPlan(ok, msg, ver is not None and ver.success, T, tb, nodes[:-1], nodes,
                           omega, x_plan, start, target, tol, q0, model, taut, T_lower, ver,
-                          stats, obstacles)
+                          stats, obstacles, flow=env["flow"], wall=env["wall"])
 
 
 def plan_margin(model: ReducedModel) -> float:

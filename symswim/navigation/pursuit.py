@@ -84,9 +84,10 @@ def _turn_towards(n, d, step):
 def pure_pursuit(swimmer, model: ReducedModel, waypoints, *, start, axis0, tol: float,
                  obstacles: Obstacles | None = None, dt: float | None = None,
                  switch: float | None = None, t_max: float | None = None,
-                 rtol: float = 1e-8, atol: float = 1e-10) -> PursuitRun:
+                 rtol: float = 1e-8, atol: float = 1e-10, flow=None, wall=None) -> PursuitRun:
     """Pursue ``waypoints (m, 3)`` (the last one the target) from ``start`` with the axis
-    starting at ``axis0``, the body on the model's equilibrium (module docstring).
+    starting at ``axis0``, the body on the model's equilibrium (module docstring), in the
+    ``flow`` and above the ``wall`` (:mod:`symswim.environment`) if given.
 
     Examples
     --------
@@ -113,7 +114,8 @@ def pure_pursuit(swimmer, model: ReducedModel, waypoints, *, start, axis0, tol: 
     first = MovingAxisField(AxisPath.fixed(n), Ma=model.Ma, cos_psi=model.cos_psi)
     y = np.concatenate([np.asarray(start, float), lab_orientation(
         model.equilibrium.quaternion, first)])
-    return _run(MovingAxisModel(swimmer), model, wp, y, n, first.axis.frame0, dict(
+    full = MovingAxisModel(swimmer, flow=flow, wall=wall)
+    return _run(full, model, wp, y, n, first.axis.frame0, dict(
         dt=dt, switch=switch, t_max=t_max, tol=float(tol), rtol=rtol, atol=atol), obstacles)
 
 

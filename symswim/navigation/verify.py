@@ -67,8 +67,10 @@ class Verification:
 
 def verify_field(swimmer, field: MovingAxisField, equilibrium, *, start, target, T: float,
                  tol: float, obstacles: Obstacles, outputs: int = 400,
-                 rtol: float = 1e-8, atol: float = 1e-10) -> Verification:
-    """Simulate ``field`` on the full model for ``T`` and check the plan (module docstring).
+                 rtol: float = 1e-8, atol: float = 1e-10, flow=None,
+                 wall=None) -> Verification:
+    """Simulate ``field`` on the full model for ``T`` and check the plan (module docstring);
+    with a ``flow`` and a ``wall`` (:mod:`symswim.environment`) the full model carries them.
 
     Examples
     --------
@@ -85,7 +87,7 @@ def verify_field(swimmer, field: MovingAxisField, equilibrium, *, start, target,
     >>> v.success, bool(v.miss < 2 * eq.radius)
     (True, True)
     """
-    model = MovingAxisModel(swimmer)
+    model = MovingAxisModel(swimmer, flow=flow, wall=wall)
     Ma = float(equilibrium.Ma)
     per = max(1, int(math.ceil(T * Ma / (2 * math.pi))))
     t_eval = np.union1d(np.linspace(0.0, T, int(outputs) + 1),

@@ -36,6 +36,7 @@ CASES = [
     (OBS + ["--to=3,0,0", "--Ma-bounds=1,0"], "LO <= HI"),
     (NAV + ["--obstacles={d}/nav_wall.toml", "--from=-5,0,0", "--to=5,0,0", "--tol=0.1"],
      "no clearance-keeping path"),
+    (NAV + ["--to=2,0,0", "--flow=vortex:1"], "unknown flow kind 'vortex'"),
     # navigate --feedback
     (NAV + ["--to=2,0,0", "--sample=10"], "--sample needs --feedback"),
     (NAV + ["--to=2,0,0", "--feedback"], "--feedback needs --sample=DT"),
