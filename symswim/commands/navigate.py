@@ -31,7 +31,7 @@ def register(sub):
     p = sub.add_parser("navigate", help="minimum-time navigation to a target around obstacles "
                                         "(the field's axis as the control), verified")
     add_swimmer(p)
-    p.add_argument("--to", required=True, metavar="X,Y,Z",
+    p.add_argument("--to", default=None, metavar="X,Y,Z",
                    help="target position (body lengths, or unit strings such as 200um with "
                         "the swimmer's [physical] table)")
     p.add_argument("--from", dest="start", default="0,0,0", metavar="X,Y,Z",
@@ -62,6 +62,12 @@ def register(sub):
     p.add_argument("--N", type=positive_int, default=60, help="control intervals (default 60)")
     p.add_argument("--no-baseline", dest="baseline", action="store_false",
                    help="skip the pure-pursuit baseline (baseline_T is then null)")
+    p.add_argument("--follow", default=None, metavar="FILE.csv|helix:R,PITCH,TURNS",
+                   help="follow a curve instead of planning to --to: a CSV of x,y,z points "
+                        "(body lengths) or a helix about x through the origin; reports "
+                        "rms_deviation and max_deviation")
+    p.add_argument("--lookahead", type=finite_float, default=None, metavar="L",
+                   help="--follow's look-ahead (body lengths; default one turning radius)")
     p.add_argument("--flow", default=None, metavar="SPEC",
                    help="ambient flow (symswim.fluid.linear.parse_flow: uniform:UX,UY,UZ, "
                         "rotation:RATE, shear:RATE, ...; units l/t_c, 1/t_c): planned with "
@@ -255,10 +261,49 @@ def _protocol(args, sw, plan, rig, out):
     defer(args, lambda: prot.save(args.protocol))
 
 
+def _follow(args, sw):
+    """``--follow``: the curve tracked on the full model at the fastest stable driving."""
+    from ..navigation.follow import follow_path, parse_curve  # deferred: CLI start-up
+    from ..navigation.reduced import reduced_model  # deferred: CLI start-up
+
+    unused = [o for o, v in (("--to", args.to), ("--obstacles", args.obstacles),
+                             ("--protocol", args.protocol), ("--feedback", args.feedback or None),
+                             ("--from", None if args.start == "0,0,0" else args.start))
+              if v is not None]
+    if unused:
+        raise InputError(f"{unused[0]} does not go with --follow (the curve starts at its "
+                         "first point)")
+    if args.lookahead is not None and not args.lookahead > 0:
+        raise InputError(f"--lookahead must be positive, got {args.lookahead:g}")
+    curve = parse_curve(args.follow)
+    Ma_lo, Ma_hi = _pair(args.Ma_bounds, "--Ma-bounds", (0.0, math.inf))
+    model = reduced_model(sw, Ma_bounds=(Ma_lo, Ma_hi),
+                          cos_psi_bounds=_pair(args.cos_psi_bounds, "--cos-psi-bounds",
+                                               (0.0, 0.0)),
+                          turn_rate_max=args.turn_rate_max)
+    r = follow_path(sw, model, curve, lookahead=args.lookahead, flow=_flow(args.flow))
+    out = dict(r.as_dict(), model=model.as_dict())
+    if args.plot:
+        from ..navigation.plot3d import plot_following  # deferred: CLI start-up
+
+        defer(args, lambda: plot_following(r, args.plot))
+    if args.json:
+        print_json(out)
+    else:
+        print(f"swimmer {sw.name}: {model.message}")
+        print(f"  {r.message}; T = {r.T:.6g} t_c")
+    if not r.success:
+        raise SolverError(f"the curve was not followed to its end: {r.message}")
+
+
 def _navigate(args):
     from ..navigation.planner import plan_navigation  # deferred: CLI start-up
 
     sw = load(args)
+    if args.follow is not None:
+        return _follow(args, sw)
+    if args.to is None:
+        raise InputError("navigate needs --to=X,Y,Z (or --follow=CURVE)")
     o = _setup(args, sw)
     fb = _feedback_setup(args, sw)
     rig = o.pop("rig")

@@ -12,7 +12,7 @@ from ..plotting.style import COLORS, pyplot, save
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-__all__ = ["plot_navigation", "plot_closed_loop"]
+__all__ = ["plot_navigation", "plot_closed_loop", "plot_following"]
 
 
 def _sphere_mesh(centre, radius, n=24):
@@ -168,6 +168,59 @@ def plot_closed_loop(data, path=None, *, ax=None, unit: str = "l",
     ax.set_ylim(mid[1] - half, mid[1] + half)
     ax.set_zlim(mid[2] - half, mid[2] + half)
     ax.set_title(study.message, fontsize=7, wrap=True)
+    ax.legend(loc="upper left", fontsize=7)
+    if path is not None:
+        save(fig, path)
+    return fig
+
+
+def plot_following(run, path=None, *, ax=None, unit: str = "l", scale: float = 1.0) -> Figure:
+    """A path-following run: the curve and the simulated path (full model), with the RMS and
+    largest deviation in the title.
+
+    Parameters
+    ----------
+    run : symswim.navigation.follow.PathFollowing
+    path : str or path-like, optional
+        Saved there when given.
+    ax : matplotlib 3-D Axes, optional
+    unit, scale : str, float
+        As in :func:`plot_navigation`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> r = SimpleNamespace(curve=np.array([[0.0, 0, 0], [1, 0, 0]]),
+    ...                     x=np.array([[0.0, 0, 0], [0.9, 0.05, 0]]), message="done")
+    >>> fig = plot_following(r)
+    >>> len(fig.axes)
+    1
+    >>> pyplot().close(fig)
+    """
+    plt = pyplot()
+    if ax is None:
+        fig = plt.figure(figsize=(7.0, 5.5))
+        ax = fig.add_subplot(projection="3d")
+    else:
+        fig = ax.figure
+    ax.plot(*(run.curve.T * scale), "--", color=COLORS["hopf"], lw=1.2, label="curve")
+    ax.plot(*(run.x.T * scale), color=COLORS["stable"], lw=0.8,
+            label="followed (full model)")
+    ax.scatter(*(run.curve[0] * scale), color="k", s=20, label="start")
+    for name in "xyz":
+        getattr(ax, f"set_{name}label")(f"{name} [{unit}]")
+    ax.set_box_aspect((1, 1, 1))
+    pts = np.vstack([run.curve, run.x]) * scale
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    mid, half = (lo + hi) / 2, 0.55 * max(float(np.max(hi - lo)), 1e-12)
+    ax.set_xlim(mid[0] - half, mid[0] + half)
+    ax.set_ylim(mid[1] - half, mid[1] + half)
+    ax.set_zlim(mid[2] - half, mid[2] + half)
+    ax.set_title(run.message, fontsize=7, wrap=True)
     ax.legend(loc="upper left", fontsize=7)
     if path is not None:
         save(fig, path)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import NamedTuple
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -25,7 +26,50 @@ from .model import MovingAxisModel, lab_orientation
 from .obstacles import Obstacles
 from .reduced import ReducedModel
 
-__all__ = ["PursuitRun", "pure_pursuit"]
+__all__ = ["PursuitRun", "pure_pursuit", "turn_towards", "AxisStep", "advance_axis"]
+
+
+class AxisStep(NamedTuple):
+    """One control interval of :func:`advance_axis`: ``success``, the state ``y`` at its end,
+    the axis frame ``frame`` there and the positions ``x (outputs, 3)`` inside it (the last
+    one at its end)."""
+
+    success: bool
+    y: np.ndarray
+    frame: np.ndarray
+    x: np.ndarray
+
+
+def advance_axis(full: MovingAxisModel, model: ReducedModel, y, t: float, n, n1, F,
+                 dt: float, *, rtol: float = 1e-8, atol: float = 1e-10,
+                 outputs: int = 1) -> AxisStep:
+    """Simulate the full model's state ``y = (x, p)`` from ``t`` for ``dt`` while the axis
+    turns from ``n`` to ``n1`` along the great circle at a constant rate (the frame ``F`` at
+    ``t`` carried without twist), driven at the model's ``(Ma, cos psi)`` (DOP853).
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> from symswim.navigation.reduced import reduced_model
+    >>> A = load_swimmer("A")
+    >>> m = reduced_model(A, Ma_bounds=(0, 0.026), cos_psi_bounds=(0, 0))
+    >>> n = np.array([0, 0, 1.0])
+    >>> f = MovingAxisField(AxisPath.fixed(n), Ma=m.Ma, cos_psi=m.cos_psi)
+    >>> y = np.concatenate([np.zeros(3), lab_orientation(m.equilibrium.quaternion, f)])
+    >>> st = advance_axis(MovingAxisModel(A), m, y, 0.0, n, n, f.axis.frame0, 100.0)
+    >>> st.success, st.x.shape, bool(abs(st.y[2] - 100 * m.v_ax) < 0.02)
+    (True, (1, 3), True)
+    """
+    axis = AxisPath(t=[t, t + dt], axes=[n, n1], frame0=F)
+    field = MovingAxisField(axis, Ma=model.Ma, cos_psi=model.cos_psi)
+    # one output: the solver's own end point (no dense output)
+    te = np.linspace(t, t + dt, int(outputs) + 1)[1:] if outputs > 1 else None
+    sol = solve_ivp(full.rhs, (t, t + dt), y, method="DOP853", rtol=rtol, atol=atol,
+                    t_eval=te, args=(field,))
+    if not sol.success:
+        return AxisStep(False, y, F, np.zeros((0, 3)))
+    X = sol.y[:3].T if outputs > 1 else sol.y[:3, -1:].T
+    return AxisStep(True, sol.y[:, -1], axis.frame(t + dt)[0], X)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -67,8 +111,15 @@ class PursuitRun:
                 "clearance_kept": self.clearance_kept}
 
 
-def _turn_towards(n, d, step):
-    """The axis ``n`` turned towards the unit direction ``d`` by at most ``step`` [rad]."""
+def turn_towards(n, d, step: float) -> np.ndarray:
+    """The axis ``n`` turned towards the unit direction ``d`` by at most ``step`` [rad] (along
+    the great circle; a quarter turn about a perpendicular when ``d = -n``).
+
+    Examples
+    --------
+    >>> turn_towards(np.array([0, 0, 1.0]), np.array([1.0, 0, 0]), math.pi / 4).round(6)
+    array([0.707107, 0.      , 0.707107])
+    """
     c = float(np.clip(n @ d, -1.0, 1.0))
     k = np.cross(n, d)
     s = float(np.linalg.norm(k))
@@ -131,14 +182,11 @@ def _run(full, model, wp, y, n, F, opt, obstacles):
         if miss <= opt["tol"] or t >= opt["t_max"]:
             break
         d = wp[k] - x
-        n1 = _turn_towards(n, d / np.linalg.norm(d), model.W_safe * dt)
-        axis = AxisPath(t=[t, t + dt], axes=[n, n1], frame0=F)
-        field = MovingAxisField(axis, Ma=model.Ma, cos_psi=model.cos_psi)
-        sol = solve_ivp(full.rhs, (t, t + dt), y, method="DOP853", rtol=opt["rtol"],
-                        atol=opt["atol"], args=(field,))
-        if not sol.success:
+        n1 = turn_towards(n, d / np.linalg.norm(d), model.W_safe * dt)
+        st = advance_axis(full, model, y, t, n, n1, F, dt, rtol=opt["rtol"], atol=opt["atol"])
+        if not st.success:
             break
-        y, t, n, F = sol.y[:, -1], t + dt, n1, axis.frame(t + dt)[0]
+        y, t, n, F = st.y, t + dt, n1, st.frame
         ts.append(t)
         xs.append(y[:3])
         ns.append(n)
