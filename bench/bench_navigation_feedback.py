@@ -7,8 +7,9 @@ tolerance 0.5 l. The controller re-plans every third of a field period (a 300 fr
 the 100 Hz field), sees each position one frame late with Gaussian noise of half a body length
 per component, and drives 30 perturbed swimmers (3 % on M12 and M22, magnetisation turned by 3
 degrees; then 10 % and 10 degrees; then 3 %, 3 degrees under the thermal noise of the
-physical swimmer at 8.49 mT and 20 C, xi = |m| B / (k_B T), on a third of the trials: the Heun
-steps are four times slower), each simulated on the full model.
+physical swimmer at 8.49 mT and 20 C, xi = |m| B / (k_B T), on a fifth of the trials: the Heun
+steps are four times slower), each simulated on the full model. The filter assumes a relative
+error of the reduced model's step of REL + DEG (in radians): the uncertainty the operator knows.
 
 Run: ``python bench/bench_navigation_feedback.py [TRIALS]`` (default 30; writes
 results/navigation/feedback.json and feedback.png; about 10 minutes on this machine).
@@ -54,9 +55,11 @@ def main(trials: int = 30):
     studies = {}
     for name, kw in cases.items():
         t0 = time.perf_counter()
-        n = trials if "langevin" not in kw else max(2, trials // 3)   # 4x slower (Heun)
+        n = trials if "langevin" not in kw else max(2, trials // 5)   # 4x slower (Heun)
+        # the filter assumes the model error the operator knows: REL + DEG (in radians)
+        err = kw["rel"] + math.radians(kw["deg"])
         r = navigation_feedback(plan, sw, sample=sample, delay=sample, noise=0.5,
-                                trials=n, seed=0, **kw)
+                                trials=n, seed=0, model_error=err, **kw)
         studies[name] = r
         d = r.as_dict()
         d["wall_seconds"] = time.perf_counter() - t0

@@ -13,6 +13,13 @@ import pytest
 
 from symswim import InputError, load_swimmer
 from symswim.cli import main
+from symswim.navigation.follow import (
+    curve_distance,
+    follow_path,
+    helix_curve,
+    parse_curve,
+    read_curve,
+)
 from symswim.navigation.obstacles import (
     Box,
     Cylinder,
@@ -239,3 +246,75 @@ def test_plan_in_a_uniform_cross_flow_is_verified(model):
                      flow=flow, outputs=50)
     assert not v.success
     assert v.x_final[1] == pytest.approx(0.3 * model.v_ax * blind.T, rel=0.05)
+
+
+# --- path following (issue 27 item 6) -------------------------------------------------------
+
+
+def test_curve_distance_against_dense_sampling():
+    """Reference: the distance to 20001 points sampled along each segment."""
+    rng = np.random.default_rng(0)
+    c = rng.uniform(-1, 1, (6, 3))
+    x = rng.uniform(-2, 2, (40, 3))
+    s = np.linspace(0, 1, 20001)[:, None]
+    dense = np.vstack([a + s * (b - a) for a, b in zip(c[:-1], c[1:])])
+    ref = np.linalg.norm(x[:, None] - dense[None], axis=2).min(axis=1)
+    assert np.allclose(curve_distance(c, x), ref, atol=1e-4)
+
+
+def test_helix_curve_geometry():
+    """On the cylinder of radius R about the line y = -R, z = 0, advancing PITCH per turn."""
+    c = helix_curve(1.5, 2.0, 2.0)
+    assert np.allclose(np.hypot(c[:, 1] + 1.5, c[:, 2]), 1.5)
+    assert c[0].tolist() == [0.0, 0.0, 0.0] and c[-1] == pytest.approx([4.0, 0.0, 0.0],
+                                                                        abs=1e-12)
+
+
+def test_following_a_straight_line_deviates_by_the_reference_points_helix(model):
+    """On a straight line the swimmer's reference point runs on a helix of radius
+    ``eq.radius`` about its mean path: the deviation is of that size, not zero."""
+    r = follow_path(A, model, [[0.0, 0, 0], [0.5, 0, 0]])
+    rad = float(model.equilibrium.radius)
+    assert r.success, r.message
+    assert 0.3 * rad < r.rms_deviation and r.max_deviation < 2.5 * rad
+
+
+def test_helix_is_followed_closer_with_the_lag_compensated(model):
+    """A quarter turn of a helix (R = 1, pitch 3): RMS within 0.05 body lengths with the lag
+    compensated, and closer than without (measured 0.028 vs 0.046 over half a turn,
+    bench/bench_navigation_follow.py)."""
+    c = helix_curve(1.0, 3.0, 0.25)
+    on = follow_path(A, model, c)
+    off = follow_path(A, model, c, compensate=False)
+    assert on.success and off.success
+    assert on.rms_deviation < 0.05 and on.rms_deviation < off.rms_deviation
+    assert on.progress > 0.9
+
+
+@pytest.mark.parametrize("spec, fragment", [
+    ("helix:1,2", "needs 3 numbers"),
+    ("helix:0,1,1", "finite and > 0"),
+    ("helix:1,1,1e9", "fewer TURNS"),
+])
+def test_bad_curves_are_one_line(spec, fragment):
+    with pytest.raises(InputError) as e:
+        parse_curve(spec)
+    assert fragment in str(e.value) and "\n" not in str(e.value)
+
+
+def test_curve_file_rows(tmp_path):
+    f = tmp_path / "c.csv"
+    f.write_text("x,y,z\n0,0,0\n1,0\n")
+    with pytest.raises(InputError, match="row 2 is not x,y,z"):
+        read_curve(f)
+    f.write_text("0,0,0\n0,0,0\n")
+    with pytest.raises(InputError, match="at least two distinct points"):
+        read_curve(f)
+
+
+def test_cli_follow_keys(capsys):
+    code = main(["navigate", "A", "--follow=helix:1,3,0.05", "--Ma-bounds=0,0.026", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["success"] and d["rms_deviation"] <= d["max_deviation"] < 0.1

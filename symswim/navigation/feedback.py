@@ -676,7 +676,11 @@ def _summary(plan, out, *, sample, noise, delay, rel, deg, langevin):
     st = st if st.size else np.zeros(1)
     T_mean = float(np.mean([t.T for t in ok])) if ok else math.nan
     thermal = "" if langevin is None else f", thermal noise xi = {langevin:g}"
-    msg = (f"{len(ok)}/{n} landed (perturbation {rel:g}, {deg:g} deg; position noise "
+    near = sum(t.miss <= plan.tol for t in out)
+    clear = sum(t.min_clearance >= plan.obstacles.clearance * (1 - 1e-9)
+                or math.isinf(t.min_clearance) for t in out)
+    msg = (f"{len(ok)}/{n} landed with the clearance kept ({near} within the tolerance, "
+           f"{clear} kept the clearance; perturbation {rel:g}, {deg:g} deg; position noise "
            f"{noise:g}, delay {delay:g}, sample {sample:g}{thermal}); mean time {T_mean:.5g} "
            f"vs planned {plan.T:.5g}; {float(np.mean(st)) * 1e3:.1f} ms per re-plan "
            f"(max {float(np.max(st)) * 1e3:.0f} ms)")

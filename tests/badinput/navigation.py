@@ -37,6 +37,14 @@ CASES = [
     (NAV + ["--obstacles={d}/nav_wall.toml", "--from=-5,0,0", "--to=5,0,0", "--tol=0.1"],
      "no clearance-keeping path"),
     (NAV + ["--to=2,0,0", "--flow=vortex:1"], "unknown flow kind 'vortex'"),
+    # navigate --follow
+    (NAV + ["--follow=helix:1,2"], "needs 3 numbers"),
+    (NAV + ["--follow=helix:1,-2,1"], "finite and > 0"),
+    (NAV + ["--follow=helix:1,2,1", "--to=1,0,0"], "--to does not go with --follow"),
+    (NAV + ["--follow={d}/nav_curve.csv"], "row 2 is not x,y,z"),
+    (NAV + ["--follow={d}/nonexistent.csv"], "cannot read curve file"),
+    (NAV + ["--follow=helix:1,2,1", "--lookahead=0"], "--lookahead must be positive"),
+    (NAV + ["--from=1,0,0"], "navigate needs --to=X,Y,Z"),
     # navigate --feedback
     (NAV + ["--to=2,0,0", "--sample=10"], "--sample needs --feedback"),
     (NAV + ["--to=2,0,0", "--feedback"], "--feedback needs --sample=DT"),
@@ -64,3 +72,4 @@ def make_files(d):
     (d / "nav_wall.toml").write_text('clearance = 0.1\n[[cylinder]]\npoint = [0, 0, 0]\n'
                                      'direction = [0, 0, 1]\nradius = 2.0\n[box]\n'
                                      'lower = [-10, -1, -1]\nupper = [10, 1, 1]\n')
+    (d / "nav_curve.csv").write_text("x,y,z\n0,0,0\n1,0\n")
