@@ -21,6 +21,26 @@ def _sphere_mesh(centre, radius, n=24):
             centre[2] + radius * np.cos(v))
 
 
+def _axes3d(ax):
+    """``(fig, ax)``: the given 3-D axes and their figure, or new ones."""
+    if ax is not None:
+        return ax.figure, ax
+    fig = pyplot().figure(figsize=(7.0, 5.5))
+    return fig, fig.add_subplot(projection="3d")
+
+
+def _cube(ax, pts, unit):
+    """Axis labels in ``unit`` and equal limits: a cube around the points ``(n, 3)``."""
+    for name in "xyz":
+        getattr(ax, f"set_{name}label")(f"{name} [{unit}]")
+    ax.set_box_aspect((1, 1, 1))
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    mid, half = (lo + hi) / 2, 0.55 * max(float(np.max(hi - lo)), 1e-12)
+    ax.set_xlim(mid[0] - half, mid[0] + half)
+    ax.set_ylim(mid[1] - half, mid[1] + half)
+    ax.set_zlim(mid[2] - half, mid[2] + half)
+
+
 def _draw_obstacles(ax, obstacles, scale, extent):
     for s in obstacles.spheres:
         X, Y, Z = _sphere_mesh(np.asarray(s.centre) * scale, s.radius * scale)
@@ -70,12 +90,7 @@ def plot_navigation(plan, path=None, *, ax=None, pursuit=None, unit: str = "l",
     1
     >>> pyplot().close(fig)
     """
-    plt = pyplot()
-    if ax is None:
-        fig = plt.figure(figsize=(7.0, 5.5))
-        ax = fig.add_subplot(projection="3d")
-    else:
-        fig = ax.figure
+    fig, ax = _axes3d(ax)
     pts = [plan.x_plan, np.atleast_2d(plan.start), np.atleast_2d(plan.target)]
     extent = float(np.ptp(np.vstack(pts), axis=0).max()) or 1.0
     if plan.obstacles is not None:
@@ -93,14 +108,7 @@ def plot_navigation(plan, path=None, *, ax=None, pursuit=None, unit: str = "l",
     ax.scatter(*(plan.start * scale), color="k", s=20, label="start")
     ax.scatter(*(plan.target * scale), color=COLORS["unstable"], s=30, marker="*",
                label="target")
-    for name in "xyz":
-        getattr(ax, f"set_{name}label")(f"{name} [{unit}]")
-    ax.set_box_aspect((1, 1, 1))
-    lo, hi = np.vstack(pts).min(axis=0) * scale, np.vstack(pts).max(axis=0) * scale
-    mid, half = (lo + hi) / 2, 0.55 * max(float(np.max(hi - lo)), 1e-12)
-    ax.set_xlim(mid[0] - half, mid[0] + half)
-    ax.set_ylim(mid[1] - half, mid[1] + half)
-    ax.set_zlim(mid[2] - half, mid[2] + half)
+    _cube(ax, np.vstack(pts) * scale, unit)
     ax.legend(loc="upper left", fontsize=7)
     if path is not None:
         save(fig, path)
@@ -139,12 +147,7 @@ def plot_closed_loop(data, path=None, *, ax=None, unit: str = "l",
     >>> pyplot().close(fig)
     """
     plan, study = data
-    plt = pyplot()
-    if ax is None:
-        fig = plt.figure(figsize=(7.0, 5.5))
-        ax = fig.add_subplot(projection="3d")
-    else:
-        fig = ax.figure
+    fig, ax = _axes3d(ax)
     pts = [plan.x_plan, np.atleast_2d(plan.start), np.atleast_2d(plan.target)]
     extent = float(np.ptp(np.vstack(pts), axis=0).max()) or 1.0
     if plan.obstacles is not None:
@@ -159,14 +162,7 @@ def plot_closed_loop(data, path=None, *, ax=None, unit: str = "l",
         ax.plot(*(tr.x.T * scale), color=c, lw=0.6, alpha=0.6, label=lab)
         ax.scatter(*(tr.x[-1] * scale), color=c, s=6)
     ax.scatter(*(plan.start * scale), color="k", s=20, label="start")
-    for name in "xyz":
-        getattr(ax, f"set_{name}label")(f"{name} [{unit}]")
-    ax.set_box_aspect((1, 1, 1))
-    lo, hi = np.vstack(pts).min(axis=0) * scale, np.vstack(pts).max(axis=0) * scale
-    mid, half = (lo + hi) / 2, 0.55 * max(float(np.max(hi - lo)), 1e-12)
-    ax.set_xlim(mid[0] - half, mid[0] + half)
-    ax.set_ylim(mid[1] - half, mid[1] + half)
-    ax.set_zlim(mid[2] - half, mid[2] + half)
+    _cube(ax, np.vstack(pts) * scale, unit)
     ax.set_title(study.message, fontsize=7, wrap=True)
     ax.legend(loc="upper left", fontsize=7)
     if path is not None:
@@ -201,25 +197,12 @@ def plot_following(run, path=None, *, ax=None, unit: str = "l", scale: float = 1
     1
     >>> pyplot().close(fig)
     """
-    plt = pyplot()
-    if ax is None:
-        fig = plt.figure(figsize=(7.0, 5.5))
-        ax = fig.add_subplot(projection="3d")
-    else:
-        fig = ax.figure
+    fig, ax = _axes3d(ax)
     ax.plot(*(run.curve.T * scale), "--", color=COLORS["hopf"], lw=1.2, label="curve")
     ax.plot(*(run.x.T * scale), color=COLORS["stable"], lw=0.8,
             label="followed (full model)")
     ax.scatter(*(run.curve[0] * scale), color="k", s=20, label="start")
-    for name in "xyz":
-        getattr(ax, f"set_{name}label")(f"{name} [{unit}]")
-    ax.set_box_aspect((1, 1, 1))
-    pts = np.vstack([run.curve, run.x]) * scale
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    mid, half = (lo + hi) / 2, 0.55 * max(float(np.max(hi - lo)), 1e-12)
-    ax.set_xlim(mid[0] - half, mid[0] + half)
-    ax.set_ylim(mid[1] - half, mid[1] + half)
-    ax.set_zlim(mid[2] - half, mid[2] + half)
+    _cube(ax, np.vstack([run.curve, run.x]) * scale, unit)
     ax.set_title(run.message, fontsize=7, wrap=True)
     ax.legend(loc="upper left", fontsize=7)
     if path is not None:
