@@ -14,6 +14,16 @@ terminal level tightened to ``rho_fraction`` of the certified one (a margin for 
 error), and applies the first ``sample`` of the new plan. The horizon shrinks with the
 re-planned ``T``; once a plan is shorter than one sample, the controller applies it and then
 holds ``(Ma0, cos psi0)`` (release). A failed re-solve keeps the previous plan (shifted).
+Hysteresis: once a re-plan has returned a plan that ends within the sample (the steering is
+ending), the controller holds as long as the nominal model, held for one settling phase from
+the present (predicted) orientation, ends in the certified region (``hold_fraction = 1`` of
+``rho``, against the ``rho_fraction = 0.5`` the re-plans aim at); only when it would not does
+it re-plan. Without it, the measurement noise
+and the model error made re-plans from the target's basin return short steering pieces long
+after the swimmer had been steered (one trial of A, N = 50: steering for 213 t_c, holding,
+then 14 t_c of nudges up to t = 323), and the time to land, the end of the last steering
+piece, grew with them (1.39 x the nominal ``T`` over 30 perturbed swimmers at N = 50, sample
+20, noise 0.01 rad).
 
 Closed loop
 -----------
@@ -211,6 +221,9 @@ class ShrinkingHorizonMPC:
     symbolic : {"expand", "MX", None}
         ``None`` reuses ``design.ocp``; otherwise the OCP is rebuilt (``"expand"``: SX,
         cheapest per solve).
+    hold_fraction : float or None
+        The hysteresis of the module docstring (in ``[rho_fraction, 1]``; ``None``: re-plan
+        every sample, as before).
 
     Examples
     --------
@@ -232,7 +245,7 @@ class ShrinkingHorizonMPC:
     """
 
     def __init__(self, design: TransitionResult, *, sample: float, rho_fraction: float = 0.5,
-                 symbolic: str | None = "expand"):
+                 symbolic: str | None = "expand", hold_fraction: float | None = 1.0):
         if design.ocp is None or design.solution is None or not design.success:
             raise InputError("feedback needs a successful nominal design")
         sample = float(sample)
@@ -240,6 +253,12 @@ class ShrinkingHorizonMPC:
             raise InputError(f"--sample must be finite and > 0, got {sample:g}")
         if not 0 < rho_fraction <= 1:
             raise InputError(f"rho_fraction must be in (0, 1], got {rho_fraction:g}")
+        if hold_fraction is not None and not rho_fraction <= hold_fraction <= 1:
+            raise InputError(f"hold_fraction must be in [rho_fraction, 1], got "
+                             f"{hold_fraction:g}")
+        #: while holding, keep holding if the nominal model lands in this fraction of the
+        #: certified region after one settling phase (None: re-plan every sample)
+        self.hold_fraction = hold_fraction
         self.design = design
         ocp = design.ocp
         if symbolic is not None and ocp.symbolic != symbolic:
@@ -264,10 +283,34 @@ class ShrinkingHorizonMPC:
         self.plan = self.design.solution
         self.plan_t0 = 0.0
         self._first = True
+        self._holding = False
 
     def step(self, q_now, t: float):
         """Re-plan at time ``t`` from the (predicted) present orientation ``q_now``; returns
         an :class:`MPCStep`."""
+        if self._holding and self.hold_fraction is not None:
+            t0 = time.perf_counter()
+            if self._hold_lands(q_now):
+                return MPCStep(success=True, message="holding: the nominal model lands",
+                               T_plan=0.0, control=PiecewiseConstant(
+                                   [0.0, self.sample], [self.ends.Ma], [self.ends.cos_psi]),
+                               seconds=time.perf_counter() - t0)
+        st = self._replan(q_now, t)
+        self._holding = st.T_plan < self.sample   # the steering ends within this sample
+        return st
+
+    def _hold_lands(self, q_now) -> bool:
+        """The nominal model held at the operating point for one settling phase from
+        ``q_now`` ends in ``hold_fraction`` of the certified region."""
+        e, settle = self.ends, 2.0 * float(self.design.settle)
+        r = integrate(self.ocp.swimmers[0], q_now,
+                      Ma=PiecewiseConstant([0.0, settle], [e.Ma], [e.cos_psi]), cos_psi=None,
+                      t_end=settle, position=False, rtol=1e-8, atol=1e-10)
+        return bool(in_certified_region(self.design.certificate, r.q_final[0],
+                                        fraction=self.hold_fraction))
+
+    def _replan(self, q_now, t: float) -> MPCStep:
+        """The re-solve of :meth:`step`."""
         ocp, L = self.ocp, self.ocp.layout
         old = self.plan
         dt = t - self.plan_t0
@@ -721,7 +764,7 @@ class FeedbackResult:
 def feedback_trials(design: TransitionResult, *, sample: float, trials: int = 30,
                     rel: float = 0.03, deg: float = 3.0, noise: float = 0.0,
                     delay: float = 0.0, seed: int | None = 0, rho_fraction: float = 0.5,
-                    symbolic: str | None = "expand",
+                    symbolic: str | None = "expand", hold_fraction: float | None = 1.0,
                     progress: Callable[[int, int], object] | None = None,
                     simulator: Callable | None = None,
                     langevin: float | None = None) -> FeedbackResult:
@@ -741,7 +784,7 @@ def feedback_trials(design: TransitionResult, *, sample: float, trials: int = 30
         Perturbation (:func:`symswim.transition.perturbed_swimmers`; both 0: the nominal one).
     noise, delay, seed, simulator, langevin
         As in :func:`closed_loop`.
-    rho_fraction, symbolic
+    rho_fraction, symbolic, hold_fraction
         As in :class:`ShrinkingHorizonMPC`.
     progress : callable, optional
         Called as ``progress(done, total)`` after each trial.
@@ -783,7 +826,7 @@ def feedback_trials(design: TransitionResult, *, sample: float, trials: int = 30
                            deg=deg, langevin=langevin)
     check_closed_loop_horizon(sample, delay, design.T + 2 * design.settle)
     mpc = ShrinkingHorizonMPC(design, sample=sample, rho_fraction=rho_fraction,
-                              symbolic=symbolic)
+                              symbolic=symbolic, hold_fraction=hold_fraction)
     e = design.endpoints
     nominal = mpc.ocp.swimmers[0]
     if rel == 0 and deg == 0:

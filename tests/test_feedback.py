@@ -171,3 +171,16 @@ def test_closed_loop_thermal_noise_free_equals_deterministic(A, design):
     r = fb.feedback_trials(design, sample=40.0, trials=3, rel=0.0, deg=0.0, seed=1,
                            langevin=10.0)
     assert r.success_rate < 1 and r.langevin == 10.0
+
+
+def test_hold_hysteresis_keeps_holding_in_the_basin(A):
+    """The hysteresis test of ShrinkingHorizonMPC: held from the target equilibrium the
+    nominal model stays in the certified region (keep holding); held from the source it stays
+    on the source branch (re-plan). Reference: the certificate's own membership test."""
+    design = tr.design_transition(A, Ma=0.015, cos_psi=0.01, N=10)
+    mpc = fb.ShrinkingHorizonMPC(design, sample=20.0, symbolic=None)
+    e = design.endpoints
+    assert mpc._hold_lands(e.target.quaternion)
+    assert not mpc._hold_lands(e.source.quaternion)
+    with pytest.raises(symswim.InputError, match="hold_fraction must be in"):
+        fb.ShrinkingHorizonMPC(design, sample=20.0, symbolic=None, hold_fraction=0.2)
