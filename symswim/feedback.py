@@ -15,15 +15,15 @@ error), and applies the first ``sample`` of the new plan. The horizon shrinks wi
 re-planned ``T``; once a plan is shorter than one sample, the controller applies it and then
 holds ``(Ma0, cos psi0)`` (release). A failed re-solve keeps the previous plan (shifted).
 Hysteresis: once a re-plan has returned a plan that ends within the sample (the steering is
-ending), the controller holds as long as the nominal model, held for one settling phase from
+ending), the controller holds as long as the nominal model, held for two settling phases from
 the present (predicted) orientation, ends in the certified region (``hold_fraction = 1`` of
-``rho``, against the ``rho_fraction = 0.5`` the re-plans aim at); only when it would not does
-it re-plan. Without it, the measurement noise
-and the model error made re-plans from the target's basin return short steering pieces long
-after the swimmer had been steered (one trial of A, N = 50: steering for 213 t_c, holding,
-then 14 t_c of nudges up to t = 323), and the time to land, the end of the last steering
-piece, grew with them (1.39 x the nominal ``T`` over 30 perturbed swimmers at N = 50, sample
-20, noise 0.01 rad).
+``rho``, against the ``rho_fraction = 0.5`` at the end of one settling phase that the re-plans
+aim at); only when it would not does it re-plan. Without it, every re-plan from the target's
+basin asked again for ``0.5 rho`` within one settling phase *from now* (a receding settling
+horizon), and with the model error the nominal prediction from the measured orientation often
+missed it narrowly: the re-plans returned short bang-bang nudges (2-5 t_c) long after the
+swimmer had been steered (one trial of A, N = 50: steering until 220, then nudges up to 325),
+and the time to land, the end of the last steering piece, grew with them.
 
 Closed loop
 -----------
@@ -257,7 +257,7 @@ class ShrinkingHorizonMPC:
             raise InputError(f"hold_fraction must be in [rho_fraction, 1], got "
                              f"{hold_fraction:g}")
         #: while holding, keep holding if the nominal model lands in this fraction of the
-        #: certified region after one settling phase (None: re-plan every sample)
+        #: certified region after two settling phases (None: re-plan every sample)
         self.hold_fraction = hold_fraction
         self.design = design
         ocp = design.ocp
@@ -300,7 +300,7 @@ class ShrinkingHorizonMPC:
         return st
 
     def _hold_lands(self, q_now) -> bool:
-        """The nominal model held at the operating point for one settling phase from
+        """The nominal model held at the operating point for two settling phases from
         ``q_now`` ends in ``hold_fraction`` of the certified region."""
         e, settle = self.ends, 2.0 * float(self.design.settle)
         r = integrate(self.ocp.swimmers[0], q_now,
