@@ -1,9 +1,9 @@
 """Issue 27 item 6: path following on the full model.
 
 Swimmer A (the ABF of results/lab without units) on its fast branch at its fastest stable
-driving within Ma <= 0.026, cos psi = 0 (turning radius v_ax / W_safe = 0.356 l) follows (i) one
-turn of a helix of radius 1 l and pitch 3 l about x (curvature radius 1.23 l), with the
-look-ahead 0.6, 1 and 1.5 turning radii and the lag compensated or not; (ii) a 3-D polyline
+driving within Ma <= 0.026, cos psi = 0 (turning radius v_ax / W_safe = 0.356 l) follows (i) half
+a turn of a helix of radius 1 l and pitch 3 l about x (curvature radius 1.23 l), with the
+look-ahead 0.6, 1, 1.5 and 2.5 turning radii and the lag compensated or not; (ii) a 3-D polyline
 with four corners of 90 degrees and more, with the default look-ahead. RMS and largest
 distance of the simulated reference point to the curve.
 
@@ -36,9 +36,9 @@ def main():
     out = {"turning_radius": rt, "v_ax": m.v_ax, "W_safe": m.W_safe,
            "helix_radius_of_the_reference_point": float(m.equilibrium.radius),
            "load_average": list(os.getloadavg()), "helix": [], "polyline": None}
-    helix = helix_curve(1.0, 3.0, 1.0)
+    helix = helix_curve(1.0, 3.0, 0.5)
     best = None
-    for factor in (0.6, 1.0, 1.5):
+    for factor in (0.6, 1.0, 1.5, 2.5):
         for comp in (True, False):
             t0 = time.perf_counter()
             r = follow_path(A, m, helix, lookahead=factor * rt, compensate=comp)
