@@ -14,16 +14,16 @@ terminal level tightened to ``rho_fraction`` of the certified one (a margin for 
 error), and applies the first ``sample`` of the new plan. The horizon shrinks with the
 re-planned ``T``; once a plan is shorter than one sample, the controller applies it and then
 holds ``(Ma0, cos psi0)`` (release). A failed re-solve keeps the previous plan (shifted).
-Hysteresis: once a re-plan has returned a plan that ends within the sample (the steering is
-ending), the controller holds as long as the nominal model, held for two settling phases from
-the present (predicted) orientation, ends in the certified region (``hold_fraction = 1`` of
-``rho``, against the ``rho_fraction = 0.5`` at the end of one settling phase that the re-plans
-aim at); only when it would not does it re-plan. Without it, every re-plan from the target's
-basin asked again for ``0.5 rho`` within one settling phase *from now* (a receding settling
-horizon), and with the model error the nominal prediction from the measured orientation often
-missed it narrowly: the re-plans returned short bang-bang nudges (2-5 t_c) long after the
-swimmer had been steered (one trial of A, N = 50: steering until 220, then nudges up to 325),
-and the time to land, the end of the last steering piece, grew with them.
+Optional hysteresis (``hold_fraction``, off by default): once a re-plan has returned a plan
+that ends within the sample, the controller holds as long as the nominal model, held for two
+settling phases from the present (predicted) orientation, ends in ``hold_fraction`` of the
+certified region, and re-plans only when it would not. Measured on A (N = 50, sample 20,
+noise 0.01 rad, 3 %, 3 deg, the swimmers of ``perturbed_swimmers(..., seed=2024)``): it removes
+the short bang-bang nudges (2-5 t_c) that re-plans from the target's basin return against the
+receding settling horizon (mean T of the first 6 swimmers 1.12 -> 0.94 x the nominal), but it
+trusts the nominal model for too long on the swimmers that drift back towards the separatrix
+(swimmer 15: 322 -> 1213 t_c), so over 30 swimmers the mean is 1.46 x; see
+``docs/navigation.md`` section 6.
 
 Closed loop
 -----------
@@ -222,8 +222,8 @@ class ShrinkingHorizonMPC:
         ``None`` reuses ``design.ocp``; otherwise the OCP is rebuilt (``"expand"``: SX,
         cheapest per solve).
     hold_fraction : float or None
-        The hysteresis of the module docstring (in ``[rho_fraction, 1]``; ``None``: re-plan
-        every sample, as before).
+        The optional hysteresis of the module docstring (in ``[rho_fraction, 1]``; ``None``,
+        the default: re-plan every sample).
 
     Examples
     --------
@@ -245,7 +245,7 @@ class ShrinkingHorizonMPC:
     """
 
     def __init__(self, design: TransitionResult, *, sample: float, rho_fraction: float = 0.5,
-                 symbolic: str | None = "expand", hold_fraction: float | None = 1.0):
+                 symbolic: str | None = "expand", hold_fraction: float | None = None):
         if design.ocp is None or design.solution is None or not design.success:
             raise InputError("feedback needs a successful nominal design")
         sample = float(sample)
@@ -764,7 +764,7 @@ class FeedbackResult:
 def feedback_trials(design: TransitionResult, *, sample: float, trials: int = 30,
                     rel: float = 0.03, deg: float = 3.0, noise: float = 0.0,
                     delay: float = 0.0, seed: int | None = 0, rho_fraction: float = 0.5,
-                    symbolic: str | None = "expand", hold_fraction: float | None = 1.0,
+                    symbolic: str | None = "expand", hold_fraction: float | None = None,
                     progress: Callable[[int, int], object] | None = None,
                     simulator: Callable | None = None,
                     langevin: float | None = None) -> FeedbackResult:

@@ -178,7 +178,7 @@ def test_hold_hysteresis_keeps_holding_in_the_basin(A):
     nominal model stays in the certified region (keep holding); held from the source it stays
     on the source branch (re-plan). Reference: the certificate's own membership test."""
     design = tr.design_transition(A, Ma=0.015, cos_psi=0.01, N=10)
-    mpc = fb.ShrinkingHorizonMPC(design, sample=20.0, symbolic=None)
+    mpc = fb.ShrinkingHorizonMPC(design, sample=20.0, symbolic=None, hold_fraction=1.0)
     e = design.endpoints
     assert mpc._hold_lands(e.target.quaternion)
     assert not mpc._hold_lands(e.source.quaternion)
