@@ -14,6 +14,16 @@ terminal level tightened to ``rho_fraction`` of the certified one (a margin for 
 error), and applies the first ``sample`` of the new plan. The horizon shrinks with the
 re-planned ``T``; once a plan is shorter than one sample, the controller applies it and then
 holds ``(Ma0, cos psi0)`` (release). A failed re-solve keeps the previous plan (shifted).
+Optional hysteresis (``hold_fraction``, off by default): once a re-plan has returned a plan
+that ends within the sample, the controller holds as long as the nominal model, held for two
+settling phases from the present (predicted) orientation, ends in ``hold_fraction`` of the
+certified region, and re-plans only when it would not. Measured on A (N = 50, sample 20,
+noise 0.01 rad, 3 %, 3 deg, the swimmers of ``perturbed_swimmers(..., seed=2024)``): it removes
+the short bang-bang nudges (2-5 t_c) that re-plans from the target's basin return against the
+receding settling horizon (mean T of the first 6 swimmers 1.12 -> 0.94 x the nominal), but it
+trusts the nominal model for too long on the swimmers that drift back towards the separatrix
+(swimmer 15: 322 -> 1213 t_c), so over 30 swimmers the mean is 1.46 x; see
+``docs/navigation.md`` section 6.
 
 Closed loop
 -----------
@@ -57,7 +67,68 @@ if TYPE_CHECKING:
     from .transition import TransitionResult
 
 __all__ = ["ClosedLoopTrial", "FeedbackResult", "MPCStep", "ShrinkingHorizonMPC", "closed_loop",
-           "feedback_trials", "noisy_orientation"]
+           "feedback_trials", "noisy_orientation", "check_feedback_options",
+           "check_closed_loop_horizon", "MAX_TRIALS", "MAX_REPLANS"]
+
+#: Most re-plans one trial may take (``max_time / sample``); more is refused up front.
+MAX_REPLANS = 20_000
+#: Most trials one study may take (a trial of the bench's case takes seconds).
+MAX_TRIALS = 10_000
+
+
+def check_feedback_options(*, sample: float, noise: float = 0.0, delay: float = 0.0,
+                           trials: int = 1, rel: float = 0.0, deg: float = 0.0,
+                           langevin: float | None = None) -> None:
+    """Refuse bad closed-loop options up front (one-line :class:`~symswim.errors.InputError`
+    naming the option), before anything is computed.
+
+    Examples
+    --------
+    >>> check_feedback_options(sample=50.0, noise=0.5, trials=30, rel=0.03, deg=3.0)
+    >>> check_feedback_options(sample=50.0, trials=10 ** 9)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: --trials must be an integer in [1, 10000], got 1000000000
+    """
+    sample = float(sample)
+    if not (math.isfinite(sample) and sample > 0):
+        raise InputError(f"--sample must be finite and > 0, got {sample:g}")
+    for name, v in (("--noise", noise), ("--delay", delay)):
+        if not (math.isfinite(float(v)) and v >= 0):
+            raise InputError(f"{name} must be finite and >= 0, got {float(v):g}")
+    if isinstance(trials, bool) or int(trials) != trials or not 1 <= trials <= MAX_TRIALS:
+        raise InputError(f"--trials must be an integer in [1, {MAX_TRIALS}], got {trials}")
+    if not (math.isfinite(rel) and math.isfinite(deg) and 0 <= rel <= 0.5 and 0 <= deg < 90):
+        raise InputError(f"--perturb must be REL in [0, 0.5], DEG in [0, 90), got "
+                         f"{rel:g},{deg:g}")
+    if langevin is not None and not (float(langevin) > 0):
+        raise InputError(f"--langevin must be > 0, got {float(langevin):g}")
+
+
+def check_closed_loop_horizon(sample: float, delay: float, limit: float) -> None:
+    """Refuse a ``sample`` that asks for more than :data:`MAX_REPLANS` re-plans within the
+    closed loop's time ``limit`` or is longer than it, and a ``delay`` longer than it (no
+    measurement would arrive): one-line :class:`~symswim.errors.InputError` naming the option.
+
+    Examples
+    --------
+    >>> check_closed_loop_horizon(20.0, 10.0, 2000.0)
+    >>> check_closed_loop_horizon(1e-9, 0.0, 2000.0)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: --sample 1e-09 asks for 2e+12 re-plans per trial (at most ...
+    """
+    n = limit / float(sample)
+    if n > MAX_REPLANS:
+        raise InputError(f"--sample {sample:g} asks for {n:.2g} re-plans per trial (at most "
+                         f"{MAX_REPLANS} within the time limit {limit:.2g}): give a longer "
+                         "--sample")
+    if sample > limit:
+        raise InputError(f"--sample {sample:g} is longer than the closed loop's time limit "
+                         f"{limit:.4g}: give a shorter --sample")
+    if delay > limit:
+        raise InputError(f"--delay {delay:g} is longer than the closed loop's time limit "
+                         f"{limit:.4g}: no measurement would arrive")
 
 
 def noisy_orientation(q: ArrayLike, sigma: float,
@@ -150,6 +221,9 @@ class ShrinkingHorizonMPC:
     symbolic : {"expand", "MX", None}
         ``None`` reuses ``design.ocp``; otherwise the OCP is rebuilt (``"expand"``: SX,
         cheapest per solve).
+    hold_fraction : float or None
+        The optional hysteresis of the module docstring (in ``[rho_fraction, 1]``; ``None``,
+        the default: re-plan every sample).
 
     Examples
     --------
@@ -171,7 +245,7 @@ class ShrinkingHorizonMPC:
     """
 
     def __init__(self, design: TransitionResult, *, sample: float, rho_fraction: float = 0.5,
-                 symbolic: str | None = "expand"):
+                 symbolic: str | None = "expand", hold_fraction: float | None = None):
         if design.ocp is None or design.solution is None or not design.success:
             raise InputError("feedback needs a successful nominal design")
         sample = float(sample)
@@ -179,6 +253,12 @@ class ShrinkingHorizonMPC:
             raise InputError(f"--sample must be finite and > 0, got {sample:g}")
         if not 0 < rho_fraction <= 1:
             raise InputError(f"rho_fraction must be in (0, 1], got {rho_fraction:g}")
+        if hold_fraction is not None and not rho_fraction <= hold_fraction <= 1:
+            raise InputError(f"hold_fraction must be in [rho_fraction, 1], got "
+                             f"{hold_fraction:g}")
+        #: while holding, keep holding if the nominal model lands in this fraction of the
+        #: certified region after two settling phases (None: re-plan every sample)
+        self.hold_fraction = hold_fraction
         self.design = design
         ocp = design.ocp
         if symbolic is not None and ocp.symbolic != symbolic:
@@ -203,10 +283,34 @@ class ShrinkingHorizonMPC:
         self.plan = self.design.solution
         self.plan_t0 = 0.0
         self._first = True
+        self._holding = False
 
     def step(self, q_now, t: float):
         """Re-plan at time ``t`` from the (predicted) present orientation ``q_now``; returns
         an :class:`MPCStep`."""
+        if self._holding and self.hold_fraction is not None:
+            t0 = time.perf_counter()
+            if self._hold_lands(q_now):
+                return MPCStep(success=True, message="holding: the nominal model lands",
+                               T_plan=0.0, control=PiecewiseConstant(
+                                   [0.0, self.sample], [self.ends.Ma], [self.ends.cos_psi]),
+                               seconds=time.perf_counter() - t0)
+        st = self._replan(q_now, t)
+        self._holding = st.T_plan < self.sample   # the steering ends within this sample
+        return st
+
+    def _hold_lands(self, q_now) -> bool:
+        """The nominal model held at the operating point for two settling phases from
+        ``q_now`` ends in ``hold_fraction`` of the certified region."""
+        e, settle = self.ends, 2.0 * float(self.design.settle)
+        r = integrate(self.ocp.swimmers[0], q_now,
+                      Ma=PiecewiseConstant([0.0, settle], [e.Ma], [e.cos_psi]), cos_psi=None,
+                      t_end=settle, position=False, rtol=1e-8, atol=1e-10)
+        return bool(in_certified_region(self.design.certificate, r.q_final[0],
+                                        fraction=self.hold_fraction))
+
+    def _replan(self, q_now, t: float) -> MPCStep:
+        """The re-solve of :meth:`step`."""
         ocp, L = self.ocp, self.ocp.layout
         old = self.plan
         dt = t - self.plan_t0
@@ -660,7 +764,7 @@ class FeedbackResult:
 def feedback_trials(design: TransitionResult, *, sample: float, trials: int = 30,
                     rel: float = 0.03, deg: float = 3.0, noise: float = 0.0,
                     delay: float = 0.0, seed: int | None = 0, rho_fraction: float = 0.5,
-                    symbolic: str | None = "expand",
+                    symbolic: str | None = "expand", hold_fraction: float | None = None,
                     progress: Callable[[int, int], object] | None = None,
                     simulator: Callable | None = None,
                     langevin: float | None = None) -> FeedbackResult:
@@ -680,7 +784,7 @@ def feedback_trials(design: TransitionResult, *, sample: float, trials: int = 30
         Perturbation (:func:`symswim.transition.perturbed_swimmers`; both 0: the nominal one).
     noise, delay, seed, simulator, langevin
         As in :func:`closed_loop`.
-    rho_fraction, symbolic
+    rho_fraction, symbolic, hold_fraction
         As in :class:`ShrinkingHorizonMPC`.
     progress : callable, optional
         Called as ``progress(done, total)`` after each trial.
@@ -692,7 +796,9 @@ def feedback_trials(design: TransitionResult, *, sample: float, trials: int = 30
     Raises
     ------
     InputError
-        Bad ``trials``, ``noise``, ``delay`` or perturbation (checked before any simulation).
+        Bad ``trials``, ``noise``, ``delay`` or perturbation, or a ``sample`` or ``delay``
+        that does not fit the closed loop's time limit (nominal ``T`` plus two settling
+        phases; :func:`check_closed_loop_horizon`), checked before any simulation.
 
     Examples
     --------
@@ -706,21 +812,21 @@ def feedback_trials(design: TransitionResult, *, sample: float, trials: int = 30
     >>> feedback_trials(design, sample=10.0, trials=0)
     Traceback (most recent call last):
     ...
-    symswim.errors.InputError: --trials must be >= 1, got 0
+    symswim.errors.InputError: --trials must be an integer in [1, 10000], got 0
     >>> feedback_trials(design, sample=10.0, deg=90.0)
     Traceback (most recent call last):
     ...
-    symswim.errors.InputError: --perturb must be REL >= 0, 0 <= DEG < 90, got 0.03,90
+    symswim.errors.InputError: --perturb must be REL in [0, 0.5], DEG in [0, 90), got 0.03,90
+    >>> feedback_trials(design, sample=1e9)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: --sample 1e+09 is longer than the closed loop's time limit ...
     """
-    if int(trials) < 1:
-        raise InputError(f"--trials must be >= 1, got {trials}")
-    for name, v in (("--noise", noise), ("--delay", delay)):
-        if not (math.isfinite(v) and v >= 0):
-            raise InputError(f"{name} must be finite and >= 0, got {v:g}")
-    if not (math.isfinite(rel) and math.isfinite(deg) and rel >= 0 and 0 <= deg < 90):
-        raise InputError(f"--perturb must be REL >= 0, 0 <= DEG < 90, got {rel:g},{deg:g}")
+    check_feedback_options(sample=sample, noise=noise, delay=delay, trials=trials, rel=rel,
+                           deg=deg, langevin=langevin)
+    check_closed_loop_horizon(sample, delay, design.T + 2 * design.settle)
     mpc = ShrinkingHorizonMPC(design, sample=sample, rho_fraction=rho_fraction,
-                              symbolic=symbolic)
+                              symbolic=symbolic, hold_fraction=hold_fraction)
     e = design.endpoints
     nominal = mpc.ocp.swimmers[0]
     if rel == 0 and deg == 0:

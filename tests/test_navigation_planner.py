@@ -13,6 +13,13 @@ import pytest
 
 from symswim import InputError, load_swimmer
 from symswim.cli import main
+from symswim.navigation.follow import (
+    curve_distance,
+    follow_path,
+    helix_curve,
+    parse_curve,
+    read_curve,
+)
 from symswim.navigation.obstacles import (
     Box,
     Cylinder,
@@ -26,6 +33,7 @@ from symswim.navigation.paths import refine_polyline, shortest_polyline
 from symswim.navigation.planner import plan_navigation
 from symswim.navigation.reduced import reduced_model
 from symswim.navigation.turning import simulate_turn
+from symswim.navigation.verify import verify_field
 
 A = load_swimmer("A")
 ROOT = Path(__file__).resolve().parents[1]
@@ -148,30 +156,9 @@ def test_bad_planner_input_is_one_line(model, kw, fragment):
     assert fragment in str(e.value) and "\n" not in str(e.value)
 
 
-def _obstacles_file(tmp_path):
-    f = tmp_path / "obs.toml"
-    f.write_text('clearance = 0.1\n[[sphere]]\ncentre = [1.5, 0, 0]\nradius = 0.6\n'
-                 '[box]\nlower = [-2, -3, -3]\nupper = [5, 3, 3]\n')
-    return f
-
-
-@pytest.mark.parametrize("extra, fragment", [
-    (["--to=1.5,0,0"], "lies inside obstacle 1"),
-    (["--to=3,0,0", "--from=-5,0,0"], "outside the box"),
-    (["--to=3,0,0", "--tol=0"], "--tol must be positive"),
-    (["--to=3,0,0", "--turn-rate-max=-1"], "--turn-rate-max must be positive"),
-    (["--to=3um,0,0"], "unit strings need the swimmer's [physical]"),
-    (["--to=3,0,0", "--rig=helmholtz-12mT"], "--rig needs --field"),
-    (["--to=3,0,0", "--Ma-bounds=1,0"], "LO <= HI"),
-])
-def test_cli_bad_input_exit_2(tmp_path, capsys, extra, fragment):
-    code = main(["navigate", "A", f"--obstacles={_obstacles_file(tmp_path)}",
-                 "--Ma-bounds=0,0.026"] + extra)
-    _, err = capsys.readouterr()
-    assert code == 2 and err.count("\n") == 1 and fragment in err, err
-
-
 def test_cli_unreachable_exit_2(tmp_path, capsys):
+    """The JSON is printed (success false) before the exit 2; the other CLI bad inputs are
+    rows of tests/badinput/navigation.py."""
     f = tmp_path / "wall.toml"
     f.write_text('clearance = 0.1\n[[cylinder]]\npoint = [0, 0, 0]\ndirection = [0, 0, 1]\n'
                  'radius = 2.0\n[box]\nlower = [-10, -1, -1]\nupper = [10, 1, 1]\n')
@@ -223,3 +210,111 @@ def test_abf_example_is_verified_and_within_10_percent_of_the_lower_bound():
     assert p.success and p.verified, p.message
     assert 1.0 <= p.T / p.T_lower < 1.1
     assert p.verification.min_clearance >= obs.clearance
+
+
+class UniformFlowStub:
+    """A uniform flow ``U`` in the interface of symswim.environment (the flow objects of
+    symswim.fluid follow it): carried along at ``U``, no rotation."""
+
+    needs_position = False
+
+    def __init__(self, U):
+        self.U = np.asarray(U, dtype=float)
+
+    def lab_velocity(self, x):
+        return ca.DM(self.U) if isinstance(x, (ca.SX, ca.MX)) else self.U.copy()
+
+    def body_rates(self, x, R, t):
+        return R.T @ self.U, np.zeros(3)
+
+
+def test_plan_in_a_uniform_cross_flow_is_verified(model):
+    """A cross flow of 0.3 v_ax along y while the target lies 3 ahead along x: the plan that
+    knows the flow is verified in it (the full model in the same flow); the plan made without
+    the flow, simulated in it, ends about 0.3 x 3 = 0.9 off to the side (reference: the drift
+    U T of a uniform flow)."""
+    flow = UniformFlowStub([0.0, 0.3 * model.v_ax, 0.0])
+    p = plan_navigation(A, start=[0, 0, 0], target=[3, 0, 0], tol=0.1, N=20, model=model,
+                        flow=flow)
+    assert p.success and p.verified, p.message
+    assert p.flow is flow and p.verification.miss <= 0.1
+    # the axis points upstream: the mean axis has a -y component
+    assert p.axis[:, 1].mean() < -0.1
+    blind = plan_navigation(A, start=[0, 0, 0], target=[3, 0, 0], tol=0.1, N=20, model=model)
+    v = verify_field(A, blind.field, model.equilibrium, start=blind.start,
+                     target=blind.target, T=blind.T, tol=0.1, obstacles=Obstacles(),
+                     flow=flow, outputs=50)
+    assert not v.success
+    assert v.x_final[1] == pytest.approx(0.3 * model.v_ax * blind.T, rel=0.05)
+
+
+# --- path following (issue 27 item 6) -------------------------------------------------------
+
+
+def test_curve_distance_against_dense_sampling():
+    """Reference: the distance to 20001 points sampled along each segment."""
+    rng = np.random.default_rng(0)
+    c = rng.uniform(-1, 1, (6, 3))
+    x = rng.uniform(-2, 2, (40, 3))
+    s = np.linspace(0, 1, 20001)[:, None]
+    dense = np.vstack([a + s * (b - a) for a, b in zip(c[:-1], c[1:])])
+    ref = np.linalg.norm(x[:, None] - dense[None], axis=2).min(axis=1)
+    assert np.allclose(curve_distance(c, x), ref, atol=1e-4)
+
+
+def test_helix_curve_geometry():
+    """On the cylinder of radius R about the line y = -R, z = 0, advancing PITCH per turn."""
+    c = helix_curve(1.5, 2.0, 2.0)
+    assert np.allclose(np.hypot(c[:, 1] + 1.5, c[:, 2]), 1.5)
+    assert c[0].tolist() == [0.0, 0.0, 0.0] and c[-1] == pytest.approx([4.0, 0.0, 0.0],
+                                                                        abs=1e-12)
+
+
+def test_following_a_straight_line_deviates_by_the_reference_points_helix(model):
+    """On a straight line the swimmer's reference point runs on a helix of radius
+    ``eq.radius`` about its mean path: the deviation is of that size, not zero."""
+    r = follow_path(A, model, [[0.0, 0, 0], [0.5, 0, 0]])
+    rad = float(model.equilibrium.radius)
+    assert r.success, r.message
+    assert 0.3 * rad < r.rms_deviation and r.max_deviation < 2.5 * rad
+
+
+def test_helix_is_followed_closer_with_the_lag_compensated(model):
+    """A quarter turn of a helix (R = 1, pitch 3): RMS within 0.05 body lengths with the lag
+    compensated, and closer than without (measured 0.028 vs 0.046 over half a turn,
+    bench/bench_navigation_follow.py)."""
+    c = helix_curve(1.0, 3.0, 0.25)
+    on = follow_path(A, model, c)
+    off = follow_path(A, model, c, compensate=False)
+    assert on.success and off.success
+    assert on.rms_deviation < 0.05 and on.rms_deviation < off.rms_deviation
+    assert on.progress > 0.9
+
+
+@pytest.mark.parametrize("spec, fragment", [
+    ("helix:1,2", "needs 3 numbers"),
+    ("helix:0,1,1", "finite and > 0"),
+    ("helix:1,1,1e9", "fewer TURNS"),
+])
+def test_bad_curves_are_one_line(spec, fragment):
+    with pytest.raises(InputError) as e:
+        parse_curve(spec)
+    assert fragment in str(e.value) and "\n" not in str(e.value)
+
+
+def test_curve_file_rows(tmp_path):
+    f = tmp_path / "c.csv"
+    f.write_text("x,y,z\n0,0,0\n1,0\n")
+    with pytest.raises(InputError, match="row 2 is not x,y,z"):
+        read_curve(f)
+    f.write_text("0,0,0\n0,0,0\n")
+    with pytest.raises(InputError, match="at least two distinct points"):
+        read_curve(f)
+
+
+def test_cli_follow_keys(capsys):
+    code = main(["navigate", "A", "--follow=helix:1,3,0.05", "--Ma-bounds=0,0.026", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["success"] and d["rms_deviation"] <= d["max_deviation"] < 0.1

@@ -31,7 +31,7 @@ def register(sub):
     p = sub.add_parser("navigate", help="minimum-time navigation to a target around obstacles "
                                         "(the field's axis as the control), verified")
     add_swimmer(p)
-    p.add_argument("--to", required=True, metavar="X,Y,Z",
+    p.add_argument("--to", default=None, metavar="X,Y,Z",
                    help="target position (body lengths, or unit strings such as 200um with "
                         "the swimmer's [physical] table)")
     p.add_argument("--from", dest="start", default="0,0,0", metavar="X,Y,Z",
@@ -62,9 +62,43 @@ def register(sub):
     p.add_argument("--N", type=positive_int, default=60, help="control intervals (default 60)")
     p.add_argument("--no-baseline", dest="baseline", action="store_false",
                    help="skip the pure-pursuit baseline (baseline_T is then null)")
+    p.add_argument("--follow", default=None, metavar="FILE.csv|helix:R,PITCH,TURNS",
+                   help="follow a curve instead of planning to --to: a CSV of x,y,z points "
+                        "(body lengths) or a helix about x through the origin; reports "
+                        "rms_deviation and max_deviation")
+    p.add_argument("--lookahead", type=finite_float, default=None, metavar="L",
+                   help="--follow's look-ahead (body lengths; default one turning radius)")
+    p.add_argument("--flow", default=None, metavar="SPEC",
+                   help="ambient flow (symswim.fluid.linear.parse_flow: uniform:UX,UY,UZ, "
+                        "rotation:RATE, shear:RATE, ...; units l/t_c, 1/t_c): planned with "
+                        "and verified in")
     p.add_argument("--plot", metavar="FILE", help="3-D figure of the paths and obstacles")
+    _add_feedback_options(p)
     add_json(p)
     p.set_defaults(run=_navigate)
+
+
+def _add_feedback_options(p):
+    """Options of the closed loop (re-planning from the observed position), ``--feedback``."""
+    g = p.add_argument_group("feedback (re-planning from the observed position, closed loop)")
+    g.add_argument("--feedback", action="store_true",
+                   help="simulate the closed loop: re-plan from the camera's position every "
+                        "--sample, on --trials perturbed swimmers")
+    g.add_argument("--sample", default=None, metavar="DT",
+                   help="camera interval (t_c, or a time such as 33ms with --field)")
+    g.add_argument("--noise", default="0", metavar="S",
+                   help="position noise per component (a length; default 0)")
+    g.add_argument("--delay", default="0", metavar="DT",
+                   help="age of each position (t_c, or a time with --field; default 0)")
+    g.add_argument("--perturb", default="0.03,3", metavar="REL,DEG",
+                   help="model error of the simulated swimmers: relative error of M12, M22 "
+                        "and the magnetisation turned by DEG degrees (default 0.03,3)")
+    g.add_argument("--trials", type=positive_int, default=3,
+                   help="closed-loop trials (default 3)")
+    g.add_argument("--langevin", type=finite_float, default=None, metavar="XI",
+                   help="thermal noise on the simulated swimmers: Langevin number "
+                        "xi = |m| B / (k_B T) (> 0, as in 'symswim noise'; default none)")
+    g.add_argument("--seed", type=int, default=0, help="seed of perturbations and noise")
 
 
 def _length(text, unit, what):
@@ -91,6 +125,20 @@ def _point(text, unit, what):
     if not all(math.isfinite(x) for x in v):
         raise InputError(f"{what} must be finite, got {text!r}")
     return v
+
+
+def _flow(spec):
+    """The ``--flow`` object, or None; it must carry the reduced model and the full one."""
+    from ..fluid.linear import parse_flow  # deferred: CLI start-up
+
+    if spec is None:
+        return None
+    flow = parse_flow(spec)
+    missing = [m for m in ("lab_velocity", "body_rates") if not hasattr(flow, m)]
+    if missing:
+        raise InputError(f"--flow {spec!r}: this flow has no {' and no '.join(missing)} "
+                         "(the planner needs both, see symswim.environment)")
+    return flow
 
 
 def _pair(text, what, default):
@@ -139,8 +187,56 @@ def _setup(args, sw):
                                  math.sqrt(Ma_rig ** 2 - Ma_hi ** 2))
     o.update(Ma_bounds=(Ma_lo, Ma_hi),
              cos_psi_bounds=_pair(args.cos_psi_bounds, "--cos-psi-bounds", (0.0, 0.0)),
-             rig=rig)
+             rig=rig, flow=_flow(args.flow))
     return o
+
+
+def _time(text, sw, args, what):
+    """A time in units ``t_c`` (a number) or a unit string (with --field and [physical])."""
+    from ..units import parse_quantity  # deferred: CLI start-up
+
+    try:
+        return float(text)
+    except ValueError:
+        pass
+    if sw.physical is None or args.field is None:
+        raise InputError(f"{what} {text!r}: a time with units needs --field and the "
+                         "swimmer's [physical] table (or give t_c)")
+    return parse_quantity(text, "time", allow_zero=True) / sw.physical.scaling(args.field).time
+
+
+def _feedback_setup(args, sw):
+    """The closed-loop options, checked before anything runs (None without --feedback)."""
+    from ..feedback import check_feedback_options  # deferred: CLI start-up
+
+    given = [o for o, v in (("--sample", args.sample), ("--langevin", args.langevin),
+                            ("--noise", None if args.noise == "0" else args.noise),
+                            ("--delay", None if args.delay == "0" else args.delay)) if v]
+    if not args.feedback:
+        if given:
+            raise InputError(f"{given[0]} needs --feedback")
+        return None
+    if args.sample is None:
+        raise InputError("--feedback needs --sample=DT")
+    unit = sw.physical.length if sw.physical is not None else None
+    rel, deg = parse_vector(args.perturb, 2, "--perturb")
+    fb = dict(sample=_time(args.sample, sw, args, "--sample"),
+              delay=_time(args.delay, sw, args, "--delay"),
+              noise=_length(args.noise, unit, "--noise"), trials=args.trials, rel=rel,
+              deg=deg, langevin=args.langevin)
+    check_feedback_options(**fb)
+    return fb
+
+
+def _feedback(args, sw, plan, fb, out):
+    """The closed loop around ``plan``: its keys into ``out``; returns the study."""
+    from ..navigation.feedback import navigation_feedback  # deferred: CLI start-up
+
+    r = navigation_feedback(plan, sw, seed=args.seed, **fb)
+    d = r.as_dict()
+    out.update({k: v for k, v in d.items() if k not in ("success", "message")})
+    out["feedback_message"] = r.message
+    return r
 
 
 def _si(sw, args, plan, out):
@@ -165,15 +261,56 @@ def _protocol(args, sw, plan, rig, out):
     defer(args, lambda: prot.save(args.protocol))
 
 
+def _follow(args, sw):
+    """``--follow``: the curve tracked on the full model at the fastest stable driving."""
+    from ..navigation.follow import follow_path, parse_curve  # deferred: CLI start-up
+    from ..navigation.reduced import reduced_model  # deferred: CLI start-up
+
+    unused = [o for o, v in (("--to", args.to), ("--obstacles", args.obstacles),
+                             ("--protocol", args.protocol), ("--feedback", args.feedback or None),
+                             ("--from", None if args.start == "0,0,0" else args.start))
+              if v is not None]
+    if unused:
+        raise InputError(f"{unused[0]} does not go with --follow (the curve starts at its "
+                         "first point)")
+    if args.lookahead is not None and not args.lookahead > 0:
+        raise InputError(f"--lookahead must be positive, got {args.lookahead:g}")
+    curve = parse_curve(args.follow)
+    Ma_lo, Ma_hi = _pair(args.Ma_bounds, "--Ma-bounds", (0.0, math.inf))
+    model = reduced_model(sw, Ma_bounds=(Ma_lo, Ma_hi),
+                          cos_psi_bounds=_pair(args.cos_psi_bounds, "--cos-psi-bounds",
+                                               (0.0, 0.0)),
+                          turn_rate_max=args.turn_rate_max)
+    r = follow_path(sw, model, curve, lookahead=args.lookahead, flow=_flow(args.flow))
+    out = dict(r.as_dict(), model=model.as_dict())
+    if args.plot:
+        from ..navigation.plot3d import plot_following  # deferred: CLI start-up
+
+        defer(args, lambda: plot_following(r, args.plot))
+    if args.json:
+        print_json(out)
+    else:
+        print(f"swimmer {sw.name}: {model.message}")
+        print(f"  {r.message}; T = {r.T:.6g} t_c")
+    if not r.success:
+        raise SolverError(f"the curve was not followed to its end: {r.message}")
+
+
 def _navigate(args):
     from ..navigation.planner import plan_navigation  # deferred: CLI start-up
 
     sw = load(args)
+    if args.follow is not None:
+        return _follow(args, sw)
+    if args.to is None:
+        raise InputError("navigate needs --to=X,Y,Z (or --follow=CURVE)")
     o = _setup(args, sw)
+    fb = _feedback_setup(args, sw)
     rig = o.pop("rig")
     plan = plan_navigation(sw, N=args.N, baseline=args.baseline, **o)
     out = plan.as_dict()
     _si(sw, args, plan, out)
+    fbr = _feedback(args, sw, plan, fb, out) if fb is not None and plan.success else None
     if plan.success and args.protocol is not None:
         _protocol(args, sw, plan, rig, out)
     if args.plot and plan.model is not None:
@@ -184,6 +321,8 @@ def _navigate(args):
         print_json(out)
     else:
         _print(sw, plan, out)
+        if fbr is not None:
+            print(f"  closed loop: {fbr.message}")
     if not plan.success:
         raise SolverError(f"navigation not planned: {plan.message}")
 
