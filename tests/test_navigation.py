@@ -172,21 +172,23 @@ def test_protocol_replay_of_a_fixed_axis_is_exact(A):
     assert _replay_error(sw, f, 300.0, 100.0, lab_orientation(eq.quaternion, f)) < 1e-7
 
 
-@pytest.mark.parametrize("W, T, rates, largest", [(0.001, 600.0, (100.0, 200.0), 3e-4),
-                                                  (0.0015, 1200.0, (200.0, 400.0), 5e-4)],
+@pytest.mark.parametrize("W, T, rates, largest", [(0.001, 600.0, (100.0, 200.0), 2e-6),
+                                                  (0.0015, 1200.0, (200.0, 400.0), 2e-6)],
                          ids=["34deg", "103deg-past-the-pole"])
-def test_protocol_replay_of_a_turning_axis_converges_at_second_order(A, W, T, rates, largest):
-    """protocol.play interpolates (|B|, psi, phi) about z linearly: exact for a fixed axis,
-    O(dt^2) for a turning one (measured: 6.4e-4, 1.6e-4 at 100, 200 Hz for a 34 degree
-    turn; 9.0e-4, 2.3e-4 at 200, 400 Hz for 103 degrees, the field passing 1.9 degrees from
-    the lab's z axis)."""
+def test_protocol_replay_of_a_turning_axis_converges(A, W, T, rates, largest):
+    """protocol.play interpolates each interval about its cone's axis (the circle through
+    three consecutive samples): exact for a field rotating at a constant rate about any fixed
+    axis, and for a turning axis the error falls fast with the sample interval (measured:
+    1.0e-6, 7.3e-8 at 100, 200 Hz for a 34 degree turn; 1.9e-7, 1.7e-8 at 200, 400 Hz for
+    103 degrees, the field passing 1.9 degrees from the lab's z axis; the former scheme,
+    linear in polar angles about z, gave 6.4e-4, 1.6e-4 and 9.0e-4, 2.3e-4: second order)."""
     sw = A.with_physical(PHYS)
     eq = solve(sw, Ma=0.026, cos_psi=0.0).stable[1]
     f = MovingAxisField(AxisPath.turning(n0=[0, 0, 1], about=[1, 0, 0], rate=W, t_end=T),
                         Ma=0.026, cos_psi=0.0)
     p0 = lab_orientation(eq.quaternion, f)
     e1, e2 = (_replay_error(sw, f, T, r, p0) for r in rates)
-    assert e2 < largest and 3.5 < e1 / e2 < 4.5
+    assert e1 < largest and e2 < 1e-7 and e1 / e2 > 3.5
 
 
 def test_protocol_simulate_command_replays_a_turning_axis(A, tmp_path, capsys):

@@ -17,6 +17,7 @@ from ._common import (
     print_json,
     quantity,
 )
+from ._wall import add_wall_option, check_start, wall_from_args
 
 # deferred: CLI start-up. The library (symswim.navigation: CasADi, scipy) is imported inside
 # the run functions, as in the other command modules: the full parser (``symswim --help``)
@@ -72,6 +73,7 @@ def register(sub):
                    help="ambient flow (symswim.fluid.linear.parse_flow: uniform:UX,UY,UZ, "
                         "rotation:RATE, shear:RATE, ...; units l/t_c, 1/t_c): planned with "
                         "and verified in")
+    add_wall_option(p)   # --wall=Z: the floor's hydrodynamics in the verification (_wall.py)
     p.add_argument("--plot", metavar="FILE", help="3-D figure of the paths and obstacles")
     _add_feedback_options(p)
     add_json(p)
@@ -127,18 +129,17 @@ def _point(text, unit, what):
     return v
 
 
-def _flow(spec):
-    """The ``--flow`` object, or None; it must carry the reduced model and the full one."""
-    from ..fluid.linear import parse_flow  # deferred: CLI start-up
+def _flow(args, sw):
+    """The ``--flow`` object bound to the swimmer (:mod:`symswim.fluid.flows`: its strain
+    couplings read, its size checked against a channel), or None; unit strings need the
+    swimmer's ``[physical]`` table and ``--field``."""
+    from ..fluid.flows import parse_flow  # deferred: CLI start-up
 
-    if spec is None:
+    if args.flow is None:
         return None
-    flow = parse_flow(spec)
-    missing = [m for m in ("lab_velocity", "body_rates") if not hasattr(flow, m)]
-    if missing:
-        raise InputError(f"--flow {spec!r}: this flow has no {' and no '.join(missing)} "
-                         "(the planner needs both, see symswim.environment)")
-    return flow
+    field = getattr(args, "field", None)
+    scale = sw.physical.scaling(field) if sw.physical is not None and field else None
+    return parse_flow(args.flow, scale=scale).bind(sw)
 
 
 def _pair(text, what, default):
@@ -187,7 +188,12 @@ def _setup(args, sw):
                                  math.sqrt(Ma_rig ** 2 - Ma_hi ** 2))
     o.update(Ma_bounds=(Ma_lo, Ma_hi),
              cos_psi_bounds=_pair(args.cos_psi_bounds, "--cos-psi-bounds", (0.0, 0.0)),
-             rig=rig, flow=_flow(args.flow))
+             rig=rig, flow=_flow(args, sw))
+    if args.wall is not None:   # the plan on the free model, verified above the floor
+        check_start(sw, args.wall, o["start"], None)
+        o["wall"] = wall_from_args(args, sw)
+    else:
+        wall_from_args(args, sw)   # --wall-repulsion without --wall: one line
     return o
 
 
@@ -281,7 +287,7 @@ def _follow(args, sw):
                           cos_psi_bounds=_pair(args.cos_psi_bounds, "--cos-psi-bounds",
                                                (0.0, 0.0)),
                           turn_rate_max=args.turn_rate_max)
-    r = follow_path(sw, model, curve, lookahead=args.lookahead, flow=_flow(args.flow))
+    r = follow_path(sw, model, curve, lookahead=args.lookahead, flow=_flow(args, sw))
     out = dict(r.as_dict(), model=model.as_dict())
     if args.plot:
         from ..navigation.plot3d import plot_following  # deferred: CLI start-up
@@ -301,6 +307,9 @@ def _navigate(args):
 
     sw = load(args)
     if args.follow is not None:
+        if args.wall is not None:
+            raise InputError("--wall with --follow is not modelled yet (path following in "
+                             "unbounded fluid or a flow)")
         return _follow(args, sw)
     if args.to is None:
         raise InputError("navigate needs --to=X,Y,Z (or --follow=CURVE)")

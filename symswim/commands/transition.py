@@ -4,6 +4,7 @@ stable branches at a bistable ``(Ma, cos psi)`` and verify it by simulation."""
 from __future__ import annotations
 
 from ..errors import InputError, SolverError
+from ..feedback import check_feedback_options
 from ..limits import check_memory
 from ..protocol import check_sample_rate
 
@@ -177,6 +178,9 @@ def _check_feedback(args):
     if not (0 <= rel <= 0.5 and 0 <= deg < 90):
         raise InputError(f"--perturb must be REL in [0, 0.5], DEG in [0, 90), got "
                          f"{args.perturb!r}")
+    # the shared closed-loop checks (trials, noise, delay), before the design is computed
+    check_feedback_options(sample=args.sample, noise=args.noise, delay=args.delay,
+                           trials=args.trials, rel=rel, deg=deg, langevin=args.langevin)
     return rel, deg
 
 
@@ -318,7 +322,12 @@ def _transition(args):
         extra = _export_protocol(args, sw, driving, res, out) if res.success else []
     except InputError as e:   # the design is printed before the export's refusal
         failed = e
-    fbr = None if perturb is None or failed else _run_feedback(args, res, out, perturb)
+    fbr = None
+    if perturb is not None and failed is None:
+        try:
+            fbr = _run_feedback(args, res, out, perturb)
+        except InputError as e:   # e.g. a --sample the design's horizon cannot hold
+            failed = e            # the design is printed first, then the refusal
     if args.json:
         print_json(out)
     else:

@@ -6,13 +6,11 @@ the field magnitude ``B`` (:meth:`symswim.swimmer.Physical.scaling`); the sample
 :class:`symswim.protocol.Protocol`. The field's angular rate in the lab is ``|Omega_F + Ma n|``
 (the axis' turn adds to the field's rotation); with a rig's ``frequency_max`` it is checked.
 
-``protocol.play`` (``symswim protocol simulate``) replays such a file with ``(|B|, psi,
-phi)`` (polar angles about the lab's ``z``) linear between samples: exact for a field rotating
-about ``z`` at a constant rate, and an interpolation error of second order in the sample
-interval for a turning axis, also when the field passes close to ``+-z`` (where the azimuth
-swings fast but ``sin psi`` is small; ``docs/navigation.md`` section 3 has the numbers). Its
-end-of-run summary (equilibrium label, ``speed_m_per_s = dz/dt``) assumes a rotation about
-``z`` and means nothing for a turned axis; the path ``x_m`` is right.
+``protocol.play`` (``symswim protocol simulate``) replays such a file interpolating each
+interval about its cone's axis (the circle through three consecutive samples): exact for a
+field rotating at a constant rate about any fixed axis, and close to fourth order in the sample
+interval for a turning axis (``docs/navigation.md`` section 3 has the numbers); its summary
+gives the speed along the final mean axis.
 """
 
 from __future__ import annotations

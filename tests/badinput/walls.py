@@ -34,3 +34,13 @@ CASES += [
     (_SIM + ["--wall=-3", "--langevin=100"], "--wall with --langevin is not modelled"),
     (_SIM + ["--wall=-3", "--plot=x.png"], "--plot with --wall is not available yet"),
 ]
+
+# navigate --wall (the plan verified above the floor; refused before any table is built)
+_NAV = ["navigate", "A", "--to=3,0,0"]
+CASES += [
+    (_NAV + ["--wall=1"], "lies above the swimmer's start"),
+    (_NAV + ["--wall=nan"], "--wall: not a finite number"),
+    (_NAV + ["--wall-repulsion=1,1"], "--wall-repulsion goes with --wall"),
+    (["navigate", "A", "--follow=helix:1,3,0.5", "--wall=-3"],
+     "--wall with --follow is not modelled yet"),
+]
