@@ -579,6 +579,11 @@ def _dopri_segment(fun, y, t0, t1, h, params, rtol, atol, max_steps, stats, aliv
     idx = np.flatnonzero(alive)
     if idx.size == 0 or t1 <= t0:
         return out
+    if idx.size == 1:
+        cb = None if progress_cb is None else (lambda frac: progress_cb(frac / N))
+        out[:, idx[0]] = _dopri_single(fun, y[:, idx[0]], t0, t1, h, idx[0], params, rtol, atol,
+                                       max_steps, stats, alive, cb)
+        return out
     yw = y[:, idx].copy()
     pw = _take(params, idx)
     tw = np.full(idx.size, float(t0))
@@ -628,6 +633,66 @@ def _dopri_segment(fun, y, t0, t1, h, params, rtol, atol, max_steps, stats, aliv
             pw = _take(pw, keep)
             K = np.empty((7,) + yw.shape)
     return out
+
+
+def _dopri_single(fun, y, t0, t1, h, i, params, rtol, atol, max_steps, stats, alive,
+                  progress_cb):
+    """:func:`_dopri_segment` for its one live trajectory ``i``, on the 1-D state ``y`` (n,).
+
+    The same steps (the same helpers, the same numbers to the bit) without the index
+    bookkeeping of a batch: the right-hand side on a vector costs about an eighth of one on an
+    ``(n, 1)`` column (``bench/bench_dynamics.py --single``), and one trajectory at a time is
+    how the transition designs and baselines verify their controls. Returns the state at
+    ``t1`` (its last state if it failed; ``h``, ``alive`` and ``stats`` updated at ``i``)."""
+    pw = _single_params(params, i)
+    tw = np.float64(t0)
+    f = _eval(fun, y, tw, pw)
+    nfev = 1
+    hw = h[i]
+    if not (np.isfinite(hw) and hw > 0):
+        hw = _initial_step(fun, y, f, tw, pw, rtol, atol, t1 - t0)
+        nfev += 1
+    K = np.empty((7,) + y.shape)
+    counts = [0, 0]                                   # accepted, rejected
+    span, accept, rejected_last = t1 - t0, False, False
+    while True:
+        remaining = t1 - tw
+        hs = np.minimum(hw, remaining)
+        clipped = hw >= remaining
+        t_new = t1 if clipped else tw + hs
+        y_new, en = _dopri_step(fun, K, f, y, tw, hs, t_new, pw, rtol, atol)
+        nfev += 6
+        accept = en < 1
+        hw = _next_step(en, accept, hw, hs, clipped, rejected_last)
+        rejected_last = not accept
+        t_prev = tw
+        if accept:
+            y, f, tw = y_new, K[6].copy(), t_new
+        counts[0 if accept else 1] += 1
+        bad = (not np.all(np.isfinite(y)) or hw < 10 * np.finfo(float).eps * max(abs(tw), 1.0)
+               or sum(counts) >= max_steps)
+        if progress_cb is not None:
+            progress_cb(float(tw - t_prev) / span)
+        if (accept and clipped) or bad:
+            break
+    h[i] = hw
+    if bad and not (accept and clipped):
+        alive[i] = False
+    for key, n in (("nfev", nfev), ("nsteps", counts[0]), ("nrejected", counts[1])):
+        stats[key][i] += n
+    return y
+
+
+def _single_params(params, i):
+    """The control of trajectory ``i`` for :func:`_dopri_single`: scalars, or a callable of a
+    scalar time (the user's callable still sees an array of times, here of one)."""
+    if not callable(params):
+        return _take(params, i)
+
+    def at(t):
+        return tuple(np.reshape(v, -1)[0] for v in params(np.reshape(t, 1)))
+
+    return at
 
 
 def integrate(swimmer, q0, *, Ma, cos_psi=None, t_end: float, t_eval=None, x0=None,
