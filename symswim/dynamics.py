@@ -211,7 +211,7 @@ class Dynamics:
     def _rhs(self, q, Ma, cp, *, position, phase=None, gain):
         """``(dq/dt, dx/dt or None)`` for ``q`` of shape ``(4, ...)`` (the numpy twin of
         :attr:`rhs_phase` and :attr:`lab_velocity`)."""
-        n2 = np.sum(q * q, axis=0)
+        n2 = np.add.reduce(q * q, axis=0)                # np.sum without its Python wrapper
         # n2 Q(q), (3, 3, ...), column j is S[:, j]; divided by n2 where used (q is near unit
         # here: no overflow-safe scaling needed)
         S = quat_to_rot(q, axis=0, unit=True)
@@ -222,7 +222,7 @@ class Dynamics:
         if g is not None:
             u = u - _apply(self._K, g)
         r = 0.5 * gain * (n2 - 1.0)
-        dq = 0.5 * quat_rate(q, u, axis=0) - r * q
+        dq = 0.5 * _rate(q, u) - r * q
         if not position:
             return dq, None
         v = _apply(self._C, B)
@@ -258,6 +258,16 @@ class Dynamics:
         out[4:7] = dx
         out[7] = Ma
         return out
+
+
+def _rate(q, u):
+    """``F(q)^T u`` (:func:`symswim.kinematics.quat_rate`) for ``q`` (4, ...), ``u`` (3, ...);
+    for one quaternion (4,) from the matrix ``F(q)``: the same products summed in the same
+    order, at a third of the cost on a vector."""
+    if q.ndim > 1:
+        return quat_rate(q, u, axis=0)
+    F = quat_rate_matrix(q, axis=0)
+    return F[0] * u[0] + F[1] * u[1] + F[2] * u[2]
 
 
 def _apply(M, x):
@@ -499,7 +509,9 @@ class BatchResult:
 
 
 def _rms(a):
-    return np.sqrt(np.mean(a * a, axis=0))
+    """Root mean square over axis 0 (``np.mean`` written out: the same sum and division,
+    without its Python wrapper)."""
+    return np.sqrt(np.add.reduce(a * a, axis=0) / a.shape[0])
 
 
 def _eval(fun, y, t, params):
@@ -558,9 +570,9 @@ def _next_step(en, accept, hw, hs, clipped, rejected_last):
     """The next proposed step from the error norm ``en`` of the step ``hs`` (as scipy's
     RK45): grown after an accepted step (at most 1x right after a rejection), shrunk after a
     rejected one; a step clipped to the segment's end keeps the unclipped proposal ``hw``."""
-    with np.errstate(divide="ignore"):
-        factor = np.where(en == 0, _MAX_FACTOR,
-                          np.minimum(_MAX_FACTOR, _SAFETY * en ** -0.2))
+    # en < 6e-6 gives the largest factor: en = 0 (no error) is raised to a tiny norm instead
+    # of dividing by zero (NaN stays NaN)
+    factor = np.minimum(_MAX_FACTOR, _SAFETY * np.maximum(en, 1e-300) ** -0.2)
     fa = np.where(rejected_last, np.minimum(1.0, factor), factor)
     h_acc = np.where(clipped & (fa >= _MAX_FACTOR), np.maximum(hw, hs * fa), hs * fa)
     h_rej = hs * np.maximum(_MIN_FACTOR, factor)
