@@ -15,13 +15,21 @@ Compared with, on the same ODE (same norm gain) and tolerances:
 Also shown: the cost of the paper's norm gain k = 1 (the radial mode -1 is then the stiffest
 of the problem for swimmer A, whose rates are <= Ma + sigma1 = 0.048).
 
-Run: ``python bench/bench_dynamics.py [--n 10000] [--sample 50] [--quick]``.
+``--single``: one trajectory instead (how the transition designs and their baselines verify
+a control): the cost of one right-hand side on the 1-D state the integrator now uses for a
+lone trajectory against the ``(n, 1)`` column of the batch path, and one integration (A from
+``(0.3, -0.3, -0.1, 0.9)`` to ``t = 2000``, orientation only and with the position); the
+best of several repeats (the machine is shared), and the check that the two layouts give
+the same numbers to the bit.
+
+Run: ``python bench/bench_dynamics.py [--n 10000] [--sample 50] [--quick] [--single]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+import timeit
 
 import casadi as ca
 import numpy as np
@@ -74,12 +82,44 @@ def time_casadi(sw, q0, gain):
     return time.perf_counter() - t0, xf
 
 
+def _best(fn, number, repeat=7):
+    """Best time of one call of ``fn`` over ``repeat`` rounds of ``number`` calls."""
+    return min(timeit.repeat(fn, number=number, repeat=repeat)) / number
+
+
+def single(sw):
+    """One trajectory: the RHS on a vector vs on an (n, 1) column, and one integration."""
+    d = dy.Dynamics(sw)
+    gain = min(1.0, d.sigma1)
+    y = np.array([0.3, -0.3, -0.1, 0.9, 0.0, 0.0, 0.0, 0.1])
+    print(f"swimmer A, Ma = {MA}, cos psi = {CP}: one trajectory")
+    for position, n in ((False, 4), (True, 8)):
+        v = y[:n]
+        col = _best(lambda: d._state_rhs(v[:, None], MA, CP, position, gain), 300)
+        vec = _best(lambda: d._state_rhs(v, MA, CP, position, gain), 300)
+        same = np.array_equal(d._state_rhs(v[:, None], MA, CP, position, gain)[:, 0],
+                              d._state_rhs(v, MA, CP, position, gain))
+        print(f"  RHS of {n} states: (n, 1) column {col * 1e6:6.1f} us, vector "
+              f"{vec * 1e6:6.1f} us ({col / vec:.1f} x; equal to the bit: {same})")
+    for position in (False, True):
+        r = dy.integrate(d, y[:4], Ma=MA, cos_psi=CP, t_end=2000.0, position=position)
+        t = _best(lambda: dy.integrate(d, y[:4], Ma=MA, cos_psi=CP, t_end=2000.0,
+                                       position=position), 3)
+        nfev = int(r.stats["nfev"][0])
+        print(f"  integrate to t = 2000, position={position}: {t * 1e3:6.1f} ms, {nfev} RHS "
+              f"evaluations ({t / nfev * 1e6:.1f} us per evaluation, step control included)")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=10000)
     ap.add_argument("--sample", type=int, default=50)
     ap.add_argument("--quick", action="store_true", help="n = 1000, sample = 10")
+    ap.add_argument("--single", action="store_true", help="one trajectory (see above)")
     a = ap.parse_args(argv)
+    if a.single:
+        single(symswim.load_swimmer("A"))
+        return
     if a.quick:
         a.n, a.sample = 1000, 10
     sw = symswim.load_swimmer("A")

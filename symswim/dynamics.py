@@ -56,7 +56,7 @@ import casadi as ca
 import numpy as np
 
 from .cache import ObjectCache
-from .equilibria import solve, validate_parameters
+from .equilibria import Parameters, solve, validate_parameters
 from .errors import InputError
 from .kinematics import (
     hat,
@@ -355,7 +355,7 @@ class PiecewiseConstant:
     >>> u = PiecewiseConstant(t=[0, 10, 20], Ma=[0.01, 0.02], cos_psi=[0.0, 0.5])
     >>> Ma, cp = u([5.0, 15.0, 25.0])     # held at its last value after t = 20
     >>> Ma.tolist(), cp.tolist(), u.final
-    ([0.01, 0.02, 0.02], [0.0, 0.5, 0.5], (0.02, 0.5))
+    ([0.01, 0.02, 0.02], [0.0, 0.5, 0.5], Parameters(Ma=0.02, cos_psi=0.5))
     """
 
     t: np.ndarray
@@ -382,9 +382,9 @@ class PiecewiseConstant:
         return self.Ma[k], self.cos_psi[k]
 
     @property
-    def final(self):
-        """The value held at the end, ``(Ma, cos_psi)``."""
-        return float(self.Ma[-1]), float(self.cos_psi[-1])
+    def final(self) -> Parameters:
+        """The value held at the end, ``(Ma, cos_psi)`` by name (floats)."""
+        return Parameters(float(self.Ma[-1]), float(self.cos_psi[-1]))
 
 
 class _Control:

@@ -331,7 +331,9 @@ def _check_tol(tol):
 
 
 class Parameters(NamedTuple):
-    """Validated ``(Ma, cos_psi)`` as broadcast float arrays (a tuple: unpacking works).
+    """A driving ``(Ma, cos_psi)`` by name (a tuple: unpacking works): broadcast float arrays
+    from :func:`validate_parameters`, floats where one point is meant (the value a
+    :class:`symswim.dynamics.PiecewiseConstant` holds at its end).
 
     Examples
     --------
@@ -339,8 +341,8 @@ class Parameters(NamedTuple):
     [0.0, 0.1]
     """
 
-    Ma: np.ndarray
-    cos_psi: np.ndarray
+    Ma: np.ndarray | float
+    cos_psi: np.ndarray | float
 
 
 def validate_parameters(Ma: ArrayLike, cos_psi: ArrayLike) -> Parameters:

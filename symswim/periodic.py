@@ -241,6 +241,8 @@ class HopfPoint:
     >>> hopf = hopf_points(sw, bounds=boundaries(sw, n_theta=181, n_phi=91))[0]
     >>> round(hopf.Ma, 4), round(hopf.cos_psi, 4), round(hopf.period, 1), hopf.regimes
     (0.031, -0.1266, 481.2, ('1/4', '2/4'))
+    >>> hopf.success, sorted(hopf.as_dict())[:4]
+    (True, ['Ma', 'cos_psi', 'curve', 'eigenvector'])
     """
 
     Ma: float
@@ -255,6 +257,31 @@ class HopfPoint:
     curve: int
     vertex: int
     regimes: tuple
+
+    @property
+    def success(self) -> bool:
+        """Always ``True``: a Hopf point is a vertex of a computed Hopf curve (bad input
+        raises)."""
+        return True
+
+    @property
+    def message(self) -> str:
+        """Where the point lies and the regimes on the two sides."""
+        return (f"Hopf curve {self.curve}, vertex {self.vertex}: Ma = {self.Ma:.6g}, cos psi = "
+                f"{self.cos_psi:.6g}, period {self.period:.6g}, regimes "
+                f"{' | '.join(self.regimes)}")
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready: every field (the complex eigenvector as ``{"real": [...], "imag":
+        [...]}``), ``success`` and ``message``."""
+        v = np.asarray(self.eigenvector)
+        return {"success": True, "message": self.message, "curve": int(self.curve),
+                "vertex": int(self.vertex), "Ma": self.Ma, "cos_psi": self.cos_psi,
+                "theta": self.theta, "phi": self.phi, "omega": self.omega,
+                "period": self.period, "real_eigenvalue": self.real_eigenvalue,
+                "q_eq": np.asarray(self.q_eq, float).tolist(),
+                "eigenvector": {"real": v.real.tolist(), "imag": v.imag.tolist()},
+                "regimes": list(self.regimes)}
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -288,6 +315,9 @@ class Branch:
     >>> br = continue_branch(sw, hopf, n_steps=3, n_intervals=10, degree=3)
     >>> br.success, br.message, len(br.orbits), br.stats["steps"]
     (True, 'completed 3 steps', 3, 3)
+    >>> d = br.as_dict()
+    >>> d["n_orbits"], d["hopf"]["curve"], len(d["orbits"])
+    (3, 0, 3)
     """
 
     success: bool
@@ -297,6 +327,18 @@ class Branch:
     events: tuple
     start: object
     stats: dict
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready: ``success``, ``message``, ``parameter``, ``n_orbits``, ``events``,
+        ``stats``, the start (``hopf``: :meth:`HopfPoint.as_dict`, or ``start_orbit``:
+        :meth:`PeriodicOrbit.as_dict`; ``None`` without a start) and ``orbits`` (each
+        :meth:`PeriodicOrbit.as_dict`)."""
+        start = None if self.start is None else self.start.as_dict()
+        key = "hopf" if isinstance(self.start, HopfPoint) or self.start is None else "start_orbit"
+        return {"success": bool(self.success), "message": self.message,
+                "parameter": self.parameter, "n_orbits": len(self.orbits),
+                "events": [dict(e) for e in self.events], "stats": dict(self.stats),
+                key: start, "orbits": [o.as_dict() for o in self.orbits]}
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -321,11 +363,32 @@ class Foil:
     ...          n_intervals=10, degree=3)
     >>> len(f.hopf), len(f.branches), len(f.orbits)
     (1, 1, 2)
+    >>> f.success, f.message
+    (True, 'Hopf curve 0: 1 of 1 branches ran to a regular end, 2 orbits')
     """
 
     curve: int
     hopf: tuple
     branches: tuple
+
+    @property
+    def success(self) -> bool:
+        """Every branch ran to a regular end (:attr:`Branch.success`) and there is one."""
+        return bool(self.branches) and all(b.success for b in self.branches)
+
+    @property
+    def message(self) -> str:
+        """How many branches ended regularly, and the orbits found."""
+        ok = sum(bool(b.success) for b in self.branches)
+        return (f"Hopf curve {self.curve}: {ok} of {len(self.branches)} branches ran to a "
+                f"regular end, {len(self.orbits)} orbits")
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready: ``success``, ``message``, ``curve``, ``hopf`` (each
+        :meth:`HopfPoint.as_dict`) and ``branches`` (each :meth:`Branch.as_dict`)."""
+        return {"success": self.success, "message": self.message, "curve": int(self.curve),
+                "hopf": [h.as_dict() for h in self.hopf],
+                "branches": [b.as_dict() for b in self.branches]}
 
     @property
     def orbits(self) -> tuple[PeriodicOrbit, ...]:

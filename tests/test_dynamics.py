@@ -19,6 +19,7 @@ from scipy.integrate import solve_ivp
 import symswim
 from symswim import dynamics as dy
 from symswim.cli import main
+from symswim.loads import Loads
 from symswim.symbolic import quat_to_rot
 
 A_POINT = ("A", None, 0.015, 0.01)          # paper section 4.4, regime 2/8
@@ -125,10 +126,13 @@ def test_orientation_does_not_depend_on_the_norm_gain(swA):
 # ------------------------------------------------------------------------------------------
 
 def _scipy_rhs(d, Ma, cp, gain):
+    """The integrator's right-hand side for scipy, on the 1-D state (the numbers of the
+    (n, 1) column: test_one_trajectory_rhs_on_a_vector_is_the_column_rhs, at a fraction of
+    the cost)."""
     def f(t, y):
         a = Ma(t) if callable(Ma) else Ma
         c = cp(t) if callable(cp) else cp
-        return d._state_rhs(y[:, None], a, c, True, gain)[:, 0]
+        return d._state_rhs(y, a, c, True, gain)
     return f
 
 
@@ -184,6 +188,64 @@ def test_piecewise_constant_control_agrees_with_scipy_and_is_held(swA):
     # the field angle integrates Ma(t)
     assert res.phase[0, -1] == pytest.approx(0.01 * 40 + 0.03 * 50 + 0.015 * 110)
     assert ctrl.final == (0.015, 0.01)
+    assert (ctrl.final.Ma, ctrl.final.cos_psi) == (0.015, 0.01)
+
+
+def test_one_trajectory_agrees_with_scipy_and_with_the_batch_path(swA):
+    """A lone trajectory is integrated on its 1-D state (dynamics._dopri_single), not as an
+    (n, 1) column: against scipy's DOP853 at rtol 1e-13 (a piecewise-constant and a callable
+    control), and against the same start integrated as one column of a batch of two (the batch
+    path): the same steps, states equal to round-off."""
+    d = dy.Dynamics(swA)
+    q0 = dy.random_quaternions(1, seed=8)[0]
+    ctrl = dy.PiecewiseConstant(t=[0, 40, 90], Ma=[0.01, 0.03], cos_psi=[0.05, -0.1])
+    wave = lambda t: 0.015 + 0.01 * np.sin(0.05 * np.asarray(t))  # noqa: E731
+    for Ma, cp in ((ctrl, None), (wave, 0.01)):
+        one = dy.integrate(d, q0, Ma=Ma, cos_psi=cp, t_end=150, t_eval=[60, 100], rtol=1e-10,
+                           atol=1e-13)
+        two = dy.integrate(d, [q0, q0], Ma=Ma, cos_psi=cp, t_end=150, t_eval=[60, 100],
+                           rtol=1e-10, atol=1e-13)
+        for key in ("nfev", "nsteps", "nrejected"):
+            assert one.stats[key][0] == two.stats[key][0] == two.stats[key][1]
+        assert np.allclose(one.q[0], two.q[0], rtol=0, atol=1e-14)
+        assert np.allclose(one.x[0], two.x[0], rtol=0, atol=1e-14)
+        gain = one.stats["norm_gain"]
+        y = np.concatenate([q0, np.zeros(4)])
+        if cp is None:        # scipy segment by segment, the control held after t = 90
+            for (a, b), (M, c) in zip(((0, 40), (40, 90), (90, 150)),
+                                      ((0.01, 0.05), (0.03, -0.1), (0.03, -0.1))):
+                y = solve_ivp(_scipy_rhs(d, M, c, gain), (a, b), y, method="DOP853",
+                              rtol=1e-13, atol=1e-15).y[:, -1]
+        else:
+            y = solve_ivp(_scipy_rhs(d, Ma, cp, gain), (0, 150), y, method="DOP853",
+                          rtol=1e-13, atol=1e-15).y[:, -1]
+        got = np.concatenate([one.q[0, -1], one.x[0, -1], one.phase[0, -1:]])
+        assert np.allclose(got, y, rtol=1e-7, atol=1e-9)
+
+
+def test_one_trajectory_rhs_on_a_vector_is_the_column_rhs():
+    """The 1-D state of a lone trajectory gives the numbers of the (n, 1) column (random
+    swimmers, non-unit q, with and without the position, with a tilted gravity load)."""
+    rng = np.random.default_rng(9)
+    loads = Loads(gamma=0.3, com_offset=(0.1, 0.0, 0.05), gravity=(1.0, 0.0, 0.2))
+    for k in range(4):
+        d = dy.Dynamics(random_swimmer(rng), loads=loads if k % 2 else None)
+        y = np.concatenate([rng.normal(size=4), rng.normal(size=3), [rng.uniform(-4, 4)]])
+        Ma, cp = rng.uniform(0, 1), rng.uniform(-1, 1)
+        for position in (False, True) if not d.needs_phase else (True,):
+            v = y if position else y[:4]
+            col = d._state_rhs(v[:, None], Ma, cp, position, 0.3)[:, 0]
+            assert np.allclose(d._state_rhs(v, Ma, cp, position, 0.3), col, rtol=1e-15,
+                               atol=1e-300)
+
+
+def test_one_trajectory_stops_at_the_step_limit_like_a_batch(swA):
+    q0 = [0.3, -0.3, -0.1, 0.9]
+    one = dy.integrate(swA, q0, Ma=0.015, cos_psi=0.01, t_end=1000, max_steps=5)
+    two = dy.integrate(swA, [q0, q0], Ma=0.015, cos_psi=0.01, t_end=1000, max_steps=5)
+    assert not one.success[0] and not two.success.any()
+    assert one.stats["nfev"][0] == two.stats["nfev"][0]
+    assert one.message == "1 of 1 trajectories stopped early (step limit or step-size underflow)"
 
 
 def test_callable_control_agrees_with_scipy(swA):

@@ -42,7 +42,7 @@ def hopf_B(B):
 
 def _ivp(sw, q0, Ma, cp, T, k=1.0):
     dyn = Dynamics(sw, norm_gain=k)
-    sol = solve_ivp(lambda t, y: dyn.rhs_numpy(y[:, None], Ma, cp)[:, 0], (0, T), q0,
+    sol = solve_ivp(lambda t, y: dyn.rhs_numpy(y, Ma, cp), (0, T), q0,
                     method="DOP853", rtol=1e-10, atol=1e-12)
     assert sol.success
     return sol.y[:, -1]
@@ -239,3 +239,26 @@ def test_cli_bad_input(capsys, argv):
     code = main(argv)
     out, err = capsys.readouterr()
     assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+
+
+def test_branch_foil_and_hopf_point_carry_the_result_contract(A):
+    """success, message and a JSON-ready as_dict on HopfPoint, Branch and Foil (issue 26); the
+    dictionaries hold the objects' own numbers."""
+    from symswim.regimes import boundaries
+
+    f = pe.foil(A, 0, n_points=1, n_steps=2, bounds=boundaries(A, n_theta=181, n_phi=91),
+                n_intervals=10, degree=3)
+    hp, br = f.hopf[0], f.branches[0]
+    d = json.loads(json.dumps(f.as_dict()))
+    assert d["success"] is f.success is br.success is True and d["message"] == f.message
+    assert hp.success and f"Hopf curve {hp.curve}" in hp.message
+    assert d["hopf"][0]["Ma"] == hp.Ma and d["hopf"][0]["regimes"] == list(hp.regimes)
+    v = np.array(d["hopf"][0]["eigenvector"]["real"]) + 1j * np.array(
+        d["hopf"][0]["eigenvector"]["imag"])
+    assert np.array_equal(v, hp.eigenvector)
+    b = d["branches"][0]
+    assert (b["n_orbits"], b["message"], b["hopf"]["curve"]) == (len(br.orbits), br.message,
+                                                                   hp.curve)
+    assert [o["period"] for o in b["orbits"]] == [o.period for o in br.orbits]
+    empty = pe.Foil(curve=0, hopf=(), branches=())
+    assert not empty.success and empty.message.startswith("Hopf curve 0: 0 of 0")
