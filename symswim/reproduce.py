@@ -994,9 +994,17 @@ def _checks_in_worker(quick):
     return tuple(run_checks(quick=quick)), time.perf_counter() - t
 
 
-#: Items known to take longest, started first so that the pool ends evenly.
-_LONG_FIRST = ("transitions", "checks", "drag-from-geometry", "optimal-magnetisation",
-               "section5-comparisons", "phase-portraits", "gravity")
+#: Items known to take longest, started first so that the pool ends evenly (the rest follow in
+#: ``ITEMS`` order). ``--quick``: the CPU seconds per item of ``bench/bench_reproduce.py items``
+#: (transitions ~16, checks ~11, optimal-magnetisation, section5 and the portraits ~8 each,
+#: drag ~6.5, closed_loop, clusters, vax-curves, identification, gravity and foils 3.5-5);
+#: the full run: the group item first (about 6 of the run's 10 minutes, README).
+_LONG_FIRST = {True: ("transitions", "checks", "drag-from-geometry", "optimal-magnetisation",
+                      "section5-comparisons", "phase-portraits", "closed_loop", "clusters",
+                      "vax-curves", "identification", "gravity", "foils"),
+               False: ("group", "transitions", "checks", "drag-from-geometry",
+                       "optimal-magnetisation", "section5-comparisons", "phase-portraits",
+                       "gravity")}
 
 
 def _run_items_parallel(out, quick, names, progress, jobs, with_checks):
@@ -1007,8 +1015,9 @@ def _run_items_parallel(out, quick, names, progress, jobs, with_checks):
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from concurrent.futures.process import BrokenProcessPool
 
+    first = _LONG_FIRST[bool(quick)]
     order = sorted(names + ["checks"] * with_checks,
-                   key=lambda n: _LONG_FIRST.index(n) if n in _LONG_FIRST else len(_LONG_FIRST))
+                   key=lambda n: first.index(n) if n in first else len(first))
     done = {}
     pool = ProcessPoolExecutor(max_workers=min(jobs, len(order)),
                                mp_context=multiprocessing.get_context("spawn"))

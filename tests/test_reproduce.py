@@ -108,3 +108,12 @@ def test_reproduce_jobs_is_checked(tmp_path, capsys):
     code = main(["reproduce", "--quick", "--jobs=0", "--out", str(tmp_path)])
     err = capsys.readouterr().err
     assert code == 2 and "--jobs" in err and err.count("\n") == 1
+
+
+def test_the_long_items_started_first_are_items():
+    """The pool's start order names real items (a misspelt name would silently start late)."""
+    from symswim import reproduce as rp
+
+    for quick, names in rp._LONG_FIRST.items():
+        assert set(names) <= set(rp.ITEMS) | {"checks"}, quick
+        assert len(set(names)) == len(names)
