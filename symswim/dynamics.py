@@ -56,7 +56,7 @@ import casadi as ca
 import numpy as np
 
 from .cache import ObjectCache
-from .equilibria import solve, validate_parameters
+from .equilibria import Parameters, solve, validate_parameters
 from .errors import InputError
 from .kinematics import (
     hat,
@@ -211,7 +211,7 @@ class Dynamics:
     def _rhs(self, q, Ma, cp, *, position, phase=None, gain):
         """``(dq/dt, dx/dt or None)`` for ``q`` of shape ``(4, ...)`` (the numpy twin of
         :attr:`rhs_phase` and :attr:`lab_velocity`)."""
-        n2 = np.sum(q * q, axis=0)
+        n2 = np.add.reduce(q * q, axis=0)                # np.sum without its Python wrapper
         # n2 Q(q), (3, 3, ...), column j is S[:, j]; divided by n2 where used (q is near unit
         # here: no overflow-safe scaling needed)
         S = quat_to_rot(q, axis=0, unit=True)
@@ -222,7 +222,7 @@ class Dynamics:
         if g is not None:
             u = u - _apply(self._K, g)
         r = 0.5 * gain * (n2 - 1.0)
-        dq = 0.5 * quat_rate(q, u, axis=0) - r * q
+        dq = 0.5 * _rate(q, u) - r * q
         if not position:
             return dq, None
         v = _apply(self._C, B)
@@ -258,6 +258,16 @@ class Dynamics:
         out[4:7] = dx
         out[7] = Ma
         return out
+
+
+def _rate(q, u):
+    """``F(q)^T u`` (:func:`symswim.kinematics.quat_rate`) for ``q`` (4, ...), ``u`` (3, ...);
+    for one quaternion (4,) from the matrix ``F(q)``: the same products summed in the same
+    order, at a third of the cost on a vector."""
+    if q.ndim > 1:
+        return quat_rate(q, u, axis=0)
+    F = quat_rate_matrix(q, axis=0)
+    return F[0] * u[0] + F[1] * u[1] + F[2] * u[2]
 
 
 def _apply(M, x):
@@ -345,7 +355,7 @@ class PiecewiseConstant:
     >>> u = PiecewiseConstant(t=[0, 10, 20], Ma=[0.01, 0.02], cos_psi=[0.0, 0.5])
     >>> Ma, cp = u([5.0, 15.0, 25.0])     # held at its last value after t = 20
     >>> Ma.tolist(), cp.tolist(), u.final
-    ([0.01, 0.02, 0.02], [0.0, 0.5, 0.5], (0.02, 0.5))
+    ([0.01, 0.02, 0.02], [0.0, 0.5, 0.5], Parameters(Ma=0.02, cos_psi=0.5))
     """
 
     t: np.ndarray
@@ -372,9 +382,9 @@ class PiecewiseConstant:
         return self.Ma[k], self.cos_psi[k]
 
     @property
-    def final(self):
-        """The value held at the end, ``(Ma, cos_psi)``."""
-        return float(self.Ma[-1]), float(self.cos_psi[-1])
+    def final(self) -> Parameters:
+        """The value held at the end, ``(Ma, cos_psi)`` by name (floats)."""
+        return Parameters(float(self.Ma[-1]), float(self.cos_psi[-1]))
 
 
 class _Control:
@@ -499,7 +509,9 @@ class BatchResult:
 
 
 def _rms(a):
-    return np.sqrt(np.mean(a * a, axis=0))
+    """Root mean square over axis 0 (``np.mean`` written out: the same sum and division,
+    without its Python wrapper)."""
+    return np.sqrt(np.add.reduce(a * a, axis=0) / a.shape[0])
 
 
 def _eval(fun, y, t, params):
@@ -558,9 +570,9 @@ def _next_step(en, accept, hw, hs, clipped, rejected_last):
     """The next proposed step from the error norm ``en`` of the step ``hs`` (as scipy's
     RK45): grown after an accepted step (at most 1x right after a rejection), shrunk after a
     rejected one; a step clipped to the segment's end keeps the unclipped proposal ``hw``."""
-    with np.errstate(divide="ignore"):
-        factor = np.where(en == 0, _MAX_FACTOR,
-                          np.minimum(_MAX_FACTOR, _SAFETY * en ** -0.2))
+    # en < 6e-6 gives the largest factor: en = 0 (no error) is raised to a tiny norm instead
+    # of dividing by zero (NaN stays NaN)
+    factor = np.minimum(_MAX_FACTOR, _SAFETY * np.maximum(en, 1e-300) ** -0.2)
     fa = np.where(rejected_last, np.minimum(1.0, factor), factor)
     h_acc = np.where(clipped & (fa >= _MAX_FACTOR), np.maximum(hw, hs * fa), hs * fa)
     h_rej = hs * np.maximum(_MIN_FACTOR, factor)
@@ -578,6 +590,11 @@ def _dopri_segment(fun, y, t0, t1, h, params, rtol, atol, max_steps, stats, aliv
     out = y.copy()
     idx = np.flatnonzero(alive)
     if idx.size == 0 or t1 <= t0:
+        return out
+    if idx.size == 1:
+        cb = None if progress_cb is None else (lambda frac: progress_cb(frac / N))
+        out[:, idx[0]] = _dopri_single(fun, y[:, idx[0]], t0, t1, h, idx[0], params, rtol, atol,
+                                       max_steps, stats, alive, cb)
         return out
     yw = y[:, idx].copy()
     pw = _take(params, idx)
@@ -628,6 +645,66 @@ def _dopri_segment(fun, y, t0, t1, h, params, rtol, atol, max_steps, stats, aliv
             pw = _take(pw, keep)
             K = np.empty((7,) + yw.shape)
     return out
+
+
+def _dopri_single(fun, y, t0, t1, h, i, params, rtol, atol, max_steps, stats, alive,
+                  progress_cb):
+    """:func:`_dopri_segment` for its one live trajectory ``i``, on the 1-D state ``y`` (n,).
+
+    The same steps (the same helpers, the same numbers to the bit) without the index
+    bookkeeping of a batch: the right-hand side on a vector costs about an eighth of one on an
+    ``(n, 1)`` column (``bench/bench_dynamics.py --single``), and one trajectory at a time is
+    how the transition designs and baselines verify their controls. Returns the state at
+    ``t1`` (its last state if it failed; ``h``, ``alive`` and ``stats`` updated at ``i``)."""
+    pw = _single_params(params, i)
+    tw = np.float64(t0)
+    f = _eval(fun, y, tw, pw)
+    nfev = 1
+    hw = h[i]
+    if not (np.isfinite(hw) and hw > 0):
+        hw = _initial_step(fun, y, f, tw, pw, rtol, atol, t1 - t0)
+        nfev += 1
+    K = np.empty((7,) + y.shape)
+    counts = [0, 0]                                   # accepted, rejected
+    span, accept, rejected_last = t1 - t0, False, False
+    while True:
+        remaining = t1 - tw
+        hs = np.minimum(hw, remaining)
+        clipped = hw >= remaining
+        t_new = t1 if clipped else tw + hs
+        y_new, en = _dopri_step(fun, K, f, y, tw, hs, t_new, pw, rtol, atol)
+        nfev += 6
+        accept = en < 1
+        hw = _next_step(en, accept, hw, hs, clipped, rejected_last)
+        rejected_last = not accept
+        t_prev = tw
+        if accept:
+            y, f, tw = y_new, K[6].copy(), t_new
+        counts[0 if accept else 1] += 1
+        bad = (not np.all(np.isfinite(y)) or hw < 10 * np.finfo(float).eps * max(abs(tw), 1.0)
+               or sum(counts) >= max_steps)
+        if progress_cb is not None:
+            progress_cb(float(tw - t_prev) / span)
+        if (accept and clipped) or bad:
+            break
+    h[i] = hw
+    if bad and not (accept and clipped):
+        alive[i] = False
+    for key, n in (("nfev", nfev), ("nsteps", counts[0]), ("nrejected", counts[1])):
+        stats[key][i] += n
+    return y
+
+
+def _single_params(params, i):
+    """The control of trajectory ``i`` for :func:`_dopri_single`: scalars, or a callable of a
+    scalar time (the user's callable still sees an array of times, here of one)."""
+    if not callable(params):
+        return _take(params, i)
+
+    def at(t):
+        return tuple(np.reshape(v, -1)[0] for v in params(np.reshape(t, 1)))
+
+    return at
 
 
 def integrate(swimmer, q0, *, Ma, cos_psi=None, t_end: float, t_eval=None, x0=None,
