@@ -77,6 +77,8 @@ def _matrix(rows, like, axis=-1):
 def _vector(entries, like, axis=-1):
     if is_casadi(like):
         return ca.vertcat(*entries)
+    if all(np.ndim(e) == 0 for e in entries):   # one vector: the same values, without the
+        return np.array(entries, dtype=np.result_type(*entries))   # cost of np.stack
     return np.stack(np.broadcast_arrays(*entries), 0 if axis == 0 else -1)
 
 

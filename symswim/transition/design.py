@@ -350,7 +350,7 @@ def verify_design(prob: TransitionProblem, t: ArrayLike, Ma: ArrayLike, cos_psi:
     >>> prob = transition_problem(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
     >>> control, vers = verify_design(prob, [0.0, 40.0], [0.015], [1.0])
     >>> control.final, [v.verified for v in vers]
-    ((0.015, 1.0), [True])
+    (Parameters(Ma=0.015, cos_psi=1.0), [True])
     >>> verify_design(prob, [0.0, 40.0], [float("nan")], [1.0])
     DesignCheck(control=None, verifications=())
     """
