@@ -158,8 +158,7 @@ def test_langevin_simulator_noise_free_limit_matches_dynamics(A):
 @pytest.mark.slow
 def test_closed_loop_thermal_noise_free_equals_deterministic(A, design):
     # the thermal closed loop at xi = inf takes the same decisions as the deterministic one
-    # (same re-plans, same end of steering, same outcome); strong noise (xi = 10, the
-    # branches merge: escape rates ~7e-4 / t_c, docs/noise.md) does not land every trial
+    # (same re-plans, same end of steering, same outcome)
     mpc = fb.ShrinkingHorizonMPC(design, sample=40.0)
     sw = tr.perturbed_swimmers(A, 1, rel=0.03, angle_deg=3.0, seed=5,
                                bistable_at=(0.015, 0.01))[0]
@@ -168,6 +167,12 @@ def test_closed_loop_thermal_noise_free_equals_deterministic(A, design):
     assert det.success and inf.success
     assert inf.steps == det.steps and inf.T == pytest.approx(det.T, rel=1e-6)
     assert np.allclose(inf.applied, det.applied, rtol=1e-4, atol=1e-6)
+
+
+@pytest.mark.slow
+def test_closed_loop_under_strong_thermal_noise_does_not_always_land(design):
+    # strong noise (xi = 10, the branches merge: escape rates ~7e-4 / t_c, docs/noise.md)
+    # does not land every trial (a test of its own: the two run on two workers)
     r = fb.feedback_trials(design, sample=40.0, trials=3, rel=0.0, deg=0.0, seed=1,
                            langevin=10.0)
     assert r.success_rate < 1 and r.langevin == 10.0

@@ -16,7 +16,6 @@ import pytest
 from symswim.errors import InputError
 from symswim.group import (
     allocation_3d,
-    best_pair,
     build_schedule,
     choose_method,
     load_group,
@@ -194,16 +193,10 @@ def test_steer_with_refuses_unknown_method(pair):
         steer_with(pair, [2.0, -2.0], method="fastest")
 
 
-@pytest.mark.slow
-def test_steer_pm20_by_default_verified():
-    """``group steer A_pair --targets=20,-20`` with the defaults (auto: the phases): verified
-    (about 4 minutes alone on this machine, 16 under load)."""
-    out = subprocess.run([sys.executable, "-m", "symswim", "group", "steer", "A_pair",
-                          "--targets=20,-20", "--json"], capture_output=True, text=True,
-                         check=True)
-    d = json.loads(out.stdout)
-    assert d["method"] == "phases" and d["verified"]
-    assert np.all(np.abs(np.array(d["x_final"]) - [20, -20]) <= 0.5)
+# The issue's +-20 case with the defaults (auto: the phases) takes about 3 minutes on a quiet
+# core (5 under load): it is run and recorded by bench/bench_group_steer_default.py
+# (results/group/steer_pm20_default.json), not in the suite, which must stay under 10 minutes;
+# test_auto_choice_rule pins that the default picks the phases for it.
 
 
 def test_cli_navigate_json_keys():
