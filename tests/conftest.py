@@ -1,9 +1,19 @@
 """Shared fixtures: the shipped swimmers (loaded by name, like users do) and random swimmers."""
 
-import numpy as np
-import pytest
+import os
 
-import symswim
+# One BLAS thread per test process, set before numpy loads OpenBLAS (the xdist workers inherit
+# it): the suite runs one worker per core, and each worker's threaded BLAS then oversubscribes
+# the cores. Measured on this 2-core machine, tests/test_wall_dynamics.py (the blob solves of
+# its floor tables) with -n 2: 39.5 s wall / 74 s CPU threaded against 10.0 s / 15 s with one
+# thread. The numbers of the tests do not depend on it (each comparison is within one process).
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402 (after the thread setting)
+import pytest  # noqa: E402
+
+import symswim  # noqa: E402
 
 SHIPPED = ["A", "B", "meshkati2014", "morozov2017-90", "morozov2017-122.7"]
 

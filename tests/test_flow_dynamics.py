@@ -296,6 +296,7 @@ def test_upstream_limit_in_a_pipe_against_the_advection_estimate(A_strain):
     assert np.isnan(lim.stepout_flow).all()
 
 
+@pytest.mark.slow
 def test_flow_induced_stepout_at_a_vorticity_of_order_ma(A_strain):
     """Frozen at r, the swimmer slips when the flow's vorticity there is comparable to the
     field's rate: the step-out flows at two distances give the same local vorticity (within

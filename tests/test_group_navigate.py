@@ -149,6 +149,7 @@ def test_navigate_short_pair_verified(short):
     assert np.asarray(d["x_final"]).shape == (2, 3) and np.asarray(d["q0"]).shape == (2, 4)
 
 
+@pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="known limitation (session 6): on a 1 l move with 10 % "
                    "and 10 deg of model error the correction rounds make swimmer A2 worse "
                    "(0.39 -> 1.0 l): a correction's own transients after the axis jump are "
