@@ -18,7 +18,8 @@ from ..units import parse_quantity
 __all__ = ["finite_float", "positive_int", "nonneg_int", "grid_int", "add_swimmer", "add_json",
            "load", "print_json", "defer", "jsonable", "parse_vector", "parse_interval",
            "check_interval", "quantity", "add_driving",
-           "resolve_mason", "resolve_driving", "Driving", "check_figure_tools"]
+           "resolve_mason", "resolve_driving", "Driving", "check_figure_tools",
+           "add_model_error_options"]
 
 
 def finite_float(text: str) -> float:
@@ -68,6 +69,22 @@ def add_swimmer(p):
 
 def add_json(p):
     p.add_argument("--json", action="store_true", help="print JSON for machines")
+
+
+def add_model_error_options(g):
+    """The simulated swimmers of a closed-loop study (``transition --feedback``, ``navigate
+    --feedback``): ``--perturb``, ``--trials``, ``--langevin``, ``--seed`` (checked by
+    :func:`symswim.feedback.check_feedback_options`)."""
+    g.add_argument("--perturb", default="0.03,3", metavar="REL,DEG",
+                   help="model error of the simulated swimmers: relative error of the M12 and "
+                        "M22 entries and the magnetisation turned by DEG degrees (default "
+                        "0.03,3)")
+    g.add_argument("--trials", type=positive_int, default=3,
+                   help="closed-loop trials (default 3)")
+    g.add_argument("--langevin", type=finite_float, default=None, metavar="XI",
+                   help="thermal noise on the simulated swimmers: Langevin number "
+                        "xi = |m| B / (k_B T) (> 0, as in 'symswim noise'; default none)")
+    g.add_argument("--seed", type=int, default=0, help="seed of perturbations and noise")
 
 
 def parse_vector(text, n, what):

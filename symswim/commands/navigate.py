@@ -8,6 +8,7 @@ import math
 from ..errors import InputError, SolverError
 from ._common import (
     add_json,
+    add_model_error_options,
     add_swimmer,
     defer,
     finite_float,
@@ -92,15 +93,7 @@ def _add_feedback_options(p):
                    help="position noise per component (a length; default 0)")
     g.add_argument("--delay", default="0", metavar="DT",
                    help="age of each position (t_c, or a time with --field; default 0)")
-    g.add_argument("--perturb", default="0.03,3", metavar="REL,DEG",
-                   help="model error of the simulated swimmers: relative error of M12, M22 "
-                        "and the magnetisation turned by DEG degrees (default 0.03,3)")
-    g.add_argument("--trials", type=positive_int, default=3,
-                   help="closed-loop trials (default 3)")
-    g.add_argument("--langevin", type=finite_float, default=None, metavar="XI",
-                   help="thermal noise on the simulated swimmers: Langevin number "
-                        "xi = |m| B / (k_B T) (> 0, as in 'symswim noise'; default none)")
-    g.add_argument("--seed", type=int, default=0, help="seed of perturbations and noise")
+    add_model_error_options(g)
 
 
 def _length(text, unit, what):

@@ -15,6 +15,7 @@ from ..protocol import check_sample_rate
 from ._common import (
     add_driving,
     add_json,
+    add_model_error_options,
     add_swimmer,
     finite_float,
     load,
@@ -144,15 +145,7 @@ def _add_feedback_options(p):
                         "(rad, default 0)")
     g.add_argument("--delay", type=finite_float, default=0.0, metavar="DT",
                    help="age of each measurement (units t_c, default 0)")
-    g.add_argument("--perturb", default="0.03,3", metavar="REL,DEG",
-                   help="model error of the simulated swimmers: relative sd of M12, M22 "
-                        "entries and magnetisation turn in degrees (default 0.03,3)")
-    g.add_argument("--trials", type=positive_int, default=3,
-                   help="closed-loop trials (default 3)")
-    g.add_argument("--langevin", type=finite_float, default=None, metavar="XI",
-                   help="thermal noise on the simulated swimmers: Langevin number "
-                        "xi = |m| B / (k_B T) (> 0, as in 'symswim noise'; default none)")
-    g.add_argument("--seed", type=int, default=0, help="seed of perturbations and noise")
+    add_model_error_options(g)
 
 
 def _check_feedback(args):
