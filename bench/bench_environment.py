@@ -1,0 +1,136 @@
+"""The cost of the full lab-frame model's right-hand side (issue 27/29 speed, session 7).
+
+Per-call cost of :meth:`symswim.navigation.MovingAxisModel.rhs` on random states at random
+times of a turning field (free fluid, gravity, simple shear, a pipe flow with the strain
+couplings of ``results/flows/abf_strain.toml``), of the field alone (``MovingAxisField.lab``),
+and the wall time of one full-model verification of a 3 l plan around a sphere (swimmer A,
+the plan of tests/test_navigation_planner.py) and of a short verification in the pipe flow.
+
+    python bench/bench_environment.py [--label=after] [--calls=4000] [--out=results/flows]
+
+Writes ``bench_environment_<label>.json``; with both ``before`` and ``after`` present also
+``bench_environment.md`` (the table of speed-ups). The "before" numbers were measured on the
+base commit of session 7 with this same script.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from symswim import load_swimmer
+from symswim.fluid.channel import flow_response
+from symswim.fluid.flows import parse_flow, pipe_flow
+from symswim.loads import Loads
+from symswim.navigation import plan_navigation
+from symswim.navigation.field import AxisPath, MovingAxisField
+from symswim.navigation.model import MovingAxisModel
+from symswim.navigation.obstacles import Box, Obstacles, Sphere
+from symswim.navigation.verify import verify_field
+
+ROOT = Path(__file__).resolve().parents[1]
+#: a heavy swimmer with its centre of mass off the reference point (the Loads example)
+HEAVY = Loads(gamma=0.002, eps_b=-0.5, com_offset=(0.0, 0.0, 0.05))
+ABF = ROOT / "results" / "flows" / "abf_strain.toml"
+
+
+def _opts(argv):
+    o = {"label": "after", "calls": 4000, "out": str(ROOT / "results" / "flows")}
+    for a in argv:
+        k, _, v = a.lstrip("-").partition("=")
+        o[k] = type(o[k])(v)
+    return o
+
+
+def _field():
+    path = AxisPath.turning(n0=[0, 0, 1], about=[1, 0, 0], rate=1e-3, t_end=2000.0)
+    return MovingAxisField(path, Ma=0.015, cos_psi=0.01)
+
+
+def _states(n, scale, rng):
+    x = rng.normal(size=(n, 3)) * scale
+    p = rng.normal(size=(n, 4))
+    return np.hstack([x, p / np.linalg.norm(p, axis=1, keepdims=True)])
+
+
+def per_call(model, field, calls, scale=1.0, seed=0):
+    """Microseconds per rhs call (median of three passes)."""
+    rng = np.random.default_rng(seed)
+    ys = _states(calls, scale, rng)
+    ts = rng.uniform(0.0, 2500.0, calls)
+    best = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for t, y in zip(ts, ys):
+            model.rhs(t, y, field)
+        best.append((time.perf_counter() - t0) / calls * 1e6)
+    return float(np.median(best))
+
+
+def field_call(field, calls):
+    ts = np.random.default_rng(1).uniform(0.0, 2500.0, calls)
+    t0 = time.perf_counter()
+    for t in ts:
+        field.lab(t)
+    return (time.perf_counter() - t0) / calls * 1e6
+
+
+def verification_3l():
+    """Plan (without verification) then time one verification of the 3 l plan."""
+    A = load_swimmer("A")
+    obs = Obstacles(spheres=(Sphere((1.5, 0.0, 0.0), 0.6),), clearance=0.1,
+                    box=Box((-2.0, -3.0, -3.0), (5.0, 3.0, 3.0)))
+    p = plan_navigation(A, start=[0, 0, 0], target=[3, 0, 0], obstacles=obs, tol=0.1, N=30,
+                        verify=False, Ma_bounds=(0.0, 0.026), cos_psi_bounds=(0.0, 0.0))
+    t0 = time.perf_counter()
+    v = verify_field(A, p.field, p.model.equilibrium, start=p.start, target=p.target, T=p.T,
+                     tol=p.tol, obstacles=obs)
+    sec = time.perf_counter() - t0
+    return {"T": p.T, "seconds": sec, "success": v.success, "miss": v.miss,
+            "x_final": v.x_final.tolist(), "min_clearance": v.min_clearance,
+            "branch_distance": v.branch_distance, "seconds_per_1000_tc": sec / p.T * 1000}
+
+
+def response_pipe(periods=8):
+    """The full-model check of the upstream study: the ABF (``results/flows/abf_strain.toml``)
+    in a 50 um-radius pipe (13.7 l), 20 um (5.5 l) off the centreline, followed for
+    ``periods`` field periods by :func:`symswim.fluid.channel.flow_response`."""
+    sw = load_swimmer(ABF)
+    t0 = time.perf_counter()
+    r = flow_response(sw, pipe_flow(1e-3, 13.7), Ma=0.015, cos_psi=0.0, x0=(5.5, 0.0, 0.0),
+                      periods=periods)
+    sec = time.perf_counter() - t0
+    return {"T": r.run.t[-1], "seconds": sec, "success": r.success,
+            "mean_velocity": r.mean_velocity.tolist(), "x_final": r.run.x[-1].tolist(),
+            "seconds_per_1000_tc": sec / r.run.t[-1] * 1000}
+
+
+def main(argv):
+    o = _opts(argv)
+    A = load_swimmer("A")
+    f = _field()
+    out = {"label": o["label"], "load": os.getloadavg()[0], "calls": o["calls"]}
+    out["field_lab_us"] = field_call(f, o["calls"])
+    out["rhs_free_us"] = per_call(MovingAxisModel(A), f, o["calls"])
+    out["rhs_gravity_us"] = per_call(MovingAxisModel(A, loads=HEAVY),
+                                     f, o["calls"])
+    sw = load_swimmer(ABF)
+    out["rhs_shear_us"] = per_call(MovingAxisModel(sw, flow=parse_flow("shear:0.002")), f,
+                                   o["calls"])
+    out["rhs_pipe_us"] = per_call(MovingAxisModel(sw, flow=pipe_flow(1e-3, 30.0)), f,
+                                  o["calls"], scale=5.0)
+    out["verify_3l"] = verification_3l()
+    out["pipe_response"] = response_pipe()
+    print(json.dumps(out, indent=1))
+    dest = Path(o["out"])
+    (dest / f"bench_environment_{o['label']}.json").write_text(json.dumps(out, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
