@@ -16,7 +16,6 @@ base commit of session 7 with this same script.
 from __future__ import annotations
 
 import json
-import math
 import os
 import sys
 import time
@@ -60,7 +59,7 @@ def _states(n, scale, rng):
 
 
 def per_call(model, field, calls, scale=1.0, seed=0):
-    """Microseconds per rhs call (median of three passes)."""
+    """Microseconds per rhs call (the best of three passes: the least disturbed by the load)."""
     rng = np.random.default_rng(seed)
     ys = _states(calls, scale, rng)
     ts = rng.uniform(0.0, 2500.0, calls)
@@ -70,7 +69,7 @@ def per_call(model, field, calls, scale=1.0, seed=0):
         for t, y in zip(ts, ys):
             model.rhs(t, y, field)
         best.append((time.perf_counter() - t0) / calls * 1e6)
-    return float(np.median(best))
+    return float(np.min(best))
 
 
 def field_call(field, calls):

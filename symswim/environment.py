@@ -54,6 +54,14 @@ A **flow** is any object with
 Both are added by :class:`Environment`; a wall and a flow together use the wall's mobility for
 the wrench and the flow's free-space response (the flow's couplings near a wall are not modelled;
 the flow object may refuse a wall).
+
+Cost
+----
+:meth:`Environment.lab_rhs` is the lab-frame right-hand side ``dy/dt`` of ``y = (x, p)`` that
+every integrator of :mod:`symswim.navigation` calls thousands of times per plan. The field,
+gravity and the kinematics are evaluated on Python floats (small numpy products cost a
+microsecond or two each, more than the arithmetic); a flow and a wall add their own numpy
+terms. Measured in ``bench/bench_environment.py`` (``results/flows/bench_environment.md``).
 """
 
 from __future__ import annotations
@@ -67,7 +75,7 @@ from .linalg import hat
 from .loads import Loads, gravity_matrices
 from .swimmer import Swimmer
 
-__all__ = ["BodyRates", "Environment"]
+__all__ = ["BodyRates", "Environment", "mat_t_vec", "mat_vec"]
 
 
 class BodyRates(NamedTuple):
@@ -111,6 +119,11 @@ class Environment:
         self.loads = loads if loads is not None and loads.active else None
         self.flow = self._bind_flow(flow, swimmer)
         self.wall = wall
+        self._x_needed = self.wall is not None or bool(getattr(self.flow, "needs_position",
+                                                               False))
+        # a steady flow of symswim.fluid.flows has its response on floats too
+        self._flow_floats = getattr(self.flow, "body_rates_floats", None)
+        self._needs_matrix = wall is not None or (flow is not None and self._flow_floats is None)
         m = np.asarray(swimmer.magnetisation, dtype=float)
         self.P = np.array(swimmer.P, dtype=float)
         self.C = np.array(swimmer.M12 @ hat(m), dtype=float)
@@ -124,6 +137,11 @@ class Environment:
             self.up = np.asarray(self.loads.up, dtype=float)
             self._cf = float(self.loads.force_coefficient)
             self._hat_a = hat(self.loads.gamma * np.asarray(self.loads.arm, dtype=float))
+        # the matrices as rows of floats, for the right-hand side's inner loop
+        self._rows = tuple(tuple(M.ravel().tolist()) for M in (self.P, self.C))
+        self._gravity_rows = None if self.loads is None else (
+            tuple(np.asarray(self.K, float).ravel().tolist()),
+            tuple(np.asarray(self.H, float).ravel().tolist()), tuple(self.up.tolist()))
 
     @staticmethod
     def _bind_flow(flow, swimmer):
@@ -144,7 +162,7 @@ class Environment:
     @property
     def needs_position(self) -> bool:
         """The body rates depend on the position (a wall, or a non-uniform flow)."""
-        return self.wall is not None or bool(getattr(self.flow, "needs_position", False))
+        return self._x_needed
 
     def body_rates(self, R: np.ndarray, B_lab: np.ndarray, *, x: np.ndarray | None = None,
                    t: float = 0.0) -> BodyRates:
@@ -164,18 +182,67 @@ class Environment:
         -------
         BodyRates
         """
-        Bb = R.T @ B_lab
+        if x is None and self._x_needed:
+            self._position(x)                                   # the error: x is needed
+        R = np.asarray(R, dtype=float)
+        omega, v = self._rates(tuple(R.ravel().tolist()), R,
+                               tuple(np.asarray(B_lab, dtype=float).tolist()), x, t)
+        return BodyRates(np.array(omega), np.array(v))
+
+    def lab_rhs(self, t: float, y, B_lab) -> np.ndarray:
+        """``dy/dt`` of the lab-frame model for ``y = (x[3], p[4])`` (``p`` the body-to-lab
+        quaternion, any norm: ``R = Q(p)``) in the lab field ``B_lab`` at time ``t``:
+        ``dx/dt = R v``, ``dp/dt = 1/2 p * (omega, 0)`` with :meth:`body_rates`.
+
+        Parameters
+        ----------
+        t : float
+        y : sequence of 7 floats
+        B_lab : sequence of 3 floats
+
+        Returns
+        -------
+        ndarray (7,)
+
+        Examples
+        --------
+        >>> from symswim import load_swimmer
+        >>> env = Environment(load_swimmer("A"))
+        >>> env.lab_rhs(0.0, [0, 0, 0, 0, 0, 0, 1.0], [1.0, 0, 0]).round(6).tolist()
+        [-0.000558, 2e-06, 0.000621, -0.00141, 0.00029, 0.011815, -0.0]
+        """
+        x1, x2, x3, p1, p2, p3, p4 = y
+        Rf = _rotation(p1, p2, p3, p4)
+        R = np.array(Rf).reshape(3, 3) if self._needs_matrix else None
+        (w1, w2, w3), v = self._rates(Rf, R, B_lab, (x1, x2, x3), t)
+        dx = mat_vec(Rf, v)
+        return np.array([dx[0], dx[1], dx[2],
+                         0.5 * (p4 * w1 + p2 * w3 - p3 * w2),
+                         0.5 * (p4 * w2 + p3 * w1 - p1 * w3),
+                         0.5 * (p4 * w3 + p1 * w2 - p2 * w1),
+                         -0.5 * (p1 * w1 + p2 * w2 + p3 * w3)])
+
+    def _rates(self, Rf, R, B, x, t):
+        """``(omega, v)`` as float triples (:meth:`body_rates`): ``Rf`` the rotation's nine
+        entries (rows first), ``R`` the same as an array when a flow or a wall needs one."""
+        Bb = mat_t_vec(Rf, B)
         if self.wall is None:
-            omega, v = self.P @ Bb, self.C @ Bb
-            if self.loads is not None:
-                g = R.T @ self.up
-                omega, v = omega + self.K @ g, v + self.H @ g
+            P, C = self._rows
+            omega, v = mat_vec(P, Bb), mat_vec(C, Bb)
+            if self._gravity_rows is not None:
+                K, H, up = self._gravity_rows
+                g = mat_t_vec(Rf, up)
+                omega, v = _add(omega, mat_vec(K, g)), _add(v, mat_vec(H, g))
         else:
-            omega, v = self._wall_rates(R, Bb, self._position(x))
-        if self.flow is not None:
-            vf, wf = self.flow.body_rates(self._position(x) if self.needs_position else x, R, t)
-            omega, v = omega + wf, v + vf
-        return BodyRates(omega, v)
+            omega, v = (tuple(c.tolist()) for c in self._wall_rates(R, np.array(Bb),
+                                                                    self._position(x)))
+        if self._flow_floats is not None:
+            vf, wf = self._flow_floats(x, Rf, t)
+            omega, v = _add(omega, wf), _add(v, vf)
+        elif self.flow is not None:
+            vf, wf = self.flow.body_rates(self._position(x) if self._x_needed else x, R, t)
+            omega, v = _add(omega, wf), _add(v, vf)
+        return omega, v
 
     def wrench(self, R: np.ndarray, Bb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The field's and gravity's wrench ``(f_b, tau_b)`` in body components."""
@@ -198,3 +265,47 @@ class Environment:
             raise InputError("this environment (a wall or a non-uniform flow) needs the "
                              "position x")
         return np.asarray(x, dtype=float)
+
+
+# -- 3-vectors and 3x3 matrices (nine entries, rows first) as Python floats ----------------------
+def _rotation(p1, p2, p3, p4):
+    """The nine entries of ``Q(p)`` (eq. paramQ, any norm: divided by ``|p|^2``)."""
+    s11, s22, s33, s44 = p1 * p1, p2 * p2, p3 * p3, p4 * p4
+    n = s11 + s22 + s33 + s44
+    a, b, c = p1 * p2 / n, p1 * p3 / n, p1 * p4 / n
+    d, e, f = p2 * p3 / n, p2 * p4 / n, p3 * p4 / n
+    return ((s11 - s22 - s33 + s44) / n, 2 * (a - f), 2 * (b + e),
+            2 * (a + f), (-s11 + s22 - s33 + s44) / n, 2 * (d - c),
+            2 * (b - e), 2 * (d + c), (-s11 - s22 + s33 + s44) / n)
+
+
+def mat_vec(M, v) -> tuple[float, float, float]:
+    """``M v`` for a 3x3 matrix given as its nine entries (rows first) and a 3-vector, on
+    Python floats (the right-hand side's inner loop: no arrays).
+
+    Examples
+    --------
+    >>> mat_vec((1, 2, 3, 4, 5, 6, 7, 8, 9), (1, 0, -1))
+    (-2, -2, -2)
+    """
+    a, b, c = v
+    return (M[0] * a + M[1] * b + M[2] * c, M[3] * a + M[4] * b + M[5] * c,
+            M[6] * a + M[7] * b + M[8] * c)
+
+
+def mat_t_vec(M, v) -> tuple[float, float, float]:
+    """``M^T v`` (see :func:`mat_vec`).
+
+    Examples
+    --------
+    >>> mat_t_vec((1, 2, 3, 4, 5, 6, 7, 8, 9), (1, 0, -1))
+    (-6, -6, -6)
+    """
+    a, b, c = v
+    return (M[0] * a + M[3] * b + M[6] * c, M[1] * a + M[4] * b + M[7] * c,
+            M[2] * a + M[5] * b + M[8] * c)
+
+
+def _add(u, v):
+    """``u + v`` (``v`` floats or an array)."""
+    return (u[0] + float(v[0]), u[1] + float(v[1]), u[2] + float(v[2]))

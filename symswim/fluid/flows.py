@@ -42,8 +42,10 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..environment import mat_t_vec, mat_vec
 from ..errors import InputError
 from ..hydro import STRAIN_BASIS, StrainCouplings
+from ..linalg import hat
 
 __all__ = ["FLOW_KINDS", "BoundFlow", "FlowRates", "LinearFlow", "LocalFlow", "Poiseuille",
            "channel_flow", "parse_flow", "pipe_flow", "simple_shear", "swimmer_size",
@@ -91,6 +93,39 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
                      a[0] * b[1] - a[1] * b[0]])
 
 
+#: The strain's six independent entries, in the order of ``local_floats``
+_SYMMETRIC = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
+
+
+def _point(x) -> tuple[float, float, float]:
+    """A lab point as three floats (``None``: the origin)."""
+    if type(x) is tuple:
+        return x
+    if x is None:
+        return (0.0, 0.0, 0.0)
+    a, b, c = np.asarray(x, float).reshape(3).tolist()
+    return (a, b, c)
+
+
+def _symmetric(e) -> np.ndarray:
+    """The symmetric 3x3 matrix of the six entries ``(E11, E22, E33, E12, E13, E23)``."""
+    e11, e22, e33, e12, e13, e23 = e
+    return np.array([[e11, e12, e13], [e12, e22, e23], [e13, e23, e33]])
+
+
+def _congruence(Rf, e) -> tuple:
+    """The six entries of ``R^T E R`` for ``R``'s nine entries (rows first) and ``E``'s six
+    (symmetric)."""
+    e11, e22, e33, e12, e13, e23 = e
+    r11, r12, r13, r21, r22, r23, r31, r32, r33 = Rf
+    cols = ((r11, r21, r31), (r12, r22, r32), (r13, r23, r33))
+    Ec = [(e11 * a + e12 * b + e13 * c, e12 * a + e22 * b + e23 * c,
+           e13 * a + e23 * b + e33 * c) for a, b, c in cols]
+
+    return tuple(cols[i][0] * Ec[j][0] + cols[i][1] * Ec[j][1] + cols[i][2] * Ec[j][2]
+                 for i, j in _SYMMETRIC)
+
+
 def _rate(value: Any, what: str) -> float:
     try:
         g = float(value)
@@ -118,8 +153,15 @@ class _FlowBase:
         """True when the flow strains (the swimmer's couplings are needed)."""
         raise NotImplementedError
 
-    def local(self, x: ArrayLike) -> LocalFlow:  # pragma: no cover - each flow has its own
+    def local_floats(self, x: tuple[float, float, float]) -> tuple:  # pragma: no cover
+        """``(U, Omega, E)`` at the point ``x`` as float triples and the strain's six entries
+        ``(E11, E22, E33, E12, E13, E23)``; each flow has its own."""
         raise NotImplementedError
+
+    def local(self, x: ArrayLike) -> LocalFlow:
+        """The local linear flow at ``x``: velocity, ambient rotation and strain (arrays)."""
+        U, Omega, e = self.local_floats(_point(x))
+        return LocalFlow(np.array(U), np.array(Omega), _symmetric(e))
 
     def bind(self, swimmer) -> BoundFlow:
         """The flow acting on ``swimmer`` (:class:`BoundFlow`): its strain couplings from the
@@ -158,15 +200,28 @@ class LinearFlow(_FlowBase):
     spec: str = ""
     x0: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
 
+    def __post_init__(self):
+        for name, shape in (("U", (3,)), ("Omega", (3,)), ("E", (3, 3)), ("x0", (3,))):
+            object.__setattr__(self, name, np.asarray(getattr(self, name), float).reshape(shape))
+        # the velocity gradient [Omega]x + E, once: u(x) = U + L (x - x0)
+        object.__setattr__(self, "_gradient", hat(self.Omega) + self.E)
+        object.__setattr__(self, "_strains", bool(np.any(self.E != 0)))
+        E = self.E
+        object.__setattr__(self, "_floats", (
+            tuple(self.U.tolist()), tuple(self.Omega.tolist()),
+            tuple(float(E[i, j]) for i, j in _SYMMETRIC), tuple(self.x0.tolist()),
+            tuple(self._gradient.ravel().tolist())))
+        object.__setattr__(self, "_varies", bool(np.any(self.Omega != 0)) or self._strains)
+
     @property
     def needs_position(self) -> bool:
         """True unless the flow is uniform."""
-        return bool(np.any(self.Omega != 0) or np.any(self.E != 0))
+        return self._varies
 
     @property
     def has_strain(self) -> bool:
         """True when ``E != 0``."""
-        return bool(np.any(self.E != 0))
+        return self._strains
 
     def velocity(self, x: ArrayLike) -> np.ndarray:
         """``u(x)`` (3,)."""
@@ -180,9 +235,13 @@ class LinearFlow(_FlowBase):
         r = x - ca.DM(self.x0)
         return ca.DM(self.U) + ca.cross(ca.DM(self.Omega), r) + _matvec(self.E, r)
 
-    def local(self, x: ArrayLike) -> LocalFlow:
-        """The local linear flow at ``x`` (the same gradient everywhere)."""
-        return LocalFlow(self.velocity(x), self.Omega, self.E)
+    def local_floats(self, x: tuple[float, float, float]) -> tuple:
+        """:meth:`local` on floats (the same gradient everywhere; see
+        :meth:`Poiseuille.local_floats`)."""
+        U, Omega, E, x0, L = self._floats
+        r = (x[0] - x0[0], x[1] - x0[1], x[2] - x0[2])
+        Lr = mat_vec(L, r)
+        return (U[0] + Lr[0], U[1] + Lr[1], U[2] + Lr[2]), Omega, E
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready."""
@@ -278,6 +337,8 @@ class Poiseuille(_FlowBase):
         for name, value in (("mean", _rate(self.mean, "the mean flow")), ("width", width),
                             ("direction", f), ("gradient", g), ("centre", c)):
             object.__setattr__(self, name, value)
+        object.__setattr__(self, "_floats", {k: tuple(v.tolist()) for k, v in
+                                             (("direction", f), ("gradient", g), ("centre", c))})
 
     @property
     def peak(self) -> float:
@@ -319,13 +380,40 @@ class Poiseuille(_FlowBase):
         speed = self.peak * (1.0 - rr / self.width**2)
         return speed * (ca.DM(self.direction) if _is_symbolic(x) else self.direction)
 
-    def local(self, x: ArrayLike) -> LocalFlow:
-        """The exact local velocity, rotation and strain at ``x``."""
-        x = np.asarray(x, float)
-        s = -2.0 * self.peak / self.width**2 * self.offset(x)   # grad u = f s^T
-        f = self.direction
-        return LocalFlow(self.velocity(x), 0.5 * _cross(s, f) + 0.0,
-                         0.5 * (np.outer(f, s) + np.outer(s, f)))
+    def local_floats(self, x: tuple[float, float, float]) -> tuple:
+        """The exact local velocity, rotation and strain at the point ``x`` (three floats):
+        ``(U, Omega, E)`` as float triples and the strain's six entries ``(E11, E22, E33, E12,
+        E13, E23)``; :meth:`local` gives the arrays.
+
+        Examples
+        --------
+        >>> p = pipe_flow(1.0, 10.0)
+        >>> U, Omega, E = p.local_floats((5.0, 0.0, 0.0))
+        >>> U, Omega, E[4]
+        ((0.0, 0.0, 1.5), (0.0, 0.1, 0.0), -0.1)
+        """
+        f1, f2, f3 = self._floats["direction"]
+        o1, o2, o3 = self._offset_floats(x)
+        k = -2.0 * self.peak / self.width**2
+        s1, s2, s3 = k * o1, k * o2, k * o3                     # grad u = f s^T
+        u = self.peak * (1.0 - (o1 * o1 + o2 * o2 + o3 * o3) / self.width**2)
+        return ((u * f1, u * f2, u * f3),
+                (0.5 * (s2 * f3 - s3 * f2) + 0.0, 0.5 * (s3 * f1 - s1 * f3) + 0.0,
+                 0.5 * (s1 * f2 - s2 * f1) + 0.0),
+                (f1 * s1, f2 * s2, f3 * s3, 0.5 * (f1 * s2 + s1 * f2), 0.5 * (f1 * s3 + s1 * f3),
+                 0.5 * (f2 * s3 + s2 * f3)))
+
+    def _offset_floats(self, x):
+        """:meth:`offset` of a point given as three floats, as three floats."""
+        c1, c2, c3 = self._floats["centre"]
+        r1, r2, r3 = x[0] - c1, x[1] - c2, x[2] - c3
+        if self.kind == "channel":
+            g1, g2, g3 = self._floats["gradient"]
+            d = g1 * r1 + g2 * r2 + g3 * r3
+            return d * g1, d * g2, d * g3
+        f1, f2, f3 = self._floats["direction"]
+        d = f1 * r1 + f2 * r2 + f3 * r3
+        return r1 - d * f1, r2 - d * f2, r3 - d * f3
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready."""
@@ -682,6 +770,15 @@ class BoundFlow:
     size: float = math.nan
     linearisation_error: float = 0.0
 
+    def __post_init__(self):
+        # the couplings on the strain's six independent entries (E11, E22, E33, E12, E13,
+        # E23): the off-diagonal columns of the (6, 9) matrix added in pairs
+        C = None if self.couplings is None else np.asarray(self.couplings, float)
+        object.__setattr__(self, "_couplings6", None if C is None else tuple(
+            tuple(row) for row in np.column_stack(
+                [C[:, 3 * i + j] + (C[:, 3 * j + i] if i != j else 0.0)
+                 for i, j in _SYMMETRIC]).tolist()))
+
     @classmethod
     def of(cls, flow, swimmer) -> BoundFlow:
         """Bind ``flow`` to ``swimmer`` (see :meth:`LinearFlow.bind`): the channel's width
@@ -733,12 +830,33 @@ class BoundFlow:
     def body_rates(self, x: ArrayLike, R: np.ndarray, t: float = 0.0) -> FlowRates:
         """``(v_b, omega_b)``: the force- and torque-free response at the pose ``(x, R)``,
         body components (``t`` unused: the flows are steady)."""
-        U, Omega, E = self.flow.local(np.zeros(3) if x is None else x)
-        v, omega = R.T @ U, R.T @ Omega
-        if self.couplings is not None:
-            q = self.couplings @ (R.T @ E @ R).ravel()
-            v, omega = v + q[:3], omega + q[3:]
-        return FlowRates(v, omega)
+        v, omega = self.body_rates_floats(x, tuple(np.asarray(R, float).ravel().tolist()), t)
+        return FlowRates(np.array(v), np.array(omega))
+
+    def body_rates_floats(self, x, Rf, t: float = 0.0) -> tuple:
+        """:meth:`body_rates` on floats, for the right-hand side's inner loop
+        (:meth:`symswim.environment.Environment.lab_rhs`): ``x`` three floats (or ``None``
+        for a uniform flow), ``Rf`` the nine entries of ``R`` (rows first); returns the float
+        triples ``(v_b, omega_b)``: ``v_b = R^T u + G : E_b``, ``omega_b = R^T Omega + H :
+        E_b`` with ``E_b = R^T E R``.
+
+        Examples
+        --------
+        >>> from symswim import load_swimmer
+        >>> b = parse_flow("uniform:0,0,-1").bind(load_swimmer("A"))
+        >>> b.body_rates_floats(None, (1, 0, 0, 0, 1, 0, 0, 0, 1))
+        ((0.0, 0.0, -1.0), (0.0, 0.0, 0.0))
+        """
+        U, Omega, e = self.flow.local_floats(_point(x))
+        v, omega = mat_t_vec(Rf, U), mat_t_vec(Rf, Omega)
+        if self._couplings6 is None:
+            return v, omega
+        eb = _congruence(Rf, e)
+        e1, e2, e3, e4, e5, e6 = eb
+        q = [c[0] * e1 + c[1] * e2 + c[2] * e3 + c[3] * e4 + c[4] * e5 + c[5] * e6
+             for c in self._couplings6]
+        return ((v[0] + q[0], v[1] + q[1], v[2] + q[2]),
+                (omega[0] + q[3], omega[1] + q[4], omega[2] + q[5]))
 
     def as_dict(self) -> dict[str, Any]:
         """The flow's JSON form with the size and the linearisation error."""

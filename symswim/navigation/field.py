@@ -21,6 +21,7 @@ rate ``W`` about a fixed perpendicular is one such path (:meth:`AxisPath.turning
 
 from __future__ import annotations
 
+import bisect
 import dataclasses
 import math
 from typing import NamedTuple
@@ -155,6 +156,9 @@ class AxisPath:
         object.__setattr__(self, "_normals", normals)
         object.__setattr__(self, "_rates", rates)
         object.__setattr__(self, "_frames", frames)
+        # the same data as Python floats, for the right-hand side's inner loop (lab_xyz)
+        object.__setattr__(self, "_times", t.tolist())
+        object.__setattr__(self, "_flat", _flat_arcs(t, normals, rates, frames))
 
     def _check_frame(self, n0):
         F0 = np.asarray(self.frame0, dtype=float)
@@ -227,10 +231,11 @@ class AxisPath:
     def _segment(self, t: float) -> tuple[int, float]:
         """``(k, s)``: the arc that holds ``t`` (``-1`` before the path) and the time into it,
         clipped to the arc."""
-        if t <= self.t[0] or self.t.size == 1:
+        times = self._times
+        if t <= times[0] or len(times) == 1:
             return -1, 0.0
-        k = min(int(np.searchsorted(self.t, t, side="right")) - 1, self.t.size - 2)
-        return k, min(t, self.t[k + 1]) - self.t[k]
+        k = min(bisect.bisect_right(times, t) - 1, len(times) - 2)
+        return k, min(t, times[k + 1]) - times[k]
 
     def frame(self, t: float) -> AxisFrame:
         """``(F, Omega)``: the frame ``[u w n]`` at ``t`` and its lab angular velocity
@@ -242,6 +247,25 @@ class AxisPath:
         F = rotation_about(a, W * s) @ self._frames[k]
         held = float(t) >= self.t[-1]
         return AxisFrame(F, np.zeros(3) if held else W * a)
+
+    def frame_columns(self, t: float, a: float, b: float, c: float) -> tuple[float, float, float]:
+        """``F(t) (a, b, c)``: the combination ``a u + b w + c n`` of the frame's columns at
+        ``t``, as three floats (the same numbers as ``frame(t)[0] @ (a, b, c)`` to round-off,
+        without arrays: the right-hand side's inner loop calls it).
+
+        Examples
+        --------
+        >>> p = AxisPath(t=[0.0, 10.0], axes=[[0, 0, 1], [0, 1, 0]])
+        >>> [round(v, 6) for v in p.frame_columns(5.0, 0.0, 0.0, 1.0)]
+        [0.0, 0.707107, 0.707107]
+        """
+        k, s = self._segment(float(t))
+        u, w, n, axis, rate = self._flat[k + 1]
+        v = (a * u[0] + b * w[0] + c * n[0], a * u[1] + b * w[1] + c * n[1],
+             a * u[2] + b * w[2] + c * n[2])
+        if rate == 0.0:
+            return v
+        return _rotate(axis, rate * s, v)
 
     def axis(self, t: float) -> np.ndarray:
         """The unit axis ``n(t)``."""
@@ -270,6 +294,56 @@ def _arcs(t, axes, F0):
         F[:, 2] = axes[k + 1]                           # no drift of the axis along the path
         frames.append(F)
     return normals, rates, frames
+
+
+class _Schedule(NamedTuple):
+    """A piecewise-constant driving as lists: the inner boundaries, the values and the field
+    angle turned before each piece (from ``t = 0``)."""
+
+    inner: list
+    Ma: list
+    cos_psi: list
+    chi: list
+
+    @classmethod
+    def of(cls, u: PiecewiseConstant) -> _Schedule:
+        # the first value holds before t[1], the last one after t[-2]
+        inner = u.t[1:-1].tolist()
+        lo, hi = [-math.inf, *inner], [*inner, math.inf]
+        Ma = u.Ma.tolist()
+        chi = [0.0]
+        for k in range(len(Ma) - 1):
+            chi.append(chi[-1] + Ma[k] * max(hi[k] - max(lo[k], 0.0), 0.0))
+        return cls(inner, Ma, u.cos_psi.tolist(), chi)
+
+    def at(self, t: float) -> tuple[float, float, float]:
+        """``(Ma, cos psi, chi - chi0)`` at ``t``: the piece that holds ``t`` (as
+        :class:`PiecewiseConstant` picks it) and ``int_0^t Ma``."""
+        k = bisect.bisect_right(self.inner, t)
+        start = max(self.inner[k - 1] if k > 0 else -math.inf, 0.0)
+        return self.Ma[k], self.cos_psi[k], self.chi[k] + self.Ma[k] * max(t - start, 0.0)
+
+
+def _flat_arcs(t, normals, rates, frames):
+    """Per arc (the first entry: before the path) the columns ``u, w, n`` of its start frame,
+    its normal and its rate, as tuples of floats."""
+    def columns(F):
+        return tuple(tuple(F[:, j].tolist()) for j in range(3))
+
+    flat = [(*columns(frames[0]), (0.0, 0.0, 0.0), 0.0)]
+    for k in range(t.size - 1):
+        flat.append((*columns(frames[k]), tuple(normals[k].tolist()), float(rates[k])))
+    return tuple(flat)
+
+
+def _rotate(axis, angle, v):
+    """``rotation_about(axis, angle) @ v`` in floats: ``v + sin K v + (1 - cos) K K v``."""
+    a1, a2, a3 = axis
+    v1, v2, v3 = v
+    k1, k2, k3 = a2 * v3 - a3 * v2, a3 * v1 - a1 * v3, a1 * v2 - a2 * v1      # K v
+    kk1, kk2, kk3 = a2 * k3 - a3 * k2, a3 * k1 - a1 * k3, a1 * k2 - a2 * k1  # K K v
+    sn, cm = math.sin(angle), 1.0 - math.cos(angle)
+    return (v1 + sn * k1 + cm * kk1, v2 + sn * k2 + cm * kk2, v3 + sn * k3 + cm * kk3)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -308,24 +382,21 @@ class MovingAxisField:
         if isinstance(self.Ma, PiecewiseConstant):
             if self.cos_psi is not None:
                 raise InputError("with a PiecewiseConstant Ma, leave cos_psi None")
+            object.__setattr__(self, "_schedule", _Schedule.of(self.Ma))
             return
         Ma, cp = float(self.Ma), float(self.cos_psi if self.cos_psi is not None else math.nan)
         if not (math.isfinite(Ma) and Ma >= 0 and math.isfinite(cp) and abs(cp) <= 1):
             raise InputError(f"the field needs Ma >= 0 and cos psi in [-1, 1], got {Ma}, {cp}")
         object.__setattr__(self, "Ma", Ma)
         object.__setattr__(self, "cos_psi", cp)
+        object.__setattr__(self, "_schedule", None)
 
     def driving(self, t: float) -> Driving:
         """``(Ma, cos psi, chi)`` at ``t`` (``chi = chi0 + int_0^t Ma``, exact)."""
-        if not isinstance(self.Ma, PiecewiseConstant):
+        if self._schedule is None:
             return Driving(self.Ma, self.cos_psi, self.chi0 + self.Ma * t)
-        u = self.Ma
-        Ma, cp = (float(v) for v in u(t))
-        inner = u.t[1:-1]   # the first value holds before t[1], the last one after t[-2]
-        lo = np.concatenate([[-np.inf], inner])
-        hi = np.concatenate([inner, [np.inf]])
-        overlap = np.clip(np.minimum(hi, t) - np.maximum(lo, 0.0), 0.0, None)
-        return Driving(Ma, cp, self.chi0 + float(np.sum(u.Ma * overlap)))
+        Ma, cp, chi = self._schedule.at(float(t))
+        return Driving(Ma, cp, self.chi0 + chi)
 
     def magnetic_frame(self, t: float) -> MagneticFrame:
         """``(G, Omega_G, cos psi)``: ``G = F R3(chi)``, its lab angular velocity
@@ -336,8 +407,22 @@ class MovingAxisField:
 
     def lab(self, t: float) -> np.ndarray:
         """The unit field ``B(t)`` in the lab frame."""
-        G, _, cp = self.magnetic_frame(t)
-        return G @ np.array([math.sqrt(max(1.0 - cp * cp, 0.0)), 0.0, cp])
+        return np.array(self.lab_xyz(t))
+
+    def lab_xyz(self, t: float) -> tuple[float, float, float]:
+        """:meth:`lab` as three floats, ``F(t) (sin psi cos chi, sin psi sin chi, cos psi)``
+        with no arrays on the way (about 3 us against 70 us for the matrices of
+        :meth:`magnetic_frame`; the same numbers to round-off).
+
+        Examples
+        --------
+        >>> f = MovingAxisField(AxisPath.fixed(), Ma=0.02, cos_psi=0.0)
+        >>> [round(v, 6) for v in f.lab_xyz(50.0)]
+        [0.540302, 0.841471, 0.0]
+        """
+        Ma, cp, chi = self.driving(t)
+        sp = math.sqrt(max(1.0 - cp * cp, 0.0))
+        return self.axis.frame_columns(t, sp * math.cos(chi), sp * math.sin(chi), cp)
 
     @property
     def breakpoints(self) -> np.ndarray:

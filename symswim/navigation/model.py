@@ -114,13 +114,9 @@ class MovingAxisModel:
         return self.environment.body_rates(R, B_lab, x=x, t=t)
 
     def rhs(self, t: float, y: np.ndarray, field: MovingAxisField) -> np.ndarray:
-        """``dy/dt`` for ``y = (x[3], p[4])``."""
-        p = y[3:7]
-        R = quat_to_rot(p)
-        omega, v = self.body_rates(R, field.lab(t), x=y[:3], t=t)
-        pv, ps = p[:3], p[3]
-        dp = 0.5 * np.concatenate([ps * omega + np.cross(pv, omega), [-(pv @ omega)]])
-        return np.concatenate([R @ v, dp])
+        """``dy/dt`` for ``y = (x[3], p[4])``
+        (:meth:`symswim.environment.Environment.lab_rhs` in the field at ``t``)."""
+        return self.environment.lab_rhs(t, y.tolist(), field.lab_xyz(t))
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
