@@ -129,6 +129,40 @@ def main(argv):
     print(json.dumps(out, indent=1))
     dest = Path(o["out"])
     (dest / f"bench_environment_{o['label']}.json").write_text(json.dumps(out, indent=1) + "\n")
+    write_table(dest)
+
+
+ROWS = (("field_lab_us", "MovingAxisField.lab, per call [us]"),
+        ("rhs_free_us", "rhs, free fluid [us]"),
+        ("rhs_gravity_us", "rhs, gravity [us]"),
+        ("rhs_shear_us", "rhs, simple shear (ABF couplings) [us]"),
+        ("rhs_pipe_us", "rhs, pipe flow (ABF couplings) [us]"),
+        ("verify_3l", "one verification of the 3 l plan [s]"),
+        ("pipe_response", "8 periods of the ABF in the 50 um pipe [s]"))
+
+
+def write_table(dest):
+    """``bench_environment.md`` from the ``before`` and ``after`` JSON files."""
+    try:
+        b, a = (json.loads((dest / f"bench_environment_{k}.json").read_text())
+                for k in ("before", "after"))
+    except FileNotFoundError:
+        return
+    lines = ["# The lab-frame right-hand side: before and after (bench/bench_environment.py)",
+             "", f"Load average at the runs: before {b['load']:.1f}, after {a['load']:.1f} "
+             "(2 cores, shared); per-call times are the best of three passes of "
+             f"{a['calls']} calls.", "", "| what | before | after | speed-up |",
+             "|---|---|---|---|"]
+    for key, label in ROWS:
+        vb, va = b[key], a[key]
+        if isinstance(vb, dict):
+            vb, va = vb["seconds"], va["seconds"]
+        lines.append(f"| {label} | {vb:.4g} | {va:.4g} | {vb / va:.1f}x |")
+    diff = max(float(np.abs(np.subtract(b[k]["x_final"], a[k]["x_final"])).max())
+               for k in ("verify_3l", "pipe_response"))
+    lines += ["", f"End positions of the verification and of the pipe run (lengths of order 1 "
+              f"to 7 l): largest difference before/after {diff:.2g}."]
+    (dest / "bench_environment.md").write_text("\n".join(lines) + "\n")
 
 
 if __name__ == "__main__":
