@@ -365,6 +365,41 @@ def test_simulate_routing_takes_a_wall_object(A):
                                 x0=[0.0, 0.0, -1.0], wall=Stub())
 
 
+def test_simulate_with_a_flow_plots_the_lab_frame_run(capsys, tmp_path):
+    """``simulate --flow --plot`` draws the lab-frame run (symswim.plotting.environment), after
+    printing the JSON."""
+    png = tmp_path / "run.png"
+    d = _json(["simulate", "A", "--Ma=0.015", "--cos-psi=0.01", "--q0=0,0,0,1", "--t-end=300",
+               "--json", "--flow=rotation:0.005", f"--plot={png}"], capsys)
+    assert d["model"] == "lab-frame" and png.stat().st_size > 10_000
+
+
+def test_plot_environment_run_draws_the_run_it_is_given(A):
+    """Into the caller's four panels: the path, the speed along the field's axis (dx3/dt
+    between outputs, the axis being lab z), the position; the flow in the title."""
+    from types import SimpleNamespace
+
+    from symswim.commands._flow import simulate_in_environment
+    from symswim.plotting.environment import plot_environment_run
+    from symswim.plotting.style import pyplot
+
+    out = simulate_in_environment(A, Ma=0.015, cos_psi=0.01, q0=[0, 0, 0, 1], t_end=300.0,
+                                  flow=parse_flow("uniform:0,1e-3,0"), n_out=31)
+    fig = pyplot().figure()
+    axes = [fig.add_subplot(2, 2, 1, projection="3d")] + [fig.add_subplot(2, 2, k)
+                                                          for k in (2, 3, 4)]
+    assert plot_environment_run(out, ax=axes) is fig
+    xs, ys, zs = axes[0].lines[0].get_data_3d()
+    assert np.array_equal(ys, out.run.x[:, 1]) and np.array_equal(zs, out.run.x[:, 2])
+    along = axes[1].lines[1].get_ydata()
+    assert np.allclose(along, np.diff(out.run.x[:, 2]) / np.diff(out.run.t), rtol=1e-12)
+    assert np.array_equal(axes[3].lines[1].get_ydata(), out.run.x[:, 1])
+    assert "flow uniform:0,1e-3,0" in fig.get_suptitle()
+    pyplot().close(fig)
+    with pytest.raises(InputError, match="at least two outputs"):
+        plot_environment_run(SimpleNamespace(t=[0.0], x=[[0, 0, 0]], q=[[0, 0, 0, 1]]))
+
+
 def test_equilibria_in_a_flow_for_the_equilibria_command(capsys, A):
     """commands/_flow.run_equilibria_in_flow (the call commands/core.py makes with --flow):
     the chamber's equilibria at the shifted driving, in JSON with the flow's keys."""

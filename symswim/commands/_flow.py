@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError, SolverError
-from ._common import parse_vector, print_json
+from ._common import defer, parse_vector, print_json
 from ._wall import WALL_JSON_KEYS, wall_keys
 
 __all__ = ["EnvironmentRun", "FLOW_HELP", "add_flow_option", "flow_from_args", "lengths",
@@ -228,7 +228,9 @@ def simulate_in_environment(swimmer, *, Ma: float, cos_psi: float, q0, t_end: fl
 
 
 def run_simulate_in_flow(args, swimmer, driving, opts, *, loads=None, wall=None) -> None:
-    """``simulate --flow`` (or with a wall): run :func:`simulate_in_environment` and print."""
+    """``simulate --flow`` (or with a wall): run :func:`simulate_in_environment` and print;
+    ``--plot`` draws the lab-frame run (:func:`symswim.plotting.environment.
+    plot_environment_run`)."""
     flow = flow_from_args(args, swimmer, driving)
     q0 = parse_vector(args.q0, 4, "--q0")
     out = simulate_in_environment(swimmer, Ma=driving.Ma, cos_psi=args.cos_psi, q0=q0,
@@ -237,6 +239,10 @@ def run_simulate_in_flow(args, swimmer, driving, opts, *, loads=None, wall=None)
                                   atol=opts["atol"])
     if not out.success:
         raise SolverError(f"integration failed: {out.message}")
+    if getattr(args, "plot", None):
+        from ..plotting.environment import plot_environment_run  # deferred: CLI start-up
+
+        defer(args, lambda: plot_environment_run(out, args.plot))
     d = {"swimmer": swimmer.name, **out.as_dict()}
     sc = driving.scaling(swimmer)
     if sc is not None:

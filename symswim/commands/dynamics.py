@@ -228,9 +228,6 @@ def _check_flow_options(args):
                          "rotating-frame model); use symswim wall run or --json")
     if args.flow is not None and args.langevin is not None:
         raise InputError("--flow with --langevin is not modelled (thermal noise in a flow)")
-    if args.flow is not None and args.plot:
-        raise InputError("--plot with --flow is not available yet (the figure of the "
-                         "rotating-frame model)")
 
 
 def _simulate_lab_frame(args, sw, driving, opts, *, wall=None):
