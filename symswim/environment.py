@@ -52,8 +52,14 @@ A **flow** is any object with
   :mod:`symswim.fluid.flows` can be given unbound (``flow=parse_flow("shear:0.01")``).
 
 Both are added by :class:`Environment`; a wall and a flow together use the wall's mobility for
-the wrench and the flow's free-space response (the flow's couplings near a wall are not modelled;
-the flow object may refuse a wall).
+the wrench and the flow's **free-space** response: the flow's couplings near the wall are
+approximated by those of unbounded fluid. A flow over a floor must vanish on it (no slip): the
+flow's ``check_wall(wall)``, when it has one, refuses any other (only the floor's shear
+:func:`symswim.fluid.flows.floor_shear` is exact). What the approximation costs is measured by
+:func:`symswim.fluid.flows.floor_shear_response` (the blob model with and without the floor):
+for a sphere the free-space response overestimates the translation ``U / (gamma h)`` and the
+rotation ``Omega / gamma`` by 8 % at a gap of half a radius (``h/a = 1.54``), 2 % at
+``h/a = 2.35`` and 0.6 % at ``h/a = 3.76`` (``docs/flows.md``, ``results/flows/floor_shear.md``).
 
 Cost
 ----
@@ -119,6 +125,8 @@ class Environment:
         self.loads = loads if loads is not None and loads.active else None
         self.flow = self._bind_flow(flow, swimmer)
         self.wall = wall
+        if wall is not None and hasattr(self.flow, "check_wall"):
+            self.flow.check_wall(wall)        # a flow over a floor must vanish on it
         self._x_needed = self.wall is not None or bool(getattr(self.flow, "needs_position",
                                                                False))
         # a steady flow of symswim.fluid.flows has its response on floats too

@@ -28,7 +28,8 @@ __all__ = ["EnvironmentRun", "FLOW_HELP", "add_flow_option", "flow_from_args", "
            "simulate_in_environment"]
 
 FLOW_HELP = ("a background flow (docs/flows.md): uniform:UX,UY,UZ, rotation:RATE (about the "
-             "field's axis), shear:RATE (u = RATE y e_x), channel:MEAN,HALF_WIDTH, "
+             "field's axis), shear:RATE (u = RATE y e_x; with --wall=Z the floor's shear u = RATE "
+             "(z - Z) e_x), channel:MEAN,HALF_WIDTH, "
              "pipe:MEAN,RADIUS (along z, centred on the z axis); numbers in the paper's units, "
              "or unit strings (100um/s, 50um, 10/s) with the swimmer's [physical] table and "
              "--field; a strain needs the swimmer's [strain] table (symswim hydro ... --strain)")
@@ -65,6 +66,8 @@ def add_flow_option(parser, *, position: bool = False):
 def flow_from_args(args, swimmer, driving):
     """The flow of ``--flow`` (``None`` without it), its unit strings converted with the
     swimmer's scaling at the field of ``driving`` (:class:`~symswim.commands._common.Driving`).
+    With ``--wall=Z`` a shear is the floor's, ``u = RATE (z - Z) e_x``
+    (:func:`symswim.fluid.flows.floor_shear`; the gradient along z unless given).
 
     Examples
     --------
@@ -83,7 +86,14 @@ def flow_from_args(args, swimmer, driving):
     vec = {k: None if getattr(args, a, None) is None else
            parse_vector(getattr(args, a), 3, f"--{a.replace('_', '-')}")
            for k, a in (("direction", "flow_direction"), ("gradient", "flow_gradient"))}
-    return parse_flow(spec, scale=driving.scaling(swimmer), **vec)
+    floor = getattr(args, "wall", None)
+    shear_over_floor = floor is not None and str(spec).strip().startswith("shear")
+    if shear_over_floor and vec["gradient"] is None:
+        vec["gradient"] = (0.0, 0.0, 1.0)   # the floor's shear: u = RATE (z - Z) e_x
+    flow = parse_flow(spec, scale=driving.scaling(swimmer), **vec)
+    if shear_over_floor:
+        flow = dataclasses.replace(flow, x0=np.array([0.0, 0.0, float(floor)]))
+    return flow
 
 
 def lengths(text: str, swimmer, driving, what: str) -> np.ndarray:

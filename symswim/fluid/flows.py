@@ -46,10 +46,14 @@ from ..environment import mat_t_vec, mat_vec
 from ..errors import InputError
 from ..hydro import STRAIN_BASIS, StrainCouplings
 from ..linalg import hat
+from ..mobility import rigid_motion_matrix
+from .blobs import BlobBody, rpb_mobility, rpy_mobility
+from .wall import Wall
 
-__all__ = ["FLOW_KINDS", "BoundFlow", "FlowRates", "LinearFlow", "LocalFlow", "Poiseuille",
-           "channel_flow", "parse_flow", "pipe_flow", "simple_shear", "swimmer_size",
-           "strain_from_table", "strain_table", "with_strain"]
+__all__ = ["FLOW_KINDS", "BoundFlow", "FlowRates", "FloorShearResponse", "LinearFlow",
+           "LocalFlow", "Poiseuille", "channel_flow", "floor_shear", "floor_shear_response",
+           "parse_flow", "pipe_flow", "simple_shear", "swimmer_size", "strain_from_table",
+           "strain_table", "with_strain"]
 
 #: The flow kinds :func:`parse_flow` knows
 FLOW_KINDS = ("uniform", "rotation", "shear", "channel", "pipe")
@@ -278,6 +282,163 @@ def simple_shear(rate: float, *, flow: ArrayLike = (1.0, 0.0, 0.0),
         raise InputError("the flow and gradient directions must be orthogonal")
     return LinearFlow(U=np.zeros(3), Omega=-0.5 * g * np.cross(f, n) + 0.0,  # no -0.0
                       E=0.5 * g * (np.outer(f, n) + np.outer(n, f)), spec=f"shear:{g:g}")
+
+
+def floor_shear(rate: float, *, z: float = 0.0, direction: ArrayLike = (1.0, 0.0, 0.0)
+                ) -> LinearFlow:
+    """Simple shear over a no-slip floor ``z = Z``: ``u = rate (x_3 - Z) f`` with ``f`` along the
+    floor. An exact Stokes flow that satisfies no slip on the floor (the ambient flow of a
+    swimmer above it; :meth:`BoundFlow.check_wall` accepts it with a floor at ``Z``).
+
+    Parameters
+    ----------
+    rate : float
+        The shear rate (non-negative, finite).
+    z : float
+        The floor's height ``Z``.
+    direction : array_like (3,)
+        The flow direction ``f``, parallel to the floor.
+
+    Returns
+    -------
+    LinearFlow
+
+    Examples
+    --------
+    >>> f = floor_shear(2.0, z=-1.0)
+    >>> f.velocity([0.0, 0.0, -1.0]).tolist(), f.velocity([5.0, 3.0, 1.0]).tolist()
+    ([0.0, 0.0, 0.0], [4.0, 0.0, 0.0])
+    """
+    z = float(z)
+    if not math.isfinite(z):
+        raise InputError(f"the floor's height must be finite, got {z!r}")
+    shear = simple_shear(rate, flow=direction, gradient=(0.0, 0.0, 1.0))
+    return dataclasses.replace(shear, x0=np.array([0.0, 0.0, z]))
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class FloorShearResponse:
+    """A rigid multiblob body in the shear ``u = z e_f`` over the floor ``z = 0`` (unit shear
+    rate, viscosity 1; wall axes, the reference point at ``(0, 0, height)``).
+
+    Attributes
+    ----------
+    success : bool
+    message : str
+    height, tilt : float
+        The pose (:class:`symswim.fluid.Wall`).
+    direction : ndarray (3,)
+        The flow direction ``f`` (along the floor).
+    force, torque : ndarray (3,)
+        On the body held fixed near the floor (about the reference point).
+    velocity, rotation : ndarray (3,)
+        The force- and torque-free body near the floor.
+    velocity_free, rotation_free : ndarray (3,)
+        The same blobs, same pose, without the floor: the free-space response
+        ``u(x0) + G : E``, ``Omega + H : E`` that :class:`symswim.environment.Environment` adds
+        above a floor (the approximation this measures).
+    n_blobs : int
+
+    Examples
+    --------
+    See :func:`floor_shear_response`.
+    """
+
+    success: bool
+    message: str
+    height: float
+    tilt: float
+    direction: np.ndarray
+    force: np.ndarray
+    torque: np.ndarray
+    velocity: np.ndarray
+    rotation: np.ndarray
+    velocity_free: np.ndarray
+    rotation_free: np.ndarray
+    n_blobs: int
+
+    @property
+    def errors(self) -> dict[str, float]:
+        """The free-space approximation's relative errors: ``translation`` ``|V_free - V| /
+        |V|`` and ``rotation`` ``|Omega_free - Omega| / |Omega|``."""
+        return {"translation": float(np.linalg.norm(self.velocity_free - self.velocity)
+                                     / np.linalg.norm(self.velocity)),
+                "rotation": float(np.linalg.norm(self.rotation_free - self.rotation)
+                                  / np.linalg.norm(self.rotation))}
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready."""
+        d = {k: getattr(self, k) for k in ("success", "message", "height", "tilt", "n_blobs")}
+        for k in ("direction", "force", "torque", "velocity", "rotation", "velocity_free",
+                  "rotation_free"):
+            d[k] = getattr(self, k).tolist()
+        return {**d, "errors": self.errors if self.success else None}
+
+
+def floor_shear_response(body: BlobBody, *, height: float, tilt: float = 0.0,
+                         direction: ArrayLike = (1.0, 0.0, 0.0)) -> FloorShearResponse:
+    """The near-floor response of a rigid multiblob body to the floor's shear ``u = z e_f``
+    (unit rate), by the Rotne-Prager-Blake blob model (:mod:`symswim.fluid.blobs`), and the same
+    without the floor.
+
+    With the blob mobility ``N`` (RPB above the floor, RPY without it), the rigid-motion matrix
+    ``K`` and the ambient velocity ``u_b`` at the blobs (Faxen's ``a^2/6`` Laplacian of a
+    linear flow is zero), the body held fixed feels ``(F, T) = K^T N^-1 u_b`` and the free body
+    moves with ``V = (K^T N^-1 K)^-1 K^T N^-1 u_b``. A sphere's ``F`` and ``T`` are Goldman,
+    Cox & Brenner's (1967) ``6 pi a h f*`` and ``4 pi a^3 t*`` (docs/flows.md compares them).
+
+    Parameters
+    ----------
+    body : BlobBody
+        From :func:`symswim.fluid.blob_body`.
+    height : float
+        Height of the reference point above the floor.
+    tilt : float
+        Degrees about the wall's ``y`` axis (:class:`symswim.fluid.Wall`).
+    direction : array_like (3,)
+        The flow direction along the floor (wall axes, ``z`` component zero).
+
+    Returns
+    -------
+    FloorShearResponse
+        ``success`` False (NaN vectors) when a blob lies less than a blob radius above the
+        floor.
+
+    Examples
+    --------
+    A sphere two radii up translates slower than the flow at its centre (``U < h``) and turns
+    slower than half the vorticity:
+
+    >>> from symswim.fluid.blobs import blob_body
+    >>> from symswim.shapes import Sphere
+    >>> r = floor_shear_response(blob_body(Sphere(1.0), spacing=0.5), height=2.0)
+    >>> round(float(r.velocity[0]) / 2.0, 3), round(float(r.rotation[1]), 3)
+    (0.964, 0.483)
+    >>> round(float(r.velocity_free[0]) / 2.0, 3), round(float(r.rotation_free[1]), 3)
+    (1.0, 0.501)
+    """
+    f = _direction(direction, "flow")
+    if abs(f[2]) > 1e-12:
+        raise InputError("the floor's shear flows along the floor: the direction's z must be 0")
+    Q, t = Wall(height, tilt).pose(body.reference_point)
+    x, x0 = body.positions @ Q.T + t, Q @ body.reference_point + t
+    n = len(x)
+    if not np.all(x[:, 2] >= body.radius):
+        nan = np.full(3, math.nan)
+        return FloorShearResponse(False, f"a blob lies less than a blob radius above the floor "
+                                  f"(lowest centre z = {float(x[:, 2].min()):.3g}): raise the "
+                                  "body or refine the blobs", float(height), float(tilt), f,
+                                  nan, nan, nan, nan, nan, nan, n)
+    K = rigid_motion_matrix(x, x0).reshape(3 * n, 6)
+    u = (x[:, 2:3] * f).ravel()
+    out = []
+    for N in (rpb_mobility(x, body.radius), rpy_mobility(x, body.radius)):
+        NK = np.linalg.solve(N, np.column_stack([K, u]))
+        D, F = K.T @ NK[:, :6], K.T @ NK[:, 6]
+        out.append((F, np.linalg.solve((D + D.T) / 2, F)))
+    (F, V), (_, V0) = out
+    return FloorShearResponse(True, "", float(height), float(tilt), f, F[:3], F[3:], V[:3],
+                              V[3:], V0[:3], V0[3:], n)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -826,6 +987,34 @@ class BoundFlow:
                 raise InputError(f"the swimmer at distance {r:.4g} from the {self.flow.kind}'s "
                                  f"centre, half-size {self.size:.3g}, crosses its wall at "
                                  f"{self.flow.width:g}")
+
+    def check_wall(self, wall) -> None:
+        """Refuse a flow that a floor ``z = wall.z`` cannot bound: a flow above a no-slip floor
+        must vanish on it, which among the flows here only the floor's shear
+        (:func:`floor_shear`, ``u = rate (z - Z) f``) does. A wall without a height ``z``
+        (not a floor) is not checked.
+
+        Examples
+        --------
+        >>> from types import SimpleNamespace
+        >>> from symswim import load_swimmer
+        >>> A = load_swimmer("A")
+        >>> parse_flow("uniform:0,0,0").bind(A).check_wall(SimpleNamespace(z=0.0))
+        >>> parse_flow("rotation:0.1").bind(A).check_wall(SimpleNamespace(z=0.0))
+        Traceback (most recent call last):
+        ...
+        symswim.errors.InputError: the flow 'rotation:0.1' does not vanish on the floor ...
+        """
+        z = getattr(wall, "z", None)
+        if z is None:
+            return
+        f = self.flow
+        ok = isinstance(f, LinearFlow) and np.allclose(f._gradient[:, :2], 0.0, atol=0.0) \
+            and np.allclose(f.velocity([0.0, 0.0, float(z)]), 0.0, atol=1e-15)
+        if not ok:
+            raise InputError(f"the flow {self.spec!r} does not vanish on the floor z = {z:g} "
+                             "(no slip): above a floor only its shear u = RATE (z - Z) e_x is "
+                             "an exact flow (floor_shear; --flow=shear:RATE with --wall)")
 
     def body_rates(self, x: ArrayLike, R: np.ndarray, t: float = 0.0) -> FlowRates:
         """``(v_b, omega_b)``: the force- and torque-free response at the pose ``(x, R)``,
