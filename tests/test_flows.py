@@ -193,3 +193,88 @@ def test_the_strain_columns_leave_the_drag_unchanged():
     assert plain.strain is None and "strain" not in plain.as_dict()
     diff = np.linalg.norm(with_strain.D - plain.D) / np.linalg.norm(plain.D)
     assert diff < 1e-13, diff
+
+
+# -- shear over a no-slip floor (session 7) -----------------------------------------------------
+#: Goldman, Cox & Brenner (Chem. Eng. Sci. 22, 653, 1967), a sphere held in shear over a wall:
+#: h/a = cosh(alpha), f* = F / (6 pi a h gamma), t* = T / (4 pi a^3 gamma) (their table, as
+#: listed by public table-interpolation code citing the paper; bench/bench_flows_floor.py)
+GCB = ((3.7622, 1.1671, 0.99711), (2.3524, 1.2780, 0.99010), (1.5431, 1.4391, 0.97419))
+
+
+@pytest.fixture(scope="module")
+def blob_sphere():
+    from symswim.fluid.blobs import blob_body
+
+    return blob_body(Sphere(1.0), spacing=0.35)
+
+
+@pytest.mark.parametrize("h, f_star, t_star", GCB)
+def test_the_blob_sphere_in_floor_shear_is_goldman_cox_brenner(blob_sphere, h, f_star, t_star):
+    """The held sphere's force and torque within 0.5 % of GCB (the blob model's own error in
+    free space is about 0.3 %), and the free sphere slower than the free-space response."""
+    from symswim.fluid.flows import floor_shear_response
+
+    r = floor_shear_response(blob_sphere, height=h)
+    assert r.force[0] / (6 * math.pi * h) == pytest.approx(f_star, rel=5e-3)
+    assert r.torque[1] / (4 * math.pi) == pytest.approx(t_star, rel=5e-3)
+    # the other components vanish by symmetry, to the blob mesh's asymmetry (about 1e-5)
+    side = abs(r.force[1]) + abs(r.force[2]) + abs(r.torque[0]) + abs(r.torque[2])
+    assert side < 1e-4 * abs(r.force[0])
+    assert r.velocity[0] < h * 0.999 and r.rotation[1] < 0.5 * 0.999
+    assert r.velocity_free[0] == pytest.approx(h, rel=2e-3)
+    assert r.rotation_free[1] == pytest.approx(0.5, rel=5e-3)
+
+
+def test_the_free_sphere_far_from_the_floor_follows_the_reflections(blob_sphere):
+    """h/a = 10.0677: U / (gamma h) and 2 Omega / gamma against 1 - 5/16 (a/h)^3 (the far-field
+    reflection result), to 3e-4."""
+    from symswim.fluid.flows import floor_shear_response
+
+    h = 10.0677
+    r = floor_shear_response(blob_sphere, height=h)
+    assert r.velocity[0] / h == pytest.approx(1 - 5 / 16 / h**3, abs=3e-4)
+    assert 2 * r.rotation[1] == pytest.approx(1 - 5 / 16 / h**3, abs=3e-3)
+    low = floor_shear_response(blob_sphere, height=1.0)
+    assert not low.success and "less than a blob radius" in low.message
+
+
+def test_a_flow_over_a_floor_must_vanish_on_it():
+    """The floor's shear passes check_wall at its own floor and not at another; a rotation, a
+    uniform flow, a shear with its gradient along the floor and a pipe are refused."""
+    from types import SimpleNamespace
+
+    from symswim import load_swimmer
+    from symswim.environment import Environment
+    from symswim.errors import InputError
+    from symswim.fluid.flows import floor_shear, pipe_flow, with_strain
+
+    S = with_strain(load_swimmer("A"), _zero_couplings())
+    floor = SimpleNamespace(z=-3.0, mobility=None, wrench=None, check_pose=None)
+    assert Environment(S, flow=floor_shear(0.01, z=-3.0), wall=floor).flow is not None
+    for flow in (floor_shear(0.01, z=0.0), parse_flow("rotation:0.01"),
+                 parse_flow("uniform:0,0,1e-3"), simple_shear(0.01), pipe_flow(1e-3, 30.0)):
+        with pytest.raises(InputError, match="does not vanish on the floor"):
+            Environment(S, flow=flow, wall=floor)
+    Environment(S, flow=parse_flow("uniform:0,0,0"), wall=floor)           # no flow at all
+    Environment(S, flow=parse_flow("rotation:0.01"), wall=SimpleNamespace())  # not a floor
+
+
+def test_shear_with_a_wall_on_the_command_line_is_the_floors_shear():
+    import argparse
+
+    from symswim import load_swimmer
+    from symswim.commands._common import Driving
+    from symswim.commands._flow import flow_from_args
+
+    a = argparse.Namespace(flow="shear:0.01", flow_direction=None, flow_gradient=None,
+                           wall=-3.0)
+    f = flow_from_args(a, load_swimmer("A"), Driving(0.02))
+    assert f.velocity([1.0, 2.0, -3.0]).tolist() == [0.0, 0.0, 0.0]
+    assert f.velocity([1.0, 2.0, -1.0]).tolist() == [0.02, 0.0, 0.0]
+
+
+def _zero_couplings():
+    return StrainCouplings(success=True, message="", matrix=np.zeros((6, 5)),
+                           error_estimate=0.0, errors=MappingProxyType({}),
+                           reference_point=np.zeros(3), size=math.nan, levels=())
