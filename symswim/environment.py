@@ -58,8 +58,10 @@ flow's ``check_wall(wall)``, when it has one, refuses any other (only the floor'
 :func:`symswim.fluid.flows.floor_shear` is exact). What the approximation costs is measured by
 :func:`symswim.fluid.flows.floor_shear_response` (the blob model with and without the floor):
 for a sphere the free-space response overestimates the translation ``U / (gamma h)`` and the
-rotation ``Omega / gamma`` by 8 % at a gap of half a radius (``h/a = 1.54``), 2 % at
-``h/a = 2.35`` and 0.6 % at ``h/a = 3.76`` (``docs/flows.md``, ``results/flows/floor_shear.md``).
+rotation ``Omega / gamma`` by 9 % at a gap of half a radius (``h/a = 1.5``), 3.7 % at
+``h/a = 2`` and 0.25 % at ``h/a = 5``; for swimmer A's helix on its side by 4.5 % and 8 % with
+its centroid 2 l above the floor, 1.4 % and 2.5 % at 3 l (``docs/flows.md``,
+``results/flows/floor_shear.md``).
 
 Cost
 ----
