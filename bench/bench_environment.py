@@ -4,7 +4,8 @@ Per-call cost of :meth:`symswim.navigation.MovingAxisModel.rhs` on random states
 times of a turning field (free fluid, gravity, simple shear, a pipe flow with the strain
 couplings of ``results/flows/abf_strain.toml``), of the field alone (``MovingAxisField.lab``),
 and the wall time of one full-model verification of a 3 l plan around a sphere (swimmer A,
-the plan of tests/test_navigation_planner.py) and of a short verification in the pipe flow.
+the plan of tests/test_navigation_planner.py), of the pipe-flow check of the upstream study,
+and of the replay of session 6's navigation upstream in the pipe (its verification run).
 
     python bench/bench_environment.py [--label=after] [--calls=4000] [--out=results/flows]
 
@@ -28,8 +29,8 @@ from symswim.fluid.channel import flow_response
 from symswim.fluid.flows import parse_flow, pipe_flow
 from symswim.loads import Loads
 from symswim.navigation import plan_navigation
-from symswim.navigation.field import AxisPath, MovingAxisField
-from symswim.navigation.model import MovingAxisModel
+from symswim.navigation.field import AxisPath, MovingAxisField, rotation_about
+from symswim.navigation.model import MovingAxisModel, simulate_moving_axis
 from symswim.navigation.obstacles import Box, Obstacles, Sphere
 from symswim.navigation.verify import verify_field
 
@@ -110,6 +111,32 @@ def response_pipe(periods=8):
             "seconds_per_1000_tc": sec / r.run.t[-1] * 1000}
 
 
+def replay_upstream():
+    """The verification of session 6's navigation upstream in the 50 um pipe
+    (``results/flows/navigate_upstream.json``: 135 intervals, T = 40532 t_c, 16 min of wall
+    time then, 12 of them in Ipopt): the full model replayed under the plan's field from its
+    start orientation ``q0``, in the flow of its command (8 mT; the mean flow 20 um/s); the end
+    against the verification's ``x_final``."""
+    d = json.loads((ROOT / "results" / "flows" / "navigate_upstream.json").read_text())
+    sw = load_swimmer(ABF)
+    flow = parse_flow("pipe:20um/s,50um", scale=sw.physical.scaling(8e-3))
+    axes = np.asarray(d["axis"], float)
+    t = np.asarray(d["t"], float)
+    w = np.asarray(d["omega"][-1], float)
+    W = float(np.linalg.norm(w))
+    last = axes[-1] if W == 0 else rotation_about(w / W, W * (t[-1] - t[-2])) @ axes[-1]
+    field = MovingAxisField(AxisPath(t=t, axes=np.vstack([axes, last])), Ma=d["Ma"][0],
+                            cos_psi=d["cos_psi"][0])
+    t0 = time.perf_counter()
+    run = simulate_moving_axis(sw, field, t_end=d["T"], q0=d["q0"], x0=d["start"], flow=flow,
+                               n_out=401, rtol=1e-8, atol=1e-10)
+    sec = time.perf_counter() - t0
+    return {"T": d["T"], "seconds": sec, "success": run.success, "x_final": run.x[-1].tolist(),
+            "x_final_session6": d["x_final"], "nfev": run.nfev,
+            "difference": float(np.abs(run.x[-1] - d["x_final"]).max()),
+            "seconds_per_1000_tc": sec / d["T"] * 1000}
+
+
 def main(argv):
     o = _opts(argv)
     A = load_swimmer("A")
@@ -126,6 +153,7 @@ def main(argv):
                                   o["calls"], scale=5.0)
     out["verify_3l"] = verification_3l()
     out["pipe_response"] = response_pipe()
+    out["upstream_replay"] = replay_upstream()
     print(json.dumps(out, indent=1))
     dest = Path(o["out"])
     (dest / f"bench_environment_{o['label']}.json").write_text(json.dumps(out, indent=1) + "\n")
@@ -138,7 +166,8 @@ ROWS = (("field_lab_us", "MovingAxisField.lab, per call [us]"),
         ("rhs_shear_us", "rhs, simple shear (ABF couplings) [us]"),
         ("rhs_pipe_us", "rhs, pipe flow (ABF couplings) [us]"),
         ("verify_3l", "one verification of the 3 l plan [s]"),
-        ("pipe_response", "8 periods of the ABF in the 50 um pipe [s]"))
+        ("pipe_response", "8 periods of the ABF in the 50 um pipe [s]"),
+        ("upstream_replay", "the upstream navigation's verification run, 40532 t_c [s]"))
 
 
 def write_table(dest):
@@ -154,14 +183,20 @@ def write_table(dest):
              f"{a['calls']} calls.", "", "| what | before | after | speed-up |",
              "|---|---|---|---|"]
     for key, label in ROWS:
+        if key not in b or key not in a:
+            continue
         vb, va = b[key], a[key]
         if isinstance(vb, dict):
             vb, va = vb["seconds"], va["seconds"]
         lines.append(f"| {label} | {vb:.4g} | {va:.4g} | {vb / va:.1f}x |")
+    keys = [k for k in ("verify_3l", "pipe_response", "upstream_replay") if k in b and k in a]
     diff = max(float(np.abs(np.subtract(b[k]["x_final"], a[k]["x_final"])).max())
-               for k in ("verify_3l", "pipe_response"))
-    lines += ["", f"End positions of the verification and of the pipe run (lengths of order 1 "
-              f"to 7 l): largest difference before/after {diff:.2g}."]
+               for k in keys)
+    lines += ["", f"End positions of the runs (lengths of order 1 to 30 l): largest difference "
+              f"before/after {diff:.2g}."]
+    if "upstream_replay" in a:
+        lines[-1] += (f" The upstream replay ends {a['upstream_replay']['difference']:.2g} l "
+                      "from session 6's verified end.")
     (dest / "bench_environment.md").write_text("\n".join(lines) + "\n")
 
 
