@@ -116,7 +116,8 @@ class MovingAxisModel:
     def rhs(self, t: float, y: np.ndarray, field: MovingAxisField) -> np.ndarray:
         """``dy/dt`` for ``y = (x[3], p[4])``
         (:meth:`symswim.environment.Environment.lab_rhs` in the field at ``t``)."""
-        return self.environment.lab_rhs(t, y.tolist(), field.lab_xyz(t))
+        state = y.tolist() if isinstance(y, np.ndarray) else [float(c) for c in y]
+        return self.environment.lab_rhs(t, state, field.lab_xyz(t))
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
