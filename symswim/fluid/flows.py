@@ -163,7 +163,14 @@ class _FlowBase:
         raise NotImplementedError
 
     def local(self, x: ArrayLike) -> LocalFlow:
-        """The local linear flow at ``x``: velocity, ambient rotation and strain (arrays)."""
+        """The local linear flow at ``x``: velocity, ambient rotation and strain (arrays).
+
+        Examples
+        --------
+        >>> loc = pipe_flow(1.0, 10.0).local([5.0, 0.0, 0.0])
+        >>> loc.U.tolist(), loc.Omega.tolist(), float(loc.E[0, 2])
+        ([0.0, 0.0, 1.5], [0.0, 0.1, 0.0], -0.1)
+        """
         U, Omega, e = self.local_floats(_point(x))
         return LocalFlow(np.array(U), np.array(Omega), _symmetric(e))
 
@@ -241,7 +248,14 @@ class LinearFlow(_FlowBase):
 
     def local_floats(self, x: tuple[float, float, float]) -> tuple:
         """:meth:`local` on floats (the same gradient everywhere; see
-        :meth:`Poiseuille.local_floats`)."""
+        :meth:`Poiseuille.local_floats`).
+
+        Examples
+        --------
+        >>> U, Omega, E = simple_shear(2.0).local_floats((0.0, 1.5, 0.0))
+        >>> U, Omega, E[3]
+        ((3.0, 0.0, 0.0), (0.0, 0.0, -1.0), 1.0)
+        """
         U, Omega, E, x0, L = self._floats
         r = (x[0] - x0[0], x[1] - x0[1], x[2] - x0[2])
         Lr = mat_vec(L, r)
