@@ -400,6 +400,20 @@ def test_plot_environment_run_draws_the_run_it_is_given(A):
         plot_environment_run(SimpleNamespace(t=[0.0], x=[[0, 0, 0]], q=[[0, 0, 0, 1]]))
 
 
+def test_plot_environment_run_follows_the_plot_convention():
+    """``plot_x(data, path=None, *, ax=None) -> Figure`` (tests/test_plot_convention.py does
+    not list symswim.plotting.environment yet)."""
+    import inspect
+
+    from symswim.plotting.environment import plot_environment_run
+
+    sig = inspect.signature(plot_environment_run)
+    data, path, ax = sig.parameters.values()
+    assert data.kind is path.kind is data.POSITIONAL_OR_KEYWORD and path.default is None
+    assert ax.name == "ax" and ax.kind is ax.KEYWORD_ONLY and ax.default is None
+    assert sig.return_annotation in ("Figure", "matplotlib.figure.Figure")
+
+
 def test_equilibria_in_a_flow_for_the_equilibria_command(capsys, A):
     """commands/_flow.run_equilibria_in_flow (the call commands/core.py makes with --flow):
     the chamber's equilibria at the shifted driving, in JSON with the flow's keys."""
