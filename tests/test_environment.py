@@ -199,7 +199,8 @@ def test_the_float_helpers():
 def test_a_navigation_verification_replays_the_base_commit(A):
     """A verification on a turning three-arc axis path: the numbers of the base commit 892f38d
     (the same call run with the base's symswim on the path; session 7's
-    /tmp/flow_replay.py), to 1e-12."""
+    /tmp/flow_replay.py). Measured: equal to 6e-16; the bound 1e-10 leaves room for another
+    platform's round-off, grown over 2500 t_c."""
     eq = solve(A, Ma=0.026, cos_psi=0.0).stable[1]
     path = AxisPath(t=[0.0, 400.0, 1200.0, 2000.0],
                     axes=[[0, 0, 1], [0, 0.35, 1], [0.45, 0.35, 1], [0.45, 0.35, 1]])
@@ -207,9 +208,9 @@ def test_a_navigation_verification_replays_the_base_commit(A):
     v = verify_field(A, f, eq, start=[0, 0, 0], target=[10.0, 20.0, 40.0], T=2500.0, tol=100.0,
                      obstacles=Obstacles(spheres=(Sphere((5.0, 5.0, 5.0), 1.0),)))
     assert np.abs(v.x_final - [0.5462738293862341, 0.503951419766399,
-                               1.7209812299623226]).max() < 1e-12
-    assert abs(v.branch_distance - 0.03309816651653924) < 1e-12
-    assert abs(v.min_clearance - 6.1275587498729145) < 1e-12
+                               1.7209812299623226]).max() < 1e-10
+    assert abs(v.branch_distance - 0.03309816651653924) < 1e-10
+    assert abs(v.min_clearance - 6.1275587498729145) < 1e-10
 
 
 @pytest.mark.parametrize("name, x, q, nfev", [
@@ -223,13 +224,14 @@ def test_a_navigation_verification_replays_the_base_commit(A):
 def test_runs_in_flows_replay_the_base_commit(S, name, x, q, nfev):
     """1500 t_c of swimmer A with the made-up couplings in a flow (with gravity in the
     channel): end position and orientation of the base commit 892f38d, and its number of
-    right-hand-side calls (the integrator took the same steps)."""
+    right-hand-side calls (the integrator took the same steps). Measured: equal to 4e-15;
+    the bound 1e-10 as in the verification replay."""
     kw = {"pipe": dict(flow=pipe_flow(2e-3, 20.0, direction=(0, 0, 1))),
           "shear": dict(flow=simple_shear(2e-3)),
           "channel_heavy": dict(flow=channel_flow(1e-3, 15.0), loads=HEAVY)}[name]
     g = MovingAxisField(AxisPath.fixed(), Ma=0.015, cos_psi=0.01)
     r = simulate_moving_axis(S, g, t_end=1500.0, q0=[0.1, -0.2, 0.3, 0.9], x0=[3.0, 1.0, 0.0],
                              n_out=4, **kw)
-    assert np.abs(r.x[-1] - x).max() < 1e-12 and np.abs(r.q[-1] - q).max() < 1e-12
+    assert np.abs(r.x[-1] - x).max() < 1e-10 and np.abs(r.q[-1] - q).max() < 1e-10
     assert r.nfev == nfev
 
