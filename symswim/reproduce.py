@@ -1426,7 +1426,7 @@ def _item_group(ctx):
             sim = simulate_group(g, res.t, res.Ma, res.cos_psi, res.q0,
                                  t_eval=np.linspace(0, res.T, 400))
             outs.append(ctx.path(f"group/{key}_A_pair.png"))
-            plot_steering(g, res, outs[-1], simulation=sim)
+            plot_steering(res, outs[-1], simulation=sim)
             noisy.append(noisy_robustness(g, res, xis, trials=trials))
             summary["A_pair"][key]["noise"] = noisy[-1].as_dict()
         outs.append(ctx.path("group/noise_A_pair.png"))
@@ -1437,7 +1437,7 @@ def _item_group(ctx):
         sim = simulate_group(g3, res.t, res.Ma, res.cos_psi, res.q0,
                              t_eval=np.linspace(0, res.T, 400))
         outs.append(ctx.path("group/steer_A_B_cluster.png"))
-        plot_steering(g3, res, outs[-1], simulation=sim)
+        plot_steering(res, outs[-1], simulation=sim)
     path = out / "summary.json"
     _atomic_write(path, json.dumps(jsonable(summary), indent=2) + "\n")
     outs.append(path)

@@ -1,5 +1,5 @@
 """The one plot convention, ``plot_x(data, path=None, *, ax=None, ...) -> Figure``, pinned for
-the plotting modules that follow it (transition, periodic and group are moved separately)."""
+every plotting module."""
 
 from __future__ import annotations
 
@@ -8,11 +8,12 @@ import inspect
 
 import pytest
 
-MODULES = ["dynamics", "gravity", "identify", "noise", "optimise", "protocol", "regimes",
-           "shapes", "sweep"]
+MODULES = ["dynamics", "environment", "gravity", "group", "identify", "noise", "optimise",
+           "periodic", "protocol", "regimes", "shapes", "sweep", "transition"]
 #: plot_angle_sweep draws two arrays (angles and speeds) that no result object holds yet:
 #: its data are its first two arguments.
-TWO_DATA = {"plot_angle_sweep"}
+#: plot_closed_loop draws a nominal design and the closed-loop trials run from it: two results.
+TWO_DATA = {"plot_angle_sweep", "plot_closed_loop"}
 
 
 def _plots():

@@ -121,8 +121,7 @@ def plot_joint_map(gmap: GroupMap, path: str | PathLike | None = None, *, ax=Non
     return fig
 
 
-def plot_steering(result: SteerResult, path: str | PathLike | None = None,
-                  legacy_path: str | PathLike | None = None, *,
+def plot_steering(result: SteerResult, path: str | PathLike | None = None, *,
                   simulation: GroupSimulation | None = None, ax=None,
                   dpi: int = 150) -> Figure:
     """Controls ``Ma(t)``, ``cos psi(t)`` of a steering result and the axial positions of
@@ -137,9 +136,6 @@ def plot_steering(result: SteerResult, path: str | PathLike | None = None,
         ``targets``, ``tol``, ``x_final``, ``T``, ``baseline_T`` and ``verified``).
     path : str or path-like, optional
         Save the figure there (and close it).
-    legacy_path : optional
-        The old call ``plot_steering(group, result, path)`` (the group was never used) is
-        still accepted: a :class:`symswim.group.Group` first shifts the arguments.
     simulation : symswim.group.GroupSimulation, optional
         The positions over time.
     ax : sequence of three matplotlib Axes, optional
@@ -171,8 +167,6 @@ def plot_steering(result: SteerResult, path: str | PathLike | None = None,
     (3, 4)
     >>> pyplot().close(fig)
     """
-    if hasattr(result, "members"):  # a Group first: the old order (group, result, path)
-        result, path = path, legacy_path
     plt = pyplot()
     if ax is None:
         fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(6.4, 6.4), sharex=True,
