@@ -36,6 +36,7 @@ import math
 
 import numpy as np
 
+from .brownian import left_jacobian_apply, mean_ci
 from .dynamics import random_quaternions, rate_interval
 from .equilibria import solve, stepout_mason, validate_parameters
 from .errors import InputError
@@ -92,28 +93,6 @@ def langevin_function(xi):
     small = np.abs(xi) < 1e-3
     safe = np.where(small, 1.0, xi)
     return np.where(small, xi / 3 - xi**3 / 45, 1.0 / np.tanh(safe) - 1.0 / safe)
-
-
-# ---------------------------------------------------------------------------------------------
-# Quaternion and SE(3) kernels (vectorised over the last axis)
-# ---------------------------------------------------------------------------------------------
-
-def _cross(a, b):
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
-
-
-def _left_jacobian_apply(phi, v):
-    """``J(phi) v`` with the SE(3)/SO(3) left Jacobian ``J = I + c1 [phi]x + c2 [phi]x^2``,
-    ``c1 = (1 - cos th)/th^2``, ``c2 = (th - sin th)/th^3``."""
-    th2 = np.sum(phi * phi, axis=0)
-    th = np.sqrt(th2)
-    small = th < 1e-3
-    ths = np.where(small, 1.0, th)
-    c1 = np.where(small, 0.5 - th2 / 24, (1 - np.cos(ths)) / ths**2)
-    c2 = np.where(small, 1.0 / 6 - th2 / 120, (ths - np.sin(ths)) / ths**3)
-    pv = _cross(phi, v)
-    return v + c1 * pv + c2 * _cross(phi, pv)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -256,9 +235,9 @@ class Model:
         x_new = None
         if x is not None:
             if Wv is None:
-                dv = _left_jacobian_apply(dth, vbar * h) + ito * h
+                dv = left_jacobian_apply(dth, vbar * h) + ito * h
             else:
-                dv = _left_jacobian_apply(dth, vbar * h + Wv)
+                dv = left_jacobian_apply(dth, vbar * h + Wv)
             dm = np.einsum("ijn,in->jn", Q0, dv)
             x_new = x + np.array([cph * dm[0] - sph * dm[1], sph * dm[0] + cph * dm[1], dm[2]])
         return q_new, x_new, phase + Ma * h, v_mean, w_z
@@ -285,22 +264,6 @@ def default_dt(model: Model, Ma: float) -> float:
 # ---------------------------------------------------------------------------------------------
 # Statistics
 # ---------------------------------------------------------------------------------------------
-
-def _mean_ci(values, level=0.95):
-    # stdtrit(df, p): quantile of Student's t
-    from scipy.special import stdtrit
-
-    v = np.asarray(values, dtype=float)
-    v = v[np.isfinite(v)]
-    n = v.size
-    if n == 0:
-        return float("nan"), (float("nan"), float("nan"))
-    m = float(v.mean())
-    if n < 2:
-        return m, (float("nan"), float("nan"))
-    half = float(stdtrit(n - 1, 0.5 + level / 2) * v.std(ddof=1) / math.sqrt(n))
-    return m, (m - half, m + half)
-
 
 @dataclasses.dataclass(frozen=True)
 class Branch:
@@ -807,7 +770,7 @@ def _branches(core: _Cores, tally: _Tally, span: float) -> tuple:
         T = float(tally.exposure[:, s].sum())
         rate = cnt / T if T > 0 else float("nan")
         lo, hi = rate_interval(cnt, T)
-        frac, fci = _mean_ci(tally.exposure[:, s] / span)
+        frac, fci = mean_ci(tally.exposure[:, s] / span)
         branches.append(Branch(
             index=s, quaternion=core.quaternions[s], v_ax_deterministic=float(core.v_ax[s]),
             rate=rate, rate_ci=(lo, hi), mfpt=1.0 / rate if rate > 0 else float("inf"),
@@ -824,9 +787,9 @@ def _langevin_result(plan: _Plan, core: _Cores, tally: _Tally, dense: _DenseOutp
     if plan.k_burn == 0:
         tally.z_burn[:] = 0.0
     v_ax = tally.v / span
-    mean_v, ci = _mean_ci(v_ax)
-    rot, rot_ci = _mean_ci(tally.w / span)
-    sp_, sp_ci = _mean_ci(tally.sin / span)
+    mean_v, ci = mean_ci(v_ax)
+    rot, rot_ci = mean_ci(tally.w / span)
+    sp_, sp_ci = mean_ci(tally.sin / span)
     v_disp = ((tally.x_final[:, 2] - tally.z_burn) / span if plan.position
               else np.full(n, np.nan))
     branches = _branches(core, tally, span)

@@ -65,7 +65,7 @@ def test_quaternion_kernels_match_scipy_rotations():
         xg, wg = np.polynomial.legendre.leggauss(20)
         J = sum(0.5 * w * expm(0.5 * (xs + 1) * hat(phi)) for xs, w in zip(xg, wg))
         v = rng.standard_normal(3)
-        assert np.allclose(nz._left_jacobian_apply(phi[:, None], v[:, None])[:, 0], J @ v,
+        assert np.allclose(nz.left_jacobian_apply(phi[:, None], v[:, None])[:, 0], J @ v,
                            atol=1e-12)
 
 
