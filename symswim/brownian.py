@@ -58,7 +58,7 @@ import numpy as np
 
 from .environment import Environment
 from .errors import InputError
-from .kinematics import quat_mul, quat_to_rot, rotvec_to_quat
+from .kinematics import quat_mul, quat_to_rot, rotvec_to_quat, vee
 from .mobility import mobility_matrix
 from .swimmer import Swimmer
 
@@ -105,6 +105,11 @@ def left_jacobian_apply(phi, v):
     return v + c1 * pv + c2 * _cross(phi, pv)
 
 
+def _apply(A, v):
+    """``A[n] @ v[n]`` for stacks of matrices (N, i, j) and vectors (N, j)."""
+    return (A @ v[..., None])[..., 0]
+
+
 def se3_exp(x: np.ndarray, p: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``g exp(d)`` for poses ``(x, p)`` ((N, 3), (N, 4) unit quaternions) and body twists
     ``d = (dv, dtheta)`` (N, 6): ``p * exp(dtheta)`` and ``x + R J(dtheta) dv``.
@@ -120,7 +125,7 @@ def se3_exp(x: np.ndarray, p: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np
     q = quat_mul(p, rotvec_to_quat(d[:, 3:]))
     q /= np.linalg.norm(q, axis=1, keepdims=True)
     step = left_jacobian_apply(d[:, 3:].T, d[:, :3].T).T
-    return x + np.einsum("nij,nj->ni", R, step), q
+    return x + _apply(R, step), q
 
 
 def mean_ci(values, level: float = 0.95) -> tuple[float, tuple[float, float]]:
@@ -436,18 +441,18 @@ class SphereFloorDynamics:
     def twist(self, x: np.ndarray, R: np.ndarray, t: float) -> np.ndarray:
         """Body twists (N, 6): the mobility times the weight and the repulsion."""
         h = x[:, 2] - self.floor.z
+        Rt = np.swapaxes(R, 1, 2)
         F = np.zeros((len(x), 6))
         F[:, 2] = self.floor.force(h) - self.weight
-        lab = np.einsum("nij,nj->ni", self.floor.lab_mobility(h), F)
-        return np.concatenate([np.einsum("nji,nj->ni", R, lab[:, :3]),
-                               np.einsum("nji,nj->ni", R, lab[:, 3:])], axis=1)
+        lab = _apply(self.floor.lab_mobility(h), F)
+        return np.concatenate([_apply(Rt, lab[:, :3]), _apply(Rt, lab[:, 3:])], axis=1)
 
     def mobility(self, x: np.ndarray, R: np.ndarray) -> np.ndarray:
         """Body-frame mobilities (N, 6, 6)."""
         T = np.zeros((len(x), 6, 6))
         T[:, :3, :3] = T[:, 3:, 3:] = R
         M = self.floor.lab_mobility(x[:, 2] - self.floor.z)
-        return np.einsum("nji,njk,nkl->nil", T, M, T)
+        return np.swapaxes(T, 1, 2) @ M @ T
 
     def check(self, x: np.ndarray, R: np.ndarray) -> None:
         """Refuse starts that cut the floor."""
@@ -534,6 +539,9 @@ class BrownianRun:
         Lowest ``x_3`` of the reference point over all steps.
     z_mean : ndarray (n,)
         Mean ``x_3`` over the steps after ``burn_in``.
+    v_mean : ndarray (n, 3)
+        Time average after ``burn_in`` of the lab velocity's conditional mean per step (the
+        low-variance estimator of the mean velocity; the displacement's is noisier).
     floor_z : float or None
     seconds : float
         Wall time of the integration.
@@ -562,6 +570,7 @@ class BrownianRun:
     x_burn: np.ndarray
     z_min: np.ndarray
     z_mean: np.ndarray
+    v_mean: np.ndarray
     floor_z: float | None
     seconds: float
 
@@ -625,43 +634,52 @@ def _plan(dynamics, *, xi, t_end, n, dt, burn_in, n_out, drift, delta) -> _Plan:
 
 
 def _noise(plan: _Plan, x, p, R, rng):
-    """The step's noise ``W`` and drift ``d`` (body twists, (N, 6)), or a failure message."""
+    """The step's noise ``W``, its drift ``d`` (body twists, (N, 6)) and the mean translation
+    ``k_B T c0`` the SE(3) exponential makes of the noise (``c0 = 2 vee(M12)``,
+    :func:`symswim.mobility.ito_drift`); or a failure message."""
     N = len(x)
     Z = rng.standard_normal((N, 6))
+    zero = np.zeros((N, 6))
     if plan.kT == 0:
-        return np.zeros((N, 6)), np.zeros((N, 6)), None
+        return zero, zero, zero[:, :3], None
     if plan.L is not None:
-        return Z @ plan.L.T * math.sqrt(plan.h), np.zeros((N, 6)), None
+        c0 = 2.0 * plan.kT * vee(plan.dynamics.constant_mobility[:3, 3:])
+        return Z @ plan.L.T * math.sqrt(plan.h), zero, np.broadcast_to(c0, (N, 3)), None
     M = plan.dynamics.mobility(x, R)
     M = 0.5 * (M + np.swapaxes(M, 1, 2))
     try:
         L = np.linalg.cholesky(2.0 * plan.kT * M)
     except np.linalg.LinAlgError:
-        return None, None, "the mobility is not positive definite at a pose"
-    W = np.einsum("nij,nj->ni", L, Z) * math.sqrt(plan.h)
+        return None, None, None, "the mobility is not positive definite at a pose"
+    W = _apply(L, Z) * math.sqrt(plan.h)
+    c0 = 2.0 * plan.kT * vee(M[:, :3, 3:])
     if not plan.drift:
-        return W, np.zeros((N, 6)), None
+        return W, zero, c0, None
     Zr = rng.standard_normal((N, 6))
     xr, pr = se3_exp(x, p, plan.delta * Zr)
     Mr = plan.dynamics.mobility(xr, quat_to_rot(pr, unit=True))
     Mr = 0.5 * (Mr + np.swapaxes(Mr, 1, 2))
-    return W, plan.kT / plan.delta * np.einsum("nij,nj->ni", Mr - M, Zr), None
+    return W, plan.kT / plan.delta * _apply(Mr - M, Zr), c0, None
 
 
 def _step(plan: _Plan, x, p, t, rng):
-    """One step (module docstring): ``(x, p, message)``, ``message`` ``None`` if it went well."""
+    """One step (module docstring): ``(x, p, v, message)``; ``v`` (N, 3) the lab velocity's
+    conditional mean over the step (``R_n (a_bar + d_v + k_B T c0)``: the noise has zero
+    mean, the low-variance estimator of :meth:`symswim.noise.Model.step`); ``message``
+    ``None`` if the step went well."""
     R = quat_to_rot(p, unit=True)
     a0 = plan.dynamics.twist(x, R, t)
-    W, d, msg = _noise(plan, x, p, R, rng)
+    W, d, c0, msg = _noise(plan, x, p, R, rng)
     if msg is not None:
-        return x, p, msg
+        return x, p, None, msg
     h = plan.h
     xs, ps = se3_exp(x, p, a0 * h + W + d * h)
     a1 = plan.dynamics.twist(xs, quat_to_rot(ps, unit=True), t + h)
-    x1, p1 = se3_exp(x, p, 0.5 * (a0 + a1) * h + W + d * h)
+    mean = 0.5 * (a0 + a1) + d
+    x1, p1 = se3_exp(x, p, mean * h + W)
     if not (np.all(np.isfinite(x1)) and np.all(np.isfinite(p1))):
-        return x, p, "a state became non-finite"
-    return x1, p1, None
+        return x, p, None, "a state became non-finite"
+    return x1, p1, _apply(R, mean[:, :3] + c0), None
 
 
 def _start(n, x0, q0):
@@ -729,28 +747,29 @@ def brownian(dynamics, *, xi: float, t_end: float, n: int = 1, dt: float | None 
     rng = np.random.default_rng(seed)
     tic = time.perf_counter()
     xs, qs = [x.copy()], [p.copy()]
-    x_burn, z_min, z_sum = x.copy(), x[:, 2].copy(), np.zeros(n)
+    x_burn, z_min, sums = x.copy(), x[:, 2].copy(), np.zeros((n, 4))
     msg = None
     for k in range(plan.nsteps):
-        x, p, msg = _step(plan, x, p, k * plan.h, rng)
+        x, p, v, msg = _step(plan, x, p, k * plan.h, rng)
         if msg is not None:
             msg = f"{msg} at t = {k * plan.h:.6g}"
             break
         np.minimum(z_min, x[:, 2], out=z_min)
         if k + 1 == plan.k_burn:
             x_burn = x.copy()
-        if k + 1 > plan.k_burn:
-            z_sum += x[:, 2]
+        if k >= plan.k_burn:
+            sums[:, :3] += v
+            sums[:, 3] += x[:, 2]
         if k + 1 in plan.outputs:
             xs.append(x.copy())
             qs.append(p.copy())
         if progress is not None and (k + 1) % 100 == 0:
             progress.advance(100 * progress.total / plan.nsteps)
-    return _run(plan, n, xs, qs, x_burn, z_min, z_sum, msg, seed, drift, float(xi),
+    return _run(plan, n, xs, qs, x_burn, z_min, sums, msg, seed, drift, float(xi),
                 time.perf_counter() - tic)
 
 
-def _run(plan, n, xs, qs, x_burn, z_min, z_sum, msg, seed, drift, xi, seconds) -> BrownianRun:
+def _run(plan, n, xs, qs, x_burn, z_min, sums, msg, seed, drift, xi, seconds) -> BrownianRun:
     done = len(xs)
     t = plan.outputs[:done] * plan.h
     span = max(plan.nsteps - plan.k_burn, 1)
@@ -758,7 +777,7 @@ def _run(plan, n, xs, qs, x_burn, z_min, z_sum, msg, seed, drift, xi, seconds) -
                        langevin=xi, n=n, steps=plan.nsteps, t_end=plan.nsteps * plan.h,
                        dt=plan.h, burn_in=plan.k_burn * plan.h, seed=seed, drift=drift, t=t,
                        x=np.stack(xs, axis=1), q=np.stack(qs, axis=1), x_burn=x_burn,
-                       z_min=z_min, z_mean=z_sum / span,
+                       z_min=z_min, z_mean=sums[:, 3] / span, v_mean=sums[:, :3] / span,
                        floor_z=getattr(plan.dynamics, "floor_z", None), seconds=seconds)
 
 
@@ -776,8 +795,11 @@ class LabStatistics:
     message : str
     axis : ndarray (3,)
     mean_velocity, mean_velocity_ci : ndarray (3,), ndarray (3, 2)
-        ``(x(t_end) - x(burn_in)) / (t_end - burn_in)``, mean over trajectories and its 95 %
-        t interval per component.
+        The lab velocity after burn-in (:attr:`BrownianRun.v_mean`, the conditional-mean
+        estimator), mean over trajectories and its 95 % t interval per component.
+    mean_velocity_displacement : ndarray (3,)
+        The same from the displacement ``(x(t_end) - x(burn_in)) / (t_end - burn_in)``
+        (unbiased, noisier: it includes the translational Brownian motion).
     mean_v_ax, mean_v_ax_ci : float, (float, float)
         Its component along ``axis``.
     sin_precession, sin_precession_ci : float, (float, float)
@@ -801,6 +823,7 @@ class LabStatistics:
     axis: np.ndarray
     mean_velocity: np.ndarray
     mean_velocity_ci: np.ndarray
+    mean_velocity_displacement: np.ndarray
     mean_v_ax: float
     mean_v_ax_ci: tuple
     sin_precession: float
@@ -813,7 +836,9 @@ class LabStatistics:
         """JSON-ready (the keys of ``symswim noise --json`` with the lab-frame model)."""
         d = {"success": self.success, "message": self.message, "axis": self.axis.tolist(),
              "mean_velocity": self.mean_velocity.tolist(),
-             "mean_velocity_ci": self.mean_velocity_ci.tolist(), "mean_v_ax": self.mean_v_ax,
+             "mean_velocity_ci": self.mean_velocity_ci.tolist(),
+             "mean_velocity_displacement": self.mean_velocity_displacement.tolist(),
+             "mean_v_ax": self.mean_v_ax,
              "mean_v_ax_ci": list(self.mean_v_ax_ci), "sin_precession": self.sin_precession,
              "sin_precession_ci": list(self.sin_precession_ci)}
         if self.height_min is not None:
@@ -831,7 +856,8 @@ def lab_statistics(run: BrownianRun, *, axis=(0.0, 0.0, 1.0)) -> LabStatistics:
     """
     axis = np.asarray(axis, dtype=float)
     axis = axis / np.linalg.norm(axis)
-    v = (run.x_final - run.x_burn) / max(run.t_end - run.burn_in, 1e-300)
+    v = run.v_mean
+    disp = (run.x_final - run.x_burn) / max(run.t_end - run.burn_in, 1e-300)
     cis = [mean_ci(v[:, i]) for i in range(3)]
     mean = np.array([c[0] for c in cis])
     ax = mean_ci(v @ axis)
@@ -848,6 +874,7 @@ def lab_statistics(run: BrownianRun, *, axis=(0.0, 0.0, 1.0)) -> LabStatistics:
     return LabStatistics(success=run.success, message=run.message, axis=axis,
                          mean_velocity=mean,
                          mean_velocity_ci=np.array([list(c[1]) for c in cis]),
+                         mean_velocity_displacement=disp.mean(axis=0),
                          mean_v_ax=ax[0], mean_v_ax_ci=ax[1], sin_precession=sp[0],
                          sin_precession_ci=sp[1], height_min=hmin, height_mean=hmean,
                          drift_velocity=side)
