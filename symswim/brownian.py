@@ -206,6 +206,18 @@ class StepLimits:
         f = {k: (0.1 if "wall" in k else 0.02) * v for k, v in self.limits(xi).items()}
         return min(f.values()) if f else 1.0
 
+    def step(self, xi: float, dt: float | None) -> float:
+        """``dt`` checked against :meth:`limits` (one-line :class:`InputError` naming the
+        limit), or :meth:`default`."""
+        if dt is None:
+            return self.default(xi)
+        for what, limit in self.limits(xi).items():
+            if dt > limit:
+                raise InputError(f"the step dt = {dt:.3g} exceeds the resolvable time scale "
+                                 f"{limit:.3g} = {what}: lower dt (default "
+                                 f"{self.default(xi):.3g})")
+        return float(dt)
+
 
 def _field_lab(field):
     if field is None:
@@ -487,8 +499,7 @@ class SphereFloorDynamics:
 # ---------------------------------------------------------------------------------------------
 
 def step_limits(dynamics, xi: float, dt: float | None) -> float:
-    """The step: ``dt`` checked against the limits of :meth:`StepLimits.limits` (one-line
-    :class:`InputError` naming the limit), or the default :meth:`StepLimits.default`.
+    """The step of ``dynamics`` at ``xi``: :meth:`StepLimits.step` of its limits.
 
     Examples
     --------
@@ -500,15 +511,7 @@ def step_limits(dynamics, xi: float, dt: float | None) -> float:
     ...
     symswim.errors.InputError: the step dt = 1 exceeds ... the wall's stiffness: lower dt ...
     """
-    lim = dynamics.limits()
-    if dt is None:
-        return lim.default(xi)
-    for what, limit in lim.limits(xi).items():
-        if dt > limit:
-            raise InputError(f"the step dt = {dt:.3g} exceeds the resolvable time scale "
-                             f"{limit:.3g} = {what}: lower dt (default "
-                             f"{lim.default(xi):.3g})")
-    return float(dt)
+    return dynamics.limits().step(xi, dt)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

@@ -59,7 +59,7 @@ def register(sub):
                    help="initial quaternion (q4 scalar part; normalised)")
     p.add_argument("--t-end", type=finite_float, required=True, dest="t_end",
                    help="final time (units t_c)")
-    # thermal noise (symswim.noise; the run is delegated to commands/noise.py)
+    # thermal noise (symswim.noise; with --flow/--wall symswim.brownian: commands/_langevin.py)
     p.add_argument("--langevin", type=finite_float, default=None, metavar="XI",
                    help="add thermal noise at the Langevin number xi = |m| B/(k_B T) (> 0)")
     p.add_argument("--seed", type=nonneg_int, default=0, help="random seed with --langevin")
@@ -219,15 +219,9 @@ def _simulate(args):
 
 def _check_flow_options(args):
     """Refuse what the lab-frame route of ``simulate --flow`` does not model yet."""
-    lab = "--flow" if args.flow is not None else "--wall" if args.wall is not None else None
-    if lab is not None and args.langevin is not None:
-        raise InputError(f"{lab} with --langevin is not modelled (thermal noise in the "
-                         "lab-frame model)")
     if args.wall is not None and args.plot:
         raise InputError("--plot with --wall is not available yet (the figure of the "
                          "rotating-frame model); use symswim wall run or --json")
-    if args.flow is not None and args.langevin is not None:
-        raise InputError("--flow with --langevin is not modelled (thermal noise in a flow)")
     if args.flow is not None and args.plot:
         raise InputError("--plot with --flow is not available yet (the figure of the "
                          "rotating-frame model)")

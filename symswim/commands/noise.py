@@ -1,10 +1,12 @@
 """``noise``: Langevin dynamics of a swimmer in the rotating field (thermal noise at the
 Langevin number ``xi = |m| B / (k_B T)``), its mean axial velocity and the switching rates
-between the stable branches; also the ``--langevin`` option of ``simulate``."""
+between the stable branches; also the ``--langevin`` option of ``simulate``. With ``--wall``
+or a flow that has no rotating frame (shear, channel, pipe) it runs the lab-frame model of
+:mod:`symswim.brownian` (``model: "lab"``)."""
 
 from __future__ import annotations
 
-from ..errors import SolverError
+from ..errors import InputError, SolverError
 from ..progress import Progress
 from ._common import (
     Driving,
@@ -17,8 +19,16 @@ from ._common import (
     positive_int,
     print_json,
 )
-from ._flow import add_flow_option, noise_driving
-from ._langevin import MAX_STATES, check_noise_args, check_plot_path, run_simulate_langevin
+from ._flow import add_flow_option
+from ._langevin import (
+    MAX_STATES,
+    check_noise_args,
+    check_plot_path,
+    lab_model,
+    run_noise_lab,
+    run_simulate_langevin,
+)
+from ._wall import add_wall_option
 
 __all__ = ["register", "run_simulate_langevin", "MAX_STATES"]
 
@@ -48,7 +58,8 @@ def register(sub):
     p.add_argument("--plot", metavar="FILE", help="noisy phase portrait (format from suffix)")
     p.add_argument("--progress", action="store_true", default=None,
                    help="show the progress bar even when stderr is not a terminal")
-    add_flow_option(p)
+    add_flow_option(p, position=True)   # a flow without relative equilibria: the lab frame
+    add_wall_option(p)                  # a floor: the lab-frame model (symswim.brownian)
     add_json(p)
     p.set_defaults(run=_noise)
 
@@ -68,13 +79,18 @@ def _noise(args):
     from .. import noise as nz  # deferred: CLI start-up (commands/__init__)
 
     check_noise_args(args)
+    sw = load(args)
+    model, shift = lab_model(args, sw, Driving(args.Ma))
+    if model == "lab":
+        return run_noise_lab(args, sw, Driving(args.Ma), shift)
+    if args.x0 is not None:
+        raise InputError("--x0 goes with --wall or a flow of the lab-frame model (the "
+                         "rotating-frame model starts at the origin)")
     if args.plot:
         check_plot_path(args.plot)
-    sw = load(args)
     n_out = 0
     if args.plot:
         n_out = int(min(600, max(50, args.t_end)))
-    shift = noise_driving(args, sw, Driving(args.Ma))
     Ma, cos_psi = (args.Ma, args.cos_psi) if shift is None else (shift.Ma, shift.cos_psi)
     with Progress(1.0, "noise", enabled=args.progress) as bar:
         res = nz.langevin(sw, Ma=Ma, cos_psi=cos_psi, xi=args.langevin, n=args.n,
