@@ -554,7 +554,7 @@ class BrownianRun:
     >>> r = brownian(SphereFloorDynamics(SphereFloor(), weight=1.0), xi=1.0, t_end=1.0, n=2,
     ...              x0=[0, 0, 1.5], n_out=3)
     >>> r.success, r.x.shape, sorted(r.as_dict())[:3]
-    (True, (2, 3, 3), ['drift', 'dt', 'langevin'])
+    (True, (2, 3, 3), ['burn_in', 'drift', 'dt'])
     """
 
     success: bool
