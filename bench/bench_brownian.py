@@ -51,8 +51,9 @@ from symswim.navigation.model import lab_orientation  # noqa: E402
 #: 20 exp(-z/0.1) per area, xi = 1 (k_B T = |m| B)
 SPHERE = {"radius": 1.0, "weight": 4.0, "strength": 20.0, "range": 0.1, "xi": 1.0}
 #: Swimmer A along the floor: the driving of docs/walls.md, start height 1.6 l (mean gap about
-#: 0.5 l without noise), xi = 300
-FLOOR = {"Ma": 0.015, "cos_psi": 0.01, "z": 0.0, "H0": 1.6, "xi": 300.0, "n": 6, "turns": 2}
+#: 0.5 l without noise), xi = 3000 and 300 (6 trajectories each), three field turns
+FLOOR = {"Ma": 0.015, "cos_psi": 0.01, "z": 0.0, "H0": 1.6, "xi": (3000.0, 300.0), "n": 6,
+         "turns": 3}
 
 
 def _write(out: Path, name: str, data) -> None:
@@ -117,7 +118,8 @@ def floor(out: Path) -> dict:
     x0 = [0.0, 0.0, p["H0"]]
     data = {"parameters": p, "runs": {}}
     runs = {}
-    for name, xi, n in (("deterministic", math.inf, 1), ("noisy", p["xi"], p["n"])):
+    cases = [("deterministic", math.inf, 1)] + [(f"xi={xi:g}", xi, p["n"]) for xi in p["xi"]]
+    for name, xi, n in cases:
         r = brownian(dyn, xi=xi, t_end=T, n=n, x0=x0, q0=q0, burn_in=0.5 * T, n_out=401,
                      seed=3)
         s = lab_statistics(r, axis=(1.0, 0.0, 0.0))
@@ -132,15 +134,18 @@ def floor(out: Path) -> dict:
 
 def _floor_figure(out, runs):
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
-    for name, r in runs.items():
+    colours = {"deterministic": ("k", 2.0)}
+    colours.update({name: (c, 0.7) for name, c in zip(list(runs)[1:], ("C0", "C1"))})
+    for name, r in reversed(list(runs.items())):
+        colour, lw = colours[name]
         for i in range(r.n):
-            style = dict(color="k", lw=2) if name == "deterministic" else dict(lw=0.8)
-            a1.plot(r.x[i, :, 0], r.x[i, :, 1], **style,
+            a1.plot(r.x[i, :, 0], r.x[i, :, 1], color=colour, lw=lw,
                     label=name if i == 0 else None)
-            a2.plot(r.t, r.x[i, :, 2] - FLOOR["z"], **style, label=name if i == 0 else None)
+            a2.plot(r.t, r.x[i, :, 2] - FLOOR["z"], color=colour, lw=lw,
+                    label=name if i == 0 else None)
     a1.set_xlabel("x (along the field's axis) [l]")
     a1.set_ylabel("y (sideways, along the floor) [l]")
-    a1.set_title(f"swimmer A along a floor, xi = {FLOOR['xi']:g} (top view)")
+    a1.set_title("swimmer A along a floor (top view)")
     a2.set_xlabel("t [t_c]")
     a2.set_ylabel("height of the reference point [l]")
     a1.legend(fontsize=8)
@@ -158,8 +163,8 @@ def cost(out: Path, repeats: int = 20) -> dict:
     for _ in range(repeats):
         wall.mobility(x + 1e-9 * np.random.rand(3), R)
     lookup = (time.perf_counter() - t0) / repeats
-    step = seconds_per_step(dyn, xi=FLOOR["xi"], x0=x, q0=q0, repeats=repeats)
-    free = seconds_per_step(EnvironmentDynamics(sw, field=dyn.field), xi=FLOOR["xi"], x0=x,
+    step = seconds_per_step(dyn, xi=FLOOR["xi"][0], x0=x, q0=q0, repeats=repeats)
+    free = seconds_per_step(EnvironmentDynamics(sw, field=dyn.field), xi=FLOOR["xi"][0], x0=x,
                             q0=q0, repeats=repeats)
     data = {"lookup_s": lookup, "step_s": step, "free_step_s": free, "lookups_per_step": 3,
             "step_over_lookup": step / lookup}

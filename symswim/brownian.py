@@ -286,6 +286,14 @@ class EnvironmentDynamics:
         self.constant_mobility = self.free_mobility if wall is None else None
         self.floor_z = getattr(wall, "z", None)
 
+    def with_field(self, field) -> EnvironmentDynamics:
+        """The same swimmer and environment under another field (a copy; the closed loops
+        change the field at every re-plan)."""
+        other = object.__new__(EnvironmentDynamics)
+        other.__dict__.update(self.__dict__)
+        other.field, other._lab = field, _field_lab(field)
+        return other
+
     def twist(self, x: np.ndarray, R: np.ndarray, t: float) -> np.ndarray:
         """Deterministic body twists ``(v, omega)`` (N, 6) at the poses ``(x, R)``."""
         if self.wall is not None:
@@ -528,7 +536,7 @@ class BrownianRun:
     n, steps : int
         Trajectories and steps of ``dt`` each.
     t_end, dt, burn_in : float
-    seed : int or None
+    seed : int, None or numpy.random.Generator
     drift : str
         ``"rfd"`` (the random finite difference) or ``"none"`` (the ``div M`` term left out:
         wrong near a wall, for the demonstration).
@@ -565,7 +573,7 @@ class BrownianRun:
     t_end: float
     dt: float
     burn_in: float
-    seed: int | None
+    seed: Any
     drift: str
     t: np.ndarray
     x: np.ndarray
@@ -591,7 +599,9 @@ class BrownianRun:
         """JSON-ready scalars (the states stay out)."""
         return {"success": self.success, "message": self.message, "langevin": self.langevin,
                 "n": self.n, "steps": self.steps, "t_end": self.t_end, "dt": self.dt,
-                "burn_in": self.burn_in, "seed": self.seed, "drift": self.drift,
+                "burn_in": self.burn_in,
+                "seed": self.seed if isinstance(self.seed, (int, type(None))) else None,
+                "drift": self.drift,
                 "seconds": self.seconds}
 
 
@@ -698,8 +708,8 @@ def _start(n, x0, q0):
 
 
 def brownian(dynamics, *, xi: float, t_end: float, n: int = 1, dt: float | None = None,
-             x0=None, q0=None, seed: int | None = 0, burn_in: float | None = None,
-             n_out: int = 201, drift: str = "rfd", rfd_delta: float = RFD_DELTA,
+             x0=None, q0=None, seed=0, burn_in: float | None = None, n_out: int = 201,
+             drift: str = "rfd", rfd_delta: float = RFD_DELTA, t0: float = 0.0,
              progress=None) -> BrownianRun:
     """Integrate ``n`` independent lab-frame Brownian trajectories (module docstring).
 
@@ -714,15 +724,19 @@ def brownian(dynamics, *, xi: float, t_end: float, n: int = 1, dt: float | None 
         Step (default :meth:`StepLimits.default`; refused above a limit).
     x0, q0 : array_like, optional
         Start positions (3,) or (n, 3) and body-to-lab quaternions (4,) or (n, 4).
-    seed : int or None
-        Seed of ``numpy.random.default_rng``.
+    seed : int, None or numpy.random.Generator
+        Seed of ``numpy.random.default_rng`` (a generator is used as it is).
     burn_in : float, optional
-        Start of the averages ``x_burn`` and ``z_mean`` (default ``0.1 t_end``).
+        Start of the averages ``x_burn``, ``z_mean`` and ``v_mean`` after ``t0`` (default
+        ``0.1 t_end``).
     n_out : int
         Equally spaced outputs (at whole steps).
     drift : {"rfd", "none"}
         ``"none"`` leaves the ``div M`` drift out (wrong where ``M`` depends on the pose).
     rfd_delta : float
+    t0 : float
+        The field's time at the start (the run covers ``[t0, t0 + t_end]``; ``t`` of the
+        result counts from ``t0``).
     progress : symswim.progress.Progress, optional
 
     Returns
@@ -748,14 +762,17 @@ def brownian(dynamics, *, xi: float, t_end: float, n: int = 1, dt: float | None 
     x, p = _start(n, x0, q0)
     dynamics.check(x, quat_to_rot(p, unit=True))
     rng = np.random.default_rng(seed)
+    t0 = float(t0)
+    if not math.isfinite(t0):
+        raise InputError(f"t0 must be finite, got {t0}")
     tic = time.perf_counter()
     xs, qs = [x.copy()], [p.copy()]
     x_burn, z_min, sums = x.copy(), x[:, 2].copy(), np.zeros((n, 4))
     msg = None
     for k in range(plan.nsteps):
-        x, p, v, msg = _step(plan, x, p, k * plan.h, rng)
+        x, p, v, msg = _step(plan, x, p, t0 + k * plan.h, rng)
         if msg is not None:
-            msg = f"{msg} at t = {k * plan.h:.6g}"
+            msg = f"{msg} at t = {t0 + k * plan.h:.6g}"
             break
         np.minimum(z_min, x[:, 2], out=z_min)
         if k + 1 == plan.k_burn:

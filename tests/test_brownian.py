@@ -196,6 +196,21 @@ def test_xi_infinite_is_the_deterministic_run_to_second_order(A):
     assert np.abs(r.x_final[0] - ref.x[-1]).max() < 1e-3
 
 
+def test_a_run_continued_from_t0_under_another_field_object_is_the_same_run(A):
+    """What a closed loop does (re-plan, continue): [0, T] then [T, 2T] from t0 = T with
+    ``with_field`` equals one run over [0, 2T] (the same steps, deterministic limit)."""
+    f = MovingAxisField(AxisPath.turning(n0=[0, 0, 1], about=[0, 1, 0], rate=3e-3,
+                                         t_end=80.0), Ma=0.02, cos_psi=0.0)
+    dyn = EnvironmentDynamics(A)
+    one = brownian(dyn.with_field(f), xi=math.inf, t_end=80.0, dt=0.4, n_out=3)
+    half = brownian(dyn.with_field(f), xi=math.inf, t_end=40.0, dt=0.4, n_out=2)
+    rest = brownian(dyn.with_field(f), xi=math.inf, t_end=40.0, dt=0.4, n_out=2, t0=40.0,
+                    x0=half.x_final[0], q0=half.q_final[0], seed=np.random.default_rng(1))
+    assert np.allclose(rest.x_final, one.x_final, rtol=0, atol=1e-12)
+    assert np.allclose(rest.q_final, one.q_final, rtol=0, atol=1e-12)
+    assert dyn.field is None and rest.as_dict()["seed"] is None
+
+
 # --------------------------------------------------------------------------------------------
 # Checks and limits
 # --------------------------------------------------------------------------------------------

@@ -112,10 +112,11 @@ def run_simulate_langevin(args):
 
 #: Longest lab-frame run accepted [s] (estimated from a measured step before any work)
 LAB_MAX_SECONDS = 600.0
-#: Cost of one floor-table look-up [s] for the estimate made before the table exists: 0.5 ms
-#: on a quiet core (docs/walls.md), about 1 ms under load (bench/bench_brownian.py); a step
-#: makes three (the noise's and the RFD's mobility, the predictor's rates)
-FLOOR_LOOKUP_SECONDS = 1.0e-3
+#: Cost of one floor-table look-up [s] for the estimate made before the table exists: 0.32 ms
+#: measured for swimmer A on the shared 2-core machine (bench/bench_brownian.py cost), 0.5 ms
+#: in docs/walls.md; a step makes three (the rates at the pose, whose look-up the noise
+#: shares, the RFD's extra one, the predictor's rates)
+FLOOR_LOOKUP_SECONDS = 0.5e-3
 
 
 def lab_model(args, swimmer, driving):
@@ -136,6 +137,15 @@ def lab_model(args, swimmer, driving):
         return "lab", flow
 
 
+def _field_axis(args) -> np.ndarray:
+    """The unit field axis of ``--axis`` (lab ``z`` without it)."""
+    from ..linalg import unit  # deferred: CLI start-up (commands/__init__)
+
+    text = getattr(args, "axis", None)
+    return np.array([0.0, 0.0, 1.0]) if text is None else unit(parse_vector(text, 3, "--axis"),
+                                                                "--axis")
+
+
 def _repulsion_range(args) -> float:
     """The floor repulsion's range of ``--wall-repulsion`` (checked again with the floor)."""
     from ..fluid.floor import Repulsion  # deferred: CLI start-up (commands/__init__)
@@ -152,7 +162,8 @@ def _lab_setup(args, swimmer, driving, flow, x0, R0):
     from ..brownian import EnvironmentDynamics  # deferred: CLI start-up (commands/__init__)
     from ..navigation.field import AxisPath, MovingAxisField  # deferred: CLI start-up
 
-    field = MovingAxisField(AxisPath.fixed(), Ma=float(driving.Ma), cos_psi=args.cos_psi)
+    field = MovingAxisField(AxisPath.fixed(_field_axis(args)), Ma=float(driving.Ma),
+                            cos_psi=args.cos_psi)
     loads = resolve_loads(args, swimmer) if hasattr(args, "gamma") else None
     check_start(swimmer, getattr(args, "wall", None), x0, R0)
     free = EnvironmentDynamics(swimmer, field=field, loads=loads, flow=flow)
@@ -214,7 +225,7 @@ def run_noise_lab(args, swimmer, driving, flow) -> None:
     with Progress(1.0, "noise", enabled=args.progress) as bar:
         run = brownian(dyn, xi=args.langevin, t_end=args.t_end, n=args.n, dt=h, x0=x0, q0=q0,
                        seed=args.seed, burn_in=args.burn_in, progress=bar)
-    stats = lab_statistics(run)
+    stats = lab_statistics(run, axis=_field_axis(args))
     d = {**_lab_keys(args, swimmer, driving, dyn.environment.flow, wall), **run.as_dict(),
          **stats.as_dict(), "success": run.success and stats.success}
     if args.json:

@@ -58,6 +58,9 @@ def register(sub):
     p.add_argument("--plot", metavar="FILE", help="noisy phase portrait (format from suffix)")
     p.add_argument("--progress", action="store_true", default=None,
                    help="show the progress bar even when stderr is not a terminal")
+    p.add_argument("--axis", default=None, metavar="X,Y,Z",
+                   help="the field's rotation axis in the lab, with --wall or a flow of the "
+                        "lab-frame model (default 0,0,1; 1,0,0 lies along the floor)")
     add_flow_option(p, position=True)   # a flow without relative equilibria: the lab frame
     add_wall_option(p)                  # a floor: the lab-frame model (symswim.brownian)
     add_json(p)
@@ -83,9 +86,9 @@ def _noise(args):
     model, shift = lab_model(args, sw, Driving(args.Ma))
     if model == "lab":
         return run_noise_lab(args, sw, Driving(args.Ma), shift)
-    if args.x0 is not None:
-        raise InputError("--x0 goes with --wall or a flow of the lab-frame model (the "
-                         "rotating-frame model starts at the origin)")
+    if args.x0 is not None or args.axis is not None:
+        raise InputError("--x0 and --axis go with --wall or a flow of the lab-frame model "
+                         "(the rotating-frame model starts at the origin, its axis is z)")
     if args.plot:
         check_plot_path(args.plot)
     n_out = 0

@@ -35,7 +35,10 @@ CASES = [
     (_NOISE + ["--langevin=100", "--wall=-3", "--states"], "--states and --core-radius"),
     (_NOISE + ["--langevin=100", "--wall=-3", "--plot=x.png"],
      "--plot with the lab-frame model"),
-    (_NOISE + ["--langevin=100", "--x0=0,0,1"], "--x0 goes with --wall"),
+    (_NOISE + ["--langevin=100", "--x0=0,0,1"], "--x0 and --axis go with --wall"),
+    (_NOISE + ["--langevin=100", "--axis=1,0,0"], "--x0 and --axis go with --wall"),
+    (_NOISE + ["--langevin=100", "--wall=-3", "--axis=0,0,0"], "--axis must not be zero"),
+    (_NOISE + ["--langevin=100", "--wall=-3", "--axis=1,0"], "--axis must be 3"),
     (_SIM + ["--langevin=100", "--flow=uniform:0,0,0", "--plot=x.png"],
      "--plot with --flow is not available yet"),
     # a flow without strain couplings, a malformed repulsion
