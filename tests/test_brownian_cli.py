@@ -92,3 +92,17 @@ def test_simulate_langevin_above_the_floor_and_in_a_flow(fake_cache, capsys):
     d = _json(capsys, base + ["--flow=uniform:0,0,0.01"])
     assert d["model"] == "lab" and d["U"] == [0.0, 0.0, 0.01]
     assert d["mean_velocity"][2] == pytest.approx(0.01, abs=3e-3)
+
+
+def test_gravity_takes_noise_and_simulate_to_the_lab_frame_model(capsys):
+    """The rotating-frame Langevin model has no loads: with --gamma/--eps-b both commands run
+    the lab-frame model (before, simulate --langevin dropped the loads silently). A heavy A
+    (gamma 0.01, twice the fluid's density) sinks: its mean velocity points down."""
+    heavy = ["--langevin=300", "--gamma=0.01", "--eps-b=-0.5", "--json"]
+    d = _json(capsys, ["noise", "A", "--Ma=0.015", "--cos-psi=0.01", "--n=4", "--t-end=100"]
+              + heavy)
+    assert d["model"] == "lab" and d["gamma"] == 0.01
+    assert d["mean_velocity_ci"][2][1] < 0
+    d = _json(capsys, ["simulate", "A", "--Ma=0.015", "--cos-psi=0.01", "--q0=0,0,0,1",
+                       "--t-end=50"] + heavy)
+    assert d["model"] == "lab" and d["eps_b"] == -0.5

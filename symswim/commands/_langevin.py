@@ -13,7 +13,7 @@ from ..errors import InputError
 from ..progress import Progress
 from ._common import defer, load, parse_vector, print_json, resolve_driving
 from ._flow import EnvironmentRun, flow_from_args, start_position
-from ._gravity import resolve_loads
+from ._gravity import loads_given, loads_keys, resolve_loads
 from ._wall import check_start, wall_from_args
 
 __all__ = ["MAX_STATES", "LAB_MAX_SECONDS", "FLOOR_LOOKUP_SECONDS", "check_noise_args",
@@ -66,10 +66,11 @@ def check_noise_args(args):
 def run_simulate_langevin(args):
     """``simulate --langevin=XI``: one noisy trajectory (same keys as ``simulate``;
     ``converged_to`` is the branch whose core set was visited last, ``None`` if none); with
-    ``--flow`` or ``--wall`` the lab-frame model (:func:`_simulate_lab`)."""
+    ``--flow``, ``--wall`` or gravity the lab-frame model (:func:`_simulate_lab`)."""
     from .. import noise as nz  # deferred: CLI start-up (commands/__init__)
 
-    if getattr(args, "flow", None) is not None or getattr(args, "wall", None) is not None:
+    if getattr(args, "flow", None) is not None or getattr(args, "wall", None) is not None \
+            or loads_given(args):
         return _simulate_lab(args)
     args.n = 1
     check_noise_args(args)
@@ -120,14 +121,14 @@ FLOOR_LOOKUP_SECONDS = 0.5e-3
 
 
 def lab_model(args, swimmer, driving):
-    """Which model ``noise`` runs: ``("rotating", shift)`` without a wall and in a flow that
-    keeps a rotating frame (none, a chamber, a uniform flow: ``shift`` of
+    """Which model ``noise`` runs: ``("rotating", shift)`` without a wall or gravity and in a
+    flow that keeps a rotating frame (none, a chamber, a uniform flow: ``shift`` of
     :func:`symswim.fluid.channel.driving_in_flow` or ``None``), else ``("lab", flow)``, the
-    lab-frame model of :mod:`symswim.brownian` (a wall, or any other flow)."""
+    lab-frame model of :mod:`symswim.brownian` (a wall, gravity, or any other flow)."""
     from ..fluid.channel import driving_in_flow  # deferred: CLI start-up (commands/__init__)
 
     flow = flow_from_args(args, swimmer, driving)   # a malformed spec is an error here
-    if getattr(args, "wall", None) is not None:
+    if getattr(args, "wall", None) is not None or loads_given(args):
         return "lab", flow
     if flow is None:
         return "rotating", None
@@ -201,7 +202,7 @@ def _lab_keys(args, swimmer, driving, flow, wall) -> dict:
         d["flow"] = args.flow
     if wall is not None:
         d["wall"] = wall.as_dict()
-    return d
+    return d | loads_keys(args, swimmer)
 
 
 def run_noise_lab(args, swimmer, driving, flow) -> None:
@@ -248,10 +249,11 @@ def run_noise_lab(args, swimmer, driving, flow) -> None:
 
 
 def _simulate_lab(args) -> None:
-    """``simulate --langevin`` with ``--flow`` or ``--wall``: one lab-frame trajectory, the
-    keys of ``simulate --flow/--wall`` (:class:`symswim.commands._flow.EnvironmentRun`) plus
-    ``langevin, seed, dt, steps``; ``mean_velocity`` is the conditional-mean estimator over the
-    second half."""
+    """``simulate --langevin`` with ``--flow``, ``--wall`` or gravity: one lab-frame
+    trajectory, the keys of ``simulate --flow/--wall``
+    (:class:`symswim.commands._flow.EnvironmentRun`) plus ``langevin, seed, dt, steps`` (and
+    the loads' keys); ``mean_velocity`` is the conditional-mean estimator over the second
+    half."""
     from ..brownian import brownian  # deferred: CLI start-up (commands/__init__)
     from ..linalg import quat_to_rot, unit  # deferred: CLI start-up (commands/__init__)
     from ..navigation.model import MovingAxisRun, lab_orientation  # deferred: CLI start-up
@@ -276,7 +278,7 @@ def _simulate_lab(args) -> None:
     out = EnvironmentRun(run.success, run.message, path, float(driving.Ma), args.cos_psi,
                          np.asarray(run.v_mean[0]), dyn.environment.flow, wall)
     d = {"swimmer": sw.name, **out.as_dict(), "model": "lab", "langevin": run.langevin,
-         "seed": run.seed, "dt": run.dt, "steps": run.steps}
+         "seed": run.seed, "dt": run.dt, "steps": run.steps, **loads_keys(args, sw)}
     if args.json:
         print_json(d)
         return

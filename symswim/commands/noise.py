@@ -1,8 +1,8 @@
 """``noise``: Langevin dynamics of a swimmer in the rotating field (thermal noise at the
 Langevin number ``xi = |m| B / (k_B T)``), its mean axial velocity and the switching rates
 between the stable branches; also the ``--langevin`` option of ``simulate``. With ``--wall``
-or a flow that has no rotating frame (shear, channel, pipe) it runs the lab-frame model of
-:mod:`symswim.brownian` (``model: "lab"``)."""
+, gravity (``--gamma``, ``--eps-b``, ...) or a flow that has no rotating frame (shear, channel,
+pipe) it runs the lab-frame model of :mod:`symswim.brownian` (``model: "lab"``)."""
 
 from __future__ import annotations
 
@@ -28,6 +28,7 @@ from ._langevin import (
     run_noise_lab,
     run_simulate_langevin,
 )
+from ._gravity import add_loads
 from ._wall import add_wall_option
 
 __all__ = ["register", "run_simulate_langevin", "MAX_STATES"]
@@ -63,6 +64,7 @@ def register(sub):
                         "lab-frame model (default 0,0,1; 1,0,0 lies along the floor)")
     add_flow_option(p, position=True)   # a flow without relative equilibria: the lab frame
     add_wall_option(p)                  # a floor: the lab-frame model (symswim.brownian)
+    add_loads(p)                        # gravity: the lab-frame model too
     add_json(p)
     p.set_defaults(run=_noise)
 
@@ -87,8 +89,8 @@ def _noise(args):
     if model == "lab":
         return run_noise_lab(args, sw, Driving(args.Ma), shift)
     if args.x0 is not None or args.axis is not None:
-        raise InputError("--x0 and --axis go with --wall or a flow of the lab-frame model "
-                         "(the rotating-frame model starts at the origin, its axis is z)")
+        raise InputError("--x0 and --axis go with --wall, gravity or a flow of the lab-frame "
+                         "model (the rotating-frame model starts at the origin, its axis is z)")
     if args.plot:
         check_plot_path(args.plot)
     n_out = 0
