@@ -167,6 +167,13 @@ def test_heavy_sphere_height_is_boltzmann_only_with_the_rfd_drift():
                      burn_in=10.0, n_out=2, drift=drift, seed=5)
         assert r.success
         means[drift] = mean_ci(r.z_mean)
+        if drift == "rfd":
+            # no torque: the orientation is uniform (the body-frame mobility depends on R,
+            # so the rotational part of div M is tested too): <e3> = 0, <e3_z^2> = 1/3
+            e3 = quat_to_rot(r.q_final, unit=True)[:, :, 2]
+            for i in range(3):
+                assert _within(*mean_ci(e3[:, i]), 0.0)
+            assert _within(*mean_ci(e3[:, 2] ** 2), 1.0 / 3.0)
     assert _within(*means["rfd"], ref)
     m, ci = means["none"]
     assert ci[1] < ref and not _within(m, ci, ref)

@@ -7,10 +7,12 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+import symswim
 from symswim import load_swimmer
 from symswim.cli import main
 from symswim.fluid import floor as floor_mod
@@ -106,3 +108,12 @@ def test_gravity_takes_noise_and_simulate_to_the_lab_frame_model(capsys):
     d = _json(capsys, ["simulate", "A", "--Ma=0.015", "--cos-psi=0.01", "--q0=0,0,0,1",
                        "--t-end=50"] + heavy)
     assert d["model"] == "lab" and d["eps_b"] == -0.5
+
+
+def test_simulate_langevin_takes_the_driving_by_field_and_frequency(capsys):
+    """``--field --frequency`` instead of ``--Ma`` (it was an internal error with --langevin)."""
+    abf = Path(symswim.__file__).parent / "problems" / "groups" / "swimmers" / "A_abf.toml"
+    d = _json(capsys, ["simulate", str(abf), "--field=5mT",
+                       "--frequency=10Hz", "--cos-psi=0.01", "--q0=0,0,0,1", "--t-end=10",
+                       "--langevin=300", "--json"])
+    assert d["success"] and d["Ma"] > 0

@@ -57,7 +57,7 @@ def check_noise_args(args):
         raise InputError(f"--core-radius must lie in (0, 1.5), got {args.core_radius}")
     if getattr(args, "seed", 0) < 0:
         raise InputError(f"--seed must be >= 0, got {args.seed}")
-    if not args.Ma >= 0:
+    if args.Ma is not None and not args.Ma >= 0:   # simulate may give --field, --frequency
         raise InputError(f"--Ma must be >= 0, got {args.Ma}")
     if not -1 <= args.cos_psi <= 1:
         raise InputError(f"--cos-psi must lie in [-1, 1], got {args.cos_psi}")
@@ -81,7 +81,8 @@ def run_simulate_langevin(args):
     if args.plot:
         check_plot_path(args.plot)
     with Progress(1.0, "simulate", enabled=args.progress) as bar:
-        res = nz.langevin(sw, Ma=args.Ma, cos_psi=args.cos_psi, xi=args.langevin, n=1,
+        res = nz.langevin(sw, Ma=resolve_driving(args, sw).Ma, cos_psi=args.cos_psi,
+                          xi=args.langevin, n=1,
                           t_end=args.t_end, seed=args.seed, q0=q0, burn_in=0.0, n_out=501,
                           progress=bar)
     label = int(res.labels[0])

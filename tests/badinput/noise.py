@@ -41,6 +41,9 @@ CASES = [
     (_NOISE + ["--langevin=100", "--wall=-3", "--axis=1,0"], "--axis must be 3"),
     (_SIM + ["--langevin=100", "--flow=uniform:0,0,0", "--plot=x.png"],
      "--plot with --flow is not available yet"),
+    # the driving by field and frequency needs [physical] data (was an internal error)
+    (["simulate", "A", "--field=5mT", "--frequency=10Hz", "--cos-psi=0.01", "--q0=0,0,0,1",
+      "--t-end=10", "--langevin=300"], "has no [physical] table"),
     # a flow without strain couplings, a malformed repulsion
     (_NOISE + ["--langevin=100", "--flow=shear:0.01"], "hydro ... --strain"),
     (_NOISE + ["--langevin=100", "--wall=-3", "--wall-repulsion=0,0.05"], "must be"),
