@@ -5,9 +5,10 @@
   drift and without the ``div M`` term;
 * ``floor``: swimmer A along a floor (field axis along lab x, no gravity) with thermal noise,
   its paths against the deterministic one, speed and sideways drift;
+* ``order``: the heavy sphere's mean height against the step (the scheme's bias);
 * ``cost``: the cost of one step with the floor table (the look-ups, the RFD's extra one).
 
-    python bench/bench_brownian.py [sphere] [floor] [cost] [--out=results/noise]
+    python bench/bench_brownian.py [sphere] [order] [floor] [cost] [--out=results/noise]
 
 Writes ``brownian_<part>.json`` and ``brownian_<part>.png`` into the output folder. Run one
 part at a time on a shared machine (``sphere`` about 1 min, ``floor`` a few minutes; the
@@ -102,6 +103,31 @@ def sphere(out: Path, n: int = 256, t_end: float = 200.0) -> dict:
     return data
 
 
+def order(out: Path, n: int = 256, t_end: float = 200.0) -> dict:
+    """The heavy sphere's mean height against the step (1, 1/2, 1/4 of the stiffness limit):
+    the bias of the weak-order-1 scheme against the statistical error."""
+    s = SPHERE
+    dyn = SphereFloorDynamics(SphereFloor(radius=s["radius"], strength=s["strength"],
+                                          range=s["range"]), weight=s["weight"])
+    grid = np.linspace(1.0, 3.0, 4001)
+    ref = float(np.trapezoid(grid * dyn.boltzmann(grid, s["xi"]), grid))
+    limit = min(dyn.limits().limits(s["xi"]).values())
+    rows = []
+    for f in (1.0, 0.5, 0.25):
+        t0 = time.perf_counter()
+        r = brownian(dyn, xi=s["xi"], t_end=t_end, n=n, dt=f * limit, x0=[0, 0, 1.4],
+                     burn_in=20.0, n_out=2, seed=11)
+        m, ci = mean_ci(r.z_mean)
+        rows.append({"dt_over_limit": f, "dt": r.dt, "mean": m, "mean_ci": list(ci),
+                     "bias": m - ref, "success": r.success,
+                     "seconds": time.perf_counter() - t0})
+        print(rows[-1], flush=True)
+    data = {"parameters": s, "n": n, "t_end": t_end, "boltzmann_mean": ref, "limit": limit,
+            "rows": rows}
+    _write(out, "brownian_order.json", data)
+    return data
+
+
 def _floor_dynamics(sw):
     p = FLOOR
     field = MovingAxisField(AxisPath.fixed((1.0, 0.0, 0.0)), Ma=p["Ma"], cos_psi=p["cos_psi"])
@@ -177,9 +203,9 @@ def main(argv) -> None:
     out = Path(next((a.split("=", 1)[1] for a in argv if a.startswith("--out=")),
                     "results/noise"))
     out.mkdir(parents=True, exist_ok=True)
-    parts = [a for a in argv if not a.startswith("--")] or ["sphere", "floor", "cost"]
+    parts = [a for a in argv if not a.startswith("--")] or ["sphere", "order", "floor", "cost"]
     for part in parts:
-        {"sphere": sphere, "floor": floor, "cost": cost}[part](out)
+        {"sphere": sphere, "order": order, "floor": floor, "cost": cost}[part](out)
 
 
 if __name__ == "__main__":
