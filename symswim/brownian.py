@@ -202,9 +202,13 @@ class StepLimits:
         return out
 
     def default(self, xi: float) -> float:
-        """Default step: 1/50 of the turning and diffusion limits, 1/10 of the wall's."""
-        f = {k: (0.1 if "wall" in k else 0.02) * v for k, v in self.limits(xi).items()}
-        return min(f.values()) if f else 1.0
+        """Default step: 1/50 of the turning time, 1/200 of the diffusion time (a rotational
+        variance of 0.005 rad^2 per step; both as :func:`symswim.noise.default_dt`), 1/10 of
+        the wall's limit."""
+        share = {"rate": 0.02, "rad^2": 0.005, "wall": 0.1}
+        f = [next(v for k, v in share.items() if k in what) * limit
+             for what, limit in self.limits(xi).items()]
+        return min(f) if f else 1.0
 
     def step(self, xi: float, dt: float | None) -> float:
         """``dt`` checked against :meth:`limits` (one-line :class:`InputError` naming the

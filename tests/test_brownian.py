@@ -239,4 +239,8 @@ def test_the_default_step_keeps_below_every_limit(A):
     h = step_limits(dyn, 100.0, None)
     assert h == pytest.approx(nz.default_dt(nz.Model(A, 100.0), 0.015))
     assert all(h <= 0.02 * v for v in dyn.limits().limits(100.0).values())
+    # no field: the diffusion limit sets it, as in noise.default_dt
+    sphere = sphere_swimmer()
+    assert step_limits(EnvironmentDynamics(sphere), 2.0, None) == pytest.approx(
+        nz.default_dt(nz.Model(sphere, 2.0, field=False), 0.0))
     assert seconds_per_step(dyn, xi=100.0, n=2) > 0
