@@ -6,9 +6,10 @@
 * ``floor``: swimmer A along a floor (field axis along lab x, no gravity) with thermal noise,
   its paths against the deterministic one, speed and sideways drift;
 * ``order``: the heavy sphere's mean height against the step (the scheme's bias);
+* ``heavy``: the heavy ABF of the gravity study on the floor at room temperature (SI);
 * ``cost``: the cost of one step with the floor table (the look-ups, the RFD's extra one).
 
-    python bench/bench_brownian.py [sphere] [order] [floor] [cost] [--out=results/noise]
+    python bench/bench_brownian.py [sphere] [order] [floor] [heavy] [cost] [--out=...]
 
 Writes ``brownian_<part>.json`` and ``brownian_<part>.png`` into the output folder. Run one
 part at a time on a shared machine (``sphere`` about 1 min, ``floor`` a few minutes; the
@@ -179,6 +180,42 @@ def _floor_figure(out, runs):
     fig.savefig(out / "brownian_floor.png", dpi=130)
 
 
+def heavy(out: Path, turns: int = 4, n: int = 4) -> dict:
+    """The heavy ABF of the gravity study on the floor (2 mT, 40 Hz; ``docs/walls.md``) at
+    room temperature: its thermal noise against the deterministic run, in SI."""
+    sys.path.insert(0, str(Path(__file__).parent))
+    from bench_walls_floor import COS_PSI, heavy_setup  # the walls study's setup, not copied
+
+    from symswim.noise import K_B, ROOM_TEMPERATURE
+
+    sw = load_swimmer("A")
+    B, f = 2e-3, 40.0
+    hv, loads, rep, Ma, tc = heavy_setup(sw, B, f)
+    xi = hv.moment * B / (K_B * ROOM_TEMPERATURE)
+    field = MovingAxisField(AxisPath.fixed((1.0, 0.0, 0.0)), Ma=Ma, cos_psi=COS_PSI)
+    e = max(solve(sw, Ma=Ma, cos_psi=COS_PSI).stable, key=lambda e: e.v_ax)
+    dyn = EnvironmentDynamics(sw, field=field, loads=loads, wall=floor_for(sw, z=0.0,
+                                                                           repulsion=rep))
+    T = turns * 2 * math.pi / Ma
+    um, ums = hv.length * 1e6, hv.velocity_unit(B) * 1e6
+    data = {"B_T": B, "frequency_Hz": f, "xi": xi, "kT_over_weight_nm":
+            1e9 * hv.length / (xi * abs(loads.force_coefficient)), "turns": turns, "runs": {}}
+    for name, x, k in (("deterministic", math.inf, 1), ("room temperature", xi, n)):
+        r = brownian(dyn, xi=x, t_end=T, n=k, x0=[0, 0, 1.6], q0=lab_orientation(e.quaternion,
+                     field), burn_in=0.5 * T, n_out=201, seed=5)
+        s = lab_statistics(r, axis=(1.0, 0.0, 0.0))
+        late = r.x[:, r.t >= r.burn_in, 2]
+        data["runs"][name] = {"success": r.success, "seconds": r.seconds,
+                              "height_mean_um": float(late.mean() * um),
+                              "height_std_nm": float(late.std() * um * 1e3),
+                              "along_axis_um_s": s.mean_v_ax * ums,
+                              "sideways_um_s": s.mean_velocity[1] * ums,
+                              "mean_velocity_ci_um_s": (s.mean_velocity_ci * ums).tolist()}
+        print(name, data["runs"][name], flush=True)
+    _write(out, "brownian_heavy.json", data)
+    return data
+
+
 def cost(out: Path, repeats: int = 20) -> dict:
     """One step with the floor: the look-up, the Environment's rates, the whole step."""
     sw = load_swimmer("A")
@@ -205,7 +242,8 @@ def main(argv) -> None:
     out.mkdir(parents=True, exist_ok=True)
     parts = [a for a in argv if not a.startswith("--")] or ["sphere", "order", "floor", "cost"]
     for part in parts:
-        {"sphere": sphere, "order": order, "floor": floor, "cost": cost}[part](out)
+        {"sphere": sphere, "order": order, "floor": floor, "heavy": heavy,
+         "cost": cost}[part](out)
 
 
 if __name__ == "__main__":

@@ -137,7 +137,9 @@ def mean_ci(values, level: float = 0.95) -> tuple[float, tuple[float, float]]:
     >>> m, round(lo, 4), round(hi, 4)
     (2.0, -0.4841, 4.4841)
     """
-    from scipy.special import stdtrit   # stdtrit(df, p): quantile of Student's t
+    # stdtrit(df, p): quantile of Student's t; deferred: symswim.noise imports this module,
+    # and scipy.special costs start-up only where intervals are computed (as noise.py had it)
+    from scipy.special import stdtrit
 
     v = np.asarray(values, dtype=float)
     v = v[np.isfinite(v)]
@@ -491,7 +493,7 @@ class SphereFloorDynamics:
 
     def rest_height(self) -> float:
         """The centre's height where the repulsion carries the weight."""
-        from scipy.optimize import brentq
+        from scipy.optimize import brentq  # deferred: scipy.optimize for this one root only
 
         a = self.floor.radius
         return float(brentq(lambda h: float(self.floor.force(h)) - self.weight, a * 1e-3 + a,
