@@ -1,6 +1,7 @@
-"""What ``noise`` and ``simulate --langevin`` share: their option checks and the noisy
-``simulate`` run (a module of its own so that the two command modules do not import each
-other)."""
+"""What ``noise`` and ``simulate --langevin`` share: their option checks, the noisy
+``simulate`` run, and the lab-frame model of :mod:`symswim.brownian` that both run with
+``--wall``, gravity or a flow without a rotating frame (a module of its own so that the two
+command modules do not import each other)."""
 
 from __future__ import annotations
 
