@@ -65,7 +65,7 @@ from .swimmer import Swimmer
 __all__ = ["RFD_DELTA", "MAX_STEPS", "left_jacobian_apply", "se3_exp", "mean_ci",
            "EnvironmentDynamics", "SphereFloor", "SphereFloorDynamics", "StepLimits",
            "step_limits", "BrownianRun", "brownian", "LabStatistics", "lab_statistics",
-           "seconds_per_step"]
+           "mobility_divergence", "seconds_per_step"]
 
 #: Size of the random finite difference (units ``l`` for translations, rad for rotations).
 RFD_DELTA = 1e-4
@@ -674,11 +674,54 @@ def _noise(plan: _Plan, x, p, R, rng):
     c0 = 2.0 * plan.kT * vee(M[:, :3, 3:])
     if not plan.drift:
         return W, zero, c0, None
-    Zr = rng.standard_normal((N, 6))
-    xr, pr = se3_exp(x, p, plan.delta * Zr)
-    Mr = plan.dynamics.mobility(xr, quat_to_rot(pr, unit=True))
-    Mr = 0.5 * (Mr + np.swapaxes(Mr, 1, 2))
-    return W, plan.kT / plan.delta * _apply(Mr - M, Zr), c0, None
+    return W, plan.kT * _rfd(plan.dynamics, x, p, M, rng.standard_normal((N, 6)),
+                             plan.delta), c0, None
+
+
+def _rfd(dynamics, x, p, M, Z, delta):
+    """One random finite difference ``[M(g exp(delta Z)) - M(g)] Z / delta`` (N, 6)."""
+    xr, pr = se3_exp(x, p, delta * Z)
+    Mr = dynamics.mobility(xr, quat_to_rot(pr, unit=True))
+    return _apply(0.5 * (Mr + np.swapaxes(Mr, 1, 2)) - M, Z) / delta
+
+
+def mobility_divergence(dynamics, x, p, *, samples: int = 0, delta: float = RFD_DELTA,
+                        eps: float = 1e-5, seed=0) -> np.ndarray:
+    """``div M`` at the poses ``(x, p)`` ((N, 3), (N, 4)): ``(div M)_i = sum_j E_j M_ij``
+    (module docstring), by central differences along the six body twists (``samples = 0``,
+    step ``eps``) or as the mean of ``samples`` random finite differences of the integrator
+    (the estimator the drift uses).
+
+    Examples
+    --------
+    The sphere above the wall: the centre's drift ``dM_zz/dh`` upwards plus ``2 c n``, the
+    rotational part of the coupling ``-c [n]x`` (docs/noise.md, section 9):
+
+    >>> dyn = SphereFloorDynamics(SphereFloor(), weight=1.0)
+    >>> d = mobility_divergence(dyn, np.array([[0.0, 0, 1.5]]), np.array([[0.0, 0, 0, 1]]))
+    >>> d.round(6).tolist()
+    [[0.0, 0.0, 0.015683, 0.0, 0.0, 0.0]]
+    """
+    x, p = np.asarray(x, dtype=float), np.asarray(p, dtype=float)
+    R = quat_to_rot(p, unit=True)
+    M = dynamics.mobility(x, R)
+    M = 0.5 * (M + np.swapaxes(M, 1, 2))
+    if samples:
+        rng = np.random.default_rng(seed)
+        return np.mean([_rfd(dynamics, x, p, M, rng.standard_normal(x.shape[:1] + (6,)),
+                             delta) for _ in range(int(samples))], axis=0)
+    out = np.zeros((len(x), 6))
+    for j in range(6):
+        e = np.zeros((len(x), 6))
+        e[:, j] = eps
+        hi = dynamics.mobility(*_pose(se3_exp(x, p, e)))
+        lo = dynamics.mobility(*_pose(se3_exp(x, p, -e)))
+        out += (hi - lo)[:, :, j] / (2 * eps)
+    return out
+
+
+def _pose(xp):
+    return xp[0], quat_to_rot(xp[1], unit=True)
 
 
 def _step(plan: _Plan, x, p, t, rng):

@@ -16,6 +16,7 @@ from symswim import noise as nz
 from symswim import solve
 from symswim.brownian import (
     EnvironmentDynamics,
+    mobility_divergence,
     SphereFloor,
     SphereFloorDynamics,
     brownian,
@@ -27,11 +28,13 @@ from symswim.brownian import (
 )
 from symswim.errors import InputError
 from symswim.fluid.blobs import single_blob_mobility
+from symswim.fluid.floor import Floor, floor_table
 from symswim.kinematics import quat_to_rot
 from symswim.loads import Loads
 from symswim.mobility import sphere_swimmer
 from symswim.navigation.field import AxisPath, MovingAxisField
 from symswim.navigation.model import lab_orientation, simulate_moving_axis
+from symswim.shapes import Spheroid
 from symswim.swimmer import load_swimmer
 
 # Statistical comparisons: within Z_TOL standard errors (two-sided false-alarm rate 6e-5 each);
@@ -91,6 +94,32 @@ def test_environment_with_the_sphere_floor_gives_the_vectorised_twist():
     R = quat_to_rot(p / np.linalg.norm(p, axis=1, keepdims=True))
     assert np.allclose(env.twist(x, R, 0.0), vec.twist(x, R, 0.0), rtol=1e-12, atol=1e-15)
     assert np.allclose(env.mobility(x, R), vec.mobility(x, R), rtol=1e-12, atol=1e-15)
+
+
+def test_the_rfd_drift_is_the_divergence_of_an_orientation_dependent_floor_mobility():
+    """A spheroid's floor table (its mobility depends on the height and on the wall normal in
+    body axes): the mean of 4000 random finite differences at a tilted pose near the wall
+    equals the central-difference ``div M`` (all six components, within 4 standard errors);
+    for the sphere the central difference is ``dM_zz/dh`` plus ``2 c n`` in closed form."""
+    shape = Spheroid(1.5, 1.0)
+    table = floor_table(shape, gap_range=(0.3, 3.0), n_gaps=6, n_theta=4, n_phi=8,
+                        spacing=0.8)
+    dyn = EnvironmentDynamics(sphere_swimmer(), wall=Floor(sphere_swimmer(), table, z=-2.0,
+                                                           shape=shape))
+    p = np.array([[0.2, -0.3, 0.1, 0.9]]) / np.linalg.norm([0.2, -0.3, 0.1, 0.9])
+    x = np.array([[0.3, 0.1, 0.0]])
+    ref = mobility_divergence(dyn, x, p)[0]
+    samples = mobility_divergence(dyn, np.repeat(x, 4000, 0), np.repeat(p, 4000, 0),
+                                  samples=1, seed=3)
+    se = samples.std(axis=0, ddof=1) / math.sqrt(len(samples))
+    assert np.all(np.abs(samples.mean(axis=0) - ref) < Z_TOL * se), (samples.mean(0), ref, se)
+    assert np.abs(ref).max() > 10 * se.max()                # the drift is resolved
+    # the sphere: closed form
+    h = 1.5
+    sph = SphereFloorDynamics(SphereFloor(), weight=1.0)
+    d = mobility_divergence(sph, np.array([[0.0, 0.0, h]]), np.array([[0.0, 0, 0, 1]]))[0]
+    dMzz = (9 / 8 / h**2 - 3 / 2 / h**4 + 5 / 8 / h**6) / (6 * math.pi)
+    assert d[2] == pytest.approx(dMzz + 2 * 3 / 32 / h**4 / (6 * math.pi), rel=1e-6)
 
 
 # --------------------------------------------------------------------------------------------
