@@ -15,9 +15,10 @@ the pose), ``M F + u_flow`` the deterministic body rates of :class:`symswim.envi
 Environment` (field ``B_lab(t)``, gravity, the wall's repulsion, the flow's force- and
 torque-free response: the one right-hand side; thermal noise is independent of the ambient
 flow) and ``(div M)_i = sum_j E_j M_ij``, ``E_j`` the derivative along the body twist ``e_j``
-(``x -> x + eps R e_j`` for ``j < 3``, ``R -> R exp(eps [e_{j-3}]x)`` otherwise). This is the
-Smoluchowski operator ``sum_ij E_i M_ij (k_B T E_j - F_j)``, whose stationary density is
-``exp(-U / k_B T)`` when ``F = -E U`` (the Haar measure of SE(3) is bi-invariant). With a
+(``x -> x + eps R e_j`` for ``j < 3``, ``R -> R exp(eps [e_{j-3}]x)`` otherwise). Its
+Fokker-Planck equation is ``dP/dt = sum_ij E_i [M_ij (k_B T E_j P - F_j P)]`` (the Haar measure
+of SE(3) is bi-invariant, so the adjoint of ``E_i`` is ``-E_i``), whose stationary density is
+``exp(-U / k_B T)`` when ``F = -E U``. With a
 constant ``M`` (unbounded fluid) ``div M = 0`` and this is the model of :mod:`symswim.noise`
 (which integrates it in the field's rotating frame).
 
