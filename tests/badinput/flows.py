@@ -26,7 +26,7 @@ CASES = [
     (_SIM + ["--flow=shear:0", "--flow-direction=0,0,0"], "the flow direction must be 3 finite"),
     (_SIM + ["--flow=shear:0", "--flow-direction=1,0,0", "--flow-gradient=1,1,0"],
      "must be orthogonal"),
-    (_SIM + ["--flow=uniform:0,0,0", "--langevin=10"], "--flow with --langevin is not modelled"),
+    (_SIM + ["--flow=uniform:0,0,0", "--langevin=0"], "--langevin must be > 0"),
     (_UP + ["--flow=pipe:0.001,20"], "make them with symswim hydro ... --strain"),
     (_UP + ["--flow=shear:1"], "flow upstream needs --flow=pipe:MEAN,RADIUS"),
     (_UP + ["--flow=pipe:0.001,1"], "not larger than the swimmer's half-size"),
@@ -69,5 +69,5 @@ CASES += [
       "--gamma=0.01"], "equilibria --flow with gravity or buoyancy is not modelled"),
     (["equilibria", "A", "--Ma=0.02", "--cos-psi=0.01", "--flow=vortex:1"], "unknown flow"),
     (["noise", "A", "--Ma=0.02", "--cos-psi=0.01", "--langevin=300", "--n=4", "--t-end=10",
-      "--flow=shear:0.01"], "no relative equilibria in the flow 'shear:0.01'"),
+      "--flow=shear:0.01"], "make them with symswim hydro ... --strain"),
 ]

@@ -31,8 +31,7 @@ CASES += [
     (_SIM + ["--wall=nan"], "--wall: not a finite number"),
     (_SIM + ["--wall-repulsion=1,1"], "--wall-repulsion goes with --wall"),
     (_SIM + ["--wall=-3", "--wall-repulsion=0,0.05"], "must be > 0"),
-    (_SIM + ["--wall=-3", "--langevin=100"], "--wall with --langevin is not modelled"),
-    (_SIM + ["--wall=-3", "--plot=x.png"], "--plot with --wall is not available yet"),
+    (_SIM + ["--wall=1", "--langevin=100"], "lies above the swimmer's start"),
 ]
 
 # navigate --wall (the plan verified above the floor; refused before any table is built)
