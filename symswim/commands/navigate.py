@@ -74,7 +74,7 @@ def register(sub):
                    help="ambient flow (symswim.fluid.linear.parse_flow: uniform:UX,UY,UZ, "
                         "rotation:RATE, shear:RATE, ...; units l/t_c, 1/t_c): planned with "
                         "and verified in")
-    add_wall_option(p)   # --wall=Z: the floor's hydrodynamics in the verification (_wall.py)
+    add_wall_option(p)   # --wall=Z: the plan along the floor, verified above it (_wall.py)
     p.add_argument("--plot", metavar="FILE", help="3-D figure of the paths and obstacles")
     _add_feedback_options(p)
     add_json(p)
@@ -182,7 +182,10 @@ def _setup(args, sw):
     o.update(Ma_bounds=(Ma_lo, Ma_hi),
              cos_psi_bounds=_pair(args.cos_psi_bounds, "--cos-psi-bounds", (0.0, 0.0)),
              rig=rig, flow=_flow(args, sw))
-    if args.wall is not None:   # the plan on the free model, verified above the floor
+    if args.wall is not None:   # the plan along the floor (its wall-aware model), verified
+        if args.feedback:
+            raise InputError("--wall with --feedback is not modelled yet (the closed loop "
+                             "re-plans on the free model)")
         check_start(sw, args.wall, o["start"], None)
         o["wall"] = wall_from_args(args, sw)
     else:
@@ -338,6 +341,9 @@ def _print(sw, plan, out):
               f"{plan.T / plan.T_lower:.4f}); planned in {plan.stats['plan_seconds']:.2f} s")
     if "T_s" in out:
         print(f"  T = {out['T_s']:.4g} s")
+    if plan.verification is not None and plan.verification.gap_min is not None:
+        print(f"  along the floor z = {plan.wall.z:g}: smallest gap "
+              f"{plan.verification.gap_min:.3g} l")
     if plan.baseline is not None:
         print(f"  pure pursuit: {plan.baseline.message}")
     if "protocol" in out:

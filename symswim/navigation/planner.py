@@ -38,8 +38,9 @@ import numpy as np
 from ..errors import InputError
 from ..ocp import OCPBuilder, Phase
 from .field import AxisPath, MovingAxisField, rotation_about
+from .floor import FloorModel, floor_model
 from .model import lab_orientation
-from .obstacles import Obstacles
+from .obstacles import Box, Obstacles
 from .paths import Polyline, refine_polyline, shortest_polyline
 from .pursuit import PursuitRun, pure_pursuit
 from .reduced import ReducedModel, reduced_model
@@ -164,7 +165,8 @@ def axis_nodes(n0, omega, dt: float) -> np.ndarray:
 
 def plan_field(t, nodes, model: ReducedModel) -> MovingAxisField:
     """The moving-axis field of a plan: the great-circle axis path through ``nodes`` at the
-    times ``t``, driven at the model's ``(Ma, cos psi)``.
+    times ``t`` from the model's axis frame (:meth:`ReducedModel.axis_frame`), driven at the
+    model's ``(Ma, cos psi)``.
 
     Examples
     --------
@@ -174,7 +176,9 @@ def plan_field(t, nodes, model: ReducedModel) -> MovingAxisField:
     >>> f.axis.axis(5.0).tolist()
     [0.0, 0.0, 1.0]
     """
-    return MovingAxisField(AxisPath(t=np.asarray(t, float), axes=np.asarray(nodes, float)),
+    nodes = np.asarray(nodes, float)
+    return MovingAxisField(AxisPath(t=np.asarray(t, float), axes=nodes,
+                                    frame0=model.axis_frame(nodes[0])),
                            Ma=model.Ma, cos_psi=model.cos_psi)
 
 
@@ -210,8 +214,9 @@ def _check_inputs(start, target, tol, obstacles, axis0):
 
 def polyline_guess(ocp, poly: Polyline, model, N, T0, scale) -> np.ndarray:
     """Primal guess of :func:`navigation_ocp` along the polyline ``poly`` at speed ``v_ax`` in
-    the duration ``T0`` (its scale ``T_ref``), the axis along it, the turning rate that
-    follows its bends.
+    the duration ``T0`` (its scale ``T_ref``), the axis along it (the model's
+    :meth:`~ReducedModel.guess_axes` of its tangent), the turning rate that follows its
+    bends.
 
     Examples
     --------
@@ -223,6 +228,7 @@ def polyline_guess(ocp, poly: Polyline, model, N, T0, scale) -> np.ndarray:
     x = np.stack([np.interp(t / T0 * poly.length, s, P[:, i]) for i in range(3)])
     tan = np.gradient(P, axis=0)
     tan /= np.maximum(np.linalg.norm(tan, axis=1, keepdims=True), 1e-300)
+    tan = model.guess_axes(tan, P)
     n = np.stack([np.interp(t / T0 * poly.length, s, tan[:, i]) for i in range(3)])
     n /= np.linalg.norm(n, axis=0, keepdims=True)
     tb = np.linspace(0.0, T0, N + 1)
@@ -233,12 +239,14 @@ def polyline_guess(ocp, poly: Polyline, model, N, T0, scale) -> np.ndarray:
 
 
 def navigation_ocp(model, obstacles, target, N, tol, T_ref, scale, extra, *,
-                   duration_bounds=(0.2, 10.0), flow=None):
+                   duration_bounds=(0.2, 10.0), flow=None, floor_z=None):
     """The minimum-time OCP on the reduced model (module docstring), built once and solved
     from any start (:meth:`symswim.ocp.OCP.bounds` ``x0``); ``extra`` is the margin ``m`` kept
     on the clearance and the target's tolerance, ``scale`` the position scale, and the
     duration lies in ``duration_bounds`` times ``T_ref``; a ``flow``'s ``lab_velocity(x)`` is
-    added to the reduced model's velocity.
+    added to the reduced model's velocity; ``floor_z`` is a lowest lab height of the reference
+    point (a path constraint; the plan along a floor). The control's bounds are the model's
+    ``u_bounds`` (a turn about the floor's normal only, along a floor).
 
     Examples
     --------
@@ -257,7 +265,7 @@ def navigation_ocp(model, obstacles, target, N, tol, T_ref, scale, extra, *,
     """
     W = model.W_safe
     b = OCPBuilder([Phase(N=N, bounds=tuple(duration_bounds), scale=T_ref)], nu=3,
-                   u_bounds=([-1.0] * 3, [1.0] * 3), u_scale=[W] * 3, symbolic="SX")
+                   u_bounds=model.u_bounds, u_scale=[W] * 3, symbolic="SX")
     st = b.add_system(model.casadi_rhs(flow=flow), nx=6, scale=[scale] * 3 + [1.0] * 3)
     r_end = tol - min(0.5 * tol, extra)
     b.add_constraint(ca.sumsqr(st.final[:3] - ca.DM(target)) / r_end ** 2, -ca.inf, 1.0)
@@ -277,6 +285,8 @@ def navigation_ocp(model, obstacles, target, N, tol, T_ref, scale, extra, *,
         b.add_path_constraint(ca.Function("box", [s], [s[:3]]),
                               np.asarray(obstacles.box.lower) + c,
                               np.asarray(obstacles.box.upper) - c)
+    if floor_z is not None:
+        b.add_path_constraint(ca.Function("floor", [s], [s[2]]), [float(floor_z)], [np.inf])
     smooth = ca.sumsqr(U[:, 1:] - U[:, :-1]) if N > 1 else 0
     b.minimise(b.duration() / T_ref + 1e-4 * smooth)
     return b.build(name="navigation")
@@ -286,7 +296,10 @@ def _solve(model, obstacles, start, target, axis0, poly, N, tol, extra, flow):
     """One OCP solve; returns ``(NLPSolve, T, omega)``."""
     T_ref = poly.length / model.v_ax
     scale = max(1.0, poly.length / 10.0)
-    ocp = navigation_ocp(model, obstacles, target, N, tol, T_ref, scale, extra, flow=flow)
+    floor_z = model.lowest_z(obstacles.clearance + extra) if isinstance(model, FloorModel) \
+        else None
+    ocp = navigation_ocp(model, obstacles, target, N, tol, T_ref, scale, extra, flow=flow,
+                         floor_z=floor_z)
     lbw, ubw = ocp.bounds(x0=[np.concatenate([start / scale, axis0])])
     sol = ocp.solve(polyline_guess(ocp, poly, model, N, T_ref, scale), lbw=lbw, ubw=ubw,
                     kind="default")
@@ -301,7 +314,7 @@ def plan_navigation(swimmer, *, start, target, obstacles: Obstacles | None = Non
                     N: int = 60, deflection: float = math.radians(10.0), margin: float = 0.0,
                     verify: bool = True, refinements: int = 2, samples: int = 200,
                     model: ReducedModel | None = None, baseline: bool = False,
-                    flow=None, wall=None) -> NavigationPlan:
+                    flow=None, wall=None, wall_Ma_fraction: float = 0.8) -> NavigationPlan:
     """Plan a minimum-time navigation from ``start`` to within ``tol`` of ``target``
     (module docstring) and verify it on the full model.
 
@@ -343,8 +356,18 @@ def plan_navigation(swimmer, *, start, target, obstacles: Obstacles | None = Non
         vectors, ``body_rates(x, R, t)``): the reduced model is carried by
         ``lab_velocity(x)``, the verification simulates the full model in the flow. ``T_lower``
         ignores it.
-    wall : object, optional
-        A wall (:mod:`symswim.environment`) for the verification and the baseline.
+    wall : symswim.fluid.floor.Floor, optional
+        A no-slip floor: the plan is made *along* it (``docs/navigation.md``, "Along a
+        floor"): on the wall-aware reduced model of :mod:`symswim.navigation.floor` (its map
+        measured once on the full model, minutes, and cached), the axis kept parallel to the
+        floor, the box's floor replaced by the wall (the lowest point kept the clearance plus
+        the margin above it), and verified on the full model with the wall's hydrodynamics.
+        ``model`` may be a :class:`~symswim.navigation.floor.FloorModel` (reused) or a
+        :class:`ReducedModel` (its driving used).
+    wall_Ma_fraction : float
+        With a wall and no ``model``: ``Ma`` is capped at this fraction of the free fastest
+        stable driving (the free step-out; measured: swimmer A steps out near a floor at the
+        free step-out rate, and follows a periodic response at 0.78 of it).
 
     Returns
     -------
@@ -367,11 +390,17 @@ def plan_navigation(swimmer, *, start, target, obstacles: Obstacles | None = Non
     start, target, tol, obstacles, axis0 = _check_inputs(start, target, tol, obstacles, axis0)
     if isinstance(N, bool) or not isinstance(N, (int, np.integer)) or N < 2:
         raise InputError(f"N must be an integer >= 2, got {N!r}")
-    if model is None:
+    if wall is not None:
+        model, obstacles = _along_floor(swimmer, wall, model, obstacles, start, axis0,
+                                        wall_Ma_fraction, dict(
+                                            Ma_bounds=Ma_bounds, cos_psi_bounds=cos_psi_bounds,
+                                            deflection=deflection, margin=margin,
+                                            turn_rate_max=turn_rate_max))
+    elif model is None:
         model = reduced_model(swimmer, Ma_bounds=Ma_bounds, cos_psi_bounds=cos_psi_bounds,
                               deflection=deflection, turn_rate_max=turn_rate_max,
                               margin=margin)
-    elif turn_rate_max is not None and not (math.isfinite(turn_rate_max) and turn_rate_max > 0):
+    if turn_rate_max is not None and not (math.isfinite(turn_rate_max) and turn_rate_max > 0):
         raise InputError(f"the turning rate must be positive and finite, got {turn_rate_max!r}")
     graph = shortest_polyline(obstacles, start, target, samples=samples)
     if not graph.success:
@@ -381,19 +410,50 @@ def plan_navigation(swimmer, *, start, target, obstacles: Obstacles | None = Non
                                                 clearance=obstacles.clearance + 0.3 * tol),
                             graph) if not obstacles.empty else taut
     if axis0 is None:
-        axis0 = _first_leg(taut)
+        axis0 = _first_leg(taut, horizontal=isinstance(model, FloorModel))
     plan = _plan_loop(swimmer, model, obstacles, start, target, axis0, taut, guide, int(N),
                       tol, verify, int(refinements), t0, dict(flow=flow, wall=wall))
     if not baseline:
         return plan
-    run = pure_pursuit(swimmer, plan.model, graph.points[1:], start=start, axis0=axis0,
+    run = pure_pursuit(swimmer, getattr(plan.model, "base", plan.model), graph.points[1:],
+                       start=start, axis0=axis0,
                        tol=tol, obstacles=obstacles, flow=flow, wall=wall)
     return dataclasses.replace(plan, baseline=run)
 
 
-def _first_leg(poly):
+def _first_leg(poly, *, horizontal=False):
     d = poly.points[min(2, len(poly.points) - 1)] - poly.points[0]
+    if horizontal:
+        d = d * [1.0, 1.0, 0.0]
+        if np.linalg.norm(d) < 1e-9:
+            raise InputError("along a floor the path's first leg must not be vertical (give "
+                             "a horizontal --axis0)")
     return d / np.linalg.norm(d)
+
+
+def _along_floor(swimmer, wall, model, obstacles, start, axis0, fraction, options):
+    """The wall-aware model and the obstacles with the box's floor replaced by the wall
+    (:func:`plan_navigation`, ``wall``); checks the start axis and height."""
+    if not isinstance(model, FloorModel):
+        if model is None:
+            if not (isinstance(fraction, (int, float)) and 0 < fraction <= 1):
+                raise InputError(f"wall_Ma_fraction must lie in (0, 1], got {fraction!r}")
+            lo, hi = options.pop("Ma_bounds")
+            free = reduced_model(swimmer, Ma_bounds=(lo, hi), **options)
+            model = reduced_model(swimmer, Ma_bounds=(lo, min(hi, fraction * free.Ma)),
+                                  **options)
+        model = floor_model(swimmer, wall, model)
+    if axis0 is not None and abs(float(axis0[2])) > 1e-9:
+        raise InputError("along a floor the start axis must be parallel to it (its z "
+                         "component zero)")
+    lowest = model.lowest_z(obstacles.clearance)
+    if float(start[2]) < lowest:
+        raise InputError(f"the start (z = {float(start[2]):.4g}) lies below the lowest height "
+                         f"the plan along the floor may use (z = {lowest:.4g})")
+    if obstacles.box is not None:
+        lower = tuple(obstacles.box.lower[:2]) + (-math.inf,)
+        obstacles = dataclasses.replace(obstacles, box=Box(lower, tuple(obstacles.box.upper)))
+    return model, obstacles
 
 
 def _plan_loop(swimmer, model, obstacles, start, target, axis0, taut, guide, N, tol, verify,
@@ -409,10 +469,10 @@ def _plan_loop(swimmer, model, obstacles, start, target, axis0, taut, guide, N, 
         nodes = axis_nodes(axis0, omega, T / N)
         x_plan = model.propagate(start, axis0, omega, T / N, flow=env["flow"])
         field = plan_field(tb, nodes, model)
-        q0 = lab_orientation(model.equilibrium.quaternion, field)
+        q0 = lab_orientation(model.reference(start), field)
         ver = verify_field(swimmer, field, model.equilibrium, start=start, target=target, T=T,
-                           tol=tol, obstacles=obstacles, **env) if verify and sol.success \
-            else None
+                           tol=tol, obstacles=obstacles, reference=model.reference, **env) \
+            if verify and sol.success else None
         attempts.append({"N": N, "W_safe": model.W_safe, "margin": extra,
                          "ipopt": sol.message, "T": T,
                          "plan_seconds": plan_s, "ocp_seconds": sol.seconds,
@@ -421,7 +481,7 @@ def _plan_loop(swimmer, model, obstacles, start, target, axis0, taut, guide, N, 
         ok = sol.success and (ver is None or ver.success)
         if ok or not sol.success or k == refinements:
             break
-        model = dataclasses.replace(model, W_safe=0.7 * model.W_safe)
+        model = model.with_rate(0.7 * model.W_safe)
         N, extra = int(math.ceil(1.5 * N)), 2.0 * extra
     msg = f"Ipopt: {sol.message}" + ("" if ver is None else f"; {ver.message}")
     stats = dict(attempts[-1], attempts=attempts, total_seconds=time.perf_counter() - t0)

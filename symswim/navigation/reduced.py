@@ -35,7 +35,7 @@ from ..equilibria import solve
 from ..errors import InputError, SolverError
 from ..optimise import optimal_driving
 from ..swimmer import Swimmer
-from .field import rotation_about
+from .field import default_frame, rotation_about
 from .turning import TurningProblem, linear_turning
 
 __all__ = ["ReducedModel", "reduced_model", "branch_threshold"]
@@ -161,6 +161,30 @@ class ReducedModel:
         is deflected by up to ``deflection``): ``v_ax tan(deflection) / min |Re lambda|``."""
         rate = float(np.min(np.abs(np.real(self.equilibrium.eigenvalues))))
         return self.v_ax * math.tan(self.deflection) / rate
+
+    @property
+    def u_bounds(self):
+        """The scaled control's bounds (``Omega / W_safe`` in the unit box)."""
+        return [-1.0] * 3, [1.0] * 3
+
+    def axis_frame(self, n0) -> np.ndarray:
+        """The axis frame ``F0 = [u w n0]`` a plan starts from (:func:`~symswim.navigation.
+        field.default_frame`)."""
+        return default_frame(n0)
+
+    def reference(self, x) -> np.ndarray:
+        """The field-frame orientation the swimmer starts on and is checked against at ``x``:
+        the branch's equilibrium (anywhere)."""
+        return np.asarray(self.equilibrium.quaternion, dtype=float)
+
+    def guess_axes(self, tangents, x) -> np.ndarray:
+        """The axes that make the model swim along the unit ``tangents (K, 3)`` at the points
+        ``x (K, 3)``: the tangents themselves."""
+        return np.asarray(tangents, dtype=float)
+
+    def with_rate(self, W_safe: float) -> ReducedModel:
+        """The same model with another safe turning rate."""
+        return dataclasses.replace(self, W_safe=float(W_safe))
 
     def as_dict(self) -> dict:
         return {"success": self.success, "message": self.message, "Ma": self.Ma,
