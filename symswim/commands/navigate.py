@@ -186,6 +186,9 @@ def _setup(args, sw):
         if args.feedback:
             raise InputError("--wall with --feedback is not modelled yet (the closed loop "
                              "re-plans on the free model)")
+        if o["axis0"] is not None and o["axis0"][2] != 0:
+            raise InputError("--axis0: along a floor the start axis must be parallel to it "
+                             "(Z = 0)")
         check_start(sw, args.wall, o["start"], None)
         o["wall"] = wall_from_args(args, sw)
     else:

@@ -35,7 +35,8 @@ CASES += [
     (_SIM + ["--wall=-3", "--plot=x.png"], "--plot with --wall is not available yet"),
 ]
 
-# navigate --wall (the plan verified above the floor; refused before any table is built)
+# navigate --wall (the plan along the floor, verified above it; refused before any table is
+# built)
 _NAV = ["navigate", "A", "--to=3,0,0"]
 CASES += [
     (_NAV + ["--wall=1"], "lies above the swimmer's start"),
@@ -43,4 +44,7 @@ CASES += [
     (_NAV + ["--wall-repulsion=1,1"], "--wall-repulsion goes with --wall"),
     (["navigate", "A", "--follow=helix:1,3,0.5", "--wall=-3"],
      "--wall with --follow is not modelled yet"),
+    # the plan along the floor (session 7): the axis parallel to it, no closed loop yet
+    (_NAV + ["--wall=-3", "--axis0=1,0,0.5"], "start axis must be parallel"),
+    (_NAV + ["--wall=-3", "--feedback"], "--wall with --feedback is not modelled yet"),
 ]
