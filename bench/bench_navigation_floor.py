@@ -41,6 +41,7 @@ from symswim.navigation.model import (  # noqa: E402
     lab_orientation,
     simulate_moving_axis,
 )
+from symswim.navigation.obstacles import Cylinder, Obstacles  # noqa: E402
 from symswim.navigation.planner import plan_navigation  # noqa: E402
 from symswim.navigation.reduced import reduced_model  # noqa: E402
 
@@ -156,20 +157,25 @@ def part_error(out):
 
 #: The plans: near contact (mean gap about 0.3 l at the start) and the session-6 case
 PLANS = {"near": dict(z=-1.38, target=(3.0, 0.0, 0.0), tol=0.25),
-         "wall3": dict(z=-3.0, target=(3.0, 0.0, 0.0), tol=0.25)}
+         "wall3": dict(z=-3.0, target=(3.0, 0.0, 0.0), tol=0.25),
+         "post": dict(z=-1.38, target=(3.0, 0.0, 0.0), tol=0.25, obstacles=Obstacles(
+             cylinders=(Cylinder((1.5, 0.1, 0.0), (0.0, 0.0, 1.0), 0.4),), clearance=0.1))}
 
 
-def part_plan(out, names=("near", "wall3")):
+def part_plan(out, names=None):
+    names = names or [a for a in sys.argv[2:] if a in PLANS] or ("near", "wall3")
     for name in names:
         spec = PLANS[name]
         t0 = time.perf_counter()
         fl = floor_for(A, z=spec["z"])
         p = plan_navigation(A, start=[0, 0, 0], target=list(spec["target"]), tol=spec["tol"],
-                            wall=fl, N=24, cos_psi_bounds=(0, 0))
+                            wall=fl, N=24, cos_psi_bounds=(0, 0),
+                            obstacles=spec.get("obstacles"))
         d = dict(p.as_dict(), seconds=time.perf_counter() - t0, floor_z=spec["z"])
         v = p.verification
         if v is not None:
             d["verification_path"] = {"t": v.t.tolist(), "x": v.x.tolist()}
+        d["obstacles"] = None if p.obstacles is None else repr(p.obstacles)
         _write(out, f"floor_plan_{name}.json", d)
         print(name, p.message, f"T = {p.T:.5g}", flush=True)
         _plot_plan(p, spec, out / f"floor_plan_{name}.png")
@@ -187,6 +193,8 @@ def _plot_plan(p, spec, path):
     for k in range(0, len(p.axis), max(1, len(p.axis) // 8)):
         a1.arrow(p.x_plan[k, 0], p.x_plan[k, 1], 0.15 * p.axis[k, 0], 0.15 * p.axis[k, 1],
                  width=0.005, color="C2")
+    for c in (p.obstacles.cylinders if p.obstacles is not None else ()):
+        a1.add_patch(plt.Circle(c.point[:2], c.radius, color="0.7"))
     a1.set_aspect("equal")
     a1.set_xlabel("x [l]")
     a1.set_ylabel("y [l]")
@@ -218,5 +226,5 @@ if __name__ == "__main__":
             out = Path(a.split("=", 1)[1])
         else:
             parts.append(a)
-    for p in parts or ["map"]:
+    for p in [q for q in parts if q in PARTS] or ["map"]:
         PARTS[p](out)

@@ -203,3 +203,24 @@ def test_a_plan_along_the_floor_is_verified():
                         cos_psi_bounds=(0, 0))
     assert p.success and p.verified, p.message
     assert p.verification.gap_min > 0
+
+
+def test_cli_navigate_wall_json_keys(made, sphere_floor, monkeypatch, capsys):
+    """``navigate --wall`` plans along the floor: the model's map and the verification's
+    ``gap_min`` in the JSON (a hand-made map and a sphere table: the plumbing, not the
+    hydrodynamics)."""
+    import json
+
+    from symswim.cli import main
+    from symswim.fluid import floor as floor_mod
+    from symswim.navigation import planner
+
+    monkeypatch.setattr(floor_mod, "cached_floor_table", lambda shape, **kw: sphere_floor.table)
+    monkeypatch.setattr(planner, "floor_model", lambda sw, wall, base: FloorModel(
+        True, "hand-made", base, made.map, z=wall.z))
+    main(["navigate", "A", "--to=0.6,0,0", "--tol=0.3", "--wall=-2", "--N=6", "--no-baseline",
+          "--json"])
+    d = json.loads(capsys.readouterr().out)
+    assert d["model"]["floor_z"] == -2.0 and "floor_map" in d["model"]
+    assert d["verification"]["gap_min"] > 0
+    assert all(abs(a[2]) < 1e-12 for a in d["axis"])

@@ -66,9 +66,9 @@ from ..errors import InputError, SolverError
 from ..files import save_npz
 from ..fluid.floor import Floor, cache_directory
 from ..linalg import quat_to_rot
-from .field import AxisPath, MovingAxisField, default_frame, rotation_about, rz
+from .field import AxisPath, MovingAxisField, default_frame, rz
 from .model import MovingAxisModel, field_orientation, lab_orientation, simulate_moving_axis
-from .reduced import ReducedModel
+from .reduced import ReducedModel, propagate_axis
 
 __all__ = ["FloorMap", "FloorModel", "measure_floor_map", "cached_floor_map", "floor_model",
            "floor_map_from_runs", "FLOOR_GAPS", "mean_axis_velocity"]
@@ -485,27 +485,12 @@ class FloorModel:
                   flow=None) -> np.ndarray:
         """Positions at the interval ends for piecewise-constant ``omegas (K, 3)`` (their
         ``e_z`` parts; RK4, the axis turned exactly), ``(K + 1, 3)``."""
-        x, n, out = np.asarray(x0, float), np.asarray(n0, float), [np.asarray(x0, float)]
-        h = float(dt) / substeps
-
         def vel(x, n, om):
             v = self.velocity(n, om, x)
             return v if flow is None else v + np.asarray(flow.lab_velocity(x), float)
 
-        for om in np.atleast_2d(omegas):
-            om = np.array([0.0, 0.0, float(om[2])])
-            step = rotation_about(_EZ, om[2] * h / 2)
-            for _ in range(substeps):
-                nm = step @ n
-                n2 = step @ nm
-                k1 = vel(x, n, om)
-                k2 = vel(x + h / 2 * k1, nm, om)
-                k3 = vel(x + h / 2 * k2, nm, om)
-                k4 = vel(x + h * k3, n2, om)
-                x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-                n = n2
-            out.append(x)
-        return np.array(out)
+        omegas = np.atleast_2d(np.asarray(omegas, float)) * [0.0, 0.0, 1.0]
+        return propagate_axis(vel, x0, n0, omegas, dt, substeps=substeps)
 
     def reference(self, x) -> np.ndarray:
         """The periodic response's field-frame orientation at the period (rate 0) at the

@@ -38,7 +38,7 @@ from ..swimmer import Swimmer
 from .field import default_frame, rotation_about
 from .turning import TurningProblem, linear_turning
 
-__all__ = ["ReducedModel", "reduced_model", "branch_threshold"]
+__all__ = ["ReducedModel", "reduced_model", "branch_threshold", "propagate_axis"]
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -131,28 +131,13 @@ class ReducedModel:
         >>> bool(np.allclose(x[-1], [0, 0, 100 * m.v_ax]))
         True
         """
-        x, n, out = np.asarray(x0, float), np.asarray(n0, float), [np.asarray(x0, float)]
-        h = float(dt) / substeps
         if flow is None:
             def vel(x, n, om):
                 return self.velocity(n, om)
         else:
             def vel(x, n, om):
                 return self.velocity(n, om) + np.asarray(flow.lab_velocity(x), float)
-        for om in np.atleast_2d(omegas):
-            W = float(np.linalg.norm(om))
-            step = np.eye(3) if W == 0 else rotation_about(om / W, W * h / 2)
-            for _ in range(substeps):
-                nm = step @ n
-                n2 = step @ nm
-                k1 = vel(x, n, om)
-                k2 = vel(x + h / 2 * k1, nm, om)
-                k3 = vel(x + h / 2 * k2, nm, om)
-                k4 = vel(x + h * k3, n2, om)
-                x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-                n = n2
-            out.append(x)
-        return np.array(out)
+        return propagate_axis(vel, x0, n0, omegas, dt, substeps=substeps)
 
     @property
     def transient(self) -> float:
@@ -192,6 +177,39 @@ class ReducedModel:
                 "drift_rate": self.drift_rate, "speed_loss": self.speed_loss,
                 "W_safe": self.W_safe, "deflection_deg": math.degrees(self.deflection),
                 "transient": self.transient}
+
+
+def propagate_axis(vel, x0, n0, omegas, dt: float, *, substeps: int = 20) -> np.ndarray:
+    """Positions at the interval ends of ``dx/dt = vel(x, n, omega)``, ``dn/dt = omega x n``
+    for piecewise-constant ``omegas (K, 3)`` on intervals of length ``dt``: RK4 in ``x`` with
+    ``substeps`` steps per interval, the axis turned exactly; ``(K + 1, 3)``.
+
+    Examples
+    --------
+    A unit speed along the axis, a quarter turn about ``e_z`` from ``e_x``: a quarter circle of
+    radius ``1 / W``:
+
+    >>> x = propagate_axis(lambda x, n, om: n, [0, 0, 0], [1.0, 0, 0], [[0, 0, 0.5]],
+    ...                    math.pi)
+    >>> x[-1].round(6).tolist()
+    [2.0, 2.0, 0.0]
+    """
+    x, n, out = np.asarray(x0, float), np.asarray(n0, float), [np.asarray(x0, float)]
+    h = float(dt) / substeps
+    for om in np.atleast_2d(omegas):
+        W = float(np.linalg.norm(om))
+        step = np.eye(3) if W == 0 else rotation_about(om / W, W * h / 2)
+        for _ in range(substeps):
+            nm = step @ n
+            n2 = step @ nm
+            k1 = vel(x, n, om)
+            k2 = vel(x + h / 2 * k1, nm, om)
+            k3 = vel(x + h / 2 * k2, nm, om)
+            k4 = vel(x + h * k3, n2, om)
+            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            n = n2
+        out.append(x)
+    return np.array(out)
 
 
 def _fastest(swimmer, Ma_bounds, cos_psi_bounds, margin):
