@@ -27,6 +27,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import matplotlib  # noqa: E402
+import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 
 matplotlib.use("Agg")
@@ -73,6 +74,8 @@ def part_map(out):
         for r, (lab, st) in enumerate((("-W", "--"), ("0", "-o"), ("+W", ":"))):
             ax.plot(gap, fm.velocities[:, r, j] / v0, st, label=f"rate {lab}")
         ax.set_xscale("log")
+        ax.set_xticks([0.3, 1.0, 3.0], ["0.3", "1", "3"])
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel("mean gap [l]")
         ax.set_title(names[j])
         ax.grid(alpha=0.3)

@@ -54,7 +54,7 @@ from ..progress import scaled
 from ..shapes import shape_from_geometry
 from ..swimmer import Swimmer
 from .blobs import BlobBody, blob_body, blob_resistance, reference_of, rpb_mobility
-from .table import trigonometric_weights
+from .table import one_blas_thread, trigonometric_weights
 
 __all__ = ["frame_with_normal", "direction_nodes", "correction_at", "FloorTable",
            "floor_table", "cache_directory", "cached_floor_table", "Repulsion", "Floor",
@@ -380,11 +380,13 @@ def floor_table(shape: Any, *, gap_range: tuple[float, float] = (0.07, 3.0), n_g
     contact = _contact_heights(offsets, dirs)
     values = np.empty((len(gaps), int(n_theta), int(n_phi), 6, 6))
     step = scaled(progress, units=values[..., 0, 0].size)
-    for i, g in enumerate(gaps):
-        for j in range(int(n_theta)):
-            for k in range(int(n_phi)):
-                values[i, j, k] = correction_at(body, contact[j, k] + g, dirs[j, k], free=free)
-                step.advance()
+    with one_blas_thread():
+        for i, g in enumerate(gaps):
+            for j in range(int(n_theta)):
+                for k in range(int(n_phi)):
+                    values[i, j, k] = correction_at(body, contact[j, k] + g, dirs[j, k],
+                                                    free=free)
+                    step.advance()
     stats = {"spacing": float(spacing), "n_blobs": len(body.positions),
              "blob_radius": body.radius, "seconds": time.perf_counter() - t0,
              "evaluations": int(values[..., 0, 0].size)}

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
+from threadpoolctl import threadpool_limits
 
 from ..errors import InputError
 from ..mobility import rotate_blocks
@@ -32,7 +33,7 @@ from .blobs import blob_body, blob_resistance, reference_of
 from .wall import Wall, wall_resistance
 
 __all__ = ["contact_height", "evaluator", "mobility_at", "to_body_axes", "PoseTable",
-           "pose_table", "TableError", "table_error", "trigonometric_weights"]
+           "pose_table", "TableError", "table_error", "trigonometric_weights", "one_blas_thread"]
 
 
 def contact_height(shape: Any, tilt: float, *, spacing: float | None = None,
@@ -199,6 +200,21 @@ def _height(contact, tilt):
     u = (float(tilt) % 360.0) / (360.0 / len(contact))
     idx, w = _lagrange(u, len(contact), True)
     return float(w @ contact[idx])
+
+
+def one_blas_thread():
+    """A context in which the BLAS runs on one thread (:func:`threadpoolctl.threadpool_limits`):
+    the tables' solves are many small dense ones, and a threaded BLAS on a shared machine spends
+    more time spinning than computing (measured on this 2-core machine at a load of 8.7: a
+    410-blob floor solve of swimmer A 2.24-2.48 s threaded, 0.41-0.44 s on one thread).
+
+    Examples
+    --------
+    >>> with one_blas_thread():
+    ...     float(np.ones(3) @ np.ones(3))
+    3.0
+    """
+    return threadpool_limits(limits=1, user_api="blas")
 
 
 def trigonometric_weights(u: float, n: int) -> np.ndarray:
@@ -370,9 +386,10 @@ def pose_table(shape: Any, *, gap_range: tuple[float, float], n_gaps: int = 8,
     values = np.empty((len(gaps), len(tilts), 6, 6))
     evaluate = evaluator(shape, method=method, spacing=spacing, panels=panels,
                          reference_point=reference_point)
-    for j, t in enumerate(tilts):
-        for i, g in enumerate(gaps):
-            values[i, j] = to_body_axes(evaluate(_height(contact, t) + g, t), t)
+    with one_blas_thread():
+        for j, t in enumerate(tilts):
+            for i, g in enumerate(gaps):
+                values[i, j] = to_body_axes(evaluate(_height(contact, t) + g, t), t)
     stats = {"method": method, "spacing": spacing, "panels": panels,
              "seconds": time.perf_counter() - t0, "evaluations": int(values.shape[0]
                                                                      * values.shape[1])}

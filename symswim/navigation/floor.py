@@ -337,7 +337,23 @@ def cached_floor_map(swimmer, floor, equilibrium, *, rate, gaps=FLOOR_GAPS, turn
                      progress=None) -> FloorMap:
     """:func:`measure_floor_map`, kept on disk next to the floor tables
     (:func:`symswim.fluid.floor.cache_directory`) under a key of the swimmer, the driving,
-    the floor's table and repulsion and the options (the floor's height does not enter)."""
+    the floor's table and repulsion and the options (the floor's height does not enter).
+
+    Returns
+    -------
+    FloorMap
+        ``message`` is ``"read from the cache"`` when it was.
+
+    Examples
+    --------
+    The options are checked before the cache is looked at:
+
+    >>> cached_floor_map(None, None, None, rate=1e-3, turns=1)
+    Traceback (most recent call last):
+    ...
+    symswim.errors.InputError: the floor map needs turns >= 2, got 1
+    """
+    _check_map_options(rate, gaps, turns)
     key = _map_key(swimmer, floor, equilibrium, rate, gaps, turns)
     path = cache_directory() / f"floormap-{key}.npz"
     if path.exists():
