@@ -215,9 +215,10 @@ def floor_map_from_runs(runs, rates, Ma, cos_psi, stats) -> FloorMap:
     --------
     Three heights where nothing depends on the height or the rate:
 
-    >>> r = {"v": np.array([1.0, 0, 0]), "v_prev": np.array([1.0, 0, 0]), "gap": 0.5,
-    ...      "low": 0.6, "q": np.array([0, 0, 0, 1.0]), "period_distance": 0.0}
-    >>> runs = [[dict(r, H=H + 0.01 * k) for k in (-1, 0, 1)] for H in (1.0, 2.0, 3.0)]
+    >>> r = {"v": np.array([1.0, 0, 0]), "v_prev": np.array([1.0, 0, 0]), "low": 0.6,
+    ...      "q": np.array([0, 0, 0, 1.0]), "period_distance": 0.0}
+    >>> runs = [[dict(r, H=H + 0.01 * k, gap=H + 0.01 * k - 0.5) for k in (-1, 0, 1)]
+    ...         for H in (1.0, 2.0, 3.0)]
     >>> m = floor_map_from_runs(runs, (-0.1, 0.0, 0.1), 0.02, 0.0, {})
     >>> m.heights.tolist(), m.coefficients()[1].round(12).tolist()
     ([1.0, 2.0, 3.0], [[1.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
@@ -395,9 +396,9 @@ class FloorModel:
     >>> from symswim import load_swimmer
     >>> from symswim.navigation.reduced import reduced_model
     >>> base = reduced_model(load_swimmer("A"), Ma_bounds=(0, 0.026), cos_psi_bounds=(0, 0))
-    >>> r = {"v": np.array([1e-3, 0, 0]), "v_prev": np.array([1e-3, 0, 0]), "gap": 0.5,
-    ...      "low": 0.6, "q": np.array(base.equilibrium.quaternion), "period_distance": 0.0}
-    >>> runs = [[dict(r, H=H) for _ in range(3)] for H in (1.0, 1.5, 2.0, 3.0)]
+    >>> r = {"v": np.array([1e-3, 0, 0]), "v_prev": np.array([1e-3, 0, 0]), "low": 0.6,
+    ...      "q": np.array(base.equilibrium.quaternion), "period_distance": 0.0}
+    >>> runs = [[dict(r, H=H, gap=H - 0.5) for _ in range(3)] for H in (1.0, 1.5, 2.0, 3.0)]
     >>> fm = floor_map_from_runs(runs, (-base.W_safe, 0, base.W_safe), base.Ma, 0.0, {})
     >>> m = FloorModel(True, "", base, fm, z=-1.0)
     >>> m.velocity([0, 1.0, 0], [0, 0, 0], [0, 0, 0.5]).round(12).tolist()
