@@ -195,11 +195,12 @@ def test_bad_floor_model_input_is_one_line(base, sphere_floor):
 
 @pytest.mark.slow
 def test_a_plan_along_the_floor_is_verified():
-    """Swimmer A, 2 l along the floor 1.35 l below the start (mean gap about 0.3 l), on its
-    default floor table: planned on the measured map, verified on the full model (minutes:
-    the map is measured once and cached)."""
-    wall = floor_for(A, z=-1.35)
-    p = plan_navigation(A, start=[0, 0, 0], target=[2.0, 0, 0], tol=0.25, wall=wall, N=20,
+    """Swimmer A, 3 l along the floor 1.38 l below the start (mean gap about 0.3 l), on its
+    default floor table: planned on the measured map, verified on the full model (the case
+    ``near`` of bench/bench_navigation_floor.py; minutes: the map is measured once and
+    cached)."""
+    wall = floor_for(A, z=-1.38)
+    p = plan_navigation(A, start=[0, 0, 0], target=[3.0, 0, 0], tol=0.25, wall=wall, N=24,
                         cos_psi_bounds=(0, 0))
     assert p.success and p.verified, p.message
     assert p.verification.gap_min > 0

@@ -388,20 +388,9 @@ def plan_navigation(swimmer, *, start, target, obstacles: Obstacles | None = Non
     """
     t0 = time.perf_counter()
     start, target, tol, obstacles, axis0 = _check_inputs(start, target, tol, obstacles, axis0)
-    if isinstance(N, bool) or not isinstance(N, (int, np.integer)) or N < 2:
-        raise InputError(f"N must be an integer >= 2, got {N!r}")
-    if wall is not None:
-        model, obstacles = _along_floor(swimmer, wall, model, obstacles, start, axis0,
-                                        wall_Ma_fraction, dict(
-                                            Ma_bounds=Ma_bounds, cos_psi_bounds=cos_psi_bounds,
-                                            deflection=deflection, margin=margin,
-                                            turn_rate_max=turn_rate_max))
-    elif model is None:
-        model = reduced_model(swimmer, Ma_bounds=Ma_bounds, cos_psi_bounds=cos_psi_bounds,
-                              deflection=deflection, turn_rate_max=turn_rate_max,
-                              margin=margin)
-    if turn_rate_max is not None and not (math.isfinite(turn_rate_max) and turn_rate_max > 0):
-        raise InputError(f"the turning rate must be positive and finite, got {turn_rate_max!r}")
+    model, obstacles = _planning_model(swimmer, model, wall, obstacles, start, axis0, N, dict(
+        Ma_bounds=Ma_bounds, cos_psi_bounds=cos_psi_bounds, deflection=deflection,
+        margin=margin, turn_rate_max=turn_rate_max), wall_Ma_fraction)
     graph = shortest_polyline(obstacles, start, target, samples=samples)
     if not graph.success:
         return _failed(graph.message, start, target, tol, model, obstacles, t0)
@@ -416,9 +405,26 @@ def plan_navigation(swimmer, *, start, target, obstacles: Obstacles | None = Non
     if not baseline:
         return plan
     run = pure_pursuit(swimmer, getattr(plan.model, "base", plan.model), graph.points[1:],
-                       start=start, axis0=axis0,
-                       tol=tol, obstacles=obstacles, flow=flow, wall=wall)
+                       start=start, axis0=axis0, tol=tol, obstacles=obstacles, flow=flow,
+                       wall=wall)
     return dataclasses.replace(plan, baseline=run)
+
+
+def _planning_model(swimmer, model, wall, obstacles, start, axis0, N, options, fraction):
+    """The checked ``N`` and turning rate, and the planning model (built from ``options``
+    when not given; along a floor with ``wall``: :func:`_along_floor`, which also replaces the
+    box's floor) with the obstacles it plans among."""
+    if isinstance(N, bool) or not isinstance(N, (int, np.integer)) or N < 2:
+        raise InputError(f"N must be an integer >= 2, got {N!r}")
+    if wall is not None:
+        model, obstacles = _along_floor(swimmer, wall, model, obstacles, start, axis0,
+                                        fraction, options)
+    elif model is None:
+        model = reduced_model(swimmer, **options)
+    rate = options["turn_rate_max"]
+    if rate is not None and not (math.isfinite(rate) and rate > 0):
+        raise InputError(f"the turning rate must be positive and finite, got {rate!r}")
+    return model, obstacles
 
 
 def _first_leg(poly, *, horizontal=False):
@@ -438,6 +444,7 @@ def _along_floor(swimmer, wall, model, obstacles, start, axis0, fraction, option
         if model is None:
             if not (isinstance(fraction, (int, float)) and 0 < fraction <= 1):
                 raise InputError(f"wall_Ma_fraction must lie in (0, 1], got {fraction!r}")
+            options = dict(options)
             lo, hi = options.pop("Ma_bounds")
             free = reduced_model(swimmer, Ma_bounds=(lo, hi), **options)
             model = reduced_model(swimmer, Ma_bounds=(lo, min(hi, fraction * free.Ma)),
