@@ -13,7 +13,6 @@ from __future__ import annotations
 import math
 import types
 
-import casadi as ca
 import numpy as np
 import pytest
 
@@ -214,11 +213,10 @@ def test_cli_navigate_wall_json_keys(made, sphere_floor, monkeypatch, capsys):
 
     from symswim.cli import main
     from symswim.fluid import floor as floor_mod
-    from symswim.navigation import planner
+    from symswim.navigation import floor as nav_floor
 
     monkeypatch.setattr(floor_mod, "cached_floor_table", lambda shape, **kw: sphere_floor.table)
-    monkeypatch.setattr(planner, "floor_model", lambda sw, wall, base: FloorModel(
-        True, "hand-made", base, made.map, z=wall.z))
+    monkeypatch.setattr(nav_floor, "cached_floor_map", lambda *a, **kw: made.map)
     main(["navigate", "A", "--to=0.6,0,0", "--tol=0.3", "--wall=-2", "--N=6", "--no-baseline",
           "--json"])
     d = json.loads(capsys.readouterr().out)

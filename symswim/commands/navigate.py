@@ -191,9 +191,21 @@ def _setup(args, sw):
                              "(Z = 0)")
         check_start(sw, args.wall, o["start"], None)
         o["wall"] = wall_from_args(args, sw)
+        o["model"] = _floor_model(sw, o)
     else:
         wall_from_args(args, sw)   # --wall-repulsion without --wall: one line
     return o
+
+
+def _floor_model(sw, o):
+    """The wall-aware reduced model of ``--wall`` at the driving of the bounds (the floor map
+    measured the first time, minutes, with a progress bar; cached after)."""
+    from ..navigation.floor import floor_model  # deferred: CLI start-up
+    from ..progress import Progress  # deferred: CLI start-up
+
+    options = {k: o[k] for k in ("Ma_bounds", "cos_psi_bounds", "turn_rate_max")}
+    with Progress(1.0, f"floor map of {sw.name} (once; cached)") as bar:
+        return floor_model(sw, o["wall"], options=options, progress=bar)
 
 
 def _time(text, sw, args, what):

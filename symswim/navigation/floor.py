@@ -66,9 +66,10 @@ from ..errors import InputError, SolverError
 from ..files import save_npz
 from ..fluid.floor import Floor, cache_directory
 from ..linalg import quat_to_rot
+from ..progress import scaled
 from .field import AxisPath, MovingAxisField, default_frame, rz
 from .model import MovingAxisModel, field_orientation, lab_orientation, simulate_moving_axis
-from .reduced import ReducedModel, propagate_axis
+from .reduced import ReducedModel, propagate_axis, reduced_model
 
 __all__ = ["FloorMap", "FloorModel", "measure_floor_map", "cached_floor_map", "floor_model",
            "floor_map_from_runs", "FLOOR_GAPS", "mean_axis_velocity"]
@@ -264,7 +265,8 @@ def measure_floor_map(swimmer, floor, equilibrium, *, rate: float, gaps=FLOOR_GA
     turns : int
         Field turns per run (>= 2); the mean is over the last.
     progress : optional
-        :mod:`symswim.progress` protocol, advanced once per run.
+        :mod:`symswim.progress` protocol (``None``: silent), advanced by its whole total over
+        the runs.
 
     Returns
     -------
@@ -292,13 +294,12 @@ def measure_floor_map(swimmer, floor, equilibrium, *, rate: float, gaps=FLOOR_GA
     R0 = quat_to_rot(lab_orientation(equilibrium.quaternion, MovingAxisField(
         AxisPath.fixed((1.0, 0, 0)), Ma=float(equilibrium.Ma), cos_psi=0.0)))
     Hc = 1.0 - floor.gap([0.0, 0.0, floor.z + 1.0], R0)
-    runs = []
+    runs, step = [], scaled(progress, units=3 * len(gaps))
     for g in gaps:
         row = []
         for r in (-rate, 0.0, rate):
             row.append(_one_run(model, equilibrium, Hc + g, r, int(turns)))
-            if progress is not None:
-                progress.advance()
+            step.advance()
         if row[1]["period_distance"] > 0.2:
             raise SolverError(f"no synchronous response along the floor at a gap of {g:.3g} l "
                               f"(Ma = {equilibrium.Ma:.4g}: the orientation moves by "
@@ -541,11 +542,32 @@ class FloorModel:
                     floor_z=self.z, v_floor=self.v_ax, floor_map=self.map.as_dict())
 
 
-def floor_model(swimmer, floor, base: ReducedModel, *, gaps=FLOOR_GAPS, turns: int = 3,
+def floor_model(swimmer, floor, base: ReducedModel | None = None, *,
+                wall_Ma_fraction: float = 0.8, options=None, gaps=FLOOR_GAPS, turns: int = 3,
                 progress=None) -> FloorModel:
-    """The :class:`FloorModel` of ``swimmer`` above ``floor`` at the driving of ``base``:
-    its map measured once (:func:`measure_floor_map` at the rate ``base.W_safe``; minutes)
-    and kept on disk after.
+    """The :class:`FloorModel` of ``swimmer`` above ``floor`` at the driving of ``base``: its
+    map measured once (:func:`measure_floor_map` at the rate ``base.W_safe``; minutes) and
+    kept on disk after.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    floor : symswim.fluid.floor.Floor
+    base : ReducedModel, optional
+        Default :func:`~symswim.navigation.reduced.reduced_model` of ``options`` (its keyword
+        arguments, ``Ma_bounds`` among them) with ``Ma`` capped at ``wall_Ma_fraction`` of the
+        free fastest stable driving within the bounds (the free step-out: along a floor the
+        wall's torques make swimmer A step out there, at 0.78 of it it follows a periodic
+        response, ``docs/navigation.md`` section 9).
+    wall_Ma_fraction : float
+        In ``(0, 1]``.
+    options : mapping, optional
+    gaps, turns, progress
+        Those of :func:`measure_floor_map`.
+
+    Returns
+    -------
+    FloorModel
 
     Examples
     --------
@@ -560,10 +582,22 @@ def floor_model(swimmer, floor, base: ReducedModel, *, gaps=FLOOR_GAPS, turns: i
     if not isinstance(floor, Floor):
         raise InputError(f"planning along a wall needs a symswim.fluid.floor.Floor, got "
                          f"{type(floor).__name__}")
+    if base is None:
+        base = _capped_model(swimmer, wall_Ma_fraction, dict(options or {}))
     fmap = cached_floor_map(swimmer, floor, base.equilibrium, rate=base.W_safe, gaps=gaps,
                             turns=turns, progress=progress)
     return FloorModel(True, f"along the floor z = {floor.z:g}: {fmap.message}; fastest "
                       f"{_fastest_text(fmap)}", base, fmap, float(floor.z))
+
+
+def _capped_model(swimmer, fraction, options):
+    """The free reduced model at ``Ma`` capped at ``fraction`` of the fastest stable one."""
+    if isinstance(fraction, bool) or not isinstance(fraction, (int, float)) or \
+            not 0 < fraction <= 1:
+        raise InputError(f"wall_Ma_fraction must lie in (0, 1], got {fraction!r}")
+    lo, hi = options.pop("Ma_bounds", (0.0, math.inf))
+    free = reduced_model(swimmer, Ma_bounds=(lo, hi), **options)
+    return reduced_model(swimmer, Ma_bounds=(lo, min(hi, fraction * free.Ma)), **options)
 
 
 def _fastest_text(fmap):

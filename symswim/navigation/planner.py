@@ -441,15 +441,7 @@ def _along_floor(swimmer, wall, model, obstacles, start, axis0, fraction, option
     """The wall-aware model and the obstacles with the box's floor replaced by the wall
     (:func:`plan_navigation`, ``wall``); checks the start axis and height."""
     if not isinstance(model, FloorModel):
-        if model is None:
-            if not (isinstance(fraction, (int, float)) and 0 < fraction <= 1):
-                raise InputError(f"wall_Ma_fraction must lie in (0, 1], got {fraction!r}")
-            options = dict(options)
-            lo, hi = options.pop("Ma_bounds")
-            free = reduced_model(swimmer, Ma_bounds=(lo, hi), **options)
-            model = reduced_model(swimmer, Ma_bounds=(lo, min(hi, fraction * free.Ma)),
-                                  **options)
-        model = floor_model(swimmer, wall, model)
+        model = floor_model(swimmer, wall, model, wall_Ma_fraction=fraction, options=options)
     if axis0 is not None and abs(float(axis0[2])) > 1e-9:
         raise InputError("along a floor the start axis must be parallel to it (its z "
                          "component zero)")
