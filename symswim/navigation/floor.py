@@ -44,10 +44,12 @@ State ``(x, n)`` with ``n`` horizontal, control ``Omega`` about ``e_z``:
 table and repulsion: mean velocity over the last of ``turns`` field turns. Each component is
 interpolated in ``log(H - c)`` (``c`` the mean contact offset: ``H - c`` is the mean gap) by a
 cubic B-spline (the same CasADi function for the OCP and for numpy), and held at the end
-values outside the measured heights. For a neutrally buoyant swimmer ``V_z`` is small and
-positive near the wall (a wall-induced lift plus the repulsion): it rises slowly away from the
-floor while its sideways drift fades; a heavy swimmer would settle at the height where
-``V_z = 0`` (the loads would then enter the measurement: not done yet).
+values outside the measured heights. For a neutrally buoyant swimmer ``V_z`` is small: for
+swimmer A at the planner's driving it is positive below a mean gap of about 0.37 l (the
+repulsion and the wall's lift) and slightly negative above (up to 0.007 free speeds), so A is
+drawn slowly to that gap (``docs/navigation.md`` section 9); a heavy swimmer would settle at
+the height where its weight balances the repulsion (the loads would then enter the
+measurement: not done yet).
 """
 
 from __future__ import annotations
