@@ -35,10 +35,10 @@ from ..equilibria import solve
 from ..errors import InputError, SolverError
 from ..optimise import optimal_driving
 from ..swimmer import Swimmer
-from .field import rotation_about
+from .field import default_frame, rotation_about
 from .turning import TurningProblem, linear_turning
 
-__all__ = ["ReducedModel", "reduced_model", "branch_threshold"]
+__all__ = ["ReducedModel", "reduced_model", "branch_threshold", "propagate_axis"]
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -131,28 +131,13 @@ class ReducedModel:
         >>> bool(np.allclose(x[-1], [0, 0, 100 * m.v_ax]))
         True
         """
-        x, n, out = np.asarray(x0, float), np.asarray(n0, float), [np.asarray(x0, float)]
-        h = float(dt) / substeps
         if flow is None:
             def vel(x, n, om):
                 return self.velocity(n, om)
         else:
             def vel(x, n, om):
                 return self.velocity(n, om) + np.asarray(flow.lab_velocity(x), float)
-        for om in np.atleast_2d(omegas):
-            W = float(np.linalg.norm(om))
-            step = np.eye(3) if W == 0 else rotation_about(om / W, W * h / 2)
-            for _ in range(substeps):
-                nm = step @ n
-                n2 = step @ nm
-                k1 = vel(x, n, om)
-                k2 = vel(x + h / 2 * k1, nm, om)
-                k3 = vel(x + h / 2 * k2, nm, om)
-                k4 = vel(x + h * k3, n2, om)
-                x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-                n = n2
-            out.append(x)
-        return np.array(out)
+        return propagate_axis(vel, x0, n0, omegas, dt, substeps=substeps)
 
     @property
     def transient(self) -> float:
@@ -162,12 +147,69 @@ class ReducedModel:
         rate = float(np.min(np.abs(np.real(self.equilibrium.eigenvalues))))
         return self.v_ax * math.tan(self.deflection) / rate
 
+    @property
+    def u_bounds(self):
+        """The scaled control's bounds (``Omega / W_safe`` in the unit box)."""
+        return [-1.0] * 3, [1.0] * 3
+
+    def axis_frame(self, n0) -> np.ndarray:
+        """The axis frame ``F0 = [u w n0]`` a plan starts from (:func:`~symswim.navigation.
+        field.default_frame`)."""
+        return default_frame(n0)
+
+    def reference(self, x) -> np.ndarray:
+        """The field-frame orientation the swimmer starts on and is checked against at ``x``:
+        the branch's equilibrium (anywhere)."""
+        return np.asarray(self.equilibrium.quaternion, dtype=float)
+
+    def guess_axes(self, tangents, x) -> np.ndarray:
+        """The axes that make the model swim along the unit ``tangents (K, 3)`` at the points
+        ``x (K, 3)``: the tangents themselves."""
+        return np.asarray(tangents, dtype=float)
+
+    def with_rate(self, W_safe: float) -> ReducedModel:
+        """The same model with another safe turning rate."""
+        return dataclasses.replace(self, W_safe=float(W_safe))
+
     def as_dict(self) -> dict:
         return {"success": self.success, "message": self.message, "Ma": self.Ma,
                 "cos_psi": self.cos_psi, "v_ax": self.v_ax, "lag_rate": self.lag_rate,
                 "drift_rate": self.drift_rate, "speed_loss": self.speed_loss,
                 "W_safe": self.W_safe, "deflection_deg": math.degrees(self.deflection),
                 "transient": self.transient}
+
+
+def propagate_axis(vel, x0, n0, omegas, dt: float, *, substeps: int = 20) -> np.ndarray:
+    """Positions at the interval ends of ``dx/dt = vel(x, n, omega)``, ``dn/dt = omega x n``
+    for piecewise-constant ``omegas (K, 3)`` on intervals of length ``dt``: RK4 in ``x`` with
+    ``substeps`` steps per interval, the axis turned exactly; ``(K + 1, 3)``.
+
+    Examples
+    --------
+    A unit speed along the axis, a quarter turn about ``e_z`` from ``e_x``: a quarter circle of
+    radius ``1 / W``:
+
+    >>> x = propagate_axis(lambda x, n, om: n, [0, 0, 0], [1.0, 0, 0], [[0, 0, 0.5]],
+    ...                    math.pi)
+    >>> x[-1].round(6).tolist()
+    [2.0, 2.0, 0.0]
+    """
+    x, n, out = np.asarray(x0, float), np.asarray(n0, float), [np.asarray(x0, float)]
+    h = float(dt) / substeps
+    for om in np.atleast_2d(omegas):
+        W = float(np.linalg.norm(om))
+        step = np.eye(3) if W == 0 else rotation_about(om / W, W * h / 2)
+        for _ in range(substeps):
+            nm = step @ n
+            n2 = step @ nm
+            k1 = vel(x, n, om)
+            k2 = vel(x + h / 2 * k1, nm, om)
+            k3 = vel(x + h / 2 * k2, nm, om)
+            k4 = vel(x + h * k3, n2, om)
+            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            n = n2
+        out.append(x)
+    return np.array(out)
 
 
 def _fastest(swimmer, Ma_bounds, cos_psi_bounds, margin):
