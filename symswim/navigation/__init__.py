@@ -8,6 +8,7 @@ See ``docs/navigation.md`` for the derivations.
 
 from .export import to_protocol
 from .field import AxisPath, MovingAxisField
+from .floor import FloorMap, FloorModel, floor_model
 from .follow import PathFollowing, follow_path, helix_curve, parse_curve, read_curve
 from .model import MovingAxisModel, MovingAxisRun, lab_orientation, simulate_moving_axis
 from .obstacles import Obstacles, read_obstacles
@@ -31,7 +32,7 @@ __all__ = ["AxisPath", "MovingAxisField", "MovingAxisModel", "MovingAxisRun",
            "simulate_turn", "turning_limit", "Obstacles", "read_obstacles", "NavigationPlan",
            "plan_navigation", "plot_navigation", "pure_pursuit", "ReducedModel",
            "reduced_model", "PathFollowing", "follow_path", "helix_curve", "parse_curve",
-           "read_curve"]
+           "read_curve", "FloorMap", "FloorModel", "floor_model"]
 
 # The closed loop, symswim.navigation.feedback, is not imported here: it imports
 # symswim.transition and symswim.feedback (0.67 s and 0.95 s of start-up, measured for the CLI
