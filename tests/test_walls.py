@@ -263,3 +263,29 @@ def test_cli_wall_json(capsys):
     assert np.array(d["D11"])[2, 2] / (6 * math.pi) == pytest.approx(brenner_normal(2.0), rel=0.01)
     M = np.array(d["M11"])
     assert M[0, 0] > M[2, 2] > 0
+
+
+def test_shipped_tables_serve_a_fresh_installation(tmp_path, monkeypatch):
+    """Swimmer A's default floor table is shipped (symswim/fluid/tables): with an empty user
+    cache ``floor_for`` reads it instead of spending minutes of blob solves and writes nothing;
+    and the shipped table is A's: an entry on its nodes equals a direct blob solve of A's shape
+    at that pose (the same computation, so to round-off; 1e-8 relative is the margin)."""
+    from symswim import load_swimmer
+    from symswim.fluid.blobs import blob_body
+    from symswim.fluid.floor import (DEFAULT_TABLE, SHIPPED_TABLES, correction_at,
+                                     direction_nodes, floor_for, frame_with_normal)
+
+    from symswim.shapes import shape_from_geometry
+
+    monkeypatch.setenv("SYMSWIM_CACHE", str(tmp_path))
+    A = load_swimmer("A")
+    wall = floor_for(A, z=-3.0)
+    assert wall.table.message == "read from the cache"
+    assert not any(tmp_path.rglob("*.npz"))
+    assert any(SHIPPED_TABLES.glob("floormap-*.npz"))
+    n = direction_nodes(DEFAULT_TABLE["n_theta"], DEFAULT_TABLE["n_phi"])[2, 5]
+    g = float(wall.table.gaps[3])
+    H = g - wall.gap(np.zeros(3), frame_with_normal(n)) - wall.z  # the pose at gap g
+    shape = shape_from_geometry(dict(A.metadata["geometry"]))
+    direct = correction_at(blob_body(shape, spacing=DEFAULT_TABLE["spacing"]), H, n)
+    assert np.linalg.norm(wall.table.values[3, 2, 5] - direct) < 1e-8 * np.linalg.norm(direct)

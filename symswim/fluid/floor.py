@@ -57,7 +57,7 @@ from .blobs import BlobBody, blob_body, blob_resistance, reference_of, rpb_mobil
 from .table import one_blas_thread, trigonometric_weights
 
 __all__ = ["frame_with_normal", "direction_nodes", "correction_at", "FloorTable",
-           "floor_table", "cache_directory", "cached_floor_table", "Repulsion", "Floor",
+           "floor_table", "cache_directory", "cached_path", "SHIPPED_TABLES", "cached_floor_table", "Repulsion", "Floor",
            "floor_for", "surface_points", "ContactPoints", "DEFAULT_TABLE"]
 
 
@@ -412,6 +412,47 @@ def cache_directory() -> Path:
     return Path(base) / "symswim"
 
 
+#: Tables shipped with symswim (swimmer A's default floor table and its floor map at the fastest
+#: driving along the floor): built by ``bench/bench_walls_floor.py`` and
+#: ``bench/bench_navigation_floor.py`` exactly as :func:`cached_floor_table` and
+#: :func:`symswim.navigation.floor.cached_floor_map` build them, under the same keys, so that a
+#: fresh installation does not spend minutes of blob solves on the shipped swimmer.
+SHIPPED_TABLES = Path(__file__).with_name("tables")
+
+
+def cached_path(name: str) -> Path:
+    """Where the cached file ``name`` is read from: the user's :func:`cache_directory` if it holds
+    it, else the copy shipped in :data:`SHIPPED_TABLES` if there is one, else the user's cache
+    (where it will be written).
+
+    Parameters
+    ----------
+    name : str
+        The file name (a key made by :func:`cached_floor_table` or ``cached_floor_map``).
+
+    Returns
+    -------
+    pathlib.Path
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> shipped = sorted(p.name for p in SHIPPED_TABLES.glob("floor-*.npz"))
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     os.environ["SYMSWIM_CACHE"] = d
+    ...     found = cached_path(shipped[0]).parent == SHIPPED_TABLES
+    ...     missing = cached_path("floor-none.npz").parent == cache_directory()
+    ...     del os.environ["SYMSWIM_CACHE"]
+    >>> found, missing
+    (True, True)
+    """
+    user = cache_directory() / name
+    if user.exists():
+        return user
+    shipped = SHIPPED_TABLES / name
+    return shipped if shipped.exists() else user
+
+
 def cached_floor_table(shape: Any, *, progress=None, **options: Any) -> FloorTable:
     """:func:`floor_table`, kept on disk (:func:`cache_directory`) under a key made of the
     shape's geometry and the options: built once per shape and options, read back after.
@@ -444,7 +485,7 @@ def cached_floor_table(shape: Any, *, progress=None, **options: Any) -> FloorTab
     """
     key = json.dumps({"geometry": shape.geometry(), "options": options, "version": 1},
                      sort_keys=True, default=lambda v: np.asarray(v).tolist())
-    path = cache_directory() / f"floor-{hashlib.sha256(key.encode()).hexdigest()[:20]}.npz"
+    path = cached_path(f"floor-{hashlib.sha256(key.encode()).hexdigest()[:20]}.npz")
     if path.exists():
         with np.load(path, allow_pickle=False) as z:
             stats = json.loads(str(z["stats"]))

@@ -66,7 +66,7 @@ import numpy as np
 from ..dynamics import quaternion_distance
 from ..errors import InputError, SolverError
 from ..files import save_npz
-from ..fluid.floor import Floor, cache_directory
+from ..fluid.floor import Floor, cached_path
 from ..linalg import quat_to_rot
 from ..progress import scaled
 from .field import AxisPath, MovingAxisField, default_frame, rz
@@ -359,7 +359,7 @@ def cached_floor_map(swimmer, floor, equilibrium, *, rate, gaps=FLOOR_GAPS, turn
     """
     _check_map_options(rate, gaps, turns)
     key = _map_key(swimmer, floor, equilibrium, rate, gaps, turns)
-    path = cache_directory() / f"floormap-{key}.npz"
+    path = cached_path(f"floormap-{key}.npz")
     if path.exists():
         with np.load(path, allow_pickle=False) as z:
             d = json.loads(str(z["map"]))
