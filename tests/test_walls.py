@@ -272,9 +272,14 @@ def test_shipped_tables_serve_a_fresh_installation(tmp_path, monkeypatch):
     at that pose (the same computation, so to round-off; 1e-8 relative is the margin)."""
     from symswim import load_swimmer
     from symswim.fluid.blobs import blob_body
-    from symswim.fluid.floor import (DEFAULT_TABLE, SHIPPED_TABLES, correction_at,
-                                     direction_nodes, floor_for, frame_with_normal)
-
+    from symswim.fluid.floor import (
+        DEFAULT_TABLE,
+        SHIPPED_TABLES,
+        correction_at,
+        direction_nodes,
+        floor_for,
+        frame_with_normal,
+    )
     from symswim.shapes import shape_from_geometry
 
     monkeypatch.setenv("SYMSWIM_CACHE", str(tmp_path))
