@@ -58,7 +58,8 @@ from .table import one_blas_thread, trigonometric_weights
 
 __all__ = ["frame_with_normal", "direction_nodes", "correction_at", "FloorTable",
            "floor_table", "cache_directory", "cached_path", "SHIPPED_TABLES",
-           "cached_floor_table", "Repulsion", "Floor", "floor_for", "surface_points", "ContactPoints", "DEFAULT_TABLE"]
+           "cached_floor_table", "Repulsion", "Floor", "floor_for", "surface_points",
+           "ContactPoints", "DEFAULT_TABLE"]
 
 
 
