@@ -235,8 +235,9 @@ def run_noise_lab(args, swimmer, driving, flow) -> None:
         print_json(d)
         return
     lo, hi = stats.mean_v_ax_ci
+    floor = f", floor z = {args.wall:g}" if wall else ""
     print(f"swimmer {swimmer.name}: Ma = {driving.Ma:g}, cos psi = {args.cos_psi:g}, xi = "
-          f"{args.langevin:g} (lab-frame model{', floor z = %g' % args.wall if wall else ''}"
+          f"{args.langevin:g} (lab-frame model{floor}"
           f"{', flow ' + args.flow if flow is not None else ''}): {run.n} trajectories to t = "
           f"{run.t_end:g} (dt = {run.dt:.3g}, seed {run.seed}, {run.seconds:.3g} s)")
     print(f"  mean velocity along the axis {stats.mean_v_ax:.4e}  95% [{lo:.4e}, {hi:.4e}]")

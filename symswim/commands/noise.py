@@ -20,6 +20,7 @@ from ._common import (
     print_json,
 )
 from ._flow import add_flow_option
+from ._gravity import add_loads
 from ._langevin import (
     MAX_STATES,
     check_noise_args,
@@ -28,7 +29,6 @@ from ._langevin import (
     run_noise_lab,
     run_simulate_langevin,
 )
-from ._gravity import add_loads
 from ._wall import add_wall_option
 
 __all__ = ["register", "run_simulate_langevin", "MAX_STATES"]
