@@ -16,12 +16,12 @@ from symswim import noise as nz
 from symswim import solve
 from symswim.brownian import (
     EnvironmentDynamics,
-    mobility_divergence,
     SphereFloor,
     SphereFloorDynamics,
     brownian,
     lab_statistics,
     mean_ci,
+    mobility_divergence,
     se3_exp,
     seconds_per_step,
     step_limits,
