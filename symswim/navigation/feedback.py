@@ -655,9 +655,8 @@ def navigation_feedback(plan: NavigationPlan, swimmer, *, sample: float, trials:
     if rel == 0 and deg == 0:
         sws = [swimmer] * int(trials)
     else:
-        # M11 is not perturbed (and perturbed_swimmers does not carry it): the nominal one
-        sws = [dataclasses.replace(s, M11=swimmer.M11) for s in
-               perturbed_swimmers(swimmer, int(trials), rel=rel, angle_deg=deg, seed=seed)]
+        # M11 is not perturbed: perturbed_swimmers keeps the nominal one
+        sws = perturbed_swimmers(swimmer, int(trials), rel=rel, angle_deg=deg, seed=seed)
     out = []
     for sw, s in zip(sws, np.random.SeedSequence(seed).spawn(len(sws))):
         out.append(navigation_closed_loop(mpc, sw, noise=noise, delay=delay, seed=s,

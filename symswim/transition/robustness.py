@@ -33,6 +33,10 @@ def perturbed_swimmers(swimmer: Swimmer, n: int, *, rel: float = 0.03,
     ``bistable_at = (Ma, cos_psi)``: draw until ``n`` swimmers bistable there are found (for
     the scenarios of a robust design; at most ``20 n`` draws).
 
+    Each copy keeps the swimmer's name, source, ``M11`` (not perturbed), metadata, alternative
+    magnetisations and ``[physical]`` data (so a perturbed copy can be simulated with its
+    position and in SI units); the drag blocks are dropped.
+
     Parameters
     ----------
     swimmer : Swimmer
@@ -62,6 +66,14 @@ def perturbed_swimmers(swimmer: Swimmer, n: int, *, rel: float = 0.03,
     >>> m = perturbed_swimmers(A, 1, seed=0)[0].magnetisation
     >>> round(math.degrees(math.acos(float(np.dot(m, A.magnetisation)))), 9)
     3.0
+
+    A copy keeps the name, ``M11`` and the physical data:
+
+    >>> from symswim.swimmer import Physical
+    >>> Ap = A.with_physical(Physical(length=10e-6, moment=1e-12))
+    >>> s = perturbed_swimmers(Ap, 1, seed=0)[0]
+    >>> s.name, bool(np.array_equal(s.M11, A.M11)), s.physical == Ap.physical, s.drag
+    ('A', True, True, None)
     """
     if bistable_at is not None:
         out, k = [], 0
@@ -90,8 +102,19 @@ def perturbed_swimmers(swimmer: Swimmer, n: int, *, rel: float = 0.03,
         a /= np.linalg.norm(a)
         ang = math.radians(angle_deg)
         mp = math.cos(ang) * m / np.linalg.norm(m) + math.sin(ang) * a
-        out.append(Swimmer.from_mobility(A, B, mp))
+        out.append(_perturbed_copy(swimmer, A, B, mp))
     return out
+
+
+def _perturbed_copy(swimmer: Swimmer, M12: np.ndarray, M22: np.ndarray,
+                    magnetisation: np.ndarray) -> Swimmer:
+    """``swimmer`` with the perturbed blocks and magnetisation (validated as in
+    :meth:`Swimmer.from_mobility`), keeping what the perturbation does not touch: the name,
+    the source, ``M11``, the metadata, the alternative magnetisations and the ``[physical]``
+    data; the drag blocks as given are dropped (they are no longer the mobility's)."""
+    s = Swimmer.from_mobility(M12, M22, magnetisation, name=swimmer.name, source=swimmer.source,
+                              magnetisations=swimmer.magnetisations, metadata=swimmer.metadata)
+    return dataclasses.replace(s, M11=swimmer.M11, physical=swimmer.physical)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
