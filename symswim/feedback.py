@@ -51,10 +51,12 @@ from .kinematics import quat_to_rot, rot_to_quat, rotvec_to_rot
 from .noise import Model, default_dt
 from .swimmer import Swimmer
 from .transition import (
+    ErrorBall,
     TransitionOCP,
     corners,
     dwell_guess,
     endpoints,
+    error_ball,
     in_certified_region,
     perturbed_swimmers,
     verify,
@@ -66,14 +68,21 @@ if TYPE_CHECKING:
 
     from .transition import TransitionResult
 
-__all__ = ["ClosedLoopTrial", "FeedbackResult", "MPCStep", "ShrinkingHorizonMPC", "closed_loop",
-           "feedback_trials", "noisy_orientation", "check_feedback_options",
-           "check_closed_loop_horizon", "MAX_TRIALS", "MAX_REPLANS"]
+__all__ = ["ClosedLoopStudy", "ClosedLoopTrial", "FeedbackResult", "study_statistics", "MPCStep",
+           "ShrinkingHorizonMPC", "closed_loop", "feedback_trials", "noisy_orientation",
+           "check_feedback_options", "check_closed_loop_horizon", "MAX_TRIALS", "MAX_REPLANS",
+           "BALL_SEED", "BALL_DWELLS"]
 
 #: Most re-plans one trial may take (``max_time / sample``); more is refused up front.
 MAX_REPLANS = 20_000
 #: Most trials one study may take (a trial of the bench's case takes seconds).
 MAX_TRIALS = 10_000
+#: Second entropy word of the error ball's seed in :func:`feedback_trials` (``[seed,
+#: BALL_SEED]``): its models are never the simulated swimmers (drawn from ``seed``).
+BALL_SEED = 0xBA11
+#: The dwells :class:`ShrinkingHorizonMPC` tries on its error ball, in samples (geometric,
+#: shortest first, up to two samples).
+BALL_DWELLS = 2.0 * 1.5 ** -np.arange(12.0)[::-1]
 
 
 def check_feedback_options(*, sample: float, noise: float = 0.0, delay: float = 0.0,
@@ -224,6 +233,17 @@ class ShrinkingHorizonMPC:
     hold_fraction : float or None
         The optional hysteresis of the module docstring (in ``[rho_fraction, 1]``; ``None``,
         the default: re-plan every sample).
+    robust : ErrorBall or None
+        The robust terminal set (:func:`symswim.transition.error_ball`): after the main
+        steering (once a re-plan has ended within a sample), hold while every model of the
+        ball lands from the present orientation (:meth:`~symswim.transition.ErrorBall.lands`,
+        one settling phase, ``ball_fraction`` of each model's own certified level); otherwise
+        re-plan on the nominal model and, when that plan is a hold, apply the shortest corner
+        dwell (:data:`BALL_DWELLS`) after which every model of the ball lands. ``None``
+        (default): the nominal terminal set only.
+    ball_fraction : float
+        The ball's landing level, a fraction of each model's own certified level (default 1:
+        the whole certified region; the model error is in the ball's models).
 
     Examples
     --------
@@ -245,7 +265,8 @@ class ShrinkingHorizonMPC:
     """
 
     def __init__(self, design: TransitionResult, *, sample: float, rho_fraction: float = 0.5,
-                 symbolic: str | None = "expand", hold_fraction: float | None = None):
+                 symbolic: str | None = "expand", hold_fraction: float | None = None,
+                 robust: ErrorBall | None = None, ball_fraction: float = 1.0):
         if design.ocp is None or design.solution is None or not design.success:
             raise InputError("feedback needs a successful nominal design")
         sample = float(sample)
@@ -259,6 +280,11 @@ class ShrinkingHorizonMPC:
         #: while holding, keep holding if the nominal model lands in this fraction of the
         #: certified region after two settling phases (None: re-plan every sample)
         self.hold_fraction = hold_fraction
+        #: the robust terminal set (None: the nominal one) and its level (of each model's own)
+        self.robust = robust
+        if not 0 < ball_fraction <= 1:
+            raise InputError(f"ball_fraction must be in (0, 1], got {ball_fraction:g}")
+        self.ball_fraction = float(ball_fraction)
         self.design = design
         ocp = design.ocp
         if symbolic is not None and ocp.symbolic != symbolic:
@@ -284,20 +310,55 @@ class ShrinkingHorizonMPC:
         self.plan_t0 = 0.0
         self._first = True
         self._holding = False
+        self._late = False   # the main steering has ended (a re-plan ended within a sample)
 
     def step(self, q_now, t: float):
         """Re-plan at time ``t`` from the (predicted) present orientation ``q_now``; returns
         an :class:`MPCStep`."""
-        if self._holding and self.hold_fraction is not None:
-            t0 = time.perf_counter()
-            if self._hold_lands(q_now):
-                return MPCStep(success=True, message="holding: the nominal model lands",
-                               T_plan=0.0, control=PiecewiseConstant(
-                                   [0.0, self.sample], [self.ends.Ma], [self.ends.cos_psi]),
-                               seconds=time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        if self._holding and self.hold_fraction is not None and self._hold_lands(q_now):
+            return self._hold_step("holding: the nominal model lands", t0)
+        if self._late and self.robust is not None:
+            return self._robust_step(q_now, t, t0)
         st = self._replan(q_now, t)
         self._holding = st.T_plan < self.sample   # the steering ends within this sample
+        self._late = self._late or self._holding
         return st
+
+    def _hold_step(self, message: str, t0: float) -> MPCStep:
+        """Hold the operating point for one sample (no re-solve)."""
+        return MPCStep(success=True, message=message, T_plan=0.0,
+                       control=PiecewiseConstant([0.0, self.sample], [self.ends.Ma],
+                                                 [self.ends.cos_psi]),
+                       seconds=time.perf_counter() - t0)
+
+    def _robust_step(self, q_now, t: float, t0: float) -> MPCStep:
+        """After the main steering with the robust terminal set (the class docstring's
+        ``robust``): hold, a nominal re-plan, or the ball's landing dwell."""
+        if self.robust.lands(q_now, settle=self.ocp.layout.settle,
+                             fraction=self.ball_fraction):
+            return self._hold_step("holding: every model of the error ball lands", t0)
+        st = self._replan(q_now, t)
+        if st.T_plan == 0.0:   # the nominal model lands, some model of the ball does not
+            st = self._ball_dwell(q_now) or st
+        return dataclasses.replace(st, seconds=time.perf_counter() - t0)
+
+    def _ball_dwell(self, q_now) -> MPCStep | None:
+        """The shortest dwell at a corner of the box (on :data:`BALL_DWELLS` times the sample)
+        after which every model of the error ball lands (:meth:`symswim.transition.ErrorBall.
+        lands`, one settling phase, ``ball_fraction``); ``None`` if there is none."""
+        ocp = self.ocp
+        box = corners("bang", self.ends, Ma_bounds=ocp.Ma_bounds,
+                      cos_psi_bounds=ocp.cos_psi_bounds)
+        for D in BALL_DWELLS * self.sample:
+            for M, C in box:
+                ctrl = PiecewiseConstant([0.0, float(D)], [M], [C])
+                if self.robust.lands(q_now, settle=ocp.layout.settle,
+                                     fraction=self.ball_fraction, control=ctrl):
+                    return MPCStep(success=True, message=f"every model of the error ball lands "
+                                   f"after a dwell at (Ma {M:.4g}, cos psi {C:.4g}) for {D:.3g}",
+                                   T_plan=float(D), control=ctrl, seconds=0.0)
+        return None
 
     def _hold_lands(self, q_now) -> bool:
         """The nominal model held at the operating point for two settling phases from
@@ -677,33 +738,129 @@ def _advance(run, mpc, swimmer, step, t, k, *, delay, simulate):
     run.q = q_end
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
-class FeedbackResult:
-    """Closed-loop trials on perturbed swimmers.
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
+class ClosedLoopStudy:
+    """What every closed-loop study on perturbed swimmers reports (:class:`FeedbackResult` of
+    ``transition --feedback``, :class:`symswim.navigation.feedback.NavigationFeedback` of
+    ``navigate --feedback``): the success rate, the time and the cost per re-plan, and the
+    options of the simulated swimmers. Built by keyword; :func:`study_statistics` computes the
+    statistics from the trials.
 
     Attributes
     ----------
     success : bool
-        At least one trial ran and every bistable one was simulated.
+        Every trial ran (landed or not) and at least one did.
+    message : str
     success_rate : float
         Landed / trials.
     ci : (float, float)
         95 % Wilson interval of the rate.
     T_mean : float
-        Mean release time of the landed trials (NaN if none).
-    T_nominal : float
-        The nominal open-loop design's ``T``.
+        Mean time of the landed trials (NaN if none).
     solve_time_mean, solve_time_max : float
         Seconds per re-plan.
-    trials : tuple of ClosedLoopTrial
+    trials : tuple
+        The trials (each with ``success``, ``T``, ``solve_times`` and ``as_dict``).
     sample, noise, delay : float
     perturb : (float, float)
         ``(rel, deg)`` of :func:`symswim.transition.perturbed_swimmers`.
-    n_drawn : int
-        Perturbed swimmers drawn (those not bistable at the operating point are redrawn).
     langevin : float or None
         Langevin number of the thermal noise (``None``: deterministic swimmers).
-    message : str
+
+    Examples
+    --------
+    A study of no trials (the subclasses add the reference time's key):
+
+    >>> s = ClosedLoopStudy(success=False, message="no trial", **study_statistics([]),
+    ...                     trials=(), sample=20.0, noise=0.0, delay=0.0, perturb=(0.0, 0.0))
+    >>> s.as_dict()["trials"], s.as_dict()["success_rate"], s.as_dict()["success_ci"]
+    (0, nan, [0.0, 0.0])
+    """
+
+    success: bool
+    message: str
+    success_rate: float
+    ci: tuple
+    T_mean: float
+    solve_time_mean: float
+    solve_time_max: float
+    trials: tuple
+    sample: float
+    noise: float
+    delay: float
+    perturb: tuple
+    langevin: float | None = None
+
+    def reference_dict(self) -> dict:
+        """The JSON key of the time the trials are compared with (none here; the nominal
+        ``T`` in the subclasses), placed after ``T_mean``."""
+        return {}
+
+    def trial_dict(self, trial) -> dict:
+        """One trial's JSON entry (default its ``as_dict()``)."""
+        return trial.as_dict()
+
+    def study_dict(self) -> dict:
+        """The shared JSON keys, without ``success`` and ``message`` (the commands merge them
+        into their own result's)."""
+        return {"success_rate": self.success_rate, "success_ci": list(self.ci),
+                "T_mean": self.T_mean, **self.reference_dict(),
+                "solve_time_mean": self.solve_time_mean,
+                "solve_time_max": self.solve_time_max, "trials": len(self.trials),
+                "sample": self.sample, "noise": self.noise, "delay": self.delay,
+                "perturb": list(self.perturb), "langevin": self.langevin,
+                "trial_results": [self.trial_dict(t) for t in self.trials]}
+
+    def as_dict(self) -> dict:
+        """JSON-ready: ``success``, ``message`` and :meth:`study_dict`."""
+        return {"success": self.success, "message": self.message, **self.study_dict()}
+
+
+def study_statistics(trials) -> dict:
+    """The statistics of :class:`ClosedLoopStudy` from its trials, as keywords:
+    ``success_rate`` (NaN without trials), ``ci`` (95 % Wilson), ``T_mean`` (of the landed
+    ones, NaN if none), ``solve_time_mean`` and ``solve_time_max`` over every re-plan of every
+    trial (0 if there was none).
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace as T
+    >>> import numpy as np
+    >>> st = study_statistics([T(success=True, T=10.0, solve_times=np.array([0.1, 0.3])),
+    ...                        T(success=False, T=50.0, solve_times=np.array([0.2]))])
+    >>> st["success_rate"], st["T_mean"], round(st["solve_time_mean"], 12), st["solve_time_max"]
+    (0.5, 10.0, 0.2, 0.3)
+    >>> [round(c, 4) for c in st["ci"]]
+    [0.0945, 0.9055]
+    """
+    n = len(trials)
+    ok = [t for t in trials if t.success]
+    lo, hi = wilson_interval(len(ok), max(n, 1))
+    st = np.concatenate([np.asarray(t.solve_times, float) for t in trials] + [np.zeros(0)])
+    st = st if st.size else np.zeros(1)
+    return {"success_rate": len(ok) / n if n else math.nan, "ci": (float(lo), float(hi)),
+            "T_mean": float(np.mean([t.T for t in ok])) if ok else math.nan,
+            "solve_time_mean": float(np.mean(st)), "solve_time_max": float(np.max(st))}
+
+
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
+class FeedbackResult(ClosedLoopStudy):
+    """Closed-loop transitions on perturbed swimmers (:func:`feedback_trials`): the fields of
+    :class:`ClosedLoopStudy` and the nominal design's time.
+
+    Attributes
+    ----------
+    success : bool
+        At least one trial ran and every bistable one was simulated.
+    success_rate, ci, T_mean, solve_time_mean, solve_time_max, sample, noise, delay, perturb,
+    langevin, message
+        As in :class:`ClosedLoopStudy` (``T_mean``: the mean steering time ``T`` of the
+        landed trials).
+    trials : tuple of ClosedLoopTrial
+    T_nominal : float
+        The nominal open-loop design's ``T``.
+    n_drawn : int
+        Perturbed swimmers drawn (those not bistable at the operating point are redrawn).
 
     Examples
     --------
@@ -724,41 +881,28 @@ class FeedbackResult:
     ...                    solve_time_max=float(trial.solve_times.max()), trials=(trial,),
     ...                    sample=10.0, noise=0.0, delay=0.0, perturb=(0.0, 0.0), n_drawn=1,
     ...                    message="one trial")
-    >>> d = r.as_dict()
+    >>> d = r.study_dict()
     >>> d["success_rate"], d["trials"], round(d["T_mean"], 2)
     (1.0, 1, 35.09)
     >>> [round(c, 4) for c in d["success_ci"]]
     [0.2065, 1.0]
     >>> d["trial_results"]
     [{'success': True, 'T': 35.09..., 'steps': 4, 'solver_failures': 0}]
+    >>> r.as_dict()["message"], list(r.as_dict())[2:] == list(d)
+    ('one trial', True)
     """
 
-    success: bool
-    success_rate: float
-    ci: tuple
-    T_mean: float
     T_nominal: float
-    solve_time_mean: float
-    solve_time_max: float
-    trials: tuple
-    sample: float
-    noise: float
-    delay: float
-    perturb: tuple
     n_drawn: int
-    message: str
-    langevin: float | None = None
 
-    def as_dict(self) -> dict:
-        return {"success_rate": self.success_rate, "success_ci": list(self.ci),
-                "T_mean": self.T_mean, "T_nominal": self.T_nominal,
-                "solve_time_mean": self.solve_time_mean,
-                "solve_time_max": self.solve_time_max, "trials": len(self.trials),
-                "sample": self.sample, "noise": self.noise, "delay": self.delay,
-                "perturb": list(self.perturb), "langevin": self.langevin,
-                "trial_results": [{"success": t.success, "T": t.T, "steps": t.steps,
-                                   "solver_failures": t.solver_failures}
-                                  for t in self.trials]}
+    def reference_dict(self) -> dict:
+        """``T_nominal``."""
+        return {"T_nominal": self.T_nominal}
+
+    def trial_dict(self, trial) -> dict:
+        """A short entry per trial: ``success``, ``T``, ``steps``, ``solver_failures``."""
+        return {"success": trial.success, "T": trial.T, "steps": trial.steps,
+                "solver_failures": trial.solver_failures}
 
 
 def feedback_trials(design: TransitionResult, *, sample: float, trials: int = 30,
@@ -767,7 +911,8 @@ def feedback_trials(design: TransitionResult, *, sample: float, trials: int = 30
                     symbolic: str | None = "expand", hold_fraction: float | None = None,
                     progress: Callable[[int, int], object] | None = None,
                     simulator: Callable | None = None,
-                    langevin: float | None = None) -> FeedbackResult:
+                    langevin: float | None = None,
+                    robust_models: int = 8) -> FeedbackResult:
     """Closed loop (:func:`closed_loop`) on ``trials`` perturbed swimmers bistable at the
     design's operating point (:func:`symswim.transition.perturbed_swimmers` with
     ``bistable_at``; ``rel = deg = 0``: the nominal swimmer itself, noise only);
@@ -786,6 +931,11 @@ def feedback_trials(design: TransitionResult, *, sample: float, trials: int = 30
         As in :func:`closed_loop`.
     rho_fraction, symbolic, hold_fraction
         As in :class:`ShrinkingHorizonMPC`.
+    robust_models : int
+        Models sampled from the error ball ``(rel, deg)`` for the controller's robust terminal
+        set (:func:`symswim.transition.error_ball` with a seed derived from ``seed`` but not
+        the simulated swimmers'; :class:`ShrinkingHorizonMPC`'s ``robust``); ``0``, or
+        ``rel = deg = 0``: the nominal terminal set only (the controller before session 7).
     progress : callable, optional
         Called as ``progress(done, total)`` after each trial.
 
@@ -825,15 +975,23 @@ def feedback_trials(design: TransitionResult, *, sample: float, trials: int = 30
     check_feedback_options(sample=sample, noise=noise, delay=delay, trials=trials, rel=rel,
                            deg=deg, langevin=langevin)
     check_closed_loop_horizon(sample, delay, design.T + 2 * design.settle)
-    mpc = ShrinkingHorizonMPC(design, sample=sample, rho_fraction=rho_fraction,
-                              symbolic=symbolic, hold_fraction=hold_fraction)
+    if isinstance(robust_models, bool) or int(robust_models) != robust_models \
+            or not 0 <= robust_models <= 100:
+        raise InputError(f"--robust-models must be an integer in [0, 100], got {robust_models}")
     e = design.endpoints
-    nominal = mpc.ocp.swimmers[0]
+    nominal = design.ocp.swimmers[0]
+    ball = None
     if rel == 0 and deg == 0:
         sws = [nominal] * int(trials)
     else:
         sws = perturbed_swimmers(nominal, int(trials), rel=rel, angle_deg=deg, seed=seed,
                                  bistable_at=(e.Ma, e.cos_psi))
+        if robust_models > 0:   # the ball's own seed: not the simulated swimmers'
+            ball = error_ball(nominal, Ma=e.Ma, cos_psi=e.cos_psi, to=e.to,
+                              n=int(robust_models), rel=rel, angle_deg=deg,
+                              seed=[0 if seed is None else int(seed), BALL_SEED])
+    mpc = ShrinkingHorizonMPC(design, sample=sample, rho_fraction=rho_fraction,
+                              symbolic=symbolic, hold_fraction=hold_fraction, robust=ball)
     out = []
     ss = np.random.SeedSequence(seed)
     for sw, s in zip(sws, ss.spawn(len(sws))):
@@ -842,19 +1000,13 @@ def feedback_trials(design: TransitionResult, *, sample: float, trials: int = 30
         if progress is not None:
             progress(len(out), len(sws))
     n = len(out)
-    ok = [t for t in out if t.success]
-    lo, hi = wilson_interval(len(ok), max(n, 1))
-    st = np.concatenate([t.solve_times for t in out]) if out else np.zeros(1)
-    rate = len(ok) / n if n else float("nan")
-    T_mean = float(np.mean([t.T for t in ok])) if ok else float("nan")
+    stats = study_statistics(out)
     thermal = "" if langevin is None else f", thermal noise xi = {langevin:g}"
-    msg = (f"{len(ok)}/{n} perturbed swimmers landed (rel {rel:g}, {deg:g} deg, noise "
-           f"{noise:g} rad, delay {delay:g}, sample {sample:g}{thermal}); mean time "
-           f"{T_mean:.4g} vs nominal {design.T:.4g}; {float(np.mean(st)) * 1e3:.1f} ms per "
-           f"re-plan")
-    return FeedbackResult(success=n > 0, success_rate=rate, ci=(float(lo), float(hi)),
-                          T_mean=T_mean, T_nominal=float(design.T),
-                          solve_time_mean=float(np.mean(st)), solve_time_max=float(np.max(st)),
+    msg = (f"{sum(t.success for t in out)}/{n} perturbed swimmers landed (rel {rel:g}, "
+           f"{deg:g} deg, noise {noise:g} rad, delay {delay:g}, sample {sample:g}{thermal}); "
+           f"mean time {stats['T_mean']:.4g} vs nominal {design.T:.4g}; "
+           f"{stats['solve_time_mean'] * 1e3:.1f} ms per re-plan")
+    return FeedbackResult(success=n > 0, message=msg, **stats, T_nominal=float(design.T),
                           trials=tuple(out), sample=float(sample), noise=float(noise),
                           delay=float(delay), perturb=(float(rel), float(deg)), n_drawn=n,
-                          message=msg, langevin=None if langevin is None else float(langevin))
+                          langevin=None if langevin is None else float(langevin))

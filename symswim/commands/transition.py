@@ -186,7 +186,8 @@ def _run_feedback(args, res, out, perturb):
     fbr = feedback_trials(res, sample=args.sample, trials=args.trials, rel=perturb[0],
                           deg=perturb[1], noise=args.noise, delay=args.delay, seed=args.seed,
                           langevin=args.langevin)
-    out.update(fbr.as_dict())
+    out.update(fbr.study_dict())   # the design keeps its own success and message
+    out["feedback_message"] = fbr.message
     return fbr
 
 

@@ -42,10 +42,15 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..dynamics import quaternion_distance, wilson_interval
+from ..dynamics import quaternion_distance
 from ..equilibria import solve
 from ..errors import InputError
-from ..feedback import check_closed_loop_horizon, check_feedback_options
+from ..feedback import (
+    ClosedLoopStudy,
+    check_closed_loop_horizon,
+    check_feedback_options,
+    study_statistics,
+)
 from ..kinematics import quat_mul, quat_to_rot, rotvec_to_quat
 from ..mobility import mobility_matrix
 from ..noise import Model as NoiseModel
@@ -537,65 +542,42 @@ def _no_branch(plan):
                            math.nan, 0, np.zeros(0), 0, np.zeros(1), z[None], np.zeros((0, 3)))
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
-class NavigationFeedback:
-    """Closed-loop navigations on perturbed swimmers.
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
+class NavigationFeedback(ClosedLoopStudy):
+    """Closed-loop navigations on perturbed swimmers: the fields of
+    :class:`symswim.feedback.ClosedLoopStudy` (shared with ``transition --feedback``'s
+    :class:`~symswim.feedback.FeedbackResult`) and the plan's time.
 
     Attributes
     ----------
     success : bool
         Every trial ran (landed or not).
-    message : str
-    success_rate : float
-        Landed / trials.
-    ci : (float, float)
-        95 % Wilson interval of the rate.
-    T_mean : float
-        Mean time of the landed trials (NaN if none).
-    T_plan : float
-        The nominal plan's ``T``.
+    message, success_rate, ci, T_mean, sample, noise, delay, perturb, langevin
+        As in :class:`~symswim.feedback.ClosedLoopStudy`.
     solve_time_mean, solve_time_max : float
         Seconds per re-plan (the first plan, made before the run, apart).
     trials : tuple of NavigationTrial
-    sample, noise, delay : float
-    perturb : (float, float)
-    langevin : float or None
+    T_plan : float
+        The nominal plan's ``T``.
 
     Examples
     --------
     Returned by :func:`navigation_feedback`; built here by keyword:
 
-    >>> r = NavigationFeedback(True, "1/1 landed", 1.0, (0.21, 1.0), 3900.0, 3911.0, 0.03,
-    ...                        0.1, (), 80.0, 0.5, 0.0, (0.03, 3.0), None)
+    >>> r = NavigationFeedback(success=True, message="1/1 landed", success_rate=1.0,
+    ...                        ci=(0.21, 1.0), T_mean=3900.0, T_plan=3911.0,
+    ...                        solve_time_mean=0.03, solve_time_max=0.1, trials=(),
+    ...                        sample=80.0, noise=0.5, delay=0.0, perturb=(0.03, 3.0))
     >>> d = r.as_dict()
-    >>> d["success_rate"], d["trials"], d["T_mean"], d["solve_time_mean"]
-    (1.0, 0, 3900.0, 0.03)
+    >>> d["success_rate"], d["trials"], d["T_mean"], d["T_plan"], d["solve_time_mean"]
+    (1.0, 0, 3900.0, 3911.0, 0.03)
     """
 
-    success: bool
-    message: str
-    success_rate: float
-    ci: tuple
-    T_mean: float
     T_plan: float
-    solve_time_mean: float
-    solve_time_max: float
-    trials: tuple
-    sample: float
-    noise: float
-    delay: float
-    perturb: tuple
-    langevin: float | None = None
 
-    def as_dict(self) -> dict:
-        return {"success": self.success, "message": self.message,
-                "success_rate": self.success_rate, "success_ci": list(self.ci),
-                "T_mean": self.T_mean, "T_plan": self.T_plan,
-                "solve_time_mean": self.solve_time_mean,
-                "solve_time_max": self.solve_time_max, "trials": len(self.trials),
-                "sample": self.sample, "noise": self.noise, "delay": self.delay,
-                "perturb": list(self.perturb), "langevin": self.langevin,
-                "trial_results": [t.as_dict() for t in self.trials]}
+    def reference_dict(self) -> dict:
+        """``T_plan``."""
+        return {"T_plan": self.T_plan}
 
 
 def navigation_feedback(plan: NavigationPlan, swimmer, *, sample: float, trials: int = 30,
@@ -668,24 +650,19 @@ def navigation_feedback(plan: NavigationPlan, swimmer, *, sample: float, trials:
 
 
 def _summary(plan, out, *, sample, noise, delay, rel, deg, langevin):
-    ok = [t for t in out if t.success]
     n = len(out)
-    lo, hi = wilson_interval(len(ok), max(n, 1))
-    st = np.concatenate([t.solve_times for t in out] + [np.zeros(0)])
-    st = st if st.size else np.zeros(1)
-    T_mean = float(np.mean([t.T for t in ok])) if ok else math.nan
+    stats = study_statistics(out)
     thermal = "" if langevin is None else f", thermal noise xi = {langevin:g}"
     near = sum(t.miss <= plan.tol for t in out)
     clear = sum(t.min_clearance >= plan.obstacles.clearance * (1 - 1e-9)
                 or math.isinf(t.min_clearance) for t in out)
-    msg = (f"{len(ok)}/{n} landed with the clearance kept ({near} within the tolerance, "
-           f"{clear} kept the clearance; perturbation {rel:g}, {deg:g} deg; position noise "
-           f"{noise:g}, delay {delay:g}, sample {sample:g}{thermal}); mean time {T_mean:.5g} "
-           f"vs planned {plan.T:.5g}; {float(np.mean(st)) * 1e3:.1f} ms per re-plan "
-           f"(max {float(np.max(st)) * 1e3:.0f} ms)")
-    return NavigationFeedback(n > 0, msg, len(ok) / n if n else math.nan,
-                              (float(lo), float(hi)), T_mean, float(plan.T),
-                              float(np.mean(st)), float(np.max(st)), tuple(out),
-                              float(sample), float(noise), float(delay),
-                              (float(rel), float(deg)),
-                              None if langevin is None else float(langevin))
+    msg = (f"{sum(t.success for t in out)}/{n} landed with the clearance kept ({near} within "
+           f"the tolerance, {clear} kept the clearance; perturbation {rel:g}, {deg:g} deg; "
+           f"position noise {noise:g}, delay {delay:g}, sample {sample:g}{thermal}); mean time "
+           f"{stats['T_mean']:.5g} vs planned {plan.T:.5g}; "
+           f"{stats['solve_time_mean'] * 1e3:.1f} ms per re-plan "
+           f"(max {stats['solve_time_max'] * 1e3:.0f} ms)")
+    return NavigationFeedback(success=n > 0, message=msg, **stats, T_plan=float(plan.T),
+                              trials=tuple(out), sample=float(sample), noise=float(noise),
+                              delay=float(delay), perturb=(float(rel), float(deg)),
+                              langevin=None if langevin is None else float(langevin))

@@ -163,8 +163,10 @@ from .problem import (
     transition_problem,
 )
 from .robustness import (
+    ErrorBall,
     RobustnessResult,
     VaxHistory,
+    error_ball,
     perturbed_swimmers,
     robustness,
     v_ax_history,
@@ -175,7 +177,8 @@ __all__ = [
     "TransitionResult", "design_transition", "design_robust_transition", "design_transition_auto",
     "auto_substeps", "Verification", "verify", "baseline_control", "BaselineResult",
     "baseline_min_duration", "baselines", "BASELINES", "in_certified_region",
-    "perturbed_swimmers", "RobustnessResult", "robustness", "v_ax_history", "OCPLayout",
+    "perturbed_swimmers", "ErrorBall", "error_ball", "RobustnessResult", "robustness",
+    "v_ax_history", "OCPLayout",
     "OCPSolution", "TransitionOCP", "TransitionProblem", "transition_problem", "run_homotopy",
     "verify_design", "DwellGuess", "dwell_guess", "psi_rhs", "settle_mesh", "guess_path",
     "path_motion", "PathHistory", "TransitionFigure", "regime_backdrop", "transition_figure",

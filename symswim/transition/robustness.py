@@ -9,16 +9,32 @@ import math
 from collections.abc import Sequence
 from typing import NamedTuple
 
+import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
-from ..dynamics import Dynamics, PiecewiseConstant, integrate, wilson_interval
+from ..cache import ObjectCache
+from ..dynamics import (
+    Dynamics,
+    PiecewiseConstant,
+    integrate,
+    quaternion_rhs,
+    wilson_interval,
+)
 from ..errors import InputError
 from ..swimmer import Swimmer
 from .baselines import verify, with_hold
-from .endpoints import Endpoints, endpoints
+from .endpoints import (
+    Certificate,
+    Endpoints,
+    basin_certificate,
+    endpoints,
+    in_certified_region,
+)
 
 __all__ = [
     "perturbed_swimmers", "RobustnessResult", "robustness", "v_ax_history", "VaxHistory",
+    "ErrorBall", "error_ball",
 ]
 
 
@@ -297,3 +313,165 @@ def v_ax_history(swimmer: Swimmer, control: PiecewiseConstant, ends: Endpoints, 
     dyn = Dynamics(swimmer)
     v = dyn.lab_velocity_numpy(q.T, cp, np.zeros_like(tev))[2]
     return VaxHistory(r.t, q, v)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class ErrorBall:
+    """Sampled models of a model-error ball at an operating point, each with its own endpoints
+    and certified region: the robust terminal set of the closed loop
+    (:class:`symswim.feedback.ShrinkingHorizonMPC`'s ``robust``).
+
+    An orientation ``q`` is *robustly landing* (:meth:`lands`) if every sampled model, held
+    at the operating point ``(Ma0, cos psi0)`` from ``q`` for ``settle``, ends inside its *own*
+    certified region (:func:`~symswim.transition.basin_certificate` of its own target, at
+    ``fraction`` of its level): a sublevel set of a Lyapunov function of that model, so it
+    then converges to its own target branch. The models are drawn by
+    :func:`perturbed_swimmers` with their own seed, not the simulated swimmers'.
+
+    Attributes
+    ----------
+    swimmers : tuple of Swimmer
+        The nominal swimmer first, then the sampled perturbed ones (bistable at the point).
+    ends : tuple of Endpoints
+    certs : tuple of Certificate
+    rel, angle_deg : float
+        The ball (:func:`perturbed_swimmers`).
+    seed : int or None
+
+    Examples
+    --------
+    Built by :func:`error_ball` (see there).
+    """
+
+    swimmers: tuple
+    ends: tuple
+    certs: tuple
+    rel: float
+    angle_deg: float
+    seed: object
+
+    @property
+    def success(self) -> bool:
+        """Some model (at least the nominal one) is bistable with a certified target."""
+        return len(self.swimmers) > 0
+
+    @property
+    def message(self) -> str:
+        """The number of models and the ball."""
+        return (f"{len(self.swimmers)} models (the nominal and {len(self.swimmers) - 1} "
+                f"sampled at rel {self.rel:g}, {self.angle_deg:g} deg) with their own "
+                "certified regions")
+
+    def as_dict(self) -> dict:
+        """JSON-ready summary (the certificates' levels, not the models)."""
+        return {"success": self.success, "message": self.message,
+                "models": len(self.swimmers), "rel": self.rel, "angle_deg": self.angle_deg,
+                "seed": self.seed if self.seed is None or isinstance(self.seed, int) else
+                str(self.seed), "rho": [float(c.rho) for c in self.certs]}
+
+    def integrator(self) -> ca.Function:
+        """CasADi integrator (CVODES) of every model's orientation at once: the models'
+        right-hand sides (:func:`symswim.dynamics.quaternion_rhs`) stacked, on ``[0, 1]`` with
+        parameters ``p = (Ma, cos psi, duration)`` (time scaled by the duration); built once
+        per ball."""
+        def build():
+            x, p = ca.SX.sym("x", 4 * len(self.swimmers)), ca.SX.sym("p", 3)
+            f = [quaternion_rhs(s)(x[4 * k:4 * k + 4], p[0], p[1])
+                 for k, s in enumerate(self.swimmers)]
+            return ca.integrator("error_ball", "cvodes",
+                                 {"x": x, "p": p, "ode": p[2] * ca.vertcat(*f)}, 0.0, 1.0,
+                                 dict(_BALL_TOL))
+        return _BALL_INTEGRATORS.get(self, "cvodes", build)
+
+    def final_orientations(self, q: ArrayLike, *, settle: float,
+                           control: PiecewiseConstant | None = None) -> np.ndarray:
+        """Every model's orientation (rows, unit, ``q4 >= 0``) after ``control`` (if given)
+        from ``q`` and then ``settle`` at the operating point (:meth:`integrator`)."""
+        F, n = self.integrator(), len(self.swimmers)
+        q = np.asarray(q, dtype=float)
+        x = np.tile(q / np.linalg.norm(q), n)
+        e = self.ends[0]
+        pieces = [] if control is None else [
+            (float(b - a), float(M), float(C))
+            for a, b, M, C in zip(control.t[:-1], control.t[1:], control.Ma, control.cos_psi)]
+        for dur, M, C in pieces + [(float(settle), e.Ma, e.cos_psi)]:
+            if dur > 0:
+                x = np.asarray(F(x0=x, p=[M, C, dur])["xf"], dtype=float).ravel()
+        Q = x.reshape(n, 4)
+        Q /= np.linalg.norm(Q, axis=1, keepdims=True)
+        return Q * np.where(Q[:, 3:] < 0, -1.0, 1.0)
+
+    def lands(self, q: ArrayLike, *, settle: float, fraction: float = 1.0,
+              control: PiecewiseConstant | None = None) -> bool:
+        """Whether every model, driven from ``q`` by ``control`` (if given) and then held at
+        the operating point for ``settle``, ends in ``fraction`` of its own certified region.
+
+        Without a control, ``q`` inside that region of every model lands without simulation
+        (each region is a sublevel set on which its model's Lyapunov function decreases).
+        """
+        if control is None and all(in_certified_region(c, q, fraction=fraction)
+                                   for c in self.certs):
+            return True
+        Q = self.final_orientations(q, settle=settle, control=control)
+        return all(bool(in_certified_region(c, Qk, fraction=fraction))
+                   for c, Qk in zip(self.certs, Q))
+
+
+#: The integrator of each ball (:meth:`ErrorBall.integrator`).
+_BALL_INTEGRATORS = ObjectCache()
+#: CVODES tolerances of :meth:`ErrorBall.integrator` (a landing test, as the dwell guesses').
+_BALL_TOL = dict(reltol=1e-6, abstol=1e-9)
+
+
+def error_ball(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str, n: int = 8,
+               rel: float = 0.03, angle_deg: float = 3.0,
+               seed: int | None = 12345) -> ErrorBall:
+    """The nominal swimmer and ``n`` perturbed ones bistable at ``(Ma, cos_psi)``
+    (:func:`perturbed_swimmers` with ``bistable_at``), each with its endpoints and the
+    certificate of its own target (:func:`~symswim.transition.basin_certificate`).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    Ma, cos_psi : float
+    to : {"faster", "slower"}
+    n : int
+        Sampled models besides the nominal one (``0``: the nominal one only).
+    rel, angle_deg : float
+        The ball.
+    seed : int or None
+        Of the samples (default 12345: not the seeds the closed-loop studies draw their
+        simulated swimmers with).
+
+    Returns
+    -------
+    ErrorBall
+
+    Examples
+    --------
+    A's ball at 3 %, 3 degrees: the nominal target lands every model, the source none:
+
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> ball = error_ball(A, Ma=0.015, cos_psi=0.01, to="faster", n=3)
+    >>> len(ball.swimmers), ball.success, ball.as_dict()["models"]
+    (4, True, 4)
+    >>> e = ball.ends[0]
+    >>> ball.lands(e.target.quaternion, settle=500.0), ball.lands(e.source.quaternion, settle=500.0)
+    (True, False)
+
+    From the source, a 40-long push at ``(0.015, 1)`` (the jump of
+    :func:`~symswim.transition.robustness`) lands A but not every model of the ball:
+
+    >>> from symswim.dynamics import PiecewiseConstant
+    >>> jump = PiecewiseConstant([0.0, 40.0], [0.015], [1.0])
+    >>> ball.lands(e.source.quaternion, settle=900.0, control=jump)
+    False
+    """
+    sws = [swimmer] + (perturbed_swimmers(swimmer, int(n), rel=rel, angle_deg=angle_deg,
+                                          seed=seed, bistable_at=(Ma, cos_psi))
+                       if n > 0 else [])
+    ends = [endpoints(s, Ma=Ma, cos_psi=cos_psi, to=to) for s in sws]
+    certs: list[Certificate] = [basin_certificate(s, e.target) for s, e in zip(sws, ends)]
+    return ErrorBall(swimmers=tuple(sws), ends=tuple(ends), certs=tuple(certs), rel=float(rel),
+                     angle_deg=float(angle_deg), seed=seed)
