@@ -861,6 +861,9 @@ class FeedbackResult(ClosedLoopStudy):
         The nominal open-loop design's ``T``.
     n_drawn : int
         Perturbed swimmers drawn (those not bistable at the operating point are redrawn).
+    robust_models : int
+        Models of the controller's error ball (0: the nominal terminal set only); JSON key
+        ``robust_models``.
 
     Examples
     --------
@@ -894,6 +897,11 @@ class FeedbackResult(ClosedLoopStudy):
 
     T_nominal: float
     n_drawn: int
+    robust_models: int = 0
+
+    def study_dict(self) -> dict:
+        """:meth:`ClosedLoopStudy.study_dict` and ``robust_models``."""
+        return {**super().study_dict(), "robust_models": self.robust_models}
 
     def reference_dict(self) -> dict:
         """``T_nominal``."""
@@ -1002,11 +1010,13 @@ def feedback_trials(design: TransitionResult, *, sample: float, trials: int = 30
     n = len(out)
     stats = study_statistics(out)
     thermal = "" if langevin is None else f", thermal noise xi = {langevin:g}"
+    robust = "" if ball is None else f"; robust terminal set of {len(ball.swimmers)} models"
     msg = (f"{sum(t.success for t in out)}/{n} perturbed swimmers landed (rel {rel:g}, "
            f"{deg:g} deg, noise {noise:g} rad, delay {delay:g}, sample {sample:g}{thermal}); "
            f"mean time {stats['T_mean']:.4g} vs nominal {design.T:.4g}; "
-           f"{stats['solve_time_mean'] * 1e3:.1f} ms per re-plan")
+           f"{stats['solve_time_mean'] * 1e3:.1f} ms per re-plan{robust}")
     return FeedbackResult(success=n > 0, message=msg, **stats, T_nominal=float(design.T),
                           trials=tuple(out), sample=float(sample), noise=float(noise),
                           delay=float(delay), perturb=(float(rel), float(deg)), n_drawn=n,
-                          langevin=None if langevin is None else float(langevin))
+                          langevin=None if langevin is None else float(langevin),
+                          robust_models=0 if ball is None else len(ball.swimmers) - 1)

@@ -145,13 +145,20 @@ def _add_feedback_options(p):
                         "(rad, default 0)")
     g.add_argument("--delay", type=finite_float, default=0.0, metavar="DT",
                    help="age of each measurement (units t_c, default 0)")
+    g.add_argument("--robust-models", type=int, default=None, metavar="K",
+                   dest="robust_models",
+                   help="models sampled from the --perturb error ball for the controller's "
+                        "robust terminal set: after the main steering it holds while every "
+                        "one of them lands from the observed orientation (default 8; 0: the "
+                        "nominal terminal set only)")
     add_model_error_options(g)
 
 
 def _check_feedback(args):
     """Validate the feedback options before any computation; ``(rel, deg)`` or None."""
     given = [o for o, v in (("--sample", args.sample), ("--noise", args.noise or None),
-                            ("--delay", args.delay or None), ("--langevin", args.langevin))
+                            ("--delay", args.delay or None), ("--langevin", args.langevin),
+                            ("--robust-models", args.robust_models))
              if v is not None]
     if not args.feedback:
         if given:
@@ -167,6 +174,9 @@ def _check_feedback(args):
         raise InputError(f"--delay must be >= 0, got {args.delay:g}")
     if args.langevin is not None and not args.langevin > 0:
         raise InputError(f"--langevin must be > 0, got {args.langevin:g}")
+    if args.robust_models is not None and not 0 <= args.robust_models <= 100:
+        raise InputError(f"--robust-models must be an integer in [0, 100], got "
+                         f"{args.robust_models}")
     rel, deg = _pair(args.perturb, "--perturb")
     if not (0 <= rel <= 0.5 and 0 <= deg < 90):
         raise InputError(f"--perturb must be REL in [0, 0.5], DEG in [0, 90), got "
@@ -185,7 +195,8 @@ def _run_feedback(args, res, out, perturb):
         raise SolverError(f"feedback needs a designed transition: {res.message}")
     fbr = feedback_trials(res, sample=args.sample, trials=args.trials, rel=perturb[0],
                           deg=perturb[1], noise=args.noise, delay=args.delay, seed=args.seed,
-                          langevin=args.langevin)
+                          langevin=args.langevin,
+                          robust_models=8 if args.robust_models is None else args.robust_models)
     out.update(fbr.study_dict())   # the design keeps its own success and message
     out["feedback_message"] = fbr.message
     return fbr
