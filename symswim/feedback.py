@@ -25,13 +25,30 @@ trusts the nominal model for too long on the swimmers that drift back towards th
 (swimmer 15: 322 -> 1213 t_c), so over 30 swimmers the mean is 1.46 x; see
 ``docs/navigation.md`` section 6.
 
+Robust terminal set (``robust``, the default of :func:`feedback_trials` under model error):
+the nominal terminal set asks, at every re-plan after the main steering, for the *nominal*
+model to reach ``rho_fraction`` of the nominal certified region within one settling phase
+from now; with model error that gives short late nudges and, for swimmers whose own dynamics
+carry them back towards the separatrix, a late full re-steer (the tail of the time to land).
+With an :class:`~symswim.transition.ErrorBall` (the nominal model and ``K`` models sampled from
+the error ball, each with the certified region of its *own* target), once the main steering
+has ended the controller holds, without a re-solve, while every model of the ball, held at
+the operating point from the present orientation, ends in its own certified region within
+one settling phase; where some model does not, it re-plans on the nominal model, and where
+that plan is a hold (the nominal model lands, some model of the ball does not) it applies
+the shortest corner dwell after which every model lands in ``rho_fraction`` of that region
+(a margin). The nominal OCP, the main steering, the release rule and the time to land are
+unchanged. ``docs/transitions.md`` section 4 has
+the study (``bench/bench_feedback.py``).
+
 Closed loop
 -----------
 The swimmer is simulated with :func:`symswim.dynamics.integrate` (Dormand–Prince on the true,
 perturbed model; not the collocation equations) between samples; after release it is held at
 ``(Ma0, cos psi0)`` and classified against its *own* stable equilibria
 (:func:`symswim.transition.verify`). A trial lands if it settles on its own target. The time
-to land is the release time ``T`` (comparable with the nominal design's ``T``).
+to land ``T`` is the end of the last steering (non-hold) piece applied (comparable with the
+nominal design's ``T``, after which the design holds too).
 """
 
 from __future__ import annotations
@@ -239,8 +256,9 @@ class ShrinkingHorizonMPC:
         ball lands from the present orientation (:meth:`~symswim.transition.ErrorBall.lands`,
         one settling phase, ``ball_fraction`` of each model's own certified level); otherwise
         re-plan on the nominal model and, when that plan is a hold, apply the shortest corner
-        dwell (:data:`BALL_DWELLS`) after which every model of the ball lands. ``None``
-        (default): the nominal terminal set only.
+        dwell (:data:`BALL_DWELLS`) after which every model of the ball lands in
+        ``rho_fraction`` of that region (a margin). ``None`` (default): the nominal terminal
+        set only.
     ball_fraction : float
         The ball's landing level, a fraction of each model's own certified level (default 1:
         the whole certified region; the model error is in the ball's models).
@@ -346,7 +364,10 @@ class ShrinkingHorizonMPC:
     def _ball_dwell(self, q_now) -> MPCStep | None:
         """The shortest dwell at a corner of the box (on :data:`BALL_DWELLS` times the sample)
         after which every model of the error ball lands (:meth:`symswim.transition.ErrorBall.
-        lands`, one settling phase, ``ball_fraction``); ``None`` if there is none."""
+        lands`, one settling phase) in ``rho_fraction`` of the region it holds in
+        (``ball_fraction``): a margin against the measurement noise and the model error the
+        ball does not sample, as the nominal re-plans' ``rho_fraction``; ``None`` if there is
+        none."""
         ocp = self.ocp
         box = corners("bang", self.ends, Ma_bounds=ocp.Ma_bounds,
                       cos_psi_bounds=ocp.cos_psi_bounds)
@@ -354,7 +375,8 @@ class ShrinkingHorizonMPC:
             for M, C in box:
                 ctrl = PiecewiseConstant([0.0, float(D)], [M], [C])
                 if self.robust.lands(q_now, settle=ocp.layout.settle,
-                                     fraction=self.ball_fraction, control=ctrl):
+                                     fraction=self.rho_fraction * self.ball_fraction,
+                                     control=ctrl):
                     return MPCStep(success=True, message=f"every model of the error ball lands "
                                    f"after a dwell at (Ma {M:.4g}, cos psi {C:.4g}) for {D:.3g}",
                                    T_plan=float(D), control=ctrl, seconds=0.0)
