@@ -38,8 +38,7 @@ one settling phase; where some model does not, it re-plans on the nominal model,
 that plan is a hold (the nominal model lands, some model of the ball does not) it applies
 the shortest corner dwell after which every model lands in ``rho_fraction`` of that region
 (a margin). The nominal OCP, the main steering, the release rule and the time to land are
-unchanged. ``docs/transitions.md`` section 4 has
-the study (``bench/bench_feedback.py``).
+unchanged. The study (``bench/bench_feedback.py``): ``docs/transitions.md`` section 4b.
 
 Closed loop
 -----------
