@@ -110,12 +110,12 @@ def figure(labels):
                       f"worst {d['T_max_ratio']:.2f} ({d['landed']}/{d['trials']} landed)")
         per = [t["solve_time_sum"] / max(t["steps"], 1) * 1e3 for t in d["per_trial"]]
         a2.plot(np.arange(len(per)), per, "o", ms=3,
-                label=f"{lab}: {d['replan_mean_s'] * 1e3:.0f} ms mean per re-plan "
-                      f"(load {d['load']})")
+                label=f"{lab}: {d['replan_mean_s'] * 1e3:.0f} ms wall (load {d['load']}), "
+                      f"{d['replan_cpu_mean_s'] * 1e3:.0f} ms CPU mean per re-plan")
     a1.axhline(1.3, color="k", ls=":", lw=1, label="1.3 x nominal")
     a1.set(xlabel="trial (sorted)", ylabel="T / T nominal",
            title="A to the faster branch: time to land (closed loop)")
-    a2.set(xlabel="trial", ylabel="mean ms per re-plan", yscale="log",
+    a2.set(xlabel="trial", ylabel="mean wall ms per re-plan", yscale="log",
            title="controller cost per re-plan")
     a1.legend(fontsize=7)
     a2.legend(fontsize=7)
