@@ -25,10 +25,13 @@ CASES = {
 }
 
 
-def record(tree, out):
+def record(tree, out, *extra):
+    """``extra``: options added to the transition case (e.g. ``--robust-models=0`` where the
+    tree has it)."""
     env = dict(os.environ, PYTHONPATH=tree)
     res = {}
     for name, args in CASES.items():
+        args = args + list(extra) if name == "transition" else args
         p = subprocess.run([sys.executable, "-m", "symswim", *args], env=env,
                            capture_output=True, text=True, check=True)
         res[name] = json.loads(p.stdout)

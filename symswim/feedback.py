@@ -97,7 +97,8 @@ MAX_TRIALS = 10_000
 #: BALL_SEED]``): its models are never the simulated swimmers (drawn from ``seed``).
 BALL_SEED = 0xBA11
 #: The dwells :class:`ShrinkingHorizonMPC` tries on its error ball, in samples (geometric,
-#: shortest first, up to two samples).
+#: shortest first, up to two samples; in eighths of the nominal ``T`` if the sample is
+#: longer: a dwell is a correction, not a second transition).
 BALL_DWELLS = 2.0 * 1.5 ** -np.arange(12.0)[::-1]
 
 
@@ -361,16 +362,16 @@ class ShrinkingHorizonMPC:
         return dataclasses.replace(st, seconds=time.perf_counter() - t0)
 
     def _ball_dwell(self, q_now) -> MPCStep | None:
-        """The shortest dwell at a corner of the box (on :data:`BALL_DWELLS` times the sample)
-        after which every model of the error ball lands (:meth:`symswim.transition.ErrorBall.
-        lands`, one settling phase) in ``rho_fraction`` of the region it holds in
-        (``ball_fraction``): a margin against the measurement noise and the model error the
-        ball does not sample, as the nominal re-plans' ``rho_fraction``; ``None`` if there is
-        none."""
+        """The shortest dwell at a corner of the box (on :data:`BALL_DWELLS` times the sample,
+        or an eighth of the nominal ``T`` if that is shorter) after which every model of the
+        error ball lands (:meth:`symswim.transition.ErrorBall.lands`, one settling phase) in
+        ``rho_fraction`` of the region it holds in (``ball_fraction``): a margin against the
+        measurement noise and the model error the ball does not sample, as the nominal
+        re-plans' ``rho_fraction``; ``None`` if there is none."""
         ocp = self.ocp
         box = corners("bang", self.ends, Ma_bounds=ocp.Ma_bounds,
                       cos_psi_bounds=ocp.cos_psi_bounds)
-        for D in BALL_DWELLS * self.sample:
+        for D in BALL_DWELLS * min(self.sample, 0.125 * float(self.design.T)):
             for M, C in box:
                 ctrl = PiecewiseConstant([0.0, float(D)], [M], [C])
                 if self.robust.lands(q_now, settle=ocp.layout.settle,
