@@ -791,12 +791,14 @@ class ClosedLoopStudy:
 
     Examples
     --------
-    A study of no trials (the subclasses add the reference time's key):
+    A study of no trials (the subclasses add the reference time's key; the interval is the
+    Wilson interval of 0 of 1, as both studies reported it before they shared this class):
 
     >>> s = ClosedLoopStudy(success=False, message="no trial", **study_statistics([]),
     ...                     trials=(), sample=20.0, noise=0.0, delay=0.0, perturb=(0.0, 0.0))
-    >>> s.as_dict()["trials"], s.as_dict()["success_rate"], s.as_dict()["success_ci"]
-    (0, nan, [0.0, 0.0])
+    >>> d = s.as_dict()
+    >>> d["trials"], d["success_rate"], [round(c, 4) for c in d["success_ci"]]
+    (0, nan, [0.0, 0.7935])
     """
 
     success: bool
