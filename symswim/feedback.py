@@ -1010,18 +1010,8 @@ def feedback_trials(design: TransitionResult, *, sample: float, trials: int = 30
     if isinstance(robust_models, bool) or int(robust_models) != robust_models \
             or not 0 <= robust_models <= 100:
         raise InputError(f"--robust-models must be an integer in [0, 100], got {robust_models}")
-    e = design.endpoints
-    nominal = design.ocp.swimmers[0]
-    ball = None
-    if rel == 0 and deg == 0:
-        sws = [nominal] * int(trials)
-    else:
-        sws = perturbed_swimmers(nominal, int(trials), rel=rel, angle_deg=deg, seed=seed,
-                                 bistable_at=(e.Ma, e.cos_psi))
-        if robust_models > 0:   # the ball's own seed: not the simulated swimmers'
-            ball = error_ball(nominal, Ma=e.Ma, cos_psi=e.cos_psi, to=e.to,
-                              n=int(robust_models), rel=rel, angle_deg=deg,
-                              seed=[0 if seed is None else int(seed), BALL_SEED])
+    sws, ball = _study_models(design, int(trials), rel=rel, deg=deg, seed=seed,
+                              robust_models=int(robust_models))
     mpc = ShrinkingHorizonMPC(design, sample=sample, rho_fraction=rho_fraction,
                               symbolic=symbolic, hold_fraction=hold_fraction, robust=ball)
     out = []
@@ -1031,6 +1021,29 @@ def feedback_trials(design: TransitionResult, *, sample: float, trials: int = 30
                                simulator=simulator, langevin=langevin))
         if progress is not None:
             progress(len(out), len(sws))
+    return _feedback_result(design, out, ball, sample=sample, noise=noise, delay=delay,
+                            rel=rel, deg=deg, langevin=langevin)
+
+
+def _study_models(design, trials, *, rel, deg, seed, robust_models):
+    """The simulated swimmers of :func:`feedback_trials` (the nominal one without model
+    error) and the controller's error ball (``None`` without model error or models)."""
+    e = design.endpoints
+    nominal = design.ocp.swimmers[0]
+    if rel == 0 and deg == 0:
+        return [nominal] * trials, None
+    sws = perturbed_swimmers(nominal, trials, rel=rel, angle_deg=deg, seed=seed,
+                             bistable_at=(e.Ma, e.cos_psi))
+    if robust_models == 0:
+        return sws, None
+    # the ball's own seed: never the simulated swimmers'
+    return sws, error_ball(nominal, Ma=e.Ma, cos_psi=e.cos_psi, to=e.to, n=robust_models,
+                           rel=rel, angle_deg=deg,
+                           seed=[0 if seed is None else int(seed), BALL_SEED])
+
+
+def _feedback_result(design, out, ball, *, sample, noise, delay, rel, deg, langevin):
+    """The :class:`FeedbackResult` of the trials ``out``."""
     n = len(out)
     stats = study_statistics(out)
     thermal = "" if langevin is None else f", thermal noise xi = {langevin:g}"
