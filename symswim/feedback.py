@@ -37,8 +37,9 @@ the operating point from the present orientation, ends in its own certified regi
 one settling phase; where some model does not, it re-plans on the nominal model, and where
 that plan is a hold (the nominal model lands, some model of the ball does not) it applies
 the shortest corner dwell after which every model lands in ``rho_fraction`` of that region
-(a margin). The nominal OCP, the main steering, the release rule and the time to land are
-unchanged. The study (``bench/bench_feedback.py``): ``docs/transitions.md`` section 4b.
+(a margin; only where the sample is short against the nominal ``T``, ``BALL_SAMPLE_MAX``).
+The nominal OCP, the main steering, the release rule and the time to land are unchanged. The
+study (``bench/bench_feedback.py``): ``docs/transitions.md`` section 4b.
 
 Closed loop
 -----------
@@ -87,7 +88,7 @@ if TYPE_CHECKING:
 __all__ = ["ClosedLoopStudy", "ClosedLoopTrial", "FeedbackResult", "study_statistics", "MPCStep",
            "ShrinkingHorizonMPC", "closed_loop", "feedback_trials", "noisy_orientation",
            "check_feedback_options", "check_closed_loop_horizon", "MAX_TRIALS", "MAX_REPLANS",
-           "BALL_SEED", "BALL_DWELLS"]
+           "BALL_SEED", "BALL_DWELLS", "BALL_SAMPLE_MAX"]
 
 #: Most re-plans one trial may take (``max_time / sample``); more is refused up front.
 MAX_REPLANS = 20_000
@@ -97,9 +98,14 @@ MAX_TRIALS = 10_000
 #: BALL_SEED]``): its models are never the simulated swimmers (drawn from ``seed``).
 BALL_SEED = 0xBA11
 #: The dwells :class:`ShrinkingHorizonMPC` tries on its error ball, in samples (geometric,
-#: shortest first, up to two samples; in eighths of the nominal ``T`` if the sample is
-#: longer: a dwell is a correction, not a second transition).
+#: shortest first, up to two samples).
 BALL_DWELLS = 2.0 * 1.5 ** -np.arange(12.0)[::-1]
+#: The error ball's corrective dwells only where the sample is at most this fraction of the
+#: nominal ``T``: a correction ends a sample after the state it corrects was measured, so
+#: with a coarse sample the dwells cost more than they save (A, N = 12, T = 35.1, sample 60,
+#: 3 %, 3 deg, 12 swimmers: mean T 1.30 x without the ball, 3.08 x with its dwells; the study
+#: of docs/transitions.md section 4b has sample 20 = 0.09 T).
+BALL_SAMPLE_MAX = 0.125
 
 
 def check_feedback_options(*, sample: float, noise: float = 0.0, delay: float = 0.0,
@@ -255,10 +261,10 @@ class ShrinkingHorizonMPC:
         steering (once a re-plan has ended within a sample), hold while every model of the
         ball lands from the present orientation (:meth:`~symswim.transition.ErrorBall.lands`,
         one settling phase, ``ball_fraction`` of each model's own certified level); otherwise
-        re-plan on the nominal model and, when that plan is a hold, apply the shortest corner
-        dwell (:data:`BALL_DWELLS`) after which every model of the ball lands in
-        ``rho_fraction`` of that region (a margin). ``None`` (default): the nominal terminal
-        set only.
+        re-plan on the nominal model and, when that plan is a hold and the sample is at most
+        :data:`BALL_SAMPLE_MAX` of the nominal ``T``, apply the shortest corner dwell
+        (:data:`BALL_DWELLS`) after which every model of the ball lands in ``rho_fraction``
+        of that region (a margin). ``None`` (default): the nominal terminal set only.
     ball_fraction : float
         The ball's landing level, a fraction of each model's own certified level (default 1:
         the whole certified region; the model error is in the ball's models).
@@ -357,21 +363,23 @@ class ShrinkingHorizonMPC:
                              fraction=self.ball_fraction):
             return self._hold_step("holding: every model of the error ball lands", t0)
         st = self._replan(q_now, t)
-        if st.T_plan == 0.0:   # the nominal model lands, some model of the ball does not
+        # the nominal model lands, some model of the ball does not: a corrective dwell, if the
+        # sample is short enough for a correction (a longer one would end a sample later)
+        if st.T_plan == 0.0 and self.sample <= BALL_SAMPLE_MAX * float(self.design.T):
             st = self._ball_dwell(q_now) or st
         return dataclasses.replace(st, seconds=time.perf_counter() - t0)
 
     def _ball_dwell(self, q_now) -> MPCStep | None:
-        """The shortest dwell at a corner of the box (on :data:`BALL_DWELLS` times the sample,
-        or an eighth of the nominal ``T`` if that is shorter) after which every model of the
-        error ball lands (:meth:`symswim.transition.ErrorBall.lands`, one settling phase) in
-        ``rho_fraction`` of the region it holds in (``ball_fraction``): a margin against the
-        measurement noise and the model error the ball does not sample, as the nominal
-        re-plans' ``rho_fraction``; ``None`` if there is none."""
+        """The shortest dwell at a corner of the box (on :data:`BALL_DWELLS` times the sample)
+        after which every model of the error ball lands (:meth:`symswim.transition.ErrorBall.
+        lands`, one settling phase) in ``rho_fraction`` of the region it holds in
+        (``ball_fraction``): a margin against the measurement noise and the model error the
+        ball does not sample, as the nominal re-plans' ``rho_fraction``; ``None`` if there is
+        none."""
         ocp = self.ocp
         box = corners("bang", self.ends, Ma_bounds=ocp.Ma_bounds,
                       cos_psi_bounds=ocp.cos_psi_bounds)
-        for D in BALL_DWELLS * min(self.sample, 0.125 * float(self.design.T)):
+        for D in BALL_DWELLS * self.sample:
             for M, C in box:
                 ctrl = PiecewiseConstant([0.0, float(D)], [M], [C])
                 if self.robust.lands(q_now, settle=ocp.layout.settle,
