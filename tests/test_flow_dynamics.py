@@ -221,6 +221,43 @@ def test_a_chamber_outrunning_the_field_swims_along_minus_z(A):
     assert min(abs(vz + v) for v in speeds) < 1e-3 * max(abs(v) for v in speeds)
 
 
+def test_a_heavy_swimmer_in_a_rotating_chamber_keeps_its_loaded_equilibrium(A):
+    """Vertical gravity is unchanged by the chamber's rotation about the axis: the loaded
+    equilibria at the shifted driving (solve_loaded) hold in the full lab-frame simulation with
+    the flow and the loads, and the lab velocity is their v_ax (sedimentation included); where
+    the fluid outruns the field, gravity is reversed in the fluid's (turned-over) frame."""
+    from symswim.loads import Loads, solve_loaded
+
+    loads = Loads(gamma=0.01, eps_b=1.0)
+    Ma, cp, rate = 0.02, 0.01, 0.005
+    r = equilibria_in_flow(A, parse_flow(f"rotation:{rate}"), Ma=Ma, cos_psi=cp, loads=loads)
+    ref = solve_loaded(A, Ma=0.015, cos_psi=cp, loads=loads)
+    assert [e.v_ax for e in r.equilibria] == pytest.approx([e.v_ax for e in ref], rel=1e-9)
+    eq = max(r.equilibria.stable, key=lambda e: e.v_ax)
+    field = MovingAxisField(AxisPath.fixed(), Ma=Ma, cos_psi=cp)
+    run = simulate_moving_axis(A, field, t_end=800.0, n_out=9, loads=loads,
+                               flow=parse_flow(f"rotation:{rate}"),
+                               q0=lab_orientation(eq.quaternion, field))
+    assert np.abs(np.abs(run.field_orientations() @ eq.quaternion) - 1).max() < 1e-8
+    assert (run.x[-1, 2] - run.x[0, 2]) / 800.0 == pytest.approx(eq.v_ax, rel=1e-6)
+    out = equilibria_in_flow(A, parse_flow("rotation:0.02"), Ma=0.005, cos_psi=0.1, loads=loads)
+    up = solve_loaded(A, Ma=0.015, cos_psi=-0.1, loads=Loads(gamma=0.01, eps_b=1.0,
+                                                             gravity=(0, 0, 1)))
+    assert out.shift.axis_sign == -1
+    assert [e.v_ax for e in out.equilibria] == pytest.approx([e.v_ax for e in up], rel=1e-9)
+    # and the full model settles at -v_ax of that (sole) stable equilibrium, along -z
+    field = MovingAxisField(AxisPath.fixed(), Ma=0.005, cos_psi=0.1)
+    run = simulate_moving_axis(A, field, t_end=6000.0, n_out=601, loads=loads,
+                               flow=parse_flow("rotation:0.02"), rtol=1e-9, atol=1e-11)
+    i = np.searchsorted(run.t, run.t[-1] - 4 * 2 * np.pi / out.shift.Ma)
+    vz = (run.x[-1, 2] - run.x[i, 2]) / (run.t[-1] - run.t[i])
+    (stable,) = out.equilibria.stable
+    assert vz == pytest.approx(-stable.v_ax, rel=1e-3)
+    with pytest.raises(InputError, match="not along the field's axis"):
+        equilibria_in_flow(A, parse_flow("rotation:0.005"), Ma=Ma, cos_psi=cp,
+                           loads=Loads(gamma=0.01, eps_b=1.0, gravity=(1, 0, 0)))
+
+
 def test_equilibria_in_flow(A):
     r = equilibria_in_flow(A, parse_flow("rotation:0.005"), Ma=0.02, cos_psi=0.01)
     ref = solve(A, Ma=0.015, cos_psi=0.01)

@@ -21,6 +21,7 @@ import numpy as np
 
 from ..errors import InputError, SolverError
 from ._common import defer, parse_vector, print_json
+from ._gravity import loads_keys, require_vertical, resolve_loads
 from ._wall import WALL_JSON_KEYS, wall_keys
 
 __all__ = ["EnvironmentRun", "FLOW_HELP", "add_flow_option", "flow_from_args", "lengths",
@@ -310,9 +311,11 @@ def run_equilibria_in_flow(args, swimmer, driving) -> bool:
         return False
     from ..fluid.channel import equilibria_in_flow  # deferred: CLI start-up (commands/__init__)
 
-    res = equilibria_in_flow(swimmer, flow, Ma=driving.Ma, cos_psi=args.cos_psi)
+    loads = resolve_loads(args, swimmer, field=driving.field)
+    require_vertical(loads, "equilibria --flow")
+    res = equilibria_in_flow(swimmer, flow, Ma=driving.Ma, cos_psi=args.cos_psi, loads=loads)
     if args.json:
-        print_json({"swimmer": swimmer.name, **res.as_dict()})
+        print_json({"swimmer": swimmer.name, **res.as_dict(), **loads_keys(args, swimmer)})
         return True
     s, eqs = res.shift, res.equilibria
     print(f"swimmer {swimmer.name} in the flow {flow.spec}: Ma = {driving.Ma:g}, cos psi = "
@@ -320,7 +323,9 @@ def run_equilibria_in_flow(args, swimmer, driving) -> bool:
           f"{' about -z' if s.axis_sign < 0 else ''}: {eqs.count} equilibria, "
           f"{eqs.stable_count} stable")
     for k, e in enumerate(eqs):
-        print(f"  {k:>2} theta {e.theta:9.5f} phi {e.phi:8.5f} stable {str(e.stable):>5} "
+        where = (f"theta {e.theta:9.5f} phi {e.phi:8.5f}" if loads is None or not loads.active
+                 else "e3 (body) [" + ", ".join(f"{c:8.5f}" for c in e.e3) + "]")
+        print(f"  {k:>2} {where} stable {str(e.stable):>5} "
               f"v_ax {s.axis_sign * e.v_ax:12.4e} (lab z)")
     if np.any(res.carried):
         print(f"  carried by the flow at {res.carried.tolist()} (lab)")

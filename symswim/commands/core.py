@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from ..equilibria import solve
-from ..errors import InputError
 from ..invariants import invariants
 from ..swimmer import load_swimmer, swimmer_names
 from ..units import format_quantity as fq
@@ -17,7 +16,7 @@ from ._common import (
     resolve_driving,
 )
 from ._flow import add_flow_option, run_equilibria_in_flow
-from ._gravity import add_loads, describe_loads, equilibria_with_loads, loads_given, loads_keys
+from ._gravity import add_loads, describe_loads, equilibria_with_loads, loads_keys
 
 __all__ = ["register"]
 
@@ -82,9 +81,6 @@ def _invariants(args):
 def _equilibria(args):
     sw = load(args)
     driving = resolve_driving(args, sw)
-    if args.flow is not None and loads_given(args):
-        raise InputError("equilibria --flow with gravity or buoyancy is not modelled: drop "
-                         "--flow or the load options")
     if run_equilibria_in_flow(args, sw, driving):
         return
     res = equilibria_with_loads(args, sw, "equilibria")

@@ -27,9 +27,10 @@ from typing import Any
 import numpy as np
 
 from ..environment import Environment
-from ..equilibria import EquilibriumSet, solve
+from ..equilibria import solve
 from ..errors import InputError
 from ..linalg import quat_to_rot
+from ..loads import Loads, solve_loaded
 from ..navigation.field import AxisPath, MovingAxisField
 from ..navigation.model import MovingAxisRun, lab_orientation, simulate_moving_axis
 from .flows import LinearFlow, Poiseuille
@@ -122,8 +123,9 @@ class FlowEquilibria:
     message : str
     shift : ChamberShift
         The driving the equilibria are computed at (unshifted in a uniform flow).
-    equilibria : EquilibriumSet
-        :func:`symswim.solve` at ``(shift.Ma, shift.cos_psi)``.
+    equilibria : EquilibriumSet or LoadedSet
+        :func:`symswim.solve` (with loads :func:`symswim.loads.solve_loaded`) at
+        ``(shift.Ma, shift.cos_psi)``.
     carried : ndarray (3,)
         The uniform flow's velocity, added to every equilibrium's lab velocity (zero in a
         chamber).
@@ -138,7 +140,7 @@ class FlowEquilibria:
     success: bool
     message: str
     shift: ChamberShift
-    equilibria: EquilibriumSet
+    equilibria: Any
     carried: np.ndarray
     flow: Any
 
@@ -149,7 +151,8 @@ class FlowEquilibria:
                 "message": self.message}
 
 
-def equilibria_in_flow(swimmer, flow, *, Ma: float, cos_psi: float) -> FlowEquilibria:
+def equilibria_in_flow(swimmer, flow, *, Ma: float, cos_psi: float,
+                       loads: Loads | None = None) -> FlowEquilibria:
     """The relative equilibria of ``swimmer`` in ``flow``, where they exist.
 
     A rigid rotation about the field's axis (``rotation:RATE``) keeps them at the shifted Mason
@@ -157,11 +160,18 @@ def equilibria_in_flow(swimmer, flow, *, Ma: float, cos_psi: float) -> FlowEquil
     Any other flow (a strain, a rotation across the field's axis) turns with the lab, not with
     the field: no relative equilibrium; a clear error points to ``simulate --flow``.
 
+    With ``loads`` (gravity along the field's axis: :func:`symswim.loads.solve_loaded`) the same
+    holds, because a rotation about the axis leaves vertical gravity unchanged; where the fluid
+    outruns the field (``axis_sign = -1``) the fluid's frame is turned over (``e_z -> -e_z``),
+    so gravity is reversed in it.
+
     Parameters
     ----------
     swimmer : Swimmer or Chart
     flow : LinearFlow
     Ma, cos_psi : float
+    loads : Loads, optional
+        Gravity and buoyancy (vertical: tilted gravity has no relative equilibria).
 
     Returns
     -------
@@ -177,7 +187,15 @@ def equilibria_in_flow(swimmer, flow, *, Ma: float, cos_psi: float) -> FlowEquil
     (True, True)
     """
     shift = driving_in_flow(flow, Ma=Ma, cos_psi=cos_psi)
-    eqs = solve(swimmer, Ma=shift.Ma, cos_psi=shift.cos_psi)
+    if loads is None or not loads.active:
+        eqs = solve(swimmer, Ma=shift.Ma, cos_psi=shift.cos_psi)
+    else:
+        if not loads.vertical:
+            raise InputError("gravity is not along the field's axis (lab z): no relative "
+                             "equilibria; use simulate --flow")
+        if shift.axis_sign < 0:
+            loads = dataclasses.replace(loads, gravity=(0.0, 0.0, -loads.gravity[2]))
+        eqs = solve_loaded(swimmer, Ma=shift.Ma, cos_psi=shift.cos_psi, loads=loads)
     return FlowEquilibria(True, "", shift, eqs, np.array(shift.carried), flow)
 
 

@@ -66,7 +66,7 @@ CASES += [
     (["equilibria", "A", "--Ma=0.02", "--cos-psi=0.01", "--flow=shear:0.01"],
      "no relative equilibria in the flow 'shear:0.01'"),
     (["equilibria", "A", "--Ma=0.02", "--cos-psi=0.01", "--flow=rotation:0.005",
-      "--gamma=0.01"], "equilibria --flow with gravity or buoyancy is not modelled"),
+      "--gamma=0.01", "--eps-b=1", "--gravity=1,0,0"], "is not parallel to the rotation axis z"),
     (["equilibria", "A", "--Ma=0.02", "--cos-psi=0.01", "--flow=vortex:1"], "unknown flow"),
     (["noise", "A", "--Ma=0.02", "--cos-psi=0.01", "--langevin=300", "--n=4", "--t-end=10",
       "--flow=shear:0.01"], "make them with symswim hydro ... --strain"),
