@@ -85,19 +85,26 @@ def test_langevin_without_noise_is_the_deterministic_model(plan):
     assert abs(abs(runs[1][3:] @ runs[0][3:]) - 1) < 1e-6
 
 
-def test_langevin_position_diffusion_matches_the_mobility():
-    """The noise part of one geometric Heun step at the identity pose: the position increments
-    have the covariance 2 M11 h / xi (fluctuation-dissipation, docs/noise.md); 20000 draws,
-    so the sample covariance is within 5 % of the largest entry (its standard error is 1 %)."""
-    rng = np.random.default_rng(1)
-    M = F.mobility_matrix(A)
-    xi, h, n = 100.0, 0.1, 20000
-    L6 = np.linalg.cholesky((M + M.T) / xi)
-    y0 = np.array([0, 0, 0, 0, 0, 0, 1.0])
-    d = np.array([F._se3_step(y0, L6 @ rng.standard_normal(6) * math.sqrt(h))[:3]
-                  for _ in range(n)])
-    ref = 2 * A.M11 * h / xi
-    assert np.allclose(np.cov(d.T), ref, atol=0.05 * np.abs(ref).max())
+def test_langevin_truth_is_the_brownian_model(plan):
+    """The closed loop's thermal noise is symswim.brownian's (its free-sphere, Boltzmann and
+    rotating-frame checks are in tests/test_brownian.py): a truth held on its axis under noise
+    takes the same path as brownian() with the same generator, step, start and field."""
+    from symswim.brownian import EnvironmentDynamics, brownian
+    from symswim.navigation.field import AxisPath, MovingAxisField
+
+    eq = plan.model.equilibrium
+    tr = F._Truth(A, eq, plan, langevin=300.0, rng=np.random.default_rng(5))
+    y0 = tr.y.copy()
+    assert tr.apply(np.zeros(3), 40.0, outputs=4)
+    n0 = np.asarray(plan.axis_nodes[0], float)
+    field = MovingAxisField(AxisPath(t=[0.0, 40.0], axes=[n0, n0],
+                                     frame0=AxisPath.fixed(n0).frame0),
+                            Ma=plan.model.Ma, cos_psi=plan.model.cos_psi)
+    n = max(4, math.ceil(40.0 / tr.h - 1e-9))
+    run = brownian(EnvironmentDynamics(A, field=field), xi=300.0, t_end=40.0, dt=40.0 / n,
+                   x0=y0[:3], q0=y0[3:7], seed=np.random.default_rng(5), n_out=5)
+    assert np.allclose(tr.y[:3], run.x[0, -1], atol=1e-12)
+    assert np.linalg.norm(tr.y[:3] - y0[:3]) > 1e-3   # it moved (swimming and noise)
 
 
 @pytest.mark.parametrize("kw, fragment", [

@@ -42,6 +42,7 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from ..brownian import EnvironmentDynamics, brownian, step_limits
 from ..dynamics import quaternion_distance
 from ..equilibria import solve
 from ..errors import InputError
@@ -51,10 +52,6 @@ from ..feedback import (
     check_feedback_options,
     study_statistics,
 )
-from ..kinematics import quat_mul, quat_to_rot, rotvec_to_quat
-from ..mobility import mobility_matrix
-from ..noise import Model as NoiseModel
-from ..noise import default_dt
 from ..transition import perturbed_swimmers
 from .field import AxisPath, MovingAxisField, rotation_about
 from .model import MovingAxisModel, lab_orientation
@@ -340,11 +337,9 @@ class _Truth:
         self.t, self.n, self.F = 0.0, n0, f0.axis.frame0
         self.ts, self.xs = [0.0], [self.y[:3].copy()]
         self.xi, self.rng = langevin, rng
-        if langevin is not None:
-            M = mobility_matrix(swimmer)
-            self.L6 = np.zeros((6, 6)) if math.isinf(langevin) else \
-                np.linalg.cholesky((M + M.T) / float(langevin))   # 2 M / xi, symmetric
-            self.h = default_dt(NoiseModel(swimmer, float(langevin)), self.Ma)
+        if langevin is not None:   # the lab-frame Brownian model of symswim.brownian
+            self.dynamics = EnvironmentDynamics(swimmer, flow=flow, wall=wall)
+            self.h = step_limits(self.dynamics, float(langevin), None)
 
     def apply(self, omega, b: float, outputs: int = 8) -> bool:
         """Turn the axis at ``omega`` from the present time to ``b``; False if the integration
@@ -363,46 +358,29 @@ class _Truth:
             ys = sol.y.T
         else:
             ys = self._langevin(field, a, b, te)
+            if ys is None:
+                return False
         self.y, self.t, self.n, self.F = ys[-1], b, axis.axes[-1], axis.frame(b)[0]
         self.ts.extend(te.tolist())
         self.xs.extend(list(ys[:, :3]))
         return True
 
     def _langevin(self, field, a, b, te):
-        """Geometric Heun steps of the lab-frame Langevin equation (noise covariance
-        ``2 M h / xi`` of the body-frame twist, :mod:`symswim.noise`) from ``a`` to ``b``."""
-        n = max(1, math.ceil((b - a) / self.h - 1e-9))
-        h, y, t, out = (b - a) / n, self.y.copy(), a, []
-        for i in range(n):
-            Wn = self.L6 @ self.rng.standard_normal(6) * math.sqrt(h)
-            d0 = self._twist(y, t, field)
-            ys = _se3_step(y, d0 * h + Wn)
-            y = _se3_step(y, 0.5 * (d0 + self._twist(ys, t + h, field)) * h + Wn)
-            t = a + (i + 1) * h
-            while len(out) < te.size and t >= te[len(out)] - 0.5 * h:
-                out.append(y.copy())
-        while len(out) < te.size:
-            out.append(y.copy())
-        return np.array(out)
-
-    def _twist(self, y, t, field):
-        omega, v = self.full.body_rates(quat_to_rot(y[3:7]), field.lab(t), x=y[:3], t=t)
-        return np.concatenate([v, omega])
+        """The lab-frame Brownian model (:func:`symswim.brownian.brownian`: geometric
+        predictor-corrector steps, the drift of a pose-dependent mobility included) from ``a``
+        to ``b`` under ``field``, at whole steps nearest the output times ``te``."""
+        n = max(te.size, math.ceil((b - a) / self.h - 1e-9))
+        run = brownian(self.dynamics.with_field(field), xi=self.xi, t_end=b - a, t0=a,
+                       dt=(b - a) / n, x0=self.y[:3], q0=self.y[3:7], seed=self.rng,
+                       n_out=te.size + 1)
+        if not run.success:
+            return None
+        return np.hstack([run.x[0, 1:], run.q[0, 1:]])
 
     def position(self, t: float) -> np.ndarray:
         """The true position at a past time ``t`` (interpolated in the outputs)."""
         X = np.asarray(self.xs)
         return np.array([np.interp(t, self.ts, X[:, i]) for i in range(3)])
-
-
-def _se3_step(y, d):
-    """``g exp(d)`` for the twist ``d = (dv, dtheta)`` (body frame): the quaternion times
-    ``exp(dtheta)``, the position plus ``R (dv + dtheta x dv / 2)`` (the SE(3) left Jacobian to
-    the order that weak order 1 needs)."""
-    dv, dth = d[:3], d[3:]
-    p = quat_mul(y[3:7], rotvec_to_quat(dth))
-    x = y[:3] + quat_to_rot(y[3:7]) @ (dv + 0.5 * np.cross(dth, dv))
-    return np.concatenate([x, p / np.linalg.norm(p)])
 
 
 def _own_branch(swimmer, plan):
