@@ -43,7 +43,7 @@ import numpy as np
 
 from ..dynamics import PiecewiseConstant
 from ..equilibria import solve
-from ..errors import InputError
+from ..errors import InputError, SolverError
 from ..navigation import (
     AxisPath,
     MovingAxisField,
@@ -55,6 +55,7 @@ from .costs import MOVING_AXIS_RATE, check_seconds
 from .members import Group
 from .robustness import perturbed_group
 from .spatial import SPATIAL_MARGIN, Allocation3D, allocation_3d, stable_drivings
+from .transients import Leg3D, TransientOCP, TransientPlan
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -63,7 +64,11 @@ if TYPE_CHECKING:
 
 __all__ = ["Schedule", "GroupNavigation", "navigate_group", "build_schedule",
            "simulate_schedule", "start_equilibria", "safe_turn_rate", "TURN_DEFLECTION",
-           "NavigationRobustness", "navigation_robustness", "navigation_feedback"]
+           "NavigationRobustness", "navigation_robustness", "navigation_feedback",
+           "NAVIGATE_METHODS"]
+
+#: The formulations of :func:`navigate_group` (``auto``: the shorter verified of the two).
+NAVIGATE_METHODS = ("auto", "schedule", "ocp")
 
 #: The deflection of the swimming direction [rad] that sets the safe turning rate.
 TURN_DEFLECTION = math.radians(10.0)
@@ -84,6 +89,9 @@ class Schedule:
     turn : ndarray of bool (M,)
     W : ndarray (M,)
         The turning rate of each interval (0 on a phase).
+    frame0 : ndarray (3, 3), optional
+        The axis frame ``[u w n]`` at ``t = 0`` (default
+        :func:`~symswim.navigation.field.default_frame` of the first axis).
 
     Examples
     --------
@@ -102,6 +110,7 @@ class Schedule:
     cos_psi: np.ndarray
     turn: np.ndarray
     W: np.ndarray
+    frame0: np.ndarray | None = None
 
     @property
     def T(self) -> float:
@@ -117,17 +126,22 @@ class Schedule:
             for j, p in enumerate(pts, 1):
                 ts.append(self.t[k] + (self.t[k + 1] - self.t[k]) * j / len(pts))
                 axes.append(p)
-        keep = np.flatnonzero(~self.turn)
+        # the driving changes where it changes (a turn of a schedule keeps the driving of
+        # the phase before it; the intervals of a transient plan each have their own)
+        keep = np.flatnonzero(np.r_[True, (np.diff(self.Ma) != 0)
+                                    | (np.diff(self.cos_psi) != 0)])
         bounds = np.append(self.t[keep], self.t[-1])
         drive = PiecewiseConstant(t=bounds / ratio, Ma=self.Ma[keep] * ratio,
                                   cos_psi=self.cos_psi[keep])
-        return MovingAxisField(AxisPath(t=np.array(ts) / ratio, axes=axes), Ma=drive)
+        return MovingAxisField(AxisPath(t=np.array(ts) / ratio, axes=axes,
+                                        frame0=self.frame0), Ma=drive)
 
     def as_dict(self) -> dict:
         return {"t": self.t.tolist(), "axis": self.axis.tolist(),
                 "axis_end": self.axis_end.tolist(), "Ma": self.Ma.tolist(),
                 "cos_psi": self.cos_psi.tolist(), "turn": self.turn.tolist(),
-                "turn_rate": self.W.tolist()}
+                "turn_rate": self.W.tolist(),
+                "frame0": None if self.frame0 is None else np.asarray(self.frame0).tolist()}
 
 
 def _arc_points(a, b, max_angle: float = math.pi / 3):
@@ -296,9 +310,18 @@ class GroupNavigation:
         Along the simulated paths (``inf`` without obstacles).
     labels : list of str
     method : str
+        ``"schedule"`` (phases and turns, chord-refined) or ``"ocp"`` (the transient OCP of
+        :mod:`symswim.group.transients`, aim-corrected): the one this result comes from.
     solve_time : float
         Wall-clock seconds.
     runs : list of MovingAxisRun
+    method_detail : str
+        How the method was chosen and refined.
+    ocp : dict
+        With the OCP: each solve's summary (``solves``), the build and guess times, the
+        OCP's end points.
+    alternative : dict
+        With ``auto``: the other method's ``T``, ``verified`` and ``solve_time``.
 
     Examples
     --------
@@ -324,6 +347,9 @@ class GroupNavigation:
     method: str
     solve_time: float
     runs: list = dataclasses.field(default_factory=list, repr=False)
+    method_detail: str = ""
+    ocp: dict = dataclasses.field(default_factory=dict)
+    alternative: dict = dataclasses.field(default_factory=dict)
 
     def as_dict(self) -> dict:
         s = self.schedule
@@ -337,7 +363,9 @@ class GroupNavigation:
                 "sequential_T": self.sequential_T, "errors": list(self.errors),
                 "allocation": self.allocation.as_dict(), "min_clearance": self.min_clearance,
                 "labels": list(self.labels), "method": self.method,
-                "solve_time": self.solve_time}
+                "solve_time": self.solve_time, "method_detail": self.method_detail,
+                "frame0": None if s.frame0 is None else np.asarray(s.frame0).tolist(),
+                "ocp": dict(self.ocp), "alternative": dict(self.alternative)}
 
 
 def _sequential(group, X, x0, drivings):
@@ -412,10 +440,14 @@ def _refine(group, build, A, X, x0, aim, iterations):
 def navigate_group(group: Group, targets: ArrayLike, *, start: ArrayLike | None = None,
                    tol: float = 0.5, inner: float = 0.5, iterations: int = 6,
                    obstacles: Obstacles | None = None, deflection: float = TURN_DEFLECTION,
-                   margin: float = SPATIAL_MARGIN, **grid) -> GroupNavigation:
+                   margin: float = SPATIAL_MARGIN, method: str = "auto",
+                   budget: float = 900.0, rate_factor: float = 2.0,
+                   **grid) -> GroupNavigation:
     """Bring every swimmer to its own 3-D target with one field: the analytic allocation,
-    the schedule of phases and turns, and its refinement on the full model (module
-    docstring).
+    the schedule of phases and turns and its refinement on the full model (module
+    docstring), then (``method`` ``"ocp"`` or ``"auto"``) the minimum-time OCP with the
+    transients started from that schedule (:mod:`symswim.group.transients`), verified the
+    same way.
 
     Parameters
     ----------
@@ -427,22 +459,32 @@ def navigate_group(group: Group, targets: ArrayLike, *, start: ArrayLike | None 
         Start positions (default the origin for every swimmer: the group is dilute, so
         coincident starts are allowed).
     tol : float
-        Every swimmer within ``tol`` of its target; the refinement aims at ``inner tol``.
+        Every swimmer within ``tol`` of its target; the refinement aims at ``inner tol``
+        (the OCP: end points within ``inner tol`` of its aim points).
     iterations : int
-        Simulations at most (each followed by a chord step while it misses).
+        Simulations at most, per method (each followed by a correction while it misses).
     obstacles : symswim.navigation.Obstacles, optional
-        Checked along the simulated paths (the schedule does not avoid them).
+        Checked along the simulated paths (neither method plans around them).
     deflection : float
         Sets the safe turning rate (:func:`safe_turn_rate`).
     margin, grid
         The drivings' stability margin and grid (:func:`~symswim.group.spatial.
         stable_drivings`).
+    method : {"auto", "schedule", "ocp"}
+        ``"schedule"``: phases and turns only; ``"ocp"``: the OCP's result, whatever it is;
+        ``"auto"``: the shorter verified of the two (the schedule when the OCP fails, is
+        not verified, is longer or finds less than ``budget`` seconds left).
+    budget : float
+        Wall-clock seconds for ``"auto"`` (Ipopt's limit is what is left after the
+        schedule).
+    rate_factor : float
+        The OCP's bound on the axis' rate, in units of the schedule's fastest safe rate.
 
     Returns
     -------
     GroupNavigation
-        ``success`` False with the reason when the targets are unreachable or the refinement
-        does not bring every swimmer within ``tol``.
+        ``success`` False with the reason when the refinement does not bring every swimmer
+        within ``tol``; ``method`` says which formulation the result comes from.
 
     Examples
     --------
@@ -453,8 +495,40 @@ def navigate_group(group: Group, targets: ArrayLike, *, start: ArrayLike | None 
     Traceback (most recent call last):
         ...
     symswim.errors.InputError: --targets must be 2 points X,Y,Z (one per swimmer), got 1
+    >>> navigate_group(load_group("A_pair"), [[1.0, 0, 0], [0, 1.0, 0]], method="best")
+    Traceback (most recent call last):
+        ...
+    symswim.errors.InputError: --method must be one of auto, schedule, ocp, got 'best'
     """
     tic = time.perf_counter()
+    base = _navigate_schedule(group, targets, start, tol, inner, iterations, obstacles,
+                              deflection, margin, method, grid)
+    if method == "schedule":
+        return base
+    left = float(budget) - (time.perf_counter() - tic)
+    if method == "auto" and left <= 0:
+        return _choose(base, None, f"auto: the schedule (the budget of {budget:g} s is "
+                       "spent: no OCP)", tic)
+    try:
+        ocp = _navigate_ocp(group, base, inner=inner, iterations=int(iterations),
+                            rate_factor=rate_factor, obstacles=obstacles,
+                            wall_time=left if method == "auto" else None)
+    except SolverError as exc:
+        if method == "ocp":
+            raise
+        return _choose(base, None, f"auto: the schedule (the OCP failed: {exc})", tic)
+    if method == "ocp":
+        return dataclasses.replace(ocp, solve_time=time.perf_counter() - tic)
+    return _choose(base, ocp, "", tic)
+
+
+def _navigate_schedule(group, targets, start, tol, inner, iterations, obstacles, deflection,
+                       margin, method, grid):
+    """The schedule method (module docstring), after the input checks."""
+    tic = time.perf_counter()
+    if method not in NAVIGATE_METHODS:
+        raise InputError(f"--method must be one of {', '.join(NAVIGATE_METHODS)}, got "
+                         f"{method!r}")
     if len(group) < 2:
         raise InputError("navigating a group needs at least two swimmers; for one swimmer "
                          "use `symswim navigate`")
@@ -465,19 +539,22 @@ def navigate_group(group: Group, targets: ArrayLike, *, start: ArrayLike | None 
     al = allocation_3d(group, X, start=x0, drivings=dr)
     if not al.success:
         raise InputError(f"the targets cannot be reached with stable drivings: {al.message}")
-    check_seconds(iterations * MOVING_AXIS_RATE * len(group) * al.T / 1000.0,
+    sims = iterations * (1 if method == "schedule" else 2)
+    check_seconds(sims * MOVING_AXIS_RATE * len(group) * al.T / 1000.0,
                   f"navigating to targets {float(np.max(np.abs(X - x0))):.3g} l away "
-                  f"({int(iterations)} simulations of {al.T:.3g} t_c)",
+                  f"({int(sims)} simulations of {al.T:.3g} t_c)",
                   "--targets (closer targets) or --iterations")
     seq = _sequential(group, X, x0, dr)
     build = _Builder(group, al, _order(al.phase_vectors), deflection)
     sched, runs, errors = _refine(group, build, al.phase_vectors[build.order], X, x0,
                                   inner * tol, int(iterations))
     return _navigation(group, sched, runs, al, X, x0, tol, errors, seq, obstacles,
-                       time.perf_counter() - tic)
+                       time.perf_counter() - tic, method="schedule",
+                       detail="phases and turns, chord-refined")
 
 
-def _navigation(group, sched, runs, al, X, x0, tol, errors, seq, obstacles, seconds):
+def _navigation(group, sched, runs, al, X, x0, tol, errors, seq, obstacles, seconds, *,
+                method, detail, ocp=None):
     xf = np.array([r.x[-1] for r in runs])
     err = float(np.max(np.linalg.norm(xf - X, axis=1)))
     clear = _clearance(runs, obstacles)
@@ -487,14 +564,99 @@ def _navigation(group, sched, runs, al, X, x0, tol, errors, seq, obstacles, seco
            "a simulation stopped early" if not sim_ok else
            f"the clearance is not kept (by {-clear:.3g} l)" if clear < 0 else
            f"misses a target by {err:.3g} l after {len(errors)} simulations")
-    msg = (f"{why}; T = {sched.T:.6g} against the analytic allocation's {al.T:.6g} and "
-           f"{seq:.6g} one swimmer after the other")
+    msg = (f"{why}; T = {sched.T:.6g} ({method}) against the analytic allocation's "
+           f"{al.T:.6g} and {seq:.6g} one swimmer after the other")
     return GroupNavigation(success=ok, verified=ok, message=msg, T=sched.T, schedule=sched,
                            x_final=xf, q0=np.array([r.q[0] for r in runs]), targets=X,
                            start=x0, tol=float(tol), baseline_T=al.T, sequential_T=seq,
                            errors=errors, allocation=al, min_clearance=clear,
-                           labels=group.labels, method="phases and turns, chord-refined",
-                           solve_time=seconds, runs=runs)
+                           labels=group.labels, method=method, solve_time=seconds,
+                           runs=runs, method_detail=detail, ocp=dict(ocp or {}))
+
+
+def _choose(base, ocp, why, tic):
+    """``auto``: the OCP's result when it is verified and shorter than a verified schedule
+    (or the schedule is not verified), else the schedule; the other one's summary kept."""
+    better = False
+    if ocp is not None:
+        better = ocp.verified and (not base.verified or ocp.T < base.T)
+        why = (f"auto: the OCP (verified, T = {ocp.T:.6g} against the schedule's "
+               f"{base.T:.6g}{'' if base.verified else ', not verified'})" if better else
+               f"auto: the schedule (the OCP: T = {ocp.T:.6g}, verified {ocp.verified})")
+    pick, other = (ocp, base) if ocp is not None and better else (base, ocp)
+    alt = {} if other is None else {"method": other.method, "T": other.T,
+                                    "verified": other.verified,
+                                    "solve_time": other.solve_time, "message": other.message}
+    return dataclasses.replace(pick, method_detail=f"{why}; {pick.method_detail}",
+                               message=f"{why}; {pick.message}", alternative=alt,
+                               ocp=ocp.ocp if ocp is not None else {},
+                               solve_time=time.perf_counter() - tic)
+
+
+def _legs(group, sched: Schedule) -> list:
+    """The steady legs of a schedule (its phases, the rate of the turn after each) with
+    every swimmer's stable equilibrium at each leg's driving."""
+    legs = []
+    for k in np.flatnonzero(~sched.turn):
+        nxt = k + 1 < sched.turn.size and sched.turn[k + 1]
+        q = np.array([e.quaternion for e in start_equilibria(group, float(sched.Ma[k]),
+                                                             float(sched.cos_psi[k]))])
+        legs.append(Leg3D(Ma=float(sched.Ma[k]), cos_psi=float(sched.cos_psi[k]),
+                          duration=float(sched.t[k + 1] - sched.t[k]), axis=sched.axis[k],
+                          turn_rate=float(sched.W[k + 1]) if nxt else 1.0, q_eq=q))
+    return legs
+
+
+def _plan_schedule(plan: TransientPlan) -> Schedule:
+    """The OCP's intervals as a :class:`Schedule` (an interval whose axis moves is a turn
+    at its constant rate), with the OCP's start frame."""
+    turn = np.linalg.norm(plan.axis_end - plan.axis, axis=1) > 1e-12
+    return Schedule(t=plan.t, axis=plan.axis,
+                    axis_end=np.where(turn[:, None], plan.axis_end, plan.axis), Ma=plan.Ma,
+                    cos_psi=plan.cos_psi, turn=turn, W=np.where(turn, plan.W, 0.0),
+                    frame0=plan.frame0)
+
+
+def _navigate_ocp(group, base, *, inner, iterations, rate_factor, obstacles, wall_time,
+                  closeness=0.03):
+    """The transient OCP from the schedule ``base``, verified on the full model; while a
+    swimmer misses its target, solved again with the aim points moved by the OCP's
+    mismatch (``aim = X - (x_sim - x_ocp)``)."""
+    tic = time.perf_counter()
+    legs = _legs(group, base.schedule)
+    if len(legs) < 2:
+        raise SolverError("the schedule has one leg: no transient to optimise")
+    W = rate_factor * float(np.max(base.schedule.W, initial=0.0) or
+                            max(leg.turn_rate for leg in legs))
+    tocp = TransientOCP(group, legs, start=base.start, radius=inner * base.tol, W_max=W,
+                        Ma_bounds=(min(g.Ma for g in legs), max(g.Ma for g in legs)),
+                        cos_psi_bounds=(min(g.cos_psi for g in legs),
+                                        max(g.cos_psi for g in legs)), closeness=closeness)
+    w0 = tocp.guess()
+    info = {"build_time": tocp.build_time, "guess_time": time.perf_counter() - tic,
+            "W_max": W, "n_w": int(tocp.ocp.layout.n_w), "solves": []}
+    X, aim, errors, best = base.targets, base.targets.copy(), [], None
+    for _ in range(max(1, iterations)):
+        plan, sol = tocp.solve(aim, w0, wall_time=wall_time)
+        if not np.all(np.isfinite(sol.w)):
+            break
+        sched = _plan_schedule(plan)
+        runs = simulate_schedule(group, sched, start=base.start)
+        xf = np.array([r.x[-1] for r in runs])
+        errors.append(float(np.max(np.linalg.norm(xf - X, axis=1))))
+        info["solves"].append(dict(plan.as_dict(), x_sim=xf.tolist(), error=errors[-1]))
+        if best is None or errors[-1] < best[0]:
+            best = (errors[-1], sched, runs, plan)
+        if errors[-1] <= base.tol or not all(r.success for r in runs):
+            break
+        aim, w0 = X - (xf - plan.x_ocp), sol.w
+    if best is None:
+        raise SolverError("the transient OCP returned no finite solution")
+    info["x_ocp"] = best[3].x_ocp.tolist()
+    return _navigation(group, best[1], best[2], base.allocation, X, base.start, base.tol,
+                       errors, base.sequential_T, obstacles, time.perf_counter() - tic,
+                       method="ocp", detail=f"transient OCP from the schedule, "
+                       f"{len(errors)} solve(s), Ipopt: {best[3].status}", ocp=info)
 
 
 @dataclasses.dataclass(frozen=True, eq=False, kw_only=True)

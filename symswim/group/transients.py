@@ -452,10 +452,10 @@ class TransientOCP:
             out.append(s[i + 1] + d)
         return out
 
-    def solve(self, aim, w0, *, max_iter: int = 400, verbose: bool = False,
-              warm=None) -> tuple:
+    def solve(self, aim, w0, *, max_iter: int = 400, verbose: bool = False, warm=None,
+              wall_time: float | None = None) -> tuple:
         """Solve for the aim points ``aim`` (n, 3) from ``w0``; returns ``(TransientPlan,
-        NLPSolve)``."""
+        NLPSolve)``. ``wall_time``: Ipopt's limit in seconds (set by the first solve)."""
         lbw, ubw = self.ocp.bounds()
         for j, s0 in enumerate([np.array([0, 0, 0, 1.0, 0.0])] + [
                 np.concatenate([self.legs[0].q_eq[i], [0.0]]) for i in range(self.n)]):
@@ -464,6 +464,8 @@ class TransientOCP:
             lbw[idx] = ubw[idx] = s0 / (np.array([1, 1, 1, 1, self.chis]))
         opts = ipopt_options("steer", max_iter=max_iter, verbose=verbose)
         opts["ipopt.fixed_variable_treatment"] = "relax_bounds"
+        if wall_time is not None:
+            opts["ipopt.max_wall_time"] = max(float(wall_time), 1.0)
         self.ocp.solver("transients", **opts)
         sol = self.ocp.solve(w0, lbw=lbw, ubw=ubw, p=np.asarray(aim, float).reshape(-1),
                              kind="transients", warm=warm)
