@@ -406,7 +406,13 @@ def _register_navigate(gsub):
     s.add_argument("--protocol", metavar="FILE.csv", default=None,
                    help="write the field as a protocol t_s,Bx_T,By_T,Bz_T (needs --field)")
     s.add_argument("--iterations", type=positive_int, default=6,
-                   help="full simulations at most (the refinement; default 6)")
+                   help="full simulations at most, per method (the refinement; default 6)")
+    s.add_argument("--method", choices=("auto", "schedule", "ocp"), default="auto",
+                   help="schedule: phases and turns, chord-refined; ocp: the minimum-time "
+                        "OCP with the transients, started from the schedule; auto (default): "
+                        "the shorter verified of the two within --budget")
+    s.add_argument("--budget", type=float, default=900.0, metavar="SECONDS",
+                   help="wall-clock budget of --method auto (default 900 s)")
     add_json(s)
     s.set_defaults(run=_navigate)
 
@@ -468,7 +474,8 @@ def _navigate(args):
 
     g = _load(args)
     X, x0, tol, obst = _navigate_inputs(args, g)
-    res = navigate_group(g, X, start=x0, tol=tol, obstacles=obst, iterations=args.iterations)
+    res = navigate_group(g, X, start=x0, tol=tol, obstacles=obst, iterations=args.iterations,
+                         method=args.method, budget=args.budget)
     out = res.as_dict()
     out["group_message"] = g.message
     if g.physical:
@@ -502,7 +509,7 @@ def _navigate_protocol(args, g, res, out):
 def _print_navigate(g, res):
     print(f"group {g.name}: {res.message}")
     print(f"  {g.message}")
-    print(f"  method: {res.method}; verified: {res.verified}")
+    print(f"  method: {res.method} ({res.method_detail}); verified: {res.verified}")
     print(f"  T = {res.T:.6g} (analytic allocation {res.baseline_T:.6g}, one after the other "
           f"{res.sequential_T:.6g})")
     s = res.schedule

@@ -501,6 +501,10 @@ def navigate_group(group: Group, targets: ArrayLike, *, start: ArrayLike | None 
     symswim.errors.InputError: --method must be one of auto, schedule, ocp, got 'best'
     """
     tic = time.perf_counter()
+    if not (math.isfinite(budget) and budget > 0):
+        raise InputError(f"--budget must be a positive number of seconds, got {budget}")
+    if not (math.isfinite(rate_factor) and rate_factor > 0):
+        raise InputError(f"rate_factor must be > 0, got {rate_factor}")
     base = _navigate_schedule(group, targets, start, tol, inner, iterations, obstacles,
                               deflection, margin, method, grid)
     if method == "schedule":

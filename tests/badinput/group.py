@@ -23,6 +23,13 @@ CASES = [
      "--protocol needs --field"),
     (["group", "navigate", "A_pair", "--targets=1e6,0,0:0,1e6,0"],
      "lower --targets (closer targets) or --iterations"),
+    # group navigate --method / --budget (issue 28 item 2, session 7)
+    (["group", "navigate", "A_pair", "--targets=5,0,0:0,5,0", "--method=best"],
+     "argument --method: invalid choice: 'best'"),
+    (["group", "navigate", "A_pair", "--targets=5,0,0:0,5,0", "--budget=-1"],
+     "--budget must be a positive number of seconds"),
+    (["group", "navigate", "A_pair", "--targets=5,0,0:0,5,0", "--budget=nan"],
+     "--budget must be a positive number of seconds"),
     # issue 32: refused up front, naming the option that lowers the request
     (["group", "steer", "A_pair", "--targets=2,-2", "--N=100000000"], "--N must be at most"),
     (["group", "steer", "A_pair", "--targets=2,-2", "--robustness=1000000000"],
