@@ -637,8 +637,10 @@ def _navigate_ocp(group, base, *, inner, iterations, rate_factor, obstacles, wal
                         cos_psi_bounds=(min(g.cos_psi for g in legs),
                                         max(g.cos_psi for g in legs)), closeness=closeness)
     w0 = tocp.guess()
+    x_guess = np.asarray(tocp.x_T(w0), float).T
     info = {"build_time": tocp.build_time, "guess_time": time.perf_counter() - tic,
-            "W_max": W, "n_w": int(tocp.ocp.layout.n_w), "solves": []}
+            "W_max": W, "n_w": int(tocp.ocp.layout.n_w), "solves": [],
+            "guess_error": float(np.max(np.linalg.norm(x_guess - base.x_final, axis=1)))}
     X, aim, errors, best = base.targets, base.targets.copy(), [], None
     for _ in range(max(1, iterations)):
         plan, sol = tocp.solve(aim, w0, wall_time=wall_time)
