@@ -81,8 +81,10 @@ def test_unknown_method_and_budget_refused():
 
 @pytest.fixture(scope="module")
 def short_ocp():
+    # a shorter relaxation and longer elements than the defaults keep the OCP small (48
+    # elements); the full-model verification judges the result all the same
     return navigate_group(load_group("A_pair"), [[1.5, 0, 0], [0, 1.5, 0]], tol=0.2,
-                          method="auto")
+                          method="auto", ocp_options={"relax": 1000.0, "element": 80.0})
 
 
 def test_short_pair_auto(short_ocp):

@@ -442,7 +442,7 @@ def navigate_group(group: Group, targets: ArrayLike, *, start: ArrayLike | None 
                    obstacles: Obstacles | None = None, deflection: float = TURN_DEFLECTION,
                    margin: float = SPATIAL_MARGIN, method: str = "auto",
                    budget: float = 900.0, rate_factor: float = 2.0,
-                   **grid) -> GroupNavigation:
+                   ocp_options: dict | None = None, **grid) -> GroupNavigation:
     """Bring every swimmer to its own 3-D target with one field: the analytic allocation,
     the schedule of phases and turns and its refinement on the full model (module
     docstring), then (``method`` ``"ocp"`` or ``"auto"``) the minimum-time OCP with the
@@ -479,6 +479,9 @@ def navigate_group(group: Group, targets: ArrayLike, *, start: ArrayLike | None 
         schedule).
     rate_factor : float
         The OCP's bound on the axis' rate, in units of the schedule's fastest safe rate.
+    ocp_options : dict, optional
+        More options of :class:`~symswim.group.transients.TransientOCP` (``closeness``,
+        ``relax``, ``element``, ``n_turn``, ``n_relax``, ``max_elements``).
 
     Returns
     -------
@@ -516,7 +519,8 @@ def navigate_group(group: Group, targets: ArrayLike, *, start: ArrayLike | None 
     try:
         ocp = _navigate_ocp(group, base, inner=inner, iterations=int(iterations),
                             rate_factor=rate_factor, obstacles=obstacles,
-                            wall_time=left if method == "auto" else None)
+                            wall_time=left if method == "auto" else None,
+                            options=ocp_options or {})
     except SolverError as exc:
         if method == "ocp":
             raise
@@ -622,7 +626,7 @@ def _plan_schedule(plan: TransientPlan) -> Schedule:
 
 
 def _navigate_ocp(group, base, *, inner, iterations, rate_factor, obstacles, wall_time,
-                  closeness=0.03):
+                  options):
     """The transient OCP from the schedule ``base``, verified on the full model; while a
     swimmer misses its target, solved again with the aim points moved by the OCP's
     mismatch (``aim = X - (x_sim - x_ocp)``)."""
@@ -635,7 +639,8 @@ def _navigate_ocp(group, base, *, inner, iterations, rate_factor, obstacles, wal
     tocp = TransientOCP(group, legs, start=base.start, radius=inner * base.tol, W_max=W,
                         Ma_bounds=(min(g.Ma for g in legs), max(g.Ma for g in legs)),
                         cos_psi_bounds=(min(g.cos_psi for g in legs),
-                                        max(g.cos_psi for g in legs)), closeness=closeness)
+                                        max(g.cos_psi for g in legs)),
+                        guess_rate=W / rate_factor, **options)
     w0 = tocp.guess()
     x_guess = np.asarray(tocp.x_T(w0), float).T
     info = {"build_time": tocp.build_time, "guess_time": time.perf_counter() - tic,

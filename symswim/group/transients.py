@@ -279,8 +279,9 @@ class TransientOCP:
 
     def __init__(self, group: Group, legs, *, start, radius: float, W_max: float,
                  Ma_bounds, cos_psi_bounds, closeness: float = 0.03, relax: float = 2000.0,
-                 element: float = 60.0, n_turn: int = 4, n_relax: int = 8,
-                 duration_bounds=(0.2, 2.5)):
+                 element: float = 40.0, n_turn: int = 4, n_relax: int = 8,
+                 guess_rate: float = 0.0, max_elements: int = 4000,
+                 duration_bounds=(1e-3, 2.5)):
         if len(legs) < 2:
             raise InputError(f"the transient OCP needs two legs or more, got {len(legs)}")
         self.group, self.legs = group, list(legs)
@@ -290,12 +291,17 @@ class TransientOCP:
         self.Ma_bounds, self.cp_bounds = tuple(Ma_bounds), tuple(cos_psi_bounds)
         self.n_turn, self.n_relax, self.relax = int(n_turn), int(n_relax), float(relax)
         self.F_ref = default_frame(legs[0].axis)
-        N = self.n_turn + self.n_relax
+        self.guess_rate = float(guess_rate)
         self.turn_times = [self._turn_time(k) for k in range(self.K - 1)]
-        self.taus = [N * max(tt / self.n_turn, self.relax / self.n_relax)
-                     for tt in self.turn_times]
+        self.h_guess = [self._interval_lengths(k) for k in range(self.K - 1)]
+        self.scales = [max(h) for h in self.h_guess]
         hi = float(duration_bounds[1])
-        self.substeps = [max(1, math.ceil(hi * tau / N / element)) for tau in self.taus]
+        self.substeps = [max(1, math.ceil(hi * sc / element)) for sc in self.scales]
+        n_el = (self.n_turn + self.n_relax) * sum(self.substeps)
+        if n_el > max_elements:
+            raise SolverError(f"the transients need {n_el} collocation elements (more than "
+                              f"{max_elements}): the schedule's turns take "
+                              f"{max(self.turn_times):.4g} t_c")
         self.Ds = float(np.mean([leg.duration for leg in legs]))
         self.T_ref = float(sum(leg.duration for leg in legs))
         self.ys = max(1.0, float(np.max(np.abs(self.x0))) + 10.0)
@@ -309,7 +315,16 @@ class TransientOCP:
     def _turn_time(self, k):
         a, b = self.legs[k].axis, self.legs[k + 1].axis
         th = math.acos(float(np.clip(a @ b, -1.0, 1.0)))
-        return th / min(self.legs[k].turn_rate, self.W_max) if th > 1e-9 else 0.0
+        rate = min(max(self.legs[k].turn_rate, self.guess_rate), self.W_max)
+        return th / rate if th > 1e-9 else 0.0
+
+    def _interval_lengths(self, k):
+        """The guess' interval lengths of transient ``k``: the turn (at least a tenth of a
+        relaxation interval when there is hardly any), then the relaxation (at most half
+        the next leg)."""
+        h_r = min(self.relax, 0.5 * self.legs[k + 1].duration) / self.n_relax
+        h_t = max(self.turn_times[k] / self.n_turn, 0.1 * h_r)
+        return np.array([h_t] * self.n_turn + [h_r] * self.n_relax)
 
     def _equilibrium_data(self):
         """Per leg and swimmer: the magnetic-frame velocity ``w`` (group units) and the
@@ -331,9 +346,10 @@ class TransientOCP:
         first = self.legs[0]
         last = self.legs[-1]
         ph = [Phase(N=1, duration=HOLD, hold=(0.0, 0.0, first.Ma, first.cos_psi), name="hold")]
-        for k, tau in enumerate(self.taus):
+        for k, sc in enumerate(self.scales):
             ph.append(Phase(N=self.n_turn + self.n_relax, substeps=self.substeps[k],
-                            scale=tau, bounds=duration_bounds, name=f"transient{k + 1}"))
+                            scale=sc, bounds=duration_bounds, free_intervals=True,
+                            name=f"transient{k + 1}"))
         ph.append(Phase(N=1, duration=HOLD, hold=(0.0, 0.0, last.Ma, last.cos_psi),
                         name="end"))
         return ph
@@ -391,12 +407,11 @@ class TransientOCP:
         ``k``'s axis to leg ``k + 1``'s at leg ``k``'s driving (in the frame ``F`` at its
         start), then leg ``k + 1``'s driving with the axis held."""
         a, b = self.legs[k], self.legs[k + 1]
-        tau = self.taus[k]
-        h = tau / (self.n_turn + self.n_relax)
+        h = self.h_guess[k]
         cr = np.cross(a.axis, b.axis)
         th = math.atan2(float(np.linalg.norm(cr)), float(a.axis @ b.axis))
         uF = np.zeros(3) if th < 1e-9 else F.T @ (cr / np.linalg.norm(cr)) * th / \
-            (self.n_turn * h)
+            (self.n_turn * h[0])
         turn = [[uF[0], uF[1], a.Ma, a.cos_psi]] * self.n_turn
         return np.array(turn + [[0.0, 0.0, b.Ma, b.cos_psi]] * self.n_relax), h
 
@@ -412,16 +427,19 @@ class TransientOCP:
         for p in range(self.K + 1):
             if p == 0 or p == self.K:
                 leg = self.legs[min(p, self.K - 1)]
-                U, h, sub = np.array([[0, 0, leg.Ma, leg.cos_psi]]), HOLD, 1
+                U, h, sub = np.array([[0, 0, leg.Ma, leg.cos_psi]]), np.array([HOLD]), 1
             else:
                 U, h = self._controls(p - 1, F)
                 sub = self.substeps[p - 1]
                 u_all.append(U / np.array([self.W_max, self.W_max, self.Ma_bounds[1], 1.0]))
-                durs.append(1.0)
-                F = F @ frame_rotation(np.append(U[0, :2], 0.0) * h * self.n_turn)
-            t_col = (np.arange(U.shape[0] * sub)[:, None] + tau[None, :]).ravel() * h / sub
+                durs.extend(h / self.scales[p - 1])
+                F = F @ frame_rotation(np.append(U[0, :2], 0.0) * h[0] * self.n_turn)
+            starts = np.repeat(np.concatenate([[0.0], np.cumsum(h)[:-1]]), sub)
+            lengths = np.repeat(h / sub, sub)
+            starts = starts + np.tile(np.arange(sub), h.size) * lengths
+            t_col = (starts[:, None] + lengths[:, None] * tau[None, :]).ravel()
             for j, f in enumerate(fs):
-                X, s[j] = _integrate(f, s[j], U, h, np.append(t_col, U.shape[0] * h))
+                X, s[j] = _integrate(f, s[j], U, h, np.append(t_col, h.sum()))
                 cols[j].append(X)
             if p < self.K:
                 s = self._jump_guess(s, p)
@@ -435,7 +453,7 @@ class TransientOCP:
     def _relax_times(self):
         """What the guess' holds and transients take off each leg's steady duration (the
         schedule's turn kept)."""
-        out = np.array([0.0] + [tau - tt for tau, tt in zip(self.taus, self.turn_times)])
+        out = np.array([0.0] + [h.sum() - tt for h, tt in zip(self.h_guess, self.turn_times)])
         out[0] += HOLD
         out[-1] += HOLD
         return out
@@ -478,7 +496,8 @@ class TransientOCP:
         a = L.get(sol.w, "a")
         F = np.asarray(_start_frame(self.F_ref, ca.DM(a)), float)
         F0 = F.copy()
-        durs = L.get(sol.w, "durations") * np.array(self.taus)
+        durs = L.get(sol.w, "durations").reshape(-1, self.n_turn + self.n_relax) * \
+            np.array(self.scales)[:, None]
         rows = []   # (duration, axis, axis_end, Ma, cos_psi, W)
         for k, leg in enumerate(self.legs):
             n = F[:, 2].copy()
@@ -488,8 +507,7 @@ class TransientOCP:
                 U = np.asarray(L.get(sol.w, f"u{k + 1}"), float).reshape(
                     -1, 4, order="F") * np.array([self.W_max, self.W_max,
                                                   self.Ma_bounds[1], 1.0])
-                h = durs[k] / U.shape[0]
-                for uk in U:
+                for uk, h in zip(U, durs[k]):
                     n0 = F[:, 2].copy()
                     F = F @ frame_rotation(np.array([uk[0], uk[1], 0.0]) * h)
                     rows.append((h, n0, F[:, 2].copy(), uk[2], uk[3], math.hypot(*uk[:2])))
@@ -507,11 +525,12 @@ class TransientOCP:
 
 def _integrate(f, s0, U, h, times):
     """Integrate ``f(s, u)`` from ``s0`` under the piecewise-constant controls ``U`` (rows,
-    each for ``h``); the states at ``times`` (columns) and the end state."""
+    row ``j`` for ``h[j]``); the states at ``times`` (columns) and the end state."""
     out = np.zeros((s0.size, times.size))
-    s, eps = np.asarray(s0, float), 1e-9 * h
+    s, edges = np.asarray(s0, float), np.concatenate([[0.0], np.cumsum(h)])
+    eps = 1e-9 * edges[-1]
     for j, u in enumerate(U):
-        a, b = j * h, (j + 1) * h
+        a, b = edges[j], edges[j + 1]
         sel = (times >= a - eps) & ((times < b - eps) | (j == U.shape[0] - 1))
         t_in = np.clip(times[sel], a, b)
         te = np.union1d(t_in, [b])
