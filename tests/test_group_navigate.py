@@ -131,7 +131,7 @@ def test_safe_turn_rate_is_the_10_degree_deflection(pair):
 
 @pytest.fixture(scope="module")
 def short(pair):
-    return navigate_group(pair, [[1.0, 0, 0], [0, 1.0, 0]], tol=0.2)
+    return navigate_group(pair, [[1.0, 0, 0], [0, 1.0, 0]], tol=0.2, method="schedule")
 
 
 def test_navigate_short_pair_verified(short):
@@ -168,7 +168,8 @@ def test_feedback_corrects_the_open_loop(pair, short):
 
 def test_navigate_without_refinement_reports_the_miss(pair):
     """One simulation, a tolerance the unrefined schedule misses: not verified, said so."""
-    res = navigate_group(pair, [[1.0, 0, 0], [0, 1.0, 0]], tol=0.01, iterations=1)
+    res = navigate_group(pair, [[1.0, 0, 0], [0, 1.0, 0]], tol=0.01, iterations=1,
+                         method="schedule")
     assert not res.verified and "misses a target" in res.message
 
 
@@ -203,7 +204,8 @@ def test_steer_with_refuses_unknown_method(pair):
 def test_cli_navigate_json_keys():
     """The CLI: the keys of the contract, one 3-vector per swimmer, verified."""
     out = subprocess.run([sys.executable, "-m", "symswim", "group", "navigate", "A_pair",
-                          "--targets=1,0,0:0,1,0", "--tol=0.2", "--json"],
+                          "--targets=1,0,0:0,1,0", "--tol=0.2", "--method=schedule",
+                          "--json"],
                          capture_output=True, text=True, check=True)
     d = json.loads(out.stdout)
     for k in ("T", "t", "axis", "Ma", "cos_psi", "verified", "x_final", "baseline_T", "q0",
@@ -218,6 +220,6 @@ def test_navigate_pair_20_verified(pair):
     """The issue's case: (20, 0, 0) and (0, 20, 0) from the origin, verified on the full
     model, within 2 % of the analytic allocation (measured 67072 against 66498, session 6)
     and shorter than one swimmer after the other (77271)."""
-    res = navigate_group(pair, [[20.0, 0, 0], [0, 20.0, 0]])
+    res = navigate_group(pair, [[20.0, 0, 0], [0, 20.0, 0]], method="schedule")
     assert res.verified
     assert res.baseline_T <= res.T <= 1.02 * res.baseline_T < res.sequential_T
