@@ -17,10 +17,10 @@ the magnetic frame's angular velocity in its own components,
 
     dQ/dt = [Q Omega_G - P B / r_i]x Q,   dy/dt = s_i R3(chi) Q^T C B - u_F x y,   chi' = Ma
 
-(``B = Q b``: for ``u_F = 0`` this is :func:`symswim.group.member_rhs`, and it is the lab
-model of :mod:`symswim.navigation.model` written in the moving frames; the tests compare it
-with :func:`symswim.navigation.simulate_moving_axis`). One more system, the *field*, carries
-``(p, chi)`` with ``Q(p) = F_rel^T`` (``F = F0 F_rel``) for the lab end positions ``x_i(T) =
+(``B = Q b``: for ``u_F = 0`` this is :func:`symswim.group.steering.member_rhs`, and it
+is the lab model of :mod:`symswim.navigation.model` written in the moving frames; the tests
+compare it with :func:`symswim.navigation.simulate_moving_axis`). One more system, the
+*field*, carries ``(p, chi)`` with ``Q(p) = F_rel^T`` (``F = F0 F_rel``) for the lab end positions ``x_i(T) =
 F0 F_rel(T) y_i(T)``.
 
 The OCP
@@ -81,10 +81,11 @@ def moving_axis_rhs(member: Member) -> ca.Function:
 
     Examples
     --------
-    With the axis held (``u1 = u2 = 0``) the orientation obeys :func:`symswim.group.
+    With the axis held (``u1 = u2 = 0``) the orientation obeys :func:`symswim.group.steering.
     member_rhs`:
 
-    >>> from symswim.group import load_group, member_rhs
+    >>> from symswim.group import load_group
+    >>> from symswim.group.steering import member_rhs
     >>> m = load_group("A_pair").members[1]
     >>> s = np.array([0.1, -0.2, 0.3, 0.9, 0, 0, 0, 0.4])
     >>> a = np.asarray(moving_axis_rhs(m)(s, [0, 0, 0.02, 0.1])).ravel()
