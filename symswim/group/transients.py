@@ -20,8 +20,8 @@ the magnetic frame's angular velocity in its own components,
 (``B = Q b``: for ``u_F = 0`` this is :func:`symswim.group.steering.member_rhs`, and it
 is the lab model of :mod:`symswim.navigation.model` written in the moving frames; the tests
 compare it with :func:`symswim.navigation.simulate_moving_axis`). One more system, the
-*field*, carries ``(p, chi)`` with ``Q(p) = F_rel^T`` (``F = F0 F_rel``) for the lab end positions ``x_i(T) =
-F0 F_rel(T) y_i(T)``.
+*field*, carries ``(p, chi)`` with ``Q(p) = F_rel^T`` (``F = F0 F_rel``) for the lab end
+positions ``x_i(T) = F0 F_rel(T) y_i(T)``.
 
 The OCP
 -------
