@@ -23,6 +23,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from bench_group_navigate import plot_paths  # noqa: E402  (this folder, run as a script)
 
 from symswim.dynamics import quaternion_distance  # noqa: E402
 from symswim.equilibria import solve  # noqa: E402
@@ -47,13 +48,7 @@ def plot_navigation_ocp(res, path=None, *, ax=None):
     cos psi, the axis' rate); ``res`` a GroupNavigation."""
     fig = ax.figure if ax is not None else plt.figure(figsize=(10.0, 4.6))
     ax3 = ax or fig.add_subplot(1, 2, 1, projection="3d")
-    for lab, run, X in zip(res.labels, res.runs, res.targets):
-        line, = ax3.plot(*run.x.T, label=f"{lab} (error {np.linalg.norm(run.x[-1] - X):.2f})")
-        ax3.scatter(*X, marker="*", s=80, color=line.get_color())
-    ax3.set_xlabel("x / l")
-    ax3.set_ylabel("y / l")
-    ax3.set_zlabel("z / l")
-    ax3.legend(fontsize=7)
+    plot_paths(res, ax=ax3)
     alt = res.alternative
     ax3.set_title(f"{res.method}: T = {res.T:.5g} (verified {res.verified}); "
                   f"{alt.get('method', '-')}: {alt.get('T', float('nan')):.5g}\n"
