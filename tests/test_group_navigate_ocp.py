@@ -106,3 +106,14 @@ def test_short_pair_auto(short_ocp):
     assert np.max(np.abs(np.array(first["x_sim"]) - first["x_ocp"])) < res.tol
     d = res.as_dict()
     assert d["method"] == res.method and d["alternative"]["T"] == alt["T"]
+
+
+@pytest.mark.slow
+def test_pair_20_ocp_beats_the_schedule():
+    """The issue's case, (20, 0, 0) and (0, 20, 0), with the default ``auto``: the OCP's
+    plan is verified on the full model and shorter than the schedule (measured, session 7:
+    64406 against 67072; bench/bench_group_navigate_ocp.py)."""
+    res = navigate_group(load_group("A_pair"), [[20.0, 0, 0], [0, 20.0, 0]])
+    assert res.verified and res.method == "ocp"
+    assert res.alternative["verified"] and res.T < res.alternative["T"]
+    assert res.T < res.sequential_T
