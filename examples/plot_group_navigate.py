@@ -10,7 +10,10 @@ the axis at its own speed, so a phase ``(n_k, Ma_k, psi_k, T_k)`` moves swimmer 
 :func:`symswim.group.allocation_3d` finds the shortest phases over every stable driving (a
 convex problem, solved through its dual). The paths below are the analytic ones (transients
 and turns ignored); ``symswim group navigate`` adds the turns, simulates both swimmers on the
-full model and refines the durations (``docs/group.md``).
+full model and refines the durations, then (``--method auto``, the default) solves the
+minimum-time optimal-control problem with the transients from that schedule and keeps the
+shorter verified plan (on this case 65441 t_c against the schedule's 67072 and the
+allocation's 66498; ``docs/group.md``).
 """
 
 import matplotlib.pyplot as plt
