@@ -481,7 +481,9 @@ def navigate_group(group: Group, targets: ArrayLike, *, start: ArrayLike | None 
         The OCP's bound on the axis' rate, in units of the schedule's fastest safe rate.
     ocp_options : dict, optional
         More options of :class:`~symswim.group.transients.TransientOCP` (``closeness``,
-        ``relax``, ``element``, ``n_turn``, ``n_relax``, ``max_elements``).
+        ``relax``, ``element``, ``n_turn``, ``n_relax``, ``max_elements``), and ``starts``:
+        the OCP's initial guesses, ``("schedule",)`` (default: the turns at the schedule's
+        fastest safe rate) and/or ``"fast"`` (at the OCP's bound); the shortest verified.
 
     Returns
     -------
@@ -627,24 +629,55 @@ def _plan_schedule(plan: TransientPlan) -> Schedule:
 
 def _navigate_ocp(group, base, *, inner, iterations, rate_factor, obstacles, wall_time,
                   options):
-    """The transient OCP from the schedule ``base``, verified on the full model; while a
-    swimmer misses its target, solved again with the aim points moved by the OCP's
-    mismatch (``aim = X - (x_sim - x_ocp)``)."""
+    """The transient OCP from the schedule ``base``, verified on the full model (one OCP
+    per start in ``options["starts"]``: ``"schedule"``, the guess turns at the schedule's
+    fastest rate; ``"fast"``, at the OCP's bound); the shortest verified plan (else the
+    smallest miss)."""
     tic = time.perf_counter()
+    options = dict(options)
+    starts = tuple(options.pop("starts", ("schedule",)))
     legs = _legs(group, base.schedule)
     if len(legs) < 2:
         raise SolverError("the schedule has one leg: no transient to optimise")
+    if not starts or set(starts) - {"schedule", "fast"}:
+        raise InputError(f"starts must be 'schedule' and/or 'fast', got {starts!r}")
     W = rate_factor * float(np.max(base.schedule.W, initial=0.0) or
                             max(leg.turn_rate for leg in legs))
-    tocp = TransientOCP(group, legs, start=base.start, radius=inner * base.tol, W_max=W,
-                        Ma_bounds=(min(g.Ma for g in legs), max(g.Ma for g in legs)),
-                        cos_psi_bounds=(min(g.cos_psi for g in legs),
-                                        max(g.cos_psi for g in legs)),
-                        guess_rate=W / rate_factor, **options)
+    tries = []
+    for start in starts:
+        tocp = TransientOCP(group, legs, start=base.start, radius=inner * base.tol, W_max=W,
+                            Ma_bounds=(min(g.Ma for g in legs), max(g.Ma for g in legs)),
+                            cos_psi_bounds=(min(g.cos_psi for g in legs),
+                                            max(g.cos_psi for g in legs)),
+                            guess_rate=W / rate_factor if start == "schedule" else W,
+                            **options)
+        tries.append(_ocp_attempt(group, base, tocp, iterations, wall_time, start))
+    good = [t for t in tries if t["best"] is not None]
+    if not good:
+        raise SolverError("the transient OCP returned no finite solution")
+    ok = [t for t in good if t["best"][0] <= base.tol]
+    pick = min(ok, key=lambda t: t["best"][1].T) if ok else min(good,
+                                                                 key=lambda t: t["best"][0])
+    _, sched, runs, plan = pick["best"]
+    info = dict(pick["info"], x_ocp=plan.x_ocp.tolist(), W_max=W, start=pick["start"],
+                starts={t["start"]: t["summary"] for t in tries})
+    return _navigation(group, sched, runs, base.allocation, base.targets, base.start,
+                       base.tol, pick["errors"], base.sequential_T, obstacles,
+                       time.perf_counter() - tic, method="ocp",
+                       detail=f"transient OCP from the schedule (start {pick['start']!r}), "
+                       f"{len(pick['errors'])} solve(s), Ipopt: {plan.status}", ocp=info)
+
+
+def _ocp_attempt(group, base, tocp, iterations, wall_time, start):
+    """Solve ``tocp`` from its guess and verify; while a swimmer misses its target, solve
+    again with the aim points moved by the OCP's mismatch (``aim = X - (x_sim - x_ocp)``).
+    Returns a dict: ``best = (error, schedule, runs, plan)`` (or None), the errors, the
+    summary."""
+    tic = time.perf_counter()
     w0 = tocp.guess()
     x_guess = np.asarray(tocp.x_T(w0), float).T
     info = {"build_time": tocp.build_time, "guess_time": time.perf_counter() - tic,
-            "W_max": W, "n_w": int(tocp.ocp.layout.n_w), "solves": [],
+            "n_w": int(tocp.ocp.layout.n_w), "solves": [],
             "guess_error": float(np.max(np.linalg.norm(x_guess - base.x_final, axis=1)))}
     X, aim, errors, best = base.targets, base.targets.copy(), [], None
     for _ in range(max(1, iterations)):
@@ -661,13 +694,9 @@ def _navigate_ocp(group, base, *, inner, iterations, rate_factor, obstacles, wal
         if errors[-1] <= base.tol or not all(r.success for r in runs):
             break
         aim, w0 = X - (xf - plan.x_ocp), sol.w
-    if best is None:
-        raise SolverError("the transient OCP returned no finite solution")
-    info["x_ocp"] = best[3].x_ocp.tolist()
-    return _navigation(group, best[1], best[2], base.allocation, X, base.start, base.tol,
-                       errors, base.sequential_T, obstacles, time.perf_counter() - tic,
-                       method="ocp", detail=f"transient OCP from the schedule, "
-                       f"{len(errors)} solve(s), Ipopt: {best[3].status}", ocp=info)
+    summary = {"T": None if best is None else best[1].T, "errors": errors,
+               "seconds": time.perf_counter() - tic}
+    return {"best": best, "errors": errors, "info": info, "start": start, "summary": summary}
 
 
 @dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
