@@ -681,6 +681,8 @@ def _ocp_attempt(group, base, tocp, iterations, wall_time, start):
             "guess_error": float(np.max(np.linalg.norm(x_guess - base.x_final, axis=1)))}
     X, aim, errors, best = base.targets, base.targets.copy(), [], None
     for _ in range(max(1, iterations)):
+        if wall_time is not None and errors and time.perf_counter() - tic > wall_time:
+            break        # the budget is spent (one Ipopt solve stops at wall_time itself)
         plan, sol = tocp.solve(aim, w0, wall_time=wall_time)
         if not np.all(np.isfinite(sol.w)):
             break
