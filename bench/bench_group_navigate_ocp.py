@@ -36,10 +36,14 @@ OUT = Path(__file__).resolve().parents[1] / "results" / "group"
 
 CASES = {
     "pair": ("A_pair", [[20.0, 0.0, 0.0], [0.0, 20.0, 0.0]], 0.5, {}),
+    # the three swimmers' OCP with the default mesh (2 x 192 elements) did not finish its
+    # solves within 20 min at load 9 on 2 cores: a shorter relaxation, longer elements
     "three": (str(OUT / "A_three.toml"), [[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 2.0]],
-              0.3, {}),
+              0.3, {"iterations": 3, "budget": 600.0,
+                    "ocp_options": {"relax": 1000.0, "element": 60.0}}),
     "cluster": ("A_B_cluster", [[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 1.0]], 0.3,
-                {"margin": 1e-4, "iterations": 2, "method": "ocp"}),
+                {"margin": 1e-4, "iterations": 2, "method": "ocp",
+                 "ocp_options": {"relax": 1000.0, "element": 60.0}}),
 }
 
 
