@@ -77,12 +77,18 @@ def plot_robustness(rob, path=None, *, ax=None, labels=(), tol=0.5):
     return fig
 
 
-def run_case(name):
-    group, X, tol, kw = CASES[name]
+def navigate_case(case):
+    """``navigate_group`` on one case ``(group, targets, tol, options)``, timed: ``(group,
+    result, JSON dict)``."""
+    group, X, tol, kw = case
     g = load_group(group)
     tic = time.perf_counter()
     res = navigate_group(g, X, tol=tol, **kw)
-    out = {"group": group, "wall_s": time.perf_counter() - tic, **res.as_dict()}
+    return g, res, {"group": group, "wall_s": time.perf_counter() - tic, **res.as_dict()}
+
+
+def run_case(name):
+    g, res, out = navigate_case(CASES[name])
     (OUT / f"navigate_{name}.json").write_text(json.dumps(out, indent=1))
     plot_paths(res, OUT / f"navigate_{name}.png")
     print(name, res.message, f"{out['wall_s']:.0f} s", flush=True)

@@ -23,11 +23,11 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from bench_group_navigate import plot_paths  # noqa: E402  (this folder, run as a script)
+from bench_group_navigate import navigate_case, plot_paths  # noqa: E402  (this folder)
 
 from symswim.dynamics import quaternion_distance  # noqa: E402
 from symswim.equilibria import solve  # noqa: E402
-from symswim.group import allocation_3d, load_group, navigate_group  # noqa: E402
+from symswim.group import allocation_3d, load_group  # noqa: E402
 from symswim.group.navigation3d import Schedule, start_equilibria  # noqa: E402
 from symswim.navigation import lab_orientation, simulate_moving_axis  # noqa: E402
 from symswim.navigation.model import field_orientation  # noqa: E402
@@ -74,11 +74,8 @@ def plot_navigation_ocp(res, path=None, *, ax=None):
 
 
 def run_case(name):
-    group, X, tol, kw = CASES[name]
-    g = load_group(group)
-    tic = time.perf_counter()
-    res = navigate_group(g, X, tol=tol, **kw)
-    out = {"group": group, "wall_s": time.perf_counter() - tic, **res.as_dict()}
+    g, res, out = navigate_case(CASES[name])
+    X, kw = CASES[name][1], CASES[name][3]
     if res.verified or res.method == "ocp":
         shrunk = [np.asarray(x) - res.tol * 0.5 * np.asarray(x) / np.linalg.norm(x) for x in X]
         al = allocation_3d(g, shrunk, start=res.start, margin=kw.get("margin", 1e-3))
