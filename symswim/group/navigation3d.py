@@ -483,7 +483,7 @@ def navigate_group(group: Group, targets: ArrayLike, *, start: ArrayLike | None 
         More options of :class:`~symswim.group.transients.TransientOCP` (``closeness``,
         ``relax``, ``element``, ``n_turn``, ``n_relax``, ``max_elements``), and ``starts``:
         the OCP's initial guesses, ``("schedule",)`` (default: the turns at the schedule's
-        fastest safe rate) and/or ``"fast"`` (at the OCP's bound); the shortest verified.
+        rates) and/or ``"fast"`` (at the OCP's bound); the shortest verified.
 
     Returns
     -------
@@ -631,8 +631,8 @@ def _navigate_ocp(group, base, *, inner, iterations, rate_factor, obstacles, wal
                   options):
     """The transient OCP from the schedule ``base``, verified on the full model (one OCP
     per start in ``options["starts"]``: ``"schedule"``, the guess turns at the schedule's
-    fastest rate; ``"fast"``, at the OCP's bound); the shortest verified plan (else the
-    smallest miss)."""
+    rates, or ``"fast"`` when those turns are too long to collocate; ``"fast"``, at the
+    OCP's bound); the shortest verified plan (else the smallest miss)."""
     tic = time.perf_counter()
     options = dict(options)
     starts = tuple(options.pop("starts", ("schedule",)))
@@ -643,14 +643,21 @@ def _navigate_ocp(group, base, *, inner, iterations, rate_factor, obstacles, wal
         raise InputError(f"starts must be 'schedule' and/or 'fast', got {starts!r}")
     W = rate_factor * float(np.max(base.schedule.W, initial=0.0) or
                             max(leg.turn_rate for leg in legs))
-    tries = []
-    for start in starts:
-        tocp = TransientOCP(group, legs, start=base.start, radius=inner * base.tol, W_max=W,
-                            Ma_bounds=(min(g.Ma for g in legs), max(g.Ma for g in legs)),
-                            cos_psi_bounds=(min(g.cos_psi for g in legs),
-                                            max(g.cos_psi for g in legs)),
-                            guess_rate=W / rate_factor if start == "schedule" else W,
-                            **options)
+    tries, todo = [], list(starts)
+    while todo:
+        start = todo.pop(0)
+        try:
+            tocp = TransientOCP(group, legs, start=base.start, radius=inner * base.tol,
+                                W_max=W, Ma_bounds=(min(g.Ma for g in legs),
+                                                    max(g.Ma for g in legs)),
+                                cos_psi_bounds=(min(g.cos_psi for g in legs),
+                                                max(g.cos_psi for g in legs)),
+                                guess_rate=0.0 if start == "schedule" else W, **options)
+        except SolverError:   # the schedule's turns too slow to collocate: turn fast
+            if start == "fast" or "fast" in starts:
+                raise
+            todo.append("fast")
+            continue
         tries.append(_ocp_attempt(group, base, tocp, iterations, wall_time, start))
     good = [t for t in tries if t["best"] is not None]
     if not good:
