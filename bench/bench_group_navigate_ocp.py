@@ -42,7 +42,7 @@ CASES = {
               0.3, {"iterations": 3, "budget": 600.0,
                     "ocp_options": {"relax": 1000.0, "element": 60.0}}),
     "cluster": ("A_B_cluster", [[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 1.0]], 0.3,
-                {"margin": 1e-4, "iterations": 2, "method": "ocp",
+                {"margin": 1e-4, "iterations": 2, "budget": 600.0,
                  "ocp_options": {"relax": 1000.0, "element": 60.0}}),
 }
 
