@@ -473,7 +473,8 @@ def navigate_group(group: Group, targets: ArrayLike, *, start: ArrayLike | None 
     method : {"auto", "schedule", "ocp"}
         ``"schedule"``: phases and turns only; ``"ocp"``: the OCP's result, whatever it is;
         ``"auto"``: the shorter verified of the two (the schedule when the OCP fails, is
-        not verified, is longer or finds less than ``budget`` seconds left).
+        not verified, is longer or finds less than ``budget`` seconds left; when neither is
+        verified, the smaller miss).
     budget : float
         Wall-clock seconds for ``"auto"`` (Ipopt's limit is what is left after the
         schedule).
@@ -586,12 +587,20 @@ def _navigation(group, sched, runs, al, X, x0, tol, errors, seq, obstacles, seco
 
 def _choose(base, ocp, why, tic):
     """``auto``: the OCP's result when it is verified and shorter than a verified schedule
-    (or the schedule is not verified), else the schedule; the other one's summary kept."""
+    (or the schedule is not verified), or when neither is verified and it misses by less;
+    else the schedule; the other one's summary kept."""
     better = False
     if ocp is not None:
-        better = ocp.verified and (not base.verified or ocp.T < base.T)
+        miss = [float(np.max(np.linalg.norm(r.x_final - r.targets, axis=1)))
+                for r in (base, ocp)]
+        neither = not (ocp.verified or base.verified)
+        better = (ocp.verified and (not base.verified or ocp.T < base.T)) or \
+            (neither and miss[1] < miss[0])
         why = (f"auto: the OCP (verified, T = {ocp.T:.6g} against the schedule's "
-               f"{base.T:.6g}{'' if base.verified else ', not verified'})" if better else
+               f"{base.T:.6g}{'' if base.verified else ', not verified'})" if better and
+               not neither else
+               f"auto: the OCP (neither verified; it misses by {miss[1]:.3g} l, the "
+               f"schedule by {miss[0]:.3g} l)" if better else
                f"auto: the schedule (the OCP: T = {ocp.T:.6g}, verified {ocp.verified})")
     pick, other = (ocp, base) if ocp is not None and better else (base, ocp)
     alt = {} if other is None else {"method": other.method, "T": other.T,
