@@ -87,7 +87,8 @@ def short_ocp():
                           method="auto", ocp_options={"relax": 1000.0, "element": 80.0})
 
 
-def test_short_pair_auto(short_ocp):
+@pytest.mark.slow   # end-to-end, ~2 min: both methods on a 1.5 l pair; the OCP's model is pinned
+def test_short_pair_auto(short_ocp):   # by test_moving_axis_rhs_is_the_lab_model
     """(1.5, 0, 0) and (0, 1.5, 0): both methods run, the one returned is verified by the
     full simulation and is the shorter verified one; the OCP's guess (the schedule's legs and
     turn integrated on the OCP's model, the steady legs as the closed-form jumps) reproduces
@@ -108,12 +109,7 @@ def test_short_pair_auto(short_ocp):
     assert d["method"] == res.method and d["alternative"]["T"] == alt["T"]
 
 
-@pytest.mark.slow
-def test_pair_20_ocp_beats_the_schedule():
-    """The issue's case, (20, 0, 0) and (0, 20, 0), with the default ``auto``: the OCP's
-    plan is verified on the full model and shorter than the schedule (measured, session 7:
-    64406 against 67072; bench/bench_group_navigate_ocp.py)."""
-    res = navigate_group(load_group("A_pair"), [[20.0, 0, 0], [0, 20.0, 0]])
-    assert res.verified and res.method == "ocp"
-    assert res.alternative["verified"] and res.T < res.alternative["T"]
-    assert res.T < res.sequential_T
+# The issue's case, (20, 0, 0) and (0, 20, 0) under the default ``auto`` (the OCP verified at
+# T = 65441 against the schedule's 67072; about 4.5 minutes) runs in
+# bench/bench_group_navigate_ocp.py (results/group/navigate_ocp_pair.json), not in the suite,
+# which must stay under 10 minutes; the schedule's own 20 l case is test_navigate_pair_20_verified.
