@@ -28,9 +28,10 @@ where ``T`` is the displacement during the turns that join the phases (the axis 
 great circles at the nominal safe rates of :func:`~symswim.group.navigation3d.
 safe_turn_rate`, from the present axis, at the driving of the phase before, the swimmer moving
 along the turning axis: ``v (sin th u + (1 - cos th) p) / W``); it depends on the axes
-(``a_k / |a_k|``), so the equation is solved by a fixed point on ``A`` (a few least-squares
-solves). The plan with the smallest total time whose predicted miss is at most ``aim / 2``
-of the tolerance is kept (the one with the smallest miss when none is); its first ``sample``
+(``a_k / |a_k|``), so the equation is solved as a nonlinear least squares on ``A``
+(scipy's ``least_squares``, from the turn-free solution and the previous re-plan's). The
+plan with the smallest total time whose predicted miss is at most ``aim / 2`` of the
+tolerance is kept (the one with the smallest miss when none is); its first ``sample``
 is applied. When every estimated position is within ``aim tol`` of its target, or the plan
 ends within the sample, the field is switched off (Stokes flow: the swimmers stop).
 
@@ -83,8 +84,8 @@ from .robustness import langevin_numbers, perturbed_group
 if TYPE_CHECKING:
     from .navigation3d import Schedule
 
-__all__ = ["GroupPlan", "GroupMPC", "GroupTrial", "GroupFeedback", "group_closed_loop",
-           "group_feedback", "schedule_plan"]
+__all__ = ["GroupPlan", "GroupMPC", "GroupTruth", "GroupTrial", "GroupFeedback",
+           "group_closed_loop", "group_feedback", "schedule_plan"]
 
 # ----------------------------------------------------------------------------------------
 # plans: pieces of one driving and a constant axis rate
@@ -141,6 +142,24 @@ class GroupPlan:
             return self.axis[j].copy()
         return rotation_about(self.normal[j], self.W[j] * s) @ self.axis[j]
 
+    def after(self, s: float) -> GroupPlan:
+        """The rest of the plan from ``s`` on (local time 0 at ``s``).
+
+        Examples
+        --------
+        >>> p = GroupPlan(True, "turn", np.array([0.0, 10.0]), np.array([[0, 0, 1.0]]),
+        ...               np.array([[1.0, 0, 0]]), np.array([0.1]), np.zeros(1, int), 0.0, 0.0)
+        >>> q = p.after(4.0)
+        >>> q.T, bool(np.allclose(q.axis_at(0, 6.0), p.axis_at(0, 10.0)))
+        (6.0, True)
+        """
+        j = int(np.clip(np.searchsorted(self.t, s, side="right") - 1, 0, self.k.size - 1))
+        axis = self.axis[j:].copy()
+        axis[0] = self.axis_at(j, s - self.t[j])
+        t = np.concatenate([[0.0], self.t[j + 1:] - s])
+        return GroupPlan(self.success, self.message, t, axis, self.normal[j:], self.W[j:],
+                         self.k[j:], self.miss, 0.0)
+
     def as_dict(self) -> dict:
         return {"success": self.success, "message": self.message, "T": self.T,
                 "t": self.t.tolist(), "axis": self.axis.tolist(), "W": self.W.tolist(),
@@ -150,14 +169,16 @@ class GroupPlan:
 def _turn(u, w):
     """``(theta, p, normal)`` of the great circle from the unit ``u`` to the unit ``w``
     (``p`` the unit tangent at ``u``)."""
-    th = math.acos(float(np.clip(u @ w, -1.0, 1.0)))
-    if th < 1e-9:
-        return 0.0, np.zeros(3), np.zeros(3)
-    p = w - (u @ w) * u
-    if np.linalg.norm(p) < 1e-9:                       # opposite: any perpendicular
-        p = np.cross(u, [1.0, 0, 0] if abs(u[0]) < 0.9 else [0, 1.0, 0])
-    p /= np.linalg.norm(p)
-    return th, p, np.cross(u, p)
+    c = float(u @ w)
+    p = w - c * u
+    s = math.sqrt(float(p @ p))
+    if s < 1e-9:
+        if c > 0:
+            return 0.0, np.zeros(3), np.zeros(3)
+        p = np.cross(u, [1.0, 0, 0] if abs(u[0]) < 0.9 else [0, 1.0, 0])   # opposite
+        s = math.sqrt(float(p @ p))
+    p = p / s
+    return math.atan2(s, c), p, np.cross(u, p)
 
 
 def _arc_integral(u, p, W, s):
@@ -193,7 +214,7 @@ def _moved(A, seq, V, n_now, k_now, rates):
     return moved, pcs
 
 
-def _solve_sequence(seq, D, V, n_now, k_now, rates, guesses=()):
+def _solve_sequence(seq, D, V, n_now, k_now, rates, guesses=(), accept=0.0):
     """Phase vectors on the drivings ``seq`` for the displacements ``D`` (module docstring):
     the nonlinear least squares ``min |D - moved(A)|`` (the turns depend on the axes) from
     the turn-free solution and the ``guesses``. Returns ``(A, predicted miss, T, pieces)``."""
@@ -202,14 +223,17 @@ def _solve_sequence(seq, D, V, n_now, k_now, rates, guesses=()):
     def res(a):
         return (D - _moved(a.reshape(L, 3), seq, V, n_now, k_now, rates)[0]).ravel()
 
-    starts = [np.linalg.lstsq(V[:, seq], D, rcond=None)[0]] + [g for g in guesses
-                                                                 if g.shape == (L, 3)]
+    starts = [g for g in guesses if g.shape == (L, 3)]
+    starts.append(np.linalg.lstsq(V[:, seq], D, rcond=None)[0])
     best = None
+    lm = L <= V.shape[0]                  # MINPACK's Levenberg-Marquardt needs m >= n
     for a0 in starts:
-        sol = least_squares(res, a0.ravel(), method="trf", x_scale="jac", xtol=1e-10,
-                            ftol=1e-10, max_nfev=50 * 3 * L)
+        sol = least_squares(res, a0.ravel(), method="lm" if lm else "trf", xtol=1e-7,
+                            ftol=1e-7, max_nfev=(20 * (3 * L + 1)) if lm else 20)
         if best is None or sol.cost < best.cost:
             best = sol
+        if math.sqrt(2.0 * best.cost) <= accept:      # the warm start was good enough
+            break
     A = best.x.reshape(L, 3)
     moved, pcs = _moved(A, seq, V, n_now, k_now, rates)
     miss = float(np.max(np.linalg.norm(D - moved, axis=1)))
@@ -329,7 +353,7 @@ class GroupMPC:
         for seq in self.candidates(int(k_now)):
             key0 = tuple(seq)
             A, miss, T, pcs = _solve_sequence(seq, D, np.asarray(V, float), n_now, k_now,
-                                              self.rates, self._warm.get(key0, ()))
+                                              self.rates, self._warm.get(key0, ()), accept)
             self._warm[key0] = (A,)
             key = (0, T) if miss <= accept else (1, miss)
             if best_key is None or key < best_key:
@@ -368,8 +392,34 @@ def _segment_field(plan, pieces, F0, chi0, ratio):
     return bounds, ks, (np.array(ts) / ratio, axes, F0, chi0)
 
 
-class _GroupTruth:
-    """The true swimmers: lab states ``(x, p)``, the field's frame and angle, the path."""
+class GroupTruth:
+    """The true swimmers on the full model (module docstring): their lab states ``x`` (n x 3,
+    group units) and ``p`` (n x 4, body to lab), the field's frame ``F`` and angle ``chi``
+    carried on from one applied plan to the next, the paths ``ts``, ``xs`` and the applied
+    pieces. Every swimmer starts at the navigation's start on its own stable equilibrium of
+    the first driving about the first axis.
+
+    Parameters
+    ----------
+    true : Group
+    mpc : GroupMPC
+        Its drivings and navigation (start, first axis and driving).
+    langevin : float, optional
+        The reference's Langevin number (thermal noise; ``inf``: the same scheme without it).
+    rng : numpy.random.Generator, optional
+        For the thermal noise.
+
+    Examples
+    --------
+    >>> from symswim.group import load_group, navigate_group
+    >>> g = load_group("A_pair")
+    >>> res = navigate_group(g, [[1.0, 0, 0], [0, 1.0, 0]], tol=0.2)
+    >>> mpc = GroupMPC(g, res, sample=200.0)
+    >>> truth = GroupTruth(g, mpc)
+    >>> plan = schedule_plan(res.schedule, mpc.Ma, mpc.cos_psi)
+    >>> truth.apply(plan, plan.T), bool(np.allclose(truth.x, res.x_final, atol=1e-6))
+    (True, True)
+    """
 
     def __init__(self, true: Group, mpc: GroupMPC, *, langevin=None, rng=None):
         self.group, self.mpc, self.rng = true, mpc, rng
@@ -438,27 +488,36 @@ class _GroupTruth:
 
     def _langevin(self, i, field, te):
         """Geometric Heun steps of :class:`symswim.noise.Model` in the magnetic frame of the
-        moving axis (module docstring); positions at the times ``te`` (own units)."""
+        moving axis (module docstring); positions at the times ``te`` (own units). On each
+        interval between breakpoints the driving and the axis' angular velocity ``Omega``
+        are constant, and so is ``F^T Omega``."""
         model, m = self.noise[i], self.group.members[i]
         q = field_orientation(self.p[i], field, 0.0)[:, None]
         x = self.x[i] / m.length_ratio
         h0 = default_dt(model, float(np.max(field.Ma.Ma)))
-        out, t = [x.copy()], 0.0
-        for tb in te[1:]:
-            n = max(1, math.ceil((tb - t) / h0 - 1e-9))
-            h = (tb - t) / n
+        bp = field.breakpoints
+        cuts = np.union1d(bp[(bp > 0) & (bp < te[-1])], te)
+        out = [x.copy()]
+        for a, b in zip(cuts[:-1], cuts[1:]):
+            F, Om = field.axis.frame(a)
+            Ma, cp, chi = field.driving(a)
+            n = max(1, math.ceil((b - a) / h0 - 1e-9))
+            h = (b - a) / n
+            W = float(np.linalg.norm(Om))
+            Rh = rotation_about(Om / W, W * h) if W > 0 else np.eye(3)
+            wF = F.T @ Om * h
             for _ in range(n):
-                F, Om = field.axis.frame(t + 0.5 * h)
-                Ma, cp, chi = field.driving(t)
-                G = F @ rz(chi)
-                q = quat_mul(q, rotvec_to_quat((G.T @ Om * h)[:, None], axis=0), axis=0)
+                if W > 0:
+                    c, s = math.cos(chi + 0.5 * Ma * h), math.sin(chi + 0.5 * Ma * h)
+                    turn = [[c * wF[0] + s * wF[1]], [c * wF[1] - s * wF[0]], [wF[2]]]
+                    q = quat_mul(q, rotvec_to_quat(np.array(turn), axis=0), axis=0)
                 Z = self.rng.standard_normal((model.n_noise, 1))
                 q, dx, _, _, _ = model.step(q, np.zeros((3, 1)), np.array([chi]), h, Z, Ma, cp)
                 x = x + F @ dx[:, 0]
-                t += h
-            out.append(x.copy())
-        p = lab_orientation(q[:, 0], field, t)
-        return np.array(out) * m.length_ratio, p
+                F, chi = Rh @ F, chi + Ma * h
+            if np.any(np.isclose(b, te)):
+                out.append(x.copy())
+        return np.array(out) * m.length_ratio, lab_orientation(q[:, 0], field, float(te[-1]))
 
     def position(self, i: int, t: float) -> np.ndarray:
         """Swimmer ``i``'s true position at a past time ``t`` (interpolated)."""
@@ -610,7 +669,7 @@ def group_closed_loop(mpc: GroupMPC, true: Group, *, noise: float = 0.0, delay: 
     """
     max_time = 3.0 * mpc.result.T if max_time is None else float(max_time)
     rng = np.random.default_rng(seed)
-    truth = _GroupTruth(true, mpc, langevin=langevin, rng=rng)
+    truth = GroupTruth(true, mpc, langevin=langevin, rng=rng)
     if open_loop:
         plan = schedule_plan(mpc.result.schedule, mpc.Ma, mpc.cos_psi)
         ok = truth.apply(plan, plan.T, outputs=64)
@@ -633,7 +692,7 @@ def group_closed_loop(mpc: GroupMPC, true: Group, *, noise: float = 0.0, delay: 
         if not truth.apply(plan, min(mpc.sample, max_time - truth.t)):
             msg = f"the integration failed at t = {truth.t:.6g}"
             break
-        if plan.T <= mpc.sample:
+        if plan.T <= mpc.sample and plan.success:
             msg = "plan completed: field off"
             break
     return _trial(mpc, truth, msg, k, times, Vh)

@@ -30,6 +30,8 @@ def perturbed(swimmer: Swimmer, rng: np.random.Generator, *, rel: float = 0.03,
     """One perturbed copy: ``M12``, ``M22`` entrywise times ``1 + rel xi`` (``M22``
     re-symmetrised), the magnetisation turned by exactly ``angle_deg`` about a random axis
     perpendicular to it (the perturbation of :func:`symswim.transition.perturbed_swimmers`).
+    ``M11`` (which the deterministic dynamics do not use; the thermal noise does) is kept
+    when the perturbed 6 x 6 mobility is still positive definite.
 
     Parameters
     ----------
@@ -61,8 +63,14 @@ def perturbed(swimmer: Swimmer, rng: np.random.Generator, *, rel: float = 0.03,
     a -= a.dot(m) * m
     a /= np.linalg.norm(a)
     ang = math.radians(angle_deg)
-    return Swimmer.from_mobility(M12, M22, math.cos(ang) * m + math.sin(ang) * a,
-                                 name=swimmer.name + "~", source="perturbed")
+    m1 = math.cos(ang) * m + math.sin(ang) * a
+    if swimmer.M11 is not None:
+        try:
+            return Swimmer.from_mobility(M12, M22, m1, M11=swimmer.M11,
+                                         name=swimmer.name + "~", source="perturbed")
+        except InputError:          # the perturbed 6 x 6 mobility is not positive definite
+            pass
+    return Swimmer.from_mobility(M12, M22, m1, name=swimmer.name + "~", source="perturbed")
 
 
 def perturbed_group(group: Group, rng: np.random.Generator, *, rel: float = 0.03,
