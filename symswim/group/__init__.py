@@ -85,11 +85,24 @@ Layout of the package (one idea a module; every public name is importable from `
     The choice of formulation (``method="auto"``).
 :mod:`~symswim.group.robustness`
     Perturbed groups and thermal noise.
+:mod:`~symswim.group.feedback`
+    The navigated group in closed loop: :class:`GroupMPC` re-plans the remaining phases from
+    the observed positions, with the swimmers' speeds estimated online.
 """
 
 from .auto import COLLOCATION_ELEMENTS, MethodChoice, choose_method, fastest_speeds, steer_with
 from .baselines import Baseline, Control, stepout_mason, time_allocation
 from .collocation import steer
+from .feedback import (
+    GroupFeedback,
+    GroupMPC,
+    GroupPlan,
+    GroupTrial,
+    GroupTruth,
+    group_closed_loop,
+    group_feedback,
+    schedule_plan,
+)
 from .maps import GroupMap, SpeedRange, joint_map
 from .members import Group, Member, group_from_dict, group_names, load_group
 from .navigation3d import (
@@ -165,4 +178,6 @@ __all__ = [
     "StableDrivings", "allocation_3d", "best_pair", "pair_phase_vectors", "reachability",
     "stable_drivings", "NavigationRobustness", "navigation_robustness", "perturbed_group",
     "navigation_feedback",
+    "GroupPlan", "GroupMPC", "GroupTruth", "GroupTrial", "GroupFeedback", "group_closed_loop",
+    "group_feedback", "schedule_plan",
 ]

@@ -70,10 +70,15 @@ from scipy.optimize import least_squares
 
 from ..dynamics import PiecewiseConstant, wilson_interval
 from ..errors import InputError
-from ..kinematics import quat_mul, quat_to_rot, rotvec_to_quat
-from ..navigation import AxisPath, MovingAxisField, MovingAxisModel, lab_orientation
-from ..navigation import simulate_moving_axis
-from ..navigation.field import default_frame, rotation_about, rz
+from ..kinematics import quat_mul, rotvec_to_quat
+from ..navigation import (
+    AxisPath,
+    MovingAxisField,
+    MovingAxisModel,
+    lab_orientation,
+    simulate_moving_axis,
+)
+from ..navigation.field import default_frame, rotation_about
 from ..navigation.model import field_orientation
 from ..noise import Model as NoiseModel
 from ..noise import default_dt
@@ -84,8 +89,8 @@ from .robustness import langevin_numbers, perturbed_group
 if TYPE_CHECKING:
     from .navigation3d import Schedule
 
-__all__ = ["GroupPlan", "GroupMPC", "GroupTruth", "GroupTrial", "GroupFeedback",
-           "group_closed_loop", "group_feedback", "schedule_plan"]
+__all__ = ["GroupPlan", "GroupMPC", "GroupTruth", "SpeedFilter", "exposure", "GroupTrial",
+           "GroupFeedback", "group_closed_loop", "group_feedback", "schedule_plan"]
 
 # ----------------------------------------------------------------------------------------
 # plans: pieces of one driving and a constant axis rate
@@ -296,13 +301,14 @@ class GroupMPC:
 
     Examples
     --------
-    >>> from symswim.group import load_group, navigate_group
-    >>> g = load_group("A_pair")
-    >>> res = navigate_group(g, [[1.0, 0, 0], [0, 1.0, 0]], tol=0.2)
-    >>> mpc = GroupMPC(g, res, sample=200.0)
-    >>> p = mpc.step(res.start, mpc.V, 0, res.schedule.axis[0])
-    >>> p.success, bool(abs(p.T / res.T - 1) < 0.1), p.k[0]
-    (True, True, 0)
+    A navigation takes seconds (``tests/test_group_feedback.py`` re-plans from one); the
+    options are checked first:
+
+    >>> from symswim.group import load_group
+    >>> GroupMPC(load_group("A_pair"), None, sample=0.0)
+    Traceback (most recent call last):
+        ...
+    symswim.errors.InputError: sample must be finite and > 0, got 0.0
     """
 
     def __init__(self, group: Group, result: GroupNavigation, *, sample: float,
@@ -411,14 +417,9 @@ class GroupTruth:
 
     Examples
     --------
-    >>> from symswim.group import load_group, navigate_group
-    >>> g = load_group("A_pair")
-    >>> res = navigate_group(g, [[1.0, 0, 0], [0, 1.0, 0]], tol=0.2)
-    >>> mpc = GroupMPC(g, res, sample=200.0)
-    >>> truth = GroupTruth(g, mpc)
-    >>> plan = schedule_plan(res.schedule, mpc.Ma, mpc.cos_psi)
-    >>> truth.apply(plan, plan.T), bool(np.allclose(truth.x, res.x_final, atol=1e-6))
-    (True, True)
+    Made by :func:`group_closed_loop`; ``tests/test_group_feedback.py`` checks it against
+    :func:`~symswim.group.navigation3d.simulate_schedule` and its Langevin scheme's
+    deterministic limit against the full model.
     """
 
     def __init__(self, true: Group, mpc: GroupMPC, *, langevin=None, rng=None):
@@ -527,8 +528,20 @@ class GroupTruth:
 # ----------------------------------------------------------------------------------------
 # the estimate: positions and speeds (module docstring)
 # ----------------------------------------------------------------------------------------
-def _exposure(applied, a: float, b: float, K: int) -> np.ndarray:
-    """``c_k = int n dt`` over ``[a, b]`` at each driving (3 x K) from the applied pieces."""
+def exposure(applied, a: float, b: float, K: int) -> np.ndarray:
+    """``c_k = int n dt`` over ``[a, b]`` at each driving (3 x K) from the applied pieces
+    ``(t_a, t_b, axis at t_a, tangent, rate W, driving k)`` (the axis turning at ``W`` from
+    ``axis`` towards ``tangent``; ``W = 0``: held).
+
+    Examples
+    --------
+    A quarter turn from ``e_z`` towards ``e_x`` at rate 0.1 on driving 1:
+
+    >>> c = exposure([(0.0, 5 * np.pi, np.array([0, 0, 1.0]), np.array([1.0, 0, 0]), 0.1, 1)],
+    ...              0.0, 100.0, 2)
+    >>> c.round(6).tolist()
+    [[0.0, 10.0], [0.0, 0.0], [0.0, 10.0]]
+    """
     C = np.zeros((3, K))
     for ta, tb, u, p, W, k in applied:
         lo, hi = max(a, ta), min(b, tb)
@@ -537,8 +550,30 @@ def _exposure(applied, a: float, b: float, K: int) -> np.ndarray:
     return C
 
 
-class _Filter:
-    """The Kalman filter of one swimmer's state ``(x, v(1..K))``."""
+class SpeedFilter:
+    """The Kalman filter of one swimmer's state ``(x, v(1..K))`` (module docstring): the
+    position moves by ``sum_k v(k) c_k`` over the applied pieces (:func:`exposure`), with
+    the process noise ``q_rate`` per unit time on the position; the camera sees the position
+    with the noise ``noise`` (l, per component).
+
+    Parameters
+    ----------
+    x0 : (3,)
+        The start (known exactly).
+    v0 : (K,)
+        The prior speeds (the nominal ones), relative standard deviation ``speed_error``.
+    speed_error, q_rate, noise : float
+
+    Examples
+    --------
+    Held along ``e_x`` on driving 0 (speed 1, the prior says 0.8), seen exactly at t = 10:
+
+    >>> f = SpeedFilter(np.zeros(3), np.array([0.8]), speed_error=0.5, q_rate=0.0, noise=0.0)
+    >>> piece = [(0.0, 20.0, np.array([1.0, 0, 0]), np.zeros(3), 0.0, 0)]
+    >>> f.update(piece, [10.0, 0, 0], 10.0)
+    >>> round(float(f.s[3]), 6), f.predicted(piece, 20.0)[0][:3].round(6).tolist()
+    (1.0, [20.0, 0.0, 0.0])
+    """
 
     def __init__(self, x0, v0, *, speed_error, q_rate, noise):
         K = v0.size
@@ -549,7 +584,7 @@ class _Filter:
 
     def predicted(self, applied, t: float):
         """``(s, P)`` carried from the filter's time to ``t`` under the applied pieces."""
-        C = _exposure(applied, self.t, t, self.K)
+        C = exposure(applied, self.t, t, self.K)
         F = np.eye(3 + self.K)
         F[:3, 3:] = C
         P = F @ self.P @ F.T
@@ -660,12 +695,8 @@ def group_closed_loop(mpc: GroupMPC, true: Group, *, noise: float = 0.0, delay: 
 
     Examples
     --------
-    >>> from symswim.group import load_group, navigate_group
-    >>> g = load_group("A_pair")
-    >>> res = navigate_group(g, [[1.0, 0, 0], [0, 1.0, 0]], tol=0.2)
-    >>> tr = group_closed_loop(GroupMPC(g, res, sample=300.0), g, noise=0.02, seed=1)
-    >>> tr.success, tr.replans > 5, bool(tr.errors.max() < 0.2)
-    (True, True, True)
+    A closed loop takes seconds to minutes: ``tests/test_group_feedback.py`` runs one on a
+    1 l move, ``bench/bench_group_feedback.py`` the studies.
     """
     max_time = 3.0 * mpc.result.T if max_time is None else float(max_time)
     rng = np.random.default_rng(seed)
@@ -677,7 +708,7 @@ def group_closed_loop(mpc: GroupMPC, true: Group, *, noise: float = 0.0, delay: 
                       "the integration failed", 0, [], mpc.V)
     mpc.reset()
     q_rate = (model_error * float(np.max(np.abs(mpc.V)))) ** 2 * mpc.sample
-    filters = [_Filter(x0, v0, speed_error=speed_error if estimate else 0.0, q_rate=q_rate,
+    filters = [SpeedFilter(x0, v0, speed_error=speed_error if estimate else 0.0, q_rate=q_rate,
                        noise=noise) for x0, v0 in zip(truth.x, mpc.V)]
     times, k, msg, Vh = [], 0, "time limit reached", mpc.V
     while truth.t < max_time * (1 - 1e-12):
@@ -715,12 +746,12 @@ class GroupFeedback:
     Attributes
     ----------
     success : bool
-        Every trial ran (landed or not).
+        True when all the trials ran, whatever their end.
     message : str
     success_rate : float
-        Trials with every swimmer within ``tol`` / trials.
+        The fraction of trials that ended with every swimmer within ``tol``.
     ci : (float, float)
-        95 % Wilson interval of the rate.
+        The rate's Wilson interval (95 %).
     errors : ndarray (trials, n)
         End-point errors (l).
     T : ndarray (trials,)
@@ -816,10 +847,11 @@ def group_feedback(group: Group, result: GroupNavigation, *, sample: float, tria
 
     Examples
     --------
-    >>> from symswim.group import load_group, navigate_group
-    >>> g = load_group("A_pair")
-    >>> res = navigate_group(g, [[1.0, 0, 0], [0, 1.0, 0]], tol=0.2)
-    >>> group_feedback(g, res, sample=300.0, trials=0)
+    The runs take seconds to minutes (``bench/bench_group_feedback.py``); the checks come
+    first:
+
+    >>> from symswim.group import load_group
+    >>> group_feedback(load_group("A_pair"), None, sample=300.0, trials=0)
     Traceback (most recent call last):
         ...
     symswim.errors.InputError: trials must be an integer >= 1, got 0
