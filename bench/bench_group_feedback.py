@@ -11,6 +11,8 @@ Cases (each writes ``results/group/feedback_<case>.json``; ``--plot`` draws
 * ``short10``: the A pair to (1, 0, 0) and (0, 1, 0), tol 0.2, 10 % / 10 deg (the case of the
   strict xfail of ``tests/test_group_navigate.py``), noise 0.05 l, delay 100, sample 200;
 * ``short3``: the same at 3 % / 3 deg;
+* ``pair20sparse``: ``pair20`` re-planned every 5000 t_c only (3 trials), where the speed
+  estimate has to carry the prediction between the camera's looks;
 * ``thermal``: the short case on the nominal group under thermal noise, xi = 1e4 and 6.8e4
   (swimmer A's physical value, ``docs/group.md``), open loop and re-planned.
 
@@ -53,6 +55,8 @@ CASES = {
                 ["open", "corrections", "nominal", "estimated"]),
     "short3": ("short", (0.03, 3.0), 5, (0.05, 100.0, 200.0),
                ["open", "corrections", "estimated"]),
+    "pair20sparse": ("pair20", (0.03, 3.0), 3, (0.1, 500.0, 5000.0),
+                     ["nominal", "estimated"]),
 }
 
 THERMAL = ("short", [1e4, 6.8e4], 4, (0.05, 100.0, 200.0))
