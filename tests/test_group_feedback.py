@@ -144,3 +144,15 @@ def test_bad_options():
         GroupMPC(g, None, sample=-1.0)
     with pytest.raises(InputError, match="aim must be"):
         GroupMPC(g, None, sample=1.0, aim=2.0)
+
+
+@pytest.mark.slow
+def test_replanning_lands_where_the_corrections_fail(pair, short):
+    """The case of the strict xfail in tests/test_group_navigate.py (seed 2, 10 % / 10 deg,
+    one trial): the end-point corrections of `navigation_feedback` make swimmer A2 worse
+    (0.39 -> 1.0 l); re-planning with the speeds estimated (camera noise 0.05 l, delay 100)
+    lands both within tol."""
+    r = group_feedback(pair, short, sample=200.0, trials=1, seed=2, rel=0.1, angle_deg=10.0,
+                       noise=0.05, delay=100.0)
+    assert r.success_rate == 1.0, r.trials[0].message
+    assert np.all(r.errors <= short.tol)
