@@ -43,10 +43,9 @@ the times at driving ``k`` (turns included), plus a process noise of variance
 ``(model_error v sample)^2`` per sample; the camera sees ``x_i`` ``delay`` late with
 isotropic Gaussian noise ``noise`` (l). The prior on ``v_i(k)`` is the nominal speed with
 relative standard deviation ``speed_error``; ``estimate=False`` keeps the nominal speeds
-(a position filter only: the same controller without the speed estimate). Under thermal
-noise the process noise adds the translational diffusion ``2 lambda_max(M11) / xi`` per unit
-time (the controller knows the temperature). This is a recursive least squares of ``V``
-from every observed position, and the prediction over the delay uses the estimated speeds.
+(a position filter only: the same controller without the speed estimate). This is a
+recursive least squares of ``V`` from every observed position, and the prediction over the
+delay uses the estimated speeds.
 
 Truth
 -----
@@ -709,9 +708,8 @@ def group_closed_loop(mpc: GroupMPC, true: Group, *, noise: float = 0.0, delay: 
                       "the integration failed", 0, [], mpc.V)
     mpc.reset()
     q_rate = (model_error * float(np.max(np.abs(mpc.V)))) ** 2 * mpc.sample
-    filters = [SpeedFilter(x0, v0, speed_error=speed_error if estimate else 0.0,
-                           q_rate=q_rate + d, noise=noise)
-               for x0, v0, d in zip(truth.x, mpc.V, _diffusivities(mpc.group, langevin))]
+    filters = [SpeedFilter(x0, v0, speed_error=speed_error if estimate else 0.0, q_rate=q_rate,
+                           noise=noise) for x0, v0 in zip(truth.x, mpc.V)]
     times, k, msg, Vh = [], 0, "time limit reached", mpc.V
     while truth.t < max_time * (1 - 1e-12):
         tic = time.perf_counter()
@@ -729,18 +727,6 @@ def group_closed_loop(mpc: GroupMPC, true: Group, *, noise: float = 0.0, delay: 
             msg = "plan completed: field off"
             break
     return _trial(mpc, truth, msg, k, times, Vh)
-
-
-def _diffusivities(group, langevin):
-    """``2 D`` per swimmer (group units ``l_0^2 / t_c,0``, the largest eigenvalue of ``M11``
-    over its Langevin number, scaled): the filter's process noise under thermal noise (the
-    controller knows the temperature); zeros without."""
-    if langevin is None:
-        return np.zeros(len(group))
-    xis = langevin_numbers(group, langevin)
-    return np.array([0.0 if m.swimmer.M11 is None or math.isinf(xi) else
-                     2.0 * float(np.linalg.eigvalsh(m.swimmer.M11)[-1]) / xi
-                     * m.length_ratio ** 2 / m.ratio for m, xi in zip(group.members, xis)])
 
 
 def _trial(mpc, truth, msg, k, times, Vh) -> GroupTrial:
