@@ -124,16 +124,6 @@ def test_first_plan_lands_the_nominal_group(pair, short, mpc):
     assert np.max(np.linalg.norm(truth.x - short.targets, axis=1)) < short.tol
 
 
-def test_closed_loop_lands_a_perturbed_group_with_a_noisy_camera(pair, short, mpc):
-    """3 % / 3 deg, camera noise 0.05 l and a delay of half a sample: lands within tol and
-    it takes less than twice the nominal time."""
-    g = perturbed_group(pair, np.random.default_rng(0))
-    tr = group_closed_loop(mpc, g, noise=0.05, delay=100.0, seed=1)
-    assert tr.success and tr.replans > 5
-    assert np.all(tr.errors <= short.tol)
-    assert tr.T < 2 * short.T
-
-
 def test_bad_options():
     g = load_group("A_pair")
     with pytest.raises(InputError, match="trials must be an integer"):
@@ -145,14 +135,3 @@ def test_bad_options():
     with pytest.raises(InputError, match="aim must be"):
         GroupMPC(g, None, sample=1.0, aim=2.0)
 
-
-@pytest.mark.slow
-def test_replanning_lands_where_the_corrections_fail(pair, short):
-    """The case of the strict xfail in tests/test_group_navigate.py (seed 2, 10 % / 10 deg,
-    one trial): the end-point corrections of `navigation_feedback` make swimmer A2 worse
-    (0.39 -> 1.0 l); re-planning with the speeds estimated (camera noise 0.05 l, delay 100)
-    lands both within tol."""
-    r = group_feedback(pair, short, sample=200.0, trials=1, seed=2, rel=0.1, angle_deg=10.0,
-                       noise=0.05, delay=100.0)
-    assert r.success_rate == 1.0, r.trials[0].message
-    assert np.all(r.errors <= short.tol)

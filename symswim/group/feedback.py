@@ -41,7 +41,8 @@ Per swimmer a Kalman filter on the state ``(x_i, v_i(1..K))``: over an applied i
 position moves by ``sum_k v_i(k) c_k`` with the known *exposures* ``c_k = int n(t) dt`` over
 the times at driving ``k`` (turns included), plus a process noise of variance
 ``(model_error v sample)^2`` per sample; the camera sees ``x_i`` ``delay`` late with
-isotropic Gaussian noise ``noise`` (l). The prior on ``v_i(k)`` is the nominal speed with
+isotropic Gaussian noise ``noise`` (l; the filter assumes at least a sample's model error,
+``model_error v sample``). The prior on ``v_i(k)`` is the nominal speed with
 relative standard deviation ``speed_error``; ``estimate=False`` keeps the nominal speeds
 (a position filter only: the same controller without the speed estimate). This is a
 recursive least squares of ``V`` from every observed position, and the prediction over the
@@ -708,8 +709,11 @@ def group_closed_loop(mpc: GroupMPC, true: Group, *, noise: float = 0.0, delay: 
                       "the integration failed", 0, [], mpc.V)
     mpc.reset()
     q_rate = (model_error * float(np.max(np.abs(mpc.V)))) ** 2 * mpc.sample
+    # the camera's variance floored at a sample's model error: an exact camera would else
+    # put every unmodelled transient into the speeds
+    seen = max(float(noise), math.sqrt(q_rate * mpc.sample))
     filters = [SpeedFilter(x0, v0, speed_error=speed_error if estimate else 0.0, q_rate=q_rate,
-                           noise=noise) for x0, v0 in zip(truth.x, mpc.V)]
+                           noise=seen) for x0, v0 in zip(truth.x, mpc.V)]
     times, k, msg, Vh = [], 0, "time limit reached", mpc.V
     while truth.t < max_time * (1 - 1e-12):
         tic = time.perf_counter()
