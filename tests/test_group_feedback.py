@@ -17,7 +17,6 @@ from symswim.group import (
     group_feedback,
     load_group,
     navigate_group,
-    perturbed_group,
     schedule_plan,
     simulate_schedule,
 )
