@@ -88,7 +88,7 @@ def _navigation(name, cache):
         X, tol = NAVIGATIONS[name]
         g = load_group("A_pair")
         tic = time.perf_counter()
-        res = navigate_group(g, X, tol=tol)
+        res = navigate_group(g, X, tol=tol, method="schedule")
         print(f"navigation {name}: {res.message} ({time.perf_counter() - tic:.0f} s)",
               flush=True)
         cache[name] = (g, res)

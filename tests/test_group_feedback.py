@@ -30,7 +30,7 @@ def pair():
 
 @pytest.fixture(scope="module")
 def short(pair):
-    return navigate_group(pair, [[1.0, 0, 0], [0, 1.0, 0]], tol=0.2)
+    return navigate_group(pair, [[1.0, 0, 0], [0, 1.0, 0]], tol=0.2, method="schedule")
 
 
 @pytest.fixture(scope="module")

@@ -318,6 +318,10 @@ class GroupMPC:
             raise InputError(f"sample must be finite and > 0, got {sample!r}")
         if not 0 < aim <= 1:
             raise InputError(f"aim must be in (0, 1], got {aim!r}")
+        if getattr(result, "method", "schedule") != "schedule":
+            raise InputError("the group's closed loop re-plans the phases of a schedule: give it "
+                             "navigate_group(..., method='schedule')'s result (this one is "
+                             f"{result.method!r})")
         sc, al = result.schedule, result.allocation
         order = []
         for j in np.flatnonzero(~sc.turn):
