@@ -1,6 +1,7 @@
 """Shared fixtures: the shipped swimmers (loaded by name, like users do) and random swimmers."""
 
 import os
+import sys
 
 # One BLAS thread per test process, set before numpy loads OpenBLAS (the xdist workers inherit
 # it): the suite runs one worker per core, and each worker's threaded BLAS then oversubscribes
@@ -9,6 +10,14 @@ import os
 # thread. The numbers of the tests do not depend on it (each comparison is within one process).
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+# Keep the compiled test modules between runs even where PYTHONDONTWRITEBYTECODE is set (it is
+# on this machine): pytest then rewrites the asserts of every test module again in every xdist
+# worker at every run, and caches nothing. Measured on this 2-core machine, collecting the fast
+# selection in one process: 7.5 s CPU with the rewriting against 3.4 s reading the cached
+# modules (bench/bench_tests.py prints the collection time per worker). The cache is the usual
+# __pycache__ (ignored by git), keyed on each source file's size and time like any .pyc.
+sys.dont_write_bytecode = False
 
 import numpy as np  # noqa: E402 (after the thread setting)
 import pytest  # noqa: E402
