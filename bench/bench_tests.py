@@ -127,8 +127,14 @@ def report(records: list[dict], top: int) -> None:
         by_test[r["id"]] += r["cpu"]
         wall += r["wall"]
     total = sum(phase.values())
-    print(f"{len(ids)} tests run: {total:.1f} s CPU ({', '.join(f'{k} {v:.1f}' for k, v in phase.items())}),"
-          f" {wall:.1f} s wall summed over the workers")
+    phases = ", ".join(f"{k} {v:.1f}" for k, v in phase.items())
+    print(f"{len(ids)} tests run: {total:.1f} s CPU ({phases}), {wall:.1f} s wall summed over "
+          "the workers")
+    if coll:
+        # what the run would take on an idle machine: the CPU time shared out over the workers
+        cpu = total + sum(r["cpu"] for r in coll)
+        print(f"CPU time / {len(coll)} workers: {cpu / len(coll):.1f} s (the wall time of the run "
+              "at no other load, the tests being CPU-bound)")
     print(f"\nfiles by CPU time (top {top}):")
     for name, t in by_file.most_common(top):
         print(f"  {t:7.1f} s  {name}")
