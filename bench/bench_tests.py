@@ -15,7 +15,9 @@ took the most CPU.
 
 Run: ``python bench/bench_tests.py [--full] [--top 40] [--out FILE.jsonl] [-- PYTEST ARGS]``
 (``--full``: the whole suite, slow tests included; ``--load FILE.jsonl``: report a recorded
-run again without running).
+run again without running; ``--write-heavy SECONDS``: add the tests that took more CPU than
+that to ``tests/heavy_tests.txt``, the list that ``tests/conftest.py`` marks ``slow``, so that
+the fast selection stays an inner loop while the full suite keeps every test).
 """
 
 from __future__ import annotations
@@ -149,11 +151,15 @@ def main(argv=None) -> int:
     p.add_argument("--top", type=int, default=40, help="rows of the file and test tables")
     p.add_argument("--out", type=pathlib.Path, help="keep the JSON lines in this file")
     p.add_argument("--load", type=pathlib.Path, help="report a recorded run without running")
+    p.add_argument("--write-heavy", type=float, metavar="SECONDS",
+                   help="add the tests above this CPU time to tests/heavy_tests.txt")
     p.add_argument("pytest_args", nargs="*", help="more pytest arguments (after --)")
     args = p.parse_args(argv)
     if args.load:
         records = [json.loads(x) for x in args.load.read_text().splitlines() if x]
         report(records, args.top)
+        if args.write_heavy is not None:
+            write_heavy(records, args.write_heavy)
         return 0
     out = args.out or pathlib.Path(tempfile.mkdtemp()) / "bench_tests.jsonl"
     selection = [] if args.full else ["-m", "not slow"]
@@ -161,8 +167,31 @@ def main(argv=None) -> int:
     print(f"{info['cmd']}\n{info['summary']} (exit {info['code']})")
     print(f"wall time {info['wall']:.1f} s\nload before: {info['before']}\n"
           f"load after:  {info['after']}\nrecords: {out}\n")
-    report([json.loads(x) for x in out.read_text().splitlines() if x], args.top)
+    records = [json.loads(x) for x in out.read_text().splitlines() if x]
+    report(records, args.top)
+    if args.write_heavy is not None:
+        write_heavy(records, args.write_heavy)
     return 0 if info["code"] == 0 else 1
+
+
+HEAVY = ROOT / "tests" / "heavy_tests.txt"
+
+
+def write_heavy(records: list[dict], seconds: float) -> None:
+    """Add the tests whose CPU time (all phases) exceeds ``seconds`` to :data:`HEAVY`, keeping
+    the ones already listed (a fast-selection run does not run them)."""
+    cpu = collections.Counter()
+    for r in records:
+        if r["kind"] == "test":
+            cpu[r["id"]] += r["cpu"]
+    lines = HEAVY.read_text().splitlines() if HEAVY.exists() else []
+    head = [x for x in lines if x.startswith("#") or not x.strip()]
+    listed = {x.strip() for x in lines if x.strip() and not x.startswith("#")}
+    # ids longer than a line (a parametrisation by a whole document) are left out
+    new = {i for i, c in cpu.items() if c > seconds and len(i) <= 300} - listed
+    HEAVY.write_text("\n".join(head + sorted(listed | new)) + "\n")
+    print(f"\n{len(new)} tests above {seconds:g} s CPU added to {HEAVY} "
+          f"({len(listed | new)} listed)")
 
 
 if __name__ == "__main__":

@@ -2,6 +2,7 @@
 
 import os
 import sys
+from pathlib import Path
 
 # One BLAS thread per test process, set before numpy loads OpenBLAS (the xdist workers inherit
 # it): the suite runs one worker per core, and each worker's threaded BLAS then oversubscribes
@@ -51,3 +52,18 @@ def random_swimmer(rng, *, symmetric=False, anisotropy=1.0):
         m = rng.normal(size=3)
     M12 = rng.normal(size=(3, 3)) * 0.05
     return symswim.Swimmer.from_mobility(M12, M22, m, name="random")
+
+
+_HEAVY = Path(__file__).with_name("heavy_tests.txt")
+
+
+@pytest.hookimpl(tryfirst=True)   # before the mark plugin deselects by `-m`
+def pytest_collection_modifyitems(config, items):
+    """Mark the measured heaviest tests (tests/heavy_tests.txt, written by
+    bench/bench_tests.py --write-heavy) ``slow``: the full suite runs them, the fast selection
+    ``-m "not slow"`` does not."""
+    heavy = {x.strip() for x in _HEAVY.read_text().splitlines()
+             if x.strip() and not x.startswith("#")}
+    for item in items:
+        if item.nodeid in heavy:
+            item.add_marker(pytest.mark.slow)

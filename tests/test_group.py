@@ -571,9 +571,8 @@ def test_plots_draw_into_given_axes(pair):
     fig, axes = plt.subplots(3, 1)
     assert plot_steering(res, simulation=sim, ax=axes) is fig
     assert len(axes[2].get_lines()) == 4  # two swimmers' curves and end points
-    old = plot_steering(pair, res, simulation=sim)  # the old order (group, result) still works
-    assert old is not fig and len(old.axes) == 3
+    with pytest.raises(TypeError, match="old order"):   # (group, result): one clear error
+        plot_steering(pair, res, simulation=sim)
     with pytest.raises(InputError, match="3 axes"):
         plot_steering(res, ax=axes[:2])
     plt.close(fig)
-    plt.close(old)

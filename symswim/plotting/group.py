@@ -167,6 +167,9 @@ def plot_steering(result: SteerResult, path: str | PathLike | None = None, *,
     (3, 4)
     >>> pyplot().close(fig)
     """
+    if hasattr(result, "members"):  # the old order (group, result, path), dropped in session 7
+        raise TypeError("plot_steering(result, path=None, *, simulation=None, ax=None): the "
+                        "group argument of the old order is no longer taken")
     plt = pyplot()
     if ax is None:
         fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(6.4, 6.4), sharex=True,
