@@ -215,11 +215,8 @@ def test_cli_navigate_json_keys():
     assert len(d["axis"]) == len(d["Ma"]) == len(d["t"]) - 1
 
 
-@pytest.mark.slow
-def test_navigate_pair_20_verified(pair):
-    """The issue's case: (20, 0, 0) and (0, 20, 0) from the origin, verified on the full
-    model, within 2 % of the analytic allocation (measured 67072 against 66498, session 6)
-    and shorter than one swimmer after the other (77271)."""
-    res = navigate_group(pair, [[20.0, 0, 0], [0, 20.0, 0]], method="schedule")
-    assert res.verified
-    assert res.baseline_T <= res.T <= 1.02 * res.baseline_T < res.sequential_T
+# The issue's case, (20, 0, 0) and (0, 20, 0) from the origin with the schedule (verified, T =
+# 67072 against the allocation's 66498 and 77271 one after the other; about 2 minutes) runs in
+# bench/bench_group_navigate.py (results/group/navigate_*.json), and with the default ``auto``
+# in bench/bench_group_navigate_ocp.py: the full suite must stay under 10 minutes. The
+# schedule's verification is pinned here on 1 l (test_navigate_short_pair_verified).

@@ -194,11 +194,13 @@ def test_bad_floor_model_input_is_one_line(base, sphere_floor):
 
 @pytest.mark.slow
 def test_a_plan_along_the_floor_is_verified():
-    """Swimmer A, 3 l along the floor 1.38 l below the start (mean gap about 0.3 l), on its
-    default floor table: planned on the measured map, verified on the full model (the case
-    ``near`` of bench/bench_navigation_floor.py; minutes: the map is measured once and
-    cached)."""
-    wall = floor_for(A, z=-1.38)
+    """Swimmer A, 3 l along the floor 3 l below the start (the session-6 case ``--wall=-3``
+    that the free-space planner failed: the wall's torques pushed A over the free step-out), on
+    its shipped floor table and map: planned on the measured map, verified on the full model
+    with the wall's hydrodynamics (measured: T = 3625, smallest gap 1.80 l; about 25 s). The
+    case near the floor (mean gap 0.3 l, 2.5 minutes) is ``near`` of
+    bench/bench_navigation_floor.py (results/navigation/floor_plan_near.json)."""
+    wall = floor_for(A, z=-3.0)
     p = plan_navigation(A, start=[0, 0, 0], target=[3.0, 0, 0], tol=0.25, wall=wall, N=24,
                         cos_psi_bounds=(0, 0))
     assert p.success and p.verified, p.message
