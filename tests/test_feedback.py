@@ -174,7 +174,7 @@ def test_closed_loop_under_strong_thermal_noise_does_not_always_land(design):
     # strong noise (xi = 10, the branches merge: escape rates ~7e-4 / t_c, docs/noise.md)
     # does not land every trial (a test of its own: the two run on two workers)
     r = fb.feedback_trials(design, sample=40.0, trials=3, rel=0.0, deg=0.0, seed=1,
-                           langevin=10.0)
+                           langevin=10.0, robust_models=0)   # the noise's property, not the ball's
     assert r.success_rate < 1 and r.langevin == 10.0
 
 
