@@ -71,7 +71,8 @@ def _matrix(rows, like, axis=-1):
     if is_casadi(like):
         return ca.vertcat(*[ca.horzcat(*row) for row in rows])
     arr = np.array(rows)
-    return arr if axis == 0 else np.moveaxis(arr, (0, 1), (-2, -1))
+    # one matrix (scalar entries): both layouts are the array itself, without moveaxis's cost
+    return arr if axis == 0 or arr.ndim == 2 else np.moveaxis(arr, (0, 1), (-2, -1))
 
 
 def _vector(entries, like, axis=-1):
@@ -106,6 +107,9 @@ def hat(v):
     """
     if not is_casadi(v):
         v = np.asarray(v, dtype=float)
+        if v.shape == (3,):           # one vector: the same entries from Python floats (a
+            v1, v2, v3 = v.tolist()   # tenth of the cost; the optimiser's inner loop)
+            return np.array([[0.0, -v3, v2], [v3, 0.0, -v1], [-v2, v1, 0.0]])
     v1, v2, v3 = _components(v, 3, -1)
     z = 0 if is_casadi(v) else np.zeros(v1.shape)
     return _matrix([[z, -v3, v2], [v3, z, -v1], [-v2, v1, z]], v)

@@ -1007,6 +1007,26 @@ _LONG_FIRST = {True: ("transitions", "checks", "drag-from-geometry", "optimal-ma
                        "gravity")}
 
 
+#: The BLAS's thread count in each worker of the pool, unless the environment sets its own: the
+#: pool already keeps every core busy, and a threaded BLAS beside it spins instead of
+#: computing (``bench/bench_reproduce.py run`` on this 2-core machine: 71.6 s and 140 s of CPU
+#: with the default threads, 54.7 s and 107 s with one).
+_WORKER_THREADS = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+
+
+def _init_worker():
+    """Pool initializer: one BLAS thread (:data:`_WORKER_THREADS`). The variables reach the
+    BLAS libraries loaded later (CasADi's bundled OpenBLAS reads them when it is loaded);
+    numpy's, loaded already, is limited through threadpoolctl."""
+    import os
+
+    from threadpoolctl import threadpool_limits
+
+    if all(os.environ.get(k) is None for k in _WORKER_THREADS):
+        os.environ.update(_WORKER_THREADS)
+        threadpool_limits(limits=1)
+
+
 def _run_items_parallel(out, quick, names, progress, jobs, with_checks):
     """The items (and the checks) on a pool of ``jobs`` fresh (spawned) processes; results in
     ``names``' order. Spawned, not forked: CasADi's and BLAS's threads do not survive a fork.
@@ -1020,7 +1040,8 @@ def _run_items_parallel(out, quick, names, progress, jobs, with_checks):
                    key=lambda n: first.index(n) if n in first else len(first))
     done = {}
     pool = ProcessPoolExecutor(max_workers=min(jobs, len(order)),
-                               mp_context=multiprocessing.get_context("spawn"))
+                               mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_init_worker)
     try:
         futures = {(pool.submit(_checks_in_worker, quick) if n == "checks" else
                     pool.submit(_item_in_worker, str(out), quick, n)): n for n in order}

@@ -191,6 +191,26 @@ def test_piecewise_constant_control_agrees_with_scipy_and_is_held(swA):
     assert (ctrl.final.Ma, ctrl.final.cos_psi) == (0.015, 0.01)
 
 
+def test_one_quaternion_rhs_equals_the_array_rhs(swA):
+    """The float right-hand side of one quaternion without position (dynamics._rate_one, how
+    the transition baselines integrate) equals the array expression to round-off, on and off
+    the unit sphere; the integrations agree with a batch of two (the array path)."""
+    d = dy.Dynamics(swA)
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        q = rng.normal(size=4)
+        q *= (1 + 1e-3 * rng.normal()) / np.linalg.norm(q)
+        Ma, cp = rng.uniform(0, 0.05), rng.uniform(-1, 1)
+        ref = d._rhs(q[:, None], Ma, cp, position=False, gain=0.7)[0][:, 0]
+        assert np.allclose(d._state_rhs(q, Ma, cp, False, 0.7), ref, rtol=0, atol=1e-15)
+    q0 = dy.random_quaternions(1, seed=8)[0]
+    ctrl = dy.PiecewiseConstant(t=[0, 40, 90], Ma=[0.01, 0.03], cos_psi=[0.05, -0.1])
+    kw = dict(Ma=ctrl, t_end=150, t_eval=[60, 100], position=False, rtol=1e-10, atol=1e-13)
+    one, two = dy.integrate(d, q0, **kw), dy.integrate(d, [q0, q0], **kw)
+    assert one.stats["nsteps"][0] == two.stats["nsteps"][0]
+    assert np.allclose(one.q[0], two.q[1], rtol=0, atol=1e-13)
+
+
 def test_one_trajectory_agrees_with_scipy_and_with_the_batch_path(swA):
     """A lone trajectory is integrated on its 1-D state (dynamics._dopri_single), not as an
     (n, 1) column: against scipy's DOP853 at rtol 1e-13 (a piecewise-constant and a callable
