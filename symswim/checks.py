@@ -545,8 +545,10 @@ def _optimal_cos_psi(ctx):
 def _section5(ctx):
     out = {}
     for mag, paper in (("m1", 26.0), ("m3", 13.0)):
-        comps = [c for c in compare_psi(Chart(load_swimmer("morozov2017-90", magnetisation=mag)),
-                                        seed=0) if c.free.success and c.fixed.success]
+        # quick: 2 random starts beside the grid's 8 (the same optima as 8, reproduce's item)
+        chart = Chart(load_swimmer("morozov2017-90", magnetisation=mag))
+        comps = [c for c in compare_psi(chart, seed=0, n_random=2 if ctx.quick else 8)
+                 if c.free.success and c.fixed.success]
         c = max(comps, key=lambda c: abs(c.free.best.v_ax))
         out[mag] = (100 * c.gain, paper, c)
     g1, p1, c1 = out["m1"]

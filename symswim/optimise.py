@@ -453,21 +453,42 @@ def grid_search(chart: Chart, problem: DrivingProblem, *, n_theta: int = 361,
     >>> th.shape, int(ok.sum()), round(float(v[ok].max()) * 1e4, 3)
     ((1891,), 503, 9.626)
     """
-    th, ph = _grid_points(chart, problem, n_theta, n_phi)
+    th, ph, Ma, cp, margin, v = _grid_values(chart, problem, n_theta, n_phi)
     if th.size == 0:
         return GridSearch(th, ph, th.copy(), np.zeros(0, bool))
-    Ma, cp, _, _ = chart.evaluate("chart", th, ph)
-    A = chart.evaluate("stability", th, ph)[0]
-    v = chart.evaluate("velocity", th, ph)[0]
     lo, hi = problem.psi_bounds_effective
     tol = 1e-9
     # The marginal points of the grid (a zero eigenvalue, e.g. where Ma = 0) have a margin of
     # round-off size and either sign, which depends on the LAPACK build: they count as
     # feasible ("real part <= -margin") up to ROUNDOFF_MARGIN, not by the sign of the noise.
-    feas = ((stability_margin(A) >= problem.margin - ROUNDOFF_MARGIN)
+    feas = ((margin >= problem.margin - ROUNDOFF_MARGIN)
             & (Ma >= problem.Ma_bounds[0])
             & (Ma <= problem.Ma_bounds[1]) & (cp >= lo - tol) & (cp <= hi + tol))
     return GridSearch(th, ph, v, feas)
+
+
+#: The grid values of :func:`grid_search` per chart and ``(cos psi or None, n_theta, n_phi)``:
+#: what the grid costs (the chart's functions and 3x3 eigenvalues at 65341 points, 0.2 s)
+#: does not depend on the sign, the margin or the bounds, so both signs and every margin of
+#: a comparison (compare_psi: 4 searches per swimmer) share one evaluation.
+_GRIDS = ObjectCache(max_objects=16)
+
+
+def _grid_values(chart: Chart, problem: DrivingProblem, n_theta: int, n_phi: int) -> tuple:
+    """``(theta, phi, Ma, cos_psi, margin, v_ax)`` at the grid points (read-only arrays)."""
+    def build():
+        th, ph = _grid_points(chart, problem, n_theta, n_phi)
+        if th.size == 0:
+            return (th, ph) + (th.copy(),) * 4
+        Ma, cp, _, _ = chart.evaluate("chart", th, ph)
+        margin = stability_margin(chart.evaluate("stability", th, ph)[0])
+        out = (th, ph, Ma, cp, margin, chart.evaluate("velocity", th, ph)[0])
+        for a in out:
+            a.flags.writeable = False
+        return out
+
+    key = (None if problem.cos_psi is None else float(problem.cos_psi), int(n_theta), int(n_phi))
+    return _GRIDS.get(chart, key, build)
 
 
 def _verify_point(chart: Chart, theta, phi, problem: DrivingProblem, sign, status, iters):

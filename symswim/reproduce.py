@@ -594,7 +594,9 @@ def _item_optimal_m(ctx):
     margins = np.linspace(0, 0.01, 4 if ctx.quick else 11)
     sw = ctx.chart("A").swimmer
     outs.append(ctx.path("pareto_A.png"))
-    plot_pareto(pareto(sw, margins), outs[-1],
+    # quick: 4 random starts per margin instead of 12 (the same four optima to 2e-15, in half
+    # the time: most of the extra starts end at Ipopt's iteration limit at the larger margins)
+    plot_pareto(pareto(sw, margins, n_random=4 if ctx.quick else 12), outs[-1],
                 title="Shape of A: fastest stable v_ax against the margin")
     return outs
 
@@ -618,8 +620,11 @@ def _item_section5(ctx):
         return (f"{b.v_ax:.4e} ({b.Ma:.4f}, {b.cos_psi:.4f})" if with_cos
                 else f"{b.v_ax:.4e} ({b.Ma:.4f})")
 
+    # quick: 2 random Ipopt starts per search instead of 8, beside the 8 from the grid (the
+    # same optima of all 28 searches to 1e-18, in less than half the time)
+    n_random = 2 if ctx.quick else 8
     for name, mag in cases:
-        comps = [c for c in compare_psi(ctx.chart(name, mag), seed=0)]
+        comps = list(compare_psi(ctx.chart(name, mag), seed=0, n_random=n_random))
         for c in comps:
             lines.append(f"| {name} | {mag or ''} | {c.sign:+d} | {cell(c.free)} | "
                          f"{cell(c.fixed, False)} | {100 * c.gain:.1f}% |")
