@@ -152,7 +152,6 @@ class Dynamics:
         self.swimmer = swimmer
         self.norm_gain = norm_gain
         self._P = np.array(swimmer.P, dtype=float)
-        self._P_rows = self._P.tolist()
         self._C = np.array(swimmer.M12 @ hat(swimmer.magnetisation), dtype=float)
         #: largest singular value of P: the rates of the orientation dynamics are <= Ma + sigma1
         self.sigma1 = float(np.linalg.norm(self._P, 2))
@@ -237,8 +236,8 @@ class Dynamics:
         """``dq/dt`` without loads (:func:`_rate_rows`) for one quaternion (4,), on Python
         floats, or for a batch (4, N), on its rows."""
         if q.ndim == 1:
-            return _rate_rows(self._P_rows, q.tolist(), float(Ma), float(cp), gain)
-        return _rate_rows(self._P_rows, q, Ma, cp, gain)
+            return _rate_rows(self._P, q.tolist(), float(Ma), float(cp), gain)
+        return _rate_rows(self._P, q, Ma, cp, gain)
 
     def _up_body(self, S, phase, n2):
         """Body components of the upward unit vector, ``Q R3(-phase) up`` with ``Q = S / n2``
@@ -272,12 +271,12 @@ class Dynamics:
 
 def _rate_rows(P, q, Ma, cp, gain):
     """``dq/dt`` of :meth:`Dynamics._rhs` without loads, written out entry by entry: the same
-    formula term by term (equal to rounding). ``q`` is one quaternion as four Python floats
-    (then ``Ma``, ``cp`` are floats and the cost is a tenth of the array expression's on a
-    4-vector: 5 against 53 us), or the four rows of a batch (4, N) (a third of the cost on
-    400 trajectories, the basins' batch: no 3x3x N rotation is formed). How the transition
-    baselines and designs verify their controls one trajectory at a time, and how basins
-    integrate their batches."""
+    operations in the same order, hence the same numbers to the bit (a test). ``q`` is one
+    quaternion as four Python floats (then ``Ma``, ``cp`` are floats and the cost is a sixth
+    of the array expression's on a 4-vector), or the four rows of a batch (4, N) (half the
+    cost on the basins' 400 trajectories: no 3 x 3 x N rotation is formed). How the
+    transition baselines and designs verify their controls one trajectory at a time, and how
+    basins integrate their batches."""
     q1, q2, q3, q4 = q[0], q[1], q[2], q[3]
     s11, s22, s33, s44 = q1 * q1, q2 * q2, q3 * q3, q4 * q4
     n2 = s11 + s22 + s33 + s44
@@ -286,11 +285,13 @@ def _rate_rows(P, q, Ma, cp, gain):
     # columns 0 and 2 of n2 Q(q) (kinematics.quat_to_rot): the body components of e1 and e3
     a1, a2, a3 = s11 - s22 - s33 + s44, 2 * (q1 * q2 + q3 * q4), 2 * (q1 * q3 - q2 * q4)
     c1, c2, c3 = 2 * (q1 * q3 + q2 * q4), 2 * (q2 * q3 - q1 * q4), -s11 - s22 + s33 + s44
-    b1, b2, b3 = (sp * a1 + cp * c1) / n2, (sp * a2 + cp * c2) / n2, (sp * a3 + cp * c3) / n2
-    (p11, p12, p13), (p21, p22, p23), (p31, p32, p33) = P
-    u1 = Ma * c1 / n2 - (p11 * b1 + p12 * b2 + p13 * b3)
-    u2 = Ma * c2 / n2 - (p21 * b1 + p22 * b2 + p23 * b3)
-    u3 = Ma * c3 / n2 - (p31 * b1 + p32 * b2 + p33 * b3)
+    B = np.array([(sp * a1 + cp * c1) / n2, (sp * a2 + cp * c2) / n2, (sp * a3 + cp * c3) / n2])
+    # P B by numpy's matmul, as the array expression: the same sums to the bit (written out
+    # they differ at round-off, enough to move an Ipopt run of 500 iterations elsewhere)
+    PB = P @ B
+    u1, u2, u3 = Ma * c1 / n2 - PB[0], Ma * c2 / n2 - PB[1], Ma * c3 / n2 - PB[2]
+    if not isinstance(u1, np.ndarray):
+        u1, u2, u3 = float(u1), float(u2), float(u3)
     r = 0.5 * gain * (n2 - 1.0)
     # F(q)^T u / 2 (kinematics.quat_rate_matrix's rows) minus the norm correction; a (4, N)
     # stack of rows for a batch

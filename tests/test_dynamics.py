@@ -192,17 +192,24 @@ def test_piecewise_constant_control_agrees_with_scipy_and_is_held(swA):
 
 
 def test_one_quaternion_rhs_equals_the_array_rhs(swA):
-    """The float right-hand side of one quaternion without position (dynamics._rate_one, how
-    the transition baselines integrate) equals the array expression to round-off, on and off
-    the unit sphere; the integrations agree with a batch of two (the array path)."""
+    """The written-out right-hand side without position (dynamics._rate_rows: one quaternion
+    on Python floats, how the transition baselines and designs integrate, and a batch on its
+    rows, how basins integrate) equals the array expression to the bit, on and off the unit
+    sphere (a round-off change moved the Ipopt run of `transition B --to slower` from 11 s
+    and a first-attempt design to six failed attempts); the integrations agree with a batch
+    of two."""
     d = dy.Dynamics(swA)
     rng = np.random.default_rng(3)
     for _ in range(50):
         q = rng.normal(size=4)
         q *= (1 + 1e-3 * rng.normal()) / np.linalg.norm(q)
         Ma, cp = rng.uniform(0, 0.05), rng.uniform(-1, 1)
-        ref = d._rhs(q[:, None], Ma, cp, position=False, gain=0.7)[0][:, 0]
-        assert np.allclose(d._state_rhs(q, Ma, cp, False, 0.7), ref, rtol=0, atol=1e-15)
+        ref = d._rhs(q, Ma, cp, position=False, gain=0.7)[0]
+        assert np.array_equal(d._state_rhs(q, Ma, cp, False, 0.7), ref)
+    Q = rng.normal(size=(4, 64))
+    for Ma, cp in ((0.01, 0.2), (rng.uniform(0, 0.05, 64), rng.uniform(-1, 1, 64))):
+        ref = d._rhs(Q, Ma, cp, position=False, gain=0.7)[0]
+        assert np.array_equal(d._state_rhs(Q, Ma, cp, False, 0.7), ref)
     q0 = dy.random_quaternions(1, seed=8)[0]
     ctrl = dy.PiecewiseConstant(t=[0, 40, 90], Ma=[0.01, 0.03], cos_psi=[0.05, -0.1])
     kw = dict(Ma=ctrl, t_end=150, t_eval=[60, 100], position=False, rtol=1e-10, atol=1e-13)

@@ -64,9 +64,9 @@ def test_plan_applied_in_chunks_is_the_whole(pair, mpc, short):
 
 
 def test_langevin_scheme_without_noise_is_the_full_model(pair, mpc, short):
-    """xi = inf: the geometric Heun steps in the moving axis' magnetic frame (the frame's
-    rotation split off) follow the full model (DOP853) through a hold and part of the turn;
-    the reference is independent (the lab-frame ODE)."""
+    """xi = inf: symswim.brownian's lab-frame predictor-corrector steps (the thermal truth's
+    integrator) follow the full model (DOP853) through a hold and part of the turn; the
+    reference is independent (the lab-frame ODE, adaptive)."""
     plan = schedule_plan(short.schedule, mpc.Ma, mpc.cos_psi)
     det = GroupTruth(pair, mpc)
     heun = GroupTruth(pair, mpc, langevin=math.inf, rng=np.random.default_rng(0))
@@ -74,8 +74,9 @@ def test_langevin_scheme_without_noise_is_the_full_model(pair, mpc, short):
         truth.apply(plan, 1800.0)
     moved = np.linalg.norm(det.x - short.start, axis=1)
     assert np.all(moved > 0.5)
-    # measured 2.8e-4 l over the whole schedule (4248 t_c), step 0.02 rad per step
-    assert np.max(np.linalg.norm(heun.x - det.x, axis=1)) < 1e-3
+    # measured 4.9e-7 l here and 2.8e-5 l over the whole schedule (4248 t_c) at the default
+    # step (1/50 of the turning time); the magnetic-frame Heun scheme it replaced: 2.8e-4 l
+    assert np.max(np.linalg.norm(heun.x - det.x, axis=1)) < 1e-5
 
 
 def test_exposure_of_a_turn_against_quadrature():

@@ -88,8 +88,9 @@ def test_langevin_without_noise_is_the_deterministic_model(plan):
 def test_langevin_truth_is_the_brownian_model(plan):
     """The closed loop's thermal noise is symswim.brownian's (its free-sphere, Boltzmann and
     rotating-frame checks are in tests/test_brownian.py): a truth held on its axis under noise
-    takes the same path as brownian() with the same generator, step, start and field."""
-    from symswim.brownian import EnvironmentDynamics, brownian
+    takes the same path as brownian() with the same generator, default step (the field's rate
+    included), start and field."""
+    from symswim.brownian import EnvironmentDynamics, brownian, step_limits
     from symswim.navigation.field import AxisPath, MovingAxisField
 
     eq = plan.model.equilibrium
@@ -100,8 +101,9 @@ def test_langevin_truth_is_the_brownian_model(plan):
     field = MovingAxisField(AxisPath(t=[0.0, 40.0], axes=[n0, n0],
                                      frame0=AxisPath.fixed(n0).frame0),
                             Ma=plan.model.Ma, cos_psi=plan.model.cos_psi)
-    n = max(4, math.ceil(40.0 / tr.h - 1e-9))
-    run = brownian(EnvironmentDynamics(A, field=field), xi=300.0, t_end=40.0, dt=40.0 / n,
+    dyn = EnvironmentDynamics(A, field=field)   # the default step includes the field's rate
+    n = max(4, math.ceil(40.0 / step_limits(dyn, 300.0, None) - 1e-9))
+    run = brownian(dyn, xi=300.0, t_end=40.0, dt=40.0 / n,
                    x0=y0[:3], q0=y0[3:7], seed=np.random.default_rng(5), n_out=5)
     assert np.allclose(tr.y[:3], run.x[0, -1], atol=1e-12)
     assert np.linalg.norm(tr.y[:3] - y0[:3]) > 1e-3   # it moved (swimming and noise)

@@ -54,9 +54,9 @@ The true swimmers (perturbed groups: :func:`~symswim.group.robustness.perturbed_
 simulated on the full lab-frame model (:func:`symswim.navigation.simulate_moving_axis`, in
 their own units) under exactly the commanded field, sample by sample (the field's frame and
 phase carried on), each from its own stable equilibrium of the first driving; or, with a
-Langevin number ``xi``, by the geometric Heun scheme of :class:`symswim.noise.Model` in the
-magnetic frame of the moving axis (the axis' own rotation ``G^T Omega_F`` applied as a
-right factor before each step, a first-order splitting; positions through the frame ``F``).
+Langevin number ``xi``, by the lab-frame Brownian dynamics of :func:`symswim.brownian.brownian`
+(geometric predictor-corrector steps under the same field, the one integrator of the
+navigation closed loop too).
 """
 
 from __future__ import annotations
@@ -69,9 +69,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.optimize import least_squares
 
+from ..brownian import EnvironmentDynamics, brownian, step_limits
 from ..dynamics import PiecewiseConstant, wilson_interval
 from ..errors import InputError
-from ..kinematics import quat_mul, rotvec_to_quat
 from ..navigation import (
     AxisPath,
     MovingAxisField,
@@ -80,9 +80,6 @@ from ..navigation import (
     simulate_moving_axis,
 )
 from ..navigation.field import default_frame, rotation_about
-from ..navigation.model import field_orientation
-from ..noise import Model as NoiseModel
-from ..noise import default_dt
 from .members import Group
 from .navigation3d import GroupNavigation, safe_turn_rate, start_equilibria
 from .robustness import langevin_numbers, perturbed_group
@@ -438,9 +435,10 @@ class GroupTruth:
         self.p = np.array([lab_orientation(e.quaternion, f0, 0.0) for e in eqs])
         self.x = np.asarray(mpc.result.start, float).copy()
         self.models = [MovingAxisModel(m.swimmer) for m in true.members]
-        self.noise = None if langevin is None else [
-            NoiseModel(m.swimmer, xi) for m, xi in zip(true.members,
-                                                       langevin_numbers(true, langevin))]
+        self.noise = None   # per member: its Brownian dynamics and Langevin number
+        if langevin is not None:
+            self.noise = [(EnvironmentDynamics(m.swimmer), float(xi))
+                          for m, xi in zip(true.members, langevin_numbers(true, langevin))]
         self.ts, self.xs = [0.0], [self.x.copy()]
         self.applied = []                 # (t_a, t_b, axis_a, tangent, W, k), absolute
 
@@ -470,7 +468,10 @@ class GroupTruth:
                 ok &= r.success
                 X, self.p[i] = r.x * m.length_ratio, r.q[-1]
             else:
-                X, self.p[i] = self._langevin(i, f, te)
+                got = self._langevin(i, f, te)
+                if got is None:
+                    return False
+                X, self.p[i] = got
             xs.append(X)
         f1 = MovingAxisField(AxisPath(t=ta, axes=axes, frame0=F0), Ma=PiecewiseConstant(
             t=bounds, Ma=self.mpc.Ma[ks], cos_psi=self.mpc.cos_psi[ks]), chi0=chi0)
@@ -493,37 +494,21 @@ class GroupTruth:
         self.t += L
 
     def _langevin(self, i, field, te):
-        """Geometric Heun steps of :class:`symswim.noise.Model` in the magnetic frame of the
-        moving axis (module docstring); positions at the times ``te`` (own units). On each
-        interval between breakpoints the driving and the axis' angular velocity ``Omega``
-        are constant, and so is ``F^T Omega``."""
-        model, m = self.noise[i], self.group.members[i]
-        q = field_orientation(self.p[i], field, 0.0)[:, None]
-        x = self.x[i] / m.length_ratio
-        h0 = default_dt(model, float(np.max(field.Ma.Ma)))
-        bp = field.breakpoints
-        cuts = np.union1d(bp[(bp > 0) & (bp < te[-1])], te)
-        out = [x.copy()]
-        for a, b in zip(cuts[:-1], cuts[1:]):
-            F, Om = field.axis.frame(a)
-            Ma, cp, chi = field.driving(a)
-            n = max(1, math.ceil((b - a) / h0 - 1e-9))
-            h = (b - a) / n
-            W = float(np.linalg.norm(Om))
-            Rh = rotation_about(Om / W, W * h) if W > 0 else np.eye(3)
-            wF = F.T @ Om * h
-            for _ in range(n):
-                if W > 0:
-                    c, s = math.cos(chi + 0.5 * Ma * h), math.sin(chi + 0.5 * Ma * h)
-                    turn = [[c * wF[0] + s * wF[1]], [c * wF[1] - s * wF[0]], [wF[2]]]
-                    q = quat_mul(q, rotvec_to_quat(np.array(turn), axis=0), axis=0)
-                Z = self.rng.standard_normal((model.n_noise, 1))
-                q, dx, _, _, _ = model.step(q, np.zeros((3, 1)), np.array([chi]), h, Z, Ma, cp)
-                x = x + F @ dx[:, 0]
-                F, chi = Rh @ F, chi + Ma * h
-            if np.any(np.isclose(b, te)):
-                out.append(x.copy())
-        return np.array(out) * m.length_ratio, lab_orientation(q[:, 0], field, float(te[-1]))
+        """Member ``i`` under ``field`` by :func:`symswim.brownian.brownian` (own units) from
+        its present state; positions at the equally spaced times ``te`` (``te[0] = 0``, whole
+        steps: a multiple of the outputs) and the final body-to-lab quaternion; ``None`` if
+        a step failed."""
+        dyn, xi = self.noise[i]
+        dyn = dyn.with_field(field)
+        h = step_limits(dyn, xi, None)      # the default step, the field's rate included
+        m, outputs = self.group.members[i], te.size - 1
+        n = outputs * max(1, math.ceil(te[-1] / (outputs * h) - 1e-9))
+        run = brownian(dyn, xi=xi, t_end=float(te[-1]), dt=te[-1] / n,
+                       x0=self.x[i] / m.length_ratio, q0=self.p[i], seed=self.rng,
+                       n_out=te.size)
+        if not run.success:
+            return None
+        return run.x[0] * m.length_ratio, run.q[0, -1]
 
     def position(self, i: int, t: float) -> np.ndarray:
         """Swimmer ``i``'s true position at a past time ``t`` (interpolated)."""

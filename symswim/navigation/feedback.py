@@ -339,7 +339,6 @@ class _Truth:
         self.xi, self.rng = langevin, rng
         if langevin is not None:   # the lab-frame Brownian model of symswim.brownian
             self.dynamics = EnvironmentDynamics(swimmer, flow=flow, wall=wall)
-            self.h = step_limits(self.dynamics, float(langevin), None)
 
     def apply(self, omega, b: float, outputs: int = 8) -> bool:
         """Turn the axis at ``omega`` from the present time to ``b``; False if the integration
@@ -369,8 +368,10 @@ class _Truth:
         """The lab-frame Brownian model (:func:`symswim.brownian.brownian`: geometric
         predictor-corrector steps, the drift of a pose-dependent mobility included) from ``a``
         to ``b`` under ``field``, at whole steps nearest the output times ``te``."""
-        n = max(te.size, math.ceil((b - a) / self.h - 1e-9))
-        run = brownian(self.dynamics.with_field(field), xi=self.xi, t_end=b - a, t0=a,
+        dyn = self.dynamics.with_field(field)
+        h = step_limits(dyn, float(self.xi), None)   # the default step, the field included
+        n = max(te.size, math.ceil((b - a) / h - 1e-9))
+        run = brownian(dyn, xi=self.xi, t_end=b - a, t0=a,
                        dt=(b - a) / n, x0=self.y[:3], q0=self.y[3:7], seed=self.rng,
                        n_out=te.size + 1)
         if not run.success:
