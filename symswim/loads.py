@@ -441,7 +441,8 @@ class LoadedSet(EquilibriumCollection):
         d = {"swimmer": self.swimmer.name, "magnetisation": self.swimmer.magnetisation.tolist(),
              "Ma": self.Ma, "cos_psi": self.cos_psi, "count": self.count,
              "stable_count": self.stable_count, "degenerate": self.degenerate,
-             "continuum": self.continuum, "message": self.message, "equilibria": [e.as_dict() for e in self.equilibria]}
+             "continuum": self.continuum, "message": self.message,
+             "equilibria": [e.as_dict() for e in self.equilibria]}
         d.update(self.loads.as_dict())
         return d
 
@@ -477,7 +478,8 @@ def gravity_rate(swimmer: Swimmer, loads: Loads) -> float:
     >>> gravity_rate(sw, Loads(gamma=0.01, com_offset=(1e300, 0.0, 0.0)))
     Traceback (most recent call last):
     ...
-    symswim.errors.InputError: the loads turn the swimmer at ||K|| = 3.2e+296 / t_c (more than 1e+04, beyond what the solvers resolve): lower gamma or the offsets, or move eps_b away from -1
+    symswim.errors.InputError: the loads turn the swimmer at ||K|| = 3.2e+296 / t_c (more than
+    1e+04, beyond what the solvers resolve): lower gamma or the offsets, or move eps_b away from -1
     """
     with np.errstate(all="ignore"):
         K = gravity_matrices(swimmer, loads).K

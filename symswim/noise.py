@@ -581,8 +581,9 @@ def _check_step(model: Model, Ma: float, h: float) -> None:
             model.xi / (2.0 * lam)
     for what, limit in limits.items():
         if h > limit:
+            default = default_dt(model, Ma)
             raise InputError(f"the step dt = {h:.3g} exceeds the resolvable time scale "
-                             f"{limit:.3g} = {what}: lower dt (default {default_dt(model, Ma):.3g})")
+                             f"{limit:.3g} = {what}: lower dt (default {default:.3g})")
 
 
 def _check_batch(n, q0, n_out, chunk):

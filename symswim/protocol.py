@@ -243,7 +243,8 @@ def check_sample_rate(sample_rate: float, frequency: float) -> None:
     >>> check_sample_rate(1000.0, 2000.0)
     Traceback (most recent call last):
     ...
-    symswim.errors.InputError: the sample rate 1000 Hz is not above twice the field frequency 2000 Hz (Nyquist): the samples would alias; sample faster than 4000 Hz or lower the frequency
+    symswim.errors.InputError: the sample rate 1000 Hz is not above twice the field frequency
+    2000 Hz (Nyquist): the samples would alias; sample faster than 4000 Hz or lower the frequency
     """
     _check_rate(sample_rate)
     f = float(frequency)
