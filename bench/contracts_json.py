@@ -36,8 +36,9 @@ anywhere in the base record, at least 1e-3 (so the absolute term of a v_ax of 1e
             states reached by an adaptive integrator run at the case's ``integrator = [rtol,
             atol]``: a change of the right-hand side at round-off moves them by its global error)
 
-Integers, booleans, ``None`` and strings must be equal; in a string, durations (``1.91 s``) and
-iteration counts (``26 iterations``) are left out, and a string that differs is split into its
+Integers, booleans, ``None`` and strings must be equal; in a string, durations (``1.91 s``,
+``116.3 ms``) and iteration counts (``26 iterations``) are left out, and a string that differs
+is split into its
 numbers and the text between them: the text must be equal and each number within the tolerance or
 one unit of its last printed digit, or both at most 1e-9 in magnitude (residuals quoted in prose,
 such as ``error 7.1e-15``, which are round-off). A key missing from NEW fails (a broken
@@ -68,7 +69,7 @@ TIMING = re.compile(r"time|seconds|wall|elapsed", re.IGNORECASE)
 NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 # in text: durations ("1.91 s") are timings and iteration counts are solver information, both
 # left out; numbers this small are residuals quoted in prose ("error 7.1e-15"), equal to round-off
-TEXT_SKIP = [(re.compile(r"\b\d+(?:\.\d*)?(?:[eE][-+]?\d+)?\s?s\b"), "<duration>"),
+TEXT_SKIP = [(re.compile(r"\b\d+(?:\.\d*)?(?:[eE][-+]?\d+)?\s?m?s\b"), "<duration>"),
              (re.compile(r"\b\d+ iterations\b"), "<n> iterations")]
 TEXT_RESIDUAL = 1e-9
 TOLERANCES = {"exact": (1e-9, 1e-15), "solver": (1e-6, 1e-8), "ocp": (1e-4, 1e-8)}
