@@ -36,14 +36,15 @@ anywhere in the base record, at least 1e-3 (so the absolute term of a v_ax of 1e
             states reached by an adaptive integrator run at the case's ``integrator = [rtol,
             atol]``: a change of the right-hand side at round-off moves them by its global error)
 
-Integers, booleans, ``None`` and strings must be equal; in a string, durations (``1.91 s``, ``116.3
-ms``) and iteration counts (``26 iterations``) are left out, and a string that differs is split
-into its numbers and the text between them: the text must be equal and each number within the
+Integers, booleans, ``None`` and strings must be equal; in a string, durations (``1.91 s``,
+``116.3 ms``) and iteration counts (``26 iterations``) are left out, and a string that differs is
+split into its numbers and the text between them: the text must be equal and each number within the
 tolerance or one unit of its last printed digit, or both at most 1e-9 in magnitude (residuals
 quoted in prose, such as ``error 7.1e-15``, which are round-off). A key missing from NEW fails (a
 broken contract); a key only in NEW is a note (contracts may grow). ``info_keys`` are compared and
 reported, never failing. The exit status is 1 if any case differs beyond tolerance, changed its
-exit code or is missing. """
+exit code or is missing.
+"""
 
 from __future__ import annotations
 
