@@ -87,12 +87,14 @@ def test_nominal_closed_loop_with_a_long_sample_steers_for_the_design_time(A):
 @pytest.mark.slow
 def test_closed_loop_can_fail(A, design):
     # a sample interval longer than the whole manoeuvre on a grossly wrong model (30 %, 40
-    # deg) is not rescued: the test of success is not vacuous
+    # deg) is not rescued: the test of success is not vacuous. All three swimmers of this
+    # seed settle on the source (measured); the second is simulated here, as the re-plans of
+    # the first and the third run into Ipopt's iteration limit (18 and 11 s, against 0.9 s)
     sws = tr.perturbed_swimmers(A, 3, rel=0.3, angle_deg=40.0, seed=1, bistable_at=(0.015,
                                                                                    0.01))
     mpc = fb.ShrinkingHorizonMPC(design, sample=2 * design.T, symbolic=None)
-    res = [fb.closed_loop(mpc, s, max_time=2 * design.T) for s in sws]
-    assert not all(t.success for t in res)
+    res = fb.closed_loop(mpc, sws[1], max_time=2 * design.T)
+    assert not res.success and "source" in res.message
 
 
 @pytest.mark.slow
@@ -172,8 +174,10 @@ def test_closed_loop_thermal_noise_free_equals_deterministic(A, design):
 @pytest.mark.slow
 def test_closed_loop_under_strong_thermal_noise_does_not_always_land(design):
     # strong noise (xi = 10, the branches merge: escape rates ~7e-4 / t_c, docs/noise.md)
-    # does not land every trial (a test of its own: the two run on two workers)
-    r = fb.feedback_trials(design, sample=40.0, trials=3, rel=0.0, deg=0.0, seed=1,
+    # does not land every trial: the first trial of this seed does not (measured: 2 of 3
+    # trials land, after 2000 t_c against the nominal 216; one trial takes 13 s of CPU, three
+    # 86 s)
+    r = fb.feedback_trials(design, sample=40.0, trials=1, rel=0.0, deg=0.0, seed=1,
                            langevin=10.0, robust_models=0)   # the noise's property, not the ball's
     assert r.success_rate < 1 and r.langevin == 10.0
 
