@@ -85,8 +85,8 @@ def pyplot() -> ModuleType:
 
 @contextlib.contextmanager
 def draft(dpi: int = 50) -> Iterator[None]:
-    """Figures saved inside this context are drafts: rendered at ``dpi`` and without the
-    tight bounding box (one draw instead of two). ``symswim reproduce --quick`` uses it: the
+    """Figures saved inside this context are drafts: rendered at ``dpi``, without the tight
+    bounding box (one draw instead of two) and without the layout engine's pass. ``symswim reproduce --quick`` uses it: the
     figures are there to be checked for existence, not looked at; half its time was rendering.
 
     Parameters
@@ -158,6 +158,10 @@ def save(fig: Figure, path: str | PathLike, *, dpi: int = 200) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     tight = {"bbox_inches": "tight"} if _DRAFT_DPI is None else {}
     dpi = dpi if _DRAFT_DPI is None else min(dpi, _DRAFT_DPI)
+    if _DRAFT_DPI is not None:
+        # a draft skips the layout engine's pass too (constrained layout: 0.8 s of the 1.6 s
+        # a transition figure took to save)
+        fig.set_layout_engine("none")
     try:
         with atomic_path(path) as tmp:
             fig.savefig(tmp, dpi=dpi, format=path.suffix.lstrip(".") or None, **tight)
