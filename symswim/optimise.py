@@ -470,8 +470,9 @@ def grid_search(chart: Chart, problem: DrivingProblem, *, n_theta: int = 361,
 #: The grid values of :func:`grid_search` per chart and ``(cos psi or None, n_theta, n_phi)``:
 #: what the grid costs (the chart's functions and 3x3 eigenvalues at 65341 points, 0.2 s)
 #: does not depend on the sign, the margin or the bounds, so both signs and every margin of
-#: a comparison (compare_psi: 4 searches per swimmer) share one evaluation.
-_GRIDS = ObjectCache(max_objects=16)
+#: a comparison (compare_psi: 4 searches per swimmer) share one evaluation. A few charts only:
+#: an entry of the default grid holds 3 MB, and a sweep makes a chart per design.
+_GRIDS = ObjectCache(max_objects=4)
 
 
 def _grid_values(chart: Chart, problem: DrivingProblem, n_theta: int, n_phi: int) -> tuple:
