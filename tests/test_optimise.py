@@ -320,3 +320,29 @@ def test_cli_design_and_plots(capsys, tmp_path):
     curves = vax_curves(symswim.Chart(symswim.load_swimmer("A")), [0.0, 0.05], n_theta=301)
     plot_vax_vs_Ma(curves, tmp_path / "vax.png")
     assert (tmp_path / "vax.png").stat().st_size > 1000
+
+
+def test_grid_search_cache_equals_a_fresh_evaluation():
+    """The grid's values are cached per chart (optimise._grid_values): searches with other
+    margins, bounds and signs on a cached grid equal the direct evaluation (chart functions
+    and numpy eigenvalues at every point, written out here), and the cached arrays are
+    read-only."""
+    from symswim.optimise import DrivingProblem, grid_search
+    from symswim.stability import stability_margin
+
+    chart = symswim.Chart(symswim.load_swimmer("B", magnetisation="table"))
+    th = np.linspace(-math.pi, math.pi, 41, endpoint=False) + math.pi / 41
+    T, F = (a.reshape(-1) for a in np.meshgrid(th, np.linspace(0, math.pi, 21), indexing="ij"))
+    Ma, cp, _, _ = chart.evaluate("chart", T, F)
+    margin = stability_margin(chart.evaluate("stability", T, F)[0])
+    v = chart.evaluate("velocity", T, F)[0]
+    for prob in (DrivingProblem(), DrivingProblem(margin=1e-3, Ma_bounds=(0.0, 0.5)),
+                 DrivingProblem(sign=-1, cos_psi_bounds=(-0.5, 0.2))):
+        g = grid_search(chart, prob, n_theta=41, n_phi=21)
+        lo, hi = prob.psi_bounds_effective
+        feas = ((margin >= prob.margin - 1e-12) & (Ma >= prob.Ma_bounds[0])
+                & (Ma <= prob.Ma_bounds[1]) & (cp >= lo - 1e-9) & (cp <= hi + 1e-9))
+        assert np.array_equal(g.theta, T) and np.array_equal(g.v_ax, v)
+        assert np.array_equal(g.feasible, feas)
+    with pytest.raises(ValueError, match="read-only"):
+        g.v_ax[0] = 0.0
