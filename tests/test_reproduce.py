@@ -117,3 +117,25 @@ def test_the_long_items_started_first_are_items():
     for quick, names in rp._LONG_FIRST.items():
         assert set(names) <= set(rp.ITEMS) | {"checks"}, quick
         assert len(set(names)) == len(names)
+
+
+def test_pool_workers_run_one_blas_thread(monkeypatch):
+    """The pool's initializer (reproduce._init_worker) gives a worker one BLAS thread: the
+    variables for the libraries loaded later, threadpoolctl for numpy's; a user's own setting
+    is left alone."""
+    import os
+
+    from threadpoolctl import threadpool_info
+
+    from symswim import reproduce as rp
+
+    for k in rp._WORKER_THREADS:
+        monkeypatch.delenv(k, raising=False)
+    rp._init_worker()
+    assert all(os.environ[k] == "1" for k in rp._WORKER_THREADS)
+    blas = [i for i in threadpool_info() if i["user_api"] == "blas"]
+    assert blas and all(i["num_threads"] == 1 for i in blas)
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "3")
+    monkeypatch.delenv("OMP_NUM_THREADS")
+    rp._init_worker()
+    assert os.environ["OPENBLAS_NUM_THREADS"] == "3" and "OMP_NUM_THREADS" not in os.environ
