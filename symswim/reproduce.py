@@ -19,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
 import time
 import traceback
 from collections.abc import Callable, Sequence
@@ -26,6 +27,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from .chart import Chart
 from .equilibria import solve, stability_index
@@ -36,8 +38,6 @@ from .rig import load_rig
 from .swimmer import load_swimmer
 
 if TYPE_CHECKING:
-    import os
-
     from .progress import Progress
 
 __all__ = ["Claim", "ItemResult", "ReproduceResult", "ITEMS", "item", "reproduce"]
@@ -1023,10 +1023,6 @@ def _init_worker():
     """Pool initializer: one BLAS thread (:data:`_WORKER_THREADS`). The variables reach the
     BLAS libraries loaded later (CasADi's bundled OpenBLAS reads them when it is loaded);
     numpy's, loaded already, is limited through threadpoolctl."""
-    import os
-
-    from threadpoolctl import threadpool_limits
-
     if all(os.environ.get(k) is None for k in _WORKER_THREADS):
         os.environ.update(_WORKER_THREADS)
         threadpool_limits(limits=1)
