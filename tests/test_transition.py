@@ -410,3 +410,62 @@ def test_endpoints_certificate_problem_result_contract(A):
     eq = e.target
     assert np.array_equal(tr.equilibrium_matrix(A, eq),
                           stability.stability_matrix(A.P, eq.B, eq.e3, eq.Ma))
+
+
+@pytest.mark.parametrize("name, point, to", [
+    ("A", A_POINT, "faster"),
+    ("A", A_POINT, "slower"),
+    ("B", dict(Ma=0.2198, cos_psi=-0.3989), "faster"),
+    ("B", dict(Ma=0.2198, cos_psi=-0.3989), "slower"),
+])
+def test_dwell_guess_ends_inside_the_terminal_level(name, point, to):
+    # the OCP starts from the dwell guess, so the guess must meet the OCP's terminal
+    # constraint (V <= TERMINAL_FRACTION rho at the end of the settling phase): integrated
+    # independently (scipy's LSODA), the dwell then the hold at the operating point end in
+    # that set. With the former 0.8 of the certified level, B to the slower branch ended at
+    # 0.76 of it, and round-off of the start decided whether its design converged
+    # (docs/transitions.md, section 8c)
+    from symswim.transition.ocp import GUESS_FRACTION, TERMINAL_FRACTION
+
+    assert GUESS_FRACTION < TERMINAL_FRACTION
+    sw = symswim.load_swimmer(name, magnetisation="table") if name == "B" else \
+        symswim.load_swimmer(name)
+    prob = tr.transition_problem(sw, to=to, N=50, **point)
+    e0 = prob.ends[0]
+    g = tr.dwell_guess(prob.swimmers, prob.ends, prob.certs,
+                       corners=tr.corners("jump", e0, Ma_bounds=prob.Ma_bounds,
+                                          cos_psi_bounds=prob.cos_psi_bounds),
+                       settle=prob.settle, D_max=40 * prob.settle / 3)
+    assert g.success
+    dyn = Dynamics(sw)
+    q = np.asarray(e0.source.quaternion, float)
+    for t_end, M, C in ((g.D, g.Ma, g.cos_psi), (g.settle, e0.Ma, e0.cos_psi)):
+        def f(_, y, M=M, C=C):
+            return dyn.rhs_numpy(y[:, None], M, C)[:, 0]
+
+        q = solve_ivp(f, (0.0, t_end), q, method="LSODA", rtol=1e-9, atol=1e-12).y[:, -1]
+    assert tr.in_certified_region(prob.certs[0], q, fraction=TERMINAL_FRACTION)
+
+
+@pytest.mark.slow
+def test_B_slower_design_does_not_hang_on_round_off(monkeypatch):
+    # the OCP's start perturbed by 1e-13 (relative; three seeds): every design of B to the
+    # slower branch converges on its first solve, to the same optimum. From the former guess
+    # (outside the terminal set) the start with seed 102 failed every stage and every retry
+    # (385 s) and the others reached T = 26.9-28.3 in 107-343 iterations (section 8c)
+    from symswim.transition import design as D
+
+    B = symswim.load_swimmer("B", magnetisation="table")
+    run = D.run_homotopy
+    Ts = []
+    for seed in (100, 101, 102):
+        def perturbed(ocp, T0, Mg, Cg, *, w0, seed=seed, **kw):
+            w0 = np.asarray(w0, float)
+            w0 = w0 * (1 + 1e-13 * np.random.default_rng(seed).standard_normal(w0.shape))
+            return run(ocp, T0, Mg, Cg, w0=w0, **kw)
+
+        monkeypatch.setattr(D, "run_homotopy", perturbed)
+        r = D.design_transition(B, Ma=0.2198, cos_psi=-0.3989, to="slower")
+        assert r.success and len(r.stats["stages"]) == 1, r.message
+        Ts.append(r.T)
+    assert max(Ts) - min(Ts) < 1e-6 * Ts[0]

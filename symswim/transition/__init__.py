@@ -43,15 +43,16 @@ expanded SX); start states, the duration scale,
 the objective weights and the terminal level are parameters or bounds, so every homotopy stage,
 bisection probe and MPC re-solve reuses it. The initial guess (:func:`dwell_guess`) is the
 shortest dwell at a corner of the control box (default: ``Ma0`` with a ``cos psi`` bound, the
-jump-and-dwell) that brings the swimmer into 80 % of the certified region within the settling
-phase, found by batched simulations; the settling phase is lengthened (x1.5, up to x3.4) if no
-dwell lands within it, and meshed along the guess's simulated motion (:func:`settle_mesh`).
+jump-and-dwell) that brings the swimmer into 80 % of the OCP's terminal level within the
+settling phase (``GUESS_FRACTION``, 0.4 of the certified level), found by batched simulations;
+the settling phase is lengthened (x1.5, up to x3.4) if no dwell lands within it or if that
+shortens the dwell by half or more, and meshed along the guess's simulated motion (:func:`settle_mesh`).
 The NLP's second control is the angle ``psi`` (:func:`psi_rhs`: smooth up to ``|cos psi| =
 1``, where the optimum often sits). :func:`run_homotopy` tries minimum time from the guess
 with the monotone barrier update from a small initial barrier first, then the adaptive
 update, then minimum variation at the guess's duration followed by minimum time, then the
 earlier monotone homotopy (``homotopy="track"``: a proximal stage that tracks the guess
-control first). The terminal level is half the certified one (``_TERMINAL_FRACTION``).
+control first). The terminal level is half the certified one (``TERMINAL_FRACTION``).
 ``substeps`` collocation elements per control interval resolve fast tumbling without refining
 the control.
 

@@ -138,11 +138,13 @@ def _dwell_control(N, T0, D, Ma, cos_psi, ends):
                                                              ends.cos_psi).astype(float)
 
 
-def _guess_control(prob: TransitionProblem, init, T_hint=None):
+def _guess_control(prob: TransitionProblem, init, T_hint=None, *, fixed_settle=False):
     """``(T0, Ma (N,), cos_psi (N,), label, settle)`` of the initial guess. ``T_hint`` (the
     fixed duration of the effort objective) is its duration when the guess's control still
     lands within it (at least the dwell's or the baseline's shortest landing duration); a
-    shorter one leaves the guess at its own duration (:func:`run_homotopy` shortens it)."""
+    shorter one leaves the guess at its own duration (:func:`run_homotopy` shortens it).
+    ``fixed_settle`` (a settling phase the user gave): the dwell must land within it, not
+    within a lengthened one the OCP would not have."""
     N = prob.N
     e0 = prob.ends[0]
     if init is not None and not isinstance(init, str):
@@ -156,7 +158,8 @@ def _guess_control(prob: TransitionProblem, init, T_hint=None):
         g = dwell_guess(prob.swimmers, prob.ends, prob.certs,
                         corners=corners(kind, e0, Ma_bounds=prob.Ma_bounds,
                                         cos_psi_bounds=prob.cos_psi_bounds),
-                        settle=prob.settle, D_max=40 * prob.settle / 3)
+                        settle=prob.settle, D_max=40 * prob.settle / 3,
+                        **({"settle_factors": (1.0,)} if fixed_settle else {}))
         if g.success:
             T0 = g.D if T_hint is None or T_hint < g.D else float(T_hint)
             return (T0, *_dwell_control(N, T0, g.D, g.Ma, g.cos_psi, e0), g.label, g.settle)
@@ -476,7 +479,7 @@ def design_transition(swimmer: Swimmer, *, Ma: float, cos_psi: float, to: str = 
     >>> from symswim import load_swimmer
     >>> r = design_transition(load_swimmer("A"), Ma=0.015, cos_psi=0.01, N=10)
     >>> r.success, round(r.T, 2), r.t.shape, r.stats["init"]
-    (True, 35.09, (11,), 'dwell at (Ma 0.015, cos psi 1) for 53.34')
+    (True, 35.09, (11,), 'dwell at (Ma 0.015, cos psi 1) for 58.19')
     """
     _check_design_options(homotopy, robust_time, objective, T)
     if scenarios and objective == "time" and robust_time == "bisect":
@@ -521,7 +524,8 @@ def _design_guess(prob, init, *, T_hint, settle, n_settle, substeps):
     cos_psi (N,), label, path)``; the settling phase lengthened if the dwell guess needed it,
     its mesh following the guess's motion (:func:`settle_mesh`) unless ``n_settle`` is given,
     ``substeps`` from :func:`auto_substeps` if ``None``; ``path`` the :func:`guess_path`."""
-    T0, Mg, Cg, label, settle_g = _guess_control(prob, init, T_hint=T_hint)
+    T0, Mg, Cg, label, settle_g = _guess_control(prob, init, T_hint=T_hint,
+                                                 fixed_settle=settle is not None)
     if settle is None and settle_g is not None:
         prob = dataclasses.replace(prob, settle=float(settle_g))
     if substeps is None:
@@ -740,7 +744,8 @@ def design_robust_transition(swimmer: Swimmer, *, scenarios, Ma: float, cos_psi:
     g = dwell_guess(prob.swimmers, prob.ends, prob.certs,
                     corners=corners("jump", prob.ends[0], Ma_bounds=prob.Ma_bounds,
                                     cos_psi_bounds=prob.cos_psi_bounds),
-                    settle=prob.settle, D_max=40 * prob.settle / 3)
+                    settle=prob.settle, D_max=40 * prob.settle / 3,
+                    **({"settle_factors": (1.0,)} if kw.get("settle") is not None else {}))
     if g.success and g.settle != prob.settle and kw.get("settle") is None:
         prob = prob.with_settle(g.settle, kw.get("n_settle"))
     ocp = prob.build()

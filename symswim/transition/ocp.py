@@ -34,7 +34,18 @@ __all__ = [
 #: B's minimum-time optimum to the faster branch at N = 100, 200 (T = 38.58) rode the basin
 #: boundary and failed the verification; with 0.5 it is verified (T = 38.58), and A's and the
 #: cluster's T grow by 0.06-0.9 % (docs/transitions.md, section 8). The MPC uses 0.5 too.
-_TERMINAL_FRACTION = 0.5
+TERMINAL_FRACTION = 0.5
+
+#: Level a dwell guess must reach at the end of its settling phase, as a fraction of the
+#: certified ``rho``: 80 % of the terminal level, so that the guess meets the OCP's terminal
+#: constraint with a margin (the MPC's re-initialisation takes 80 % of its own level too). It
+#: was 80 % of the certified level, above the terminal level once that was halved: the
+#: shortest landing dwell then ended just outside the terminal set, and B's design to the
+#: slower branch became a matter of round-off (of 6 starts perturbed by 1e-13, one failed
+#: every stage and every retry, 385 s; the others took 107-343 iterations to T = 26.9-28.3).
+#: From a guess inside the set all 7 converge in 44 iterations to T = 19.198 (to 1e-13);
+#: A's and B-faster's designs keep their optima (docs/transitions.md, section 8c).
+GUESS_FRACTION = 0.8 * TERMINAL_FRACTION
 
 
 #: Iteration cap of the adaptive-barrier attempts (see ``TransitionOCP.solver``).
@@ -367,7 +378,7 @@ class TransitionOCP:
                                **{"ipopt.linear_solver": self.linear_solver}, **extra[kind])
 
     def solve(self, w0, *, Tref: float, q0=None, Ts_bounds=(1e-3, 50.0), weights=(1.0, 1e-3,
-              0.0), track=None, rho_fraction: float = _TERMINAL_FRACTION, warm=None,
+              0.0), track=None, rho_fraction: float = TERMINAL_FRACTION, warm=None,
               kind: str = "cold") -> OCPSolution:
         """Solve from the primal guess ``w0`` (``layout.pack``).
 

@@ -24,7 +24,7 @@ from .endpoints import (
     endpoints,
     in_certified_region,
 )
-from .ocp import TransitionOCP
+from .ocp import GUESS_FRACTION, TransitionOCP
 
 __all__ = [
     "DwellGuess", "dwell_guess", "corners", "TransitionProblem", "settle_mesh",
@@ -59,7 +59,7 @@ class DwellGuess:
     >>> g = dwell_guess(prob.swimmers, prob.ends, prob.certs, corners=[(0.015, 1.0)],
     ...                 settle=prob.settle, D_max=40 * prob.settle / 3)
     >>> g.success, g.label
-    (True, 'dwell at (Ma 0.015, cos psi 1) for 53.34')
+    (True, 'dwell at (Ma 0.015, cos psi 1) for 58.19')
     """
 
     success: bool
@@ -84,7 +84,7 @@ class DwellGuess:
 
 def dwell_guess(swimmers: Sequence[Swimmer], ends_all: Sequence[Endpoints],
                 certs: Sequence[Certificate], *, corners: Sequence[tuple[float, float]],
-                settle: float, D_max: float, fraction: float = 0.8,
+                settle: float, D_max: float, fraction: float = GUESS_FRACTION,
                 settle_factors: Sequence[float] = (1.0, 1.5, 2.25, 3.375),
                 settle_payoff: float = 1.5, points_per_window: int = 300,
                 q0: Sequence[ArrayLike] | None = None) -> DwellGuess:
@@ -100,15 +100,20 @@ def dwell_guess(swimmers: Sequence[Swimmer], ends_all: Sequence[Endpoints],
     for every dwell guess (jump-and-dwell and the bang-bang corners). ``q0``: start
     orientation per scenario (default each source equilibrium).
 
+    The default ``fraction`` (:data:`~symswim.transition.ocp.GUESS_FRACTION`, 0.4) lies inside
+    the OCP's terminal level (half the certified one), so that the guess meets the terminal
+    constraint: the shortest landing dwell ends near the edge of the level it is asked for,
+    and with 0.8 (the default before session 9) it ended outside the terminal set. B to the
+    slower branch then failed on its first attempt, at the same settling phase, or
+    converged depending on round-off; from the guess inside the set it converges in 44
+    iterations from every start tried (docs/transitions.md, section 8c).
+
     The settling phase is then lengthened to the next factor as long as that shortens the
     landing dwell by at least ``settle_payoff``: then the settling phase, not the switch, was
-    what the dwell waited for, and the OCP built on it has no feasible point near the guess.
-    Swimmer B to the slower branch (three time constants of the target, 127): the shortest
-    landing dwell is 57.8 with the settling phase x1 and 29.6 with x1.5 (x2.25: 21.2); at x1
-    every Ipopt attempt fails (also from the x1.5 optimum: locally infeasible), at x1.5 the
-    first minimum-time solve converges (98 iterations, T = 28.4, verified). A and B to the
-    faster branch gain at most a factor 1.18 from the next factor and keep theirs
-    (docs/transitions.md).
+    what the dwell waited for. Swimmer B to the slower branch (three time constants of the
+    target, 127): the shortest dwell landing in 0.4 of the level is 33.8 with the settling
+    phase x1.5 and 21.9 with x2.25 (none at x1), so x2.25 is taken. A and B to the faster
+    branch gain at most a factor 1.2 from the next factor and keep theirs.
 
     Parameters
     ----------
@@ -118,7 +123,7 @@ def dwell_guess(swimmers: Sequence[Swimmer], ends_all: Sequence[Endpoints],
     settle : float
     D_max : float
     fraction : float
-        Of each certified level.
+        Of each certified level (default :data:`~symswim.transition.ocp.GUESS_FRACTION`).
     settle_factors : sequence of float
     settle_payoff : float
         Factor by which the next settling factor must shorten the landing dwell to be taken.
@@ -138,9 +143,9 @@ def dwell_guess(swimmers: Sequence[Swimmer], ends_all: Sequence[Endpoints],
     >>> g = dwell_guess(prob.swimmers, prob.ends, prob.certs, corners=[(0.015, -1.0), (0.015, 1.0)],
     ...                 settle=prob.settle, D_max=40 * prob.settle / 3)
     >>> g.success, (g.Ma, g.cos_psi), round(g.D, 2), bool(g.settle == prob.settle), g.n_simulations
-    (True, (0.015, 1.0), 53.34, True, 5)
+    (True, (0.015, 1.0), 58.19, True, 5)
     >>> g.label
-    'dwell at (Ma 0.015, cos psi 1) for 53.34'
+    'dwell at (Ma 0.015, cos psi 1) for 58.19'
     """
     e0 = ends_all[0]
     D1 = D_max / 8.0
