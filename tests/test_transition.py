@@ -12,7 +12,12 @@ from scipy.integrate import solve_ivp
 import symswim
 from symswim import transition as tr
 from symswim.cli import main
-from symswim.dynamics import Dynamics, PiecewiseConstant, quaternion_distance
+from symswim.dynamics import (
+    Dynamics,
+    PiecewiseConstant,
+    integrate,
+    quaternion_distance,
+)
 from symswim.kinematics import rotvec_to_rot
 from symswim.symbolic import quat_to_rot, rot_to_quat
 
@@ -267,13 +272,20 @@ def test_auto_substeps_and_resample(A):
 @pytest.mark.slow
 def test_design_transition_auto_retries(A):
     # a first attempt that succeeds is returned as is; a failing one (max_iter = 2) triggers
-    # the retries (tracking homotopy, baseline guesses), all recorded in stats["attempts"]
+    # the retries (the deepest landing dwell with the same settings, then the tracking
+    # homotopy from baseline guesses), all recorded in stats["attempts"]
     r = tr.design_transition_auto(A, to="faster", N=8, **A_POINT, **A_BOUNDS)
     assert r.success and len(r.stats["attempts"]) == 1
-    f = tr.design_transition_auto(A, to="faster", N=8, max_iter=2, max_attempts=2, **A_POINT,
+    f = tr.design_transition_auto(A, to="faster", N=8, max_iter=2, max_attempts=3, **A_POINT,
                                   **A_BOUNDS)
-    assert not f.success and len(f.stats["attempts"]) == 2
-    assert f.stats["attempts"][1][3] == "track" and "combined" in f.stats["attempts"][1][0]
+    assert not f.success and len(f.stats["attempts"]) == 3
+    first, deep, track = f.stats["attempts"]
+    assert deep[0].endswith("(deepest)") and deep[3] == first[3] == "effort"
+    assert deep[1] > first[1]                     # a longer dwell of the same window
+    assert track[3] == "track" and "combined" in track[0]
+    one = tr.design_transition_auto(A, to="faster", N=8, max_iter=2, max_attempts=1,
+                                    **A_POINT, **A_BOUNDS)
+    assert not one.success and len(one.stats["attempts"]) == 1
 
 
 def test_collocation_coefficients_are_exact_for_polynomials(A):
@@ -469,3 +481,70 @@ def test_B_slower_design_does_not_hang_on_round_off(monkeypatch):
         assert r.success and len(r.stats["stages"]) == 1, r.message
         Ts.append(r.T)
     assert max(Ts) - min(Ts) < 1e-6 * Ts[0]
+
+
+def test_deepest_dwell_lies_in_the_first_landing_window_and_deeper(A):
+    # dwell_guess(pick="deepest"): a dwell of the same landing window as the shortest one
+    # (every grid duration between them lands), whose end lies at most as deep in the level;
+    # checked by simulating both (symswim.integrate at tight tolerance) and by the window
+    prob = tr.transition_problem(A, to="faster", N=20, **A_POINT, **A_BOUNDS)
+    e0, cert = prob.ends[0], prob.certs[0]
+    kw = dict(corners=tr.corners("jump", e0, Ma_bounds=prob.Ma_bounds,
+                                 cos_psi_bounds=prob.cos_psi_bounds),
+              settle=prob.settle, D_max=40 * prob.settle / 3)
+    short = tr.dwell_guess(prob.swimmers, prob.ends, prob.certs, **kw)
+    deep = tr.dwell_guess(prob.swimmers, prob.ends, prob.certs, pick="deepest", **kw)
+    assert short.success and deep.success and deep.D > short.D
+    assert (deep.Ma, deep.cos_psi, deep.settle) == (short.Ma, short.cos_psi, short.settle)
+
+    def level(D):
+        q = integrate(A, e0.source.quaternion, Ma=deep.Ma, cos_psi=deep.cos_psi,
+                      t_end=D, position=False, rtol=1e-10, atol=1e-12).q_final
+        q = integrate(A, q, Ma=e0.Ma, cos_psi=e0.cos_psi, t_end=deep.settle,
+                      position=False, rtol=1e-10, atol=1e-12).q_final
+        return float(tr.certified_level(cert, q)[0])
+
+    from symswim.transition.ocp import GUESS_FRACTION
+
+    between = np.linspace(short.D, deep.D, 7)
+    levels = [level(D) for D in between]
+    assert max(levels) <= GUESS_FRACTION * (1 + 1e-3)        # one window: all of it lands
+    assert levels[-1] < 1e-3 * levels[0]   # A: 0.376 at the shortest, 6e-7 at the deepest
+    with pytest.raises(symswim.InputError, match="pick must be"):
+        tr.dwell_guess(prob.swimmers, prob.ends, prob.certs, pick="middle", **kw)
+
+
+def test_certified_level_agrees_with_the_region_test(A):
+    # certified_level(cert, q) <= f  <=>  in_certified_region(cert, q, fraction=f), away
+    # from the boundary (round-off of V / rho); inf outside the angle bound
+    ends = tr.endpoints(A, to="faster", **A_POINT)
+    cert = tr.basin_certificate(A, ends.target)
+    rng = np.random.default_rng(3)
+    q = ends.target.quaternion + 0.15 * rng.standard_normal((400, 4))
+    lev = tr.certified_level(cert, q)
+    for f in (0.4, 1.0):
+        away = np.abs(lev - f) > 1e-9
+        assert np.array_equal((lev <= f)[away],
+                              tr.in_certified_region(cert, q, fraction=f)[away])
+    assert np.isinf(tr.certified_level(cert, ends.source.quaternion[None])[0])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("points", [200, 300])
+def test_B_slower_from_the_deepest_dwell(points):
+    # the first retry's guess (the deepest landing dwell): B to the slower branch designed on
+    # its first solve and verified, also on the coarser dwell grid whose shortest dwell's
+    # design fails every stage (200 points per window: 104 s; docs/transitions.md, 8c)
+    B = symswim.load_swimmer("B", magnetisation="table")
+    point = dict(Ma=0.2198, cos_psi=-0.3989)
+    prob = tr.transition_problem(B, to="slower", N=50, **point)
+    g = tr.dwell_guess(prob.swimmers, prob.ends, prob.certs, pick="deepest",
+                       corners=tr.corners("jump", prob.ends[0], Ma_bounds=prob.Ma_bounds,
+                                          cos_psi_bounds=prob.cos_psi_bounds),
+                       settle=prob.settle, D_max=40 * prob.settle / 3,
+                       points_per_window=points)
+    assert g.success
+    init = (g.D, np.full(50, g.Ma), np.full(50, g.cos_psi), g.label)
+    r = tr.design_transition(B, to="slower", init=init, settle=g.settle, **point)
+    assert r.success and len(r.stats["stages"]) == 1, r.message
+    assert r.T < g.D

@@ -86,8 +86,9 @@ def pyplot() -> ModuleType:
 @contextlib.contextmanager
 def draft(dpi: int = 50) -> Iterator[None]:
     """Figures saved inside this context are drafts: rendered at ``dpi``, without the tight
-    bounding box (one draw instead of two) and without the layout engine's pass. ``symswim reproduce --quick`` uses it: the
-    figures are there to be checked for existence, not looked at; half its time was rendering.
+    bounding box (one draw instead of two) and without the layout engine's pass.
+    ``symswim reproduce --quick`` uses it: the figures are there to be checked for
+    existence, not looked at; half its time was rendering.
 
     Parameters
     ----------

@@ -46,7 +46,8 @@ shortest dwell at a corner of the control box (default: ``Ma0`` with a ``cos psi
 jump-and-dwell) that brings the swimmer into 80 % of the OCP's terminal level within the
 settling phase (``GUESS_FRACTION``, 0.4 of the certified level), found by batched simulations;
 the settling phase is lengthened (x1.5, up to x3.4) if no dwell lands within it or if that
-shortens the dwell by half or more, and meshed along the guess's simulated motion (:func:`settle_mesh`).
+shortens the dwell by half or more, and meshed along the guess's simulated motion
+(:func:`settle_mesh`).
 The NLP's second control is the angle ``psi`` (:func:`psi_rhs`: smooth up to ``|cos psi| =
 1``, where the optimum often sits). :func:`run_homotopy` tries minimum time from the guess
 with the monotone barrier update from a small initial barrier first, then the adaptive
@@ -132,6 +133,7 @@ from .endpoints import (
     Certificate,
     Endpoints,
     basin_certificate,
+    certified_level,
     endpoints,
     equilibrium_matrix,
     in_certified_region,
@@ -178,6 +180,7 @@ __all__ = [
     "TransitionResult", "design_transition", "design_robust_transition", "design_transition_auto",
     "auto_substeps", "Verification", "verify", "baseline_control", "BaselineResult",
     "baseline_min_duration", "baselines", "BASELINES", "in_certified_region",
+    "certified_level",
     "perturbed_swimmers", "ErrorBall", "error_ball", "RobustnessResult", "robustness",
     "v_ax_history", "OCPLayout",
     "OCPSolution", "TransitionOCP", "TransitionProblem", "transition_problem", "run_homotopy",

@@ -580,7 +580,10 @@ def design_transition_auto(swimmer: Swimmer, *, Ma: float, cos_psi: float,
                            **kw) -> TransitionResult:
     """:func:`design_transition` with automatic retries (the CLI's default).
 
-    First the given settings; if that design fails (Ipopt or the verification), retries
+    First the given settings; if that design fails (Ipopt or the verification), the same
+    settings from the dwell that lands deepest in its landing window
+    (:func:`dwell_guess` with ``pick="deepest"``; the default guess is the shortest
+    landing dwell, at the edge of the level); then retries
     with ``homotopy="track"``, the guess a baseline of ``kinds`` (``combined`` first: it
     lands for both of B's directions) at ``factors`` times its bisected shortest landing
     duration, and ``substeps`` raised to :func:`auto_substeps` of that duration (then to
@@ -631,8 +634,13 @@ def design_transition_auto(swimmer: Swimmer, *, Ma: float, cos_psi: float,
         Ma_b, cp_b = first.options["Ma_bounds"], first.options["cos_psi_bounds"]
         lam = float(abs(np.real(ends.target.eigenvalues)).min())
         settle0 = 3.0 / lam if kw.get("settle") is None else float(kw["settle"])
+        deep = _deepest_dwell_retry(swimmer, first, common, settle0, homotopy, substeps) \
+            if max_attempts > 1 else None
+        if deep is not None:
+            attempts.append(deep[1])
+            best = deep[0] if deep[0].success else best
         plan = []
-        for kind in dict.fromkeys(kinds):
+        for kind in dict.fromkeys(kinds) if not best.success else ():
             bl = _guess_baseline(swimmer, ends, kind, Ma_b, cp_b, 40 * settle0 / 3)
             if not bl.success:
                 continue
@@ -640,7 +648,7 @@ def design_transition_auto(swimmer: Swimmer, *, Ma: float, cos_psi: float,
                 T0 = f * bl.T
                 ss = max(int(substeps), auto_substeps(ends, T0, N))
                 plan += [(kind, bl, T0, ss), (kind, bl, T0, max(ss + 1, 3))]
-        for kind, bl, T0, ss in plan[: max(0, max_attempts - 1)]:
+        for kind, bl, T0, ss in plan[: max(0, max_attempts - len(attempts))]:
             ts = time.perf_counter()
             if kind == "jump":
                 Mg, Cg = _dwell_control(N, T0, bl.T, ends.Ma, bl.control.cos_psi[0], ends)
@@ -661,6 +669,31 @@ def design_transition_auto(swimmer: Swimmer, *, Ma: float, cos_psi: float,
         f"{best.message} [attempt {len(attempts) if best.success else 1} of "
         f"{len(attempts)}: {best.stats.get('init')}, substeps {best.stats['substeps']}]")
     return dataclasses.replace(best, stats=stats, message=msg)
+
+
+def _deepest_dwell_retry(swimmer, first, common, settle, homotopy, substeps):
+    """The first retry of :func:`design_transition_auto`: the first attempt's settings from
+    the dwell that lands deepest in its landing window (``dwell_guess(pick="deepest")``)
+    instead of the shortest one, which ends at the edge of the level (B to the slower
+    branch: from dwell grids of 200-500 points per window the shortest dwell's design failed
+    for 2 of 5, the deepest's converged for all 5 in 78-110 iterations, docs/transitions.md,
+    section 8c). ``(result, attempt row)``, or ``None`` if no dwell lands."""
+    ts = time.perf_counter()
+    ends, (Ma_b, cp_b) = first.endpoints, (first.options["Ma_bounds"],
+                                           first.options["cos_psi_bounds"])
+    fixed = common.get("settle") is not None
+    g = dwell_guess([swimmer], [ends], [first.certificate],
+                    corners=corners("jump", ends, Ma_bounds=Ma_b, cos_psi_bounds=cp_b),
+                    settle=settle, D_max=40 * settle / 3, pick="deepest",
+                    **({"settle_factors": (1.0,)} if fixed else {}))
+    if not g.success:
+        return None
+    label = f"{g.label} (deepest)"
+    Mg, Cg = _dwell_control(int(common["N"]), g.D, g.D, g.Ma, g.cos_psi, ends)
+    r = design_transition(swimmer, init=(g.D, Mg, Cg, label), homotopy=homotopy,
+                          substeps=substeps, **dict(common, settle=g.settle))
+    return r, (label, float(g.D), int(substeps or 1), homotopy, bool(r.success),
+               time.perf_counter() - ts)
 
 
 def _resample(Mv, Cv, N):

@@ -21,7 +21,7 @@ from ..symbolic import quat_to_rot
 
 __all__ = [
     "Endpoints", "endpoints", "equilibrium_matrix", "Certificate",
-    "basin_certificate", "in_certified_region",
+    "basin_certificate", "in_certified_region", "certified_level",
 ]
 
 
@@ -335,6 +335,37 @@ def _region_function(cert: Certificate):
     d = 0.5 * ca.vertcat(R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1])
     return ca.Function("region", [q], [ca.bilin(ca.DM(cert.S), d, d),
                                        ca.dot(q, ca.DM(cert.q_star)) ** 2 / ca.dot(q, q)])
+
+
+def certified_level(cert: Certificate, q: ArrayLike) -> np.ndarray:
+    """The level ``V(q) / rho`` of each orientation ``q`` (either sign; shape ``(n, 4)``) in
+    the certificate, ``inf`` outside its angle bound: ``q`` lies in ``fraction`` of the
+    certified region where the level is at most ``fraction`` (up to round-off of the
+    division; :func:`in_certified_region` is the test itself).
+
+    Parameters
+    ----------
+    cert : Certificate
+    q : array_like (n, 4)
+
+    Returns
+    -------
+    ndarray (n,)
+
+    Examples
+    --------
+    >>> from symswim import load_swimmer
+    >>> A = load_swimmer("A")
+    >>> e = endpoints(A, Ma=0.015, cos_psi=0.01)
+    >>> cert = basin_certificate(A, e.target)
+    >>> certified_level(cert, [e.target.quaternion, e.source.quaternion]).round(12).tolist()
+    [0.0, inf]
+    """
+    Q = np.atleast_2d(np.asarray(q, dtype=float))
+    V, c = (np.asarray(x, dtype=float).reshape(-1)
+            for x in _region_function(cert).map(Q.shape[0])(Q.T))
+    inside = c >= math.cos(min(2 * cert.max_angle, math.pi / 2) / 2) ** 2
+    return np.where(inside, V / cert.rho, np.inf)
 
 
 def in_certified_region(cert: Certificate, q: ArrayLike, *,

@@ -25,7 +25,7 @@ from .endpoints import Endpoints
 
 __all__ = [
     "OCPLayout", "OCPSolution", "TransitionOCP", "psi_rhs", "guess_path", "path_motion",
-    "GuessPath", "PathMotion",
+    "GuessPath", "PathMotion", "TERMINAL_FRACTION", "GUESS_FRACTION",
 ]
 
 

@@ -21,8 +21,8 @@ from .endpoints import (
     Certificate,
     Endpoints,
     basin_certificate,
+    certified_level,
     endpoints,
-    in_certified_region,
 )
 from .ocp import GUESS_FRACTION, TransitionOCP
 
@@ -87,7 +87,7 @@ def dwell_guess(swimmers: Sequence[Swimmer], ends_all: Sequence[Endpoints],
                 settle: float, D_max: float, fraction: float = GUESS_FRACTION,
                 settle_factors: Sequence[float] = (1.0, 1.5, 2.25, 3.375),
                 settle_payoff: float = 1.5, points_per_window: int = 300,
-                q0: Sequence[ArrayLike] | None = None) -> DwellGuess:
+                q0: Sequence[ArrayLike] | None = None, pick: str = "shortest") -> DwellGuess:
     """Shortest landing dwell over ``corners`` (list of ``(Ma, cos psi)``).
 
     Above step-out the swimmer tumbles and lands only if released at the right phase, so the
@@ -129,6 +129,12 @@ def dwell_guess(swimmers: Sequence[Swimmer], ends_all: Sequence[Endpoints],
         Factor by which the next settling factor must shorten the landing dwell to be taken.
     points_per_window : int
     q0 : list of array_like (4,), optional
+    pick : {"shortest", "deepest"}
+        The shortest landing dwell, or, among the consecutive landing durations of the grid
+        that start with it (the first landing window), the one whose end lies deepest in the
+        level (smallest level over the scenarios). The shortest ends near the edge of the
+        level, where the end state turns fastest with the dwell; the deepest is the
+        robust guess of :func:`design_transition_auto`'s first retry.
 
     Returns
     -------
@@ -147,6 +153,8 @@ def dwell_guess(swimmers: Sequence[Swimmer], ends_all: Sequence[Endpoints],
     >>> g.label
     'dwell at (Ma 0.015, cos psi 1) for 58.19'
     """
+    if pick not in ("shortest", "deepest"):
+        raise InputError(f"pick must be 'shortest' or 'deepest', got {pick!r}")
     e0 = ends_all[0]
     D1 = D_max / 8.0
     starts = [e.source.quaternion for e in ends_all] if q0 is None else q0
@@ -165,7 +173,7 @@ def dwell_guess(swimmers: Sequence[Swimmer], ends_all: Sequence[Endpoints],
         best, t_prev = None, 0.0
         for fac in settle_factors:
             hit, n = _shortest_landing(swimmers, certs, e0, corners, states, grid,
-                                       float(fac * settle - t_prev), fraction)
+                                       float(fac * settle - t_prev), fraction, pick)
             nsim += n
             t_prev = float(fac * settle)
             if hit is None and best is None:
@@ -188,22 +196,28 @@ def dwell_guess(swimmers: Sequence[Swimmer], ends_all: Sequence[Endpoints],
 _DWELL_TOL = dict(position=False, rtol=1e-6, atol=1e-9)
 
 
-def _shortest_landing(swimmers, certs, e0, corners, states, grid, hold, fraction):
+def _shortest_landing(swimmers, certs, e0, corners, states, grid, hold, fraction,
+                      pick="shortest"):
     """One settling step of :func:`dwell_guess`: every corner's states (advanced in place)
     held at ``(Ma0, cos psi0)`` for ``hold`` more; ``((D, corner) or None, simulations)``,
     the shortest dwell on ``grid`` after which every scenario lies in ``fraction`` of its
-    certified region."""
+    certified region (``pick="deepest"``: the deepest of its landing window)."""
     hits, nsim = [], 0
     for c in corners:
-        ok = np.ones(grid.size, dtype=bool)
+        level = np.zeros(grid.size)
         for i, (s, cert) in enumerate(zip(swimmers, certs)):
             h = integrate(s, states[c][i], Ma=e0.Ma, cos_psi=e0.cos_psi, t_end=hold,
                           **_DWELL_TOL)
             nsim += 1
             states[c][i] = h.q_final
-            ok &= in_certified_region(cert, h.q_final, fraction=fraction) & h.success
+            level = np.maximum(level, np.where(h.success, certified_level(cert, h.q_final),
+                                               np.inf))
+        ok = level <= fraction
         if ok.any():
-            hits.append((float(grid[int(np.argmax(ok))]), c))
+            i0 = int(np.argmax(ok))
+            i1 = grid.size if ok[i0:].all() else i0 + int(np.argmin(ok[i0:]))
+            i = i0 + int(np.argmin(level[i0:i1])) if pick == "deepest" else i0
+            hits.append((float(grid[i]), c))
     return (min(hits) if hits else None), nsim
 
 
