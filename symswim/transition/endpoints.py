@@ -337,6 +337,15 @@ def _region_function(cert: Certificate):
                                        ca.dot(q, ca.DM(cert.q_star)) ** 2 / ca.dot(q, q)])
 
 
+def _region_values(cert: Certificate, q) -> tuple[np.ndarray, np.ndarray]:
+    """``V`` of each orientation of ``q`` (``(4,)`` or ``(n, 4)``) and whether it lies within
+    the certificate's angle bound."""
+    Q = np.atleast_2d(np.asarray(q, dtype=float))
+    V, c = (np.asarray(x, dtype=float).reshape(-1)
+            for x in _region_function(cert).map(Q.shape[0])(Q.T))
+    return V, c >= math.cos(min(2 * cert.max_angle, math.pi / 2) / 2) ** 2
+
+
 def certified_level(cert: Certificate, q: ArrayLike) -> np.ndarray:
     """The level ``V(q) / rho`` of each orientation ``q`` (either sign; shape ``(n, 4)``) in
     the certificate, ``inf`` outside its angle bound: ``q`` lies in ``fraction`` of the
@@ -361,10 +370,7 @@ def certified_level(cert: Certificate, q: ArrayLike) -> np.ndarray:
     >>> certified_level(cert, [e.target.quaternion, e.source.quaternion]).round(12).tolist()
     [0.0, inf]
     """
-    Q = np.atleast_2d(np.asarray(q, dtype=float))
-    V, c = (np.asarray(x, dtype=float).reshape(-1)
-            for x in _region_function(cert).map(Q.shape[0])(Q.T))
-    inside = c >= math.cos(min(2 * cert.max_angle, math.pi / 2) / 2) ** 2
+    V, inside = _region_values(cert, q)
     return np.where(inside, V / cert.rho, np.inf)
 
 
@@ -395,9 +401,6 @@ def in_certified_region(cert: Certificate, q: ArrayLike, *,
     (True, [True, False])
     """
     q = np.asarray(q, dtype=float)
-    Q = np.atleast_2d(q)
-    V, c = (np.asarray(x, dtype=float).reshape(-1)
-            for x in _region_function(cert).map(Q.shape[0])(Q.T))
-    ok = (V <= fraction * cert.rho) & (c >= math.cos(min(2 * cert.max_angle,
-                                                             math.pi / 2) / 2) ** 2)
+    V, inside = _region_values(cert, q)
+    ok = (V <= fraction * cert.rho) & inside
     return bool(ok[0]) if q.ndim == 1 else ok
