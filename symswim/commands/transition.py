@@ -75,7 +75,8 @@ def register(sub):
                    help="settling time allowed after T to enter the certified region "
                         "(default 3 time constants of the target)")
     p.add_argument("--no-retry", dest="retry", action="store_false",
-                   help="do not retry a failed design (default: retry with the tracking "
+                   help="do not retry a failed design (default: retry from the dwell that "
+                        "lands deepest in its window, then with the tracking "
                         "homotopy, combined/jump guesses at 1.3, 1.0, 1.6 times their "
                         "shortest landing duration and substeps from the fastest rate)")
     p.add_argument("--baselines", action="store_true",
