@@ -158,29 +158,15 @@ def dwell_guess(swimmers: Sequence[Swimmer], ends_all: Sequence[Endpoints],
     e0 = ends_all[0]
     D1 = D_max / 8.0
     starts = [e.source.quaternion for e in ends_all] if q0 is None else q0
-    cM = np.array([float(c[0]) for c in corners])
-    cC = np.array([float(c[1]) for c in corners])
     nsim = 0
     for w in range(8):
         grid = D1 * (w + (np.arange(points_per_window) + 1.0) / points_per_window)
-        states = {c: [] for c in corners}
-        for s, qs in zip(swimmers, starts):   # all corners in one batched integration
-            r = integrate(s, np.tile(np.asarray(qs, float), (len(corners), 1)), Ma=cM,
-                          cos_psi=cC, t_end=float(grid[-1]), t_eval=grid, **_DWELL_TOL)
-            nsim += 1
-            for k, c in enumerate(corners):
-                states[c].append(r.q[k][-grid.size:])
-        best, t_prev = None, 0.0
-        for fac in settle_factors:
-            hit, n = _shortest_landing(swimmers, certs, e0, corners, states, grid,
-                                       float(fac * settle - t_prev), fraction, pick)
-            nsim += n
-            t_prev = float(fac * settle)
-            if hit is None and best is None:
-                continue
-            if best is not None and (hit is None or best[0] < settle_payoff * hit[0]):
-                break
-            best = hit + (float(fac),)
+        states = _dwell_states(swimmers, starts, corners, grid)
+        nsim += len(swimmers)
+        best, n = _settled_landing(swimmers, certs, e0, corners, states, grid,
+                                   settle=settle, factors=settle_factors,
+                                   payoff=settle_payoff, fraction=fraction, pick=pick)
+        nsim += n
         if best is not None:
             D, (M, C), fac = best
             return DwellGuess(success=True, Ma=float(M), cos_psi=float(C), D=D,
@@ -190,6 +176,42 @@ def dwell_guess(swimmers: Sequence[Swimmer], ends_all: Sequence[Endpoints],
     return DwellGuess(success=False, Ma=float(e0.Ma), cos_psi=float(e0.cos_psi),
                       D=float("nan"), settle=float(settle), label="no landing dwell",
                       n_simulations=nsim)
+
+
+def _dwell_states(swimmers, starts, corners, grid):
+    """``{corner: [states (len(grid), 4) per scenario]}``: each scenario from its start under
+    every corner's constant control, recorded on ``grid`` (all corners of one scenario in one
+    batched integration)."""
+    cM = np.array([float(c[0]) for c in corners])
+    cC = np.array([float(c[1]) for c in corners])
+    states = {c: [] for c in corners}
+    for s, qs in zip(swimmers, starts):
+        r = integrate(s, np.tile(np.asarray(qs, float), (len(corners), 1)), Ma=cM,
+                      cos_psi=cC, t_end=float(grid[-1]), t_eval=grid, **_DWELL_TOL)
+        for k, c in enumerate(corners):
+            states[c].append(r.q[k][-grid.size:])
+    return states
+
+
+def _settled_landing(swimmers, certs, e0, corners, states, grid, *, settle, factors, payoff,
+                     fraction, pick):
+    """The settling steps of one window of :func:`dwell_guess`: ``((D, corner, factor) or
+    None, simulations)``, the landing dwell (:func:`_shortest_landing`) at the smallest
+    settling factor for which one lands, or at a later factor while each step shortens the
+    landing dwell by at least ``payoff`` (the states are advanced in place, factor after
+    factor)."""
+    best, t_prev, nsim = None, 0.0, 0
+    for fac in factors:
+        hit, n = _shortest_landing(swimmers, certs, e0, corners, states, grid,
+                                   float(fac * settle - t_prev), fraction, pick)
+        nsim += n
+        t_prev = float(fac * settle)
+        if hit is None and best is None:
+            continue
+        if best is not None and (hit is None or best[0] < payoff * hit[0]):
+            break
+        best = hit + (float(fac),)
+    return best, nsim
 
 
 #: Integration tolerances of the dwell guesses (the landing test, not the verification).
