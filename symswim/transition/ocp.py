@@ -42,9 +42,9 @@ TERMINAL_FRACTION = 0.5
 #: was 80 % of the certified level, above the terminal level once that was halved: the
 #: shortest landing dwell then ended just outside the terminal set, and B's design to the
 #: slower branch became a matter of round-off (of 6 starts perturbed by 1e-13, one failed
-#: every stage and every retry, 385 s; the others took 107-343 iterations to T = 26.9-28.3).
-#: From a guess inside the set all 7 converge in 44 iterations to T = 19.198 (to 1e-13);
-#: A's and B-faster's designs keep their optima (docs/transitions.md, section 8c).
+#: every stage and every retry, 385 s; the other 5 reached T = 28.2776). From a guess inside
+#: the set these starts and the unperturbed one converge in 44 iterations to T = 19.198 (to
+#: 1e-13); A's and B-faster's designs keep their optima (docs/transitions.md, section 8c).
 GUESS_FRACTION = 0.8 * TERMINAL_FRACTION
 
 

@@ -103,10 +103,12 @@ def dwell_guess(swimmers: Sequence[Swimmer], ends_all: Sequence[Endpoints],
     The default ``fraction`` (:data:`~symswim.transition.ocp.GUESS_FRACTION`, 0.4) lies inside
     the OCP's terminal level (half the certified one), so that the guess meets the terminal
     constraint: the shortest landing dwell ends near the edge of the level it is asked for,
-    and with 0.8 (the default before session 9) it ended outside the terminal set. B to the
-    slower branch then failed on its first attempt, at the same settling phase, or
-    converged depending on round-off; from the guess inside the set it converges in 44
-    iterations from every start tried (docs/transitions.md, section 8c).
+    and with 0.8 (the default before session 9) it ended outside the terminal set. B's
+    design to the slower branch then converged or failed depending on round-off of the
+    start; from the guess inside the set it converges in 44 iterations for each of 7 starts
+    perturbed by 1e-13. Another dwell grid can still make it fail: the dwell's place in its
+    window matters too, which the retry with ``pick="deepest"`` covers (docs/transitions.md,
+    section 8c).
 
     The settling phase is then lengthened to the next factor as long as that shortens the
     landing dwell by at least ``settle_payoff``: then the settling phase, not the switch, was
