@@ -588,9 +588,10 @@ def test_a_large_upload_gets_its_message(page):
 @needs_chromium
 def test_long_computation_does_not_block_a_point(page):
     """A point is answered while a basin portrait runs. The portrait must outlast the point by
-    far: 300 orientations took about 3 s until session 8's faster right-hand side made it
-    0.9 s, and a CI run then answered the point after the portrait had ended. 60,000 take
-    6.4 s alone (116 MB), the point 6 ms."""
+    far. Session 8's right-hand side made the basins' batch step about 3 times faster (76
+    against 227 us per step of 400 trajectories); 300 orientations now take 0.9 s, and a CI
+    run answered the point after the portrait had ended. 60,000 take 6.4 s alone (116 MB),
+    the point 6 ms."""
     page.get_by_label("random orientations").fill("60000")
     _show(page, 0.015, 0.01)
     _answer(page, "8 equilibria, 2 stable")
