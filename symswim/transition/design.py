@@ -138,6 +138,18 @@ def _dwell_control(N, T0, D, Ma, cos_psi, ends):
                                                              ends.cos_psi).astype(float)
 
 
+def _design_dwell(swimmers, ends, certs, kind, Ma_bounds, cos_psi_bounds, settle, *,
+                  fixed_settle, pick="shortest"):
+    """The designs' :func:`dwell_guess`: over the corners of ``kind`` (:func:`corners`),
+    scanned up to ``40 settle / 3``; a settling phase the user gave (``fixed_settle``) is not
+    lengthened, since the OCP keeps it."""
+    return dwell_guess(swimmers, ends, certs,
+                       corners=corners(kind, ends[0], Ma_bounds=Ma_bounds,
+                                       cos_psi_bounds=cos_psi_bounds),
+                       settle=settle, D_max=40 * settle / 3, pick=pick,
+                       **({"settle_factors": (1.0,)} if fixed_settle else {}))
+
+
 def _guess_control(prob: TransitionProblem, init, T_hint=None, *, fixed_settle=False):
     """``(T0, Ma (N,), cos_psi (N,), label, settle)`` of the initial guess. ``T_hint`` (the
     fixed duration of the effort objective) is its duration when the guess's control still
@@ -155,11 +167,8 @@ def _guess_control(prob: TransitionProblem, init, T_hint=None, *, fixed_settle=F
         raise InputError(f"init must be one of bang, {', '.join(BASELINES)} or (T0, Ma, "
                          f"cos_psi, label), got {init!r}")
     if kind in ("bang", "jump"):
-        g = dwell_guess(prob.swimmers, prob.ends, prob.certs,
-                        corners=corners(kind, e0, Ma_bounds=prob.Ma_bounds,
-                                        cos_psi_bounds=prob.cos_psi_bounds),
-                        settle=prob.settle, D_max=40 * prob.settle / 3,
-                        **({"settle_factors": (1.0,)} if fixed_settle else {}))
+        g = _design_dwell(prob.swimmers, prob.ends, prob.certs, kind, prob.Ma_bounds,
+                          prob.cos_psi_bounds, prob.settle, fixed_settle=fixed_settle)
         if g.success:
             T0 = g.D if T_hint is None or T_hint < g.D else float(T_hint)
             return (T0, *_dwell_control(N, T0, g.D, g.Ma, g.cos_psi, e0), g.label, g.settle)
@@ -681,11 +690,8 @@ def _deepest_dwell_retry(swimmer, first, common, settle, homotopy, substeps):
     ts = time.perf_counter()
     ends, (Ma_b, cp_b) = first.endpoints, (first.options["Ma_bounds"],
                                            first.options["cos_psi_bounds"])
-    fixed = common.get("settle") is not None
-    g = dwell_guess([swimmer], [ends], [first.certificate],
-                    corners=corners("jump", ends, Ma_bounds=Ma_b, cos_psi_bounds=cp_b),
-                    settle=settle, D_max=40 * settle / 3, pick="deepest",
-                    **({"settle_factors": (1.0,)} if fixed else {}))
+    g = _design_dwell([swimmer], [ends], [first.certificate], "jump", Ma_b, cp_b, settle,
+                      fixed_settle=common.get("settle") is not None, pick="deepest")
     if not g.success:
         return None
     label = f"{g.label} (deepest)"
@@ -774,11 +780,9 @@ def design_robust_transition(swimmer: Swimmer, *, scenarios, Ma: float, cos_psi:
     sub = common.pop("substeps", 1) or 1
     prob = transition_problem(swimmer, scenarios=scenarios, max_iter=max_iter,
                               substeps=sub, **common)
-    g = dwell_guess(prob.swimmers, prob.ends, prob.certs,
-                    corners=corners("jump", prob.ends[0], Ma_bounds=prob.Ma_bounds,
-                                    cos_psi_bounds=prob.cos_psi_bounds),
-                    settle=prob.settle, D_max=40 * prob.settle / 3,
-                    **({"settle_factors": (1.0,)} if kw.get("settle") is not None else {}))
+    g = _design_dwell(prob.swimmers, prob.ends, prob.certs, "jump", prob.Ma_bounds,
+                      prob.cos_psi_bounds, prob.settle,
+                      fixed_settle=kw.get("settle") is not None)
     if g.success and g.settle != prob.settle and kw.get("settle") is None:
         prob = prob.with_settle(g.settle, kw.get("n_settle"))
     ocp = prob.build()
